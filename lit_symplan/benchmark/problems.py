@@ -1,0 +1,111 @@
+"""Start-goal problems: held-out (envs 250..299 x 10 pairs = the paper's 500) and training.
+
+A pair is drawn uniformly in [-SAMPLE_BOUND, SAMPLE_BOUND]^3 by rejection: both ends need
+sdf >= rho (free for the robot sphere) and |g - s| >= MIN_SEPARATION. Held-out and training
+pairs use different random streams, so no training pair can coincide with a test pair.
+"""
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..constants import HELDOUT_ENVS, HELDOUT_PAIRS, ROBOT_RADIUS
+from ..geometry.compiled import scene_arrays, sdf_points
+from ..geometry.scene import Scene
+from .scenes import DEFAULT_SEED, env_rng, make_scene
+
+SAMPLE_BOUND = 0.95
+MIN_SEPARATION = 1.0
+_HELDOUT_STREAM = 23
+_TRAIN_STREAM = 37
+_MAX_TRIES = 1000
+
+
+@dataclass(frozen=True)
+class Problem:
+    env_index: int
+    start: np.ndarray     # (3,)
+    goal: np.ndarray      # (3,)
+    pair_index: int = 0
+
+    def __repr__(self) -> str:
+        return (f"Problem(env={self.env_index}, pair={self.pair_index}, start={np.round(self.start, 3)}, "
+                f"goal={np.round(self.goal, 3)})")
+
+
+def sample_pairs(scene: Scene, n_pairs: int, rng: np.random.Generator, rho: float = ROBOT_RADIUS,
+                 min_separation: float = MIN_SEPARATION, bound: float = SAMPLE_BOUND):
+    """n_pairs (start, goal) in free space -> (n_pairs, 3), (n_pairs, 3)."""
+    if n_pairs < 0:
+        raise ValueError(f"n_pairs must be >= 0, got {n_pairs}")
+    arrs = scene_arrays(scene)
+    starts, goals = [], []
+    tries = 0
+    while len(starts) < n_pairs:
+        tries += 1
+        if tries > _MAX_TRIES * max(n_pairs, 1):
+            raise ValueError(f"could not sample {n_pairs} free start-goal pairs (scene too cluttered?)")
+        s, g = rng.uniform(-bound, bound, size=(2, 3))
+        if np.linalg.norm(g - s) < min_separation:
+            continue
+        d = sdf_points(np.stack([s, g]), *arrs)
+        if d.min() < rho:
+            continue
+        starts.append(s); goals.append(g)
+    return np.array(starts).reshape(-1, 3), np.array(goals).reshape(-1, 3)
+
+
+def env_problems(env_index: int, n_pairs: int, stream: int, seed: int = DEFAULT_SEED,
+                 scene: Scene | None = None, **scene_kw) -> list[Problem]:
+    scene = make_scene(env_index, seed=seed, **scene_kw) if scene is None else scene
+    s, g = sample_pairs(scene, n_pairs, env_rng(env_index, seed, stream))
+    return [Problem(env_index, s[i], g[i], i) for i in range(n_pairs)]
+
+
+def heldout_problems(envs=HELDOUT_ENVS, pairs: int = HELDOUT_PAIRS, seed: int = DEFAULT_SEED,
+                     **scene_kw) -> list[Problem]:
+    """The held-out evaluation problems: by default 50 envs (250..299) x 10 pairs = 500."""
+    out: list[Problem] = []
+    for e in envs:
+        out.extend(env_problems(int(e), pairs, _HELDOUT_STREAM, seed, **scene_kw))
+    return out
+
+
+def training_pairs(env_index: int, n_pairs: int, seed: int = DEFAULT_SEED, scene: Scene | None = None,
+                   **scene_kw):
+    """Training start-goal pairs of one environment -> (start (P,3), goal (P,3))."""
+    scene = make_scene(env_index, seed=seed, **scene_kw) if scene is None else scene
+    return sample_pairs(scene, n_pairs, env_rng(env_index, seed, _TRAIN_STREAM))
+
+
+def problems_hash(problems: list[Problem]) -> str:
+    """sha256 of the problems' env indices and float64 coordinates rounded to 1e-12."""
+    h = hashlib.sha256()
+    for p in problems:
+        h.update(np.int64(p.env_index).tobytes())
+        h.update(np.round(np.asarray(p.start, np.float64), 12).tobytes())
+        h.update(np.round(np.asarray(p.goal, np.float64), 12).tobytes())
+    return h.hexdigest()
+
+
+def parse_env_range(spec: str) -> list[int]:
+    """'250-299' or '250,251,260-262' -> list of env indices (ValueError on bad specs)."""
+    out: list[int] = []
+    try:
+        for part in str(spec).split(","):
+            part = part.strip()
+            if "-" in part:
+                a, b = part.split("-")
+                a, b = int(a), int(b)
+                if b < a:
+                    raise ValueError
+                out.extend(range(a, b + 1))
+            elif part:
+                out.append(int(part))
+    except ValueError:
+        raise ValueError(f"bad environment range {spec!r}: use e.g. '250-299' or '250,252,260-262'") from None
+    if any(e < 0 for e in out) or not out:
+        raise ValueError(f"bad environment range {spec!r}")
+    return out

@@ -1,0 +1,53 @@
+"""`python -m lit_symplan <command> ...`: one module per command under lit_symplan/cli/.
+
+The dispatcher only maps names to modules, so each command's imports (lightning, ompl, ray)
+load only when that command runs. Every command exits non-zero with a one-line reason on bad
+input (ValueError / FileNotFoundError are turned into `error: ...`).
+"""
+from __future__ import annotations
+
+import importlib
+import sys
+
+COMMANDS = {
+    "fit": ("lit_symplan.cli.train", "train a learned planner (LightningCLI)"),
+    "validate": ("lit_symplan.cli.train", "validate a learned planner (LightningCLI)"),
+    "test": ("lit_symplan.cli.train", "test a learned planner (LightningCLI)"),
+    "generate": ("lit_symplan.cli.generate", "generate expert shards"),
+    "evaluate": ("lit_symplan.cli.evaluate", "evaluate a planner on held-out problems"),
+    "compare": ("lit_symplan.cli.compare", "paired bootstrap between results files"),
+    "report": ("lit_symplan.cli.report", "tables and figures in the paper's layout"),
+    "show": ("lit_symplan.cli.show", "interactive 3D view of a results query"),
+    "sweep": ("lit_symplan.cli.sweep", "run a grid of cells x seeds"),
+    "quickstart": ("lit_symplan.cli.quickstart", "the README's main job on a small default"),
+}
+
+
+def usage() -> str:
+    lines = ["usage: python -m lit_symplan <command> [options]", "", "commands:"]
+    lines += [f"  {name:<11} {desc}" for name, (_, desc) in COMMANDS.items()]
+    lines += ["", "run `python -m lit_symplan <command> --help` for a command's options"]
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or argv[0] in ("-h", "--help", "help"):
+        print(usage())
+        return 0
+    name, rest = argv[0], argv[1:]
+    if name not in COMMANDS:
+        print(f"error: unknown command {name!r}\n\n{usage()}", file=sys.stderr)
+        return 2
+    module = importlib.import_module(COMMANDS[name][0])
+    try:
+        rc = module.main(rest, command=name)
+    except (ValueError, FileNotFoundError, KeyError) as exc:
+        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        print(f"error: {msg}", file=sys.stderr)
+        return 2
+    return int(rc or 0)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,12 @@
+"""Benchmark constants fixed by the paper (Sec. "Setup and Calibration"). One place only."""
+
+N_WAYPOINTS = 64          # waypoints per trajectory
+ROBOT_RADIUS = 0.03       # rho: the point-mass robot is a sphere of this radius
+SPACING = 0.01            # the polyline is collision-checked at this arc-length spacing
+WORKSPACE_LOW = -1.0      # workspace is the cube [-1, 1]^3
+WORKSPACE_HIGH = 1.0
+N_ENVS = 300              # environments 0..299
+HELDOUT_ENVS = range(250, 300)   # never trained on
+TRAIN_ENVS = range(0, 250)
+HELDOUT_PAIRS = 10        # start-goal pairs per held-out environment (500 problems)
+FRAME_MIN_LENGTH = 1e-6   # below this |g - s| a query has no frame

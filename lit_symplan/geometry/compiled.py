@@ -1,0 +1,210 @@
+"""Compiled (numba) geometry for the classical planners and bulk collision checks.
+
+Same mathematics as ``sdf.py`` and ``resample.py`` (and tested against them to 1e-6):
+the torch versions are the differentiable reference, these are the fast path. Scenes are
+passed as plain float64 arrays via ``scene_arrays`` so kernels never touch Python objects.
+Batched-scene kernels take the stacked arrays plus per-environment counts.
+"""
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from ..constants import ROBOT_RADIUS, SPACING
+from .scene import Scene
+
+_JIT = dict(cache=True, fastmath=False)
+
+
+def scene_arrays(scene: Scene):
+    """Unbatched scene -> contiguous float64 arrays (sc, sr, bc, bh, br)."""
+    s = scene.to_numpy()
+    if s.is_batched:
+        raise ValueError("scene_arrays takes an unbatched scene; use batched_scene_arrays")
+    return tuple(np.ascontiguousarray(a, dtype=np.float64) for a in
+                 (s.sphere_centers.reshape(-1, 3), s.sphere_radii.reshape(-1), s.box_centers.reshape(-1, 3),
+                  s.box_half_extents.reshape(-1, 3), s.box_rotations.reshape(-1, 3, 3)))
+
+
+def batched_scene_arrays(scene: Scene):
+    """Batched scene -> (sc (E,S,3), sr, bc, bh, br, ns (E,), nb (E,))."""
+    s = scene.to_numpy()
+    if not s.is_batched:
+        s = Scene.stack([s])
+    E = s.batch_shape[0]
+    ns = np.full(E, s.n_spheres, np.int64) if s.sphere_count is None else np.asarray(s.sphere_count, np.int64)
+    nbx = np.full(E, s.n_boxes, np.int64) if s.box_count is None else np.asarray(s.box_count, np.int64)
+    arrs = tuple(np.ascontiguousarray(a, dtype=np.float64) for a in
+                 (s.sphere_centers, s.sphere_radii, s.box_centers, s.box_half_extents, s.box_rotations))
+    return arrs + (ns, nbx)
+
+
+@nb.njit(**_JIT)
+def sdf_point(x, y, z, sc, sr, bc, bh, br, ns, nbx):
+    best = np.inf
+    for i in range(ns):
+        dx = x - sc[i, 0]; dy = y - sc[i, 1]; dz = z - sc[i, 2]
+        d = math.sqrt(dx * dx + dy * dy + dz * dz) - sr[i]
+        if d < best:
+            best = d
+    for i in range(nbx):
+        dx = x - bc[i, 0]; dy = y - bc[i, 1]; dz = z - bc[i, 2]
+        # local = R^T (p - c): column j of R is box axis j
+        qx = abs(br[i, 0, 0] * dx + br[i, 1, 0] * dy + br[i, 2, 0] * dz) - bh[i, 0]
+        qy = abs(br[i, 0, 1] * dx + br[i, 1, 1] * dy + br[i, 2, 1] * dz) - bh[i, 1]
+        qz = abs(br[i, 0, 2] * dx + br[i, 1, 2] * dy + br[i, 2, 2] * dz) - bh[i, 2]
+        ox = max(qx, 0.0); oy = max(qy, 0.0); oz = max(qz, 0.0)
+        d = math.sqrt(ox * ox + oy * oy + oz * oz) + min(max(qx, max(qy, qz)), 0.0)
+        if d < best:
+            best = d
+    return best
+
+
+@nb.njit(**_JIT)
+def sdf_grad_point(x, y, z, sc, sr, bc, bh, br, ns, nbx, out):
+    """Writes the closed-form gradient of the nearest primitive into out (3,); returns sdf."""
+    best = np.inf
+    out[0] = 1.0; out[1] = 0.0; out[2] = 0.0
+    for i in range(ns):
+        dx = x - sc[i, 0]; dy = y - sc[i, 1]; dz = z - sc[i, 2]
+        n = math.sqrt(dx * dx + dy * dy + dz * dz)
+        d = n - sr[i]
+        if d < best:
+            best = d
+            if n > 0:
+                out[0] = dx / n; out[1] = dy / n; out[2] = dz / n
+            else:
+                out[0] = 1.0; out[1] = 0.0; out[2] = 0.0
+    for i in range(nbx):
+        dx = x - bc[i, 0]; dy = y - bc[i, 1]; dz = z - bc[i, 2]
+        l0 = br[i, 0, 0] * dx + br[i, 1, 0] * dy + br[i, 2, 0] * dz
+        l1 = br[i, 0, 1] * dx + br[i, 1, 1] * dy + br[i, 2, 1] * dz
+        l2 = br[i, 0, 2] * dx + br[i, 1, 2] * dy + br[i, 2, 2] * dz
+        qx = abs(l0) - bh[i, 0]; qy = abs(l1) - bh[i, 1]; qz = abs(l2) - bh[i, 2]
+        ox = max(qx, 0.0); oy = max(qy, 0.0); oz = max(qz, 0.0)
+        no = math.sqrt(ox * ox + oy * oy + oz * oz)
+        inner = min(max(qx, max(qy, qz)), 0.0)
+        d = no + inner
+        if d < best:
+            best = d
+            if no > 0:
+                g0 = ox / no; g1 = oy / no; g2 = oz / no
+            else:
+                g0 = 0.0; g1 = 0.0; g2 = 0.0
+                if qx >= qy and qx >= qz:
+                    g0 = 1.0
+                elif qy >= qz:
+                    g1 = 1.0
+                else:
+                    g2 = 1.0
+            g0 = g0 if l0 >= 0 else -g0
+            g1 = g1 if l1 >= 0 else -g1
+            g2 = g2 if l2 >= 0 else -g2
+            for r in range(3):
+                out[r] = br[i, r, 0] * g0 + br[i, r, 1] * g1 + br[i, r, 2] * g2
+    return best
+
+
+@nb.njit(parallel=True, **_JIT)
+def sdf_points(P, sc, sr, bc, bh, br):
+    n = P.shape[0]
+    out = np.empty(n)
+    ns = sr.shape[0]; nbx = bh.shape[0]
+    for k in nb.prange(n):
+        out[k] = sdf_point(P[k, 0], P[k, 1], P[k, 2], sc, sr, bc, bh, br, ns, nbx)
+    return out
+
+
+@nb.njit(parallel=True, **_JIT)
+def sdf_grad_points(P, sc, sr, bc, bh, br):
+    n = P.shape[0]
+    d = np.empty(n)
+    g = np.empty((n, 3))
+    ns = sr.shape[0]; nbx = bh.shape[0]
+    for k in nb.prange(n):
+        d[k] = sdf_grad_point(P[k, 0], P[k, 1], P[k, 2], sc, sr, bc, bh, br, ns, nbx, g[k])
+    return d, g
+
+
+@nb.njit(**_JIT)
+def _path_min_sdf(path, spacing, sc, sr, bc, bh, br, ns, nbx, stop_below):
+    """Min sdf over the polyline resampled at spacing (each segment into ceil(L/spacing) parts).
+
+    Stops early once the value falls below stop_below (pass -inf for the exact minimum).
+    """
+    best = sdf_point(path[0, 0], path[0, 1], path[0, 2], sc, sr, bc, bh, br, ns, nbx)
+    for i in range(path.shape[0] - 1):
+        ax = path[i, 0]; ay = path[i, 1]; az = path[i, 2]
+        ex = path[i + 1, 0] - ax; ey = path[i + 1, 1] - ay; ez = path[i + 1, 2] - az
+        L = math.sqrt(ex * ex + ey * ey + ez * ez)
+        n = max(1, int(math.ceil(L / spacing)))
+        for j in range(1, n + 1):
+            t = j / n
+            d = sdf_point(ax + t * ex, ay + t * ey, az + t * ez, sc, sr, bc, bh, br, ns, nbx)
+            if d < best:
+                best = d
+        if best < stop_below:
+            return best
+    return best
+
+
+@nb.njit(parallel=True, **_JIT)
+def paths_min_sdf(paths, spacing, sc, sr, bc, bh, br):
+    """paths (B, N, 3) in one scene -> (B,) min sdf along each resampled path."""
+    B = paths.shape[0]
+    out = np.empty(B)
+    ns = sr.shape[0]; nbx = bh.shape[0]
+    for b in nb.prange(B):
+        out[b] = _path_min_sdf(paths[b], spacing, sc, sr, bc, bh, br, ns, nbx, -np.inf)
+    return out
+
+
+@nb.njit(parallel=True, **_JIT)
+def paths_min_sdf_multi(paths, env, spacing, sc, sr, bc, bh, br, ns, nbx):
+    """paths (B, N, 3) with env (B,) indexing stacked scenes (E, ...) -> (B,) min sdf."""
+    B = paths.shape[0]
+    out = np.empty(B)
+    for b in nb.prange(B):
+        e = env[b]
+        out[b] = _path_min_sdf(paths[b], spacing, sc[e], sr[e], bc[e], bh[e], br[e], ns[e], nbx[e], -np.inf)
+    return out
+
+
+@nb.njit(**_JIT)
+def segment_free(ax, ay, az, bx, by, bz, rho, sc, sr, bc, bh, br, ns, nbx, min_step):
+    """Exact-up-to-min_step check that the swept robot sphere along a->b is free (sdf >= rho).
+
+    Conservative advancement: sdf is 1-Lipschitz, so no obstacle lies within sdf(p) - rho of p
+    and the robot may advance that far. Steps below min_step are taken as min_step, which is
+    what bounds the work; the check is then as fine as a min_step resampling near contact.
+    """
+    ex = bx - ax; ey = by - ay; ez = bz - az
+    L = math.sqrt(ex * ex + ey * ey + ez * ez)
+    s = 0.0
+    while True:
+        t = s / L if L > 0 else 0.0
+        d = sdf_point(ax + t * ex, ay + t * ey, az + t * ez, sc, sr, bc, bh, br, ns, nbx) - rho
+        if d < 0.0:
+            return False
+        if s >= L:
+            return True
+        s = min(L, s + max(d, min_step))
+
+
+def min_sdf_along_paths(paths, scene: Scene, spacing: float = SPACING):
+    """Numpy front end: paths (B, N, 3) or (N, 3), one scene -> min sdf (B,) or scalar."""
+    P = np.ascontiguousarray(paths, dtype=np.float64)
+    single = P.ndim == 2
+    if single:
+        P = P[None]
+    out = paths_min_sdf(P, float(spacing), *scene_arrays(scene))
+    return out[0] if single else out
+
+
+def clearance_multi(paths, env, scene: Scene, spacing: float = SPACING, rho: float = ROBOT_RADIUS):
+    """paths (B, N, 3), env (B,) into a batched scene -> clearance (B,) = min sdf - rho."""
+    P = np.ascontiguousarray(paths, dtype=np.float64)
+    arrs = batched_scene_arrays(scene)
+    return paths_min_sdf_multi(P, np.ascontiguousarray(env, dtype=np.int64), float(spacing), *arrs) - rho

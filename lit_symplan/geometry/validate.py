@@ -1,0 +1,69 @@
+"""Boundary checks: bad input raises ValueError naming the problem (never a silent NaN)."""
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from ..constants import FRAME_MIN_LENGTH, N_WAYPOINTS
+
+
+def _np(x):
+    if isinstance(x, torch.Tensor):
+        return x.detach().cpu().numpy()
+    return np.asarray(x)
+
+
+def check_finite(name: str, x) -> None:
+    a = _np(x)
+    if not np.all(np.isfinite(a)):
+        bad = np.argwhere(~np.isfinite(a))[0].tolist()
+        raise ValueError(f"{name} contains NaN or inf (first at index {bad})")
+
+
+def check_points(name: str, x, last: int = 3) -> None:
+    shp = tuple(np.shape(x))
+    if len(shp) == 0 or shp[-1] != last:
+        raise ValueError(f"{name} must have last dimension {last}, got shape {tuple(np.shape(x))}")
+    check_finite(name, x)
+
+
+def check_trajectory(name: str, x, n_waypoints: int | None = N_WAYPOINTS, dim: int = 3) -> None:
+    shp = tuple(np.shape(x))
+    if len(shp) < 2 or shp[-1] != dim or (n_waypoints is not None and shp[-2] != n_waypoints):
+        want = f"(..., {n_waypoints if n_waypoints is not None else 'N'}, {dim})"
+        raise ValueError(f"{name} must have shape {want}, got {shp}")
+    check_finite(name, x)
+
+
+def check_query(start, goal, min_length: float = FRAME_MIN_LENGTH) -> None:
+    check_points("start", start)
+    check_points("goal", goal)
+    l = np.linalg.norm(_np(goal) - _np(start), axis=-1)
+    if np.any(l < min_length):
+        raise ValueError(f"degenerate query: |goal - start| = {float(np.min(l)):.3g} < {min_length:g}, "
+                         "start and goal (nearly) coincide so the query defines no frame")
+
+
+def check_scene(scene, atol: float = 1e-6) -> None:
+    s = scene.to_numpy()
+    for k in ("sphere_centers", "sphere_radii", "box_centers", "box_half_extents", "box_rotations"):
+        check_finite(f"scene.{k}", getattr(s, k))
+    if s.sphere_centers.shape[-1] != 3 or s.sphere_centers.shape[:-1] != s.sphere_radii.shape:
+        raise ValueError(f"scene.sphere_centers {s.sphere_centers.shape} and sphere_radii "
+                         f"{s.sphere_radii.shape} disagree")
+    if s.box_rotations.shape[-2:] != (3, 3) or s.box_centers.shape != s.box_half_extents.shape:
+        raise ValueError("scene box arrays have inconsistent shapes: centers "
+                         f"{s.box_centers.shape}, half_extents {s.box_half_extents.shape}, "
+                         f"rotations {s.box_rotations.shape}")
+    if np.any(s.sphere_radii < 0):
+        raise ValueError(f"scene has a negative sphere radius ({float(s.sphere_radii.min()):.3g})")
+    if np.any(s.box_half_extents < 0):
+        raise ValueError(f"scene has a negative box half extent ({float(s.box_half_extents.min()):.3g})")
+    R = s.box_rotations
+    if R.size:
+        err = np.abs(np.swapaxes(R, -1, -2) @ R - np.eye(3)).max()
+        if err > atol:
+            raise ValueError(f"scene.box_rotations are not orthonormal (max |R^T R - I| = {err:.3g})")
+        det = np.linalg.det(R)
+        if np.any(det < 0):
+            raise ValueError("scene.box_rotations contain a reflection (det < 0)")
