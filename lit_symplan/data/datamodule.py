@@ -1,0 +1,335 @@
+"""Expert shards as a LightningDataModule: (environment, pair, path) triples, scenes gathered per batch.
+
+Environments 250..299 are held out (DESIGN.md) and are never read here. Training uses the
+first ``train_envs`` shards with env < 250 that are not validation environments; validation
+uses ``val_envs`` (an explicit list, or the N highest-index environments below 250).
+
+Memory: the paper's 250 x 600 pairs x 30 paths x 64 x 3 waypoints are ~3.5 GB in float32,
+~6.9 GB in the shards' float64. ``prepare_data`` therefore converts each selected shard once
+into a float32 ``.npy`` cache beside it (``<root>/.f32cache/``, validated through
+``load_shard``, atomic, rebuilt when the shard changes) and ``setup`` opens those caches
+memory-mapped, so worker processes share pages and only touched paths are read.
+
+Each environment's scene is held once, stacked and padded into a torch float32 batch
+``Scene`` (E, ...); a training batch (the dict the objectives consume, see ``collate``)
+gathers its rows by environment index, which is a handful of tensor indexings.
+
+Shuffling is a function of ``(seed, epoch)`` only (``EpochShuffleSampler``), so a run resumed
+from a checkpoint at an epoch boundary sees the same order as an uninterrupted one; under DDP
+Lightning wraps the sampler in a distributed sampler.
+"""
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+from typing import Iterator, Optional, Sequence, Union
+
+import lightning.pytorch as pl
+import numpy as np
+import torch
+from torch.utils.data import DataLoader, Dataset, Sampler
+
+from ..geometry.scene import SCENE_KEYS, Scene
+from .shards import atomic_write_bytes, atomic_write_json, load_shard
+
+HELDOUT_START = 250            # envs >= this are the held-out test set, never trained or validated on
+_SHARD_RE = re.compile(r"^env_(\d{4,})\.npz$")
+CACHE_VERSION = 1
+ENDPOINT_ATOL = 1e-5
+
+
+def list_shards(root: Union[str, Path]) -> dict[int, Path]:
+    """{env_index: path} for every ``env_XXXX.npz`` under root (temp files are ignored)."""
+    root = Path(root)
+    out = {}
+    for p in root.iterdir():
+        m = _SHARD_RE.match(p.name)
+        if m and p.is_file():
+            out[int(m.group(1))] = p
+    return dict(sorted(out.items()))
+
+
+# ---------------------------------------------------------------------------------- cache
+def _cache_paths(cache_dir: Path, env: int) -> dict[str, Path]:
+    stem = f"env_{env:04d}"
+    return {"paths": cache_dir / f"{stem}.paths.npy", "meta": cache_dir / f"{stem}.json",
+            "scene": cache_dir / f"{stem}.scene.npz"}
+
+
+def _shard_stamp(shard: Path) -> dict:
+    st = shard.stat()
+    return {"version": CACHE_VERSION, "size": st.st_size, "mtime_ns": st.st_mtime_ns}
+
+
+def _oriented_endpoints(d: dict, shard: Path) -> tuple[np.ndarray, np.ndarray]:
+    """Per-path (start, goal), (P, M, 3) each, taken from the path's own endpoints.
+
+    A shard may store time reversals inside a pair (path runs goal -> start) or as separate
+    (g, s) pairs; either way a training sample's start/goal must be its path's first/last
+    waypoint, and each must be the pair's start or goal. Anything else is a corrupt shard.
+    """
+    paths, s, g = d["paths"], d["start"][:, None, :], d["goal"][:, None, :]
+    first, last = paths[:, :, 0], paths[:, :, -1]
+    fwd = (np.abs(first - s).max(-1) <= ENDPOINT_ATOL) & (np.abs(last - g).max(-1) <= ENDPOINT_ATOL)
+    rev = (np.abs(first - g).max(-1) <= ENDPOINT_ATOL) & (np.abs(last - s).max(-1) <= ENDPOINT_ATOL)
+    bad = ~(fwd | rev)
+    if bad.any():
+        p, m = map(int, np.argwhere(bad)[0])
+        raise ValueError(f"shard {shard}: path [{p},{m}] does not run between its pair's start and goal "
+                         f"(first {first[p, m].tolist()}, last {last[p, m].tolist()})")
+    return first, last
+
+
+def build_cache(shard: Path, cache_dir: Path) -> None:
+    """Validate one shard (load_shard + endpoint check) and write its float32 cache atomically."""
+    shard = Path(shard)
+    d = load_shard(shard)
+    _oriented_endpoints(d, shard)
+    env = int(d["env_index"])
+    if f"env_{env:04d}.npz" != shard.name:
+        raise ValueError(f"shard {shard} holds env_index {env}, which does not match its file name")
+    cp = _cache_paths(cache_dir, env)
+    paths32 = np.ascontiguousarray(d["paths"], dtype=np.float32)
+    atomic_write_bytes(cp["paths"], lambda f: np.save(f, paths32))
+    scene = {k: np.asarray(d[k], np.float64) for k in SCENE_KEYS}
+    atomic_write_bytes(cp["scene"], lambda f: np.savez(f, **scene))
+    atomic_write_json(cp["meta"], {**_shard_stamp(shard), "shape": list(paths32.shape)})
+
+
+def cache_is_fresh(shard: Path, cache_dir: Path, env: int) -> bool:
+    cp = _cache_paths(cache_dir, env)
+    if not all(p.exists() for p in cp.values()):
+        return False
+    try:
+        meta = json.loads(cp["meta"].read_text())
+    except (OSError, json.JSONDecodeError):
+        return False
+    stamp = _shard_stamp(shard)
+    return all(meta.get(k) == v for k, v in stamp.items())
+
+
+# ---------------------------------------------------------------------------------- dataset
+class ExpertPaths(Dataset):
+    """(env, pair, path) triples over memory-mapped float32 path arrays.
+
+    files[k]: the ``.npy`` cache of local environment k, shape (P_k, M_k, 64, 3); the first
+    ``pairs[k]`` pairs and ``per_pair[k]`` paths of each are used. Item i -> (local env index,
+    path (64,3) float32). The memmaps are opened lazily in each process and never pickled, so
+    worker processes (fork or spawn) share the page cache instead of copying the arrays.
+    """
+
+    def __init__(self, files: Sequence[Path], pairs: Sequence[int], per_pair: Sequence[int],
+                 local_env: Sequence[int]):
+        self.files, self.pairs, self.per_pair = [str(f) for f in files], list(pairs), list(per_pair)
+        self.local_env = list(local_env)
+        counts = np.array([p * m for p, m in zip(self.pairs, self.per_pair)], np.int64)
+        self.offsets = np.concatenate([[0], np.cumsum(counts)])
+        self._arrays = None
+
+    def __getstate__(self):
+        state = dict(self.__dict__)
+        state["_arrays"] = None
+        return state
+
+    @property
+    def arrays(self) -> list[np.ndarray]:
+        if self._arrays is None:
+            self._arrays = [np.load(f, mmap_mode="r", allow_pickle=False) for f in self.files]
+        return self._arrays
+
+    def __len__(self) -> int:
+        return int(self.offsets[-1])
+
+    def __getitem__(self, i: int):
+        if not 0 <= i < len(self):
+            raise IndexError(i)
+        k = int(np.searchsorted(self.offsets, i, side="right") - 1)
+        r = int(i - self.offsets[k])
+        pair, path = divmod(r, self.per_pair[k])
+        return self.local_env[k], np.array(self.arrays[k][pair, path])
+
+
+class EpochShuffleSampler(Sampler[int]):
+    """A permutation of range(n) that depends only on (seed, epoch); Lightning calls set_epoch."""
+
+    def __init__(self, n: int, seed: int, shuffle: bool = True):
+        self.n, self.seed, self.shuffle, self.epoch = int(n), int(seed), shuffle, 0
+
+    def set_epoch(self, epoch: int) -> None:
+        self.epoch = int(epoch)
+
+    def __iter__(self) -> Iterator[int]:
+        if not self.shuffle:
+            return iter(range(self.n))
+        g = torch.Generator().manual_seed(self.seed * 1_000_003 + self.epoch)
+        return iter(torch.randperm(self.n, generator=g).tolist())
+
+    def __len__(self) -> int:
+        return self.n
+
+
+class SceneCollate:
+    """Collate (local env, path) items into the training batch dict.
+
+    Returns {"paths": (B,64,3) float32, "start": (B,3), "goal": (B,3) (the paths' own first and
+    last waypoints), "scene": torch float32 ``Scene`` batched over B (padded, with counts),
+    "env_index": (B,) long}. Scenes are gathered from one stacked (E, ...) tensor per field.
+    """
+
+    def __init__(self, scenes: Scene, env_index: torch.Tensor):
+        self.scenes, self.env_index = scenes, env_index
+
+    def __call__(self, items):
+        local = torch.as_tensor([e for e, _ in items], dtype=torch.long)
+        paths = torch.from_numpy(np.stack([p for _, p in items]))
+        sc = self.scenes
+        scene = Scene(**{k: getattr(sc, k)[local] for k in SCENE_KEYS},
+                      sphere_count=sc.sphere_count[local], box_count=sc.box_count[local])
+        return {"paths": paths, "start": paths[:, 0].clone(), "goal": paths[:, -1].clone(),
+                "scene": scene, "env_index": self.env_index[local]}
+
+
+# ---------------------------------------------------------------------------------- module
+class ExpertDataModule(pl.LightningDataModule):
+    """Expert trajectories for training and validation, one shard per environment.
+
+    Args:
+        root: directory of ``env_XXXX.npz`` shards (``generate --out``).
+        train_envs: K, the number of training environments: the first K shards with env < 250
+            that are not validation environments (the paper: 60).
+        val_envs: validation environments, a list (each < 250) or N for the N highest-index
+            shards below 250. Disjoint from training; 0 or [] disables validation.
+        batch_size: samples per training batch; ``val_batch_size`` defaults to it.
+        num_workers: DataLoader worker processes (0 = load in the main process).
+        seed: shuffling seed; the order of epoch e is a function of (seed, e) only.
+        paths_per_pair: use at most this many paths of each pair (None = all).
+        pairs_per_env: use at most this many pairs of each environment (None = all).
+        val_paths_per_pair: paths per pair in validation (default 1: a cheaper, still
+            environment-disjoint validation loss).
+        cache_dir: where float32 memmap caches go (default ``<root>/.f32cache``).
+    """
+
+    def __init__(self, root: str, train_envs: int = 60, val_envs: Union[list[int], int] = 10,
+                 batch_size: int = 256, val_batch_size: Optional[int] = None, num_workers: int = 0,
+                 seed: int = 0, paths_per_pair: Optional[int] = None,
+                 pairs_per_env: Optional[int] = None, val_paths_per_pair: Optional[int] = 1,
+                 cache_dir: Optional[str] = None, pin_memory: bool = False):
+        super().__init__()
+        self.save_hyperparameters()
+        self.root = Path(root)
+        if not self.root.is_dir():
+            raise FileNotFoundError(f"data root {str(root)!r} does not exist or is not a directory "
+                                    f"(generate shards with `python -m lit_symplan generate --out DIR`)")
+        for name, v in (("train_envs", train_envs), ("batch_size", batch_size)):
+            if int(v) < 1:
+                raise ValueError(f"{name} must be >= 1, got {v}")
+        for name, v in (("paths_per_pair", paths_per_pair), ("pairs_per_env", pairs_per_env),
+                        ("val_paths_per_pair", val_paths_per_pair), ("val_batch_size", val_batch_size)):
+            if v is not None and int(v) < 1:
+                raise ValueError(f"{name} must be >= 1 or null, got {v}")
+        if num_workers < 0:
+            raise ValueError(f"num_workers must be >= 0, got {num_workers}")
+        shards = {e: p for e, p in list_shards(self.root).items() if e < HELDOUT_START}
+        if not shards:
+            raise FileNotFoundError(f"data root {str(root)!r} holds no env_XXXX.npz shards with env < {HELDOUT_START}")
+        self.shards = shards
+        self.val_env_ids = self._choose_val(val_envs, sorted(shards))
+        candidates = [e for e in sorted(shards) if e not in set(self.val_env_ids)]
+        if len(candidates) < train_envs:
+            raise ValueError(f"train_envs={train_envs} but {str(root)!r} holds only {len(candidates)} training "
+                             f"shards (env < {HELDOUT_START}, excluding validation envs {self.val_env_ids})")
+        self.train_env_ids = candidates[:train_envs]
+        self.cache_dir = Path(cache_dir) if cache_dir else self.root / ".f32cache"
+        self.batch_size, self.num_workers, self.seed = int(batch_size), int(num_workers), int(seed)
+        self.val_batch_size = int(val_batch_size or batch_size)
+        self._ready = False
+
+    @staticmethod
+    def _choose_val(val_envs, available: list[int]) -> list[int]:
+        if isinstance(val_envs, bool):
+            raise ValueError(f"val_envs must be a list of env indices or a count, got {val_envs!r}")
+        if isinstance(val_envs, int):
+            if val_envs < 0 or val_envs >= len(available):
+                raise ValueError(f"val_envs={val_envs} must leave training shards: {len(available)} available below {HELDOUT_START}")
+            return available[len(available) - val_envs:] if val_envs else []
+        val = sorted({int(e) for e in val_envs})
+        held = [e for e in val if e >= HELDOUT_START or e < 0]
+        if held:
+            raise ValueError(f"val_envs {held} are not allowed: validation envs must lie in 0..{HELDOUT_START - 1} "
+                             f"(250..299 are the held-out test set)")
+        missing = [e for e in val if e not in available]
+        if missing:
+            raise ValueError(f"val_envs {missing} have no shard under the data root")
+        return val
+
+    # -------------------------------------------------------------------- lifecycle
+    @property
+    def env_ids(self) -> list[int]:
+        """All environments this module reads: training first, then validation."""
+        return self.train_env_ids + self.val_env_ids
+
+    def prepare_data(self) -> None:
+        """Validate each selected shard once and (re)build its float32 memmap cache."""
+        self.cache_dir.mkdir(parents=True, exist_ok=True)
+        for e in self.env_ids:
+            if not cache_is_fresh(self.shards[e], self.cache_dir, e):
+                build_cache(self.shards[e], self.cache_dir)
+
+    def setup(self, stage: Optional[str] = None) -> None:
+        if self._ready:
+            return
+        if not all(cache_is_fresh(self.shards[e], self.cache_dir, e) for e in self.env_ids):
+            self.prepare_data()   # direct use outside a Trainer
+        scenes, self._shapes = [], {}
+        for e in self.env_ids:
+            cp = _cache_paths(self.cache_dir, e)
+            with np.load(cp["scene"], allow_pickle=False) as z:
+                scenes.append(Scene.from_dict({k: z[k] for k in SCENE_KEYS}))
+            self._shapes[e] = np.load(cp["paths"], mmap_mode="r", allow_pickle=False).shape
+        self.scenes = Scene.stack(scenes).to_torch(dtype=torch.float32)       # (E, ...) padded
+        self.scene_env_index = torch.as_tensor(self.env_ids, dtype=torch.long)  # local -> env
+        hp = self.hparams
+        self.train_set = self._dataset(self.train_env_ids, hp.paths_per_pair, hp.pairs_per_env, offset=0)
+        self.val_set = (self._dataset(self.val_env_ids, hp.val_paths_per_pair, hp.pairs_per_env,
+                                      offset=len(self.train_env_ids)) if self.val_env_ids else None)
+        self._ready = True
+
+    def _dataset(self, envs, per_pair_cap, pairs_cap, offset: int) -> ExpertPaths:
+        shapes = [self._shapes[e] for e in envs]
+        pairs = [P if pairs_cap is None else min(P, pairs_cap) for P, *_ in shapes]
+        per = [M if per_pair_cap is None else min(M, per_pair_cap) for _, M, *_ in shapes]
+        files = [_cache_paths(self.cache_dir, e)["paths"] for e in envs]
+        return ExpertPaths(files, pairs, per, range(offset, offset + len(envs)))
+
+    def collate(self) -> SceneCollate:
+        return SceneCollate(self.scenes, self.scene_env_index)
+
+    def _loader(self, ds, batch_size, shuffle: bool) -> DataLoader:
+        return DataLoader(ds, batch_size=batch_size, sampler=EpochShuffleSampler(len(ds), self.seed, shuffle),
+                          num_workers=self.num_workers, collate_fn=self.collate(),
+                          persistent_workers=self.num_workers > 0, pin_memory=self.hparams.pin_memory,
+                          drop_last=shuffle and len(ds) > batch_size)
+
+    def train_dataloader(self) -> DataLoader:
+        return self._loader(self.train_set, self.batch_size, shuffle=True)
+
+    def val_dataloader(self):
+        if self.val_set is None:
+            return []
+        return self._loader(self.val_set, self.val_batch_size, shuffle=False)
+
+    def scene_for(self, env_index: int) -> Scene:
+        """The unbatched torch float32 scene of one environment this module holds."""
+        return self.scenes[self.env_ids.index(int(env_index))]
+
+    def state_dict(self) -> dict:
+        return {"train_env_ids": list(self.train_env_ids), "val_env_ids": list(self.val_env_ids),
+                "seed": self.seed}
+
+    def load_state_dict(self, state: dict) -> None:
+        # A resumed run must train on the same environments; anything else is a different run.
+        for k in ("train_env_ids", "val_env_ids"):
+            if k in state and list(state[k]) != list(getattr(self, k)):
+                raise ValueError(f"checkpoint was trained with {k}={state[k]}, but this data module "
+                                 f"selects {getattr(self, k)}")
