@@ -1,0 +1,16 @@
+"""The second state space: an L-shaped five-sphere rigid body planning in SE(3).
+
+Poses are 7-vectors (x, y, z, qw, qx, qy, qz); trajectories (..., 64, 7) trace geodesic
+segments (straight in position, slerp in rotation). Parts, following the package's arrow:
+body (sphere offsets) -> so3 / poses (interpolation, the SE(3) metric) -> collision (numba
+dense check) -> problems (held-out pose problems) -> expert (OMPL SE3 RRT-Connect) -> dataset
+(shards) -> frames / flow / field (learning on R^3 x SO(3)).
+"""
+from .body import L_BODY_MAX_OFFSET, L_BODY_OFFSETS, L_BODY_RADIUS, sphere_centers
+from .collision import body_clearance, pose_clearance, pose_clearance_multi, pose_free
+from .poses import (POSE_DIM, check_poses, densify, geodesic_trajectory, make_pose, normalize_poses,
+                    pose_distance, resample_keep_vertices, reverse_trajectory, segment_counts, split_pose)
+from .problems import (RigidProblem, rigid_heldout_problems, rigid_training_pairs, sample_free_poses,
+                       sample_pose_pairs)
+
+__all__ = [n for n in dir() if not n.startswith("_")]

@@ -1,0 +1,183 @@
+"""Dense collision check of pose trajectories for the five-sphere body (numba).
+
+Clearance of a pose path x (N, 7) in a scene:
+
+    clearance(x) = min over samples s of the densified path, min_j  sdf(c_j(s)) - rho,
+
+where segment i is split into n_i = max(1, ceil(d_i / spacing)) equal steps of its geodesic
+parameter (linear position, slerp rotation) and d_i = |dp| + r_max * angle is the SE(3) bound
+of ``poses.py``: no sphere centre moves more than ``spacing`` between samples, so the check is
+as fine as the point-mass check at 0.01. Negative clearance is exactly "collides".
+Same sample set as ``poses.densify`` (tested against it); sdf is the shared ``sdf_point``.
+"""
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from ..constants import ROBOT_RADIUS, SPACING
+from ..geometry.compiled import batched_scene_arrays, scene_arrays, sdf_point
+from ..geometry.scene import Scene
+from .body import L_BODY_OFFSETS
+
+_JIT = dict(cache=True, fastmath=False)
+
+
+@nb.njit(**_JIT)
+def _body_min_sdf(px, py, pz, qw, qx, qy, qz, off, sc, sr, bc, bh, br, ns, nbx):
+    """min_j sdf(p + R(q) o_j) for a (not necessarily normalised) quaternion."""
+    n = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+    w = qw / n; x = qx / n; y = qy / n; z = qz / n
+    r00 = 1 - 2 * (y * y + z * z); r01 = 2 * (x * y - w * z); r02 = 2 * (x * z + w * y)
+    r10 = 2 * (x * y + w * z); r11 = 1 - 2 * (x * x + z * z); r12 = 2 * (y * z - w * x)
+    r20 = 2 * (x * z - w * y); r21 = 2 * (y * z + w * x); r22 = 1 - 2 * (x * x + y * y)
+    best = np.inf
+    for j in range(off.shape[0]):
+        ox = off[j, 0]; oy = off[j, 1]; oz = off[j, 2]
+        d = sdf_point(px + r00 * ox + r01 * oy + r02 * oz, py + r10 * ox + r11 * oy + r12 * oz,
+                      pz + r20 * ox + r21 * oy + r22 * oz, sc, sr, bc, bh, br, ns, nbx)
+        if d < best:
+            best = d
+    return best
+
+
+@nb.njit(**_JIT)
+def _slerp(aw, ax, ay, az, bw, bx, by, bz, t, out):
+    """Shortest-arc slerp of unit quaternions into out (4,)."""
+    dot = aw * bw + ax * bx + ay * by + az * bz
+    if dot < 0.0:
+        bw = -bw; bx = -bx; by = -by; bz = -bz; dot = -dot
+    if dot > 0.9999995:
+        ka = 1.0 - t; kb = t                        # lerp + renormalise in _body_min_sdf
+    else:
+        th = math.acos(min(dot, 1.0))
+        st = math.sin(th)
+        ka = math.sin((1.0 - t) * th) / st; kb = math.sin(t * th) / st
+    out[0] = ka * aw + kb * bw; out[1] = ka * ax + kb * bx
+    out[2] = ka * ay + kb * by; out[3] = ka * az + kb * bz
+
+
+@nb.njit(**_JIT)
+def segment_steps(a, b, spacing, r_max):
+    """n = max(1, ceil((|dp| + r_max * angle) / spacing)) for poses a, b (7,)."""
+    dx = b[0] - a[0]; dy = b[1] - a[1]; dz = b[2] - a[2]
+    dot = abs(a[3] * b[3] + a[4] * b[4] + a[5] * b[5] + a[6] * b[6])
+    na = math.sqrt(a[3] * a[3] + a[4] * a[4] + a[5] * a[5] + a[6] * a[6])
+    nb_ = math.sqrt(b[3] * b[3] + b[4] * b[4] + b[5] * b[5] + b[6] * b[6])
+    ang = 2.0 * math.acos(min(dot / (na * nb_), 1.0))
+    d = math.sqrt(dx * dx + dy * dy + dz * dz) + r_max * ang
+    return max(1, int(math.ceil(d / spacing)))
+
+
+@nb.njit(**_JIT)
+def pose_path_min_sdf(path, off, spacing, r_max, sc, sr, bc, bh, br, ns, nbx, stop_below):
+    """Min over the densified pose path (N, 7) of min_j sdf(c_j); stops below stop_below."""
+    q = np.empty(4)
+    p0 = path[0]
+    best = _body_min_sdf(p0[0], p0[1], p0[2], p0[3], p0[4], p0[5], p0[6], off, sc, sr, bc, bh, br, ns, nbx)
+    for i in range(path.shape[0] - 1):
+        a = path[i]; b = path[i + 1]
+        n = segment_steps(a, b, spacing, r_max)
+        for k in range(1, n + 1):
+            t = k / n
+            _slerp(a[3], a[4], a[5], a[6], b[3], b[4], b[5], b[6], t, q)
+            d = _body_min_sdf(a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), a[2] + t * (b[2] - a[2]),
+                              q[0], q[1], q[2], q[3], off, sc, sr, bc, bh, br, ns, nbx)
+            if d < best:
+                best = d
+        if best < stop_below:
+            return best
+    return best
+
+
+@nb.njit(parallel=True, **_JIT)
+def pose_paths_min_sdf(paths, off, spacing, r_max, sc, sr, bc, bh, br):
+    """paths (B, N, 7) in one scene -> (B,) min sdf over the densified paths."""
+    B = paths.shape[0]
+    out = np.empty(B)
+    ns = sr.shape[0]; nbx = bh.shape[0]
+    for b in nb.prange(B):
+        out[b] = pose_path_min_sdf(paths[b], off, spacing, r_max, sc, sr, bc, bh, br, ns, nbx, -np.inf)
+    return out
+
+
+@nb.njit(parallel=True, **_JIT)
+def pose_paths_min_sdf_multi(paths, env, off, spacing, r_max, sc, sr, bc, bh, br, ns, nbx):
+    """paths (B, N, 7), env (B,) into stacked scenes -> (B,) min sdf."""
+    B = paths.shape[0]
+    out = np.empty(B)
+    for b in nb.prange(B):
+        e = env[b]
+        out[b] = pose_path_min_sdf(paths[b], off, spacing, r_max, sc[e], sr[e], bc[e], bh[e], br[e],
+                                   ns[e], nbx[e], -np.inf)
+    return out
+
+
+@nb.njit(parallel=True, **_JIT)
+def poses_min_sdf(poses, off, sc, sr, bc, bh, br):
+    """Single poses (B, 7) -> (B,) min_j sdf(c_j)."""
+    B = poses.shape[0]
+    out = np.empty(B)
+    ns = sr.shape[0]; nbx = bh.shape[0]
+    for b in nb.prange(B):
+        p = poses[b]
+        out[b] = _body_min_sdf(p[0], p[1], p[2], p[3], p[4], p[5], p[6], off, sc, sr, bc, bh, br, ns, nbx)
+    return out
+
+
+# ---------------------------------------------------------------------------- front ends
+def _paths(paths):
+    P = np.ascontiguousarray(paths, dtype=np.float64)
+    if P.shape[-1] != 7 or P.ndim < 2:
+        raise ValueError(f"pose paths must have shape (..., N, 7), got {P.shape}")
+    if not np.all(np.isfinite(P)):
+        raise ValueError("pose paths contain NaN or inf")
+    return P
+
+
+def _offsets(offsets):
+    off = np.ascontiguousarray(offsets, dtype=np.float64)
+    return off, float(np.linalg.norm(off, axis=1).max())
+
+
+def pose_clearance(paths, scene: Scene, spacing: float = SPACING, rho: float = ROBOT_RADIUS,
+                   offsets=L_BODY_OFFSETS):
+    """Clearance of pose paths (..., N, 7) in one scene -> (...): negative exactly on collision."""
+    if spacing <= 0:
+        raise ValueError(f"spacing must be positive, got {spacing}")
+    P = _paths(paths)
+    off, r_max = _offsets(offsets)
+    flat = P.reshape(-1, *P.shape[-2:])
+    out = pose_paths_min_sdf(flat, off, float(spacing), r_max, *scene_arrays(scene)) - rho
+    return out.reshape(P.shape[:-2])
+
+
+def pose_clearance_multi(paths, env, scene: Scene, spacing: float = SPACING, rho: float = ROBOT_RADIUS,
+                         offsets=L_BODY_OFFSETS):
+    """paths (B, N, 7), env (B,) indices into a batched scene -> clearance (B,)."""
+    P = _paths(paths)
+    off, r_max = _offsets(offsets)
+    env = np.ascontiguousarray(env, dtype=np.int64)
+    arrs = batched_scene_arrays(scene)
+    if env.shape != P.shape[:1] or (env.size and (env.min() < 0 or env.max() >= arrs[0].shape[0])):
+        raise ValueError(f"env indices {env.shape} must index the {arrs[0].shape[0]} scenes, one per path")
+    return pose_paths_min_sdf_multi(P, env, off, float(spacing), r_max, *arrs) - rho
+
+
+def pose_free(paths, scene: Scene, spacing: float = SPACING, rho: float = ROBOT_RADIUS,
+              offsets=L_BODY_OFFSETS):
+    """(..., N, 7) -> (...) bool, True where the whole densified path keeps every sphere free."""
+    return pose_clearance(paths, scene, spacing, rho, offsets) >= 0
+
+
+def body_clearance(poses, scene: Scene, rho: float = ROBOT_RADIUS, offsets=L_BODY_OFFSETS):
+    """Clearance of single poses (..., 7) -> (...): min_j sdf(c_j) - rho."""
+    P = np.ascontiguousarray(poses, dtype=np.float64)
+    if P.shape[-1] != 7:
+        raise ValueError(f"poses must have shape (..., 7), got {P.shape}")
+    off, _ = _offsets(offsets)
+    return (poses_min_sdf(P.reshape(-1, 7), off, *scene_arrays(scene)) - rho).reshape(P.shape[:-1])
+
+
