@@ -1,0 +1,15 @@
+"""Frames (how the task reaches the network) and the mechanisms for the residual roll.
+
+Frames: ``World``, ``QueryConditioned``, ``Translation``, ``Reduced`` (paper Sec. 3.2).
+Mechanisms (paper Sec. 3.4): ``FrameAveraging`` (inference operator), ``SE3Augmentation`` /
+``RollAugmentation`` (data); the weight mechanism is ``lit_symplan.models.SO2EquivariantTCN``.
+"""
+from .base import Conditioning, Frame
+from .world import World, QueryConditioned
+from .translation import Translation
+from .reduced import Reduced
+from .averaging import FrameAveraging, roll_average, tile_scene
+from .augmentation import SE3Augmentation, RollAugmentation
+
+__all__ = ["Conditioning", "Frame", "World", "QueryConditioned", "Translation", "Reduced",
+           "FrameAveraging", "roll_average", "tile_scene", "SE3Augmentation", "RollAugmentation"]

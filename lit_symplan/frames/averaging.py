@@ -1,0 +1,83 @@
+"""Frame averaging over the K rolls theta_k = 2 pi k / K (paper Eq. frame-averaging):
+
+    (A f)(x_f, O_f) = 1/K sum_k R_1(theta_k)^T f(R_1(theta_k) x_f, R_1(theta_k) O_f)
+
+the orthogonal projection of f onto the fields equivariant to the cyclic group C_K of rolls
+about the frame's first axis (Puny et al. 2022). In the reduced frame the query sits on that
+axis, so the rolls fix it and the conditioning l passes through unchanged; frames whose
+conditioning would turn with the roll are refused.
+
+Used two ways: inside training (the averaged field is what is trained) or at inference only,
+wrapping the frame of a model trained without it: ``VelocityField(FrameAveraging(field.frame),
+field.network)`` shares the weights and is A f.
+"""
+from __future__ import annotations
+
+import math
+
+import torch
+
+from ..geometry.frames import roll, transform_scene
+from ..geometry.scene import Scene, SCENE_KEYS
+from .base import Conditioning, Frame
+from .reduced import Reduced
+
+
+def tile_scene(scene: Scene, k: int) -> Scene:
+    """A batched scene (B, ...) -> (k*B, ...), copy j of row b at index j*B + b."""
+    if not scene.is_batched:
+        raise ValueError("tile_scene takes a scene batched over B")
+    kw = {n: getattr(scene, n).repeat(k, *([1] * (getattr(scene, n).dim() - 1))) for n in SCENE_KEYS}
+    for n in ("sphere_count", "box_count"):
+        c = getattr(scene, n)
+        kw[n] = None if c is None else torch.as_tensor(c).repeat(k)
+    return Scene(**kw)
+
+
+def roll_average(h, x_f: torch.Tensor, t: torch.Tensor, scene_f: Scene, cond: Conditioning,
+                 k: int, offset: float = 0.0) -> torch.Tensor:
+    """A h at the rolls offset + 2 pi j / k, j = 0..k-1, in one batched call of h.
+
+    h(x_f, t, scene_f, cond) -> v_f: a frame-level field (a network); x_f (B, N, 3).
+    Returns (B, N, 3). The rolls act on waypoints and obstacles; cond is roll-invariant.
+    """
+    B = x_f.shape[0]
+    th = offset + 2 * math.pi * torch.arange(k, dtype=x_f.dtype, device=x_f.device) / k
+    Q = roll(th)                                                         # (k, 3, 3)
+    Qb = Q.repeat_interleave(B, 0)                                       # (k*B, 3, 3)
+    x_k = torch.einsum("kij,kbnj->kbni", Q, x_f.expand(k, *x_f.shape)).reshape(k * B, *x_f.shape[1:])
+    scene_k = transform_scene(tile_scene(scene_f, k), Qb, torch.zeros_like(Qb[..., 0]))
+    cond_k = Conditioning(cond.query.repeat(k, 1),
+                          None if cond.obstacle_query is None else cond.obstacle_query.repeat(k, 1))
+    v_k = h(x_k, t.repeat(k), scene_k, cond_k).reshape(k, B, *x_f.shape[1:])
+    return torch.einsum("kji,kbnj->bni", Q, v_k) / k                    # mean of Q_k^T v_k
+
+
+class FrameAveraging(Frame):
+    """The averaged field A f over K rolls of ``frame`` (default: the reduced frame, K = 8)."""
+
+    def __init__(self, frame: Frame | None = None, k: int = 8):
+        super().__init__()
+        frame = Reduced() if frame is None else frame
+        if not isinstance(frame, Reduced):
+            raise ValueError(f"FrameAveraging rolls about the start-goal axis and needs the Reduced "
+                             f"frame (where the rolls fix the query); got {type(frame).__name__}")
+        if int(k) < 1:
+            raise ValueError(f"FrameAveraging needs k >= 1 rolls, got k={k}")
+        self.frame = frame
+        self.k = int(k)
+        self.cond_dim = frame.cond_dim
+        self.obstacle_query_dim = frame.obstacle_query_dim
+
+    def to_frame(self, x, scene, start, goal):
+        return self.frame.to_frame(x, scene, start, goal)
+
+    def from_frame(self, v_f, start, goal):
+        return self.frame.from_frame(v_f, start, goal)
+
+    def evaluate(self, network, x_t, t, scene, start, goal):
+        x_f, scene_f, cond = self.frame.to_frame(x_t, scene, start, goal)
+        return self.frame.from_frame(roll_average(network, x_f, t, scene_f, cond, self.k), start, goal)
+
+    def extra_repr(self) -> str:
+        return f"k={self.k}"

@@ -1,0 +1,88 @@
+"""One reusable equivariance check (in the spirit of e3nn's ``assert_equivariant``).
+
+For a world field f(x, t, scene, s, g) -> v and a rigid motion T = (Q, tau), Eq.
+field-equivariance asks f(T x, t, T P) = Q f(x, t, P). ``equivariance_error`` returns
+
+    max |f(T x, t, T P) - Q f(x, t, P)| / max |f(x, t, P)|
+
+and ``random_task`` draws small random problems (padded scenes included), so property tests
+and diagnostics share one definition. ``roll_about_query`` builds the motions that act as a
+chosen roll R_1(theta) in the reduced frame (Proposition 1 read backwards).
+"""
+from __future__ import annotations
+
+import math
+
+import torch
+
+from ..geometry.frames import query_frame, roll, transform_scene
+from ..geometry.scene import Scene
+from ..geometry.se3 import apply_points, random_rotation
+
+
+def random_task(generator: torch.Generator, batch: int = 2, n_spheres: int = 3, n_boxes: int = 3,
+                n_waypoints: int = 64, pad: int = 1, dtype=torch.float64) -> dict:
+    """A random task batch: x (B,N,3), t (B,), scene batched with ``pad`` padded slots, start, goal."""
+    def u(*shape, lo=-1.0, hi=1.0):
+        return lo + (hi - lo) * torch.rand(*shape, generator=generator, dtype=dtype)
+    S, K = n_spheres + pad, n_boxes + pad
+    scene = Scene(u(batch, S, 3), u(batch, S, lo=0.05, hi=0.3), u(batch, K, 3), u(batch, K, 3, lo=0.05, hi=0.25),
+                  random_rotation(generator, (batch, K), dtype),
+                  sphere_count=torch.full((batch,), n_spheres), box_count=torch.full((batch,), n_boxes))
+    start, goal = u(batch, 3), u(batch, 3)
+    goal = torch.where((goal - start).norm(dim=-1, keepdim=True) < 0.2, -start, goal)
+    x = u(batch, n_waypoints, 3)
+    x[:, 0], x[:, -1] = start, goal
+    return dict(x=x, t=torch.rand(batch, generator=generator, dtype=dtype), scene=scene, start=start, goal=goal)
+
+
+def transform_task(task: dict, Q: torch.Tensor, tau: torch.Tensor) -> dict:
+    """p -> Q p + tau on waypoints, endpoints and obstacles; Q (B,3,3), tau (B,3)."""
+    return dict(task, x=apply_points(Q, tau, task["x"]), start=apply_points(Q, tau, task["start"]),
+                goal=apply_points(Q, tau, task["goal"]), scene=transform_scene(task["scene"], Q, tau))
+
+
+def _call(field, task):
+    return field(task["x"], task["t"], task["scene"], task["start"], task["goal"])
+
+
+@torch.no_grad()
+def equivariance_error(field, task: dict, Q: torch.Tensor, tau: torch.Tensor) -> float:
+    """Relative max error of f(T x, t, T P) = Q f(x, t, P)."""
+    v = _call(field, task)
+    v_T = _call(field, transform_task(task, Q, tau))
+    Qv = torch.einsum("bij,bnj->bni", Q, v)
+    return float((v_T - Qv).abs().max() / v.abs().max().clamp(min=1e-30))
+
+
+def assert_equivariant(field, task: dict, Q: torch.Tensor, tau: torch.Tensor, tol: float) -> float:
+    err = equivariance_error(field, task, Q, tau)
+    assert err < tol, f"not equivariant: relative error {err:.3g} >= {tol:.3g}"
+    return err
+
+
+def roll_about_query(start: torch.Tensor, goal: torch.Tensor, theta: torch.Tensor):
+    """(Q, tau) rotating by theta about the start-goal axis through m: R_1(theta) in the frame."""
+    R, m, _ = query_frame(start, goal)
+    Q = R.transpose(-1, -2) @ roll(theta) @ R
+    return Q, m - torch.einsum("bij,bj->bi", Q, m)
+
+
+def motion_with_roll(start: torch.Tensor, goal: torch.Tensor, Q0: torch.Tensor, tau0: torch.Tensor,
+                     theta: torch.Tensor):
+    """A motion T = T0 o (roll about P's axis) with Phi_{TP} o T = R_1(theta) o Phi_P exactly.
+
+    Proposition 1 gives Phi_{T0 P} o T0 = R_1(theta0) o Phi_P; pre-composing a roll by
+    theta - theta0 about P's own axis leaves T P = T0 P and turns the residual into theta.
+    """
+    R, m, _ = query_frame(start, goal)
+    s1, g1 = apply_points(Q0, tau0, start), apply_points(Q0, tau0, goal)
+    R1, _, _ = query_frame(s1, g1)
+    M = R1 @ Q0 @ R.transpose(-1, -2)                     # = R_1(theta0)
+    theta0 = torch.atan2(M[:, 2, 1], M[:, 1, 1])
+    Qr, taur = roll_about_query(start, goal, theta - theta0)
+    return Q0 @ Qr, apply_points(Q0, tau0, taur)
+
+
+def random_roll_angles(generator: torch.Generator, batch: int, dtype=torch.float64) -> torch.Tensor:
+    return 2 * math.pi * torch.rand(batch, generator=generator, dtype=dtype)

@@ -1,0 +1,28 @@
+"""The (s, g) reduction of paper Sec. 3.2 (Eqs. second-axis, reduction, endpoints).
+
+    m = (s + g)/2, l = |g - s|, u = (g - s)/l, k = argmin |u_i|, n = u x e_k / |u x e_k|,
+    R^T = [u n u x n],   Phi(p) = R (p - m),   Phi(s) = (-l/2, 0, 0), Phi(g) = (l/2, 0, 0).
+
+Waypoints and obstacle centres go in as points, box axes by R alone, sizes unchanged; the
+query enters as the single scalar l; velocities return to the world by R^T alone. It fixes
+five of the six degrees of freedom; the residual is R_1(theta) (Proposition 1).
+"""
+from __future__ import annotations
+
+from ..geometry.frames import (from_frame_vectors, query_frame, scene_to_frame,
+                               to_frame_points)
+from .base import Conditioning, Frame
+
+
+class Reduced(Frame):
+    cond_dim = 1
+
+    def to_frame(self, x, scene, start, goal):
+        R, m, l = query_frame(start, goal)                               # (B,3,3), (B,3), (B,)
+        scene_f = scene_to_frame(scene, R, m)
+        x_f = None if x is None else to_frame_points(x, R, m)
+        return x_f, scene_f, Conditioning(l[:, None])
+
+    def from_frame(self, v_f, start, goal):
+        R, _, _ = query_frame(start, goal, validate=False)
+        return from_frame_vectors(v_f, R)

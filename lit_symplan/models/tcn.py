@@ -1,0 +1,108 @@
+"""The plain trunk: a dilated temporal convolutional network over the 64 waypoints.
+
+WaveNet-style (van den Oord et al. 2016) residual blocks, each
+
+    h = Conv1d_dilated(x) -> GroupNorm -> FiLM(z) -> Mish -> Conv1x1,    x <- x + h
+
+with z = [time embedding, query embedding, obstacle code] (B, z_dim) the same for every
+waypoint (paper Sec. 4.1). Inputs per waypoint: the frame coordinates (3), the waypoint
+index tau = i/63 (1) and, with ``local_geometry``, [d, grad d] (4). Output: (B, 64, 3) in the
+frame the input came in. Nothing here is equivariant beyond the 1D conv's own structure.
+
+Call: ``net(x_f, t, scene_f, cond) -> v_f`` with cond a ``frames.Conditioning``.
+"""
+from __future__ import annotations
+
+from typing import Sequence
+
+import torch
+from torch import nn
+
+from ..frames.base import Conditioning
+from ..geometry.scene import Scene
+from .embeddings import TimeMLP
+from .film import FiLM
+from .local_geometry import LOCAL_GEOMETRY_DIM, local_geometry_features
+from .pointnet import PointNetEncoder
+
+
+def waypoint_index(x: torch.Tensor) -> torch.Tensor:
+    """tau_i = i / (N - 1): (B, N, 3) -> (B, N, 1); invariant under every rigid motion."""
+    N = x.shape[1]
+    return torch.linspace(0, 1, N, dtype=x.dtype, device=x.device).expand(x.shape[0], N)[..., None]
+
+
+def dilation_schedule(n_blocks: int, dilations: Sequence[int]) -> list[int]:
+    """Cycle ``dilations`` over ``n_blocks`` blocks."""
+    if not dilations or any(int(d) < 1 for d in dilations):
+        raise ValueError(f"dilations must be positive integers, got {list(dilations)}")
+    return [int(dilations[i % len(dilations)]) for i in range(n_blocks)]
+
+
+class ResidualBlock(nn.Module):
+    def __init__(self, channels: int, z_dim: int, dilation: int, kernel_size: int = 3, groups: int = 8):
+        super().__init__()
+        self.conv = nn.Conv1d(channels, channels, kernel_size, dilation=dilation,
+                              padding=dilation * (kernel_size - 1) // 2)
+        self.norm = nn.GroupNorm(groups, channels)
+        self.film = FiLM(z_dim, channels)
+        self.act = nn.Mish()
+        self.out = nn.Conv1d(channels, channels, 1)
+
+    def forward(self, x: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
+        h = self.film(self.norm(self.conv(x)), z)                       # (B, C, N)
+        return x + self.out(self.act(h))
+
+
+class DilatedTCN(nn.Module):
+    """The paper's trunk. See ``lit_symplan.models.sizes`` for the paper and CPU sizes."""
+
+    def __init__(self, channels: int = 192, n_blocks: int = 8,
+                 dilations: Sequence[int] = (1, 2, 4, 8, 16, 32), cond_dim: int = 1,
+                 time_dim: int = 128, local_geometry: bool = False,
+                 encoder: PointNetEncoder | None = None, kernel_size: int = 3, groups: int = 8):
+        super().__init__()
+        if kernel_size % 2 != 1:
+            raise ValueError(f"kernel_size must be odd (same-length output), got {kernel_size}")
+        if channels % groups:
+            raise ValueError(f"channels={channels} must be divisible by groups={groups}")
+        if cond_dim < 0:
+            raise ValueError(f"cond_dim must be >= 0, got {cond_dim}")
+        self.channels, self.n_blocks, self.cond_dim = channels, n_blocks, cond_dim
+        self.local_geometry = bool(local_geometry)
+        self.encoder = PointNetEncoder() if encoder is None else encoder
+        self.time = TimeMLP(time_dim)
+        self.query = nn.Sequential(nn.Linear(cond_dim, time_dim), nn.Mish(), nn.Linear(time_dim, time_dim)) \
+            if cond_dim else None
+        z_dim = time_dim * (2 if cond_dim else 1) + self.encoder.out_dim
+        self.z_act = nn.Mish()
+        in_dim = 3 + 1 + (LOCAL_GEOMETRY_DIM if self.local_geometry else 0)
+        self.inp = nn.Conv1d(in_dim, channels, 1)
+        self.blocks = nn.ModuleList(ResidualBlock(channels, z_dim, d, kernel_size, groups)
+                                    for d in dilation_schedule(n_blocks, dilations))
+        self.head = nn.Sequential(nn.GroupNorm(groups, channels), nn.Mish(), nn.Conv1d(channels, 3, 1))
+
+    def encode(self, scene_f: Scene, cond: Conditioning) -> torch.Tensor:
+        """The pooled obstacle code (B, out_dim) as the trunk sees it."""
+        return self.encoder(scene_f, cond.obstacle_query)
+
+    def conditioning(self, t: torch.Tensor, scene_f: Scene, cond: Conditioning) -> torch.Tensor:
+        parts = [self.time(t)]
+        if self.query is not None:
+            if cond.query.shape[-1] != self.cond_dim:
+                raise ValueError(f"network has cond_dim={self.cond_dim} but the frame supplies "
+                                 f"{cond.query.shape[-1]} query numbers")
+            parts.append(self.query(cond.query))
+        parts.append(self.encode(scene_f, cond))
+        return self.z_act(torch.cat(parts, -1))
+
+    def forward(self, x_f: torch.Tensor, t: torch.Tensor, scene_f: Scene, cond: Conditioning) -> torch.Tensor:
+        """x_f (B, N, 3), t (B,), scene_f batched over B -> v_f (B, N, 3)."""
+        feats = [x_f, waypoint_index(x_f)]
+        if self.local_geometry:
+            feats.append(local_geometry_features(x_f, scene_f))
+        h = self.inp(torch.cat(feats, -1).transpose(1, 2))              # (B, C, N)
+        z = self.conditioning(t, scene_f, cond)                          # (B, z_dim)
+        for block in self.blocks:
+            h = block(h, z)
+        return self.head(h).transpose(1, 2)                              # (B, N, 3)

@@ -1,0 +1,55 @@
+"""Conditional flow matching (Lipman et al. 2023) with the linear path (paper Sec. 3.1).
+
+    x_t = (1 - t) x0 + t x1,   u_t = x1 - x0,   t ~ U[0, 1],  x0 ~ prior(s, g)
+    loss = E || v(x_t, t | P) - u_t ||^2   over interior waypoints (endpoints are pinned)
+    sample: x_{k+1} = x_k + (1/steps) v(x_k, k/steps | P), endpoints re-pinned, k = 0..steps-1
+
+``field`` is a ``VelocityField`` (world in, world out); the frame is entirely its business.
+"""
+from __future__ import annotations
+
+import torch
+
+from ..constants import N_WAYPOINTS
+from .prior import (DEFAULT_PRIOR_STD, check_prior_std, check_steps, gaussian_prior,
+                    interior_mask, pin)
+
+
+class FlowMatching:
+    def __init__(self, steps: int = 8, prior_std: float = DEFAULT_PRIOR_STD):
+        self.steps = check_steps(steps)
+        self.prior_std = check_prior_std(prior_std)
+
+    def __repr__(self) -> str:
+        return f"FlowMatching(steps={self.steps}, prior_std={self.prior_std})"
+
+    def prior(self, start, goal, generator: torch.Generator | None = None) -> torch.Tensor:
+        """x0 (B, 64, 3): straight line + N(0, prior_std^2) on interior waypoints."""
+        return gaussian_prior(start, goal, self.prior_std, N_WAYPOINTS, generator)
+
+    @staticmethod
+    def sample_path(x0: torch.Tensor, x1: torch.Tensor, t: torch.Tensor):
+        """x0, x1 (B, N, 3), t (B,) -> (x_t, target = x1 - x0)."""
+        tb = t[:, None, None]
+        return (1 - tb) * x0 + tb * x1, x1 - x0
+
+    def loss(self, field, batch: dict, generator: torch.Generator | None = None) -> torch.Tensor:
+        x1, s, g = batch["paths"], batch["start"], batch["goal"]
+        x0 = self.prior(s, g, generator)
+        t = torch.rand(x1.shape[0], generator=generator, dtype=x1.dtype, device="cpu").to(x1.device)
+        x_t, target = self.sample_path(x0, x1, t)
+        v = field(x_t, t, batch["scene"], s, g)
+        w = interior_mask(x1.shape[1], x1.dtype, x1.device)
+        return ((v - target) ** 2 * w).sum() / (w.sum() * x1.shape[0] * 3)
+
+    @torch.no_grad()
+    def sample(self, field, scene, start, goal, steps: int | None = None,
+               generator: torch.Generator | None = None) -> torch.Tensor:
+        """Euler integration from the prior: (B, 64, 3) world trajectories, endpoints exact."""
+        steps = self.steps if steps is None else check_steps(steps)
+        x = self.prior(start, goal, generator)
+        dt = 1.0 / steps
+        for k in range(steps):
+            t = torch.full((x.shape[0],), k * dt, dtype=x.dtype, device=x.device)
+            x = pin(x + dt * field(x, t, scene, start, goal), start, goal)
+        return x
