@@ -1,0 +1,128 @@
+"""`python -m lit_symplan evaluate`: the held-out protocol for a checkpoint or a classical planner.
+
+    evaluate (--ckpt CKPT | --planner straight|rrt_connect|chomp|trajopt|expert)
+             [--out DIR] [--envs 250-299] [--pairs 10] [--samples 20] [--steps 8] [--seed S]
+             [--clutter N] [--chunk C] [--cell NAME] [--tag key=value ...] [--no-floors]
+    evaluate --recheck DIR/results.npz      re-verify every free flag from the file alone
+
+Writes DIR/results.npz (results.py schema) and DIR/metrics.json (metrics.summarize plus the
+floors on the same problems and the run's configuration), and prints the table with the
+paper's numbers beside ours.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="python -m lit_symplan evaluate",
+                                 description="Evaluate a planner on the held-out problems (paper Sec. 4.1).")
+    what = ap.add_mutually_exclusive_group(required=True)
+    what.add_argument("--ckpt", help="learned planner checkpoint (Planner.from_checkpoint)")
+    what.add_argument("--planner", help="classical planner: straight, rrt_connect, chomp, trajopt, expert")
+    what.add_argument("--recheck", metavar="RESULTS", help="re-verify free flags of a results.npz and exit")
+    ap.add_argument("--out", default=None, help="output directory (default results/<name>)")
+    ap.add_argument("--envs", default="250-299", help="held-out environments, e.g. 250-299")
+    ap.add_argument("--pairs", type=int, default=10, help="start-goal pairs per environment")
+    ap.add_argument("--samples", type=int, default=None, help="samples per query (learned 20, classical 1)")
+    ap.add_argument("--steps", type=int, default=8, help="integration steps (learned)")
+    ap.add_argument("--seed", type=int, default=0, help="sampling seed")
+    ap.add_argument("--clutter", type=int, default=None, help="regenerate layouts with N obstacles")
+    ap.add_argument("--chunk", type=int, default=1, help="environments per sample_batch call")
+    ap.add_argument("--device", default="cpu", help="torch device for learned planners")
+    ap.add_argument("--cell", default=None, help="paper cell this run belongs to (default: planner name)")
+    ap.add_argument("--tag", action="append", default=[], metavar="KEY=VALUE",
+                    help="extra metadata stored in metrics.json (e.g. train_envs=60, run_seed=1)")
+    ap.add_argument("--no-floors", action="store_true", help="skip the floors on the same problems")
+    ap.add_argument("--no-progress", action="store_true")
+    return ap
+
+
+def _tags(items) -> dict:
+    out = {}
+    for it in items:
+        if "=" not in it:
+            raise ValueError(f"--tag expects KEY=VALUE, got {it!r}")
+        k, v = it.split("=", 1)
+        try:
+            out[k] = json.loads(v)
+        except json.JSONDecodeError:
+            out[k] = v
+    return out
+
+
+def _checkpoint_meta(path: str) -> dict:
+    """Epoch / global step stored by Lightning, when present (best effort, weights_only)."""
+    import torch
+    try:
+        ck = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception:  # noqa: BLE001 - metadata is optional; from_checkpoint reports real errors
+        return {}
+    return {k: int(ck[k]) for k in ("epoch", "global_step") if isinstance(ck, dict) and k in ck}
+
+
+def run(args) -> dict:
+    from ..benchmark import parse_env_range, problems_hash
+    from ..eval.floors import compute_floors
+    from ..eval.metrics import summarize
+    from ..eval.protocol import evaluate_classical, evaluate_sampler, problem_set
+    from ..eval.results import save_results
+    from ..data.shards import atomic_write_json
+
+    envs = parse_env_range(args.envs)
+    for k in ("pairs", "steps", "chunk"):
+        if getattr(args, k) < (0 if k == "steps" else 1):
+            raise ValueError(f"--{k} must be positive, got {getattr(args, k)}")
+    problems, scenes = problem_set(envs, args.pairs, clutter=args.clutter)
+    meta = {}
+    if args.ckpt:
+        if not Path(args.ckpt).exists():
+            raise FileNotFoundError(f"checkpoint {args.ckpt} does not exist")
+        from .. import Planner
+        planner = Planner.from_checkpoint(args.ckpt, map_location=args.device)
+        planner.eval()
+        samples = 20 if args.samples is None else args.samples
+        name = getattr(planner, "name", None) or Path(args.ckpt).stem
+        d = evaluate_sampler(planner, problems, scenes, samples=samples, steps=args.steps, seed=args.seed,
+                             chunk=args.chunk, progress=not args.no_progress, name=name)
+        meta = {"ckpt": str(args.ckpt), **_checkpoint_meta(args.ckpt)}
+    else:
+        from ..planners import PLANNERS
+        if args.planner not in PLANNERS:
+            raise ValueError(f"unknown planner {args.planner!r}; choose from {sorted(PLANNERS)}")
+        samples = 1 if args.samples is None else args.samples
+        name = args.planner
+        d = evaluate_classical(PLANNERS[args.planner](), problems, scenes, samples=samples, seed=args.seed,
+                               progress=not args.no_progress, name=name)
+    out = Path(args.out) if args.out else Path("results") / (args.cell or name)
+    out.mkdir(parents=True, exist_ok=True)
+    save_results(out / "results.npz", d)
+    metrics = summarize(d)
+    metrics.update(cell=args.cell or name, tags=_tags(args.tag), **meta,
+                   config={"envs": args.envs, "pairs": args.pairs, "samples": samples, "steps": args.steps,
+                           "seed": args.seed, "clutter": args.clutter, "chunk": args.chunk},
+                   problems_hash=problems_hash(problems))
+    if not args.no_floors:
+        metrics["floors"] = compute_floors(problems, scenes, samples=samples if args.ckpt else 20,
+                                           seed=args.seed)
+    atomic_write_json(out / "metrics.json", metrics)
+    metrics["out"] = str(out)
+    return metrics
+
+
+def main(argv=None, command: str = "evaluate") -> int:
+    args = build_parser().parse_args(argv)
+    if args.recheck:
+        from ..eval.results import load_results, recheck
+        rep = recheck(load_results(args.recheck))
+        print(f"{args.recheck}: {rep['samples']} samples, {rep['free_mismatch']} free flags differ, "
+              f"max |clearance error| {rep['max_clearance_error']:.2e} -> {'OK' if rep['ok'] else 'MISMATCH'}")
+        return 0 if rep["ok"] else 1
+    from ..eval.table import floors_table
+    metrics = run(args)
+    print(floors_table([metrics]))
+    print(f"wrote {metrics['out']}/results.npz and metrics.json", file=sys.stderr)
+    return 0

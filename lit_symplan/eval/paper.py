@@ -1,0 +1,62 @@
+"""The paper's published numbers, in one place, so every table prints ours beside theirs.
+
+Values are percent free (or points) unless named otherwise; clearance in workspace units,
+seconds per query. Source: "What Symmetry Buys a Learned Motion Planner", Tables floors,
+two-by-two and replications, Sec. 4.2, 5.1-5.3 and the residual section.
+"""
+from __future__ import annotations
+
+# Table floors: planner -> (free %, clearance, s/query). "<0.001" is stored as 0.001 with a flag.
+FLOORS = {
+    "straight": {"label": "straight line", "free": 15.6, "clearance": 0.055, "seconds": "<0.001"},
+    "trajopt": {"label": "TrajOpt", "free": 74.0, "clearance": 0.026, "seconds": 0.352},
+    "chomp": {"label": "CHOMP", "free": 88.8, "clearance": 0.019, "seconds": 0.394},
+    "rrt_connect": {"label": "RRT-Connect", "free": 99.6, "clearance": 0.017, "seconds": 0.284},
+    "expert": {"label": "expert (RRT+CHOMP)", "free": 100.0, "clearance": 0.037, "seconds": 0.342},
+    "world": {"label": "flow, world frame", "free": 14.60, "clearance": -0.071, "seconds": 0.053},
+    "reduced": {"label": "flow, (s,g) reduction", "free": 51.10, "clearance": -0.002, "seconds": 0.063},
+}
+FLOOR_ORDER = ("straight", "trajopt", "chomp", "rrt_connect", "expert", "world", "reduced")
+
+# Untrained-prior floor and the reduced model's best-of-20 (Sec. 4.2).
+PRIOR_BEST_OF_20 = 15.8
+REDUCED_BEST_OF_20 = 87.2
+WORLD_VS_STRAIGHT = {"diff": -1.02, "ci95": (-3.06, 0.90), "se": 1.01, "se_unpaired": 2.2}
+
+# Table two-by-two (60 envs, converged): row -> (global only, + local geometry).
+TWO_BY_TWO = {
+    "world": {"label": "world frame", "global": 14.60, "local": 54.54, "cells": ("world", "world_local")},
+    "reduced": {"label": "(s,g) reduction", "global": 51.10, "local": 79.37,
+                "cells": ("reduced", "reduced_local")},
+    "reduced_so2": {"label": "+ equivariant backbone", "global": 51.27, "local": 82.13,
+                    "cells": ("reduced_so2", "reduced_so2_local")},
+}
+
+# Table replications.
+REPLICATIONS = {
+    "rigid": {"label": "SE(3) rigid body", "floor": 4.8,
+              "rows": {"20 ep.": (2.8, 6.2), "155/159 ep.": (3.1, 10.0)},
+              "cells": ("rigid_world", "rigid_reduced")},
+    "ddpm": {"label": "DDPM, matched network evaluations",
+             "rows": {"20 ep.": (12.27, 28.97), "300 ep.": (13.51, 50.52)},
+             "cells": ("world_ddpm", "reduced_ddpm")},
+}
+
+# Scaling grid (Fig. 2a, 20 epochs): n training envs -> free %. Only the end points are given.
+SCALING = {"world": {20: 12.9, 250: 15.4}, "reduced": {20: 19.2, 250: 45.5}}
+SCALING_GAPS = (6.37, 20.87, 25.85, 30.08)
+TRANSLATION_SPLIT = {"translations": 12.3, "rotations": 18.0}
+
+# Teaser (Fig. 1): cell -> free % where the paper gives it, and the mechanism gains.
+TEASER = {"world": 14.60, "query_conditioned": 15.59, "reduced": 51.10}
+MECHANISMS = {"reduced_roll_aug": 0.8, "reduced_fa": 0.68, "reduced_so2": 0.15}
+WORLD_SE3_AUG_MAX_GAIN = 2.1
+
+# The residual section.
+RESIDUAL = {"reduced": 0.017, "reduced_r_se3": 0.0174, "world_r_se3": 0.0881,
+            "world_se3_aug_r_se3": 0.0181, "budget_share_max": 3e-4}
+
+
+def paper_floor(name: str) -> dict | None:
+    """Table floors row for a planner/cell name, or None when the paper has none."""
+    return FLOORS.get(name)

@@ -1,0 +1,189 @@
+"""The held-out evaluation protocol (Sec. 4.1): the same problems for every planner.
+
+Default: envs 250..299 x 10 start-goal pairs = 500 problems; learned planners draw 20 samples per
+problem with 8 Euler steps, classical planners one run per problem. Every sample is checked on the
+polyline densely resampled at spacing 0.01 (``metrics.score_paths``), never at the waypoints alone.
+
+* ``problem_set(envs, pairs, clutter)`` -> (problems, {env: scene}); ``clutter=N`` builds freshly
+  generated layouts with N obstacles (half spheres, half boxes) for the clutter sweep.
+* ``evaluate_sampler(sampler, ...)``: anything with ``sample_batch(scenes, start, goal, num_samples,
+  steps, generator) -> (Q, K, 64, 3)`` (``lit_symplan.Planner``, the floors), all queries of one
+  environment per call (``chunk`` environments at a time).
+* ``evaluate_classical(planner, ...)``: anything with ``plan(scene, start, goal, rng) -> PlanResult``.
+  A failure without a path stores the straight line with ``solved = False``.
+Both return a validated results mapping (results.py).
+"""
+from __future__ import annotations
+
+import platform
+import time
+
+import numpy as np
+import torch
+
+from ..benchmark import DEFAULT_SEED, clutter_counts, heldout_problems, make_scene
+from ..constants import HELDOUT_ENVS, HELDOUT_PAIRS, N_WAYPOINTS
+from ..geometry.scene import Scene
+from .floors import straight_lines
+from .metrics import score_paths
+from .results import build_results
+
+ENDPOINT_TOL = 1e-3
+
+
+def problem_set(envs=HELDOUT_ENVS, pairs: int = HELDOUT_PAIRS, clutter: int | None = None,
+                seed: int = DEFAULT_SEED):
+    """Held-out problems and their scenes; clutter=N regenerates every layout with N obstacles."""
+    if pairs < 1:
+        raise ValueError(f"pairs must be >= 1, got {pairs}")
+    kw = {}
+    if clutter is not None:
+        if clutter < 0:
+            raise ValueError(f"clutter must be >= 0 obstacles, got {clutter}")
+        n_s, n_b = clutter_counts(int(clutter))
+        kw = dict(n_spheres=n_s, n_boxes=n_b)
+    envs = [int(e) for e in envs]
+    scenes = {e: make_scene(e, seed=seed, **kw) for e in envs}
+    problems = heldout_problems(envs, pairs, seed=seed, **kw)
+    return problems, scenes
+
+
+def device_name(device=None) -> str:
+    """The machine in words: the GPU's name, or the CPU model and the threads torch uses."""
+    dev = torch.device(device) if device is not None else torch.device("cpu")
+    if dev.type == "cuda" and torch.cuda.is_available():
+        return f"GPU {torch.cuda.get_device_name(dev)}"
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    return f"CPU {cpu} ({torch.get_num_threads()} torch threads)"
+
+
+def _sampler_device(sampler):
+    params = getattr(sampler, "parameters", None)
+    if callable(params):
+        for p in params():
+            return p.device
+    return torch.device("cpu")
+
+
+def _group_by_env(problems):
+    order = []
+    groups: dict[int, list[int]] = {}
+    for i, p in enumerate(problems):
+        if p.env_index not in groups:
+            order.append(p.env_index)
+            groups[p.env_index] = []
+        groups[p.env_index].append(i)
+    return order, groups
+
+
+def _progress(total, desc, enabled):
+    from tqdm.auto import tqdm
+    return tqdm(total=total, desc=desc, unit="query", disable=not enabled, leave=False)
+
+
+def evaluate_sampler(sampler, problems, scenes: dict, samples: int = 20, steps: int = 8, seed: int = 0,
+                     chunk: int = 1, progress: bool = True, kind: str = "learned", name: str | None = None,
+                     dtype=torch.float32) -> dict:
+    """Run a batch sampler over the problems, ``chunk`` environments per ``sample_batch`` call."""
+    if samples < 1:
+        raise ValueError(f"samples must be >= 1, got {samples}")
+    if chunk < 1:
+        raise ValueError(f"chunk must be >= 1 environments, got {chunk}")
+    if not problems:
+        raise ValueError("no problems to evaluate")
+    device = _sampler_device(sampler)
+    gen = torch.Generator(device=device).manual_seed(int(seed))
+    env_order, groups = _group_by_env(problems)
+    env_pos = {e: i for i, e in enumerate(env_order)}
+    Q = len(problems)
+    out = np.zeros((Q, samples, N_WAYPOINTS, 3), np.float32)
+    seconds = np.zeros(Q)
+    start = np.stack([p.start for p in problems]).astype(np.float64)
+    goal = np.stack([p.goal for p in problems]).astype(np.float64)
+    bar = _progress(Q, getattr(sampler, "name", None) or type(sampler).__name__, progress)
+    with torch.no_grad():
+        for c in range(0, len(env_order), chunk):
+            idx = [i for e in env_order[c:c + chunk] for i in groups[e]]
+            batch = Scene.stack([scenes[problems[i].env_index] for i in idx]).to_torch(dtype=dtype, device=device)
+            s = torch.as_tensor(start[idx], dtype=dtype, device=device)
+            g = torch.as_tensor(goal[idx], dtype=dtype, device=device)
+            if device.type == "cuda":
+                torch.cuda.synchronize(device)
+            t0 = time.perf_counter()
+            x = sampler.sample_batch(batch, s, g, num_samples=samples, steps=steps, generator=gen)
+            if device.type == "cuda":
+                torch.cuda.synchronize(device)
+            dt = time.perf_counter() - t0
+            x = torch.as_tensor(x)
+            if tuple(x.shape) != (len(idx), samples, N_WAYPOINTS, 3):
+                raise ValueError(f"sample_batch returned shape {tuple(x.shape)}, expected "
+                                 f"{(len(idx), samples, N_WAYPOINTS, 3)}")
+            out[idx] = x.detach().float().cpu().numpy()
+            seconds[idx] = dt / len(idx)
+            bar.update(len(idx))
+    bar.close()
+    # Endpoints must be pinned (a sampler that moves them is a bug, not a plan); the stored
+    # endpoints are then the query's own, so float32 rounding cannot shift them.
+    dev = max(np.abs(out[:, :, 0] - start[:, None]).max(), np.abs(out[:, :, -1] - goal[:, None]).max())
+    if dev > ENDPOINT_TOL:
+        raise ValueError(f"sampler returned paths whose endpoints miss start/goal by {dev:.3g} "
+                         f"(> {ENDPOINT_TOL:g}); samples must be pinned to the query")
+    out[:, :, 0] = start[:, None].astype(np.float32)
+    out[:, :, -1] = goal[:, None].astype(np.float32)
+    return _finish(problems, scenes, env_order, env_pos, out, seconds, None,
+                   name or getattr(sampler, "name", type(sampler).__name__), kind, device_name(device))
+
+
+def evaluate_classical(planner, problems, scenes: dict, samples: int = 1, seed: int = 0,
+                       progress: bool = True, name: str | None = None) -> dict:
+    """Run a classical planner once per sample; rng per query is seeded by (seed, query index)."""
+    if samples < 1:
+        raise ValueError(f"samples must be >= 1, got {samples}")
+    if not problems:
+        raise ValueError("no problems to evaluate")
+    env_order, _ = _group_by_env(problems)
+    env_pos = {e: i for i, e in enumerate(env_order)}
+    Q = len(problems)
+    out = np.zeros((Q, samples, N_WAYPOINTS, 3))
+    solved = np.zeros((Q, samples), bool)
+    seconds = np.zeros(Q)
+    bar = _progress(Q, name or getattr(planner, "name", type(planner).__name__), progress)
+    for q, p in enumerate(problems):
+        rng = np.random.default_rng([int(seed), q])
+        t0 = time.perf_counter()
+        for k in range(samples):
+            res = planner.plan(scenes[p.env_index], np.asarray(p.start), np.asarray(p.goal), rng)
+            path = None if res.path is None else np.asarray(res.path, np.float64)
+            if path is None or path.shape != (N_WAYPOINTS, 3) or not np.all(np.isfinite(path)):
+                path = straight_lines(p.start[None], p.goal[None])[0].numpy()
+                ok = False
+            else:
+                ok = bool(res.success)
+            out[q, k], solved[q, k] = path, ok
+        seconds[q] = time.perf_counter() - t0
+        bar.update(1)
+    bar.close()
+    return _finish(problems, scenes, env_order, env_pos, out, seconds, solved,
+                   name or getattr(planner, "name", type(planner).__name__), "classical",
+                   f"{device_name('cpu')}, one query at a time")
+
+
+def _finish(problems, scenes, env_order, env_pos, samples, seconds, solved, name, kind, device) -> dict:
+    scene_list = [scenes[e] for e in env_order]
+    stacked = Scene.stack([s.to_numpy() for s in scene_list])
+    query_env = np.array([env_pos[p.env_index] for p in problems], np.int64)
+    clearance = score_paths(samples, query_env, stacked)
+    return build_results(scene_list, env_order, query_env,
+                         np.stack([p.start for p in problems]), np.stack([p.goal for p in problems]),
+                         samples, clearance, seconds, solved=solved,
+                         pair_index=[p.pair_index for p in problems], planner_name=name, kind=kind,
+                         device=device)
+

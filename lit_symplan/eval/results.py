@@ -1,0 +1,176 @@
+"""`results.npz`: one evaluation, plain numpy, enough to recheck every free flag from the file alone.
+
+Keys (DESIGN.md, "Files exchanged"), E environments, Q queries, K samples per query:
+
+    robot_radius ()            rho used for the check
+    spacing ()                 resampling spacing of the dense check
+    env_index (E,)             environment of each stacked scene
+    sphere_centers (E,S,3), sphere_radii (E,S), box_centers (E,B,3),
+    box_half_extents (E,B,3), box_rotations (E,B,3,3)   padded (zero radius / zero extent)
+    sphere_count (E,), box_count (E,)                    real entries per environment
+    query_env (Q,)             index into the E axis (not an environment number)
+    pair_index (Q,)            start-goal pair within its environment
+    start (Q,3), goal (Q,3)
+    samples (Q,K,64,3)         world-frame trajectories
+    free (Q,K) bool            whole resampled path has sdf >= rho, and solved
+    clearance (Q,K)            min over the resampled path of sdf - rho (negative iff it collides)
+    solved (Q,K) bool          the planner returned a path it claims is a solution; a classical
+                               failure with no path stores the straight line in samples and
+                               solved False, so free is False whatever the line's clearance
+    seconds (Q,)               wall time per query (all K samples of it)
+    planner_name (), kind ()   e.g. "rrt_connect" / "classical", "reduced" / "learned"
+    device ()                  where it ran, in words
+
+so free == solved & (clearance >= 0) holds exactly, which ``validate_results`` checks.
+"""
+from __future__ import annotations
+
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+from ..constants import N_WAYPOINTS, ROBOT_RADIUS, SPACING
+from ..data.shards import atomic_write_bytes
+from ..geometry.scene import SCENE_KEYS, Scene
+
+REQUIRED_KEYS = ("robot_radius", "spacing", "env_index") + SCENE_KEYS + (
+    "sphere_count", "box_count", "query_env", "start", "goal", "samples", "free", "clearance", "seconds")
+OPTIONAL_KEYS = ("solved", "pair_index", "planner_name", "kind", "device")
+KINDS = ("learned", "classical", "floor")
+
+
+def build_results(scenes: list[Scene], env_index, query_env, start, goal, samples, clearance, seconds,
+                  solved=None, pair_index=None, planner_name: str = "", kind: str = "learned",
+                  device: str = "", robot_radius: float = ROBOT_RADIUS, spacing: float = SPACING) -> dict:
+    """Assemble (and validate) a results dict; free is derived, never passed in."""
+    stacked = Scene.stack([s.to_numpy() for s in scenes])
+    clearance = np.asarray(clearance, np.float64)
+    solved = np.ones(clearance.shape, bool) if solved is None else np.asarray(solved, bool)
+    Q = clearance.shape[0]
+    d = {"robot_radius": np.float64(robot_radius), "spacing": np.float64(spacing),
+         "env_index": np.asarray(env_index, np.int64),
+         **{k: np.asarray(getattr(stacked, k), np.float64) for k in SCENE_KEYS},
+         "sphere_count": np.asarray(stacked.sphere_count, np.int64),
+         "box_count": np.asarray(stacked.box_count, np.int64),
+         "query_env": np.asarray(query_env, np.int64),
+         "pair_index": np.arange(Q, dtype=np.int64) if pair_index is None else np.asarray(pair_index, np.int64),
+         "start": np.asarray(start, np.float64), "goal": np.asarray(goal, np.float64),
+         "samples": np.asarray(samples, np.float32 if np.asarray(samples).dtype == np.float32 else np.float64),
+         "clearance": clearance, "solved": solved, "free": solved & (clearance >= 0),
+         "seconds": np.asarray(seconds, np.float64),
+         "planner_name": np.array(str(planner_name)), "kind": np.array(str(kind)),
+         "device": np.array(str(device))}
+    validate_results(d)
+    return d
+
+
+def _shape_error(name: str, key: str, got, want: str) -> ValueError:
+    return ValueError(f"{name}: {key!r} has shape {tuple(got)}, expected {want}")
+
+
+def validate_results(d, name: str = "results") -> None:
+    """Raise ValueError naming the key if d is not a well-formed results mapping."""
+    files = set(d.files) if hasattr(d, "files") else set(d)
+    missing = [k for k in REQUIRED_KEYS if k not in files]
+    if missing:
+        raise ValueError(f"{name} is missing keys {missing}")
+    E = np.shape(d["env_index"])
+    if len(E) != 1:
+        raise _shape_error(name, "env_index", E, "(E,)")
+    E = E[0]
+    S = np.shape(d["sphere_radii"])[-1] if np.ndim(d["sphere_radii"]) == 2 else None
+    B = np.shape(d["box_half_extents"])[1] if np.ndim(d["box_half_extents"]) == 3 else None
+    want = {"sphere_centers": (E, S, 3), "sphere_radii": (E, S), "box_centers": (E, B, 3),
+            "box_half_extents": (E, B, 3), "box_rotations": (E, B, 3, 3),
+            "sphere_count": (E,), "box_count": (E,)}
+    for k, shp in want.items():
+        if None in shp or np.shape(d[k]) != shp:
+            raise _shape_error(name, k, np.shape(d[k]), str(tuple("?" if s is None else s for s in shp)))
+    samples = np.shape(d["samples"])
+    if len(samples) != 4 or samples[2:] != (N_WAYPOINTS, 3):
+        raise _shape_error(name, "samples", samples, f"(Q, K, {N_WAYPOINTS}, 3)")
+    Q, K = samples[:2]
+    per_query = {"query_env": (Q,), "start": (Q, 3), "goal": (Q, 3), "free": (Q, K),
+                 "clearance": (Q, K), "seconds": (Q,)}
+    if "solved" in files:
+        per_query["solved"] = (Q, K)
+    if "pair_index" in files:
+        per_query["pair_index"] = (Q,)
+    for k, shp in per_query.items():
+        if np.shape(d[k]) != shp:
+            raise _shape_error(name, k, np.shape(d[k]), str(shp))
+    qe = np.asarray(d["query_env"])
+    if Q and (qe.min() < 0 or qe.max() >= E):
+        raise ValueError(f"{name}: 'query_env' must index the {E} environments, got range "
+                         f"[{qe.min()}, {qe.max()}]")
+    for k in ("samples", "start", "goal", "clearance", "seconds"):
+        if not np.all(np.isfinite(d[k])):
+            raise ValueError(f"{name}: {k!r} holds NaN or inf")
+    free = np.asarray(d["free"])
+    if free.dtype != bool:
+        raise ValueError(f"{name}: 'free' must be bool, got {free.dtype}")
+    solved = np.asarray(d["solved"], bool) if "solved" in files else np.ones((Q, K), bool)
+    implied = solved & (np.asarray(d["clearance"]) >= 0)
+    if np.any(free != implied):
+        n = int(np.sum(free != implied))
+        raise ValueError(f"{name}: 'free' disagrees with solved & (clearance >= 0) on {n} samples")
+    counts_ok = (np.asarray(d["sphere_count"]) <= (S or 0)).all() and (np.asarray(d["box_count"]) <= (B or 0)).all()
+    if not counts_ok:
+        raise ValueError(f"{name}: sphere_count/box_count exceed the padded sizes S={S}, B={B}")
+    if "kind" in files and str(d["kind"]) not in KINDS:
+        raise ValueError(f"{name}: 'kind' must be one of {KINDS}, got {str(d['kind'])!r}")
+
+
+def save_results(path, d: dict) -> Path:
+    """Validate then write atomically (temp file + rename). Returns the path."""
+    validate_results(d, name=str(path))
+    path = Path(path)
+    atomic_write_bytes(path, lambda f: np.savez_compressed(f, **{k: np.asarray(v) for k, v in d.items()}))
+    return path
+
+
+def load_results(path) -> dict:
+    """Load and validate results.npz (a directory means DIR/results.npz)."""
+    path = Path(path)
+    if path.is_dir():
+        path = path / "results.npz"
+    if not path.exists():
+        raise FileNotFoundError(f"results file {path} does not exist")
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            d = {k: z[k] for k in z.files}
+    except (zipfile.BadZipFile, OSError, EOFError, ValueError) as exc:
+        raise ValueError(f"results file {path} is corrupt or truncated ({type(exc).__name__}: {exc})") from None
+    validate_results(d, name=str(path))
+    d.setdefault("solved", np.ones(d["free"].shape, bool))
+    d.setdefault("pair_index", np.arange(d["free"].shape[0]))
+    for k in ("planner_name", "kind", "device"):
+        d[k] = str(d[k]) if k in d else ""
+    return d
+
+
+def results_scene(d) -> Scene:
+    """The stacked (E, ...) numpy scene of a results mapping, with counts."""
+    return Scene(*(np.asarray(d[k], np.float64) for k in SCENE_KEYS),
+                 sphere_count=np.asarray(d["sphere_count"]), box_count=np.asarray(d["box_count"]))
+
+
+def recheck(d, tol: float = 1e-6) -> dict:
+    """Recompute clearance and free from the file's own scenes, rho and spacing (numba path).
+
+    Returns {"samples", "free_mismatch", "max_clearance_error", "ok"}; ``ok`` is True when
+    every stored free flag is reproduced and clearance agrees to ``tol``.
+    """
+    from ..geometry.compiled import clearance_multi
+    Q, K = d["free"].shape
+    paths = np.asarray(d["samples"], np.float64).reshape(Q * K, N_WAYPOINTS, 3)
+    env = np.repeat(np.asarray(d["query_env"]), K)
+    clr = clearance_multi(paths, env, results_scene(d), spacing=float(d["spacing"]),
+                          rho=float(d["robot_radius"])).reshape(Q, K)
+    solved = np.asarray(d.get("solved", np.ones((Q, K), bool)), bool)
+    free = solved & (clr >= 0)
+    mism = int(np.sum(free != np.asarray(d["free"])))
+    err = float(np.max(np.abs(clr - d["clearance"]))) if clr.size else 0.0
+    return {"samples": int(Q * K), "free_mismatch": mism, "max_clearance_error": err,
+            "ok": bool(mism == 0 and err <= tol)}

@@ -1,0 +1,62 @@
+"""Plain-text / markdown tables of metrics with the paper's number beside ours.
+
+``floors_table(metrics_list)`` follows Table floors: free %, best-of-K %, clearance (learned rows
+over all samples, classical rows over solved ones), s/query and the device, each learned number
+followed by the floors measured on the same problems (straight line, best untrained prior).
+"""
+from __future__ import annotations
+
+from .paper import FLOORS
+
+
+def _f(x, fmt="{:.2f}") -> str:
+    if x is None:
+        return "-"
+    if isinstance(x, str):
+        return x
+    return fmt.format(x)
+
+
+def markdown(header: list[str], rows: list[list[str]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def paper_key(m: dict) -> str:
+    """Which paper row a metrics.json belongs to: its cell if set, else its planner name."""
+    return str(m.get("cell") or m.get("planner_name") or "")
+
+
+def floors_rows(metrics_list: list[dict], with_floors: bool = True) -> tuple[list[str], list[list[str]]]:
+    header = ["planner", "free %", "paper", "best-of-K %", "clearance", "paper", "s/query", "paper", "device"]
+    rows = []
+    for m in metrics_list:
+        p = FLOORS.get(paper_key(m), {})
+        K = m.get("samples_per_query", "")
+        rows.append([f"{m.get('cell') or m.get('planner_name', '?')} ({m.get('kind', '?')})",
+                     _f(m.get("free")), _f(p.get("free")), f"{_f(m.get('best_of_k'))} (K={K})",
+                     f"{_f(m.get('clearance'), '{:+.3f}')} ({m.get('clearance_over', '?')})",
+                     _f(p.get("clearance"), "{:+.3f}"), _f(m.get("seconds_per_query"), "{:.4f}"),
+                     _f(p.get("seconds"), "{:.3f}"), m.get("device", "")])
+    if with_floors:
+        seen = set()
+        for m in metrics_list:
+            fl = m.get("floors")
+            if not fl:
+                continue
+            key = (round(fl["straight"]["free"], 6), round(fl["prior"]["best_of_k"], 6))
+            if key in seen:
+                continue
+            seen.add(key)
+            rows.append(["floor: straight line", _f(fl["straight"]["free"]), _f(FLOORS["straight"]["free"]),
+                         _f(fl["straight"]["best_of_k"]) + " (K=1)", "", "", "", "", "same problems"])
+            pr = fl["prior"]
+            rows.append([f"floor: best untrained prior (std={pr['std']:g})", _f(pr["free"]), "-",
+                         f"{_f(pr['best_of_k'])} (K={pr.get('samples', '?')}; paper 15.8)", "", "", "", "",
+                         "same problems"])
+    return header, rows
+
+
+def floors_table(metrics_list: list[dict], with_floors: bool = True) -> str:
+    return markdown(*floors_rows(metrics_list, with_floors))

@@ -1,0 +1,54 @@
+"""evaluate / compare end to end on a tiny problem set, with stand-in classical planners."""
+import json
+
+import numpy as np
+import pytest
+
+import lit_symplan.planners as planners_pkg
+from lit_symplan.cli.main import main as cli
+
+from eval_helpers import FailingPlanner, StraightPlanner
+
+
+@pytest.fixture
+def fake_planners(monkeypatch):
+    monkeypatch.setattr(planners_pkg, "PLANNERS", {"straight": StraightPlanner, "failing": FailingPlanner},
+                        raising=False)
+
+
+@pytest.fixture
+def two_runs(tmp_path, fake_planners):
+    common = ["--envs", "250-253", "--pairs", "3", "--no-progress"]
+    assert cli(["evaluate", "--planner", "straight", "--out", str(tmp_path / "a"), *common]) == 0
+    assert cli(["evaluate", "--planner", "failing", "--out", str(tmp_path / "b"), "--no-floors", *common]) == 0
+    return tmp_path
+
+
+def test_evaluate_writes_results_and_metrics(two_runs, capsys):
+    m = json.loads((two_runs / "a" / "metrics.json").read_text())
+    assert m["queries"] == 12 and m["samples_per_query"] == 1 and m["kind"] == "classical"
+    assert m["floors"]["straight"]["free"] == pytest.approx(m["free"])   # the same straight line
+    assert "problems_hash" in m and m["cell"] == "straight"
+    assert cli(["evaluate", "--recheck", str(two_runs / "a" / "results.npz")]) == 0
+    assert "OK" in capsys.readouterr().out
+
+
+def test_compare_paired(two_runs, capsys):
+    a, b = str(two_runs / "a"), str(two_runs / "b")
+    assert cli(["compare", a, b, "--boot", "300", "--json", str(two_runs / "c.json")]) == 0
+    out = capsys.readouterr().out
+    assert "95% CI" in out and "unpaired" in out
+    r = json.loads((two_runs / "c.json").read_text())["paired"]
+    free_a = np.load(two_runs / "a" / "results.npz")["free"].mean() * 100
+    assert r["diff"] == pytest.approx(free_a)
+    assert cli(["compare", a, a, b, "--boot", "50"]) == 0                  # 3 runs: across seeds
+    assert cli(["compare", a, a, "--vs", b, b, "--boot", "50"]) == 0       # seed-matched groups
+    assert "seed-matched" in capsys.readouterr().out
+
+
+def test_bad_input_is_one_line(fake_planners, tmp_path, capsys):
+    assert cli(["evaluate", "--planner", "nope", "--envs", "250", "--pairs", "1"]) == 2
+    assert "unknown planner" in capsys.readouterr().err
+    assert cli(["evaluate", "--ckpt", str(tmp_path / "missing.ckpt")]) == 2
+    assert cli(["evaluate", "--planner", "straight", "--envs", "x-y"]) == 2
+    assert cli(["compare", str(tmp_path / "no.npz"), str(tmp_path / "no2.npz")]) == 2
