@@ -1,0 +1,86 @@
+"""Shared helpers of the classical planners: query checks, scene arrays, the dense check.
+
+Every planner plans against ``rho + margin`` (a small safety margin, default 1e-3) and then
+judges its output with the project's dense check (polyline resampled at SPACING, clearance =
+min sdf - rho >= 0), so a plan that is valid to the planner's own resolution is also valid to
+the evaluator's.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..constants import N_WAYPOINTS, ROBOT_RADIUS, SPACING
+from ..geometry.compiled import _path_min_sdf, scene_arrays, sdf_point
+from ..geometry.scene import Scene
+
+PLAN_MARGIN = 1e-3        # planners keep sdf >= rho + PLAN_MARGIN; the dense check uses rho
+
+
+class SceneArrays:
+    """A scene as the float64 arrays the numba kernels take, plus the primitive counts."""
+
+    def __init__(self, scene: Scene):
+        if not isinstance(scene, Scene):
+            raise ValueError(f"expected a Scene, got {type(scene).__name__}")
+        self.arrays = scene_arrays(scene)                       # (sc, sr, bc, bh, br)
+        self.ns = int(self.arrays[1].shape[0])
+        self.nb = int(self.arrays[3].shape[0])
+
+    @property
+    def full(self):
+        """(sc, sr, bc, bh, br, ns, nb): the argument tail of ``sdf_point``-style kernels."""
+        return self.arrays + (self.ns, self.nb)
+
+    def sdf(self, p) -> float:
+        return float(sdf_point(float(p[0]), float(p[1]), float(p[2]), *self.full))
+
+    def clearance(self, path: np.ndarray, spacing: float = SPACING, rho: float = ROBOT_RADIUS) -> float:
+        """Dense clearance of one path (K, 3): min over the SPACING-resampled polyline of sdf - rho."""
+        P = np.ascontiguousarray(path, dtype=np.float64)
+        return float(_path_min_sdf(P, float(spacing), *self.full, -np.inf)) - rho
+
+
+def as_arrays(scene) -> SceneArrays:
+    return scene if isinstance(scene, SceneArrays) else SceneArrays(scene)
+
+
+def check_endpoints(start, goal) -> tuple[np.ndarray, np.ndarray]:
+    """start, goal -> float64 (3,) arrays; ValueError naming the bad value otherwise."""
+    out = []
+    for name, v in (("start", start), ("goal", goal)):
+        a = np.asarray(v, dtype=np.float64)
+        if a.shape != (3,):
+            raise ValueError(f"{name} must have shape (3,), got {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"{name} must be finite, got {a}")
+        out.append(a.copy())
+    return out[0], out[1]
+
+
+def check_rng(rng) -> np.random.Generator:
+    if not isinstance(rng, np.random.Generator):
+        raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+    return rng
+
+
+def pin_endpoints(path: np.ndarray, start: np.ndarray, goal: np.ndarray) -> np.ndarray:
+    """Copy to float64 and make path[0] == start, path[-1] == goal exactly."""
+    p = np.array(path, dtype=np.float64, copy=True)
+    p[0] = start
+    p[-1] = goal
+    return p
+
+
+def endpoint_failure(arr: SceneArrays, start, goal, rho: float = ROBOT_RADIUS) -> str:
+    """'' when both ends are free for the robot sphere, else the reason."""
+    if arr.sdf(start) < rho:
+        return "start in collision"
+    if arr.sdf(goal) < rho:
+        return "goal in collision"
+    return ""
+
+
+def straight_line(start: np.ndarray, goal: np.ndarray, n: int = N_WAYPOINTS) -> np.ndarray:
+    """(n, 3) evenly spaced points from start to goal, endpoints exact."""
+    t = np.linspace(0.0, 1.0, n)[:, None]
+    return pin_endpoints(start[None] + t * (goal - start)[None], start, goal)

@@ -1,0 +1,167 @@
+"""RRT-Connect (Kuffner & LaValle 2000) through OMPL 2.x: the only module that imports ``ompl``.
+
+State space: RealVectorStateSpace(3) over [-1, 1]^3. A state is valid when sdf(p) >= rho + margin.
+Motions are checked by one compiled conservative-advancement call per edge (an
+``ob.MotionValidator`` subclass whose ``checkMotion`` calls ``segment_free``): the robot sphere
+advances by sdf - rho along the edge, which OMPL's fixed-resolution discrete check cannot
+guarantee (at its default resolution ~2% of paths failed the dense 0.01 check). Planning stops
+on an explicit ``timedPlannerTerminationCondition`` (``SimpleSetup.solve(t)`` starts a timer
+thread costing ~1 ms a query).
+
+Determinism: OMPL's samplers draw seeds from one process-wide seed generator; before every
+solve we reseed it (``ompl.util.RNG.setSeed``) from the caller's numpy Generator and build a
+fresh planner, so the path is a pure function of (scene, start, goal, rng state).
+"""
+from __future__ import annotations
+
+import atexit
+import gc
+import time
+
+import numpy as np
+
+from ..constants import N_WAYPOINTS, ROBOT_RADIUS
+from ..geometry.compiled import sdf_point, segment_free
+from ..geometry.scene import Scene
+from .base import PlanResult
+from .common import (PLAN_MARGIN, SceneArrays, as_arrays, check_endpoints, check_rng,
+                     endpoint_failure, pin_endpoints)
+from .resample import resample_uniform
+
+_ompl = None
+
+
+def _import_ompl():
+    """Lazy import (OMPL is heavy and only the classical planners need it)."""
+    global _ompl
+    if _ompl is None:
+        try:
+            from ompl import base as ob, geometric as og, util as ou
+        except ImportError as e:                                    # pragma: no cover
+            raise ImportError("RRT-Connect needs the 'ompl' package (pip install ompl>=2)") from e
+        ou.setLogLevel(ou.LOG_NONE)       # reseeding logs an error by design; keep stdout clean
+        _ompl = (ob, og, ou)
+        atexit.register(_release)
+    return _ompl
+
+
+_LIVE: list = []                          # OMPL objects alive in this process, freed at exit
+
+
+def _release():
+    # Free the OMPL objects before nanobind's own shutdown so it reports no leaks.
+    for c in _LIVE:
+        c.close()
+    _LIVE.clear()
+    gc.collect()
+
+
+class OMPLContext:
+    """One scene's OMPL space information (validity + motion checking), reused across queries."""
+
+    def __init__(self, arr: SceneArrays, rho: float, min_step: float, range_: float | None):
+        ob, og, ou = _import_ompl()
+        self.arr, self.rho, self.min_step, self.range = arr, float(rho), float(min_step), range_
+        full = arr.full
+        space = ob.RealVectorStateSpace(3)
+        space.setBounds(-1.0, 1.0)
+        si = ob.SpaceInformation(space)
+        r = self.rho
+
+        def valid(s):
+            return sdf_point(s[0], s[1], s[2], *full) >= r
+
+        ms = self.min_step
+
+        class _Motion(ob.MotionValidator):
+            def checkMotion(self, a, b):
+                return segment_free(a[0], a[1], a[2], b[0], b[1], b[2], r, *full, ms)
+
+        si.setStateValidityChecker(valid)
+        self._mv = _Motion(si)
+        si.setMotionValidator(self._mv)
+        si.setup()
+        self.space, self.si = space, si
+        _LIVE.append(self)
+
+    def close(self):
+        self.si = self.space = self._mv = None
+
+    def solve(self, start: np.ndarray, goal: np.ndarray, seed: int, timeout: float):
+        """-> (polyline (K, 3) or None, status string)."""
+        ob, og, ou = _ompl
+        ou.RNG.setSeed(int(seed))
+        si = self.si
+        s, g = si.allocState(), si.allocState()
+        for i in range(3):
+            s[i] = float(start[i]); g[i] = float(goal[i])
+        pdef = ob.ProblemDefinition(si)
+        pdef.setStartAndGoalStates(s, g)
+        planner = og.RRTConnect(si)
+        if self.range is not None:
+            planner.setRange(float(self.range))
+        planner.setProblemDefinition(pdef)
+        planner.setup()
+        status = planner.solve(ob.timedPlannerTerminationCondition(float(timeout)))
+        if not pdef.hasExactSolution():
+            return None, status.asString()
+        path = pdef.getSolutionPath()
+        X = np.array([path.getState(i)[0:3] for i in range(path.getStateCount())], dtype=np.float64)
+        return X, status.asString()
+
+
+class RRTConnect:
+    """RRT-Connect from OMPL, its polyline resampled to 64 waypoints keeping its vertices.
+
+    Hyper-parameters (defaults): timeout 1.0 s per query; range None = OMPL's default
+    (0.2 x the space's maximum extent, 0.69 here); margin 1e-3 added to rho while planning;
+    min_step 1e-3 for the conservative-advancement edge check; shortcut_iters 0 (the raw
+    planner; the expert shortcuts separately).
+    """
+
+    name = "rrt_connect"
+
+    def __init__(self, timeout: float = 1.0, range: float | None = None, margin: float = PLAN_MARGIN,
+                 min_step: float = 1e-3, rho: float = ROBOT_RADIUS):
+        if timeout <= 0:
+            raise ValueError(f"timeout must be positive, got {timeout}")
+        if range is not None and range <= 0:
+            raise ValueError(f"range must be positive or None, got {range}")
+        if margin < 0 or min_step <= 0:
+            raise ValueError(f"need margin >= 0 and min_step > 0, got {margin}, {min_step}")
+        self.timeout, self.range, self.margin, self.min_step, self.rho = timeout, range, margin, min_step, rho
+        self._ctx: tuple | None = None
+
+    def context(self, scene) -> OMPLContext:
+        """The OMPL set-up for this scene (cached for the last scene seen)."""
+        arr = as_arrays(scene)
+        key = id(scene)
+        if self._ctx is None or self._ctx[0] != key or self._ctx[1] is not scene:
+            self._ctx = (key, scene, OMPLContext(arr, self.rho + self.margin, self.min_step, self.range))
+        return self._ctx[2]
+
+    def solve_polyline(self, scene, start, goal, rng: np.random.Generator):
+        """-> (raw OMPL polyline (K, 3) with exact endpoints, or None; status string)."""
+        ctx = self.context(scene)
+        seed = int(check_rng(rng).integers(1, 2**31 - 1))
+        X, status = ctx.solve(start, goal, seed, self.timeout)
+        if X is not None:
+            X = pin_endpoints(X, start, goal)
+        return X, status
+
+    def plan(self, scene: Scene, start, goal, rng: np.random.Generator) -> PlanResult:
+        t0 = time.perf_counter()
+        start, goal = check_endpoints(start, goal)
+        arr = as_arrays(scene)
+        why = endpoint_failure(arr, start, goal, self.rho)
+        if why:
+            return PlanResult(None, False, why, time.perf_counter() - t0)
+        X, status = self.solve_polyline(scene, start, goal, rng)
+        if X is None:
+            return PlanResult(None, False, f"no exact solution ({status})", time.perf_counter() - t0)
+        path = resample_uniform(X, N_WAYPOINTS, keep_vertices=len(X) <= N_WAYPOINTS)
+        path = pin_endpoints(path, start, goal)
+        clr = arr.clearance(path, rho=self.rho)
+        ok = clr >= 0
+        return PlanResult(path, ok, "" if ok else "resampled path collides", time.perf_counter() - t0,
+                          {"vertices": len(X), "clearance": clr})
