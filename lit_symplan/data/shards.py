@@ -4,6 +4,10 @@ A shard holds the scene keys of DESIGN.md plus ``start (P,3)``, ``goal (P,3)``,
 ``paths (P,M,64,3)`` and ``env_index ()``. Writes go to a temp file in the same directory,
 are fsync'd, then renamed, so a shard is either complete or absent: an interrupted run
 loses nothing and a rerun resumes by skipping shards that load cleanly.
+
+The zip container is written deterministically (fixed member timestamps, stored members, key
+order as given), so equal arrays give byte-identical files and a sha256 in the manifest is a
+meaningful integrity check. ``np.load`` reads it like any ``np.savez`` file.
 """
 from __future__ import annotations
 
@@ -12,6 +16,7 @@ import os
 import tempfile
 import zipfile
 from pathlib import Path
+from typing import Mapping
 
 import numpy as np
 
@@ -34,6 +39,7 @@ def atomic_write_bytes(path: Path, write_fn) -> None:
             write_fn(f)
             f.flush()
             os.fsync(f.fileno())
+        os.chmod(tmp, 0o644)      # mkstemp makes 0600; a dataset is meant to be shared
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
@@ -43,6 +49,20 @@ def atomic_write_bytes(path: Path, write_fn) -> None:
 
 def atomic_write_json(path: Path, obj) -> None:
     atomic_write_bytes(Path(path), lambda f: f.write(json.dumps(obj, indent=2, sort_keys=True).encode()))
+
+
+_ZIP_EPOCH = (1980, 1, 1, 0, 0, 0)
+
+
+def savez_deterministic(f, arrays: Mapping[str, np.ndarray]) -> None:
+    """np.savez's format (one ``<key>.npy`` member per array) without wall-clock timestamps."""
+    with zipfile.ZipFile(f, "w", compression=zipfile.ZIP_STORED, allowZip64=True) as zf:
+        for key, value in arrays.items():
+            info = zipfile.ZipInfo(f"{key}.npy", date_time=_ZIP_EPOCH)
+            info.compress_type = zipfile.ZIP_STORED
+            info.external_attr = 0o644 << 16
+            with zf.open(info, "w", force_zip64=True) as member:
+                np.lib.format.write_array(member, np.asanyarray(value), allow_pickle=False)
 
 
 def save_shard(path, scene: Scene, start, goal, paths, env_index: int, **extra) -> None:
@@ -55,7 +75,7 @@ def save_shard(path, scene: Scene, start, goal, paths, env_index: int, **extra) 
     arrays = {k: getattr(s, k) for k in SCENE_KEYS}
     arrays.update(start=start, goal=goal, paths=paths, env_index=np.int64(env_index))
     arrays.update({k: np.asarray(v) for k, v in extra.items()})
-    atomic_write_bytes(Path(path), lambda f: np.savez(f, **arrays))
+    atomic_write_bytes(Path(path), lambda f: savez_deterministic(f, arrays))
 
 
 def load_shard(path, mmap: bool = False) -> dict:

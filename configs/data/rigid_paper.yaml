@@ -1,0 +1,8 @@
+# Rigid L-body expert data at the paper's scale (600 pairs x 30 paths incl. reversals, 250 envs).
+seed: 0
+envs: "0-249"
+pairs_per_env: 600
+runs_per_pair: 15
+reversals: true
+expert: {timeout: 1.0, refine_iters: 20}
+out: data/rigid_paper

@@ -1,0 +1,8 @@
+# Rigid L-body expert data, tiny: a few envs for tests and smoke runs.
+seed: 0
+envs: "0-3"
+pairs_per_env: 8
+runs_per_pair: 2
+reversals: true
+expert: {timeout: 1.0, refine_iters: 20}
+out: data/rigid_tiny

@@ -1,0 +1,285 @@
+"""The expert-dataset generation config: one YAML under ``configs/data/``, validated up front.
+
+Keys (everything else is an error naming the unknown key)::
+
+    seed: 0                      # planner randomness: pair p of env e uses rng(seed, e, p)
+    splits:                      # split name -> environment range ('0-249' or a list of ints)
+      train: "0-59"
+      val: "240-243"
+    pairs_per_env: 200           # start-goal pairs per environment (benchmark.training_pairs)
+    runs_per_pair: 5             # expert runs per pair
+    reversals: true              # also store every run reversed, as the pair (g, s)
+    min_valid_runs: 1            # a pair with fewer successful runs is dropped (and counted)
+    chunk_pairs: 25              # pairs per unit of work / per resumable partial file
+    planner:                     # registry name, or {class_path: ..., init_args: {...}}
+      class_path: lit_symplan.planners.Expert
+      init_args: {}
+    scene: {n_spheres: 20, n_boxes: 20, seed: 0, size_scale: 1.0}   # benchmark.make_scene
+    out: data/cpu                # default output dir (CLI --out overrides)
+    workers: null                # local processes; null = all cores (CLI --workers overrides)
+    backend: local               # local | ray (CLI --backend overrides)
+    ray_address: null            # ray.init(address=...); null starts a local Ray
+
+Only ``seed, splits, pairs_per_env, runs_per_pair, reversals, min_valid_runs, planner, scene``
+determine the data; their canonical JSON hashes to ``config_hash``, stored in every shard so a
+rerun never mixes shards of two configs. ``chunk_pairs`` and the execution keys do not change a
+single byte of the output (per-pair seeding), which the tests check.
+"""
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import importlib
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ..benchmark import parse_env_range
+from ..constants import N_ENVS
+
+BACKENDS = ("local", "ray")
+DATA_KEYS = ("seed", "splits", "pairs_per_env", "runs_per_pair", "reversals", "min_valid_runs",
+             "planner", "scene")
+SCENE_DEFAULTS = {"n_spheres": 20, "n_boxes": 20, "seed": 0, "size_scale": 1.0}
+
+
+@dataclass
+class GenerateConfig:
+    splits: dict[str, list[int]]
+    planner: dict[str, Any]                  # normalised to {class_path|name, init_args}
+    pairs_per_env: int = 600
+    runs_per_pair: int = 15
+    reversals: bool = True
+    min_valid_runs: int = 1
+    seed: int = 0
+    chunk_pairs: int = 25
+    scene: dict[str, Any] = field(default_factory=lambda: dict(SCENE_DEFAULTS))
+    out: str | None = None
+    workers: int | None = None             # None: os.cpu_count()
+    backend: str = "local"
+    ray_address: str | None = None
+
+    # ---------------------------------------------------------------- derived
+    @property
+    def envs(self) -> list[int]:
+        """All environments, in split order then range order (the order work is scheduled)."""
+        return [e for envs in self.splits.values() for e in envs]
+
+    @property
+    def split_of(self) -> dict[int, str]:
+        return {e: name for name, envs in self.splits.items() for e in envs}
+
+    @property
+    def rows_per_pair(self) -> int:
+        return 2 if self.reversals else 1
+
+    @property
+    def paths_per_pair(self) -> int:
+        """Stored paths per start-goal pair, time reversals included (the paper's 30)."""
+        return self.rows_per_pair * self.runs_per_pair
+
+    @property
+    def n_chunks(self) -> int:
+        return -(-self.pairs_per_env // self.chunk_pairs)
+
+    def chunk_range(self, chunk: int) -> range:
+        lo = chunk * self.chunk_pairs
+        return range(lo, min(lo + self.chunk_pairs, self.pairs_per_env))
+
+    def data_dict(self) -> dict:
+        """The keys that determine the data (JSON-safe)."""
+        d = dataclasses.asdict(self)
+        return {k: d[k] for k in DATA_KEYS}
+
+    def config_hash(self) -> str:
+        blob = json.dumps(self.data_dict(), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+    def as_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+    # ---------------------------------------------------------------- parsing
+    @classmethod
+    def from_dict(cls, raw: dict, source: str = "config") -> "GenerateConfig":
+        """Validate a raw mapping (e.g. parsed YAML); ValueError names the bad key and value."""
+        if not isinstance(raw, dict):
+            raise ValueError(f"{source}: expected a mapping of keys, got {type(raw).__name__}")
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(raw) - known)
+        if unknown:
+            raise ValueError(f"{source}: unknown key(s) {unknown}; known keys: {sorted(known)}")
+        for req in ("splits", "planner"):
+            if req not in raw:
+                raise ValueError(f"{source}: missing required key {req!r}")
+        kw: dict[str, Any] = {}
+        kw["splits"] = _parse_splits(raw["splits"], source)
+        kw["planner"] = _parse_planner(raw["planner"], source)
+        for k, lo in (("pairs_per_env", 1), ("runs_per_pair", 1), ("min_valid_runs", 1),
+                      ("chunk_pairs", 1), ("workers", 1), ("seed", 0)):
+            if k in raw and not (k == "workers" and raw[k] is None):
+                kw[k] = _int(raw[k], k, lo, source)
+        if "reversals" in raw:
+            if not isinstance(raw["reversals"], bool):
+                raise ValueError(f"{source}: 'reversals' must be true or false, got {raw['reversals']!r}")
+            kw["reversals"] = raw["reversals"]
+        if "scene" in raw:
+            kw["scene"] = _parse_scene(raw["scene"], source)
+        if "backend" in raw:
+            kw["backend"] = _backend(raw["backend"], source)
+        for k in ("out", "ray_address"):
+            if k in raw and raw[k] is not None:
+                if not isinstance(raw[k], str) or not raw[k]:
+                    raise ValueError(f"{source}: {k!r} must be a non-empty string, got {raw[k]!r}")
+                kw[k] = raw[k]
+        cfg = cls(**kw)
+        if cfg.min_valid_runs > cfg.runs_per_pair:
+            raise ValueError(f"{source}: 'min_valid_runs' ({cfg.min_valid_runs}) exceeds "
+                             f"'runs_per_pair' ({cfg.runs_per_pair})")
+        return cfg
+
+    def override(self, **changes) -> "GenerateConfig":
+        """A copy with execution keys (out, workers, backend, ray_address) changed and validated."""
+        d = self.as_dict()
+        d.update({k: v for k, v in changes.items() if v is not None})
+        return GenerateConfig.from_dict(d, source="override")
+
+
+def load_config(path) -> GenerateConfig:
+    """Read and validate a YAML config file."""
+    import yaml
+
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"config file {path} does not exist")
+    try:
+        raw = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise ValueError(f"config {path} is not valid YAML: {str(exc).splitlines()[0]}") from None
+    return GenerateConfig.from_dict(raw if raw is not None else {}, source=f"config {path}")
+
+
+# -------------------------------------------------------------------- planner
+def build_planner(spec: dict):
+    """Instantiate a planner from a normalised spec (registry name or class_path + init_args).
+
+    A class_path is imported with importlib, never evaluated; the result must have ``plan``.
+    """
+    init_args = dict(spec.get("init_args") or {})
+    if "name" in spec:
+        from .. import planners
+
+        registry = getattr(planners, "PLANNERS", None)
+        if registry is None:
+            raise ValueError(f"planner {spec['name']!r}: lit_symplan.planners has no PLANNERS registry "
+                             f"yet; give a class_path instead")
+        if spec["name"] not in registry:
+            raise ValueError(f"unknown planner {spec['name']!r}; registered: {sorted(registry)}")
+        factory = registry[spec["name"]]
+    else:
+        factory = _import_class(spec["class_path"])
+    try:
+        planner = factory(**init_args)
+    except TypeError as exc:
+        raise ValueError(f"planner {spec.get('name') or spec['class_path']}: bad init_args "
+                         f"{init_args}: {exc}") from None
+    if not callable(getattr(planner, "plan", None)):
+        raise ValueError(f"planner {spec.get('name') or spec['class_path']} has no plan() method")
+    return planner
+
+
+def _import_class(class_path: str):
+    module_name, _, attr = class_path.rpartition(".")
+    if not module_name:
+        raise ValueError(f"planner class_path {class_path!r} must be 'package.module.Class'")
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as exc:
+        raise ValueError(f"planner class_path {class_path!r}: cannot import {module_name!r} ({exc})") from None
+    if not hasattr(module, attr):
+        raise ValueError(f"unknown planner class_path {class_path!r}: {module_name} has no {attr!r}")
+    return getattr(module, attr)
+
+
+# -------------------------------------------------------------------- helpers
+def _int(v, key, lo, source) -> int:
+    if isinstance(v, bool) or not isinstance(v, int):
+        raise ValueError(f"{source}: {key!r} must be an integer, got {v!r}")
+    if v < lo:
+        raise ValueError(f"{source}: {key!r} must be >= {lo}, got {v}")
+    return int(v)
+
+
+def _backend(v, source) -> str:
+    if v not in BACKENDS:
+        raise ValueError(f"{source}: 'backend' must be one of {list(BACKENDS)}, got {v!r}")
+    return v
+
+
+def _parse_splits(raw, source) -> dict[str, list[int]]:
+    if not isinstance(raw, dict) or not raw:
+        raise ValueError(f"{source}: 'splits' must map split names to env ranges, got {raw!r}")
+    out: dict[str, list[int]] = {}
+    seen: dict[int, str] = {}
+    for name, spec in raw.items():
+        if not isinstance(name, str) or not name.isidentifier():
+            raise ValueError(f"{source}: split name {name!r} must be an identifier such as 'train'")
+        if isinstance(spec, list):
+            if not spec or not all(isinstance(e, int) and not isinstance(e, bool) for e in spec):
+                raise ValueError(f"{source}: splits.{name} must be a non-empty list of ints, got {spec!r}")
+            envs = [int(e) for e in spec]
+        elif isinstance(spec, (str, int)) and not isinstance(spec, bool):
+            try:
+                envs = parse_env_range(str(spec))
+            except ValueError:
+                raise ValueError(f"{source}: splits.{name} is a bad env range {spec!r} "
+                                 f"(use e.g. '0-59')") from None
+        else:
+            raise ValueError(f"{source}: splits.{name} must be a range string or a list, got {spec!r}")
+        for e in envs:
+            if not 0 <= e < N_ENVS:
+                raise ValueError(f"{source}: splits.{name} holds env {e}, outside 0..{N_ENVS - 1}")
+            if e in seen:
+                raise ValueError(f"{source}: env {e} is in both splits {seen[e]!r} and {name!r}")
+            seen[e] = name
+        out[name] = envs
+    return out
+
+
+def _parse_planner(raw, source) -> dict:
+    if isinstance(raw, str):
+        if not raw:
+            raise ValueError(f"{source}: 'planner' must not be empty")
+        return {"name": raw, "init_args": {}}
+    if isinstance(raw, dict) and "name" in raw and "class_path" not in raw:   # normalised form
+        return _parse_planner(raw["name"], source) | {"init_args": dict(raw.get("init_args") or {})}
+    if isinstance(raw, dict):
+        extra = sorted(set(raw) - {"class_path", "init_args"})
+        if extra or "class_path" not in raw:
+            raise ValueError(f"{source}: 'planner' must be a registry name or "
+                             f"{{class_path, init_args}}; got keys {sorted(raw)}")
+        if not isinstance(raw["class_path"], str) or not raw["class_path"]:
+            raise ValueError(f"{source}: planner.class_path must be a string, got {raw['class_path']!r}")
+        init_args = raw.get("init_args") or {}
+        if not isinstance(init_args, dict):
+            raise ValueError(f"{source}: planner.init_args must be a mapping, got {init_args!r}")
+        return {"class_path": raw["class_path"], "init_args": dict(init_args)}
+    raise ValueError(f"{source}: 'planner' must be a registry name or {{class_path, init_args}}, got {raw!r}")
+
+
+def _parse_scene(raw, source) -> dict:
+    if not isinstance(raw, dict):
+        raise ValueError(f"{source}: 'scene' must be a mapping, got {raw!r}")
+    unknown = sorted(set(raw) - set(SCENE_DEFAULTS))
+    if unknown:
+        raise ValueError(f"{source}: unknown scene key(s) {unknown}; known: {sorted(SCENE_DEFAULTS)}")
+    out = dict(SCENE_DEFAULTS)
+    for k in ("n_spheres", "n_boxes", "seed"):
+        if k in raw:
+            out[k] = _int(raw[k], f"scene.{k}", 0, source)
+    if "size_scale" in raw:
+        v = raw["size_scale"]
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0:
+            raise ValueError(f"{source}: 'scene.size_scale' must be a positive number, got {v!r}")
+        out["size_scale"] = float(v)
+    return out

@@ -1,0 +1,35 @@
+"""Shared helpers for the generation tests: toy configs and shard comparison."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from lit_symplan.data.config import GenerateConfig
+
+TOY = "toy_planners."
+TESTS_DATA = Path(__file__).resolve().parent
+
+
+def toy_config(planner: str = "RandomDetour", init_args=None, **kw) -> GenerateConfig:
+    """The tiny preset's shape (4 train + 2 val envs, 8 pairs, 2 runs) with a toy planner."""
+    raw = {"seed": 0, "splits": {"train": "0-3", "val": "248-249"}, "pairs_per_env": 8,
+           "runs_per_pair": 2, "chunk_pairs": 3, "workers": 1,
+           "planner": {"class_path": TOY + planner, "init_args": init_args or {}}}
+    raw.update(kw)
+    return GenerateConfig.from_dict(raw)
+
+
+def shard_files(root) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in sorted(Path(root).glob("env_*.npz"))}
+
+
+def assert_same_arrays(a, b) -> None:
+    """Every shard under a and b has the same keys and exactly equal arrays."""
+    fa, fb = sorted(p.name for p in Path(a).glob("env_*.npz")), sorted(p.name for p in Path(b).glob("env_*.npz"))
+    assert fa == fb and fa
+    for name in fa:
+        with np.load(Path(a) / name) as x, np.load(Path(b) / name) as y:
+            assert sorted(x.files) == sorted(y.files), name
+            for k in x.files:
+                assert np.array_equal(x[k], y[k]), (name, k)
