@@ -67,3 +67,21 @@ def check_scene(scene, atol: float = 1e-6) -> None:
         det = np.linalg.det(R)
         if np.any(det < 0):
             raise ValueError("scene.box_rotations contain a reflection (det < 0)")
+
+
+def check_endpoints_free(scene, start, goal, rho: float | None = None) -> None:
+    """Raise ValueError if start or goal (..., 3) is in collision, i.e. sdf(p) - rho < 0.
+
+    A planner cannot connect a point the robot cannot occupy; saying so beats a silent failure.
+    """
+    from ..constants import ROBOT_RADIUS
+    from .sdf import sdf
+    rho = ROBOT_RADIUS if rho is None else rho
+    for name, p in (("start", start), ("goal", goal)):
+        check_points(name, p)
+        c = np.asarray(_np(sdf(np.asarray(_np(p), dtype=np.float64), scene))) - rho
+        if np.any(c < 0):
+            i = np.unravel_index(int(np.argmin(c)), c.shape) if c.ndim else ()
+            where = f" at index {list(i)}" if c.ndim else ""
+            raise ValueError(f"{name} is in collision{where}: sdf - rho = {float(c.min()):.3g} < 0 "
+                             f"(robot radius {rho:g})")
