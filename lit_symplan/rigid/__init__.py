@@ -13,4 +13,7 @@ from .poses import (POSE_DIM, check_poses, densify, geodesic_trajectory, make_po
 from .problems import (RigidProblem, rigid_heldout_problems, rigid_training_pairs, sample_free_poses,
                        sample_pose_pairs)
 
+from .expert import RigidExpert
+from .dataset import load_rigid_shard, write_env
+
 __all__ = [n for n in dir() if not n.startswith("_")]

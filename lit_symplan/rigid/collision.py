@@ -92,6 +92,31 @@ def pose_path_min_sdf(path, off, spacing, r_max, sc, sr, bc, bh, br, ns, nbx, st
     return best
 
 
+@nb.njit(**_JIT)
+def pose_segment_free(a, b, off, r_max, rho, sc, sr, bc, bh, br, ns, nbx, min_step):
+    """Continuous check that the body sweeping the geodesic a -> b keeps min_j sdf >= rho.
+
+    Conservative advancement in the geodesic parameter t in [0, 1]: every sphere centre moves
+    at most D = |dp| + r_max * angle per unit t, and sdf is 1-Lipschitz, so with clearance
+    c(t) = min_j sdf(c_j(t)) - rho no sphere can reach an obstacle before t + c(t) / D. Steps
+    below min_step / D are taken as min_step / D (the check's resolution near contact).
+    """
+    q = np.empty(4)
+    dx = b[0] - a[0]; dy = b[1] - a[1]; dz = b[2] - a[2]
+    dot = abs(a[3] * b[3] + a[4] * b[4] + a[5] * b[5] + a[6] * b[6])
+    D = math.sqrt(dx * dx + dy * dy + dz * dz) + r_max * 2.0 * math.acos(min(dot, 1.0))
+    t = 0.0
+    while True:
+        _slerp(a[3], a[4], a[5], a[6], b[3], b[4], b[5], b[6], t, q)
+        c = _body_min_sdf(a[0] + t * dx, a[1] + t * dy, a[2] + t * dz, q[0], q[1], q[2], q[3],
+                          off, sc, sr, bc, bh, br, ns, nbx) - rho
+        if c < 0.0:
+            return False
+        if t >= 1.0 or D <= 0.0:
+            return True
+        t = min(1.0, t + max(c, min_step) / D)
+
+
 @nb.njit(parallel=True, **_JIT)
 def pose_paths_min_sdf(paths, off, spacing, r_max, sc, sr, bc, bh, br):
     """paths (B, N, 7) in one scene -> (B,) min sdf over the densified paths."""

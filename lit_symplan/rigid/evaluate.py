@@ -1,0 +1,165 @@
+"""Held-out evaluation for the rigid body: the paper's protocol on pose trajectories.
+
+For each of the rigid held-out problems (envs 250..299 x 10 pairs by default) a sampler gives
+K pose trajectories (64, 7); each is judged by the dense swept-body check (``collision``):
+
+    free      = 100 * mean over all Q*K samples of [clearance >= 0]        (headline)
+    best_of_k = 100 * mean over queries of max_k free                      (never conflated)
+
+Samplers: ``geodesic`` (the floor: straight in position, slerp in rotation; deterministic so
+K = 1), ``expert`` (``RigidExpert``, one plan per problem, its failures count as not free),
+or a learned planner with ``sample(scene, start, goal, num_samples, steps, generator)``.
+``results.npz`` holds the DESIGN keys with positions (samples (Q,K,64,3), start/goal (Q,3))
+plus samples_pose (Q,K,64,7), start_pose/goal_pose (Q,7), solved (Q,K), so every free flag is
+recheckable from the file (``recheck``).
+
+    python -m lit_symplan.rigid.evaluate --planner geodesic|expert [--envs 250-299] [--pairs 10] [--out DIR]
+    python -m lit_symplan.rigid.evaluate --ckpt CKPT [--samples 20] [--steps 8] [--out DIR]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from ..benchmark import make_scene, parse_env_range
+from ..constants import HELDOUT_PAIRS, ROBOT_RADIUS, SPACING
+from ..data.shards import atomic_write_bytes, atomic_write_json
+from ..eval.metrics import best_of_k, free_rate
+from ..geometry.scene import SCENE_KEYS, Scene
+from .body import L_BODY_OFFSETS
+from .collision import pose_clearance, pose_clearance_multi
+from .expert import RigidExpert
+from .poses import geodesic_trajectory
+from .problems import rigid_heldout_problems
+
+PAPER = {"floor": 4.8, "world_20ep": 2.8, "reduced_20ep": 6.2, "world_best": 3.1, "reduced_best": 10.0}
+
+
+def evaluate_rigid(sample_fn, problems, samples: int, desc: str = "rigid eval", progress: bool = True):
+    """sample_fn(scene, start (7,), goal (7,), k) -> ((k, 64, 7), solved (k,)) -> results dict."""
+    envs = sorted({p.env_index for p in problems})
+    scenes = {e: make_scene(e) for e in envs}
+    pos = {e: i for i, e in enumerate(envs)}
+    X, solved, clr, secs = [], [], [], []
+    for p in tqdm(problems, desc=desc, disable=not progress):
+        t0 = time.perf_counter()
+        x, ok = sample_fn(scenes[p.env_index], p.start, p.goal, samples)
+        secs.append(time.perf_counter() - t0)
+        x = np.asarray(x, np.float64)
+        X.append(x); solved.append(np.asarray(ok, bool))
+        clr.append(pose_clearance(x, scenes[p.env_index]))
+    X = np.stack(X); solved = np.stack(solved); clr = np.stack(clr)
+    st = Scene.stack([scenes[e] for e in envs])
+    d = {k: np.asarray(getattr(st, k)) for k in SCENE_KEYS}
+    d.update(sphere_count=np.asarray(st.sphere_count), box_count=np.asarray(st.box_count),
+             robot_radius=np.float64(ROBOT_RADIUS), spacing=np.float64(SPACING),
+             env_index=np.array(envs, np.int64), query_env=np.array([pos[p.env_index] for p in problems]),
+             pair_index=np.array([p.pair_index for p in problems]),
+             start_pose=np.stack([p.start for p in problems]), goal_pose=np.stack([p.goal for p in problems]),
+             samples_pose=X, samples=X[..., :3], clearance=clr, solved=solved,
+             free=solved & (clr >= 0), seconds=np.array(secs), body_offsets=np.asarray(L_BODY_OFFSETS),
+             state_space=np.array("se3"))
+    d["start"] = d["start_pose"][:, :3]; d["goal"] = d["goal_pose"][:, :3]
+    return d
+
+
+def summarize(d) -> dict:
+    return {"free": free_rate(d["free"]), "best_of_k": best_of_k(d["free"]),
+            "queries": int(d["free"].shape[0]), "samples_per_query": int(d["free"].shape[1]),
+            "mean_clearance": float(np.mean(d["clearance"])),
+            "s_per_query": float(np.mean(d["seconds"]))}
+
+
+def recheck(d) -> np.ndarray:
+    """Recompute every free flag from the stored arrays (Q, K)."""
+    st = Scene.from_dict(d)
+    X = d["samples_pose"]
+    Q, K = X.shape[:2]
+    c = pose_clearance_multi(X.reshape(Q * K, *X.shape[2:]), np.repeat(d["query_env"], K), st,
+                             float(d["spacing"]), float(d["robot_radius"]), d["body_offsets"])
+    return d["solved"] & (c.reshape(Q, K) >= 0)
+
+
+def geodesic_sampler(scene, start, goal, k):
+    return geodesic_trajectory(start, goal)[None].repeat(k, 0), np.ones(k, bool)
+
+
+def expert_sampler(expert: RigidExpert, seed: int = 0):
+    rng = np.random.default_rng(seed)
+
+    def fn(scene, start, goal, k):
+        out, ok = [], []
+        for _ in range(k):
+            r = expert.plan(scene, start, goal, rng)
+            out.append(r.path if r.path is not None else geodesic_trajectory(start, goal))
+            ok.append(r.success)
+        return np.stack(out), np.array(ok)
+    return fn
+
+
+def learned_sampler(planner, steps: int, seed: int = 0):
+    g = torch.Generator().manual_seed(seed)
+
+    def fn(scene, start, goal, k):
+        with torch.no_grad():
+            x = planner.sample(scene, start, goal, num_samples=k, steps=steps, generator=g)
+        return x.detach().double().cpu().numpy(), np.ones(k, bool)
+    return fn
+
+
+def save(out: Path, d: dict, meta: dict) -> dict:
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_bytes(out / "results.npz", lambda f: np.savez(f, **d))
+    m = {**summarize(d), **meta, "paper": PAPER}
+    atomic_write_json(out / "metrics.json", m)
+    return m
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m lit_symplan.rigid.evaluate",
+                                 description="held-out evaluation of a rigid-body planner")
+    g = ap.add_mutually_exclusive_group(required=True)
+    g.add_argument("--planner", choices=["geodesic", "expert"])
+    g.add_argument("--ckpt")
+    ap.add_argument("--envs", default="250-299")
+    ap.add_argument("--pairs", type=int, default=HELDOUT_PAIRS)
+    ap.add_argument("--samples", type=int, default=None, help="per query (default 20 learned, 1 otherwise)")
+    ap.add_argument("--steps", type=int, default=8)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--timeout", type=float, default=1.0, help="expert seconds per RRT-Connect call")
+    ap.add_argument("--out", default=None)
+    a = ap.parse_args(argv)
+    try:
+        envs = parse_env_range(a.envs)
+        if a.pairs < 1:
+            raise ValueError(f"--pairs must be >= 1, got {a.pairs}")
+        problems = rigid_heldout_problems(envs=envs, pairs=a.pairs)
+        if a.planner == "geodesic":
+            fn, k, name = geodesic_sampler, a.samples or 1, "geodesic"
+        elif a.planner == "expert":
+            fn, k, name = expert_sampler(RigidExpert(timeout=a.timeout), a.seed), a.samples or 1, "rigid_expert"
+        else:
+            from .planner import RigidPlanner
+            planner = RigidPlanner.from_checkpoint(a.ckpt)
+            fn, k, name = learned_sampler(planner, a.steps, a.seed), a.samples or 20, Path(a.ckpt).stem
+    except (ValueError, FileNotFoundError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    torch.set_num_threads(1)
+    d = evaluate_rigid(fn, problems, k, desc=name)
+    meta = {"planner": name, "envs": a.envs, "pairs": a.pairs, "steps": a.steps, "seed": a.seed,
+            "command": "python -m lit_symplan.rigid.evaluate " + " ".join(argv if argv is not None else sys.argv[1:])}
+    m = summarize(d) if a.out is None else save(Path(a.out), d, meta)
+    print(json.dumps({**m, **meta} if a.out is None else m, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,140 @@
+"""The rigid-body expert: OMPL RRT-Connect in SE(3), shortcut, resample, refine.
+
+    1. plan: RRT-Connect in SE3StateSpace against rho + margin (``ompl_se3.SE3Context``),
+       every edge checked continuously for the swept five-sphere body;
+    2. shortcut: OMPL's PathSimplifier on the same validator (vertices only get removed or
+       joined by checked geodesics);
+    3. resample to 64 waypoints by the SE(3) metric d = |dp| + r_max * angle, keeping every
+       vertex (``poses.resample_keep_vertices``): the traced curve is unchanged, so still free;
+    4. refine: ``REFINE_ITERS`` rounds of elastic smoothing; each interior waypoint moves by
+       ``REFINE_STEP`` toward the geodesic midpoint of its neighbours (position mean, slerp
+       midpoint), and a round is accepted only if the dense check at rho + margin still passes
+       (otherwise the step is halved). This rounds off RRT corners and evens out the spacing.
+    5. final dense check at rho (the evaluator's), so success means the delivered path is free.
+Returns the planners' ``PlanResult`` with a (64, 7) pose path.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import torch
+
+from ..constants import N_WAYPOINTS, ROBOT_RADIUS, SPACING
+from ..geometry.scene import Scene
+from ..planners.base import PlanResult
+from .body import L_BODY_OFFSETS
+from .collision import body_clearance, pose_clearance
+from .ompl_se3 import SE3Context
+from .poses import check_poses, resample_keep_vertices
+from .so3 import slerp
+
+PLAN_MARGIN = 1e-3
+REFINE_ITERS = 20
+REFINE_STEP = 0.5
+
+
+def _pin(x: np.ndarray, start, goal) -> np.ndarray:
+    x = np.array(x, dtype=np.float64, copy=True)
+    x[0] = start; x[-1] = goal
+    return x
+
+
+def elastic_round(x: np.ndarray, step: float) -> np.ndarray:
+    """One smoothing round: interior waypoints move by step toward their neighbours' midpoint."""
+    t = torch.as_tensor(x)
+    a, b, c = t[:-2], t[2:], t[1:-1]
+    half = torch.full(a.shape[:1], 0.5, dtype=t.dtype)
+    mid_p = 0.5 * (a[:, :3] + b[:, :3])
+    mid_q = slerp(a[:, 3:], b[:, 3:], half)
+    s = torch.full_like(half, step)
+    new_p = c[:, :3] + step * (mid_p - c[:, :3])
+    new_q = slerp(c[:, 3:], mid_q, s)
+    out = t.clone()
+    out[1:-1] = torch.cat([new_p, new_q], -1)
+    return out.numpy()
+
+
+def refine(x: np.ndarray, scene: Scene, rho: float, iters: int = REFINE_ITERS, step: float = REFINE_STEP,
+           offsets=L_BODY_OFFSETS) -> tuple[np.ndarray, int]:
+    """Accepted-only elastic smoothing of a free path (64, 7) -> (free path, rounds accepted)."""
+    accepted = 0
+    for _ in range(iters):
+        y = elastic_round(x, step)
+        if pose_clearance(y, scene, SPACING, rho, offsets) >= 0:
+            x, accepted = y, accepted + 1
+        else:
+            step *= 0.5
+            if step < 1e-3:
+                break
+    return x, accepted
+
+
+class RigidExpert:
+    """RRT-Connect (OMPL SE3StateSpace) + shortcut + SE(3) resampling + refinement.
+
+    timeout: seconds per RRT-Connect call; range: OMPL's RRT range in the SE(3) metric (None:
+    OMPL's default, 0.2 x the space's extent); margin added to rho while planning; min_step
+    of the swept-body check; refine_iters rounds of refinement (0 disables it).
+    """
+
+    name = "rigid_expert"
+
+    def __init__(self, timeout: float = 1.0, range: float | None = None, margin: float = PLAN_MARGIN,
+                 min_step: float = 1e-3, refine_iters: int = REFINE_ITERS, rho: float = ROBOT_RADIUS,
+                 offsets=L_BODY_OFFSETS):
+        if timeout <= 0:
+            raise ValueError(f"timeout must be positive, got {timeout}")
+        if range is not None and range <= 0:
+            raise ValueError(f"range must be positive or None, got {range}")
+        if margin < 0 or min_step <= 0 or refine_iters < 0:
+            raise ValueError(f"need margin >= 0, min_step > 0, refine_iters >= 0; got {margin}, {min_step}, {refine_iters}")
+        self.timeout, self.range, self.margin, self.min_step = timeout, range, margin, min_step
+        self.refine_iters, self.rho, self.offsets = refine_iters, rho, np.asarray(offsets, np.float64)
+        self._ctx = None
+
+    def context(self, scene: Scene, margin: float | None = None) -> SE3Context:
+        """The OMPL set-up for (scene, margin), cached for the last scene seen."""
+        margin = self.margin if margin is None else margin
+        if self._ctx is None or self._ctx[0] is not scene:
+            self._ctx = (scene, {})
+        cache = self._ctx[1]
+        if margin not in cache:
+            cache[margin] = SE3Context(scene, self.rho + margin, self.min_step, self.offsets)
+        return cache[margin]
+
+    def plan(self, scene: Scene, start, goal, rng: np.random.Generator) -> PlanResult:
+        """start, goal (7,) poses -> PlanResult with path (64, 7) (free when success)."""
+        t0 = time.perf_counter()
+        if not isinstance(rng, np.random.Generator):
+            raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+        start = np.array(start, np.float64); goal = np.array(goal, np.float64)   # pinned exactly as given
+        check_poses("start", start); check_poses("goal", goal)
+        if start.shape != (7,) or goal.shape != (7,):
+            raise ValueError(f"start and goal must be single poses (7,), got {start.shape}, {goal.shape}")
+        for name, p in (("start", start), ("goal", goal)):
+            if body_clearance(p, scene, self.rho, self.offsets) < 0:
+                return PlanResult(None, False, f"{name} in collision", time.perf_counter() - t0)
+        # an endpoint inside the safety margin (free, but by less than margin): plan without it
+        margin = self.margin
+        if min(body_clearance(start, scene, self.rho, self.offsets),
+               body_clearance(goal, scene, self.rho, self.offsets)) < self.margin:
+            margin = 0.0
+        ctx = self.context(scene, margin)
+        X, status = ctx.solve(start, goal, int(rng.integers(1, 2**31 - 1)), self.timeout, self.range)
+        if X is None:
+            return PlanResult(None, False, f"no exact solution ({status})", time.perf_counter() - t0)
+        X = _pin(X, start, goal)
+        info = {"vertices": len(X), "margin": margin}
+        if len(X) > N_WAYPOINTS:
+            return PlanResult(None, False, f"shortcut path has {len(X)} > {N_WAYPOINTS} vertices",
+                              time.perf_counter() - t0, info)
+        x = _pin(resample_keep_vertices(X, N_WAYPOINTS, ctx.r_max), start, goal)
+        if self.refine_iters:
+            x, info["refine_accepted"] = refine(x, scene, self.rho + margin, self.refine_iters,
+                                                offsets=self.offsets)
+        x = _pin(x, start, goal)
+        clr = float(pose_clearance(x, scene, SPACING, self.rho, self.offsets))
+        info["clearance"] = clr
+        ok = clr >= 0
+        return PlanResult(x, ok, "" if ok else "resampled path collides", time.perf_counter() - t0, info)

@@ -1,0 +1,134 @@
+"""RRT-Connect for the L-body in OMPL's SE3StateSpace: the rigid domain's only ``ompl`` import.
+
+Space: SE3StateSpace with R^3 bounds [-1, 1]^3 and the SO(3) part weighted 2 r_max, so OMPL's
+distance |dp| + 2 r_max acos|<q, q'>| equals our SE(3) metric |dp| + r_max * angle (OMPL's SO(3)
+distance is the half-angle). Validity: all five spheres at sdf >= rho + margin (compiled).
+Motions: an ``ob.MotionValidator`` subclass calling the compiled conservative-advancement
+check of the swept body along the geodesic (``collision.pose_segment_free``), so every edge
+OMPL accepts is free continuously, not just at OMPL's fixed resolution. OMPL's SE(3)
+interpolation (lerp + shortest-arc slerp at the same t) is exactly our geodesic segment.
+Shortcutting is OMPL's ``PathSimplifier`` (reduceVertices / partialShortcutPath /
+collapseCloseVertices), which checks every new edge with the same validator.
+
+Determinism: before each solve OMPL's process-wide seed is set from the caller's numpy
+Generator and a fresh planner is built, so a path is a function of (scene, query, rng state).
+"""
+from __future__ import annotations
+
+import atexit
+import gc
+
+import numpy as np
+
+from ..geometry.compiled import scene_arrays
+from ..geometry.scene import Scene
+from .body import L_BODY_OFFSETS
+from .collision import _body_min_sdf, pose_segment_free
+
+_ompl = None
+_LIVE: list = []
+
+
+def _import_ompl():
+    global _ompl
+    if _ompl is None:
+        try:
+            from ompl import base as ob, geometric as og, util as ou
+        except ImportError as e:                                    # pragma: no cover
+            raise ImportError("the rigid expert needs the 'ompl' package (pip install ompl>=2)") from e
+        ou.setLogLevel(ou.LOG_NONE)       # reseeding logs by design; keep stdout clean
+        _ompl = (ob, og, ou)
+        atexit.register(_release)
+    return _ompl
+
+
+def _release():
+    # free OMPL objects before nanobind's shutdown so it reports no leaks
+    for c in _LIVE:
+        c.close()
+    _LIVE.clear()
+    gc.collect()
+
+
+def _to_pose(s) -> np.ndarray:
+    r = s.rotation()
+    return np.array([s.getX(), s.getY(), s.getZ(), r.w, r.x, r.y, r.z], dtype=np.float64)
+
+
+def _set_pose(s, x) -> None:
+    s.setXYZ(float(x[0]), float(x[1]), float(x[2]))
+    r = s.rotation()
+    q = np.asarray(x[3:7], np.float64)
+    q = q / np.linalg.norm(q)
+    r.w, r.x, r.y, r.z = (float(v) for v in q)
+
+
+class SE3Context:
+    """One scene's OMPL SE(3) space information for the body, reused across queries."""
+
+    def __init__(self, scene: Scene, rho: float, min_step: float = 1e-3, offsets=L_BODY_OFFSETS,
+                 bound: float = 1.0):
+        ob, og, ou = _import_ompl()
+        arrs = scene_arrays(scene)
+        full = arrs + (int(arrs[1].shape[0]), int(arrs[3].shape[0]))
+        off = np.ascontiguousarray(offsets, dtype=np.float64)
+        r_max = float(np.linalg.norm(off, axis=1).max())
+        space = ob.SE3StateSpace()
+        b = ob.RealVectorBounds(3)
+        b.setLow(-bound); b.setHigh(bound)
+        space.setBounds(b)
+        space.setSubspaceWeight(1, 2.0 * r_max)
+        si = ob.SpaceInformation(space)
+        rho = float(rho); ms = float(min_step)
+
+        def valid(s):
+            r = s.rotation()
+            return _body_min_sdf(s.getX(), s.getY(), s.getZ(), r.w, r.x, r.y, r.z, off, *full) >= rho
+
+        class _SweptBody(ob.MotionValidator):
+            def checkMotion(self, a, b):
+                return pose_segment_free(_to_pose(a), _to_pose(b), off, r_max, rho, *full, ms)
+
+        si.setStateValidityChecker(valid)
+        self._mv = _SweptBody(si)
+        si.setMotionValidator(self._mv)
+        si.setup()
+        self.space, self.si, self.r_max = space, si, r_max
+        _LIVE.append(self)
+
+    def close(self):
+        self.si = self.space = self._mv = None
+
+    def solve(self, start: np.ndarray, goal: np.ndarray, seed: int, timeout: float,
+              range_: float | None = None, simplify: bool = True):
+        """-> (pose polyline (K, 7) or None, status string). Endpoints as given."""
+        ob, og, ou = _ompl
+        ou.RNG.setSeed(int(seed))
+        si = self.si
+        s, g = self.space.allocState(), self.space.allocState()
+        _set_pose(s, start); _set_pose(g, goal)
+        pdef = ob.ProblemDefinition(si)
+        pdef.setStartAndGoalStates(s, g)
+        planner = og.RRTConnect(si)
+        if range_ is not None:
+            planner.setRange(float(range_))
+        planner.setProblemDefinition(pdef)
+        planner.setup()
+        status = planner.solve(ob.timedPlannerTerminationCondition(float(timeout)))
+        if not pdef.hasExactSolution():
+            return None, status.asString()
+        path = pdef.getSolutionPath()
+        if simplify:
+            ps = og.PathSimplifier(si)
+            ps.reduceVertices(path)
+            ps.partialShortcutPath(path)
+            ps.reduceVertices(path)
+            ps.collapseCloseVertices(path)
+        X = np.stack([_to_pose(path.getState(i)) for i in range(path.getStateCount())])
+        return X, status.asString()
+
+    def distance(self, a, b) -> float:
+        """OMPL's own SE(3) distance between poses a, b (7,) (tests check it equals ours)."""
+        s, g = self.space.allocState(), self.space.allocState()
+        _set_pose(s, a); _set_pose(g, b)
+        return float(self.space.distance(s, g))

@@ -1,0 +1,133 @@
+"""OMPL SE(3) expert, the swept-body edge check, rigid shards and the rigid evaluation."""
+import numpy as np
+import pytest
+
+from lit_symplan.benchmark import make_scene
+from lit_symplan.data.shards import load_shard
+from lit_symplan.rigid.body import L_BODY_OFFSETS, L_BODY_MAX_OFFSET
+from lit_symplan.rigid.collision import pose_clearance, pose_segment_free
+from lit_symplan.geometry.compiled import scene_arrays
+from lit_symplan.rigid.dataset import load_rigid_shard, verify_shard, write_env
+from lit_symplan.rigid.evaluate import evaluate_rigid, expert_sampler, geodesic_sampler, recheck, summarize
+from lit_symplan.rigid.expert import RigidExpert, elastic_round
+from lit_symplan.rigid.poses import geodesic_trajectory, pose_distance
+from lit_symplan.rigid.problems import rigid_heldout_problems
+
+
+@pytest.fixture(scope="module")
+def problems():
+    return rigid_heldout_problems(envs=[250, 251], pairs=3)
+
+
+@pytest.fixture(scope="module")
+def expert():
+    return RigidExpert(timeout=1.0)
+
+
+def test_heldout_problems_are_free_and_separated(problems):
+    from lit_symplan.rigid.collision import body_clearance
+    assert len(problems) == 6
+    for p in problems:
+        sc = make_scene(p.env_index)
+        assert body_clearance(np.stack([p.start, p.goal]), sc).min() >= 0
+        assert np.linalg.norm(p.goal[:3] - p.start[:3]) >= 1.0
+        assert abs(np.linalg.norm(p.start[3:]) - 1) < 1e-12
+    again = rigid_heldout_problems(envs=[250, 251], pairs=3)
+    assert all(np.array_equal(a.start, b.start) and np.array_equal(a.goal, b.goal) for a, b in zip(problems, again))
+
+
+def test_ompl_distance_is_our_se3_metric(expert, problems):
+    ctx = expert.context(make_scene(250))
+    for p in problems[:3]:
+        assert ctx.distance(p.start, p.goal) == pytest.approx(float(pose_distance(p.start, p.goal)), rel=1e-9)
+
+
+def test_segment_check_agrees_with_dense_check():
+    """Continuous check free => dense samples free; dense samples collide => continuous check fails."""
+    scene = make_scene(257)
+    full = scene_arrays(scene) + (20, 20)
+    rng = np.random.default_rng(0)
+    n_free = n_col = 0
+    for _ in range(60):
+        p = np.concatenate([rng.uniform(-0.9, 0.9, (2, 3)), rng.normal(size=(2, 4))], 1)
+        p[:, 3:] /= np.linalg.norm(p[:, 3:], axis=1, keepdims=True)
+        p[1, :3] = p[0, :3] + 0.15 * (p[1, :3] - p[0, :3])          # short segments: some free
+        free = pose_segment_free(p[0], p[1], L_BODY_OFFSETS, L_BODY_MAX_OFFSET, 0.03, *full, 1e-4)
+        dense = pose_clearance(p, scene, spacing=0.002)
+        if free:
+            assert dense >= 0; n_free += 1
+        if dense < 0:
+            assert not free; n_col += 1
+    assert n_free > 3 and n_col > 3                                 # both branches exercised
+
+
+def test_expert_solves_and_is_deterministic(expert, problems):
+    for p in problems[:3]:
+        sc = make_scene(p.env_index)
+        r = expert.plan(sc, p.start, p.goal, np.random.default_rng(5))
+        assert r.success, r.reason
+        assert r.path.shape == (64, 7)
+        np.testing.assert_array_equal(r.path[0], p.start)
+        np.testing.assert_array_equal(r.path[-1], p.goal)
+        np.testing.assert_allclose(np.linalg.norm(r.path[:, 3:], axis=1), 1, atol=1e-9)
+        assert pose_clearance(r.path, sc) >= 0
+        r2 = expert.plan(sc, p.start, p.goal, np.random.default_rng(5))
+        np.testing.assert_array_equal(r.path, r2.path)
+
+
+def test_expert_rejects_colliding_start_and_bad_rng(expert):
+    sc = make_scene(250)
+    inside = np.r_[sc.sphere_centers[0], 1.0, 0, 0, 0]
+    goal = np.r_[0.0, 0, 0, 1, 0, 0, 0]
+    r = expert.plan(sc, inside, goal, np.random.default_rng(0))
+    assert not r.success and "start in collision" in r.reason
+    with pytest.raises(ValueError, match="Generator"):
+        expert.plan(sc, inside, goal, rng=0)
+    with pytest.raises(ValueError, match="timeout"):
+        RigidExpert(timeout=0)
+
+
+def test_elastic_round_keeps_endpoints_and_unit_norm():
+    rng = np.random.default_rng(1)
+    x = geodesic_trajectory(np.r_[rng.uniform(-1, 1, 3), 1, 0, 0, 0], np.r_[rng.uniform(-1, 1, 3), 0, 1, 0, 0])
+    x[10:20, :3] += 0.1
+    y = elastic_round(x, 0.5)
+    np.testing.assert_array_equal(y[[0, -1]], x[[0, -1]])
+    np.testing.assert_allclose(np.linalg.norm(y[:, 3:], axis=1), 1, atol=1e-12)
+    # smoothing shortens the detour
+    assert pose_distance(y[:-1], y[1:]).sum() < pose_distance(x[:-1], x[1:]).sum()
+
+
+def test_rigid_shard_roundtrip(tmp_path, expert):
+    path, stats = write_env(tmp_path, 3, pairs=2, runs_per_pair=2, expert=expert)
+    assert stats["pairs_kept"] == 2
+    d = load_rigid_shard(path)
+    assert d["paths_pose"].shape == (4, 2, 64, 7) and d["paths"].shape == (4, 2, 64, 3)
+    assert d["start_pose"].shape == (4, 7) and d["start"].shape == (4, 3)
+    # reversal rows: start and goal swapped, paths traced backwards
+    np.testing.assert_array_equal(d["start_pose"][1], d["goal_pose"][0])
+    np.testing.assert_array_equal(d["paths_pose"][1, 0], d["paths_pose"][0, 0][::-1])
+    assert list(d["reversed"]) == [False, True, False, True]
+    assert (verify_shard(path) >= 0).all()
+    assert load_shard(path)["paths"].shape[-1] == 3                  # point-mass reader still works
+    _, again = write_env(tmp_path, 3, pairs=2, runs_per_pair=2, expert=expert)
+    assert again is None                                             # resumable: clean shard skipped
+    path.write_bytes(b"not a zip")
+    with pytest.raises(ValueError, match="corrupt"):
+        load_rigid_shard(path)
+
+
+def test_evaluate_floor_and_expert(problems, expert):
+    d = evaluate_rigid(geodesic_sampler, problems, 2, progress=False)
+    assert d["samples_pose"].shape == (6, 2, 64, 7) and d["free"].shape == (6, 2)
+    np.testing.assert_array_equal(recheck(d), d["free"])
+    e = evaluate_rigid(expert_sampler(expert), problems, 1, progress=False)
+    assert summarize(e)["free"] == 100.0
+    np.testing.assert_array_equal(recheck(e), e["free"])
+    # negative control: a sample pushed through an obstacle is recomputed as not free
+    bad = dict(e)
+    X = e["samples_pose"].copy()
+    sc = make_scene(problems[0].env_index)
+    X[0, 0, 32, :3] = sc.sphere_centers[0]
+    bad["samples_pose"] = X
+    assert not recheck(bad)[0, 0]
