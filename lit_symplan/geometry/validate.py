@@ -55,6 +55,13 @@ def check_scene(scene, atol: float = 1e-6) -> None:
         raise ValueError("scene box arrays have inconsistent shapes: centers "
                          f"{s.box_centers.shape}, half_extents {s.box_half_extents.shape}, "
                          f"rotations {s.box_rotations.shape}")
+    if s.box_rotations.shape[:-2] != s.box_centers.shape[:-1]:
+        raise ValueError(f"scene has {s.box_rotations.shape[:-2]} box rotations for "
+                         f"{s.box_centers.shape[:-1]} box centres")
+    for k, n in (("sphere_count", s.n_spheres), ("box_count", s.n_boxes)):
+        c = getattr(s, k)
+        if c is not None and (np.any(np.asarray(c) < 0) or np.any(np.asarray(c) > n)):
+            raise ValueError(f"scene.{k} {np.asarray(c).tolist()} out of range 0..{n}")
     if np.any(s.sphere_radii < 0):
         raise ValueError(f"scene has a negative sphere radius ({float(s.sphere_radii.min()):.3g})")
     if np.any(s.box_half_extents < 0):
@@ -82,6 +89,6 @@ def check_endpoints_free(scene, start, goal, rho: float | None = None) -> None:
         c = np.asarray(_np(sdf(np.asarray(_np(p), dtype=np.float64), scene))) - rho
         if np.any(c < 0):
             i = np.unravel_index(int(np.argmin(c)), c.shape) if c.ndim else ()
-            where = f" at index {list(i)}" if c.ndim else ""
+            where = f" at index {[int(j) for j in i]}" if c.ndim else ""
             raise ValueError(f"{name} is in collision{where}: sdf - rho = {float(c.min()):.3g} < 0 "
                              f"(robot radius {rho:g})")
