@@ -25,20 +25,20 @@ WORLD_VS_STRAIGHT = {"diff": -1.02, "ci95": (-3.06, 0.90), "se": 1.01, "se_unpai
 
 # Table two-by-two (60 envs, converged): row -> (global only, + local geometry).
 TWO_BY_TWO = {
-    "world": {"label": "world frame", "global": 14.60, "local": 54.54, "cells": ("world", "world_local")},
-    "reduced": {"label": "(s,g) reduction", "global": 51.10, "local": 79.37,
+    "world": {"label": "world frame", "global": 14.60, "local": 54.54, "adds": 40.0, "cells": ("world", "world_local")},
+    "reduced": {"label": "(s,g) reduction", "global": 51.10, "local": 79.37, "adds": 28.3,
                 "cells": ("reduced", "reduced_local")},
-    "reduced_so2": {"label": "+ equivariant backbone", "global": 51.27, "local": 82.13,
+    "reduced_so2": {"label": "+ equivariant backbone", "global": 51.27, "local": 82.13, "adds": 30.9,
                     "cells": ("reduced_so2", "reduced_so2_local")},
 }
 
-# Table replications.
+# Table replications: condition -> (world, reduced, gap as printed).
 REPLICATIONS = {
     "rigid": {"label": "SE(3) rigid body", "floor": 4.8,
-              "rows": {"20 ep.": (2.8, 6.2), "155/159 ep.": (3.1, 10.0)},
+              "rows": {"20 ep.": (2.8, 6.2, 3.4), "155/159 ep.": (3.1, 10.0, 6.9)},
               "cells": ("rigid_world", "rigid_reduced")},
     "ddpm": {"label": "DDPM, matched network evaluations",
-             "rows": {"20 ep.": (12.27, 28.97), "300 ep.": (13.51, 50.52)},
+             "rows": {"20 ep.": (12.27, 28.97, 16.71), "300 ep.": (13.51, 50.52, 37.01)},
              "cells": ("world_ddpm", "reduced_ddpm")},
 }
 

@@ -1,0 +1,23 @@
+"""`python -m lit_symplan report <result dirs...> [--out DIR]`: tables in the paper's layout + figures.
+
+Writes DIR/report.md (Table floors, two-by-two, replications, other cells; ours beside the
+paper's, "not run" where no run was given) and DIR/fig1_teaser.png, fig2a_scaling.png,
+fig2b_epochs.png. Each result dir is an `evaluate --out` directory; its cell is metrics.json's
+"cell" (set with `evaluate --cell`), and runs of one cell are treated as seeds.
+"""
+from __future__ import annotations
+
+import argparse
+
+
+def main(argv=None, command: str = "report") -> int:
+    ap = argparse.ArgumentParser(prog="python -m lit_symplan report", description=__doc__)
+    ap.add_argument("runs", nargs="+", help="result directories written by `evaluate --out`")
+    ap.add_argument("--out", default="report", help="output directory (default ./report)")
+    args = ap.parse_args(argv)
+    from ..eval.report import write_report
+    from ..eval.runs import load_run
+    runs = [load_run(p) for p in args.runs]
+    path = write_report(runs, args.out)
+    print(f"wrote {path} and 3 figures for {len(runs)} runs")
+    return 0

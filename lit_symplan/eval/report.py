@@ -1,0 +1,139 @@
+"""The markdown report in the paper's layout, ours beside the paper's, and the PNG figures.
+
+Tables: floors (Table floors, plus the floors measured on the same problems), two-by-two (global /
++ local geometry), replications (rigid body, DDPM), and the other cells (query-conditioned,
+translation, the mechanisms against their own baseline). Our cells are mean +/- SE across the
+runs given for that cell (``runs.cell_stat``); a cell with no run reads "not run".
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+from . import paper
+from .runs import cell_stat, group, run_epochs
+from .table import markdown
+
+NOT_RUN = "not run"
+
+
+def _ms(st, digits: int = 2) -> str:
+    if st is None:
+        return NOT_RUN
+    return f"{st['mean']:.{digits}f} ± {st['se']:.{digits}f} (n={st['n']})" if st["n"] > 1 else \
+        f"{st['mean']:.{digits}f}"
+
+
+def _diff(a, b) -> str:
+    if a is None or b is None:
+        return NOT_RUN
+    return f"{a['mean'] - b['mean']:+.2f}"
+
+
+def floors_table(runs) -> str:
+    g = group(runs)
+    rows = []
+    for key in paper.FLOOR_ORDER:
+        p = paper.FLOORS[key]
+        rs = g.get(key, [])
+        st = cell_stat(rs)
+        clr = cell_stat(rs, "clearance")
+        sec = cell_stat(rs, "seconds_per_query")
+        dev = rs[0].get("device", "") if rs else ""
+        rows.append([p["label"], _ms(st), f"{p['free']:.2f}", _ms(cell_stat(rs, "best_of_k")),
+                     "-" if clr is None else f"{clr['mean']:+.3f}", f"{p['clearance']:+.3f}",
+                     "-" if sec is None else f"{sec['mean']:.4f}", str(p["seconds"]), dev])
+    for m in runs:
+        fl = m.get("floors")
+        if fl:
+            pr = fl["prior"]
+            rows.append(["floor: straight line (same problems)", f"{fl['straight']['free']:.2f}", "15.60",
+                         f"{fl['straight']['best_of_k']:.2f}", "", "", "", "", ""])
+            rows.append([f"floor: best untrained prior (std {pr['std']:g})", f"{pr['free']:.2f}", "-",
+                         f"{pr['best_of_k']:.2f} (K={pr.get('samples', 20)})", "", "", "", "",
+                         f"paper best-of-20 {paper.PRIOR_BEST_OF_20}"])
+            break
+    head = ["planner", "free % (ours)", "paper", "best-of-K % (ours)", "clearance (ours)", "paper",
+            "s/query (ours)", "paper", "device"]
+    note = ("Clearance: learned rows over all samples, classical rows over solved ones (Table floors). "
+            "Classical timings are one query on one CPU core; learned rows are all samples of a query.")
+    return markdown(head, rows) + "\n\n" + note
+
+
+def two_by_two_table(runs) -> str:
+    g = group(runs)
+    rows, stats = [], {}
+    for key, p in paper.TWO_BY_TWO.items():
+        a, b = (cell_stat(g.get(c, [])) for c in p["cells"])
+        stats[key] = (a, b)
+        gain = _diff(b, a)
+        rows.append([p["label"], _ms(a), f"{p['global']:.2f}", _ms(b), f"{p['local']:.2f}", gain,
+                     f"{p['adds']:+.1f}"])
+    (wa, wb), (ra, rb) = stats["world"], stats["reduced"]
+    rows.append(["*the frame contributes*", _diff(ra, wa), "+36.5", _diff(rb, wb), "+24.8", "", ""])
+    head = ["", "global only (ours)", "paper", "+ local (ours)", "paper", "geometry adds (ours)", "paper"]
+    return markdown(head, rows)
+
+
+def _by_condition(runs, label: str):
+    """Replication rows: '20 ep.' takes runs with 20 epochs, the other row the longest runs above 20."""
+    with_ep = [(run_epochs(m), m) for m in runs if run_epochs(m) is not None]
+    if label.startswith("20 "):
+        return [m for e, m in with_ep if e == 20]
+    longer = [e for e, _ in with_ep if e > 20]
+    return [m for e, m in with_ep if longer and e == max(longer)]
+
+
+def replications_table(runs) -> str:
+    g = group(runs)
+    rows = []
+    for key, p in paper.REPLICATIONS.items():
+        head = p["label"] + (f", floor {p['floor']}" if "floor" in p else "")
+        rows.append([f"**{head}**", "", "", "", "", "", ""])
+        for cond, (pw, pr, pgap) in p["rows"].items():
+            w = cell_stat(_by_condition(g.get(p["cells"][0], []), cond))
+            r = cell_stat(_by_condition(g.get(p["cells"][1], []), cond))
+            rows.append([cond, _ms(w), f"{pw:.2f}", _ms(r), f"{pr:.2f}", _diff(r, w), f"{pgap:+.2f}"])
+    return markdown(["condition", "world (ours)", "paper", "reduced (ours)", "paper", "gap (ours)", "paper"], rows)
+
+
+def other_cells_table(runs) -> str:
+    g = group(runs)
+    st = {c: cell_stat(v) for c, v in g.items()}
+    rows = [["query_conditioned", _ms(st.get("query_conditioned")), "15.59",
+             _diff(st.get("query_conditioned"), st.get("world")), "+1.01 over world"],
+            ["translation", _ms(st.get("translation")), "-", _diff(st.get("translation"), st.get("world")),
+             f"+{paper.TRANSLATION_SPLIT['translations']} over world (scaling grid)"],
+            ["world_se3_aug", _ms(st.get("world_se3_aug")), "17.5", _diff(st.get("world_se3_aug"), st.get("world")),
+             f"at most +{paper.WORLD_SE3_AUG_MAX_GAIN} over world"]]
+    for c, gain in paper.MECHANISMS.items():
+        rows.append([c, _ms(st.get(c)), "-", _diff(st.get(c), st.get("reduced")), f"+{gain} over reduced"])
+    return markdown(["cell", "free % (ours)", "paper", "gain (ours)", "paper gain"], rows)
+
+
+def render(runs: list[dict]) -> str:
+    """The whole report as markdown."""
+    dirs = "\n".join(f"- `{m['dir']}`: cell `{m.get('cell', '?')}`, {m.get('queries', '?')} queries x "
+                     f"{m.get('samples_per_query', '?')} samples, device {m.get('device', '?')}" for m in runs)
+    return "\n\n".join([
+        "# lit_symplan report: ours beside the paper",
+        "Runs:\n" + (dirs or "(none)"),
+        "## Table floors: the same held-out problems solved other ways", floors_table(runs),
+        "## Table two-by-two: local geometry against the query frame", two_by_two_table(runs),
+        "## Table replications", replications_table(runs),
+        "## Other cells", other_cells_table(runs),
+        "## Figures\n\n![teaser](fig1_teaser.png)\n\n![scaling](fig2a_scaling.png)\n\n![epochs](fig2b_epochs.png)",
+    ]) + "\n"
+
+
+def write_report(runs: list[dict], out) -> Path:
+    """report.md and the three PNG figures into out/."""
+    from . import plots
+    from ..data.shards import atomic_write_bytes
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    text = render(runs)
+    atomic_write_bytes(out / "report.md", lambda f: f.write(text.encode()))
+    plots.save(plots.teaser(runs), out / "fig1_teaser.png")
+    plots.save(plots.scaling(runs), out / "fig2a_scaling.png")
+    plots.save(plots.epochs(runs), out / "fig2b_epochs.png")
+    return out / "report.md"

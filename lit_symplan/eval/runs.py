@@ -1,0 +1,56 @@
+"""Reading evaluated runs back: result directories -> metrics records grouped by paper cell.
+
+A run is a directory written by ``evaluate --out DIR`` (metrics.json, results.npz). Its cell is
+``metrics["cell"]`` (the paper's cell name, e.g. "reduced", "world_local", "rrt_connect"); runs
+of one cell are seeds of one configuration and aggregate to mean +/- SE (bootstrap.across_seeds).
+Training metadata used by the figures: ``tags.train_envs`` (training environments) and the
+run's epochs (``tags.epochs``, else the checkpoint's ``epoch + 1``); a held-out curve from
+training is ``metrics["history"]`` = [{"epoch", "free", "best_of_k"}, ...].
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from .bootstrap import across_seeds
+
+
+def load_run(path) -> dict:
+    """metrics.json of a run directory (or the file itself), with ``dir`` added."""
+    p = Path(path)
+    f = p / "metrics.json" if p.is_dir() else p
+    if not f.exists():
+        raise FileNotFoundError(f"no metrics.json in {path} (is it an `evaluate --out` directory?)")
+    try:
+        m = json.loads(f.read_text())
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{f} is not valid JSON ({exc})") from None
+    for k in ("free", "best_of_k"):
+        if k not in m:
+            raise ValueError(f"{f} has no {k!r}: not a metrics.json written by evaluate")
+    m["dir"] = str(f.parent)
+    return m
+
+
+def run_cell(m: dict) -> str:
+    return str(m.get("cell") or m.get("planner_name") or "?")
+
+
+def run_epochs(m: dict) -> int | None:
+    tags = m.get("tags") or {}
+    if "epochs" in tags:
+        return int(tags["epochs"])
+    return int(m["epoch"]) + 1 if "epoch" in m else None
+
+
+def group(runs: list[dict], key=run_cell) -> dict:
+    out: dict = {}
+    for m in runs:
+        out.setdefault(key(m), []).append(m)
+    return out
+
+
+def cell_stat(runs: list[dict], metric: str = "free") -> dict | None:
+    """mean +/- SE across the runs of one cell (None when there are none)."""
+    vals = [m[metric] for m in runs if m.get(metric) is not None]
+    return across_seeds(vals) if vals else None

@@ -1,0 +1,50 @@
+"""The report renders from tiny results: paper numbers beside ours, "not run" where missing."""
+import json
+
+import lit_symplan.planners as planners_pkg
+from lit_symplan.cli.main import main as cli
+from lit_symplan.eval.report import render
+
+from eval_helpers import StraightPlanner
+
+
+def _fake(tmp_path, cell, free, **extra):
+    d = tmp_path / cell / str(extra.get("seed", 0))
+    d.mkdir(parents=True)
+    m = {"cell": cell, "planner_name": cell, "kind": "learned", "free": free, "best_of_k": free + 30,
+         "clearance": -0.01, "seconds_per_query": 0.05, "queries": 12, "samples_per_query": 4,
+         "device": "CPU test", **extra}
+    (d / "metrics.json").write_text(json.dumps(m))
+    return str(d)
+
+
+def test_report_end_to_end(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(planners_pkg, "PLANNERS", {"straight": StraightPlanner}, raising=False)
+    real = tmp_path / "straight"
+    assert cli(["evaluate", "--planner", "straight", "--out", str(real), "--envs", "250-251", "--pairs", "2",
+                "--no-progress"]) == 0
+    runs = [str(real),
+            _fake(tmp_path, "world", 14.0, seed=0, tags={"train_envs": 20}),
+            _fake(tmp_path, "world", 15.0, seed=1, tags={"train_envs": 20}),
+            _fake(tmp_path, "reduced", 50.0, tags={"train_envs": 60},
+                  history=[{"epoch": 0, "free": 10.0}, {"epoch": 1, "free": 20.0}])]
+    assert cli(["report", *runs, "--out", str(tmp_path / "rep")]) == 0
+    md = (tmp_path / "rep" / "report.md").read_text()
+    for f in ("fig1_teaser.png", "fig2a_scaling.png", "fig2b_epochs.png"):
+        assert (tmp_path / "rep" / f).stat().st_size > 1000
+    assert "14.50 ± 0.50 (n=2)" in md                       # two seeds of world: mean ± SE
+    assert "| flow, world frame | 14.50 ± 0.50 (n=2) | 14.60 |" in md
+    assert "not run" in md and "79.37" in md and "50.52" in md
+    assert "+35.50" in md                                   # the frame contributes: reduced - world
+    assert "floor: best untrained prior" in md
+
+
+def test_report_rejects_non_runs(tmp_path):
+    (tmp_path / "metrics.json").write_text("{}")
+    assert cli(["report", str(tmp_path)]) == 2
+    assert cli(["report", str(tmp_path / "missing")]) == 2
+
+
+def test_render_with_nothing_run():
+    md = render([])
+    assert md.count("not run") > 10
