@@ -9,7 +9,7 @@ each obstacle separately (their min is not smooth). Each convex subproblem is th
     min  sum_i |x_{i+1} - x_i|^2 + mu sum_kj t_kj
     s.t. t_kj >= d_safe - d_kj(xi) (linearised),  t_kj >= 0,  |xi - xi0|_inf <= Delta,  xi in [-1,1]^3
 
-solved by OSQP (the hinge penalty mu |d_safe - d|^+ written with slacks). A step is accepted
+solved by Clarabel, an interior-point QP solver (the hinge penalty mu |d_safe - d|^+ written with slacks). A step is accepted
 when the true merit f + mu sum |d_safe - d|^+ improves by at least ``accept_ratio`` of the
 model's prediction (then Delta grows by 1.5), else Delta halves; when the model predicts no
 improvement or Delta < min_trust the round ends, and if constraints are still violated, mu is
@@ -20,7 +20,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
-import osqp
+import clarabel
 import scipy.sparse as sp
 
 from ..constants import N_WAYPOINTS, ROBOT_RADIUS, SPACING
@@ -89,7 +89,7 @@ class TrajOpt:
         return k, d[k, j], G[k, j]                                # (K,), (K,), (K, 3)
 
     def solve_qp(self, X0, lin, smp, mu, trust):
-        """One convex subproblem (OSQP) -> (X_new, model merit at X_new) or None if it failed."""
+        """One convex subproblem (Clarabel) -> (X_new, model merit at X_new) or None if it failed."""
         N = X0.shape[0]; n = N - 2; nv = 3 * n
         k, d0, g = lin
         K = len(k)
@@ -113,20 +113,27 @@ class TrajOpt:
         rows.append(np.arange(K)); cols.append(nv + np.arange(K)); vals.append(np.ones(K))
         Ac = sp.csc_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
                            shape=(K, nv + K))
-        Ab = sp.eye(nv + K, format="csc")                          # t >= 0 and the trust box
-        Aall = sp.vstack([Ac, Ab], format="csc")
         x0 = X0[1:-1].reshape(-1)
-        lo = np.concatenate([rhs, np.maximum(x0 - trust, -1.0), np.zeros(K)])
-        hi = np.concatenate([np.full(K, np.inf), np.minimum(x0 + trust, 1.0), np.full(K, np.inf)])
-        prob = osqp.OSQP()
-        prob.setup(P=sp.triu(P, format="csc"), q=q, A=Aall, l=lo, u=hi, verbose=False,
-                   eps_abs=1e-6, eps_rel=1e-6, max_iter=10000, polish=False)
-        res = prob.solve()
-        if res.info.status not in ("solved", "solved inaccurate") or res.x is None:
+        lo = np.maximum(x0 - trust, -1.0)
+        hi = np.minimum(x0 + trust, 1.0)
+        # Clarabel form A z + s = b, s >= 0:  -Ac z <= -rhs,  -t <= 0,  xi <= hi,  -xi <= -lo
+        Ix = sp.hstack([sp.eye(nv), sp.csc_matrix((nv, K))])
+        It = sp.hstack([sp.csc_matrix((K, nv)), sp.eye(K)])
+        Aall = sp.vstack([-Ac, -It, Ix, -Ix], format="csc")
+        ball = np.concatenate([-rhs, np.zeros(K), hi, -lo])
+        settings = clarabel.DefaultSettings()
+        settings.verbose = False
+        solver = clarabel.DefaultSolver(sp.triu(P, format="csc"), q, Aall, ball,
+                                        [clarabel.NonnegativeConeT(len(ball))], settings)
+        res = solver.solve()
+        z = np.asarray(res.x)
+        if res.status not in (clarabel.SolverStatus.Solved, clarabel.SolverStatus.AlmostSolved) \
+                or not np.all(np.isfinite(z)):
             return None
+        z = z[:nv]
         X = X0.copy()
-        X[1:-1] = res.x[:nv].reshape(n, 3)
-        t = np.maximum(rhs - Ac[:, :nv] @ res.x[:nv], 0.0)          # exact hinge of the model
+        X[1:-1] = z.reshape(n, 3)
+        t = np.maximum(rhs - Ac[:, :nv] @ z, 0.0)                   # exact hinge of the model
         return X, self.length_cost(X) + mu * float(t.sum())
 
     # ---- Schulman et al., Alg. 1 ----------------------------------------------------------------
