@@ -1,0 +1,25 @@
+# The paper's scale (Sec. 4.1): the 2.16M-parameter network (lit_symplan.models.sizes.PAPER),
+# the first 60 of envs 0..249 for training, 240..249 for validation, GPU batch sizes in bf16.
+trainer:
+  max_epochs: 20
+  precision: bf16-mixed
+  log_every_n_steps: 50
+data:
+  root: data/paper
+  train_envs: 60
+  val_envs: [240, 241, 242, 243, 244, 245, 246, 247, 248, 249]
+  batch_size: 512
+  num_workers: 8
+  pin_memory: true
+model:
+  field:
+    init_args:
+      network:
+        init_args:
+          channels: 176
+          n_blocks: 8
+          time_dim: 116
+          encoder:
+            init_args: {hidden: 256, out_dim: 128, n_layers: 3}
+  lr: 1.0e-3
+  warmup_steps: 500

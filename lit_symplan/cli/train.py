@@ -1,0 +1,100 @@
+"""`python -m lit_symplan fit|validate|test --config configs/cells/<cell>.yaml [--config configs/scale/<s>.yaml]`.
+
+LightningCLI over ``PlannerModule`` and ``ExpertDataModule``. ``configs/base.yaml`` is read
+first (a default config file), so a cell file holds only its difference from it; later
+``--config`` files and ``--key value`` flags override earlier ones. Links (not YAML
+interpolation) fill the values one part determines for another:
+
+    model.field.init_args.frame        -> model.field.init_args.network.init_args.cond_dim
+    seed_everything                    -> data.seed
+
+A forced ``ModelCheckpoint`` (``--checkpoint.*``) keeps the best validation model and the last
+one; ``fit --ckpt_path <last.ckpt>`` resumes the same run (optimizer, schedule, EMA, RNG). The
+default logger is Weights & Biases in offline mode (``WANDB_MODE=offline`` unless set); pick
+CSV / TensorBoard with ``--trainer.logger CSVLogger`` or in YAML. A bad config (unknown class,
+wrong key, missing data directory) fails with one line before any training step.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import warnings
+from typing import Any
+
+from ..lightning.config import BASE_CONFIG, add_model_links
+
+SUBCOMMANDS = ("fit", "validate", "test")
+
+
+def _seed_to_int(seed: Any) -> int:
+    """seed_everything may be an int or a bool (True = random); the data seed must be an int."""
+    return int(seed) if isinstance(seed, int) and not isinstance(seed, bool) else 0
+
+
+def _build_cli_class():
+    from lightning.pytorch.callbacks import ModelCheckpoint
+    from lightning.pytorch.cli import LightningCLI
+
+    class SymplanCLI(LightningCLI):
+        """LightningCLI with the project's links, forced checkpointing and W&B-offline default."""
+
+        def add_arguments_to_parser(self, parser) -> None:
+            add_model_links(parser, "model")
+            parser.link_arguments("seed_everything", "data.seed", compute_fn=_seed_to_int)
+            parser.add_lightning_class_args(ModelCheckpoint, "checkpoint")
+            parser.set_defaults({
+                "checkpoint.monitor": "val/loss", "checkpoint.mode": "min", "checkpoint.save_last": True,
+                "checkpoint.save_top_k": 1, "checkpoint.filename": "best-{epoch:03d}-{step}",
+                "checkpoint.auto_insert_metric_name": False,
+            })
+
+        def before_instantiate_classes(self) -> None:
+            cfg = self.config[self.subcommand] if self.subcommand else self.config
+            from ..lightning.config import check_class_paths
+            check_class_paths(cfg.get("model"), "model config")
+            # Without validation environments there is no val/loss to rank checkpoints by.
+            val = cfg.data.get("val_envs")
+            if val in (0, [], None) and cfg.get("checkpoint") is not None:
+                cfg.checkpoint.monitor = None
+
+    return SymplanCLI
+
+
+def trainer_defaults() -> dict:
+    return {"logger": {"class_path": "lightning.pytorch.loggers.WandbLogger",
+                       "init_args": {"project": "lit_symplan", "offline": True, "save_dir": "runs"}}}
+
+
+def make_cli(args: list[str], run: bool = True):
+    """Build (and with run=True execute) the CLI on ``args`` = [subcommand, options...]."""
+    from ..data.datamodule import ExpertDataModule
+    from ..lightning.module import PlannerModule
+    os.environ.setdefault("WANDB_MODE", "offline")
+    defaults = [str(BASE_CONFIG)] if BASE_CONFIG.is_file() else []
+    kwargs = {"default_config_files": defaults, "exit_on_error": False}
+    cli_cls = _build_cli_class()
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=".*is an instance of `nn.Module`.*")
+        # the dispatcher hands us sys.argv[2:] as args on purpose
+        warnings.filterwarnings("ignore", message=".*LightningCLI's args parameter is intended.*")
+        return cli_cls(PlannerModule, ExpertDataModule, subclass_mode_model=False, subclass_mode_data=False,
+                       args=args, run=run, auto_configure_optimizers=False,
+                       save_config_kwargs={"overwrite": True}, trainer_defaults=trainer_defaults(),
+                       parser_kwargs={"exit_on_error": False, **{c: dict(kwargs) for c in SUBCOMMANDS}})
+
+
+def _one_line(exc: BaseException) -> str:
+    msg = " ".join(str(exc).split())
+    return msg if msg else type(exc).__name__
+
+
+def main(argv: list[str], command: str = "fit") -> int:
+    if command not in SUBCOMMANDS:
+        raise ValueError(f"unknown training command {command!r} (one of {', '.join(SUBCOMMANDS)})")
+    try:
+        make_cli([command, *argv])
+    except argparse.ArgumentError as exc:       # jsonargparse: unknown class, wrong key, bad value
+        raise ValueError(f"bad config: {_one_line(exc)}") from None
+    except SystemExit as exc:                   # --help / --print_config exit cleanly
+        return int(exc.code or 0) if isinstance(exc.code, int) else 0
+    return 0

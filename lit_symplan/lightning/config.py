@@ -1,0 +1,144 @@
+"""Model configs: the argument links shared by the CLI and ``Planner``, and safe rebuilding.
+
+A cell config names its parts by ``class_path`` (STYLE.md habit 2). Values that one part
+determines for another are *linked*, not repeated in YAML (habit 10):
+
+    model.field.init_args.frame  --(cond_dim of that frame)-->  model.field.init_args.network.init_args.cond_dim
+
+so switching ``frame`` in a cell file is enough: World supplies 6 query numbers, Translation
+3, Reduced / FrameAveraging 1. (The encoder's ``query_dim`` is set explicitly by the one cell
+that needs it, query_conditioned: the SO(2) encoder has no such argument to link to.)
+
+A stored config (checkpoint hyper-parameters) is rebuilt only if every ``class_path`` in it
+lies inside ``lit_symplan`` (``ALLOWED_CLASS_PREFIXES``): a checkpoint from someone else can
+name which of *our* classes to build, nothing else.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Iterable, Optional, Union
+
+import yaml
+from jsonargparse import ArgumentParser, Namespace
+
+ALLOWED_CLASS_PREFIXES: tuple[str, ...] = ("lit_symplan.",)
+CONFIG_DIR = Path(__file__).resolve().parents[2] / "configs"
+BASE_CONFIG = CONFIG_DIR / "base.yaml"
+FRAME_KEY = "field.init_args.frame"
+COND_DIM_KEY = "field.init_args.network.init_args.cond_dim"
+
+
+def check_class_paths(config: Any, origin: str = "config",
+                      allowed: Iterable[str] = ALLOWED_CLASS_PREFIXES) -> None:
+    """Raise ValueError if any ``class_path`` in a nested config lies outside ``allowed``."""
+    allowed = tuple(allowed)
+
+    def walk(node, where):
+        if isinstance(node, Namespace):
+            node = node.as_dict()
+        if isinstance(node, dict):
+            cp = node.get("class_path")
+            if cp is not None and (not isinstance(cp, str) or not cp.startswith(allowed)):
+                raise ValueError(f"{origin}: class_path {cp!r} at {where or '<root>'} is not allowed "
+                                 f"(only classes under {', '.join(allowed)})")
+            for k, v in node.items():
+                walk(v, f"{where}.{k}" if where else str(k))
+        elif isinstance(node, (list, tuple)):
+            for i, v in enumerate(node):
+                walk(v, f"{where}[{i}]")
+
+    walk(config, "")
+
+
+def frame_cond_dim(frame) -> int:
+    """Number of query numbers the configured frame supplies (instantiates the tiny frame)."""
+    from ..frames.base import Frame
+    if isinstance(frame, Frame):
+        return int(frame.cond_dim)
+    if isinstance(frame, Namespace):
+        frame = frame.as_dict()
+    check_class_paths(frame, "frame")
+    p = ArgumentParser(exit_on_error=False)
+    p.add_argument("--frame", type=Frame)
+    return int(p.instantiate(p.parse_object({"frame": frame})).frame.cond_dim)
+
+
+def add_model_links(parser: ArgumentParser, prefix: str = "model") -> None:
+    """The parse-time links of a PlannerModule config (see module docstring)."""
+    parser.link_arguments(f"{prefix}.{FRAME_KEY}", f"{prefix}.{COND_DIM_KEY}", compute_fn=frame_cond_dim)
+
+
+def model_parser(links: bool = True) -> ArgumentParser:
+    """A parser for a ``model:`` section (PlannerModule init args)."""
+    from .module import PlannerModule
+    parser = ArgumentParser(exit_on_error=False)
+    parser.add_class_arguments(PlannerModule, "model", fail_untyped=False)
+    if links:
+        add_model_links(parser)
+    return parser
+
+
+def resolve_model_config(config: dict, links: bool = True, origin: str = "model config") -> tuple[dict, Namespace, ArgumentParser]:
+    """Validate and complete a ``model:`` dict -> (plain full dict, parsed namespace, parser)."""
+    if not isinstance(config, dict):
+        raise ValueError(f"{origin} must be a mapping of PlannerModule arguments, got {type(config).__name__}")
+    check_class_paths(config, origin)
+    parser = model_parser(links=links)
+    try:
+        cfg = parser.parse_object({"model": config})
+    except Exception as exc:   # jsonargparse reports argparse.ArgumentError / ValueError
+        raise ValueError(f"{origin} is invalid: {_first_line(exc)}") from None
+    full = yaml.safe_load(parser.dump(cfg, skip_link_targets=False, skip_none=False))["model"]
+    return full, cfg, parser
+
+
+def build_module(config: dict, links: bool = True, origin: str = "model config"):
+    """Instantiate a PlannerModule from a ``model:`` dict and keep that dict as its hparams."""
+    full, cfg, parser = resolve_model_config(config, links=links, origin=origin)
+    try:
+        module = parser.instantiate(cfg).model
+    except Exception as exc:
+        raise ValueError(f"{origin} could not be built: {_first_line(exc)}") from None
+    module.hparams.update(full)
+    module._rebuildable = True
+    return module
+
+
+def config_parser() -> ArgumentParser:
+    """The model view of a ``fit`` config file: base.yaml + ``--config`` files, links applied.
+
+    Accepts the same YAML as the CLI (``trainer`` / ``data`` sections are carried as plain
+    dicts and ignored), so ``Planner.from_config`` builds exactly the model ``fit`` would.
+    """
+    from .module import PlannerModule
+    defaults = [str(BASE_CONFIG)] if BASE_CONFIG.is_file() else []
+    parser = ArgumentParser(exit_on_error=False, default_config_files=defaults)
+    parser.add_argument("--config", action="config")
+    parser.add_class_arguments(PlannerModule, "model", fail_untyped=False)
+    add_model_links(parser)
+    for key in ("trainer", "data"):
+        parser.add_argument(f"--{key}", type=Optional[dict], default=None)
+    parser.add_argument("--seed_everything", type=Union[bool, int], default=True)
+    parser.add_argument("--ckpt_path", type=Optional[str], default=None)
+    return parser
+
+
+def model_config_from_files(paths: Iterable[str]) -> dict:
+    """The complete ``model:`` dict that base.yaml + these files (in order) define."""
+    paths = [str(p) for p in paths]
+    for p in paths:
+        if not Path(p).is_file():
+            raise FileNotFoundError(f"config file {p} does not exist")
+    parser = config_parser()
+    args = [a for p in paths for a in ("--config", p)]
+    try:
+        cfg = parser.parse_args(args)
+    except Exception as exc:
+        raise ValueError(f"config {' + '.join(paths)} is invalid: {_first_line(exc)}") from None
+    check_class_paths(cfg.model, " + ".join(paths))
+    return yaml.safe_load(parser.dump(cfg, skip_link_targets=False, skip_none=False))["model"]
+
+
+def _first_line(exc: BaseException) -> str:
+    msg = " ".join(str(exc).split())
+    return msg[:500] if msg else type(exc).__name__

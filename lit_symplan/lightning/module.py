@@ -1,0 +1,196 @@
+"""One LightningModule for every learned-planner cell: field + objective (+ augmentation).
+
+    training_step:   loss = objective.loss(field, augmentation(batch))
+    validation_step: the same loss on un-augmented validation environments, with the RNG
+                     fixed per batch, so val/loss is comparable across epochs and runs
+    optimiser:       AdamW (no decay on biases / norms), linear warm-up then cosine decay
+                     to ``min_lr_ratio * lr`` over ``trainer.estimated_stepping_batches``
+    weights:         EMA (``lit_symplan.lightning.ema.EMA``) used for validation, checkpoints
+                     and sampling; gradient clipping and precision are Trainer settings.
+
+The frame, the network, the objective and the augmentation are constructor arguments chosen
+by ``class_path`` in YAML (configs/cells/*.yaml); the module knows nothing of which cell it is
+beyond its ``name``. Hyper-parameters are saved as plain dicts (the ``class_path`` /
+``init_args`` config that built the module), never as pickled objects, so a checkpoint loads
+with ``torch.load(weights_only=True)`` and ``Planner.from_checkpoint`` rebuilds the model.
+"""
+from __future__ import annotations
+
+import math
+import warnings
+from typing import Any, Callable, Optional
+
+import lightning.pytorch as pl
+import torch
+from lightning.pytorch.utilities import rank_zero_warn
+
+from ..models import VelocityField
+from .protocols import Objective
+
+RNG_KEY = "symplan_rng_state"
+
+
+def is_plain(value: Any) -> bool:
+    """True for data that ``torch.load(weights_only=True)`` restores without allow-listing."""
+    if value is None or isinstance(value, (bool, int, float, str)):
+        return True
+    if isinstance(value, (list, tuple)):
+        return all(is_plain(v) for v in value)
+    if isinstance(value, dict):
+        return all(isinstance(k, str) and is_plain(v) for k, v in value.items())
+    return False
+
+
+class WarmupCosine:
+    """lr multiplier: linear warm-up over ``warmup`` steps, then cosine to ``min_ratio``.
+
+    f(n) = (n + 1) / warmup                                     for n < warmup
+    f(n) = r + (1 - r) (1 + cos(pi * p)) / 2,  p = (n - warmup) / (total - warmup)  after
+    (constant 1 after warm-up when ``total`` is unknown / infinite). A plain object, so the
+    LambdaLR state in a checkpoint stays weights_only-loadable.
+    """
+
+    def __init__(self, warmup: int, total: float, min_ratio: float):
+        self.warmup, self.min_ratio = int(warmup), float(min_ratio)
+        self.total = float(total) if math.isfinite(total) else -1.0
+
+    def __call__(self, n: int) -> float:
+        if n < self.warmup:
+            return (n + 1) / self.warmup
+        if self.total <= self.warmup:
+            return 1.0
+        p = min(1.0, (n - self.warmup) / (self.total - self.warmup))
+        return self.min_ratio + (1.0 - self.min_ratio) * 0.5 * (1.0 + math.cos(math.pi * p))
+
+
+class PlannerModule(pl.LightningModule):
+    """Train a ``VelocityField`` with an objective (flow matching or DDPM).
+
+    Args:
+        field: the world-frame velocity field (frame + network), see ``lit_symplan.models``.
+        objective: ``FlowMatching`` / ``DDPM`` (anything with ``loss`` and ``sample``).
+        augmentation: optional callable batch -> batch applied to training batches only
+            (``SE3Augmentation``, ``RollAugmentation``).
+        name: the cell name used in result tables (``Planner.name``).
+        lr, weight_decay, betas: AdamW.
+        warmup_steps: linear warm-up length in optimizer steps.
+        min_lr_ratio: final lr / lr of the cosine decay (1.0 = constant after warm-up).
+        ema_decay: EMA decay of the weights, or None for no EMA.
+        val_seed: seed of the fixed per-batch noise used by the validation loss.
+    """
+
+    def __init__(self, field: VelocityField, objective: Objective, augmentation: Optional[Callable] = None,
+                 name: str = "planner", lr: float = 1e-3, weight_decay: float = 1e-4,
+                 betas: tuple[float, float] = (0.9, 0.999), warmup_steps: int = 200,
+                 min_lr_ratio: float = 0.05, ema_decay: Optional[float] = 0.999, val_seed: int = 0):
+        super().__init__()
+        if lr <= 0:
+            raise ValueError(f"lr must be > 0, got {lr}")
+        if weight_decay < 0:
+            raise ValueError(f"weight_decay must be >= 0, got {weight_decay}")
+        if warmup_steps < 0:
+            raise ValueError(f"warmup_steps must be >= 0, got {warmup_steps}")
+        if not 0.0 <= min_lr_ratio <= 1.0:
+            raise ValueError(f"min_lr_ratio must be in [0, 1], got {min_lr_ratio}")
+        if ema_decay is not None and not 0.0 <= ema_decay < 1.0:
+            raise ValueError(f"ema_decay must be in [0, 1) or null, got {ema_decay}")
+        for part, value in (("objective", objective), ("augmentation", augmentation)):
+            if value is not None and isinstance(value, (dict, str)):
+                raise ValueError(f"{part} must be an instance (class_path in YAML), got {value!r}")
+        self.field = field
+        self.objective = objective
+        self.augmentation = augmentation
+        # Under LightningCLI (or PlannerModule.from_config) this stores the plain config dict;
+        # a module built from Python objects keeps only its plain arguments (see is_plain).
+        with warnings.catch_warnings():   # we strip objects ourselves, below
+            warnings.filterwarnings("ignore", message=".*is an instance of `nn.Module`.*")
+            self.save_hyperparameters()
+        objects = [k for k, v in self.hparams.items() if not is_plain(v)]
+        if objects:
+            self.remove_ignored_hparams(objects)
+            self._rebuildable = False
+        else:
+            self._rebuildable = True
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def from_config(cls, config: dict) -> "PlannerModule":
+        """Build from a ``model:`` config dict (class_path / init_args), keeping it as hparams."""
+        from .config import build_module
+        return build_module(config)
+
+    @property
+    def name(self) -> str:
+        return str(self.hparams.get("name", "planner"))
+
+    # ------------------------------------------------------------------ steps
+    def forward(self, x_t, t, scene, start, goal):
+        return self.field(x_t, t, scene, start, goal)
+
+    def training_step(self, batch: dict, batch_idx: int) -> torch.Tensor:
+        if self.augmentation is not None:
+            batch = self.augmentation(batch)
+        loss = self.objective.loss(self.field, batch)
+        self.log("train/loss", loss, on_step=True, on_epoch=True, prog_bar=True,
+                 batch_size=batch["paths"].shape[0])
+        return loss
+
+    def validation_step(self, batch: dict, batch_idx: int) -> torch.Tensor:
+        devices = [self.device] if self.device.type == "cuda" else []
+        with torch.random.fork_rng(devices=devices):
+            torch.manual_seed(self.hparams.val_seed * 1_000_003 + batch_idx)
+            loss = self.objective.loss(self.field, batch)
+        self.log("val/loss", loss, on_epoch=True, prog_bar=True, sync_dist=True,
+                 batch_size=batch["paths"].shape[0])
+        return loss
+
+    def test_step(self, batch: dict, batch_idx: int) -> torch.Tensor:
+        return self.validation_step(batch, batch_idx)
+
+    @torch.no_grad()
+    def sample(self, scene, start, goal, steps: Optional[int] = None, generator=None) -> torch.Tensor:
+        """(B, 64, 3) world trajectories for a batched scene and start/goal (B, 3)."""
+        return self.objective.sample(self.field, scene, start, goal, steps=steps, generator=generator)
+
+    # ------------------------------------------------------------------ optimisation
+    def configure_optimizers(self):
+        hp = self.hparams
+        decay = [p for p in self.field.parameters() if p.requires_grad and p.dim() >= 2]
+        no_decay = [p for p in self.field.parameters() if p.requires_grad and p.dim() < 2]
+        opt = torch.optim.AdamW([{"params": decay, "weight_decay": hp.weight_decay},
+                                 {"params": no_decay, "weight_decay": 0.0}],
+                                lr=hp.lr, betas=tuple(hp.betas))
+        total = self.trainer.estimated_stepping_batches if self._trainer is not None else float("inf")
+        sched = torch.optim.lr_scheduler.LambdaLR(opt, WarmupCosine(max(1, hp.warmup_steps), total,
+                                                                    hp.min_lr_ratio))
+        return {"optimizer": opt, "lr_scheduler": {"scheduler": sched, "interval": "step"}}
+
+    def configure_callbacks(self):
+        from .ema import EMA
+        decay = self.hparams.get("ema_decay")
+        return [EMA(decay)] if decay is not None else []
+
+    # ------------------------------------------------------------------ checkpoints
+    def on_save_checkpoint(self, checkpoint: dict) -> None:
+        if not self._rebuildable:
+            rank_zero_warn("PlannerModule was built from Python objects, so its checkpoint stores no model "
+                           "config and Planner.from_checkpoint cannot rebuild it; build it with "
+                           "PlannerModule.from_config(...) or the CLI.")
+        hp = checkpoint.get("hyper_parameters", {})
+        bad = [k for k, v in hp.items() if not is_plain(v)]
+        for k in bad:   # never pickle objects into a checkpoint
+            hp.pop(k)
+        # Training noise (prior, t, augmentation) comes from the global torch RNG: store it so a
+        # resumed run draws the same noise as an uninterrupted one.
+        rng = {"cpu": torch.get_rng_state()}
+        if torch.cuda.is_available() and torch.cuda.is_initialized():
+            rng["cuda"] = torch.cuda.get_rng_state_all()
+        checkpoint[RNG_KEY] = rng
+
+    def on_load_checkpoint(self, checkpoint: dict) -> None:
+        rng = checkpoint.get(RNG_KEY)
+        if rng is None:
+            return
+        torch.set_rng_state(rng["cpu"])
+        if "cuda" in rng and torch.cuda.is_available():
+            torch.cuda.set_rng_state_all(rng["cuda"])

@@ -1,0 +1,222 @@
+"""``Planner``: a trained (or freshly configured) learned planner, ready to sample.
+
+    planner = Planner.from_checkpoint("checkpoints/reduced_cpu.ckpt")
+    x = planner.sample(scene, start, goal, num_samples=20, steps=8, generator=g)   # (20, 64, 3)
+    v = planner.velocity(x_t, t, scene, start, goal)                              # world field
+
+A checkpoint is untrusted input. ``from_checkpoint`` loads it with
+``torch.load(weights_only=True)`` (tensors and plain containers only: a pickled object is
+refused before any of its code can run), then rebuilds the model from the plain
+``class_path`` / ``init_args`` config stored as hyper-parameters, accepting only classes
+inside ``lit_symplan`` (``lightning.config.ALLOWED_CLASS_PREFIXES``), and loads the weights
+(the EMA weights when training used EMA: Lightning's weight-averaging callback writes them as
+the checkpoint's ``state_dict``).
+"""
+from __future__ import annotations
+
+import pickle
+from pathlib import Path
+from typing import Optional, Union
+
+import numpy as np
+import torch
+from torch import nn
+
+from .constants import N_WAYPOINTS
+from .geometry.scene import SCENE_KEYS, Scene
+
+
+def _as_tensor(x, dtype, device) -> torch.Tensor:
+    return torch.as_tensor(np.asarray(x) if not isinstance(x, torch.Tensor) else x).to(device=device, dtype=dtype)
+
+
+def _out_dtype(x) -> torch.dtype:
+    """float64 inputs get float64 results (endpoints then equal the inputs exactly)."""
+    if isinstance(x, torch.Tensor):
+        return torch.float64 if x.dtype == torch.float64 else torch.float32
+    return torch.float64 if np.asarray(x).dtype == np.float64 else torch.float32
+
+
+def gather_scene(scene: Scene, index: torch.Tensor) -> Scene:
+    """Rows ``index`` (B,) of a batched torch scene, counts included."""
+    kw = {k: getattr(scene, k)[index] for k in SCENE_KEYS}
+    if scene.sphere_count is not None:
+        kw["sphere_count"], kw["box_count"] = scene.sphere_count[index], scene.box_count[index]
+    return Scene(**kw)
+
+
+class Planner(nn.Module):
+    """A ``VelocityField`` and an objective, in eval mode, with world-frame I/O.
+
+    Attributes: ``field`` (the VelocityField), ``objective`` (FlowMatching / DDPM), ``name``
+    (the cell name, used in result tables).
+    """
+
+    def __init__(self, field: nn.Module, objective, name: str = "planner"):
+        super().__init__()
+        self.field = field
+        self.objective = objective
+        self.name = str(name)
+        self.eval()
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def from_module(cls, module) -> "Planner":
+        """The planner inside a ``PlannerModule`` (shares its weights)."""
+        return cls(module.field, module.objective, module.name)
+
+    @classmethod
+    def from_config(cls, *yaml_paths: Union[str, Path]) -> "Planner":
+        """An untrained planner from config files (configs/base.yaml first, then these, in order).
+
+        ``Planner.from_config("configs/cells/world.yaml", "configs/scale/cpu.yaml")`` builds
+        exactly the model ``fit --config ... --config ...`` would train.
+        """
+        if not yaml_paths:
+            raise ValueError("from_config needs at least one YAML path")
+        from .lightning.config import build_module, model_config_from_files
+        config = model_config_from_files(yaml_paths)
+        return cls.from_module(build_module(config, origin=" + ".join(map(str, yaml_paths))))
+
+    @classmethod
+    def from_checkpoint(cls, path: Union[str, Path], map_location="cpu") -> "Planner":
+        """Rebuild from a Lightning checkpoint without unpickling any object (see module doc)."""
+        path = Path(path)
+        if not path.is_file():
+            raise FileNotFoundError(f"checkpoint {path} does not exist")
+        try:
+            ckpt = torch.load(path, map_location=map_location, weights_only=True)
+        except pickle.UnpicklingError as exc:
+            raise ValueError(f"checkpoint {path} refused: it holds pickled objects beyond tensors and "
+                             f"plain data, which weights_only loading does not execute "
+                             f"({' '.join(str(exc).split())[:300]})") from None
+        except (RuntimeError, EOFError, OSError) as exc:
+            raise ValueError(f"checkpoint {path} is not a readable torch checkpoint ({exc})") from None
+        if not isinstance(ckpt, dict) or "state_dict" not in ckpt:
+            raise ValueError(f"checkpoint {path} has no state_dict")
+        hp = ckpt.get("hyper_parameters") or {}
+        config = {k: v for k, v in hp.items() if not k.startswith("_")}
+        missing = [k for k in ("field", "objective") if k not in config]
+        if missing:
+            raise ValueError(f"checkpoint {path} stores no model config ({missing} missing from its "
+                             f"hyper-parameters): train through the CLI or PlannerModule.from_config")
+        from .lightning.config import build_module
+        module = build_module(config, origin=f"checkpoint {path}")
+        try:
+            module.load_state_dict(ckpt["state_dict"], strict=True)
+        except RuntimeError as exc:
+            raise ValueError(f"checkpoint {path}: weights do not match its config "
+                             f"({' '.join(str(exc).split())[:300]})") from None
+        planner = cls.from_module(module)
+        return planner.to(map_location) if isinstance(map_location, (str, torch.device)) else planner
+
+    # ------------------------------------------------------------------ properties
+    @property
+    def device(self) -> torch.device:
+        p = next(self.field.parameters(), None)
+        return p.device if p is not None else torch.device("cpu")
+
+    @property
+    def dtype(self) -> torch.dtype:
+        p = next(self.field.parameters(), None)
+        return p.dtype if p is not None else torch.float32
+
+    def _scene(self, scene: Scene) -> Scene:
+        if not isinstance(scene, Scene):
+            raise ValueError(f"scene must be a lit_symplan Scene, got {type(scene).__name__}")
+        return scene.to_torch(dtype=self.dtype, device=self.device)
+
+    def _query(self, start, goal, batched: bool):
+        s = _as_tensor(start, self.dtype, self.device)
+        g = _as_tensor(goal, self.dtype, self.device)
+        shape = (s.shape[0], 3) if batched and s.dim() == 2 else (3,)
+        if s.shape != shape or g.shape != s.shape:
+            want = "(Q, 3)" if batched else "(3,)"
+            raise ValueError(f"start/goal must be {want}, got {tuple(s.shape)} / {tuple(g.shape)}")
+        if not (torch.isfinite(s).all() and torch.isfinite(g).all()):
+            raise ValueError("start/goal hold NaN or inf")
+        return s, g
+
+    # ------------------------------------------------------------------ sampling
+    @torch.no_grad()
+    def sample(self, scene: Scene, start, goal, num_samples: int = 20, steps: Optional[int] = 8,
+               generator: Optional[torch.Generator] = None) -> torch.Tensor:
+        """num_samples trajectories for one query -> (num_samples, 64, 3) world waypoints.
+
+        scene: unbatched (numpy or torch); start, goal: (3,). x[:, 0] == start and
+        x[:, -1] == goal exactly (in float64 when start/goal are float64, else float32).
+        """
+        if scene.is_batched:
+            raise ValueError("sample takes one unbatched scene; use sample_batch for many queries")
+        sc = self._scene(scene)
+        batched = Scene.stack([sc])
+        out = self.sample_batch(batched, np.asarray(start)[None] if not isinstance(start, torch.Tensor)
+                                else start[None], np.asarray(goal)[None] if not isinstance(goal, torch.Tensor)
+                                else goal[None], num_samples=num_samples, steps=steps, generator=generator)
+        return out[0]
+
+    @torch.no_grad()
+    def sample_batch(self, scenes: Scene, start, goal, num_samples: int = 20, steps: Optional[int] = 8,
+                     generator: Optional[torch.Generator] = None, max_rows: int = 4096) -> torch.Tensor:
+        """Many queries at once -> (Q, num_samples, 64, 3).
+
+        scenes: batched over Q (padded, with counts), numpy or torch; start, goal: (Q, 3).
+        Rows (query, sample) are integrated together, ``max_rows`` at a time.
+        """
+        if num_samples < 1:
+            raise ValueError(f"num_samples must be >= 1, got {num_samples}")
+        if max_rows < 1:
+            raise ValueError(f"max_rows must be >= 1, got {max_rows}")
+        if not scenes.is_batched:
+            raise ValueError("sample_batch takes a scene batched over queries (Scene.stack)")
+        out_dtype = _out_dtype(start)
+        s, g = self._query(start, goal, batched=True)
+        Q = s.shape[0]
+        sc = self._scene(scenes)
+        if sc.batch_shape != (Q,):
+            raise ValueError(f"scenes are batched over {sc.batch_shape}, but there are {Q} queries")
+        rows = torch.arange(Q, device=self.device).repeat_interleave(num_samples)   # (Q*K,)
+        chunks = []
+        for lo in range(0, rows.numel(), max_rows):
+            r = rows[lo:lo + max_rows]
+            chunks.append(self.objective.sample(self.field, gather_scene(sc, r), s[r], g[r], steps=steps,
+                                                generator=generator))
+        x = torch.cat(chunks).reshape(Q, num_samples, N_WAYPOINTS, 3).to(out_dtype)
+        s_out = _as_tensor(start, out_dtype, self.device)
+        g_out = _as_tensor(goal, out_dtype, self.device)
+        x[:, :, 0], x[:, :, -1] = s_out[:, None], g_out[:, None]
+        return x
+
+    # ------------------------------------------------------------------ the field
+    def velocity(self, x_t, t, scene: Scene, start, goal) -> torch.Tensor:
+        """World-frame velocity v(x_t, t | s, g, O): (B, 64, 3) or (64, 3) -> same shape.
+
+        t: scalar or (B,); start/goal: (3,) or (B, 3); an unbatched scene is broadcast to B.
+        Differentiable (no no_grad), so equivariance and Jacobian tests can use it; inputs are
+        cast to the planner's dtype (``planner.double()`` for float64 tests).
+        """
+        x = _as_tensor(x_t, self.dtype, self.device)      # the field runs in its own dtype
+        squeeze = x.dim() == 2
+        if squeeze:
+            x = x[None]
+        if x.dim() != 3 or x.shape[-1] != 3:
+            raise ValueError(f"x_t must be (B, 64, 3) or (64, 3), got {tuple(x.shape)}")
+        B = x.shape[0]
+        dt = x.dtype
+        t = torch.as_tensor(t, dtype=dt, device=x.device)
+        t = t.expand(B) if t.dim() == 0 else t
+        s = torch.as_tensor(start, dtype=dt, device=x.device)
+        g = torch.as_tensor(goal, dtype=dt, device=x.device)
+        s = s.expand(B, 3) if s.dim() == 1 else s
+        g = g.expand(B, 3) if g.dim() == 1 else g
+        sc = scene.to_torch(dtype=dt, device=x.device)
+        if not sc.is_batched:
+            sc = sc.repeat(B)
+        v = self.field(x, t, sc, s, g)
+        return v[0] if squeeze else v
+
+    def forward(self, x_t, t, scene, start, goal):
+        return self.velocity(x_t, t, scene, start, goal)
+
+    def extra_repr(self) -> str:
+        return f"name={self.name!r}, objective={self.objective!r}"
