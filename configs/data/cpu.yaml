@@ -10,5 +10,5 @@ reversals: true
 min_valid_runs: 1
 chunk_pairs: 25
 planner:
-  class_path: lit_symplan.planners.expert.Expert
+  class_path: lit_symplan.planners.Expert
 out: data/cpu

@@ -10,6 +10,6 @@ reversals: true
 min_valid_runs: 1
 chunk_pairs: 4
 planner:
-  class_path: lit_symplan.planners.expert.Expert
+  class_path: lit_symplan.planners.Expert
 out: data/tiny
 workers: 1          # spawning processes costs more than this whole job

@@ -13,7 +13,8 @@ Keys (everything else is an error naming the unknown key)::
     chunk_pairs: 25              # pairs per unit of work / per resumable partial file
     planner:                     # registry name, or {class_path: ..., init_args: {...}}
       class_path: lit_symplan.planners.Expert
-      init_args: {}
+      init_args:                 # nested {class_path, init_args} values are instantiated too
+        rrt: {class_path: lit_symplan.planners.RRTConnect, init_args: {timeout: 1.0}}
     scene: {n_spheres: 20, n_boxes: 20, seed: 0, size_scale: 1.0}   # benchmark.make_scene
     out: data/cpu                # default output dir (CLI --out overrides)
     workers: null                # local processes; null = all cores (CLI --workers overrides)
@@ -165,7 +166,7 @@ def build_planner(spec: dict):
 
     A class_path is imported with importlib, never evaluated; the result must have ``plan``.
     """
-    init_args = dict(spec.get("init_args") or {})
+    init_args = {k: _instantiate_nested(v) for k, v in dict(spec.get("init_args") or {}).items()}
     if "name" in spec:
         from .. import planners
 
@@ -186,6 +187,18 @@ def build_planner(spec: dict):
     if not callable(getattr(planner, "plan", None)):
         raise ValueError(f"planner {spec.get('name') or spec['class_path']} has no plan() method")
     return planner
+
+
+def _instantiate_nested(v):
+    """An init_args value {class_path, init_args} (e.g. the expert's ``rrt``) becomes an instance."""
+    if isinstance(v, dict) and "class_path" in v and set(v) <= {"class_path", "init_args"}:
+        cls = _import_class(v["class_path"])
+        args = {k: _instantiate_nested(x) for k, x in dict(v.get("init_args") or {}).items()}
+        try:
+            return cls(**args)
+        except TypeError as exc:
+            raise ValueError(f"{v['class_path']}: bad init_args {args}: {exc}") from None
+    return v
 
 
 def _import_class(class_path: str):

@@ -44,6 +44,9 @@ from .manifest import new_manifest, read_manifest, sha256_file, write_manifest
 from .shards import load_shard, save_shard, shard_name
 
 
+GENERATED_KEYS = ("n_valid", "pair_index", "reversed", "dropped_pairs", "config_hash", "stats")
+
+
 @dataclass
 class GenerationSummary:
     out: Path
@@ -79,6 +82,10 @@ def _existing_shard(path: Path, config_hash: str) -> bool:
     if not path.exists():
         return False
     d = load_shard(path)          # ValueError naming the file when corrupt or truncated
+    missing = [k for k in GENERATED_KEYS if k not in d]
+    if missing:
+        raise ValueError(f"shard {path} lacks the generator's keys {missing}: not written by this "
+                         f"generator, or damaged; delete it to regenerate")
     found = str(d.get("config_hash", ""))
     if found != config_hash:
         raise ValueError(f"shard {path} was generated with another config (hash {found or 'none'}, "

@@ -24,6 +24,7 @@ from ..constants import ROBOT_RADIUS, SPACING
 from ..geometry.compiled import paths_min_sdf, scene_arrays
 from ..geometry.scene import SCENE_KEYS
 from .expert_runs import ENDPOINT_ATOL
+from .generate import GENERATED_KEYS
 from .manifest import read_manifest, sha256_file
 from .shards import load_shard, shard_name, shard_scene
 
@@ -69,6 +70,9 @@ def _check_shard(path: Path, env: int, man: dict | None, rep: VerifyReport, rho:
     rep.shards_checked += 1
     if int(d["env_index"]) != env:
         rep.problems.append(f"shard {path} holds env_index {int(d['env_index'])}, not {env}")
+    missing = [k for k in GENERATED_KEYS if k not in d]
+    if missing:
+        rep.problems.append(f"shard {path} lacks the generator's keys {missing}")
     if man is not None:
         entry = man["envs"].get(str(env))
         if entry is not None and entry.get("sha256") and sha256_file(path) != entry["sha256"]:
