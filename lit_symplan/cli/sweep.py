@@ -1,0 +1,166 @@
+"""`python -m lit_symplan sweep --grid configs/grids/<name>.yaml [--seeds 3] [--parallel N] [--backend ray]`
+
+Runs a grid of cells x seeds: for each run, `fit` (LightningCLI) then `evaluate` on the
+held-out problems, each as its own process, so one failing run never takes the others down.
+A run whose `eval/metrics.json` exists is skipped, so a killed sweep resumes where it stopped.
+Seeds are the same list for every cell, which is what makes within-seed differences
+(the paper's seed-matched numbers) possible. Locally runs go one after another or N at a time
+(a process pool); `--backend ray` dispatches each run as a Ray task (`ray.init(address=...)`),
+the engine for users with a cluster. Grid file keys:
+
+    name: cpu_frames                      # results go to <out>/<cell>/seed<k>/
+    out: runs/cpu_frames
+    scale: configs/scale/cpu.yaml         # composed after each cell file
+    cells: [world, reduced]               # names under configs/cells/ (rigid/... allowed)
+    seeds: [0, 1, 2]                      # or --seeds N for 0..N-1
+    fit_args: ["--trainer.max_epochs=20"] # extra LightningCLI arguments, same for every cell
+    evaluate: {envs: "250-299", pairs: 10, samples: 20, steps: 8}
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+GRID_KEYS = {"name", "out", "scale", "cells", "seeds", "fit_args", "evaluate", "threads_per_run"}
+
+
+@dataclass
+class Run:
+    cell: str
+    seed: int
+    run_dir: Path
+    fit_cmd: list
+    eval_cmd_base: list
+    env: dict = field(default_factory=dict)
+
+    @property
+    def done(self) -> bool:
+        return (self.run_dir / "eval" / "metrics.json").exists()
+
+
+def load_grid(path: str, seeds: int | None = None) -> dict:
+    p = Path(path)
+    if not p.exists():
+        raise FileNotFoundError(f"grid file {p} does not exist")
+    grid = yaml.safe_load(p.read_text()) or {}
+    unknown = set(grid) - GRID_KEYS
+    if unknown:
+        raise ValueError(f"grid {p}: unknown keys {sorted(unknown)} (allowed: {sorted(GRID_KEYS)})")
+    for k in ("cells", "out"):
+        if k not in grid:
+            raise ValueError(f"grid {p}: missing key {k!r}")
+    if seeds is not None:
+        if seeds < 1:
+            raise ValueError(f"--seeds must be >= 1, got {seeds}")
+        grid["seeds"] = list(range(seeds))
+    grid.setdefault("seeds", [0])
+    cfg_root = Path("configs/cells")
+    for c in grid["cells"]:
+        if not (cfg_root / f"{c}.yaml").exists():
+            raise ValueError(f"grid {p}: cell {c!r} has no config {cfg_root / (c + '.yaml')}")
+    if grid.get("scale") and not Path(grid["scale"]).exists():
+        raise ValueError(f"grid {p}: scale file {grid['scale']} does not exist")
+    return grid
+
+
+def plan_runs(grid: dict) -> list[Run]:
+    runs = []
+    py = sys.executable
+    threads = str(grid.get("threads_per_run", 1))
+    for cell in grid["cells"]:
+        for seed in grid["seeds"]:
+            run_dir = Path(grid["out"]) / cell / f"seed{seed}"
+            fit = [py, "-m", "lit_symplan", "fit", "--config", f"configs/cells/{cell}.yaml"]
+            if grid.get("scale"):
+                fit += ["--config", grid["scale"]]
+            fit += [f"--seed_everything={seed}", f"--trainer.default_root_dir={run_dir}"]
+            fit += list(grid.get("fit_args", []))
+            ev = [py, "-m", "lit_symplan", "evaluate", "--out", str(run_dir / "eval"), "--name", cell]
+            for k, v in (grid.get("evaluate") or {}).items():
+                ev += [f"--{k}", str(v)]
+            env = {"OMP_NUM_THREADS": threads, "NUMBA_NUM_THREADS": threads, "MKL_NUM_THREADS": threads}
+            runs.append(Run(cell, seed, run_dir, fit, ev, env))
+    return runs
+
+
+def find_checkpoint(run_dir: Path) -> Path:
+    """The best-validation checkpoint a fit left under run_dir (falls back to last.ckpt)."""
+    ckpts = sorted(run_dir.rglob("*.ckpt"), key=lambda p: p.stat().st_mtime)
+    if not ckpts:
+        raise FileNotFoundError(f"no checkpoint under {run_dir}")
+    best = [c for c in ckpts if c.name != "last.ckpt"]
+    return (best or ckpts)[-1]
+
+
+def execute(run: Run) -> dict:
+    """Fit then evaluate one run in subprocesses; logs go to run_dir/{fit,eval}.log."""
+    if run.done:
+        return {"cell": run.cell, "seed": run.seed, "status": "skipped"}
+    run.run_dir.mkdir(parents=True, exist_ok=True)
+    env = {**os.environ, **run.env}
+    t0 = time.time()
+    if not any(run.run_dir.rglob("*.ckpt")) or not (run.run_dir / "fit.done").exists():
+        with open(run.run_dir / "fit.log", "w") as log:
+            rc = subprocess.call(run.fit_cmd, stdout=log, stderr=subprocess.STDOUT, env=env)
+        if rc != 0:
+            return {"cell": run.cell, "seed": run.seed, "status": f"fit failed (rc={rc}, see {run.run_dir / 'fit.log'})"}
+        (run.run_dir / "fit.done").write_text(json.dumps({"seconds": time.time() - t0}))
+    ckpt = find_checkpoint(run.run_dir)
+    with open(run.run_dir / "eval.log", "w") as log:
+        rc = subprocess.call(run.eval_cmd_base + ["--ckpt", str(ckpt), "--seed", str(run.seed)],
+                             stdout=log, stderr=subprocess.STDOUT, env=env)
+    if rc != 0:
+        return {"cell": run.cell, "seed": run.seed, "status": f"evaluate failed (rc={rc}, see {run.run_dir / 'eval.log'})"}
+    return {"cell": run.cell, "seed": run.seed, "status": "ok", "seconds": round(time.time() - t0, 1)}
+
+
+def _ray_execute(runs: list[Run], address: str | None) -> list[dict]:
+    import ray  # optional extra: lit_symplan[ray]
+    ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
+    remote = ray.remote(num_cpus=1)(execute)
+    return ray.get([remote.remote(r) for r in runs])
+
+
+def main(argv=None, command: str = "sweep") -> int:
+    ap = argparse.ArgumentParser(prog="python -m lit_symplan sweep", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--grid", required=True, help="grid YAML (see above)")
+    ap.add_argument("--seeds", type=int, default=None, help="use seeds 0..N-1 (overrides the grid)")
+    ap.add_argument("--parallel", type=int, default=1, help="runs at a time on this machine")
+    ap.add_argument("--backend", choices=["local", "ray"], default="local")
+    ap.add_argument("--ray-address", default=None, help="Ray cluster address (default: start local)")
+    ap.add_argument("--dry-run", action="store_true", help="print the commands and exit")
+    args = ap.parse_args(argv)
+    if args.parallel < 1:
+        raise ValueError(f"--parallel must be >= 1, got {args.parallel}")
+    grid = load_grid(args.grid, args.seeds)
+    runs = plan_runs(grid)
+    if args.dry_run:
+        for r in runs:
+            print(("[done] " if r.done else "") + " ".join(r.fit_cmd))
+        return 0
+    from tqdm import tqdm
+    todo = [r for r in runs if not r.done]
+    print(f"sweep {grid.get('name', args.grid)}: {len(runs)} runs, {len(runs) - len(todo)} already done")
+    if args.backend == "ray":
+        results = _ray_execute(todo, args.ray_address)
+    else:
+        with ThreadPoolExecutor(args.parallel) as pool:   # each run is its own process
+            results = list(tqdm(pool.map(execute, todo), total=len(todo), desc="runs", unit="run"))
+    failed = [r for r in results if r["status"] not in ("ok", "skipped")]
+    for r in results:
+        print(f"  {r['cell']:<28} seed {r['seed']}: {r['status']}")
+    summary = Path(grid["out"]) / "sweep.json"
+    summary.parent.mkdir(parents=True, exist_ok=True)
+    summary.write_text(json.dumps({"grid": grid, "results": results}, indent=2, default=str))
+    print(f"collect with: python -m lit_symplan report {grid['out']}/*/seed*/eval")
+    return 1 if failed else 0
