@@ -1,0 +1,66 @@
+"""Callbacks during a real (tiny) Lightning fit: logged metrics, curve files, each logger kind."""
+import json
+from pathlib import Path
+
+import lightning.pytorch as pl
+import numpy as np
+import pytest
+import torch
+from lightning.pytorch.loggers import CSVLogger, TensorBoardLogger, WandbLogger
+
+from lit_symplan.benchmark import make_scene, training_pairs
+from lit_symplan.eval.callbacks import EpochsToLevel, HeldoutFreeRate, ResidualCallback, epochs_ratio
+from lit_symplan.geometry.scene import Scene
+
+
+def _module():
+    from lit_symplan.lightning.config import build_module, model_config_from_files
+    return build_module(model_config_from_files(["configs/scale/tiny.yaml"]))
+
+
+def _loader(n_batches=2, B=16):
+    """Straight-line 'expert' batches in the DataModule's batch format."""
+    scene = make_scene(0)
+    s, g = training_pairs(0, B)
+    tau = np.linspace(0, 1, 64)[None, :, None]
+    paths = torch.tensor(s[:, None] + tau * (g - s)[:, None], dtype=torch.float32)
+    batch = {"paths": paths, "start": torch.tensor(s, dtype=torch.float32),
+             "goal": torch.tensor(g, dtype=torch.float32),
+             "scene": Scene.stack([scene] * B).to_torch(dtype=torch.float32),
+             "env_index": torch.zeros(B, dtype=torch.long)}
+    return torch.utils.data.DataLoader([batch] * n_batches, batch_size=None, collate_fn=lambda b: b)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("logger_kind", ["csv", "tensorboard", "wandb"])
+def test_callbacks_in_fit(tmp_path, logger_kind):
+    torch.manual_seed(0)
+    loggers = {"csv": lambda: CSVLogger(tmp_path), "tensorboard": lambda: TensorBoardLogger(tmp_path),
+               "wandb": lambda: WandbLogger(save_dir=str(tmp_path), offline=True, project="test")}
+    held = HeldoutFreeRate(every_n_epochs=1, envs="250-251", pairs=2, samples=2, steps=2)
+    res = ResidualCallback(every_n_epochs=2, K=3, envs="250", pairs=2, steps=1)
+    lvl = EpochsToLevel(levels=(0, 101))
+    trainer = pl.Trainer(max_epochs=2, logger=loggers[logger_kind](), callbacks=[held, res, lvl],
+                         enable_checkpointing=False, enable_progress_bar=False, limit_val_batches=1,
+                         default_root_dir=tmp_path, num_sanity_val_steps=0)
+    trainer.fit(_module(), train_dataloaders=_loader(), val_dataloaders=_loader(1))
+    m = trainer.callback_metrics
+    assert 0 <= float(m["heldout/free"]) <= 100 and "heldout/best_of_k" in m
+    assert float(m["residual/r_so2_K3"]) > 0
+    assert [h["epoch"] for h in held.history] == [1, 2]
+    assert lvl.reached == {"0": 1}                           # 101% is never reached
+    curve = json.loads((Path(trainer.log_dir) / "heldout_curve.json").read_text())
+    assert [c["epoch"] for c in curve] == [1, 2]
+    if logger_kind == "wandb":                               # offline run with the 3D plot and chart
+        media = list(Path(tmp_path).rglob("*.plotly.json"))
+        assert media, "no plotly media in the offline W&B run"
+
+
+def test_epochs_ratio_and_bad_args():
+    assert epochs_ratio({"10": 6, "20": 9}, {"10": 2, "20": 3, "30": 5}) == {"10": 3.0, "20": 3.0}
+    with pytest.raises(ValueError, match="action"):
+        ResidualCallback(action="so3")
+    with pytest.raises(ValueError):
+        HeldoutFreeRate(every_n_epochs=0)
+    with pytest.raises(ValueError, match="environment range"):
+        HeldoutFreeRate(envs="a-b")
