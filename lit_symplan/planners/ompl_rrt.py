@@ -61,21 +61,21 @@ class OMPLContext:
 
     def __init__(self, arr: SceneArrays, rho: float, min_step: float, range_: float | None):
         ob, og, ou = _import_ompl()
-        self.arr, self.rho, self.min_step, self.range = arr, float(rho), float(min_step), range_
+        self.arr, self.range = arr, range_
+        # (rho_plan, min_step) read by the callbacks: set per query by ``set_clearance``
+        self.params = [float(rho), float(min_step)]        # floats: callbacks must return bool
         full = arr.full
         space = ob.RealVectorStateSpace(3)
         space.setBounds(-1.0, 1.0)
         si = ob.SpaceInformation(space)
-        r = self.rho
+        prm = self.params
 
         def valid(s):
-            return sdf_point(s[0], s[1], s[2], *full) >= r
-
-        ms = self.min_step
+            return sdf_point(s[0], s[1], s[2], *full) >= prm[0]
 
         class _Motion(ob.MotionValidator):
             def checkMotion(self, a, b):
-                return segment_free(a[0], a[1], a[2], b[0], b[1], b[2], r, *full, ms)
+                return segment_free(a[0], a[1], a[2], b[0], b[1], b[2], prm[0], *full, prm[1])
 
         si.setStateValidityChecker(valid)
         self._mv = _Motion(si)
@@ -134,16 +134,25 @@ class RRTConnect:
 
     def context(self, scene) -> OMPLContext:
         """The OMPL set-up for this scene (cached for the last scene seen)."""
-        arr = as_arrays(scene)
-        key = id(scene)
-        if self._ctx is None or self._ctx[0] != key or self._ctx[1] is not scene:
-            self._ctx = (key, scene, OMPLContext(arr, self.rho + self.margin, self.min_step, self.range))
-        return self._ctx[2]
+        if self._ctx is None or self._ctx[0] is not scene:
+            self._ctx = (scene, OMPLContext(as_arrays(scene), self.rho + self.margin, self.min_step, self.range))
+        return self._ctx[1]
 
     def solve_polyline(self, scene, start, goal, rng: np.random.Generator):
-        """-> (raw OMPL polyline (K, 3) with exact endpoints, or None; status string)."""
+        """-> (raw OMPL polyline (K, 3) with exact endpoints, or None; status string).
+
+        The planning margin shrinks to the ends' own clearance when they lie closer than
+        ``margin`` to an obstacle (held-out ends only guarantee sdf >= rho), and the advancement
+        floor to twice it, so the dense check's worst case (floor / 2 below) stays >= 0. Ends that
+        are not valid at all fail at once: OMPL would wait for a valid goal until the timeout.
+        """
         ctx = self.context(scene)
         seed = int(check_rng(rng).integers(1, 2**31 - 1))
+        m = min(self.margin, min(ctx.arr.sdf(start), ctx.arr.sdf(goal)) - self.rho)
+        if m < 0:
+            return None, "start or goal in collision"
+        ctx.params[0] = float(self.rho + m)
+        ctx.params[1] = float(self.min_step if m >= self.min_step / 2 else max(2 * m, 1e-6))
         X, status = ctx.solve(start, goal, seed, self.timeout)
         if X is not None:
             X = pin_endpoints(X, start, goal)

@@ -66,3 +66,25 @@ def test_expert_bad_args(hard):
         Expert().plan(scene, p.start, p.goal, 3)
     with pytest.raises(ValueError, match="attempts"):
         Expert(attempts=0)
+
+
+def test_end_closer_than_the_planning_margin_still_plans(hard):
+    """Held-out ends only guarantee sdf >= rho; the planners must not reject (or wait on) an end
+    whose clearance is below their 1e-3 planning margin."""
+    from lit_symplan.planners.common import SceneArrays
+    scene, p = hard[0]
+    arr = SceneArrays(scene)
+    c, r = np.asarray(scene.sphere_centers, float), np.asarray(scene.sphere_radii, float)
+    for i in range(len(r)):
+        for u in np.eye(3):
+            q = c[i] + u * (r[i] + 0.03 + 2e-4)
+            if np.all(np.abs(q) < 0.95) and abs(arr.sdf(q) - 0.03 - 2e-4) < 1e-9:
+                break
+        else:
+            continue
+        break
+    assert 0 <= arr.sdf(q) - 0.03 < 1e-3
+    for planner in (RRTConnect(), Expert()):
+        res = planner.plan(scene, q, p.goal, np.random.default_rng(0))
+        assert res.success and res.seconds < 0.5, res.reason
+        assert reference_clearance(res.path, scene) >= 0
