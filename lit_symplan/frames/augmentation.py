@@ -25,6 +25,11 @@ def _move(batch: dict, Q: torch.Tensor, t: torch.Tensor) -> dict:
     out["start"] = apply_points(Q, t, batch["start"])
     out["goal"] = apply_points(Q, t, batch["goal"])
     out["scene"] = transform_scene(batch["scene"], Q, t)
+    # rows whose paths were pinned to their endpoints stay pinned exactly (not to rounding)
+    x = out["paths"]
+    for i, key in ((0, "start"), (-1, "goal")):
+        pinned = (batch["paths"][:, i] == batch[key]).all(-1, keepdim=True)
+        x[:, i] = torch.where(pinned, out[key], x[:, i])
     return out
 
 

@@ -11,3 +11,9 @@ __all__ = ["SinusoidalTimeEmbedding", "TimeMLP", "FiLM", "PointNetEncoder", "obs
 from .sizes import PAPER, CPU, paper_network, cpu_network, count_parameters
 
 __all__ += ["PAPER", "CPU", "paper_network", "cpu_network", "count_parameters"]
+from .so2_layers import ComplexConv1d, ComplexLinear, RotNorm, SO2FiLM
+from .so2_pointnet import SO2PointNetEncoder, so2_obstacle_features
+from .so2 import SO2EquivariantTCN
+
+__all__ += ["ComplexConv1d", "ComplexLinear", "RotNorm", "SO2FiLM", "SO2PointNetEncoder",
+            "so2_obstacle_features", "SO2EquivariantTCN"]

@@ -1,5 +1,10 @@
-"""Generative objectives: conditional flow matching and DDPM, sharing one prior."""
+"""Generative objectives: conditional flow matching and DDPM, sharing one prior (prior.py).
+
+Each is three functions over a world ``VelocityField``: ``sample_path``, ``loss``, ``sample``
+(plus ``prior``), so one LightningModule trains either.
+"""
 from .prior import DEFAULT_PRIOR_STD, gaussian_prior, pin, straight_line
 from .flow_matching import FlowMatching
+from .ddpm import DDPM
 
-__all__ = ["DEFAULT_PRIOR_STD", "gaussian_prior", "pin", "straight_line", "FlowMatching"]
+__all__ = ["DEFAULT_PRIOR_STD", "gaussian_prior", "pin", "straight_line", "FlowMatching", "DDPM"]

@@ -1,0 +1,49 @@
+"""What each frame hands the network (paper Sec. 3.2)."""
+import pytest
+import torch
+
+from lit_symplan.frames import QueryConditioned, Reduced, Translation, World
+from lit_symplan.frames.equivariance import random_task
+
+
+def task():
+    return random_task(torch.Generator().manual_seed(0))
+
+
+def test_reduced_puts_the_endpoints_on_the_first_axis():
+    t = task()
+    x_f, scene_f, cond = Reduced().to_frame(t["x"], t["scene"], t["start"], t["goal"])
+    l = (t["goal"] - t["start"]).norm(dim=-1)
+    assert torch.allclose(cond.query[:, 0], l) and cond.obstacle_query is None
+    assert torch.allclose(x_f[:, 0], torch.stack([-l / 2, 0 * l, 0 * l], -1), atol=1e-12)
+    assert torch.allclose(x_f[:, -1], torch.stack([l / 2, 0 * l, 0 * l], -1), atol=1e-12)
+    assert torch.allclose(scene_f.sphere_radii, t["scene"].sphere_radii)     # sizes do not move
+
+
+def test_from_frame_rotates_back_without_translating():
+    t = task()
+    v_f = torch.randn(2, 64, 3, dtype=torch.float64)
+    v = Reduced().from_frame(v_f, t["start"], t["goal"])
+    assert torch.allclose(v.norm(dim=-1), v_f.norm(dim=-1))
+
+
+def test_translation_recentres_only():
+    t = task()
+    x_f, _, cond = Translation().to_frame(t["x"], t["scene"], t["start"], t["goal"])
+    assert torch.allclose(x_f[:, 0] + x_f[:, -1], torch.zeros(2, 3, dtype=torch.float64), atol=1e-12)
+    assert torch.allclose(cond.query, t["goal"] - t["start"])
+    assert torch.allclose(x_f[:, -1] - x_f[:, 0], t["goal"] - t["start"])      # no rotation
+
+
+def test_world_and_query_conditioned():
+    t = task()
+    x_f, scene_f, cond = World().to_frame(t["x"], t["scene"], t["start"], t["goal"])
+    assert x_f is t["x"] and scene_f is t["scene"] and cond.query.shape == (2, 6) and cond.obstacle_query is None
+    _, _, cond = QueryConditioned().to_frame(t["x"], t["scene"], t["start"], t["goal"])
+    assert torch.equal(cond.obstacle_query, cond.query)
+
+
+def test_degenerate_query_is_an_error():
+    t = task()
+    with pytest.raises(ValueError, match="degenerate query"):
+        Reduced().to_frame(t["x"], t["scene"], t["start"], t["start"])
