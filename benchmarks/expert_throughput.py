@@ -190,6 +190,13 @@ def main(argv=None) -> int:
 
     ex = Expert()
     p0 = problems[0]
+    # ... and the baseline's CHOMP is the same algorithm as ours (same iterate returned)
+    from lit_symplan.planners import RRTConnect, shortcut
+    X, _ = RRTConnect().solve_polyline(scenes[p0.env_index], p0.start, p0.goal, np.random.default_rng(0))
+    P0 = resample_uniform(shortcut(X, scenes[p0.env_index], np.random.default_rng(0)), N_WAYPOINTS)
+    ours_path = default_refiner().refine(P0, scenes[p0.env_index]).path
+    base_path = numpy_chomp(P0, NumpySDF(scenes[p0.env_index]), default_refiner())
+    assert base_path is not None and np.allclose(ours_path, base_path, atol=1e-8), "CHOMP versions differ"
     ex.plan_many(scenes[p0.env_index], p0.start, p0.goal, 2, np.random.default_rng(0))   # JIT warm-up
     rng = np.random.default_rng(0)
     n_ok = n_all = 0

@@ -44,15 +44,18 @@ class CHOMP:
     iters 300, eta 5 (step regulariser), lam 0.05 (smoothness weight; lam/eta = 1% of the
     smoothness residual removed per step), eps 0.08 (obstacle cost reaches zero at clearance eps),
     max_step 0.02 (largest waypoint move per step), check_every 5 (dense-check period),
-    stop_when_free True with min_iters 0 (the planner stops at the first free iterate).
+    stop_when_free True with min_iters 0 (the planner stops at the first free iterate),
+    cull_every 5 (exact obstacle culling period; 0 disables it).
     """
 
     name = "chomp"
 
     def __init__(self, iters: int = 300, eta: float = 5.0, lam: float = 0.05, eps: float = 0.08,
                  max_step: float = 0.02, check_every: int = 5, stop_when_free: bool = True,
-                 min_iters: int = 0, rho: float = ROBOT_RADIUS, spacing: float = SPACING):
-        for name, v in (("iters", iters), ("check_every", check_every), ("min_iters", min_iters)):
+                 min_iters: int = 0, rho: float = ROBOT_RADIUS, spacing: float = SPACING,
+                 cull_every: int = 5):
+        for name, v in (("iters", iters), ("check_every", check_every), ("min_iters", min_iters),
+                        ("cull_every", cull_every)):
             if int(v) != v or v < 0:
                 raise ValueError(f"{name} must be a non-negative integer, got {v}")
         for name, v in (("eta", eta), ("eps", eps), ("max_step", max_step), ("spacing", spacing)):
@@ -63,7 +66,7 @@ class CHOMP:
         self.iters, self.eta, self.lam, self.eps = int(iters), float(eta), float(lam), float(eps)
         self.max_step, self.check_every = float(max_step), int(check_every)
         self.stop_when_free, self.min_iters = bool(stop_when_free), int(min_iters)
-        self.rho, self.spacing = float(rho), float(spacing)
+        self.rho, self.spacing, self.cull_every = float(rho), float(spacing), int(cull_every)
 
     def objective(self, path, scene) -> float:
         """The CHOMP objective U(path) (see chomp_kernel) that the iterations lower."""
@@ -79,7 +82,7 @@ class CHOMP:
         X, Xfree, found, done, obj = chomp_kernel(
             P, smoothness_metric_inverse(P.shape[0] - 2), self.iters, self.eta, self.lam, self.eps,
             self.rho, self.max_step, self.check_every, self.stop_when_free, self.min_iters,
-            self.spacing, bool(track), *arr.full)
+            self.spacing, bool(track), self.cull_every, *arr.full)
         out = Xfree if found else X
         out[0], out[-1] = P[0], P[-1]
         return CHOMPResult(out, bool(found), int(done), obj)

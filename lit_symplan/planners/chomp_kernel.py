@@ -12,6 +12,12 @@ Waypoints x_0..x_{N-1} at times t_i = i dt, dt = 1/(N-1); the N-2 interior ones 
   update      xi <- xi - (dt / eta) A^{-1} (g_o + lam g_s)     (lam / eta: share of the
               smoothness residual removed per step)
 
+Speed, exact: every ``cull_every`` iterations the obstacles are culled to those within
+eps + rho + (cull_every + 1) max_step of some waypoint or midpoint. A waypoint moves at most
+max_step a step, so until the next cull no dropped obstacle can come within eps + rho of the
+path, where it would change the cost or its gradient; the iterates are identical to the unculled
+ones (tested), at a fraction of the distance evaluations.
+
 Extension, documented: the obstacle term is also evaluated at every segment midpoint, its
 projected gradient split equally onto the two neighbours (no curvature term there), so the gaps
 between waypoints, which the dense check sees, are pushed out too. The step is scaled down to at
@@ -24,7 +30,7 @@ import math
 import numba as nb
 import numpy as np
 
-from ..geometry.compiled import _path_min_sdf, sdf_grad_point
+from ..geometry.compiled import _path_min_sdf, sdf_grad_point, sdf_point
 
 _JIT = dict(cache=True, fastmath=False)
 
@@ -62,8 +68,31 @@ def chomp_objective_kernel(X, lam, eps, rho, sc, sr, bc, bh, br, ns, nbx):
 
 
 @nb.njit(**_JIT)
+def _cull(X, R, sc, sr, bc, bh, br, ns, nbx):
+    """Obstacles within R of some waypoint or segment midpoint of X -> compacted arrays."""
+    keep_s = np.zeros(ns, np.bool_)
+    keep_b = np.zeros(nbx, np.bool_)
+    N = X.shape[0]
+    for k in range(2 * N - 1):
+        i = k // 2
+        if k % 2 == 0:
+            x = X[i, 0]; y = X[i, 1]; z = X[i, 2]
+        else:
+            x = 0.5 * (X[i, 0] + X[i + 1, 0]); y = 0.5 * (X[i, 1] + X[i + 1, 1]); z = 0.5 * (X[i, 2] + X[i + 1, 2])
+        for j in range(ns):
+            if not keep_s[j] and sdf_point(x, y, z, sc[j:j + 1], sr[j:j + 1], bc, bh, br, 1, 0) < R:
+                keep_s[j] = True
+        for j in range(nbx):
+            if not keep_b[j] and sdf_point(x, y, z, sc, sr, bc[j:j + 1], bh[j:j + 1], br[j:j + 1], 0, 1) < R:
+                keep_b[j] = True
+    si = np.nonzero(keep_s)[0]
+    bi = np.nonzero(keep_b)[0]
+    return sc[si].copy(), sr[si].copy(), bc[bi].copy(), bh[bi].copy(), br[bi].copy(), len(si), len(bi)
+
+
+@nb.njit(**_JIT)
 def chomp_kernel(X0, Ainv, iters, eta, lam, eps, rho, max_step, check_every, stop_when_free,
-                 min_iters, spacing, track, sc, sr, bc, bh, br, ns, nbx):
+                 min_iters, spacing, track, cull_every, sc, sr, bc, bh, br, ns, nbx):
     """Run CHOMP from X0 (N, 3), endpoints fixed.
 
     Returns (X_last, X_free, found_free, iters_done, objective (iters_done + 1,)) where X_free is
@@ -91,6 +120,11 @@ def chomp_kernel(X0, Ainv, iters, eta, lam, eps, rho, max_step, check_every, sto
                     break
         if it == iters:
             break
+        if cull_every > 0 and it % cull_every == 0:
+            csc, csr, cbc, cbh, cbr, cns, cnb = _cull(X, eps + rho + (cull_every + 1) * max_step,
+                                                      sc, sr, bc, bh, br, ns, nbx)
+        elif cull_every <= 0 and it == 0:
+            csc, csr, cbc, cbh, cbr, cns, cnb = sc, sr, bc, bh, br, ns, nbx
         # ---- functional gradient of the obstacle term at the interior waypoints
         for i in range(1, N - 1):
             vx = 0.5 * (X[i + 1, 0] - X[i - 1, 0]) / dt
@@ -104,7 +138,7 @@ def chomp_kernel(X0, Ainv, iters, eta, lam, eps, rho, max_step, check_every, sto
             G[i - 1, 0] = lam * (2 * X[i, 0] - X[i - 1, 0] - X[i + 1, 0]) / dt
             G[i - 1, 1] = lam * (2 * X[i, 1] - X[i - 1, 1] - X[i + 1, 1]) / dt
             G[i - 1, 2] = lam * (2 * X[i, 2] - X[i - 1, 2] - X[i + 1, 2]) / dt
-            d = sdf_grad_point(X[i, 0], X[i, 1], X[i, 2], sc, sr, bc, bh, br, ns, nbx, g) - rho
+            d = sdf_grad_point(X[i, 0], X[i, 1], X[i, 2], csc, csr, cbc, cbh, cbr, cns, cnb, g) - rho
             c, dc = _cost(d, eps)
             if dc == 0.0 or sp == 0.0:
                 continue
@@ -124,7 +158,7 @@ def chomp_kernel(X0, Ainv, iters, eta, lam, eps, rho, max_step, check_every, sto
             if sl == 0.0:
                 continue
             d = sdf_grad_point(X[i, 0] + 0.5 * ex, X[i, 1] + 0.5 * ey, X[i, 2] + 0.5 * ez,
-                               sc, sr, bc, bh, br, ns, nbx, g) - rho
+                               csc, csr, cbc, cbh, cbr, cns, cnb, g) - rho
             c, dc = _cost(d, eps)
             if dc == 0.0:
                 continue

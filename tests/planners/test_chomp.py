@@ -71,3 +71,12 @@ def test_refiner_raises_clearance_of_a_free_path(hard):
 def test_bad_hyperparameters(kw):
     with pytest.raises(ValueError):
         CHOMP(**kw)
+
+
+def test_obstacle_culling_is_exact(hard):
+    """Culling far obstacles changes nothing: same iterates as the unculled run."""
+    for scene, p in hard:
+        X0 = straight_line(p.start, p.goal)
+        a = CHOMP(iters=80, stop_when_free=False, cull_every=5).optimize(X0, scene, track=True)
+        b = CHOMP(iters=80, stop_when_free=False, cull_every=0).optimize(X0, scene, track=True)
+        assert np.array_equal(a.path, b.path) and np.allclose(a.objective, b.objective)
