@@ -90,8 +90,9 @@ class Planner(nn.Module):
             raise ValueError(f"checkpoint {path} refused: it holds pickled objects beyond tensors and "
                              f"plain data, which weights_only loading does not execute "
                              f"({' '.join(str(exc).split())[:300]})") from None
-        except (RuntimeError, EOFError, OSError) as exc:
-            raise ValueError(f"checkpoint {path} is not a readable torch checkpoint ({exc})") from None
+        except Exception as exc:   # truncated / not a torch file: struct, zip, EOF, runtime errors
+            raise ValueError(f"checkpoint {path} is not a readable torch checkpoint "
+                             f"({type(exc).__name__}: {exc})") from None
         if not isinstance(ckpt, dict) or "state_dict" not in ckpt:
             raise ValueError(f"checkpoint {path} has no state_dict")
         hp = ckpt.get("hyper_parameters") or {}

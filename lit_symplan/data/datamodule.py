@@ -306,8 +306,11 @@ class ExpertDataModule(pl.LightningDataModule):
         return SceneCollate(self.scenes, self.scene_env_index)
 
     def _loader(self, ds, batch_size, shuffle: bool) -> DataLoader:
+        # Own generator: creating an iterator never draws from the global RNG, which carries the
+        # training noise (so a resumed run draws the same noise as an uninterrupted one).
         return DataLoader(ds, batch_size=batch_size, sampler=EpochShuffleSampler(len(ds), self.seed, shuffle),
                           num_workers=self.num_workers, collate_fn=self.collate(),
+                          generator=torch.Generator().manual_seed(self.seed),
                           persistent_workers=self.num_workers > 0, pin_memory=self.hparams.pin_memory,
                           drop_last=shuffle and len(ds) > batch_size)
 

@@ -6,6 +6,8 @@ stored time-reversed (g -> s), as the real generator may do.
 """
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -45,3 +47,40 @@ def write_tiny_shards(root, envs=TINY_ENVS, pairs: int = 8, per_pair: int = 4, s
 def tiny_shards(tmp_path_factory):
     """Directory with shards for envs 0-3 and 248-249: 8 pairs x 4 paths each."""
     return write_tiny_shards(tmp_path_factory.mktemp("tiny_shards"))
+
+
+CONFIGS = Path(__file__).resolve().parents[2] / "configs"
+
+
+def fit_args(data_root, out_dir, cell: str = "reduced", *extra: str) -> list[str]:
+    """CLI args for a quiet tiny-scale run writing only under out_dir."""
+    return ["fit", "--config", str(CONFIGS / "cells" / f"{cell}.yaml"), "--config", str(CONFIGS / "scale" / "tiny.yaml"),
+            "--data.root", str(data_root), "--trainer.default_root_dir", str(out_dir),
+            "--trainer.logger", "CSVLogger", "--trainer.logger.save_dir", str(out_dir),
+            "--trainer.logger.name", "", "--trainer.logger.version", "run",
+            "--trainer.enable_progress_bar", "false", "--trainer.enable_model_summary", "false",
+            "--checkpoint.dirpath", str(out_dir / "ckpt"), *extra]
+
+
+@pytest.fixture(scope="session")
+def tiny_run(tiny_shards, tmp_path_factory):
+    """One reduced-cell tiny fit through the CLI (5 epochs = 20 steps): its output directory."""
+    from lit_symplan.cli.train import make_cli
+    out = tmp_path_factory.mktemp("tiny_run")
+    make_cli(fit_args(tiny_shards, out, "reduced", "--trainer.max_epochs", "5"))
+    return out
+
+
+@pytest.fixture(scope="session")
+def make_fit_args():
+    """The fit_args helper as a fixture (``from conftest import`` would find tests/conftest.py)."""
+    return fit_args
+
+
+@pytest.fixture(scope="session")
+def tiny_batch(tiny_shards):
+    """One training batch (8 rows) from the tiny shards, as the DataModule makes it."""
+    from lit_symplan.data import ExpertDataModule
+    dm = ExpertDataModule(str(tiny_shards), train_envs=4, val_envs=2, batch_size=8)
+    dm.setup("fit")
+    return next(iter(dm.train_dataloader()))
