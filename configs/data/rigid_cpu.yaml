@@ -1,8 +1,8 @@
 # Rigid L-body expert data at CPU scale (used by configs/cells/rigid/*_cpu runs).
 seed: 0
-envs: "0-49"
-pairs_per_env: 60
-runs_per_pair: 3
+envs: "0-29"
+pairs_per_env: 40
+runs_per_pair: 2
 reversals: true
 expert: {timeout: 1.0, refine_iters: 20}
 out: data/rigid_cpu

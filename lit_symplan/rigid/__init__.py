@@ -14,6 +14,10 @@ from .problems import (RigidProblem, rigid_heldout_problems, rigid_training_pair
                        sample_pose_pairs)
 
 from .expert import RigidExpert
+from .frames import PoseFrame, PoseFrameAveraging
+from .network import PoseTCN, cpu_pose_network
+from .field import PoseVelocityField
+from .flow import PoseFlowMatching
 from .dataset import load_rigid_shard, write_env
 
 __all__ = [n for n in dir() if not n.startswith("_")]

@@ -1,0 +1,21 @@
+# Seconds on one core (tests / smoke runs) on `python -m lit_symplan.rigid.generate --config configs/data/rigid_tiny.yaml`.
+trainer:
+  max_epochs: 2
+  log_every_n_steps: 1
+data:
+  root: data/rigid_tiny
+  train_envs: 3
+  val_envs: 1
+  batch_size: 16
+model:
+  field:
+    init_args:
+      network:
+        init_args:
+          channels: 16
+          n_blocks: 2
+          time_dim: 16
+          encoder:
+            init_args: {hidden: 32, out_dim: 32, n_layers: 2}
+  warmup_steps: 5
+  ema_decay: 0.9

@@ -1,0 +1,94 @@
+"""``RigidPlanner``: a trained rigid-body planner, ready to sample pose trajectories.
+
+    planner = RigidPlanner.from_checkpoint("runs/rigid/.../best.ckpt")
+    x = planner.sample(scene, start, goal, num_samples=20, steps=8, generator=g)   # (20, 64, 7)
+
+Checkpoints load with ``torch.load(weights_only=True)``; the model is rebuilt from the plain
+class_path config in the hyper-parameters (classes inside ``lit_symplan`` only).
+"""
+from __future__ import annotations
+
+import pickle
+from pathlib import Path
+from typing import Optional, Union
+
+import numpy as np
+import torch
+from torch import nn
+
+from ..geometry.scene import Scene
+from .config import build_rigid_module, rigid_model_config
+from .poses import check_poses
+
+
+class RigidPlanner(nn.Module):
+    def __init__(self, field: nn.Module, objective, name: str = "rigid"):
+        super().__init__()
+        self.field, self.objective, self.name = field, objective, str(name)
+        self.eval()
+
+    @classmethod
+    def from_module(cls, module) -> "RigidPlanner":
+        return cls(module.field, module.objective, module.name)
+
+    @classmethod
+    def from_config(cls, *yaml_paths) -> "RigidPlanner":
+        if not yaml_paths:
+            raise ValueError("from_config needs at least one YAML path")
+        return cls.from_module(build_rigid_module(rigid_model_config(yaml_paths), " + ".join(map(str, yaml_paths))))
+
+    @classmethod
+    def from_checkpoint(cls, path: Union[str, Path], map_location="cpu") -> "RigidPlanner":
+        path = Path(path)
+        if not path.is_file():
+            raise FileNotFoundError(f"checkpoint {path} does not exist")
+        try:
+            ckpt = torch.load(path, map_location=map_location, weights_only=True)
+        except pickle.UnpicklingError as exc:
+            raise ValueError(f"checkpoint {path} refused: it holds pickled objects ({str(exc)[:200]})") from None
+        except (RuntimeError, EOFError, OSError) as exc:
+            raise ValueError(f"checkpoint {path} is not a readable torch checkpoint ({exc})") from None
+        if not isinstance(ckpt, dict) or "state_dict" not in ckpt:
+            raise ValueError(f"checkpoint {path} has no state_dict")
+        config = {k: v for k, v in (ckpt.get("hyper_parameters") or {}).items() if not k.startswith("_")}
+        if any(k not in config for k in ("field", "objective")):
+            raise ValueError(f"checkpoint {path} stores no model config: train with python -m lit_symplan.rigid.train")
+        module = build_rigid_module(config, origin=f"checkpoint {path}")
+        try:
+            module.load_state_dict(ckpt["state_dict"], strict=True)
+        except RuntimeError as exc:
+            raise ValueError(f"checkpoint {path}: weights do not match its config ({str(exc)[:300]})") from None
+        return cls.from_module(module)
+
+    @property
+    def dtype(self) -> torch.dtype:
+        p = next(self.field.parameters(), None)
+        return p.dtype if p is not None else torch.float32
+
+    @torch.no_grad()
+    def sample(self, scene: Scene, start, goal, num_samples: int = 20, steps: Optional[int] = 8,
+               generator: Optional[torch.Generator] = None) -> torch.Tensor:
+        """One query: unbatched scene, start/goal (7,) poses -> (num_samples, 64, 7), ends exact."""
+        if not isinstance(scene, Scene) or scene.is_batched:
+            raise ValueError("sample takes one unbatched Scene")
+        if num_samples < 1:
+            raise ValueError(f"num_samples must be >= 1, got {num_samples}")
+        check_poses("start", start); check_poses("goal", goal)
+        s0 = torch.as_tensor(np.asarray(start, np.float64) if not isinstance(start, torch.Tensor) else start)
+        g0 = torch.as_tensor(np.asarray(goal, np.float64) if not isinstance(goal, torch.Tensor) else goal)
+        if s0.shape != (7,) or g0.shape != (7,):
+            raise ValueError(f"start/goal must be single poses (7,), got {tuple(s0.shape)} / {tuple(g0.shape)}")
+        dt = self.dtype
+        sc = scene.to_torch(dtype=dt).repeat(num_samples)
+        sc = Scene(*(getattr(sc, k).contiguous() for k in ("sphere_centers", "sphere_radii", "box_centers",
+                                                            "box_half_extents", "box_rotations")),
+                   sphere_count=torch.full((num_samples,), scene.n_spheres), box_count=torch.full((num_samples,), scene.n_boxes))
+        s = s0.to(dt).expand(num_samples, 7).contiguous(); g = g0.to(dt).expand(num_samples, 7).contiguous()
+        x = self.objective.sample(self.field, sc, s, g, steps=steps, generator=generator).to(s0.dtype)
+        x[..., 3:] = x[..., 3:] / torch.linalg.norm(x[..., 3:], dim=-1, keepdim=True)   # unit in s0's dtype
+        x[:, 0], x[:, -1] = s0, g0
+        return x
+
+    def velocity(self, x_t, t, scene: Scene, start, goal) -> torch.Tensor:
+        """World (v, omega) (B, 64, 6) for poses x_t (B, 64, 7); scene batched over B."""
+        return self.field(x_t, t, scene, start, goal)
