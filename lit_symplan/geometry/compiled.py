@@ -179,14 +179,20 @@ def segment_free(ax, ay, az, bx, by, bz, rho, sc, sr, bc, bh, br, ns, nbx, min_s
     Conservative advancement: sdf is 1-Lipschitz, so no obstacle lies within sdf(p) - rho of p
     and the robot may advance that far. Steps below min_step are taken as min_step, which is
     what bounds the work; the check is then as fine as a min_step resampling near contact.
+    min_step must be positive (with 0 a grazing contact would never end the loop); a NaN
+    anywhere counts as a collision rather than looping forever.
     """
+    if not min_step > 0.0:
+        raise ValueError("segment_free: min_step must be positive")
     ex = bx - ax; ey = by - ay; ez = bz - az
     L = math.sqrt(ex * ex + ey * ey + ez * ez)
+    if not L == L:
+        return False
     s = 0.0
     while True:
         t = s / L if L > 0 else 0.0
         d = sdf_point(ax + t * ex, ay + t * ey, az + t * ez, sc, sr, bc, bh, br, ns, nbx) - rho
-        if d < 0.0:
+        if not d >= 0.0:
             return False
         if s >= L:
             return True

@@ -187,3 +187,12 @@ def test_segment_free_agrees_with_dense_check(seed, env):
         if abs(dense) < 1e-4:
             continue
         assert compiled.segment_free(*a[i], *b[i], ROBOT_RADIUS, *arrs, len(arrs[1]), len(arrs[3]), 1e-4) == (dense > 0)
+
+
+def test_segment_free_guards():
+    """min_step <= 0 is refused (it could loop forever at a grazing contact); NaN is a collision."""
+    arrs = compiled.scene_arrays(thin_box_scene(0.01))
+    with pytest.raises(ValueError, match="min_step must be positive"):
+        compiled.segment_free(0, 0.9, 0, 1, 0.9, 0, ROBOT_RADIUS, *arrs, 0, 1, 0.0)
+    assert not compiled.segment_free(np.nan, 0.9, 0, 1, 0.9, 0, ROBOT_RADIUS, *arrs, 0, 1, 1e-3)
+    assert compiled.segment_free(-1, 0.9, 0, 1, 0.9, 0, ROBOT_RADIUS, *arrs, 0, 1, 1e-3)
