@@ -29,7 +29,7 @@ import torch
 from tqdm import tqdm
 
 from ..benchmark import make_scene, parse_env_range
-from ..constants import HELDOUT_PAIRS, ROBOT_RADIUS, SPACING
+from ..constants import HELDOUT_PAIRS, N_WAYPOINTS, ROBOT_RADIUS, SPACING
 from ..data.shards import atomic_write_bytes, atomic_write_json
 from ..eval.metrics import best_of_k, free_rate
 from ..geometry.scene import SCENE_KEYS, Scene
@@ -43,19 +43,26 @@ PAPER = {"floor": 4.8, "world_20ep": 2.8, "reduced_20ep": 6.2, "world_best": 3.1
 
 
 def evaluate_rigid(sample_fn, problems, samples: int, desc: str = "rigid eval", progress: bool = True):
-    """sample_fn(scene, start (7,), goal (7,), k) -> ((k, 64, 7), solved (k,)) -> results dict."""
+    """sample_fn(scene, starts (P,7), goals (P,7), k) -> ((P, k, 64, 7), solved (P, k)) per env.
+
+    Problems are grouped by environment (one call per environment, so learned planners batch
+    all of an environment's queries x samples); the results keep the problems' order.
+    """
     envs = sorted({p.env_index for p in problems})
     scenes = {e: make_scene(e) for e in envs}
     pos = {e: i for i, e in enumerate(envs)}
-    X, solved, clr, secs = [], [], [], []
-    for p in tqdm(problems, desc=desc, disable=not progress):
+    Q = len(problems)
+    X = np.zeros((Q, samples, N_WAYPOINTS, 7)); solved = np.zeros((Q, samples), bool)
+    clr = np.zeros((Q, samples)); secs = np.zeros(Q)
+    for e in tqdm(envs, desc=desc, disable=not progress):
+        idx = [i for i, p in enumerate(problems) if p.env_index == e]
+        S = np.stack([problems[i].start for i in idx]); G = np.stack([problems[i].goal for i in idx])
         t0 = time.perf_counter()
-        x, ok = sample_fn(scenes[p.env_index], p.start, p.goal, samples)
-        secs.append(time.perf_counter() - t0)
+        x, ok = sample_fn(scenes[e], S, G, samples)
+        secs[idx] = (time.perf_counter() - t0) / len(idx)
         x = np.asarray(x, np.float64)
-        X.append(x); solved.append(np.asarray(ok, bool))
-        clr.append(pose_clearance(x, scenes[p.env_index]))
-    X = np.stack(X); solved = np.stack(solved); clr = np.stack(clr)
+        X[idx] = x; solved[idx] = np.asarray(ok, bool)
+        clr[idx] = pose_clearance(x, scenes[e])
     st = Scene.stack([scenes[e] for e in envs])
     d = {k: np.asarray(getattr(st, k)) for k in SCENE_KEYS}
     d.update(sphere_count=np.asarray(st.sphere_count), box_count=np.asarray(st.box_count),
@@ -64,7 +71,7 @@ def evaluate_rigid(sample_fn, problems, samples: int, desc: str = "rigid eval", 
              pair_index=np.array([p.pair_index for p in problems]),
              start_pose=np.stack([p.start for p in problems]), goal_pose=np.stack([p.goal for p in problems]),
              samples_pose=X, samples=X[..., :3], clearance=clr, solved=solved,
-             free=solved & (clr >= 0), seconds=np.array(secs), body_offsets=np.asarray(L_BODY_OFFSETS),
+             free=solved & (clr >= 0), seconds=secs, body_offsets=np.asarray(L_BODY_OFFSETS),
              state_space=np.array("se3"))
     d["start"] = d["start_pose"][:, :3]; d["goal"] = d["goal_pose"][:, :3]
     return d
@@ -87,30 +94,31 @@ def recheck(d) -> np.ndarray:
     return d["solved"] & (c.reshape(Q, K) >= 0)
 
 
-def geodesic_sampler(scene, start, goal, k):
-    return geodesic_trajectory(start, goal)[None].repeat(k, 0), np.ones(k, bool)
+def geodesic_sampler(scene, starts, goals, k):
+    x = geodesic_trajectory(starts, goals)                               # (P, 64, 7)
+    return np.repeat(x[:, None], k, 1), np.ones((len(starts), k), bool)
 
 
 def expert_sampler(expert: RigidExpert, seed: int = 0):
     rng = np.random.default_rng(seed)
 
-    def fn(scene, start, goal, k):
+    def fn(scene, starts, goals, k):
         out, ok = [], []
-        for _ in range(k):
-            r = expert.plan(scene, start, goal, rng)
-            out.append(r.path if r.path is not None else geodesic_trajectory(start, goal))
-            ok.append(r.success)
-        return np.stack(out), np.array(ok)
+        for s, g in zip(starts, goals):
+            for _ in range(k):
+                r = expert.plan(scene, s, g, rng)
+                out.append(r.path if r.path is not None else geodesic_trajectory(s, g))
+                ok.append(r.success)
+        return np.stack(out).reshape(len(starts), k, N_WAYPOINTS, 7), np.array(ok).reshape(len(starts), k)
     return fn
 
 
 def learned_sampler(planner, steps: int, seed: int = 0):
     g = torch.Generator().manual_seed(seed)
 
-    def fn(scene, start, goal, k):
-        with torch.no_grad():
-            x = planner.sample(scene, start, goal, num_samples=k, steps=steps, generator=g)
-        return x.detach().double().cpu().numpy(), np.ones(k, bool)
+    def fn(scene, starts, goals, k):
+        x = planner.sample_batch(scene, starts, goals, num_samples=k, steps=steps, generator=g)
+        return x.detach().double().cpu().numpy(), np.ones(x.shape[:2], bool)
     return fn
 
 

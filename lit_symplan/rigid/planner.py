@@ -69,25 +69,46 @@ class RigidPlanner(nn.Module):
     def sample(self, scene: Scene, start, goal, num_samples: int = 20, steps: Optional[int] = 8,
                generator: Optional[torch.Generator] = None) -> torch.Tensor:
         """One query: unbatched scene, start/goal (7,) poses -> (num_samples, 64, 7), ends exact."""
+        s0, g0 = self._poses(start, goal)
+        if s0.dim() != 1:
+            raise ValueError(f"start/goal must be single poses (7,), got {tuple(s0.shape)}")
+        return self.sample_batch(scene, s0[None], g0[None], num_samples, steps, generator)[0]
+
+    @torch.no_grad()
+    def sample_batch(self, scene: Scene, start, goal, num_samples: int = 20, steps: Optional[int] = 8,
+                     generator: Optional[torch.Generator] = None) -> torch.Tensor:
+        """Q queries in one unbatched scene: start/goal (Q, 7) -> (Q, num_samples, 64, 7), ends exact.
+
+        All Q * num_samples rows are integrated together; rotations are renormalised in the
+        output dtype (float64 for float64 queries) and the endpoints set exactly.
+        """
         if not isinstance(scene, Scene) or scene.is_batched:
-            raise ValueError("sample takes one unbatched Scene")
+            raise ValueError("sample_batch takes one unbatched Scene (the queries' environment)")
         if num_samples < 1:
             raise ValueError(f"num_samples must be >= 1, got {num_samples}")
-        check_poses("start", start); check_poses("goal", goal)
-        s0 = torch.as_tensor(np.asarray(start, np.float64) if not isinstance(start, torch.Tensor) else start)
-        g0 = torch.as_tensor(np.asarray(goal, np.float64) if not isinstance(goal, torch.Tensor) else goal)
-        if s0.shape != (7,) or g0.shape != (7,):
-            raise ValueError(f"start/goal must be single poses (7,), got {tuple(s0.shape)} / {tuple(g0.shape)}")
-        dt = self.dtype
-        sc = scene.to_torch(dtype=dt).repeat(num_samples)
-        sc = Scene(*(getattr(sc, k).contiguous() for k in ("sphere_centers", "sphere_radii", "box_centers",
-                                                            "box_half_extents", "box_rotations")),
-                   sphere_count=torch.full((num_samples,), scene.n_spheres), box_count=torch.full((num_samples,), scene.n_boxes))
-        s = s0.to(dt).expand(num_samples, 7).contiguous(); g = g0.to(dt).expand(num_samples, 7).contiguous()
+        s0, g0 = self._poses(start, goal)
+        if s0.dim() != 2:
+            raise ValueError(f"start/goal must be (Q, 7), got {tuple(s0.shape)}")
+        Q, n, dt = s0.shape[0], s0.shape[0] * num_samples, self.dtype
+        rep = scene.to_torch(dtype=dt).repeat(n)
+        sc = Scene(*(getattr(rep, k).contiguous() for k in ("sphere_centers", "sphere_radii", "box_centers",
+                                                             "box_half_extents", "box_rotations")),
+                   sphere_count=torch.full((n,), scene.n_spheres), box_count=torch.full((n,), scene.n_boxes))
+        s = s0.to(dt).repeat_interleave(num_samples, 0); g = g0.to(dt).repeat_interleave(num_samples, 0)
         x = self.objective.sample(self.field, sc, s, g, steps=steps, generator=generator).to(s0.dtype)
-        x[..., 3:] = x[..., 3:] / torch.linalg.norm(x[..., 3:], dim=-1, keepdim=True)   # unit in s0's dtype
-        x[:, 0], x[:, -1] = s0, g0
+        x = x.reshape(Q, num_samples, *x.shape[1:])
+        x[..., 3:] = x[..., 3:] / torch.linalg.norm(x[..., 3:], dim=-1, keepdim=True)
+        x[:, :, 0], x[:, :, -1] = s0[:, None], g0[:, None]
         return x
+
+    @staticmethod
+    def _poses(start, goal):
+        check_poses("start", start); check_poses("goal", goal)
+        s0 = start if isinstance(start, torch.Tensor) else torch.as_tensor(np.asarray(start, np.float64))
+        g0 = goal if isinstance(goal, torch.Tensor) else torch.as_tensor(np.asarray(goal, np.float64))
+        if s0.shape != g0.shape:
+            raise ValueError(f"start and goal shapes differ: {tuple(s0.shape)} / {tuple(g0.shape)}")
+        return s0, g0
 
     def velocity(self, x_t, t, scene: Scene, start, goal) -> torch.Tensor:
         """World (v, omega) (B, 64, 6) for poses x_t (B, 64, 7); scene batched over B."""

@@ -122,6 +122,8 @@ def test_evaluate_floor_and_expert(problems, expert):
     assert d["samples_pose"].shape == (6, 2, 64, 7) and d["free"].shape == (6, 2)
     np.testing.assert_array_equal(recheck(d), d["free"])
     e = evaluate_rigid(expert_sampler(expert), problems, 1, progress=False)
+    assert [int(q) for q in e["query_env"]] == [0, 0, 0, 1, 1, 1]
+    np.testing.assert_array_equal(e["start_pose"], np.stack([p.start for p in problems]))
     assert summarize(e)["free"] == 100.0
     np.testing.assert_array_equal(recheck(e), e["free"])
     # negative control: a sample pushed through an obstacle is recomputed as not free
