@@ -95,3 +95,16 @@ def test_bad_arguments(kwargs, message):
         make_scene(**kwargs)
     with pytest.raises(ValueError, match="n_obstacles"):
         clutter_counts(-2)
+
+
+def test_golden_values_env_250():
+    """Golden numbers (generator pointmass3d-v1): the first held-out scene and its sdf at fixed
+    points. If these move, every stored dataset and result was made on other obstacles."""
+    s = make_scene(250)
+    assert float(s.sphere_radii[0]) == pytest.approx(0.2682220434211807, abs=1e-15)
+    assert s.box_centers[0].tolist() == pytest.approx(
+        [-0.09729492433747045, 0.44548861365977055, -0.07474671022161794], abs=1e-15)
+    p = np.array([[0, 0, 0], [0.5, -0.5, 0.25], [-0.9, 0.9, -0.9], [0.95, 0.95, 0.95], [0.1, 0.7, -0.3]], float)
+    gold = [0.11981788838343602, -0.09704136656186513, 0.04360843582148621, 0.5289720920964726, 0.0721174250368927]
+    assert sdf(p, s).tolist() == pytest.approx(gold, abs=1e-12)
+    assert compiled.sdf_points(p, *compiled.scene_arrays(s)).tolist() == pytest.approx(gold, abs=1e-12)
