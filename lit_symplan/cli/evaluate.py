@@ -37,6 +37,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--tag", action="append", default=[], metavar="KEY=VALUE",
                     help="extra metadata stored in metrics.json (e.g. train_envs=60, run_seed=1)")
     ap.add_argument("--no-floors", action="store_true", help="skip the floors on the same problems")
+    ap.add_argument("--no-residual", action="store_true",
+                    help="skip the residual r (K=9, 32; SO(2) and SE(3)) and the scene-code spread (learned)")
     ap.add_argument("--no-progress", action="store_true")
     return ap
 
@@ -62,6 +64,21 @@ def _checkpoint_meta(path: str) -> dict:
     except Exception:  # noqa: BLE001 - metadata is optional; from_checkpoint reports real errors
         return {}
     return {k: int(ck[k]) for k in ("epoch", "global_step") if isinstance(ck, dict) and k in ck}
+
+
+def diagnostics(planner, problems, scenes, seed: int = 0, clutter: int | None = None) -> dict:
+    """Residual r on the flow states of the first 5 environments x 2 pairs, and the within-
+    environment std of the scene code over all evaluated queries (residual.py, scene_code.py)."""
+    from ..eval.residual import planner_residuals
+    from ..eval.scene_code import scene_code_std
+    envs = sorted({p.env_index for p in problems})[:5]
+    pairs = min(2, sum(p.env_index == envs[0] for p in problems))
+    res = planner_residuals(planner, envs=envs, pairs=pairs, steps=8, Ks=(9, 32), seed=seed, clutter=clutter)
+    out = {"residual": res}
+    if hasattr(planner, "field") and hasattr(planner.field, "scene_code") and pairs >= 2:
+        sc = scene_code_std(planner.field, problems, scenes, dtype=planner.dtype, device=planner.device)
+        out["scene_code_std"] = {k: sc[k] for k in ("mean", "max", "dim")}
+    return out
 
 
 def run(args) -> dict:
@@ -109,6 +126,8 @@ def run(args) -> dict:
                    config={"envs": args.envs, "pairs": args.pairs, "samples": samples, "steps": args.steps,
                            "seed": args.seed, "clutter": args.clutter, "chunk": args.chunk},
                    problems_hash=problems_hash(problems))
+    if args.ckpt and not args.no_residual:
+        metrics.update(diagnostics(planner, problems, scenes, seed=args.seed, clutter=args.clutter))
     if not args.no_floors:
         metrics["floors"] = compute_floors(problems, scenes, samples=samples if args.ckpt else 20,
                                            seed=args.seed)
@@ -128,5 +147,10 @@ def main(argv=None, command: str = "evaluate") -> int:
     from ..eval.table import floors_table
     metrics = run(args)
     print(floors_table([metrics]))
+    for r in metrics.get("residual", []):
+        print(f"residual {r['action']} K={r['K']}: r = {r['r']:.4f}, budget share {r['budget_share']:.2e} "
+              f"({r['states']} flow states)")
+    if "scene_code_std" in metrics:
+        print(f"within-environment std of the scene code: {metrics['scene_code_std']['mean']:.6f}")
     print(f"wrote {metrics['out']}/results.npz and metrics.json", file=sys.stderr)
     return 0

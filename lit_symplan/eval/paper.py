@@ -52,9 +52,15 @@ TEASER = {"world": 14.60, "query_conditioned": 15.59, "reduced": 51.10}
 MECHANISMS = {"reduced_roll_aug": 0.8, "reduced_fa": 0.68, "reduced_so2": 0.15}
 WORLD_SE3_AUG_MAX_GAIN = 2.1
 
+# Clutter sweep (Sec. 5.3): obstacles -> reduced - world gap, points (16 is not given).
+CLUTTER_GAP = {8: 29.4, 24: 41.2}
+
 # The residual section.
-RESIDUAL = {"reduced": 0.017, "reduced_r_se3": 0.0174, "world_r_se3": 0.0881,
-            "world_se3_aug_r_se3": 0.0181, "budget_share_max": 3e-4}
+# cell -> action -> r (K not stated); the reduced model's budget share is under 3e-4.
+RESIDUAL = {"reduced": {"so2": 0.017, "se3": 0.0174}, "world": {"se3": 0.0881},
+            "world_se3_aug": {"se3": 0.0181}}
+BUDGET_SHARE_MAX = 3e-4
+SCENE_CODE_STD = {"world": 0.0}
 
 
 def paper_floor(name: str) -> dict | None:

@@ -110,10 +110,55 @@ def other_cells_table(runs) -> str:
     return markdown(["cell", "free % (ours)", "paper", "gain (ours)", "paper gain"], rows)
 
 
+def clutter_of(m: dict):
+    return (m.get("config") or {}).get("clutter")
+
+
+def clutter_table(runs) -> str:
+    """Reduced - world at each clutter density (runs evaluated with ``--clutter N``)."""
+    by = group([m for m in runs if clutter_of(m) is not None], key=lambda m: int(clutter_of(m)))
+    rows = []
+    for n in sorted(set(by) | set(paper.CLUTTER_GAP) | {16}):
+        g = group(by.get(n, []))
+        w, r = cell_stat(g.get("world", [])), cell_stat(g.get("reduced", []))
+        p = paper.CLUTTER_GAP.get(n)
+        rows.append([str(n), _ms(w), _ms(r), _diff(r, w), "-" if p is None else f"+{p}"])
+    return markdown(["obstacles", "world (ours)", "reduced (ours)", "gap (ours)", "paper gap"], rows)
+
+
+def residual_table(runs) -> str:
+    """r (SO(2) rolls and SE(3), K = 9 and 32), the budget share and the scene-code spread per run."""
+    rows = []
+    for m in runs:
+        res = {(r["action"], r["K"]): r for r in m.get("residual", [])}
+        if not res and "scene_code_std" not in m:
+            continue
+        cell = m.get("cell", "?")
+        pr = paper.RESIDUAL.get(cell, {})
+
+        def cellv(a, k):
+            return f"{res[(a, k)]['r']:.4f}" if (a, k) in res else NOT_RUN
+        b = res.get(("so2", 9))
+        sc = m.get("scene_code_std")
+        rows.append([cell, cellv("so2", 9), cellv("so2", 32), str(pr.get("so2", "-")), cellv("se3", 9),
+                     cellv("se3", 32), str(pr.get("se3", "-")), "-" if b is None else f"{b['budget_share']:.1e}",
+                     "-" if sc is None else f"{sc['mean']:.6f}"])
+    if not rows:
+        return "No run carries residual diagnostics (evaluate a checkpoint without --no-residual)."
+    head = ["cell", "r SO(2) K=9", "K=32", "paper", "r SE(3) K=9", "K=32", "paper", "budget share (SO(2), K=9)",
+            "scene-code std within env"]
+    return markdown(head, rows) + (f"\n\nPaper: the reduced model's budget is under {paper.BUDGET_SHARE_MAX:g} of "
+                                   "|f|^2; the world model's scene-code std is 0.000000.")
+
+
 def render(runs: list[dict]) -> str:
-    """The whole report as markdown."""
-    dirs = "\n".join(f"- `{m['dir']}`: cell `{m.get('cell', '?')}`, {m.get('queries', '?')} queries x "
-                     f"{m.get('samples_per_query', '?')} samples, device {m.get('device', '?')}" for m in runs)
+    """The whole report as markdown; runs with ``--clutter`` go only to the clutter table."""
+    all_runs = runs
+    runs = [m for m in runs if clutter_of(m) is None]
+    dirs = "\n".join(f"- `{m.get('dir', '?')}`: cell `{m.get('cell', '?')}`, {m.get('queries', '?')} queries x "
+                     f"{m.get('samples_per_query', '?')} samples"
+                     + (f", clutter {clutter_of(m)}" if clutter_of(m) is not None else "")
+                     + f", device {m.get('device', '?')}" for m in all_runs)
     return "\n\n".join([
         "# lit_symplan report: ours beside the paper",
         "Runs:\n" + (dirs or "(none)"),
@@ -121,6 +166,8 @@ def render(runs: list[dict]) -> str:
         "## Table two-by-two: local geometry against the query frame", two_by_two_table(runs),
         "## Table replications", replications_table(runs),
         "## Other cells", other_cells_table(runs),
+        "## Clutter sweep: freshly generated layouts", clutter_table(all_runs),
+        "## Non-equivariance residual and the symmetrisation budget", residual_table(runs),
         "## Figures\n\n![teaser](fig1_teaser.png)\n\n![scaling](fig2a_scaling.png)\n\n![epochs](fig2b_epochs.png)",
     ]) + "\n"
 

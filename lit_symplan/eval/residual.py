@@ -130,10 +130,11 @@ def flow_states(field, prior, scene: Scene, start: torch.Tensor, goal: torch.Ten
             "start": start.repeat(steps, 1), "goal": goal.repeat(steps, 1)}
 
 
-def heldout_task(envs=range(250, 255), pairs: int = 2, dtype=torch.float32, device="cpu") -> dict:
+def heldout_task(envs=range(250, 255), pairs: int = 2, dtype=torch.float32, device="cpu",
+                 clutter: int | None = None) -> dict:
     """Scenes and endpoints of held-out problems as a batched torch task (no states yet)."""
     from .protocol import problem_set
-    problems, scenes = problem_set(envs, pairs)
+    problems, scenes = problem_set(envs, pairs, clutter=clutter)
     scene = Scene.stack([scenes[p.env_index] for p in problems]).to_torch(dtype=dtype, device=device)
     start = torch.tensor(np.stack([p.start for p in problems]), dtype=dtype, device=device)
     goal = torch.tensor(np.stack([p.goal for p in problems]), dtype=dtype, device=device)
@@ -141,14 +142,14 @@ def heldout_task(envs=range(250, 255), pairs: int = 2, dtype=torch.float32, devi
 
 
 def planner_residuals(planner, envs=range(250, 255), pairs: int = 2, steps: int = 8, Ks=(9, 32),
-                      actions=ACTIONS, seed: int = 0) -> list[dict]:
+                      actions=ACTIONS, seed: int = 0, clutter: int | None = None) -> list[dict]:
     """r for a ``Planner`` on its own flow states of held-out problems, for every K and action."""
     p = next(iter(planner.parameters()), None)
     dtype = torch.float64
     device = p.device if p is not None else torch.device("cpu")
     # float64 on a copy: r is a property of the trained weights, not of float32 rounding
     field = copy.deepcopy(planner.field).double() if hasattr(planner, "field") else planner
-    base = heldout_task(envs, pairs, dtype=dtype, device=device)
+    base = heldout_task(envs, pairs, dtype=dtype, device=device, clutter=clutter)
     gen = torch.Generator(device=device).manual_seed(seed)
     states = flow_states(field, planner.objective.prior, base["scene"], base["start"], base["goal"], steps, gen)
     out = []

@@ -3,32 +3,13 @@ import json
 from pathlib import Path
 
 import lightning.pytorch as pl
-import numpy as np
 import pytest
 import torch
 from lightning.pytorch.loggers import CSVLogger, TensorBoardLogger, WandbLogger
 
-from lit_symplan.benchmark import make_scene, training_pairs
 from lit_symplan.eval.callbacks import EpochsToLevel, HeldoutFreeRate, ResidualCallback, epochs_ratio
-from lit_symplan.geometry.scene import Scene
 
-
-def _module():
-    from lit_symplan.lightning.config import build_module, model_config_from_files
-    return build_module(model_config_from_files(["configs/scale/tiny.yaml"]))
-
-
-def _loader(n_batches=2, B=16):
-    """Straight-line 'expert' batches in the DataModule's batch format."""
-    scene = make_scene(0)
-    s, g = training_pairs(0, B)
-    tau = np.linspace(0, 1, 64)[None, :, None]
-    paths = torch.tensor(s[:, None] + tau * (g - s)[:, None], dtype=torch.float32)
-    batch = {"paths": paths, "start": torch.tensor(s, dtype=torch.float32),
-             "goal": torch.tensor(g, dtype=torch.float32),
-             "scene": Scene.stack([scene] * B).to_torch(dtype=torch.float32),
-             "env_index": torch.zeros(B, dtype=torch.long)}
-    return torch.utils.data.DataLoader([batch] * n_batches, batch_size=None, collate_fn=lambda b: b)
+from eval_helpers import straight_batches, tiny_module
 
 
 @pytest.mark.slow
@@ -43,7 +24,7 @@ def test_callbacks_in_fit(tmp_path, logger_kind):
     trainer = pl.Trainer(max_epochs=2, logger=loggers[logger_kind](), callbacks=[held, res, lvl],
                          enable_checkpointing=False, enable_progress_bar=False, limit_val_batches=1,
                          default_root_dir=tmp_path, num_sanity_val_steps=0)
-    trainer.fit(_module(), train_dataloaders=_loader(), val_dataloaders=_loader(1))
+    trainer.fit(tiny_module(), train_dataloaders=straight_batches(), val_dataloaders=straight_batches(1))
     m = trainer.callback_metrics
     assert 0 <= float(m["heldout/free"]) <= 100 and "heldout/best_of_k" in m
     assert float(m["residual/r_so2_K3"]) > 0

@@ -52,3 +52,19 @@ def test_bad_input_is_one_line(fake_planners, tmp_path, capsys):
     assert cli(["evaluate", "--ckpt", str(tmp_path / "missing.ckpt")]) == 2
     assert cli(["evaluate", "--planner", "straight", "--envs", "x-y"]) == 2
     assert cli(["compare", str(tmp_path / "no.npz"), str(tmp_path / "no2.npz")]) == 2
+
+
+@pytest.mark.slow
+def test_evaluate_checkpoint_end_to_end(tiny_ckpt, tmp_path, capsys):
+    out = tmp_path / "learned"
+    assert cli(["evaluate", "--ckpt", str(tiny_ckpt), "--envs", "250-251", "--pairs", "2", "--samples", "3",
+                "--steps", "2", "--out", str(out), "--no-progress", "--tag", "train_envs=4"]) == 0
+    text = capsys.readouterr().out
+    assert "residual so2 K=9" in text and "scene code" in text
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["kind"] == "learned" and m["clearance_over"] == "all" and m["samples_per_query"] == 3
+    assert {(r["action"], r["K"]) for r in m["residual"]} == {("so2", 9), ("so2", 32), ("se3", 9), ("se3", 32)}
+    assert m["scene_code_std"]["mean"] > 0                     # reduced frame: the code varies with the query
+    assert m["tags"] == {"train_envs": 4} and "floors" in m
+    assert cli(["evaluate", "--recheck", str(out)]) == 0
+    assert cli(["show", "--results", str(out), "--query", "0", "--cdn"]) == 0

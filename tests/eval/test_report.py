@@ -27,7 +27,11 @@ def test_report_end_to_end(tmp_path, monkeypatch, capsys):
             _fake(tmp_path, "world", 14.0, seed=0, tags={"train_envs": 20}),
             _fake(tmp_path, "world", 15.0, seed=1, tags={"train_envs": 20}),
             _fake(tmp_path, "reduced", 50.0, tags={"train_envs": 60},
-                  history=[{"epoch": 0, "free": 10.0}, {"epoch": 1, "free": 20.0}])]
+                  history=[{"epoch": 0, "free": 10.0}, {"epoch": 1, "free": 20.0}],
+                  residual=[{"action": "so2", "K": 9, "r": 0.0171, "budget_share": 2.9e-4}],
+                  scene_code_std={"mean": 0.01, "max": 0.02, "dim": 128}),
+            _fake(tmp_path, "world", 10.0, seed=9, config={"clutter": 8}),
+            _fake(tmp_path, "reduced", 40.0, seed=9, config={"clutter": 8})]
     assert cli(["report", *runs, "--out", str(tmp_path / "rep")]) == 0
     md = (tmp_path / "rep" / "report.md").read_text()
     for f in ("fig1_teaser.png", "fig2a_scaling.png", "fig2b_epochs.png"):
@@ -37,6 +41,8 @@ def test_report_end_to_end(tmp_path, monkeypatch, capsys):
     assert "not run" in md and "79.37" in md and "50.52" in md
     assert "+35.50" in md                                   # the frame contributes: reduced - world
     assert "floor: best untrained prior" in md
+    assert "| 8 | 10.00 | 40.00 | +30.00 | +29.4 |" in md       # clutter runs: only in the sweep table
+    assert "| reduced | 0.0171 | not run | 0.017 |" in md
 
 
 def test_report_rejects_non_runs(tmp_path):
