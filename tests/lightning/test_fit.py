@@ -1,0 +1,92 @@
+"""The fit CLI end to end on tiny shards: it learns, fails early on bad configs, and resumes exactly."""
+from __future__ import annotations
+
+import csv
+
+import lightning.pytorch as pl
+import pytest
+import torch
+
+from lit_symplan.cli.main import main as cli_main
+from lit_symplan.cli.train import make_cli
+from lit_symplan.data import ExpertDataModule
+from lit_symplan.lightning import build_module, model_config_from_files
+
+pytestmark = pytest.mark.slow
+
+
+def _metrics(run_dir):
+    return list(csv.DictReader(open(run_dir / "run" / "metrics.csv")))
+
+
+def test_tiny_fit_lowers_the_loss(tiny_run):
+    rows = _metrics(tiny_run)
+    train = [float(r["train/loss_step"]) for r in rows if r["train/loss_step"]]
+    val = [float(r["val/loss"]) for r in rows if r["val/loss"]]
+    assert len(train) == 20 and len(val) == 5                    # 5 epochs x 4 steps, val every epoch
+    assert sum(train[-4:]) / 4 < 0.7 * sum(train[:4]) / 4
+    assert val[-1] < val[0]
+    ck = torch.load(tiny_run / "ckpt" / "last.ckpt", weights_only=True)
+    assert ck["global_step"] == 20 and ck["hyper_parameters"]["name"] == "reduced"
+
+
+def test_fast_dev_run_of_another_cell(tiny_shards, tmp_path, make_fit_args):
+    cli = make_cli(make_fit_args(tiny_shards, tmp_path, "world_se3_aug", "--trainer.fast_dev_run", "true"))
+    assert cli.trainer.global_step == 1
+    assert cli.model.name == "world_se3_aug" and cli.model.field.network.cond_dim == 6
+
+
+@pytest.mark.parametrize("extra,match", [
+    (["--model.field.init_args.frame.class_path", "lit_symplan.frames.Nope"], "Nope"),
+    (["--model.lrr", "0.1"], "lrr"),
+    (["--data.root", "/nonexistent/shards"], "/nonexistent/shards"),
+    (["--data.val_envs", "[250]"], "held-out"),
+])
+def test_bad_config_fails_with_one_line_before_training(tiny_shards, tmp_path, make_fit_args, capsys, extra, match):
+    args = make_fit_args(tiny_shards, tmp_path, "reduced", *extra)
+    assert cli_main(args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error:") and match in err[0]
+    assert not (tmp_path / "ckpt").exists()                     # nothing trained, nothing saved
+
+
+class _StopAfterFirstEpoch(pl.Callback):
+    def on_train_epoch_end(self, trainer, pl_module):
+        trainer.should_stop = True
+
+
+def _trainer(root, extra_callbacks=()):
+    ckpt = pl.callbacks.ModelCheckpoint(dirpath=root, save_last=True, monitor="val/loss")
+    return pl.Trainer(max_epochs=2, logger=False, enable_progress_bar=False, enable_model_summary=False,
+                      num_sanity_val_steps=2, gradient_clip_val=1.0, callbacks=[ckpt, *extra_callbacks],
+                      default_root_dir=root)
+
+
+def test_resume_continues_the_same_run(tiny_shards, tmp_path):
+    from lit_symplan.lightning.config import CONFIG_DIR
+    cfg = model_config_from_files([CONFIG_DIR / "cells" / "reduced_roll_aug.yaml", CONFIG_DIR / "scale" / "tiny.yaml"])
+    dm = lambda: ExpertDataModule(str(tiny_shards), train_envs=4, val_envs=2, batch_size=32)  # noqa: E731
+
+    def run(root, callbacks=(), ckpt_path=None):
+        pl.seed_everything(0)
+        module = build_module(cfg)
+        _trainer(root, callbacks).fit(module, dm(), ckpt_path=ckpt_path)
+        return torch.load(root / "last.ckpt", weights_only=True)
+
+    straight = run(tmp_path / "a")
+    first = run(tmp_path / "b", [_StopAfterFirstEpoch()])
+    assert first["global_step"] == 4
+    pl.seed_everything(123)                      # a different seed: the checkpoint's RNG must win
+    resumed = run(tmp_path / "b", ckpt_path=tmp_path / "b" / "last.ckpt")
+    assert resumed["global_step"] == straight["global_step"] == 8
+    for key in ("state_dict", "current_model_state"):             # EMA and raw weights
+        for k, v in straight[key].items():
+            torch.testing.assert_close(resumed[key][k], v, rtol=0, atol=1e-6, msg=f"{key}.{k}")
+    # control: the half-way weights really are different from the end
+    assert any(not torch.allclose(first["state_dict"][k], v) for k, v in straight["state_dict"].items())
+
+
+def test_cli_resume_from_last(tiny_run, tiny_shards, tmp_path, make_fit_args):
+    cli = make_cli(make_fit_args(tiny_shards, tmp_path, "reduced", "--trainer.max_epochs", "6",
+                                 "--ckpt_path", str(tiny_run / "ckpt" / "last.ckpt")))
+    assert cli.trainer.global_step == 24                          # 20 restored + 1 epoch of 4
