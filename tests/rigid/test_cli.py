@@ -1,0 +1,48 @@
+"""The rigid command lines: generate, evaluate, table (tiny inputs; one-line errors)."""
+import json
+
+import numpy as np
+
+from lit_symplan.rigid import evaluate, generate, table
+
+
+def test_evaluate_geodesic_writes_recheckable_results(tmp_path, capsys):
+    out = tmp_path / "geo"
+    assert evaluate.main(["--planner", "geodesic", "--envs", "250", "--pairs", "3", "--out", str(out)]) == 0
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["queries"] == 3 and m["paper"]["floor"] == 4.8
+    with np.load(out / "results.npz") as z:
+        d = {k: z[k] for k in z.files}
+    assert d["samples_pose"].shape == (3, 1, 64, 7) and d["samples"].shape == (3, 1, 64, 3)
+    np.testing.assert_array_equal(evaluate.recheck(d), d["free"])
+    assert evaluate.main(["--planner", "geodesic", "--envs", "9-3"]) == 2
+    assert "error" in capsys.readouterr().err
+
+
+def test_table_formats_rows(tmp_path):
+    for name, free in (("f", 9.8), ("w", 3.0), ("r", 6.0)):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "metrics.json").write_text(json.dumps({"free": free, "best_of_k": 2 * free}))
+    text = table.rows(*(json.loads((tmp_path / n / "metrics.json").read_text()) for n in "fwr"), "20 ep.")
+    assert "| ours, 20 ep. | 3.0 | 6.0 | +3.0 | 2.00x | 9.8 |" in text
+    assert "| paper, 20 ep. | 2.8 | 6.2 | +3.4 |" in text
+    assert table.main(["--floor", str(tmp_path / "missing"), "--world", "x", "--reduced", "y"]) == 2
+
+
+def test_generate_rejects_bad_configs(tmp_path, capsys):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("envs: '250-251'\npairs_per_env: 1\nruns_per_pair: 1\n")
+    assert generate.main(["--config", str(bad)]) == 2
+    bad.write_text("envs: '0'\npairs_per_env: 1\nruns_per_pair: 1\nbogus: 3\n")
+    assert generate.main(["--config", str(bad)]) == 2
+    assert generate.main(["--config", str(tmp_path / "nope.yaml")]) == 2
+    err = capsys.readouterr().err
+    assert "held-out" in err and "bogus" in err and "does not exist" in err
+
+
+def test_generate_tiny(tmp_path):
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text("envs: '5'\npairs_per_env: 1\nruns_per_pair: 1\nexpert: {timeout: 0.5, refine_iters: 1}\n")
+    assert generate.main(["--config", str(cfg), "--out", str(tmp_path / "d")]) == 0
+    man = json.loads((tmp_path / "d" / "manifest.json").read_text())
+    assert man["envs"] == [5] and (tmp_path / "d" / "env_0005.npz").is_file()
