@@ -35,7 +35,7 @@ from .shards import atomic_write_bytes, atomic_write_json, load_shard
 
 HELDOUT_START = 250            # envs >= this are the held-out test set, never trained or validated on
 _SHARD_RE = re.compile(r"^env_(\d{4,})\.npz$")
-CACHE_VERSION = 1
+CACHE_VERSION = 2
 ENDPOINT_ATOL = 1e-5
 
 
@@ -92,8 +92,16 @@ def build_cache(shard: Path, cache_dir: Path) -> None:
     cp = _cache_paths(cache_dir, env)
     paths32 = np.ascontiguousarray(d["paths"], dtype=np.float32)
     atomic_write_bytes(cp["paths"], lambda f: np.save(f, paths32))
+    R, M = d["paths"].shape[:2]
+    n_valid = np.asarray(d.get("n_valid", np.full(R, M)), np.int64)
+    pair_index = np.asarray(d.get("pair_index", np.arange(R)), np.int64)
+    if n_valid.shape != (R,) or n_valid.min(initial=1) < 1 or n_valid.max(initial=0) > M:
+        raise ValueError(f"shard {shard}: n_valid must be (R,) = ({R},) with 1 <= n_valid <= {M}, "
+                         f"got {n_valid.tolist()[:8]}")
+    if pair_index.shape != (R,):
+        raise ValueError(f"shard {shard}: pair_index must be (R,) = ({R},), got {pair_index.shape}")
     scene = {k: np.asarray(d[k], np.float64) for k in SCENE_KEYS}
-    atomic_write_bytes(cp["scene"], lambda f: np.savez(f, **scene))
+    atomic_write_bytes(cp["scene"], lambda f: np.savez(f, **scene, row_valid=n_valid, row_pair=pair_index))
     atomic_write_json(cp["meta"], {**_shard_stamp(shard), "shape": list(paths32.shape)})
 
 
@@ -111,20 +119,23 @@ def cache_is_fresh(shard: Path, cache_dir: Path, env: int) -> bool:
 
 # ---------------------------------------------------------------------------------- dataset
 class ExpertPaths(Dataset):
-    """(env, pair, path) triples over memory-mapped float32 path arrays.
+    """(env, row, path) triples over memory-mapped float32 path arrays.
 
-    files[k]: the ``.npy`` cache of local environment k, shape (P_k, M_k, 64, 3); the first
-    ``pairs[k]`` pairs and ``per_pair[k]`` paths of each are used. Item i -> (local env index,
-    path (64,3) float32). The memmaps are opened lazily in each process and never pickled, so
-    worker processes (fork or spawn) share the page cache instead of copying the arrays.
+    files[k]: the ``.npy`` cache of local environment k, shape (R_k, M_k, 64, 3) (a row is a
+    start-goal pair, a time-reversed pair being its own row). rows[k]: the row indices used;
+    counts[k]: how many paths of each used row (its valid runs, capped by paths_per_pair).
+    Item i -> (local env index, path (64,3) float32). The memmaps are opened lazily in each
+    process and never pickled, so worker processes (fork or spawn) share the page cache
+    instead of copying the arrays.
     """
 
-    def __init__(self, files: Sequence[Path], pairs: Sequence[int], per_pair: Sequence[int],
+    def __init__(self, files: Sequence[Path], rows: Sequence[np.ndarray], counts: Sequence[np.ndarray],
                  local_env: Sequence[int]):
-        self.files, self.pairs, self.per_pair = [str(f) for f in files], list(pairs), list(per_pair)
+        self.files = [str(f) for f in files]
+        self.rows = [np.asarray(r, np.int64) for r in rows]
+        self.row_offsets = [np.concatenate([[0], np.cumsum(np.asarray(c, np.int64))]) for c in counts]
         self.local_env = list(local_env)
-        counts = np.array([p * m for p, m in zip(self.pairs, self.per_pair)], np.int64)
-        self.offsets = np.concatenate([[0], np.cumsum(counts)])
+        self.offsets = np.concatenate([[0], np.cumsum([int(o[-1]) for o in self.row_offsets])]).astype(np.int64)
         self._arrays = None
 
     def __getstate__(self):
@@ -141,13 +152,18 @@ class ExpertPaths(Dataset):
     def __len__(self) -> int:
         return int(self.offsets[-1])
 
-    def __getitem__(self, i: int):
+    def locate(self, i: int) -> tuple[int, int, int]:
+        """Item i -> (local dataset env k, row, path)."""
         if not 0 <= i < len(self):
             raise IndexError(i)
         k = int(np.searchsorted(self.offsets, i, side="right") - 1)
         r = int(i - self.offsets[k])
-        pair, path = divmod(r, self.per_pair[k])
-        return self.local_env[k], np.array(self.arrays[k][pair, path])
+        j = int(np.searchsorted(self.row_offsets[k], r, side="right") - 1)
+        return k, int(self.rows[k][j]), int(r - self.row_offsets[k][j])
+
+    def __getitem__(self, i: int):
+        k, row, path = self.locate(i)
+        return self.local_env[k], np.array(self.arrays[k][row, path])
 
 
 class EpochShuffleSampler(Sampler[int]):
@@ -203,8 +219,10 @@ class ExpertDataModule(pl.LightningDataModule):
         batch_size: samples per training batch; ``val_batch_size`` defaults to it.
         num_workers: DataLoader worker processes (0 = load in the main process).
         seed: shuffling seed; the order of epoch e is a function of (seed, e) only.
-        paths_per_pair: use at most this many paths of each pair (None = all).
-        pairs_per_env: use at most this many pairs of each environment (None = all).
+        paths_per_pair: use at most this many paths of each row (None = all valid runs; a
+            shard's ``n_valid`` marks padding, which is never used).
+        pairs_per_env: use at most this many start-goal pairs of each environment, with their
+            time-reversed rows (None = all).
         val_paths_per_pair: paths per pair in validation (default 1: a cheaper, still
             environment-disjoint validation loss).
         cache_dir: where float32 memmap caches go (default ``<root>/.f32cache``).
@@ -281,12 +299,12 @@ class ExpertDataModule(pl.LightningDataModule):
             return
         if not all(cache_is_fresh(self.shards[e], self.cache_dir, e) for e in self.env_ids):
             self.prepare_data()   # direct use outside a Trainer
-        scenes, self._shapes = [], {}
+        scenes, self._rows = [], {}
         for e in self.env_ids:
             cp = _cache_paths(self.cache_dir, e)
             with np.load(cp["scene"], allow_pickle=False) as z:
                 scenes.append(Scene.from_dict({k: z[k] for k in SCENE_KEYS}))
-            self._shapes[e] = np.load(cp["paths"], mmap_mode="r", allow_pickle=False).shape
+                self._rows[e] = (z["row_valid"], z["row_pair"])
         self.scenes = Scene.stack(scenes).to_torch(dtype=torch.float32)       # (E, ...) padded
         self.scene_env_index = torch.as_tensor(self.env_ids, dtype=torch.long)  # local -> env
         hp = self.hparams
@@ -296,11 +314,17 @@ class ExpertDataModule(pl.LightningDataModule):
         self._ready = True
 
     def _dataset(self, envs, per_pair_cap, pairs_cap, offset: int) -> ExpertPaths:
-        shapes = [self._shapes[e] for e in envs]
-        pairs = [P if pairs_cap is None else min(P, pairs_cap) for P, *_ in shapes]
-        per = [M if per_pair_cap is None else min(M, per_pair_cap) for _, M, *_ in shapes]
+        rows, counts = [], []
+        for e in envs:
+            valid, pair = self._rows[e]
+            keep = np.arange(len(valid))
+            if pairs_cap is not None:   # the first pairs_cap distinct pairs, with their reversals
+                first = list(dict.fromkeys(pair.tolist()))[:pairs_cap]
+                keep = keep[np.isin(pair, first)]
+            c = valid[keep] if per_pair_cap is None else np.minimum(valid[keep], per_pair_cap)
+            rows.append(keep); counts.append(c)
         files = [_cache_paths(self.cache_dir, e)["paths"] for e in envs]
-        return ExpertPaths(files, pairs, per, range(offset, offset + len(envs)))
+        return ExpertPaths(files, rows, counts, range(offset, offset + len(envs)))
 
     def collate(self) -> SceneCollate:
         return SceneCollate(self.scenes, self.scene_env_index)

@@ -148,3 +148,25 @@ def test_cache_rebuilt_when_shard_changes(tmp_path):
 def _mk(p):
     p.mkdir(parents=True, exist_ok=True)
     return p
+
+
+def test_padding_runs_are_never_used_and_pairs_keep_their_reversals(tmp_path):
+    """Generator layout: rows 2k / 2k+1 are pair k forward / reversed; n_valid marks padding."""
+    root = _mk(tmp_path / "d")
+    s, g = training_pairs(0, 2)
+    S, G = np.repeat(s, 2, 0), np.repeat(g, 2, 0)
+    S[1::2], G[1::2] = g, s                                   # reversed rows stored as (g, s)
+    tau = np.linspace(0, 1, 64)[None, :, None]
+    line = S[:, None] + tau * (G - S)[:, None]                # (4, 64, 3)
+    paths = np.repeat(line[:, None], 3, 1)                    # (4 rows, 3 runs, 64, 3)
+    n_valid = np.array([3, 3, 1, 1])
+    save_shard(root / shard_name(0), make_scene(0), S, G, paths, env_index=0, n_valid=n_valid,
+               pair_index=np.array([0, 0, 1, 1]), reversed=np.array([0, 1, 0, 1]))
+    dm = ExpertDataModule(str(root), train_envs=1, val_envs=0, batch_size=2)
+    dm.setup()
+    assert len(dm.train_set) == 3 + 3 + 1 + 1
+    assert [dm.train_set.locate(i)[1:] for i in range(8)] == [(0, 0), (0, 1), (0, 2), (1, 0), (1, 1), (1, 2),
+                                                               (2, 0), (3, 0)]
+    dm = ExpertDataModule(str(root), train_envs=1, val_envs=0, batch_size=2, pairs_per_env=1, paths_per_pair=2)
+    dm.setup()
+    assert [dm.train_set.locate(i)[1] for i in range(len(dm.train_set))] == [0, 0, 1, 1]
