@@ -1,8 +1,26 @@
+"""Expert data: generation (``data.generate.generate``: resumable shards + manifest), reading
+(``load_dataset_index``, ``load_shard``), checking (``verify_dataset``), and the Lightning
+``ExpertDataModule``. Everything loads lazily, so generation workers never import lightning.
+"""
+
+_LAZY = {
+    "ExpertDataModule": ".datamodule",
+    "GenerateConfig": ".config",
+    "load_config": ".config",
+    "load_dataset_index": ".manifest",
+    "DatasetIndex": ".manifest",
+    "verify_dataset": ".verify",
+    "load_shard": ".shards",
+    "save_shard": ".shards",
+}
 
 
 def __getattr__(name):
     # The DataModule imports lightning (~3 s); load it only when asked for (generate workers never are).
-    if name == "ExpertDataModule":
-        from .datamodule import ExpertDataModule
-        return ExpertDataModule
+    if name in _LAZY:
+        import importlib
+        return getattr(importlib.import_module(_LAZY[name], __name__), name)
     raise AttributeError(name)
+
+
+__all__ = list(_LAZY)

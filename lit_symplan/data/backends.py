@@ -26,13 +26,22 @@ def _fail(task, exc) -> TaskError:
 
 
 def run_inline(tasks: Iterable[tuple]) -> Iterator[dict]:
-    for t in tasks:
-        try:
-            yield run_chunk(*t)
-        except (KeyboardInterrupt, ValueError):
-            raise
-        except Exception as exc:  # noqa: BLE001
-            raise _fail(t, exc) from exc
+    """In this process. numba's parallel kernels run single-threaded meanwhile (their inputs,
+    a pair's few paths, are far too small to amortise waking a thread pool) and are restored after."""
+    import numba
+
+    threads = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        for t in tasks:
+            try:
+                yield run_chunk(*t)
+            except (KeyboardInterrupt, ValueError):
+                raise
+            except Exception as exc:  # noqa: BLE001
+                raise _fail(t, exc) from exc
+    finally:
+        numba.set_num_threads(threads)
 
 
 def run_processes(tasks: list[tuple], workers: int) -> Iterator[dict]:

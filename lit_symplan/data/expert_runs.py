@@ -53,12 +53,16 @@ def pair_rng(seed: int, env: int, pair: int) -> np.random.Generator:
     return np.random.default_rng([int(seed), int(env), int(pair), PAIR_STREAM])
 
 
+def env_scene(cfg: GenerateConfig, env: int):
+    sc = cfg.scene
+    return make_scene(env, n_spheres=sc["n_spheres"], n_boxes=sc["n_boxes"], seed=sc["seed"],
+                      size_scale=sc["size_scale"])
+
+
 def env_scene_and_pairs(cfg: GenerateConfig, env: int):
     """The scene of env and its P training pairs -> (Scene, start (P,3), goal (P,3))."""
-    sc = cfg.scene
-    scene = make_scene(env, n_spheres=sc["n_spheres"], n_boxes=sc["n_boxes"], seed=sc["seed"],
-                       size_scale=sc["size_scale"])
-    start, goal = training_pairs(env, cfg.pairs_per_env, seed=sc["seed"], scene=scene)
+    scene = env_scene(cfg, env)
+    start, goal = training_pairs(env, cfg.pairs_per_env, seed=cfg.scene["seed"], scene=scene)
     return scene, start, goal
 
 
@@ -162,7 +166,9 @@ def run_chunk(cfg_dict: dict, out: str, env: int, chunk: int, single_thread: boo
         "pair_index": np.asarray(rows["pair_index"], np.int64),
         "reversed": np.asarray(rows["reversed"], bool),
     }
+    pr = cfg.chunk_range(chunk)
     stats = {"env": int(env), "chunk": int(chunk), "config_hash": cfg.config_hash(), "pairs": n_pairs,
+             "pair_range": [pr.start, pr.stop],
              "runs": n_pairs * M, "runs_ok": runs_ok, "failures": dict(sorted(fails.items())),
              "dropped_pairs": dropped, "first_error": errors[0] if errors else None,
              "seconds": time.perf_counter() - t0}
@@ -171,8 +177,12 @@ def run_chunk(cfg_dict: dict, out: str, env: int, chunk: int, single_thread: boo
     return stats
 
 
-def load_chunk(path: Path, config_hash: str) -> tuple[dict, dict] | None:
-    """(arrays, stats) of a finished chunk file, or None when absent, unreadable or stale."""
+def load_chunk(path: Path, config_hash: str, pairs: range) -> tuple[dict, dict] | None:
+    """(arrays, stats) of a finished chunk file, or None when absent, unreadable or stale.
+
+    Stale: written under another config hash, or for other pairs (a rerun with another
+    ``chunk_pairs`` numbers its chunks differently; such files are redone, never mixed in).
+    """
     try:
         with np.load(path, allow_pickle=False) as z:
             d = {k: z[k] for k in z.files}
@@ -181,6 +191,7 @@ def load_chunk(path: Path, config_hash: str) -> tuple[dict, dict] | None:
         return None
     except Exception:  # noqa: BLE001 - zipfile.BadZipFile and friends: recompute the chunk
         return None
-    if stats.get("config_hash") != config_hash or any(k not in d for k in CHUNK_KEYS):
+    if (stats.get("config_hash") != config_hash or stats.get("pair_range") != [pairs.start, pairs.stop]
+            or any(k not in d for k in CHUNK_KEYS)):
         return None
     return d, stats

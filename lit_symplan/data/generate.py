@@ -39,7 +39,7 @@ import numpy as np
 
 from .backends import execute
 from .config import GenerateConfig, build_planner
-from .expert_runs import CHUNK_KEYS, chunk_path, env_scene_and_pairs, load_chunk, partial_dir
+from .expert_runs import CHUNK_KEYS, chunk_path, env_scene, load_chunk, partial_dir
 from .manifest import new_manifest, read_manifest, sha256_file, write_manifest
 from .shards import load_shard, save_shard, shard_name
 
@@ -107,7 +107,7 @@ def _entry_from_shard(cfg: GenerateConfig, path: Path, d: dict | None = None, se
 def assemble_shard(cfg: GenerateConfig, out: Path, env: int) -> dict:
     """Join an env's chunk files into its shard (atomic), drop the partials, return its manifest entry."""
     h = cfg.config_hash()
-    parts = [load_chunk(chunk_path(out, env, c), h) for c in range(cfg.n_chunks)]
+    parts = [load_chunk(chunk_path(out, env, c), h, cfg.chunk_range(c)) for c in range(cfg.n_chunks)]
     missing = [c for c, p in enumerate(parts) if p is None]
     assert not missing, f"env {env}: chunks {missing} are not finished"
     arrays = {k: np.concatenate([p[0][k] for p in parts]) for k in CHUNK_KEYS}
@@ -118,7 +118,7 @@ def assemble_shard(cfg: GenerateConfig, out: Path, env: int) -> dict:
     stats = {"pairs": cfg.pairs_per_env, "runs": sum(st["runs"] for _, st in parts),
              "runs_ok": sum(st["runs_ok"] for _, st in parts), "failures": dict(sorted(fails.items())),
              "dropped_pairs": dropped}
-    scene, _, _ = env_scene_and_pairs(cfg, env)
+    scene = env_scene(cfg, env)
     path = out / shard_name(env)
     save_shard(path, scene, arrays.pop("start"), arrays.pop("goal"), arrays.pop("paths"), env,
                **arrays, dropped_pairs=np.asarray(dropped, np.int64), config_hash=np.asarray(h),
@@ -164,7 +164,8 @@ def generate(cfg: GenerateConfig, out=None, workers: int | None = None, backend:
             summary.envs_skipped.append(env)
             continue
         man["envs"].pop(str(env), None)
-        todo[env] = [c for c in range(cfg.n_chunks) if load_chunk(chunk_path(out, env, c), h) is None]
+        todo[env] = [c for c in range(cfg.n_chunks)
+                     if load_chunk(chunk_path(out, env, c), h, cfg.chunk_range(c)) is None]
     write_manifest(out, man)
 
     t0 = time.perf_counter()
@@ -192,6 +193,10 @@ def generate(cfg: GenerateConfig, out=None, workers: int | None = None, backend:
             failed += st["runs"] - st["runs_ok"]
             bar.update(st["runs"])
             bar.set_postfix(failed=failed, envs=f"{len(man['envs'])}/{len(cfg.envs)}", refresh=False)
+            if not chunk_path(out, st["env"], st["chunk"]).exists():
+                raise ValueError(f"a worker finished env {st['env']} chunk {st['chunk']} but its file is not "
+                                 f"under {out}: with --backend ray the output directory must be on a "
+                                 f"filesystem shared by every node")
             remaining[st["env"]].discard(st["chunk"])
             if not remaining[st["env"]]:
                 finish(st["env"])

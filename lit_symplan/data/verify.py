@@ -51,7 +51,7 @@ class VerifyReport:
                  f"(dense check at spacing {SPACING}, rho {ROBOT_RADIUS})",
                  f"  colliding paths:      {self.paths_colliding}",
                  f"  bad endpoints:        {self.paths_bad_endpoints}",
-                 f"  min clearance:        {self.min_clearance:.4f}" if self.paths_checked else
+                 f"  min clearance:        {self.min_clearance:.3g}" if self.paths_checked else
                  "  min clearance:        n/a",
                  f"  missing shards:       {len(self.missing)}" + (f" (envs {self.missing[:10]}...)" if self.missing else "")]
         lines += [f"  PROBLEM: {p}" for p in self.problems[:50]]

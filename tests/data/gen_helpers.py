@@ -3,9 +3,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numba
 import numpy as np
 
 from lit_symplan.data.config import GenerateConfig
+
+# Two CPU cores shared by several test processes: numba's parallel kernels on these tiny inputs
+# only add thread wake-ups (15 ms per 2-point sdf call under load), so run them single-threaded.
+numba.set_num_threads(1)
 
 TOY = "toy_planners."
 TESTS_DATA = Path(__file__).resolve().parent

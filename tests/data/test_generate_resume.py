@@ -144,3 +144,14 @@ def test_verify_passes_and_catches_a_colliding_path(tmp_path, reference, capsys)
     assert any("env_0001.npz" in p and "collide" in p for p in rep.problems)
     assert any("sha256" in p for p in rep.problems)            # modified after it was written
     assert cli(["generate", "--verify", str(tmp_path), "--no-progress"]) == 1
+
+
+def test_resume_with_other_chunking_never_mixes_chunks(tmp_path, monkeypatch, reference):
+    """Chunk files are numbered by chunk; a rerun with another chunk_pairs must redo, not reuse them."""
+    _interrupt_after(4, monkeypatch)
+    with pytest.raises(KeyboardInterrupt):
+        generate(toy_config("SlowDetour", chunk_pairs=3), out=tmp_path, progress=False)
+    monkeypatch.undo()
+    generate(toy_config("SlowDetour", chunk_pairs=5), out=tmp_path, progress=False)
+    assert shard_files(tmp_path) == shard_files(reference)
+
