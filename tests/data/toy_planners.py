@@ -83,3 +83,12 @@ class SlowDetour(RandomDetour):
         import time
         time.sleep(float(os.environ.get("TOY_SLEEP", "0")))
         return super().plan(scene, start, goal, rng)
+
+
+class GlobalRngDetour(RandomDetour):
+    """Ignores the generator it is given and draws from numpy's global state: the negative control
+    for per-pair seeding (its output depends on how much was drawn before, e.g. across a resume)."""
+    name = "toy_global_rng"
+
+    def plan(self, scene, start, goal, rng):
+        return super().plan(scene, start, goal, np.random.mtrand._rand)
