@@ -82,7 +82,7 @@ class HeldoutFreeRate(pl.Callback):
         planner = _planner(pl_module)
         try:
             d = evaluate_sampler(planner, problems, scenes, samples=self.samples, steps=self.steps,
-                                 seed=self.seed, chunk=len(self.envs), progress=False)
+                                 seed=self.seed, chunk=len(self.envs), progress=False, warmup=False)
         finally:
             pl_module.train(was_training)
         return d

@@ -67,11 +67,11 @@ def compute_floors(problems, scenes: dict, samples: int = 20, seed: int = 0,
     from .metrics import best_of_k, free_rate
     from .protocol import evaluate_sampler
     line = evaluate_sampler(StraightLineSampler(), problems, scenes, samples=1, steps=0, seed=seed,
-                            progress=False, kind="floor")
+                            progress=False, kind="floor", warmup=False)
     grid = {}
     for std in stds:
         r = evaluate_sampler(PriorSampler(std), problems, scenes, samples=samples, steps=0, seed=seed,
-                             progress=False, kind="floor")
+                             progress=False, kind="floor", warmup=False)
         grid[f"{std:g}"] = {"free": free_rate(r["free"]), "best_of_k": best_of_k(r["free"])}
     best = max(grid, key=lambda k: (grid[k]["best_of_k"], grid[k]["free"]))
     return {"straight": {"free": free_rate(line["free"]), "best_of_k": best_of_k(line["free"])},

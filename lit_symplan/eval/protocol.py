@@ -91,8 +91,12 @@ def _progress(total, desc, enabled):
 
 def evaluate_sampler(sampler, problems, scenes: dict, samples: int = 20, steps: int = 8, seed: int = 0,
                      chunk: int = 1, progress: bool = True, kind: str = "learned", name: str | None = None,
-                     dtype=torch.float32) -> dict:
-    """Run a batch sampler over the problems, ``chunk`` environments per ``sample_batch`` call."""
+                     dtype=torch.float32, warmup: bool = True) -> dict:
+    """Run a batch sampler over the problems, ``chunk`` environments per ``sample_batch`` call.
+
+    seconds[q] = wall time of the call that produced q's samples / queries in that call, after one
+    untimed warm-up call (``warmup``); GPU work is synchronised before the clock is read.
+    """
     if samples < 1:
         raise ValueError(f"samples must be >= 1, got {samples}")
     if chunk < 1:
@@ -110,6 +114,12 @@ def evaluate_sampler(sampler, problems, scenes: dict, samples: int = 20, steps: 
     goal = np.stack([p.goal for p in problems]).astype(np.float64)
     bar = _progress(Q, getattr(sampler, "name", None) or type(sampler).__name__, progress)
     with torch.no_grad():
+        if warmup:   # one untimed call, so lazy initialisation / kernel compilation is not billed to a query
+            i0 = groups[env_order[0]][0]
+            sampler.sample_batch(Scene.stack([scenes[problems[i0].env_index]]).to_torch(dtype=dtype, device=device),
+                                 torch.as_tensor(start[i0:i0 + 1], dtype=dtype, device=device),
+                                 torch.as_tensor(goal[i0:i0 + 1], dtype=dtype, device=device),
+                                 num_samples=1, steps=steps, generator=torch.Generator(device=device).manual_seed(0))
         for c in range(0, len(env_order), chunk):
             idx = [i for e in env_order[c:c + chunk] for i in groups[e]]
             batch = Scene.stack([scenes[problems[i].env_index] for i in idx]).to_torch(dtype=dtype, device=device)
@@ -143,8 +153,12 @@ def evaluate_sampler(sampler, problems, scenes: dict, samples: int = 20, steps: 
 
 
 def evaluate_classical(planner, problems, scenes: dict, samples: int = 1, seed: int = 0,
-                       progress: bool = True, name: str | None = None) -> dict:
-    """Run a classical planner once per sample; rng per query is seeded by (seed, query index)."""
+                       progress: bool = True, name: str | None = None, warmup: bool = True) -> dict:
+    """Run a classical planner once per sample; rng per query is seeded by (seed, query index).
+
+    seconds[q] = wall time of q's plan() calls, after one untimed warm-up plan (numba compilation
+    of a planner's kernels would otherwise be billed to the first query).
+    """
     if samples < 1:
         raise ValueError(f"samples must be >= 1, got {samples}")
     if not problems:
@@ -156,6 +170,9 @@ def evaluate_classical(planner, problems, scenes: dict, samples: int = 1, seed: 
     solved = np.zeros((Q, samples), bool)
     seconds = np.zeros(Q)
     bar = _progress(Q, name or getattr(planner, "name", type(planner).__name__), progress)
+    if warmup:
+        p0 = problems[0]
+        planner.plan(scenes[p0.env_index], np.asarray(p0.start), np.asarray(p0.goal), np.random.default_rng(0))
     for q, p in enumerate(problems):
         rng = np.random.default_rng([int(seed), q])
         t0 = time.perf_counter()
