@@ -187,7 +187,8 @@ def generate(cfg: GenerateConfig, out=None, workers: int | None = None, backend:
         for env in [e for e, cs in todo.items() if not cs]:      # all chunks done, shard not yet written
             finish(env)
         remaining = {e: set(cs) for e, cs in todo.items() if cs}
-        tasks = [(cfg.as_dict(), str(out), e, c) for e, cs in remaining.items() for c in sorted(cs)]
+        # absolute: Ray workers on other nodes do not share this process's working directory
+        tasks = [(cfg.as_dict(), str(out.resolve()), e, c) for e, cs in remaining.items() for c in sorted(cs)]
         for st in execute(tasks, cfg.backend, cfg.workers, cfg.ray_address):
             summary.runs_this_call += st["runs"]
             failed += st["runs"] - st["runs_ok"]
