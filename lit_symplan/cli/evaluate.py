@@ -105,11 +105,13 @@ def run(args) -> dict:
         name = getattr(planner, "name", None) or Path(args.ckpt).stem
         d = evaluate_sampler(planner, problems, scenes, samples=samples, steps=args.steps, seed=args.seed,
                              chunk=args.chunk, progress=not args.no_progress, name=name)
-        from ..eval.callbacks import load_curve
+        from ..eval.callbacks import load_curve, load_epochs_to_level
         meta = {"ckpt": str(args.ckpt), **_checkpoint_meta(args.ckpt)}
-        curve = load_curve(args.ckpt)
+        curve, levels = load_curve(args.ckpt), load_epochs_to_level(args.ckpt)
         if curve:
             meta["history"] = curve
+        if levels:
+            meta["epochs_to_level"] = levels["reached"]
     else:
         from ..planners import PLANNERS
         if args.planner not in PLANNERS:

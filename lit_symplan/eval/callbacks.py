@@ -172,7 +172,7 @@ class ResidualCallback(pl.Callback):
         pl_module.eval()
         try:
             field = pl_module.field
-            gen = torch.Generator(device=p.device).manual_seed(self.seed)      # the same prior noise every time
+            gen = torch.Generator().manual_seed(self.seed)      # CPU, as the objectives draw noise; same noise every time
             states = flow_states(field, pl_module.objective.prior, base["scene"], base["start"], base["goal"],
                                  self.steps, gen)
             r = residual(field, states, K=self.K, action=self.action,
@@ -232,18 +232,37 @@ def epochs_ratio(a: dict, b: dict) -> dict:
     return {k: a[k] / b[k] for k in a if k in b and b[k] > 0}
 
 
-def load_curve(ckpt_path) -> list[dict] | None:
-    """The held-out curve written beside a checkpoint's run (ckpt dir or its parent), if any."""
+def _find_beside(ckpt_path, name: str, levels: int = 3) -> Path | None:
     p = Path(ckpt_path).resolve()
-    for d in (p.parent, p.parent.parent):
-        f = d / "heldout_curve.json"
-        if f.exists():
-            try:
-                h = json.loads(f.read_text())
-            except json.JSONDecodeError:
-                return None
-            return h if isinstance(h, list) and all("epoch" in r and "free" in r for r in h) else None
+    for d in list(p.parents)[:levels]:
+        if (d / name).exists():
+            return d / name
     return None
 
 
-__all__ = ["HeldoutFreeRate", "ResidualCallback", "EpochsToLevel", "epochs_ratio", "load_curve", "log_media"]
+def load_curve(ckpt_path) -> list[dict] | None:
+    """The held-out curve a run wrote (heldout_curve.json up to three directories above the ckpt)."""
+    f = _find_beside(ckpt_path, "heldout_curve.json")
+    if f is None:
+        return None
+    try:
+        h = json.loads(f.read_text())
+    except json.JSONDecodeError:
+        return None
+    return h if isinstance(h, list) and all("epoch" in r and "free" in r for r in h) else None
+
+
+def load_epochs_to_level(ckpt_path) -> dict | None:
+    """{"monitor", "reached": {level: epoch}} written by EpochsToLevel beside the ckpt, if any."""
+    f = _find_beside(ckpt_path, "epochs_to_level.json")
+    if f is None:
+        return None
+    try:
+        d = json.loads(f.read_text())
+    except json.JSONDecodeError:
+        return None
+    return d if isinstance(d, dict) and isinstance(d.get("reached"), dict) else None
+
+
+__all__ = ["HeldoutFreeRate", "ResidualCallback", "EpochsToLevel", "epochs_ratio", "load_curve",
+           "load_epochs_to_level", "log_media"]

@@ -104,7 +104,7 @@ def evaluate_sampler(sampler, problems, scenes: dict, samples: int = 20, steps: 
     if not problems:
         raise ValueError("no problems to evaluate")
     device = _sampler_device(sampler)
-    gen = torch.Generator(device=device).manual_seed(int(seed))
+    gen = torch.Generator().manual_seed(int(seed))   # CPU: the objectives draw their noise on the CPU
     env_order, groups = _group_by_env(problems)
     env_pos = {e: i for i, e in enumerate(env_order)}
     Q = len(problems)
@@ -119,7 +119,7 @@ def evaluate_sampler(sampler, problems, scenes: dict, samples: int = 20, steps: 
             sampler.sample_batch(Scene.stack([scenes[problems[i0].env_index]]).to_torch(dtype=dtype, device=device),
                                  torch.as_tensor(start[i0:i0 + 1], dtype=dtype, device=device),
                                  torch.as_tensor(goal[i0:i0 + 1], dtype=dtype, device=device),
-                                 num_samples=1, steps=steps, generator=torch.Generator(device=device).manual_seed(0))
+                                 num_samples=1, steps=steps, generator=torch.Generator().manual_seed(0))
         for c in range(0, len(env_order), chunk):
             idx = [i for e in env_order[c:c + chunk] for i in groups[e]]
             batch = Scene.stack([scenes[problems[i].env_index] for i in idx]).to_torch(dtype=dtype, device=device)

@@ -151,6 +151,24 @@ def residual_table(runs) -> str:
                                    "|f|^2; the world model's scene-code std is 0.000000.")
 
 
+def epochs_to_level_table(runs) -> str:
+    """First epoch each run reached each held-out free level, and unconstrained / SO(2) per level."""
+    g = group([m for m in runs if m.get("epochs_to_level")])
+    if not g:
+        return "No run carries an epochs-to-level record (train with the EpochsToLevel callback)."
+    levels = sorted({k for ms in g.values() for m in ms for k in m["epochs_to_level"]}, key=float)
+    rows = []
+    first = {c: ms[0]["epochs_to_level"] for c, ms in g.items()}
+    for c, e in first.items():
+        rows.append([c] + [str(e.get(k, "-")) for k in levels])
+    if "reduced" in first and "reduced_so2" in first:
+        a, b = first["reduced"], first["reduced_so2"]
+        rows.append(["*reduced / reduced_so2*"] + [f"{a[k] / b[k]:.1f}x" if k in a and k in b and b[k] else "-"
+                                                  for k in levels])
+    return markdown(["cell"] + [f"{k}%" for k in levels], rows) + \
+        "\n\nPaper: the SO(2) backbone reaches any level 2-3x sooner than the unconstrained model in the same frame."
+
+
 def render(runs: list[dict]) -> str:
     """The whole report as markdown; runs with ``--clutter`` go only to the clutter table."""
     all_runs = runs
@@ -168,6 +186,7 @@ def render(runs: list[dict]) -> str:
         "## Other cells", other_cells_table(runs),
         "## Clutter sweep: freshly generated layouts", clutter_table(all_runs),
         "## Non-equivariance residual and the symmetrisation budget", residual_table(runs),
+        "## Epochs to level", epochs_to_level_table(runs),
         "## Figures\n\n![teaser](fig1_teaser.png)\n\n![scaling](fig2a_scaling.png)\n\n![epochs](fig2b_epochs.png)",
     ]) + "\n"
 

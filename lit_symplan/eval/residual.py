@@ -150,7 +150,7 @@ def planner_residuals(planner, envs=range(250, 255), pairs: int = 2, steps: int 
     # float64 on a copy: r is a property of the trained weights, not of float32 rounding
     field = copy.deepcopy(planner.field).double() if hasattr(planner, "field") else planner
     base = heldout_task(envs, pairs, dtype=dtype, device=device, clutter=clutter)
-    gen = torch.Generator(device=device).manual_seed(seed)
+    gen = torch.Generator().manual_seed(seed)        # CPU: the objectives draw their noise on the CPU
     states = flow_states(field, planner.objective.prior, base["scene"], base["start"], base["goal"], steps, gen)
     out = []
     for action in actions:

@@ -7,7 +7,8 @@ import pytest
 import torch
 from lightning.pytorch.loggers import CSVLogger, TensorBoardLogger, WandbLogger
 
-from lit_symplan.eval.callbacks import EpochsToLevel, HeldoutFreeRate, ResidualCallback, epochs_ratio
+from lit_symplan.eval.callbacks import (EpochsToLevel, HeldoutFreeRate, ResidualCallback, epochs_ratio, load_curve,
+                                        load_epochs_to_level)
 
 from eval_helpers import straight_batches, tiny_module
 
@@ -32,6 +33,10 @@ def test_callbacks_in_fit(tmp_path, logger_kind):
     assert lvl.reached == {"0": 1}                           # 101% is never reached
     curve = json.loads((Path(trainer.log_dir) / "heldout_curve.json").read_text())
     assert [c["epoch"] for c in curve] == [1, 2]
+    ckpt = Path(trainer.log_dir) / "checkpoints" / "last.ckpt"      # where ModelCheckpoint puts it
+    trainer.save_checkpoint(ckpt)
+    assert [c["epoch"] for c in load_curve(ckpt)] == [1, 2]          # what `evaluate --ckpt` copies
+    assert load_epochs_to_level(ckpt)["reached"] == {"0": 1}
     if logger_kind == "wandb":                               # offline run with the 3D plot and chart
         media = list(Path(tmp_path).rglob("*.plotly.json"))
         assert media, "no plotly media in the offline W&B run"

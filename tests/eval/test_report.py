@@ -29,7 +29,9 @@ def test_report_end_to_end(tmp_path, monkeypatch, capsys):
             _fake(tmp_path, "reduced", 50.0, tags={"train_envs": 60},
                   history=[{"epoch": 0, "free": 10.0}, {"epoch": 1, "free": 20.0}],
                   residual=[{"action": "so2", "K": 9, "r": 0.0171, "budget_share": 2.9e-4}],
-                  scene_code_std={"mean": 0.01, "max": 0.02, "dim": 128}),
+                  scene_code_std={"mean": 0.01, "max": 0.02, "dim": 128},
+                  epochs_to_level={"10": 6, "20": 9}),
+            _fake(tmp_path, "reduced_so2", 50.2, epochs_to_level={"10": 2, "20": 4}),
             _fake(tmp_path, "world", 10.0, seed=9, config={"clutter": 8}),
             _fake(tmp_path, "reduced", 40.0, seed=9, config={"clutter": 8})]
     assert cli(["report", *runs, "--out", str(tmp_path / "rep")]) == 0
@@ -43,6 +45,7 @@ def test_report_end_to_end(tmp_path, monkeypatch, capsys):
     assert "floor: best untrained prior" in md
     assert "| 8 | 10.00 | 40.00 | +30.00 | +29.4 |" in md       # clutter runs: only in the sweep table
     assert "| reduced | 0.0171 | not run | 0.017 |" in md
+    assert "| *reduced / reduced_so2* | 3.0x | 2.2x |" in md
 
 
 def test_report_rejects_non_runs(tmp_path):
