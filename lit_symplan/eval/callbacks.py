@@ -232,7 +232,7 @@ def epochs_ratio(a: dict, b: dict) -> dict:
     return {k: a[k] / b[k] for k in a if k in b and b[k] > 0}
 
 
-def _find_beside(ckpt_path, name: str, levels: int = 3) -> Path | None:
+def _find_beside(ckpt_path, name: str, levels: int = 4) -> Path | None:
     p = Path(ckpt_path).resolve()
     for d in list(p.parents)[:levels]:
         if (d / name).exists():
@@ -241,7 +241,7 @@ def _find_beside(ckpt_path, name: str, levels: int = 3) -> Path | None:
 
 
 def load_curve(ckpt_path) -> list[dict] | None:
-    """The held-out curve a run wrote (heldout_curve.json up to three directories above the ckpt)."""
+    """The held-out curve a run wrote (heldout_curve.json up to four directories above the ckpt: W&B nests save_dir/project/run/checkpoints)."""
     f = _find_beside(ckpt_path, "heldout_curve.json")
     if f is None:
         return None

@@ -32,9 +32,12 @@ def floors_rows(metrics_list: list[dict], with_floors: bool = True) -> tuple[lis
     header = ["planner", "free %", "paper", "best-of-K %", "clearance", "paper", "s/query", "paper", "device"]
     rows = []
     for m in metrics_list:
-        p = FLOORS.get(paper_key(m), {})
+        clutter = (m.get("config") or {}).get("clutter")
+        # the paper's numbers are for the 40-obstacle layouts only
+        p = FLOORS.get(paper_key(m), {}) if clutter is None else {}
         K = m.get("samples_per_query", "")
-        rows.append([f"{m.get('cell') or m.get('planner_name', '?')} ({m.get('kind', '?')})",
+        where = "" if clutter is None else f", {clutter} obstacles"
+        rows.append([f"{m.get('cell') or m.get('planner_name', '?')} ({m.get('kind', '?')}{where})",
                      _f(m.get("free")), _f(p.get("free")), f"{_f(m.get('best_of_k'))} (K={K})",
                      f"{_f(m.get('clearance'), '{:+.3f}')} ({m.get('clearance_over', '?')})",
                      _f(p.get("clearance"), "{:+.3f}"), _f(m.get("seconds_per_query"), "{:.4f}"),
@@ -49,11 +52,14 @@ def floors_rows(metrics_list: list[dict], with_floors: bool = True) -> tuple[lis
             if key in seen:
                 continue
             seen.add(key)
-            rows.append(["floor: straight line", _f(fl["straight"]["free"]), _f(FLOORS["straight"]["free"]),
+            paper40 = (m.get("config") or {}).get("clutter") is None
+            rows.append(["floor: straight line", _f(fl["straight"]["free"]),
+                         _f(FLOORS["straight"]["free"]) if paper40 else "-",
                          _f(fl["straight"]["best_of_k"]) + " (K=1)", "", "", "", "", "same problems"])
             pr = fl["prior"]
             rows.append([f"floor: best untrained prior (std={pr['std']:g})", _f(pr["free"]), "-",
-                         f"{_f(pr['best_of_k'])} (K={pr.get('samples', '?')}; paper 15.8)", "", "", "", "",
+                         f"{_f(pr['best_of_k'])} (K={pr.get('samples', '?')}" + ("; paper 15.8)" if paper40 else ")"),
+                         "", "", "", "",
                          "same problems"])
     return header, rows
 
