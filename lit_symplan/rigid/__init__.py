@@ -3,8 +3,15 @@
 Poses are 7-vectors (x, y, z, qw, qx, qy, qz); trajectories (..., 64, 7) trace geodesic
 segments (straight in position, slerp in rotation). Parts, following the package's arrow:
 body (sphere offsets) -> so3 / poses (interpolation, the SE(3) metric) -> collision (numba
-dense check) -> problems (held-out pose problems) -> expert (OMPL SE3 RRT-Connect) -> dataset
-(shards) -> frames / flow / field (learning on R^3 x SO(3)).
+dense check) -> problems (held-out pose problems) -> ompl_se3 / expert (OMPL SE3 RRT-Connect,
+shortcut, resample, refine) -> dataset / generate (shards) -> frames / network / field / flow
+(learning on R^3 x SO(3)) -> datamodule / module / train / planner -> evaluate / table.
+
+    python -m lit_symplan.rigid.generate --config configs/data/rigid_cpu.yaml
+    python -m lit_symplan.rigid.train fit --config configs/cells/rigid/reduced.yaml --config configs/cells/rigid/scale_cpu.yaml
+    python -m lit_symplan.rigid.evaluate --planner geodesic|expert --out DIR
+    python -m lit_symplan.rigid.evaluate --ckpt CKPT --out DIR
+    python -m lit_symplan.rigid.table --floor DIR --world DIR --reduced DIR
 """
 from .body import L_BODY_MAX_OFFSET, L_BODY_OFFSETS, L_BODY_RADIUS, sphere_centers
 from .collision import body_clearance, pose_clearance, pose_clearance_multi, pose_free
