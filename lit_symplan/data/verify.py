@@ -57,7 +57,11 @@ class VerifyReport:
         lines += [f"  PROBLEM: {p}" for p in self.problems[:50]]
         if len(self.problems) > 50:
             lines.append(f"  ... and {len(self.problems) - 50} more problems")
-        lines.append("OK" if self.ok else f"FAILED: {len(self.problems)} problem(s)")
+        if not self.ok:
+            lines.append(f"FAILED: {len(self.problems)} problem(s)")
+        else:
+            lines.append("OK" + (f" (dataset incomplete: {len(self.missing)} shards not generated yet; "
+                                 f"rerun generate to finish)" if self.missing else ""))
         return "\n".join(lines)
 
 

@@ -50,6 +50,9 @@ def test_resume_after_interrupt_is_identical(tmp_path, monkeypatch, reference, n
     man = json.loads((tmp_path / "manifest.json").read_text())
     assert not man["complete"] and len(man["envs"]) < 6
     assert list((tmp_path / ".partial").rglob("chunk_*.npz"))          # finished chunks were kept
+    if man["envs"]:                                                    # what exists verifies
+        rep = verify_dataset(tmp_path)
+        assert rep.ok and len(rep.missing) == 6 - len(man["envs"]), rep.table()
     monkeypatch.undo()
     s = generate(cfg, out=tmp_path, progress=False)
     assert s.manifest["complete"] and not (tmp_path / ".partial").exists()
