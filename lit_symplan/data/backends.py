@@ -82,7 +82,12 @@ def run_ray(tasks: list[tuple], address: str | None = None) -> Iterator[dict]:
         raise ValueError("--backend ray needs Ray: pip install 'lit_symplan[ray]'") from None
     started = False
     if not ray.is_initialized():
-        ray.init(address=address, include_dashboard=False, logging_level="warning")
+        try:
+            ray.init(address=address, include_dashboard=False, logging_level="warning")
+        except Exception as exc:  # noqa: BLE001 - ConnectionError, RuntimeError, ...: one clear line
+            where = f"the Ray cluster at {address!r}" if address else "a local Ray"
+            raise ValueError(f"cannot start or join {where}: {type(exc).__name__}: "
+                             f"{str(exc).splitlines()[0] if str(exc) else ''}") from None
         started = True
     remote = ray.remote(num_cpus=1, max_retries=2)(run_chunk)
     refs = {remote.remote(*t, single_thread=True): t for t in tasks}
