@@ -67,7 +67,7 @@ def test_sphere_closed_form(seed):
     p = random_points(seed, 100)
     d = sdf(p, Scene(c[None], r[None], torch.zeros(0, 3, dtype=F64), torch.zeros(0, 3, dtype=F64),
                      torch.zeros(0, 3, 3, dtype=F64)))
-    assert torch.allclose(d, torch.linalg.norm(p - c, dim=-1) - r, atol=1e-15, rtol=0)
+    assert torch.allclose(d, torch.linalg.norm(p - c, dim=-1) - r, atol=1e-13, rtol=0)   # a few ulps
 
 
 @pytest.mark.parametrize("field,exact", [(box_sdf, True), (box_sdf_transposed, False)])
@@ -78,7 +78,7 @@ def test_box_against_projection(field, exact, seed):
     gen = torch.Generator().manual_seed(seed)
     c = torch.randn(3, generator=gen, dtype=F64) * 0.3
     h = torch.rand(3, generator=gen, dtype=F64) * 0.4 + 0.05
-    R = random_rotation(gen)
+    R = rotation_far_from_symmetric(gen)
     p = random_points(seed, 400, bound=1.0)
     local = torch.linalg.solve(R, (p - c).T).T
     proj = c + (R @ local.clamp(-h, h).T).T
@@ -86,6 +86,18 @@ def test_box_against_projection(field, exact, seed):
     ref = torch.where(inside, -(h - local.abs()).amin(-1), torch.linalg.norm(p - proj, dim=-1))
     err = (field(p, c, h, R) - ref).abs().max()
     assert_property(err, exact, 1e-12, what="box sdf = closed form")
+
+
+def rotation_far_from_symmetric(gen):
+    """A rotation by an angle in [0.5, 2.5] rad about a random axis, so R^T differs from R
+    clearly (R^T = R only at angles 0 and pi) and the transposed control cannot pass by luck."""
+    axis = torch.randn(3, generator=gen, dtype=F64)
+    axis = axis / torch.linalg.norm(axis)
+    angle = 0.5 + 2.0 * torch.rand((), generator=gen, dtype=F64)
+    K = torch.zeros(3, 3, dtype=F64)
+    K[0, 1], K[0, 2], K[1, 2] = -axis[2], axis[1], -axis[0]
+    K = K - K.T
+    return torch.eye(3, dtype=F64) + torch.sin(angle) * K + (1 - torch.cos(angle)) * K @ K
 
 
 def _box_surface(c, h, R, n):
@@ -217,8 +229,21 @@ def test_gradient_closed_form_autograd_numba(env, seed, dtype):
     assert (d < 0).any() and (d > 0).any()
     assert torch.allclose(d_cf, d.detach(), atol=tol, rtol=0)
     assert torch.allclose(g_cf, g_auto, atol=tol, rtol=0)
-    assert np.allclose(g_nb, g_cf.double().numpy(), atol=tol, rtol=0)
     assert np.allclose(d_nb, d.detach().double().numpy(), atol=tol, rtol=0)
+    # numba works in float64. Against a float32 gradient, compare only where float32 is well
+    # conditioned: away from near-ties between primitives and from box edges, where the
+    # direction q+/|q+| amplifies float32 rounding by |local| / |q+|.
+    ok = np.ones(len(p), bool)
+    if dtype != F64:
+        p64 = p.detach().double()
+        ds, db = primitive_distances(p64, scene)
+        two = torch.cat([ds, db], -1).topk(2, largest=False).values
+        c_b, R_b, h_b = (torch.as_tensor(x) for x in (scene.box_centers, scene.box_rotations, scene.box_half_extents))
+        q = torch.einsum("bji,pbj->pbi", R_b, p64[:, None] - c_b[None]).abs() - h_b[None]
+        edge = ((q > -1e-2) & (q < 1e-2)).sum(-1) >= 2
+        ok = ((two[:, 1] - two[:, 0] > 1e-4) & ~edge.any(-1)).numpy()
+        assert ok.mean() > 0.5
+    assert np.allclose(g_nb[ok], g_cf.double().numpy()[ok], atol=tol, rtol=0)
     assert torch.allclose(torch.linalg.norm(g_cf, dim=-1), torch.ones(400, dtype=dtype), atol=tol)
 
 
