@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..constants import HELDOUT_ENVS, HELDOUT_PAIRS, ROBOT_RADIUS
-from ..geometry.compiled import scene_arrays, sdf_points
+from ..geometry.compiled import scene_arrays, sdf_point
 from ..geometry.scene import Scene
 from .scenes import DEFAULT_SEED, env_rng, make_scene
 
@@ -50,8 +50,9 @@ def sample_pairs(scene: Scene, n_pairs: int, rng: np.random.Generator, rho: floa
         s, g = rng.uniform(-bound, bound, size=(2, 3))
         if np.linalg.norm(g - s) < min_separation:
             continue
-        d = sdf_points(np.stack([s, g]), *arrs)
-        if d.min() < rho:
+        # serial kernel: a parallel launch per candidate costs ~15 ms under load
+        ns, nbx = arrs[1].shape[0], arrs[3].shape[0]
+        if min(sdf_point(s[0], s[1], s[2], *arrs, ns, nbx), sdf_point(g[0], g[1], g[2], *arrs, ns, nbx)) < rho:
             continue
         starts.append(s); goals.append(g)
     return np.array(starts).reshape(-1, 3), np.array(goals).reshape(-1, 3)
