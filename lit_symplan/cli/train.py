@@ -66,12 +66,20 @@ def trainer_defaults() -> dict:
 
 
 def make_cli(args: list[str], run: bool = True):
-    """Build (and with run=True execute) the CLI on ``args`` = [subcommand, options...]."""
+    """Build (and with run=True execute) the CLI on ``args`` = [subcommand, options...].
+
+    run=False builds model, data and trainer without running (the subcommand is dropped).
+    """
     from ..data.datamodule import ExpertDataModule
     from ..lightning.module import PlannerModule
     os.environ.setdefault("WANDB_MODE", "offline")
     defaults = [str(BASE_CONFIG)] if BASE_CONFIG.is_file() else []
     kwargs = {"default_config_files": defaults, "exit_on_error": False}
+    if run:
+        parser_kwargs = {"exit_on_error": False, **{c: dict(kwargs) for c in SUBCOMMANDS}}
+    else:   # no subcommands: the parser is the fit parser itself
+        parser_kwargs = dict(kwargs)
+        args = args[1:] if args and args[0] in SUBCOMMANDS else args
     cli_cls = _build_cli_class()
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message=".*is an instance of `nn.Module`.*")
@@ -80,7 +88,7 @@ def make_cli(args: list[str], run: bool = True):
         return cli_cls(PlannerModule, ExpertDataModule, subclass_mode_model=False, subclass_mode_data=False,
                        args=args, run=run, auto_configure_optimizers=False,
                        save_config_kwargs={"overwrite": True}, trainer_defaults=trainer_defaults(),
-                       parser_kwargs={"exit_on_error": False, **{c: dict(kwargs) for c in SUBCOMMANDS}})
+                       parser_kwargs=parser_kwargs)
 
 
 def _one_line(exc: BaseException) -> str:

@@ -226,13 +226,18 @@ class ExpertDataModule(pl.LightningDataModule):
         val_paths_per_pair: paths per pair in validation (default 1: a cheaper, still
             environment-disjoint validation loss).
         cache_dir: where float32 memmap caches go (default ``<root>/.f32cache``).
+        pin_memory: DataLoader pin_memory (GPU runs).
+        test_envs: environments for ``test`` (the loss on expert paths of held-out envs,
+            each >= 250); None = every held-out shard under root. Read only by ``test``;
+            the paper's protocol itself is ``python -m lit_symplan evaluate``.
     """
 
     def __init__(self, root: str, train_envs: int = 60, val_envs: Union[list[int], int] = 10,
                  batch_size: int = 256, val_batch_size: Optional[int] = None, num_workers: int = 0,
                  seed: int = 0, paths_per_pair: Optional[int] = None,
                  pairs_per_env: Optional[int] = None, val_paths_per_pair: Optional[int] = 1,
-                 cache_dir: Optional[str] = None, pin_memory: bool = False):
+                 cache_dir: Optional[str] = None, pin_memory: bool = False,
+                 test_envs: Optional[list[int]] = None):
         super().__init__()
         self.save_hyperparameters()
         self.root = Path(root)
@@ -248,7 +253,9 @@ class ExpertDataModule(pl.LightningDataModule):
                 raise ValueError(f"{name} must be >= 1 or null, got {v}")
         if num_workers < 0:
             raise ValueError(f"num_workers must be >= 0, got {num_workers}")
-        shards = {e: p for e, p in list_shards(self.root).items() if e < HELDOUT_START}
+        all_shards = list_shards(self.root)
+        self.heldout_shards = {e: p for e, p in all_shards.items() if e >= HELDOUT_START}
+        shards = {e: p for e, p in all_shards.items() if e < HELDOUT_START}
         if not shards:
             raise FileNotFoundError(f"data root {str(root)!r} holds no env_XXXX.npz shards with env < {HELDOUT_START}")
         self.shards = shards
@@ -261,6 +268,12 @@ class ExpertDataModule(pl.LightningDataModule):
         self.cache_dir = Path(cache_dir) if cache_dir else self.root / ".f32cache"
         self.batch_size, self.num_workers, self.seed = int(batch_size), int(num_workers), int(seed)
         self.val_batch_size = int(val_batch_size or batch_size)
+        if test_envs is not None:
+            bad = [e for e in test_envs if int(e) not in self.heldout_shards]
+            if bad:
+                raise ValueError(f"test_envs {bad} have no held-out shard (env >= {HELDOUT_START}) under {str(root)!r}")
+        self.test_env_ids = sorted(self.heldout_shards) if test_envs is None else sorted({int(e) for e in test_envs})
+        self.test_set = None
         self._ready = False
 
     @staticmethod
@@ -294,18 +307,31 @@ class ExpertDataModule(pl.LightningDataModule):
             if not cache_is_fresh(self.shards[e], self.cache_dir, e):
                 build_cache(self.shards[e], self.cache_dir)
 
-    def setup(self, stage: Optional[str] = None) -> None:
-        if self._ready:
-            return
-        if not all(cache_is_fresh(self.shards[e], self.cache_dir, e) for e in self.env_ids):
-            self.prepare_data()   # direct use outside a Trainer
-        scenes, self._rows = [], {}
-        for e in self.env_ids:
-            cp = _cache_paths(self.cache_dir, e)
-            with np.load(cp["scene"], allow_pickle=False) as z:
+    def _load_group(self, shards: dict[int, Path], envs: list[int]) -> Scene:
+        """Validate/cache these envs, read their row info; return their stacked float32 scenes."""
+        self.cache_dir.mkdir(parents=True, exist_ok=True)
+        scenes = []
+        for e in envs:
+            if not cache_is_fresh(shards[e], self.cache_dir, e):
+                build_cache(shards[e], self.cache_dir)
+            with np.load(_cache_paths(self.cache_dir, e)["scene"], allow_pickle=False) as z:
                 scenes.append(Scene.from_dict({k: z[k] for k in SCENE_KEYS}))
                 self._rows[e] = (z["row_valid"], z["row_pair"])
-        self.scenes = Scene.stack(scenes).to_torch(dtype=torch.float32)       # (E, ...) padded
+        return Scene.stack(scenes).to_torch(dtype=torch.float32)              # (E, ...) padded
+
+    def setup(self, stage: Optional[str] = None) -> None:
+        if stage == "test" and self.test_set is None:
+            if not self.test_env_ids:
+                raise FileNotFoundError(f"`test` needs held-out shards (env >= {HELDOUT_START}) under "
+                                        f"{str(self.root)!r}; there are none")
+            self._rows = getattr(self, "_rows", {})
+            self.test_scenes = self._load_group(self.heldout_shards, self.test_env_ids)
+            self.test_set = self._dataset(self.test_env_ids, self.hparams.val_paths_per_pair,
+                                          self.hparams.pairs_per_env, offset=0)
+        if self._ready:
+            return
+        self._rows = getattr(self, "_rows", {})
+        self.scenes = self._load_group(self.shards, self.env_ids)
         self.scene_env_index = torch.as_tensor(self.env_ids, dtype=torch.long)  # local -> env
         hp = self.hparams
         self.train_set = self._dataset(self.train_env_ids, hp.paths_per_pair, hp.pairs_per_env, offset=0)
@@ -329,11 +355,11 @@ class ExpertDataModule(pl.LightningDataModule):
     def collate(self) -> SceneCollate:
         return SceneCollate(self.scenes, self.scene_env_index)
 
-    def _loader(self, ds, batch_size, shuffle: bool) -> DataLoader:
+    def _loader(self, ds, batch_size, shuffle: bool, collate=None) -> DataLoader:
         # Own generator: creating an iterator never draws from the global RNG, which carries the
         # training noise (so a resumed run draws the same noise as an uninterrupted one).
         return DataLoader(ds, batch_size=batch_size, sampler=EpochShuffleSampler(len(ds), self.seed, shuffle),
-                          num_workers=self.num_workers, collate_fn=self.collate(),
+                          num_workers=self.num_workers, collate_fn=collate or self.collate(),
                           generator=torch.Generator().manual_seed(self.seed),
                           persistent_workers=self.num_workers > 0, pin_memory=self.hparams.pin_memory,
                           drop_last=shuffle and len(ds) > batch_size)
@@ -345,6 +371,12 @@ class ExpertDataModule(pl.LightningDataModule):
         if self.val_set is None:
             return []
         return self._loader(self.val_set, self.val_batch_size, shuffle=False)
+
+    def test_dataloader(self) -> DataLoader:
+        if self.test_set is None:
+            self.setup("test")
+        collate = SceneCollate(self.test_scenes, torch.as_tensor(self.test_env_ids, dtype=torch.long))
+        return self._loader(self.test_set, self.val_batch_size, shuffle=False, collate=collate)
 
     def scene_for(self, env_index: int) -> Scene:
         """The unbatched torch float32 scene of one environment this module holds."""

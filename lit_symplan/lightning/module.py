@@ -135,17 +135,20 @@ class PlannerModule(pl.LightningModule):
                  batch_size=batch["paths"].shape[0])
         return loss
 
-    def validation_step(self, batch: dict, batch_idx: int) -> torch.Tensor:
+    def _fixed_noise_loss(self, batch: dict, batch_idx: int, key: str) -> torch.Tensor:
         devices = [self.device] if self.device.type == "cuda" else []
         with torch.random.fork_rng(devices=devices):
             torch.manual_seed(self.hparams.val_seed * 1_000_003 + batch_idx)
             loss = self.objective.loss(self.field, batch)
-        self.log("val/loss", loss, on_epoch=True, prog_bar=True, sync_dist=True,
-                 batch_size=batch["paths"].shape[0])
+        self.log(key, loss, on_epoch=True, prog_bar=True, sync_dist=True, batch_size=batch["paths"].shape[0])
         return loss
 
+    def validation_step(self, batch: dict, batch_idx: int) -> torch.Tensor:
+        return self._fixed_noise_loss(batch, batch_idx, "val/loss")
+
     def test_step(self, batch: dict, batch_idx: int) -> torch.Tensor:
-        return self.validation_step(batch, batch_idx)
+        """The objective's loss on held-out environments' expert paths (``data.test_envs``)."""
+        return self._fixed_noise_loss(batch, batch_idx, "test/loss")
 
     @torch.no_grad()
     def sample(self, scene, start, goal, steps: Optional[int] = None, generator=None) -> torch.Tensor:

@@ -170,3 +170,14 @@ def test_padding_runs_are_never_used_and_pairs_keep_their_reversals(tmp_path):
     dm = ExpertDataModule(str(root), train_envs=1, val_envs=0, batch_size=2, pairs_per_env=1, paths_per_pair=2)
     dm.setup()
     assert [dm.train_set.locate(i)[1] for i in range(len(dm.train_set))] == [0, 0, 1, 1]
+
+
+def test_test_split_reads_only_heldout_shards(shards):
+    dm = ExpertDataModule(str(shards), train_envs=2, val_envs=1, batch_size=4)
+    assert dm.test_env_ids == [250] and 250 not in dm.env_ids
+    batch = next(iter(dm.test_dataloader()))
+    assert set(batch["env_index"].tolist()) == {250}
+    ref = np.load(shards / shard_name(250))
+    np.testing.assert_allclose(batch["scene"][0].sphere_centers.numpy(), ref["sphere_centers"], atol=1e-6)
+    with pytest.raises(ValueError, match="test_envs"):
+        ExpertDataModule(str(shards), train_envs=2, val_envs=1, test_envs=[251])

@@ -15,7 +15,7 @@ from lit_symplan.benchmark import make_scene, training_pairs
 from lit_symplan.constants import N_WAYPOINTS
 from lit_symplan.data.shards import save_shard, shard_name
 
-TINY_ENVS = (0, 1, 2, 3, 248, 249)
+TINY_ENVS = (0, 1, 2, 3, 248, 249, 250)   # 250: a held-out shard, read only by `test`
 
 
 def detour_paths(start: np.ndarray, goal: np.ndarray, m: int, rng: np.random.Generator) -> np.ndarray:
@@ -45,7 +45,7 @@ def write_tiny_shards(root, envs=TINY_ENVS, pairs: int = 8, per_pair: int = 4, s
 
 @pytest.fixture(scope="session")
 def tiny_shards(tmp_path_factory):
-    """Directory with shards for envs 0-3 and 248-249: 8 pairs x 4 paths each."""
+    """Directory with shards for envs 0-3, 248-249 and held-out 250: 8 pairs x 4 paths each."""
     return write_tiny_shards(tmp_path_factory.mktemp("tiny_shards"))
 
 

@@ -90,3 +90,35 @@ def test_cli_resume_from_last(tiny_run, tiny_shards, tmp_path, make_fit_args):
     cli = make_cli(make_fit_args(tiny_shards, tmp_path, "reduced", "--trainer.max_epochs", "6",
                                  "--ckpt_path", str(tiny_run / "ckpt" / "last.ckpt")))
     assert cli.trainer.global_step == 24                          # 20 restored + 1 epoch of 4
+
+
+@pytest.mark.parametrize("command,key", [("validate", "val/loss"), ("test", "test/loss")])
+def test_validate_and_test_from_a_checkpoint(tiny_run, tiny_shards, tmp_path, make_fit_args, command, key):
+    args = make_fit_args(tiny_shards, tmp_path, "reduced")
+    args[0] = command
+    cli = make_cli([*args, "--ckpt_path", str(tiny_run / "ckpt" / "last.ckpt")])
+    metrics = cli.trainer.callback_metrics
+    assert key in metrics and torch.isfinite(metrics[key])
+    if command == "validate":           # the EMA weights of the checkpoint reproduce its best val loss
+        best = [v for k, v in torch.load(tiny_run / "ckpt" / "last.ckpt", weights_only=True)["callbacks"].items()
+                if k.startswith("ModelCheckpoint")][0]
+        rows = [r for r in _metrics(tiny_run) if r["val/loss"]]
+        assert float(metrics[key]) == pytest.approx(float(rows[-1]["val/loss"]), rel=1e-5)
+        assert float(best["best_model_score"]) <= float(metrics[key]) + 1e-7
+
+
+def test_default_logger_is_wandb_offline(tiny_shards, tmp_path, monkeypatch):
+    from lit_symplan.lightning.config import CONFIG_DIR
+    monkeypatch.delenv("WANDB_MODE", raising=False)
+    cli = make_cli(["fit", "--config", str(CONFIG_DIR / "scale" / "tiny.yaml"), "--data.root", str(tiny_shards),
+                    "--trainer.default_root_dir", str(tmp_path)], run=False)
+    from lightning.pytorch.loggers import WandbLogger
+    assert isinstance(cli.trainer.logger, WandbLogger)
+    import os
+    assert os.environ["WANDB_MODE"] == "offline"
+
+
+def test_no_validation_envs_checkpoints_without_a_monitor(tiny_shards, tmp_path, make_fit_args):
+    cli = make_cli(make_fit_args(tiny_shards, tmp_path, "reduced", "--data.val_envs", "0", "--trainer.max_steps", "2"))
+    assert cli.trainer.checkpoint_callback.monitor is None
+    assert (tmp_path / "ckpt" / "last.ckpt").exists()
