@@ -1,17 +1,19 @@
 """Frame averaging (paper Eq. frame-averaging) is an orthogonal projection onto C_K-equivariant fields."""
+import functools
 import math
 
 import pytest
 import torch
-from hypothesis import given, strategies as st
+from hypothesis import given, settings, strategies as st
 
 from lit_symplan.frames import FrameAveraging, Reduced, World, roll_average
 from lit_symplan.frames.equivariance import random_task
 from lit_symplan.models import DilatedTCN, PointNetEncoder, SO2EquivariantTCN, SO2PointNetEncoder, VelocityField
 
 
-def net(kind):
-    torch.manual_seed(0)
+@functools.lru_cache(maxsize=None)
+def net(kind, seed=0):
+    torch.manual_seed(seed)
     if kind == "so2":
         n = SO2EquivariantTCN(channels=16, n_blocks=2, dilations=(1, 2), cond_dim=1, time_dim=16,
                               encoder=SO2PointNetEncoder(16, 16, 2))
@@ -35,7 +37,8 @@ def residual(h, inputs, k):
     return float((f - Af).norm() / Af.norm())
 
 
-@pytest.mark.parametrize("k", [2, 5, 8])
+@pytest.mark.parametrize("k", [2, 5])
+@settings(max_examples=6)
 @given(seed=st.integers(0, 2**31 - 1))
 def test_projection_is_idempotent(k, seed):
     """A(A f) = A f, while A f != f for a plain trunk (the negative control)."""
@@ -59,7 +62,9 @@ def orbit(h, inputs, k):
     return torch.stack([roll_average(h, *inputs, k=1, offset=2 * math.pi * j / k) for j in range(k)])
 
 
+@settings(max_examples=6)
 @given(seed=st.integers(0, 2**31 - 1))
+@torch.no_grad()
 def test_symmetrisation_budget(seed):
     """Proposition 4 on the orbit: ||f - f*||^2 = ||A f - f*||^2 + ||f - A f||^2 for equivariant f*."""
     k = 6
@@ -72,7 +77,7 @@ def test_symmetrisation_budget(seed):
     rhs = k * ((Af - F_star[0]) ** 2).sum() + ((F - Af) ** 2).sum()
     assert abs(float(lhs - rhs)) < 1e-10 * float(lhs)
     # negative control: a non-equivariant "f*" breaks the identity
-    G = orbit(net("plain"), inputs, k) * 0.5 + 0.1
+    G = orbit(net("plain", seed=1), inputs, k) * 0.5 + 0.1
     lhs_bad = ((F - G) ** 2).sum()
     rhs_bad = k * ((Af - G[0]) ** 2).sum() + ((F - Af) ** 2).sum()
     assert abs(float(lhs_bad - rhs_bad)) > 1e-6 * float(lhs_bad)

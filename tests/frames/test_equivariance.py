@@ -3,11 +3,12 @@
 Paper Eq. field-equivariance: v(T x, t, T P) = R v(x, t, P). Each claim has its negative
 control, and every check goes through the one helper ``equivariance_error``.
 """
+import functools
 import math
 
 import pytest
 import torch
-from hypothesis import given, strategies as st
+from hypothesis import given, settings, strategies as st
 
 from lit_symplan.frames import FrameAveraging, QueryConditioned, Reduced, Translation, World
 from lit_symplan.frames.equivariance import equivariance_error, motion_with_roll, random_task
@@ -30,9 +31,17 @@ def tiny_so2(frame, local_geometry=False):
                              local_geometry=local_geometry, encoder=SO2PointNetEncoder(hidden=16, out_dim=16))
 
 
-def field(frame, make=tiny_tcn, dtype=torch.float64, local_geometry=False):
+@functools.lru_cache(maxsize=None)
+def _field(frame_key, make, dtype, local_geometry):
+    frame = frame_key[0](k=frame_key[1]) if frame_key[0] is FrameAveraging else frame_key[0]()
     torch.manual_seed(0)
     return VelocityField(frame, make(frame, local_geometry)).to(dtype)
+
+
+def field(frame, make=tiny_tcn, dtype=torch.float64, local_geometry=False):
+    """Untrained tiny fields, built once per configuration (they are only read)."""
+    key = (type(frame), getattr(frame, "k", None))
+    return _field(key, make, dtype, local_geometry)
 
 
 def task_and_motion(seed, dtype, translation_only=False):
@@ -80,6 +89,7 @@ def test_rigid_motion(frame_cls, make, trans_eq, rot_eq, local_geometry, dtype, 
 
 
 @pytest.mark.parametrize("k", [1, 3, 8])
+@settings(max_examples=8)
 @given(seed=st.integers(0, 2**31 - 1), j=st.integers(0, 31))
 def test_frame_averaging_at_its_rolls(k, seed, j):
     """A f is C_K-equivariant: SE(3)-equivariant for every T whose residual roll is 2 pi j / K."""

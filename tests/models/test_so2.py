@@ -1,4 +1,5 @@
 """The SO(2) backbone: v(R_1 x, R_1 O) = R_1 v(x, O) for any theta; a plain trunk does not."""
+import functools
 import math
 
 import pytest
@@ -14,6 +15,7 @@ from lit_symplan.models import (ComplexConv1d, ComplexLinear, DilatedTCN, PointN
 TOL = {torch.float32: 1e-4, torch.float64: 1e-9}
 
 
+@functools.lru_cache(maxsize=None)
 def tiny(kind, local_geometry, dtype):
     torch.manual_seed(0)
     if kind == "so2":
