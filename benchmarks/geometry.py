@@ -10,7 +10,8 @@ so the ratio to the limit is visible. The sdf is compute-bound: per point it doe
 meaningful one; the bandwidth column shows how far from memory-bound it is.
 
 Timings are best of ``--repeat`` runs (the minimum filters out noise from other processes on
-a shared machine). A scene is PointMass3D env 250 (20 spheres + 20 boxes); paths are the
+a shared machine), with the thread counts interleaved inside each repeat so that load which
+drifts during the run does not favour one count; the load average is printed beside them. A scene is PointMass3D env 250 (20 spheres + 20 boxes); paths are the
 straight lines of held-out problems bent by a random smooth offset (64 waypoints).
 """
 from __future__ import annotations
@@ -44,10 +45,10 @@ def best_time(fn, repeat: int) -> float:
     return min(times)
 
 
-def matmul_gflops(threads: int, repeat: int, n: int = 1024) -> float:
-    torch.set_num_threads(threads)
-    a = torch.randn(n, n, dtype=torch.float64); b = torch.randn(n, n, dtype=torch.float64)
-    return 2 * n ** 3 / best_time(lambda: a @ b, repeat) / 1e9
+def set_threads(n: int) -> None:
+    """The same thread count for torch (intra-op) and numba (capped at its pool size)."""
+    torch.set_num_threads(n)
+    numba.set_num_threads(min(n, numba.config.NUMBA_NUM_THREADS))
 
 
 def copy_gbps(repeat: int, mbytes: int = 256) -> float:
@@ -84,26 +85,41 @@ def run(args) -> dict:
     def torch_sdf(p, sc):
         return lambda: [sdf(p[i:i + chunk], sc) for i in range(0, len(p), chunk)]
 
+    a = torch.randn(1024, 1024, dtype=torch.float64); b = torch.randn(1024, 1024, dtype=torch.float64)
+    jobs = {   # name -> (work units per call, call)
+        "matmul": (2 * 1024 ** 3, lambda: a @ b),
+        "sdf_torch64": (args.points, torch_sdf(pts_t64, sc64)),
+        "sdf_torch32": (args.points, torch_sdf(pts_t32, sc32)),
+        "sdf_numba": (args.points, lambda: compiled.sdf_points(pts, *arrs)),
+        "paths_torch": (args.paths, lambda: path_clearance(paths_t, sc64)),
+        "paths_numba": (args.paths, lambda: compiled.paths_min_sdf(paths, SPACING, *arrs)),
+    }
     out = {"machine": {"platform": platform.platform(), "processor": platform.processor(),
                        "cpu_count": os.cpu_count(), "torch": torch.__version__, "numba": numba.__version__},
            "points": args.points, "paths": args.paths, "samples_per_path_distinct": n_distinct / args.paths,
            "samples_per_path_padded": n_samples, "flops_per_point": flops_per_point,
            "load_average_before": os.getloadavg(),
            "copy_GBps": copy_gbps(args.repeat, args.copy_mb), "by_threads": {}}
+    best = {th: {} for th in args.threads}
+    for name, (_, fn) in jobs.items():
+        fn()                                         # warm up (JIT, allocator)
+        # interleave the thread counts within each repeat, so a change in the machine's load
+        # during the run hits every count alike; keep the best time of each
+        for _ in range(args.repeat):
+            for th in args.threads:
+                set_threads(th)
+                t0 = time.perf_counter(); fn(); dt = time.perf_counter() - t0
+                best[th][name] = min(best[th].get(name, float("inf")), dt)
     for th in args.threads:
-        torch.set_num_threads(th)
-        numba.set_num_threads(min(th, numba.config.NUMBA_NUM_THREADS))
-        r = {"numba_threads": numba.get_num_threads(), "matmul_GFLOPs": matmul_gflops(th, args.repeat)}
-        torch.set_num_threads(th)
-        r["sdf_torch64_pts_s"] = args.points / best_time(torch_sdf(pts_t64, sc64), args.repeat)
-        r["sdf_torch32_pts_s"] = args.points / best_time(torch_sdf(pts_t32, sc32), args.repeat)
-        r["sdf_numba_pts_s"] = args.points / best_time(lambda: compiled.sdf_points(pts, *arrs), args.repeat)
-        r["paths_torch_s"] = args.paths / best_time(lambda: path_clearance(paths_t, sc64), args.repeat)
-        r["paths_numba_s"] = args.paths / best_time(
-            lambda: compiled.paths_min_sdf(paths, SPACING, *arrs), args.repeat)
+        set_threads(th)
+        work = {k: v[0] for k, v in jobs.items()}
+        r = {"numba_threads": numba.get_num_threads(), "matmul_GFLOPs": work["matmul"] / best[th]["matmul"] / 1e9}
         for k in ("sdf_torch64", "sdf_torch32", "sdf_numba"):
+            r[k + "_pts_s"] = work[k] / best[th][k]
             r[k + "_GFLOPs"] = r[k + "_pts_s"] * flops_per_point / 1e9
             r[k + "_GBps"] = r[k + "_pts_s"] * 32 / 1e9          # 24 B in + 8 B out per point
+        r["paths_torch_s"] = work["paths_torch"] / best[th]["paths_torch"]
+        r["paths_numba_s"] = work["paths_numba"] / best[th]["paths_numba"]
         out["by_threads"][th] = r
     out["load_average_after"] = os.getloadavg()
     return out
