@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import os
 import warnings
+from pathlib import Path
 from typing import Any
 
 from ..lightning.config import BASE_CONFIG, add_model_links
@@ -48,10 +49,26 @@ def _build_cli_class():
                 "checkpoint.auto_insert_metric_name": False,
             })
 
+        def _parse_ckpt_path(self) -> None:
+            # LightningCLI re-parses a checkpoint's hyper-parameters into the config, which
+            # imports every class_path it names: vet them first (weights_only load, allow-list).
+            sub = self.config.get("subcommand")
+            ckpt_path = self.config[sub].get("ckpt_path") if sub else None
+            if ckpt_path and Path(ckpt_path).is_file():
+                import torch
+                from ..lightning.config import check_model_config
+                try:
+                    hp = torch.load(ckpt_path, weights_only=True, map_location="cpu").get("hyper_parameters", {})
+                except Exception as exc:
+                    raise ValueError(f"checkpoint {ckpt_path} refused or unreadable "
+                                     f"({type(exc).__name__}: {_one_line(exc)[:200]})") from None
+                check_model_config({k: v for k, v in hp.items() if not k.startswith("_")}, f"checkpoint {ckpt_path}")
+            super()._parse_ckpt_path()
+
         def before_instantiate_classes(self) -> None:
             cfg = self.config[self.subcommand] if self.subcommand else self.config
-            from ..lightning.config import check_class_paths
-            check_class_paths(cfg.get("model"), "model config")
+            from ..lightning.config import check_model_config
+            check_model_config(cfg.get("model"), "model config")
             # Without validation environments there is no val/loss to rank checkpoints by.
             val = cfg.data.get("val_envs")
             if val in (0, [], None) and cfg.get("checkpoint") is not None:

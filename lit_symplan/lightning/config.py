@@ -50,6 +50,20 @@ def check_class_paths(config: Any, origin: str = "config",
     walk(config, "")
 
 
+def check_model_config(config: Any, origin: str = "model config") -> None:
+    """check_class_paths, plus: callable-typed parts (``augmentation``) only as class_path dicts.
+
+    jsonargparse would also accept a dotted *function* path for a Callable argument, which the
+    class_path allow-list cannot see; so a bare string there is refused.
+    """
+    check_class_paths(config, origin)
+    if isinstance(config, Namespace):
+        config = config.as_dict()
+    aug = config.get("augmentation") if isinstance(config, dict) else None
+    if aug is not None and not (isinstance(aug, dict) and "class_path" in aug):
+        raise ValueError(f"{origin}: augmentation must be null or a class_path mapping, got {aug!r}")
+
+
 def frame_cond_dim(frame) -> int:
     """Number of query numbers the configured frame supplies (instantiates the tiny frame)."""
     from ..frames.base import Frame
@@ -82,7 +96,7 @@ def resolve_model_config(config: dict, links: bool = True, origin: str = "model 
     """Validate and complete a ``model:`` dict -> (plain full dict, parsed namespace, parser)."""
     if not isinstance(config, dict):
         raise ValueError(f"{origin} must be a mapping of PlannerModule arguments, got {type(config).__name__}")
-    check_class_paths(config, origin)
+    check_model_config(config, origin)
     parser = model_parser(links=links)
     try:
         cfg = parser.parse_object({"model": config})
@@ -135,7 +149,7 @@ def model_config_from_files(paths: Iterable[str]) -> dict:
         cfg = parser.parse_args(args)
     except Exception as exc:
         raise ValueError(f"config {' + '.join(paths)} is invalid: {_first_line(exc)}") from None
-    check_class_paths(cfg.model, " + ".join(paths))
+    check_model_config(cfg.model, " + ".join(paths))
     return yaml.safe_load(parser.dump(cfg, skip_link_targets=False, skip_none=False))["model"]
 
 

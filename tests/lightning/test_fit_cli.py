@@ -122,3 +122,13 @@ def test_no_validation_envs_checkpoints_without_a_monitor(tiny_shards, tmp_path,
     cli = make_cli(make_fit_args(tiny_shards, tmp_path, "reduced", "--data.val_envs", "0", "--trainer.max_steps", "2"))
     assert cli.trainer.checkpoint_callback.monitor is None
     assert (tmp_path / "ckpt" / "last.ckpt").exists()
+
+
+def test_cli_refuses_a_foreign_class_in_a_checkpoint(tiny_run, tiny_shards, tmp_path, make_fit_args, capsys):
+    sd = torch.load(tiny_run / "ckpt" / "last.ckpt", weights_only=True)
+    sd["hyper_parameters"]["objective"]["class_path"] = "torch.nn.Linear"
+    torch.save(sd, tmp_path / "foreign.ckpt")
+    args = make_fit_args(tiny_shards, tmp_path, "reduced")
+    args[0] = "test"
+    assert cli_main([*args, "--ckpt_path", str(tmp_path / "foreign.ckpt")]) == 2
+    assert "not allowed" in capsys.readouterr().err

@@ -142,7 +142,8 @@ def test_pickled_object_in_checkpoint_is_refused_without_running(tmp_path, ckpt)
 
 
 @pytest.mark.parametrize("path,value", [(("objective", "class_path"), "torch.nn.Linear"),
-                                        (("field", "init_args", "frame", "class_path"), "builtins.eval")])
+                                        (("field", "init_args", "frame", "class_path"), "builtins.eval"),
+                                        (("augmentation",), "os.system")])
 def test_class_outside_the_package_is_refused(tmp_path, ckpt, path, value):
     sd = torch.load(ckpt, weights_only=True)
     node = sd["hyper_parameters"]
@@ -151,7 +152,7 @@ def test_class_outside_the_package_is_refused(tmp_path, ckpt, path, value):
     node[path[-1]] = value
     bad = tmp_path / "foreign.ckpt"
     torch.save(sd, bad)
-    with pytest.raises(ValueError, match="not allowed"):
+    with pytest.raises(ValueError, match="not allowed|class_path mapping"):
         Planner.from_checkpoint(bad)
 
 
