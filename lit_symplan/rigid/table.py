@@ -30,7 +30,7 @@ def rows(floor: dict, world: dict, reduced: dict, label: str) -> str:
     return "\n".join([
         "| Rigid body (SE(3)) | World | Reduced | Gap | Reduced/World | Floor (geodesic) | best-of-20 W / R |",
         "|---|---|---|---|---|---|---|",
-        f"| ours, {label} | {w:.1f} | {r:.1f} | {r - w:+.1f} | {ratio:.2f}x | {f:.1f} | "
+        f"| ours, {label} | {w:.2f} | {r:.2f} | {r - w:+.2f} | {ratio:.2f}x | {f:.1f} | "
         f"{world['best_of_k']:.1f} / {reduced['best_of_k']:.1f} |",
         f"| paper, 20 ep. | {pw} | {pr} | {pr - pw:+.1f} | {pr / pw:.2f}x | {PAPER['floor']} | - |",
     ])

@@ -24,7 +24,7 @@ def test_table_formats_rows(tmp_path):
         (tmp_path / name).mkdir()
         (tmp_path / name / "metrics.json").write_text(json.dumps({"free": free, "best_of_k": 2 * free}))
     text = table.rows(*(json.loads((tmp_path / n / "metrics.json").read_text()) for n in "fwr"), "20 ep.")
-    assert "| ours, 20 ep. | 3.0 | 6.0 | +3.0 | 2.00x | 9.8 |" in text
+    assert "| ours, 20 ep. | 3.00 | 6.00 | +3.00 | 2.00x | 9.8 |" in text
     assert "| paper, 20 ep. | 2.8 | 6.2 | +3.4 |" in text
     assert table.main(["--floor", str(tmp_path / "missing"), "--world", "x", "--reduced", "y"]) == 2
 
