@@ -10,6 +10,10 @@ from .translation import Translation
 from .reduced import Reduced
 from .averaging import FrameAveraging, roll_average, tile_scene
 from .augmentation import SE3Augmentation, RollAugmentation
+from .equivariance import (assert_equivariant, equivariance_error, motion_with_roll, random_task,
+                           roll_about_query, transform_task)
 
 __all__ = ["Conditioning", "Frame", "World", "QueryConditioned", "Translation", "Reduced",
-           "FrameAveraging", "roll_average", "tile_scene", "SE3Augmentation", "RollAugmentation"]
+           "FrameAveraging", "roll_average", "tile_scene", "SE3Augmentation", "RollAugmentation",
+           "assert_equivariant", "equivariance_error", "motion_with_roll", "random_task",
+           "roll_about_query", "transform_task"]

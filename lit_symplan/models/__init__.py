@@ -1,4 +1,11 @@
-"""Networks of the learned planner: trunk, obstacle encoder, FiLM, time embedding, the world field."""
+"""Networks of the learned planner (paper Sec. 4.1) and the world-level field.
+
+``VelocityField(frame, network)`` is what objectives train and sample; a network is either the
+plain ``DilatedTCN`` (with a ``PointNetEncoder``) or the roll-equivariant ``SO2EquivariantTCN``
+(with an ``SO2PointNetEncoder``), both called as ``net(x_f, t, scene_f, cond) -> v_f``.
+``paper_network(frame)`` / ``cpu_network(frame)`` build the two documented sizes (sizes.py).
+Activations are SiLU throughout (on this CPU build Mish costs 5x as much for the same role).
+"""
 from .embeddings import SinusoidalTimeEmbedding, TimeMLP
 from .film import FiLM
 from .pointnet import PointNetEncoder, obstacle_features, masked_max

@@ -28,12 +28,12 @@ class SinusoidalTimeEmbedding(nn.Module):
 
 
 class TimeMLP(nn.Module):
-    """Sinusoidal embedding followed by Linear-Mish-Linear: t (B,) -> (B, dim)."""
+    """Sinusoidal embedding followed by Linear-SiLU-Linear: t (B,) -> (B, dim)."""
 
     def __init__(self, dim: int = 128):
         super().__init__()
         self.embed = SinusoidalTimeEmbedding(dim)
-        self.mlp = nn.Sequential(nn.Linear(dim, dim), nn.Mish(), nn.Linear(dim, dim))
+        self.mlp = nn.Sequential(nn.Linear(dim, dim), nn.SiLU(), nn.Linear(dim, dim))
 
     def forward(self, t: torch.Tensor) -> torch.Tensor:
         return self.mlp(self.embed(t))

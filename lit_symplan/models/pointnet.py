@@ -63,7 +63,7 @@ class PointNetEncoder(nn.Module):
         for i in range(n_layers):
             layers.append(nn.Linear(dims[i], dims[i + 1]))
             if i < n_layers - 1:
-                layers.append(nn.Mish())
+                layers.append(nn.SiLU())
         self.mlp = nn.Sequential(*layers)
 
     @property

@@ -4,8 +4,9 @@ paper (2,159,703 parameters in the reduced frame, paper Sec. 4.1: 2.16M):
     DilatedTCN(channels=176, n_blocks=8, dilations=(1, 2, 4, 8, 16, 32), time_dim=116,
                encoder=PointNetEncoder(hidden=256, out_dim=128, n_layers=3, query_dim=q),
                cond_dim=c)
-cpu (about 0.3M parameters; the CPU scale):
-    DilatedTCN(channels=64, n_blocks=5, dilations=(1, 2, 4, 8, 16, 32), time_dim=64,
+cpu (218,947 parameters in the reduced frame; the CPU scale, about 1.1k training samples/s
+     fp32 on one loaded core at batch 256):
+    DilatedTCN(channels=48, n_blocks=5, dilations=(1, 2, 4, 8, 16, 32), time_dim=64,
                encoder=PointNetEncoder(hidden=128, out_dim=128, n_layers=3, query_dim=q),
                cond_dim=c)
 with (c, q) read off the frame: World (6, 0), QueryConditioned (6, 6), Translation (3, 0),
@@ -22,7 +23,7 @@ from .tcn import DilatedTCN
 
 PAPER = dict(channels=176, n_blocks=8, dilations=(1, 2, 4, 8, 16, 32), time_dim=116,
              encoder=dict(hidden=256, out_dim=128, n_layers=3))
-CPU = dict(channels=64, n_blocks=5, dilations=(1, 2, 4, 8, 16, 32), time_dim=64,
+CPU = dict(channels=48, n_blocks=5, dilations=(1, 2, 4, 8, 16, 32), time_dim=64,
            encoder=dict(hidden=128, out_dim=128, n_layers=3))
 
 
@@ -45,7 +46,7 @@ def paper_network(frame: Frame | None = None, local_geometry: bool = False,
 
 def cpu_network(frame: Frame | None = None, local_geometry: bool = False,
                 equivariant: bool = False) -> nn.Module:
-    """The CPU-size trunk (about 0.3M parameters)."""
+    """The CPU-size trunk (about 0.22M parameters)."""
     return _build(CPU, frame, local_geometry, equivariant)
 
 

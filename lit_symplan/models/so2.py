@@ -13,7 +13,7 @@ Inputs per waypoint: invariant (a, |w|, tau [, d, grad_a d]) and rotating (w [, 
 for a frame point (a, y, z), w = y + i z. Each block:
 
     a' = GN(Conv_dil([inv, |rot|])),  b' = RotNorm(CConv_dil(rot)),  FiLM(z, zr),
-    a' = Mish(a'),  b' = b' * sigmoid(Conv1x1(a')),
+    a' = SiLU(a'),  b' = b' * sigmoid(Conv1x1(a')),
     inv += Conv1x1([a', |b'|]),  rot += CConv1x1(b')
 Output: v_f = (head_inv(inv), head_rot(rot)) as (axial, y, z). The conditioning must be
 roll-invariant (the reduced frame's l); the encoder is ``SO2PointNetEncoder``.
@@ -43,7 +43,7 @@ class SO2ResidualBlock(nn.Module):
         self.norm0 = nn.GroupNorm(groups, c0)
         self.norm1 = RotNorm(c1)
         self.film = SO2FiLM(z_dim, c0, c1, zr_dim)
-        self.act = nn.Mish()
+        self.act = nn.SiLU()
         self.gate = nn.Conv1d(c0, c1, 1)
         self.out0 = nn.Conv1d(c0 + c1, c0, 1)
         self.out1 = ComplexConv1d(c1, c1, 1)
@@ -78,16 +78,16 @@ class SO2EquivariantTCN(nn.Module):
         if not isinstance(self.encoder, SO2PointNetEncoder):
             raise ValueError(f"SO2EquivariantTCN needs an SO2PointNetEncoder, got {type(self.encoder).__name__}")
         self.time = TimeMLP(time_dim)
-        self.query = nn.Sequential(nn.Linear(cond_dim, time_dim), nn.Mish(), nn.Linear(time_dim, time_dim)) \
+        self.query = nn.Sequential(nn.Linear(cond_dim, time_dim), nn.SiLU(), nn.Linear(time_dim, time_dim)) \
             if cond_dim else None
         z_dim = time_dim * (2 if cond_dim else 1) + self.encoder.out_dim
-        self.z_act = nn.Mish()
+        self.z_act = nn.SiLU()
         n_inv, n_rot = (5, 2) if self.local_geometry else (3, 1)
         self.inp0 = nn.Conv1d(n_inv, c0, 1)
         self.inp1 = ComplexConv1d(n_rot, c1, 1)
         self.blocks = nn.ModuleList(SO2ResidualBlock(c0, c1, z_dim, self.encoder.rot_dim, d, kernel_size, groups)
                                     for d in dilation_schedule(n_blocks, dilations))
-        self.head0 = nn.Sequential(nn.GroupNorm(groups, c0), nn.Mish(), nn.Conv1d(c0, 1, 1))
+        self.head0 = nn.Sequential(nn.GroupNorm(groups, c0), nn.SiLU(), nn.Conv1d(c0, 1, 1))
         self.head_norm = RotNorm(c1)
         self.head1 = ComplexConv1d(c1, 1, 1)
 

@@ -56,14 +56,14 @@ def so2_obstacle_features(scene: Scene):
 
 
 class SO2MLPLayer(nn.Module):
-    """(inv, rot) -> (inv', rot'):  inv' = Mish(L(inv) + M(|rot|)),  rot' = C(rot) * sigmoid(G(inv'))."""
+    """(inv, rot) -> (inv', rot'):  inv' = SiLU(L(inv) + M(|rot|)),  rot' = C(rot) * sigmoid(G(inv'))."""
 
     def __init__(self, inv_in: int, rot_in: int, inv_out: int, rot_out: int, last: bool = False):
         super().__init__()
         self.lin = nn.Linear(inv_in + rot_in, inv_out)
         self.clin = ComplexLinear(rot_in, rot_out)
         self.gate = nn.Linear(inv_out, rot_out)
-        self.act = nn.Identity() if last else nn.Mish()
+        self.act = nn.Identity() if last else nn.SiLU()
 
     def forward(self, inv, rot):
         inv = self.act(self.lin(torch.cat([inv, _mag(rot)], -1)))

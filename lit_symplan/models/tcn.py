@@ -2,7 +2,7 @@
 
 WaveNet-style (van den Oord et al. 2016) residual blocks, each
 
-    h = Conv1d_dilated(x) -> GroupNorm -> FiLM(z) -> Mish -> Conv1x1,    x <- x + h
+    h = Conv1d_dilated(x) -> GroupNorm -> FiLM(z) -> SiLU -> Conv1x1,    x <- x + h
 
 with z = [time embedding, query embedding, obstacle code] (B, z_dim) the same for every
 waypoint (paper Sec. 4.1). Inputs per waypoint: the frame coordinates (3), the waypoint
@@ -46,7 +46,7 @@ class ResidualBlock(nn.Module):
                               padding=dilation * (kernel_size - 1) // 2)
         self.norm = nn.GroupNorm(groups, channels)
         self.film = FiLM(z_dim, channels)
-        self.act = nn.Mish()
+        self.act = nn.SiLU()
         self.out = nn.Conv1d(channels, channels, 1)
 
     def forward(self, x: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
@@ -72,15 +72,15 @@ class DilatedTCN(nn.Module):
         self.local_geometry = bool(local_geometry)
         self.encoder = PointNetEncoder() if encoder is None else encoder
         self.time = TimeMLP(time_dim)
-        self.query = nn.Sequential(nn.Linear(cond_dim, time_dim), nn.Mish(), nn.Linear(time_dim, time_dim)) \
+        self.query = nn.Sequential(nn.Linear(cond_dim, time_dim), nn.SiLU(), nn.Linear(time_dim, time_dim)) \
             if cond_dim else None
         z_dim = time_dim * (2 if cond_dim else 1) + self.encoder.out_dim
-        self.z_act = nn.Mish()
+        self.z_act = nn.SiLU()
         in_dim = 3 + 1 + (LOCAL_GEOMETRY_DIM if self.local_geometry else 0)
         self.inp = nn.Conv1d(in_dim, channels, 1)
         self.blocks = nn.ModuleList(ResidualBlock(channels, z_dim, d, kernel_size, groups)
                                     for d in dilation_schedule(n_blocks, dilations))
-        self.head = nn.Sequential(nn.GroupNorm(groups, channels), nn.Mish(), nn.Conv1d(channels, 3, 1))
+        self.head = nn.Sequential(nn.GroupNorm(groups, channels), nn.SiLU(), nn.Conv1d(channels, 3, 1))
 
     def encode(self, scene_f: Scene, cond: Conditioning) -> torch.Tensor:
         """The pooled obstacle code (B, out_dim) as the trunk sees it."""
