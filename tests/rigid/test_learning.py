@@ -9,13 +9,13 @@ from hypothesis import given, strategies as st
 from lit_symplan.frames import Reduced, Translation, World
 from lit_symplan.frames.equivariance import motion_with_roll, random_task, transform_task
 from lit_symplan.geometry import query_frame, roll
-from lit_symplan.geometry.se3 import quat_to_matrix, random_rigid_motion
+from lit_symplan.geometry.se3 import random_rigid_motion
 from lit_symplan.models import PointNetEncoder
 from lit_symplan.rigid.field import PoseVelocityField
 from lit_symplan.rigid.flow import PoseFlowMatching, geodesic_poses
 from lit_symplan.rigid.frames import PoseFrame, PoseFrameAveraging, roll_pose_features
 from lit_symplan.rigid.network import PoseTCN
-from lit_symplan.rigid.so3 import matrix_to_quat, quat_angle, quat_exp, quat_log, quat_mul, random_quaternion
+from lit_symplan.rigid.so3 import matrix_to_quat, quat_angle, quat_log, quat_mul, random_quaternion
 
 TOL = {torch.float32: 1e-4, torch.float64: 1e-9}
 BROKEN = 1e-3
