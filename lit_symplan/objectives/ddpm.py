@@ -87,11 +87,13 @@ class DDPM:
 
     @torch.no_grad()
     def sample(self, field, scene, start, goal, steps: int | None = None,
-               generator: torch.Generator | None = None) -> torch.Tensor:
-        """DDIM from the prior with ``steps`` evaluations: (B, 64, 3), endpoints exact."""
+               generator: torch.Generator | None = None, x0: torch.Tensor | None = None) -> torch.Tensor:
+        """DDIM from the prior with ``steps`` evaluations: (B, 64, 3), endpoints exact.
+
+        x0 (B, 64, 3), optional: start from this prior sample instead of drawing one."""
         steps = self.steps if steps is None else check_steps(steps)
         ks = self.schedule(steps)
-        x = self.prior(start, goal, generator)
+        x = self.prior(start, goal, generator) if x0 is None else pin(x0, start, goal)
         line = straight_line(start, goal, x.shape[1])
         w = interior_mask(x.shape[1], x.dtype, x.device)
         y = (x - line) / self.prior_std

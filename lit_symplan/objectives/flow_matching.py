@@ -44,10 +44,12 @@ class FlowMatching:
 
     @torch.no_grad()
     def sample(self, field, scene, start, goal, steps: int | None = None,
-               generator: torch.Generator | None = None) -> torch.Tensor:
-        """Euler integration from the prior: (B, 64, 3) world trajectories, endpoints exact."""
+               generator: torch.Generator | None = None, x0: torch.Tensor | None = None) -> torch.Tensor:
+        """Euler integration from the prior: (B, 64, 3) world trajectories, endpoints exact.
+
+        x0 (B, 64, 3), optional: start from this prior sample instead of drawing one."""
         steps = self.steps if steps is None else check_steps(steps)
-        x = self.prior(start, goal, generator)
+        x = self.prior(start, goal, generator) if x0 is None else pin(x0, start, goal)
         dt = 1.0 / steps
         for k in range(steps):
             t = torch.full((x.shape[0],), k * dt, dtype=x.dtype, device=x.device)
