@@ -150,7 +150,7 @@ class Planner(nn.Module):
         if scene.is_batched:
             raise ValueError("sample takes one unbatched scene; use sample_batch for many queries")
         sc = self._scene(scene)
-        batched = Scene.stack([sc])
+        batched = Scene(**{k: getattr(sc, k)[None] for k in SCENE_KEYS})      # a batch of one, no padding
         out = self.sample_batch(batched, np.asarray(start)[None] if not isinstance(start, torch.Tensor)
                                 else start[None], np.asarray(goal)[None] if not isinstance(goal, torch.Tensor)
                                 else goal[None], num_samples=num_samples, steps=steps, generator=generator)
