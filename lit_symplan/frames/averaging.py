@@ -19,7 +19,7 @@ import torch
 
 from ..geometry.frames import roll, transform_scene
 from ..geometry.scene import Scene, SCENE_KEYS
-from .base import Conditioning, Frame
+from .base import Conditioning, Frame, full_precision
 from .reduced import Reduced
 
 
@@ -42,15 +42,17 @@ def roll_average(h, x_f: torch.Tensor, t: torch.Tensor, scene_f: Scene, cond: Co
     Returns (B, N, 3). The rolls act on waypoints and obstacles; cond is roll-invariant.
     """
     B = x_f.shape[0]
-    th = offset + 2 * math.pi * torch.arange(k, dtype=x_f.dtype, device=x_f.device) / k
-    Q = roll(th)                                                         # (k, 3, 3)
-    Qb = Q.repeat_interleave(B, 0)                                       # (k*B, 3, 3)
-    x_k = torch.einsum("kij,kbnj->kbni", Q, x_f.expand(k, *x_f.shape)).reshape(k * B, *x_f.shape[1:])
-    scene_k = transform_scene(tile_scene(scene_f, k), Qb, torch.zeros_like(Qb[..., 0]))
+    with full_precision(x_f):
+        th = offset + 2 * math.pi * torch.arange(k, dtype=x_f.dtype, device=x_f.device) / k
+        Q = roll(th)                                                     # (k, 3, 3)
+        Qb = Q.repeat_interleave(B, 0)                                   # (k*B, 3, 3)
+        x_k = torch.einsum("kij,kbnj->kbni", Q, x_f.expand(k, *x_f.shape)).reshape(k * B, *x_f.shape[1:])
+        scene_k = transform_scene(tile_scene(scene_f, k), Qb, torch.zeros_like(Qb[..., 0]))
     cond_k = Conditioning(cond.query.repeat(k, 1),
                           None if cond.obstacle_query is None else cond.obstacle_query.repeat(k, 1))
     v_k = h(x_k, t.repeat(k), scene_k, cond_k).reshape(k, B, *x_f.shape[1:])
-    return torch.einsum("kji,kbnj->bni", Q, v_k) / k                    # mean of Q_k^T v_k
+    with full_precision(x_f):
+        return torch.einsum("kji,kbnj->bni", Q, v_k.to(x_f.dtype)) / k  # mean of Q_k^T v_k
 
 
 class FrameAveraging(Frame):
@@ -76,8 +78,11 @@ class FrameAveraging(Frame):
         return self.frame.from_frame(v_f, start, goal)
 
     def evaluate(self, network, x_t, t, scene, start, goal):
-        x_f, scene_f, cond = self.frame.to_frame(x_t, scene, start, goal)
-        return self.frame.from_frame(roll_average(network, x_f, t, scene_f, cond, self.k), start, goal)
+        with full_precision(x_t):
+            x_f, scene_f, cond = self.frame.to_frame(x_t, scene, start, goal)
+        v_f = roll_average(network, x_f, t, scene_f, cond, self.k)
+        with full_precision(x_t):
+            return self.frame.from_frame(v_f, start, goal)
 
     def extra_repr(self) -> str:
         return f"k={self.k}"

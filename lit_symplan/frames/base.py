@@ -11,6 +11,7 @@ Velocities are free vectors: they never pick up the frame's translation.
 """
 from __future__ import annotations
 
+import contextlib
 from typing import NamedTuple, Optional
 
 import torch
@@ -31,6 +32,16 @@ class Conditioning(NamedTuple):
     obstacle_query: Optional[torch.Tensor] = None
 
 
+def full_precision(like: torch.Tensor):
+    """A context in which autocast is off: frame maps stay in the inputs' float precision.
+
+    Under bf16 autocast an einsum would round frame coordinates to about 3 significant digits
+    (an error of 0.004 in [-1, 1], a seventh of the robot radius); the geometry must not."""
+    if torch.is_autocast_enabled(like.device.type):
+        return torch.autocast(device_type=like.device.type, enabled=False)
+    return contextlib.nullcontext()
+
+
 class Frame(nn.Module):
     """Base class: subclasses define ``to_frame`` / ``from_frame`` and the two dims below."""
 
@@ -49,8 +60,11 @@ class Frame(nn.Module):
     def evaluate(self, network: nn.Module, x_t: torch.Tensor, t: torch.Tensor, scene: Scene,
                  start: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
         """World field v(x_t, t | s, g, O) = from_frame(network(to_frame(x_t, ...)))."""
-        x_f, scene_f, cond = self.to_frame(x_t, scene, start, goal)
-        return self.from_frame(network(x_f, t, scene_f, cond), start, goal)
+        with full_precision(x_t):
+            x_f, scene_f, cond = self.to_frame(x_t, scene, start, goal)
+        v_f = network(x_f, t, scene_f, cond)
+        with full_precision(x_t):
+            return self.from_frame(v_f.to(x_t.dtype), start, goal)
 
     def extra_repr(self) -> str:
         return f"cond_dim={self.cond_dim}, obstacle_query_dim={self.obstacle_query_dim}"

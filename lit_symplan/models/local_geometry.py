@@ -18,7 +18,8 @@ LOCAL_GEOMETRY_DIM = 4
 
 def local_geometry_features(x_f: torch.Tensor, scene_f: Scene) -> torch.Tensor:
     """x_f (B, N, 3) frame waypoints, scene_f batched over B -> (B, N, 4) = [d, grad d]."""
-    with torch.no_grad():                          # features of the input, not trained through
+    from ..frames.base import full_precision
+    with torch.no_grad(), full_precision(x_f):     # input features, exact, not trained through
         d, g = sdf_and_grad(x_f, scene_f)          # (B, N), (B, N, 3)
     d = d.clamp(-SDF_CLIP, SDF_CLIP)               # also maps an empty scene's +inf to the clip
     return torch.cat([d[..., None], g], -1)

@@ -47,3 +47,19 @@ def test_degenerate_query_is_an_error():
     t = task()
     with pytest.raises(ValueError, match="degenerate query"):
         Reduced().to_frame(t["x"], t["scene"], t["start"], t["start"])
+
+
+def test_frame_maps_ignore_autocast():
+    """Under bf16 autocast the frame maps stay float32 (the network alone is autocast)."""
+    t = {k: (v.float() if torch.is_tensor(v) else v) for k, v in task().items()}
+    t["scene"] = task()["scene"].to(dtype=torch.float32)
+    passthrough = lambda x_f, tt, sc, cond: x_f                       # v_f = x_f, so v = x - m
+    m = 0.5 * (t["start"] + t["goal"])
+    with torch.autocast("cpu", dtype=torch.bfloat16):
+        v = Reduced().evaluate(passthrough, t["x"], t["t"], t["scene"], t["start"], t["goal"])
+        x_bf, _, _ = Reduced().to_frame(t["x"], t["scene"], t["start"], t["goal"])   # unguarded
+    assert v.dtype == torch.float32
+    assert (v - (t["x"] - m[:, None])).abs().max() < 1e-5
+    # negative control: the same map called bare under autocast loses precision
+    R_x = Reduced().to_frame(t["x"], t["scene"], t["start"], t["goal"])[0]
+    assert (x_bf.float() - R_x).abs().max() > 1e-4
