@@ -59,10 +59,11 @@ class ComplexLinear(nn.Module):
         self.weight_im = nn.Parameter(torch.empty(out_features, in_features).uniform_(-bound, bound))
 
     def forward(self, rot: torch.Tensor) -> torch.Tensor:
-        re, im = rot.select(-2, 0), rot.select(-2, 1)
-        out_re = re @ self.weight_re.T - im @ self.weight_im.T
-        out_im = re @ self.weight_im.T + im @ self.weight_re.T
-        return torch.stack([out_re, out_im], -2)
+        # one matmul: [Re | Im] @ [[Wr, Wi], [-Wi, Wr]]^T-blocks = [Re Wr^T - Im Wi^T | Re Wi^T + Im Wr^T]
+        W = torch.cat([torch.cat([self.weight_re, -self.weight_im], 1),
+                       torch.cat([self.weight_im, self.weight_re], 1)], 0)      # (2Cout, 2Cin)
+        out = rot.flatten(-2) @ W.T                                             # (..., 2Cout)
+        return out.unflatten(-1, (2, W.shape[0] // 2))
 
 
 class RotNorm(nn.Module):
