@@ -27,7 +27,7 @@ def rigid_data(tmp_path_factory):
 
 
 def test_datamodule_batches_are_pose_batches(rigid_data):
-    dm = RigidDataModule(str(rigid_data), train_envs=2, val_envs=1, batch_size=4)
+    dm = RigidDataModule(str(rigid_data), train_envs=2, val_envs=[2], batch_size=4)
     dm.setup()
     assert dm.train_env_ids == [0, 1] and dm.val_env_ids == [2]
     b = next(iter(dm.train_dataloader()))
@@ -50,7 +50,7 @@ def test_cell_configs_link_cond_dim(cell, frame, cond):
 @pytest.mark.slow
 def test_fit_checkpoint_sample_evaluate(rigid_data, tmp_path):
     rc = train.main(["fit", "--config", f"{CELLS}/reduced.yaml", "--config", f"{CELLS}/scale_tiny.yaml",
-                     "--data.root", str(rigid_data), "--data.train_envs", "2", "--data.val_envs", "1",
+                     "--data.root", str(rigid_data), "--data.train_envs", "2", "--data.val_envs", "[2]",
                      "--trainer.max_epochs", "1", "--trainer.default_root_dir", str(tmp_path),
                      "--trainer.enable_progress_bar", "false", "--trainer.logger", "false"])
     assert rc == 0

@@ -13,7 +13,7 @@ trainer:
 data:
   root: data/rigid_cpu
   train_envs: 26
-  val_envs: 4
+  val_envs: [26, 27, 28, 29]
   batch_size: 128
   num_workers: 0
   val_paths_per_pair: 1

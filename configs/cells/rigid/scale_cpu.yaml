@@ -4,5 +4,5 @@ trainer:
 data:
   root: data/rigid_cpu
   train_envs: 26
-  val_envs: 4
+  val_envs: [26, 27, 28, 29]
   batch_size: 128

@@ -5,7 +5,7 @@ trainer:
 data:
   root: data/rigid_tiny
   train_envs: 3
-  val_envs: 1
+  val_envs: [3]
   batch_size: 16
 model:
   field:
