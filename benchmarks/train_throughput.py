@@ -7,14 +7,15 @@
 For each scale (network size, configs/scale/<s>.yaml) and precision it reports
   * training samples/s of ``Trainer.fit`` on the ``PlannerModule`` (AdamW + schedule, gradient
     clipping, EMA callback: exactly what ``fit`` runs) and of a bare PyTorch loop doing the same
-    work on the same network, initialisation and batches, in the same process; Lightning's
-    overhead is the ratio of their median step times minus one (the issue's bar: < 5%);
+    work on a copy of the same network, initialisation and batches, run alternately step by
+    step in the same process (``lockstep_step_times``); Lightning's overhead is the median of
+    the per-step time ratios minus one (the issue's bar: < 5%);
   * inference: milliseconds per query and queries/s for one query = 20 samples x 8 Euler steps,
     through ``Planner.sample`` and through the bare ``objective.sample(field, ...)``;
   * the ``ExpertDataModule`` loader alone (samples/s), to show the data is not the bottleneck.
 bf16 is ``torch.autocast`` (Lightning's ``bf16-mixed``); weights stay float32. Step times are
-medians, and the lower of ``--repeats`` alternating runs (other processes share this
-machine); rates are batch / median step time. Batches are
+medians over ``--repeats`` runs (other processes share this machine); rates are batch /
+median step time. Batches are
 prebuilt in memory from real PointMass3D scenes and detour paths, so both loops see identical
 inputs and neither pays for data loading.
 """
@@ -88,49 +89,63 @@ def fresh_module(cfg: dict, seed: int = 0):
 
 
 # ------------------------------------------------------------------------------- training
-def lightning_step_times(cfg, batches, precision: str) -> list[float]:
-    import lightning.pytorch as pl
+class BareStepper:
+    """The same work as PlannerModule + Trainer, by hand: loss, backward, clip, AdamW, schedule, EMA."""
 
-    class Stamps(pl.Callback):
+    def __init__(self, cfg, precision: str):
+        module = fresh_module(cfg)
+        self.field, self.objective = module.field, module.objective
+        opt_cfg = module.configure_optimizers()
+        self.opt, self.sched = opt_cfg["optimizer"], opt_cfg["lr_scheduler"]["scheduler"]
+        self.ema = torch.optim.swa_utils.AveragedModel(
+            self.field, multi_avg_fn=EMAWarmupAverage(module.hparams.ema_decay), use_buffers=True)
+        self.bf16 = precision == "bf16"
+        self.field.train()
+
+    def step(self, batch) -> float:
+        t0 = time.perf_counter()
+        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=self.bf16):
+            loss = self.objective.loss(self.field, batch)
+        self.opt.zero_grad(set_to_none=True)
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(self.field.parameters(), 1.0)
+        self.opt.step()
+        self.sched.step()
+        self.ema.update_parameters(self.field)
+        return time.perf_counter() - t0
+
+
+def lockstep_step_times(cfg, batches, precision: str) -> tuple[list[float], list[float]]:
+    """Per-step times of Trainer.fit and of the bare loop, run alternately step by step.
+
+    A callback runs one bare step (on its own copy of the network, same init and batch) at the
+    start of every Lightning batch, then stamps; Lightning's step i is the time from that stamp
+    to the next batch's start (everything the loop does: fetch, hooks, logging, optimizer,
+    clipping, scheduler, EMA). Adjacent steps see the same machine load, so their ratio is a
+    fair overhead even while other processes share the CPU.
+    """
+    import lightning.pytorch as pl
+    bare = BareStepper(cfg, precision)
+
+    class Lockstep(pl.Callback):
         def __init__(self):
-            self.t = []
+            self.enter, self.stamp, self.bare = [], [], []
 
         def on_train_batch_start(self, trainer, pl_module, batch, batch_idx):
-            self.t.append(time.perf_counter())
+            self.enter.append(time.perf_counter())
+            self.bare.append(bare.step(batch))
+            self.stamp.append(time.perf_counter())
 
-    stamps = Stamps()
+    lock = Lockstep()
     module = fresh_module(cfg)
     trainer = pl.Trainer(max_steps=len(batches), precision="bf16-mixed" if precision == "bf16" else "32-true",
                          gradient_clip_val=1.0, logger=False, enable_checkpointing=False,
                          enable_progress_bar=False, enable_model_summary=False, limit_val_batches=0,
-                         num_sanity_val_steps=0, callbacks=[stamps], accelerator="cpu", devices=1)
+                         num_sanity_val_steps=0, callbacks=[lock], accelerator="cpu", devices=1)
     loader = torch.utils.data.DataLoader(batches, batch_size=None, shuffle=False)
     trainer.fit(module, train_dataloaders=loader)
-    return list(np.diff(stamps.t))
-
-
-def bare_step_times(cfg, batches, precision: str) -> list[float]:
-    """The same work as PlannerModule + Trainer, by hand: loss, backward, clip, AdamW, schedule, EMA."""
-    module = fresh_module(cfg)
-    field, objective = module.field, module.objective
-    opt_cfg = module.configure_optimizers()
-    opt, sched = opt_cfg["optimizer"], opt_cfg["lr_scheduler"]["scheduler"]
-    ema = torch.optim.swa_utils.AveragedModel(field, multi_avg_fn=EMAWarmupAverage(module.hparams.ema_decay),
-                                              use_buffers=True)
-    field.train()
-    t = []
-    for batch in batches:
-        t.append(time.perf_counter())
-        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=precision == "bf16"):
-            loss = objective.loss(field, batch)
-        opt.zero_grad(set_to_none=True)
-        loss.backward()
-        torch.nn.utils.clip_grad_norm_(field.parameters(), 1.0)
-        opt.step()
-        sched.step()
-        ema.update_parameters(field)
-    t.append(time.perf_counter())
-    return list(np.diff(t))[:-1]        # drop the last interval, as the Lightning stamps do
+    light = [e - s for s, e in zip(lock.stamp[:-1], lock.enter[1:])]
+    return light, lock.bare[:-1]
 
 
 # ------------------------------------------------------------------------------- inference
@@ -198,7 +213,7 @@ def main(argv=None) -> int:
     ap.add_argument("--steps", type=int, default=15, help="timed training steps per run")
     ap.add_argument("--warmup", type=int, default=3, help="untimed training steps per run")
     ap.add_argument("--queries", type=int, default=20, help="timed inference queries")
-    ap.add_argument("--repeats", type=int, default=2, help="alternating Lightning/bare runs per setting")
+    ap.add_argument("--repeats", type=int, default=2, help="lockstep runs per setting")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
@@ -217,14 +232,16 @@ def main(argv=None) -> int:
         cfg = config_for(args.cell, scale)
         n_params = sum(p.numel() for p in fresh_module(cfg).field.parameters())
         for prec in args.precisions:
-            lm = bm = float("inf")
-            for _ in range(args.repeats):      # alternate, keep the quietest run of each
-                lm = min(lm, statistics.median(lightning_step_times(cfg, batches, prec)[args.warmup:]))
-                bm = min(bm, statistics.median(bare_step_times(cfg, batches, prec)[args.warmup:]))
+            lt, bt = [], []
+            for _ in range(args.repeats):
+                a, b = lockstep_step_times(cfg, batches, prec)
+                lt += a[args.warmup:]; bt += b[args.warmup:]
+            lm, bm = statistics.median(lt), statistics.median(bt)
+            ratio = statistics.median([a / b for a, b in zip(lt, bt)])
             inf = inference(cfg, prec, args.queries)
             row = {"scale": scale, "precision": prec, "params": n_params,
                    "lightning_samples_per_s": args.batch / lm, "bare_samples_per_s": args.batch / bm,
-                   "lightning_overhead": lm / bm - 1.0, "lightning_step_s": lm, "bare_step_s": bm, **inf}
+                   "lightning_overhead": ratio - 1.0, "lightning_step_s": lm, "bare_step_s": bm, **inf}
             results["runs"].append(row)
             print(f"{scale:<6}{prec:>5}{n_params:>10,}{row['lightning_samples_per_s']:>10.0f}"
                   f"{row['bare_samples_per_s']:>12.0f}{100 * row['lightning_overhead']:>10.1f}%"

@@ -1,8 +1,8 @@
 """Expert shards as a LightningDataModule: (environment, pair, path) triples, scenes gathered per batch.
 
-Environments 250..299 are held out (DESIGN.md) and are never read here. Training uses the
-first ``train_envs`` shards with env < 250 that are not validation environments; validation
-uses ``val_envs`` (an explicit list, or the N highest-index environments below 250).
+Environments 250..299 are held out (DESIGN.md) and are only read by ``test``. Training uses
+the first ``train_envs`` shards with env < 250 that are not validation environments;
+validation uses ``val_envs`` (an explicit list, or the N highest-index shards in 240..249).
 
 Memory: the paper's 250 x 600 pairs x 30 paths x 64 x 3 waypoints are ~3.5 GB in float32,
 ~6.9 GB in the shards' float64. ``prepare_data`` therefore converts each selected shard once
@@ -34,6 +34,7 @@ from ..geometry.scene import SCENE_KEYS, Scene
 from .shards import atomic_write_bytes, atomic_write_json, load_shard
 
 HELDOUT_START = 250            # envs >= this are the held-out test set, never trained or validated on
+VAL_POOL = range(240, 250)     # where a validation *count* draws from (every data preset's val split)
 _SHARD_RE = re.compile(r"^env_(\d{4,})\.npz$")
 CACHE_VERSION = 2
 ENDPOINT_ATOL = 1e-5
@@ -215,7 +216,8 @@ class ExpertDataModule(pl.LightningDataModule):
         train_envs: K, the number of training environments: the first K shards with env < 250
             that are not validation environments (the paper: 60).
         val_envs: validation environments, a list (each < 250) or N for the N highest-index
-            shards below 250. Disjoint from training; 0 or [] disables validation.
+            shards in 240..249 (where every data preset puts its validation split; a count
+            never eats into training envs). Disjoint from training; 0 or [] disables it.
         batch_size: samples per training batch; ``val_batch_size`` defaults to it.
         num_workers: DataLoader worker processes (0 = load in the main process).
         seed: shuffling seed; the order of epoch e is a function of (seed, e) only.
@@ -281,9 +283,12 @@ class ExpertDataModule(pl.LightningDataModule):
         if isinstance(val_envs, bool):
             raise ValueError(f"val_envs must be a list of env indices or a count, got {val_envs!r}")
         if isinstance(val_envs, int):
-            if val_envs < 0 or val_envs >= len(available):
-                raise ValueError(f"val_envs={val_envs} must leave training shards: {len(available)} available below {HELDOUT_START}")
-            return available[len(available) - val_envs:] if val_envs else []
+            pool = [e for e in available if e in VAL_POOL]
+            if val_envs < 0 or val_envs > len(pool):
+                raise ValueError(f"val_envs={val_envs}: a count takes the highest shards in "
+                                 f"{VAL_POOL.start}..{VAL_POOL.stop - 1}, and there are {len(pool)} "
+                                 f"(give an explicit list to validate elsewhere)")
+            return pool[len(pool) - val_envs:] if val_envs else []
         val = sorted({int(e) for e in val_envs})
         held = [e for e in val if e >= HELDOUT_START or e < 0]
         if held:

@@ -119,7 +119,7 @@ def test_workers_give_the_same_batches(shards):
 def test_corrupt_shard_is_named(tmp_path):
     root = write_tiny_shards(_mk(tmp_path / "d"), envs=(0, 1), pairs=2, per_pair=2)
     (root / shard_name(1)).write_bytes(b"not a zip")
-    dm = ExpertDataModule(str(root), train_envs=1, val_envs=1, batch_size=2)
+    dm = ExpertDataModule(str(root), train_envs=1, val_envs=[1], batch_size=2)
     with pytest.raises(ValueError, match="env_0001.npz"):
         dm.setup("fit")
 
@@ -181,3 +181,10 @@ def test_test_split_reads_only_heldout_shards(shards):
     np.testing.assert_allclose(batch["scene"][0].sphere_centers.numpy(), ref["sphere_centers"], atol=1e-6)
     with pytest.raises(ValueError, match="test_envs"):
         ExpertDataModule(str(shards), train_envs=2, val_envs=1, test_envs=[251])
+
+
+def test_a_validation_count_never_takes_training_envs(shards):
+    # shards: 0, 1, 2, 248, 249 (+ held-out 250); a count draws only from 240..249
+    with pytest.raises(ValueError, match="240..249"):
+        ExpertDataModule(str(shards), train_envs=1, val_envs=3)
+    assert ExpertDataModule(str(shards), train_envs=1, val_envs=[2, 248]).val_env_ids == [2, 248]
