@@ -72,3 +72,12 @@ def test_bad_model_config_names_the_problem(tmp_path, text, match):
     bad.write_text(text)
     with pytest.raises(ValueError, match=match):
         model_config_from_files([bad])
+
+
+@pytest.mark.parametrize("cell", CELLS)
+def test_cell_tiny_instantiates_through_the_fit_cli(cell, tiny_shards, tmp_path, make_fit_args):
+    """The exact `fit --config cells/<cell>.yaml --config scale/tiny.yaml` path, without running."""
+    from lit_symplan.cli.train import make_cli
+    cli = make_cli(make_fit_args(tiny_shards, tmp_path, cell), run=False)
+    assert cli.model.name == cell and cli.datamodule.train_env_ids == [0, 1, 2, 3]
+    assert cli.trainer.max_epochs == 2 and cli.trainer.gradient_clip_val == 1.0
