@@ -39,6 +39,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--no-floors", action="store_true", help="skip the floors on the same problems")
     ap.add_argument("--no-residual", action="store_true",
                     help="skip the residual r (K=9, 32; SO(2) and SE(3)) and the scene-code spread (learned)")
+    ap.add_argument("--frame-averaging", type=int, default=None, metavar="K",
+                    help="average a reduced-frame checkpoint's field over K rolls at inference only "
+                         "(paper eq. frame-averaging; the weights are unchanged)")
     ap.add_argument("--no-progress", action="store_true")
     return ap
 
@@ -101,6 +104,14 @@ def run(args) -> dict:
         from .. import Planner
         planner = Planner.from_checkpoint(args.ckpt, map_location=args.device)
         planner.eval()
+        if args.frame_averaging:
+            from ..frames import FrameAveraging
+            from ..models import VelocityField
+            if args.frame_averaging < 2:
+                raise ValueError(f"--frame-averaging needs K >= 2, got {args.frame_averaging}")
+            planner.field = VelocityField(FrameAveraging(planner.field.frame, k=args.frame_averaging),
+                                          planner.field.network)
+            planner.name = f"{planner.name}+fa{args.frame_averaging}"
         samples = 20 if args.samples is None else args.samples
         name = getattr(planner, "name", None) or Path(args.ckpt).stem
         d = evaluate_sampler(planner, problems, scenes, samples=samples, steps=args.steps, seed=args.seed,

@@ -84,7 +84,7 @@ def plan_runs(grid: dict) -> list[Run]:
                 fit += ["--config", grid["scale"]]
             fit += [f"--seed_everything={seed}", f"--trainer.default_root_dir={run_dir}"]
             fit += list(grid.get("fit_args", []))
-            ev = [py, "-m", "lit_symplan", "evaluate", "--out", str(run_dir / "eval"), "--name", cell]
+            ev = [py, "-m", "lit_symplan", "evaluate", "--out", str(run_dir / "eval"), "--cell", cell]
             for k, v in (grid.get("evaluate") or {}).items():
                 ev += [f"--{k}", str(v)]
             env = {"OMP_NUM_THREADS": threads, "NUMBA_NUM_THREADS": threads, "MKL_NUM_THREADS": threads}
