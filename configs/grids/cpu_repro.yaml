@@ -13,7 +13,7 @@ fit_args:
   - --data.batch_size=256
   - --data.num_workers=0
   - --trainer.logger=lightning.pytorch.loggers.CSVLogger
-  - --trainer.logger.save_dir=runs/cpu_repro/logs
+  - --trainer.logger.save_dir={run_dir}
   - --trainer.callbacks+=lit_symplan.eval.callbacks.HeldoutFreeRate
   - --trainer.callbacks.every_n_epochs=1
   - --trainer.callbacks+=lit_symplan.eval.callbacks.EpochsToLevel

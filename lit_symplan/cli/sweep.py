@@ -13,7 +13,8 @@ the engine for users with a cluster. Grid file keys:
     scale: configs/scale/cpu.yaml         # composed after each cell file
     cells: [world, reduced]               # names under configs/cells/ (rigid/... allowed)
     seeds: [0, 1, 2]                      # or --seeds N for 0..N-1
-    fit_args: ["--trainer.max_epochs=20"] # extra LightningCLI arguments, same for every cell
+    fit_args: ["--trainer.max_epochs=20"] # extra LightningCLI arguments, same for every cell;
+                                          # "{run_dir}" is replaced by the run's directory
     evaluate: {envs: "250-299", pairs: 10, samples: 20, steps: 8}
 """
 from __future__ import annotations
@@ -83,7 +84,8 @@ def plan_runs(grid: dict) -> list[Run]:
             if grid.get("scale"):
                 fit += ["--config", grid["scale"]]
             fit += [f"--seed_everything={seed}", f"--trainer.default_root_dir={run_dir}"]
-            fit += list(grid.get("fit_args", []))
+            # "{run_dir}" in a fit argument becomes this run's directory (e.g. a logger save_dir)
+            fit += [str(a).replace("{run_dir}", str(run_dir)) for a in grid.get("fit_args", [])]
             ev = [py, "-m", "lit_symplan", "evaluate", "--out", str(run_dir / "eval"), "--cell", cell]
             for k, v in (grid.get("evaluate") or {}).items():
                 ev += [f"--{k}", str(v)]
