@@ -104,6 +104,15 @@ def find_checkpoint(run_dir: Path) -> Path:
 
 
 def execute(run: Run) -> dict:
+    """Fit then evaluate one run in subprocesses; a failure is reported, never raised, so one
+    bad run cannot stop the others."""
+    try:
+        return _execute(run)
+    except Exception as exc:  # noqa: BLE001 - reported per run in the summary
+        return {"cell": run.cell, "seed": run.seed, "status": f"failed: {type(exc).__name__}: {exc}"}
+
+
+def _execute(run: Run) -> dict:
     """Fit then evaluate one run in subprocesses; logs go to run_dir/{fit,eval}.log."""
     if run.done:
         return {"cell": run.cell, "seed": run.seed, "status": "skipped"}
