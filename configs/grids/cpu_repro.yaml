@@ -6,6 +6,7 @@ out: runs/cpu_repro
 scale: configs/scale/cpu.yaml
 cells: [world, reduced, query_conditioned, world_local, reduced_local, reduced_so2,
         world_ddpm, reduced_ddpm, translation, reduced_roll_aug, world_se3_aug]
+# (reduced_fa is evaluated on the reduced checkpoint: evaluate --frame-averaging 8)
 seeds: [0]
 threads_per_run: 1
 fit_args:
