@@ -42,68 +42,94 @@ def batched_scene_arrays(scene: Scene):
 
 
 @nb.njit(**_JIT)
+def sphere_distance(x, y, z, sc, sr, i):
+    dx = x - sc[i, 0]; dy = y - sc[i, 1]; dz = z - sc[i, 2]
+    return math.sqrt(dx * dx + dy * dy + dz * dz) - sr[i]
+
+
+@nb.njit(**_JIT)
+def sphere_gradient(x, y, z, sc, i, out):
+    """Unit outward normal of sphere i at p (any unit vector, e_x, at the centre) into out[:3]."""
+    dx = x - sc[i, 0]; dy = y - sc[i, 1]; dz = z - sc[i, 2]
+    n = math.sqrt(dx * dx + dy * dy + dz * dz)
+    if n > 0:
+        out[0] = dx / n; out[1] = dy / n; out[2] = dz / n
+    else:
+        out[0] = 1.0; out[1] = 0.0; out[2] = 0.0
+
+
+@nb.njit(**_JIT)
+def _box_q(x, y, z, bc, bh, br, i):
+    """local = R^T (p - c) (column j of R is box axis j) and q = |local| - h."""
+    dx = x - bc[i, 0]; dy = y - bc[i, 1]; dz = z - bc[i, 2]
+    l0 = br[i, 0, 0] * dx + br[i, 1, 0] * dy + br[i, 2, 0] * dz
+    l1 = br[i, 0, 1] * dx + br[i, 1, 1] * dy + br[i, 2, 1] * dz
+    l2 = br[i, 0, 2] * dx + br[i, 1, 2] * dy + br[i, 2, 2] * dz
+    return l0, l1, l2, abs(l0) - bh[i, 0], abs(l1) - bh[i, 1], abs(l2) - bh[i, 2]
+
+
+@nb.njit(**_JIT)
+def box_distance(x, y, z, bc, bh, br, i):
+    _, _, _, qx, qy, qz = _box_q(x, y, z, bc, bh, br, i)
+    ox = max(qx, 0.0); oy = max(qy, 0.0); oz = max(qz, 0.0)
+    return math.sqrt(ox * ox + oy * oy + oz * oz) + min(max(qx, max(qy, qz)), 0.0)
+
+
+@nb.njit(**_JIT)
+def box_gradient(x, y, z, bc, bh, br, i, out):
+    """Gradient of box i's exact sdf at p into out[:3]: outside, the normalised positive part of
+    q mapped back to the world; inside, the outward axis of the nearest face."""
+    l0, l1, l2, qx, qy, qz = _box_q(x, y, z, bc, bh, br, i)
+    ox = max(qx, 0.0); oy = max(qy, 0.0); oz = max(qz, 0.0)
+    no = math.sqrt(ox * ox + oy * oy + oz * oz)
+    if no > 0:
+        g0 = ox / no; g1 = oy / no; g2 = oz / no
+    else:
+        g0 = 0.0; g1 = 0.0; g2 = 0.0
+        if qx >= qy and qx >= qz:
+            g0 = 1.0
+        elif qy >= qz:
+            g1 = 1.0
+        else:
+            g2 = 1.0
+    g0 = g0 if l0 >= 0 else -g0
+    g1 = g1 if l1 >= 0 else -g1
+    g2 = g2 if l2 >= 0 else -g2
+    for r in range(3):
+        out[r] = br[i, r, 0] * g0 + br[i, r, 1] * g1 + br[i, r, 2] * g2
+
+
+@nb.njit(**_JIT)
 def sdf_point(x, y, z, sc, sr, bc, bh, br, ns, nbx):
     best = np.inf
     for i in range(ns):
-        dx = x - sc[i, 0]; dy = y - sc[i, 1]; dz = z - sc[i, 2]
-        d = math.sqrt(dx * dx + dy * dy + dz * dz) - sr[i]
-        if d < best:
-            best = d
+        best = min(best, sphere_distance(x, y, z, sc, sr, i))
     for i in range(nbx):
-        dx = x - bc[i, 0]; dy = y - bc[i, 1]; dz = z - bc[i, 2]
-        # local = R^T (p - c): column j of R is box axis j
-        qx = abs(br[i, 0, 0] * dx + br[i, 1, 0] * dy + br[i, 2, 0] * dz) - bh[i, 0]
-        qy = abs(br[i, 0, 1] * dx + br[i, 1, 1] * dy + br[i, 2, 1] * dz) - bh[i, 1]
-        qz = abs(br[i, 0, 2] * dx + br[i, 1, 2] * dy + br[i, 2, 2] * dz) - bh[i, 2]
-        ox = max(qx, 0.0); oy = max(qy, 0.0); oz = max(qz, 0.0)
-        d = math.sqrt(ox * ox + oy * oy + oz * oz) + min(max(qx, max(qy, qz)), 0.0)
-        if d < best:
-            best = d
+        best = min(best, box_distance(x, y, z, bc, bh, br, i))
     return best
 
 
 @nb.njit(**_JIT)
 def sdf_grad_point(x, y, z, sc, sr, bc, bh, br, ns, nbx, out):
-    """Writes the closed-form gradient of the nearest primitive into out (3,); returns sdf."""
+    """Writes the closed-form gradient of the nearest primitive into out (3,); returns sdf.
+
+    Distances first, then one gradient for the minimiser (the first one on ties)."""
     best = np.inf
-    out[0] = 1.0; out[1] = 0.0; out[2] = 0.0
+    arg = -1
     for i in range(ns):
-        dx = x - sc[i, 0]; dy = y - sc[i, 1]; dz = z - sc[i, 2]
-        n = math.sqrt(dx * dx + dy * dy + dz * dz)
-        d = n - sr[i]
+        d = sphere_distance(x, y, z, sc, sr, i)
         if d < best:
-            best = d
-            if n > 0:
-                out[0] = dx / n; out[1] = dy / n; out[2] = dz / n
-            else:
-                out[0] = 1.0; out[1] = 0.0; out[2] = 0.0
+            best = d; arg = i
     for i in range(nbx):
-        dx = x - bc[i, 0]; dy = y - bc[i, 1]; dz = z - bc[i, 2]
-        l0 = br[i, 0, 0] * dx + br[i, 1, 0] * dy + br[i, 2, 0] * dz
-        l1 = br[i, 0, 1] * dx + br[i, 1, 1] * dy + br[i, 2, 1] * dz
-        l2 = br[i, 0, 2] * dx + br[i, 1, 2] * dy + br[i, 2, 2] * dz
-        qx = abs(l0) - bh[i, 0]; qy = abs(l1) - bh[i, 1]; qz = abs(l2) - bh[i, 2]
-        ox = max(qx, 0.0); oy = max(qy, 0.0); oz = max(qz, 0.0)
-        no = math.sqrt(ox * ox + oy * oy + oz * oz)
-        inner = min(max(qx, max(qy, qz)), 0.0)
-        d = no + inner
+        d = box_distance(x, y, z, bc, bh, br, i)
         if d < best:
-            best = d
-            if no > 0:
-                g0 = ox / no; g1 = oy / no; g2 = oz / no
-            else:
-                g0 = 0.0; g1 = 0.0; g2 = 0.0
-                if qx >= qy and qx >= qz:
-                    g0 = 1.0
-                elif qy >= qz:
-                    g1 = 1.0
-                else:
-                    g2 = 1.0
-            g0 = g0 if l0 >= 0 else -g0
-            g1 = g1 if l1 >= 0 else -g1
-            g2 = g2 if l2 >= 0 else -g2
-            for r in range(3):
-                out[r] = br[i, r, 0] * g0 + br[i, r, 1] * g1 + br[i, r, 2] * g2
+            best = d; arg = ns + i
+    if arg < 0:
+        out[0] = 1.0; out[1] = 0.0; out[2] = 0.0
+    elif arg < ns:
+        sphere_gradient(x, y, z, sc, arg, out)
+    else:
+        box_gradient(x, y, z, bc, bh, br, arg - ns, out)
     return best
 
 
