@@ -29,15 +29,17 @@ class VelocityField(nn.Module):
         self.frame = frame
         self.network = network
 
-    @staticmethod
-    def _check(x_t, t, scene, start, goal):
-        if x_t.dim() != 3 or x_t.shape[-1] != 3:
-            raise ValueError(f"x_t must be (B, N, 3) world waypoints, got {tuple(x_t.shape)}")
+    state_dim = 3     # a waypoint's size: 3 for the point mass, 7 for a pose (lit_symplan.rigid)
+
+    def _check(self, x_t, t, scene, start, goal):
+        D = self.state_dim
+        if x_t.dim() != 3 or x_t.shape[-1] != D:
+            raise ValueError(f"x_t must be (B, N, {D}) world waypoints, got {tuple(x_t.shape)}")
         B = x_t.shape[0]
         if t.shape != (B,):
             raise ValueError(f"t must be (B,) = ({B},), got {tuple(t.shape)}")
-        if start.shape != (B, 3) or goal.shape != (B, 3):
-            raise ValueError(f"start/goal must be (B, 3) = ({B}, 3), got {tuple(start.shape)} / {tuple(goal.shape)}")
+        if start.shape != (B, D) or goal.shape != (B, D):
+            raise ValueError(f"start/goal must be (B, {D}) = ({B}, {D}), got {tuple(start.shape)} / {tuple(goal.shape)}")
         if not scene.is_torch or scene.batch_shape != (B,):
             raise ValueError(f"scene must be a torch Scene batched over B={B}, got batch shape {scene.batch_shape}")
 

@@ -13,38 +13,20 @@ import torch
 from torch import nn
 
 from ..geometry.scene import Scene
+from ..models.field import VelocityField
 from .frames import PoseFrame, PoseFrameAveraging
 
 
-class PoseVelocityField(nn.Module):
+class PoseVelocityField(VelocityField):
+    """``VelocityField`` over poses: same frame-in / network / frame-out pipeline and checks,
+    with 7-number waypoints and a pose frame."""
+
+    state_dim = 7
+
     def __init__(self, frame: PoseFrame | PoseFrameAveraging, network: nn.Module):
-        super().__init__()
         if not isinstance(frame, (PoseFrame, PoseFrameAveraging)):
             raise ValueError(f"PoseVelocityField needs a PoseFrame (or PoseFrameAveraging), got {type(frame).__name__}")
-        if getattr(network, "cond_dim", frame.cond_dim) != frame.cond_dim:
-            raise ValueError(f"network.cond_dim={network.cond_dim} but the pose frame supplies {frame.cond_dim} "
-                             f"query numbers; set cond_dim: {frame.cond_dim}")
-        enc = getattr(network, "encoder", None)
-        if enc is not None and getattr(enc, "query_dim", 0) != frame.obstacle_query_dim:
-            raise ValueError(f"encoder.query_dim={enc.query_dim} but the frame appends {frame.obstacle_query_dim}")
-        self.frame, self.network = frame, network
-
-    @staticmethod
-    def _check(x_t, t, scene, start, goal):
-        if x_t.dim() != 3 or x_t.shape[-1] != 7:
-            raise ValueError(f"x_t must be (B, N, 7) world poses, got {tuple(x_t.shape)}")
-        B = x_t.shape[0]
-        if t.shape != (B,):
-            raise ValueError(f"t must be (B,) = ({B},), got {tuple(t.shape)}")
-        if start.shape != (B, 7) or goal.shape != (B, 7):
-            raise ValueError(f"start/goal must be (B, 7) = ({B}, 7) poses, got {tuple(start.shape)} / {tuple(goal.shape)}")
-        if not scene.is_torch or scene.batch_shape != (B,):
-            raise ValueError(f"scene must be a torch Scene batched over B={B}, got batch shape {scene.batch_shape}")
-
-    def forward(self, x_t: torch.Tensor, t: torch.Tensor, scene: Scene, start: torch.Tensor,
-                goal: torch.Tensor) -> torch.Tensor:
-        self._check(x_t, t, scene, start, goal)
-        return self.frame.evaluate(self.network, x_t, t, scene, start, goal)
+        super().__init__(frame, network)
 
     def scene_code(self, scene: Scene, start: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
         _, scene_f, cond, _ = self.frame.to_frame(None, scene, start, goal)
