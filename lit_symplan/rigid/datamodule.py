@@ -16,8 +16,8 @@ import numpy as np
 import torch
 from torch.utils.data import Dataset
 
-from ..data.datamodule import ExpertDataModule
-from ..geometry.scene import SCENE_KEYS, Scene
+from ..data.datamodule import ExpertDataModule, SceneCollate
+from ..geometry.scene import Scene
 from .dataset import load_rigid_shard
 
 
@@ -34,20 +34,6 @@ class PosePaths(Dataset):
 
     def __getitem__(self, i: int):
         return int(self.local[i]), self.paths[i]
-
-
-class PoseCollate:
-    def __init__(self, scenes: Scene, env_index: torch.Tensor):
-        self.scenes, self.env_index = scenes, env_index
-
-    def __call__(self, items):
-        local = torch.as_tensor([e for e, _ in items], dtype=torch.long)
-        paths = torch.from_numpy(np.stack([p for _, p in items]))
-        sc = self.scenes
-        scene = Scene(**{k: getattr(sc, k)[local] for k in SCENE_KEYS},
-                      sphere_count=sc.sphere_count[local], box_count=sc.box_count[local])
-        return {"paths": paths, "start": paths[:, 0].clone(), "goal": paths[:, -1].clone(),
-                "scene": scene, "env_index": self.env_index[local]}
 
 
 class RigidDataModule(ExpertDataModule):
@@ -89,5 +75,6 @@ class RigidDataModule(ExpertDataModule):
             out.append(np.concatenate(rows, 0))
         return PosePaths(out, list(range(offset, offset + len(envs))))
 
-    def collate(self) -> PoseCollate:
-        return PoseCollate(self.scenes, self.scene_env_index)
+    def collate(self) -> SceneCollate:
+        # the point-mass collate is shape-agnostic: (B, 64, 7) poses go through unchanged
+        return SceneCollate(self.scenes, self.scene_env_index)
