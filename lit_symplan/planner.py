@@ -81,33 +81,8 @@ class Planner(nn.Module):
     @classmethod
     def from_checkpoint(cls, path: Union[str, Path], map_location="cpu") -> "Planner":
         """Rebuild from a Lightning checkpoint without unpickling any object (see module doc)."""
-        path = Path(path)
-        if not path.is_file():
-            raise FileNotFoundError(f"checkpoint {path} does not exist")
-        try:
-            ckpt = torch.load(path, map_location=map_location, weights_only=True)
-        except pickle.UnpicklingError as exc:
-            raise ValueError(f"checkpoint {path} refused: it holds pickled objects beyond tensors and "
-                             f"plain data, which weights_only loading does not execute "
-                             f"({' '.join(str(exc).split())[:300]})") from None
-        except Exception as exc:   # truncated / not a torch file: struct, zip, EOF, runtime errors
-            raise ValueError(f"checkpoint {path} is not a readable torch checkpoint "
-                             f"({type(exc).__name__}: {exc})") from None
-        if not isinstance(ckpt, dict) or "state_dict" not in ckpt:
-            raise ValueError(f"checkpoint {path} has no state_dict")
-        hp = ckpt.get("hyper_parameters") or {}
-        config = {k: v for k, v in hp.items() if not k.startswith("_")}
-        missing = [k for k in ("field", "objective") if k not in config]
-        if missing:
-            raise ValueError(f"checkpoint {path} stores no model config ({missing} missing from its "
-                             f"hyper-parameters): train through the CLI or PlannerModule.from_config")
         from .lightning.config import build_module
-        module = build_module(config, origin=f"checkpoint {path}")
-        try:
-            module.load_state_dict(ckpt["state_dict"], strict=True)
-        except RuntimeError as exc:
-            raise ValueError(f"checkpoint {path}: weights do not match its config "
-                             f"({' '.join(str(exc).split())[:300]})") from None
+        module = load_checkpoint_module(path, map_location, build_module)
         planner = cls.from_module(module)
         return planner.to(map_location) if isinstance(map_location, (str, torch.device)) else planner
 
@@ -221,3 +196,37 @@ class Planner(nn.Module):
 
     def extra_repr(self) -> str:
         return f"name={self.name!r}, objective={self.objective!r}"
+
+
+def load_checkpoint_module(path: Union[str, Path], map_location, build):
+    """Load a Lightning checkpoint with ``weights_only=True`` and rebuild its module with
+    ``build(config, origin=...)`` from the stored class_path config; ValueError naming the file
+    when it is unreadable, holds pickled objects, lacks a model config or does not match it.
+    Shared by the point-mass ``Planner`` and ``lit_symplan.rigid.planner.RigidPlanner``."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"checkpoint {path} does not exist")
+    try:
+        ckpt = torch.load(path, map_location=map_location, weights_only=True)
+    except pickle.UnpicklingError as exc:
+        raise ValueError(f"checkpoint {path} refused: it holds pickled objects beyond tensors and "
+                         f"plain data, which weights_only loading does not execute "
+                         f"({' '.join(str(exc).split())[:300]})") from None
+    except Exception as exc:   # truncated / not a torch file: struct, zip, EOF, runtime errors
+        raise ValueError(f"checkpoint {path} is not a readable torch checkpoint "
+                         f"({type(exc).__name__}: {exc})") from None
+    if not isinstance(ckpt, dict) or "state_dict" not in ckpt:
+        raise ValueError(f"checkpoint {path} has no state_dict")
+    hp = ckpt.get("hyper_parameters") or {}
+    config = {k: v for k, v in hp.items() if not k.startswith("_")}
+    missing = [k for k in ("field", "objective") if k not in config]
+    if missing:
+        raise ValueError(f"checkpoint {path} stores no model config ({missing} missing from its "
+                         f"hyper-parameters): train through the CLI or PlannerModule.from_config")
+    module = build(config, origin=f"checkpoint {path}")
+    try:
+        module.load_state_dict(ckpt["state_dict"], strict=True)
+    except RuntimeError as exc:
+        raise ValueError(f"checkpoint {path}: weights do not match its config "
+                         f"({' '.join(str(exc).split())[:300]})") from None
+    return module

@@ -8,7 +8,6 @@ class_path config in the hyper-parameters (classes inside ``lit_symplan`` only).
 """
 from __future__ import annotations
 
-import pickle
 from pathlib import Path
 from typing import Optional, Union
 
@@ -17,6 +16,7 @@ import torch
 from torch import nn
 
 from ..geometry.scene import Scene
+from ..planner import load_checkpoint_module
 from .config import build_rigid_module, rigid_model_config
 from .poses import check_poses
 
@@ -39,25 +39,7 @@ class RigidPlanner(nn.Module):
 
     @classmethod
     def from_checkpoint(cls, path: Union[str, Path], map_location="cpu") -> "RigidPlanner":
-        path = Path(path)
-        if not path.is_file():
-            raise FileNotFoundError(f"checkpoint {path} does not exist")
-        try:
-            ckpt = torch.load(path, map_location=map_location, weights_only=True)
-        except pickle.UnpicklingError as exc:
-            raise ValueError(f"checkpoint {path} refused: it holds pickled objects ({str(exc)[:200]})") from None
-        except (RuntimeError, EOFError, OSError) as exc:
-            raise ValueError(f"checkpoint {path} is not a readable torch checkpoint ({exc})") from None
-        if not isinstance(ckpt, dict) or "state_dict" not in ckpt:
-            raise ValueError(f"checkpoint {path} has no state_dict")
-        config = {k: v for k, v in (ckpt.get("hyper_parameters") or {}).items() if not k.startswith("_")}
-        if any(k not in config for k in ("field", "objective")):
-            raise ValueError(f"checkpoint {path} stores no model config: train with python -m lit_symplan.rigid.train")
-        module = build_rigid_module(config, origin=f"checkpoint {path}")
-        try:
-            module.load_state_dict(ckpt["state_dict"], strict=True)
-        except RuntimeError as exc:
-            raise ValueError(f"checkpoint {path}: weights do not match its config ({str(exc)[:300]})") from None
+        module = load_checkpoint_module(path, map_location, build_rigid_module)
         return cls.from_module(module)
 
     @property
