@@ -55,7 +55,20 @@ def _due(trainer, every: int) -> bool:
     return not trainer.sanity_checking and (trainer.current_epoch + 1) % every == 0
 
 
-class HeldoutFreeRate(pl.Callback):
+class _EveryNEpochs(pl.Callback):
+    """Runs ``self._run`` every ``self.every_n_epochs`` epochs: at validation end, where the EMA
+    weights are swapped in, or at train-epoch end when the run has no validation."""
+
+    def on_validation_epoch_end(self, trainer, pl_module):
+        if _due(trainer, self.every_n_epochs):
+            self._run(trainer, pl_module)
+
+    def on_train_epoch_end(self, trainer, pl_module):
+        if not trainer.enable_validation and _due(trainer, self.every_n_epochs):
+            self._run(trainer, pl_module)
+
+
+class HeldoutFreeRate(_EveryNEpochs):
     def __init__(self, every_n_epochs: int = 5, envs: str = "250-259", pairs: int = 2, samples: int = 8,
                  steps: int = 8, seed: int = 0, log_plots: bool = True):
         from ..benchmark import parse_env_range
@@ -99,14 +112,6 @@ class HeldoutFreeRate(pl.Callback):
         if self.log_plots:
             log_media(trainer, d, self.history)
 
-    def on_validation_epoch_end(self, trainer, pl_module):
-        if _due(trainer, self.every_n_epochs):
-            self._run(trainer, pl_module)
-
-    def on_train_epoch_end(self, trainer, pl_module):
-        if not trainer.enable_validation and _due(trainer, self.every_n_epochs):
-            self._run(trainer, pl_module)
-
     def state_dict(self):
         return {"history": list(self.history)}
 
@@ -147,7 +152,7 @@ def _mpl_query(d: dict, q: int):
     return fig
 
 
-class ResidualCallback(pl.Callback):
+class ResidualCallback(_EveryNEpochs):
     def __init__(self, every_n_epochs: int = 5, K: int = 9, action: str = "so2", envs: str = "250-253",
                  pairs: int = 2, steps: int = 2, seed: int = 0):
         from ..benchmark import parse_env_range
@@ -180,14 +185,6 @@ class ResidualCallback(pl.Callback):
         finally:
             pl_module.train(was_training)
         return r
-
-    def on_validation_epoch_end(self, trainer, pl_module):
-        if _due(trainer, self.every_n_epochs):
-            self._run(trainer, pl_module)
-
-    def on_train_epoch_end(self, trainer, pl_module):
-        if not trainer.enable_validation and _due(trainer, self.every_n_epochs):
-            self._run(trainer, pl_module)
 
     def _run(self, trainer, pl_module):
         r = self.measure(pl_module)
