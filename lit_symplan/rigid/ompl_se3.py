@@ -15,39 +15,14 @@ Generator and a fresh planner is built, so a path is a function of (scene, query
 """
 from __future__ import annotations
 
-import atexit
-import gc
 
 import numpy as np
 
 from ..geometry.compiled import scene_arrays
+from ..planners.ompl_rrt import _LIVE, _import_ompl  # one lazy OMPL import, one list of live objects
 from ..geometry.scene import Scene
 from .body import L_BODY_OFFSETS
 from .collision import _body_min_sdf, pose_segment_free
-
-_ompl = None
-_LIVE: list = []
-
-
-def _import_ompl():
-    global _ompl
-    if _ompl is None:
-        try:
-            from ompl import base as ob, geometric as og, util as ou
-        except ImportError as e:                                    # pragma: no cover
-            raise ImportError("the rigid expert needs the 'ompl' package (pip install ompl>=2)") from e
-        ou.setLogLevel(ou.LOG_NONE)       # reseeding logs by design; keep stdout clean
-        _ompl = (ob, og, ou)
-        atexit.register(_release)
-    return _ompl
-
-
-def _release():
-    # free OMPL objects before nanobind's shutdown so it reports no leaks
-    for c in _LIVE:
-        c.close()
-    _LIVE.clear()
-    gc.collect()
 
 
 def _to_pose(s) -> np.ndarray:
@@ -102,7 +77,7 @@ class SE3Context:
     def solve(self, start: np.ndarray, goal: np.ndarray, seed: int, timeout: float,
               range_: float | None = None, simplify: bool = True):
         """-> (pose polyline (K, 7) or None, status string). Endpoints as given."""
-        ob, og, ou = _ompl
+        ob, og, ou = _import_ompl()   # already imported by __init__: returns the cached modules
         ou.RNG.setSeed(int(seed))
         si = self.si
         s, g = self.space.allocState(), self.space.allocState()
