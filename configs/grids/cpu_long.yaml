@@ -1,4 +1,4 @@
-# The headline pair (world vs reduced) at a 3x longer budget than cpu_repro, same data and
+# The headline pair (world vs reduced) at a 5x longer budget (20 epochs, the paper's scaling-grid epoch count) than cpu_repro, same data and
 # network: does the frame's gap grow with optimisation, as the paper's 20-epoch vs converged
 # numbers say? Run: python -m lit_symplan sweep --grid configs/grids/cpu_long.yaml --parallel 2
 name: cpu_long
@@ -8,7 +8,7 @@ cells: [world, reduced]
 seeds: [0]
 threads_per_run: 1
 fit_args:
-  - --trainer.max_epochs=12
+  - --trainer.max_epochs=20
   - --data.batch_size=256
   - --data.num_workers=0
   - --trainer.logger=lightning.pytorch.loggers.CSVLogger

@@ -16,6 +16,13 @@ the engine for users with a cluster. Grid file keys:
     fit_args: ["--trainer.max_epochs=20"] # extra LightningCLI arguments, same for every cell;
                                           # "{run_dir}" is replaced by the run's directory
     evaluate: {envs: "250-299", pairs: 10, samples: 20, steps: 8}
+    vary:                                 # optional axes, crossed; each value is its own run in
+      train_envs:                         # <out>/<cell>-train_envs<value>/seed<k>/, its evaluation
+        arg: --data.train_envs            # tagged train_envs=<value> (the scaling grid)
+        values: [20, 60, 125, 240]
+    extra_evaluations:                    # optional: more evaluations of each run's checkpoint,
+      clutter8: {clutter: 8, no-residual: true}   # in <run>/eval_<name>/ (keys override `evaluate`;
+                                                  # true is a bare flag)
 """
 from __future__ import annotations
 
@@ -26,12 +33,14 @@ import subprocess
 import sys
 import time
 from concurrent.futures import ThreadPoolExecutor
+import itertools
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import yaml
 
-GRID_KEYS = {"name", "out", "scale", "cells", "seeds", "fit_args", "evaluate", "threads_per_run"}
+GRID_KEYS = {"name", "out", "scale", "cells", "seeds", "fit_args", "evaluate", "threads_per_run", "vary",
+             "extra_evaluations"}
 
 
 @dataclass
@@ -40,12 +49,15 @@ class Run:
     seed: int
     run_dir: Path
     fit_cmd: list
-    eval_cmd_base: list
+    evals: dict          # output folder name under run_dir ("eval", "eval_<name>") -> evaluate command
     env: dict = field(default_factory=dict)
+
+    def eval_done(self, name: str) -> bool:
+        return (self.run_dir / name / "metrics.json").exists()
 
     @property
     def done(self) -> bool:
-        return (self.run_dir / "eval" / "metrics.json").exists()
+        return all(self.eval_done(n) for n in self.evals)
 
 
 def load_grid(path: str, seeds: int | None = None) -> dict:
@@ -70,27 +82,69 @@ def load_grid(path: str, seeds: int | None = None) -> dict:
             raise ValueError(f"grid {p}: cell {c!r} has no config {cfg_root / (c + '.yaml')}")
     if grid.get("scale") and not Path(grid["scale"]).exists():
         raise ValueError(f"grid {p}: scale file {grid['scale']} does not exist")
+    for name, axis in (grid.get("vary") or {}).items():
+        if not isinstance(axis, dict) or set(axis) != {"arg", "values"} or not axis["values"]:
+            raise ValueError(f"grid {p}: vary.{name} must be {{arg: --some.key, values: [v1, ...]}}, got {axis!r}")
+        if not str(axis["arg"]).startswith("--"):
+            raise ValueError(f"grid {p}: vary.{name}.arg must be a command-line argument such as "
+                             f"--data.train_envs, got {axis['arg']!r}")
+    for name, over in (grid.get("extra_evaluations") or {}).items():
+        if not isinstance(over, dict):
+            raise ValueError(f"grid {p}: extra_evaluations.{name} must be a mapping of evaluate options, got {over!r}")
     return grid
+
+
+def _variants(grid: dict) -> list[tuple[str, list, dict]]:
+    """(run-dir suffix, extra fit args, evaluation tags) for each point of the crossed `vary` axes."""
+    axes = list((grid.get("vary") or {}).items())
+    if not axes:
+        return [("", [], {})]
+    out = []
+    for combo in itertools.product(*[a["values"] for _, a in axes]):
+        suffix = "".join(f"-{name}{v}" for (name, _), v in zip(axes, combo))
+        args = [f"{a['arg']}={v}" for (_, a), v in zip(axes, combo)]
+        out.append((suffix, args, {name: v for (name, _), v in zip(axes, combo)}))
+    return out
+
+
+def _evaluate_cmd(py: str, out: Path, cell: str, options: dict, tags: dict) -> list:
+    cmd = [py, "-m", "lit_symplan", "evaluate", "--out", str(out), "--cell", cell]
+    options = dict(options)
+    given = options.pop("tag", None)
+    given = [given] if isinstance(given, str) else list(given or [])
+    merged = {t.split("=", 1)[0]: t for t in given}           # a varied axis overrides a fixed tag
+    merged.update({k: f"{k}={v}" for k, v in tags.items()})
+    for k, v in options.items():
+        if v is True:                    # a flag such as no-residual: true
+            cmd.append(f"--{k}")
+        elif v is not False and v is not None:
+            cmd += [f"--{k}", str(v)]
+    for t in merged.values():
+        cmd += ["--tag", t]
+    return cmd
 
 
 def plan_runs(grid: dict) -> list[Run]:
     runs = []
     py = sys.executable
     threads = str(grid.get("threads_per_run", 1))
-    for cell in grid["cells"]:
+    base_eval = grid.get("evaluate") or {}
+    for cell, (suffix, vary_args, tags) in itertools.product(grid["cells"], _variants(grid)):
         for seed in grid["seeds"]:
-            run_dir = Path(grid["out"]) / cell / f"seed{seed}"
+            run_dir = Path(grid["out"]) / f"{cell}{suffix}" / f"seed{seed}"
             fit = [py, "-m", "lit_symplan", "fit", "--config", f"configs/cells/{cell}.yaml"]
             if grid.get("scale"):
                 fit += ["--config", grid["scale"]]
             fit += [f"--seed_everything={seed}", f"--trainer.default_root_dir={run_dir}"]
             # "{run_dir}" in a fit argument becomes this run's directory (e.g. a logger save_dir)
             fit += [str(a).replace("{run_dir}", str(run_dir)) for a in grid.get("fit_args", [])]
-            ev = [py, "-m", "lit_symplan", "evaluate", "--out", str(run_dir / "eval"), "--cell", cell]
-            for k, v in (grid.get("evaluate") or {}).items():
-                ev += [f"--{k}", str(v)]
+            fit += vary_args                                  # last, so the varied value wins
+            evals = {"eval": _evaluate_cmd(py, run_dir / "eval", cell, base_eval, tags)}
+            for name, over in (grid.get("extra_evaluations") or {}).items():
+                evals[f"eval_{name}"] = _evaluate_cmd(py, run_dir / f"eval_{name}", cell,
+                                                      {**base_eval, **over}, tags)
             env = {"OMP_NUM_THREADS": threads, "NUMBA_NUM_THREADS": threads, "MKL_NUM_THREADS": threads}
-            runs.append(Run(cell, seed, run_dir, fit, ev, env))
+            runs.append(Run(f"{cell}{suffix}", seed, run_dir, fit, evals, env))
     return runs
 
 
@@ -126,11 +180,15 @@ def _execute(run: Run) -> dict:
             return {"cell": run.cell, "seed": run.seed, "status": f"fit failed (rc={rc}, see {run.run_dir / 'fit.log'})"}
         (run.run_dir / "fit.done").write_text(json.dumps({"seconds": time.time() - t0}))
     ckpt = find_checkpoint(run.run_dir)
-    with open(run.run_dir / "eval.log", "w") as log:
-        rc = subprocess.call(run.eval_cmd_base + ["--ckpt", str(ckpt), "--seed", str(run.seed)],
-                             stdout=log, stderr=subprocess.STDOUT, env=env)
-    if rc != 0:
-        return {"cell": run.cell, "seed": run.seed, "status": f"evaluate failed (rc={rc}, see {run.run_dir / 'eval.log'})"}
+    for name, cmd in run.evals.items():
+        if run.eval_done(name):
+            continue
+        log_path = run.run_dir / f"{name}.log"
+        with open(log_path, "w") as log:
+            rc = subprocess.call(cmd + ["--ckpt", str(ckpt), "--seed", str(run.seed)],
+                                 stdout=log, stderr=subprocess.STDOUT, env=env)
+        if rc != 0:
+            return {"cell": run.cell, "seed": run.seed, "status": f"evaluate failed (rc={rc}, see {log_path})"}
     return {"cell": run.cell, "seed": run.seed, "status": "ok", "seconds": round(time.time() - t0, 1)}
 
 

@@ -20,7 +20,8 @@ def test_plan_is_seed_matched_and_substitutes_run_dir(tmp_path):
     for r in runs:
         assert f"--seed_everything={r.seed}" in r.fit_cmd
         assert f"--trainer.logger.save_dir={r.run_dir}" in r.fit_cmd
-        assert "--cell" in r.eval_cmd_base and r.cell in r.eval_cmd_base
+        ev = r.evals["eval"]
+        assert list(r.evals) == ["eval"] and ev[ev.index("--cell") + 1] == r.cell
 
 
 def test_finished_runs_are_skipped(tmp_path):
@@ -30,8 +31,42 @@ def test_finished_runs_are_skipped(tmp_path):
     assert [r.done for r in runs] == [False, True, False, False]
 
 
+def test_vary_crosses_cells_and_extra_evaluations_each_get_a_folder(tmp_path):
+    """The scaling grid: one run per (cell, value, seed), the varied argument last so it wins over
+    fit_args, the value tagged on every evaluation; extra evaluations override `evaluate` keys."""
+    g = _grid(tmp_path, seeds=[0], fit_args=["--data.train_envs=60"],
+              evaluate={"envs": "250-251", "tag": "train_envs=60"},
+              vary={"train_envs": {"arg": "--data.train_envs", "values": [20, 125]}},
+              extra_evaluations={"clutter8": {"clutter": 8, "no-residual": True, "no-floors": False}})
+    runs = plan_runs(load_grid(str(g)))
+    assert [r.cell for r in runs] == ["world-train_envs20", "world-train_envs125",
+                                      "reduced-train_envs20", "reduced-train_envs125"]
+    r = runs[1]
+    assert r.run_dir == tmp_path / "out" / "world-train_envs125" / "seed0"
+    assert r.fit_cmd[-1] == "--data.train_envs=125" and "--data.train_envs=60" in r.fit_cmd
+    assert list(r.evals) == ["eval", "eval_clutter8"]
+    for name, cmd in r.evals.items():
+        assert cmd[cmd.index("--out") + 1] == str(r.run_dir / name)
+        assert cmd[cmd.index("--cell") + 1] == "world"                # the config cell, for report
+        tags = [cmd[i + 1] for i, a in enumerate(cmd) if a == "--tag"]
+        assert tags == ["train_envs=125"]                             # the axis replaced the fixed tag
+    assert "--clutter" in r.evals["eval_clutter8"] and "--clutter" not in r.evals["eval"]
+    c8 = r.evals["eval_clutter8"]
+    assert c8[c8.index("--no-residual") + 1] == "--tag" and "--no-floors" not in c8   # flags are bare
+    # done only once every evaluation exists: a new extra evaluation re-opens a finished run
+    (r.run_dir / "eval").mkdir(parents=True)
+    (r.run_dir / "eval" / "metrics.json").write_text("{}")
+    assert not r.done and r.eval_done("eval")
+    (r.run_dir / "eval_clutter8").mkdir()
+    (r.run_dir / "eval_clutter8" / "metrics.json").write_text("{}")
+    assert r.done
+
+
 @pytest.mark.parametrize("bad,msg", [({"cells": ["nope"]}, "cell 'nope'"), ({"colour": 1}, "unknown keys"),
-                                     ({"scale": "configs/scale/none.yaml"}, "scale file")])
+                                     ({"scale": "configs/scale/none.yaml"}, "scale file"),
+                                     ({"vary": {"train_envs": [20, 60]}}, "vary.train_envs must be"),
+                                     ({"vary": {"e": {"arg": "data.train_envs", "values": [2]}}}, "command-line"),
+                                     ({"extra_evaluations": {"c8": 8}}, "extra_evaluations.c8")])
 def test_bad_grids_fail_before_work(tmp_path, bad, msg):
     with pytest.raises(ValueError, match=msg):
         load_grid(str(_grid(tmp_path, **bad)))
