@@ -1,4 +1,6 @@
 """The sweep runner: grid validation, run planning (seed-matched, {run_dir}), resume by skipping."""
+from pathlib import Path
+
 import pytest
 import yaml
 
@@ -72,3 +74,22 @@ def test_bad_grids_fail_before_work(tmp_path, bad, msg):
         load_grid(str(_grid(tmp_path, **bad)))
     with pytest.raises(ValueError, match="--seeds"):
         load_grid(str(_grid(tmp_path)), seeds=0)
+
+
+GRIDS = sorted(Path("configs/grids").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("grid", GRIDS, ids=[g.stem for g in GRIDS])
+def test_every_shipped_grid_loads_and_plans(grid):
+    """Each grid names existing cells and scale, and plans one run per cell x variant x seed,
+    every evaluation on the 500 held-out problems."""
+    g = load_grid(str(grid))
+    runs = plan_runs(g)
+    n_var = 1
+    for axis in (g.get("vary") or {}).values():
+        n_var *= len(axis["values"])
+    assert len(runs) == len(g["cells"]) * n_var * len(g["seeds"])
+    assert len({r.run_dir for r in runs}) == len(runs)
+    for r in runs:
+        for cmd in r.evals.values():
+            assert cmd[cmd.index("--envs") + 1] == "250-299"

@@ -15,6 +15,9 @@ CELLS = sorted(p.stem for p in (CONFIGS / "cells").glob("*.yaml"))
 PAPER_CELLS = {"world", "query_conditioned", "translation", "reduced", "world_se3_aug", "reduced_roll_aug",
                "reduced_fa", "reduced_so2", "world_local", "reduced_local", "reduced_so2_local",
                "world_ddpm", "reduced_ddpm"}
+# every mechanism x {global only, + local geometry} (issue: "each x {global, + local}")
+PAPER_CELLS |= {f"{c}_local" for c in ("world", "query_conditioned", "translation", "reduced", "world_se3_aug",
+                                       "reduced_roll_aug", "reduced_fa", "reduced_so2")}
 COND_DIM = {"World": 6, "QueryConditioned": 6, "Translation": 3, "Reduced": 1, "FrameAveraging": 1}
 
 
@@ -40,7 +43,7 @@ def test_cell_tiny_instantiates_and_runs(cell, tiny_batch):
     assert module.field.network.local_geometry == cell.endswith("_local")
     assert ("SO2" in type(module.field.network).__name__) == ("so2" in cell)
     assert ("DDPM" in type(module.objective).__name__) == cell.endswith("_ddpm")
-    assert (module.augmentation is not None) == cell.endswith("_aug")
+    assert (module.augmentation is not None) == ("_aug" in cell)
     loss = module.objective.loss(module.field, tiny_batch)
     assert loss.shape == () and torch.isfinite(loss)
 
