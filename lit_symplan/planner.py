@@ -22,7 +22,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from .constants import N_WAYPOINTS
+from .constants import N_WAYPOINTS, ROBOT_RADIUS
 from .geometry.scene import SCENE_KEYS, Scene
 
 
@@ -116,11 +116,13 @@ class Planner(nn.Module):
     # ------------------------------------------------------------------ sampling
     @torch.no_grad()
     def sample(self, scene: Scene, start, goal, num_samples: int = 20, steps: Optional[int] = 8,
-               generator: Optional[torch.Generator] = None) -> torch.Tensor:
+               generator: Optional[torch.Generator] = None, check_endpoints: bool = True) -> torch.Tensor:
         """num_samples trajectories for one query -> (num_samples, 64, 3) world waypoints.
 
         scene: unbatched (numpy or torch); start, goal: (3,). x[:, 0] == start and
         x[:, -1] == goal exactly (in float64 when start/goal are float64, else float32).
+        A start or goal in collision raises ValueError (no path can be free); pass
+        ``check_endpoints=False`` to sample anyway (e.g. to study the field there).
         """
         if scene.is_batched:
             raise ValueError("sample takes one unbatched scene; use sample_batch for many queries")
@@ -128,16 +130,19 @@ class Planner(nn.Module):
         batched = Scene(**{k: getattr(sc, k)[None] for k in SCENE_KEYS})      # a batch of one, no padding
         out = self.sample_batch(batched, np.asarray(start)[None] if not isinstance(start, torch.Tensor)
                                 else start[None], np.asarray(goal)[None] if not isinstance(goal, torch.Tensor)
-                                else goal[None], num_samples=num_samples, steps=steps, generator=generator)
+                                else goal[None], num_samples=num_samples, steps=steps, generator=generator,
+                                check_endpoints=check_endpoints)
         return out[0]
 
     @torch.no_grad()
     def sample_batch(self, scenes: Scene, start, goal, num_samples: int = 20, steps: Optional[int] = 8,
-                     generator: Optional[torch.Generator] = None, max_rows: int = 4096) -> torch.Tensor:
+                     generator: Optional[torch.Generator] = None, max_rows: int = 4096,
+                     check_endpoints: bool = True) -> torch.Tensor:
         """Many queries at once -> (Q, num_samples, 64, 3).
 
         scenes: batched over Q (padded, with counts), numpy or torch; start, goal: (Q, 3).
-        Rows (query, sample) are integrated together, ``max_rows`` at a time.
+        Rows (query, sample) are integrated together, ``max_rows`` at a time. A query whose
+        start or goal is in collision raises ValueError naming it (see ``sample``).
         """
         if num_samples < 1:
             raise ValueError(f"num_samples must be >= 1, got {num_samples}")
@@ -151,6 +156,8 @@ class Planner(nn.Module):
         sc = self._scene(scenes)
         if sc.batch_shape != (Q,):
             raise ValueError(f"scenes are batched over {sc.batch_shape}, but there are {Q} queries")
+        if check_endpoints:
+            _check_endpoints_free(sc, s, g)
         rows = torch.arange(Q, device=self.device).repeat_interleave(num_samples)   # (Q*K,)
         chunks = []
         for lo in range(0, rows.numel(), max_rows):
@@ -230,3 +237,16 @@ def load_checkpoint_module(path: Union[str, Path], map_location, build):
         raise ValueError(f"checkpoint {path}: weights do not match its config "
                          f"({' '.join(str(exc).split())[:300]})") from None
     return module
+
+
+def _check_endpoints_free(scenes: Scene, s: torch.Tensor, g: torch.Tensor) -> None:
+    """Raise ValueError naming the first query whose start or goal is in collision (sdf < rho)."""
+    from .geometry.sdf import sdf
+    for name, p in (("start", s), ("goal", g)):
+        c = sdf(p[:, None], scenes)[:, 0] - ROBOT_RADIUS          # (Q,): one point per query's scene
+        bad = torch.nonzero(c < 0).flatten()
+        if bad.numel():
+            q = int(bad[0])
+            raise ValueError(f"{name} of query {q} is in collision ({bad.numel()} queries in all): "
+                             f"sdf - rho = {float(c[q]):.3g} < 0 (robot radius {ROBOT_RADIUS:g}); "
+                             "no sample can be free (check_endpoints=False samples anyway)")

@@ -14,7 +14,8 @@ from lit_symplan.geometry import Scene
 from lit_symplan.geometry.se3 import apply_points, apply_scene, apply_vectors, random_rigid_motion
 
 CONFIGS = Path(__file__).resolve().parents[2] / "configs"
-START, GOAL = np.array([-0.6, -0.5, -0.4]), np.array([0.5, 0.6, 0.3])
+# free (sdf > 0.06) in make_scene(3) and make_scene(1); -START, -GOAL free in make_scene(2, n_spheres=10)
+START, GOAL = np.array([0.2, -0.1, -0.3]), np.array([-0.8, 0.6, 0.1])
 
 
 @pytest.fixture(scope="module")
@@ -81,6 +82,19 @@ def test_bad_queries_are_refused(planner, scene):
         planner.sample(scene, START[:2], GOAL)
     with pytest.raises(ValueError, match="num_samples"):
         planner.sample(scene, START, GOAL, num_samples=0)
+
+
+def test_a_start_or_goal_in_collision_is_refused_by_name(planner, scene):
+    from lit_symplan.geometry.sdf import sdf
+    inside = scene.sphere_centers[0]                             # the centre of an obstacle
+    assert sdf(inside, scene) < 0
+    with pytest.raises(ValueError, match="goal of query 0 is in collision"):
+        planner.sample(scene, START, inside, num_samples=2, steps=2)
+    scenes = Scene.stack([scene, scene])
+    with pytest.raises(ValueError, match="start of query 1 is in collision"):
+        planner.sample_batch(scenes, np.stack([START, inside]), np.stack([GOAL, GOAL]), num_samples=2, steps=2)
+    x = planner.sample(scene, START, inside, num_samples=2, steps=2, check_endpoints=False)   # opt-out
+    assert x.shape == (2, 64, 3) and torch.equal(x[:, -1], torch.as_tensor(inside).expand(2, 3))
 
 
 def test_velocity_broadcasts_an_unbatched_scene(planner, scene):
