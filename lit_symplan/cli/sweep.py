@@ -202,7 +202,8 @@ def _ray_execute(runs: list[Run], address: str | None) -> list[dict]:
 def main(argv=None, command: str = "sweep") -> int:
     ap = argparse.ArgumentParser(prog="python -m lit_symplan sweep", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--grid", required=True, help="grid YAML (see above)")
+    ap.add_argument("--grid", required=True, action="append",
+                    help="grid YAML (see above); repeat to run several grids through one pool")
     ap.add_argument("--seeds", type=int, default=None, help="use seeds 0..N-1 (overrides the grid)")
     ap.add_argument("--parallel", type=int, default=1, help="runs at a time on this machine")
     ap.add_argument("--backend", choices=["local", "ray"], default="local")
@@ -211,15 +212,19 @@ def main(argv=None, command: str = "sweep") -> int:
     args = ap.parse_args(argv)
     if args.parallel < 1:
         raise ValueError(f"--parallel must be >= 1, got {args.parallel}")
-    grid = load_grid(args.grid, args.seeds)
-    runs = plan_runs(grid)
+    grids = [load_grid(g, args.seeds) for g in args.grid]        # every grid checked before any work
+    plans = [plan_runs(g) for g in grids]
+    runs = [r for plan in plans for r in plan]
+    if len({r.run_dir for r in runs}) != len(runs):
+        raise ValueError("two grids plan the same run directory; give them different `out` or cells")
     if args.dry_run:
         for r in runs:
             print(("[done] " if r.done else "") + " ".join(r.fit_cmd))
         return 0
     from tqdm import tqdm
     todo = [r for r in runs if not r.done]
-    print(f"sweep {grid.get('name', args.grid)}: {len(runs)} runs, {len(runs) - len(todo)} already done")
+    names = ", ".join(str(g.get("name", p)) for g, p in zip(grids, args.grid))
+    print(f"sweep {names}: {len(runs)} runs, {len(runs) - len(todo)} already done")
     if args.backend == "ray":
         results = _ray_execute(todo, args.ray_address)
     else:
@@ -228,8 +233,11 @@ def main(argv=None, command: str = "sweep") -> int:
     failed = [r for r in results if r["status"] not in ("ok", "skipped")]
     for r in results:
         print(f"  {r['cell']:<28} seed {r['seed']}: {r['status']}")
-    summary = Path(grid["out"]) / "sweep.json"
-    summary.parent.mkdir(parents=True, exist_ok=True)
-    summary.write_text(json.dumps({"grid": grid, "results": results}, indent=2, default=str))
-    print(f"collect with: python -m lit_symplan report {grid['out']}/*/seed*/eval")
+    by_dir = {r.run_dir: res for r, res in zip(todo, results)}
+    for grid, plan in zip(grids, plans):
+        summary = Path(grid["out"]) / f"sweep_{grid.get('name', 'grid')}.json"
+        summary.parent.mkdir(parents=True, exist_ok=True)
+        mine = [by_dir[r.run_dir] for r in plan if r.run_dir in by_dir]
+        summary.write_text(json.dumps({"grid": grid, "results": mine}, indent=2, default=str))
+        print(f"collect with: python -m lit_symplan report {grid['out']}/*/seed*/eval")
     return 1 if failed else 0

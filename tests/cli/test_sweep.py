@@ -93,3 +93,16 @@ def test_every_shipped_grid_loads_and_plans(grid):
     for r in runs:
         for cmd in r.evals.values():
             assert cmd[cmd.index("--envs") + 1] == "250-299"
+
+
+def test_several_grids_share_one_pool_but_never_one_run_dir(tmp_path, capsys):
+    from lit_symplan.cli.sweep import main
+    a = _grid(tmp_path, seeds=[0])
+    b_dir = tmp_path / "b"
+    b_dir.mkdir()
+    b = _grid(b_dir, seeds=[3], cells=["reduced"])
+    assert main(["--grid", str(a), "--grid", str(b), "--dry-run"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) == 3 and "--seed_everything=3" in lines[-1]
+    with pytest.raises(ValueError, match="same run directory"):
+        main(["--grid", str(a), "--grid", str(a), "--dry-run"])
