@@ -131,7 +131,8 @@ class PlannerModule(pl.LightningModule):
         if self.augmentation is not None:
             batch = self.augmentation(batch)
         loss = self.objective.loss(self.field, batch)
-        self.log("train/loss", loss, on_step=True, on_epoch=True, prog_bar=True,
+        # sync_dist: under DDP the epoch mean is over every rank's batches (a no-op on one device)
+        self.log("train/loss", loss, on_step=True, on_epoch=True, prog_bar=True, sync_dist=True,
                  batch_size=batch["paths"].shape[0])
         return loss
 

@@ -82,7 +82,7 @@ GRIDS = sorted(Path("configs/grids").glob("*.yaml"))
 @pytest.mark.parametrize("grid", GRIDS, ids=[g.stem for g in GRIDS])
 def test_every_shipped_grid_loads_and_plans(grid):
     """Each grid names existing cells and scale, and plans one run per cell x variant x seed,
-    every evaluation on the 500 held-out problems."""
+    its main evaluation on the 500 held-out problems (extra ones may use other envs)."""
     g = load_grid(str(grid))
     runs = plan_runs(g)
     n_var = 1
@@ -91,8 +91,8 @@ def test_every_shipped_grid_loads_and_plans(grid):
     assert len(runs) == len(g["cells"]) * n_var * len(g["seeds"])
     assert len({r.run_dir for r in runs}) == len(runs)
     for r in runs:
-        for cmd in r.evals.values():
-            assert cmd[cmd.index("--envs") + 1] == "250-299"
+        cmd = r.evals["eval"]
+        assert cmd[cmd.index("--envs") + 1] == "250-299" and cmd[cmd.index("--pairs") + 1] == "10"
 
 
 def test_several_grids_share_one_pool_but_never_one_run_dir(tmp_path, capsys):

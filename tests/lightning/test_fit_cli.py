@@ -132,3 +132,22 @@ def test_cli_refuses_a_foreign_class_in_a_checkpoint(tiny_run, tiny_shards, tmp_
     args[0] = "test"
     assert cli_main([*args, "--ckpt_path", str(tmp_path / "foreign.ckpt")]) == 2
     assert "not allowed" in capsys.readouterr().err
+
+
+def test_ddp_on_two_cpu_processes_splits_the_epoch_and_loads(tiny_shards, tmp_path, make_fit_args):
+    """The multi-device path the paper configs take on a GPU node (strategy=ddp), here with gloo on
+    2 CPU processes: each rank sees half the batches, and the checkpoint loads as a Planner."""
+    import subprocess
+    import sys
+
+    from lit_symplan import Planner
+    args = make_fit_args(tiny_shards, tmp_path, "reduced", "--trainer.max_epochs", "1", "--trainer.strategy", "ddp",
+                         "--trainer.devices", "2", "--trainer.accelerator", "cpu")
+    r = subprocess.run([sys.executable, "-m", "lit_symplan", *args], capture_output=True, text=True, timeout=900,
+                       env={**__import__("os").environ, "OMP_NUM_THREADS": "1"})
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert "Starting with 2 processes" in r.stdout + r.stderr
+    ck = torch.load(tmp_path / "ckpt" / "last.ckpt", weights_only=True)
+    assert ck["global_step"] == 2              # 4 batches an epoch on one process (test above), 2 per rank here
+    planner = Planner.from_checkpoint(tmp_path / "ckpt" / "last.ckpt")
+    assert planner.name == "reduced"
