@@ -19,6 +19,9 @@ from .scenes import DEFAULT_SEED, env_rng, make_scene
 SAMPLE_BOUND = 0.95
 MIN_SEPARATION = 1.0
 _HELDOUT_STREAM = 23
+# sha256 (problems_hash) of the 500 held-out problems, generator "pointmass3d-v1": every reported
+# number is on these; a run whose metrics.json records another hash was measured on other problems.
+HELDOUT_SHA256 = "b4ca3e0b6a5982269f853687976c694bffda3c8c8dbcb7a326a0de5e1e42b44e"
 _TRAIN_STREAM = 37
 _MAX_TRIES = 1000
 

@@ -169,13 +169,26 @@ def epochs_to_level_table(runs) -> str:
         "\n\nPaper: the SO(2) backbone reaches any level 2-3x sooner than the unconstrained model in the same frame."
 
 
+def on_heldout_problems(m: dict) -> bool:
+    """True if a run's problems come from held-out environments (250..299, never trained on);
+    a run on unseen pairs in training scenes (``evaluate --envs 0-49``) is not a held-out number."""
+    from ..benchmark import parse_env_range
+    from ..constants import HELDOUT_ENVS
+    envs = (m.get("config") or {}).get("envs", "250-299")
+    return set(parse_env_range(str(envs))) <= set(int(e) for e in HELDOUT_ENVS)
+
+
 def render(runs: list[dict]) -> str:
-    """The whole report as markdown; runs with ``--clutter`` go only to the clutter table."""
+    """The whole report as markdown. Tables use only runs on the 500 held-out problems; runs with
+    ``--clutter`` go to the clutter table, and runs on other problems (e.g. unseen pairs in
+    training scenes) are listed but never averaged into a cell."""
     all_runs = runs
-    runs = [m for m in runs if clutter_of(m) is None]
+    runs = [m for m in runs if clutter_of(m) is None and on_heldout_problems(m)]
     dirs = "\n".join(f"- `{m.get('dir', '?')}`: cell `{m.get('cell', '?')}`, {m.get('queries', '?')} queries x "
                      f"{m.get('samples_per_query', '?')} samples"
                      + (f", clutter {clutter_of(m)}" if clutter_of(m) is not None else "")
+                     + ("" if on_heldout_problems(m) or clutter_of(m) is not None
+                        else f", **other problems** (envs {(m.get('config') or {}).get('envs', '?')}; not in the tables)")
                      + f", device {m.get('device', '?')}" for m in all_runs)
     return "\n\n".join([
         "# lit_symplan report: ours beside the paper",

@@ -14,8 +14,14 @@ from lit_symplan.constants import ROBOT_RADIUS
 from lit_symplan.geometry import Scene, collision_free, compiled, sdf
 
 # sha256 of the 500 held-out problems (env, start, goal in float64 rounded to 1e-12), generator
-# "pointmass3d-v1". A change here means every reported number was measured on other problems.
+# "pointmass3d-v1", written out here too: a change means every reported number was measured on
+# other problems, so the package constant may not drift silently.
 HELDOUT_HASH = "b4ca3e0b6a5982269f853687976c694bffda3c8c8dbcb7a326a0de5e1e42b44e"
+
+
+def test_the_package_constant_is_the_pinned_hash():
+    from lit_symplan.benchmark import HELDOUT_SHA256
+    assert HELDOUT_SHA256 == HELDOUT_HASH
 
 
 @pytest.fixture(scope="module")

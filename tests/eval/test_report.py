@@ -33,12 +33,14 @@ def test_report_end_to_end(tmp_path, monkeypatch, capsys):
                   epochs_to_level={"10": 6, "20": 9}),
             _fake(tmp_path, "reduced_so2", 50.2, epochs_to_level={"10": 2, "20": 4}),
             _fake(tmp_path, "world", 10.0, seed=9, config={"clutter": 8}),
-            _fake(tmp_path, "reduced", 40.0, seed=9, config={"clutter": 8})]
+            _fake(tmp_path, "reduced", 40.0, seed=9, config={"clutter": 8}),
+            _fake(tmp_path, "world", 99.0, seed=7, config={"envs": "0-49"})]     # seen scenes: listed only
     assert cli(["report", *runs, "--out", str(tmp_path / "rep")]) == 0
     md = (tmp_path / "rep" / "report.md").read_text()
     for f in ("fig1_teaser.png", "fig2a_scaling.png", "fig2b_epochs.png"):
         assert (tmp_path / "rep" / f).stat().st_size > 1000
     assert "14.50 ± 0.50 (n=2)" in md                       # two seeds of world: mean ± SE
+    assert "99.00" not in md and "**other problems** (envs 0-49" in md    # never averaged into world
     assert "| flow, world frame | 14.50 ± 0.50 (n=2) | 14.60 |" in md
     assert "not run" in md and "79.37" in md and "50.52" in md
     assert "+35.50" in md                                   # the frame contributes: reduced - world
