@@ -126,6 +126,29 @@ def clutter_table(runs) -> str:
     return markdown(["obstacles", "world (ours)", "reduced (ours)", "gap (ours)", "paper gap"], rows)
 
 
+def train_envs_of(m: dict):
+    return (m.get("tags") or {}).get("train_envs")
+
+
+PAPER_SCALING_ENVS = (20, 60, 125, 250)
+
+
+def scaling_table(runs) -> str:
+    """World and reduced against the number of training environments (runs tagged train_envs)."""
+    by = group([m for m in runs if train_envs_of(m) is not None], key=lambda m: int(train_envs_of(m)))
+    gaps = dict(zip(PAPER_SCALING_ENVS, paper.SCALING_GAPS))
+    rows = []
+    for n in sorted(set(by) | set(PAPER_SCALING_ENVS)):
+        g = group(by.get(n, []))
+        w, r = cell_stat(g.get("world", [])), cell_stat(g.get("reduced", []))
+        pw, pr = paper.SCALING["world"].get(n), paper.SCALING["reduced"].get(n)
+        rows.append([str(n), _ms(w), "-" if pw is None else f"{pw}", _ms(r), "-" if pr is None else f"{pr}",
+                     _diff(r, w), "-" if n not in gaps else f"+{gaps[n]}"])
+    return markdown(["training envs", "world (ours)", "paper", "reduced (ours)", "paper", "gap (ours)",
+                     "paper gap (seed-matched)"], rows) + \
+        "\n\nThe paper's grid holds 20 epochs fixed; ours holds the run's own epoch budget fixed across env counts."
+
+
 def residual_table(runs) -> str:
     """r (SO(2) rolls and SE(3), K = 9 and 32), the budget share and the scene-code spread per run."""
     rows = []
@@ -178,12 +201,20 @@ def on_heldout_problems(m: dict) -> bool:
     return set(parse_env_range(str(envs))) <= set(int(e) for e in HELDOUT_ENVS)
 
 
+def split_runs(runs: list[dict]) -> tuple[list[dict], list[dict]]:
+    """(main, held-out): the runs of the paper's main setting (held-out problems, 40 obstacles,
+    60 training envs or untagged), and every held-out run at 40 obstacles (for the scaling grid)."""
+    heldout = [m for m in runs if clutter_of(m) is None and on_heldout_problems(m)]
+    return [m for m in heldout if train_envs_of(m) in (None, 60, "60")], heldout
+
+
 def render(runs: list[dict]) -> str:
     """The whole report as markdown. Tables use only runs on the 500 held-out problems; runs with
-    ``--clutter`` go to the clutter table, and runs on other problems (e.g. unseen pairs in
-    training scenes) are listed but never averaged into a cell."""
+    ``--clutter`` go to the clutter table, runs tagged with a training-environment count other
+    than the paper's 60 only to the scaling table, and runs on other problems (e.g. unseen pairs
+    in training scenes) are listed but never averaged into a cell."""
     all_runs = runs
-    runs = [m for m in runs if clutter_of(m) is None and on_heldout_problems(m)]
+    runs, heldout = split_runs(runs)
     dirs = "\n".join(f"- `{m.get('dir', '?')}`: cell `{m.get('cell', '?')}`, {m.get('queries', '?')} queries x "
                      f"{m.get('samples_per_query', '?')} samples"
                      + (f", clutter {clutter_of(m)}" if clutter_of(m) is not None else "")
@@ -197,6 +228,7 @@ def render(runs: list[dict]) -> str:
         "## Table two-by-two: local geometry against the query frame", two_by_two_table(runs),
         "## Table replications", replications_table(runs),
         "## Other cells", other_cells_table(runs),
+        "## Scaling: training environments (Fig. 2a)", scaling_table(heldout),
         "## Clutter sweep: freshly generated layouts", clutter_table(all_runs),
         "## Non-equivariance residual and the symmetrisation budget", residual_table(runs),
         "## Epochs to level", epochs_to_level_table(runs),
@@ -212,7 +244,8 @@ def write_report(runs: list[dict], out) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     text = render(runs)
     atomic_write_bytes(out / "report.md", lambda f: f.write(text.encode()))
-    plots.save(plots.teaser(runs), out / "fig1_teaser.png")
-    plots.save(plots.scaling(runs), out / "fig2a_scaling.png")
-    plots.save(plots.epochs(runs), out / "fig2b_epochs.png")
+    main, heldout = split_runs(runs)
+    plots.save(plots.teaser(main), out / "fig1_teaser.png")
+    plots.save(plots.scaling(heldout), out / "fig2a_scaling.png")
+    plots.save(plots.epochs(main), out / "fig2b_epochs.png")
     return out / "report.md"

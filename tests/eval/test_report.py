@@ -34,16 +34,20 @@ def test_report_end_to_end(tmp_path, monkeypatch, capsys):
             _fake(tmp_path, "reduced_so2", 50.2, epochs_to_level={"10": 2, "20": 4}),
             _fake(tmp_path, "world", 10.0, seed=9, config={"clutter": 8}),
             _fake(tmp_path, "reduced", 40.0, seed=9, config={"clutter": 8}),
-            _fake(tmp_path, "world", 99.0, seed=7, config={"envs": "0-49"})]     # seen scenes: listed only
+            _fake(tmp_path, "world", 99.0, seed=7, config={"envs": "0-49"}),     # seen scenes: listed only
+            _fake(tmp_path, "world", 20.0, seed=5, tags={"train_envs": 60}),
+            _fake(tmp_path, "reduced", 33.0, seed=5, tags={"train_envs": 20})]
     assert cli(["report", *runs, "--out", str(tmp_path / "rep")]) == 0
     md = (tmp_path / "rep" / "report.md").read_text()
     for f in ("fig1_teaser.png", "fig2a_scaling.png", "fig2b_epochs.png"):
         assert (tmp_path / "rep" / f).stat().st_size > 1000
-    assert "14.50 ± 0.50 (n=2)" in md                       # two seeds of world: mean ± SE
+    assert "14.50 ± 0.50 (n=2)" in md                       # two seeds of world (20 envs): mean ± SE
     assert "99.00" not in md and "**other problems** (envs 0-49" in md    # never averaged into world
-    assert "| flow, world frame | 14.50 ± 0.50 (n=2) | 14.60 |" in md
+    assert "| flow, world frame | 20.00 | 14.60 |" in md     # main tables: 60 envs (or untagged) only
+    assert "| 20 | 14.50 ± 0.50 (n=2) | 12.9 | 33.00 | 19.2 | +18.50 | +6.37 |" in md   # the scaling grid
+    assert "| 60 | 20.00 | - | 50.00 | - | +30.00 | +20.87 |" in md
     assert "not run" in md and "79.37" in md and "50.52" in md
-    assert "+35.50" in md                                   # the frame contributes: reduced - world
+    assert "+30.00" in md                                   # the frame contributes: reduced - world
     assert "floor: best untrained prior" in md
     assert "| 8 | 10.00 | 40.00 | +30.00 | +29.4 |" in md       # clutter runs: only in the sweep table
     assert "| reduced | 0.0171 | not run | 0.017 |" in md
