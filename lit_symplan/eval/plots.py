@@ -76,6 +76,8 @@ def scaling(runs: list[dict]):
     shown = []
     for c in sorted(by):
         pts = group(by[c], key=lambda m: int(m["tags"]["train_envs"]))
+        if len(pts) < 2:                 # a cell at one env count is not a scaling curve
+            continue
         xs = sorted(pts)
         st = [cell_stat(pts[x]) for x in xs]
         ax.errorbar(xs, [s["mean"] for s in st], yerr=[s["se"] for s in st], marker="o", label=f"{c} (ours)")
@@ -84,9 +86,12 @@ def scaling(runs: list[dict]):
         ax.plot(list(d), list(d.values()), "k--" if c == "world" else "k-", marker="s", alpha=0.5,
                 label=f"{c} (paper end points)")
     ax.set_xscale("log")
+    ticks = sorted({20, 60, 125, 250} | {x for c in shown for x in group(by[c], key=lambda m: int(m["tags"]["train_envs"]))})
+    ax.set_xticks(ticks, [str(t) for t in ticks])
+    ax.minorticks_off()
     ax.set_xlabel("training environments")
     ax.set_ylabel("held-out free (%)")
-    ax.set_title("free vs training environments" + ("" if shown else " (no runs with tags.train_envs)"),
+    ax.set_title("free vs training environments" + ("" if shown else " (no cell at two or more env counts)"),
                  fontsize=9)
     ax.legend(fontsize=7)
     fig.tight_layout()
