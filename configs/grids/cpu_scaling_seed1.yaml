@@ -1,5 +1,5 @@
-# A second seed of the 20-environment cells of configs/grids/cpu_scaling.yaml (the cheapest
-# point of the scaling grid, where one seed's gap was the largest).
+# A second seed of the scaling grid's cells (configs/grids/cpu_scaling.yaml; the cheapest
+# point, 20 envs, had the largest one-seed gap, 125 the smallest).
 # Run: python -m lit_symplan sweep --grid configs/grids/cpu_scaling_seed1.yaml --parallel 2
 name: cpu_scaling_seed1
 out: runs/cpu_scaling
@@ -15,5 +15,5 @@ fit_args:
   - --trainer.logger=lightning.pytorch.loggers.CSVLogger
   - --trainer.logger.save_dir={run_dir}
 vary:
-  train_envs: {arg: --data.train_envs, values: [20]}
+  train_envs: {arg: --data.train_envs, values: [20, 125]}
 evaluate: {envs: "250-299", pairs: 10, samples: 20, steps: 8}
