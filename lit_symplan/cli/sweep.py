@@ -167,7 +167,8 @@ def execute(run: Run) -> dict:
 
 
 def _execute(run: Run) -> dict:
-    """Fit then evaluate one run in subprocesses; logs go to run_dir/{fit,eval}.log."""
+    """Fit then evaluate one run in subprocesses; logs go to run_dir/fit.log and
+    run_dir/<evaluation>/evaluate.log."""
     if run.done:
         return {"cell": run.cell, "seed": run.seed, "status": "skipped"}
     run.run_dir.mkdir(parents=True, exist_ok=True)
@@ -183,7 +184,10 @@ def _execute(run: Run) -> dict:
     for name, cmd in run.evals.items():
         if run.eval_done(name):
             continue
-        log_path = run.run_dir / f"{name}.log"
+        # the log sits inside the evaluation's own folder, so a glob such as eval_clutter* names
+        # evaluation folders only
+        log_path = run.run_dir / name / "evaluate.log"
+        log_path.parent.mkdir(parents=True, exist_ok=True)
         with open(log_path, "w") as log:
             rc = subprocess.call(cmd + ["--ckpt", str(ckpt), "--seed", str(run.seed)],
                                  stdout=log, stderr=subprocess.STDOUT, env=env)

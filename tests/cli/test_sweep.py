@@ -106,3 +106,30 @@ def test_several_grids_share_one_pool_but_never_one_run_dir(tmp_path, capsys):
     assert len(lines) == 3 and "--seed_everything=3" in lines[-1]
     with pytest.raises(ValueError, match="same run directory"):
         main(["--grid", str(a), "--grid", str(a), "--dry-run"])
+
+
+def test_execute_fits_once_evaluates_what_is_missing_and_reports_failures(tmp_path):
+    """The run loop on stand-in commands: the fit leaves a checkpoint, each evaluation writes its
+    metrics.json (and its log inside its own folder); a rerun redoes nothing; a failing
+    evaluation is reported by name, not raised."""
+    import sys
+
+    from lit_symplan.cli.sweep import Run, execute
+    run_dir = tmp_path / "world" / "seed0"
+    fit = [sys.executable, "-c", f"import pathlib; p = pathlib.Path({str(run_dir)!r}) / 'v' / 'best.ckpt'; "
+           "p.parent.mkdir(parents=True); p.write_text('x'); print('fitted')"]
+
+    def ev(name, ok=True):
+        out = run_dir / name
+        return [sys.executable, "-c", f"import pathlib, sys; assert {ok}, 'bad options'; "
+                f"(pathlib.Path({str(out)!r}) / 'metrics.json').write_text('{{}}'); print(sys.argv[1:])"]
+
+    run = Run("world", 0, run_dir, fit, {"eval": ev("eval"), "eval_c8": ev("eval_c8")})
+    assert execute(run)["status"] == "ok" and run.done
+    assert "--ckpt" in (run_dir / "eval_c8" / "evaluate.log").read_text()
+    assert sorted(p.name for p in run_dir.glob("eval*")) == ["eval", "eval_c8"]     # no stray .log
+    assert execute(run)["status"] == "skipped"
+    bad = Run("world", 0, run_dir, fit, {**run.evals, "eval_c16": ev("eval_c16", ok=False)})
+    res = execute(bad)
+    assert res["status"].startswith("evaluate failed") and "eval_c16" in res["status"]
+    assert (run_dir / "fit.log").read_text().count("fitted") == 1                     # fitted once only
