@@ -22,8 +22,9 @@ import numpy as np
 import torch
 from torch import nn
 
-from .constants import N_WAYPOINTS, ROBOT_RADIUS
+from .constants import N_WAYPOINTS
 from .geometry.scene import SCENE_KEYS, Scene
+from .geometry.validate import check_endpoints_free
 
 
 def _as_tensor(x, dtype, device) -> torch.Tensor:
@@ -156,8 +157,12 @@ class Planner(nn.Module):
         sc = self._scene(scenes)
         if sc.batch_shape != (Q,):
             raise ValueError(f"scenes are batched over {sc.batch_shape}, but there are {Q} queries")
-        if check_endpoints:
-            _check_endpoints_free(sc, s, g)
+        if check_endpoints:              # the geometry layer's check; a batched scene pairs with (Q, 3)
+            try:
+                check_endpoints_free(sc, s, g)
+            except ValueError as e:
+                raise ValueError(f"{e}; index = query, no sample can be free "
+                                 "(check_endpoints=False samples anyway)") from None
         rows = torch.arange(Q, device=self.device).repeat_interleave(num_samples)   # (Q*K,)
         chunks = []
         for lo in range(0, rows.numel(), max_rows):
@@ -237,16 +242,3 @@ def load_checkpoint_module(path: Union[str, Path], map_location, build):
         raise ValueError(f"checkpoint {path}: weights do not match its config "
                          f"({' '.join(str(exc).split())[:300]})") from None
     return module
-
-
-def _check_endpoints_free(scenes: Scene, s: torch.Tensor, g: torch.Tensor) -> None:
-    """Raise ValueError naming the first query whose start or goal is in collision (sdf < rho)."""
-    from .geometry.sdf import sdf
-    for name, p in (("start", s), ("goal", g)):
-        c = sdf(p[:, None], scenes)[:, 0] - ROBOT_RADIUS          # (Q,): one point per query's scene
-        bad = torch.nonzero(c < 0).flatten()
-        if bad.numel():
-            q = int(bad[0])
-            raise ValueError(f"{name} of query {q} is in collision ({bad.numel()} queries in all): "
-                             f"sdf - rho = {float(c[q]):.3g} < 0 (robot radius {ROBOT_RADIUS:g}); "
-                             "no sample can be free (check_endpoints=False samples anyway)")

@@ -27,13 +27,13 @@ the engine for users with a cluster. Grid file keys:
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import os
 import subprocess
 import sys
 import time
 from concurrent.futures import ThreadPoolExecutor
-import itertools
 from dataclasses import dataclass, field
 from pathlib import Path
 

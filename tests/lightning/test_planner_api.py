@@ -88,10 +88,10 @@ def test_a_start_or_goal_in_collision_is_refused_by_name(planner, scene):
     from lit_symplan.geometry.sdf import sdf
     inside = scene.sphere_centers[0]                             # the centre of an obstacle
     assert sdf(inside, scene) < 0
-    with pytest.raises(ValueError, match="goal of query 0 is in collision"):
+    with pytest.raises(ValueError, match=r"goal is in collision at index \[0\].*index = query"):
         planner.sample(scene, START, inside, num_samples=2, steps=2)
     scenes = Scene.stack([scene, scene])
-    with pytest.raises(ValueError, match="start of query 1 is in collision"):
+    with pytest.raises(ValueError, match=r"start is in collision at index \[1\].*index = query"):
         planner.sample_batch(scenes, np.stack([START, inside]), np.stack([GOAL, GOAL]), num_samples=2, steps=2)
     x = planner.sample(scene, START, inside, num_samples=2, steps=2, check_endpoints=False)   # opt-out
     assert x.shape == (2, 64, 3) and torch.equal(x[:, -1], torch.as_tensor(inside).expand(2, 3))
