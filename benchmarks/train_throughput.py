@@ -35,7 +35,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from lit_symplan.benchmark import make_scene, training_pairs
+from lit_symplan.benchmark import heldout_problems, make_scene, training_pairs
 from lit_symplan.constants import N_WAYPOINTS
 from lit_symplan.data.shards import save_shard, shard_name
 from lit_symplan.geometry import Scene
@@ -162,8 +162,9 @@ def query_times(fn, n: int, warmup: int = 2) -> list[float]:
 
 def inference(cfg, precision: str, n: int, samples: int = 20, steps: int = 8) -> dict:
     planner = Planner.from_module(fresh_module(cfg))
-    scene = make_scene(250)
-    s, g = np.array([-0.6, -0.5, -0.4]), np.array([0.5, 0.6, 0.3])
+    problem = heldout_problems()[0]     # a real query: free endpoints (Planner.sample checks them)
+    scene = make_scene(problem.env_index)
+    s, g = np.asarray(problem.start), np.asarray(problem.goal)
     bf16 = precision == "bf16"
     gen = torch.Generator().manual_seed(0)
 

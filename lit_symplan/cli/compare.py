@@ -22,6 +22,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--vs", nargs="+", default=None, help="second group of runs (seed-matched by order)")
     ap.add_argument("--seeds", action="store_true", help="treat all positional results as seeds of one config")
     ap.add_argument("--metric", default="free", choices=("free", "best_of_k"))
+    ap.add_argument("--unit", default="environment", choices=("environment", "query"),
+                    help="what the paired bootstrap resamples: environments (the paper's), or queries "
+                         "(one-environment runs, where there is one environment only)")
     ap.add_argument("--boot", type=int, default=10_000, help="bootstrap replicates")
     ap.add_argument("--seed", type=int, default=0, help="bootstrap seed")
     ap.add_argument("--json", default=None, help="also write the numbers to this JSON file")
@@ -37,7 +40,7 @@ def _fmt_pair(r: dict, a: str, b: str) -> str:
     lo, hi = r["ci95"]
     return (f"{a} - {b} ({r['metric']}): {r['rate_a']:.2f} - {r['rate_b']:.2f} = {r['diff']:+.2f} points, "
             f"95% CI [{lo:+.2f}, {hi:+.2f}], SE {r['se']:.2f} paired vs {r['se_unpaired']:.2f} unpaired "
-            f"({r['environments']} environments, B={r['n_boot']})")
+            f"({r['environments']} {'queries' if r.get('unit') == 'query' else 'environments'}, B={r['n_boot']})")
 
 
 def main(argv=None, command: str = "compare") -> int:
@@ -56,7 +59,8 @@ def main(argv=None, command: str = "compare") -> int:
               f"values {', '.join(f'{v:.2f}' for v in s['values'])})")
         out["group"] = s
     elif args.vs is None:
-        r = paired_bootstrap(A[0], A[1], metric=args.metric, n_boot=args.boot, seed=args.seed)
+        r = paired_bootstrap(A[0], A[1], metric=args.metric, n_boot=args.boot, seed=args.seed,
+                             unit=args.unit)
         print(_fmt_pair(r, args.results[0], args.results[1]))
         p = WORLD_VS_STRAIGHT
         print(f"(paper, world frame - straight line: {p['diff']:+.2f} [{p['ci95'][0]:+.2f}, {p['ci95'][1]:+.2f}], "
@@ -75,7 +79,8 @@ def main(argv=None, command: str = "compare") -> int:
             out["seed_matched"] = m
             out["pairs"] = []
             for pa, pb, da, db in zip(args.results, args.vs, A, B):
-                r = paired_bootstrap(da, db, metric=args.metric, n_boot=args.boot, seed=args.seed)
+                r = paired_bootstrap(da, db, metric=args.metric, n_boot=args.boot, seed=args.seed,
+                                     unit=args.unit)
                 print("  " + _fmt_pair(r, pa, pb))
                 out["pairs"].append(r)
         else:

@@ -31,6 +31,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--steps", type=int, default=8, help="integration steps (learned)")
     ap.add_argument("--seed", type=int, default=0, help="sampling seed")
     ap.add_argument("--clutter", type=int, default=None, help="regenerate layouts with N obstacles")
+    ap.add_argument("--training-pairs", action="store_true",
+                    help="each environment's first --pairs training pairs (the ones generate stores) "
+                         "instead of held-out-stream pairs: how well a model fits what it trained on")
     ap.add_argument("--chunk", type=int, default=1, help="environments per sample_batch call")
     ap.add_argument("--device", default="cpu", help="torch device for learned planners")
     ap.add_argument("--cell", default=None, help="paper cell this run belongs to (default: planner name)")
@@ -96,7 +99,7 @@ def run(args) -> dict:
     for k in ("pairs", "steps", "chunk"):
         if getattr(args, k) < (0 if k == "steps" else 1):
             raise ValueError(f"--{k} must be positive, got {getattr(args, k)}")
-    problems, scenes = problem_set(envs, args.pairs, clutter=args.clutter)
+    problems, scenes = problem_set(envs, args.pairs, clutter=args.clutter, training=args.training_pairs)
     meta = {}
     if args.ckpt:
         if not Path(args.ckpt).exists():
@@ -137,7 +140,8 @@ def run(args) -> dict:
     metrics = summarize(d)
     metrics.update(cell=args.cell or name, tags=_tags(args.tag), **meta,
                    config={"envs": args.envs, "pairs": args.pairs, "samples": samples, "steps": args.steps,
-                           "seed": args.seed, "clutter": args.clutter, "chunk": args.chunk},
+                           "seed": args.seed, "clutter": args.clutter, "chunk": args.chunk,
+                           "pairs_from": "training" if args.training_pairs else "heldout_stream"},
                    problems_hash=problems_hash(problems))
     if args.ckpt and not args.no_residual:
         metrics.update(diagnostics(planner, problems, scenes, seed=args.seed, clutter=args.clutter))

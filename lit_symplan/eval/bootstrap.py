@@ -11,6 +11,11 @@ standard error std(Delta*). Beside it, the unpaired SE sqrt(SE_A^2 + SE_B^2), ea
 resampled alone (independent draws), which ignores that both rates track the same clutter
 (the paper: -1.02 [-3.06, +0.90], SE 1.01 against 2.2 unpaired).
 
+With one environment (the fitting ladder's first rung) there is nothing to resample over
+environments; ``unit="query"`` resamples the queries instead (the same pairing, each query's
+free count out of its K samples), which is the right unit when the question is how well one
+scene is fitted.
+
 Across seeds: runs of one configuration give mean +/- SE with SE = std(ddof=1) / sqrt(n);
 seed-matched pairs give the same statistics of the per-seed differences.
 """
@@ -23,7 +28,23 @@ from .metrics import per_env_best, per_env_counts
 N_BOOT = 10_000
 
 
-def _env_stats(d, metric: str):
+UNITS = ("environment", "query")
+
+
+def _query_stats(d, metric: str):
+    free = np.asarray(d["free"], bool)
+    if metric == "free":
+        return free.sum(1).astype(np.float64), np.full(free.shape[0], float(free.shape[1]))
+    if metric == "best_of_k":
+        return free.any(1).astype(np.float64), np.ones(free.shape[0])
+    raise ValueError(f"metric must be 'free' or 'best_of_k', got {metric!r}")
+
+
+def _env_stats(d, metric: str, unit: str = "environment"):
+    if unit not in UNITS:
+        raise ValueError(f"bootstrap unit must be one of {UNITS}, got {unit!r}")
+    if unit == "query":
+        return _query_stats(d, metric)
     if metric == "free":
         _, num, den = per_env_counts(d)
     elif metric == "best_of_k":
@@ -78,17 +99,20 @@ def paired_bootstrap_counts(a_num, b_num, den, n_boot: int = N_BOOT, seed: int =
             "seed": int(seed)}
 
 
-def paired_bootstrap(a, b, metric: str = "free", n_boot: int = N_BOOT, seed: int = 0) -> dict:
-    """Paired bootstrap over environments between two results mappings on the same problems."""
+def paired_bootstrap(a, b, metric: str = "free", n_boot: int = N_BOOT, seed: int = 0,
+                     unit: str = "environment") -> dict:
+    """Paired bootstrap over environments (or ``unit="query"``: over queries) between two
+    results mappings on the same problems."""
     same_problems(a, b)
-    a_num, a_den = _env_stats(a, metric)
-    b_num, b_den = _env_stats(b, metric)
+    a_num, a_den = _env_stats(a, metric, unit)
+    b_num, b_den = _env_stats(b, metric, unit)
     if metric == "free" and not np.array_equal(a_den, b_den):
         # Different K per query (e.g. a classical planner's 1 run vs a learned 20 samples):
         # compare rates per environment on a common denominator by rescaling counts.
         b_num = b_num * a_den / np.where(b_den > 0, b_den, 1)
     out = paired_bootstrap_counts(a_num, b_num, a_den, n_boot=n_boot, seed=seed)
     out["metric"] = metric
+    out["unit"] = unit
     out["a"] = str(a.get("planner_name", "")); out["b"] = str(b.get("planner_name", ""))
     return out
 

@@ -21,7 +21,8 @@ import time
 import numpy as np
 import torch
 
-from ..benchmark import DEFAULT_SEED, clutter_counts, heldout_problems, make_scene
+from ..benchmark import (DEFAULT_SEED, Problem, clutter_counts, heldout_problems, make_scene,
+                         training_pairs)
 from ..constants import HELDOUT_ENVS, HELDOUT_PAIRS, N_WAYPOINTS
 from ..geometry.scene import Scene
 from .floors import straight_lines
@@ -32,8 +33,13 @@ ENDPOINT_TOL = 1e-3
 
 
 def problem_set(envs=HELDOUT_ENVS, pairs: int = HELDOUT_PAIRS, clutter: int | None = None,
-                seed: int = DEFAULT_SEED):
-    """Held-out problems and their scenes; clutter=N regenerates every layout with N obstacles."""
+                seed: int = DEFAULT_SEED, training: bool = False):
+    """Held-out problems and their scenes; clutter=N regenerates every layout with N obstacles.
+
+    training=True takes each environment's first ``pairs`` *training* pairs instead (the stream
+    ``generate`` draws a dataset's pairs from, so they are the pairs a model trained on that
+    environment saw, given pairs <= the dataset's pairs_per_env): the fitting ladder's "own
+    pairs" rung. Those are never the held-out protocol."""
     if pairs < 1:
         raise ValueError(f"pairs must be >= 1, got {pairs}")
     kw = {}
@@ -44,6 +50,14 @@ def problem_set(envs=HELDOUT_ENVS, pairs: int = HELDOUT_PAIRS, clutter: int | No
         kw = dict(n_spheres=n_s, n_boxes=n_b)
     envs = [int(e) for e in envs]
     scenes = {e: make_scene(e, seed=seed, **kw) for e in envs}
+    if training:
+        if clutter is not None:
+            raise ValueError("training pairs exist only for the generated layouts, not with clutter")
+        problems = []
+        for e in envs:
+            s, g = training_pairs(e, pairs, seed=seed, scene=scenes[e])
+            problems.extend(Problem(e, s[i], g[i], i) for i in range(pairs))
+        return problems, scenes
     problems = heldout_problems(envs, pairs, seed=seed, **kw)
     return problems, scenes
 

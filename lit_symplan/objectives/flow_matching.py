@@ -1,6 +1,9 @@
 """Conditional flow matching (Lipman et al. 2023) with the linear path (paper Sec. 3.1).
 
     x_t = (1 - t) x0 + t x1,   u_t = x1 - x0,   t ~ U[0, 1],  x0 ~ prior(s, g)
+
+The prior is the paper's white noise around the line, or with ``prior_modes = K`` the smooth
+bridge of ``prior.bridge_prior`` (an option; see that module for why it matters).
     loss = E || v(x_t, t | P) - u_t ||^2   over interior waypoints (endpoints are pinned)
     sample: x_{k+1} = x_k + (1/steps) v(x_k, k/steps | P), endpoints re-pinned, k = 0..steps-1
 
@@ -11,20 +14,25 @@ from __future__ import annotations
 import torch
 
 from ..constants import N_WAYPOINTS
-from .prior import (DEFAULT_PRIOR_STD, check_prior_std, check_steps, gaussian_prior,
-                    interior_mask, pin)
+from .prior import (DEFAULT_PRIOR_STD, bridge_prior, check_prior_modes, check_prior_std, check_steps,
+                    gaussian_prior, interior_mask, pin)
 
 
 class FlowMatching:
-    def __init__(self, steps: int = 8, prior_std: float = DEFAULT_PRIOR_STD):
+    def __init__(self, steps: int = 8, prior_std: float = DEFAULT_PRIOR_STD, prior_modes: int | None = None):
         self.steps = check_steps(steps)
         self.prior_std = check_prior_std(prior_std)
+        self.prior_modes = check_prior_modes(prior_modes)
 
     def __repr__(self) -> str:
-        return f"FlowMatching(steps={self.steps}, prior_std={self.prior_std})"
+        modes = "" if self.prior_modes is None else f", prior_modes={self.prior_modes}"
+        return f"FlowMatching(steps={self.steps}, prior_std={self.prior_std}{modes})"
 
     def prior(self, start, goal, generator: torch.Generator | None = None) -> torch.Tensor:
-        """x0 (B, 64, 3): straight line + N(0, prior_std^2) on interior waypoints."""
+        """x0 (B, 64, 3): straight line + white N(0, prior_std^2) noise on interior waypoints,
+        or + the smooth bridge when ``prior_modes`` is set."""
+        if self.prior_modes is not None:
+            return bridge_prior(start, goal, self.prior_std, self.prior_modes, N_WAYPOINTS, generator)
         return gaussian_prior(start, goal, self.prior_std, N_WAYPOINTS, generator)
 
     @staticmethod

@@ -7,9 +7,20 @@ Equivariant under SE(3): T x0 has the law of the prior of T P (the line moves wi
 endpoints and isotropic noise is rotation-invariant), so it is the same in every frame and the
 planner inherits Eq. planner-equivariance from an equivariant field.
 
-prior_std = 0.2 by default: on the order of the obstacles' size in [-1, 1]^3, so the samples
-start spread across the homotopy classes around the line without leaving the box (the issue
-suggests 0.1-0.3).
+prior_std = 0.2 by default: on the order of the obstacles' size in [-1, 1]^3.
+
+That white noise is the paper's prior, and it spreads almost nothing across homotopy classes:
+projected on the path's slowest shape (one bump), 62 independent draws of std 0.2 give a
+bump of std about 0.036, so the flow starts every sample near the line and must choose the
+side of an obstacle from a tiny signal. ``bridge_prior`` is the smooth alternative (an
+option, never the paper's cells' default): the first ``modes`` Karhunen-Loeve terms of a
+Brownian bridge pinned at both ends,
+
+    eps(tau) = c * sum_{k=1..modes} sqrt(2) sin(k pi tau) / (k pi) * z_k,   z_k ~ N(0, I_3),
+
+scaled by c so that its largest marginal std (mid-path) is ``prior_std``. Each coordinate is an
+independent draw from one law, so it is rotation-invariant like the white prior, and the
+planner stays SE(3)-equivariant.
 """
 from __future__ import annotations
 
@@ -49,6 +60,35 @@ def gaussian_prior(start: torch.Tensor, goal: torch.Tensor, prior_std: float,
     line = straight_line(start, goal, n)
     eps = torch.randn(line.shape, generator=generator, dtype=line.dtype, device="cpu").to(line.device)
     return line + prior_std * eps * interior_mask(n, line.dtype, line.device)
+
+
+def bridge_basis(n: int, modes: int, dtype=torch.float64, device=None) -> torch.Tensor:
+    """(n, modes): column k is sqrt(2) sin(k pi tau) / (k pi) at tau = i / (n - 1), scaled so the
+    largest row norm (the largest marginal std of the series) is 1; rows 0 and n-1 are 0."""
+    tau = torch.linspace(0, 1, n, dtype=torch.float64)
+    k = torch.arange(1, modes + 1, dtype=torch.float64)
+    basis = 2 ** 0.5 * torch.sin(torch.pi * tau[:, None] * k[None, :]) / (torch.pi * k[None, :])
+    basis[0], basis[-1] = 0.0, 0.0
+    basis = basis / basis.norm(dim=1).max()
+    return basis.to(dtype=dtype, device=device)
+
+
+def bridge_prior(start: torch.Tensor, goal: torch.Tensor, prior_std: float, modes: int,
+                 n: int = N_WAYPOINTS, generator: torch.Generator | None = None) -> torch.Tensor:
+    """Sample x0 (B, n, 3): the straight line plus a smooth bridge (module docstring), pinned."""
+    line = straight_line(start, goal, n)
+    z = torch.randn((line.shape[0], modes, 3), generator=generator, dtype=line.dtype, device="cpu")
+    basis = bridge_basis(n, modes, line.dtype)
+    return line + prior_std * torch.einsum("nk,bkd->bnd", basis, z).to(line.device)
+
+
+def check_prior_modes(modes) -> int | None:
+    """None (white noise, the paper's prior) or a positive integer number of bridge modes."""
+    if modes is None:
+        return None
+    if int(modes) != modes or int(modes) < 1:
+        raise ValueError(f"prior_modes must be null (white noise) or a positive integer, got {modes}")
+    return int(modes)
 
 
 def check_prior_std(prior_std: float) -> float:

@@ -78,3 +78,31 @@ def test_across_seeds():
     assert m["mean"] == pytest.approx(1.05)
     with pytest.raises(ValueError, match="same number"):
         seed_matched([1, 2], [1])
+
+
+def _one_env_results(free):
+    """A results-like mapping on one environment: free (Q, K), the same problems for any free."""
+    Q = free.shape[0]
+    return {"free": free, "env_index": np.array([0]), "query_env": np.zeros(Q, int),
+            "start": np.zeros((Q, 3)), "goal": np.ones((Q, 3))}
+
+
+def test_query_unit_resamples_queries_where_one_environment_has_no_spread():
+    """One environment: the environment bootstrap is a point, the query bootstrap an interval
+    that covers the planted difference; identical results give exactly zero either way."""
+    rng = np.random.default_rng(5)
+    p = rng.uniform(0.1, 0.7, 100)                                     # per-query difficulty, shared
+    a = _one_env_results(rng.random((100, 20)) < np.clip(p + 0.15, 0, 1)[:, None])
+    b = _one_env_results(rng.random((100, 20)) < p[:, None])
+    env = paired_bootstrap(a, b, n_boot=2000)
+    assert env["ci95"][0] == env["ci95"][1] == pytest.approx(env["diff"])
+    q = paired_bootstrap(a, b, n_boot=2000, unit="query")
+    assert q["unit"] == "query" and q["environments"] == 100
+    assert q["ci95"][0] < 15.0 < q["ci95"][1] and q["ci95"][0] > 0
+    assert q["diff"] == pytest.approx(env["diff"])
+    same = paired_bootstrap(a, a, n_boot=500, unit="query")
+    assert same["ci95"] == [0.0, 0.0]
+    best = paired_bootstrap(a, b, metric="best_of_k", n_boot=500, unit="query")
+    assert best["rate_a"] == pytest.approx(100 * a["free"].any(1).mean())
+    with pytest.raises(ValueError, match="unit"):
+        paired_bootstrap(a, b, unit="pair")
