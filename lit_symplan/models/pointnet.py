@@ -73,6 +73,10 @@ class PointNetEncoder(nn.Module):
 
     def forward(self, scene_f: Scene, obstacle_query: torch.Tensor | None = None) -> torch.Tensor:
         """scene_f batched over B, obstacle_query (B, query_dim) or None -> code (B, out_dim)."""
+        return masked_max(*self.tokens(scene_f, obstacle_query))
+
+    def tokens(self, scene_f: Scene, obstacle_query: torch.Tensor | None = None):
+        """Per-obstacle features before the pool: (B, S + K, out_dim) and the real-obstacle mask."""
         f, mask = obstacle_features(scene_f)
         if self.query_dim:
             if obstacle_query is None or obstacle_query.shape[-1] != self.query_dim:
@@ -82,4 +86,4 @@ class PointNetEncoder(nn.Module):
         elif obstacle_query is not None:
             raise ValueError("encoder has query_dim=0 but the frame supplies an obstacle query; "
                              f"set query_dim={obstacle_query.shape[-1]}")
-        return masked_max(self.mlp(f), mask)
+        return self.mlp(f), mask

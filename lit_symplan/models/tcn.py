@@ -10,6 +10,9 @@ index tau = i/63 (1) and, with ``local_geometry``, [d, grad d] (4). Output: (B, 
 frame the input came in. Nothing here is equivariant beyond the 1D conv's own structure.
 
 Call: ``net(x_f, t, scene_f, cond) -> v_f`` with cond a ``frames.Conditioning``.
+
+``obstacle_attention=k`` (a probe, not the paper's trunk; 0 = off) adds after each of the last
+k blocks a cross-attention from each waypoint to the obstacle tokens (``obstacle_attention.py``).
 """
 from __future__ import annotations
 
@@ -23,7 +26,8 @@ from ..geometry.scene import Scene
 from .embeddings import TimeMLP
 from .film import FiLM
 from .local_geometry import LOCAL_GEOMETRY_DIM, local_geometry_features
-from .pointnet import PointNetEncoder
+from .obstacle_attention import ObstacleCrossAttention
+from .pointnet import PointNetEncoder, masked_max
 
 
 def waypoint_index(x: torch.Tensor) -> torch.Tensor:
@@ -60,7 +64,8 @@ class DilatedTCN(nn.Module):
     def __init__(self, channels: int = 192, n_blocks: int = 8,
                  dilations: Sequence[int] = (1, 2, 4, 8, 16, 32), cond_dim: int = 1,
                  time_dim: int = 128, local_geometry: bool = False,
-                 encoder: PointNetEncoder | None = None, kernel_size: int = 3, groups: int = 8):
+                 encoder: PointNetEncoder | None = None, kernel_size: int = 3, groups: int = 8,
+                 obstacle_attention: int = 0, attention_heads: int = 4):
         super().__init__()
         if kernel_size % 2 != 1:
             raise ValueError(f"kernel_size must be odd (same-length output), got {kernel_size}")
@@ -81,19 +86,28 @@ class DilatedTCN(nn.Module):
         self.blocks = nn.ModuleList(ResidualBlock(channels, z_dim, d, kernel_size, groups)
                                     for d in dilation_schedule(n_blocks, dilations))
         self.head = nn.Sequential(nn.GroupNorm(groups, channels), nn.SiLU(), nn.Conv1d(channels, 3, 1))
+        if int(obstacle_attention) != obstacle_attention or not 0 <= obstacle_attention <= n_blocks:
+            raise ValueError(f"obstacle_attention must be a number of blocks in 0..{n_blocks}, "
+                             f"got {obstacle_attention}")
+        self.obstacle_attention = int(obstacle_attention)
+        # attention after the last k blocks, where the features already hold the path's shape
+        self.attention = nn.ModuleDict({
+            str(i): ObstacleCrossAttention(channels, self.encoder.out_dim, attention_heads, groups)
+            for i in range(n_blocks - self.obstacle_attention, n_blocks)}) if self.obstacle_attention else None
 
     def encode(self, scene_f: Scene, cond: Conditioning) -> torch.Tensor:
         """The pooled obstacle code (B, out_dim) as the trunk sees it."""
         return self.encoder(scene_f, cond.obstacle_query)
 
-    def conditioning(self, t: torch.Tensor, scene_f: Scene, cond: Conditioning) -> torch.Tensor:
+    def conditioning(self, t: torch.Tensor, scene_f: Scene, cond: Conditioning,
+                     code: torch.Tensor | None = None) -> torch.Tensor:
         parts = [self.time(t)]
         if self.query is not None:
             if cond.query.shape[-1] != self.cond_dim:
                 raise ValueError(f"network has cond_dim={self.cond_dim} but the frame supplies "
                                  f"{cond.query.shape[-1]} query numbers")
             parts.append(self.query(cond.query))
-        parts.append(self.encode(scene_f, cond))
+        parts.append(self.encode(scene_f, cond) if code is None else code)
         return self.z_act(torch.cat(parts, -1))
 
     def forward(self, x_f: torch.Tensor, t: torch.Tensor, scene_f: Scene, cond: Conditioning) -> torch.Tensor:
@@ -102,7 +116,15 @@ class DilatedTCN(nn.Module):
         if self.local_geometry:
             feats.append(local_geometry_features(x_f, scene_f))
         h = self.inp(torch.cat(feats, -1).transpose(1, 2))              # (B, C, N)
-        z = self.conditioning(t, scene_f, cond)                          # (B, z_dim)
-        for block in self.blocks:
+        if self.attention is None:
+            z = self.conditioning(t, scene_f, cond)                      # (B, z_dim)
+            for block in self.blocks:
+                h = block(h, z)
+            return self.head(h).transpose(1, 2)                          # (B, N, 3)
+        tokens, mask = self.encoder.tokens(scene_f, cond.obstacle_query)  # one encoder pass for both
+        z = self.conditioning(t, scene_f, cond, code=masked_max(tokens, mask))
+        for i, block in enumerate(self.blocks):
             h = block(h, z)
-        return self.head(h).transpose(1, 2)                              # (B, N, 3)
+            if str(i) in self.attention:
+                h = self.attention[str(i)](h, tokens, mask)
+        return self.head(h).transpose(1, 2)

@@ -15,6 +15,10 @@ an equivariant field predicts it equivariantly. The network's time input is tau 
 Sampling is DDIM (Song et al. 2021) on the strided schedule k_j = round(T (steps - j)/steps),
 j = 0..steps-1, then 0: exactly ``steps`` network evaluations, the same as FM's Euler steps.
 eta = 0 is deterministic; eta = 1 the DDPM-ancestral variance. Endpoints are pinned.
+
+``prior_modes = K`` makes eps the smooth bridge noise of ``prior.py`` instead of white noise,
+in the forward process and in the ancestral noise alike (a Gaussian of another covariance:
+every identity above holds unchanged).
 """
 from __future__ import annotations
 
@@ -23,15 +27,16 @@ import math
 import torch
 
 from ..constants import N_WAYPOINTS
-from .prior import (DEFAULT_PRIOR_STD, check_prior_std, check_steps, gaussian_prior,
-                    interior_mask, pin, straight_line)
+from .prior import (DEFAULT_PRIOR_STD, check_prior_modes, check_prior_std, check_steps, interior_mask,
+                    pin, prior_noise, sample_prior, straight_line)
 
 
 class DDPM:
     def __init__(self, steps: int = 8, prior_std: float = DEFAULT_PRIOR_STD, train_timesteps: int = 1000,
-                 cosine_offset: float = 0.008, eta: float = 0.0):
+                 cosine_offset: float = 0.008, eta: float = 0.0, prior_modes: int | None = None):
         self.steps = check_steps(steps)
         self.prior_std = check_prior_std(prior_std)
+        self.prior_modes = check_prior_modes(prior_modes)
         self.T = check_steps(train_timesteps)
         if self.steps > self.T:
             raise ValueError(f"steps={steps} exceeds train_timesteps={train_timesteps}")
@@ -46,10 +51,10 @@ class DDPM:
 
     def __repr__(self) -> str:
         return (f"DDPM(steps={self.steps}, prior_std={self.prior_std}, train_timesteps={self.T}, "
-                f"eta={self.eta})")
+                f"eta={self.eta}" + ("" if self.prior_modes is None else f", prior_modes={self.prior_modes}") + ")")
 
     def prior(self, start, goal, generator: torch.Generator | None = None) -> torch.Tensor:
-        return gaussian_prior(start, goal, self.prior_std, N_WAYPOINTS, generator)
+        return sample_prior(start, goal, self.prior_std, self.prior_modes, N_WAYPOINTS, generator)
 
     def _abar(self, k: torch.Tensor, like: torch.Tensor) -> torch.Tensor:
         return self.alpha_bar.to(like.device)[k.to(like.device)].to(like.dtype)
@@ -107,7 +112,6 @@ class DDPM:
             sig = self.eta * math.sqrt(max((1 - a_next) / max(1 - a, 1e-300) * (1 - a / a_next), 0.0))
             y = math.sqrt(a_next) * y0 + math.sqrt(max(1 - a_next - sig ** 2, 0.0)) * eps
             if sig > 0:
-                z = torch.randn(y.shape, generator=generator, dtype=y.dtype).to(y.device)
-                y = y + sig * z
+                y = y + sig * prior_noise(B, y.shape[1], self.prior_modes, y.dtype, y.device, generator)
             y = y * w
         return pin(line + self.prior_std * y, start, goal)

@@ -14,8 +14,8 @@ from __future__ import annotations
 import torch
 
 from ..constants import N_WAYPOINTS
-from .prior import (DEFAULT_PRIOR_STD, bridge_prior, check_prior_modes, check_prior_std, check_steps,
-                    gaussian_prior, interior_mask, pin)
+from .prior import (DEFAULT_PRIOR_STD, check_prior_modes, check_prior_std, check_steps, interior_mask,
+                    pin, sample_prior)
 
 
 class FlowMatching:
@@ -31,9 +31,7 @@ class FlowMatching:
     def prior(self, start, goal, generator: torch.Generator | None = None) -> torch.Tensor:
         """x0 (B, 64, 3): straight line + white N(0, prior_std^2) noise on interior waypoints,
         or + the smooth bridge when ``prior_modes`` is set."""
-        if self.prior_modes is not None:
-            return bridge_prior(start, goal, self.prior_std, self.prior_modes, N_WAYPOINTS, generator)
-        return gaussian_prior(start, goal, self.prior_std, N_WAYPOINTS, generator)
+        return sample_prior(start, goal, self.prior_std, self.prior_modes, N_WAYPOINTS, generator)
 
     @staticmethod
     def sample_path(x0: torch.Tensor, x1: torch.Tensor, t: torch.Tensor):

@@ -54,12 +54,28 @@ def pin(x: torch.Tensor, start: torch.Tensor, goal: torch.Tensor) -> torch.Tenso
     return x
 
 
+def prior_noise(batch: int, n: int, modes: int | None, dtype=torch.float32, device=None,
+                generator: torch.Generator | None = None) -> torch.Tensor:
+    """Unit-scale prior noise (batch, n, 3), zero at both ends: white N(0, I) on the interior
+    (modes None, the paper's) or the bridge series of ``modes`` terms (largest marginal std 1)."""
+    if modes is None:
+        eps = torch.randn((batch, n, 3), generator=generator, dtype=dtype, device="cpu")
+        return (eps * interior_mask(n, dtype, "cpu")).to(device)
+    z = torch.randn((batch, modes, 3), generator=generator, dtype=dtype, device="cpu")
+    return torch.einsum("nk,bkd->bnd", bridge_basis(n, modes, dtype), z).to(device)
+
+
+def sample_prior(start: torch.Tensor, goal: torch.Tensor, prior_std: float, modes: int | None = None,
+                 n: int = N_WAYPOINTS, generator: torch.Generator | None = None) -> torch.Tensor:
+    """x0 (B, n, 3) = straight line + prior_std * prior_noise: the one prior both objectives use."""
+    line = straight_line(start, goal, n)
+    return line + prior_std * prior_noise(line.shape[0], n, modes, line.dtype, line.device, generator)
+
+
 def gaussian_prior(start: torch.Tensor, goal: torch.Tensor, prior_std: float,
                    n: int = N_WAYPOINTS, generator: torch.Generator | None = None) -> torch.Tensor:
-    """Sample x0 (B, n, 3) as above."""
-    line = straight_line(start, goal, n)
-    eps = torch.randn(line.shape, generator=generator, dtype=line.dtype, device="cpu").to(line.device)
-    return line + prior_std * eps * interior_mask(n, line.dtype, line.device)
+    """The paper's white-noise prior (module docstring)."""
+    return sample_prior(start, goal, prior_std, None, n, generator)
 
 
 def bridge_basis(n: int, modes: int, dtype=torch.float64, device=None) -> torch.Tensor:
@@ -75,11 +91,8 @@ def bridge_basis(n: int, modes: int, dtype=torch.float64, device=None) -> torch.
 
 def bridge_prior(start: torch.Tensor, goal: torch.Tensor, prior_std: float, modes: int,
                  n: int = N_WAYPOINTS, generator: torch.Generator | None = None) -> torch.Tensor:
-    """Sample x0 (B, n, 3): the straight line plus a smooth bridge (module docstring), pinned."""
-    line = straight_line(start, goal, n)
-    z = torch.randn((line.shape[0], modes, 3), generator=generator, dtype=line.dtype, device="cpu")
-    basis = bridge_basis(n, modes, line.dtype)
-    return line + prior_std * torch.einsum("nk,bkd->bnd", basis, z).to(line.device)
+    """The smooth bridge prior (module docstring), pinned."""
+    return sample_prior(start, goal, prior_std, modes, n, generator)
 
 
 def check_prior_modes(modes) -> int | None:

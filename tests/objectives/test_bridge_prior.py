@@ -76,3 +76,20 @@ def test_flow_matching_uses_the_bridge_and_rejects_bad_modes():
     for bad in (0, -1, 2.5):
         with pytest.raises(ValueError, match="prior_modes"):
             FlowMatching(prior_modes=bad)
+
+
+@pytest.mark.parametrize("eta", [0.0, 1.0])
+def test_ddpm_with_the_bridge_is_smooth_end_to_end(eta):
+    """DDPM(prior_modes=K): the forward noise and the ancestral noise are both bridge noise, so
+    a zero field (predicting v = 0) keeps every iterate in the K-mode span; white DDPM does not."""
+    from lit_symplan.objectives import DDPM
+    s, g = ends(4)
+    zero = lambda x, t, *a: torch.zeros_like(x)                    # noqa: E731
+    basis = bridge_basis(64, 4, torch.float64)
+    proj = basis @ torch.linalg.pinv(basis)
+    def in_span(x):
+        r = x - straight_line(s, g)
+        return torch.allclose(torch.einsum("mn,bnd->bmd", proj, r), r, atol=1e-9)
+    x = DDPM(steps=4, eta=eta, prior_modes=4).sample(zero, None, s, g, generator=torch.Generator().manual_seed(0))
+    assert in_span(x) and torch.equal(x[:, 0], s) and torch.equal(x[:, -1], g)
+    assert not in_span(DDPM(steps=4, eta=eta).sample(zero, None, s, g, generator=torch.Generator().manual_seed(0)))

@@ -1,0 +1,23 @@
+# The training recipe that fits (RESULTS.md "Why it underfits"), composed after a cell and a
+# scale file:
+#   fit --config configs/cells/<cell>.yaml --config configs/scale/cpu.yaml --config configs/recipe/cpu.yaml
+# The paper's cells without this file stay exactly as they were (white-noise prior, lr 1e-3,
+# fp32). What it changes, each measured one knob at a time on the one-environment rung:
+#   * the smooth bridge prior (FlowMatching prior_modes=8) instead of white noise: the cause of
+#     the underfitting (world_local, one environment: 43.2% -> 69.8% free on new pairs);
+#   * a 3x learning rate (3e-3);
+#   * bf16 autocast: 1.4x the samples/s of fp32 on an AMX CPU (BENCHMARKS.md);
+#   * a checkpoint of the latest state every epoch (latest.ckpt), so a long run resumes where it
+#     stopped and an evaluation of "the final model" gets the final model.
+# Epochs are the caller's (--trainer.max_epochs); 40 by default here.
+trainer:
+  max_epochs: 40
+  precision: bf16-mixed
+  callbacks:
+    - class_path: lightning.pytorch.callbacks.ModelCheckpoint
+      init_args: {filename: latest, monitor: null, save_top_k: 1, every_n_epochs: 1,
+                  enable_version_counter: false}
+model:
+  lr: 3.0e-3
+  objective:
+    init_args: {prior_modes: 8}
