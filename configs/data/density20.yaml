@@ -3,7 +3,7 @@
 # seeding makes env 0 array-identical to data/one_env's, so envs 0..4 are the fitting
 # ladder's 5-environment rung (--data.train_envs=5) and all 20 its third rung.
 seed: 0
-splits: {train: "0-19", val: "240-241"}
+splits: {train: "0-19", val: "240-240"}
 pairs_per_env: 600
 runs_per_pair: 15
 reversals: true

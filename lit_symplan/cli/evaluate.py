@@ -138,6 +138,8 @@ def run(args) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     save_results(out / "results.npz", d)
     metrics = summarize(d)
+    from ..eval.shape import results_shape
+    metrics["shape"] = results_shape(d)          # how the samples fail: roughness, length, clearance
     metrics.update(cell=args.cell or name, tags=_tags(args.tag), **meta,
                    config={"envs": args.envs, "pairs": args.pairs, "samples": samples, "steps": args.steps,
                            "seed": args.seed, "clutter": args.clutter, "chunk": args.chunk,

@@ -1,0 +1,30 @@
+"""Shape statistics of sampled paths: how they fail, beside the free rate.
+
+    roughness   mean |x_{i+1} - 2 x_i + x_{i-1}| over interior waypoints and coordinates
+    length      polyline length / |g - s|
+    clearance   mean over samples of the minimum clearance (the results file's own)
+
+The expert's paths read roughness 0.0014 and length 1.28 on held-out problems; a sampler that
+hugs the line through obstacles reads length near 1 and negative clearance, and one that leaves
+white prior noise in its samples reads high roughness.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def shape_stats(samples: np.ndarray, start: np.ndarray, goal: np.ndarray, clearance: np.ndarray) -> dict:
+    """samples (Q, K, N, 3), start/goal (Q, 3), clearance (Q, K) -> the three numbers above."""
+    x = np.asarray(samples, np.float64)
+    if x.ndim != 4 or x.shape[-1] != 3:
+        raise ValueError(f"samples must be (Q, K, N, 3), got {x.shape}")
+    second = x[:, :, 2:] - 2 * x[:, :, 1:-1] + x[:, :, :-2]
+    length = np.linalg.norm(np.diff(x, axis=2), axis=-1).sum(-1)
+    chord = np.linalg.norm(np.asarray(goal) - np.asarray(start), axis=-1)[:, None]
+    return {"roughness": float(np.abs(second).mean()), "length_ratio": float((length / chord).mean()),
+            "clearance": float(np.asarray(clearance, np.float64).mean())}
+
+
+def results_shape(d) -> dict:
+    """shape_stats of a results mapping (results.py schema)."""
+    return shape_stats(d["samples"], d["start"], d["goal"], d["clearance"])
