@@ -8,9 +8,13 @@ interpolation) fill the values one part determines for another:
     model.field.init_args.frame        -> model.field.init_args.network.init_args.cond_dim
     seed_everything                    -> data.seed
 
-A forced ``ModelCheckpoint`` (``--checkpoint.*``) keeps the best validation model and the last
-one; ``fit --ckpt_path <last.ckpt>`` resumes the same run (optimizer, schedule, EMA, RNG). The
-default logger is Weights & Biases in offline mode (``WANDB_MODE=offline`` unless set); pick
+A forced checkpoint callback (``--checkpoint.*``, ``lit_symplan.lightning.checkpoint``) keeps the
+best validation model (``best-*.ckpt``) and the state at the end of every epoch (``last.ckpt``);
+``fit --ckpt_path <last.ckpt>`` resumes the same run (optimizer, schedule, EMA, RNG), and
+``--ckpt_path last`` the newest ``last.ckpt`` under ``trainer.default_root_dir`` (and
+``--checkpoint.dirpath``), writing on into that checkpoint's directory. The default logger is
+Weights & Biases in offline mode (``WANDB_MODE=offline`` unless set), under
+``trainer.default_root_dir`` unless its ``save_dir`` is given; pick
 CSV / TensorBoard with ``--trainer.logger CSVLogger`` or in YAML. A bad config (unknown class,
 wrong key, missing data directory) fails with one line before any training step.
 """
@@ -32,9 +36,13 @@ def _seed_to_int(seed: Any) -> int:
     return int(seed) if isinstance(seed, int) and not isinstance(seed, bool) else 0
 
 
+DEFAULT_LOG_DIR = "runs"
+
+
 def _build_cli_class():
-    from lightning.pytorch.callbacks import ModelCheckpoint
     from lightning.pytorch.cli import LightningCLI
+
+    from ..lightning.checkpoint import EpochCheckpoint, newest_last_checkpoint
 
     class SymplanCLI(LightningCLI):
         """LightningCLI with the project's links, forced checkpointing and W&B-offline default."""
@@ -42,7 +50,7 @@ def _build_cli_class():
         def add_arguments_to_parser(self, parser) -> None:
             add_model_links(parser, "model")
             parser.link_arguments("seed_everything", "data.seed", compute_fn=_seed_to_int)
-            parser.add_lightning_class_args(ModelCheckpoint, "checkpoint")
+            parser.add_lightning_class_args(EpochCheckpoint, "checkpoint")
             parser.set_defaults({
                 "checkpoint.monitor": "val/loss", "checkpoint.mode": "min", "checkpoint.save_last": True,
                 "checkpoint.save_top_k": 1, "checkpoint.filename": "best-{epoch:03d}-{step}",
@@ -53,7 +61,14 @@ def _build_cli_class():
             # LightningCLI re-parses a checkpoint's hyper-parameters into the config, which
             # imports every class_path it names: vet them first (weights_only load, allow-list).
             sub = self.config.get("subcommand")
-            ckpt_path = self.config[sub].get("ckpt_path") if sub else None
+            cfg = self.config[sub] if sub else None
+            ckpt_path = cfg.get("ckpt_path") if sub else None
+            if ckpt_path == "last":
+                ckpt_dir = (cfg.get("checkpoint") or {}).get("dirpath")
+                ckpt_path = str(newest_last_checkpoint([cfg.trainer.get("default_root_dir") or ".", ckpt_dir]))
+                cfg.ckpt_path = ckpt_path
+                if sub == "fit" and cfg.get("checkpoint") is not None and not ckpt_dir:
+                    cfg.checkpoint.dirpath = str(Path(ckpt_path).parent)   # the same run goes on
             if ckpt_path and Path(ckpt_path).is_file():
                 import torch
                 from ..lightning.config import check_model_config
@@ -73,13 +88,26 @@ def _build_cli_class():
             val = cfg.data.get("val_envs")
             if val in (0, [], None) and cfg.get("checkpoint") is not None:
                 cfg.checkpoint.monitor = None
+            _default_logger_under_root(cfg.trainer)
 
     return SymplanCLI
 
 
 def trainer_defaults() -> dict:
     return {"logger": {"class_path": "lightning.pytorch.loggers.WandbLogger",
-                       "init_args": {"project": "lit_symplan", "offline": True, "save_dir": "runs"}}}
+                       "init_args": {"project": "lit_symplan", "offline": True, "save_dir": DEFAULT_LOG_DIR}}}
+
+
+def _default_logger_under_root(trainer_cfg) -> None:
+    """The default logger (and so the checkpoints Lightning puts in its directory) writes under
+    ``trainer.default_root_dir``, so each run's files sit below its root."""
+    lg, root = trainer_cfg.get("logger"), trainer_cfg.get("default_root_dir")
+    default = trainer_defaults()["logger"]
+    if not root or not hasattr(lg, "get") or lg.get("class_path") != default["class_path"]:
+        return
+    args = lg.get("init_args")
+    if args is not None and args.get("save_dir") == DEFAULT_LOG_DIR:
+        args.save_dir = str(root)
 
 
 def make_cli(args: list[str], run: bool = True):

@@ -1,0 +1,66 @@
+"""The fit CLI's checkpointing: ``last.ckpt`` is the state at the end of every training epoch,
+``best-*.ckpt`` the best validation model, each file records which it is (``saved_as``), and
+``--ckpt_path last`` names the newest ``last.ckpt`` under the run's root directory."""
+from __future__ import annotations
+
+from pathlib import Path
+
+from lightning.pytorch.callbacks import ModelCheckpoint
+
+LAST_NAME = ModelCheckpoint.CHECKPOINT_NAME_LAST + ModelCheckpoint.FILE_EXTENSION
+
+
+class EpochCheckpoint(ModelCheckpoint):
+    """A ModelCheckpoint whose last checkpoint does not depend on the monitored metric.
+
+    Lightning writes ``last.ckpt`` only when a top-k checkpoint is written in the same step, so a
+    run whose validation loss stopped improving keeps an old "last". Here ``last.ckpt`` is
+    (re)written at the end of every training epoch, after that epoch's validation. Its state key
+    is ModelCheckpoint's, so checkpoints of either class resume with the other.
+    """
+
+    _kind: str | None = None
+    _last_step: int | None = None
+
+    @property
+    def state_key(self) -> str:
+        return super().state_key.replace(type(self).__qualname__, ModelCheckpoint.__qualname__, 1)
+
+    def _save_checkpoint(self, trainer, filepath: str) -> None:
+        if filepath == self.last_model_path:
+            self._kind = "last"
+        elif filepath == self.best_model_path or filepath in self.best_k_models:
+            self._kind = "best" if self.monitor is not None else "latest"
+        else:
+            self._kind = "other"
+        try:
+            super()._save_checkpoint(trainer, filepath)
+        finally:
+            self._kind = None
+
+    def _save_last_checkpoint(self, trainer, monitor_candidates) -> None:
+        super()._save_last_checkpoint(trainer, monitor_candidates)
+        if self.save_last:
+            self._last_step = trainer.global_step
+
+    def on_save_checkpoint(self, trainer, pl_module, checkpoint: dict) -> None:
+        if self._kind is not None:
+            checkpoint["saved_as"] = self._kind
+
+    def on_train_epoch_end(self, trainer, pl_module) -> None:
+        super().on_train_epoch_end(trainer, pl_module)
+        from lightning.pytorch.trainer.states import TrainerFn
+        skip = bool(trainer.fast_dev_run) or trainer.sanity_checking or trainer.state.fn != TrainerFn.FITTING
+        if self.save_last and not skip and self._last_step != trainer.global_step:
+            self._save_last_checkpoint(trainer, self._monitor_candidates(trainer))
+
+
+def newest_last_checkpoint(roots) -> Path:
+    """The most recently written ``last.ckpt`` under any of ``roots`` (searched recursively)."""
+    roots = [Path(r) for r in dict.fromkeys(str(r) for r in roots if r)]
+    found = [p for r in roots if r.is_dir() for p in r.rglob(LAST_NAME) if p.is_file()]
+    if not found:
+        where = " or ".join(str(r) for r in roots) or "the current directory"
+        raise FileNotFoundError(f"--ckpt_path last: no {LAST_NAME} under {where}; nothing to resume "
+                                f"(start without --ckpt_path, or give a checkpoint file)")
+    return max(found, key=lambda p: (p.stat().st_mtime_ns, str(p)))

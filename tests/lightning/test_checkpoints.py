@@ -1,0 +1,81 @@
+"""last.ckpt is the end of the last epoch whatever the validation metric did; best-*.ckpt the best
+validation model; `fit --ckpt_path last` resumes the newest run under default_root_dir."""
+from __future__ import annotations
+
+import csv
+
+import lightning.pytorch as pl
+import pytest
+import torch
+
+from lit_symplan.cli.main import main as cli_main
+from lit_symplan.cli.train import make_cli
+from lit_symplan.lightning.checkpoint import EpochCheckpoint
+from lit_symplan.lightning.config import CONFIG_DIR as CONFIGS
+
+pytestmark = pytest.mark.slow
+
+WORSE = ["--trainer.callbacks+=ckpt_helpers.WorseningMetric", "--checkpoint.monitor", "val/worse"]
+
+
+def _args(data_root, root, version, *extra):
+    """Tiny reduced-cell fit args whose checkpoints go where Lightning puts them (the logger's dir)."""
+    return ["fit", "--config", str(CONFIGS / "cells" / "reduced.yaml"), "--config", str(CONFIGS / "scale" / "tiny.yaml"),
+            "--data.root", str(data_root), "--trainer.default_root_dir", str(root),
+            "--trainer.logger", "CSVLogger", "--trainer.logger.save_dir", str(root),
+            "--trainer.logger.name", "", "--trainer.logger.version", version,
+            "--trainer.enable_progress_bar", "false", "--trainer.enable_model_summary", "false", *extra]
+
+
+def _load(p):
+    return torch.load(p, weights_only=True, map_location="cpu")
+
+
+def _train_steps(root, version):
+    return sum(1 for r in csv.DictReader(open(root / version / "metrics.csv")) if r.get("train/loss_step"))
+
+
+@pytest.mark.parametrize("cls,last_step", [(EpochCheckpoint, 12), (pl.callbacks.ModelCheckpoint, 4)])
+def test_last_is_the_final_epoch_when_validation_got_worse(tiny_shards, tmp_path, cls, last_step):
+    """ModelCheckpoint (the negative control) leaves last.ckpt at the best epoch, 0."""
+    from ckpt_helpers import WorseningMetric
+    from lit_symplan.data import ExpertDataModule
+    from lit_symplan.lightning import build_module, model_config_from_files
+    cfg = model_config_from_files([CONFIGS / "cells" / "reduced.yaml", CONFIGS / "scale" / "tiny.yaml"])
+    ckpt = cls(dirpath=tmp_path, monitor="val/worse", save_last=True, save_top_k=1, filename="best-{epoch:03d}-{step}",
+               auto_insert_metric_name=False)
+    pl.seed_everything(0)
+    trainer = pl.Trainer(max_epochs=3, logger=False, enable_progress_bar=False, enable_model_summary=False,
+                         num_sanity_val_steps=0, callbacks=[WorseningMetric(), ckpt])
+    trainer.fit(build_module(cfg), ExpertDataModule(str(tiny_shards), train_envs=4, val_envs=2, batch_size=32))
+    last = _load(tmp_path / "last.ckpt")
+    assert last["global_step"] == last_step
+    assert sorted(p.name for p in tmp_path.glob("best-*.ckpt")) == ["best-000-4.ckpt"]
+    if cls is EpochCheckpoint:
+        assert last["epoch"] == 2 and last["saved_as"] == "last"
+        assert _load(tmp_path / "best-000-4.ckpt")["saved_as"] == "best"
+
+
+def test_cli_resumes_the_newest_run_through_last(tiny_shards, tmp_path):
+    make_cli(_args(tiny_shards, tmp_path / "older", "old", "--trainer.max_epochs", "1"))   # an older run
+    make_cli(_args(tiny_shards, tmp_path, "first", "--trainer.max_epochs", "2", *WORSE))
+    last = tmp_path / "first" / "checkpoints" / "last.ckpt"
+    assert _load(last)["global_step"] == 8 and (tmp_path / "first" / "checkpoints" / "best-000-4.ckpt").exists()
+    cli = make_cli(_args(tiny_shards, tmp_path, "second", "--trainer.max_epochs", "3", "--ckpt_path", "last", *WORSE))
+    assert cli.trainer.global_step == 12
+    assert _train_steps(tmp_path, "second") == 4              # one epoch ran: it went on from step 8
+    assert _load(last)["global_step"] == 12                   # written on in the same run's directory
+    assert (tmp_path / "first" / "checkpoints" / "best-000-4.ckpt").exists()
+
+
+def test_ckpt_path_last_without_a_run_fails_with_one_line(tiny_shards, tmp_path, capsys):
+    assert cli_main(_args(tiny_shards, tmp_path, "v", "--trainer.max_epochs", "1", "--ckpt_path", "last")) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "no last.ckpt under" in err[0] and str(tmp_path) in err[0]
+    assert not list(tmp_path.rglob("*.ckpt"))
+
+
+def test_default_logger_writes_under_default_root_dir(tiny_shards, tmp_path):
+    cli = make_cli(["fit", "--config", str(CONFIGS / "scale" / "tiny.yaml"), "--data.root", str(tiny_shards),
+                    "--trainer.default_root_dir", str(tmp_path / "r")], run=False)
+    assert cli.trainer.logger.save_dir == str(tmp_path / "r")
