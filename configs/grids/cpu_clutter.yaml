@@ -21,4 +21,4 @@ extra_evaluations:
   clutter8: {clutter: 8, no-residual: true}
   clutter16: {clutter: 16, no-residual: true}
   clutter24: {clutter: 24, no-residual: true}
-  seen_envs: {envs: "0-49", no-residual: true, tag: "scenes=seen"}   # unseen pairs, training scenes
+  seen_envs: {envs: "0-49", seen-envs: true, no-residual: true, tag: "scenes=seen"}   # unseen pairs, training scenes

@@ -21,4 +21,4 @@ evaluate: {envs: "250-299", pairs: 10, samples: 20, steps: 8, tag: "train_envs=6
 # The same models on unseen start-goal pairs in their own training environments 0..49 (the
 # held-out problem stream, seen scenes): how much of the held-out failure is about new scenes.
 extra_evaluations:
-  seen_envs: {envs: "0-49", no-residual: true, tag: "scenes=seen"}
+  seen_envs: {envs: "0-49", seen-envs: true, no-residual: true, tag: "scenes=seen"}

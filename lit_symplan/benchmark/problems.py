@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..constants import HELDOUT_ENVS, HELDOUT_PAIRS, ROBOT_RADIUS
+from ..constants import HELDOUT_ENVS, HELDOUT_PAIRS, N_ENVS, ROBOT_RADIUS
 from ..geometry.compiled import scene_arrays, sdf_point
 from ..geometry.scene import Scene
 from .scenes import DEFAULT_SEED, env_rng, make_scene
@@ -95,7 +95,8 @@ def problems_hash(problems: list[Problem]) -> str:
 
 
 def parse_env_range(spec: str) -> list[int]:
-    """'250-299' or '250,251,260-262' -> list of env indices (ValueError on bad specs)."""
+    """'250-299' or '250,251,260-262' -> list of env indices (ValueError on bad specs, on an
+    environment outside 0..N_ENVS-1 and on one listed twice)."""
     out: list[int] = []
     try:
         for part in str(spec).split(","):
@@ -112,4 +113,10 @@ def parse_env_range(spec: str) -> list[int]:
         raise ValueError(f"bad environment range {spec!r}: use e.g. '250-299' or '250,252,260-262'") from None
     if any(e < 0 for e in out) or not out:
         raise ValueError(f"bad environment range {spec!r}")
+    for e in out:
+        if e >= N_ENVS:
+            raise ValueError(f"bad environment range {spec!r}: env {e}, outside 0..{N_ENVS - 1}")
+    dup = sorted({e for e in out if out.count(e) > 1})
+    if dup:
+        raise ValueError(f"bad environment range {spec!r}: env {dup[0]} is listed twice")
     return out

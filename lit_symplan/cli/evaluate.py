@@ -3,11 +3,14 @@
     evaluate (--ckpt CKPT | --planner straight|rrt_connect|chomp|trajopt|expert)
              [--out DIR] [--envs 250-299] [--pairs 10] [--samples 20] [--steps 8] [--seed S]
              [--clutter N] [--chunk C] [--cell NAME] [--tag key=value ...] [--no-floors]
+             [--seen-envs] [--training-pairs]
     evaluate --recheck DIR/results.npz      re-verify every free flag from the file alone
 
 Writes DIR/results.npz (results.py schema) and DIR/metrics.json (metrics.summarize plus the
 floors on the same problems and the run's configuration), and prints the table with the
-paper's numbers beside ours.
+paper's numbers beside ours. ``--envs`` takes environments 0..299, each once; one below 250 (a
+training or validation environment) needs ``--seen-envs`` (``--training-pairs`` implies it), and
+such a run is labelled ``config.scenes = "seen"`` and kept out of the held-out tables.
 """
 from __future__ import annotations
 
@@ -25,7 +28,11 @@ def build_parser() -> argparse.ArgumentParser:
     what.add_argument("--planner", help="classical planner: straight, rrt_connect, chomp, trajopt, expert")
     what.add_argument("--recheck", metavar="RESULTS", help="re-verify free flags of a results.npz and exit")
     ap.add_argument("--out", default=None, help="output directory (default results/<name>)")
-    ap.add_argument("--envs", default="250-299", help="held-out environments, e.g. 250-299")
+    ap.add_argument("--envs", default="250-299",
+                    help="held-out environments, e.g. 250-299 (0..299, each at most once)")
+    ap.add_argument("--seen-envs", action="store_true",
+                    help="allow training/validation environments (< 250) in --envs; the run is labelled "
+                         "config.scenes = 'seen' and never shown as the held-out protocol")
     ap.add_argument("--pairs", type=int, default=10, help="start-goal pairs per environment")
     ap.add_argument("--samples", type=int, default=None, help="samples per query (learned 20, classical 1)")
     ap.add_argument("--steps", type=int, default=8, help="integration steps (learned)")
@@ -33,7 +40,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--clutter", type=int, default=None, help="regenerate layouts with N obstacles")
     ap.add_argument("--training-pairs", action="store_true",
                     help="each environment's first --pairs training pairs (the ones generate stores) "
-                         "instead of held-out-stream pairs: how well a model fits what it trained on")
+                         "instead of held-out-stream pairs: how well a model fits what it trained on "
+                         "(implies --seen-envs)")
     ap.add_argument("--chunk", type=int, default=1, help="environments per sample_batch call")
     ap.add_argument("--device", default="cpu", help="torch device for learned planners")
     ap.add_argument("--cell", default=None, help="paper cell this run belongs to (default: planner name)")
@@ -91,11 +99,12 @@ def run(args) -> dict:
     from ..benchmark import parse_env_range, problems_hash
     from ..eval.floors import compute_floors
     from ..eval.metrics import summarize
-    from ..eval.protocol import evaluate_classical, evaluate_sampler, problem_set
+    from ..eval.protocol import check_seen_envs, evaluate_classical, evaluate_sampler, problem_set
     from ..eval.results import save_results
     from ..data.shards import atomic_write_json
 
     envs = parse_env_range(args.envs)
+    scenes_label = check_seen_envs(envs, allow=args.seen_envs or args.training_pairs)
     for k in ("pairs", "steps", "chunk"):
         if getattr(args, k) < (0 if k == "steps" else 1):
             raise ValueError(f"--{k} must be positive, got {getattr(args, k)}")
@@ -141,7 +150,8 @@ def run(args) -> dict:
     metrics.update(cell=args.cell or name, tags=_tags(args.tag), **meta,
                    config={"envs": args.envs, "pairs": args.pairs, "samples": samples, "steps": args.steps,
                            "seed": args.seed, "clutter": args.clutter, "chunk": args.chunk,
-                           "pairs_from": "training" if args.training_pairs else "heldout_stream"},
+                           "pairs_from": "training" if args.training_pairs else "heldout_stream",
+                           "scenes": scenes_label},
                    problems_hash=problems_hash(problems))
     if args.ckpt and not args.no_residual:
         metrics.update(diagnostics(planner, problems, scenes, seed=args.seed, clutter=args.clutter))

@@ -244,9 +244,9 @@ def _parse_splits(raw, source) -> dict[str, list[int]]:
         elif isinstance(spec, (str, int)) and not isinstance(spec, bool):
             try:
                 envs = parse_env_range(str(spec))
-            except ValueError:
-                raise ValueError(f"{source}: splits.{name} is a bad env range {spec!r} "
-                                 f"(use e.g. '0-59')") from None
+            except ValueError as exc:
+                raise ValueError(f"{source}: splits.{name} is a bad env range {spec!r}: "
+                                 f"{str(exc).split(': ', 1)[-1]} (use e.g. '0-59')") from None
         else:
             raise ValueError(f"{source}: splits.{name} must be a range string or a list, got {spec!r}")
         for e in envs:

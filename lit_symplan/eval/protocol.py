@@ -62,6 +62,18 @@ def problem_set(envs=HELDOUT_ENVS, pairs: int = HELDOUT_PAIRS, clutter: int | No
     return problems, scenes
 
 
+def check_seen_envs(envs, allow: bool) -> str:
+    """'heldout' if every environment is held out (250..299), else 'seen'; a seen environment
+    (training or validation, < 250) is refused unless ``allow`` (evaluate's --seen-envs)."""
+    seen = [int(e) for e in envs if int(e) not in HELDOUT_ENVS]
+    if seen and not allow:
+        lo, hi = HELDOUT_ENVS.start, HELDOUT_ENVS.stop - 1
+        raise ValueError(f"environment {seen[0]} is a training/validation environment, not held out "
+                         f"({lo}-{hi}): pass --seen-envs to evaluate on seen environments "
+                         f"(labelled scenes=seen, never the held-out protocol)")
+    return "seen" if seen else "heldout"
+
+
 def device_name(device=None) -> str:
     """The machine in words: the GPU's name, or the CPU model and the threads torch uses."""
     dev = torch.device(device) if device is not None else torch.device("cpu")

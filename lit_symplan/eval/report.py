@@ -10,7 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from . import paper
-from .runs import cell_stat, group, run_epochs
+from .runs import cell_stat, group, on_heldout_problems, run_epochs
 from .table import markdown
 
 NOT_RUN = "not run"
@@ -190,15 +190,6 @@ def epochs_to_level_table(runs) -> str:
                                                   for k in levels])
     return markdown(["cell"] + [f"{k}%" for k in levels], rows) + \
         "\n\nPaper: the SO(2) backbone reaches any level 2-3x sooner than the unconstrained model in the same frame."
-
-
-def on_heldout_problems(m: dict) -> bool:
-    """True if a run's problems come from held-out environments (250..299, never trained on);
-    a run on unseen pairs in training scenes (``evaluate --envs 0-49``) is not a held-out number."""
-    from ..benchmark import parse_env_range
-    from ..constants import HELDOUT_ENVS
-    envs = (m.get("config") or {}).get("envs", "250-299")
-    return set(parse_env_range(str(envs))) <= set(int(e) for e in HELDOUT_ENVS)
 
 
 def split_runs(runs: list[dict]) -> tuple[list[dict], list[dict]]:

@@ -32,6 +32,23 @@ def load_run(path) -> dict:
     return m
 
 
+def on_heldout_problems(m: dict) -> bool:
+    """True if a run's problems are the held-out protocol's kind: held-out environments
+    (250..299, never trained on) and held-out-stream pairs. A run on seen environments
+    (``config.scenes == "seen"``, e.g. ``evaluate --envs 0-49 --seen-envs``) or on training pairs
+    (``--training-pairs``) is not a held-out number, nor is one whose envs do not parse."""
+    from ..benchmark import parse_env_range
+    from ..constants import HELDOUT_ENVS
+    cfg = m.get("config") or {}
+    if cfg.get("scenes") == "seen" or cfg.get("pairs_from") == "training":
+        return False
+    try:
+        envs = set(parse_env_range(str(cfg.get("envs", "250-299"))))
+    except ValueError:
+        return False
+    return envs <= set(HELDOUT_ENVS)
+
+
 def run_cell(m: dict) -> str:
     return str(m.get("cell") or m.get("planner_name") or "?")
 

@@ -7,6 +7,7 @@ followed by the floors measured on the same problems (straight line, best untrai
 from __future__ import annotations
 
 from .paper import FLOORS
+from .runs import on_heldout_problems
 
 
 def _f(x, fmt="{:.2f}") -> str:
@@ -33,10 +34,11 @@ def floors_rows(metrics_list: list[dict], with_floors: bool = True) -> tuple[lis
     rows = []
     for m in metrics_list:
         clutter = (m.get("config") or {}).get("clutter")
-        # the paper's numbers are for the 40-obstacle layouts only
-        p = FLOORS.get(paper_key(m), {}) if clutter is None else {}
+        heldout = on_heldout_problems(m)
+        # the paper's numbers are for the held-out problems on the 40-obstacle layouts only
+        p = FLOORS.get(paper_key(m), {}) if clutter is None and heldout else {}
         K = m.get("samples_per_query", "")
-        where = "" if clutter is None else f", {clutter} obstacles"
+        where = ("" if clutter is None else f", {clutter} obstacles") + ("" if heldout else ", NOT held-out")
         rows.append([f"{m.get('cell') or m.get('planner_name', '?')} ({m.get('kind', '?')}{where})",
                      _f(m.get("free")), _f(p.get("free")), f"{_f(m.get('best_of_k'))} (K={K})",
                      f"{_f(m.get('clearance'), '{:+.3f}')} ({m.get('clearance_over', '?')})",
@@ -52,7 +54,7 @@ def floors_rows(metrics_list: list[dict], with_floors: bool = True) -> tuple[lis
             if key in seen:
                 continue
             seen.add(key)
-            paper40 = (m.get("config") or {}).get("clutter") is None
+            paper40 = (m.get("config") or {}).get("clutter") is None and on_heldout_problems(m)
             rows.append(["floor: straight line", _f(fl["straight"]["free"]),
                          _f(FLOORS["straight"]["free"]) if paper40 else "-",
                          _f(fl["straight"]["best_of_k"]) + " (K=1)", "", "", "", "", "same problems"])
