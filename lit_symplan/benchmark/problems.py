@@ -84,6 +84,23 @@ def training_pairs(env_index: int, n_pairs: int, seed: int = DEFAULT_SEED, scene
     return sample_pairs(scene, n_pairs, env_rng(env_index, seed, _TRAIN_STREAM))
 
 
+def env_problems_pairs(env_index: int, pairs: int, stream: str, n_spheres: int = 20, n_boxes: int = 20,
+                       seed: int = DEFAULT_SEED):
+    """(pairs, 6) [start | goal] of one environment's first ``pairs`` held-out ("heldout") or
+    training ("training") pairs on the layout with these obstacle counts; None for training pairs
+    of a layout other than the generated one (none exist)."""
+    kw = {} if (n_spheres, n_boxes) == (20, 20) else dict(n_spheres=n_spheres, n_boxes=n_boxes)
+    if stream == "heldout":
+        probs = heldout_problems([env_index], pairs, seed=seed, **kw)
+        return np.array([np.concatenate([p.start, p.goal]) for p in probs])
+    if stream != "training":
+        raise ValueError(f"stream must be 'heldout' or 'training', got {stream!r}")
+    if kw:
+        return None
+    s, g = training_pairs(env_index, pairs, seed=seed)
+    return np.concatenate([s, g], axis=1)
+
+
 def problems_hash(problems: list[Problem]) -> str:
     """sha256 of the problems' env indices and float64 coordinates rounded to 1e-12."""
     h = hashlib.sha256()

@@ -47,7 +47,7 @@ def main(argv=None, command: str = "compare") -> int:
     args = build_parser().parse_args(argv)
     from ..eval.bootstrap import across_seeds, paired_bootstrap, seed_matched
     from ..eval.paper import WORLD_VS_STRAIGHT
-    from ..eval.results import load_results
+    from ..eval.results import load_benchmark_results as load_results
 
     if args.boot < 2:
         raise ValueError(f"--boot must be >= 2, got {args.boot}")

@@ -4,7 +4,8 @@
              [--out DIR] [--envs 250-299] [--pairs 10] [--samples 20] [--steps 8] [--seed S]
              [--clutter N] [--chunk C] [--cell NAME] [--tag key=value ...] [--no-floors]
              [--seen-envs] [--training-pairs]
-    evaluate --recheck DIR/results.npz      re-verify every free flag from the file alone
+    evaluate --recheck DIR/results.npz      re-verify every free flag with the benchmark's rho,
+                                            spacing and scenes (a file claiming others is refused)
 
 Writes DIR/results.npz (results.py schema) and DIR/metrics.json (metrics.summarize plus the
 floors on the same problems and the run's configuration), and prints the table with the
@@ -95,14 +96,26 @@ def diagnostics(planner, problems, scenes, seed: int = 0, clutter: int | None = 
     return out
 
 
+def write_run(out: Path, d: dict, metrics: dict) -> None:
+    """results.npz then metrics.json (which names the results' sha256), once nothing can fail any
+    more; an older metrics.json goes first, so a crash in between never pairs it with new results."""
+    from ..data.manifest import sha256_file
+    from ..data.shards import atomic_write_json
+    from ..eval.results import save_results
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "metrics.json").unlink(missing_ok=True)
+    save_results(out / "results.npz", d)
+    atomic_write_json(out / "metrics.json", {**metrics, "results_sha256": sha256_file(out / "results.npz")})
+
+
 def run(args) -> dict:
     from ..benchmark import parse_env_range, problems_hash
     from ..eval.floors import compute_floors
     from ..eval.metrics import summarize
     from ..eval.protocol import check_seen_envs, evaluate_classical, evaluate_sampler, problem_set
-    from ..eval.results import save_results
-    from ..data.shards import atomic_write_json
+    from ..eval.results import validate_results
 
+    tags = _tags(args.tag)
     envs = parse_env_range(args.envs)
     scenes_label = check_seen_envs(envs, allow=args.seen_envs or args.training_pairs)
     for k in ("pairs", "steps", "chunk"):
@@ -144,10 +157,9 @@ def run(args) -> dict:
         d = evaluate_classical(PLANNERS[args.planner](), problems, scenes, samples=samples, seed=args.seed,
                                progress=not args.no_progress, name=name)
     out = Path(args.out) if args.out else Path("results") / (args.cell or name)
-    out.mkdir(parents=True, exist_ok=True)
-    save_results(out / "results.npz", d)
+    validate_results(d)
     metrics = summarize(d)
-    metrics.update(cell=args.cell or name, tags=_tags(args.tag), **meta,
+    metrics.update(cell=args.cell or name, tags=tags, **meta,
                    config={"envs": args.envs, "pairs": args.pairs, "samples": samples, "steps": args.steps,
                            "seed": args.seed, "clutter": args.clutter, "chunk": args.chunk,
                            "pairs_from": "training" if args.training_pairs else "heldout_stream",
@@ -158,7 +170,7 @@ def run(args) -> dict:
     if not args.no_floors:
         metrics["floors"] = compute_floors(problems, scenes, samples=samples if args.ckpt else 20,
                                            seed=args.seed)
-    atomic_write_json(out / "metrics.json", metrics)
+    write_run(out, d, metrics)
     metrics["out"] = str(out)
     return metrics
 
@@ -166,8 +178,8 @@ def run(args) -> dict:
 def main(argv=None, command: str = "evaluate") -> int:
     args = build_parser().parse_args(argv)
     if args.recheck:
-        from ..eval.results import load_results, recheck
-        rep = recheck(load_results(args.recheck))
+        from ..eval.results import load_benchmark_results, recheck
+        rep = recheck(load_benchmark_results(args.recheck))
         print(f"{args.recheck}: {rep['samples']} samples, {rep['free_mismatch']} free flags differ, "
               f"max |clearance error| {rep['max_clearance_error']:.2e} -> {'OK' if rep['ok'] else 'MISMATCH'}")
         return 0 if rep["ok"] else 1

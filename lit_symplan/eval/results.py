@@ -22,6 +22,9 @@ Keys (DESIGN.md, "Files exchanged"), E environments, Q queries, K samples per qu
     device ()                  where it ran, in words
 
 so free == solved & (clearance >= 0) holds exactly, which ``validate_results`` checks.
+``check_benchmark`` trusts nothing else in the file: rho and the spacing must be the benchmark's
+constants and every scene the one its ``env_index`` and obstacle counts (the clutter setting)
+rebuild; ``recheck``, ``compare`` and ``report`` run it (``load_benchmark_results``).
 """
 from __future__ import annotations
 
@@ -30,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..constants import N_WAYPOINTS, ROBOT_RADIUS, SPACING
+from ..constants import N_ENVS, N_WAYPOINTS, ROBOT_RADIUS, SPACING
 from ..data.shards import atomic_write_bytes
 from ..geometry.scene import SCENE_KEYS, Scene
 
@@ -150,6 +153,69 @@ def load_results(path) -> dict:
     return d
 
 
+SCENE_ATOL = 1e-9
+
+
+def check_benchmark(d, name: str = "results") -> None:
+    """ValueError unless rho and spacing are the benchmark's and each stored scene is the one
+    ``make_scene(env_index, n_spheres, n_boxes)`` rebuilds (counts = the clutter setting)."""
+    from ..benchmark import make_scene
+    for key, want in (("robot_radius", ROBOT_RADIUS), ("spacing", SPACING)):
+        got = float(np.asarray(d[key]))
+        if not abs(got - want) <= 1e-12:
+            raise ValueError(f"{name}: {key} {got:g} is not the benchmark's {want:g}")
+    envs = np.asarray(d["env_index"])
+    bad = [int(e) for e in envs if not 0 <= e < N_ENVS]
+    if bad:
+        raise ValueError(f"{name}: env_index {bad[0]} is outside 0..{N_ENVS - 1}")
+    if len(set(envs.tolist())) != len(envs):
+        raise ValueError(f"{name}: env_index lists an environment twice")
+    stored = results_scene(d)
+    counts = {"sphere_centers": "sphere_count", "sphere_radii": "sphere_count", "box_centers": "box_count",
+              "box_half_extents": "box_count", "box_rotations": "box_count"}
+    for i, e in enumerate(envs.tolist()):
+        ns, nb = int(stored.sphere_count[i]), int(stored.box_count[i])
+        ref = make_scene(int(e), n_spheres=ns, n_boxes=nb)
+        for k in SCENE_KEYS:
+            n = ns if counts[k] == "sphere_count" else nb
+            got, want = np.asarray(getattr(stored, k)[i][:n], np.float64), np.asarray(getattr(ref, k), np.float64)
+            if got.shape != want.shape or not np.all(np.abs(got - want) <= SCENE_ATOL):
+                err = float(np.max(np.abs(got - want))) if got.shape == want.shape else float("nan")
+                raise ValueError(f"{name}: the scene stored for environment {e} is not the benchmark's "
+                                 f"({k} differs by up to {err:.3g})")
+    if str(np.asarray(d.get("state_space", "r3"))) != "se3":   # rigid-body pose problems are their own
+        _check_queries(d, name, stored)
+
+
+def _check_queries(d, name: str, stored: Scene) -> None:
+    """Each query is pair ``pair_index`` of its environment's held-out stream (or, on the generated
+    layouts, of its training pairs, ``evaluate --training-pairs``) for that environment's layout."""
+    from ..benchmark import env_problems_pairs
+    qe, pi = np.asarray(d["query_env"]), np.asarray(d["pair_index"])
+    ends = np.concatenate([np.asarray(d["start"]), np.asarray(d["goal"])], axis=1)
+    for i, e in enumerate(np.asarray(d["env_index"]).tolist()):
+        qs = np.flatnonzero(qe == i)
+        if not len(qs):
+            continue
+        if pi[qs].min() < 0:
+            raise ValueError(f"{name}: a negative pair_index in environment {e}")
+        counts = (int(stored.sphere_count[i]), int(stored.box_count[i]))
+        for stream in ("heldout", "training"):
+            ref = env_problems_pairs(int(e), int(pi[qs].max()) + 1, stream, *counts)
+            if ref is not None and np.all(np.abs(ends[qs] - ref[pi[qs]]) <= SCENE_ATOL):
+                break
+        else:
+            raise ValueError(f"{name}: the queries stored for environment {e} are not its benchmark "
+                             f"start-goal pairs")
+
+
+def load_benchmark_results(path) -> dict:
+    """load_results, then check_benchmark: a file that claims other constants or scenes is refused."""
+    d = load_results(path)
+    check_benchmark(d, name=str(path))
+    return d
+
+
 def results_scene(d) -> Scene:
     """The stacked (E, ...) numpy scene of a results mapping, with counts."""
     return Scene(*(np.asarray(d[k], np.float64) for k in SCENE_KEYS),
@@ -157,7 +223,8 @@ def results_scene(d) -> Scene:
 
 
 def recheck(d, tol: float = 1e-6) -> dict:
-    """Recompute clearance and free from the file's own scenes, rho and spacing (numba path).
+    """Recompute clearance and free with the benchmark's rho and spacing on the scenes rebuilt from
+    env_index (``check_benchmark`` first: a file whose constants or scenes differ is refused).
 
     Returns {"samples", "free_mismatch", "max_clearance_error", "ok"}; ``ok`` is True when
     every stored free flag is reproduced and clearance agrees to ``tol``.
@@ -166,8 +233,8 @@ def recheck(d, tol: float = 1e-6) -> dict:
     Q, K = d["free"].shape
     paths = np.asarray(d["samples"], np.float64).reshape(Q * K, N_WAYPOINTS, 3)
     env = np.repeat(np.asarray(d["query_env"]), K)
-    clr = clearance_multi(paths, env, results_scene(d), spacing=float(d["spacing"]),
-                          rho=float(d["robot_radius"])).reshape(Q, K)
+    check_benchmark(d)
+    clr = clearance_multi(paths, env, results_scene(d), spacing=SPACING, rho=ROBOT_RADIUS).reshape(Q, K)
     solved = np.asarray(d.get("solved", np.ones((Q, K), bool)), bool)
     free = solved & (clr >= 0)
     mism = int(np.sum(free != np.asarray(d["free"])))

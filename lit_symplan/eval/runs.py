@@ -1,6 +1,7 @@
 """Reading evaluated runs back: result directories -> metrics records grouped by paper cell.
 
-A run is a directory written by ``evaluate --out DIR`` (metrics.json, results.npz). Its cell is
+A run is a directory written by ``evaluate --out DIR`` (metrics.json, results.npz; ``load_run``
+refuses a results.npz that is not the one metrics.json names or fails ``check_benchmark``). Its cell is
 ``metrics["cell"]`` (the paper's cell name, e.g. "reduced", "world_local", "rrt_connect"); runs
 of one cell are seeds of one configuration and aggregate to mean +/- SE (bootstrap.across_seeds).
 Training metadata used by the figures: ``tags.train_envs`` (training environments) and the
@@ -28,8 +29,24 @@ def load_run(path) -> dict:
     for k in ("free", "best_of_k"):
         if k not in m:
             raise ValueError(f"{f} has no {k!r}: not a metrics.json written by evaluate")
+    check_run_results(f.parent, m)
     m["dir"] = str(f.parent)
     return m
+
+
+def check_run_results(run_dir: Path, m: dict) -> None:
+    """The results.npz beside a metrics.json is the one it was written with (``results_sha256``)
+    and passes ``check_benchmark``; a metrics.json that names results needs them present."""
+    from ..data.manifest import sha256_file
+    from .results import load_benchmark_results
+    res, want = Path(run_dir) / "results.npz", m.get("results_sha256")
+    if want is None and not res.exists():
+        return
+    if not res.exists():
+        raise FileNotFoundError(f"{run_dir}: metrics.json was written with a results.npz that is missing")
+    if want is not None and sha256_file(res) != want:
+        raise ValueError(f"{run_dir}: results.npz is not the file metrics.json was written with (sha256 differs)")
+    load_benchmark_results(res)
 
 
 def on_heldout_problems(m: dict) -> bool:
