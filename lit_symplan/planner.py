@@ -24,7 +24,7 @@ from torch import nn
 
 from .constants import N_WAYPOINTS
 from .geometry.scene import SCENE_KEYS, Scene
-from .geometry.validate import check_endpoints_free
+from .geometry.validate import check_count, check_endpoints_free, check_in_workspace
 
 
 def _as_tensor(x, dtype, device) -> torch.Tensor:
@@ -101,6 +101,7 @@ class Planner(nn.Module):
     def _scene(self, scene: Scene) -> Scene:
         if not isinstance(scene, Scene):
             raise ValueError(f"scene must be a lit_symplan Scene, got {type(scene).__name__}")
+        scene.validate()
         return scene.to_torch(dtype=self.dtype, device=self.device)
 
     def _query(self, start, goal, batched: bool):
@@ -112,6 +113,8 @@ class Planner(nn.Module):
             raise ValueError(f"start/goal must be {want}, got {tuple(s.shape)} / {tuple(g.shape)}")
         if not (torch.isfinite(s).all() and torch.isfinite(g).all()):
             raise ValueError("start/goal hold NaN or inf")
+        check_in_workspace("start", s)
+        check_in_workspace("goal", g)
         return s, g
 
     # ------------------------------------------------------------------ sampling
@@ -145,10 +148,9 @@ class Planner(nn.Module):
         Rows (query, sample) are integrated together, ``max_rows`` at a time. A query whose
         start or goal is in collision raises ValueError naming it (see ``sample``).
         """
-        if num_samples < 1:
-            raise ValueError(f"num_samples must be >= 1, got {num_samples}")
-        if max_rows < 1:
-            raise ValueError(f"max_rows must be >= 1, got {max_rows}")
+        num_samples, max_rows = check_count("num_samples", num_samples), check_count("max_rows", max_rows)
+        if steps is not None:
+            check_count("steps", steps, minimum=0)
         if not scenes.is_batched:
             raise ValueError("sample_batch takes a scene batched over queries (Scene.stack)")
         out_dtype = _out_dtype(start)
@@ -210,6 +212,24 @@ class Planner(nn.Module):
         return f"name={self.name!r}, objective={self.objective!r}"
 
 
+def check_device(device) -> None:
+    """ValueError saying what is wrong with a device string / torch.device (dicts and callables,
+    torch.load's other map_location forms, pass through)."""
+    if not isinstance(device, (str, torch.device)):
+        return
+    try:
+        dev = torch.device(device)
+    except (RuntimeError, ValueError):
+        raise ValueError(f"device {str(device)!r} is not a torch device (e.g. cpu, cuda, cuda:1)") from None
+    if dev.type == "cuda":
+        if not torch.cuda.is_available():
+            raise ValueError(f"device {str(device)!r}: CUDA is not available on this machine")
+        if dev.index is not None and dev.index >= torch.cuda.device_count():
+            raise ValueError(f"device {str(device)!r}: this machine has {torch.cuda.device_count()} CUDA device(s)")
+    elif dev.type == "mps" and not torch.backends.mps.is_available():
+        raise ValueError(f"device {str(device)!r}: MPS is not available on this machine")
+
+
 def load_checkpoint_module(path: Union[str, Path], map_location, build):
     """Load a Lightning checkpoint with ``weights_only=True`` and rebuild its module with
     ``build(config, origin=...)`` from the stored class_path config; ValueError naming the file
@@ -218,6 +238,7 @@ def load_checkpoint_module(path: Union[str, Path], map_location, build):
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"checkpoint {path} does not exist")
+    check_device(map_location)
     try:
         ckpt = torch.load(path, map_location=map_location, weights_only=True)
     except pickle.UnpicklingError as exc:

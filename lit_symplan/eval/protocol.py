@@ -74,6 +74,17 @@ def check_seen_envs(envs, allow: bool) -> str:
     return "seen" if seen else "heldout"
 
 
+def _validate_scenes(problems, scenes: dict) -> None:
+    """Every problem's scene exists and is well formed (Scene.validate), named by environment."""
+    for e in sorted({p.env_index for p in problems}):
+        if e not in scenes:
+            raise ValueError(f"no scene for environment {e}")
+        try:
+            scenes[e].validate()
+        except ValueError as exc:
+            raise ValueError(f"environment {e}: {exc}") from None
+
+
 def device_name(device=None) -> str:
     """The machine in words: the GPU's name, or the CPU model and the threads torch uses."""
     dev = torch.device(device) if device is not None else torch.device("cpu")
@@ -129,6 +140,7 @@ def evaluate_sampler(sampler, problems, scenes: dict, samples: int = 20, steps: 
         raise ValueError(f"chunk must be >= 1 environments, got {chunk}")
     if not problems:
         raise ValueError("no problems to evaluate")
+    _validate_scenes(problems, scenes)
     device = _sampler_device(sampler)
     gen = torch.Generator().manual_seed(int(seed))   # CPU: the objectives draw their noise on the CPU
     env_order, groups = _group_by_env(problems)
@@ -189,6 +201,7 @@ def evaluate_classical(planner, problems, scenes: dict, samples: int = 1, seed: 
         raise ValueError(f"samples must be >= 1, got {samples}")
     if not problems:
         raise ValueError("no problems to evaluate")
+    _validate_scenes(problems, scenes)
     env_order, _ = _group_by_env(problems)
     env_pos = {e: i for i, e in enumerate(env_order)}
     Q = len(problems)

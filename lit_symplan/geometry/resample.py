@@ -57,8 +57,9 @@ def resample_paths_padded(paths: torch.Tensor, spacing: float = SPACING) -> torc
 
 
 def path_clearance(paths, scene: Scene, spacing: float = SPACING, rho: float = ROBOT_RADIUS,
-                   chunk: int = 256):
+                   chunk: int = 256, validate: bool = True):
     """Clearance of paths (..., N, 3) in a scene: min over the resampled path of sdf - rho.
+    The scene is validated first unless ``validate=False`` (the caller did).
 
     Torch in, torch out (differentiable almost everywhere); numpy in, numpy out. A batched
     scene (E, ...) pairs with paths (E, ..., N, 3). Large batches go through in chunks.
@@ -68,20 +69,22 @@ def path_clearance(paths, scene: Scene, spacing: float = SPACING, rho: float = R
     if x.dim() < 2 or x.shape[-1] != 3:
         raise ValueError(f"paths must have shape (..., N, 3), got {tuple(x.shape)}")
     check_finite("paths", x)
+    if validate:
+        scene.validate()
     if scene.is_batched:
         E = scene.batch_shape[0]
         flat = x.reshape(E, -1, *x.shape[-2:])
         res = []
         for e in range(E):
             res.append(path_clearance(flat[e], scene[e] if scene.sphere_count is not None else
-                                      _index(scene, e), spacing, rho, chunk))
+                                      _index(scene, e), spacing, rho, chunk, validate=False))
         out = torch.stack(res, 0).reshape(x.shape[:-2])
     else:
         flat = x.reshape(-1, *x.shape[-2:])
         parts = []
         for i in range(0, flat.shape[0], chunk):
             dense = resample_paths_padded(flat[i:i + chunk], spacing)
-            parts.append(sdf(dense, scene).amin(-1) - rho)
+            parts.append(sdf(dense, scene, validate=False).amin(-1) - rho)
         out = torch.cat(parts, 0).reshape(x.shape[:-2]) if parts else x.new_zeros(x.shape[:-2])
     return out.numpy() if was_np else out
 

@@ -87,11 +87,15 @@ def primitive_distances(points, scene: Scene):
     return d_s, d_b
 
 
-def sdf(points, scene: Scene):
+def sdf(points, scene: Scene, validate: bool = True):
     """Signed distance from points (..., 3) to the scene -> (...). Exact, differentiable.
 
-    A batched scene (E, ...) pairs with points (E, ..., 3). No obstacles gives +inf.
+    A batched scene (E, ...) pairs with points (E, ..., 3). No obstacles gives +inf. The scene
+    is validated first (finite, positive sizes, orthonormal rotations: ``Scene.validate``);
+    ``validate=False`` is for callers that validated it already.
     """
+    if validate:
+        scene.validate()
     was_numpy = not isinstance(points, torch.Tensor)
     d_s, d_b = primitive_distances(points, scene)
     if was_numpy:

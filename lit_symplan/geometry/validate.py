@@ -4,7 +4,9 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from ..constants import FRAME_MIN_LENGTH, N_WAYPOINTS
+from ..constants import FRAME_MIN_LENGTH, N_WAYPOINTS, WORKSPACE_HIGH, WORKSPACE_LOW
+
+WORKSPACE_TOL = 0.1    # queries this far outside the cube are still accepted
 
 
 def _np(x):
@@ -33,6 +35,27 @@ def check_trajectory(name: str, x, n_waypoints: int | None = N_WAYPOINTS, dim: i
         want = f"(..., {n_waypoints if n_waypoints is not None else 'N'}, {dim})"
         raise ValueError(f"{name} must have shape {want}, got {shp}")
     check_finite(name, x)
+
+
+def check_in_workspace(name: str, x, tol: float = WORKSPACE_TOL) -> None:
+    """Points (..., 3) must be finite and inside the workspace cube, give or take ``tol``."""
+    check_points(name, x)
+    a = _np(x)
+    lo, hi = WORKSPACE_LOW - tol, WORKSPACE_HIGH + tol
+    out = (a < lo) | (a > hi)
+    if np.any(out):
+        i = np.argwhere(out)[0].tolist()
+        raise ValueError(f"{name} is outside the workspace [{WORKSPACE_LOW:g}, {WORKSPACE_HIGH:g}]^3 "
+                         f"(tolerance {tol:g}): {float(a[tuple(i)]):.3g} at index {i}")
+
+
+def check_count(name: str, n, minimum: int = 1) -> int:
+    """An integer >= minimum (not a float, not a bool) -> int; ValueError naming it otherwise."""
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {n!r}")
+    if n < minimum:
+        raise ValueError(f"{name} must be >= {minimum}, got {n}")
+    return int(n)
 
 
 def check_query(start, goal, min_length: float = FRAME_MIN_LENGTH) -> None:
@@ -66,7 +89,13 @@ def check_scene(scene, atol: float = 1e-6) -> None:
         raise ValueError(f"scene has a negative sphere radius ({float(s.sphere_radii.min()):.3g})")
     if np.any(s.box_half_extents < 0):
         raise ValueError(f"scene has a negative box half extent ({float(s.box_half_extents.min()):.3g})")
-    R = s.box_rotations
+    real_s = np.ones(s.sphere_radii.shape, bool) if s.sphere_mask is None else s.sphere_mask
+    real_b = np.ones(s.box_half_extents.shape[:-1], bool) if s.box_mask is None else s.box_mask
+    if np.any(s.sphere_radii[real_s] <= 0):
+        raise ValueError("scene has a sphere of zero radius (padding needs sphere_count)")
+    if np.any(s.box_half_extents[real_b] <= 0):
+        raise ValueError("scene has a box with a zero half extent (padding needs box_count)")
+    R = s.box_rotations[real_b]
     if R.size:
         err = np.abs(np.swapaxes(R, -1, -2) @ R - np.eye(3)).max()
         if err > atol:
@@ -84,9 +113,10 @@ def check_endpoints_free(scene, start, goal, rho: float | None = None) -> None:
     from ..constants import ROBOT_RADIUS
     from .sdf import sdf
     rho = ROBOT_RADIUS if rho is None else rho
+    check_scene(scene)
     for name, p in (("start", start), ("goal", goal)):
         check_points(name, p)
-        c = np.asarray(_np(sdf(np.asarray(_np(p), dtype=np.float64), scene))) - rho
+        c = np.asarray(_np(sdf(np.asarray(_np(p), dtype=np.float64), scene, validate=False))) - rho
         if np.any(c < 0):
             i = np.unravel_index(int(np.argmin(c)), c.shape) if c.ndim else ()
             where = f" at index {[int(j) for j in i]}" if c.ndim else ""

@@ -193,7 +193,9 @@ def test_scene_to_frame_preserves_sdf(task, seed):
     assert torch.equal(scene_f.box_half_extents, scene.box_half_extents)
     # control: box axes carried as points (translated too) is wrong and is detected
     wrong = scene_f.replace(box_rotations=scene_f.box_rotations + 0.1)
-    assert (sdf(to_frame_points(p, R, m), wrong) - sdf(p, scene)).abs().max() > 1e-3
+    assert (sdf(to_frame_points(p, R, m), wrong, validate=False) - sdf(p, scene)).abs().max() > 1e-3
+    with pytest.raises(ValueError, match="not orthonormal"):                  # validated by default
+        sdf(to_frame_points(p, R, m), wrong)
 
 
 def test_batched_scene_to_frame():

@@ -294,8 +294,11 @@ def test_padded_obstacles_never_matter(use_counts, padding_ignored):
     gen = torch.Generator().manual_seed(0)
     p = torch.rand(4, 300, 3, generator=gen, dtype=F64) * 0.2 - 0.1     # near the origin
     ref = torch.stack([sdf(p[e], s) for e, s in enumerate(scenes)])
-    err = (sdf(p, batch) - ref).abs().max()
+    err = (sdf(p, batch, validate=use_counts) - ref).abs().max()
     assert_property(err, padding_ignored, 1e-14, what="padded obstacles ignored")
+    if not use_counts:                      # validated, zero-size obstacles without counts are refused
+        with pytest.raises(ValueError, match="zero radius"):
+            sdf(p, batch)
     if use_counts:
         d, g = sdf_and_grad(p, batch.to_torch())
         ref_g = torch.stack([sdf_and_grad(p[e], s)[1] for e, s in enumerate(scenes)])
