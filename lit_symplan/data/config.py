@@ -3,7 +3,8 @@
 Keys (everything else is an error naming the unknown key)::
 
     seed: 0                      # planner randomness: pair p of env e uses rng(seed, e, p)
-    splits:                      # split name -> environment range ('0-249' or a list of ints)
+    splits:                      # split name -> environment range ('0-249' or a list of ints);
+                                 # held-out envs 250..299 only in a split named 'heldout'
       train: "0-59"
       val: "240-243"
     pairs_per_env: 200           # start-goal pairs per environment (benchmark.training_pairs)
@@ -37,7 +38,9 @@ from pathlib import Path
 from typing import Any
 
 from ..benchmark import parse_env_range
-from ..constants import N_ENVS
+from ..constants import HELDOUT_ENVS, N_ENVS
+
+HELDOUT_SPLIT = "heldout"   # the one split that may (and must only) hold environments 250..299
 
 BACKENDS = ("local", "ray")
 DATA_KEYS = ("seed", "splits", "pairs_per_env", "runs_per_pair", "reversals", "min_valid_runs",
@@ -254,6 +257,11 @@ def _parse_splits(raw, source) -> dict[str, list[int]]:
                 raise ValueError(f"{source}: splits.{name} holds env {e}, outside 0..{N_ENVS - 1}")
             if e in seen:
                 raise ValueError(f"{source}: env {e} is in both splits {seen[e]!r} and {name!r}")
+            if (e in HELDOUT_ENVS) != (name == HELDOUT_SPLIT):
+                lo, hi = HELDOUT_ENVS.start, HELDOUT_ENVS.stop - 1
+                what = "a held-out environment" if e in HELDOUT_ENVS else "not a held-out environment"
+                raise ValueError(f"{source}: splits.{name} holds env {e}, {what} ({lo}-{hi}); only the "
+                                 f"{HELDOUT_SPLIT!r} split holds held-out environments, and only those")
             seen[e] = name
         out[name] = envs
     return out

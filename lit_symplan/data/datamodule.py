@@ -7,8 +7,11 @@ validation uses ``val_envs`` (an explicit list, or the N highest-index shards in
 Memory: the paper's 250 x 600 pairs x 30 paths x 64 x 3 waypoints are ~3.5 GB in float32,
 ~6.9 GB in the shards' float64. ``prepare_data`` therefore converts each selected shard once
 into a float32 ``.npy`` cache beside it (``<root>/.f32cache/``, validated through
-``load_shard``, atomic, rebuilt when the shard changes) and ``setup`` opens those caches
-memory-mapped, so worker processes share pages and only touched paths are read.
+``load_shard``, atomic, keyed by the shard's sha256 and a stamp that any change to the file
+moves) and ``setup`` opens those caches memory-mapped, so worker processes share pages and only
+touched paths are read. With ``<root>/manifest.json`` (what ``generate`` writes) every shard read
+must be one of its finished environments with the sha256 recorded there; a shard changed after
+generate wrote it is refused. A directory without a manifest is read unchecked, with a warning.
 
 Each environment's scene is held once, stacked and padded into a torch float32 batch
 ``Scene`` (E, ...); a training batch (the dict the objectives consume, see ``collate``)
@@ -22,6 +25,7 @@ from __future__ import annotations
 
 import json
 import re
+import warnings
 from pathlib import Path
 from typing import Iterator, Optional, Sequence, Union
 
@@ -31,7 +35,7 @@ import torch
 from torch.utils.data import DataLoader, Dataset, Sampler
 
 from ..geometry.scene import SCENE_KEYS, Scene
-from .shards import atomic_write_bytes, atomic_write_json, load_shard
+from .shards import atomic_write_bytes, atomic_write_json, load_shard, shard_name
 
 HELDOUT_START = 250            # envs >= this are the held-out test set, never trained or validated on
 VAL_POOL = range(240, 250)     # where a validation *count* draws from (every data preset's val split)
@@ -59,8 +63,19 @@ def _cache_paths(cache_dir: Path, env: int) -> dict[str, Path]:
 
 
 def _shard_stamp(shard: Path) -> dict:
+    """What any change to the file changes: rewriting it, or resetting its mtime, moves ctime."""
     st = shard.stat()
-    return {"version": CACHE_VERSION, "size": st.st_size, "mtime_ns": st.st_mtime_ns}
+    return {"version": CACHE_VERSION, "size": st.st_size, "mtime_ns": st.st_mtime_ns,
+            "ctime_ns": st.st_ctime_ns, "inode": st.st_ino}
+
+
+def manifest_sha256(root: Path) -> dict[int, str] | None:
+    """{env: sha256} of the shards ``generate`` finished under root, or None without a manifest."""
+    from .manifest import read_manifest
+    man = read_manifest(root)
+    if man is None:
+        return None
+    return {int(e): str(v["sha256"]) for e, v in man["envs"].items() if isinstance(v, dict) and v.get("sha256")}
 
 
 def _oriented_endpoints(d: dict, shard: Path) -> tuple[np.ndarray, np.ndarray]:
@@ -82,9 +97,16 @@ def _oriented_endpoints(d: dict, shard: Path) -> tuple[np.ndarray, np.ndarray]:
     return first, last
 
 
-def build_cache(shard: Path, cache_dir: Path) -> None:
-    """Validate one shard (load_shard + endpoint check) and write its float32 cache atomically."""
+def build_cache(shard: Path, cache_dir: Path, sha256: str | None = None) -> None:
+    """Validate one shard (its sha256 against ``sha256`` when given, load_shard, endpoint check)
+    and write its float32 cache atomically, keyed by the shard's sha256 and stamp."""
+    from .manifest import sha256_file
     shard = Path(shard)
+    stamp = _shard_stamp(shard)             # before reading: a change while we read moves it
+    digest = sha256_file(shard)
+    if sha256 is not None and digest != sha256:
+        raise ValueError(f"shard {shard}: sha256 {digest[:12]}... is not the manifest's {sha256[:12]}...: "
+                         f"the file changed after generate wrote it (regenerate it)")
     d = load_shard(shard)
     _oriented_endpoints(d, shard)
     env = int(d["env_index"])
@@ -103,10 +125,11 @@ def build_cache(shard: Path, cache_dir: Path) -> None:
         raise ValueError(f"shard {shard}: pair_index must be (R,) = ({R},), got {pair_index.shape}")
     scene = {k: np.asarray(d[k], np.float64) for k in SCENE_KEYS}
     atomic_write_bytes(cp["scene"], lambda f: np.savez(f, **scene, row_valid=n_valid, row_pair=pair_index))
-    atomic_write_json(cp["meta"], {**_shard_stamp(shard), "shape": list(paths32.shape)})
+    atomic_write_json(cp["meta"], {**stamp, "sha256": digest, "shape": list(paths32.shape)})
 
 
-def cache_is_fresh(shard: Path, cache_dir: Path, env: int) -> bool:
+def cache_is_fresh(shard: Path, cache_dir: Path, env: int, sha256: str | None = None) -> bool:
+    """The cache was built from this very file (stamp) and, when given, from these bytes (sha256)."""
     cp = _cache_paths(cache_dir, env)
     if not all(p.exists() for p in cp.values()):
         return False
@@ -115,7 +138,7 @@ def cache_is_fresh(shard: Path, cache_dir: Path, env: int) -> bool:
     except (OSError, json.JSONDecodeError):
         return False
     stamp = _shard_stamp(shard)
-    return all(meta.get(k) == v for k, v in stamp.items())
+    return all(meta.get(k) == v for k, v in stamp.items()) and (sha256 is None or meta.get("sha256") == sha256)
 
 
 # ---------------------------------------------------------------------------------- dataset
@@ -268,6 +291,10 @@ class ExpertDataModule(pl.LightningDataModule):
                              f"shards (env < {HELDOUT_START}, excluding validation envs {self.val_env_ids})")
         self.train_env_ids = candidates[:train_envs]
         self.cache_dir = Path(cache_dir) if cache_dir else self.root / ".f32cache"
+        self.sha256 = manifest_sha256(self.root)
+        if self.sha256 is None:
+            warnings.warn(f"{str(root)!r} has no manifest.json: its shards are not checked against the "
+                          f"sha256 generate recorded", stacklevel=2)
         self.batch_size, self.num_workers, self.seed = int(batch_size), int(num_workers), int(seed)
         self.val_batch_size = int(val_batch_size or batch_size)
         if test_envs is not None:
@@ -309,16 +336,27 @@ class ExpertDataModule(pl.LightningDataModule):
         """Validate each selected shard once and (re)build its float32 memmap cache."""
         self.cache_dir.mkdir(parents=True, exist_ok=True)
         for e in self.env_ids:
-            if not cache_is_fresh(self.shards[e], self.cache_dir, e):
-                build_cache(self.shards[e], self.cache_dir)
+            self._ensure_cache(self.shards[e], e)
+
+    def _expected_sha256(self, env: int) -> str | None:
+        if self.sha256 is None:
+            return None
+        if env not in self.sha256:
+            raise ValueError(f"shard {shard_name(env)} under {str(self.root)!r} is not a finished environment "
+                             f"of its manifest.json (no sha256 to check it against)")
+        return self.sha256[env]
+
+    def _ensure_cache(self, shard: Path, env: int) -> None:
+        want = self._expected_sha256(env)
+        if not cache_is_fresh(shard, self.cache_dir, env, want):
+            build_cache(shard, self.cache_dir, want)
 
     def _load_group(self, shards: dict[int, Path], envs: list[int]) -> Scene:
         """Validate/cache these envs, read their row info; return their stacked float32 scenes."""
         self.cache_dir.mkdir(parents=True, exist_ok=True)
         scenes = []
         for e in envs:
-            if not cache_is_fresh(shards[e], self.cache_dir, e):
-                build_cache(shards[e], self.cache_dir)
+            self._ensure_cache(shards[e], e)
             with np.load(_cache_paths(self.cache_dir, e)["scene"], allow_pickle=False) as z:
                 scenes.append(Scene.from_dict({k: z[k] for k in SCENE_KEYS}))
                 self._rows[e] = (z["row_valid"], z["row_pair"])

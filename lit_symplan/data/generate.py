@@ -161,6 +161,9 @@ def generate(cfg: GenerateConfig, out=None, workers: int | None = None, backend:
         if _existing_shard(path, h):
             if str(env) not in man["envs"]:   # killed between the shard's rename and the manifest write
                 man["envs"][str(env)] = _entry_from_shard(cfg, path)
+            elif sha256_file(path) != man["envs"][str(env)].get("sha256"):
+                raise ValueError(f"shard {path} is not the file this dataset's manifest recorded (sha256 "
+                                 f"differs): it changed after it was written; delete it to regenerate")
             summary.envs_skipped.append(env)
             continue
         man["envs"].pop(str(env), None)

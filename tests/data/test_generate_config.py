@@ -52,6 +52,10 @@ BASE = {"splits": {"train": "0-1"}, "pairs_per_env": 2, "runs_per_pair": 1,
     ({"splits": {"train": "0-3", "val": "3-4"}}, r"env 3 is in both splits 'train' and 'val'"),
     ({"splits": {"train": "0-300"}}, r"env 300, outside 0..299"),
     ({"splits": {"train": "5-2"}}, r"bad env range '5-2'"),
+    ({"splits": {"train": "0-1,250-251"}}, r"splits.train holds env 250, a held-out environment \(250-299\)"),
+    ({"splits": {"val": [249, 260]}}, r"splits.val holds env 260, a held-out environment"),
+    ({"splits": {"train": "0-1", "heldout": "249-250"}}, r"splits.heldout holds env 249, not a held-out"),
+    ({"splits": {"train": "0-1", "val": "250,250"}}, r"env 250 is listed twice"),
     ({"splits": {}}, r"'splits' must map"),
     ({"scene": {"n_spheres": -1}}, r"'scene.n_spheres' must be >= 0"),
     ({"scene": {"radius": 1}}, r"unknown scene key\(s\) \['radius'\]"),
@@ -61,6 +65,12 @@ BASE = {"splits": {"train": "0-1"}, "pairs_per_env": 2, "runs_per_pair": 1,
 def test_bad_config_names_the_key(change, match):
     with pytest.raises(ValueError, match=match):
         GenerateConfig.from_dict({**BASE, **change})
+
+
+def test_heldout_envs_only_in_the_heldout_split():
+    """Control for the split rows above: the paper's layout (train + heldout) is accepted."""
+    cfg = GenerateConfig.from_dict({**BASE, "splits": {"train": "0-1", "val": "249", "heldout": "250-251"}})
+    assert cfg.splits["heldout"] == [250, 251]
 
 
 @pytest.mark.parametrize("planner,match", [
