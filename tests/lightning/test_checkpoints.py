@@ -79,3 +79,36 @@ def test_default_logger_writes_under_default_root_dir(tiny_shards, tmp_path):
     cli = make_cli(["fit", "--config", str(CONFIGS / "scale" / "tiny.yaml"), "--data.root", str(tiny_shards),
                     "--trainer.default_root_dir", str(tmp_path / "r")], run=False)
     assert cli.trainer.logger.save_dir == str(tmp_path / "r")
+
+
+def test_sigkill_mid_epoch_then_resume_through_last_is_bit_identical(tiny_shards, tmp_path):
+    """Killed at step 10 (mid epoch 2, after epoch 1 whose monitored validation got worse), the run
+    resumes from last.ckpt = end of epoch 1 and ends where an uninterrupted run ends, bit for bit.
+    Every run is its own process with the same thread settings; the kill is at a step, not a time."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
+           "PYTHONPATH": os.pathsep.join([str(Path(__file__).parent), os.environ.get("PYTHONPATH", "")])}
+
+    def fit(root, version, *extra):
+        return subprocess.run([sys.executable, "-m", "lit_symplan",
+                               *_args(tiny_shards, root, version, "--trainer.max_epochs", "3", *WORSE, *extra)],
+                              env=env, capture_output=True, text=True, timeout=600)
+
+    r = fit(tmp_path / "straight", "v")
+    assert r.returncode == 0, r.stderr[-2000:]
+    killed = fit(tmp_path / "killed", "v", "--trainer.callbacks+=ckpt_helpers.KillAtStep",
+                 "--trainer.callbacks.step=10")
+    assert killed.returncode == -9, killed.stderr[-2000:]
+    last = tmp_path / "killed" / "v" / "checkpoints" / "last.ckpt"
+    assert _load(last)["global_step"] == 8 and _load(last)["saved_as"] == "last"
+    r = fit(tmp_path / "killed", "resumed", "--ckpt_path", "last")
+    assert r.returncode == 0, r.stderr[-2000:]
+    a, b = _load(tmp_path / "straight" / "v" / "checkpoints" / "last.ckpt"), _load(last)
+    assert a["global_step"] == b["global_step"] == 12
+    for key in ("state_dict", "current_model_state"):
+        for k, v in a[key].items():
+            assert torch.equal(b[key][k], v), f"{key}.{k}"
+    assert _train_steps(tmp_path / "killed", "resumed") == 4
