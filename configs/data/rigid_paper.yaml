@@ -4,5 +4,5 @@ envs: "0-249"
 pairs_per_env: 600
 runs_per_pair: 15
 reversals: true
-expert: {timeout: 1.0, refine_iters: 20}
+expert: {refine_iters: 20}   # RRT-Connect: 100,000 iterations, 10 s safety net
 out: data/rigid_paper

@@ -4,5 +4,5 @@ envs: "0-3"
 pairs_per_env: 8
 runs_per_pair: 2
 reversals: true
-expert: {timeout: 1.0, refine_iters: 20}
+expert: {refine_iters: 20}   # RRT-Connect: 100,000 iterations, 10 s safety net
 out: data/rigid_tiny

@@ -15,7 +15,7 @@ Keys (everything else is an error naming the unknown key)::
     planner:                     # registry name, or {class_path: ..., init_args: {...}}
       class_path: lit_symplan.planners.Expert
       init_args:                 # nested {class_path, init_args} values are instantiated too
-        rrt: {class_path: lit_symplan.planners.RRTConnect, init_args: {timeout: 1.0}}
+        rrt: {class_path: lit_symplan.planners.RRTConnect, init_args: {max_iterations: 100000}}
     scene: {n_spheres: 20, n_boxes: 20, seed: 0, size_scale: 1.0}   # benchmark.make_scene
     out: data/cpu                # default output dir (CLI --out overrides)
     workers: null                # local processes; null = all cores (CLI --workers overrides)

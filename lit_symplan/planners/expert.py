@@ -32,7 +32,8 @@ def default_refiner() -> CHOMP:
 
 
 class Expert:
-    """Hyper-parameters (defaults): RRTConnect() (1 s timeout), shortcut_iters 64, the CHOMP
+    """Hyper-parameters (defaults): RRTConnect() (100,000 iterations, a 10 s
+    wall-clock safety net), shortcut_iters 64, the CHOMP
     refiner of ``default_refiner``, attempts 3 per path."""
 
     name = "expert"

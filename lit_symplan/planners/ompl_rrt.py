@@ -5,8 +5,9 @@ Motions are checked by one compiled conservative-advancement call per edge (an
 ``ob.MotionValidator`` subclass whose ``checkMotion`` calls ``segment_free``): the robot sphere
 advances by sdf - rho along the edge, which OMPL's fixed-resolution discrete check cannot
 guarantee (at its default resolution ~2% of paths failed the dense 0.01 check). Planning stops
-on an explicit ``timedPlannerTerminationCondition`` (``SimpleSetup.solve(t)`` starts a timer
-thread costing ~1 ms a query).
+after ``max_iterations`` checks of its termination condition (``termination``: one per
+RRT-Connect iteration, a count, so the same seed gives the same result on an idle or a loaded
+machine); a wall-clock ``timeout`` is only a safety net, and its expiry is the failure reason.
 
 Determinism: OMPL's samplers draw seeds from one process-wide seed generator; before every
 solve we reseed it (``ompl.util.RNG.setSeed``) from the caller's numpy Generator and build a
@@ -56,6 +57,43 @@ def _release():
     gc.collect()
 
 
+MAX_ITERATIONS = 100_000      # ~0.6 s on one core for an unsolvable query; solved ones need < 2,000
+SAFETY_TIMEOUT = 10.0         # seconds
+
+
+def check_budget(max_iterations, timeout) -> None:
+    if isinstance(max_iterations, bool) or not isinstance(max_iterations, (int, np.integer)) or max_iterations < 1:
+        raise ValueError(f"max_iterations must be an integer >= 1, got {max_iterations!r}")
+    if not timeout > 0:
+        raise ValueError(f"timeout must be positive, got {timeout}")
+
+
+def termination(ob, max_iterations: int, timeout: float):
+    """-> (PlannerTerminationCondition, state): true after ``max_iterations`` evaluations (the
+    deterministic budget) or, as a safety net only, once ``timeout`` seconds have passed;
+    ``state["timed_out"]`` says whether the safety net fired."""
+    state = {"iterations": 0, "timed_out": False}
+    deadline = time.perf_counter() + float(timeout)
+
+    def done() -> bool:
+        state["iterations"] += 1
+        if state["iterations"] > max_iterations:
+            return True
+        if time.perf_counter() > deadline:
+            state["timed_out"] = True
+            return True
+        return False
+
+    return ob.PlannerTerminationCondition(done), state
+
+
+def solve_status(status, state: dict, timeout: float) -> str:
+    """OMPL's status, or the safety net's expiry (a load-dependent failure, said as such)."""
+    if state["timed_out"]:
+        return f"wall-clock safety net of {timeout:g} s expired after {state['iterations']} iterations"
+    return status.asString()
+
+
 class OMPLContext:
     """One scene's OMPL space information (validity + motion checking), reused across queries."""
 
@@ -87,7 +125,8 @@ class OMPLContext:
     def close(self):
         self.si = self.space = self._mv = None
 
-    def solve(self, start: np.ndarray, goal: np.ndarray, seed: int, timeout: float):
+    def solve(self, start: np.ndarray, goal: np.ndarray, seed: int, max_iterations: int = MAX_ITERATIONS,
+              timeout: float = SAFETY_TIMEOUT):
         """-> (polyline (K, 3) or None, status string)."""
         ob, og, ou = _ompl
         ou.RNG.setSeed(int(seed))
@@ -102,9 +141,10 @@ class OMPLContext:
             planner.setRange(float(self.range))
         planner.setProblemDefinition(pdef)
         planner.setup()
-        status = planner.solve(ob.timedPlannerTerminationCondition(float(timeout)))
+        ptc, state = termination(ob, max_iterations, timeout)
+        status = planner.solve(ptc)
         if not pdef.hasExactSolution():
-            return None, status.asString()
+            return None, solve_status(status, state, timeout)
         path = pdef.getSolutionPath()
         X = np.array([path.getState(i)[0:3] for i in range(path.getStateCount())], dtype=np.float64)
         return X, status.asString()
@@ -113,7 +153,8 @@ class OMPLContext:
 class RRTConnect:
     """RRT-Connect from OMPL, its polyline resampled to 64 waypoints keeping its vertices.
 
-    Hyper-parameters (defaults): timeout 1.0 s per query; range None = OMPL's default
+    Hyper-parameters (defaults): max_iterations 100,000 per query (the budget), timeout 10 s (a
+    wall-clock safety net only; its expiry is the failure reason); range None = OMPL's default
     (0.2 x the space's maximum extent, 0.69 here); margin 1e-3 added to rho while planning;
     min_step 1e-3 for the conservative-advancement edge check; shortcut_iters 0 (the raw
     planner; the expert shortcuts separately).
@@ -121,15 +162,16 @@ class RRTConnect:
 
     name = "rrt_connect"
 
-    def __init__(self, timeout: float = 1.0, range: float | None = None, margin: float = PLAN_MARGIN,
-                 min_step: float = 1e-3, rho: float = ROBOT_RADIUS):
-        if timeout <= 0:
-            raise ValueError(f"timeout must be positive, got {timeout}")
+    def __init__(self, max_iterations: int = MAX_ITERATIONS, timeout: float = SAFETY_TIMEOUT,
+                 range: float | None = None, margin: float = PLAN_MARGIN, min_step: float = 1e-3,
+                 rho: float = ROBOT_RADIUS):
+        check_budget(max_iterations, timeout)
         if range is not None and range <= 0:
             raise ValueError(f"range must be positive or None, got {range}")
         if margin < 0 or min_step <= 0:
             raise ValueError(f"need margin >= 0 and min_step > 0, got {margin}, {min_step}")
-        self.timeout, self.range, self.margin, self.min_step, self.rho = timeout, range, margin, min_step, rho
+        self.max_iterations, self.timeout = int(max_iterations), float(timeout)
+        self.range, self.margin, self.min_step, self.rho = range, margin, min_step, rho
         self._ctx: tuple | None = None
 
     def context(self, scene) -> OMPLContext:
@@ -144,7 +186,7 @@ class RRTConnect:
         The planning margin shrinks to the ends' own clearance when they lie closer than
         ``margin`` to an obstacle (held-out ends only guarantee sdf >= rho), and the advancement
         floor to twice it, so the dense check's worst case (floor / 2 below) stays >= 0. Ends that
-        are not valid at all fail at once: OMPL would wait for a valid goal until the timeout.
+        are not valid at all fail at once: OMPL would wait for a valid goal until its budget ends.
         """
         ctx = self.context(scene)
         seed = int(check_rng(rng).integers(1, 2**31 - 1))
@@ -153,7 +195,7 @@ class RRTConnect:
             return None, "start or goal in collision"
         ctx.params[0] = float(self.rho + m)
         ctx.params[1] = float(self.min_step if m >= self.min_step / 2 else max(2 * m, 1e-6))
-        X, status = ctx.solve(start, goal, seed, self.timeout)
+        X, status = ctx.solve(start, goal, seed, self.max_iterations, self.timeout)
         if X is not None:
             X = pin_endpoints(X, start, goal)
         return X, status

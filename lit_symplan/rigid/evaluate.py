@@ -33,6 +33,7 @@ from ..constants import HELDOUT_PAIRS, N_WAYPOINTS, ROBOT_RADIUS, SPACING
 from ..data.shards import atomic_write_bytes, atomic_write_json
 from ..eval.metrics import best_of_k, free_rate
 from ..geometry.scene import SCENE_KEYS, Scene
+from ..planners.ompl_rrt import MAX_ITERATIONS, SAFETY_TIMEOUT
 from .body import L_BODY_OFFSETS
 from .collision import pose_clearance, pose_clearance_multi
 from .expert import RigidExpert
@@ -141,7 +142,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--samples", type=int, default=None, help="per query (default 20 learned, 1 otherwise)")
     ap.add_argument("--steps", type=int, default=8)
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--timeout", type=float, default=1.0, help="expert seconds per RRT-Connect call")
+    ap.add_argument("--max-iterations", type=int, default=MAX_ITERATIONS,
+                    help="expert RRT-Connect iterations per call (the budget)")
+    ap.add_argument("--timeout", type=float, default=SAFETY_TIMEOUT,
+                    help="expert wall-clock safety net per RRT-Connect call, seconds")
     ap.add_argument("--out", default=None)
     a = ap.parse_args(argv)
     try:
@@ -152,7 +156,7 @@ def main(argv: list[str] | None = None) -> int:
         if a.planner == "geodesic":
             fn, k, name = geodesic_sampler, a.samples or 1, "geodesic"
         elif a.planner == "expert":
-            fn, k, name = expert_sampler(RigidExpert(timeout=a.timeout), a.seed), a.samples or 1, "rigid_expert"
+            fn, k, name = expert_sampler(RigidExpert(max_iterations=a.max_iterations, timeout=a.timeout), a.seed), a.samples or 1, "rigid_expert"
         else:
             from .planner import RigidPlanner
             planner = RigidPlanner.from_checkpoint(a.ckpt)

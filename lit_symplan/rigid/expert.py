@@ -23,6 +23,7 @@ import torch
 from ..constants import N_WAYPOINTS, ROBOT_RADIUS, SPACING
 from ..geometry.scene import Scene
 from ..planners.base import PlanResult
+from ..planners.ompl_rrt import MAX_ITERATIONS, SAFETY_TIMEOUT, check_budget
 from .body import L_BODY_OFFSETS
 from .collision import body_clearance, pose_clearance
 from .ompl_se3 import SE3Context
@@ -73,23 +74,24 @@ def refine(x: np.ndarray, scene: Scene, rho: float, iters: int = REFINE_ITERS, s
 class RigidExpert:
     """RRT-Connect (OMPL SE3StateSpace) + shortcut + SE(3) resampling + refinement.
 
-    timeout: seconds per RRT-Connect call; range: OMPL's RRT range in the SE(3) metric (None:
+    max_iterations: RRT-Connect iterations per call (the budget); timeout: a wall-clock safety
+    net per call, whose expiry is the failure reason; range: OMPL's RRT range in the SE(3) metric (None:
     OMPL's default, 0.2 x the space's extent); margin added to rho while planning; min_step
     of the swept-body check; refine_iters rounds of refinement (0 disables it).
     """
 
     name = "rigid_expert"
 
-    def __init__(self, timeout: float = 1.0, range: float | None = None, margin: float = PLAN_MARGIN,
-                 min_step: float = 1e-3, refine_iters: int = REFINE_ITERS, rho: float = ROBOT_RADIUS,
-                 offsets=L_BODY_OFFSETS):
-        if timeout <= 0:
-            raise ValueError(f"timeout must be positive, got {timeout}")
+    def __init__(self, max_iterations: int = MAX_ITERATIONS, timeout: float = SAFETY_TIMEOUT,
+                 range: float | None = None, margin: float = PLAN_MARGIN, min_step: float = 1e-3,
+                 refine_iters: int = REFINE_ITERS, rho: float = ROBOT_RADIUS, offsets=L_BODY_OFFSETS):
+        check_budget(max_iterations, timeout)
         if range is not None and range <= 0:
             raise ValueError(f"range must be positive or None, got {range}")
         if margin < 0 or min_step <= 0 or refine_iters < 0:
             raise ValueError(f"need margin >= 0, min_step > 0, refine_iters >= 0; got {margin}, {min_step}, {refine_iters}")
-        self.timeout, self.range, self.margin, self.min_step = timeout, range, margin, min_step
+        self.max_iterations, self.timeout = int(max_iterations), float(timeout)
+        self.range, self.margin, self.min_step = range, margin, min_step
         self.refine_iters, self.rho, self.offsets = refine_iters, rho, np.asarray(offsets, np.float64)
         self._ctx = None
 
@@ -121,7 +123,8 @@ class RigidExpert:
                body_clearance(goal, scene, self.rho, self.offsets)) < self.margin:
             margin = 0.0
         ctx = self.context(scene, margin)
-        X, status = ctx.solve(start, goal, int(rng.integers(1, 2**31 - 1)), self.timeout, self.range)
+        X, status = ctx.solve(start, goal, int(rng.integers(1, 2**31 - 1)), self.max_iterations, self.timeout,
+                              self.range)
         if X is None:
             return PlanResult(None, False, f"no exact solution ({status})", time.perf_counter() - t0)
         X = _pin(X, start, goal)

@@ -2,7 +2,7 @@
 
 Writes one rigid shard per environment (``dataset.write_env``) and ``DIR/manifest.json``.
 Config keys (others are an error): seed, envs ('0-49'), pairs_per_env, runs_per_pair,
-reversals, expert {timeout, range, margin, min_step, refine_iters}, out.
+reversals, expert {max_iterations, timeout (a safety net), range, margin, min_step, refine_iters}, out.
 """
 from __future__ import annotations
 

@@ -19,7 +19,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..geometry.compiled import scene_arrays
-from ..planners.ompl_rrt import _LIVE, _import_ompl  # one lazy OMPL import, one list of live objects
+from ..planners.ompl_rrt import (_LIVE, MAX_ITERATIONS, SAFETY_TIMEOUT,  # one lazy OMPL import,
+                                  _import_ompl, solve_status, termination)  # one termination rule
 from ..geometry.scene import Scene
 from .body import L_BODY_OFFSETS
 from .collision import _body_min_sdf, pose_segment_free
@@ -74,8 +75,8 @@ class SE3Context:
     def close(self):
         self.si = self.space = self._mv = None
 
-    def solve(self, start: np.ndarray, goal: np.ndarray, seed: int, timeout: float,
-              range_: float | None = None, simplify: bool = True):
+    def solve(self, start: np.ndarray, goal: np.ndarray, seed: int, max_iterations: int = MAX_ITERATIONS,
+              timeout: float = SAFETY_TIMEOUT, range_: float | None = None, simplify: bool = True):
         """-> (pose polyline (K, 7) or None, status string). Endpoints as given."""
         ob, og, ou = _import_ompl()   # already imported by __init__: returns the cached modules
         ou.RNG.setSeed(int(seed))
@@ -89,9 +90,10 @@ class SE3Context:
             planner.setRange(float(range_))
         planner.setProblemDefinition(pdef)
         planner.setup()
-        status = planner.solve(ob.timedPlannerTerminationCondition(float(timeout)))
+        ptc, state = termination(ob, max_iterations, timeout)
+        status = planner.solve(ptc)
         if not pdef.hasExactSolution():
-            return None, status.asString()
+            return None, solve_status(status, state, timeout)
         path = pdef.getSolutionPath()
         if simplify:
             ps = og.PathSimplifier(si)

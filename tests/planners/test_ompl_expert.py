@@ -23,6 +23,13 @@ def test_rrt_deterministic_given_rng(hard):
     assert not np.array_equal(a.path, c.path)          # negative control: the seed matters
 
 
+def test_budget_arguments_are_checked():
+    with pytest.raises(ValueError, match="max_iterations must be an integer >= 1, got 2.5"):
+        RRTConnect(max_iterations=2.5)
+    with pytest.raises(ValueError, match="timeout must be positive"):
+        RRTConnect(timeout=0)
+
+
 def test_rrt_motion_validator_edges_pass_dense_check(hard):
     rrt = RRTConnect()
     for scene, p in hard:
@@ -31,11 +38,40 @@ def test_rrt_motion_validator_edges_pass_dense_check(hard):
             assert X is not None and reference_clearance(X, scene) >= 0
 
 
-def test_rrt_timeout_reports_failure(hard):
+def test_rrt_budget_is_an_iteration_count(hard):
+    """A blocked query fails within 1 iteration and is solved within the default count (control)."""
+    scene, p = hard[0]
+    r = RRTConnect(max_iterations=1).plan(scene, p.start, p.goal, np.random.default_rng(0))
+    assert not r.success and r.reason.startswith("no exact solution") and "safety net" not in r.reason
+    assert RRTConnect().plan(scene, p.start, p.goal, np.random.default_rng(0)).success
+
+
+def test_rrt_safety_net_expiry_is_the_failure_reason(hard):
     scene, p = hard[0]
     r = RRTConnect(timeout=1e-9).plan(scene, p.start, p.goal, np.random.default_rng(0))
-    # a zero budget may still connect on the first extension; if not, the failure is reported
-    assert r.success or "no exact solution" in r.reason
+    assert not r.success and "wall-clock safety net of 1e-09 s expired" in r.reason
+
+
+def test_rrt_result_does_not_depend_on_load(hard, monkeypatch):
+    """Every edge check made >= 20 ms slower (a loaded machine): the same paths, seed for seed.
+    Control: a wall-clock budget (the safety net set to 0.1 s) under the same load fails: seed 2
+    needs 41 edge checks, and 5 of them (>= 0.1 s of sleep) come long before its solution; the
+    sleeps bound the time from below, so no assertion needs a fast or an idle machine."""
+    import time
+    from lit_symplan.planners import ompl_rrt
+    scene, p = hard[1]
+    idle = [RRTConnect().plan(scene, p.start, p.goal, np.random.default_rng(s)) for s in (1, 2)]
+    real = ompl_rrt.segment_free
+
+    def slow(*a):
+        time.sleep(0.02)
+        return real(*a)
+    monkeypatch.setattr(ompl_rrt, "segment_free", slow)
+    loaded = [RRTConnect().plan(scene, p.start, p.goal, np.random.default_rng(s)) for s in (1, 2)]
+    for a, b in zip(idle, loaded):
+        assert a.success and b.success and np.array_equal(a.path, b.path)
+    timed = RRTConnect(timeout=0.1).plan(scene, p.start, p.goal, np.random.default_rng(2))
+    assert not timed.success and "safety net of 0.1 s expired" in timed.reason
 
 
 def test_expert_plan_many_deterministic_and_diverse(hard):
@@ -86,5 +122,5 @@ def test_end_closer_than_the_planning_margin_still_plans(hard):
     assert 0 <= arr.sdf(q) - 0.03 < 1e-3
     for planner in (RRTConnect(), Expert()):
         res = planner.plan(scene, q, p.goal, np.random.default_rng(0))
-        assert res.success and res.seconds < 0.5, res.reason
+        assert res.success, res.reason
         assert reference_clearance(res.path, scene) >= 0

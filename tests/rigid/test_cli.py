@@ -42,7 +42,7 @@ def test_generate_rejects_bad_configs(tmp_path, capsys):
 
 def test_generate_tiny(tmp_path):
     cfg = tmp_path / "c.yaml"
-    cfg.write_text("envs: '5'\npairs_per_env: 1\nruns_per_pair: 1\nexpert: {timeout: 0.5, refine_iters: 1}\n")
+    cfg.write_text("envs: '5'\npairs_per_env: 1\nruns_per_pair: 1\nexpert: {refine_iters: 1}\n")
     assert generate.main(["--config", str(cfg), "--out", str(tmp_path / "d")]) == 0
     man = json.loads((tmp_path / "d" / "manifest.json").read_text())
     assert man["envs"] == [5] and (tmp_path / "d" / "env_0005.npz").is_file()

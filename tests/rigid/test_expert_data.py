@@ -21,7 +21,7 @@ def problems():
 
 @pytest.fixture(scope="module")
 def expert():
-    return RigidExpert(timeout=1.0)
+    return RigidExpert()
 
 
 def test_heldout_problems_are_free_and_separated(problems):
@@ -85,6 +85,8 @@ def test_expert_rejects_colliding_start_and_bad_rng(expert):
         expert.plan(sc, inside, goal, rng=0)
     with pytest.raises(ValueError, match="timeout"):
         RigidExpert(timeout=0)
+    with pytest.raises(ValueError, match="max_iterations must be an integer"):
+        RigidExpert(max_iterations=0.5)
 
 
 def test_elastic_round_keeps_endpoints_and_unit_norm():

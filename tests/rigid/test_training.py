@@ -20,7 +20,7 @@ CELLS = "configs/cells/rigid"
 @pytest.fixture(scope="session")
 def rigid_data(tmp_path_factory):
     root = tmp_path_factory.mktemp("rigid_data")
-    ex = RigidExpert(timeout=0.5, refine_iters=2)
+    ex = RigidExpert(refine_iters=2)
     for e in (0, 1, 2):
         write_env(root, e, pairs=3, runs_per_pair=1, expert=ex)
     return root
