@@ -21,10 +21,20 @@ def test_reduced_puts_the_endpoints_on_the_first_axis():
 
 
 def test_from_frame_rotates_back_without_translating():
+    """from_frame(v_f) = R^T v_f: the frame's first axis goes back to u = (g - s)/|g - s|, and
+    from_frame inverts the frame's own rotation of vectors (x_f differences), with no shift."""
     t = task()
     v_f = torch.randn(2, 64, 3, dtype=torch.float64)
-    v = Reduced().from_frame(v_f, t["start"], t["goal"])
+    red = Reduced()
+    v = red.from_frame(v_f, t["start"], t["goal"])
     assert torch.allclose(v.norm(dim=-1), v_f.norm(dim=-1))
+    e1 = torch.zeros(2, 1, 3, dtype=torch.float64); e1[..., 0] = 1
+    u = (t["goal"] - t["start"]) / (t["goal"] - t["start"]).norm(dim=-1, keepdim=True)
+    assert torch.allclose(red.from_frame(e1, t["start"], t["goal"])[:, 0], u, atol=1e-12)
+    x_f, _, _ = red.to_frame(t["x"], t["scene"], t["start"], t["goal"])
+    back = red.from_frame(x_f[:, 1:] - x_f[:, :-1], t["start"], t["goal"])
+    assert torch.allclose(back, t["x"][:, 1:] - t["x"][:, :-1], atol=1e-12)
+    assert torch.allclose(red.from_frame(torch.zeros_like(v_f), t["start"], t["goal"]), torch.zeros_like(v_f))
 
 
 def test_translation_recentres_only():

@@ -55,6 +55,21 @@ def test_denominator_bound(rule, holds, task):
     assert_property(shortfall, holds, 1e-12, margin=0.1, what="|u x e_k|^2 >= 2/3")
 
 
+def test_query_frame_takes_the_least_aligned_axis():
+    """query_frame's own second axis n = u x e_k / |u x e_k| has n_k = 0: k must be argmin |u_i|
+    (the rule the bound above holds for); so its denominator 1 - u_k^2 is >= 2/3."""
+    rng = np.random.default_rng(0)
+    s, g = rng.uniform(-1, 1, (2000, 3)), rng.uniform(-1, 1, (2000, 3))
+    R, _, _ = query_frame(torch.tensor(s), torch.tensor(g))
+    u, n = R[:, 0], R[:, 1]
+    a = u.abs().sort(-1).values
+    clear = (a[:, 1] - a[:, 0]) > 1e-6                     # no tie for the least-aligned axis
+    k_used = n.abs().argmin(-1)
+    assert torch.all(n.abs().amin(-1) < 1e-12)
+    assert torch.equal(k_used[clear], u.abs().argmin(-1)[clear])
+    assert (1 - u.gather(-1, k_used[:, None])[:, 0] ** 2).min() >= 2 / 3 - 1e-12
+
+
 def test_denominator_bound_is_tight():
     """The bound is attained on the diagonals: 2/3 is the best constant, not a loose one."""
     u = torch.tensor([[1.0, 1.0, 1.0], [-1.0, 1.0, -1.0]], dtype=torch.float64) / np.sqrt(3)

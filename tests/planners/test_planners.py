@@ -32,8 +32,8 @@ def test_planner_contract(name, cases):
             n_ok += 1
         else:
             assert r.reason
-    if name in ("rrt_connect", "expert"):
-        assert n_ok == len(cases)          # complete planners solve every one of these
+    if name in ("rrt_connect", "expert", "trajopt", "chomp"):
+        assert n_ok == len(cases)          # each solves every one of these (3 blocked lines)
     if name == "straight":
         assert n_ok == 1                   # negative control: only the free line is solved
 

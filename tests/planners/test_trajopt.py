@@ -78,11 +78,11 @@ def test_qp_model_is_the_hinge_of_its_linearisation(hard):
 
 def test_solved_trajopt_meets_its_exact_constraints(hard):
     t = TrajOpt()
-    for scene, p in hard:
+    for scene, p in hard:                   # blocked straight lines: optimising is required
         r = t.plan(scene, p.start, p.goal, np.random.default_rng(0))
-        if r.success:
-            d, _ = t._distances(r.path, SceneArrays(scene), _samples(64))
-            assert d.min() >= t.d_safe - 1e-3
+        assert r.success, r.reason
+        d, _ = t._distances(r.path, SceneArrays(scene), _samples(64))
+        assert d.min() >= t.d_safe - 1e-3
 
 
 @pytest.mark.parametrize("kw", [dict(d_safe=0.1, d_check=0.05), dict(mu_factor=1.0), dict(trust0=0)])
