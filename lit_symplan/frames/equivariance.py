@@ -5,6 +5,10 @@ field-equivariance asks f(T x, t, T P) = Q f(x, t, P). ``equivariance_error`` re
 
     max |f(T x, t, T P) - Q f(x, t, P)| / max |f(x, t, P)|
 
+(infinite for a field that is zero on the task: a zero field is evidence of nothing), and
+``axial_fraction`` says how much of a field lies along the start-goal axis (1 for a field whose
+rotating part vanished, which is equivariant trivially).
+
 and ``random_task`` draws small random problems (padded scenes included), so property tests
 and diagnostics share one definition. ``roll_about_query`` builds the motions that act as a
 chosen roll R_1(theta) in the reduced frame (Proposition 1 read backwards).
@@ -52,7 +56,20 @@ def equivariance_error(field, task: dict, Q: torch.Tensor, tau: torch.Tensor) ->
     v = _call(field, task)
     v_T = _call(field, transform_task(task, Q, tau))
     Qv = torch.einsum("bij,bnj->bni", Q, v)
-    return float((v_T - Qv).abs().max() / v.abs().max().clamp(min=1e-30))
+    scale = v.abs().max()
+    if not scale > 0:
+        return math.inf
+    return float((v_T - Qv).abs().max() / scale)
+
+
+@torch.no_grad()
+def axial_fraction(field, task: dict) -> float:
+    """max |v_perp| / max |v| subtracted from 1, v_perp = the part of f normal to g - s."""
+    v = _call(field, task)
+    u = task["goal"] - task["start"]
+    u = (u / u.norm(dim=-1, keepdim=True))[:, None]
+    perp = v - (v * u).sum(-1, keepdim=True) * u
+    return 1.0 - float(perp.norm(dim=-1).max() / v.norm(dim=-1).max().clamp(min=1e-300))
 
 
 def assert_equivariant(field, task: dict, Q: torch.Tensor, tau: torch.Tensor, tol: float) -> float:

@@ -11,7 +11,7 @@ import torch
 from hypothesis import given, settings, strategies as st
 
 from lit_symplan.frames import FrameAveraging, QueryConditioned, Reduced, Translation, World
-from lit_symplan.frames.equivariance import equivariance_error, motion_with_roll, random_task
+from lit_symplan.frames.equivariance import axial_fraction, equivariance_error, motion_with_roll, random_task
 from lit_symplan.geometry.se3 import random_rigid_motion
 from lit_symplan.models import DilatedTCN, PointNetEncoder, VelocityField
 
@@ -86,6 +86,17 @@ def test_rigid_motion(frame_cls, make, trans_eq, rot_eq, local_geometry, dtype, 
     task, Q, tau = task_and_motion(seed, dtype)
     err = equivariance_error(f, task, Q, tau)
     assert (err < TOL[dtype]) if rot_eq else (err > BROKEN), err
+
+
+@pytest.mark.parametrize("make", [tiny_tcn, "so2"])
+def test_the_fields_checked_are_not_trivially_equivariant(make):
+    """A zero field, or one along the start-goal axis only (the SO(2) head's rotating output
+    zeroed), is equivariant by construction: the fields above have a real rotating part."""
+    f = field(Reduced(), _make(make))
+    task, _, _ = task_and_motion(0, torch.float64)
+    assert axial_fraction(f, task) < 0.9
+    zero = lambda x, t, scene, s, g: torch.zeros_like(x)   # noqa: E731
+    assert equivariance_error(zero, task, *task_and_motion(0, torch.float64)[1:]) == math.inf
 
 
 @pytest.mark.parametrize("k", [1, 3, 8])
