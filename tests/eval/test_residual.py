@@ -4,7 +4,7 @@ import torch
 from hypothesis import given, strategies as st
 
 from lit_symplan.frames.equivariance import random_task
-from lit_symplan.eval.residual import flow_states, heldout_task, residual
+from lit_symplan.eval.residual import flow_states, heldout_task, pulled_back, residual
 from lit_symplan.eval.scene_code import scene_code_std
 from lit_symplan.eval.protocol import problem_set
 
@@ -69,7 +69,7 @@ def test_flow_states_and_real_field():
     torch.manual_seed(0)
     base = heldout_task(envs=[250, 251], pairs=2, dtype=torch.float64)
     fm = FlowMatching(prior_std=0.1)
-    out = {}
+    out, trans = {}, {}
     for frame in (World(), Reduced()):
         field = VelocityField(frame, cpu_network(frame)).double().eval()
         states = flow_states(field, fm.prior, base["scene"], base["start"], base["goal"], steps=2,
@@ -77,8 +77,15 @@ def test_flow_states_and_real_field():
         assert states["x"].shape == (8, 64, 3) and states["scene"].batch_shape == (8,)
         out[type(frame).__name__] = residual(field, states, K=9, action="se3",
                                              generator=torch.Generator().manual_seed(2))
+        g = torch.Generator().manual_seed(3)
+        shifts = [(torch.eye(3, dtype=torch.float64).expand(8, 3, 3),
+                   0.5 * torch.randn(8, 3, generator=g, dtype=torch.float64)) for _ in range(3)]
+        f = field(states["x"], states["t"], states["scene"], states["start"], states["goal"])
+        trans[type(frame).__name__] = float((pulled_back(field, states, shifts) - f).abs().max() / f.abs().max())
     # untrained world network is far from SE(3)-equivariant; the reduced one only through its roll
     assert out["World"]["r"] > 1e-2 and out["Reduced"]["r"] > 0
+    # the reduced frame is centred at the query's midpoint: translations act trivially on it
+    assert trans["Reduced"] < 1e-12 and trans["World"] > 1e-2
 
 
 def test_scene_code_std_world_is_exactly_constant():
