@@ -28,6 +28,14 @@ def test_callbacks_in_fit(tmp_path, logger_kind):
     trainer.fit(tiny_module(), train_dataloaders=straight_batches(), val_dataloaders=straight_batches(1))
     m = trainer.callback_metrics
     assert 0 <= float(m["heldout/free"]) <= 100 and "heldout/best_of_k" in m
+    # the logged rate is the protocol's on these problems: re-measured (same weights, same seed),
+    # every free flag rechecks, and the numbers agree with what was logged and kept
+    from lit_symplan.eval.metrics import best_of_k, free_rate
+    from lit_symplan.eval.results import recheck
+    d = held.measure(trainer.lightning_module)
+    assert d["free"].shape == (4, 2) and recheck(d)["ok"]
+    assert float(m["heldout/free"]) == pytest.approx(free_rate(d["free"])) == pytest.approx(held.history[-1]["free"])
+    assert float(m["heldout/best_of_k"]) == pytest.approx(best_of_k(d["free"]))
     assert float(m["residual/r_so2_K3"]) > 0
     assert [h["epoch"] for h in held.history] == [1, 2]
     assert lvl.reached == {"0": 1}                           # 101% is never reached
