@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..constants import HELDOUT_ENVS, HELDOUT_PAIRS, ROBOT_RADIUS
+from ..constants import HELDOUT_ENVS, HELDOUT_PAIRS, N_ENVS, ROBOT_RADIUS
 from ..geometry.compiled import scene_arrays, sdf_point
 from ..geometry.scene import Scene
 from .scenes import DEFAULT_SEED, env_rng, make_scene
@@ -84,6 +84,23 @@ def training_pairs(env_index: int, n_pairs: int, seed: int = DEFAULT_SEED, scene
     return sample_pairs(scene, n_pairs, env_rng(env_index, seed, _TRAIN_STREAM))
 
 
+def env_problems_pairs(env_index: int, pairs: int, stream: str, n_spheres: int = 20, n_boxes: int = 20,
+                       seed: int = DEFAULT_SEED):
+    """(pairs, 6) [start | goal] of one environment's first ``pairs`` held-out ("heldout") or
+    training ("training") pairs on the layout with these obstacle counts; None for training pairs
+    of a layout other than the generated one (none exist)."""
+    kw = {} if (n_spheres, n_boxes) == (20, 20) else dict(n_spheres=n_spheres, n_boxes=n_boxes)
+    if stream == "heldout":
+        probs = heldout_problems([env_index], pairs, seed=seed, **kw)
+        return np.array([np.concatenate([p.start, p.goal]) for p in probs])
+    if stream != "training":
+        raise ValueError(f"stream must be 'heldout' or 'training', got {stream!r}")
+    if kw:
+        return None
+    s, g = training_pairs(env_index, pairs, seed=seed)
+    return np.concatenate([s, g], axis=1)
+
+
 def problems_hash(problems: list[Problem]) -> str:
     """sha256 of the problems' env indices and float64 coordinates rounded to 1e-12."""
     h = hashlib.sha256()
@@ -95,7 +112,8 @@ def problems_hash(problems: list[Problem]) -> str:
 
 
 def parse_env_range(spec: str) -> list[int]:
-    """'250-299' or '250,251,260-262' -> list of env indices (ValueError on bad specs)."""
+    """'250-299' or '250,251,260-262' -> list of env indices (ValueError on bad specs, on an
+    environment outside 0..N_ENVS-1 and on one listed twice)."""
     out: list[int] = []
     try:
         for part in str(spec).split(","):
@@ -112,4 +130,10 @@ def parse_env_range(spec: str) -> list[int]:
         raise ValueError(f"bad environment range {spec!r}: use e.g. '250-299' or '250,252,260-262'") from None
     if any(e < 0 for e in out) or not out:
         raise ValueError(f"bad environment range {spec!r}")
+    for e in out:
+        if e >= N_ENVS:
+            raise ValueError(f"bad environment range {spec!r}: env {e}, outside 0..{N_ENVS - 1}")
+    dup = sorted({e for e in out if out.count(e) > 1})
+    if dup:
+        raise ValueError(f"bad environment range {spec!r}: env {dup[0]} is listed twice")
     return out
