@@ -7,16 +7,12 @@
 #     the underfitting (world_local, one environment: 43.2% -> 69.8% free on new pairs);
 #   * a 3x learning rate (3e-3);
 #   * bf16 autocast: 1.4x the samples/s of fp32 on an AMX CPU (BENCHMARKS.md);
-#   * a checkpoint of the latest state every epoch (latest.ckpt), so a long run resumes where it
-#     stopped and an evaluation of "the final model" gets the final model.
-# Epochs are the caller's (--trainer.max_epochs); 40 by default here.
+#   * more steps: 40 epochs by default here (--trainer.max_epochs to change it).
+# Every run writes last.ckpt at the end of every epoch (the final state; resume a stopped run
+# with --ckpt_path last) and best-*.ckpt (the best validation loss).
 trainer:
   max_epochs: 40
   precision: bf16-mixed
-  callbacks:
-    - class_path: lightning.pytorch.callbacks.ModelCheckpoint
-      init_args: {filename: latest, monitor: null, save_top_k: 1, every_n_epochs: 1,
-                  enable_version_counter: false}
 model:
   lr: 3.0e-3
   objective:

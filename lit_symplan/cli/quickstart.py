@@ -2,10 +2,12 @@
 
 1. build a PointMass3D scene, print its statistics and the straight-line free rate on the
    500 held-out problems (the paper's calibration anchor, 15.6%);
-2. evaluate the shipped CPU checkpoints (world and reduced frames) on the same 500 problems
-   and compare them with the paired bootstrap over environments (the paper's headline);
+2. evaluate the shipped CPU checkpoints on the same 500 problems: the best CPU planner
+   (``best_cpu.ckpt``), then the paper's world / reduced pair, compared with the paired
+   bootstrap over environments (the paper's headline);
 3. generate the `quickstart` expert dataset (resumable), train a reduced-frame planner on it
-   for a short budget, and evaluate it on a subset of held-out environments.
+   with the adopted recipe (``configs/recipe/cpu.yaml``) for a short budget, and evaluate it on
+   a subset of held-out environments.
 
 Each stage's files land under --out (default outputs/quickstart); rerunning skips finished work.
 """
@@ -49,7 +51,8 @@ def main(argv=None, command: str = "quickstart") -> int:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--env", type=int, default=257, help="environment to describe")
     ap.add_argument("--out", default="outputs/quickstart")
-    ap.add_argument("--checkpoints", default="checkpoints", help="where world_cpu.ckpt / reduced_cpu.ckpt lie")
+    ap.add_argument("--checkpoints", default="checkpoints",
+                    help="where best_cpu.ckpt / world_cpu.ckpt / reduced_cpu.ckpt lie")
     ap.add_argument("--skip-train", action="store_true", help="stop after evaluating the shipped checkpoints")
     ap.add_argument("--epochs", type=int, default=2, help="training budget of stage 3")
     args = ap.parse_args(argv)
@@ -63,6 +66,14 @@ def main(argv=None, command: str = "quickstart") -> int:
 
     print("\n== 2. shipped checkpoints on the 500 held-out problems ==")
     ck = Path(args.checkpoints)
+    best = ck / "best_cpu.ckpt"
+    if best.exists():
+        if not (out / "best_cpu" / "metrics.json").exists():
+            _run(py + ["evaluate", "--ckpt", str(best), "--out", str(out / "best_cpu"), "--cell", "best_cpu",
+                       "--no-residual"])
+        m = json.loads((out / "best_cpu" / "metrics.json").read_text())
+        print(f"best_cpu: free {m['free']:.2f}%, best-of-20 {m['best_of_k']:.1f}% on the 500 held-out problems",
+              flush=True)
     pair = [ck / "world_cpu.ckpt", ck / "reduced_cpu.ckpt"]
     missing = [str(p) for p in pair if not p.exists()]
     if missing:
@@ -87,7 +98,7 @@ def main(argv=None, command: str = "quickstart") -> int:
     ckpts = sorted(run_dir.rglob("last.ckpt"))
     if not ckpts:
         _run(py + ["fit", "--config", "configs/cells/reduced.yaml", "--config", "configs/scale/cpu.yaml",
-                   f"--data.root={data}", "--data.train_envs=20", "--data.val_envs=4",
+                   "--config", "configs/recipe/cpu.yaml", f"--data.root={data}", "--data.train_envs=20", "--data.val_envs=4",
                    f"--trainer.max_epochs={args.epochs}", f"--trainer.default_root_dir={run_dir}",
                    "--trainer.logger=lightning.pytorch.loggers.CSVLogger",
                    f"--trainer.logger.save_dir={run_dir}"])
