@@ -20,6 +20,9 @@ the engine for users with a cluster. Grid file keys:
       train_envs:                         # <out>/<cell>-train_envs<value>/seed<k>/, its evaluation
         arg: --data.train_envs            # tagged train_envs=<value> (the scaling grid)
         values: [20, 60, 125, 240]
+    checkpoint: best                      # which checkpoint is evaluated: best (validation loss,
+                                          # the default) or last (the final state; for runs whose
+                                          # validation scenes are not what they are judged on)
     extra_evaluations:                    # optional: more evaluations of each run's checkpoint,
       clutter8: {clutter: 8, no-residual: true}   # in <run>/eval_<name>/ (keys override `evaluate`;
                                                   # true is a bare flag)
@@ -40,7 +43,8 @@ from pathlib import Path
 import yaml
 
 GRID_KEYS = {"name", "out", "scale", "cells", "seeds", "fit_args", "evaluate", "threads_per_run", "vary",
-             "extra_evaluations"}
+             "extra_evaluations", "checkpoint"}
+CHECKPOINTS = ("best", "last")
 
 
 @dataclass
@@ -51,6 +55,7 @@ class Run:
     fit_cmd: list
     evals: dict          # output folder name under run_dir ("eval", "eval_<name>") -> evaluate command
     env: dict = field(default_factory=dict)
+    checkpoint: str = "best"
 
     def eval_done(self, name: str) -> bool:
         return (self.run_dir / name / "metrics.json").exists()
@@ -88,6 +93,8 @@ def load_grid(path: str, seeds: int | None = None) -> dict:
         if not str(axis["arg"]).startswith("--"):
             raise ValueError(f"grid {p}: vary.{name}.arg must be a command-line argument such as "
                              f"--data.train_envs, got {axis['arg']!r}")
+    if grid.setdefault("checkpoint", "best") not in CHECKPOINTS:
+        raise ValueError(f"grid {p}: checkpoint must be one of {CHECKPOINTS}, got {grid['checkpoint']!r}")
     for name, over in (grid.get("extra_evaluations") or {}).items():
         if not isinstance(over, dict):
             raise ValueError(f"grid {p}: extra_evaluations.{name} must be a mapping of evaluate options, got {over!r}")
@@ -144,15 +151,23 @@ def plan_runs(grid: dict) -> list[Run]:
                 evals[f"eval_{name}"] = _evaluate_cmd(py, run_dir / f"eval_{name}", cell,
                                                       {**base_eval, **over}, tags)
             env = {"OMP_NUM_THREADS": threads, "NUMBA_NUM_THREADS": threads, "MKL_NUM_THREADS": threads}
-            runs.append(Run(f"{cell}{suffix}", seed, run_dir, fit, evals, env))
+            runs.append(Run(f"{cell}{suffix}", seed, run_dir, fit, evals, env, grid.get("checkpoint", "best")))
     return runs
 
 
-def find_checkpoint(run_dir: Path) -> Path:
-    """The best-validation checkpoint a fit left under run_dir (falls back to last.ckpt)."""
+def find_checkpoint(run_dir: Path, which: str = "best") -> Path:
+    """The checkpoint a fit left under run_dir: the best-validation one (falling back to
+    last.ckpt), or with which="last" the newest last.ckpt (the final state)."""
+    if which not in CHECKPOINTS:
+        raise ValueError(f"checkpoint must be one of {CHECKPOINTS}, got {which!r}")
     ckpts = sorted(run_dir.rglob("*.ckpt"), key=lambda p: p.stat().st_mtime)
     if not ckpts:
         raise FileNotFoundError(f"no checkpoint under {run_dir}")
+    last = [c for c in ckpts if c.name == "last.ckpt"]
+    if which == "last":
+        if not last:
+            raise FileNotFoundError(f"no last.ckpt under {run_dir}")
+        return last[-1]
     best = [c for c in ckpts if c.name != "last.ckpt"]
     return (best or ckpts)[-1]
 
@@ -180,7 +195,7 @@ def _execute(run: Run) -> dict:
         if rc != 0:
             return {"cell": run.cell, "seed": run.seed, "status": f"fit failed (rc={rc}, see {run.run_dir / 'fit.log'})"}
         (run.run_dir / "fit.done").write_text(json.dumps({"seconds": time.time() - t0}))
-    ckpt = find_checkpoint(run.run_dir)
+    ckpt = find_checkpoint(run.run_dir, run.checkpoint)
     for name, cmd in run.evals.items():
         if run.eval_done(name):
             continue

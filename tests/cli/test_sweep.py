@@ -68,7 +68,8 @@ def test_vary_crosses_cells_and_extra_evaluations_each_get_a_folder(tmp_path):
                                      ({"scale": "configs/scale/none.yaml"}, "scale file"),
                                      ({"vary": {"train_envs": [20, 60]}}, "vary.train_envs must be"),
                                      ({"vary": {"e": {"arg": "data.train_envs", "values": [2]}}}, "command-line"),
-                                     ({"extra_evaluations": {"c8": 8}}, "extra_evaluations.c8")])
+                                     ({"extra_evaluations": {"c8": 8}}, "extra_evaluations.c8"),
+                                     ({"checkpoint": "latest"}, "checkpoint must be")])
 def test_bad_grids_fail_before_work(tmp_path, bad, msg):
     with pytest.raises(ValueError, match=msg):
         load_grid(str(_grid(tmp_path, **bad)))
@@ -82,7 +83,8 @@ GRIDS = sorted(Path("configs/grids").glob("*.yaml"))
 @pytest.mark.parametrize("grid", GRIDS, ids=[g.stem for g in GRIDS])
 def test_every_shipped_grid_loads_and_plans(grid):
     """Each grid names existing cells and scale, and plans one run per cell x variant x seed,
-    its main evaluation on the 500 held-out problems (extra ones may use other envs)."""
+    its main evaluation on the 500 held-out problems (extra ones may use other envs), unless
+    the grid is a diagnostic on training scenes and says so with seen-envs."""
     g = load_grid(str(grid))
     runs = plan_runs(g)
     n_var = 1
@@ -92,6 +94,9 @@ def test_every_shipped_grid_loads_and_plans(grid):
     assert len({r.run_dir for r in runs}) == len(runs)
     for r in runs:
         cmd = r.evals["eval"]
+        if "--seen-envs" in cmd:
+            assert int(cmd[cmd.index("--envs") + 1].split("-")[-1]) < 250
+            continue
         assert cmd[cmd.index("--envs") + 1] == "250-299" and cmd[cmd.index("--pairs") + 1] == "10"
 
 
@@ -133,3 +138,22 @@ def test_execute_fits_once_evaluates_what_is_missing_and_reports_failures(tmp_pa
     res = execute(bad)
     assert res["status"].startswith("evaluate failed") and "eval_c16" in res["status"]
     assert (run_dir / "fit.log").read_text().count("fitted") == 1                     # fitted once only
+
+
+def test_find_checkpoint_best_or_last(tmp_path):
+    """best: the newest non-last file (the best-validation one); last: the newest last.ckpt,
+    the final state, even when a best file was written after it."""
+    import os
+    from lit_symplan.cli.sweep import find_checkpoint
+    run = tmp_path / "run" / "version_0" / "checkpoints"
+    run.mkdir(parents=True)
+    for i, name in enumerate(["last.ckpt", "best-003-40.ckpt"]):
+        (run / name).write_text(name)
+        os.utime(run / name, (1000 + i, 1000 + i))
+    assert find_checkpoint(tmp_path / "run").name == "best-003-40.ckpt"
+    assert find_checkpoint(tmp_path / "run", "last").name == "last.ckpt"
+    with pytest.raises(ValueError, match="checkpoint must be"):
+        find_checkpoint(tmp_path / "run", "newest")
+    (run / "last.ckpt").unlink()
+    with pytest.raises(FileNotFoundError, match="no last.ckpt"):
+        find_checkpoint(tmp_path / "run", "last")
