@@ -160,11 +160,16 @@ def query_times(fn, n: int, warmup: int = 2) -> list[float]:
     return t
 
 
-def inference(cfg, precision: str, n: int, samples: int = 20, steps: int = 8) -> dict:
+def query_setup(cfg):
+    """A fresh planner of ``cfg`` and one real query (scene, start, goal): held-out problem 0,
+    whose endpoints are free (``Planner.sample`` checks them)."""
     planner = Planner.from_module(fresh_module(cfg))
-    problem = heldout_problems()[0]     # a real query: free endpoints (Planner.sample checks them)
-    scene = make_scene(problem.env_index)
-    s, g = np.asarray(problem.start), np.asarray(problem.goal)
+    problem = heldout_problems()[0]
+    return planner, make_scene(problem.env_index), np.asarray(problem.start), np.asarray(problem.goal)
+
+
+def inference(cfg, precision: str, n: int, samples: int = 20, steps: int = 8) -> dict:
+    planner, scene, s, g = query_setup(cfg)
     bf16 = precision == "bf16"
     gen = torch.Generator().manual_seed(0)
 

@@ -1,0 +1,139 @@
+"""How close training and sampling come to this machine's matmul peak, in one run.
+
+    python benchmarks/roofline.py [--scales paper cpu] [--precisions bf16 32] [--batch 128]
+                                  [--steps 4] [--queries 4] [--matmul 2048] [--threads 1]
+                                  [--json out.json]
+
+It measures, on ``--threads`` threads (default one):
+  * the peak: FLOP/s of an ``--matmul``-squared matmul in bf16 and in fp32;
+  * for each scale (configs/cells/reduced.yaml + configs/scale/<s>.yaml) and precision:
+      - the training step (loss, backward, clip, AdamW, schedule, EMA: ``BareStepper`` of
+        benchmarks/train_throughput.py) on a real batch of ``--batch`` samples;
+      - one query, 20 samples x 8 Euler steps through ``Planner.sample`` in that precision;
+    each with its FLOPs counted by ``torch.utils.flop_counter.FlopCounterMode`` (matmuls and
+    convolutions, forward and backward), its achieved FLOP/s as a fraction of the measured
+    peak of the precision used, and its time over the roofline time (counted FLOPs / peak).
+Times are the best of the timed repeats (the minimum filters out other processes' load, for
+the peak and the work alike). The last line is a one-line summary.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import os
+import platform
+import sys
+import warnings
+from pathlib import Path
+
+import torch
+from torch.utils.flop_counter import FlopCounterMode
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from train_throughput import BareStepper, config_for, make_batches, query_setup, query_times  # noqa: E402
+
+DTYPES = {"bf16": torch.bfloat16, "32": torch.float32}
+QUERY_SAMPLES, QUERY_STEPS = 20, 8
+
+
+def counted_flops(fn) -> int:
+    """Matmul/convolution FLOPs of one call of fn (forward and backward), by torch's counter."""
+    with FlopCounterMode(display=False) as counter:
+        fn()
+    return int(counter.get_total_flops())
+
+
+def matmul_peak(n: int, precision: str, repeats: int) -> float:
+    """FLOP/s of an n x n @ n x n matmul in that precision (best of ``repeats``)."""
+    a = torch.randn(n, n).to(DTYPES[precision])
+    b = torch.randn(n, n).to(DTYPES[precision])
+    return 2 * n ** 3 / min(query_times(lambda: a @ b, repeats, warmup=2))
+
+
+def train_step(cfg, batches, precision: str, steps: int, warmup: int) -> tuple[int, float]:
+    """(counted FLOPs, best seconds) of one training step."""
+    stepper = BareStepper(cfg, precision)
+    for b in batches[:warmup]:
+        stepper.step(b)
+    with torch.autocast("cpu", dtype=torch.bfloat16, enabled=precision == "bf16"):
+        flops = counted_flops(lambda: stepper.objective.loss(stepper.field, batches[0]).backward())
+    stepper.opt.zero_grad(set_to_none=True)
+    return flops, min(stepper.step(b) for b in batches[warmup:warmup + steps])
+
+
+def query(cfg, precision: str, n: int) -> tuple[int, float]:
+    """(counted FLOPs, best seconds) of one query through ``Planner.sample``."""
+    planner, scene, s, g = query_setup(cfg)
+    gen = torch.Generator().manual_seed(0)
+
+    def run():
+        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=precision == "bf16"):
+            planner.sample(scene, s, g, num_samples=QUERY_SAMPLES, steps=QUERY_STEPS, generator=gen)
+
+    return counted_flops(run), min(query_times(run, n, warmup=1))
+
+
+def row(scale: str, what: str, precision: str, flops: int, seconds: float, peak: float) -> dict:
+    return {"scale": scale, "what": what, "precision": precision, "gflop": flops / 1e9, "ms": 1e3 * seconds,
+            "gflop_per_s": flops / seconds / 1e9, "fraction_of_peak": flops / seconds / peak,
+            "roofline_ms": 1e3 * flops / peak, "times_roofline": seconds * peak / flops}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--cell", default="reduced")
+    ap.add_argument("--scales", nargs="+", default=["paper", "cpu"], choices=["tiny", "cpu", "paper"])
+    ap.add_argument("--precisions", nargs="+", default=["bf16", "32"], choices=list(DTYPES))
+    ap.add_argument("--batch", type=int, default=128)
+    ap.add_argument("--steps", type=int, default=4, help="timed training steps")
+    ap.add_argument("--warmup", type=int, default=2, help="untimed training steps")
+    ap.add_argument("--queries", type=int, default=4, help="timed queries")
+    ap.add_argument("--matmul", type=int, default=2048, help="matmul size for the peak")
+    ap.add_argument("--matmul-repeats", type=int, default=10)
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--json", default=None)
+    args = ap.parse_args(argv)
+    for k in ("batch", "steps", "queries", "matmul", "matmul_repeats", "threads"):
+        if getattr(args, k) < 1:
+            ap.error(f"--{k.replace('_', '-')} must be >= 1, got {getattr(args, k)}")
+    if args.warmup < 0:
+        ap.error(f"--warmup must be >= 0, got {args.warmup}")
+    torch.set_num_threads(args.threads)
+    os.environ.setdefault("WANDB_MODE", "offline")
+    logging.getLogger("lightning.pytorch").setLevel(logging.ERROR)
+    warnings.filterwarnings("ignore")
+
+    peaks = {p: matmul_peak(args.matmul, p, args.matmul_repeats) for p in args.precisions}
+    print(f"{args.threads} thread(s), torch {torch.__version__}, load average {os.getloadavg()[0]:.1f}")
+    for p, r in peaks.items():
+        print(f"matmul {args.matmul}^2 {p:>4}: {r / 1e9:8.1f} GFLOP/s (peak)")
+    batches = make_batches(args.warmup + args.steps, args.batch)
+    rows = []
+    print(f"{'scale':<6}{'what':<12}{'prec':>5}{'GFLOP':>9}{'ms':>9}{'GFLOP/s':>9}{'of peak':>9}"
+          f"{'roofline ms':>12}{'x roofline':>11}")
+    for scale in args.scales:
+        cfg = config_for(args.cell, scale)
+        for prec in args.precisions:
+            f, t = train_step(cfg, batches, prec, args.steps, args.warmup)
+            rows.append(row(scale, f"train b{args.batch}", prec, f, t, peaks[prec]))
+            f, t = query(cfg, prec, args.queries)
+            rows.append(row(scale, "query 20x8", prec, f, t, peaks[prec]))
+            for r in rows[-2:]:
+                print(f"{r['scale']:<6}{r['what']:<12}{r['precision']:>5}{r['gflop']:>9.2f}{r['ms']:>9.1f}"
+                      f"{r['gflop_per_s']:>9.1f}{100 * r['fraction_of_peak']:>8.1f}%{r['roofline_ms']:>12.1f}"
+                      f"{r['times_roofline']:>11.2f}")
+    if args.json:
+        Path(args.json).write_text(json.dumps({
+            "machine": {"cpu": platform.processor() or platform.machine(), "cores": os.cpu_count(),
+                        "threads": args.threads, "torch": torch.__version__, "load_average": os.getloadavg()[0]},
+            "peak_gflop_per_s": {p: r / 1e9 for p, r in peaks.items()}, "rows": rows}, indent=2))
+    parts = [f"peak " + ", ".join(f"{p} {r / 1e9:.0f}" for p, r in peaks.items()) + " GFLOP/s"]
+    parts += [f"{r['scale']} {r['what'].split()[0]} {r['precision']} {100 * r['fraction_of_peak']:.0f}% of peak "
+              f"({r['times_roofline']:.1f}x roofline)" for r in rows]
+    print("roofline: " + "; ".join(parts))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
