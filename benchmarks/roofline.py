@@ -9,7 +9,7 @@ It measures, on ``--threads`` threads (default one):
   * for each scale (configs/cells/reduced.yaml + configs/scale/<s>.yaml) and precision:
       - the training step (loss, backward, clip, AdamW, schedule, EMA: ``BareStepper`` of
         benchmarks/train_throughput.py) on a real batch of ``--batch`` samples;
-      - one query, 20 samples x 8 Euler steps through ``Planner.sample`` in that precision;
+      - one query, 20 samples x 8 Euler steps through ``Planner.sample(precision=...)``;
     each with its FLOPs counted by ``torch.utils.flop_counter.FlopCounterMode`` (matmuls and
     convolutions, forward and backward), its achieved FLOP/s as a fraction of the measured
     peak of the precision used, and its time over the roofline time (counted FLOPs / peak).
@@ -68,8 +68,7 @@ def query(cfg, precision: str, n: int) -> tuple[int, float]:
     gen = torch.Generator().manual_seed(0)
 
     def run():
-        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=precision == "bf16"):
-            planner.sample(scene, s, g, num_samples=QUERY_SAMPLES, steps=QUERY_STEPS, generator=gen)
+        planner.sample(scene, s, g, num_samples=QUERY_SAMPLES, steps=QUERY_STEPS, generator=gen, precision=precision)
 
     return counted_flops(run), min(query_times(run, n, warmup=1))
 
@@ -108,6 +107,9 @@ def main(argv=None) -> int:
     print(f"{args.threads} thread(s), torch {torch.__version__}, load average {os.getloadavg()[0]:.1f}")
     for p, r in peaks.items():
         print(f"matmul {args.matmul}^2 {p:>4}: {r / 1e9:8.1f} GFLOP/s (peak)")
+    from lit_symplan.precision import resolve_precision
+    print(f"Planner.sample's default (precision='auto') here: "
+          f"{resolve_precision('auto', torch.device('cpu'), torch.float32)}")
     batches = make_batches(args.warmup + args.steps, args.batch)
     rows = []
     print(f"{'scale':<6}{'what':<12}{'prec':>5}{'GFLOP':>9}{'ms':>9}{'GFLOP/s':>9}{'of peak':>9}"

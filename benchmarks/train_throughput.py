@@ -11,7 +11,8 @@ For each scale (network size, configs/scale/<s>.yaml) and precision it reports
     step in the same process (``lockstep_step_times``); Lightning's overhead is the median of
     the per-step time ratios minus one (the issue's bar: < 5%);
   * inference: milliseconds per query and queries/s for one query = 20 samples x 8 Euler steps,
-    through ``Planner.sample`` and through the bare ``objective.sample(field, ...)``;
+    through ``Planner.sample(..., precision=...)`` and through the bare ``objective.sample(field, ...)``
+    under autocast;
   * the ``ExpertDataModule`` loader alone (samples/s), to show the data is not the bottleneck.
 bf16 is ``torch.autocast`` (Lightning's ``bf16-mixed``); weights stay float32. Step times are
 medians over ``--repeats`` runs (other processes share this machine); rates are batch /
@@ -174,8 +175,7 @@ def inference(cfg, precision: str, n: int, samples: int = 20, steps: int = 8) ->
     gen = torch.Generator().manual_seed(0)
 
     def via_planner():
-        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
-            planner.sample(scene, s, g, num_samples=samples, steps=steps, generator=gen)
+        planner.sample(scene, s, g, num_samples=samples, steps=steps, generator=gen, precision=precision)
 
     sc = scene.to_torch(torch.float32).repeat(samples)
     st = torch.as_tensor(s, dtype=torch.float32).expand(samples, 3)

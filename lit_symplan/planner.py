@@ -11,6 +11,10 @@ refused before any of its code can run), then rebuilds the model from the plain
 inside ``lit_symplan`` (``lightning.config.ALLOWED_CLASS_PREFIXES``), and loads the weights
 (the EMA weights when training used EMA: Lightning's weight-averaging callback writes them as
 the checkpoint's ``state_dict``).
+
+Sampling runs the network in ``planner.precision`` (``lit_symplan.precision``): "auto" (the
+default) is bf16 autocast where the CPU (AMX / AVX512-BF16) or GPU runs bf16 natively and
+fp32 elsewhere; "32" and "bf16" force one. ``sample_precision`` says which one a call uses.
 """
 from __future__ import annotations
 
@@ -25,6 +29,7 @@ from torch import nn
 from .constants import N_WAYPOINTS
 from .geometry.scene import SCENE_KEYS, Scene
 from .geometry.validate import check_count, check_endpoints_free, check_in_workspace
+from .precision import check_precision, network_autocast, resolve_precision
 
 
 def _as_tensor(x, dtype, device) -> torch.Tensor:
@@ -50,21 +55,36 @@ class Planner(nn.Module):
     """A ``VelocityField`` and an objective, in eval mode, with world-frame I/O.
 
     Attributes: ``field`` (the VelocityField), ``objective`` (FlowMatching / DDPM), ``name``
-    (the cell name, used in result tables).
+    (the cell name, used in result tables), ``precision`` ("auto", "32" or "bf16": the
+    network's precision while sampling; ``velocity`` always runs in the planner's dtype).
     """
 
-    def __init__(self, field: nn.Module, objective, name: str = "planner"):
+    def __init__(self, field: nn.Module, objective, name: str = "planner", precision: str = "auto"):
         super().__init__()
         self.field = field
         self.objective = objective
         self.name = str(name)
+        self.precision = precision
         self.eval()
+
+    @property
+    def precision(self) -> str:
+        return self._precision
+
+    @precision.setter
+    def precision(self, value) -> None:
+        self._precision = check_precision(value)
+
+    @property
+    def sample_precision(self) -> str:
+        """The precision sampling uses here: "bf16", "32" or "64" (a float64 planner)."""
+        return resolve_precision(self.precision, self.device, self.dtype)
 
     # ------------------------------------------------------------------ construction
     @classmethod
-    def from_module(cls, module) -> "Planner":
+    def from_module(cls, module, precision: str = "auto") -> "Planner":
         """The planner inside a ``PlannerModule`` (shares its weights)."""
-        return cls(module.field, module.objective, module.name)
+        return cls(module.field, module.objective, module.name, precision=precision)
 
     @classmethod
     def from_config(cls, *yaml_paths: Union[str, Path]) -> "Planner":
@@ -80,11 +100,12 @@ class Planner(nn.Module):
         return cls.from_module(build_module(config, origin=" + ".join(map(str, yaml_paths))))
 
     @classmethod
-    def from_checkpoint(cls, path: Union[str, Path], map_location="cpu") -> "Planner":
+    def from_checkpoint(cls, path: Union[str, Path], map_location="cpu", precision: str = "auto") -> "Planner":
         """Rebuild from a Lightning checkpoint without unpickling any object (see module doc)."""
         from .lightning.config import build_module
+        check_precision(precision)
         module = load_checkpoint_module(path, map_location, build_module)
-        planner = cls.from_module(module)
+        planner = cls.from_module(module, precision=precision)
         return planner.to(map_location) if isinstance(map_location, (str, torch.device)) else planner
 
     # ------------------------------------------------------------------ properties
@@ -120,13 +141,16 @@ class Planner(nn.Module):
     # ------------------------------------------------------------------ sampling
     @torch.no_grad()
     def sample(self, scene: Scene, start, goal, num_samples: int = 20, steps: Optional[int] = 8,
-               generator: Optional[torch.Generator] = None, check_endpoints: bool = True) -> torch.Tensor:
+               generator: Optional[torch.Generator] = None, check_endpoints: bool = True,
+               precision: Optional[str] = None) -> torch.Tensor:
         """num_samples trajectories for one query -> (num_samples, 64, 3) world waypoints.
 
         scene: unbatched (numpy or torch); start, goal: (3,). x[:, 0] == start and
         x[:, -1] == goal exactly (in float64 when start/goal are float64, else float32).
         A start or goal in collision raises ValueError (no path can be free); pass
         ``check_endpoints=False`` to sample anyway (e.g. to study the field there).
+        precision: this call's network precision ("auto", "32", "bf16"; default
+        ``self.precision``).
         """
         if scene.is_batched:
             raise ValueError("sample takes one unbatched scene; use sample_batch for many queries")
@@ -135,20 +159,22 @@ class Planner(nn.Module):
         out = self.sample_batch(batched, np.asarray(start)[None] if not isinstance(start, torch.Tensor)
                                 else start[None], np.asarray(goal)[None] if not isinstance(goal, torch.Tensor)
                                 else goal[None], num_samples=num_samples, steps=steps, generator=generator,
-                                check_endpoints=check_endpoints)
+                                check_endpoints=check_endpoints, precision=precision)
         return out[0]
 
     @torch.no_grad()
     def sample_batch(self, scenes: Scene, start, goal, num_samples: int = 20, steps: Optional[int] = 8,
                      generator: Optional[torch.Generator] = None, max_rows: int = 4096,
-                     check_endpoints: bool = True) -> torch.Tensor:
+                     check_endpoints: bool = True, precision: Optional[str] = None) -> torch.Tensor:
         """Many queries at once -> (Q, num_samples, 64, 3).
 
         scenes: batched over Q (padded, with counts), numpy or torch; start, goal: (Q, 3).
         Rows (query, sample) are integrated together, ``max_rows`` at a time. A query whose
         start or goal is in collision raises ValueError naming it (see ``sample``).
+        precision: as in ``sample``.
         """
         num_samples, max_rows = check_count("num_samples", num_samples), check_count("max_rows", max_rows)
+        resolved = resolve_precision(self.precision if precision is None else precision, self.device, self.dtype)
         if steps is not None:
             check_count("steps", steps, minimum=0)
         if not scenes.is_batched:
@@ -166,10 +192,15 @@ class Planner(nn.Module):
                 raise ValueError(f"{e}; index = query, no sample can be free "
                                  "(check_endpoints=False samples anyway)") from None
         rows = torch.arange(Q, device=self.device).repeat_interleave(num_samples)   # (Q*K,)
+
+        def field(*args):                # autocast around the network call only (precision.py)
+            with network_autocast(resolved, self.device):
+                return self.field(*args)
+
         chunks = []
         for lo in range(0, rows.numel(), max_rows):
             r = rows[lo:lo + max_rows]
-            chunks.append(self.objective.sample(self.field, gather_scene(sc, r), s[r], g[r], steps=steps,
+            chunks.append(self.objective.sample(field, gather_scene(sc, r), s[r], g[r], steps=steps,
                                                 generator=generator))
         x = torch.cat(chunks).reshape(Q, num_samples, N_WAYPOINTS, 3).to(out_dtype)
         s_out = _as_tensor(start, out_dtype, self.device)
@@ -209,7 +240,7 @@ class Planner(nn.Module):
         return self.velocity(x_t, t, scene, start, goal)
 
     def extra_repr(self) -> str:
-        return f"name={self.name!r}, objective={self.objective!r}"
+        return f"name={self.name!r}, objective={self.objective!r}, precision={self.precision!r}"
 
 
 def check_device(device) -> None:

@@ -3,7 +3,7 @@
     evaluate (--ckpt CKPT | --planner straight|rrt_connect|chomp|trajopt|expert)
              [--out DIR] [--envs 250-299] [--pairs 10] [--samples 20] [--steps 8] [--seed S]
              [--clutter N] [--chunk C] [--cell NAME] [--tag key=value ...] [--no-floors]
-             [--seen-envs] [--training-pairs]
+             [--seen-envs] [--training-pairs] [--precision auto|32|bf16]
     evaluate --recheck DIR/results.npz      re-verify every free flag with the benchmark's rho,
                                             spacing and scenes (a file claiming others is refused)
 
@@ -12,6 +12,8 @@ floors on the same problems and the run's configuration), and prints the table w
 paper's numbers beside ours. ``--envs`` takes environments 0..299, each once; one below 250 (a
 training or validation environment) needs ``--seen-envs`` (``--training-pairs`` implies it), and
 such a run is labelled ``config.scenes = "seen"`` and kept out of the held-out tables.
+``--precision`` is the network's precision while sampling (``lit_symplan.precision``; "auto":
+bf16 where the hardware runs it natively); ``config.precision`` records the one used.
 """
 from __future__ import annotations
 
@@ -45,6 +47,9 @@ def build_parser() -> argparse.ArgumentParser:
                          "(implies --seen-envs)")
     ap.add_argument("--chunk", type=int, default=1, help="environments per sample_batch call")
     ap.add_argument("--device", default="cpu", help="torch device for learned planners")
+    ap.add_argument("--precision", default="auto", choices=["auto", "32", "bf16"],
+                    help="network precision while sampling (learned): auto = bf16 autocast where the CPU "
+                         "(AMX / AVX512-BF16) or GPU runs bf16 natively, else fp32")
     ap.add_argument("--cell", default=None, help="paper cell this run belongs to (default: planner name)")
     ap.add_argument("--tag", action="append", default=[], metavar="KEY=VALUE",
                     help="extra metadata stored in metrics.json (e.g. train_envs=60, run_seed=1)")
@@ -127,7 +132,7 @@ def run(args) -> dict:
         if not Path(args.ckpt).exists():
             raise FileNotFoundError(f"checkpoint {args.ckpt} does not exist")
         from .. import Planner
-        planner = Planner.from_checkpoint(args.ckpt, map_location=args.device)
+        planner = Planner.from_checkpoint(args.ckpt, map_location=args.device, precision=args.precision)
         planner.eval()
         if args.frame_averaging:
             from ..frames import FrameAveraging
@@ -143,6 +148,7 @@ def run(args) -> dict:
                              chunk=args.chunk, progress=not args.no_progress, name=name)
         from ..eval.callbacks import load_curve, load_epochs_to_level
         meta = {"ckpt": str(args.ckpt), **_checkpoint_meta(args.ckpt)}
+        precision = planner.sample_precision
         curve, levels = load_curve(args.ckpt), load_epochs_to_level(args.ckpt)
         if curve:
             meta["history"] = curve
@@ -153,7 +159,7 @@ def run(args) -> dict:
         if args.planner not in PLANNERS:
             raise ValueError(f"unknown planner {args.planner!r}; choose from {sorted(PLANNERS)}")
         samples = 1 if args.samples is None else args.samples
-        name = args.planner
+        name, precision = args.planner, None
         d = evaluate_classical(PLANNERS[args.planner](), problems, scenes, samples=samples, seed=args.seed,
                                progress=not args.no_progress, name=name)
     out = Path(args.out) if args.out else Path("results") / (args.cell or name)
@@ -164,6 +170,7 @@ def run(args) -> dict:
     metrics.update(cell=args.cell or name, tags=tags, **meta,
                    config={"envs": args.envs, "pairs": args.pairs, "samples": samples, "steps": args.steps,
                            "seed": args.seed, "clutter": args.clutter, "chunk": args.chunk,
+                           "precision": precision,
                            "pairs_from": "training" if args.training_pairs else "heldout_stream",
                            "scenes": scenes_label},
                    problems_hash=problems_hash(problems))

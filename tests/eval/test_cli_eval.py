@@ -66,5 +66,21 @@ def test_evaluate_checkpoint_end_to_end(tiny_ckpt, tmp_path, capsys):
     assert {(r["action"], r["K"]) for r in m["residual"]} == {("so2", 9), ("so2", 32), ("se3", 9), ("se3", 32)}
     assert m["scene_code_std"]["mean"] > 0                     # reduced frame: the code varies with the query
     assert m["tags"] == {"train_envs": 4} and "floors" in m
+    from lit_symplan import Planner
+    assert m["config"]["precision"] == Planner.from_checkpoint(tiny_ckpt).sample_precision   # "auto" resolved
     assert cli(["evaluate", "--recheck", str(out)]) == 0
     assert cli(["show", "--results", str(out), "--query", "0", "--cdn"]) == 0
+
+
+def test_evaluate_precision_flag_is_recorded(tiny_ckpt, tmp_path, capsys):
+    runs = {}
+    for p in ("32", "bf16"):
+        out = tmp_path / p
+        assert cli(["evaluate", "--ckpt", str(tiny_ckpt), "--envs", "250", "--pairs", "1", "--samples", "2",
+                    "--steps", "2", "--out", str(out), "--no-progress", "--no-floors", "--no-residual",
+                    "--precision", p]) == 0
+        runs[p] = json.loads((out / "metrics.json").read_text())
+        assert runs[p]["config"]["precision"] == p
+    with pytest.raises(SystemExit):
+        cli(["evaluate", "--ckpt", str(tiny_ckpt), "--precision", "fp16"])
+    assert "invalid choice: 'fp16'" in capsys.readouterr().err
