@@ -29,6 +29,7 @@ from torch import nn
 from .constants import N_WAYPOINTS
 from .geometry.scene import SCENE_KEYS, Scene
 from .geometry.validate import check_count, check_endpoints_free, check_in_workspace
+from .models.scene_memo import memoized_scene_encoding
 from .precision import check_precision, network_autocast, resolve_precision
 
 
@@ -198,10 +199,11 @@ class Planner(nn.Module):
                 return self.field(*args)
 
         chunks = []
-        for lo in range(0, rows.numel(), max_rows):
-            r = rows[lo:lo + max_rows]
-            chunks.append(self.objective.sample(field, gather_scene(sc, r), s[r], g[r], steps=steps,
-                                                generator=generator))
+        with memoized_scene_encoding(self.field):     # the obstacle code once per chunk, not per step
+            for lo in range(0, rows.numel(), max_rows):
+                r = rows[lo:lo + max_rows]
+                chunks.append(self.objective.sample(field, gather_scene(sc, r), s[r], g[r], steps=steps,
+                                                    generator=generator))
         x = torch.cat(chunks).reshape(Q, num_samples, N_WAYPOINTS, 3).to(out_dtype)
         s_out = _as_tensor(start, out_dtype, self.device)
         g_out = _as_tensor(goal, out_dtype, self.device)

@@ -20,6 +20,7 @@ import torch
 from torch import nn
 
 from ..geometry.scene import Scene
+from .scene_memo import scene_memoized
 
 OBSTACLE_FEATURES = 18
 
@@ -75,6 +76,7 @@ class PointNetEncoder(nn.Module):
         """scene_f batched over B, obstacle_query (B, query_dim) or None -> code (B, out_dim)."""
         return masked_max(*self.tokens(scene_f, obstacle_query))
 
+    @scene_memoized
     def tokens(self, scene_f: Scene, obstacle_query: torch.Tensor | None = None):
         """Per-obstacle features before the pool: (B, S + K, out_dim) and the real-obstacle mask."""
         f, mask = obstacle_features(scene_f)

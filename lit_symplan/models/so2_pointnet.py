@@ -16,6 +16,7 @@ import torch
 from torch import nn
 
 from ..geometry.scene import Scene
+from .scene_memo import scene_memoized
 from .pointnet import masked_max
 from .so2_layers import ComplexLinear
 
@@ -95,6 +96,7 @@ class SO2PointNetEncoder(nn.Module):
     def query_overhead(self) -> int:
         return 0
 
+    @scene_memoized
     def forward(self, scene_f: Scene, obstacle_query=None):
         """-> (code (B, out_dim) invariant, rot_code (B, 2, rot_dim) rotating)."""
         if obstacle_query is not None:
