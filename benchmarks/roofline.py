@@ -30,7 +30,7 @@ from pathlib import Path
 import torch
 from torch.utils.flop_counter import FlopCounterMode
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path[:0] = [str(Path(__file__).resolve().parents[1]), str(Path(__file__).resolve().parent)]  # this checkout
 from train_throughput import BareStepper, config_for, make_batches, query_setup, query_times  # noqa: E402
 
 DTYPES = {"bf16": torch.bfloat16, "32": torch.float32}
