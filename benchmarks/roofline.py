@@ -12,7 +12,9 @@ It measures, on ``--threads`` threads (default one):
       - one query, 20 samples x 8 Euler steps through ``Planner.sample(precision=...)``;
     each with its FLOPs counted by ``torch.utils.flop_counter.FlopCounterMode`` (matmuls and
     convolutions, forward and backward), its achieved FLOP/s as a fraction of the measured
-    peak of the precision used, and its time over the roofline time (counted FLOPs / peak).
+    peak of the precision used, and its time over the roofline time (counted FLOPs / peak);
+    for the query also the FLOPs it would count with the obstacle encoder run at every Euler
+    step (the field as written, without ``Planner``'s once-per-call memo).
 Times are the best of the timed repeats (the minimum filters out other processes' load, for
 the peak and the work alike). The last line is a one-line summary.
 """
@@ -62,15 +64,20 @@ def train_step(cfg, batches, precision: str, steps: int, warmup: int) -> tuple[i
     return flops, min(stepper.step(b) for b in batches[warmup:warmup + steps])
 
 
-def query(cfg, precision: str, n: int) -> tuple[int, float]:
-    """(counted FLOPs, best seconds) of one query through ``Planner.sample``."""
+def query(cfg, precision: str, n: int) -> tuple[int, float, int]:
+    """(counted FLOPs, best seconds) of one query through ``Planner.sample``, and the FLOPs of
+    the same integration with the field called as written (the obstacle encoder at every step)."""
     planner, scene, s, g = query_setup(cfg)
     gen = torch.Generator().manual_seed(0)
 
     def run():
         planner.sample(scene, s, g, num_samples=QUERY_SAMPLES, steps=QUERY_STEPS, generator=gen, precision=precision)
 
-    return counted_flops(run), min(query_times(run, n, warmup=1))
+    sc = scene.to_torch(torch.float32).repeat(QUERY_SAMPLES)
+    st, gt = (torch.as_tensor(p, dtype=torch.float32).expand(QUERY_SAMPLES, 3) for p in (s, g))
+    with torch.autocast("cpu", dtype=torch.bfloat16, enabled=precision == "bf16"):
+        as_written = counted_flops(lambda: planner.objective.sample(planner.field, sc, st, gt, steps=QUERY_STEPS))
+    return counted_flops(run), min(query_times(run, n, warmup=1)), as_written
 
 
 def row(scale: str, what: str, precision: str, flops: int, seconds: float, peak: float) -> dict:
@@ -119,12 +126,14 @@ def main(argv=None) -> int:
         for prec in args.precisions:
             f, t = train_step(cfg, batches, prec, args.steps, args.warmup)
             rows.append(row(scale, f"train b{args.batch}", prec, f, t, peaks[prec]))
-            f, t = query(cfg, prec, args.queries)
-            rows.append(row(scale, "query 20x8", prec, f, t, peaks[prec]))
+            f, t, as_written = query(cfg, prec, args.queries)
+            rows.append(row(scale, "query 20x8", prec, f, t, peaks[prec]) | {"gflop_encoder_every_step": as_written / 1e9})
             for r in rows[-2:]:
                 print(f"{r['scale']:<6}{r['what']:<12}{r['precision']:>5}{r['gflop']:>9.2f}{r['ms']:>9.1f}"
                       f"{r['gflop_per_s']:>9.1f}{100 * r['fraction_of_peak']:>8.1f}%{r['roofline_ms']:>12.1f}"
                       f"{r['times_roofline']:>11.2f}")
+            print(f"      (the same query with the obstacle encoder run at every step: "
+                  f"{rows[-1]['gflop_encoder_every_step']:.2f} GFLOP)")
     if args.json:
         Path(args.json).write_text(json.dumps({
             "machine": {"cpu": platform.processor() or platform.machine(), "cores": os.cpu_count(),

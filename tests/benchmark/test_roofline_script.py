@@ -25,6 +25,9 @@ def test_roofline_runs(tmp_path, capsys):
         assert r["fraction_of_peak"] * r["times_roofline"] == pytest.approx(1.0)
     q = {r["precision"]: r["gflop"] for r in res["rows"] if r["what"].startswith("query")}
     assert q["bf16"] == pytest.approx(q["32"], rel=1e-6)   # the count does not depend on the precision
+    for r in res["rows"]:                                  # the memo saves the encoder's 7 later steps
+        if r["what"].startswith("query"):
+            assert r["gflop_encoder_every_step"] > r["gflop"]
 
 
 def test_roofline_rejects_bad_counts():
