@@ -9,7 +9,7 @@ For each scale (network size, configs/scale/<s>.yaml) and precision it reports
     clipping, EMA callback: exactly what ``fit`` runs) and of a bare PyTorch loop doing the same
     work on a copy of the same network, initialisation and batches, run alternately step by
     step in the same process (``lockstep_step_times``); Lightning's overhead is the median of
-    the per-step time ratios minus one (the issue's bar: < 5%);
+    the per-step time ratios minus one (the bar: under 5%);
   * inference: milliseconds per query and queries/s for one query = 20 samples x 8 Euler steps,
     through ``Planner.sample(..., precision=...)`` and through the bare ``objective.sample(field, ...)``
     under autocast;

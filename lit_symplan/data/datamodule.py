@@ -1,6 +1,6 @@
 """Expert shards as a LightningDataModule: (environment, pair, path) triples, scenes gathered per batch.
 
-Environments 250..299 are held out (DESIGN.md) and are only read by ``test``. Training uses
+Environments 250..299 are held out and are only read by ``test``. Training uses
 the first ``train_envs`` shards with env < 250 that are not validation environments;
 validation uses ``val_envs`` (an explicit list, or the N highest-index shards in 240..249).
 

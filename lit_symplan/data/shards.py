@@ -1,6 +1,6 @@
 """Expert shards: one ``env_XXXX.npz`` per environment, plain numpy, written atomically.
 
-A shard holds the scene keys of DESIGN.md plus ``start (P,3)``, ``goal (P,3)``,
+A shard holds the scene keys (``geometry.scene.SCENE_KEYS``) plus ``start (P,3)``, ``goal (P,3)``,
 ``paths (P,M,64,3)`` and ``env_index ()``. Writes go to a temp file in the same directory,
 are fsync'd, then renamed, so a shard is either complete or absent: an interrupted run
 loses nothing and a rerun resumes by skipping shards that load cleanly.

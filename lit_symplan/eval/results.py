@@ -1,6 +1,6 @@
 """`results.npz`: one evaluation, plain numpy, enough to recheck every free flag from the file alone.
 
-Keys (DESIGN.md, "Files exchanged"), E environments, Q queries, K samples per query:
+Keys, E environments, Q queries, K samples per query:
 
     robot_radius ()            rho used for the check
     spacing ()                 resampling spacing of the dense check

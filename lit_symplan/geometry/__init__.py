@@ -9,7 +9,7 @@ from .se3 import (random_rotation, random_rigid_motion, apply_points, apply_vect
                   apply_trajectory, quat_to_matrix)
 from .validate import check_query, check_trajectory, check_scene, check_finite, check_endpoints_free
 
-# Generic names used in DESIGN.md / the issues: to_frame / from_frame act on points.
+# Generic names: to_frame / from_frame act on points.
 to_frame = to_frame_points
 from_frame = from_frame_points
 

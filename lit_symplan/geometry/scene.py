@@ -1,6 +1,6 @@
 """The obstacle set of one environment (or a padded batch of them).
 
-Fields follow DESIGN.md, all in the world frame:
+Fields, all in the world frame:
     sphere_centers (..., S, 3), sphere_radii (..., S),
     box_centers (..., B, 3), box_half_extents (..., B, 3), box_rotations (..., B, 3, 3)
 Box columns are the box axes: p_world = R @ p_local + c.
@@ -123,7 +123,7 @@ class Scene:
 
     @classmethod
     def from_dict(cls, d) -> "Scene":
-        """From any mapping holding the DESIGN.md keys (an ``np.load`` result works)."""
+        """From any mapping holding the scene keys (SCENE_KEYS) (an ``np.load`` result works)."""
         missing = [k for k in SCENE_KEYS if k not in d]
         if missing:
             raise ValueError(f"scene data is missing keys {missing}")

@@ -1,7 +1,7 @@
 """Model configs: the argument links shared by the CLI and ``Planner``, and safe rebuilding.
 
-A cell config names its parts by ``class_path`` (STYLE.md habit 2). Values that one part
-determines for another are *linked*, not repeated in YAML (habit 10):
+A cell config names its parts by ``class_path``. Values that one part
+determines for another are *linked*, not repeated in YAML:
 
     model.field.init_args.frame  --(cond_dim of that frame)-->  model.field.init_args.network.init_args.cond_dim
 

@@ -1,4 +1,4 @@
-"""The world-level velocity field: frame in, network, frame out (DESIGN.md ``velocity``).
+"""The world-level velocity field: frame in, network, frame out.
 
     v(x_t, t | s, g, O) = from_frame( network( to_frame(x_t, O | s, g), t, cond ) )
 

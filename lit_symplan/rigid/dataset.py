@@ -1,8 +1,8 @@
-"""Rigid-body expert shards: the DESIGN.md shard format plus the orientation keys.
+"""Rigid-body expert shards: the point-mass shard format (``data/shards.py``) plus the orientation keys.
 
 One ``env_XXXX.npz`` per environment, written atomically by ``data.shards.save_shard``:
 
-    scene keys (DESIGN.md), env_index ()
+    scene keys (``SCENE_KEYS``), env_index ()
     start (P, 3), goal (P, 3), paths (P, M, 64, 3)      positions: any point-mass reader works
     start_pose (P, 7), goal_pose (P, 7), paths_pose (P, M, 64, 7)   full poses (x, y, z, qw..qz)
     n_valid (P,)          runs that succeeded; entries j >= n_valid repeat earlier ones

@@ -9,7 +9,7 @@ the one that bounds how far any body sphere moves,
 
 since |d/ds (p + R o_j)| <= |dp/ds| + |omega| |o_j| along a geodesic segment. Splitting a
 segment into n = ceil(d / spacing) equal parts therefore moves no sphere centre more than
-``spacing`` between consecutive samples (the issue's densification rule).
+``spacing`` between consecutive samples (the dense check's densification rule).
 """
 from __future__ import annotations
 

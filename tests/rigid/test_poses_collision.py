@@ -139,7 +139,7 @@ def test_check_poses_rejects_bad_input():
 
 @given(seed=seeds)
 def test_densify_bounds_every_sphere_step(seed):
-    """Consecutive dense samples move no sphere more than the spacing (the issue's rule)."""
+    """Consecutive dense samples move no sphere more than the spacing (the dense check's rule)."""
     rng = np.random.default_rng(seed)
     path = _rng_pose(rng, 5)
     D = torch.as_tensor(densify(path, spacing=0.01))
