@@ -18,6 +18,7 @@ from lit_symplan.frames import base as frames_base
 ROOT = Path(__file__).resolve().parents[2]
 CONFIGS = ROOT / "configs"
 SHIPPED = ROOT / "checkpoints" / "reduced_cpu.ckpt"
+BEST = ROOT / "checkpoints" / "best_cpu.ckpt"
 START = np.array([0.2, -0.1, -0.3], np.float32)                   # free in make_scene(3)
 GOAL = np.array([-0.8, 0.6, 0.1], np.float32)
 
@@ -97,16 +98,19 @@ def test_a_float64_planner_is_never_autocast(planner):
 
 
 def test_bf16_and_fp32_give_the_same_free_rate_on_the_shipped_checkpoint():
-    """reduced_cpu.ckpt on 10 held-out environments x 2 pairs x 8 samples: the paired bootstrap
-    interval of free(bf16) - free(fp32) over environments holds 0."""
-    planner = Planner.from_checkpoint(SHIPPED)
-    problems, scenes = problem_set(range(250, 260), 2)
+    """The shipped best planner on 10 held-out environments x 3 pairs x 8 samples: the paired
+    bootstrap interval of free(bf16) - free(fp32) over environments holds 0. Negative control:
+    the same interval between 8 Euler steps and 1 excludes 0, so the comparison can fail."""
+    planner = Planner.from_checkpoint(BEST if BEST.exists() else SHIPPED)
+    problems, scenes = problem_set(range(250, 260), 3)
     runs = {}
-    for p in ("bf16", "32"):
+    for p, steps in (("bf16", 8), ("32", 8), ("32", 1)):
         planner.precision = p
-        runs[p] = evaluate_sampler(planner, problems, scenes, samples=8, steps=8, seed=0, chunk=10,
-                                   progress=False, name=p, warmup=False)
-    assert not np.array_equal(runs["bf16"]["samples"], runs["32"]["samples"])
-    b = paired_bootstrap(runs["bf16"], runs["32"], metric="free", seed=0)
+        runs[p, steps] = evaluate_sampler(planner, problems, scenes, samples=8, steps=steps, seed=0,
+                                          chunk=10, progress=False, name=p, warmup=False)
+    assert not np.array_equal(runs["bf16", 8]["samples"], runs["32", 8]["samples"])
+    b = paired_bootstrap(runs["bf16", 8], runs["32", 8], metric="free", seed=0)
     assert 5 < b["rate_b"] < 100                            # the checkpoint plans: a rate worth comparing
     assert b["ci95"][0] <= 0 <= b["ci95"][1], b
+    control = paired_bootstrap(runs["32", 8], runs["32", 1], metric="free", seed=0)
+    assert not control["ci95"][0] <= 0 <= control["ci95"][1], control
