@@ -40,7 +40,7 @@ class ObstacleCrossAttention(nn.Module):
         any_obstacle = mask.any(1)
         # a scene with no real obstacle would softmax over nothing: give it one dummy key, zeroed below
         safe = mask | ~any_obstacle[:, None]
-        # written out: on CPU, scaled_dot_product_attention with a mask takes a path 50x slower
+        # written out: on this CPU, scaled_dot_product_attention with a mask was about 3x slower
         scores = (q @ k.transpose(-1, -2)) * d ** -0.5                              # (B, H, N, O)
         scores = scores.masked_fill(~safe[:, None, None, :], torch.finfo(scores.dtype).min)
         a = scores.softmax(-1) @ v                                                   # (B, H, N, d)
