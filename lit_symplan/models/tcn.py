@@ -116,15 +116,13 @@ class DilatedTCN(nn.Module):
         if self.local_geometry:
             feats.append(local_geometry_features(x_f, scene_f))
         h = self.inp(torch.cat(feats, -1).transpose(1, 2))              # (B, C, N)
-        if self.attention is None:
-            z = self.conditioning(t, scene_f, cond)                      # (B, z_dim)
-            for block in self.blocks:
-                h = block(h, z)
-            return self.head(h).transpose(1, 2)                          # (B, N, 3)
-        tokens, mask = self.encoder.tokens(scene_f, cond.obstacle_query)  # one encoder pass for both
-        z = self.conditioning(t, scene_f, cond, code=masked_max(tokens, mask))
+        tokens = mask = code = None
+        if self.attention is not None:                  # one encoder pass for the code and the tokens
+            tokens, mask = self.encoder.tokens(scene_f, cond.obstacle_query)
+            code = masked_max(tokens, mask)
+        z = self.conditioning(t, scene_f, cond, code=code)               # (B, z_dim)
         for i, block in enumerate(self.blocks):
             h = block(h, z)
-            if str(i) in self.attention:
+            if tokens is not None and str(i) in self.attention:
                 h = self.attention[str(i)](h, tokens, mask)
-        return self.head(h).transpose(1, 2)
+        return self.head(h).transpose(1, 2)                              # (B, N, 3)

@@ -1,11 +1,11 @@
 """Conditional flow matching (Lipman et al. 2023) with the linear path (paper Sec. 3.1).
 
     x_t = (1 - t) x0 + t x1,   u_t = x1 - x0,   t ~ U[0, 1],  x0 ~ prior(s, g)
+    loss = E || v(x_t, t | P) - u_t ||^2   over interior waypoints (endpoints are pinned)
+    sample: x_{k+1} = x_k + (1/steps) v(x_k, k/steps | P), endpoints re-pinned, k = 0..steps-1
 
 The prior is the paper's white noise around the line, or with ``prior_modes = K`` the smooth
 bridge of ``prior.bridge_prior`` (an option; see that module for why it matters).
-    loss = E || v(x_t, t | P) - u_t ||^2   over interior waypoints (endpoints are pinned)
-    sample: x_{k+1} = x_k + (1/steps) v(x_k, k/steps | P), endpoints re-pinned, k = 0..steps-1
 
 ``field`` is a ``VelocityField`` (world in, world out); the frame is entirely its business.
 """

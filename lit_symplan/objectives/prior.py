@@ -24,6 +24,8 @@ planner stays SE(3)-equivariant.
 """
 from __future__ import annotations
 
+import functools
+
 import torch
 
 from ..constants import N_WAYPOINTS
@@ -81,12 +83,17 @@ def gaussian_prior(start: torch.Tensor, goal: torch.Tensor, prior_std: float,
 def bridge_basis(n: int, modes: int, dtype=torch.float64, device=None) -> torch.Tensor:
     """(n, modes): column k is sqrt(2) sin(k pi tau) / (k pi) at tau = i / (n - 1), scaled so the
     largest row norm (the largest marginal std of the series) is 1; rows 0 and n-1 are 0."""
+    return _bridge_basis64(int(n), int(modes)).to(dtype=dtype, device=device, copy=True)  # callers may write to it
+
+
+@functools.lru_cache(maxsize=16)
+def _bridge_basis64(n: int, modes: int) -> torch.Tensor:
+    """The float64 basis, built once per (n, modes): every training step and sampling call uses it."""
     tau = torch.linspace(0, 1, n, dtype=torch.float64)
     k = torch.arange(1, modes + 1, dtype=torch.float64)
     basis = 2 ** 0.5 * torch.sin(torch.pi * tau[:, None] * k[None, :]) / (torch.pi * k[None, :])
     basis[0], basis[-1] = 0.0, 0.0
-    basis = basis / basis.norm(dim=1).max()
-    return basis.to(dtype=dtype, device=device)
+    return basis / basis.norm(dim=1).max()
 
 
 def bridge_prior(start: torch.Tensor, goal: torch.Tensor, prior_std: float, modes: int,
