@@ -42,7 +42,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--seed", type=int, default=0, help="sampling seed")
     ap.add_argument("--clutter", type=int, default=None, help="regenerate layouts with N obstacles")
     ap.add_argument("--training-pairs", action="store_true",
-                    help="each environment's first --pairs training pairs (the ones generate stores) "
+                    help="each environment's first --pairs training pairs (the ones generate stores, for "
+                         "--pairs up to the dataset's pairs_per_env) "
                          "instead of held-out-stream pairs: how well a model fits what it trained on "
                          "(implies --seen-envs)")
     ap.add_argument("--chunk", type=int, default=1, help="environments per sample_batch call")
