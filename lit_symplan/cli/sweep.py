@@ -2,7 +2,8 @@
 
 Runs a grid of cells x seeds: for each run, `fit` (LightningCLI) then `evaluate` on the
 held-out problems, each as its own process, so one failing run never takes the others down.
-A run whose `eval/metrics.json` exists is skipped, so a killed sweep resumes where it stopped.
+A run whose `eval/metrics.json` exists is skipped and a fit stopped part-way goes on from its
+last.ckpt (`fit --ckpt_path last`), so a killed sweep resumes where it stopped.
 Seeds are the same list for every cell, which is what makes within-seed differences
 (the paper's seed-matched numbers) possible. Locally runs go one after another or N at a time
 (a process pool); `--backend ray` dispatches each run as a Ray task (`ray.init(address=...)`),
@@ -189,9 +190,12 @@ def _execute(run: Run) -> dict:
     run.run_dir.mkdir(parents=True, exist_ok=True)
     env = {**os.environ, **run.env}
     t0 = time.time()
-    if not any(run.run_dir.rglob("*.ckpt")) or not (run.run_dir / "fit.done").exists():
-        with open(run.run_dir / "fit.log", "w") as log:
-            rc = subprocess.call(run.fit_cmd, stdout=log, stderr=subprocess.STDOUT, env=env)
+    if not (run.run_dir / "fit.done").exists() or not any(run.run_dir.rglob("*.ckpt")):
+        # a fit stopped part-way (killed, machine lost) resumes from its per-epoch last.ckpt
+        resume = any(run.run_dir.rglob("last.ckpt"))
+        cmd = run.fit_cmd + (["--ckpt_path", "last"] if resume else [])
+        with open(run.run_dir / "fit.log", "a" if resume else "w") as log:
+            rc = subprocess.call(cmd, stdout=log, stderr=subprocess.STDOUT, env=env)
         if rc != 0:
             return {"cell": run.cell, "seed": run.seed, "status": f"fit failed (rc={rc}, see {run.run_dir / 'fit.log'})"}
         (run.run_dir / "fit.done").write_text(json.dumps({"seconds": time.time() - t0}))

@@ -140,6 +140,27 @@ def test_execute_fits_once_evaluates_what_is_missing_and_reports_failures(tmp_pa
     assert (run_dir / "fit.log").read_text().count("fitted") == 1                     # fitted once only
 
 
+def test_a_fit_stopped_part_way_resumes_from_last_ckpt(tmp_path):
+    """A fit that died after writing last.ckpt (no fit.done) is rerun with --ckpt_path last and
+    its log appended to; a fresh run directory gets no --ckpt_path."""
+    import sys
+
+    from lit_symplan.cli.sweep import Run, execute
+    run_dir = tmp_path / "world" / "seed0"
+    # stand-in fit: the first call writes last.ckpt and dies; later calls succeed
+    fit = [sys.executable, "-c", "import pathlib, sys; "
+           f"d = pathlib.Path({str(run_dir)!r}) / 'v'; d.mkdir(parents=True, exist_ok=True); "
+           "first = not (d / 'last.ckpt').exists(); (d / 'last.ckpt').write_text('x'); "
+           "print('args', sys.argv[1:]); sys.exit(3 if first else 0)"]
+    ev = [sys.executable, "-c", f"import pathlib; (pathlib.Path({str(run_dir / 'eval')!r}) / 'metrics.json')"
+          ".write_text('{}')"]
+    run = Run("world", 0, run_dir, fit, {"eval": ev})
+    assert execute(run)["status"].startswith("fit failed")
+    assert execute(run)["status"] == "ok"
+    log = (run_dir / "fit.log").read_text()
+    assert "args []" in log and "args ['--ckpt_path', 'last']" in log
+
+
 def test_find_checkpoint_best_or_last(tmp_path):
     """best: the newest non-last file (the best-validation one); last: the newest last.ckpt,
     the final state, even when a best file was written after it."""
