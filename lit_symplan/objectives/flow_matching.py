@@ -7,6 +7,10 @@
 The prior is the paper's white noise around the line, or with ``prior_modes = K`` the smooth
 bridge of ``prior.bridge_prior`` (an option; see that module for why it matters).
 
+Training times are uniform (the paper), or with ``time_sampling="logit_normal"`` t = sigmoid(u),
+u ~ N(logit_mean, logit_std^2) (Esser et al. 2024), which trains more often at mid t, where a
+sample's route around the obstacles is decided, and less at the ends. Sampling is unchanged.
+
 ``field`` is a ``VelocityField`` (world in, world out); the frame is entirely its business.
 """
 from __future__ import annotations
@@ -18,15 +22,33 @@ from .prior import (DEFAULT_PRIOR_STD, check_prior_modes, check_prior_std, check
                     pin, sample_prior)
 
 
+TIME_SAMPLINGS = ("uniform", "logit_normal")
+
+
 class FlowMatching:
-    def __init__(self, steps: int = 8, prior_std: float = DEFAULT_PRIOR_STD, prior_modes: int | None = None):
+    def __init__(self, steps: int = 8, prior_std: float = DEFAULT_PRIOR_STD, prior_modes: int | None = None,
+                 time_sampling: str = "uniform", logit_mean: float = 0.0, logit_std: float = 1.0):
         self.steps = check_steps(steps)
         self.prior_std = check_prior_std(prior_std)
         self.prior_modes = check_prior_modes(prior_modes)
+        if time_sampling not in TIME_SAMPLINGS:
+            raise ValueError(f"time_sampling must be one of {TIME_SAMPLINGS}, got {time_sampling!r}")
+        if not logit_std > 0:
+            raise ValueError(f"logit_std must be > 0, got {logit_std}")
+        self.time_sampling, self.logit_mean, self.logit_std = time_sampling, float(logit_mean), float(logit_std)
 
     def __repr__(self) -> str:
         modes = "" if self.prior_modes is None else f", prior_modes={self.prior_modes}"
-        return f"FlowMatching(steps={self.steps}, prior_std={self.prior_std}{modes})"
+        times = "" if self.time_sampling == "uniform" else \
+            f", time_sampling='logit_normal', logit_mean={self.logit_mean}, logit_std={self.logit_std}"
+        return f"FlowMatching(steps={self.steps}, prior_std={self.prior_std}{modes}{times})"
+
+    def sample_times(self, n: int, dtype: torch.dtype, generator: torch.Generator | None = None) -> torch.Tensor:
+        """n training times in (0, 1): uniform, or logit-normal (see the module docstring)."""
+        if self.time_sampling == "uniform":
+            return torch.rand(n, generator=generator, dtype=dtype)
+        u = torch.randn(n, generator=generator, dtype=torch.float64) * self.logit_std + self.logit_mean
+        return torch.sigmoid(u).to(dtype)
 
     def prior(self, start, goal, generator: torch.Generator | None = None) -> torch.Tensor:
         """x0 (B, 64, 3): straight line + white N(0, prior_std^2) noise on interior waypoints,
@@ -42,7 +64,7 @@ class FlowMatching:
     def loss(self, field, batch: dict, generator: torch.Generator | None = None) -> torch.Tensor:
         x1, s, g = batch["paths"], batch["start"], batch["goal"]
         x0 = self.prior(s, g, generator)
-        t = torch.rand(x1.shape[0], generator=generator, dtype=x1.dtype, device="cpu").to(x1.device)
+        t = self.sample_times(x1.shape[0], x1.dtype, generator).to(x1.device)
         x_t, target = self.sample_path(x0, x1, t)
         v = field(x_t, t, batch["scene"], s, g)
         w = interior_mask(x1.shape[1], x1.dtype, x1.device)

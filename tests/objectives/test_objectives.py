@@ -97,6 +97,24 @@ def test_fm_loss_is_zero_on_the_oracle_and_positive_otherwise():
     assert float(fm.loss(lambda x, t, *a: torch.zeros_like(x), batch)) > 1e-3
 
 
+def test_training_times_uniform_by_default_and_logit_normal_on_request():
+    """Uniform is the paper's draw, bit for bit (torch.rand on the same generator); logit-normal
+    has logit(t) ~ N(mean, std^2) and keeps every t inside (0, 1)."""
+    fm = FlowMatching()
+    assert torch.equal(fm.sample_times(50, torch.float64, torch.Generator().manual_seed(3)),
+                       torch.rand(50, generator=torch.Generator().manual_seed(3), dtype=torch.float64))
+    ln = FlowMatching(time_sampling="logit_normal", logit_mean=0.5, logit_std=0.8)
+    t = ln.sample_times(20000, torch.float64, torch.Generator().manual_seed(0))
+    assert 0 < float(t.min()) and float(t.max()) < 1
+    u = torch.logit(t)
+    assert abs(float(u.mean()) - 0.5) < 0.03 and abs(float(u.std()) - 0.8) < 0.03
+    assert float(((t > 0.25) & (t < 0.75)).double().mean()) > 0.6          # uniform gives 0.5
+    x1, scene, s, g = problem()
+    batch = {"paths": x1, "start": s, "goal": g, "scene": scene}
+    assert float(ln.loss(FMOracle(x1), batch)) < 1e-20                    # still the same objective
+    assert "logit_normal" in repr(ln) and "time_sampling" not in repr(fm)
+
+
 def test_ddpm_schedule():
     d = DDPM(steps=8)
     a = d.alpha_bar
@@ -138,6 +156,7 @@ def test_endpoints_pinned_for_any_field(objective):
 
 def test_bad_arguments_are_errors():
     for bad in (lambda: FlowMatching(steps=0), lambda: FlowMatching(prior_std=0), lambda: DDPM(steps=2000),
-                lambda: DDPM(eta=2.0), lambda: FlowMatching().sample(None, None, None, None, steps=1.5)):
+                lambda: DDPM(eta=2.0), lambda: FlowMatching().sample(None, None, None, None, steps=1.5),
+                lambda: FlowMatching(time_sampling="beta"), lambda: FlowMatching(logit_std=0)):
         with pytest.raises(ValueError):
             bad()
