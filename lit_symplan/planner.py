@@ -30,6 +30,7 @@ from .constants import N_WAYPOINTS
 from .geometry.scene import SCENE_KEYS, Scene
 from .geometry.validate import check_count, check_endpoints_free, check_in_workspace
 from .models.scene_memo import memoized_scene_encoding
+from .objectives.guidance import check_guidance
 from .precision import check_precision, network_autocast, resolve_precision
 
 
@@ -143,7 +144,7 @@ class Planner(nn.Module):
     @torch.no_grad()
     def sample(self, scene: Scene, start, goal, num_samples: int = 20, steps: Optional[int] = 8,
                generator: Optional[torch.Generator] = None, check_endpoints: bool = True,
-               precision: Optional[str] = None) -> torch.Tensor:
+               precision: Optional[str] = None, guidance=None) -> torch.Tensor:
         """num_samples trajectories for one query -> (num_samples, 64, 3) world waypoints.
 
         scene: unbatched (numpy or torch); start, goal: (3,). x[:, 0] == start and
@@ -152,6 +153,9 @@ class Planner(nn.Module):
         ``check_endpoints=False`` to sample anyway (e.g. to study the field there).
         precision: this call's network precision ("auto", "32", "bf16"; default
         ``self.precision``).
+        guidance: optional cost guidance (``lit_symplan.objectives.guidance``, e.g.
+        ``CollisionGuidance(weight=1.0)``): the gradient of a cost at the current waypoints is
+        added at every step. Off by default; the paper's cells are evaluated without it.
         """
         if scene.is_batched:
             raise ValueError("sample takes one unbatched scene; use sample_batch for many queries")
@@ -160,19 +164,20 @@ class Planner(nn.Module):
         out = self.sample_batch(batched, np.asarray(start)[None] if not isinstance(start, torch.Tensor)
                                 else start[None], np.asarray(goal)[None] if not isinstance(goal, torch.Tensor)
                                 else goal[None], num_samples=num_samples, steps=steps, generator=generator,
-                                check_endpoints=check_endpoints, precision=precision)
+                                check_endpoints=check_endpoints, precision=precision, guidance=guidance)
         return out[0]
 
     @torch.no_grad()
     def sample_batch(self, scenes: Scene, start, goal, num_samples: int = 20, steps: Optional[int] = 8,
                      generator: Optional[torch.Generator] = None, max_rows: int = 4096,
-                     check_endpoints: bool = True, precision: Optional[str] = None) -> torch.Tensor:
+                     check_endpoints: bool = True, precision: Optional[str] = None,
+                     guidance=None) -> torch.Tensor:
         """Many queries at once -> (Q, num_samples, 64, 3).
 
         scenes: batched over Q (padded, with counts), numpy or torch; start, goal: (Q, 3).
         Rows (query, sample) are integrated together, ``max_rows`` at a time. A query whose
         start or goal is in collision raises ValueError naming it (see ``sample``).
-        precision: as in ``sample``.
+        precision, guidance: as in ``sample``.
         """
         num_samples, max_rows = check_count("num_samples", num_samples), check_count("max_rows", max_rows)
         resolved = resolve_precision(self.precision if precision is None else precision, self.device, self.dtype)
@@ -193,6 +198,7 @@ class Planner(nn.Module):
                 raise ValueError(f"{e}; index = query, no sample can be free "
                                  "(check_endpoints=False samples anyway)") from None
         rows = torch.arange(Q, device=self.device).repeat_interleave(num_samples)   # (Q*K,)
+        extra = {} if guidance is None else {"guidance": check_guidance(guidance)}
 
         def field(*args):                # autocast around the network call only (precision.py)
             with network_autocast(resolved, self.device):
@@ -203,7 +209,7 @@ class Planner(nn.Module):
             for lo in range(0, rows.numel(), max_rows):
                 r = rows[lo:lo + max_rows]
                 chunks.append(self.objective.sample(field, gather_scene(sc, r), s[r], g[r], steps=steps,
-                                                    generator=generator))
+                                                    generator=generator, **extra))
         x = torch.cat(chunks).reshape(Q, num_samples, N_WAYPOINTS, 3).to(out_dtype)
         s_out = _as_tensor(start, out_dtype, self.device)
         g_out = _as_tensor(goal, out_dtype, self.device)

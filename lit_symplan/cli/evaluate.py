@@ -1,7 +1,7 @@
 """`python -m lit_symplan evaluate`: the held-out protocol for a checkpoint or a classical planner.
 
-    evaluate (--ckpt CKPT | --planner straight|rrt_connect|chomp|trajopt|expert)
-             [--out DIR] [--envs 250-299] [--pairs 10] [--samples 20] [--steps 8] [--seed S]
+    evaluate (--ckpt CKPT | --planner straight|rrt_connect|chomp|trajopt|expert | --planner hybrid --ckpt CKPT)
+             [--guidance-weight W ...] [--hybrid-samples N ...] [--out DIR] [--envs 250-299] [--pairs 10] [--samples 20] [--steps 8] [--seed S]
              [--clutter N] [--chunk C] [--cell NAME] [--tag key=value ...] [--no-floors]
              [--seen-envs] [--training-pairs] [--precision auto|32|bf16]
     evaluate --recheck DIR/results.npz      re-verify every free flag with the benchmark's rho,
@@ -14,6 +14,10 @@ training or validation environment) needs ``--seen-envs`` (``--training-pairs`` 
 such a run is labelled ``config.scenes = "seen"`` and kept out of the held-out tables.
 ``--precision`` is the network's precision while sampling (``lit_symplan.precision``; "auto":
 bf16 where the hardware runs it natively); ``config.precision`` records the one used.
+``--planner hybrid --ckpt C`` runs ``planners.Hybrid`` around the checkpoint (learned samples,
+CHOMP repair, expert fallback) and also writes DIR/queries.json (per query: the stage that
+solved it, seconds, length, clearance, smoothness); ``--guidance-weight W`` turns on cost
+guidance for a checkpoint's sampling or the hybrid's first stage (cli/planning_options.py).
 """
 from __future__ import annotations
 
@@ -22,13 +26,17 @@ import json
 import sys
 from pathlib import Path
 
+from .planning_options import add_guidance_args, add_hybrid_args, check_what, guidance_from_args, hybrid_from_args
+
 
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m lit_symplan evaluate",
                                  description="Evaluate a planner on the held-out problems (paper Sec. 4.1).")
-    what = ap.add_mutually_exclusive_group(required=True)
-    what.add_argument("--ckpt", help="learned planner checkpoint (Planner.from_checkpoint)")
-    what.add_argument("--planner", help="classical planner: straight, rrt_connect, chomp, trajopt, expert")
+    what = ap.add_mutually_exclusive_group()
+    ap.add_argument("--ckpt", help="learned planner checkpoint (Planner.from_checkpoint); with --planner hybrid, "
+                                   "the hybrid's sampler")
+    what.add_argument("--planner", help="classical planner: straight, rrt_connect, chomp, trajopt, expert; "
+                                        "or hybrid (needs --ckpt)")
     what.add_argument("--recheck", metavar="RESULTS", help="re-verify free flags of a results.npz and exit")
     ap.add_argument("--out", default=None, help="output directory (default results/<name>)")
     ap.add_argument("--envs", default="250-299",
@@ -61,6 +69,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="average a reduced-frame checkpoint's field over K rolls at inference only "
                          "(paper eq. frame-averaging; the weights are unchanged)")
     ap.add_argument("--no-progress", action="store_true")
+    add_guidance_args(ap)
+    add_hybrid_args(ap)
     return ap
 
 
@@ -102,15 +112,18 @@ def diagnostics(planner, problems, scenes, seed: int = 0, clutter: int | None = 
     return out
 
 
-def write_run(out: Path, d: dict, metrics: dict) -> None:
+def write_run(out: Path, d: dict, metrics: dict, queries: list | None = None) -> None:
     """results.npz then metrics.json (which names the results' sha256), once nothing can fail any
-    more; an older metrics.json goes first, so a crash in between never pairs it with new results."""
+    more; an older metrics.json goes first, so a crash in between never pairs it with new results.
+    ``queries`` (per-query records, eval/per_query.py) go to queries.json before metrics.json."""
     from ..data.manifest import sha256_file
     from ..data.shards import atomic_write_json
     from ..eval.results import save_results
     out.mkdir(parents=True, exist_ok=True)
     (out / "metrics.json").unlink(missing_ok=True)
     save_results(out / "results.npz", d)
+    if queries is not None:
+        atomic_write_json(out / "queries.json", queries)
     atomic_write_json(out / "metrics.json", {**metrics, "results_sha256": sha256_file(out / "results.npz")})
 
 
@@ -127,9 +140,26 @@ def run(args) -> dict:
     for k in ("pairs", "steps", "chunk"):
         if getattr(args, k) < (0 if k == "steps" else 1):
             raise ValueError(f"--{k} must be positive, got {getattr(args, k)}")
+    hybrid = check_what(args) == "hybrid"
+    guidance = guidance_from_args(args)
     problems, scenes = problem_set(envs, args.pairs, clutter=args.clutter, training=args.training_pairs)
-    meta = {}
-    if args.ckpt:
+    meta, infos, extra_config = {}, None, {}
+    if guidance is not None:
+        extra_config["guidance"] = guidance.describe()
+    if hybrid:
+        if not Path(args.ckpt).exists():
+            raise FileNotFoundError(f"checkpoint {args.ckpt} does not exist")
+        from .. import Planner
+        from ..eval.per_query import add_query_records
+        sampler = Planner.from_checkpoint(args.ckpt, map_location=args.device, precision=args.precision)
+        planner = hybrid_from_args(sampler, args, guidance)
+        samples = 1 if args.samples is None else args.samples
+        name, precision, infos = "hybrid", sampler.sample_precision, []
+        extra_config["hybrid"] = planner.describe()
+        meta = {"ckpt": str(args.ckpt), **_checkpoint_meta(args.ckpt)}
+        d = evaluate_classical(planner, problems, scenes, samples=samples, seed=args.seed,
+                               progress=not args.no_progress, name=name, infos=infos)
+    elif args.ckpt:
         if not Path(args.ckpt).exists():
             raise FileNotFoundError(f"checkpoint {args.ckpt} does not exist")
         from .. import Planner
@@ -145,8 +175,11 @@ def run(args) -> dict:
             planner.name = f"{planner.name}+fa{args.frame_averaging}"
         samples = 20 if args.samples is None else args.samples
         name = getattr(planner, "name", None) or Path(args.ckpt).stem
+        if guidance is not None:
+            name = f"{name}+guided"
         d = evaluate_sampler(planner, problems, scenes, samples=samples, steps=args.steps, seed=args.seed,
-                             chunk=args.chunk, progress=not args.no_progress, name=name)
+                             chunk=args.chunk, progress=not args.no_progress, name=name,
+                             sample_kwargs=None if guidance is None else {"guidance": guidance})
         from ..eval.callbacks import load_curve, load_epochs_to_level
         meta = {"ckpt": str(args.ckpt), **_checkpoint_meta(args.ckpt)}
         precision = planner.sample_precision
@@ -173,21 +206,23 @@ def run(args) -> dict:
                            "seed": args.seed, "clutter": args.clutter, "chunk": args.chunk,
                            "precision": precision,
                            "pairs_from": "training" if args.training_pairs else "heldout_stream",
-                           "scenes": scenes_label},
+                           "scenes": scenes_label, **extra_config},
                    problems_hash=problems_hash(problems))
-    if args.ckpt and not args.no_residual:
+    if infos is not None:
+        add_query_records(metrics, d, infos)
+    if args.ckpt and not hybrid and not args.no_residual:
         metrics.update(diagnostics(planner, problems, scenes, seed=args.seed, clutter=args.clutter))
     if not args.no_floors:
-        metrics["floors"] = compute_floors(problems, scenes, samples=samples if args.ckpt else 20,
+        metrics["floors"] = compute_floors(problems, scenes, samples=samples if args.ckpt and not hybrid else 20,
                                            seed=args.seed)
-    write_run(out, d, metrics)
+    write_run(out, d, metrics, queries=metrics.pop("queries", None))
     metrics["out"] = str(out)
     return metrics
 
 
 def main(argv=None, command: str = "evaluate") -> int:
     args = build_parser().parse_args(argv)
-    if args.recheck:
+    if check_what(args) == "recheck":
         from ..eval.results import load_benchmark_results, recheck
         rep = recheck(load_benchmark_results(args.recheck))
         print(f"{args.recheck}: {rep['samples']} samples, {rep['free_mismatch']} free flags differ, "

@@ -16,6 +16,7 @@ COMMANDS = {
     "generate": ("lit_symplan.cli.generate", "generate expert shards"),
     "evaluate": ("lit_symplan.cli.evaluate", "evaluate a planner on held-out problems"),
     "compare": ("lit_symplan.cli.compare", "paired bootstrap between results files"),
+    "compare-planners": ("lit_symplan.cli.compare_planners", "hybrid vs classical planners, interleaved"),
     "report": ("lit_symplan.cli.report", "tables and figures in the paper's layout"),
     "show": ("lit_symplan.cli.show", "interactive 3D view of a results query"),
     "sweep": ("lit_symplan.cli.sweep", "run a grid of cells x seeds"),

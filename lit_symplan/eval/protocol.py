@@ -128,8 +128,10 @@ def _progress(total, desc, enabled):
 
 def evaluate_sampler(sampler, problems, scenes: dict, samples: int = 20, steps: int = 8, seed: int = 0,
                      chunk: int = 1, progress: bool = True, kind: str = "learned", name: str | None = None,
-                     dtype=torch.float32, warmup: bool = True) -> dict:
+                     dtype=torch.float32, warmup: bool = True, sample_kwargs: dict | None = None) -> dict:
     """Run a batch sampler over the problems, ``chunk`` environments per ``sample_batch`` call.
+
+    sample_kwargs: extra keyword arguments of every ``sample_batch`` call (e.g. ``guidance``).
 
     seconds[q] = wall time of the call that produced q's samples / queries in that call, after one
     untimed warm-up call (``warmup``); GPU work is synchronised before the clock is read.
@@ -157,7 +159,8 @@ def evaluate_sampler(sampler, problems, scenes: dict, samples: int = 20, steps: 
             sampler.sample_batch(Scene.stack([scenes[problems[i0].env_index]]).to_torch(dtype=dtype, device=device),
                                  torch.as_tensor(start[i0:i0 + 1], dtype=dtype, device=device),
                                  torch.as_tensor(goal[i0:i0 + 1], dtype=dtype, device=device),
-                                 num_samples=1, steps=steps, generator=torch.Generator().manual_seed(0))
+                                 num_samples=1, steps=steps, generator=torch.Generator().manual_seed(0),
+                                 **(sample_kwargs or {}))
         for c in range(0, len(env_order), chunk):
             idx = [i for e in env_order[c:c + chunk] for i in groups[e]]
             batch = Scene.stack([scenes[problems[i].env_index] for i in idx]).to_torch(dtype=dtype, device=device)
@@ -166,7 +169,8 @@ def evaluate_sampler(sampler, problems, scenes: dict, samples: int = 20, steps: 
             if device.type == "cuda":
                 torch.cuda.synchronize(device)
             t0 = time.perf_counter()
-            x = sampler.sample_batch(batch, s, g, num_samples=samples, steps=steps, generator=gen)
+            x = sampler.sample_batch(batch, s, g, num_samples=samples, steps=steps, generator=gen,
+                                     **(sample_kwargs or {}))
             if device.type == "cuda":
                 torch.cuda.synchronize(device)
             dt = time.perf_counter() - t0
@@ -191,8 +195,12 @@ def evaluate_sampler(sampler, problems, scenes: dict, samples: int = 20, steps: 
 
 
 def evaluate_classical(planner, problems, scenes: dict, samples: int = 1, seed: int = 0,
-                       progress: bool = True, name: str | None = None, warmup: bool = True) -> dict:
+                       progress: bool = True, name: str | None = None, warmup: bool = True,
+                       infos: list | None = None) -> dict:
     """Run a classical planner once per sample; rng per query is seeded by (seed, query index).
+
+    infos: a list to append each query's ``PlanResult.info`` of its first sample to (with
+    ``reason``), e.g. the hybrid planner's stage per query.
 
     seconds[q] = wall time of q's plan() calls, after one untimed warm-up plan (numba compilation
     of a planner's kernels would otherwise be billed to the first query).
@@ -210,26 +218,46 @@ def evaluate_classical(planner, problems, scenes: dict, samples: int = 1, seed: 
     seconds = np.zeros(Q)
     bar = _progress(Q, name or getattr(planner, "name", type(planner).__name__), progress)
     if warmup:
-        p0 = problems[0]
-        planner.plan(scenes[p0.env_index], np.asarray(p0.start), np.asarray(p0.goal), np.random.default_rng(0))
+        warm_up_planner(planner, scenes[problems[0].env_index], problems[0])
     for q, p in enumerate(problems):
-        rng = np.random.default_rng([int(seed), q])
-        t0 = time.perf_counter()
-        for k in range(samples):
-            res = planner.plan(scenes[p.env_index], np.asarray(p.start), np.asarray(p.goal), rng)
-            path = None if res.path is None else np.asarray(res.path, np.float64)
-            if path is None or path.shape != (N_WAYPOINTS, 3) or not np.all(np.isfinite(path)):
-                path = straight_lines(p.start[None], p.goal[None])[0].numpy()
-                ok = False
-            else:
-                ok = bool(res.success)
-            out[q, k], solved[q, k] = path, ok
-        seconds[q] = time.perf_counter() - t0
+        out[q], solved[q], seconds[q], info = plan_query(planner, scenes[p.env_index], p, samples, seed, q)
+        if infos is not None:
+            infos.append(info)
         bar.update(1)
     bar.close()
     return _finish(problems, scenes, env_order, env_pos, out, seconds, solved,
                    name or getattr(planner, "name", type(planner).__name__), "classical",
                    f"{device_name('cpu')}, one query at a time")
+
+
+def warm_up_planner(planner, scene, problem) -> None:
+    """One untimed run, so numba compilation is not billed to a query: ``planner.warm_up`` when
+    the planner has one (the hybrid runs each of its stages), else one ``plan``."""
+    run = getattr(planner, "warm_up", None) or planner.plan
+    run(scene, np.asarray(problem.start), np.asarray(problem.goal), np.random.default_rng(0))
+
+
+def plan_query(planner, scene, p, samples: int, seed: int, q: int):
+    """``samples`` plans of problem p (query index q, rng seeded by (seed, q)) -> (paths (K, 64, 3),
+    solved (K,), seconds, the first plan's info with its ``reason``). A failure without a path
+    stores the straight line with solved False."""
+    rng = np.random.default_rng([int(seed), q])
+    out = np.zeros((samples, N_WAYPOINTS, 3))
+    solved = np.zeros(samples, bool)
+    info = {}
+    t0 = time.perf_counter()
+    for k in range(samples):
+        res = planner.plan(scene, np.asarray(p.start), np.asarray(p.goal), rng)
+        path = None if res.path is None else np.asarray(res.path, np.float64)
+        if path is None or path.shape != (N_WAYPOINTS, 3) or not np.all(np.isfinite(path)):
+            path = straight_lines(p.start[None], p.goal[None])[0].numpy()
+            ok = False
+        else:
+            ok = bool(res.success)
+        out[k], solved[k] = path, ok
+        if k == 0:
+            info = {**res.info, "reason": res.reason}
+    return out, solved, time.perf_counter() - t0, info
 
 
 def _finish(problems, scenes, env_order, env_pos, samples, seconds, solved, name, kind, device) -> dict:

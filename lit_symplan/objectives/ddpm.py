@@ -27,6 +27,7 @@ import math
 import torch
 
 from ..constants import N_WAYPOINTS
+from .guidance import check_guidance
 from .prior import (DEFAULT_PRIOR_STD, check_prior_modes, check_prior_std, check_steps, interior_mask,
                     pin, prior_noise, sample_prior, straight_line)
 
@@ -92,11 +93,15 @@ class DDPM:
 
     @torch.no_grad()
     def sample(self, field, scene, start, goal, steps: int | None = None,
-               generator: torch.Generator | None = None, x0: torch.Tensor | None = None) -> torch.Tensor:
+               generator: torch.Generator | None = None, x0: torch.Tensor | None = None,
+               guidance=None) -> torch.Tensor:
         """DDIM from the prior with ``steps`` evaluations: (B, 64, 3), endpoints exact.
 
-        x0 (B, 64, 3), optional: start from this prior sample instead of drawing one."""
+        x0 (B, 64, 3), optional: start from this prior sample instead of drawing one.
+        guidance: optional ``objectives.guidance.CostGuidance``; its correction at the current
+        waypoints, times 1/steps, is added after every DDIM update (never the default)."""
         steps = self.steps if steps is None else check_steps(steps)
+        guidance = check_guidance(guidance)
         ks = self.schedule(steps)
         x = self.prior(start, goal, generator) if x0 is None else pin(x0, start, goal)
         line = straight_line(start, goal, x.shape[1])
@@ -110,8 +115,15 @@ class DDPM:
             y0 = math.sqrt(a) * y - math.sqrt(1 - a) * v
             eps = math.sqrt(1 - a) * y + math.sqrt(a) * v
             sig = self.eta * math.sqrt(max((1 - a_next) / max(1 - a, 1e-300) * (1 - a / a_next), 0.0))
+            if guidance is not None:
+                corr = guidance.correction(line + self.prior_std * y, 1 - k / self.T, scene)
             y = math.sqrt(a_next) * y0 + math.sqrt(max(1 - a_next - sig ** 2, 0.0)) * eps
             if sig > 0:
                 y = y + sig * prior_noise(B, y.shape[1], self.prior_modes, y.dtype, y.device, generator)
+            if guidance is not None:
+                y = y + corr / (steps * self.prior_std)
             y = y * w
-        return pin(line + self.prior_std * y, start, goal)
+        x = line + self.prior_std * y
+        if guidance is not None:
+            x = guidance.finish(x, 1.0 / steps, scene)
+        return pin(x, start, goal)

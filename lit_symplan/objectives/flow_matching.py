@@ -18,6 +18,7 @@ from __future__ import annotations
 import torch
 
 from ..constants import N_WAYPOINTS
+from .guidance import check_guidance
 from .prior import (DEFAULT_PRIOR_STD, check_prior_modes, check_prior_std, check_steps, interior_mask,
                     pin, sample_prior)
 
@@ -72,14 +73,23 @@ class FlowMatching:
 
     @torch.no_grad()
     def sample(self, field, scene, start, goal, steps: int | None = None,
-               generator: torch.Generator | None = None, x0: torch.Tensor | None = None) -> torch.Tensor:
+               generator: torch.Generator | None = None, x0: torch.Tensor | None = None,
+               guidance=None) -> torch.Tensor:
         """Euler integration from the prior: (B, 64, 3) world trajectories, endpoints exact.
 
-        x0 (B, 64, 3), optional: start from this prior sample instead of drawing one."""
+        x0 (B, 64, 3), optional: start from this prior sample instead of drawing one.
+        guidance: optional ``objectives.guidance.CostGuidance``, whose correction
+        -w(t) grad C(x) is added to the velocity at every step (never the default)."""
         steps = self.steps if steps is None else check_steps(steps)
+        guidance = check_guidance(guidance)
         x = self.prior(start, goal, generator) if x0 is None else pin(x0, start, goal)
         dt = 1.0 / steps
         for k in range(steps):
             t = torch.full((x.shape[0],), k * dt, dtype=x.dtype, device=x.device)
-            x = pin(x + dt * field(x, t, scene, start, goal), start, goal)
+            v = field(x, t, scene, start, goal)
+            if guidance is not None:
+                v = v + guidance.correction(x, k * dt, scene)
+            x = pin(x + dt * v, start, goal)
+        if guidance is not None:
+            x = pin(guidance.finish(x, dt, scene), start, goal)
         return x

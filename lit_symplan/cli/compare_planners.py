@@ -1,0 +1,116 @@
+"""`python -m lit_symplan compare-planners`: the hybrid and the classical planners on the same
+problems in one process, queries interleaved (eval/planner_comparison.py).
+
+    compare-planners --ckpt C [--planners hybrid rrt_connect expert chomp trajopt]
+                     [--envs 250-299] [--pairs 10] [--seed 0] [--steps 8] [--precision auto|32|bf16]
+                     [--guidance-weight W ...] [--hybrid-samples N ...] [--out DIR]
+
+Writes DIR/<planner>/{results.npz, queries.json, metrics.json} (each readable by compare,
+report and ``evaluate --recheck``) and DIR/table.md, and prints the table. Only the hybrid needs
+``--ckpt``; without hybrid in --planners it is not read.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .planning_options import add_guidance_args, add_hybrid_args, guidance_from_args, hybrid_from_args
+
+DEFAULT_PLANNERS = ("hybrid", "rrt_connect", "expert", "chomp", "trajopt")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="python -m lit_symplan compare-planners",
+                                 description="Hybrid and classical planners, interleaved on the same problems.")
+    ap.add_argument("--ckpt", default=None, help="checkpoint of the hybrid's learned sampler")
+    ap.add_argument("--planners", nargs="+", default=list(DEFAULT_PLANNERS),
+                    help=f"planners to compare (default {' '.join(DEFAULT_PLANNERS)})")
+    ap.add_argument("--envs", default="250-299", help="held-out environments (250..299)")
+    ap.add_argument("--pairs", type=int, default=10, help="start-goal pairs per environment")
+    ap.add_argument("--seed", type=int, default=0, help="planning seed (rng per query = (seed, query))")
+    ap.add_argument("--steps", type=int, default=8, help="the hybrid's integration steps")
+    ap.add_argument("--precision", default="auto", choices=["auto", "32", "bf16"],
+                    help="the hybrid's network precision while sampling")
+    ap.add_argument("--device", default="cpu", help="torch device of the hybrid's sampler")
+    ap.add_argument("--out", default="results/compare_planners", help="output directory")
+    ap.add_argument("--no-progress", action="store_true")
+    add_guidance_args(ap)
+    add_hybrid_args(ap)
+    return ap
+
+
+def build_planners(args) -> tuple[dict, dict]:
+    """-> ({name: planner}, {name: extra config}) for args.planners, in order."""
+    from ..planners import PLANNERS
+    if len(set(args.planners)) != len(args.planners):
+        raise ValueError(f"--planners lists a planner twice: {args.planners}")
+    unknown = [n for n in args.planners if n != "hybrid" and n not in PLANNERS]
+    if unknown:
+        raise ValueError(f"unknown planner {unknown[0]!r}; choose from {sorted(PLANNERS) + ['hybrid']}")
+    guidance = guidance_from_args(args)
+    if "hybrid" not in args.planners and (args.ckpt or guidance is not None):
+        raise ValueError("--ckpt and --guidance-weight are the hybrid's: add hybrid to --planners")
+    planners, extra = {}, {}
+    for n in args.planners:
+        if n == "hybrid":
+            if not args.ckpt:
+                raise ValueError("the hybrid planner needs --ckpt (the learned sampler of its first stage)")
+            if not Path(args.ckpt).exists():
+                raise FileNotFoundError(f"checkpoint {args.ckpt} does not exist")
+            from .. import Planner
+            sampler = Planner.from_checkpoint(args.ckpt, map_location=args.device, precision=args.precision)
+            planners[n] = hybrid_from_args(sampler, args, guidance)
+            extra[n] = {"hybrid": planners[n].describe(), "precision": sampler.sample_precision,
+                        **({} if guidance is None else {"guidance": guidance.describe()})}
+        else:
+            planners[n] = PLANNERS[n]()
+            extra[n] = {"precision": None}
+    return planners, extra
+
+
+def run(args) -> tuple[list[dict], Path]:
+    from ..benchmark import parse_env_range, problems_hash
+    from ..eval.metrics import summarize
+    from ..eval.per_query import add_query_records
+    from ..eval.planner_comparison import comparison_markdown, comparison_rows, evaluate_interleaved
+    from ..eval.protocol import check_seen_envs, problem_set
+    from ..eval.shape import results_shape
+    from .evaluate import _checkpoint_meta, write_run
+
+    envs = parse_env_range(args.envs)
+    scenes_label = check_seen_envs(envs, allow=False)
+    if args.pairs < 1 or args.steps < 1:
+        raise ValueError(f"--pairs and --steps must be positive, got {args.pairs}, {args.steps}")
+    planners, extra = build_planners(args)
+    problems, scenes = problem_set(envs, args.pairs)
+    runs = evaluate_interleaved(planners, problems, scenes, seed=args.seed, progress=not args.no_progress)
+    out = Path(args.out)
+    records = {}
+    for n, (d, infos) in runs.items():
+        m = summarize(d)
+        m["shape"] = results_shape(d)
+        m.update(cell=n, tags={"interleaved_with": list(planners)},
+                 config={"envs": args.envs, "pairs": args.pairs, "samples": 1, "steps": args.steps,
+                         "seed": args.seed, "clutter": None, "chunk": 1, "pairs_from": "heldout_stream",
+                         "scenes": scenes_label, **extra[n]},
+                 problems_hash=problems_hash(problems))
+        if n == "hybrid":
+            m.update(ckpt=str(args.ckpt), **_checkpoint_meta(args.ckpt))
+        add_query_records(m, d, infos)
+        records[n] = m["queries"]
+        write_run(out / n, d, m, queries=m.pop("queries"))
+    rows = comparison_rows(records)
+    table = comparison_markdown(rows)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "table.md").write_text(table + "\n")
+    return rows, out
+
+
+def main(argv=None, command: str = "compare-planners") -> int:
+    args = build_parser().parse_args(argv)
+    from ..eval.planner_comparison import comparison_markdown
+    rows, out = run(args)
+    print(comparison_markdown(rows))
+    print(f"wrote {out}/<planner>/ and {out}/table.md", file=sys.stderr)
+    return 0

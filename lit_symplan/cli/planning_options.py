@@ -1,0 +1,74 @@
+"""Command-line options for cost guidance and the hybrid planner, shared by ``evaluate`` and
+``compare-planners`` (the options and their checks live here, the commands only call them).
+
+    --guidance-weight W [--guidance-schedule constant|linear|quadratic|decreasing]
+        [--guidance-margin M] [--guidance-final-steps F]       (objectives/guidance.py)
+    --hybrid-samples N --hybrid-select shortest|clearance --hybrid-repair K   (planners/hybrid.py)
+"""
+from __future__ import annotations
+
+import argparse
+
+
+def add_guidance_args(ap: argparse.ArgumentParser) -> None:
+    from ..objectives.guidance import DEFAULT_FINAL_STEPS, DEFAULT_MARGIN, DEFAULT_SCHEDULE, SCHEDULES
+    g = ap.add_argument_group("cost guidance (off unless --guidance-weight is given; never the paper's cells)")
+    g.add_argument("--guidance-weight", type=float, default=None, metavar="W",
+                   help="add -W s(t) grad C(x) to the velocity at every step, C = collision hinge on the exact SDF")
+    g.add_argument("--guidance-schedule", default=DEFAULT_SCHEDULE, choices=sorted(SCHEDULES),
+                   help=f"s(t) over flow time (default {DEFAULT_SCHEDULE})")
+    g.add_argument("--guidance-margin", type=float, default=DEFAULT_MARGIN,
+                   help=f"the hinge is max(0, rho + margin - sdf) (default {DEFAULT_MARGIN})")
+    g.add_argument("--guidance-final-steps", type=int, default=DEFAULT_FINAL_STEPS, metavar="F",
+                   help=f"guidance-only steps after the last Euler step, no network evaluation "
+                        f"(default {DEFAULT_FINAL_STEPS})")
+
+
+def guidance_from_args(args):
+    """A CollisionGuidance, or None when --guidance-weight was not given."""
+    if args.guidance_weight is None:
+        return None
+    from ..objectives.guidance import CollisionGuidance
+    return CollisionGuidance(weight=args.guidance_weight, schedule=args.guidance_schedule,
+                             margin=args.guidance_margin, final_steps=args.guidance_final_steps)
+
+
+def add_hybrid_args(ap: argparse.ArgumentParser) -> None:
+    from ..planners.hybrid import SELECTIONS
+    h = ap.add_argument_group("hybrid planner (--planner hybrid --ckpt C)")
+    h.add_argument("--hybrid-samples", type=int, default=20, metavar="N",
+                   help="learned samples drawn per query in one batch (default 20)")
+    h.add_argument("--hybrid-select", default="shortest", choices=list(SELECTIONS),
+                   help="which free sample to return (default shortest)")
+    h.add_argument("--hybrid-repair", type=int, default=3, metavar="K",
+                   help="CHOMP warm starts from the K least-colliding samples when none is free (default 3)")
+
+
+def hybrid_from_args(sampler, args, guidance):
+    from ..planners.hybrid import Hybrid
+    return Hybrid(sampler, samples=args.hybrid_samples, steps=args.steps, select=args.hybrid_select,
+                  repair_from=args.hybrid_repair, guidance=guidance)
+
+
+def check_what(args) -> str:
+    """What an evaluate call runs: "recheck", "learned", "classical" or "hybrid"; a one-line
+    ValueError for combinations that mean nothing (--ckpt with a classical planner, guidance
+    without a learned sampler, nothing asked for)."""
+    if args.recheck:
+        if args.ckpt:
+            raise ValueError("--recheck takes no --ckpt (it re-verifies a results file)")
+        return "recheck"
+    if args.planner is None:
+        if not args.ckpt:
+            raise ValueError("one of --ckpt, --planner or --recheck is required")
+        return "learned"
+    if args.planner == "hybrid":
+        if not args.ckpt:
+            raise ValueError("--planner hybrid needs --ckpt (the learned sampler of its first stage)")
+        return "hybrid"
+    if args.ckpt:
+        raise ValueError(f"--ckpt goes with --planner hybrid only, not with --planner {args.planner}")
+    if args.guidance_weight is not None:
+        raise ValueError(f"--guidance-weight needs a learned sampler (--ckpt, or --planner hybrid --ckpt), "
+                         f"not --planner {args.planner}")
+    return "classical"

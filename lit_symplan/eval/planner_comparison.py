@@ -1,0 +1,87 @@
+"""Planners compared as planners, in one process with their queries interleaved, so that a
+machine whose load drifts during the run bills the drift to every planner alike.
+
+    runs = evaluate_interleaved({"hybrid": h, "rrt_connect": RRTConnect(), ...}, problems, scenes)
+    rows = comparison_rows({name: per_query.records(d, infos) for name, (d, infos) in runs.items()})
+    print(comparison_markdown(rows))
+
+Query q is planned by every planner before query q + 1, the order of the planners rotating
+with q; each planner's rng for q is seeded by (seed, q) exactly as in ``evaluate_classical``,
+so every path is the one a separate ``evaluate --planner`` run produces (only the clock differs).
+Per planner: success (% of queries whose returned path passes the dense check), median and mean
+seconds per query, and over its solved queries the mean path length, clearance and smoothness
+(``planners.quality``); the hybrid's row adds the share of queries each stage solved.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .per_query import stage_summary
+from .protocol import _finish, _group_by_env, _progress, _validate_scenes, device_name, plan_query, warm_up_planner
+
+
+def evaluate_interleaved(planners: dict, problems, scenes: dict, seed: int = 0, progress: bool = True,
+                         warmup: bool = True) -> dict:
+    """-> {name: (results mapping, infos per query)}; one returned path per query and planner."""
+    if not planners:
+        raise ValueError("no planners to compare")
+    if not problems:
+        raise ValueError("no problems to evaluate")
+    _validate_scenes(problems, scenes)
+    names = list(planners)
+    Q = len(problems)
+    paths = {n: np.zeros((Q, 1, 64, 3)) for n in names}
+    solved = {n: np.zeros((Q, 1), bool) for n in names}
+    seconds = {n: np.zeros(Q) for n in names}
+    infos = {n: [] for n in names}
+    if warmup:
+        for n in names:
+            warm_up_planner(planners[n], scenes[problems[0].env_index], problems[0])
+    bar = _progress(Q, "interleaved", progress)
+    for q, p in enumerate(problems):
+        for j in range(len(names)):
+            n = names[(q + j) % len(names)]
+            paths[n][q], solved[n][q], seconds[n][q], info = plan_query(planners[n], scenes[p.env_index], p, 1, seed, q)
+            infos[n].append(info)
+        bar.update(1)
+    bar.close()
+    env_order, _ = _group_by_env(problems)
+    env_pos = {e: i for i, e in enumerate(env_order)}
+    where = f"{device_name('cpu')}, one query at a time, interleaved with {', '.join(names)}"
+    return {n: (_finish(problems, scenes, env_order, env_pos, paths[n], seconds[n], solved[n], n,
+                        "classical", where), infos[n]) for n in names}
+
+
+def _mean(values) -> float | None:
+    return float(np.mean(values)) if len(values) else None
+
+
+def comparison_rows(runs: dict) -> list[dict]:
+    """runs: {name: per-query records (per_query.records)} -> one summary dict per planner."""
+    rows = []
+    for name, recs in runs.items():
+        ok = [r for r in recs if r["solved"]]
+        sec = [r["seconds"] for r in recs]
+        row = {"planner": name, "queries": len(recs), "success": 100.0 * len(ok) / len(recs),
+               "median_seconds": float(np.median(sec)), "mean_seconds": float(np.mean(sec)),
+               "length": _mean([r["length"] for r in ok]), "clearance": _mean([r["clearance"] for r in ok]),
+               "smoothness": _mean([r["smoothness"] for r in ok])}
+        if recs and "stage" in recs[0]:
+            row["stages"] = stage_summary(recs)
+        rows.append(row)
+    return rows
+
+
+def comparison_markdown(rows: list[dict]) -> str:
+    def f(v, fmt):
+        return "-" if v is None else format(v, fmt)
+    out = ["| planner | success % | median s/query | mean s/query | length (solved) | clearance (solved) "
+           "| smoothness (solved) | solved by stage (learned / repair / fallback) |",
+           "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        st = r.get("stages")
+        share = "-" if st is None else " / ".join(f"{st['share'].get(s, 0.0):.1f}%"
+                                                 for s in ("learned", "repair", "fallback"))
+        out.append(f"| {r['planner']} | {r['success']:.1f} | {r['median_seconds']:.4f} | {r['mean_seconds']:.4f} "
+                   f"| {f(r['length'], '.3f')} | {f(r['clearance'], '+.4f')} | {f(r['smoothness'], '.5f')} | {share} |")
+    return "\n".join(out)

@@ -1,0 +1,169 @@
+"""Cost guidance while sampling (as in Motion Planning Diffusion, Carvalho et al. 2023): an
+option, never the default, and never used for the paper's cells.
+
+At each Euler step the velocity is corrected by the gradient of a cost C on the current
+waypoints, weighted by a schedule over flow time t:
+
+    x_{k+1} = x_k + dt * ( v(x_k, t_k | P) - w(t_k) * grad_x C(x_k) ),   t_k = k dt
+
+The default cost is the collision hinge on the exact differentiable SDF (geometry/sdf.py),
+
+    C(x) = sum_p max(0, rho + margin - sdf(p)),   p over the waypoints (and segment midpoints),
+
+whose gradient is -grad sdf (unit length) at every point closer than ``margin`` to contact:
+each step moves a penetrating point outwards by dt * w(t). Because sdf(T p | T O) = sdf(p | O)
+for a rigid motion T, the gradient turns with the scene and the guided sampler stays
+equivariant whenever the field is (tests/objectives/test_guidance_equivariance.py); a cost
+that reads world coordinates (the negative control there) breaks that.
+
+``final_steps`` adds that many guidance-only steps at t = 1 after the last Euler step (each
+of length dt, no network evaluation): the last Euler step otherwise leaves the final
+waypoints with no correction at all. ``weight_at`` uses the schedule at t = 1 for them.
+
+    g = CollisionGuidance(weight=0.5)            # constant schedule, margin 0.04, 16 final steps
+    x = planner.sample(scene, s, g_, num_samples=20, steps=8, guidance=g)
+"""
+from __future__ import annotations
+
+import math
+from typing import Callable, Optional, Union
+
+import torch
+
+from ..constants import ROBOT_RADIUS
+from ..geometry.sdf import sdf
+
+DEFAULT_MARGIN = 0.04        # the defaults: the best of a small probe on envs 250-259 (RESULTS.md 8.2)
+DEFAULT_SCHEDULE = "constant"
+DEFAULT_FINAL_STEPS = 16
+
+# w(t) = weight * shape(t), t in [0, 1] (0 at the prior, 1 at the data)
+SCHEDULES: dict[str, Callable[[float], float]] = {
+    "constant": lambda t: 1.0,
+    "linear": lambda t: t,                 # nothing at the prior, full weight at the data
+    "quadratic": lambda t: t * t,          # late: leave the early, scene-choosing steps alone
+    "decreasing": lambda t: 1.0 - t,       # early only
+}
+
+
+def _check_nonnegative(name: str, v) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
+        raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
+    return float(v)
+
+
+def collision_hinge(x: torch.Tensor, scene, rho: float = ROBOT_RADIUS, margin: float = DEFAULT_MARGIN,
+                    midpoints: bool = True) -> torch.Tensor:
+    """sum over points of max(0, rho + margin - sdf): x (B, N, 3), scene batched over B -> (B,).
+
+    With ``midpoints`` the segment midpoints count too (the dense check reads the polyline,
+    not only its vertices)."""
+    pts = torch.cat([x, 0.5 * (x[:, 1:] + x[:, :-1])], dim=1) if midpoints else x
+    d = sdf(pts, scene, validate=False)
+    return torch.relu(rho + margin - d).sum(-1)
+
+
+class CostGuidance:
+    """Guidance by the gradient of ``cost(x, scene) -> (B,)`` (any differentiable function of
+    the world waypoints), with weight ``weight * schedule(t)``.
+
+    schedule: a name in ``SCHEDULES`` or a callable t -> factor >= 0 (checked on a grid of t).
+    final_steps: guidance-only steps after the last Euler step (module docstring).
+    """
+
+    def __init__(self, cost: Callable, weight: float, schedule: Union[str, Callable] = "constant",
+                 final_steps: int = 0, name: str = "cost"):
+        if not callable(cost):
+            raise ValueError(f"cost must be callable (x, scene) -> (B,), got {type(cost).__name__}")
+        self.cost = cost
+        self.weight = _check_nonnegative("guidance weight", weight)
+        if isinstance(final_steps, bool) or not isinstance(final_steps, int) or final_steps < 0:
+            raise ValueError(f"final_steps must be an integer >= 0, got {final_steps!r}")
+        self.final_steps = int(final_steps)
+        self.schedule_name, self.schedule = self._schedule(schedule)
+        self.name = str(name)
+
+    @staticmethod
+    def _schedule(schedule):
+        if isinstance(schedule, str):
+            if schedule not in SCHEDULES:
+                raise ValueError(f"unknown guidance schedule {schedule!r}; choose from {sorted(SCHEDULES)} "
+                                 f"or pass a callable t -> factor")
+            return schedule, SCHEDULES[schedule]
+        if not callable(schedule):
+            raise ValueError(f"guidance schedule must be a name or a callable, got {type(schedule).__name__}")
+        for i in range(11):
+            f = schedule(i / 10)
+            if isinstance(f, bool) or not isinstance(f, (int, float)) or not math.isfinite(f) or f < 0:
+                raise ValueError(f"guidance schedule({i / 10:g}) = {f!r}: it must give a finite number >= 0 "
+                                 f"for every t in [0, 1]")
+        return getattr(schedule, "__name__", "custom"), schedule
+
+    def __repr__(self) -> str:
+        extra = f", final_steps={self.final_steps}" if self.final_steps else ""
+        return f"{type(self).__name__}({self.name}, weight={self.weight:g}, schedule={self.schedule_name!r}{extra})"
+
+    def describe(self) -> dict:
+        """Plain-data settings (metrics.json's config.guidance)."""
+        return {"cost": self.name, "weight": self.weight, "schedule": self.schedule_name,
+                "final_steps": self.final_steps}
+
+    def weight_at(self, t: float) -> float:
+        return self.weight * float(self.schedule(float(t)))
+
+    def gradient(self, x: torch.Tensor, scene) -> torch.Tensor:
+        """grad_x of the summed cost (B, N, 3), endpoints zero; gradients on even under no_grad."""
+        with torch.enable_grad():
+            xg = x.detach().requires_grad_(True)
+            c = self.cost(xg, scene)
+            if c.shape != x.shape[:1]:
+                raise ValueError(f"guidance cost must return one value per sample {tuple(x.shape[:1])}, "
+                                 f"got {tuple(c.shape)}")
+            (g,) = torch.autograd.grad(c.sum(), xg)
+        g = torch.nan_to_num(g.detach(), nan=0.0, posinf=0.0, neginf=0.0)
+        g[:, 0] = 0
+        g[:, -1] = 0
+        return g
+
+    def correction(self, x: torch.Tensor, t: float, scene) -> torch.Tensor:
+        """The velocity correction -w(t) grad C(x) (B, N, 3); zero without any computation at w = 0."""
+        w = self.weight_at(t)
+        if w == 0:
+            return torch.zeros_like(x)
+        return -w * self.gradient(x, scene)
+
+    def finish(self, x: torch.Tensor, dt: float, scene) -> torch.Tensor:
+        """``final_steps`` guidance-only steps of length dt at t = 1 (endpoints untouched)."""
+        for _ in range(self.final_steps):
+            x = x + dt * self.correction(x, 1.0, scene)
+        return x
+
+
+class CollisionGuidance(CostGuidance):
+    """``CostGuidance`` with the collision hinge on the exact SDF (``collision_hinge``)."""
+
+    def __init__(self, weight: float, schedule: Union[str, Callable] = DEFAULT_SCHEDULE,
+                 margin: float = DEFAULT_MARGIN, rho: float = ROBOT_RADIUS, midpoints: bool = True,
+                 final_steps: int = DEFAULT_FINAL_STEPS):
+        self.margin = _check_nonnegative("guidance margin", margin)
+        self.rho = _check_nonnegative("rho", rho)
+        self.midpoints = bool(midpoints)
+        super().__init__(self._hinge, weight, schedule, final_steps, name="collision")
+
+    def _hinge(self, x, scene):
+        return collision_hinge(x, scene, self.rho, self.margin, self.midpoints)
+
+    def __repr__(self) -> str:
+        return super().__repr__()[:-1] + f", margin={self.margin:g})"
+
+    def describe(self) -> dict:
+        """Plain-data settings (metrics.json's config.guidance)."""
+        return {**super().describe(), "cost": "collision_hinge", "margin": self.margin,
+                "midpoints": self.midpoints}
+
+
+def check_guidance(guidance: Optional[CostGuidance]) -> Optional[CostGuidance]:
+    if guidance is not None and not isinstance(guidance, CostGuidance):
+        raise ValueError(f"guidance must be a CostGuidance (e.g. CollisionGuidance(weight=1.0)) or None, "
+                         f"got {type(guidance).__name__}")
+    return guidance

@@ -1,0 +1,171 @@
+"""The hybrid planner: a learned sampler behind a collision check, with classical repair and
+fallback, so that it solves every query and the question becomes how fast and how well.
+
+    1. learned   draw ``samples`` trajectories in one batched call (optionally cost-guided),
+                 check each densely, return the best free one ("shortest" or "clearance");
+    2. repair    if none is free, warm-start CHOMP from the ``repair_from`` samples that collide
+                 least (highest dense clearance, i.e. the shallowest penetration), one after the
+                 other, and return the first that passes the dense check;
+    3. fallback  else the expert pipeline (``Expert``: RRT-Connect + shortcut + resample + CHOMP
+                 refinement), reused as it is.
+
+Every classical stage stops on iteration counts (CHOMP's ``iters``, RRT-Connect's
+``max_iterations``), never on the clock, so the path is a function of (scene, query, rng state)
+on an idle or a loaded machine; wall time is only recorded. ``PlanResult.info`` holds per query:
+``stage`` (which stage solved it, or "none"), ``stage_seconds`` (each stage run), ``learned_free``
+(free samples out of ``samples``), ``repairs`` (CHOMP runs), and the returned path's
+``length``, ``clearance`` and ``smoothness`` (``planners.quality``); ``PlanResult.seconds`` is
+the time to the solution, all stages included.
+
+The sampler is anything with ``sample(scene, start, goal, num_samples, steps, generator,
+guidance=...)`` returning (num_samples, 64, 3), e.g. ``lit_symplan.Planner``:
+
+    hybrid = Hybrid.from_checkpoint("checkpoints/best_cpu.ckpt")
+    res = hybrid.plan(scene, start, goal, np.random.default_rng(0))
+    res.info["stage"], res.seconds, res.path
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import torch
+
+from ..constants import N_WAYPOINTS, ROBOT_RADIUS
+from ..geometry.scene import Scene
+from .base import PlanResult
+from .chomp import CHOMP
+from .common import as_arrays, check_endpoints, check_rng, endpoint_failure, pin_endpoints, straight_line
+from .expert import Expert
+from .quality import path_length, path_smoothness
+
+STAGES = ("learned", "repair", "fallback")
+SELECTIONS = ("shortest", "clearance")
+
+
+def _count(name: str, v, minimum: int) -> int:
+    if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < minimum:
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {v!r}")
+    return int(v)
+
+
+class Hybrid:
+    """Hyper-parameters (defaults): samples 20, steps 8, select "shortest", repair_from 3,
+    repair = CHOMP() (the planner setting: 300 iterations, stop at the first free iterate),
+    fallback = Expert(), guidance None (``objectives.guidance``; the first stage's sampling
+    uses it when given), precision None (the sampler's own)."""
+
+    name = "hybrid"
+
+    def __init__(self, sampler, samples: int = 20, steps: int = 8, select: str = "shortest",
+                 repair_from: int = 3, repair: CHOMP | None = None, fallback: Expert | None = None,
+                 guidance=None, precision: str | None = None, rho: float = ROBOT_RADIUS):
+        if not callable(getattr(sampler, "sample", None)):
+            raise ValueError(f"sampler must have a sample(scene, start, goal, ...) method, got "
+                             f"{type(sampler).__name__}")
+        if select not in SELECTIONS:
+            raise ValueError(f"select must be one of {SELECTIONS}, got {select!r}")
+        if repair is not None and not isinstance(repair, CHOMP):
+            raise ValueError(f"repair must be a CHOMP or None, got {type(repair).__name__}")
+        if fallback is not None and not callable(getattr(fallback, "plan", None)):
+            raise ValueError(f"fallback must have a plan(scene, start, goal, rng) method, got "
+                             f"{type(fallback).__name__}")
+        if guidance is not None:
+            from ..objectives.guidance import check_guidance
+            check_guidance(guidance)
+        self.sampler = sampler
+        self.samples = _count("samples", samples, 1)
+        self.steps = _count("steps", steps, 1)
+        self.repair_from = _count("repair_from", repair_from, 0)
+        self.select, self.guidance, self.precision, self.rho = select, guidance, precision, float(rho)
+        self.repair = CHOMP(rho=self.rho) if repair is None else repair
+        self.fallback = Expert(rho=self.rho) if fallback is None else fallback
+
+    @classmethod
+    def from_checkpoint(cls, path, map_location="cpu", precision: str = "auto", **kwargs) -> "Hybrid":
+        """A hybrid around ``Planner.from_checkpoint(path)``; kwargs go to ``Hybrid``."""
+        from ..planner import Planner
+        return cls(Planner.from_checkpoint(path, map_location=map_location, precision=precision), **kwargs)
+
+    def describe(self) -> dict:
+        """Plain-data settings (metrics.json's config.hybrid)."""
+        g = self.guidance
+        return {"samples": self.samples, "steps": self.steps, "select": self.select,
+                "repair_from": self.repair_from, "repair_iters": self.repair.iters,
+                "fallback": getattr(self.fallback, "name", type(self.fallback).__name__),
+                "guidance": None if g is None else (g.describe() if hasattr(g, "describe") else repr(g))}
+
+    # ------------------------------------------------------------------ stages
+    def _learned(self, scene, start, goal, rng) -> np.ndarray:
+        gen = torch.Generator().manual_seed(int(rng.integers(0, 2**63 - 1)))
+        kw = {} if self.guidance is None else {"guidance": self.guidance}
+        if self.precision is not None:
+            kw["precision"] = self.precision
+        x = self.sampler.sample(scene, start, goal, num_samples=self.samples, steps=self.steps,
+                                generator=gen, **kw)
+        x = np.asarray(torch.as_tensor(x).detach().cpu().double().numpy())
+        if x.shape != (self.samples, N_WAYPOINTS, 3):
+            raise ValueError(f"sampler returned shape {x.shape}, expected {(self.samples, N_WAYPOINTS, 3)}")
+        x[:, 0], x[:, -1] = start, goal
+        return x
+
+    def _best_free(self, paths: np.ndarray, clearance: np.ndarray) -> int:
+        free = np.flatnonzero(clearance >= 0)
+        if self.select == "shortest":
+            return int(free[np.argmin(path_length(paths[free]))])
+        return int(free[np.argmax(clearance[free])])
+
+    def warm_up(self, scene: Scene, start, goal, rng: np.random.Generator) -> None:
+        """Run every stage once on this query (sampling, a CHOMP repair from the straight line,
+        the fallback), so compilation is never billed to a timed query."""
+        start, goal = check_endpoints(start, goal)
+        arr = as_arrays(scene)
+        if endpoint_failure(arr, start, goal, self.rho):
+            return
+        self._learned(scene, start, goal, rng)
+        self.repair.optimize(straight_line(start, goal, N_WAYPOINTS), arr)
+        self.fallback.plan(arr, start, goal, rng)
+
+    def plan(self, scene: Scene, start, goal, rng: np.random.Generator) -> PlanResult:
+        t0 = time.perf_counter()
+        start, goal = check_endpoints(start, goal)
+        check_rng(rng)
+        arr = as_arrays(scene)
+        why = endpoint_failure(arr, start, goal, self.rho)
+        if why:
+            return PlanResult(None, False, why, time.perf_counter() - t0, {"stage": "none"})
+        info = {"stage": "none", "stage_seconds": {}, "learned_free": 0, "repairs": 0}
+
+        def done(path, stage, t_stage):
+            info["stage_seconds"][stage] = time.perf_counter() - t_stage
+            path = pin_endpoints(path, start, goal)
+            clr = arr.clearance(path, rho=self.rho)
+            info.update(stage=stage, clearance=clr, length=float(path_length(path)),
+                        smoothness=float(path_smoothness(path)))
+            return PlanResult(path, clr >= 0, "" if clr >= 0 else "returned path collides",
+                              time.perf_counter() - t0, info)
+
+        t = time.perf_counter()
+        paths = self._learned(scene, start, goal, rng)
+        clearance = np.array([arr.clearance(p, rho=self.rho) for p in paths])
+        info["learned_free"] = int((clearance >= 0).sum())
+        if info["learned_free"]:
+            return done(paths[self._best_free(paths, clearance)], "learned", t)
+        info["stage_seconds"]["learned"] = time.perf_counter() - t
+
+        t = time.perf_counter()
+        for i in np.argsort(-clearance, kind="stable")[:self.repair_from]:
+            info["repairs"] += 1
+            r = self.repair.optimize(paths[i], arr)
+            if r.free and arr.clearance(pin_endpoints(r.path, start, goal), rho=self.rho) >= 0:
+                return done(r.path, "repair", t)
+        if self.repair_from:
+            info["stage_seconds"]["repair"] = time.perf_counter() - t
+
+        t = time.perf_counter()
+        res = self.fallback.plan(arr, start, goal, rng)
+        if res.success and res.path is not None:
+            return done(res.path, "fallback", t)
+        info["stage_seconds"]["fallback"] = time.perf_counter() - t
+        return PlanResult(res.path, False, f"every stage failed; fallback: {res.reason}",
+                          time.perf_counter() - t0, info)
