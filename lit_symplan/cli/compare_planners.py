@@ -97,9 +97,8 @@ def run(args) -> tuple[list[dict], Path]:
                  problems_hash=problems_hash(problems))
         if n == "hybrid":
             m.update(ckpt=str(args.ckpt), **_checkpoint_meta(args.ckpt))
-        add_query_records(m, d, infos)
-        records[n] = m["queries"]
-        write_run(out / n, d, m, queries=m.pop("queries"))
+        records[n] = add_query_records(m, d, infos)
+        write_run(out / n, d, m, queries=records[n])
     rows = comparison_rows(records)
     table = comparison_markdown(rows)
     out.mkdir(parents=True, exist_ok=True)

@@ -143,7 +143,7 @@ def run(args) -> dict:
     hybrid = check_what(args) == "hybrid"
     guidance = guidance_from_args(args)
     problems, scenes = problem_set(envs, args.pairs, clutter=args.clutter, training=args.training_pairs)
-    meta, infos, extra_config = {}, None, {}
+    meta, infos, extra_config, queries = {}, None, {}, None
     if guidance is not None:
         extra_config["guidance"] = guidance.describe()
     if hybrid:
@@ -209,13 +209,13 @@ def run(args) -> dict:
                            "scenes": scenes_label, **extra_config},
                    problems_hash=problems_hash(problems))
     if infos is not None:
-        add_query_records(metrics, d, infos)
+        queries = add_query_records(metrics, d, infos)
     if args.ckpt and not hybrid and not args.no_residual:
         metrics.update(diagnostics(planner, problems, scenes, seed=args.seed, clutter=args.clutter))
     if not args.no_floors:
         metrics["floors"] = compute_floors(problems, scenes, samples=samples if args.ckpt and not hybrid else 20,
                                            seed=args.seed)
-    write_run(out, d, metrics, queries=metrics.pop("queries", None))
+    write_run(out, d, metrics, queries=queries)
     metrics["out"] = str(out)
     return metrics
 

@@ -52,10 +52,10 @@ def stage_summary(recs: list[dict]) -> dict:
     return {"share": share, "median_seconds": med, "queries": n}
 
 
-def add_query_records(metrics: dict, d, infos) -> None:
-    """metrics["queries"] (written to queries.json by evaluate) and, when the infos carry
-    stages, metrics["stages"] (the hybrid's summary, kept in metrics.json)."""
+def add_query_records(metrics: dict, d, infos) -> list[dict]:
+    """The per-query records (evaluate writes them to queries.json); when the infos carry
+    stages, metrics["stages"] gets the hybrid's summary (kept in metrics.json)."""
     recs = records(d, infos)
-    metrics["queries"] = recs
     if recs and "stage" in recs[0]:
         metrics["stages"] = stage_summary(recs)
+    return recs
