@@ -1,13 +1,14 @@
 """`python -m lit_symplan compare-planners`: the hybrid and the classical planners on the same
 problems in one process, queries interleaved (eval/planner_comparison.py).
 
-    compare-planners --ckpt C [--planners hybrid rrt_connect expert chomp trajopt]
+    compare-planners --ckpt C [--planners hybrid [hybrid+guided] rrt_connect expert chomp trajopt]
                      [--envs 250-299] [--pairs 10] [--seed 0] [--steps 8] [--precision auto|32|bf16]
                      [--guidance-weight W ...] [--hybrid-samples N ...] [--out DIR]
 
 Writes DIR/<planner>/{results.npz, queries.json, metrics.json} (each readable by compare,
-report and ``evaluate --recheck``) and DIR/table.md, and prints the table. Only the hybrid needs
-``--ckpt``; without hybrid in --planners it is not read.
+report and ``evaluate --recheck``) and DIR/table.md, and prints the table. ``hybrid`` samples
+without guidance, ``hybrid+guided`` (the same checkpoint) with the ``--guidance-*`` settings, so
+both can sit in one interleaved run; only they read ``--ckpt``.
 """
 from __future__ import annotations
 
@@ -18,6 +19,7 @@ from pathlib import Path
 from .planning_options import add_guidance_args, add_hybrid_args, guidance_from_args, hybrid_from_args
 
 DEFAULT_PLANNERS = ("hybrid", "rrt_connect", "expert", "chomp", "trajopt")
+HYBRIDS = ("hybrid", "hybrid+guided")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -45,24 +47,30 @@ def build_planners(args) -> tuple[dict, dict]:
     from ..planners import PLANNERS
     if len(set(args.planners)) != len(args.planners):
         raise ValueError(f"--planners lists a planner twice: {args.planners}")
-    unknown = [n for n in args.planners if n != "hybrid" and n not in PLANNERS]
+    unknown = [n for n in args.planners if n not in HYBRIDS and n not in PLANNERS]
     if unknown:
-        raise ValueError(f"unknown planner {unknown[0]!r}; choose from {sorted(PLANNERS) + ['hybrid']}")
+        raise ValueError(f"unknown planner {unknown[0]!r}; choose from {sorted(PLANNERS) + list(HYBRIDS)}")
     guidance = guidance_from_args(args)
-    if "hybrid" not in args.planners and (args.ckpt or guidance is not None):
-        raise ValueError("--ckpt and --guidance-weight are the hybrid's: add hybrid to --planners")
-    planners, extra = {}, {}
+    if "hybrid+guided" in args.planners and guidance is None:
+        raise ValueError("hybrid+guided needs --guidance-weight")
+    if guidance is not None and "hybrid+guided" not in args.planners:
+        raise ValueError("--guidance-weight is for hybrid+guided: add it to --planners")
+    if args.ckpt and not any(n in HYBRIDS for n in args.planners):
+        raise ValueError("--ckpt is the hybrid's: add hybrid to --planners")
+    planners, extra, sampler = {}, {}, None
     for n in args.planners:
-        if n == "hybrid":
+        if n in HYBRIDS:
             if not args.ckpt:
                 raise ValueError("the hybrid planner needs --ckpt (the learned sampler of its first stage)")
             if not Path(args.ckpt).exists():
                 raise FileNotFoundError(f"checkpoint {args.ckpt} does not exist")
             from .. import Planner
-            sampler = Planner.from_checkpoint(args.ckpt, map_location=args.device, precision=args.precision)
-            planners[n] = hybrid_from_args(sampler, args, guidance)
+            if sampler is None:
+                sampler = Planner.from_checkpoint(args.ckpt, map_location=args.device, precision=args.precision)
+            g = guidance if n == "hybrid+guided" else None
+            planners[n] = hybrid_from_args(sampler, args, g)
             extra[n] = {"hybrid": planners[n].describe(), "precision": sampler.sample_precision,
-                        **({} if guidance is None else {"guidance": guidance.describe()})}
+                        **({} if g is None else {"guidance": g.describe()})}
         else:
             planners[n] = PLANNERS[n]()
             extra[n] = {"precision": None}
@@ -95,7 +103,7 @@ def run(args) -> tuple[list[dict], Path]:
                          "seed": args.seed, "clutter": None, "chunk": 1, "pairs_from": "heldout_stream",
                          "scenes": scenes_label, **extra[n]},
                  problems_hash=problems_hash(problems))
-        if n == "hybrid":
+        if n in HYBRIDS:
             m.update(ckpt=str(args.ckpt), **_checkpoint_meta(args.ckpt))
         records[n] = add_query_records(m, d, infos)
         write_run(out / n, d, m, queries=records[n])

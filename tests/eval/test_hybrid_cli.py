@@ -40,15 +40,20 @@ def test_evaluate_with_guidance_is_recorded_and_named(tiny_ckpt, tmp_path):
 
 def test_compare_planners_interleaved_matches_separate_runs(tiny_ckpt, tmp_path, capsys):
     out = tmp_path / "cmp"
-    assert cli(["compare-planners", "--ckpt", str(tiny_ckpt), "--planners", "hybrid", "rrt_connect", "straight",
-                "--hybrid-samples", "3", "--steps", "2", "--out", str(out), *FEW]) == 0
+    names = ["hybrid", "hybrid+guided", "rrt_connect", "straight"]
+    assert cli(["compare-planners", "--ckpt", str(tiny_ckpt), "--planners", *names, "--guidance-weight", "0.5",
+                "--guidance-final-steps", "2", "--hybrid-samples", "3", "--steps", "2", "--out", str(out), *FEW]) == 0
     table = capsys.readouterr().out
-    assert "| hybrid | 100.0 |" in table and "| rrt_connect | 100.0 |" in table and "| straight |" in table
+    assert "| hybrid | 100.0 |" in table and "| hybrid+guided | 100.0 |" in table
+    assert "| rrt_connect | 100.0 |" in table and "| straight |" in table
     assert (out / "table.md").read_text().strip() == table.strip()
-    for n in ("hybrid", "rrt_connect", "straight"):
+    for n in names:
         m = json.loads((out / n / "metrics.json").read_text())
-        assert m["tags"]["interleaved_with"] == ["hybrid", "rrt_connect", "straight"]
+        assert m["tags"]["interleaved_with"] == names
         assert cli(["evaluate", "--recheck", str(out / n)]) == 0
+    plain, guided = (json.loads((out / n / "metrics.json").read_text())["config"] for n in names[:2])
+    assert plain["hybrid"]["guidance"] is None and "guidance" not in plain
+    assert guided["guidance"]["weight"] == 0.5 and guided["hybrid"]["guidance"]["weight"] == 0.5
     assert "stages" in json.loads((out / "hybrid" / "metrics.json").read_text())
     # the same paths as a separate evaluate run (rng per query seeded alike; only the clock differs)
     sep = tmp_path / "rrt"
@@ -65,7 +70,9 @@ def test_compare_planners_interleaved_matches_separate_runs(tiny_ckpt, tmp_path,
     (["compare-planners", "--planners", "hybrid"], "the hybrid planner needs --ckpt"),
     (["compare-planners", "--planners", "rrt_connect", "nope"], "unknown planner 'nope'"),
     (["compare-planners", "--planners", "straight", "straight"], "lists a planner twice"),
-    (["compare-planners", "--planners", "straight", "--guidance-weight", "1"], "add hybrid to --planners"),
+    (["compare-planners", "--planners", "straight", "--guidance-weight", "1"], "add it to --planners"),
+    (["compare-planners", "--planners", "hybrid+guided", "--ckpt", "x.ckpt"], "hybrid+guided needs --guidance-weight"),
+    (["compare-planners", "--planners", "straight", "--ckpt", "x.ckpt"], "--ckpt is the hybrid's"),
 ])
 def test_bad_combinations_are_one_line_errors(argv, message, capsys):
     assert cli(argv) == 2
