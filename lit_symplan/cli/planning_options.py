@@ -65,6 +65,8 @@ def check_what(args) -> str:
     if args.planner == "hybrid":
         if not args.ckpt:
             raise ValueError("--planner hybrid needs --ckpt (the learned sampler of its first stage)")
+        if getattr(args, "frame_averaging", None):
+            raise ValueError("--frame-averaging is for --ckpt alone, not for --planner hybrid")
         return "hybrid"
     if args.ckpt:
         raise ValueError(f"--ckpt goes with --planner hybrid only, not with --planner {args.planner}")
