@@ -28,6 +28,7 @@ from __future__ import annotations
 import math
 from typing import Callable, Optional, Union
 
+import numpy as np
 import torch
 
 from ..constants import ROBOT_RADIUS
@@ -140,18 +141,50 @@ class CostGuidance:
 
 
 class CollisionGuidance(CostGuidance):
-    """``CostGuidance`` with the collision hinge on the exact SDF (``collision_hinge``)."""
+    """``CostGuidance`` with the collision hinge on the exact SDF (``collision_hinge``).
+
+    compiled (default True): the hinge's gradient in closed form by a numba kernel
+    (``guidance_kernel``), equal to the autograd gradient of ``collision_hinge`` (a test checks
+    it) and several times cheaper on a CPU; False uses torch autograd (any device)."""
 
     def __init__(self, weight: float, schedule: Union[str, Callable] = DEFAULT_SCHEDULE,
                  margin: float = DEFAULT_MARGIN, rho: float = ROBOT_RADIUS, midpoints: bool = True,
-                 final_steps: int = DEFAULT_FINAL_STEPS):
+                 final_steps: int = DEFAULT_FINAL_STEPS, compiled: bool = True):
         self.margin = _check_nonnegative("guidance margin", margin)
         self.rho = _check_nonnegative("rho", rho)
-        self.midpoints = bool(midpoints)
+        self.midpoints, self.compiled = bool(midpoints), bool(compiled)
+        self._arrays = None                      # (scene, its numba arrays): one conversion per sampling call
         super().__init__(self._hinge, weight, schedule, final_steps, name="collision")
 
     def _hinge(self, x, scene):
         return collision_hinge(x, scene, self.rho, self.margin, self.midpoints)
+
+    def _scene_arrays(self, scene, rows: int):
+        from ..geometry.compiled import batched_scene_arrays
+        if self._arrays is None or self._arrays[0] is not scene:
+            self._arrays = (scene, batched_scene_arrays(scene))
+        arrs = self._arrays[1]
+        if arrs[0].shape[0] != rows:
+            raise ValueError(f"scene is batched over {arrs[0].shape[0]} rows, the samples over {rows}")
+        return arrs
+
+    def gradient(self, x: torch.Tensor, scene) -> torch.Tensor:
+        if not self.compiled:
+            return super().gradient(x, scene)
+        from .guidance_kernel import hinge_gradient_rows
+        xd = x.detach().to("cpu", torch.float64)
+        pts = torch.cat([xd, 0.5 * (xd[:, 1:] + xd[:, :-1])], dim=1) if self.midpoints else xd
+        gp = hinge_gradient_rows(np.ascontiguousarray(pts.numpy()), *self._scene_arrays(scene, x.shape[0]),
+                                 self.rho + self.margin)
+        n = x.shape[1]
+        g = gp[:, :n].copy()
+        if self.midpoints:
+            gm = 0.5 * gp[:, n:]
+            g[:, 1:] += gm
+            g[:, :-1] += gm
+        g[:, 0] = 0
+        g[:, -1] = 0
+        return torch.from_numpy(g).to(device=x.device, dtype=x.dtype)
 
     def __repr__(self) -> str:
         return super().__repr__()[:-1] + f", margin={self.margin:g})"
@@ -159,7 +192,7 @@ class CollisionGuidance(CostGuidance):
     def describe(self) -> dict:
         """Plain-data settings (metrics.json's config.guidance)."""
         return {**super().describe(), "cost": "collision_hinge", "margin": self.margin,
-                "midpoints": self.midpoints}
+                "midpoints": self.midpoints, "compiled": self.compiled}
 
 
 def check_guidance(guidance: Optional[CostGuidance]) -> Optional[CostGuidance]:

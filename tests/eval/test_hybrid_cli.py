@@ -34,7 +34,8 @@ def test_evaluate_with_guidance_is_recorded_and_named(tiny_ckpt, tmp_path):
                 "--samples", "2", "--steps", "2", "--out", str(out), "--no-floors", "--no-residual", *FEW]) == 0
     m = json.loads((out / "metrics.json").read_text())
     assert m["config"]["guidance"] == {"cost": "collision_hinge", "weight": 0.5, "schedule": "constant",
-                                       "final_steps": 2, "margin": 0.04, "midpoints": True}
+                                       "final_steps": 2, "margin": 0.04, "midpoints": True,
+                                       "compiled": True}
     assert m["planner_name"].endswith("+guided")
 
 

@@ -129,3 +129,19 @@ def test_bad_guidance_objects_and_costs():
     bad = CostGuidance(lambda x, scene: x.sum(), weight=1.0)          # one number, not one per sample
     with pytest.raises(ValueError, match="one value per sample"):
         draw(guidance=bad)
+
+
+def test_compiled_hinge_gradient_equals_autograd():
+    """The numba closed form and torch autograd of collision_hinge agree (padded batched scenes,
+    points inside boxes and spheres included), with and without midpoints."""
+    from lit_symplan.frames import random_task
+    task = random_task(torch.Generator().manual_seed(5), batch=6)
+    x = task["x"] * 0.8
+    for midpoints in (True, False):
+        kw = dict(weight=1.0, margin=0.1, midpoints=midpoints)
+        a = CollisionGuidance(compiled=False, **kw).gradient(x, task["scene"])
+        c = CollisionGuidance(**kw).gradient(x, task["scene"])
+        assert float(a.abs().sum()) > 10                     # many points inside the hinge
+        assert torch.allclose(a, c, atol=1e-12), float((a - c).abs().max())
+    with pytest.raises(ValueError, match="batched over 6 rows, the samples over 2"):
+        CollisionGuidance(weight=1.0).gradient(x[:2], task["scene"])
