@@ -1,15 +1,19 @@
 """`python -m lit_symplan evaluate`: the held-out protocol for a checkpoint or a classical planner.
 
     evaluate (--ckpt CKPT | --planner straight|rrt_connect|chomp|trajopt|expert)
-             [--out DIR] [--envs 250-299] [--pairs 10] [--samples 20] [--steps 8] [--seed S]
+             [--out DIR] [--envs 250-299] [--pairs 10] [--samples 20] [--steps 8 | 1,2,4,8,16,32] [--seed S]
              [--clutter N] [--chunk C] [--cell NAME] [--tag key=value ...] [--no-floors]
              [--seen-envs] [--training-pairs] [--precision auto|32|bf16]
     evaluate --recheck DIR/results.npz      re-verify every free flag with the benchmark's rho,
                                             spacing and scenes (a file claiming others is refused)
 
 Writes DIR/results.npz (results.py schema) and DIR/metrics.json (metrics.summarize plus the
-floors on the same problems and the run's configuration), and prints the table with the
-paper's numbers beside ours. ``--envs`` takes environments 0..299, each once; one below 250 (a
+floors on the same problems, the run's configuration and the compute-matched numbers of
+eval/compute_matched.py: exact best-of-N for N = 1..K, NFE per sample, the dense check's time),
+and prints the table with the paper's numbers beside ours. ``--steps`` takes a list for a
+learned planner: each step count is its own results file, the protocol's 8 (or, when 8 is not
+listed, the first value) in DIR itself and every other in DIR/steps/<n>/, and DIR/metrics.json's
+``nfe_curve`` lists them all (free rate, best-of-K and seconds against network evaluations). ``--envs`` takes environments 0..299, each once; one below 250 (a
 training or validation environment) needs ``--seen-envs`` (``--training-pairs`` implies it), and
 such a run is labelled ``config.scenes = "seen"`` and kept out of the held-out tables.
 ``--precision`` is the network's precision while sampling (``lit_symplan.precision``; "auto":
@@ -38,7 +42,9 @@ def build_parser() -> argparse.ArgumentParser:
                          "config.scenes = 'seen' and never shown as the held-out protocol")
     ap.add_argument("--pairs", type=int, default=10, help="start-goal pairs per environment")
     ap.add_argument("--samples", type=int, default=None, help="samples per query (learned 20, classical 1)")
-    ap.add_argument("--steps", type=int, default=8, help="integration steps (learned)")
+    ap.add_argument("--steps", default="8",
+                    help="integration steps (learned); a comma-separated list such as 1,2,4,8,16,32 "
+                         "evaluates each (DIR/steps/<n>/, listed in metrics.json's nfe_curve)")
     ap.add_argument("--seed", type=int, default=0, help="sampling seed")
     ap.add_argument("--clutter", type=int, default=None, help="regenerate layouts with N obstacles")
     ap.add_argument("--training-pairs", action="store_true",
@@ -119,14 +125,20 @@ def run(args) -> dict:
     from ..eval.floors import compute_floors
     from ..eval.metrics import summarize
     from ..eval.protocol import check_seen_envs, evaluate_classical, evaluate_sampler, problem_set
+    from ..eval.compute_matched import compute_matched_metrics, main_steps, parse_steps
     from ..eval.results import validate_results
 
     tags = _tags(args.tag)
     envs = parse_env_range(args.envs)
     scenes_label = check_seen_envs(envs, allow=args.seen_envs or args.training_pairs)
-    for k in ("pairs", "steps", "chunk"):
-        if getattr(args, k) < (0 if k == "steps" else 1):
+    for k in ("pairs", "chunk"):
+        if getattr(args, k) < 1:
             raise ValueError(f"--{k} must be positive, got {getattr(args, k)}")
+    steps_list = parse_steps(args.steps)
+    steps = main_steps(steps_list)
+    if len(steps_list) > 1 and not args.ckpt:
+        raise ValueError(f"--steps {args.steps}: a list of step counts is for a learned planner (--ckpt); "
+                         f"classical planners take no steps")
     problems, scenes = problem_set(envs, args.pairs, clutter=args.clutter, training=args.training_pairs)
     meta = {}
     if args.ckpt:
@@ -145,8 +157,13 @@ def run(args) -> dict:
             planner.name = f"{planner.name}+fa{args.frame_averaging}"
         samples = 20 if args.samples is None else args.samples
         name = getattr(planner, "name", None) or Path(args.ckpt).stem
-        d = evaluate_sampler(planner, problems, scenes, samples=samples, steps=args.steps, seed=args.seed,
-                             chunk=args.chunk, progress=not args.no_progress, name=name)
+        from ..eval.compute_matched import network_evals_per_step
+        evals_per_step = network_evals_per_step(planner)
+        by_steps = {}
+        for s in [steps] + [s for s in steps_list if s != steps]:
+            by_steps[s] = evaluate_sampler(planner, problems, scenes, samples=samples, steps=s, seed=args.seed,
+                                           chunk=args.chunk, progress=not args.no_progress, name=name)
+        d = by_steps[steps]
         from ..eval.callbacks import load_curve, load_epochs_to_level
         meta = {"ckpt": str(args.ckpt), **_checkpoint_meta(args.ckpt)}
         precision = planner.sample_precision
@@ -160,21 +177,39 @@ def run(args) -> dict:
         if args.planner not in PLANNERS:
             raise ValueError(f"unknown planner {args.planner!r}; choose from {sorted(PLANNERS)}")
         samples = 1 if args.samples is None else args.samples
-        name, precision = args.planner, None
+        name, precision, evals_per_step, by_steps = args.planner, None, None, {}
         d = evaluate_classical(PLANNERS[args.planner](), problems, scenes, samples=samples, seed=args.seed,
                                progress=not args.no_progress, name=name)
     out = Path(args.out) if args.out else Path("results") / (args.cell or name)
-    validate_results(d)
-    metrics = summarize(d)
     from ..eval.shape import results_shape
-    metrics["shape"] = results_shape(d)          # how the samples fail: roughness, length, clearance
-    metrics.update(cell=args.cell or name, tags=tags, **meta,
-                   config={"envs": args.envs, "pairs": args.pairs, "samples": samples, "steps": args.steps,
-                           "seed": args.seed, "clutter": args.clutter, "chunk": args.chunk,
-                           "precision": precision,
-                           "pairs_from": "training" if args.training_pairs else "heldout_stream",
-                           "scenes": scenes_label},
-                   problems_hash=problems_hash(problems))
+
+    def describe(d, s):
+        validate_results(d)
+        m = summarize(d)
+        m["shape"] = results_shape(d)            # how the samples fail: roughness, length, clearance
+        m.update(compute_matched_metrics(d, s if args.ckpt else None, evals_per_step))
+        m.update(cell=args.cell or name, tags=tags, **meta,
+                 config={"envs": args.envs, "pairs": args.pairs, "samples": samples, "steps": s,
+                         "seed": args.seed, "clutter": args.clutter, "chunk": args.chunk,
+                         "precision": precision,
+                         "pairs_from": "training" if args.training_pairs else "heldout_stream",
+                         "scenes": scenes_label},
+                 problems_hash=problems_hash(problems))
+        return m
+
+    metrics = describe(d, steps)
+    if len(steps_list) > 1:
+        from ..eval.compute_matched import nfe_entry
+        curve = []
+        for s in sorted(steps_list):
+            if s == steps:
+                curve.append(nfe_entry(metrics, s, "."))
+                continue
+            sub = describe(by_steps[s], s)
+            sub["steps_of"] = ".."               # a point of the parent run's nfe_curve
+            write_run(out / "steps" / str(s), by_steps[s], sub)
+            curve.append(nfe_entry(sub, s, f"steps/{s}"))
+        metrics["nfe_curve"] = curve
     if args.ckpt and not args.no_residual:
         metrics.update(diagnostics(planner, problems, scenes, seed=args.seed, clutter=args.clutter))
     if not args.no_floors:

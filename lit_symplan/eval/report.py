@@ -2,7 +2,9 @@
 
 Tables: floors (Table floors, plus the floors measured on the same problems), two-by-two (global /
 + local geometry), replications (rigid body, DDPM), and the other cells (query-conditioned,
-translation, the mechanisms against their own baseline). Our cells are mean +/- SE across the
+translation, the mechanisms against their own baseline); ``write_report`` adds the
+compute-matched curves (curves.py: success against samples, network evaluations and seconds,
+learned beside classical, each with its paired-bootstrap band) as a table and three figures. Our cells are mean +/- SE across the
 runs given for that cell (``runs.cell_stat``); a cell with no run reads "not run".
 """
 from __future__ import annotations
@@ -199,7 +201,7 @@ def split_runs(runs: list[dict]) -> tuple[list[dict], list[dict]]:
     return [m for m in heldout if train_envs_of(m) in (None, 60, "60")], heldout
 
 
-def render(runs: list[dict]) -> str:
+def render(runs: list[dict], curves=None) -> str:
     """The whole report as markdown. Tables use only runs on the 500 held-out problems; runs with
     ``--clutter`` go to the clutter table, runs tagged with a training-environment count other
     than the paper's 60 only to the scaling table, and runs on other problems (e.g. unseen pairs
@@ -224,19 +226,33 @@ def render(runs: list[dict]) -> str:
         "## Non-equivariance residual and the symmetrisation budget", residual_table(runs),
         "## Epochs to level", epochs_to_level_table(runs),
         "## Figures\n\n![teaser](fig1_teaser.png)\n\n![scaling](fig2a_scaling.png)\n\n![epochs](fig2b_epochs.png)",
-    ]) + "\n"
+    ] + ([] if curves is None else [compute_matched_section(curves)])) + "\n"
+
+
+def compute_matched_section(curves) -> str:
+    """The compute-matched table (curves.curves_table) and its three figures."""
+    from .curve_plots import FIGURES
+    from .curves import curves_table
+    figs = "\n\n".join(f"![{name[:-4]}]({name})" for name in FIGURES)
+    return "## Compute-matched curves: success against samples, network evaluations and seconds\n\n" + \
+        curves_table(curves) + "\n\n" + figs
 
 
 def write_report(runs: list[dict], out) -> Path:
-    """report.md and the three PNG figures into out/."""
+    """report.md and the PNG figures (the paper's three, the three compute-matched ones) into out/."""
     from . import plots
     from ..data.shards import atomic_write_bytes
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    text = render(runs)
-    atomic_write_bytes(out / "report.md", lambda f: f.write(text.encode()))
+    from .curve_plots import FIGURES
+    from .curves import collect_curves
     main, heldout = split_runs(runs)
+    curves = collect_curves(main)
+    text = render(runs, curves)
+    atomic_write_bytes(out / "report.md", lambda f: f.write(text.encode()))
     plots.save(plots.teaser(main), out / "fig1_teaser.png")
     plots.save(plots.scaling(heldout), out / "fig2a_scaling.png")
     plots.save(plots.epochs(main), out / "fig2b_epochs.png")
+    for name, draw in FIGURES.items():
+        plots.save(draw(curves), out / name)
     return out / "report.md"

@@ -1,0 +1,111 @@
+"""Figures of the compute-matched curves (curves.collect_curves), matplotlib Agg.
+
+    success_vs_samples(c)   best-of-N against N; classical planners as level lines
+    free_vs_nfe(c)          free rate against network evaluations per sample (log 2 axis);
+                            classical planners as level lines (no network)
+    success_vs_seconds(c)   success against seconds per query (log axis); learned curves run over
+                            the step counts, classical planners are points
+
+Every curve carries its band (shaded; error bars on single points).
+"""
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+CLASSICAL_STYLE = dict(ls="--", lw=1.2)
+
+
+def _colors(n):
+    cmap = plt.get_cmap("tab10")
+    return [cmap(i % 10) for i in range(n)]
+
+
+def _empty(ax, what):
+    ax.text(0.5, 0.5, f"no runs with {what}", ha="center", va="center", transform=ax.transAxes)
+
+
+def _level_line(ax, c, color):
+    ax.axhline(c.y[0], color=color, label=f"{c.label} ({c.kind})", **CLASSICAL_STYLE)
+    ax.axhspan(c.lo[0], c.hi[0], color=color, alpha=0.12, lw=0)
+
+
+def success_vs_samples(c):
+    fig, ax = plt.subplots(figsize=(6, 4))
+    if not c.best_of_n:
+        _empty(ax, "results")
+    for curve, color in zip(c.best_of_n, _colors(len(c.best_of_n))):
+        if len(curve.x) == 1:
+            _level_line(ax, curve, color)
+            continue
+        style = {} if curve.kind == "learned" else CLASSICAL_STYLE
+        ax.plot(curve.x, curve.y, marker=".", color=color, label=f"{curve.label} ({curve.kind})", **style)
+        ax.fill_between(curve.x, curve.lo, curve.hi, color=color, alpha=0.2, lw=0)
+    ax.set_xlabel("samples drawn per query, N (exact best-of-N)")
+    ax.set_ylabel("success: a free path among them (%)")
+    ax.set_ylim(0, 102)
+    ax.set_title("success against samples per query", fontsize=9)
+    if c.best_of_n:
+        ax.legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    return fig
+
+
+def free_vs_nfe(c):
+    fig, ax = plt.subplots(figsize=(6, 4))
+    learned = [k for k in c.nfe if k.kind == "learned"]
+    if not c.nfe:
+        _empty(ax, "results")
+    for curve, color in zip(c.nfe, _colors(len(c.nfe))):
+        if curve.kind != "learned":
+            _level_line(ax, curve, color)
+            continue
+        ax.plot(curve.x, curve.y, marker="o", ms=3, color=color, label=f"{curve.label} (learned)")
+        ax.fill_between(curve.x, curve.lo, curve.hi, color=color, alpha=0.2, lw=0)
+    xs = sorted({float(x) for k in learned for x in k.x})
+    if xs and min(xs) > 0:
+        ax.set_xscale("log", base=2)
+        ax.set_xticks(xs, [f"{x:g}" for x in xs])
+        ax.minorticks_off()
+    ax.set_xlabel("network evaluations per sample (NFE)")
+    ax.set_ylabel("free samples (%); classical: solved (%)")
+    ax.set_ylim(0, 102)
+    ax.set_title("free rate against network evaluations", fontsize=9)
+    if c.nfe:
+        ax.legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    return fig
+
+
+def success_vs_seconds(c):
+    fig, ax = plt.subplots(figsize=(6, 4))
+    if not c.seconds:
+        _empty(ax, "results")
+    for curve, color in zip(c.seconds, _colors(len(c.seconds))):
+        yerr = np.vstack([curve.y - curve.lo, curve.hi - curve.y])
+        if curve.kind == "learned":
+            ax.plot(curve.x, curve.y, marker="o", ms=3, color=color, label=f"{curve.label} (learned)")
+            ax.fill_between(curve.x, curve.lo, curve.hi, color=color, alpha=0.2, lw=0)
+            for x, y, s in zip(curve.x, curve.y, curve.notes.get("steps", [])):
+                ax.annotate(f"{s}", (x, y), textcoords="offset points", xytext=(2, -8), fontsize=6, color=color)
+        else:
+            ax.errorbar(curve.x, curve.y, yerr=yerr, fmt="s", ms=5, capsize=3, color=color,
+                        label=f"{curve.label} ({curve.kind})")
+    if c.seconds and all(np.all(k.x > 0) for k in c.seconds):
+        ax.set_xscale("log")
+    ax.set_xlabel("wall-clock seconds per query (learned: K samples + dense check; labels: steps)")
+    ax.set_ylabel("success (%)")
+    ax.set_ylim(0, 102)
+    ax.set_title("success against wall-clock time", fontsize=9)
+    if c.seconds:
+        ax.legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    return fig
+
+
+FIGURES = {"fig3a_success_vs_samples.png": success_vs_samples,
+           "fig3b_free_vs_nfe.png": free_vs_nfe,
+           "fig3c_success_vs_seconds.png": success_vs_seconds}
