@@ -19,6 +19,7 @@ COMMANDS = {
     "report": ("lit_symplan.cli.report", "tables and figures in the paper's layout"),
     "show": ("lit_symplan.cli.show", "interactive 3D view of a results query"),
     "sweep": ("lit_symplan.cli.sweep", "run a grid of cells x seeds"),
+    "export-ompl": ("lit_symplan.cli.export_ompl", "OMPL benchmark log (Planner Arena) of results files"),
     "quickstart": ("lit_symplan.cli.quickstart", "the README's main job on a small default"),
 }
 
@@ -50,7 +51,7 @@ def _rigid_route(name: str, rest: list[str]):
 
 def usage() -> str:
     lines = ["usage: python -m lit_symplan <command> [options]", "", "commands:"]
-    lines += [f"  {name:<11} {desc}" for name, (_, desc) in COMMANDS.items()]
+    lines += [f"  {name:<12} {desc}" for name, (_, desc) in COMMANDS.items()]
     lines += ["", "rigid body (SE(3)): fit/test with configs/cells/rigid/*.yaml, generate with",
               "configs/data/rigid_*.yaml, evaluate --domain rigid (--planner geodesic|expert | --ckpt C)",
               "", "run `python -m lit_symplan <command> --help` for a command's options"]
