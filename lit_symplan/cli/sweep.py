@@ -4,6 +4,8 @@ Runs a grid of cells x seeds: for each run, `fit` (LightningCLI) then `evaluate`
 held-out problems, each as its own process, so one failing run never takes the others down.
 A run whose `eval/metrics.json` exists is skipped and a fit stopped part-way goes on from its
 last.ckpt (`fit --ckpt_path last`), so a killed sweep resumes where it stopped.
+Each fit is named for W&B as fit names itself, `<cell>-<scale>-s<seed>` and grouped by cell,
+with a varied axis inside the cell (`world-train_envs20-cpu-s0`, group `world-train_envs20`).
 Seeds are the same list for every cell, which is what makes within-seed differences
 (the paper's seed-matched numbers) possible. Locally runs go one after another or N at a time
 (a process pool); `--backend ray` dispatches each run as a Ray task (`ray.init(address=...)`),
@@ -132,6 +134,16 @@ def _evaluate_cmd(py: str, out: Path, cell: str, options: dict, tags: dict) -> l
     return cmd
 
 
+def run_identity_args(cell: str, suffix: str, seed: int, scale_path: str | None) -> list[str]:
+    """The W&B name and group fit would give the run itself (lightning/wandb_run.py), with the
+    varied values in the cell: name <cell><suffix>-<scale>-s<seed>, group <cell><suffix>. The
+    rigid body's own CLI takes no --run.* options."""
+    if cell.startswith("rigid/"):
+        return []
+    scale = Path(scale_path).stem if scale_path else "base"
+    return [f"--run.scale={scale}", f"--run.name={cell}{suffix}-{scale}-s{seed}", f"--run.group={cell}{suffix}"]
+
+
 def plan_runs(grid: dict) -> list[Run]:
     runs = []
     py = sys.executable
@@ -144,6 +156,7 @@ def plan_runs(grid: dict) -> list[Run]:
             if grid.get("scale"):
                 fit += ["--config", grid["scale"]]
             fit += [f"--seed_everything={seed}", f"--trainer.default_root_dir={run_dir}"]
+            fit += run_identity_args(cell, suffix, seed, grid.get("scale"))
             # "{run_dir}" in a fit argument becomes this run's directory (e.g. a logger save_dir)
             fit += [str(a).replace("{run_dir}", str(run_dir)) for a in grid.get("fit_args", [])]
             fit += vary_args                                  # last, so the varied value wins

@@ -14,7 +14,9 @@ best validation model (``best-*.ckpt``) and the state at the end of every epoch 
 ``--ckpt_path last`` the newest ``last.ckpt`` under ``trainer.default_root_dir`` (and
 ``--checkpoint.dirpath``), writing on into that checkpoint's directory. The default logger is
 Weights & Biases in offline mode (``WANDB_MODE=offline`` unless set), under
-``trainer.default_root_dir`` unless its ``save_dir`` is given; pick
+``trainer.default_root_dir`` unless its ``save_dir`` is given, named ``<cell>-<scale>-s<seed>``,
+grouped by cell and tagged with frame, mechanism, objective, scale and training environments, with
+the held-out and residual callbacks on fixed queries added (lightning/wandb_run.py, ``--run.*``); pick
 CSV / TensorBoard with ``--trainer.logger CSVLogger`` or in YAML. A bad config (unknown class,
 wrong key, missing data directory) fails with one line before any training step.
 """
@@ -43,12 +45,14 @@ def _build_cli_class():
     from lightning.pytorch.cli import LightningCLI
 
     from ..lightning.checkpoint import EpochCheckpoint, newest_last_checkpoint
+    from ..lightning.wandb_run import add_dashboard_callbacks, add_run_arguments, apply_identity
 
     class SymplanCLI(LightningCLI):
         """LightningCLI with the project's links, forced checkpointing and W&B-offline default."""
 
         def add_arguments_to_parser(self, parser) -> None:
             add_model_links(parser, "model")
+            add_run_arguments(parser)              # --run.*: W&B name, group, tags, dashboard
             parser.link_arguments("seed_everything", "data.seed", compute_fn=_seed_to_int)
             parser.add_lightning_class_args(EpochCheckpoint, "checkpoint")
             parser.set_defaults({
@@ -89,6 +93,9 @@ def _build_cli_class():
             if val in (0, [], None) and cfg.get("checkpoint") is not None:
                 cfg.checkpoint.monitor = None
             _default_logger_under_root(cfg.trainer)
+            apply_identity(cfg)                    # W&B name <cell>-<scale>-s<seed>, group, tags
+            if self.subcommand in (None, "fit"):   # None: make_cli(run=False), the fit parser
+                add_dashboard_callbacks(cfg)       # held-out free / best-of-N / residual / 3D views
 
     return SymplanCLI
 

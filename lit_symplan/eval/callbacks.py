@@ -2,10 +2,13 @@
 
 * ``HeldoutFreeRate(every_n_epochs, envs, pairs, samples, steps)``: the protocol of protocol.py on a
   small held-out subset at the end of every n-th validation epoch (EMA weights are swapped in
-  then), logged as ``heldout/free`` and ``heldout/best_of_k``; the curve is kept in ``history``
+  then), logged as ``heldout/free``, ``heldout/best_of_k`` and the exact ``heldout/best_of_n_<N>``
+  (N = 1, 2, 4, ..., samples; eval/best_of_n.py); the curve is kept in ``history``
   and written to ``<log_dir>/heldout_curve.json`` (``evaluate`` copies it into metrics.json for
-  Fig. 2b). Under a ``WandbLogger`` it also logs a 3D view of one query's samples (plotly) and
-  the free-rate-per-epoch chart; under TensorBoard a matplotlib 3D figure; under CSV only the
+  Fig. 2b). Under a ``WandbLogger`` it also logs a 3D view of one query's samples (plotly,
+  ``heldout/samples_3d``), of the first pair of each of the first ``views`` environments
+  (``heldout/samples_3d_env<e>_pair<p>``: the same queries in every run) and the
+  free-rate-per-epoch chart; under TensorBoard a matplotlib 3D figure; under CSV only the
   numbers. The default subset (10 envs x 2 pairs x 8 samples x 8 steps = 1,280 network rows) is a
   few batches' worth of forward passes, far below 10% of an epoch.
 * ``ResidualCallback(every_n_epochs, K, action)``: r of residual.py on a fixed batch (fixed
@@ -70,13 +73,16 @@ class _EveryNEpochs(pl.Callback):
 
 class HeldoutFreeRate(_EveryNEpochs):
     def __init__(self, every_n_epochs: int = 5, envs: str = "250-259", pairs: int = 2, samples: int = 8,
-                 steps: int = 8, seed: int = 0, log_plots: bool = True):
+                 steps: int = 8, seed: int = 0, log_plots: bool = True, views: int = 4):
         from ..benchmark import parse_env_range
         if every_n_epochs < 1 or pairs < 1 or samples < 1 or steps < 1:
             raise ValueError(f"every_n_epochs, pairs, samples, steps must be >= 1, got "
                              f"{every_n_epochs}, {pairs}, {samples}, {steps}")
         self.every_n_epochs, self.pairs, self.samples, self.steps = every_n_epochs, pairs, samples, steps
         self.envs, self.seed, self.log_plots = parse_env_range(envs), seed, log_plots
+        if views < 0:
+            raise ValueError(f"views must be >= 0 queries, got {views}")
+        self.views = int(views)
         self.history: list[dict] = []
         self._problems = None
 
@@ -108,9 +114,14 @@ class HeldoutFreeRate(_EveryNEpochs):
         self.history.append(rec)
         pl_module.log("heldout/free", rec["free"], sync_dist=False)
         pl_module.log("heldout/best_of_k", rec["best_of_k"], sync_dist=False)
+        from .best_of_n import best_of_n
+        curve = best_of_n(d["free"])
+        for n in best_of_n_logged(self.samples):
+            pl_module.log(f"heldout/best_of_n_{n}", float(curve[n - 1]), sync_dist=False)
+        rec["best_of_n"] = [float(v) for v in curve]
         _write_json(trainer, "heldout_curve.json", self.history)
         if self.log_plots:
-            log_media(trainer, d, self.history)
+            log_media(trainer, d, self.history, views=view_queries(d, self.views))
 
     def state_dict(self):
         return {"history": list(self.history)}
@@ -119,8 +130,31 @@ class HeldoutFreeRate(_EveryNEpochs):
         self.history = list(state.get("history", []))
 
 
-def log_media(trainer, d: dict, history: list[dict], query: int = 0) -> None:
-    """Sample trajectories as a 3D plot and the free-rate chart, in each logger's own way."""
+def best_of_n_logged(samples: int) -> list[int]:
+    """N = 1, 2, 4, ... below ``samples``, and ``samples`` itself."""
+    ns, n = [], 1
+    while n < samples:
+        ns.append(n)
+        n *= 2
+    return ns + [samples]
+
+
+def view_queries(d: dict, views: int) -> dict:
+    """{"env<e>_pair<p>": query index} for the first pair of each of the first ``views`` environments."""
+    out = {}
+    qe, pairs = d["query_env"], d.get("pair_index")
+    for i, e in enumerate(list(d["env_index"])[:views]):
+        qs = [q for q in range(len(qe)) if qe[q] == i]
+        if qs:
+            q = qs[0]
+            p = int(pairs[q]) if pairs is not None else 0
+            out[f"env{int(e)}_pair{p}"] = q
+    return out
+
+
+def log_media(trainer, d: dict, history: list[dict], query: int = 0, views: dict | None = None) -> None:
+    """Sample trajectories as 3D plots (``query``, and each of ``views``: {name: query}) and the
+    free-rate chart, in each logger's own way."""
     from lightning.pytorch.loggers import TensorBoardLogger, WandbLogger
     for logger in trainer.loggers:
         if isinstance(logger, WandbLogger):
@@ -129,7 +163,9 @@ def log_media(trainer, d: dict, history: list[dict], query: int = 0) -> None:
             fig = query_figure(d, query, max_paths=8)
             table = wandb.Table(data=[[h["epoch"], h["free"], h["best_of_k"]] for h in history],
                                 columns=["epoch", "free", "best_of_k"])
-            logger.experiment.log({"heldout/samples_3d": wandb.Plotly(fig),
+            extra = {f"heldout/samples_3d_{name}": wandb.Plotly(query_figure(d, q, max_paths=8))
+                     for name, q in (views or {}).items()}
+            logger.experiment.log({"heldout/samples_3d": wandb.Plotly(fig), **extra,
                                    "heldout/free_chart": wandb.plot.line(table, "epoch", "free",
                                                                          title="held-out free (%) per epoch"),
                                    "trainer/global_step": trainer.global_step})
@@ -262,4 +298,4 @@ def load_epochs_to_level(ckpt_path) -> dict | None:
 
 
 __all__ = ["HeldoutFreeRate", "ResidualCallback", "EpochsToLevel", "epochs_ratio", "load_curve",
-           "load_epochs_to_level", "log_media"]
+           "load_epochs_to_level", "log_media", "best_of_n_logged", "view_queries"]

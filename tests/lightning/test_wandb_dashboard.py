@@ -1,0 +1,130 @@
+"""W&B runs a user can slice: name <cell>-<scale>-s<seed>, group by cell, tags, files under the run's
+default_root_dir, and the dashboard keys on fixed queries; checked in the offline run's own files."""
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from lit_symplan.cli.sweep import load_grid, plan_runs
+from lit_symplan.cli.train import make_cli
+from lit_symplan.lightning.wandb_run import run_identity, scale_from_configs
+
+from conftest import CONFIGS
+
+DASHBOARD_KEYS = {"heldout/free", "heldout/best_of_k", "heldout/best_of_n_1", "heldout/best_of_n_2",
+                  "heldout/best_of_n_4", "heldout/best_of_n_8", "residual/r_so2_K9", "residual/budget_so2_K9",
+                  "heldout/samples_3d", "heldout/samples_3d_env250_pair0", "heldout/samples_3d_env253_pair0"}
+
+
+def read_offline_run(run_dir: Path) -> dict:
+    """The run record (name, group, tags) and every logged history key of an offline .wandb file."""
+    from wandb.proto import wandb_internal_pb2
+    from wandb.sdk.internal import datastore
+    (path,) = run_dir.glob("run-*.wandb")
+    ds = datastore.DataStore()
+    ds.open_for_scan(str(path))
+    out = {"keys": set()}
+    while True:
+        data = ds.scan_data()
+        if data is None:
+            break
+        rec = wandb_internal_pb2.Record()
+        rec.ParseFromString(data)
+        kind = rec.WhichOneof("record_type")
+        if kind == "run":
+            out.update(name=rec.run.display_name, group=rec.run.run_group, tags=list(rec.run.tags),
+                       project=rec.run.project)
+        elif kind == "history":
+            out["keys"] |= {item.key or item.nested_key[0] for item in rec.history.item}   # media: nested
+    return out
+
+
+def fit_cmd(shards, root, cell="reduced", *extra):
+    return ["fit", "--config", str(CONFIGS / "cells" / f"{cell}.yaml"), "--config", str(CONFIGS / "scale" / "tiny.yaml"),
+            "--data.root", str(shards), "--trainer.default_root_dir", str(root),
+            "--trainer.enable_progress_bar", "false", "--trainer.enable_model_summary", "false", *extra]
+
+
+@pytest.mark.slow
+def test_offline_run_files_carry_name_group_tags_and_dashboard_keys(tiny_shards, tmp_path, monkeypatch):
+    monkeypatch.setenv("WANDB_MODE", "offline")
+    cwd = tmp_path / "cwd"
+    cwd.mkdir()
+    monkeypatch.chdir(cwd)                          # nothing may land in ./runs or ./wandb
+    root = tmp_path / "root"
+    # its own process: W&B's service writes the last of the offline file when the process ends
+    cmd = fit_cmd(tiny_shards, root, "reduced_local", "--trainer.max_epochs", "1", "--seed_everything", "3",
+                  "--run.tags", "[probe]")
+    r = subprocess.run([sys.executable, "-m", "lit_symplan", *cmd], capture_output=True, text=True, timeout=600,
+                       env={**os.environ, "WANDB_MODE": "offline", "OMP_NUM_THREADS": "1"})
+    assert r.returncode == 0, r.stderr[-3000:]
+    (run_dir,) = (root / "wandb").glob("offline-run-*")
+    run = read_offline_run(run_dir)
+    assert run["name"] == "reduced_local-tiny-s3" and run["group"] == "reduced_local"
+    assert run["project"] == "lit_symplan"
+    assert set(run["tags"]) == {"frame:Reduced", "mechanism:none", "objective:FlowMatching", "scale:tiny",
+                                "train_envs:4", "local_geometry", "probe"}
+    missing = DASHBOARD_KEYS - run["keys"]
+    assert not missing, f"not logged: {sorted(missing)}"
+    assert len(list(run_dir.rglob("*.plotly.json"))) >= 5          # query 0 + 4 fixed environment views
+    assert list(cwd.iterdir()) == []
+    assert list(root.rglob("last.ckpt"))                           # checkpoints below the root too
+
+
+def test_dashboard_can_be_turned_off_and_other_loggers_are_left_alone(tiny_shards, tmp_path, monkeypatch):
+    monkeypatch.setenv("WANDB_MODE", "offline")
+    names = lambda cli: [type(c).__name__ for c in cli.trainer.callbacks]   # noqa: E731
+    cli = make_cli(fit_cmd(tiny_shards, tmp_path / "a", "reduced", "--run.dashboard", "false"), run=False)
+    assert "HeldoutFreeRate" not in names(cli)
+    cli = make_cli(fit_cmd(tiny_shards, tmp_path / "b", "reduced", "--run.dashboard_every", "2"), run=False)
+    held = [c for c in cli.trainer.callbacks if type(c).__name__ == "HeldoutFreeRate"]
+    assert len(held) == 1 and held[0].every_n_epochs == 2 and "ResidualCallback" in names(cli)
+    cli = make_cli(fit_cmd(tiny_shards, tmp_path / "c", "reduced", "--trainer.logger", "CSVLogger",
+                           "--trainer.logger.save_dir", str(tmp_path / "c")), run=False)
+    assert "HeldoutFreeRate" not in names(cli)
+    cli = make_cli(fit_cmd(tiny_shards, tmp_path / "d", "reduced", "--trainer.logger.init_args.name", "mine",
+                           "--trainer.logger.init_args.tags", "[x]"), run=False)
+    assert cli.trainer.logger._wandb_init["name"] == "mine" and "x" in cli.trainer.logger._wandb_init["tags"]
+    assert "scale:tiny" in cli.trainer.logger._wandb_init["tags"]
+    assert Path(cli.trainer.logger.save_dir) == tmp_path / "d"
+
+
+def test_sweep_passes_the_names_and_groups_fit_gives_itself(tiny_shards, tmp_path, monkeypatch):
+    monkeypatch.setenv("WANDB_MODE", "offline")
+    grid = tmp_path / "g.yaml"
+    grid.write_text(json.dumps({"name": "g", "out": str(tmp_path / "runs"), "cells": ["world", "reduced_fa"],
+                                "scale": "configs/scale/tiny.yaml", "seeds": [1],
+                                "vary": {"train_envs": {"arg": "--data.train_envs", "values": [3]}}}))
+    runs = plan_runs(load_grid(str(grid)))
+    assert sorted(r.cell for r in runs) == ["reduced_fa-train_envs3", "world-train_envs3"]
+    for r in runs:
+        args = r.fit_cmd[r.fit_cmd.index("fit"):] + ["--data.root", str(tiny_shards)]
+        init = make_cli(args, run=False).trainer.logger._wandb_init
+        assert init["name"] == f"{r.cell}-tiny-s1" and init["group"] == r.cell
+        assert "train_envs:3" in init["tags"] and "scale:tiny" in init["tags"]
+        bare = [a for a in args if not a.startswith("--run.")]          # fit's own naming agrees
+        own = make_cli(bare, run=False).trainer.logger._wandb_init
+        assert own["name"] == init["name"].replace("-train_envs3", "") and own["tags"] == init["tags"]
+    fa = next(r for r in runs if r.cell.startswith("reduced_fa"))
+    init = make_cli(fa.fit_cmd[fa.fit_cmd.index("fit"):] + ["--data.root", str(tiny_shards)],
+                    run=False).trainer.logger._wandb_init
+    assert "mechanism:FrameAveraging" in init["tags"] and "frame:Reduced" in init["tags"]
+
+
+def test_identity_of_configs():
+    cfg = {"seed_everything": 2, "config": ["configs/cells/world.yaml", "configs/scale/paper.yaml"],
+           "data": {"train_envs": [0, 1, 2]},
+           "model": {"name": "world_se3_aug", "augmentation": {"class_path": "lit_symplan.frames.SE3Augmentation"},
+                     "objective": {"class_path": "lit_symplan.objectives.DDPM"},
+                     "field": {"init_args": {"frame": {"class_path": "lit_symplan.frames.World"},
+                                             "network": {"class_path": "lit_symplan.models.SO2EquivariantTCN"}}}}}
+    ident = run_identity(cfg)
+    assert ident["name"] == "world_se3_aug-paper-s2" and ident["group"] == "world_se3_aug"
+    assert ident["tags"] == ["frame:World", "mechanism:SE3Augmentation", "mechanism:SO2EquivariantTCN",
+                             "objective:DDPM", "scale:paper", "train_envs:3"]
+    assert scale_from_configs(["configs/cells/reduced.yaml"]) == "base"
+    cfg["run"] = {"name": "n", "group": "g", "scale": "s", "tags": ["t"]}
+    assert run_identity(cfg) == {"name": "n", "group": "g", "tags": ident["tags"][:-2] + ["scale:s", "train_envs:3", "t"]}
