@@ -8,6 +8,9 @@
     residual   residual (r, Prop. 4 budget; SO(2) rolls / SE(3)), flow_states, planner_residuals
     scene_code scene_code_std (within-environment spread of the encoder's code)
     report / plots / table / paper / runs   the markdown report, figures and the paper's numbers
+    best_of_n / compute_matched / curves / curve_plots   exact best-of-N, NFE and seconds per query,
+               the compute-matched curves with shared bootstrap bands and their figures
+    ompl_log   OMPL's benchmark log of results files (``export-ompl``; Planner Arena)
     show       plotly 3D views;  callbacks  Lightning callbacks (imported on their own: they load lightning)
 """
 from .bootstrap import across_seeds, paired_bootstrap, seed_matched

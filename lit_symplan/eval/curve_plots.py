@@ -17,6 +17,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 CLASSICAL_STYLE = dict(ls="--", lw=1.2)
+# classical planners at the same level (RRT-Connect and the expert both at 100%) stay visible
+LEVEL_STYLES = [dict(ls="--", lw=2.4), dict(ls=":", lw=1.6), dict(ls="-.", lw=1.2), dict(ls=(0, (1, 3)), lw=2.0)]
+YLIM = (0, 105)
 
 
 def _colors(n):
@@ -28,8 +31,8 @@ def _empty(ax, what):
     ax.text(0.5, 0.5, f"no runs with {what}", ha="center", va="center", transform=ax.transAxes)
 
 
-def _level_line(ax, c, color):
-    ax.axhline(c.y[0], color=color, label=f"{c.label} ({c.kind})", **CLASSICAL_STYLE)
+def _level_line(ax, c, color, i):
+    ax.axhline(c.y[0], color=color, label=f"{c.label} ({c.kind}) {c.y[0]:.1f}%", **LEVEL_STYLES[i % len(LEVEL_STYLES)])
     ax.axhspan(c.lo[0], c.hi[0], color=color, alpha=0.12, lw=0)
 
 
@@ -37,19 +40,19 @@ def success_vs_samples(c):
     fig, ax = plt.subplots(figsize=(6, 4))
     if not c.best_of_n:
         _empty(ax, "results")
-    for curve, color in zip(c.best_of_n, _colors(len(c.best_of_n))):
+    for i, (curve, color) in enumerate(zip(c.best_of_n, _colors(len(c.best_of_n)))):
         if len(curve.x) == 1:
-            _level_line(ax, curve, color)
+            _level_line(ax, curve, color, i)
             continue
         style = {} if curve.kind == "learned" else CLASSICAL_STYLE
         ax.plot(curve.x, curve.y, marker=".", color=color, label=f"{curve.label} ({curve.kind})", **style)
         ax.fill_between(curve.x, curve.lo, curve.hi, color=color, alpha=0.2, lw=0)
     ax.set_xlabel("samples drawn per query, N (exact best-of-N)")
     ax.set_ylabel("success: a free path among them (%)")
-    ax.set_ylim(0, 102)
+    ax.set_ylim(*YLIM)
     ax.set_title("success against samples per query", fontsize=9)
     if c.best_of_n:
-        ax.legend(fontsize=7, loc="lower right")
+        ax.legend(fontsize=7, loc="best")
     fig.tight_layout()
     return fig
 
@@ -59,9 +62,9 @@ def free_vs_nfe(c):
     learned = [k for k in c.nfe if k.kind == "learned"]
     if not c.nfe:
         _empty(ax, "results")
-    for curve, color in zip(c.nfe, _colors(len(c.nfe))):
+    for i, (curve, color) in enumerate(zip(c.nfe, _colors(len(c.nfe)))):
         if curve.kind != "learned":
-            _level_line(ax, curve, color)
+            _level_line(ax, curve, color, i)
             continue
         ax.plot(curve.x, curve.y, marker="o", ms=3, color=color, label=f"{curve.label} (learned)")
         ax.fill_between(curve.x, curve.lo, curve.hi, color=color, alpha=0.2, lw=0)
@@ -72,10 +75,10 @@ def free_vs_nfe(c):
         ax.minorticks_off()
     ax.set_xlabel("network evaluations per sample (NFE)")
     ax.set_ylabel("free samples (%); classical: solved (%)")
-    ax.set_ylim(0, 102)
+    ax.set_ylim(*YLIM)
     ax.set_title("free rate against network evaluations", fontsize=9)
     if c.nfe:
-        ax.legend(fontsize=7, loc="lower right")
+        ax.legend(fontsize=7, loc="best")
     fig.tight_layout()
     return fig
 
@@ -98,10 +101,10 @@ def success_vs_seconds(c):
         ax.set_xscale("log")
     ax.set_xlabel("wall-clock seconds per query (learned: K samples + dense check; labels: steps)")
     ax.set_ylabel("success (%)")
-    ax.set_ylim(0, 102)
+    ax.set_ylim(*YLIM)
     ax.set_title("success against wall-clock time", fontsize=9)
     if c.seconds:
-        ax.legend(fontsize=7, loc="lower right")
+        ax.legend(fontsize=7, loc="best")
     fig.tight_layout()
     return fig
 
