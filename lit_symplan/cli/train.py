@@ -45,7 +45,8 @@ def _build_cli_class():
     from lightning.pytorch.cli import LightningCLI
 
     from ..lightning.checkpoint import EpochCheckpoint, newest_last_checkpoint
-    from ..lightning.wandb_run import add_dashboard_callbacks, add_run_arguments, apply_identity
+    from ..lightning.wandb_run import (add_dashboard_callbacks, add_run_arguments, apply_identity,
+                                      save_dir_under_root)
 
     class SymplanCLI(LightningCLI):
         """LightningCLI with the project's links, forced checkpointing and W&B-offline default."""
@@ -93,6 +94,7 @@ def _build_cli_class():
             if val in (0, [], None) and cfg.get("checkpoint") is not None:
                 cfg.checkpoint.monitor = None
             _default_logger_under_root(cfg.trainer)
+            save_dir_under_root(cfg)               # also a WandbLogger named without its save_dir
             apply_identity(cfg)                    # W&B name <cell>-<scale>-s<seed>, group, tags
             if self.subcommand in (None, "fit"):   # None: make_cli(run=False), the fit parser
                 add_dashboard_callbacks(cfg)       # held-out free / best-of-N / residual / 3D views

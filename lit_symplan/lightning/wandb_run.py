@@ -9,6 +9,9 @@ logger's ``name`` / ``group`` were given (``tags`` given there are kept and exte
             FrameAveraging | SO2EquivariantTCN), objective:<FlowMatching | DDPM>, scale:<scale>,
             train_envs:<n>, and local_geometry when the network reads it
 
+A WandbLogger at its own default ``save_dir`` (the working directory) is moved under
+``trainer.default_root_dir`` (``save_dir_under_root``), as the default logger is.
+
 ``cell`` is ``model.name``; ``scale`` is ``--run.scale`` or else the stem of the last ``--config``
 file in a ``scale/`` folder (configs/scale/cpu.yaml -> cpu; "base" when there is none); ``seed``
 is ``seed_everything``. ``--run.name`` / ``--run.group`` / ``--run.tags`` override (``sweep``
@@ -119,6 +122,19 @@ def apply_identity(cfg) -> dict | None:
     given = list(_get(args, "tags") or [])
     args["tags"] = list(dict.fromkeys(given + ident["tags"]))
     return ident
+
+
+def save_dir_under_root(cfg) -> None:
+    """A WandbLogger left at its own default ``save_dir`` (".", the working directory) writes under
+    ``trainer.default_root_dir`` instead, as the project's default logger does: every run's W&B
+    files (``<root>/wandb/offline-run-*``) and checkpoints sit below its root."""
+    trainer = _get(cfg, "trainer")
+    logger, root = _get(trainer, "logger"), _get(trainer, "default_root_dir")
+    if not root or not is_wandb(logger):
+        return
+    args = logger.get("init_args")
+    if args is not None and _get(args, "save_dir") in (None, ".", "./") and _get(args, "dir") is None:
+        args["save_dir"] = str(root)
 
 
 def add_dashboard_callbacks(cfg) -> list[str]:

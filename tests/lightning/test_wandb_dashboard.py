@@ -12,7 +12,7 @@ from lit_symplan.cli.sweep import load_grid, plan_runs
 from lit_symplan.cli.train import make_cli
 from lit_symplan.lightning.wandb_run import run_identity, scale_from_configs
 
-from conftest import CONFIGS
+CONFIGS = Path(__file__).resolve().parents[2] / "configs"
 
 DASHBOARD_KEYS = {"heldout/free", "heldout/best_of_k", "heldout/best_of_n_1", "heldout/best_of_n_2",
                   "heldout/best_of_n_4", "heldout/best_of_n_8", "residual/r_so2_K9", "residual/budget_so2_K9",
@@ -55,11 +55,13 @@ def test_offline_run_files_carry_name_group_tags_and_dashboard_keys(tiny_shards,
     cwd.mkdir()
     monkeypatch.chdir(cwd)                          # nothing may land in ./runs or ./wandb
     root = tmp_path / "root"
-    # its own process: W&B's service writes the last of the offline file when the process ends
+    # its own process with its own W&B service (not this one's, named by WANDB_SERVICE if another test
+    # started it), which has written the whole offline file once the process has ended
+    env = {k: v for k, v in os.environ.items() if k != "WANDB_SERVICE"}
     cmd = fit_cmd(tiny_shards, root, "reduced_local", "--trainer.max_epochs", "1", "--seed_everything", "3",
                   "--run.tags", "[probe]")
     r = subprocess.run([sys.executable, "-m", "lit_symplan", *cmd], capture_output=True, text=True, timeout=600,
-                       env={**os.environ, "WANDB_MODE": "offline", "OMP_NUM_THREADS": "1"})
+                       env={**env, "WANDB_MODE": "offline", "OMP_NUM_THREADS": "1"})
     assert r.returncode == 0, r.stderr[-3000:]
     (run_dir,) = (root / "wandb").glob("offline-run-*")
     run = read_offline_run(run_dir)
@@ -90,6 +92,9 @@ def test_dashboard_can_be_turned_off_and_other_loggers_are_left_alone(tiny_shard
     assert cli.trainer.logger._wandb_init["name"] == "mine" and "x" in cli.trainer.logger._wandb_init["tags"]
     assert "scale:tiny" in cli.trainer.logger._wandb_init["tags"]
     assert Path(cli.trainer.logger.save_dir) == tmp_path / "d"
+    cli = make_cli(fit_cmd(tiny_shards, tmp_path / "e", "reduced", "--trainer.logger", "WandbLogger"), run=False)
+    assert Path(cli.trainer.logger.save_dir) == tmp_path / "e"        # not the working directory
+    assert cli.trainer.logger._wandb_init["group"] == "reduced"
 
 
 def test_sweep_passes_the_names_and_groups_fit_gives_itself(tiny_shards, tmp_path, monkeypatch):
