@@ -13,9 +13,10 @@ eval/compute_matched.py: exact best-of-N for N = 1..K, NFE per sample, the dense
 and prints the table with the paper's numbers beside ours. ``--steps`` takes a list for a
 learned planner: each step count is its own results file, the protocol's 8 (or, when 8 is not
 listed, the first value) in DIR itself and every other in DIR/steps/<n>/, and DIR/metrics.json's
-``nfe_curve`` lists them all (free rate, best-of-K and seconds against network evaluations). ``--envs`` takes environments 0..299, each once; one below 250 (a
-training or validation environment) needs ``--seen-envs`` (``--training-pairs`` implies it), and
-such a run is labelled ``config.scenes = "seen"`` and kept out of the held-out tables.
+``nfe_curve`` lists them all (free rate, best-of-K and seconds against network evaluations).
+``--envs`` takes environments 0..299, each once; one below 250 (a training or validation
+environment) needs ``--seen-envs`` (``--training-pairs`` implies it), and such a run is
+labelled ``config.scenes = "seen"`` and kept out of the held-out tables.
 ``--precision`` is the network's precision while sampling (``lit_symplan.precision``; "auto":
 bf16 where the hardware runs it natively); ``config.precision`` records the one used.
 """
