@@ -1,4 +1,5 @@
 """Benchmark constants fixed by the paper (Sec. "Setup and Calibration"). One place only."""
+from pathlib import Path
 
 N_WAYPOINTS = 64          # waypoints per trajectory
 ROBOT_RADIUS = 0.03       # rho: the point-mass robot is a sphere of this radius
@@ -6,7 +7,9 @@ SPACING = 0.01            # the polyline is collision-checked at this arc-length
 WORKSPACE_LOW = -1.0      # workspace is the cube [-1, 1]^3
 WORKSPACE_HIGH = 1.0
 N_ENVS = 300              # environments 0..299
-HELDOUT_ENVS = range(250, 300)   # never trained on
-TRAIN_ENVS = range(0, 250)
+HELDOUT_START = 250       # environments from here on are held out
+HELDOUT_ENVS = range(HELDOUT_START, N_ENVS)   # never trained on
+TRAIN_ENVS = range(0, HELDOUT_START)
 HELDOUT_PAIRS = 10        # start-goal pairs per held-out environment (500 problems)
 FRAME_MIN_LENGTH = 1e-6   # below this |g - s| a query has no frame
+CONFIG_DIR = Path(__file__).resolve().parents[1] / "configs"   # the YAML presets beside the package

@@ -4,6 +4,9 @@
     x = planner.sample(scene, start, goal, num_samples=20, steps=8, generator=g)   # (20, 64, 3)
     v = planner.velocity(x_t, t, scene, start, goal)                              # world field
 
+One class for every state space: a waypoint has ``planner.space.dim`` numbers (3 for the point
+mass, 7 for a pose of the rigid body, whose samples are (20, 64, 7) with unit quaternions).
+
 A checkpoint is untrusted input. ``from_checkpoint`` loads it with
 ``torch.load(weights_only=True)`` (tensors and plain containers only: a pickled object is
 refused before any of its code can run), then rebuilds the model from the plain
@@ -28,7 +31,7 @@ from torch import nn
 
 from .constants import N_WAYPOINTS
 from .geometry.scene import SCENE_KEYS, Scene
-from .geometry.validate import check_count, check_endpoints_free, check_in_workspace
+from .geometry.validate import check_count
 from .models.scene_memo import memoized_scene_encoding
 from .precision import check_precision, network_autocast, resolve_precision
 
@@ -111,6 +114,11 @@ class Planner(nn.Module):
 
     # ------------------------------------------------------------------ properties
     @property
+    def space(self):
+        """The state space the planner plans in (``field.space``)."""
+        return self.field.space
+
+    @property
     def device(self) -> torch.device:
         p = next(self.field.parameters(), None)
         return p.device if p is not None else torch.device("cpu")
@@ -129,14 +137,15 @@ class Planner(nn.Module):
     def _query(self, start, goal, batched: bool):
         s = _as_tensor(start, self.dtype, self.device)
         g = _as_tensor(goal, self.dtype, self.device)
-        shape = (s.shape[0], 3) if batched and s.dim() == 2 else (3,)
+        D = self.space.dim
+        shape = (s.shape[0], D) if batched and s.dim() == 2 else (D,)
         if s.shape != shape or g.shape != s.shape:
-            want = "(Q, 3)" if batched else "(3,)"
+            want = f"(Q, {D})" if batched else f"({D},)"
             raise ValueError(f"start/goal must be {want}, got {tuple(s.shape)} / {tuple(g.shape)}")
         if not (torch.isfinite(s).all() and torch.isfinite(g).all()):
             raise ValueError("start/goal hold NaN or inf")
-        check_in_workspace("start", s)
-        check_in_workspace("goal", g)
+        self.space.check("start", start)
+        self.space.check("goal", goal)
         return s, g
 
     # ------------------------------------------------------------------ sampling
@@ -144,9 +153,9 @@ class Planner(nn.Module):
     def sample(self, scene: Scene, start, goal, num_samples: int = 20, steps: Optional[int] = 8,
                generator: Optional[torch.Generator] = None, check_endpoints: bool = True,
                precision: Optional[str] = None) -> torch.Tensor:
-        """num_samples trajectories for one query -> (num_samples, 64, 3) world waypoints.
+        """num_samples trajectories for one query -> (num_samples, 64, dim) world waypoints.
 
-        scene: unbatched (numpy or torch); start, goal: (3,). x[:, 0] == start and
+        scene: unbatched (numpy or torch); start, goal: (dim,). x[:, 0] == start and
         x[:, -1] == goal exactly (in float64 when start/goal are float64, else float32).
         A start or goal in collision raises ValueError (no path can be free); pass
         ``check_endpoints=False`` to sample anyway (e.g. to study the field there).
@@ -167,9 +176,9 @@ class Planner(nn.Module):
     def sample_batch(self, scenes: Scene, start, goal, num_samples: int = 20, steps: Optional[int] = 8,
                      generator: Optional[torch.Generator] = None, max_rows: int = 4096,
                      check_endpoints: bool = True, precision: Optional[str] = None) -> torch.Tensor:
-        """Many queries at once -> (Q, num_samples, 64, 3).
+        """Many queries at once -> (Q, num_samples, 64, dim).
 
-        scenes: batched over Q (padded, with counts), numpy or torch; start, goal: (Q, 3).
+        scenes: batched over Q (padded, with counts), numpy or torch; start, goal: (Q, dim).
         Rows (query, sample) are integrated together, ``max_rows`` at a time. A query whose
         start or goal is in collision raises ValueError naming it (see ``sample``).
         precision: as in ``sample``.
@@ -186,9 +195,9 @@ class Planner(nn.Module):
         sc = self._scene(scenes)
         if sc.batch_shape != (Q,):
             raise ValueError(f"scenes are batched over {sc.batch_shape}, but there are {Q} queries")
-        if check_endpoints:              # the geometry layer's check; a batched scene pairs with (Q, 3)
+        if check_endpoints:              # the geometry layer's check; a batched scene pairs with (Q, dim)
             try:
-                check_endpoints_free(sc, s, g)
+                self.space.check_endpoints_free(sc, s, g)
             except ValueError as e:
                 raise ValueError(f"{e}; index = query, no sample can be free "
                                  "(check_endpoints=False samples anyway)") from None
@@ -203,8 +212,8 @@ class Planner(nn.Module):
             for lo in range(0, rows.numel(), max_rows):
                 r = rows[lo:lo + max_rows]
                 chunks.append(self.objective.sample(field, gather_scene(sc, r), s[r], g[r], steps=steps,
-                                                    generator=generator))
-        x = torch.cat(chunks).reshape(Q, num_samples, N_WAYPOINTS, 3).to(out_dtype)
+                                                    generator=generator, space=self.space))
+        x = self.space.projx(torch.cat(chunks).reshape(Q, num_samples, N_WAYPOINTS, -1).to(out_dtype))
         s_out = _as_tensor(start, out_dtype, self.device)
         g_out = _as_tensor(goal, out_dtype, self.device)
         x[:, :, 0], x[:, :, -1] = s_out[:, None], g_out[:, None]
@@ -212,9 +221,9 @@ class Planner(nn.Module):
 
     # ------------------------------------------------------------------ the field
     def velocity(self, x_t, t, scene: Scene, start, goal) -> torch.Tensor:
-        """World-frame velocity v(x_t, t | s, g, O): (B, 64, 3) or (64, 3) -> same shape.
+        """World-frame velocity v(x_t, t | s, g, O): (B, 64, dim) or (64, dim) -> (B, 64, tangent_dim).
 
-        t: scalar or (B,); start/goal: (3,) or (B, 3); an unbatched scene is broadcast to B.
+        t: scalar or (B,); start/goal: (dim,) or (B, dim); an unbatched scene is broadcast to B.
         Differentiable (no no_grad), so equivariance and Jacobian tests can use it; inputs are
         cast to the planner's dtype (``planner.double()`` for float64 tests).
         """
@@ -222,16 +231,17 @@ class Planner(nn.Module):
         squeeze = x.dim() == 2
         if squeeze:
             x = x[None]
-        if x.dim() != 3 or x.shape[-1] != 3:
-            raise ValueError(f"x_t must be (B, 64, 3) or (64, 3), got {tuple(x.shape)}")
+        D = self.space.dim
+        if x.dim() != 3 or x.shape[-1] != D:
+            raise ValueError(f"x_t must be (B, 64, {D}) or (64, {D}), got {tuple(x.shape)}")
         B = x.shape[0]
         dt = x.dtype
         t = torch.as_tensor(t, dtype=dt, device=x.device)
         t = t.expand(B) if t.dim() == 0 else t
         s = torch.as_tensor(start, dtype=dt, device=x.device)
         g = torch.as_tensor(goal, dtype=dt, device=x.device)
-        s = s.expand(B, 3) if s.dim() == 1 else s
-        g = g.expand(B, 3) if g.dim() == 1 else g
+        s = s.expand(B, D) if s.dim() == 1 else s
+        g = g.expand(B, D) if g.dim() == 1 else g
         sc = scene.to_torch(dtype=dt, device=x.device)
         if not sc.is_batched:
             sc = sc.repeat(B)
@@ -266,8 +276,7 @@ def check_device(device) -> None:
 def load_checkpoint_module(path: Union[str, Path], map_location, build):
     """Load a Lightning checkpoint with ``weights_only=True`` and rebuild its module with
     ``build(config, origin=...)`` from the stored class_path config; ValueError naming the file
-    when it is unreadable, holds pickled objects, lacks a model config or does not match it.
-    Shared by the point-mass ``Planner`` and ``lit_symplan.rigid.planner.RigidPlanner``."""
+    when it is unreadable, holds pickled objects, lacks a model config or does not match it."""
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"checkpoint {path} does not exist")

@@ -17,8 +17,12 @@ settings.register_profile("dev", max_examples=50, deadline=None,
                           suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
-# Tolerance for "equal up to float rounding", tied to dtype (as in e3nn's helpers).
-TOL = {torch.float32: 1e-4, torch.float64: 1e-9}
+
+
+@pytest.fixture(scope="session")
+def tol():
+    """Tolerance for "equal up to float rounding", tied to dtype (as in e3nn's helpers)."""
+    return {torch.float32: 1e-4, torch.float64: 1e-9}
 
 
 @pytest.fixture(autouse=True)

@@ -1,4 +1,5 @@
 # Rigid L-body expert data at CPU scale (used by configs/cells/rigid/*_cpu runs).
+space: se3          # the rigid L body: pose shards (lit_symplan.data.rigid_generate)
 seed: 0
 envs: "0-29"
 pairs_per_env: 40

@@ -1,4 +1,5 @@
 # Rigid L-body expert data at the paper's scale (600 pairs x 30 paths incl. reversals, 250 envs).
+space: se3          # the rigid L body: pose shards (lit_symplan.data.rigid_generate)
 seed: 0
 envs: "0-249"
 pairs_per_env: 600

@@ -1,4 +1,5 @@
 # Rigid L-body expert data, tiny: a few envs for tests and smoke runs.
+space: se3          # the rigid L body: pose shards (lit_symplan.data.rigid_generate)
 seed: 0
 envs: "0-3"
 pairs_per_env: 8

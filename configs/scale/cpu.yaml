@@ -1,5 +1,5 @@
 # The CPU reproduction scale (2 cores): `generate --config configs/data/cpu.yaml` (envs 0-59
-# train, 240-249 validation), the CPU-size network (lit_symplan.models.sizes.CPU, ~0.3M params).
+# train, 240-249 validation), the CPU-size network (read by lit_symplan.models.sizes.CPU).
 trainer:
   max_epochs: 20
   precision: 32-true

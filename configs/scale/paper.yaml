@@ -1,4 +1,4 @@
-# The paper's scale (Sec. 4.1): the 2.16M-parameter network (lit_symplan.models.sizes.PAPER),
+# The paper's scale (Sec. 4.1): the 2.16M-parameter network (read by lit_symplan.models.sizes.PAPER),
 # the first 60 of envs 0..249 for training, 240..249 for validation, GPU batch sizes in bf16.
 trainer:
   max_epochs: 20

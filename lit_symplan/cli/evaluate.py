@@ -6,6 +6,10 @@
              [--seen-envs] [--training-pairs] [--precision auto|32|bf16]
     evaluate --recheck DIR/results.npz      re-verify every free flag with the benchmark's rho,
                                             spacing and scenes (a file claiming others is refused)
+    evaluate --domain rigid --planner geodesic|expert   the rigid body's floors (``eval.rigid``)
+
+A checkpoint is evaluated in its own state space: one of the rigid body (poses, SE3Poses) on the
+rigid held-out problems with the swept-body check (``eval.rigid``), without ``--domain``.
 
 Writes DIR/results.npz (results.py schema) and DIR/metrics.json (metrics.summarize plus the
 floors on the same problems and the run's configuration), and prints the table with the
@@ -21,6 +25,8 @@ import argparse
 import json
 import sys
 from pathlib import Path
+
+from ..planners.ompl_rrt import MAX_ITERATIONS, SAFETY_TIMEOUT
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -60,6 +66,12 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--frame-averaging", type=int, default=None, metavar="K",
                     help="average a reduced-frame checkpoint's field over K rolls at inference only "
                          "(paper eq. frame-averaging; the weights are unchanged)")
+    ap.add_argument("--domain", choices=["pointmass", "rigid"], default=None,
+                    help="which benchmark --planner runs on (a checkpoint's is its own state space)")
+    ap.add_argument("--max-iterations", type=int, default=MAX_ITERATIONS,
+                    help="rigid expert: RRT-Connect iterations per call (the budget)")
+    ap.add_argument("--timeout", type=float, default=SAFETY_TIMEOUT,
+                    help="rigid expert: wall-clock safety net per RRT-Connect call, seconds")
     ap.add_argument("--no-progress", action="store_true")
     return ap
 
@@ -114,6 +126,24 @@ def write_run(out: Path, d: dict, metrics: dict) -> None:
     atomic_write_json(out / "metrics.json", {**metrics, "results_sha256": sha256_file(out / "results.npz")})
 
 
+def _load_planner(args):
+    """The checkpoint's planner, averaged over --frame-averaging K rolls when asked."""
+    if not Path(args.ckpt).exists():
+        raise FileNotFoundError(f"checkpoint {args.ckpt} does not exist")
+    from .. import Planner
+    planner = Planner.from_checkpoint(args.ckpt, map_location=args.device, precision=args.precision)
+    planner.eval()
+    if args.frame_averaging:
+        from ..frames import FrameAveraging
+        from ..models import VelocityField
+        if args.frame_averaging < 2:
+            raise ValueError(f"--frame-averaging needs K >= 2, got {args.frame_averaging}")
+        planner.field = VelocityField(FrameAveraging(planner.field.frame, k=args.frame_averaging),
+                                      planner.field.network)
+        planner.name = f"{planner.name}+fa{args.frame_averaging}"
+    return planner
+
+
 def run(args) -> dict:
     from ..benchmark import parse_env_range, problems_hash
     from ..eval.floors import compute_floors
@@ -121,6 +151,13 @@ def run(args) -> dict:
     from ..eval.protocol import check_seen_envs, evaluate_classical, evaluate_sampler, problem_set
     from ..eval.results import validate_results
 
+    planner = _load_planner(args) if args.ckpt else None
+    rigid = planner.space.name == "se3" if planner is not None else args.domain == "rigid"
+    if args.domain is not None and rigid != (args.domain == "rigid"):
+        raise ValueError(f"--domain {args.domain}: checkpoint {args.ckpt} plans in {planner.space!r}")
+    if rigid:
+        from ..eval.rigid import run as run_rigid
+        return run_rigid(args, planner)
     tags = _tags(args.tag)
     envs = parse_env_range(args.envs)
     scenes_label = check_seen_envs(envs, allow=args.seen_envs or args.training_pairs)
@@ -130,19 +167,6 @@ def run(args) -> dict:
     problems, scenes = problem_set(envs, args.pairs, clutter=args.clutter, training=args.training_pairs)
     meta = {}
     if args.ckpt:
-        if not Path(args.ckpt).exists():
-            raise FileNotFoundError(f"checkpoint {args.ckpt} does not exist")
-        from .. import Planner
-        planner = Planner.from_checkpoint(args.ckpt, map_location=args.device, precision=args.precision)
-        planner.eval()
-        if args.frame_averaging:
-            from ..frames import FrameAveraging
-            from ..models import VelocityField
-            if args.frame_averaging < 2:
-                raise ValueError(f"--frame-averaging needs K >= 2, got {args.frame_averaging}")
-            planner.field = VelocityField(FrameAveraging(planner.field.frame, k=args.frame_averaging),
-                                          planner.field.network)
-            planner.name = f"{planner.name}+fa{args.frame_averaging}"
         samples = 20 if args.samples is None else args.samples
         name = getattr(planner, "name", None) or Path(args.ckpt).stem
         d = evaluate_sampler(planner, problems, scenes, samples=samples, steps=args.steps, seed=args.seed,
@@ -195,6 +219,10 @@ def main(argv=None, command: str = "evaluate") -> int:
         return 0 if rep["ok"] else 1
     from ..eval.table import floors_table
     metrics = run(args)
+    if metrics.get("domain") == "rigid":
+        print(json.dumps({k: v for k, v in metrics.items() if k != "out"}, indent=1))
+        print(f"wrote {metrics['out']}/results.npz and metrics.json", file=sys.stderr)
+        return 0
     print(floors_table([metrics]))
     for r in metrics.get("residual", []):
         print(f"residual {r['action']} K={r['K']}: r = {r['r']:.4f}, budget share {r['budget_share']:.2e} "

@@ -23,37 +23,12 @@ COMMANDS = {
 }
 
 
-def _rigid_route(name: str, rest: list[str]):
-    """The SE(3) rigid-body domain (lit_symplan.rigid) shares the command names: a rigid cell
-    config (configs/cells/rigid/...), a rigid data preset (configs/data/rigid_*.yaml) or
-    `--domain rigid` sends the command to the rigid module. Returns (module_main, argv) or None."""
-    rigid_cfg = any("cells/rigid/" in a for a in rest)
-    if name in ("fit", "validate", "test") and rigid_cfg:
-        from ..rigid.train import main as rmain
-        return rmain, [name] + rest
-    if name == "generate" and any("data/rigid_" in a for a in rest):
-        from ..rigid.generate import main as rmain
-        return rmain, rest
-    if "--domain" in rest:
-        i = rest.index("--domain")
-        if i + 1 >= len(rest) or rest[i + 1] not in ("pointmass", "rigid"):
-            raise ValueError("--domain takes 'pointmass' or 'rigid'")
-        domain, rest2 = rest[i + 1], rest[:i] + rest[i + 2:]
-        if domain == "rigid":
-            if name != "evaluate":
-                raise ValueError(f"--domain rigid is for evaluate; {name} picks the domain from its config")
-            from ..rigid.evaluate import main as rmain
-            return rmain, rest2
-        return None, rest2
-    return None
-
-
 def usage() -> str:
     lines = ["usage: python -m lit_symplan <command> [options]", "", "commands:"]
     lines += [f"  {name:<11} {desc}" for name, (_, desc) in COMMANDS.items()]
-    lines += ["", "rigid body (SE(3)): fit/test with configs/cells/rigid/*.yaml, generate with",
-              "configs/data/rigid_*.yaml, evaluate --domain rigid (--planner geodesic|expert | --ckpt C)",
-              "", "run `python -m lit_symplan <command> --help` for a command's options"]
+    lines += ["", "the rigid body (SE(3)) shares every command: its cells and data presets name it",
+              "(configs/cells/rigid/*.yaml, configs/data/rigid_*.yaml); evaluate --domain rigid",
+              "picks its classical planners (geodesic, expert)", "", "run `python -m lit_symplan <command> --help` for a command's options"]
     return "\n".join(lines)
 
 
@@ -67,14 +42,7 @@ def main(argv=None) -> int:
         print(f"error: unknown command {name!r}\n\n{usage()}", file=sys.stderr)
         return 2
     try:
-        routed = _rigid_route(name, rest)
-        if routed is not None and routed[0] is not None:
-            rc = routed[0](routed[1])
-        else:
-            if routed is not None:
-                rest = routed[1]
-            module = importlib.import_module(COMMANDS[name][0])
-            rc = module.main(rest, command=name)
+        rc = importlib.import_module(COMMANDS[name][0]).main(rest, command=name)
     except (ValueError, FileNotFoundError, KeyError) as exc:
         msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         print(f"error: {msg}", file=sys.stderr)

@@ -1,5 +1,9 @@
 """Expert shards as a LightningDataModule: (environment, pair, path) triples, scenes gathered per batch.
 
+Either shard type: point-mass shards give paths (B, 64, 3), rigid-body shards
+(``rigid_shards``, ``state_space`` "se3") pose paths (B, 64, 7) from ``paths_pose``;
+``space_name`` says which, and one module never mixes them.
+
 Environments 250..299 are held out and are only read by ``test``. Training uses
 the first ``train_envs`` shards with env < 250 that are not validation environments;
 validation uses ``val_envs`` (an explicit list, or the N highest-index shards in 240..249).
@@ -34,10 +38,11 @@ import numpy as np
 import torch
 from torch.utils.data import DataLoader, Dataset, Sampler
 
+from ..constants import HELDOUT_START
 from ..geometry.scene import SCENE_KEYS, Scene
+from .rigid_shards import check_pose_shard, is_pose_shard
 from .shards import atomic_write_bytes, atomic_write_json, load_shard, shard_name
 
-HELDOUT_START = 250            # envs >= this are the held-out test set, never trained or validated on
 VAL_POOL = range(240, 250)     # where a validation *count* draws from (every data preset's val split)
 _SHARD_RE = re.compile(r"^env_(\d{4,})\.npz$")
 CACHE_VERSION = 2
@@ -113,7 +118,10 @@ def build_cache(shard: Path, cache_dir: Path, sha256: str | None = None) -> None
     if f"env_{env:04d}.npz" != shard.name:
         raise ValueError(f"shard {shard} holds env_index {env}, which does not match its file name")
     cp = _cache_paths(cache_dir, env)
-    paths32 = np.ascontiguousarray(d["paths"], dtype=np.float32)
+    space = "se3" if is_pose_shard(d) else "r3"
+    if space == "se3":
+        check_pose_shard(d, shard)
+    paths32 = np.ascontiguousarray(d["paths_pose" if space == "se3" else "paths"], dtype=np.float32)
     atomic_write_bytes(cp["paths"], lambda f: np.save(f, paths32))
     R, M = d["paths"].shape[:2]
     n_valid = np.asarray(d.get("n_valid", np.full(R, M)), np.int64)
@@ -124,7 +132,8 @@ def build_cache(shard: Path, cache_dir: Path, sha256: str | None = None) -> None
     if pair_index.shape != (R,):
         raise ValueError(f"shard {shard}: pair_index must be (R,) = ({R},), got {pair_index.shape}")
     scene = {k: np.asarray(d[k], np.float64) for k in SCENE_KEYS}
-    atomic_write_bytes(cp["scene"], lambda f: np.savez(f, **scene, row_valid=n_valid, row_pair=pair_index))
+    atomic_write_bytes(cp["scene"], lambda f: np.savez(f, **scene, row_valid=n_valid, row_pair=pair_index,
+                                                        space=np.array(space)))
     atomic_write_json(cp["meta"], {**stamp, "sha256": digest, "shape": list(paths32.shape)})
 
 
@@ -212,7 +221,7 @@ class EpochShuffleSampler(Sampler[int]):
 class SceneCollate:
     """Collate (local env, path) items into the training batch dict.
 
-    Returns {"paths": (B,64,3) float32, "start": (B,3), "goal": (B,3) (the paths' own first and
+    Returns {"paths": (B,64,D) float32, "start": (B,D), "goal": (B,D) (the paths' own first and
     last waypoints), "scene": torch float32 ``Scene`` batched over B (padded, with counts),
     "env_index": (B,) long}. Scenes are gathered from one stacked (E, ...) tensor per field.
     """
@@ -303,6 +312,7 @@ class ExpertDataModule(pl.LightningDataModule):
                 raise ValueError(f"test_envs {bad} have no held-out shard (env >= {HELDOUT_START}) under {str(root)!r}")
         self.test_env_ids = sorted(self.heldout_shards) if test_envs is None else sorted({int(e) for e in test_envs})
         self.test_set = None
+        self.space_name: Optional[str] = None    # "r3" or "se3", read off the shards by setup
         self._ready = False
 
     @staticmethod
@@ -354,12 +364,17 @@ class ExpertDataModule(pl.LightningDataModule):
     def _load_group(self, shards: dict[int, Path], envs: list[int]) -> Scene:
         """Validate/cache these envs, read their row info; return their stacked float32 scenes."""
         self.cache_dir.mkdir(parents=True, exist_ok=True)
-        scenes = []
+        scenes, spaces = [], set()
         for e in envs:
             self._ensure_cache(shards[e], e)
             with np.load(_cache_paths(self.cache_dir, e)["scene"], allow_pickle=False) as z:
                 scenes.append(Scene.from_dict({k: z[k] for k in SCENE_KEYS}))
                 self._rows[e] = (z["row_valid"], z["row_pair"])
+                spaces.add(str(z["space"]) if "space" in z.files else "r3")   # caches before poses: r3
+        spaces |= {self.space_name} - {None}          # the test split must match the training one
+        if len(spaces) > 1:
+            raise ValueError(f"data root {str(self.root)!r} mixes point-mass and rigid-body shards")
+        self.space_name = spaces.pop()
         return Scene.stack(scenes).to_torch(dtype=torch.float32)              # (E, ...) padded
 
     def setup(self, stage: Optional[str] = None) -> None:

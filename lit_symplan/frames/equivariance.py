@@ -10,7 +10,9 @@ field-equivariance asks f(T x, t, T P) = Q f(x, t, P). ``equivariance_error`` re
 rotating part vanished, which is equivariant trivially).
 
 and ``random_task`` draws small random problems (padded scenes included), so property tests
-and diagnostics share one definition. ``roll_about_query`` builds the motions that act as a
+and diagnostics share one definition. All of them act through a state space
+(``lit_symplan.geometry.spaces``): a motion moves states by ``space.act`` and velocities by
+turning each of their 3-vectors, so the same checks serve the point mass and the posed body. ``roll_about_query`` builds the motions that act as a
 chosen roll R_1(theta) in the reduced frame (Proposition 1 read backwards).
 """
 from __future__ import annotations
@@ -22,11 +24,14 @@ import torch
 from ..geometry.frames import query_frame, roll, transform_scene
 from ..geometry.scene import Scene
 from ..geometry.se3 import apply_points, random_rotation
+from ..geometry.spaces import Euclidean3, StateSpace, turn
+
+R3 = Euclidean3()
 
 
 def random_task(generator: torch.Generator, batch: int = 2, n_spheres: int = 3, n_boxes: int = 3,
-                n_waypoints: int = 64, pad: int = 1, dtype=torch.float64) -> dict:
-    """A random task batch: x (B,N,3), t (B,), scene batched with ``pad`` padded slots, start, goal."""
+                n_waypoints: int = 64, pad: int = 1, dtype=torch.float64, space: StateSpace = R3) -> dict:
+    """A random task batch: x (B,N,dim), t (B,), scene batched with ``pad`` padded slots, start, goal."""
     def u(*shape, lo=-1.0, hi=1.0):
         return lo + (hi - lo) * torch.rand(*shape, generator=generator, dtype=dtype)
     S, K = n_spheres + pad, n_boxes + pad
@@ -37,13 +42,15 @@ def random_task(generator: torch.Generator, batch: int = 2, n_spheres: int = 3, 
     goal = torch.where((goal - start).norm(dim=-1, keepdim=True) < 0.2, -start, goal)
     x = u(batch, n_waypoints, 3)
     x[:, 0], x[:, -1] = start, goal
-    return dict(x=x, t=torch.rand(batch, generator=generator, dtype=dtype), scene=scene, start=start, goal=goal)
+    t = torch.rand(batch, generator=generator, dtype=dtype)
+    x = space.random_states(generator, x)
+    return dict(x=x, t=t, scene=scene, start=x[:, 0].clone(), goal=x[:, -1].clone())
 
 
-def transform_task(task: dict, Q: torch.Tensor, tau: torch.Tensor) -> dict:
-    """p -> Q p + tau on waypoints, endpoints and obstacles; Q (B,3,3), tau (B,3)."""
-    return dict(task, x=apply_points(Q, tau, task["x"]), start=apply_points(Q, tau, task["start"]),
-                goal=apply_points(Q, tau, task["goal"]), scene=transform_scene(task["scene"], Q, tau))
+def transform_task(task: dict, Q: torch.Tensor, tau: torch.Tensor, space: StateSpace = R3) -> dict:
+    """T = (Q (B,3,3), tau (B,3)) on waypoints and endpoints (``space.act``) and on obstacles."""
+    return dict(task, x=space.act(Q, tau, task["x"]), start=space.act(Q, tau, task["start"]),
+                goal=space.act(Q, tau, task["goal"]), scene=transform_scene(task["scene"], Q, tau))
 
 
 def _call(field, task):
@@ -51,11 +58,15 @@ def _call(field, task):
 
 
 @torch.no_grad()
-def equivariance_error(field, task: dict, Q: torch.Tensor, tau: torch.Tensor) -> float:
-    """Relative max error of f(T x, t, T P) = Q f(x, t, P)."""
+def equivariance_error(field, task: dict, Q: torch.Tensor, tau: torch.Tensor,
+                       space: StateSpace | None = None) -> float:
+    """Relative max error of f(T x, t, T P) = Q f(x, t, P) (Q on each 3-vector of a velocity).
+
+    space: the states' space (default the field's ``space``, else Euclidean3)."""
+    space = getattr(field, "space", R3) if space is None else space
     v = _call(field, task)
-    v_T = _call(field, transform_task(task, Q, tau))
-    Qv = torch.einsum("bij,bnj->bni", Q, v)
+    v_T = _call(field, transform_task(task, Q, tau, space))
+    Qv = turn(Q, v)
     scale = v.abs().max()
     if not scale > 0:
         return math.inf
@@ -72,15 +83,18 @@ def axial_fraction(field, task: dict) -> float:
     return 1.0 - float(perp.norm(dim=-1).max() / v.norm(dim=-1).max().clamp(min=1e-300))
 
 
-def assert_equivariant(field, task: dict, Q: torch.Tensor, tau: torch.Tensor, tol: float) -> float:
-    err = equivariance_error(field, task, Q, tau)
+def assert_equivariant(field, task: dict, Q: torch.Tensor, tau: torch.Tensor, tol: float,
+                       space: StateSpace | None = None) -> float:
+    err = equivariance_error(field, task, Q, tau, space)
     assert err < tol, f"not equivariant: relative error {err:.3g} >= {tol:.3g}"
     return err
 
 
 def roll_about_query(start: torch.Tensor, goal: torch.Tensor, theta: torch.Tensor):
-    """(Q, tau) rotating by theta about the start-goal axis through m: R_1(theta) in the frame."""
-    R, m, _ = query_frame(start, goal)
+    """(Q, tau) rotating by theta about the start-goal axis through m: R_1(theta) in the frame.
+
+    start, goal: (B, 3) positions, or states whose first three numbers are positions."""
+    R, m, _ = query_frame(start[:, :3], goal[:, :3])
     Q = R.transpose(-1, -2) @ roll(theta) @ R
     return Q, m - torch.einsum("bij,bj->bi", Q, m)
 
@@ -91,7 +105,9 @@ def motion_with_roll(start: torch.Tensor, goal: torch.Tensor, Q0: torch.Tensor, 
 
     Proposition 1 gives Phi_{T0 P} o T0 = R_1(theta0) o Phi_P; pre-composing a roll by
     theta - theta0 about P's own axis leaves T P = T0 P and turns the residual into theta.
+    start, goal: positions or states (their first three numbers).
     """
+    start, goal = start[:, :3], goal[:, :3]
     R, m, _ = query_frame(start, goal)
     s1, g1 = apply_points(Q0, tau0, start), apply_points(Q0, tau0, goal)
     R1, _, _ = query_frame(s1, g1)
@@ -100,6 +116,3 @@ def motion_with_roll(start: torch.Tensor, goal: torch.Tensor, Q0: torch.Tensor, 
     Qr, taur = roll_about_query(start, goal, theta - theta0)
     return Q0 @ Qr, apply_points(Q0, tau0, taur)
 
-
-def random_roll_angles(generator: torch.Generator, batch: int, dtype=torch.float64) -> torch.Tensor:
-    return 2 * math.pi * torch.rand(batch, generator=generator, dtype=dtype)

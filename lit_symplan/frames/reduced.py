@@ -17,12 +17,12 @@ from .base import Conditioning, Frame
 class Reduced(Frame):
     cond_dim = 1
 
-    def to_frame(self, x, scene, start, goal):
+    def points_to_frame(self, x, scene, start, goal):
         R, m, l = query_frame(start, goal)                               # (B,3,3), (B,3), (B,)
         scene_f = scene_to_frame(scene, R, m)
         x_f = None if x is None else to_frame_points(x, R, m)
         return x_f, scene_f, Conditioning(l[:, None])
 
-    def from_frame(self, v_f, start, goal):
+    def vectors_from_frame(self, v_f, start, goal):
         R, _, _ = query_frame(start, goal, validate=False)
         return from_frame_vectors(v_f, R)

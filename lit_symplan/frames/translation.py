@@ -14,12 +14,12 @@ from .base import Conditioning, Frame
 class Translation(Frame):
     cond_dim = 3
 
-    def to_frame(self, x, scene, start, goal):
+    def points_to_frame(self, x, scene, start, goal):
         m = 0.5 * (start + goal)                                          # (B, 3)
         eye = torch.eye(3, dtype=m.dtype, device=m.device).expand(m.shape[0], 3, 3)
         scene_f = transform_scene(scene, eye, -m)
         x_f = None if x is None else x - m[:, None, :]
         return x_f, scene_f, Conditioning(goal - start)
 
-    def from_frame(self, v_f, start, goal):
+    def vectors_from_frame(self, v_f, start, goal):
         return v_f

@@ -13,10 +13,10 @@ from .base import Conditioning, Frame
 class World(Frame):
     cond_dim = 6
 
-    def to_frame(self, x, scene, start, goal):
+    def points_to_frame(self, x, scene, start, goal):
         return x, scene, Conditioning(torch.cat([start, goal], -1))
 
-    def from_frame(self, v_f, start, goal):
+    def vectors_from_frame(self, v_f, start, goal):
         return v_f
 
 
@@ -29,6 +29,6 @@ class QueryConditioned(World):
     """
     obstacle_query_dim = 6
 
-    def to_frame(self, x, scene, start, goal):
+    def points_to_frame(self, x, scene, start, goal):
         q = torch.cat([start, goal], -1)
         return x, scene, Conditioning(q, q)

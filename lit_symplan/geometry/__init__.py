@@ -7,6 +7,7 @@ from .frames import (QueryFrame, query_frame, roll, to_frame_points, from_frame_
 from .resample import resample_path, resample_paths_padded, path_clearance, collision_free
 from .se3 import (random_rotation, random_rigid_motion, apply_points, apply_vectors, apply_scene,
                   apply_trajectory, quat_to_matrix)
+from .spaces import Euclidean3, SE3Poses, StateSpace
 from .validate import check_query, check_trajectory, check_scene, check_finite, check_endpoints_free
 
 # Generic names: to_frame / from_frame act on points.

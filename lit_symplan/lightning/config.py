@@ -6,7 +6,8 @@ determines for another are *linked*, not repeated in YAML:
     model.field.init_args.frame  --(cond_dim of that frame)-->  model.field.init_args.network.init_args.cond_dim
 
 so switching ``frame`` in a cell file is enough: World supplies 6 query numbers, Translation
-3, Reduced / FrameAveraging 1. (The encoder's ``query_dim`` is set explicitly by the one cell
+3, Reduced / FrameAveraging 1 (12 more on poses). The frame's state space likewise sets the
+network's ``state_features`` and ``velocity_dim`` (3 and 3 for the point mass, 9 and 6 for poses). (The encoder's ``query_dim`` is set explicitly by the one cell
 that needs it, query_conditioned: the SO(2) encoder has no such argument to link to.)
 
 A stored config (checkpoint hyper-parameters) is rebuilt only if every ``class_path`` in it
@@ -21,11 +22,12 @@ from typing import Any, Iterable, Optional, Union
 import yaml
 from jsonargparse import ArgumentParser, Namespace
 
+from ..constants import CONFIG_DIR
+
 ALLOWED_CLASS_PREFIXES: tuple[str, ...] = ("lit_symplan.",)
-CONFIG_DIR = Path(__file__).resolve().parents[2] / "configs"
 BASE_CONFIG = CONFIG_DIR / "base.yaml"
 FRAME_KEY = "field.init_args.frame"
-COND_DIM_KEY = "field.init_args.network.init_args.cond_dim"
+NETWORK_KEY = "field.init_args.network.init_args"
 
 
 def check_class_paths(config: Any, origin: str = "config",
@@ -64,22 +66,36 @@ def check_model_config(config: Any, origin: str = "model config") -> None:
         raise ValueError(f"{origin}: augmentation must be null or a class_path mapping, got {aug!r}")
 
 
-def frame_cond_dim(frame) -> int:
-    """Number of query numbers the configured frame supplies (instantiates the tiny frame)."""
+def configured_frame(frame):
+    """The frame a config names, instantiated (frames are tiny and parameter-free)."""
     from ..frames.base import Frame
     if isinstance(frame, Frame):
-        return int(frame.cond_dim)
+        return frame
     if isinstance(frame, Namespace):
         frame = frame.as_dict()
     check_class_paths(frame, "frame")
     p = ArgumentParser(exit_on_error=False)
     p.add_argument("--frame", type=Frame)
-    return int(p.instantiate(p.parse_object({"frame": frame})).frame.cond_dim)
+    return p.instantiate(p.parse_object({"frame": frame})).frame
+
+
+def frame_cond_dim(frame) -> int:
+    """Number of query numbers the configured frame supplies."""
+    return int(configured_frame(frame).cond_dim)
+
+
+#: network argument <- what the frame (and its state space) determines
+NETWORK_LINKS = {
+    "cond_dim": frame_cond_dim,
+    "state_features": lambda frame: configured_frame(frame).space.feature_dim,
+    "velocity_dim": lambda frame: configured_frame(frame).space.tangent_dim,
+}
 
 
 def add_model_links(parser: ArgumentParser, prefix: str = "model") -> None:
     """The parse-time links of a PlannerModule config (see module docstring)."""
-    parser.link_arguments(f"{prefix}.{FRAME_KEY}", f"{prefix}.{COND_DIM_KEY}", compute_fn=frame_cond_dim)
+    for arg, compute in NETWORK_LINKS.items():
+        parser.link_arguments(f"{prefix}.{FRAME_KEY}", f"{prefix}.{NETWORK_KEY}.{arg}", compute_fn=compute)
 
 
 def model_parser(links: bool = True) -> ArgumentParser:

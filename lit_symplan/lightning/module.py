@@ -25,7 +25,7 @@ import torch
 from lightning.pytorch.utilities import rank_zero_warn
 
 from ..models import VelocityField
-from .protocols import Objective
+from ..objectives.base import Objective
 
 RNG_KEY = "symplan_rng_state"
 
@@ -151,9 +151,17 @@ class PlannerModule(pl.LightningModule):
         """The objective's loss on held-out environments' expert paths (``data.test_envs``)."""
         return self._fixed_noise_loss(batch, batch_idx, "test/loss")
 
+    def setup(self, stage: str) -> None:
+        # Lightning sets the data up first; its state space must be the model's
+        dm = getattr(self._trainer, "datamodule", None)
+        data_space = getattr(dm, "space_name", None)
+        if data_space is not None and data_space != self.field.space.name:
+            raise ValueError(f"data root {str(getattr(dm, 'root', '?'))!r} holds {data_space} shards but the model "
+                             f"plans in {self.field.space!r} ({self.field.space.name})")
+
     @torch.no_grad()
     def sample(self, scene, start, goal, steps: Optional[int] = None, generator=None) -> torch.Tensor:
-        """(B, 64, 3) world trajectories for a batched scene and start/goal (B, 3)."""
+        """(B, 64, dim) world trajectories for a batched scene and start/goal (B, dim)."""
         return self.objective.sample(self.field, scene, start, goal, steps=steps, generator=generator)
 
     # ------------------------------------------------------------------ optimisation

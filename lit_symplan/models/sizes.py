@@ -1,30 +1,33 @@
-"""The two documented network sizes (exact init args, for the YAML configs).
+"""The two documented network sizes, read from the scale presets that state them.
 
-paper (2,159,703 parameters in the reduced frame, paper Sec. 4.1: 2.16M):
-    DilatedTCN(channels=176, n_blocks=8, dilations=(1, 2, 4, 8, 16, 32), time_dim=116,
-               encoder=PointNetEncoder(hidden=256, out_dim=128, n_layers=3, query_dim=q),
-               cond_dim=c)
-cpu (218,947 parameters in the reduced frame; the CPU scale, about 1.1k training samples/s
-     fp32 on one loaded core at batch 256):
-    DilatedTCN(channels=48, n_blocks=5, dilations=(1, 2, 4, 8, 16, 32), time_dim=64,
-               encoder=PointNetEncoder(hidden=128, out_dim=128, n_layers=3, query_dim=q),
-               cond_dim=c)
-with (c, q) read off the frame: World (6, 0), QueryConditioned (6, 6), Translation (3, 0),
-Reduced / FrameAveraging (1, 0). The SO(2) backbone takes the same arguments.
+``configs/scale/paper.yaml`` (the paper's 2.16M parameters in the reduced frame, Sec. 4.1) and
+``configs/scale/cpu.yaml`` (the CPU reproduction scale) hold the numbers; ``PAPER`` / ``CPU``
+are their network init args, and ``paper_network(frame)`` / ``cpu_network(frame)`` build them
+for a frame, reading cond_dim, the encoder's query_dim and the per-waypoint sizes off it.
+The SO(2) backbone takes the same arguments (on the point mass only).
 """
 from __future__ import annotations
 
+import yaml
 from torch import nn
 
+from ..constants import CONFIG_DIR
 from ..frames.base import Frame
 from ..frames.reduced import Reduced
 from .pointnet import PointNetEncoder
 from .tcn import DilatedTCN
 
-PAPER = dict(channels=176, n_blocks=8, dilations=(1, 2, 4, 8, 16, 32), time_dim=116,
-             encoder=dict(hidden=256, out_dim=128, n_layers=3))
-CPU = dict(channels=48, n_blocks=5, dilations=(1, 2, 4, 8, 16, 32), time_dim=64,
-           encoder=dict(hidden=128, out_dim=128, n_layers=3))
+
+def scale_network_size(scale: str) -> dict:
+    """The DilatedTCN init args that ``configs/scale/<scale>.yaml`` sets (encoder args nested)."""
+    cfg = yaml.safe_load((CONFIG_DIR / "scale" / f"{scale}.yaml").read_text())
+    net = dict(cfg["model"]["field"]["init_args"]["network"]["init_args"])
+    net["encoder"] = dict(net["encoder"]["init_args"])
+    return net
+
+
+PAPER = scale_network_size("paper")
+CPU = scale_network_size("cpu")
 
 
 def _build(size: dict, frame: Frame | None, local_geometry: bool, equivariant: bool) -> nn.Module:
@@ -35,7 +38,8 @@ def _build(size: dict, frame: Frame | None, local_geometry: bool, equivariant: b
         enc = SO2PointNetEncoder(**size["encoder"])
         return SO2EquivariantTCN(cond_dim=frame.cond_dim, local_geometry=local_geometry, encoder=enc, **kw)
     enc = PointNetEncoder(query_dim=frame.obstacle_query_dim, **size["encoder"])
-    return DilatedTCN(cond_dim=frame.cond_dim, local_geometry=local_geometry, encoder=enc, **kw)
+    return DilatedTCN(cond_dim=frame.cond_dim, local_geometry=local_geometry, encoder=enc,
+                      state_features=frame.space.feature_dim, velocity_dim=frame.space.tangent_dim, **kw)
 
 
 def paper_network(frame: Frame | None = None, local_geometry: bool = False,
@@ -46,7 +50,7 @@ def paper_network(frame: Frame | None = None, local_geometry: bool = False,
 
 def cpu_network(frame: Frame | None = None, local_geometry: bool = False,
                 equivariant: bool = False) -> nn.Module:
-    """The CPU-size trunk (about 0.22M parameters)."""
+    """The CPU-size trunk."""
     return _build(CPU, frame, local_geometry, equivariant)
 
 

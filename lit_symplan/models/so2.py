@@ -61,8 +61,13 @@ class SO2EquivariantTCN(nn.Module):
     def __init__(self, channels: int = 176, n_blocks: int = 8,
                  dilations: Sequence[int] = (1, 2, 4, 8, 16, 32), cond_dim: int = 1,
                  time_dim: int = 116, local_geometry: bool = False,
-                 encoder: SO2PointNetEncoder | None = None, kernel_size: int = 3, groups: int = 8):
+                 encoder: SO2PointNetEncoder | None = None, kernel_size: int = 3, groups: int = 8,
+                 state_features: int = 3, velocity_dim: int = 3):
         super().__init__()
+        if (state_features, velocity_dim) != (3, 3):
+            raise ValueError("SO2EquivariantTCN is built for the point mass (state_features 3, velocity_dim 3), "
+                             f"got {state_features}, {velocity_dim}")
+        self.state_features, self.velocity_dim = 3, 3
         if channels % 4:
             raise ValueError(f"SO2EquivariantTCN splits channels into C/2 invariant + C/4 complex: "
                              f"channels must be divisible by 4, got {channels}")

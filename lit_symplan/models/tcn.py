@@ -5,9 +5,11 @@ WaveNet-style (van den Oord et al. 2016) residual blocks, each
     h = Conv1d_dilated(x) -> GroupNorm -> FiLM(z) -> SiLU -> Conv1x1,    x <- x + h
 
 with z = [time embedding, query embedding, obstacle code] (B, z_dim) the same for every
-waypoint (paper Sec. 4.1). Inputs per waypoint: the frame coordinates (3), the waypoint
-index tau = i/63 (1) and, with ``local_geometry``, [d, grad d] (4). Output: (B, 64, 3) in the
-frame the input came in. Nothing here is equivariant beyond the 1D conv's own structure.
+waypoint (paper Sec. 4.1). Inputs per waypoint: the frame features (``state_features``: the
+coordinates, 3, or a pose's position and two rotation columns, 9), the waypoint index
+tau = i/63 (1) and, with ``local_geometry`` (point mass only), [d, grad d] (4). Output:
+(B, 64, velocity_dim) in the frame the input came in (3, or a pose's (v, omega), 6). Nothing
+here is equivariant beyond the 1D conv's own structure.
 
 Call: ``net(x_f, t, scene_f, cond) -> v_f`` with cond a ``frames.Conditioning``.
 
@@ -31,7 +33,7 @@ from .pointnet import PointNetEncoder, masked_max
 
 
 def waypoint_index(x: torch.Tensor) -> torch.Tensor:
-    """tau_i = i / (N - 1): (B, N, 3) -> (B, N, 1); invariant under every rigid motion."""
+    """tau_i = i / (N - 1): (B, N, ...) -> (B, N, 1); invariant under every rigid motion."""
     N = x.shape[1]
     return torch.linspace(0, 1, N, dtype=x.dtype, device=x.device).expand(x.shape[0], N)[..., None]
 
@@ -65,8 +67,12 @@ class DilatedTCN(nn.Module):
                  dilations: Sequence[int] = (1, 2, 4, 8, 16, 32), cond_dim: int = 1,
                  time_dim: int = 128, local_geometry: bool = False,
                  encoder: PointNetEncoder | None = None, kernel_size: int = 3, groups: int = 8,
-                 obstacle_attention: int = 0, attention_heads: int = 4):
+                 obstacle_attention: int = 0, attention_heads: int = 4, state_features: int = 3,
+                 velocity_dim: int = 3):
         super().__init__()
+        if local_geometry and state_features != 3:
+            raise ValueError("local_geometry is defined for the point mass (state_features 3) only, "
+                             f"got state_features={state_features}")
         if kernel_size % 2 != 1:
             raise ValueError(f"kernel_size must be odd (same-length output), got {kernel_size}")
         if channels % groups:
@@ -74,6 +80,7 @@ class DilatedTCN(nn.Module):
         if cond_dim < 0:
             raise ValueError(f"cond_dim must be >= 0, got {cond_dim}")
         self.channels, self.n_blocks, self.cond_dim = channels, n_blocks, cond_dim
+        self.state_features, self.velocity_dim = int(state_features), int(velocity_dim)
         self.local_geometry = bool(local_geometry)
         self.encoder = PointNetEncoder() if encoder is None else encoder
         self.time = TimeMLP(time_dim)
@@ -81,11 +88,11 @@ class DilatedTCN(nn.Module):
             if cond_dim else None
         z_dim = time_dim * (2 if cond_dim else 1) + self.encoder.out_dim
         self.z_act = nn.SiLU()
-        in_dim = 3 + 1 + (LOCAL_GEOMETRY_DIM if self.local_geometry else 0)
+        in_dim = self.state_features + 1 + (LOCAL_GEOMETRY_DIM if self.local_geometry else 0)
         self.inp = nn.Conv1d(in_dim, channels, 1)
         self.blocks = nn.ModuleList(ResidualBlock(channels, z_dim, d, kernel_size, groups)
                                     for d in dilation_schedule(n_blocks, dilations))
-        self.head = nn.Sequential(nn.GroupNorm(groups, channels), nn.SiLU(), nn.Conv1d(channels, 3, 1))
+        self.head = nn.Sequential(nn.GroupNorm(groups, channels), nn.SiLU(), nn.Conv1d(channels, self.velocity_dim, 1))
         if int(obstacle_attention) != obstacle_attention or not 0 <= obstacle_attention <= n_blocks:
             raise ValueError(f"obstacle_attention must be a number of blocks in 0..{n_blocks}, "
                              f"got {obstacle_attention}")
@@ -111,7 +118,7 @@ class DilatedTCN(nn.Module):
         return self.z_act(torch.cat(parts, -1))
 
     def forward(self, x_f: torch.Tensor, t: torch.Tensor, scene_f: Scene, cond: Conditioning) -> torch.Tensor:
-        """x_f (B, N, 3), t (B,), scene_f batched over B -> v_f (B, N, 3)."""
+        """x_f (B, N, state_features), t (B,), scene_f batched over B -> v_f (B, N, velocity_dim)."""
         feats = [x_f, waypoint_index(x_f)]
         if self.local_geometry:
             feats.append(local_geometry_features(x_f, scene_f))
@@ -125,4 +132,4 @@ class DilatedTCN(nn.Module):
             h = block(h, z)
             if tokens is not None and str(i) in self.attention:
                 h = self.attention[str(i)](h, tokens, mask)
-        return self.head(h).transpose(1, 2)                              # (B, N, 3)
+        return self.head(h).transpose(1, 2)                              # (B, N, velocity_dim)

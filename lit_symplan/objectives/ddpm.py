@@ -27,8 +27,14 @@ import math
 import torch
 
 from ..constants import N_WAYPOINTS
-from .prior import (DEFAULT_PRIOR_STD, check_prior_modes, check_prior_std, check_steps, interior_mask,
-                    pin, prior_noise, sample_prior, straight_line)
+from .prior import (DEFAULT_PRIOR_STD, R3, check_prior_modes, check_prior_std, check_steps, interior_mask,
+                    pin, prior_noise, sample_prior, space_of, straight_line)
+
+
+def _euclidean_only(field, space) -> None:
+    space = space_of(field, space)
+    if space != R3:
+        raise ValueError(f"DDPM works on Euclidean3 (the point mass) only, not {space!r}: use FlowMatching")
 
 
 class DDPM:
@@ -73,7 +79,8 @@ class DDPM:
         y_k = a.sqrt() * y0 + (1 - a).sqrt() * eps
         return line + self.prior_std * y_k, a.sqrt() * eps - (1 - a).sqrt() * y0
 
-    def loss(self, field, batch: dict, generator: torch.Generator | None = None) -> torch.Tensor:
+    def loss(self, field, batch: dict, generator: torch.Generator | None = None, space=None) -> torch.Tensor:
+        _euclidean_only(field, space)
         x1, s, g = batch["paths"], batch["start"], batch["goal"]
         B = x1.shape[0]
         k = torch.randint(1, self.T + 1, (B,), generator=generator).to(x1.device)

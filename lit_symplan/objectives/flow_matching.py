@@ -1,8 +1,13 @@
-"""Conditional flow matching (Lipman et al. 2023) with the linear path (paper Sec. 3.1).
+"""Conditional flow matching (Lipman et al. 2023) with the geodesic path (paper Sec. 3.1), on
+the field's state space (Riemannian FM, Chen & Lipman 2024; ``lit_symplan.geometry.spaces``):
 
-    x_t = (1 - t) x0 + t x1,   u_t = x1 - x0,   t ~ U[0, 1],  x0 ~ prior(s, g)
+    x_t = exp_x0(t log_x0(x1)),   u_t = log_x0(x1),   t ~ U[0, 1],  x0 ~ prior(s, g)
     loss = E || v(x_t, t | P) - u_t ||^2   over interior waypoints (endpoints are pinned)
-    sample: x_{k+1} = x_k + (1/steps) v(x_k, k/steps | P), endpoints re-pinned, k = 0..steps-1
+    sample: x_{k+1} = exp_xk((1/steps) v(x_k, k/steps | P)), endpoints re-pinned, k = 0..steps-1
+
+On the point mass that is x_t = (1 - t) x0 + t x1, u_t = x1 - x0 and the plain Euler step. On
+poses the tangent is (v, omega) (spatial angular velocity) and ``rot_weight`` weighs the
+angular part of the loss; ``prior_rot_std`` is the prior's angular noise (radians).
 
 The prior is the paper's white noise around the line, or with ``prior_modes = K`` the smooth
 bridge of ``prior.bridge_prior`` (an option; see that module for why it matters).
@@ -14,50 +19,60 @@ from __future__ import annotations
 import torch
 
 from ..constants import N_WAYPOINTS
-from .prior import (DEFAULT_PRIOR_STD, check_prior_modes, check_prior_std, check_steps, interior_mask,
-                    pin, sample_prior)
+from .prior import (DEFAULT_PRIOR_ROT_STD, DEFAULT_PRIOR_STD, R3, check_prior_modes, check_prior_std,
+                    check_steps, interior_mask, pin, sample_prior, space_of)
 
 
 class FlowMatching:
-    def __init__(self, steps: int = 8, prior_std: float = DEFAULT_PRIOR_STD, prior_modes: int | None = None):
+    def __init__(self, steps: int = 8, prior_std: float = DEFAULT_PRIOR_STD, prior_modes: int | None = None,
+                 prior_rot_std: float = DEFAULT_PRIOR_ROT_STD, rot_weight: float = 1.0):
         self.steps = check_steps(steps)
         self.prior_std = check_prior_std(prior_std)
         self.prior_modes = check_prior_modes(prior_modes)
+        self.prior_rot_std = check_prior_std(prior_rot_std)
+        if not rot_weight > 0:
+            raise ValueError(f"rot_weight must be > 0, got {rot_weight}")
+        self.rot_weight = float(rot_weight)
 
     def __repr__(self) -> str:
         modes = "" if self.prior_modes is None else f", prior_modes={self.prior_modes}"
-        return f"FlowMatching(steps={self.steps}, prior_std={self.prior_std}{modes})"
+        rot = (f", prior_rot_std={self.prior_rot_std}, rot_weight={self.rot_weight}"
+               if (self.prior_rot_std, self.rot_weight) != (DEFAULT_PRIOR_ROT_STD, 1.0) else "")
+        return f"FlowMatching(steps={self.steps}, prior_std={self.prior_std}{modes}{rot})"
 
-    def prior(self, start, goal, generator: torch.Generator | None = None) -> torch.Tensor:
-        """x0 (B, 64, 3): straight line + white N(0, prior_std^2) noise on interior waypoints,
+    def prior(self, start, goal, generator: torch.Generator | None = None, space=R3) -> torch.Tensor:
+        """x0 (B, 64, dim): the geodesic + white N(0, prior_std^2) noise on interior waypoints,
         or + the smooth bridge when ``prior_modes`` is set."""
-        return sample_prior(start, goal, self.prior_std, self.prior_modes, N_WAYPOINTS, generator)
+        return sample_prior(start, goal, self.prior_std, self.prior_modes, N_WAYPOINTS, generator, space,
+                            self.prior_rot_std)
 
     @staticmethod
-    def sample_path(x0: torch.Tensor, x1: torch.Tensor, t: torch.Tensor):
-        """x0, x1 (B, N, 3), t (B,) -> (x_t, target = x1 - x0)."""
-        tb = t[:, None, None]
-        return (1 - tb) * x0 + tb * x1, x1 - x0
+    def sample_path(x0: torch.Tensor, x1: torch.Tensor, t: torch.Tensor, space=R3):
+        """x0, x1 (B, N, dim), t (B,) -> (x_t, target = log_x0(x1) (B, N, tangent_dim))."""
+        return space.interpolate(x0, x1, t[:, None, None]), space.logmap(x0, x1)
 
-    def loss(self, field, batch: dict, generator: torch.Generator | None = None) -> torch.Tensor:
+    def loss(self, field, batch: dict, generator: torch.Generator | None = None, space=None) -> torch.Tensor:
+        space = space_of(field, space)
         x1, s, g = batch["paths"], batch["start"], batch["goal"]
-        x0 = self.prior(s, g, generator)
+        x0 = self.prior(s, g, generator, space)
         t = torch.rand(x1.shape[0], generator=generator, dtype=x1.dtype, device="cpu").to(x1.device)
-        x_t, target = self.sample_path(x0, x1, t)
+        x_t, target = self.sample_path(x0, x1, t, space)
         v = field(x_t, t, batch["scene"], s, g)
         w = interior_mask(x1.shape[1], x1.dtype, x1.device)
-        return ((v - target) ** 2 * w).sum() / (w.sum() * x1.shape[0] * 3)
+        err = space.scale_tangent((v - target) ** 2, 1.0, self.rot_weight)
+        return (err * w).sum() / (w.sum() * x1.shape[0] * space.tangent_dim)
 
     @torch.no_grad()
     def sample(self, field, scene, start, goal, steps: int | None = None,
-               generator: torch.Generator | None = None, x0: torch.Tensor | None = None) -> torch.Tensor:
-        """Euler integration from the prior: (B, 64, 3) world trajectories, endpoints exact.
-
-        x0 (B, 64, 3), optional: start from this prior sample instead of drawing one."""
+               generator: torch.Generator | None = None, x0: torch.Tensor | None = None,
+               space=None) -> torch.Tensor:
+        """Euler integration on the manifold from the prior: (B, 64, dim) world trajectories,
+        endpoints exact. x0 (B, 64, dim), optional: start from this prior sample instead."""
+        space = space_of(field, space)
         steps = self.steps if steps is None else check_steps(steps)
-        x = self.prior(start, goal, generator) if x0 is None else pin(x0, start, goal)
+        x = self.prior(start, goal, generator, space) if x0 is None else pin(x0, start, goal)
         dt = 1.0 / steps
         for k in range(steps):
             t = torch.full((x.shape[0],), k * dt, dtype=x.dtype, device=x.device)
-            x = pin(x + dt * field(x, t, scene, start, goal), start, goal)
+            x = pin(space.expmap(x, dt * field(x, t, scene, start, goal)), start, goal)
         return x

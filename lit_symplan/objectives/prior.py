@@ -1,7 +1,11 @@
-"""The prior both objectives start from: the straight line from s to g plus isotropic noise.
+"""The prior both objectives start from: the geodesic from s to g plus isotropic noise.
 
     x0_i = s + (i/(N-1)) (g - s) + prior_std * eps_i,  eps_i ~ N(0, I_3),  i = 1..N-2
     x0_0 = s,  x0_{N-1} = g  (pinned)
+
+on the point mass; on any state space (``lit_symplan.geometry.spaces``) the line is the
+space's geodesic and the noise a tangent vector, x0_i = exp(geo_i, eps_i) with eps_i ~ N(0, I)
+in the tangent space, its angular part (a pose's) scaled by ``rotation_std`` instead.
 
 Equivariant under SE(3): T x0 has the law of the prior of T P (the line moves with its
 endpoints and isotropic noise is rotation-invariant), so it is the same in every frame and the
@@ -29,16 +33,16 @@ import functools
 import torch
 
 from ..constants import N_WAYPOINTS
+from ..geometry.spaces import Euclidean3, StateSpace, pin
 
 DEFAULT_PRIOR_STD = 0.2
+DEFAULT_PRIOR_ROT_STD = 0.5      # radians, for spaces with an orientation
+R3 = Euclidean3()
 
 
 def straight_line(start: torch.Tensor, goal: torch.Tensor, n: int = N_WAYPOINTS) -> torch.Tensor:
     """start, goal (B, 3) -> (B, n, 3) evenly spaced waypoints, endpoints exact."""
-    tau = torch.linspace(0, 1, n, dtype=start.dtype, device=start.device)[None, :, None]
-    line = (1 - tau) * start[:, None, :] + tau * goal[:, None, :]
-    line[:, 0], line[:, -1] = start, goal
-    return line
+    return R3.geodesic(start, goal, n)
 
 
 def interior_mask(n: int, dtype, device) -> torch.Tensor:
@@ -49,29 +53,24 @@ def interior_mask(n: int, dtype, device) -> torch.Tensor:
     return m
 
 
-def pin(x: torch.Tensor, start: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
-    """Set x[:, 0] = start and x[:, -1] = goal exactly (out of place)."""
-    x = x.clone()
-    x[:, 0], x[:, -1] = start, goal
-    return x
-
-
 def prior_noise(batch: int, n: int, modes: int | None, dtype=torch.float32, device=None,
-                generator: torch.Generator | None = None) -> torch.Tensor:
-    """Unit-scale prior noise (batch, n, 3), zero at both ends: white N(0, I) on the interior
+                generator: torch.Generator | None = None, dims: int = 3) -> torch.Tensor:
+    """Unit-scale prior noise (batch, n, dims), zero at both ends: white N(0, I) on the interior
     (modes None, the paper's) or the bridge series of ``modes`` terms (largest marginal std 1)."""
     if modes is None:
-        eps = torch.randn((batch, n, 3), generator=generator, dtype=dtype, device="cpu")
+        eps = torch.randn((batch, n, dims), generator=generator, dtype=dtype, device="cpu")
         return (eps * interior_mask(n, dtype, "cpu")).to(device)
-    z = torch.randn((batch, modes, 3), generator=generator, dtype=dtype, device="cpu")
+    z = torch.randn((batch, modes, dims), generator=generator, dtype=dtype, device="cpu")
     return torch.einsum("nk,bkd->bnd", bridge_basis(n, modes, dtype), z).to(device)
 
 
 def sample_prior(start: torch.Tensor, goal: torch.Tensor, prior_std: float, modes: int | None = None,
-                 n: int = N_WAYPOINTS, generator: torch.Generator | None = None) -> torch.Tensor:
-    """x0 (B, n, 3) = straight line + prior_std * prior_noise: the one prior both objectives use."""
-    line = straight_line(start, goal, n)
-    return line + prior_std * prior_noise(line.shape[0], n, modes, line.dtype, line.device, generator)
+                 n: int = N_WAYPOINTS, generator: torch.Generator | None = None, space: StateSpace = R3,
+                 rotation_std: float = DEFAULT_PRIOR_ROT_STD) -> torch.Tensor:
+    """x0 (B, n, dim) = exp(geodesic, scaled prior_noise), pinned: the one prior both objectives use."""
+    line = space.geodesic(start, goal, n)
+    eps = prior_noise(line.shape[0], n, modes, line.dtype, line.device, generator, space.tangent_dim)
+    return pin(space.expmap(line, space.scale_tangent(eps, prior_std, rotation_std)), start, goal)
 
 
 def gaussian_prior(start: torch.Tensor, goal: torch.Tensor, prior_std: float,
@@ -100,6 +99,12 @@ def bridge_prior(start: torch.Tensor, goal: torch.Tensor, prior_std: float, mode
                  n: int = N_WAYPOINTS, generator: torch.Generator | None = None) -> torch.Tensor:
     """The smooth bridge prior (module docstring), pinned."""
     return sample_prior(start, goal, prior_std, modes, n, generator)
+
+
+def space_of(field, space: StateSpace | None = None) -> StateSpace:
+    """The state space an objective works on: ``space`` if given, else the field's (a plain
+    function as a field, e.g. an oracle in a test, acts on R^3)."""
+    return space if space is not None else getattr(field, "space", R3)
 
 
 def check_prior_modes(modes) -> int | None:

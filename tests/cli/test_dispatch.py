@@ -1,10 +1,8 @@
-"""The command dispatcher: unknown commands, bad input as one line, rigid routing."""
+"""The command dispatcher: unknown commands, bad input as one line."""
 import subprocess
 import sys
 
-import pytest
-
-from lit_symplan.cli.main import COMMANDS, _rigid_route, main
+from lit_symplan.cli.main import COMMANDS, main
 
 
 def test_help_lists_every_command(capsys):
@@ -26,13 +24,6 @@ def test_bad_input_is_one_line_error():
     assert r.stderr.strip().splitlines()[-1].startswith("error: unknown planner 'nope'")
 
 
-def test_rigid_configs_route_to_rigid_module():
-    from lit_symplan.rigid import train as rtrain
-    fn, argv = _rigid_route("fit", ["--config", "configs/cells/rigid/reduced.yaml"])
-    assert fn is rtrain.main and argv[0] == "fit"
-    assert _rigid_route("fit", ["--config", "configs/cells/reduced.yaml"]) is None   # control
-    from lit_symplan.rigid import evaluate as reval
-    fn, argv = _rigid_route("evaluate", ["--domain", "rigid", "--planner", "geodesic"])
-    assert fn is reval.main and argv == ["--planner", "geodesic"]
-    with pytest.raises(ValueError, match="--domain"):
-        _rigid_route("evaluate", ["--domain", "mars"])
+def test_evaluate_domain_is_an_option_not_routing(capsys):
+    assert main(["evaluate", "--domain", "mars", "--planner", "geodesic"]) == 2   # argparse: bad choice
+    assert "--domain" in capsys.readouterr().err

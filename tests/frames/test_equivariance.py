@@ -15,7 +15,6 @@ from lit_symplan.frames.equivariance import axial_fraction, equivariance_error, 
 from lit_symplan.geometry.se3 import random_rigid_motion
 from lit_symplan.models import DilatedTCN, PointNetEncoder, VelocityField
 
-TOL = {torch.float32: 1e-4, torch.float64: 1e-9}
 BROKEN = 1e-3            # a negative control must be at least this far from equivariant
 
 
@@ -70,22 +69,22 @@ def _make(make):
 @pytest.mark.parametrize("local_geometry", [False, True])
 @pytest.mark.parametrize("frame_cls,make,trans_eq,rot_eq", CASES)
 @given(seed=st.integers(0, 2**31 - 1))
-def test_translation(frame_cls, make, trans_eq, rot_eq, local_geometry, dtype, seed):
+def test_translation(frame_cls, make, trans_eq, rot_eq, local_geometry, dtype, seed, tol):
     f = field(frame_cls(), _make(make), dtype, local_geometry)
     task, Q, tau = task_and_motion(seed, dtype, translation_only=True)
     err = equivariance_error(f, task, Q, tau)
-    assert (err < TOL[dtype]) if trans_eq else (err > BROKEN), err
+    assert (err < tol[dtype]) if trans_eq else (err > BROKEN), err
 
 
 @pytest.mark.parametrize("dtype", [torch.float64, torch.float32])
 @pytest.mark.parametrize("local_geometry", [False, True])
 @pytest.mark.parametrize("frame_cls,make,trans_eq,rot_eq", CASES)
 @given(seed=st.integers(0, 2**31 - 1))
-def test_rigid_motion(frame_cls, make, trans_eq, rot_eq, local_geometry, dtype, seed):
+def test_rigid_motion(frame_cls, make, trans_eq, rot_eq, local_geometry, dtype, seed, tol):
     f = field(frame_cls(), _make(make), dtype, local_geometry)
     task, Q, tau = task_and_motion(seed, dtype)
     err = equivariance_error(f, task, Q, tau)
-    assert (err < TOL[dtype]) if rot_eq else (err > BROKEN), err
+    assert (err < tol[dtype]) if rot_eq else (err > BROKEN), err
 
 
 @pytest.mark.parametrize("make", [tiny_tcn, "so2"])
@@ -102,13 +101,13 @@ def test_the_fields_checked_are_not_trivially_equivariant(make):
 @pytest.mark.parametrize("k", [1, 3, 8])
 @settings(max_examples=8)
 @given(seed=st.integers(0, 2**31 - 1), j=st.integers(0, 31))
-def test_frame_averaging_at_its_rolls(k, seed, j):
+def test_frame_averaging_at_its_rolls(k, seed, j, tol):
     """A f is C_K-equivariant: SE(3)-equivariant for every T whose residual roll is 2 pi j / K."""
     f = field(FrameAveraging(Reduced(), k=k))
     task, Q0, tau0 = task_and_motion(seed, torch.float64)
     theta = torch.full((2,), 2 * math.pi * (j % k) / k, dtype=torch.float64)
     Q, tau = motion_with_roll(task["start"], task["goal"], Q0, tau0, theta)
-    assert equivariance_error(f, task, Q, tau) < TOL[torch.float64]
+    assert equivariance_error(f, task, Q, tau) < tol[torch.float64]
 
 
 @given(seed=st.integers(0, 2**31 - 1))

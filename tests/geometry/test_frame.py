@@ -2,7 +2,7 @@
 
 Every property runs on the real rule (``query_frame``) and on negative controls that must fail
 it (helpers in ``lit_symplan.geometry.testing``); float64 is exact to rounding, float32 is
-checked to TOL[float32].
+checked to tol[float32] (the conftest fixture).
 """
 import numpy as np
 import pytest
@@ -18,7 +18,6 @@ from lit_symplan.geometry.testing import (assert_property, denominator, endpoint
                                           frame_perturbed_axis, frame_without_midpoint,
                                           residual_error, rigid_motions, rotation_error, tasks)
 
-TOL = {torch.float32: 1e-4, torch.float64: 1e-9}
 DTYPES = [torch.float64, torch.float32]
 
 
@@ -26,21 +25,21 @@ DTYPES = [torch.float64, torch.float32]
 @pytest.mark.parametrize("rule,holds", [(query_frame, True), (frame_without_midpoint, False),
                                         (frame_origin_at_start, False), (frame_perturbed_axis, False)])
 @given(task=tasks())
-def test_endpoints(rule, holds, dtype, task):
+def test_endpoints(rule, holds, dtype, task, tol):
     """Phi(s) = (-l/2, 0, 0), Phi(g) = (+l/2, 0, 0)."""
     s, g = task
     if not holds:   # a control must fail on a batch it can fail on: shift it off the origin
         s, g = s + 0.5, g + 0.5
-    assert_property(endpoint_error(rule, s, g, dtype), holds, TOL[dtype] * 10, what="endpoints")
+    assert_property(endpoint_error(rule, s, g, dtype), holds, tol[dtype] * 10, what="endpoints")
 
 
 @pytest.mark.parametrize("dtype", DTYPES)
 @given(task=tasks())
-def test_rotation_is_proper(dtype, task):
+def test_rotation_is_proper(dtype, task, tol):
     R, _, _ = query_frame(torch.tensor(task[0], dtype=dtype), torch.tensor(task[1], dtype=dtype))
-    assert_property(rotation_error(R), True, TOL[dtype], what="R in SO(3)")
+    assert_property(rotation_error(R), True, tol[dtype], what="R in SO(3)")
     # control: the frame's rows as [u, u x n, n] form a reflection (det = -1), which must be caught
-    assert_property(rotation_error(R[:, [0, 2, 1]]), False, TOL[dtype], what="R in SO(3)")
+    assert_property(rotation_error(R[:, [0, 2, 1]]), False, tol[dtype], what="R in SO(3)")
 
 
 @pytest.mark.parametrize("rule,holds", [("argmin", True), ("argmax", False), ("fixed", False)])
@@ -81,10 +80,10 @@ def test_denominator_bound_is_tight():
                                         (frame_axis_from_position, True),
                                         (frame_without_midpoint, False), (frame_perturbed_axis, False)])
 @given(task=tasks(), T=rigid_motions())
-def test_proposition_1(rule, holds, dtype, task, T):
+def test_proposition_1(rule, holds, dtype, task, T, tol):
     """Phi_{TP} o T o Phi_P^{-1} = R_1(theta): a rotation about the first axis, for every T."""
     err, _ = residual_error(rule, *task, *T, dtype=dtype)
-    assert_property(err, holds, TOL[dtype] * 100, what="Proposition 1")
+    assert_property(err, holds, tol[dtype] * 100, what="Proposition 1")
 
 
 @pytest.mark.parametrize("rule,holds", [(query_frame, True), (frame_without_midpoint, True),

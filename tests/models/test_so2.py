@@ -12,7 +12,6 @@ from lit_symplan.geometry import roll
 from lit_symplan.models import (ComplexConv1d, ComplexLinear, DilatedTCN, PointNetEncoder,
                                 SO2EquivariantTCN, SO2PointNetEncoder)
 
-TOL = {torch.float32: 1e-4, torch.float64: 1e-9}
 
 
 @functools.lru_cache(maxsize=None)
@@ -36,12 +35,12 @@ def as_field(net, l):
 @pytest.mark.parametrize("local_geometry", [False, True])
 @pytest.mark.parametrize("kind,equivariant", [("so2", True), ("plain", False)])
 @given(seed=st.integers(0, 2**31 - 1), theta=st.floats(0.05, 2 * math.pi - 0.05))
-def test_roll_equivariance(kind, equivariant, local_geometry, dtype, seed, theta):
+def test_roll_equivariance(kind, equivariant, local_geometry, dtype, seed, theta, tol):
     net = tiny(kind, local_geometry, dtype)
     task = random_task(torch.Generator().manual_seed(seed), batch=2, dtype=dtype)
     Q = roll(torch.full((2,), theta, dtype=dtype))
     err = equivariance_error(as_field(net, torch.rand(2, 1, dtype=dtype)), task, Q, torch.zeros(2, 3, dtype=dtype))
-    assert (err < TOL[dtype]) if equivariant else (err > 1e-3), err
+    assert (err < tol[dtype]) if equivariant else (err > 1e-3), err
 
 
 @given(seed=st.integers(0, 2**31 - 1), theta=st.floats(0, 2 * math.pi))

@@ -1,22 +1,28 @@
-"""The rigid command lines: generate, evaluate, table (tiny inputs; one-line errors)."""
+"""The rigid body through the one CLI: generate, evaluate --domain rigid, the table (tiny inputs;
+one-line errors)."""
 import json
 
 import numpy as np
 
-from lit_symplan.rigid import evaluate, generate, table
+from lit_symplan.cli.main import main as cli
+from lit_symplan.eval import rigid as evaluate
+from lit_symplan.eval import rigid_table as table
 
 
 def test_evaluate_geodesic_writes_recheckable_results(tmp_path, capsys):
     out = tmp_path / "geo"
-    assert evaluate.main(["--planner", "geodesic", "--envs", "250", "--pairs", "3", "--out", str(out)]) == 0
+    assert cli(["evaluate", "--domain", "rigid", "--planner", "geodesic", "--envs", "250", "--pairs", "3",
+                "--out", str(out), "--no-progress"]) == 0
     m = json.loads((out / "metrics.json").read_text())
     assert m["queries"] == 3 and m["paper"]["floor"] == 4.8
     with np.load(out / "results.npz") as z:
         d = {k: z[k] for k in z.files}
     assert d["samples_pose"].shape == (3, 1, 64, 7) and d["samples"].shape == (3, 1, 64, 3)
     np.testing.assert_array_equal(evaluate.recheck(d), d["free"])
-    assert evaluate.main(["--planner", "geodesic", "--envs", "9-3"]) == 2
+    assert cli(["evaluate", "--domain", "rigid", "--planner", "geodesic", "--envs", "9-3"]) == 2
     assert "error" in capsys.readouterr().err
+    assert cli(["evaluate", "--domain", "rigid", "--planner", "geodesic", "--clutter", "5"]) == 2
+    assert "for the point mass" in capsys.readouterr().err
 
 
 def test_table_formats_rows(tmp_path):
@@ -31,18 +37,19 @@ def test_table_formats_rows(tmp_path):
 
 def test_generate_rejects_bad_configs(tmp_path, capsys):
     bad = tmp_path / "bad.yaml"
-    bad.write_text("envs: '250-251'\npairs_per_env: 1\nruns_per_pair: 1\n")
-    assert generate.main(["--config", str(bad)]) == 2
-    bad.write_text("envs: '0'\npairs_per_env: 1\nruns_per_pair: 1\nbogus: 3\n")
-    assert generate.main(["--config", str(bad)]) == 2
-    assert generate.main(["--config", str(tmp_path / "nope.yaml")]) == 2
+    bad.write_text("space: se3\nenvs: '250-251'\npairs_per_env: 1\nruns_per_pair: 1\n")
+    assert cli(["generate", "--config", str(bad)]) == 2
+    bad.write_text("space: se3\nenvs: '0'\npairs_per_env: 1\nruns_per_pair: 1\nbogus: 3\n")
+    assert cli(["generate", "--config", str(bad)]) == 2
+    bad.write_text("space: mars\nenvs: '0'\n")
+    assert cli(["generate", "--config", str(bad)]) == 2
     err = capsys.readouterr().err
-    assert "held-out" in err and "bogus" in err and "does not exist" in err
+    assert "held-out" in err and "bogus" in err and "space must be" in err
 
 
 def test_generate_tiny(tmp_path):
     cfg = tmp_path / "c.yaml"
-    cfg.write_text("envs: '5'\npairs_per_env: 1\nruns_per_pair: 1\nexpert: {refine_iters: 1}\n")
-    assert generate.main(["--config", str(cfg), "--out", str(tmp_path / "d")]) == 0
+    cfg.write_text("space: se3\nenvs: '5'\npairs_per_env: 1\nruns_per_pair: 1\nexpert: {refine_iters: 1}\n")
+    assert cli(["generate", "--config", str(cfg), "--out", str(tmp_path / "d"), "--no-progress"]) == 0
     man = json.loads((tmp_path / "d" / "manifest.json").read_text())
     assert man["envs"] == [5] and (tmp_path / "d" / "env_0005.npz").is_file()

@@ -4,14 +4,14 @@ import pytest
 
 from lit_symplan.benchmark import make_scene
 from lit_symplan.data.shards import load_shard
-from lit_symplan.rigid.body import L_BODY_OFFSETS, L_BODY_MAX_OFFSET
-from lit_symplan.rigid.collision import pose_clearance, pose_segment_free
+from lit_symplan.geometry.body import L_BODY_OFFSETS, L_BODY_MAX_OFFSET
+from lit_symplan.geometry.pose_collision import pose_clearance, pose_segment_free
 from lit_symplan.geometry.compiled import scene_arrays
-from lit_symplan.rigid.dataset import load_rigid_shard, verify_shard, write_env
-from lit_symplan.rigid.evaluate import evaluate_rigid, expert_sampler, geodesic_sampler, recheck, summarize
-from lit_symplan.rigid.expert import RigidExpert, elastic_round
-from lit_symplan.rigid.poses import geodesic_trajectory, pose_distance
-from lit_symplan.rigid.problems import rigid_heldout_problems
+from lit_symplan.data.rigid_shards import load_rigid_shard, verify_shard, write_env
+from lit_symplan.eval.rigid import evaluate_rigid, expert_sampler, geodesic_sampler, recheck, summarize
+from lit_symplan.planners.rigid_expert import RigidExpert, elastic_round
+from lit_symplan.geometry.poses import geodesic_trajectory, pose_distance
+from lit_symplan.benchmark.rigid_problems import rigid_heldout_problems
 
 
 @pytest.fixture(scope="module")
@@ -25,7 +25,7 @@ def expert():
 
 
 def test_heldout_problems_are_free_and_separated(problems):
-    from lit_symplan.rigid.collision import body_clearance
+    from lit_symplan.geometry.pose_collision import body_clearance
     assert len(problems) == 6
     for p in problems:
         sc = make_scene(p.env_index)

@@ -7,11 +7,11 @@ from hypothesis import given, strategies as st
 from lit_symplan.geometry import Scene, sdf
 from lit_symplan.geometry.se3 import quat_to_matrix
 from lit_symplan.benchmark import make_scene
-from lit_symplan.rigid.body import L_BODY_OFFSETS, L_BODY_MAX_OFFSET, sphere_centers
-from lit_symplan.rigid.collision import body_clearance, pose_clearance, pose_clearance_multi
-from lit_symplan.rigid.poses import (check_poses, densify, geodesic_trajectory, pose_distance,
+from lit_symplan.geometry.body import L_BODY_OFFSETS, L_BODY_MAX_OFFSET, sphere_centers
+from lit_symplan.geometry.pose_collision import body_clearance, pose_clearance, pose_clearance_multi
+from lit_symplan.geometry.poses import (check_poses, densify, geodesic_trajectory, pose_distance,
                                      resample_keep_vertices, segment_counts)
-from lit_symplan.rigid.so3 import (matrix_to_quat, quat_angle, quat_conj, quat_exp, quat_log, quat_mul,
+from lit_symplan.geometry.so3 import (matrix_to_quat, quat_angle, quat_conj, quat_exp, quat_log, quat_mul,
                                    random_quaternion, slerp)
 
 seeds = st.integers(0, 2**31 - 1)

@@ -4,10 +4,10 @@ model:
   field:
     init_args:
       frame:
-        class_path: lit_symplan.rigid.PoseFrameAveraging
+        class_path: lit_symplan.frames.FrameAveraging
         init_args:
           k: 8
           frame:
-            class_path: lit_symplan.rigid.PoseFrame
+            class_path: lit_symplan.frames.Reduced
             init_args:
-              frame: {class_path: lit_symplan.frames.Reduced}
+              space: {class_path: lit_symplan.geometry.SE3Poses}

@@ -1,4 +1,4 @@
-# Seconds on one core (tests / smoke runs) on `python -m lit_symplan.rigid.generate --config configs/data/rigid_tiny.yaml`.
+# Seconds on one core (tests / smoke runs) on `python -m lit_symplan generate --config configs/data/rigid_tiny.yaml`.
 trainer:
   max_epochs: 2
   log_every_n_steps: 1

@@ -1,9 +1,9 @@
-# Rigid body, world frame (paper Table replications, "World" column).
+# Rigid body, world frame (paper Table replications, "World" column); see reduced.yaml.
 model:
   name: rigid_world
   field:
     init_args:
       frame:
-        class_path: lit_symplan.rigid.PoseFrame
+        class_path: lit_symplan.frames.World
         init_args:
-          frame: {class_path: lit_symplan.frames.World}
+          space: {class_path: lit_symplan.geometry.SE3Poses}   # the rigid body: poses in SE(3)

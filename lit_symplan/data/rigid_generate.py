@@ -1,4 +1,4 @@
-"""``python -m lit_symplan.rigid.generate --config configs/data/rigid_<preset>.yaml [--out DIR]``
+"""``python -m lit_symplan.data.rigid_generate --config configs/data/rigid_<preset>.yaml [--out DIR]``
 
 Writes one rigid shard per environment (``dataset.write_env``) and ``DIR/manifest.json``.
 Config keys (others are an error): seed, envs ('0-49'), pairs_per_env, runs_per_pair,
@@ -6,8 +6,6 @@ reversals, expert {max_iterations, timeout (a safety net), range, margin, min_st
 """
 from __future__ import annotations
 
-import argparse
-import sys
 import time
 from collections import Counter
 from pathlib import Path
@@ -16,11 +14,12 @@ import yaml
 from tqdm import tqdm
 
 from ..benchmark import parse_env_range
-from ..data.shards import atomic_write_json
-from .dataset import GENERATOR, write_env
-from .expert import RigidExpert
+from ..constants import HELDOUT_START
+from .shards import atomic_write_json
+from .rigid_shards import GENERATOR, write_env
+from ..planners.rigid_expert import RigidExpert
 
-KEYS = {"seed", "envs", "pairs_per_env", "runs_per_pair", "reversals", "expert", "out"}
+KEYS = {"space", "seed", "envs", "pairs_per_env", "runs_per_pair", "reversals", "expert", "out"}
 
 
 def load_config(path) -> dict:
@@ -34,28 +33,26 @@ def load_config(path) -> dict:
     for k in ("envs", "pairs_per_env", "runs_per_pair"):
         if k not in cfg:
             raise ValueError(f"config {p}: missing key {k!r}")
-    cfg.setdefault("seed", 0); cfg.setdefault("reversals", True); cfg.setdefault("expert", {})
+    cfg.setdefault("seed", 0)
+    cfg.setdefault("reversals", True)
+    cfg.setdefault("expert", {})
     cfg["env_list"] = parse_env_range(cfg["envs"])
-    if any(e >= 250 for e in cfg["env_list"]):
+    if any(e >= HELDOUT_START for e in cfg["env_list"]):
         raise ValueError(f"config {p}: envs {cfg['envs']!r} include held-out environments (>= 250)")
     return cfg
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m lit_symplan.rigid.generate", description=__doc__.split("\n")[0])
-    ap.add_argument("--config", required=True)
-    ap.add_argument("--out", default=None)
-    a = ap.parse_args(argv)
+def generate(config_path, out=None, progress: bool = True) -> int:
+    """Generate the rigid preset at ``config_path`` into ``out`` (default: its ``out``); exit status."""
+    cfg = load_config(config_path)
+    out = Path(out or cfg.get("out") or "data/rigid")
     try:
-        cfg = load_config(a.config)
-        out = Path(a.out or cfg.get("out") or "data/rigid")
         expert = RigidExpert(**cfg["expert"])
-    except (ValueError, FileNotFoundError, TypeError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
+    except TypeError as e:
+        raise ValueError(f"config {config_path}: bad expert settings ({e})") from None
     t0 = time.time()
     total: Counter = Counter()
-    for e in tqdm(cfg["env_list"], desc="rigid shards"):
+    for e in tqdm(cfg["env_list"], desc="rigid shards", disable=not progress):
         _, stats = write_env(out, e, cfg["pairs_per_env"], cfg["runs_per_pair"], expert, cfg["seed"],
                              cfg["reversals"])
         total.update(stats or {"skipped_existing": 1})
@@ -64,7 +61,3 @@ def main(argv: list[str] | None = None) -> int:
         "envs": cfg["env_list"], "stats": dict(total), "seconds": time.time() - t0})
     print(f"wrote {len(cfg['env_list'])} rigid shards to {out} ({dict(total)})")
     return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

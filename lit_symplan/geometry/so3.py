@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from ..geometry.se3 import quat_to_matrix
+from .se3 import quat_to_matrix
 
 __all__ = ["quat_mul", "quat_conj", "quat_normalize", "quat_canonical", "quat_exp", "quat_log",
            "quat_angle", "slerp", "matrix_to_quat", "quat_to_matrix", "random_quaternion",

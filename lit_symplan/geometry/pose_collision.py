@@ -18,8 +18,8 @@ import numba as nb
 import numpy as np
 
 from ..constants import ROBOT_RADIUS, SPACING
-from ..geometry.compiled import batched_scene_arrays, scene_arrays, sdf_point
-from ..geometry.scene import Scene
+from .compiled import batched_scene_arrays, scene_arrays, sdf_point
+from .scene import Scene
 from .body import L_BODY_OFFSETS
 
 _JIT = dict(cache=True, fastmath=False)

@@ -1,8 +1,8 @@
 """The rigid-body rows of the paper's Table replications, ours beside the paper's.
 
-    python -m lit_symplan.rigid.table --floor DIR --world DIR --reduced DIR [--label "20 ep."]
+    python -m lit_symplan.eval.rigid_table --floor DIR --world DIR --reduced DIR [--label "20 ep."]
 
-Each DIR holds a ``metrics.json`` written by ``python -m lit_symplan.rigid.evaluate --out DIR``.
+Each DIR holds a ``metrics.json`` written by ``python -m lit_symplan.eval.rigid --out DIR``.
 Prints a markdown table: free rate (%) of world and reduced, the gap, the ratio, the floor,
 with the paper's 20-epoch values (world 2.8, reduced 6.2, gap +3.4, floor 4.8).
 """
@@ -13,13 +13,13 @@ import json
 import sys
 from pathlib import Path
 
-from .evaluate import PAPER
+from .rigid import PAPER
 
 
 def _free(d: str) -> dict:
     p = Path(d) / "metrics.json"
     if not p.is_file():
-        raise FileNotFoundError(f"{p} does not exist (run python -m lit_symplan.rigid.evaluate --out {d})")
+        raise FileNotFoundError(f"{p} does not exist (run python -m lit_symplan.eval.rigid --out {d})")
     return json.loads(p.read_text())
 
 
@@ -37,7 +37,7 @@ def rows(floor: dict, world: dict, reduced: dict, label: str) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m lit_symplan.rigid.table", description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(prog="python -m lit_symplan.eval.rigid_table", description=__doc__.split("\n")[0])
     ap.add_argument("--floor", required=True); ap.add_argument("--world", required=True)
     ap.add_argument("--reduced", required=True); ap.add_argument("--label", default="20 ep., CPU scale")
     a = ap.parse_args(argv)

@@ -13,14 +13,11 @@ or a learned planner with ``sample(scene, start, goal, num_samples, steps, gener
 plus samples_pose (Q,K,64,7), start_pose/goal_pose (Q,7), solved (Q,K), so every free flag is
 recheckable from the file (``recheck``).
 
-    python -m lit_symplan.rigid.evaluate --planner geodesic|expert [--envs 250-299] [--pairs 10] [--out DIR]
-    python -m lit_symplan.rigid.evaluate --ckpt CKPT [--samples 20] [--steps 8] [--out DIR]
+    python -m lit_symplan.eval.rigid --planner geodesic|expert [--envs 250-299] [--pairs 10] [--out DIR]
+    python -m lit_symplan.eval.rigid --ckpt CKPT [--samples 20] [--steps 8] [--out DIR]
 """
 from __future__ import annotations
 
-import argparse
-import json
-import sys
 import time
 from pathlib import Path
 
@@ -31,14 +28,13 @@ from tqdm import tqdm
 from ..benchmark import make_scene, parse_env_range
 from ..constants import HELDOUT_PAIRS, N_WAYPOINTS, ROBOT_RADIUS, SPACING
 from ..data.shards import atomic_write_bytes, atomic_write_json
-from ..eval.metrics import best_of_k, free_rate
+from .metrics import best_of_k, free_rate
 from ..geometry.scene import SCENE_KEYS, Scene
-from ..planners.ompl_rrt import MAX_ITERATIONS, SAFETY_TIMEOUT
-from .body import L_BODY_OFFSETS
-from .collision import pose_clearance, pose_clearance_multi
-from .expert import RigidExpert
-from .poses import geodesic_trajectory
-from .problems import rigid_heldout_problems
+from ..geometry.body import L_BODY_OFFSETS
+from ..geometry.pose_collision import pose_clearance, pose_clearance_multi
+from ..planners.rigid_expert import RigidExpert
+from ..geometry.poses import geodesic_trajectory
+from ..benchmark.rigid_problems import rigid_heldout_problems
 
 PAPER = {"floor": 4.8, "world_20ep": 2.8, "reduced_20ep": 6.2, "world_best": 3.1, "reduced_best": 10.0}
 
@@ -118,7 +114,8 @@ def learned_sampler(planner, steps: int, seed: int = 0):
     g = torch.Generator().manual_seed(seed)
 
     def fn(scene, starts, goals, k):
-        x = planner.sample_batch(scene, starts, goals, num_samples=k, steps=steps, generator=g)
+        scenes = Scene.stack([scene] * len(starts))               # one environment, every query
+        x = planner.sample_batch(scenes, starts, goals, num_samples=k, steps=steps, generator=g)
         return x.detach().double().cpu().numpy(), np.ones(x.shape[:2], bool)
     return fn
 
@@ -131,47 +128,29 @@ def save(out: Path, d: dict, meta: dict) -> dict:
     return m
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m lit_symplan.rigid.evaluate",
-                                 description="held-out evaluation of a rigid-body planner")
-    g = ap.add_mutually_exclusive_group(required=True)
-    g.add_argument("--planner", choices=["geodesic", "expert"])
-    g.add_argument("--ckpt")
-    ap.add_argument("--envs", default="250-299")
-    ap.add_argument("--pairs", type=int, default=HELDOUT_PAIRS)
-    ap.add_argument("--samples", type=int, default=None, help="per query (default 20 learned, 1 otherwise)")
-    ap.add_argument("--steps", type=int, default=8)
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--max-iterations", type=int, default=MAX_ITERATIONS,
-                    help="expert RRT-Connect iterations per call (the budget)")
-    ap.add_argument("--timeout", type=float, default=SAFETY_TIMEOUT,
-                    help="expert wall-clock safety net per RRT-Connect call, seconds")
-    ap.add_argument("--out", default=None)
-    a = ap.parse_args(argv)
-    try:
-        envs = parse_env_range(a.envs)
-        if a.pairs < 1:
-            raise ValueError(f"--pairs must be >= 1, got {a.pairs}")
-        problems = rigid_heldout_problems(envs=envs, pairs=a.pairs)
-        if a.planner == "geodesic":
-            fn, k, name = geodesic_sampler, a.samples or 1, "geodesic"
-        elif a.planner == "expert":
-            fn, k, name = expert_sampler(RigidExpert(max_iterations=a.max_iterations, timeout=a.timeout), a.seed), a.samples or 1, "rigid_expert"
-        else:
-            from .planner import RigidPlanner
-            planner = RigidPlanner.from_checkpoint(a.ckpt)
-            fn, k, name = learned_sampler(planner, a.steps, a.seed), a.samples or 20, Path(a.ckpt).stem
-    except (ValueError, FileNotFoundError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
+def run(args, planner=None) -> dict:
+    """``evaluate`` for the rigid body: args as ``cli.evaluate`` parses them; ``planner`` a loaded
+    pose planner (else ``args.planner`` names geodesic or expert). Writes DIR/results.npz and
+    metrics.json; returns the metrics."""
+    if args.clutter is not None or args.training_pairs or args.seen_envs:
+        raise ValueError("--clutter, --training-pairs and --seen-envs are for the point mass; the rigid "
+                         "body is evaluated on its held-out problems")
+    envs = parse_env_range(args.envs)
+    if args.pairs < 1:
+        raise ValueError(f"--pairs must be >= 1, got {args.pairs}")
+    problems = rigid_heldout_problems(envs=envs, pairs=args.pairs)
+    if planner is not None:
+        fn, k, name = learned_sampler(planner, args.steps, args.seed), args.samples or 20, planner.name
+    elif args.planner == "geodesic":
+        fn, k, name = geodesic_sampler, args.samples or 1, "geodesic"
+    elif args.planner == "expert":
+        expert = RigidExpert(max_iterations=args.max_iterations, timeout=args.timeout)
+        fn, k, name = expert_sampler(expert, args.seed), args.samples or 1, "rigid_expert"
+    else:
+        raise ValueError(f"unknown rigid planner {args.planner!r}; choose from geodesic, expert")
     torch.set_num_threads(1)
-    d = evaluate_rigid(fn, problems, k, desc=name)
-    meta = {"planner": name, "envs": a.envs, "pairs": a.pairs, "steps": a.steps, "seed": a.seed,
-            "command": "python -m lit_symplan.rigid.evaluate " + " ".join(argv if argv is not None else sys.argv[1:])}
-    m = summarize(d) if a.out is None else save(Path(a.out), d, meta)
-    print(json.dumps({**m, **meta} if a.out is None else m, indent=1))
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
+    d = evaluate_rigid(fn, problems, k, desc=name, progress=not args.no_progress)
+    meta = {"domain": "rigid", "planner": name, "envs": args.envs, "pairs": args.pairs, "steps": args.steps,
+            "seed": args.seed}
+    out = Path(args.out) if args.out else Path("results") / (args.cell or name)
+    return {**save(out, d, meta), "out": str(out)}

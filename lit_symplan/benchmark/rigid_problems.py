@@ -12,12 +12,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..benchmark.problems import MIN_SEPARATION, SAMPLE_BOUND
-from ..benchmark.scenes import DEFAULT_SEED, env_rng, make_scene
+from .problems import MIN_SEPARATION, SAMPLE_BOUND
+from .scenes import DEFAULT_SEED, env_rng, make_scene
 from ..constants import HELDOUT_ENVS, HELDOUT_PAIRS, ROBOT_RADIUS
 from ..geometry.scene import Scene
-from .collision import body_clearance
-from .so3 import random_quaternion_np
+from ..geometry.pose_collision import body_clearance
+from ..geometry.so3 import random_quaternion_np
 
 _RIGID_HELDOUT_STREAM = 29
 _RIGID_TRAIN_STREAM = 41

@@ -18,7 +18,7 @@ import numpy as np
 import torch
 
 from ..constants import N_WAYPOINTS, SPACING
-from ..geometry.validate import check_finite
+from .validate import check_finite
 from .body import L_BODY_MAX_OFFSET
 from .so3 import quat_angle, quat_canonical, quat_normalize, slerp
 

@@ -23,12 +23,12 @@ import numpy as np
 
 from ..benchmark.scenes import DEFAULT_SEED, make_scene
 from ..constants import N_WAYPOINTS
-from ..data.shards import load_shard, save_shard, shard_name
-from .body import L_BODY_OFFSETS
-from .collision import pose_clearance
-from .expert import RigidExpert
-from .poses import check_poses, reverse_trajectory
-from .problems import rigid_training_pairs
+from .shards import load_shard, save_shard, shard_name
+from ..geometry.body import L_BODY_OFFSETS
+from ..geometry.pose_collision import pose_clearance
+from ..planners.rigid_expert import RigidExpert
+from ..geometry.poses import check_poses, reverse_trajectory
+from ..benchmark.rigid_problems import rigid_training_pairs
 
 GENERATOR = "rigid-expert-v1"
 PAIR_STREAM = 101
@@ -92,9 +92,13 @@ def write_env(out, env_index: int, pairs: int, runs_per_pair: int, expert: Rigid
     return path, stats
 
 
-def load_rigid_shard(path) -> dict:
-    """``load_shard`` plus the rigid keys; ValueError naming the file if any is missing or off."""
-    d = load_shard(path)
+def is_pose_shard(d: dict) -> bool:
+    """Whether a loaded shard holds rigid-body poses (its ``state_space`` is "se3")."""
+    return str(np.asarray(d.get("state_space", "r3"))) == "se3"
+
+
+def check_pose_shard(d: dict, path) -> dict:
+    """The rigid keys of a loaded shard, checked; ValueError naming the file if any is missing or off."""
     missing = [k for k in RIGID_KEYS if k not in d]
     if missing:
         raise ValueError(f"shard {path} is not a rigid shard: missing keys {missing}")
@@ -105,6 +109,11 @@ def load_rigid_shard(path) -> dict:
         raise ValueError(f"shard {path}: paths_pose positions disagree with paths")
     check_poses(f"shard {path} paths_pose", X)
     return d
+
+
+def load_rigid_shard(path) -> dict:
+    """``load_shard`` plus the rigid keys (``check_pose_shard``)."""
+    return check_pose_shard(load_shard(path), path)
 
 
 def verify_shard(path) -> np.ndarray:

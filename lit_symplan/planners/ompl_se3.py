@@ -19,11 +19,11 @@ from __future__ import annotations
 import numpy as np
 
 from ..geometry.compiled import scene_arrays
-from ..planners.ompl_rrt import (_LIVE, MAX_ITERATIONS, SAFETY_TIMEOUT,  # one lazy OMPL import,
+from .ompl_rrt import (_LIVE, MAX_ITERATIONS, SAFETY_TIMEOUT,  # one lazy OMPL import,
                                   _import_ompl, solve_status, termination)  # one termination rule
 from ..geometry.scene import Scene
-from .body import L_BODY_OFFSETS
-from .collision import _body_min_sdf, pose_segment_free
+from ..geometry.body import L_BODY_OFFSETS
+from ..geometry.pose_collision import _body_min_sdf, pose_segment_free
 
 
 def _to_pose(s) -> np.ndarray:

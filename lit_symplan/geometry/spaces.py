@@ -1,0 +1,198 @@
+"""State spaces: what one waypoint is, how it moves on its manifold and under rigid motions.
+
+In the manner of a Riemannian-flow-matching ``Manifold``, each space gives
+
+    expmap(x, u)   the point reached from x along the tangent vector u
+    logmap(x, y)   the tangent vector at x pointing to y (expmap(x, logmap(x, y)) = y)
+    projx(x)       the nearest point of the manifold (unit quaternions renormalised)
+    geodesic(s, g, n)   n states evenly spaced from s to g, endpoints exact
+
+and the group action of a rigid motion T = (Q, tau) of the workspace: ``act`` on states,
+``turn`` on tangent vectors and frame features (both are stacks of free 3-vectors).
+
+    Euclidean3   the point mass: x = p in R^3, tangent = velocity (3)
+    SE3Poses     the rigid body: x = (p, q) in R^3 x S^3 (unit quaternion, q ~ -q), tangent =
+                 (v, omega) with omega the *spatial* angular velocity, exp(x, u) = (p + v,
+                 exp(omega) q); a motion acts by (p, q) -> (Q p + tau, Q q).
+
+A frame (``lit_symplan.frames``) maps positions as points and turns the rest by its rotation
+R; ``frame_features`` / ``endpoint_features`` say what the network sees beyond the positions.
+"""
+from __future__ import annotations
+
+import torch
+
+from .se3 import apply_points, quat_to_matrix
+from .so3 import matrix_to_quat, quat_conj, quat_exp, quat_log, quat_mul, quat_normalize, random_quaternion
+
+
+def turn(Q: torch.Tensor, v: torch.Tensor) -> torch.Tensor:
+    """Rotate every 3-vector packed in the last dim of v (..., 3m) by Q (B, 3, 3), v (B, ..., 3m)."""
+    w = v.unflatten(-1, (-1, 3))
+    return torch.einsum("bij,b...j->b...i", Q, w).flatten(-2)
+
+
+def per_vector(fn, v: torch.Tensor) -> torch.Tensor:
+    """fn applied to each 3-vector block of v (..., 3m); a single block is passed through whole."""
+    if v.shape[-1] == 3:
+        return fn(v)
+    return torch.cat([fn(b) for b in v.split(3, -1)], -1)
+
+
+def rotation_features(M: torch.Tensor) -> torch.Tensor:
+    """(..., 3, 3) -> (..., 6): the first two columns (the third is their cross product)."""
+    return torch.cat([M[..., :, 0], M[..., :, 1]], -1)
+
+
+class StateSpace:
+    """Base class; see the module docstring. Subclasses set the four sizes and the maps."""
+
+    name: str = ""
+    dim: int = 3             # numbers per state
+    tangent_dim: int = 3     # numbers per velocity
+    feature_dim: int = 3     # numbers per waypoint the network sees in a frame
+    query_dim: int = 0       # numbers the endpoints add to a frame's conditioning
+
+    def expmap(self, x: torch.Tensor, u: torch.Tensor) -> torch.Tensor:
+        raise NotImplementedError
+
+    def logmap(self, x: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
+        raise NotImplementedError
+
+    def projx(self, x: torch.Tensor) -> torch.Tensor:
+        return x
+
+    def interpolate(self, x0: torch.Tensor, x1: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
+        """The geodesic from x0 to x1 at t (broadcastable to x0[..., :1]): exp_x0(t log_x0(x1))."""
+        return self.expmap(x0, t * self.logmap(x0, x1))
+
+    def geodesic(self, start: torch.Tensor, goal: torch.Tensor, n: int) -> torch.Tensor:
+        """start, goal (B, dim) -> (B, n, dim) evenly spaced, endpoints exact."""
+        tau = torch.linspace(0, 1, n, dtype=start.dtype, device=start.device)[None, :, None]
+        return pin(self.interpolate(start[:, None], goal[:, None], tau), start, goal)
+
+    def scale_tangent(self, u: torch.Tensor, linear: float, angular: float) -> torch.Tensor:
+        """u with its linear part times ``linear`` and its angular part (if any) times ``angular``."""
+        return linear * u
+
+    def position(self, x: torch.Tensor) -> torch.Tensor:
+        return x[..., :3]
+
+    def act(self, Q: torch.Tensor, tau: torch.Tensor, x: torch.Tensor) -> torch.Tensor:
+        """T = (Q (B,3,3), tau (B,3)) on states (B, ..., dim)."""
+        raise NotImplementedError
+
+    def random_states(self, generator: torch.Generator, positions: torch.Tensor) -> torch.Tensor:
+        """States at these positions (..., 3), random in everything else (property tests)."""
+        return positions
+
+    def frame_features(self, p_f: torch.Tensor, x: torch.Tensor, R: torch.Tensor) -> torch.Tensor:
+        """What the network sees of waypoints x (B, N, dim) whose positions the frame put at p_f."""
+        return p_f
+
+    def endpoint_features(self, start: torch.Tensor, goal: torch.Tensor, R: torch.Tensor) -> torch.Tensor:
+        """(B, query_dim): the endpoints' non-positional part, turned by the frame's R (B,3,3)."""
+        return start.new_zeros(start.shape[0], 0)
+
+    def check(self, name: str, x) -> None:
+        """ValueError naming ``name`` unless x (..., dim) are states inside the workspace."""
+        from .validate import check_in_workspace
+        check_in_workspace(name, x)
+
+    def check_endpoints_free(self, scene, start, goal) -> None:
+        from .validate import check_endpoints_free
+        check_endpoints_free(scene, start, goal)
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}()"
+
+    def __eq__(self, other) -> bool:
+        return type(self) is type(other)
+
+    def __hash__(self) -> int:
+        return hash(type(self))
+
+
+class Euclidean3(StateSpace):
+    """The point mass: a waypoint is its position."""
+
+    name = "r3"
+
+    def expmap(self, x, u):
+        return x + u
+
+    def logmap(self, x, y):
+        return y - x
+
+    def interpolate(self, x0, x1, t):       # the affine form, as the point-mass models were trained
+        return (1 - t) * x0 + t * x1
+
+    def position(self, x):
+        return x
+
+    def act(self, Q, tau, x):
+        return apply_points(Q, tau, x)
+
+
+class SE3Poses(StateSpace):
+    """The rigid body: a waypoint is a pose (x, y, z, qw, qx, qy, qz)."""
+
+    name = "se3"
+    dim, tangent_dim, feature_dim, query_dim = 7, 6, 9, 12
+
+    def expmap(self, x, u):
+        q = quat_normalize(quat_mul(quat_exp(u[..., 3:]), x[..., 3:]))
+        return torch.cat([x[..., :3] + u[..., :3], q], -1)
+
+    def logmap(self, x, y):
+        return torch.cat([y[..., :3] - x[..., :3], quat_log(quat_mul(y[..., 3:], quat_conj(x[..., 3:])))], -1)
+
+    def projx(self, x):
+        return torch.cat([x[..., :3], x[..., 3:] / torch.linalg.norm(x[..., 3:], dim=-1, keepdim=True)], -1)
+
+    def scale_tangent(self, u, linear, angular):
+        return torch.cat([linear * u[..., :3], angular * u[..., 3:]], -1)
+
+    def act(self, Q, tau, x):
+        qQ = matrix_to_quat(Q).reshape(Q.shape[0], *([1] * (x.dim() - 2)), 4)
+        q = quat_mul(qQ.expand(*x.shape[:-1], 4), x[..., 3:])
+        return torch.cat([apply_points(Q, tau, x[..., :3]), q], -1)
+
+    def random_states(self, generator, positions):
+        q = random_quaternion(generator, positions.shape[:-1], dtype=positions.dtype)
+        return torch.cat([positions, q], -1)
+
+    def frame_features(self, p_f, x, R):
+        return torch.cat([p_f, rotation_features(R[:, None] @ quat_to_matrix(x[..., 3:]))], -1)
+
+    def endpoint_features(self, start, goal, R):
+        return torch.cat([rotation_features(R @ quat_to_matrix(q[:, 3:])) for q in (start, goal)], -1)
+
+    def check(self, name, x):
+        from .poses import check_poses
+        from .validate import check_in_workspace
+        check_poses(name, x)
+        check_in_workspace(name, x[..., :3])
+
+    def check_endpoints_free(self, scene, start, goal) -> None:
+        """ValueError if the body at a start or goal pose (Q, 7) overlaps its scene (batched over Q)."""
+        import numpy as np
+
+        from .pose_collision import body_clearance
+        for name, x in (("start", start), ("goal", goal)):
+            x = np.asarray(x.detach().cpu() if isinstance(x, torch.Tensor) else x, np.float64).reshape(-1, 7)
+            c = np.array([float(body_clearance(x[i], scene[i] if scene.is_batched else scene))
+                          for i in range(len(x))])
+            if np.any(c < 0):
+                raise ValueError(f"{name} pose {int(np.argmin(c))} is in collision "
+                                 f"(body clearance {float(np.min(c)):.3g})")
+
+
+def pin(x: torch.Tensor, start: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
+    """Set x[:, 0] = start and x[:, -1] = goal exactly (out of place)."""
+    x = x.clone()
+    x[:, 0], x[:, -1] = start, goal
+    return x
+
+
+SPACES = {space.name: space for space in (Euclidean3(), SE3Poses())}
