@@ -165,6 +165,7 @@ def main(argv=None) -> int:
         ap.error(f"--budget and --workers must be >= 1, got {args.budget} and {args.workers}")
     os.environ.setdefault("WANDB_MODE", "offline")
     import torch
+
     from lit_symplan.precision import native_bf16
 
     cuda = torch.cuda.is_available()

@@ -140,7 +140,9 @@ def numpy_chomp(X, f, c):
 
 class NumpyOMPLExpert:
     def __init__(self, scene, timeout=1.0, resolution=SPACING, shortcut_iters=64):
-        from ompl import base as ob, geometric as og, util as ou
+        from ompl import base as ob
+        from ompl import geometric as og
+        from ompl import util as ou
         ou.setLogLevel(ou.LOG_NONE)
         self.f = NumpySDF(scene)
         self.rho = ROBOT_RADIUS + PLAN_MARGIN
@@ -155,7 +157,6 @@ class NumpyOMPLExpert:
         self.refiner = default_refiner()
 
     def plan(self, start, goal, rng):
-        ob = self.ob
         si = self.ss.getSpaceInformation()
         s, g = si.allocState(), si.allocState()
         for i in range(3):

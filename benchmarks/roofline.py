@@ -139,7 +139,7 @@ def main(argv=None) -> int:
             "machine": {"cpu": platform.processor() or platform.machine(), "cores": os.cpu_count(),
                         "threads": args.threads, "torch": torch.__version__, "load_average": os.getloadavg()[0]},
             "peak_gflop_per_s": {p: r / 1e9 for p, r in peaks.items()}, "rows": rows}, indent=2))
-    parts = [f"peak " + ", ".join(f"{p} {r / 1e9:.0f}" for p, r in peaks.items()) + " GFLOP/s"]
+    parts = ["peak " + ", ".join(f"{p} {r / 1e9:.0f}" for p, r in peaks.items()) + " GFLOP/s"]
     parts += [f"{r['scale']} {r['what'].split()[0]} {r['precision']} {100 * r['fraction_of_peak']:.0f}% of peak "
               f"({r['times_roofline']:.1f}x roofline)" for r in rows]
     print("roofline: " + "; ".join(parts))

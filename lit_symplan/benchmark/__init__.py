@@ -1,7 +1,26 @@
 """The PointMass3D benchmark: deterministic scenes and problem sets."""
-from .scenes import (make_scene, make_scenes, clutter_counts, GENERATOR_VERSION, DEFAULT_SEED,
-                     SPHERE_RADIUS_RANGE, BOX_HALF_EXTENT_RANGE, CENTER_BOUND)
-from .problems import (Problem, heldout_problems, training_pairs, sample_pairs, env_problems, env_problems_pairs,
-                       problems_hash, parse_env_range, MIN_SEPARATION, SAMPLE_BOUND, HELDOUT_SHA256)
+from .problems import (
+                     HELDOUT_SHA256,
+                     MIN_SEPARATION,
+                     SAMPLE_BOUND,
+                     Problem,
+                     env_problems,
+                     env_problems_pairs,
+                     heldout_problems,
+                     parse_env_range,
+                     problems_hash,
+                     sample_pairs,
+                     training_pairs,
+)
+from .scenes import (
+                     BOX_HALF_EXTENT_RANGE,
+                     CENTER_BOUND,
+                     DEFAULT_SEED,
+                     GENERATOR_VERSION,
+                     SPHERE_RADIUS_RANGE,
+                     clutter_counts,
+                     make_scene,
+                     make_scenes,
+)
 
 __all__ = [n for n in dir() if not n.startswith("_")]

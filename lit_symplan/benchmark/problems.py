@@ -29,8 +29,8 @@ _MAX_TRIES = 1000
 @dataclass(frozen=True)
 class Problem:
     env_index: int
-    start: np.ndarray     # (3,)
-    goal: np.ndarray      # (3,)
+    start: np.ndarray     # (3,) a point, or (7,) a pose of the rigid body (rigid_problems)
+    goal: np.ndarray
     pair_index: int = 0
 
     def __repr__(self) -> str:
@@ -38,50 +38,61 @@ class Problem:
                 f"goal={np.round(self.goal, 3)})")
 
 
-def sample_pairs(scene: Scene, n_pairs: int, rng: np.random.Generator, rho: float = ROBOT_RADIUS,
-                 min_separation: float = MIN_SEPARATION, bound: float = SAMPLE_BOUND):
-    """n_pairs (start, goal) in free space -> (n_pairs, 3), (n_pairs, 3)."""
+def rejection_pairs(n_pairs: int, draw, free, min_separation: float, max_tries: int):
+    """n_pairs (start, goal) by rejection: ``draw()`` -> a candidate (s, g), kept when the positions
+    are at least min_separation apart and ``free(s, g)``. Shared by the point mass and the body."""
     if n_pairs < 0:
         raise ValueError(f"n_pairs must be >= 0, got {n_pairs}")
-    arrs = scene_arrays(scene)
     starts, goals = [], []
     tries = 0
     while len(starts) < n_pairs:
         tries += 1
-        if tries > _MAX_TRIES * max(n_pairs, 1):
+        if tries > max_tries * max(n_pairs, 1):
             raise ValueError(f"could not sample {n_pairs} free start-goal pairs (scene too cluttered?)")
-        s, g = rng.uniform(-bound, bound, size=(2, 3))
-        if np.linalg.norm(g - s) < min_separation:
+        s, g = draw()
+        if np.linalg.norm(g[:3] - s[:3]) < min_separation or not free(s, g):
             continue
-        # serial kernel: a parallel launch per candidate costs ~15 ms under load
-        ns, nbx = arrs[1].shape[0], arrs[3].shape[0]
-        if min(sdf_point(s[0], s[1], s[2], *arrs, ns, nbx), sdf_point(g[0], g[1], g[2], *arrs, ns, nbx)) < rho:
-            continue
-        starts.append(s); goals.append(g)
-    return np.array(starts).reshape(-1, 3), np.array(goals).reshape(-1, 3)
+        starts.append(s)
+        goals.append(g)
+    dim = len(starts[0]) if starts else 3
+    return np.array(starts).reshape(-1, dim), np.array(goals).reshape(-1, dim)
+
+
+def sample_pairs(scene: Scene, n_pairs: int, rng: np.random.Generator, rho: float = ROBOT_RADIUS,
+                 min_separation: float = MIN_SEPARATION, bound: float = SAMPLE_BOUND):
+    """n_pairs (start, goal) in free space -> (n_pairs, 3), (n_pairs, 3)."""
+    arrs = scene_arrays(scene)
+    ns, nbx = arrs[1].shape[0], arrs[3].shape[0]
+
+    def free(s, g):        # serial kernel: a parallel launch per candidate costs ~15 ms under load
+        return min(sdf_point(s[0], s[1], s[2], *arrs, ns, nbx), sdf_point(g[0], g[1], g[2], *arrs, ns, nbx)) >= rho
+
+    return rejection_pairs(n_pairs, lambda: rng.uniform(-bound, bound, size=(2, 3)), free, min_separation,
+                           _MAX_TRIES)
 
 
 def env_problems(env_index: int, n_pairs: int, stream: int, seed: int = DEFAULT_SEED,
-                 scene: Scene | None = None, **scene_kw) -> list[Problem]:
+                 scene: Scene | None = None, sampler=sample_pairs, **scene_kw) -> list[Problem]:
+    """The first n_pairs problems of one environment's ``stream``, drawn by ``sampler``."""
     scene = make_scene(env_index, seed=seed, **scene_kw) if scene is None else scene
-    s, g = sample_pairs(scene, n_pairs, env_rng(env_index, seed, stream))
+    s, g = sampler(scene, n_pairs, env_rng(env_index, seed, stream))
     return [Problem(env_index, s[i], g[i], i) for i in range(n_pairs)]
 
 
 def heldout_problems(envs=HELDOUT_ENVS, pairs: int = HELDOUT_PAIRS, seed: int = DEFAULT_SEED,
-                     **scene_kw) -> list[Problem]:
+                     stream: int = _HELDOUT_STREAM, sampler=sample_pairs, **scene_kw) -> list[Problem]:
     """The held-out evaluation problems: by default 50 envs (250..299) x 10 pairs = 500."""
     out: list[Problem] = []
     for e in envs:
-        out.extend(env_problems(int(e), pairs, _HELDOUT_STREAM, seed, **scene_kw))
+        out.extend(env_problems(int(e), pairs, stream, seed, sampler=sampler, **scene_kw))
     return out
 
 
 def training_pairs(env_index: int, n_pairs: int, seed: int = DEFAULT_SEED, scene: Scene | None = None,
-                   **scene_kw):
+                   stream: int = _TRAIN_STREAM, sampler=sample_pairs, **scene_kw):
     """Training start-goal pairs of one environment -> (start (P,3), goal (P,3))."""
     scene = make_scene(env_index, seed=seed, **scene_kw) if scene is None else scene
-    return sample_pairs(scene, n_pairs, env_rng(env_index, seed, _TRAIN_STREAM))
+    return sampler(scene, n_pairs, env_rng(env_index, seed, stream))
 
 
 def env_problems_pairs(env_index: int, pairs: int, stream: str, n_spheres: int = 20, n_boxes: int = 20,

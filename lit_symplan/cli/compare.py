@@ -11,7 +11,6 @@ directories holding results.npz.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 
 

@@ -35,7 +35,10 @@ def _preset_space(path) -> str:
 
     import yaml
     p = Path(path)
-    raw = yaml.safe_load(p.read_text()) if p.is_file() else None
+    try:
+        raw = yaml.safe_load(p.read_text()) if p.is_file() else None
+    except yaml.YAMLError:
+        return "r3"                       # the point-mass loader reports the YAML error in one line
     space = raw.get("space", "r3") if isinstance(raw, dict) else "r3"
     if space not in ("r3", "se3"):
         raise ValueError(f"config {p}: space must be r3 (point mass) or se3 (rigid body), got {space!r}")

@@ -40,8 +40,6 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import yaml
-
 GRID_KEYS = {"name", "out", "scale", "cells", "seeds", "fit_args", "evaluate", "threads_per_run", "vary",
              "extra_evaluations", "checkpoint"}
 CHECKPOINTS = ("best", "last")
@@ -66,16 +64,9 @@ class Run:
 
 
 def load_grid(path: str, seeds: int | None = None) -> dict:
+    from ..data.config import read_mapping
     p = Path(path)
-    if not p.exists():
-        raise FileNotFoundError(f"grid file {p} does not exist")
-    grid = yaml.safe_load(p.read_text()) or {}
-    unknown = set(grid) - GRID_KEYS
-    if unknown:
-        raise ValueError(f"grid {p}: unknown keys {sorted(unknown)} (allowed: {sorted(GRID_KEYS)})")
-    for k in ("cells", "out"):
-        if k not in grid:
-            raise ValueError(f"grid {p}: missing key {k!r}")
+    grid = read_mapping(p, GRID_KEYS, ("cells", "out"), what="grid")
     if seeds is not None:
         if seeds < 1:
             raise ValueError(f"--seeds must be >= 1, got {seeds}")

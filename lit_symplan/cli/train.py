@@ -71,6 +71,7 @@ def _build_cli_class():
                     cfg.checkpoint.dirpath = str(Path(ckpt_path).parent)   # the same run goes on
             if ckpt_path and Path(ckpt_path).is_file():
                 import torch
+
                 from ..lightning.config import check_model_config
                 try:
                     hp = torch.load(ckpt_path, weights_only=True, map_location="cpu").get("hyper_parameters", {})

@@ -149,6 +149,28 @@ class GenerateConfig:
         return GenerateConfig.from_dict(d, source="override")
 
 
+def read_mapping(path, allowed, required=(), what: str = "config") -> dict:
+    """A YAML file holding a mapping of known keys; FileNotFoundError / one-line ValueError naming it."""
+    import yaml
+
+    p = Path(path)
+    if not p.exists():
+        raise FileNotFoundError(f"{what} file {p} does not exist")
+    try:
+        raw = yaml.safe_load(p.read_text()) or {}
+    except yaml.YAMLError as exc:
+        raise ValueError(f"{what} {p} is not valid YAML: {str(exc).splitlines()[0]}") from None
+    if not isinstance(raw, dict):
+        raise ValueError(f"{what} {p} must be a mapping of keys, got {type(raw).__name__}")
+    unknown = set(raw) - set(allowed)
+    if unknown:
+        raise ValueError(f"{what} {p}: unknown keys {sorted(unknown)} (allowed: {sorted(allowed)})")
+    missing = [k for k in required if k not in raw]
+    if missing:
+        raise ValueError(f"{what} {p}: missing key {missing[0]!r}")
+    return raw
+
+
 def load_config(path) -> GenerateConfig:
     """Read and validate a YAML config file."""
     import yaml
@@ -171,15 +193,11 @@ def build_planner(spec: dict):
     """
     init_args = {k: _instantiate_nested(v) for k, v in dict(spec.get("init_args") or {}).items()}
     if "name" in spec:
-        from .. import planners
+        from ..planners import PLANNERS
 
-        registry = getattr(planners, "PLANNERS", None)
-        if registry is None:
-            raise ValueError(f"planner {spec['name']!r}: lit_symplan.planners has no PLANNERS registry "
-                             f"yet; give a class_path instead")
-        if spec["name"] not in registry:
-            raise ValueError(f"unknown planner {spec['name']!r}; registered: {sorted(registry)}")
-        factory = registry[spec["name"]]
+        if spec["name"] not in PLANNERS:
+            raise ValueError(f"unknown planner {spec['name']!r}; registered: {sorted(PLANNERS)}")
+        factory = PLANNERS[spec["name"]]
     else:
         factory = _import_class(spec["class_path"])
     try:

@@ -43,7 +43,6 @@ from .expert_runs import CHUNK_KEYS, chunk_path, env_scene, load_chunk, partial_
 from .manifest import new_manifest, read_manifest, sha256_file, write_manifest
 from .shards import load_shard, save_shard, shard_name
 
-
 GENERATED_KEYS = ("n_valid", "pair_index", "reversed", "dropped_pairs", "config_hash", "stats")
 
 

@@ -1,8 +1,9 @@
-"""``python -m lit_symplan.data.rigid_generate --config configs/data/rigid_<preset>.yaml [--out DIR]``
+"""Rigid-body expert data: ``python -m lit_symplan generate --config configs/data/rigid_<preset>.yaml``.
 
-Writes one rigid shard per environment (``dataset.write_env``) and ``DIR/manifest.json``.
-Config keys (others are an error): seed, envs ('0-49'), pairs_per_env, runs_per_pair,
-reversals, expert {max_iterations, timeout (a safety net), range, margin, min_step, refine_iters}, out.
+A data preset with ``space: se3`` comes here. Writes one rigid shard per environment
+(``rigid_shards.write_env``), one after another, and ``DIR/manifest.json``. Config keys
+(others are an error): space, seed, envs ('0-49'), pairs_per_env, runs_per_pair, reversals,
+expert {max_iterations, timeout (a safety net), range, margin, min_step, refine_iters}, out.
 """
 from __future__ import annotations
 
@@ -10,29 +11,21 @@ import time
 from collections import Counter
 from pathlib import Path
 
-import yaml
 from tqdm import tqdm
 
 from ..benchmark import parse_env_range
 from ..constants import HELDOUT_START
-from .shards import atomic_write_json
-from .rigid_shards import GENERATOR, write_env
 from ..planners.rigid_expert import RigidExpert
+from .config import read_mapping
+from .rigid_shards import GENERATOR, write_env
+from .shards import atomic_write_json
 
 KEYS = {"space", "seed", "envs", "pairs_per_env", "runs_per_pair", "reversals", "expert", "out"}
 
 
 def load_config(path) -> dict:
+    cfg = read_mapping(path, KEYS, ("envs", "pairs_per_env", "runs_per_pair"))
     p = Path(path)
-    if not p.exists():
-        raise FileNotFoundError(f"config {p} does not exist")
-    cfg = yaml.safe_load(p.read_text()) or {}
-    unknown = set(cfg) - KEYS
-    if unknown:
-        raise ValueError(f"config {p}: unknown keys {sorted(unknown)} (allowed: {sorted(KEYS)})")
-    for k in ("envs", "pairs_per_env", "runs_per_pair"):
-        if k not in cfg:
-            raise ValueError(f"config {p}: missing key {k!r}")
     cfg.setdefault("seed", 0)
     cfg.setdefault("reversals", True)
     cfg.setdefault("expert", {})

@@ -21,14 +21,14 @@ from pathlib import Path
 
 import numpy as np
 
+from ..benchmark.rigid_problems import rigid_training_pairs
 from ..benchmark.scenes import DEFAULT_SEED, make_scene
 from ..constants import N_WAYPOINTS
-from .shards import load_shard, save_shard, shard_name
 from ..geometry.body import L_BODY_OFFSETS
 from ..geometry.pose_collision import pose_clearance
-from ..planners.rigid_expert import RigidExpert
 from ..geometry.poses import check_poses, reverse_trajectory
-from ..benchmark.rigid_problems import rigid_training_pairs
+from ..planners.rigid_expert import RigidExpert
+from .shards import load_shard, save_shard, shard_name
 
 GENERATOR = "rigid-expert-v1"
 PAIR_STREAM = 101

@@ -14,19 +14,16 @@
 * ``EpochsToLevel(monitor, levels)``: the first epoch at which the monitored rate reaches each
   level (the paper: the SO(2) backbone reaches any level 2-3x sooner), logged as
   ``epochs_to/<level>`` and written to ``<log_dir>/epochs_to_level.json``.
-Loggers are Lightning's; W&B runs offline unless WANDB_MODE says otherwise (sync later with
-``wandb sync``).
+Loggers are Lightning's; the CLI (``cli.train``) runs W&B offline unless WANDB_MODE says
+otherwise (sync later with ``wandb sync``).
 """
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 
 import lightning.pytorch as pl
 import torch
-
-os.environ.setdefault("WANDB_MODE", "offline")
 
 
 def _planner(pl_module):
@@ -125,6 +122,7 @@ def log_media(trainer, d: dict, history: list[dict], query: int = 0) -> None:
     for logger in trainer.loggers:
         if isinstance(logger, WandbLogger):
             import wandb
+
             from .show import query_figure
             fig = query_figure(d, query, max_paths=8)
             table = wandb.Table(data=[[h["epoch"], h["free"], h["best_of_k"]] for h in history],

@@ -13,7 +13,6 @@ so they run through exactly the same protocol (protocol.py) as a trained model.
 """
 from __future__ import annotations
 
-import numpy as np
 import torch
 
 from ..constants import N_WAYPOINTS

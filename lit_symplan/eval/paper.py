@@ -62,7 +62,3 @@ RESIDUAL = {"reduced": {"so2": 0.017, "se3": 0.0174}, "world": {"se3": 0.0881},
 BUDGET_SHARE_MAX = 3e-4
 SCENE_CODE_STD = {"world": 0.0}
 
-
-def paper_floor(name: str) -> dict | None:
-    """Table floors row for a planner/cell name, or None when the paper has none."""
-    return FLOORS.get(name)

@@ -53,7 +53,7 @@ def teaser(runs: list[dict]):
     top.legend(fontsize=7, loc="lower right")
     top.set_title("frame vs world" + (f"  (not run: {', '.join(missing)})" if missing else ""), fontsize=9)
     mech = list(MECHANISM_BASE)
-    gains, missing = [], []
+    missing = []
     for j, c in enumerate(mech):
         a, b = cell_stat(g.get(c, [])), cell_stat(g.get(MECHANISM_BASE[c], []))
         if a and b:

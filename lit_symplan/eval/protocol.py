@@ -21,8 +21,7 @@ import time
 import numpy as np
 import torch
 
-from ..benchmark import (DEFAULT_SEED, Problem, clutter_counts, heldout_problems, make_scene,
-                         training_pairs)
+from ..benchmark import DEFAULT_SEED, Problem, clutter_counts, heldout_problems, make_scene, training_pairs
 from ..constants import HELDOUT_ENVS, HELDOUT_PAIRS, N_WAYPOINTS
 from ..geometry.scene import Scene
 from .floors import straight_lines

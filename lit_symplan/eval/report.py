@@ -11,7 +11,7 @@ from pathlib import Path
 
 from . import paper
 from .runs import cell_stat, group, on_heldout_problems, run_epochs
-from .table import markdown
+from .table import floor_rows, markdown
 
 NOT_RUN = "not run"
 
@@ -29,7 +29,9 @@ def _diff(a, b) -> str:
     return f"{a['mean'] - b['mean']:+.2f}"
 
 
-def floors_table(runs) -> str:
+def paper_floors_table(runs) -> str:
+    """Table floors in the paper's layout: each floor row over its runs' seeds, then the floors
+    measured on the same problems (``table.floor_rows``)."""
     g = group(runs)
     rows = []
     for key in paper.FLOOR_ORDER:
@@ -42,16 +44,7 @@ def floors_table(runs) -> str:
         rows.append([p["label"], _ms(st), f"{p['free']:.2f}", _ms(cell_stat(rs, "best_of_k")),
                      "-" if clr is None else f"{clr['mean']:+.3f}", f"{p['clearance']:+.3f}",
                      "-" if sec is None else f"{sec['mean']:.4f}", str(p["seconds"]), dev])
-    for m in runs:
-        fl = m.get("floors")
-        if fl:
-            pr = fl["prior"]
-            rows.append(["floor: straight line (same problems)", f"{fl['straight']['free']:.2f}", "15.60",
-                         f"{fl['straight']['best_of_k']:.2f}", "", "", "", "", ""])
-            rows.append([f"floor: best untrained prior (std {pr['std']:g})", f"{pr['free']:.2f}", "-",
-                         f"{pr['best_of_k']:.2f} (K={pr.get('samples', 20)})", "", "", "", "",
-                         f"paper best-of-20 {paper.PRIOR_BEST_OF_20}"])
-            break
+    rows += floor_rows([next((m for m in runs if m.get("floors")), {})])
     head = ["planner", "free % (ours)", "paper", "best-of-K % (ours)", "clearance (ours)", "paper",
             "s/query (ours)", "paper", "device"]
     note = ("Clearance: learned rows over all samples, classical rows over solved ones (Table floors). "
@@ -215,7 +208,7 @@ def render(runs: list[dict]) -> str:
     return "\n\n".join([
         "# lit_symplan report: ours beside the paper",
         "Runs:\n" + (dirs or "(none)"),
-        "## Table floors: the same held-out problems solved other ways", floors_table(runs),
+        "## Table floors: the same held-out problems solved other ways", paper_floors_table(runs),
         "## Table two-by-two: local geometry against the query frame", two_by_two_table(runs),
         "## Table replications", replications_table(runs),
         "## Other cells", other_cells_table(runs),
@@ -229,8 +222,8 @@ def render(runs: list[dict]) -> str:
 
 def write_report(runs: list[dict], out) -> Path:
     """report.md and the three PNG figures into out/."""
-    from . import plots
     from ..data.shards import atomic_write_bytes
+    from . import plots
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     text = render(runs)

@@ -26,15 +26,15 @@ import torch
 from tqdm import tqdm
 
 from ..benchmark import make_scene, parse_env_range
-from ..constants import HELDOUT_PAIRS, N_WAYPOINTS, ROBOT_RADIUS, SPACING
+from ..benchmark.rigid_problems import rigid_heldout_problems
+from ..constants import N_WAYPOINTS, ROBOT_RADIUS, SPACING
 from ..data.shards import atomic_write_bytes, atomic_write_json
-from .metrics import best_of_k, free_rate
-from ..geometry.scene import SCENE_KEYS, Scene
 from ..geometry.body import L_BODY_OFFSETS
 from ..geometry.pose_collision import pose_clearance, pose_clearance_multi
-from ..planners.rigid_expert import RigidExpert
 from ..geometry.poses import geodesic_trajectory
-from ..benchmark.rigid_problems import rigid_heldout_problems
+from ..geometry.scene import SCENE_KEYS, Scene
+from ..planners.rigid_expert import RigidExpert
+from .metrics import best_of_k, free_rate
 
 PAPER = {"floor": 4.8, "world_20ep": 2.8, "reduced_20ep": 6.2, "world_best": 3.1, "reduced_best": 10.0}
 

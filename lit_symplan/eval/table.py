@@ -6,7 +6,7 @@ followed by the floors measured on the same problems (straight line, best untrai
 """
 from __future__ import annotations
 
-from .paper import FLOORS
+from .paper import FLOORS, PRIOR_BEST_OF_20
 from .runs import on_heldout_problems
 
 
@@ -45,25 +45,32 @@ def floors_rows(metrics_list: list[dict], with_floors: bool = True) -> tuple[lis
                      _f(p.get("clearance"), "{:+.3f}"), _f(m.get("seconds_per_query"), "{:.4f}"),
                      _f(p.get("seconds"), "{:.3f}"), m.get("device", "")])
     if with_floors:
-        seen = set()
-        for m in metrics_list:
-            fl = m.get("floors")
-            if not fl:
-                continue
-            key = (round(fl["straight"]["free"], 6), round(fl["prior"]["best_of_k"], 6))
-            if key in seen:
-                continue
-            seen.add(key)
-            paper40 = (m.get("config") or {}).get("clutter") is None and on_heldout_problems(m)
-            rows.append(["floor: straight line", _f(fl["straight"]["free"]),
-                         _f(FLOORS["straight"]["free"]) if paper40 else "-",
-                         _f(fl["straight"]["best_of_k"]) + " (K=1)", "", "", "", "", "same problems"])
-            pr = fl["prior"]
-            rows.append([f"floor: best untrained prior (std={pr['std']:g})", _f(pr["free"]), "-",
-                         f"{_f(pr['best_of_k'])} (K={pr.get('samples', '?')}" + ("; paper 15.8)" if paper40 else ")"),
-                         "", "", "", "",
-                         "same problems"])
+        rows += floor_rows(metrics_list)
     return header, rows
+
+
+def floor_rows(metrics_list: list[dict]) -> list[list[str]]:
+    """The floors measured on the same problems as each run (straight line, best untrained prior),
+    once per distinct set, with the paper's floor beside them on its own problems only."""
+    rows, seen = [], set()
+    for m in metrics_list:
+        fl = m.get("floors")
+        if not fl:
+            continue
+        key = (round(fl["straight"]["free"], 6), round(fl["prior"]["best_of_k"], 6))
+        if key in seen:
+            continue
+        seen.add(key)
+        paper40 = (m.get("config") or {}).get("clutter") is None and on_heldout_problems(m)
+        rows.append(["floor: straight line", _f(fl["straight"]["free"]),
+                     _f(FLOORS["straight"]["free"]) if paper40 else "-",
+                     _f(fl["straight"]["best_of_k"]) + " (K=1)", "", "", "", "", "same problems"])
+        pr = fl["prior"]
+        paper_prior = f"; paper {PRIOR_BEST_OF_20})" if paper40 else ")"
+        rows.append([f"floor: best untrained prior (std={pr['std']:g})", _f(pr["free"]), "-",
+                     f"{_f(pr['best_of_k'])} (K={pr.get('samples', '?')}" + paper_prior,
+                     "", "", "", "", "same problems"])
+    return rows
 
 
 def floors_table(metrics_list: list[dict], with_floors: bool = True) -> str:

@@ -4,14 +4,20 @@ Frames: ``World``, ``QueryConditioned``, ``Translation``, ``Reduced`` (paper Sec
 Mechanisms (paper Sec. 3.4): ``FrameAveraging`` (inference operator), ``SE3Augmentation`` /
 ``RollAugmentation`` (data); the weight mechanism is ``lit_symplan.models.SO2EquivariantTCN``.
 """
-from .base import Conditioning, Frame
-from .world import World, QueryConditioned
-from .translation import Translation
-from .reduced import Reduced
+from .augmentation import RollAugmentation, SE3Augmentation
 from .averaging import FrameAveraging, roll_average, tile_scene
-from .augmentation import SE3Augmentation, RollAugmentation
-from .equivariance import (assert_equivariant, equivariance_error, motion_with_roll, random_task,
-                           roll_about_query, transform_task)
+from .base import Conditioning, Frame
+from .equivariance import (
+                           assert_equivariant,
+                           equivariance_error,
+                           motion_with_roll,
+                           random_task,
+                           roll_about_query,
+                           transform_task,
+)
+from .reduced import Reduced
+from .translation import Translation
+from .world import QueryConditioned, World
 
 __all__ = ["Conditioning", "Frame", "World", "QueryConditioned", "Translation", "Reduced",
            "FrameAveraging", "roll_average", "tile_scene", "SE3Augmentation", "RollAugmentation",

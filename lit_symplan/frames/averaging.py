@@ -19,7 +19,7 @@ import math
 import torch
 
 from ..geometry.frames import roll, transform_scene
-from ..geometry.scene import Scene, SCENE_KEYS
+from ..geometry.scene import SCENE_KEYS, Scene
 from .base import Conditioning, Frame, full_precision
 from .reduced import Reduced
 

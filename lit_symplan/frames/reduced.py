@@ -9,8 +9,7 @@ five of the six degrees of freedom; the residual is R_1(theta) (Proposition 1).
 """
 from __future__ import annotations
 
-from ..geometry.frames import (from_frame_vectors, query_frame, scene_to_frame,
-                               to_frame_points)
+from ..geometry.frames import from_frame_vectors, query_frame, scene_to_frame, to_frame_points
 from .base import Conditioning, Frame
 
 

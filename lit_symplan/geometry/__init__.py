@@ -1,14 +1,30 @@
 """Exact geometry: scenes, signed distance, the query frame, SE(3) and dense path checks."""
-from .scene import Scene, SCENE_KEYS
-from .sdf import sdf, sdf_and_grad, primitive_distances
-from .frames import (QueryFrame, query_frame, roll, to_frame_points, from_frame_points,
-                     to_frame_vectors, from_frame_vectors, scene_to_frame, scene_from_frame,
-                     transform_scene)
-from .resample import resample_path, resample_paths_padded, path_clearance, collision_free
-from .se3 import (random_rotation, random_rigid_motion, apply_points, apply_vectors, apply_scene,
-                  apply_trajectory, quat_to_matrix)
+from .frames import (
+                     QueryFrame,
+                     from_frame_points,
+                     from_frame_vectors,
+                     query_frame,
+                     roll,
+                     scene_from_frame,
+                     scene_to_frame,
+                     to_frame_points,
+                     to_frame_vectors,
+                     transform_scene,
+)
+from .resample import collision_free, path_clearance, resample_path, resample_paths_padded
+from .scene import SCENE_KEYS, Scene
+from .sdf import primitive_distances, sdf, sdf_and_grad
+from .se3 import (
+                     apply_points,
+                     apply_scene,
+                     apply_trajectory,
+                     apply_vectors,
+                     quat_to_matrix,
+                     random_rigid_motion,
+                     random_rotation,
+)
 from .spaces import Euclidean3, SE3Poses, StateSpace
-from .validate import check_query, check_trajectory, check_scene, check_finite, check_endpoints_free
+from .validate import check_endpoints_free, check_finite, check_query, check_scene, check_trajectory
 
 # Generic names: to_frame / from_frame act on points.
 to_frame = to_frame_points

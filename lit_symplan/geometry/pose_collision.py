@@ -18,9 +18,9 @@ import numba as nb
 import numpy as np
 
 from ..constants import ROBOT_RADIUS, SPACING
-from .compiled import batched_scene_arrays, scene_arrays, sdf_point
-from .scene import Scene
 from .body import L_BODY_OFFSETS
+from .compiled import batched_scene_arrays, sdf_point
+from .scene import Scene
 
 _JIT = dict(cache=True, fastmath=False)
 
@@ -118,37 +118,13 @@ def pose_segment_free(a, b, off, r_max, rho, sc, sr, bc, bh, br, ns, nbx, min_st
 
 
 @nb.njit(parallel=True, **_JIT)
-def pose_paths_min_sdf(paths, off, spacing, r_max, sc, sr, bc, bh, br):
-    """paths (B, N, 7) in one scene -> (B,) min sdf over the densified paths."""
-    B = paths.shape[0]
-    out = np.empty(B)
-    ns = sr.shape[0]; nbx = bh.shape[0]
-    for b in nb.prange(B):
-        out[b] = pose_path_min_sdf(paths[b], off, spacing, r_max, sc, sr, bc, bh, br, ns, nbx, -np.inf)
-    return out
-
-
-@nb.njit(parallel=True, **_JIT)
-def pose_paths_min_sdf_multi(paths, env, off, spacing, r_max, sc, sr, bc, bh, br, ns, nbx):
-    """paths (B, N, 7), env (B,) into stacked scenes -> (B,) min sdf."""
-    B = paths.shape[0]
-    out = np.empty(B)
-    for b in nb.prange(B):
+def pose_paths_min_sdf(paths, env, off, spacing, r_max, sc, sr, bc, bh, br, ns, nbx):
+    """Pose paths (B, N, 7) (N = 1: single poses), path b in stacked scene env[b] -> (B,) min sdf."""
+    out = np.empty(paths.shape[0])
+    for b in nb.prange(paths.shape[0]):
         e = env[b]
-        out[b] = pose_path_min_sdf(paths[b], off, spacing, r_max, sc[e], sr[e], bc[e], bh[e], br[e],
-                                   ns[e], nbx[e], -np.inf)
-    return out
-
-
-@nb.njit(parallel=True, **_JIT)
-def poses_min_sdf(poses, off, sc, sr, bc, bh, br):
-    """Single poses (B, 7) -> (B,) min_j sdf(c_j)."""
-    B = poses.shape[0]
-    out = np.empty(B)
-    ns = sr.shape[0]; nbx = bh.shape[0]
-    for b in nb.prange(B):
-        p = poses[b]
-        out[b] = _body_min_sdf(p[0], p[1], p[2], p[3], p[4], p[5], p[6], off, sc, sr, bc, bh, br, ns, nbx)
+        out[b] = pose_path_min_sdf(paths[b], off, spacing, r_max, sc[e], sr[e], bc[e], bh[e], br[e], ns[e], nbx[e],
+                                   -np.inf)
     return out
 
 
@@ -167,28 +143,29 @@ def _offsets(offsets):
     return off, float(np.linalg.norm(off, axis=1).max())
 
 
+def _clearance(P, env, scene: Scene, spacing: float, rho: float, offsets):
+    """P (B, N, 7) in the scenes env (B,) of a batched scene (an unbatched one: env all 0)."""
+    if spacing <= 0:
+        raise ValueError(f"spacing must be positive, got {spacing}")
+    off, r_max = _offsets(offsets)
+    arrs = batched_scene_arrays(scene)
+    env = np.zeros(len(P), np.int64) if env is None else np.ascontiguousarray(env, dtype=np.int64)
+    if env.shape != P.shape[:1] or (env.size and (env.min() < 0 or env.max() >= arrs[0].shape[0])):
+        raise ValueError(f"env indices {env.shape} must index the {arrs[0].shape[0]} scenes, one per path")
+    return pose_paths_min_sdf(P, env, off, float(spacing), r_max, *arrs) - rho
+
+
 def pose_clearance(paths, scene: Scene, spacing: float = SPACING, rho: float = ROBOT_RADIUS,
                    offsets=L_BODY_OFFSETS):
     """Clearance of pose paths (..., N, 7) in one scene -> (...): negative exactly on collision."""
-    if spacing <= 0:
-        raise ValueError(f"spacing must be positive, got {spacing}")
     P = _paths(paths)
-    off, r_max = _offsets(offsets)
-    flat = P.reshape(-1, *P.shape[-2:])
-    out = pose_paths_min_sdf(flat, off, float(spacing), r_max, *scene_arrays(scene)) - rho
-    return out.reshape(P.shape[:-2])
+    return _clearance(P.reshape(-1, *P.shape[-2:]), None, scene, spacing, rho, offsets).reshape(P.shape[:-2])
 
 
 def pose_clearance_multi(paths, env, scene: Scene, spacing: float = SPACING, rho: float = ROBOT_RADIUS,
                          offsets=L_BODY_OFFSETS):
     """paths (B, N, 7), env (B,) indices into a batched scene -> clearance (B,)."""
-    P = _paths(paths)
-    off, r_max = _offsets(offsets)
-    env = np.ascontiguousarray(env, dtype=np.int64)
-    arrs = batched_scene_arrays(scene)
-    if env.shape != P.shape[:1] or (env.size and (env.min() < 0 or env.max() >= arrs[0].shape[0])):
-        raise ValueError(f"env indices {env.shape} must index the {arrs[0].shape[0]} scenes, one per path")
-    return pose_paths_min_sdf_multi(P, env, off, float(spacing), r_max, *arrs) - rho
+    return _clearance(_paths(paths), env, scene, spacing, rho, offsets)
 
 
 def pose_free(paths, scene: Scene, spacing: float = SPACING, rho: float = ROBOT_RADIUS,
@@ -197,12 +174,10 @@ def pose_free(paths, scene: Scene, spacing: float = SPACING, rho: float = ROBOT_
     return pose_clearance(paths, scene, spacing, rho, offsets) >= 0
 
 
-def body_clearance(poses, scene: Scene, rho: float = ROBOT_RADIUS, offsets=L_BODY_OFFSETS):
-    """Clearance of single poses (..., 7) -> (...): min_j sdf(c_j) - rho."""
+def body_clearance(poses, scene: Scene, rho: float = ROBOT_RADIUS, offsets=L_BODY_OFFSETS, env=None):
+    """Clearance of single poses (..., 7) -> (...): min_j sdf(c_j) - rho (a path of one pose);
+    with env (B,) poses (B, 7) each in their scene of a batched scene."""
     P = np.ascontiguousarray(poses, dtype=np.float64)
     if P.shape[-1] != 7:
         raise ValueError(f"poses must have shape (..., 7), got {P.shape}")
-    off, _ = _offsets(offsets)
-    return (poses_min_sdf(P.reshape(-1, 7), off, *scene_arrays(scene)) - rho).reshape(P.shape[:-1])
-
-
+    return _clearance(P.reshape(-1, 1, 7), env, scene, SPACING, rho, offsets).reshape(P.shape[:-1])

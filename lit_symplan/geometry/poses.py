@@ -13,14 +13,13 @@ segment into n = ceil(d / spacing) equal parts therefore moves no sphere centre 
 """
 from __future__ import annotations
 
-
 import numpy as np
 import torch
 
 from ..constants import N_WAYPOINTS, SPACING
-from .validate import check_finite
 from .body import L_BODY_MAX_OFFSET
 from .so3 import quat_angle, quat_canonical, quat_normalize, slerp
+from .validate import check_finite
 
 POSE_DIM = 7
 UNIT_TOL = 1e-4
@@ -154,10 +153,4 @@ def normalize_poses(x):
 def reverse_trajectory(x):
     """The same path traced backwards (goal -> start)."""
     return x[..., ::-1, :].copy() if isinstance(x, np.ndarray) else torch.flip(x, dims=[-2])
-
-
-def total_length(path, r_max: float = L_BODY_MAX_OFFSET) -> float:
-    x, _ = _torch(path)
-    return float(pose_distance(x[:-1], x[1:], r_max).sum())
-
 

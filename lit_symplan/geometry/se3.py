@@ -1,10 +1,9 @@
 """Rigid motions T = (R, t) acting on points, free vectors, scenes and trajectories."""
 from __future__ import annotations
 
-import numpy as np
 import torch
 
-from .frames import transform_scene, _expand_frame, _mv
+from .frames import _expand_frame, _mv, transform_scene
 from .scene import Scene
 
 

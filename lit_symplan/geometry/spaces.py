@@ -181,8 +181,7 @@ class SE3Poses(StateSpace):
         from .pose_collision import body_clearance
         for name, x in (("start", start), ("goal", goal)):
             x = np.asarray(x.detach().cpu() if isinstance(x, torch.Tensor) else x, np.float64).reshape(-1, 7)
-            c = np.array([float(body_clearance(x[i], scene[i] if scene.is_batched else scene))
-                          for i in range(len(x))])
+            c = body_clearance(x, scene, env=np.arange(len(x)) if scene.is_batched else None)
             if np.any(c < 0):
                 raise ValueError(f"{name} pose {int(np.argmin(c))} is in collision "
                                  f"(body clearance {float(np.min(c)):.3g})")

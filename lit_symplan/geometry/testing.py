@@ -200,6 +200,7 @@ def rigid_motions(batch: int = 8, max_translation: float = 3.0):
     """Hypothesis strategy: T = (R (B,3,3), t (B,3)) float64 torch, row 0 from a hypothesis-chosen
     quaternion (so identity and axis rotations occur), the rest Haar-uniform from a seed."""
     from hypothesis import strategies as st
+
     from .se3 import quat_to_matrix, random_rigid_motion
 
     comp = st.floats(-1, 1, allow_nan=False, allow_infinity=False)

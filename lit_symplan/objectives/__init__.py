@@ -3,8 +3,8 @@
 Each is three functions over a world ``VelocityField``: ``sample_path``, ``loss``, ``sample``
 (plus ``prior``), so one LightningModule trains either.
 """
-from .prior import DEFAULT_PRIOR_STD, gaussian_prior, pin, straight_line
-from .flow_matching import FlowMatching
 from .ddpm import DDPM
+from .flow_matching import FlowMatching
+from .prior import DEFAULT_PRIOR_STD, gaussian_prior, pin, straight_line
 
 __all__ = ["DEFAULT_PRIOR_STD", "gaussian_prior", "pin", "straight_line", "FlowMatching", "DDPM"]

@@ -27,8 +27,19 @@ import math
 import torch
 
 from ..constants import N_WAYPOINTS
-from .prior import (DEFAULT_PRIOR_STD, R3, check_prior_modes, check_prior_std, check_steps, interior_mask,
-                    pin, prior_noise, sample_prior, space_of, straight_line)
+from .prior import (
+    DEFAULT_PRIOR_STD,
+    R3,
+    check_prior_modes,
+    check_prior_std,
+    check_steps,
+    interior_mask,
+    pin,
+    prior_noise,
+    sample_prior,
+    space_of,
+    straight_line,
+)
 
 
 def _euclidean_only(field, space) -> None:

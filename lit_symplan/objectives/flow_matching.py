@@ -19,8 +19,18 @@ from __future__ import annotations
 import torch
 
 from ..constants import N_WAYPOINTS
-from .prior import (DEFAULT_PRIOR_ROT_STD, DEFAULT_PRIOR_STD, R3, check_prior_modes, check_prior_std,
-                    check_steps, interior_mask, pin, sample_prior, space_of)
+from .prior import (
+    DEFAULT_PRIOR_ROT_STD,
+    DEFAULT_PRIOR_STD,
+    R3,
+    check_prior_modes,
+    check_prior_std,
+    check_steps,
+    interior_mask,
+    pin,
+    sample_prior,
+    space_of,
+)
 
 
 class FlowMatching:

@@ -16,7 +16,7 @@ from ..constants import N_WAYPOINTS, ROBOT_RADIUS, SPACING
 from ..geometry.scene import Scene
 from .base import PlanResult
 from .chomp_kernel import chomp_kernel, chomp_objective_kernel
-from .common import as_arrays, check_endpoints, endpoint_failure, straight_line
+from .common import as_arrays, begin_plan, straight_line
 
 _AINV: dict[int, np.ndarray] = {}
 
@@ -91,12 +91,9 @@ class CHOMP:
 
     def plan(self, scene: Scene, start, goal, rng: np.random.Generator | None = None) -> PlanResult:
         """From the straight line; deterministic (rng unused)."""
-        t0 = time.perf_counter()
-        start, goal = check_endpoints(start, goal)
-        arr = as_arrays(scene)
-        why = endpoint_failure(arr, start, goal, self.rho)
-        if why:
-            return PlanResult(None, False, why, time.perf_counter() - t0)
+        t0, start, goal, arr, failed = begin_plan(scene, start, goal, self.rho)
+        if failed:
+            return failed
         r = self.optimize(straight_line(start, goal, N_WAYPOINTS), arr)
         clr = arr.clearance(r.path, self.spacing, self.rho)
         ok = clr >= 0

@@ -7,6 +7,8 @@ the evaluator's.
 """
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 from ..constants import N_WAYPOINTS, ROBOT_RADIUS, SPACING
@@ -69,6 +71,17 @@ def pin_endpoints(path: np.ndarray, start: np.ndarray, goal: np.ndarray) -> np.n
     p[0] = start
     p[-1] = goal
     return p
+
+
+def begin_plan(scene, start, goal, rho: float):
+    """A query's common start: -> (t0, start, goal, scene arrays, the failed PlanResult when an end
+    is in collision, else None)."""
+    from .base import PlanResult
+    t0 = time.perf_counter()
+    start, goal = check_endpoints(start, goal)
+    arr = as_arrays(scene)
+    why = endpoint_failure(arr, start, goal, rho)
+    return t0, start, goal, arr, PlanResult(None, False, why, time.perf_counter() - t0) if why else None
 
 
 def endpoint_failure(arr: SceneArrays, start, goal, rho: float = ROBOT_RADIUS) -> str:

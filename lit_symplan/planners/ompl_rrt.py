@@ -25,8 +25,14 @@ from ..constants import N_WAYPOINTS, ROBOT_RADIUS
 from ..geometry.compiled import sdf_point, segment_free
 from ..geometry.scene import Scene
 from .base import PlanResult
-from .common import (PLAN_MARGIN, SceneArrays, as_arrays, check_endpoints, check_rng,
-                     endpoint_failure, pin_endpoints)
+from .common import (
+    PLAN_MARGIN,
+    SceneArrays,
+    as_arrays,
+    begin_plan,
+    check_rng,
+    pin_endpoints,
+)
 from .resample import resample_uniform
 
 _ompl = None
@@ -37,7 +43,9 @@ def _import_ompl():
     global _ompl
     if _ompl is None:
         try:
-            from ompl import base as ob, geometric as og, util as ou
+            from ompl import base as ob
+            from ompl import geometric as og
+            from ompl import util as ou
         except ImportError as e:                                    # pragma: no cover
             raise ImportError("RRT-Connect needs the 'ompl' package (pip install ompl>=2)") from e
         ou.setLogLevel(ou.LOG_NONE)       # reseeding logs an error by design; keep stdout clean
@@ -66,6 +74,24 @@ def check_budget(max_iterations, timeout) -> None:
         raise ValueError(f"max_iterations must be an integer >= 1, got {max_iterations!r}")
     if not timeout > 0:
         raise ValueError(f"timeout must be positive, got {timeout}")
+
+
+def rrt_connect(si, start, goal, range_: float | None, max_iterations: int, timeout: float):
+    """One RRT-Connect solve on SpaceInformation si between allocated states -> (OMPL path or None,
+    status string); shared by the point mass and the rigid body (``ompl_se3``)."""
+    ob, og, _ = _import_ompl()
+    pdef = ob.ProblemDefinition(si)
+    pdef.setStartAndGoalStates(start, goal)
+    planner = og.RRTConnect(si)
+    if range_ is not None:
+        planner.setRange(float(range_))
+    planner.setProblemDefinition(pdef)
+    planner.setup()
+    ptc, state = termination(ob, max_iterations, timeout)
+    status = planner.solve(ptc)
+    if not pdef.hasExactSolution():
+        return None, solve_status(status, state, timeout)
+    return pdef.getSolutionPath(), status.asString()
 
 
 def termination(ob, max_iterations: int, timeout: float):
@@ -134,20 +160,11 @@ class OMPLContext:
         s, g = si.allocState(), si.allocState()
         for i in range(3):
             s[i] = float(start[i]); g[i] = float(goal[i])
-        pdef = ob.ProblemDefinition(si)
-        pdef.setStartAndGoalStates(s, g)
-        planner = og.RRTConnect(si)
-        if self.range is not None:
-            planner.setRange(float(self.range))
-        planner.setProblemDefinition(pdef)
-        planner.setup()
-        ptc, state = termination(ob, max_iterations, timeout)
-        status = planner.solve(ptc)
-        if not pdef.hasExactSolution():
-            return None, solve_status(status, state, timeout)
-        path = pdef.getSolutionPath()
+        path, status = rrt_connect(si, s, g, self.range, max_iterations, timeout)
+        if path is None:
+            return None, status
         X = np.array([path.getState(i)[0:3] for i in range(path.getStateCount())], dtype=np.float64)
-        return X, status.asString()
+        return X, status
 
 
 class RRTConnect:
@@ -201,12 +218,9 @@ class RRTConnect:
         return X, status
 
     def plan(self, scene: Scene, start, goal, rng: np.random.Generator) -> PlanResult:
-        t0 = time.perf_counter()
-        start, goal = check_endpoints(start, goal)
-        arr = as_arrays(scene)
-        why = endpoint_failure(arr, start, goal, self.rho)
-        if why:
-            return PlanResult(None, False, why, time.perf_counter() - t0)
+        t0, start, goal, arr, failed = begin_plan(scene, start, goal, self.rho)
+        if failed:
+            return failed
         X, status = self.solve_polyline(scene, start, goal, rng)
         if X is None:
             return PlanResult(None, False, f"no exact solution ({status})", time.perf_counter() - t0)

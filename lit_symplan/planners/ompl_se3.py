@@ -15,15 +15,19 @@ Generator and a fresh planner is built, so a path is a function of (scene, query
 """
 from __future__ import annotations
 
-
 import numpy as np
 
-from ..geometry.compiled import scene_arrays
-from .ompl_rrt import (_LIVE, MAX_ITERATIONS, SAFETY_TIMEOUT,  # one lazy OMPL import,
-                                  _import_ompl, solve_status, termination)  # one termination rule
-from ..geometry.scene import Scene
 from ..geometry.body import L_BODY_OFFSETS
+from ..geometry.compiled import scene_arrays
 from ..geometry.pose_collision import _body_min_sdf, pose_segment_free
+from ..geometry.scene import Scene
+from .ompl_rrt import (  # one lazy OMPL import,
+    _LIVE,
+    MAX_ITERATIONS,
+    SAFETY_TIMEOUT,
+    _import_ompl,  # one solve and termination rule
+    rrt_connect,
+)
 
 
 def _to_pose(s) -> np.ndarray:
@@ -83,18 +87,9 @@ class SE3Context:
         si = self.si
         s, g = self.space.allocState(), self.space.allocState()
         _set_pose(s, start); _set_pose(g, goal)
-        pdef = ob.ProblemDefinition(si)
-        pdef.setStartAndGoalStates(s, g)
-        planner = og.RRTConnect(si)
-        if range_ is not None:
-            planner.setRange(float(range_))
-        planner.setProblemDefinition(pdef)
-        planner.setup()
-        ptc, state = termination(ob, max_iterations, timeout)
-        status = planner.solve(ptc)
-        if not pdef.hasExactSolution():
-            return None, solve_status(status, state, timeout)
-        path = pdef.getSolutionPath()
+        path, status = rrt_connect(si, s, g, range_, max_iterations, timeout)
+        if path is None:
+            return None, status
         if simplify:
             ps = og.PathSimplifier(si)
             ps.reduceVertices(path)
@@ -102,7 +97,7 @@ class SE3Context:
             ps.reduceVertices(path)
             ps.collapseCloseVertices(path)
         X = np.stack([_to_pose(path.getState(i)) for i in range(path.getStateCount())])
-        return X, status.asString()
+        return X, status
 
     def distance(self, a, b) -> float:
         """OMPL's own SE(3) distance between poses a, b (7,) (tests check it equals ours)."""

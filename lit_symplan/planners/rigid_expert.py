@@ -21,14 +21,14 @@ import numpy as np
 import torch
 
 from ..constants import N_WAYPOINTS, ROBOT_RADIUS, SPACING
-from ..geometry.scene import Scene
-from .base import PlanResult
-from .ompl_rrt import MAX_ITERATIONS, SAFETY_TIMEOUT, check_budget
 from ..geometry.body import L_BODY_OFFSETS
 from ..geometry.pose_collision import body_clearance, pose_clearance
-from .ompl_se3 import SE3Context
 from ..geometry.poses import check_poses, resample_keep_vertices
+from ..geometry.scene import Scene
 from ..geometry.so3 import slerp
+from .base import PlanResult
+from .ompl_rrt import MAX_ITERATIONS, SAFETY_TIMEOUT, check_budget
+from .ompl_se3 import SE3Context
 
 PLAN_MARGIN = 1e-3
 REFINE_ITERS = 20

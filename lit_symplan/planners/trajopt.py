@@ -19,14 +19,14 @@ from __future__ import annotations
 
 import time
 
-import numpy as np
 import clarabel
+import numpy as np
 import scipy.sparse as sp
 
 from ..constants import N_WAYPOINTS, ROBOT_RADIUS, SPACING
 from ..geometry.scene import Scene
 from .base import PlanResult
-from .common import SceneArrays, as_arrays, check_endpoints, endpoint_failure, straight_line
+from .common import SceneArrays, as_arrays, begin_plan, straight_line
 from .distance_kernel import primitive_distances
 
 
@@ -61,7 +61,7 @@ class TrajOpt:
         if trust0 <= 0 or min_trust <= 0 or not 0 < accept_ratio < 1:
             raise ValueError(f"bad trust-region settings {trust0}, {min_trust}, {accept_ratio}")
         if penalty_rounds < 1 or max_convexify < 1:
-            raise ValueError(f"penalty_rounds and max_convexify must be >= 1")
+            raise ValueError("penalty_rounds and max_convexify must be >= 1")
         self.d_safe, self.d_check, self.mu0, self.mu_factor = d_safe, d_check, mu0, mu_factor
         self.penalty_rounds, self.max_convexify = int(penalty_rounds), int(max_convexify)
         self.trust0, self.min_trust, self.accept_ratio = trust0, min_trust, accept_ratio
@@ -175,12 +175,9 @@ class TrajOpt:
 
     def plan(self, scene: Scene, start, goal, rng: np.random.Generator | None = None) -> PlanResult:
         """From the straight line; deterministic (rng unused)."""
-        t0 = time.perf_counter()
-        start, goal = check_endpoints(start, goal)
-        arr = as_arrays(scene)
-        why = endpoint_failure(arr, start, goal, self.rho)
-        if why:
-            return PlanResult(None, False, why, time.perf_counter() - t0)
+        t0, start, goal, arr, failed = begin_plan(scene, start, goal, self.rho)
+        if failed:
+            return failed
         X, info = self.optimize(straight_line(start, goal, N_WAYPOINTS), arr)
         X[0], X[-1] = start, goal
         clr = arr.clearance(X, self.spacing, self.rho)

@@ -6,9 +6,18 @@ import numpy as np
 import pytest
 import torch
 
-from lit_symplan.benchmark import (MIN_SEPARATION, SAMPLE_BOUND, Problem, env_problems,
-                                   heldout_problems, make_scene, parse_env_range, problems_hash,
-                                   sample_pairs, training_pairs)
+from lit_symplan.benchmark import (
+    MIN_SEPARATION,
+    SAMPLE_BOUND,
+    Problem,
+    env_problems,
+    heldout_problems,
+    make_scene,
+    parse_env_range,
+    problems_hash,
+    sample_pairs,
+    training_pairs,
+)
 from lit_symplan.benchmark.problems import _HELDOUT_STREAM, _TRAIN_STREAM
 from lit_symplan.constants import ROBOT_RADIUS
 from lit_symplan.geometry import Scene, collision_free, compiled, sdf

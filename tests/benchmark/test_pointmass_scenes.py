@@ -6,8 +6,14 @@ import sys
 import numpy as np
 import pytest
 
-from lit_symplan.benchmark import (BOX_HALF_EXTENT_RANGE, CENTER_BOUND, SPHERE_RADIUS_RANGE,
-                                   clutter_counts, make_scene, make_scenes)
+from lit_symplan.benchmark import (
+    BOX_HALF_EXTENT_RANGE,
+    CENTER_BOUND,
+    SPHERE_RADIUS_RANGE,
+    clutter_counts,
+    make_scene,
+    make_scenes,
+)
 from lit_symplan.geometry import SCENE_KEYS, compiled, sdf
 from lit_symplan.geometry.testing import rotation_error
 

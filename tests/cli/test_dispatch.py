@@ -2,6 +2,8 @@
 import subprocess
 import sys
 
+import pytest
+
 from lit_symplan.cli.main import COMMANDS, main
 
 
@@ -25,5 +27,6 @@ def test_bad_input_is_one_line_error():
 
 
 def test_evaluate_domain_is_an_option_not_routing(capsys):
-    assert main(["evaluate", "--domain", "mars", "--planner", "geodesic"]) == 2   # argparse: bad choice
-    assert "--domain" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exit_:                # argparse: a bad choice exits 2
+        main(["evaluate", "--domain", "mars", "--planner", "geodesic"])
+    assert exit_.value.code == 2 and "--domain" in capsys.readouterr().err

@@ -144,6 +144,7 @@ def test_find_checkpoint_best_or_last(tmp_path):
     """best: the newest non-last file (the best-validation one); last: the newest last.ckpt,
     the final state, even when a best file was written after it."""
     import os
+
     from lit_symplan.cli.sweep import find_checkpoint
     run = tmp_path / "run" / "version_0" / "checkpoints"
     run.mkdir(parents=True)

@@ -7,8 +7,8 @@ import shutil
 
 import numpy as np
 import pytest
-
 from gen_helpers import toy_config
+
 from lit_symplan.data import ExpertDataModule
 from lit_symplan.data.datamodule import _cache_paths
 from lit_symplan.data.generate import generate

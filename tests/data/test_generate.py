@@ -5,8 +5,8 @@ import json
 
 import numpy as np
 import pytest
-
 from gen_helpers import assert_same_arrays, shard_files, toy_config
+
 from lit_symplan.benchmark import make_scene, training_pairs
 from lit_symplan.constants import ROBOT_RADIUS
 from lit_symplan.data.backends import TaskError

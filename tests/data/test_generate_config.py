@@ -5,8 +5,8 @@ from pathlib import Path
 
 import pytest
 import yaml
-
 from gen_helpers import TOY, toy_config
+
 from lit_symplan.cli.main import main as cli
 from lit_symplan.data.config import GenerateConfig, build_planner, load_config
 from lit_symplan.data.generate import generate

@@ -4,8 +4,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-
 from gen_helpers import shard_files
+
 from lit_symplan.cli.main import main as cli
 from lit_symplan.data.config import load_config
 from lit_symplan.data.generate import generate
@@ -30,6 +30,7 @@ def test_expert_shards_do_not_depend_on_load(tmp_path, monkeypatch):
     """The same config and seed, once with every RRT-Connect edge check >= 5 ms slower (a loaded
     machine): byte-identical shards, since the planner's budget is an iteration count."""
     import time
+
     from lit_symplan.planners import ompl_rrt
     cfg = load_config(TINY).override(workers=1)
     cfg = type(cfg).from_dict({**cfg.as_dict(), "splits": {"train": [1]}, "pairs_per_env": 3})

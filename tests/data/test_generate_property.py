@@ -9,10 +9,10 @@ from pathlib import Path
 from unittest import mock
 
 import pytest
+from gen_helpers import shard_files, toy_config
 from hypothesis import given
 from hypothesis import strategies as st
 
-from gen_helpers import shard_files, toy_config
 from lit_symplan.data import backends
 from lit_symplan.data.generate import generate
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 import os
 
 import pytest
-
 from gen_helpers import TESTS_DATA, shard_files, toy_config
+
 from lit_symplan.data.generate import generate
 
 ray = pytest.importorskip("ray")

@@ -12,8 +12,8 @@ import time
 import numpy as np
 import pytest
 import yaml
-
 from gen_helpers import TESTS_DATA, shard_files, toy_config
+
 from lit_symplan.cli.main import main as cli
 from lit_symplan.data import backends
 from lit_symplan.data.generate import generate

@@ -1,7 +1,6 @@
 """A tiny trained checkpoint (one optimizer step on straight-line batches) for the learned-path tests."""
 import pytest
 import torch
-
 from eval_helpers import straight_batches, tiny_module
 
 

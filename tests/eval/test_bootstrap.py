@@ -2,8 +2,13 @@
 import numpy as np
 import pytest
 
-from lit_symplan.eval.bootstrap import (across_seeds, paired_bootstrap, paired_bootstrap_counts,
-                                        same_problems, seed_matched)
+from lit_symplan.eval.bootstrap import (
+    across_seeds,
+    paired_bootstrap,
+    paired_bootstrap_counts,
+    same_problems,
+    seed_matched,
+)
 
 
 def _synthetic(rng, E=50, n=200, delta=0.05):

@@ -5,12 +5,17 @@ from pathlib import Path
 import lightning.pytorch as pl
 import pytest
 import torch
+from eval_helpers import straight_batches, tiny_module
 from lightning.pytorch.loggers import CSVLogger, TensorBoardLogger, WandbLogger
 
-from lit_symplan.eval.callbacks import (EpochsToLevel, HeldoutFreeRate, ResidualCallback, epochs_ratio, load_curve,
-                                        load_epochs_to_level)
-
-from eval_helpers import straight_batches, tiny_module
+from lit_symplan.eval.callbacks import (
+    EpochsToLevel,
+    HeldoutFreeRate,
+    ResidualCallback,
+    epochs_ratio,
+    load_curve,
+    load_epochs_to_level,
+)
 
 
 @pytest.mark.slow

@@ -3,11 +3,10 @@ import json
 
 import numpy as np
 import pytest
+from eval_helpers import FailingPlanner, StraightPlanner
 
 import lit_symplan.planners as planners_pkg
 from lit_symplan.cli.main import main as cli
-
-from eval_helpers import FailingPlanner, StraightPlanner
 
 
 @pytest.fixture

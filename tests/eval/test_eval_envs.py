@@ -1,5 +1,4 @@
 """evaluate --envs: environments exist, appear once, and seen ones are asked for and labelled."""
-import json
 
 import pytest
 

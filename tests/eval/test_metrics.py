@@ -2,14 +2,13 @@
 import numpy as np
 import pytest
 import torch
+from eval_helpers import around_path, jump_path, wall_scene
 
 from lit_symplan.constants import ROBOT_RADIUS
-from lit_symplan.geometry import path_clearance, sdf
-from lit_symplan.geometry.scene import Scene
 from lit_symplan.eval.metrics import best_of_k, free_rate, mean_clearance, score_paths, summarize
 from lit_symplan.eval.results import build_results
-
-from eval_helpers import around_path, jump_path, wall_scene
+from lit_symplan.geometry import path_clearance, sdf
+from lit_symplan.geometry.scene import Scene
 
 
 def _results(samples, kind="learned", solved=None):

@@ -1,11 +1,11 @@
 """The report renders from tiny results: paper numbers beside ours, "not run" where missing."""
 import json
 
+from eval_helpers import StraightPlanner
+
 import lit_symplan.planners as planners_pkg
 from lit_symplan.cli.main import main as cli
 from lit_symplan.eval.report import render
-
-from eval_helpers import StraightPlanner
 
 
 def _fake(tmp_path, cell, free, **extra):

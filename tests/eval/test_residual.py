@@ -1,12 +1,13 @@
 """r = 0 for an equivariant field, > 0 for a planted non-equivariant one (negative controls)."""
 import pytest
 import torch
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 
-from lit_symplan.frames.equivariance import random_task
+from lit_symplan.eval.protocol import problem_set
 from lit_symplan.eval.residual import flow_states, heldout_task, pulled_back, residual
 from lit_symplan.eval.scene_code import scene_code_std
-from lit_symplan.eval.protocol import problem_set
+from lit_symplan.frames.equivariance import random_task
 
 
 def _sphere_mean(scene):

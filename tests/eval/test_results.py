@@ -1,12 +1,11 @@
 """results.npz: round trip, validation messages naming the bad key, recheck from the file alone."""
 import numpy as np
 import pytest
-
-from lit_symplan.eval.protocol import evaluate_classical, evaluate_sampler, problem_set
-from lit_symplan.eval.floors import StraightLineSampler, PriorSampler
-from lit_symplan.eval.results import load_results, recheck, save_results, validate_results
-
 from eval_helpers import FailingPlanner, StraightPlanner
+
+from lit_symplan.eval.floors import PriorSampler, StraightLineSampler
+from lit_symplan.eval.protocol import evaluate_classical, evaluate_sampler, problem_set
+from lit_symplan.eval.results import load_results, recheck, save_results, validate_results
 
 
 @pytest.fixture(scope="module")

@@ -1,14 +1,13 @@
 """The 3D view colours paths by the dense check and marks the colliding segment."""
 import numpy as np
 import pytest
-
-from lit_symplan.eval.show import query_figure, scene_figure, segment_clearance
-from lit_symplan.eval.protocol import evaluate_sampler, problem_set
-from lit_symplan.eval.floors import PriorSampler
-from lit_symplan.eval.results import save_results
-from lit_symplan.cli.main import main as cli
-
 from eval_helpers import around_path, jump_path, wall_scene
+
+from lit_symplan.cli.main import main as cli
+from lit_symplan.eval.floors import PriorSampler
+from lit_symplan.eval.protocol import evaluate_sampler, problem_set
+from lit_symplan.eval.results import save_results
+from lit_symplan.eval.show import scene_figure, segment_clearance
 
 
 def test_segment_marking_finds_the_crossing():

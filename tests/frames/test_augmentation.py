@@ -2,7 +2,8 @@
 import math
 
 import torch
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 
 from lit_symplan.frames import RollAugmentation, SE3Augmentation
 from lit_symplan.frames.equivariance import random_task

@@ -4,11 +4,18 @@ import math
 
 import pytest
 import torch
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from lit_symplan.frames import FrameAveraging, Reduced, World, roll_average
 from lit_symplan.frames.equivariance import random_task
-from lit_symplan.models import DilatedTCN, PointNetEncoder, SO2EquivariantTCN, SO2PointNetEncoder, VelocityField
+from lit_symplan.models import (
+    DilatedTCN,
+    PointNetEncoder,
+    SO2EquivariantTCN,
+    SO2PointNetEncoder,
+    VelocityField,
+)
 
 
 @functools.lru_cache(maxsize=None)

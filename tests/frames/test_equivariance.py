@@ -8,7 +8,8 @@ import math
 
 import pytest
 import torch
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from lit_symplan.frames import FrameAveraging, QueryConditioned, Reduced, Translation, World
 from lit_symplan.frames.equivariance import axial_fraction, equivariance_error, motion_with_roll, random_task

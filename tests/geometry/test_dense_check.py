@@ -7,9 +7,15 @@ from hypothesis import strategies as st
 
 from lit_symplan.benchmark import heldout_problems, make_scene, make_scenes
 from lit_symplan.constants import ROBOT_RADIUS, SPACING
-from lit_symplan.geometry import (Scene, collision_free, path_clearance, resample_path,
-                                  resample_paths_padded, sdf)
-from lit_symplan.geometry import compiled
+from lit_symplan.geometry import (
+    Scene,
+    collision_free,
+    compiled,
+    path_clearance,
+    resample_path,
+    resample_paths_padded,
+    sdf,
+)
 from lit_symplan.geometry.testing import assert_property
 
 seeds = st.integers(0, 2 ** 31)

@@ -10,13 +10,32 @@ import torch
 from hypothesis import given
 from hypothesis import strategies as st
 
-from lit_symplan.geometry import (from_frame_points, from_frame_vectors, query_frame, roll,
-                                  scene_from_frame, scene_to_frame, to_frame_points,
-                                  to_frame_vectors, QueryFrame, sdf, Scene)
-from lit_symplan.geometry.testing import (assert_property, denominator, endpoint_error,
-                                          frame_axis_from_position, frame_origin_at_start,
-                                          frame_perturbed_axis, frame_without_midpoint,
-                                          residual_error, rigid_motions, rotation_error, tasks)
+from lit_symplan.geometry import (
+    QueryFrame,
+    Scene,
+    from_frame_points,
+    from_frame_vectors,
+    query_frame,
+    roll,
+    scene_from_frame,
+    scene_to_frame,
+    sdf,
+    to_frame_points,
+    to_frame_vectors,
+)
+from lit_symplan.geometry.testing import (
+    assert_property,
+    denominator,
+    endpoint_error,
+    frame_axis_from_position,
+    frame_origin_at_start,
+    frame_perturbed_axis,
+    frame_without_midpoint,
+    residual_error,
+    rigid_motions,
+    rotation_error,
+    tasks,
+)
 
 DTYPES = [torch.float64, torch.float32]
 

@@ -4,8 +4,15 @@ import pytest
 import torch
 
 from lit_symplan.benchmark import make_scene, make_scenes
-from lit_symplan.geometry import (QueryFrame, Scene, check_endpoints_free, check_query,
-                                  check_scene, check_trajectory, query_frame)
+from lit_symplan.geometry import (
+    QueryFrame,
+    Scene,
+    check_endpoints_free,
+    check_query,
+    check_scene,
+    check_trajectory,
+    query_frame,
+)
 
 
 def test_degenerate_query_has_no_frame():

@@ -6,9 +6,19 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from lit_symplan.benchmark import make_scene
-from lit_symplan.geometry import (SCENE_KEYS, Scene, apply_points, apply_scene, apply_trajectory,
-                                  apply_vectors, quat_to_matrix, random_rigid_motion,
-                                  random_rotation, roll, sdf)
+from lit_symplan.geometry import (
+    SCENE_KEYS,
+    Scene,
+    apply_points,
+    apply_scene,
+    apply_trajectory,
+    apply_vectors,
+    quat_to_matrix,
+    random_rigid_motion,
+    random_rotation,
+    roll,
+    sdf,
+)
 from lit_symplan.geometry.testing import assert_property, rotation_error
 
 F64 = torch.float64

@@ -10,9 +10,17 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from lit_symplan.benchmark import make_scene, make_scenes
-from lit_symplan.geometry import (Scene, apply_points, apply_scene, primitive_distances,
-                                  random_rigid_motion, random_rotation, sdf, sdf_and_grad)
-from lit_symplan.geometry import compiled
+from lit_symplan.geometry import (
+    Scene,
+    apply_points,
+    apply_scene,
+    compiled,
+    primitive_distances,
+    random_rigid_motion,
+    random_rotation,
+    sdf,
+    sdf_and_grad,
+)
 from lit_symplan.geometry.testing import assert_property
 
 seeds = st.integers(0, 2 ** 31)

@@ -39,6 +39,7 @@ def _train_steps(root, version):
 def test_last_is_the_final_epoch_when_validation_got_worse(tiny_shards, tmp_path, cls, last_step):
     """ModelCheckpoint (the negative control) leaves last.ckpt at the best epoch, 0."""
     from ckpt_helpers import WorseningMetric
+
     from lit_symplan.data import ExpertDataModule
     from lit_symplan.lightning import build_module, model_config_from_files
     cfg = model_config_from_files([CONFIGS / "cells" / "reduced.yaml", CONFIGS / "scale" / "tiny.yaml"])

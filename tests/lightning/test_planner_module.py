@@ -7,8 +7,14 @@ from pathlib import Path
 import pytest
 import torch
 
-from lit_symplan.lightning import EMAWarmupAverage, PlannerModule, WarmupCosine, build_module, is_plain
-from lit_symplan.lightning import model_config_from_files
+from lit_symplan.lightning import (
+    EMAWarmupAverage,
+    PlannerModule,
+    WarmupCosine,
+    build_module,
+    is_plain,
+    model_config_from_files,
+)
 
 CONFIGS = Path(__file__).resolve().parents[2] / "configs"
 

@@ -1,12 +1,11 @@
 """VelocityField: the world pipeline, its boundary checks and the scene-code diagnostic."""
-import numpy as np
 import pytest
 import torch
 
 from lit_symplan.benchmark import make_scene, training_pairs
 from lit_symplan.frames import FrameAveraging, QueryConditioned, Reduced, Translation, World
 from lit_symplan.frames.equivariance import random_task
-from lit_symplan.geometry import Scene, sdf_and_grad, query_frame, scene_to_frame, to_frame_points
+from lit_symplan.geometry import Scene, query_frame, scene_to_frame, sdf_and_grad, to_frame_points
 from lit_symplan.models import DilatedTCN, PointNetEncoder, VelocityField, local_geometry_features
 
 

@@ -2,15 +2,15 @@
 initialisation, order and padding of obstacles irrelevant, it does read the obstacles, and the
 field keeps the frame's equivariance (with the plain reduced trunk's roll as negative control)."""
 import torch
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from test_pointnet import padded
 
 from lit_symplan.frames import Reduced, World, random_task
 from lit_symplan.frames.equivariance import transform_task
 from lit_symplan.geometry import Scene
 from lit_symplan.geometry.se3 import random_rigid_motion
 from lit_symplan.models import DilatedTCN, PointNetEncoder, VelocityField
-
-from test_pointnet import padded
 
 
 def net(attention=True, cond_dim=1, seed=0, live=True):

@@ -1,9 +1,9 @@
 """Obstacle encoders: any number of obstacles, padding masked out, order irrelevant."""
 import pytest
 import torch
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 
-from lit_symplan.frames import Conditioning
 from lit_symplan.frames.equivariance import random_task
 from lit_symplan.geometry import Scene
 from lit_symplan.models import PointNetEncoder, SO2PointNetEncoder, masked_max, obstacle_features

@@ -11,7 +11,7 @@ import torch
 
 from lit_symplan import Planner
 from lit_symplan.benchmark import make_scene
-from lit_symplan.frames import FrameAveraging, Reduced
+from lit_symplan.frames import Reduced
 from lit_symplan.geometry import Scene
 from lit_symplan.models import DilatedTCN, PointNetEncoder, VelocityField
 from lit_symplan.models.scene_memo import memoized_scene_encoding

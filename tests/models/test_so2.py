@@ -4,14 +4,20 @@ import math
 
 import pytest
 import torch
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 
 from lit_symplan.frames import Conditioning
 from lit_symplan.frames.equivariance import equivariance_error, random_task
 from lit_symplan.geometry import roll
-from lit_symplan.models import (ComplexConv1d, ComplexLinear, DilatedTCN, PointNetEncoder,
-                                SO2EquivariantTCN, SO2PointNetEncoder)
-
+from lit_symplan.models import (
+    ComplexConv1d,
+    ComplexLinear,
+    DilatedTCN,
+    PointNetEncoder,
+    SO2EquivariantTCN,
+    SO2PointNetEncoder,
+)
 
 
 @functools.lru_cache(maxsize=None)

@@ -1,12 +1,12 @@
 """Flow matching and DDPM against closed forms (float64), on oracle fields for Dirac data."""
-import math
 
 import pytest
 import torch
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 
 from lit_symplan.frames.equivariance import random_task
-from lit_symplan.geometry.se3 import random_rigid_motion, apply_points
+from lit_symplan.geometry.se3 import apply_points, random_rigid_motion
 from lit_symplan.objectives import DDPM, FlowMatching, straight_line
 from lit_symplan.objectives.prior import gaussian_prior
 

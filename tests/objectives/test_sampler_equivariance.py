@@ -5,12 +5,18 @@ import functools
 
 import pytest
 import torch
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from lit_symplan.frames import Reduced, random_task, transform_task
 from lit_symplan.geometry.se3 import apply_points, random_rigid_motion
-from lit_symplan.models import (DilatedTCN, PointNetEncoder, SO2EquivariantTCN, SO2PointNetEncoder,
-                                VelocityField)
+from lit_symplan.models import (
+    DilatedTCN,
+    PointNetEncoder,
+    SO2EquivariantTCN,
+    SO2PointNetEncoder,
+    VelocityField,
+)
 from lit_symplan.objectives import DDPM, FlowMatching
 
 

@@ -1,12 +1,11 @@
 import numpy as np
 import pytest
+from helpers import blocked_problems, reference_clearance
 
 from lit_symplan.planners import CHOMP
 from lit_symplan.planners.chomp import smoothness_metric_inverse
 from lit_symplan.planners.common import straight_line
 from lit_symplan.planners.expert import default_refiner
-
-from helpers import blocked_problems, reference_clearance
 
 
 @pytest.fixture(scope="module")

@@ -1,10 +1,9 @@
 """OMPL adapter and expert: determinism given the rng, diversity across draws, plan_many."""
 import numpy as np
 import pytest
+from helpers import blocked_problems, reference_clearance
 
 from lit_symplan.planners import Expert, RRTConnect
-
-from helpers import blocked_problems, reference_clearance
 
 
 @pytest.fixture(scope="module")
@@ -58,6 +57,7 @@ def test_rrt_result_does_not_depend_on_load(hard, monkeypatch):
     needs 41 edge checks, and 5 of them (>= 0.1 s of sleep) come long before its solution; the
     sleeps bound the time from below, so no assertion needs a fast or an idle machine."""
     import time
+
     from lit_symplan.planners import ompl_rrt
     scene, p = hard[1]
     idle = [RRTConnect().plan(scene, p.start, p.goal, np.random.default_rng(s)) for s in (1, 2)]

@@ -2,11 +2,10 @@
 failure with a reason; bad input is a ValueError; start/goal in collision is reported."""
 import numpy as np
 import pytest
+from helpers import blocked_problems, point_in_collision, problems, reference_clearance
 
 from lit_symplan.constants import N_WAYPOINTS
 from lit_symplan.planners import PLANNERS, ClassicalPlanner, PlanResult, StraightLine
-
-from helpers import blocked_problems, point_in_collision, problems, reference_clearance
 
 
 @pytest.fixture(scope="module")

@@ -1,10 +1,9 @@
 import numpy as np
 import pytest
+from helpers import blocked_problems, reference_clearance
 
 from lit_symplan.planners import RRTConnect, shortcut
-from lit_symplan.planners.common import PLAN_MARGIN, SceneArrays
-
-from helpers import RHO, blocked_problems, reference_clearance
+from lit_symplan.planners.common import SceneArrays
 
 
 def _length(P):

@@ -1,6 +1,8 @@
 import numpy as np
 import pytest
-from hypothesis import given, strategies as st
+from helpers import blocked_problems
+from hypothesis import given
+from hypothesis import strategies as st
 
 from lit_symplan.benchmark import make_scene
 from lit_symplan.geometry import sdf
@@ -8,8 +10,6 @@ from lit_symplan.planners import TrajOpt
 from lit_symplan.planners.common import SceneArrays, straight_line
 from lit_symplan.planners.distance_kernel import primitive_distances
 from lit_symplan.planners.trajopt import _samples
-
-from helpers import blocked_problems
 
 
 @pytest.fixture(scope="module")

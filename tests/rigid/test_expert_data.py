@@ -3,15 +3,15 @@ import numpy as np
 import pytest
 
 from lit_symplan.benchmark import make_scene
-from lit_symplan.data.shards import load_shard
-from lit_symplan.geometry.body import L_BODY_OFFSETS, L_BODY_MAX_OFFSET
-from lit_symplan.geometry.pose_collision import pose_clearance, pose_segment_free
-from lit_symplan.geometry.compiled import scene_arrays
-from lit_symplan.data.rigid_shards import load_rigid_shard, verify_shard, write_env
-from lit_symplan.eval.rigid import evaluate_rigid, expert_sampler, geodesic_sampler, recheck, summarize
-from lit_symplan.planners.rigid_expert import RigidExpert, elastic_round
-from lit_symplan.geometry.poses import geodesic_trajectory, pose_distance
 from lit_symplan.benchmark.rigid_problems import rigid_heldout_problems
+from lit_symplan.data.rigid_shards import load_rigid_shard, verify_shard, write_env
+from lit_symplan.data.shards import load_shard
+from lit_symplan.eval.rigid import evaluate_rigid, expert_sampler, geodesic_sampler, recheck, summarize
+from lit_symplan.geometry.body import L_BODY_MAX_OFFSET, L_BODY_OFFSETS
+from lit_symplan.geometry.compiled import scene_arrays
+from lit_symplan.geometry.pose_collision import pose_clearance, pose_segment_free
+from lit_symplan.geometry.poses import geodesic_trajectory, pose_distance
+from lit_symplan.planners.rigid_expert import RigidExpert, elastic_round
 
 
 @pytest.fixture(scope="module")

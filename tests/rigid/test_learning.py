@@ -5,7 +5,8 @@ import math
 
 import pytest
 import torch
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 
 from lit_symplan.frames import FrameAveraging, Reduced, Translation, World
 from lit_symplan.frames.equivariance import equivariance_error, motion_with_roll, random_task, transform_task

@@ -2,17 +2,32 @@
 import numpy as np
 import pytest
 import torch
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 
-from lit_symplan.geometry import Scene, sdf
-from lit_symplan.geometry.se3 import quat_to_matrix
 from lit_symplan.benchmark import make_scene
-from lit_symplan.geometry.body import L_BODY_OFFSETS, L_BODY_MAX_OFFSET, sphere_centers
+from lit_symplan.geometry import Scene, sdf
+from lit_symplan.geometry.body import L_BODY_MAX_OFFSET, L_BODY_OFFSETS, sphere_centers
 from lit_symplan.geometry.pose_collision import body_clearance, pose_clearance, pose_clearance_multi
-from lit_symplan.geometry.poses import (check_poses, densify, geodesic_trajectory, pose_distance,
-                                     resample_keep_vertices, segment_counts)
-from lit_symplan.geometry.so3 import (matrix_to_quat, quat_angle, quat_conj, quat_exp, quat_log, quat_mul,
-                                   random_quaternion, slerp)
+from lit_symplan.geometry.poses import (
+    check_poses,
+    densify,
+    geodesic_trajectory,
+    pose_distance,
+    resample_keep_vertices,
+    segment_counts,
+)
+from lit_symplan.geometry.se3 import quat_to_matrix
+from lit_symplan.geometry.so3 import (
+    matrix_to_quat,
+    quat_angle,
+    quat_conj,
+    quat_exp,
+    quat_log,
+    quat_mul,
+    random_quaternion,
+    slerp,
+)
 
 seeds = st.integers(0, 2**31 - 1)
 
