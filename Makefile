@@ -7,7 +7,7 @@ TORCH ?= torch==2.13.0
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: venv quickstart test test-fast clean-venv
+.PHONY: venv quickstart lint test test-fast clean-venv
 
 venv: $(STAMP)
 
@@ -21,7 +21,11 @@ $(STAMP): pyproject.toml
 quickstart: $(STAMP)
 	$(PY) -m lit_symplan quickstart
 
-test: $(STAMP)
+lint: $(STAMP)
+	$(PY) -m ruff check .
+	$(PY) -m ruff format --check .
+
+test: lint
 	$(PY) -m pytest -n 2 -q
 
 test-fast: $(STAMP)

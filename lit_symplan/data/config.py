@@ -149,8 +149,9 @@ class GenerateConfig:
         return GenerateConfig.from_dict(d, source="override")
 
 
-def read_mapping(path, allowed, required=(), what: str = "config") -> dict:
-    """A YAML file holding a mapping of known keys; FileNotFoundError / one-line ValueError naming it."""
+def read_mapping(path, allowed=None, required=(), what: str = "config") -> dict:
+    """A YAML file holding a mapping (of the ``allowed`` keys, if given); FileNotFoundError or a
+    one-line ValueError naming the file."""
     import yaml
 
     p = Path(path)
@@ -162,7 +163,7 @@ def read_mapping(path, allowed, required=(), what: str = "config") -> dict:
         raise ValueError(f"{what} {p} is not valid YAML: {str(exc).splitlines()[0]}") from None
     if not isinstance(raw, dict):
         raise ValueError(f"{what} {p} must be a mapping of keys, got {type(raw).__name__}")
-    unknown = set(raw) - set(allowed)
+    unknown = set(raw) - set(allowed if allowed is not None else raw)
     if unknown:
         raise ValueError(f"{what} {p}: unknown keys {sorted(unknown)} (allowed: {sorted(allowed)})")
     missing = [k for k in required if k not in raw]
@@ -173,16 +174,7 @@ def read_mapping(path, allowed, required=(), what: str = "config") -> dict:
 
 def load_config(path) -> GenerateConfig:
     """Read and validate a YAML config file."""
-    import yaml
-
-    path = Path(path)
-    if not path.exists():
-        raise FileNotFoundError(f"config file {path} does not exist")
-    try:
-        raw = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise ValueError(f"config {path} is not valid YAML: {str(exc).splitlines()[0]}") from None
-    return GenerateConfig.from_dict(raw if raw is not None else {}, source=f"config {path}")
+    return GenerateConfig.from_dict(read_mapping(path), source=f"config {path}")
 
 
 # -------------------------------------------------------------------- planner

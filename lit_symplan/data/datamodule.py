@@ -43,7 +43,7 @@ from ..geometry.scene import SCENE_KEYS, Scene
 from .rigid_shards import check_pose_shard, is_pose_shard
 from .shards import atomic_write_bytes, atomic_write_json, load_shard, shard_name
 
-VAL_POOL = range(240, 250)     # where a validation *count* draws from (every data preset's val split)
+VAL_POOL = range(HELDOUT_START - 10, HELDOUT_START)   # where a validation *count* draws from (every preset's)
 _SHARD_RE = re.compile(r"^env_(\d{4,})\.npz$")
 CACHE_VERSION = 2
 ENDPOINT_ATOL = 1e-5
@@ -330,7 +330,7 @@ class ExpertDataModule(pl.LightningDataModule):
         held = [e for e in val if e >= HELDOUT_START or e < 0]
         if held:
             raise ValueError(f"val_envs {held} are not allowed: validation envs must lie in 0..{HELDOUT_START - 1} "
-                             f"(250..299 are the held-out test set)")
+                             f"({HELDOUT_START}.. are the held-out test set)")
         missing = [e for e in val if e not in available]
         if missing:
             raise ValueError(f"val_envs {missing} have no shard under the data root")

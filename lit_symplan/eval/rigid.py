@@ -9,7 +9,7 @@ K pose trajectories (64, 7); each is judged by the dense swept-body check (``col
 Samplers: ``geodesic`` (the floor: straight in position, slerp in rotation; deterministic so
 K = 1), ``expert`` (``RigidExpert``, one plan per problem, its failures count as not free),
 or a learned planner with ``sample(scene, start, goal, num_samples, steps, generator)``.
-``results.npz`` holds the DESIGN keys with positions (samples (Q,K,64,3), start/goal (Q,3))
+``results.npz`` holds the keys of docs/design.md (results) with positions (samples (Q,K,64,3), start/goal (Q,3))
 plus samples_pose (Q,K,64,7), start_pose/goal_pose (Q,7), solved (Q,K), so every free flag is
 recheckable from the file (``recheck``).
 

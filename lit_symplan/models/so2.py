@@ -31,7 +31,7 @@ from .embeddings import TimeMLP
 from .local_geometry import local_geometry_features
 from .so2_layers import ComplexConv1d, RotNorm, SO2FiLM, magnitude
 from .so2_pointnet import SO2PointNetEncoder
-from .tcn import dilation_schedule, waypoint_index
+from .tcn import dilation_schedule, film_input, waypoint_index
 
 
 class SO2ResidualBlock(nn.Module):
@@ -103,13 +103,7 @@ class SO2EquivariantTCN(nn.Module):
     def forward(self, x_f: torch.Tensor, t: torch.Tensor, scene_f: Scene, cond: Conditioning) -> torch.Tensor:
         """x_f (B, N, 3) reduced-frame waypoints, t (B,), scene_f batched -> v_f (B, N, 3)."""
         code, zr = self.encoder(scene_f, cond.obstacle_query)
-        parts = [self.time(t)]
-        if self.query is not None:
-            if cond.query.shape[-1] != self.cond_dim:
-                raise ValueError(f"network has cond_dim={self.cond_dim} but the frame supplies "
-                                 f"{cond.query.shape[-1]} query numbers")
-            parts.append(self.query(cond.query))
-        z = self.z_act(torch.cat(parts + [code], -1))
+        z = film_input(self, t, cond, code)
         xt = x_f.transpose(1, 2)                                            # (B, 3, N)
         w = xt[:, 1:3, None, :]                                             # (B, 2, 1, N)
         inv_in = [xt[:, :1], magnitude(w), waypoint_index(x_f).transpose(1, 2)]

@@ -38,6 +38,17 @@ def waypoint_index(x: torch.Tensor) -> torch.Tensor:
     return torch.linspace(0, 1, N, dtype=x.dtype, device=x.device).expand(x.shape[0], N)[..., None]
 
 
+def film_input(net, t: torch.Tensor, cond: Conditioning, code: torch.Tensor) -> torch.Tensor:
+    """z = SiLU([time(t), query(cond.query) if the net reads one, code]): what FiLM sees (B, z_dim)."""
+    parts = [net.time(t)]
+    if net.query is not None:
+        if cond.query.shape[-1] != net.cond_dim:
+            raise ValueError(f"network has cond_dim={net.cond_dim} but the frame supplies "
+                             f"{cond.query.shape[-1]} query numbers")
+        parts.append(net.query(cond.query))
+    return net.z_act(torch.cat(parts + [code], -1))
+
+
 def dilation_schedule(n_blocks: int, dilations: Sequence[int]) -> list[int]:
     """Cycle ``dilations`` over ``n_blocks`` blocks."""
     if not dilations or any(int(d) < 1 for d in dilations):
@@ -108,14 +119,7 @@ class DilatedTCN(nn.Module):
 
     def conditioning(self, t: torch.Tensor, scene_f: Scene, cond: Conditioning,
                      code: torch.Tensor | None = None) -> torch.Tensor:
-        parts = [self.time(t)]
-        if self.query is not None:
-            if cond.query.shape[-1] != self.cond_dim:
-                raise ValueError(f"network has cond_dim={self.cond_dim} but the frame supplies "
-                                 f"{cond.query.shape[-1]} query numbers")
-            parts.append(self.query(cond.query))
-        parts.append(self.encode(scene_f, cond) if code is None else code)
-        return self.z_act(torch.cat(parts, -1))
+        return film_input(self, t, cond, self.encode(scene_f, cond) if code is None else code)
 
     def forward(self, x_f: torch.Tensor, t: torch.Tensor, scene_f: Scene, cond: Conditioning) -> torch.Tensor:
         """x_f (B, N, state_features), t (B,), scene_f batched over B -> v_f (B, N, velocity_dim)."""

@@ -18,7 +18,7 @@ PRESETS = Path(__file__).resolve().parents[2] / "configs" / "data"
     ("tiny", 6, 8, 4, 96),
     ("quickstart", 24, 150, 8, 14_400),
     ("cpu", 70, 200, 10, 70_000),
-    ("paper", 300, 600, 30, 2_700_000),        # DESIGN: "about 2.7 million planner runs"
+    ("paper", 300, 600, 30, 2_700_000),        # docs/design.md: "about 2.7 million planner runs"
 ])
 def test_presets(name, envs, pairs, paths_per_pair, runs):
     cfg = load_config(PRESETS / f"{name}.yaml")

@@ -15,7 +15,7 @@ CELLS = sorted(p.stem for p in (CONFIGS / "cells").glob("*.yaml"))
 PAPER_CELLS = {"world", "query_conditioned", "translation", "reduced", "world_se3_aug", "reduced_roll_aug",
                "reduced_fa", "reduced_so2", "world_local", "reduced_local", "reduced_so2_local",
                "world_ddpm", "reduced_ddpm"}
-# every mechanism x {global only, + local geometry} (issue: "each x {global, + local}")
+# every mechanism x {global only, + local geometry}
 PAPER_CELLS |= {f"{c}_local" for c in ("world", "query_conditioned", "translation", "reduced", "world_se3_aug",
                                        "reduced_roll_aug", "reduced_fa", "reduced_so2")}
 COND_DIM = {"World": 6, "QueryConditioned": 6, "Translation": 3, "Reduced": 1, "FrameAveraging": 1}

@@ -52,4 +52,9 @@ def test_generate_tiny(tmp_path):
     cfg.write_text("space: se3\nenvs: '5'\npairs_per_env: 1\nruns_per_pair: 1\nexpert: {refine_iters: 1}\n")
     assert cli(["generate", "--config", str(cfg), "--out", str(tmp_path / "d"), "--no-progress"]) == 0
     man = json.loads((tmp_path / "d" / "manifest.json").read_text())
-    assert man["envs"] == [5] and (tmp_path / "d" / "env_0005.npz").is_file()
+    assert man["splits"]["train"] == [5] and (tmp_path / "d" / "env_0005.npz").is_file()
+    # the one DataModule reads it, checking the shard against the manifest's sha256
+    from lit_symplan.data import ExpertDataModule
+    dm = ExpertDataModule(str(tmp_path / "d"), train_envs=1, val_envs=[], batch_size=2)
+    dm.setup()
+    assert dm.space_name == "se3" and dm.sha256 == {5: man["envs"]["5"]["sha256"]}
