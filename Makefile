@@ -23,7 +23,6 @@ quickstart: $(STAMP)
 
 lint: $(STAMP)
 	$(PY) -m ruff check .
-	$(PY) -m ruff format --check .
 
 test: lint
 	$(PY) -m pytest -n 2 -q

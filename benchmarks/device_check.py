@@ -40,7 +40,8 @@ CELLS = ("world", "reduced")
 FULL = {"data_config": CONFIGS / "data" / "density20.yaml", "scale": "paper", "train_envs": 20, "val_envs": 1,
         "batch_size": 512, "num_workers": 8, "envs": "250-299", "pairs": 10, "samples": 20, "steps": 8,
         "chunk": 50}
-TINY = {"data_config": None, "scale": "tiny", "train_envs": 2, "val_envs": 1, "batch_size": 16, "num_workers": 0,
+TINY = {"data_config": None, "scale": "tiny", "train_envs": 2, "val_envs": 1, "batch_size": 16,
+        "num_workers": 0,
         "envs": "250-251", "pairs": 1, "samples": 2, "steps": 2, "chunk": 2, "budget": 48}
 TINY_DATA = """seed: 0
 splits: {train: "0-1", val: "248-248"}
@@ -108,7 +109,8 @@ def generate(cfg: dict, data: Path, work: Path, workers: int) -> dict:
     if config is None:
         config = work / "tiny_data.yaml"
         config.write_text(TINY_DATA)
-    rc = cli(["generate", "--config", str(config), "--out", str(data), "--workers", str(workers), "--no-progress"])
+    rc = cli(["generate", "--config", str(config), "--out", str(data), "--workers", str(workers),
+              "--no-progress"])
     if rc != 0:
         raise RuntimeError(f"generate exited {rc}")
     manifest = json.loads((data / "manifest.json").read_text())
@@ -127,9 +129,11 @@ def fit(cell: str, cfg: dict, data: Path, runs: Path, budget: int, accelerator: 
               "--data.val_envs", str(cfg["val_envs"]), "--data.batch_size", str(cfg["batch_size"]),
               "--data.num_workers", str(cfg["num_workers"]),
               "--trainer.max_steps", str(steps), "--trainer.max_epochs", "-1",
-              "--trainer.accelerator", accelerator, "--trainer.devices", "1", "--trainer.precision", precision,
+              "--trainer.accelerator", accelerator, "--trainer.devices", "1",
+              "--trainer.precision", precision,
               "--trainer.default_root_dir", str(out), "--trainer.logger", "CSVLogger",
-              "--trainer.logger.save_dir", str(out), "--trainer.logger.name", "", "--trainer.logger.version", "run",
+              "--trainer.logger.save_dir", str(out), "--trainer.logger.name", "",
+              "--trainer.logger.version", "run",
               "--trainer.enable_progress_bar", "false", "--trainer.enable_model_summary", "false",
               "--checkpoint.dirpath", str(out / "ckpt")])
     seconds = time.perf_counter() - t0
@@ -137,7 +141,8 @@ def fit(cell: str, cfg: dict, data: Path, runs: Path, budget: int, accelerator: 
     if not ckpt.is_file():
         raise RuntimeError(f"fit wrote no {ckpt}")
     return {"steps": steps, "batch_size": cfg["batch_size"], "samples": steps * cfg["batch_size"],
-            "fit_wall_s": seconds, "samples_per_wall_s": steps * cfg["batch_size"] / seconds, "precision": precision,
+            "fit_wall_s": seconds, "samples_per_wall_s": steps * cfg["batch_size"] / seconds,
+            "precision": precision,
             "ckpt": str(ckpt)}
 
 
@@ -147,7 +152,8 @@ def evaluate(cell: str, cfg: dict, ckpt: str, evals: Path, device: str) -> dict:
         "--ckpt", ckpt, "--envs", cfg["envs"], "--pairs", str(cfg["pairs"]), "--samples", str(cfg["samples"]),
         "--steps", str(cfg["steps"]), "--chunk", str(cfg["chunk"]), "--device", device, "--precision", "auto",
         "--out", str(evals / cell), "--cell", cell, "--no-progress", "--no-floors", "--no-residual"]))
-    return {k: m[k] for k in ("queries", "samples_per_query", "free", "best_of_k", "seconds_per_query", "device")} | {
+    return {k: m[k] for k in ("queries", "samples_per_query", "free", "best_of_k", "seconds_per_query",
+                              "device")} | {
         "precision": m["config"]["precision"], "out": m["out"]}
 
 
@@ -157,7 +163,8 @@ def main(argv=None) -> int:
     ap.add_argument("--work", default=None, help="directory for data, runs and results (default: a temp dir)")
     ap.add_argument("--budget", type=int, default=1_000_000, help="training samples per model")
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="generate's worker processes")
-    ap.add_argument("--tiny", action="store_true", default=os.environ.get("DEVICE_CHECK_TINY", "") not in ("", "0"),
+    ap.add_argument("--tiny", action="store_true",
+                    default=os.environ.get("DEVICE_CHECK_TINY", "") not in ("", "0"),
                     help="the same pipeline at tiny scale on the CPU (also DEVICE_CHECK_TINY=1)")
     ap.add_argument("--skip-tests", action="store_true", help="skip the pytest -m gpu stage")
     args = ap.parse_args(argv)
@@ -190,9 +197,11 @@ def main(argv=None) -> int:
         st.run("gpu_tests", gpu_tests)
     st.run("generate", lambda: generate(cfg, data, work, workers))
     for cell in CELLS:
-        st.run(f"fit_{cell}", lambda c=cell: fit(c, cfg, data, runs, budget, accelerator, precision), "generate")
+        st.run(f"fit_{cell}", lambda c=cell: fit(c, cfg, data, runs, budget, accelerator, precision),
+               "generate")
     for cell in CELLS:
-        st.run(f"evaluate_{cell}", lambda c=cell: evaluate(c, cfg, st.record[f"fit_{c}"]["ckpt"], evals, device),
+        st.run(f"evaluate_{cell}",
+               lambda c=cell: evaluate(c, cfg, st.record[f"fit_{c}"]["ckpt"], evals, device),
                f"fit_{cell}")
     report = {"device": device_info(), "tiny": bool(args.tiny), "budget_samples": budget,
               "settings": {k: str(v) if isinstance(v, Path) else v for k, v in cfg.items()},
@@ -205,7 +214,8 @@ def main(argv=None) -> int:
     Path(args.out).write_text(json.dumps(report, indent=2))
     print(f"device_check {'ok' if report['ok'] else 'FAILED'} on {report['device']['device']} in "
           f"{report['total_seconds']:.0f} s: " + "; ".join(
-              f"{c} {s['samples_per_wall_s'] or 0:.0f} samples/s (wall), free {s['free'] if s['free'] is not None else 'n/a'}"
+              f"{c} {s['samples_per_wall_s'] or 0:.0f} samples/s (wall), "
+              f"free {s['free'] if s['free'] is not None else 'n/a'}"
               for c, s in report["summary"].items()) + f" -> {args.out}")
     if tmp is not None:
         tmp.cleanup()

@@ -9,7 +9,8 @@ baseline: the same four stages written the plain way: OMPL SimpleSetup with a nu
           shortcutting (segments densely sampled at 0.01), the same resampling, the same CHOMP
           update vectorised in numpy (same hyper-parameters and iteration count), numpy dense check.
 
-    OMP_NUM_THREADS=1 NUMBA_NUM_THREADS=1 python benchmarks/expert_throughput.py --envs 250-259 --pairs 5 --paths 15
+    OMP_NUM_THREADS=1 NUMBA_NUM_THREADS=1 python benchmarks/expert_throughput.py \
+        --envs 250-259 --pairs 5 --paths 15
 """
 from __future__ import annotations
 
@@ -102,7 +103,8 @@ def numpy_shortcut(P, f, rng, iters, rho):
 def numpy_chomp(X, f, c):
     """The CHOMP update of chomp_kernel.py, vectorised in numpy (same maths, same settings)."""
     X = X.copy()
-    N = len(X); dt = 1.0 / (N - 1)
+    N = len(X)
+    dt = 1.0 / (N - 1)
     Ainv = smoothness_metric_inverse(N - 2)
     last_free = None
 
@@ -118,17 +120,22 @@ def numpy_chomp(X, f, c):
         if it == c.iters:
             break
         xi = X[1:-1]
-        v = (X[2:] - X[:-2]) / (2 * dt); sp = np.linalg.norm(v, axis=1, keepdims=True)
+        v = (X[2:] - X[:-2]) / (2 * dt)
+        sp = np.linalg.norm(v, axis=1, keepdims=True)
         acc = (X[2:] - 2 * xi + X[:-2]) / dt ** 2
         h = v / np.maximum(sp, 1e-300)
-        d, g = f(xi, grad=True); cc, dc = cost(d - c.rho)
+        d, g = f(xi, grad=True)
+        cc, dc = cost(d - c.rho)
         gc = dc[:, None] * g
         proj = lambda u: u - np.sum(u * h, 1, keepdims=True) * h
         kap = proj(acc) / np.maximum(sp, 1e-300) ** 2
         G = c.lam * (2 * xi - X[:-2] - X[2:]) / dt
         G += np.where(dc[:, None] != 0, sp * dt * (proj(gc) - cc[:, None] * kap), 0)
-        e = X[1:] - X[:-1]; sl = np.linalg.norm(e, axis=1, keepdims=True); he = e / np.maximum(sl, 1e-300)
-        dm, gm = f(X[:-1] + 0.5 * e, grad=True); _, dcm = cost(dm - c.rho)
+        e = X[1:] - X[:-1]
+        sl = np.linalg.norm(e, axis=1, keepdims=True)
+        he = e / np.maximum(sl, 1e-300)
+        dm, gm = f(X[:-1] + 0.5 * e, grad=True)
+        _, dcm = cost(dm - c.rho)
         gmc = dcm[:, None] * gm
         pm = 0.5 * sl * (gmc - np.sum(gmc * he, 1, keepdims=True) * he)
         G += pm[1:] + pm[:-1]
@@ -146,7 +153,8 @@ class NumpyOMPLExpert:
         ou.setLogLevel(ou.LOG_NONE)
         self.f = NumpySDF(scene)
         self.rho = ROBOT_RADIUS + PLAN_MARGIN
-        space = ob.RealVectorStateSpace(3); space.setBounds(-1.0, 1.0)
+        space = ob.RealVectorStateSpace(3)
+        space.setBounds(-1.0, 1.0)
         self.ss = og.SimpleSetup(space)
         f, rho = self.f, self.rho
         self.ss.setStateValidityChecker(lambda s: bool(f(np.array([s[0], s[1], s[2]]))[0] >= rho))
@@ -160,7 +168,8 @@ class NumpyOMPLExpert:
         si = self.ss.getSpaceInformation()
         s, g = si.allocState(), si.allocState()
         for i in range(3):
-            s[i] = float(start[i]); g[i] = float(goal[i])
+            s[i] = float(start[i])
+            g[i] = float(goal[i])
         self.ss.clear()
         self.ss.setStartAndGoalStates(s, g)
         if not self.ss.solve(self.timeout) or not self.ss.haveExactSolutionPath():
@@ -204,7 +213,8 @@ def main(argv=None) -> int:
     t = time.perf_counter()
     for p in problems:
         res = ex.plan_many(SceneArrays(scenes[p.env_index]), p.start, p.goal, a.paths, rng)
-        n_ok += sum(r.success for r in res); n_all += len(res)
+        n_ok += sum(r.success for r in res)
+        n_all += len(res)
     ours_s = time.perf_counter() - t
     ours_ms = 1e3 * ours_s / n_all
 
@@ -218,7 +228,8 @@ def main(argv=None) -> int:
             bases[p.env_index] = NumpyOMPLExpert(scenes[p.env_index])
         for _ in range(a.paths):
             out = bases[p.env_index].plan(p.start, p.goal, rng)
-            b_ok += out is not None; b_all += 1
+            b_ok += out is not None
+            b_all += 1
     base_s = time.perf_counter() - t
     base_ms = 1e3 * base_s / b_all
     rep = {"envs": a.envs, "pairs": a.pairs, "paths_per_pair": a.paths,

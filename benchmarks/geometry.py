@@ -11,7 +11,8 @@ meaningful one; the bandwidth column shows how far from memory-bound it is.
 
 Timings are best of ``--repeat`` runs (the minimum filters out noise from other processes on
 a shared machine), with the thread counts interleaved inside each repeat so that load which
-drifts during the run does not favour one count; the load average is printed beside them. A scene is PointMass3D env 250 (20 spheres + 20 boxes); paths are the
+drifts during the run does not favour one count; the load average is printed beside them.
+A scene is PointMass3D env 250 (20 spheres + 20 boxes); paths are the
 straight lines of held-out problems bent by a random smooth offset (64 waypoints).
 """
 from __future__ import annotations
@@ -41,7 +42,9 @@ def best_time(fn, repeat: int) -> float:
     fn()                                             # warm up (JIT, allocator)
     times = []
     for _ in range(repeat):
-        t0 = time.perf_counter(); fn(); times.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
     return min(times)
 
 
@@ -53,14 +56,15 @@ def set_threads(n: int) -> None:
 
 def copy_gbps(repeat: int, mbytes: int = 256) -> float:
     """Single-stream memory bandwidth: bytes read + written by a large numpy copy."""
-    src = np.ones(mbytes * 2 ** 20 // 8); dst = np.empty_like(src)
+    src = np.ones(mbytes * 2 ** 20 // 8)
+    dst = np.empty_like(src)
     return 2 * src.nbytes / best_time(lambda: np.copyto(dst, src), repeat) / 1e9
 
 
 def bent_paths(n_paths: int, rng: np.random.Generator) -> np.ndarray:
     """(n_paths, 64, 3): held-out straight lines plus a smooth random bend."""
     probs = heldout_problems(envs=[250], pairs=10)
-    s = np.stack([p.start for p in probs]); g = np.stack([p.goal for p in probs])
+    s, g = np.stack([p.start for p in probs]), np.stack([p.goal for p in probs])
     idx = rng.integers(0, len(probs), n_paths)
     lam = np.linspace(0, 1, 64)[None, :, None]
     bend = np.sin(np.pi * lam) * rng.normal(0, 0.2, (n_paths, 1, 3))
@@ -77,7 +81,8 @@ def run(args) -> dict:
     n_distinct = int(sum(1 + np.ceil(np.linalg.norm(np.diff(p, axis=0), axis=-1) / SPACING).sum()
                          for p in paths))
     flops_per_point = scene.n_spheres * FLOPS_SPHERE + scene.n_boxes * FLOPS_BOX
-    pts_t64 = torch.from_numpy(pts); pts_t32 = pts_t64.float()
+    pts_t64 = torch.from_numpy(pts)
+    pts_t32 = pts_t64.float()
     sc64, sc32 = scene.to_torch(torch.float64), scene.to_torch(torch.float32)
     paths_t = torch.from_numpy(paths)
     chunk = 20000                                    # keeps torch's (P, 20, 3) temporaries in cache-ish sizes
@@ -85,7 +90,7 @@ def run(args) -> dict:
     def torch_sdf(p, sc):
         return lambda: [sdf(p[i:i + chunk], sc) for i in range(0, len(p), chunk)]
 
-    a = torch.randn(1024, 1024, dtype=torch.float64); b = torch.randn(1024, 1024, dtype=torch.float64)
+    a, b = torch.randn(1024, 1024, dtype=torch.float64), torch.randn(1024, 1024, dtype=torch.float64)
     jobs = {   # name -> (work units per call, call)
         "matmul": (2 * 1024 ** 3, lambda: a @ b),
         "sdf_torch64": (args.points, torch_sdf(pts_t64, sc64)),
@@ -108,12 +113,15 @@ def run(args) -> dict:
         for _ in range(args.repeat):
             for th in args.threads:
                 set_threads(th)
-                t0 = time.perf_counter(); fn(); dt = time.perf_counter() - t0
+                t0 = time.perf_counter()
+                fn()
+                dt = time.perf_counter() - t0
                 best[th][name] = min(best[th].get(name, float("inf")), dt)
     for th in args.threads:
         set_threads(th)
         work = {k: v[0] for k, v in jobs.items()}
-        r = {"numba_threads": numba.get_num_threads(), "matmul_GFLOPs": work["matmul"] / best[th]["matmul"] / 1e9}
+        r = {"numba_threads": numba.get_num_threads(),
+             "matmul_GFLOPs": work["matmul"] / best[th]["matmul"] / 1e9}
         for k in ("sdf_torch64", "sdf_torch32", "sdf_numba"):
             r[k + "_pts_s"] = work[k] / best[th][k]
             r[k + "_GFLOPs"] = r[k + "_pts_s"] * flops_per_point / 1e9
@@ -139,7 +147,8 @@ def report(res: dict) -> str:
              f"paths: 64 waypoints, {res['samples_per_path_distinct']:.0f} resampled points per path "
              f"(torch pads to {res['samples_per_path_padded']})", ""]
     hdr = f"{'threads':>7} {'what':<22} {'rate':>14} {'GFLOP/s':>8} {'of peak':>8} {'GB/s':>6} {'of bw':>6}"
-    lines.append(hdr); lines.append("-" * len(hdr))
+    lines.append(hdr)
+    lines.append("-" * len(hdr))
     for th, r in res["by_threads"].items():
         peak = r["matmul_GFLOPs"]
         lines.append(f"{th:>7} {'matmul f64 (peak)':<22} {'':>14} {peak:8.1f} {'100%':>8}")
@@ -156,7 +165,8 @@ def report(res: dict) -> str:
     if len(ths) >= 2:
         a, b = res["by_threads"][ths[0]], res["by_threads"][ths[-1]]
         lines.append("")
-        lines.append(f"speed-up {ths[0]} -> {ths[-1]} threads: numba sdf x{b['sdf_numba_pts_s'] / a['sdf_numba_pts_s']:.2f}, "
+        lines.append(f"speed-up {ths[0]} -> {ths[-1]} threads: numba sdf "
+                     f"x{b['sdf_numba_pts_s'] / a['sdf_numba_pts_s']:.2f}, "
                      f"numba paths x{b['paths_numba_s'] / a['paths_numba_s']:.2f}, "
                      f"torch sdf f64 x{b['sdf_torch64_pts_s'] / a['sdf_torch64_pts_s']:.2f}, "
                      f"matmul x{b['matmul_GFLOPs'] / a['matmul_GFLOPs']:.2f} "

@@ -32,7 +32,8 @@ from pathlib import Path
 import torch
 from torch.utils.flop_counter import FlopCounterMode
 
-sys.path[:0] = [str(Path(__file__).resolve().parents[1]), str(Path(__file__).resolve().parent)]  # this checkout
+sys.path[:0] = [str(Path(__file__).resolve().parents[1]),
+                str(Path(__file__).resolve().parent)]  # this checkout
 from train_throughput import BareStepper, config_for, make_batches, query_setup, query_times  # noqa: E402
 
 DTYPES = {"bf16": torch.bfloat16, "32": torch.float32}
@@ -71,12 +72,14 @@ def query(cfg, precision: str, n: int) -> tuple[int, float, int]:
     gen = torch.Generator().manual_seed(0)
 
     def run():
-        planner.sample(scene, s, g, num_samples=QUERY_SAMPLES, steps=QUERY_STEPS, generator=gen, precision=precision)
+        planner.sample(scene, s, g, num_samples=QUERY_SAMPLES, steps=QUERY_STEPS, generator=gen,
+                       precision=precision)
 
     sc = scene.to_torch(torch.float32).repeat(QUERY_SAMPLES)
     st, gt = (torch.as_tensor(p, dtype=torch.float32).expand(QUERY_SAMPLES, 3) for p in (s, g))
     with torch.autocast("cpu", dtype=torch.bfloat16, enabled=precision == "bf16"):
-        as_written = counted_flops(lambda: planner.objective.sample(planner.field, sc, st, gt, steps=QUERY_STEPS))
+        as_written = counted_flops(lambda: planner.objective.sample(planner.field, sc, st, gt,
+                                                                    steps=QUERY_STEPS))
     return counted_flops(run), min(query_times(run, n, warmup=1)), as_written
 
 
@@ -127,7 +130,8 @@ def main(argv=None) -> int:
             f, t = train_step(cfg, batches, prec, args.steps, args.warmup)
             rows.append(row(scale, f"train b{args.batch}", prec, f, t, peaks[prec]))
             f, t, as_written = query(cfg, prec, args.queries)
-            rows.append(row(scale, "query 20x8", prec, f, t, peaks[prec]) | {"gflop_encoder_every_step": as_written / 1e9})
+            rows.append(row(scale, "query 20x8", prec, f, t,
+                            peaks[prec]) | {"gflop_encoder_every_step": as_written / 1e9})
             for r in rows[-2:]:
                 print(f"{r['scale']:<6}{r['what']:<12}{r['precision']:>5}{r['gflop']:>9.2f}{r['ms']:>9.1f}"
                       f"{r['gflop_per_s']:>9.1f}{100 * r['fraction_of_peak']:>8.1f}%{r['roofline_ms']:>12.1f}"
@@ -137,10 +141,12 @@ def main(argv=None) -> int:
     if args.json:
         Path(args.json).write_text(json.dumps({
             "machine": {"cpu": platform.processor() or platform.machine(), "cores": os.cpu_count(),
-                        "threads": args.threads, "torch": torch.__version__, "load_average": os.getloadavg()[0]},
+                        "threads": args.threads, "torch": torch.__version__,
+                        "load_average": os.getloadavg()[0]},
             "peak_gflop_per_s": {p: r / 1e9 for p, r in peaks.items()}, "rows": rows}, indent=2))
     parts = ["peak " + ", ".join(f"{p} {r / 1e9:.0f}" for p, r in peaks.items()) + " GFLOP/s"]
-    parts += [f"{r['scale']} {r['what'].split()[0]} {r['precision']} {100 * r['fraction_of_peak']:.0f}% of peak "
+    parts += [f"{r['scale']} {r['what'].split()[0]} {r['precision']} {100 * r['fraction_of_peak']:.0f}% of "
+              "peak "
               f"({r['times_roofline']:.1f}x roofline)" for r in rows]
     print("roofline: " + "; ".join(parts))
     return 0

@@ -81,7 +81,8 @@ def make_batches(n: int, batch: int, seed: int = 0) -> list[dict]:
 
 
 def config_for(cell: str, scale: str) -> dict:
-    return model_config_from_files([CONFIG_DIR / "cells" / f"{cell}.yaml", CONFIG_DIR / "scale" / f"{scale}.yaml"])
+    return model_config_from_files([CONFIG_DIR / "cells" / f"{cell}.yaml",
+                                    CONFIG_DIR / "scale" / f"{scale}.yaml"])
 
 
 def fresh_module(cfg: dict, seed: int = 0):
@@ -241,7 +242,8 @@ def main(argv=None) -> int:
             lt, bt = [], []
             for _ in range(args.repeats):
                 a, b = lockstep_step_times(cfg, batches, prec)
-                lt += a[args.warmup:]; bt += b[args.warmup:]
+                lt += a[args.warmup:]
+                bt += b[args.warmup:]
             lm, bm = statistics.median(lt), statistics.median(bt)
             ratio = statistics.median([a / b for a, b in zip(lt, bt)])
             inf = inference(cfg, prec, args.queries)

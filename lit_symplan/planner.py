@@ -37,7 +37,8 @@ from .precision import check_precision, network_autocast, resolve_precision
 
 
 def _as_tensor(x, dtype, device) -> torch.Tensor:
-    return torch.as_tensor(np.asarray(x) if not isinstance(x, torch.Tensor) else x).to(device=device, dtype=dtype)
+    return torch.as_tensor(np.asarray(x) if not isinstance(x, torch.Tensor) else x).to(device=device,
+                                                                                       dtype=dtype)
 
 
 def _out_dtype(x) -> torch.dtype:
@@ -104,7 +105,8 @@ class Planner(nn.Module):
         return cls.from_module(build_module(config, origin=" + ".join(map(str, yaml_paths))))
 
     @classmethod
-    def from_checkpoint(cls, path: Union[str, Path], map_location="cpu", precision: str = "auto") -> "Planner":
+    def from_checkpoint(cls, path: Union[str, Path], map_location="cpu",
+                        precision: str = "auto") -> "Planner":
         """Rebuild from a Lightning checkpoint without unpickling any object (see module doc)."""
         from .lightning.config import build_module
         check_precision(precision)
@@ -184,7 +186,8 @@ class Planner(nn.Module):
         precision: as in ``sample``.
         """
         num_samples, max_rows = check_count("num_samples", num_samples), check_count("max_rows", max_rows)
-        resolved = resolve_precision(self.precision if precision is None else precision, self.device, self.dtype)
+        resolved = resolve_precision(self.precision if precision is None else precision, self.device,
+                                     self.dtype)
         if steps is not None:
             check_count("steps", steps, minimum=0)
         if not scenes.is_batched:
@@ -268,7 +271,8 @@ def check_device(device) -> None:
         if not torch.cuda.is_available():
             raise ValueError(f"device {str(device)!r}: CUDA is not available on this machine")
         if dev.index is not None and dev.index >= torch.cuda.device_count():
-            raise ValueError(f"device {str(device)!r}: this machine has {torch.cuda.device_count()} CUDA device(s)")
+            raise ValueError(f"device {str(device)!r}: this machine has {torch.cuda.device_count()} CUDA "
+                             "device(s)")
     elif dev.type == "mps" and not torch.backends.mps.is_available():
         raise ValueError(f"device {str(device)!r}: MPS is not available on this machine")
 

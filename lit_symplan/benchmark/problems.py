@@ -65,7 +65,8 @@ def sample_pairs(scene: Scene, n_pairs: int, rng: np.random.Generator, rho: floa
     ns, nbx = arrs[1].shape[0], arrs[3].shape[0]
 
     def free(s, g):        # serial kernel: a parallel launch per candidate costs ~15 ms under load
-        return min(sdf_point(s[0], s[1], s[2], *arrs, ns, nbx), sdf_point(g[0], g[1], g[2], *arrs, ns, nbx)) >= rho
+        return min(sdf_point(s[0], s[1], s[2], *arrs, ns, nbx),
+                   sdf_point(g[0], g[1], g[2], *arrs, ns, nbx)) >= rho
 
     return rejection_pairs(n_pairs, lambda: rng.uniform(-bound, bound, size=(2, 3)), free, min_separation,
                            _MAX_TRIES)

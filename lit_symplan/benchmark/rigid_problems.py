@@ -35,7 +35,8 @@ def sample_free_poses(scene: Scene, n: int, rng: np.random.Generator, rho: float
         tries += 1
         if tries > _MAX_TRIES:
             raise ValueError(f"could not sample {n} free body poses (scene too cluttered?)")
-        cand = np.concatenate([rng.uniform(-bound, bound, size=(_BLOCK, 3)), random_quaternion_np(rng, _BLOCK)], 1)
+        cand = np.concatenate([rng.uniform(-bound, bound, size=(_BLOCK, 3)),
+                               random_quaternion_np(rng, _BLOCK)], 1)
         ok = body_clearance(cand, scene, rho) >= 0
         out.extend(cand[ok])
     return np.array(out[:n]).reshape(n, 7)

@@ -19,7 +19,8 @@ def build_parser() -> argparse.ArgumentParser:
                                  description="Paired bootstrap over environments between results files.")
     ap.add_argument("results", nargs="+", help="results.npz files (or directories holding one)")
     ap.add_argument("--vs", nargs="+", default=None, help="second group of runs (seed-matched by order)")
-    ap.add_argument("--seeds", action="store_true", help="treat all positional results as seeds of one config")
+    ap.add_argument("--seeds", action="store_true",
+                    help="treat all positional results as seeds of one config")
     ap.add_argument("--metric", default="free", choices=("free", "best_of_k"))
     ap.add_argument("--unit", default="environment", choices=("environment", "query"),
                     help="what the paired bootstrap resamples: environments (the paper's), or queries "
@@ -39,7 +40,8 @@ def _fmt_pair(r: dict, a: str, b: str) -> str:
     lo, hi = r["ci95"]
     return (f"{a} - {b} ({r['metric']}): {r['rate_a']:.2f} - {r['rate_b']:.2f} = {r['diff']:+.2f} points, "
             f"95% CI [{lo:+.2f}, {hi:+.2f}], SE {r['se']:.2f} paired vs {r['se_unpaired']:.2f} unpaired "
-            f"({r['environments']} {'queries' if r.get('unit') == 'query' else 'environments'}, B={r['n_boot']})")
+            f"({r['environments']} {'queries' if r.get('unit') == 'query' else 'environments'}, "
+            f"B={r['n_boot']})")
 
 
 def main(argv=None, command: str = "compare") -> int:
@@ -62,12 +64,13 @@ def main(argv=None, command: str = "compare") -> int:
                              unit=args.unit)
         print(_fmt_pair(r, args.results[0], args.results[1]))
         p = WORLD_VS_STRAIGHT
-        print(f"(paper, world frame - straight line: {p['diff']:+.2f} [{p['ci95'][0]:+.2f}, {p['ci95'][1]:+.2f}], "
+        print(f"(paper, world frame - straight line: {p['diff']:+.2f} "
+              f"[{p['ci95'][0]:+.2f}, {p['ci95'][1]:+.2f}], "
               f"SE {p['se']:.2f} vs {p['se_unpaired']:.1f} unpaired)")
         out["paired"] = r
     else:
         B = [load_results(p) for p in args.vs]
-        ra = [_rate(d, args.metric) for d in A]; rb = [_rate(d, args.metric) for d in B]
+        ra, rb = [_rate(d, args.metric) for d in A], [_rate(d, args.metric) for d in B]
         ga, gb = across_seeds(ra), across_seeds(rb)
         print(f"A: {ga['mean']:.2f} +/- {ga['se']:.2f} over {ga['n']} runs;  "
               f"B: {gb['mean']:.2f} +/- {gb['se']:.2f} over {gb['n']} runs ({args.metric}, SE across seeds)")

@@ -215,7 +215,8 @@ def main(argv=None, command: str = "evaluate") -> int:
         from ..eval.results import load_benchmark_results, recheck
         rep = recheck(load_benchmark_results(args.recheck))
         print(f"{args.recheck}: {rep['samples']} samples, {rep['free_mismatch']} free flags differ, "
-              f"max |clearance error| {rep['max_clearance_error']:.2e} -> {'OK' if rep['ok'] else 'MISMATCH'}")
+              f"max |clearance error| {rep['max_clearance_error']:.2e} -> "
+              f"{'OK' if rep['ok'] else 'MISMATCH'}")
         return 0 if rep["ok"] else 1
     from ..eval.table import floors_table
     metrics = run(args)

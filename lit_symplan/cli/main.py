@@ -28,7 +28,8 @@ def usage() -> str:
     lines += [f"  {name:<11} {desc}" for name, (_, desc) in COMMANDS.items()]
     lines += ["", "the rigid body (SE(3)) shares every command: its cells and data presets name it",
               "(configs/cells/rigid/*.yaml, configs/data/rigid_*.yaml); evaluate --domain rigid",
-              "picks its classical planners (geodesic, expert)", "", "run `python -m lit_symplan <command> --help` for a command's options"]
+              "picks its classical planners (geodesic, expert)", "",
+              "run `python -m lit_symplan <command> --help` for a command's options"]
     return "\n".join(lines)
 
 

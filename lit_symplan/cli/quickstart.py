@@ -72,7 +72,8 @@ def main(argv=None, command: str = "quickstart") -> int:
             _run(py + ["evaluate", "--ckpt", str(best), "--out", str(out / "best_cpu"), "--cell", "best_cpu",
                        "--no-residual"])
         m = json.loads((out / "best_cpu" / "metrics.json").read_text())
-        print(f"best_cpu: free {m['free']:.2f}%, best-of-20 {m['best_of_k']:.1f}% on the 500 held-out problems",
+        print(f"best_cpu: free {m['free']:.2f}%, best-of-20 {m['best_of_k']:.1f}% on the 500 held-out "
+              "problems",
               flush=True)
     pair = [ck / "world_cpu.ckpt", ck / "reduced_cpu.ckpt"]
     missing = [str(p) for p in pair if not p.exists()]
@@ -98,7 +99,8 @@ def main(argv=None, command: str = "quickstart") -> int:
     ckpts = sorted(run_dir.rglob("last.ckpt"))
     if not ckpts:
         _run(py + ["fit", "--config", "configs/cells/reduced.yaml", "--config", "configs/scale/cpu.yaml",
-                   "--config", "configs/recipe/cpu.yaml", f"--data.root={data}", "--data.train_envs=20", "--data.val_envs=4",
+                   "--config", "configs/recipe/cpu.yaml", f"--data.root={data}", "--data.train_envs=20",
+                   "--data.val_envs=4",
                    f"--trainer.max_epochs={args.epochs}", f"--trainer.default_root_dir={run_dir}",
                    "--trainer.logger=lightning.pytorch.loggers.CSVLogger",
                    f"--trainer.logger.save_dir={run_dir}"])

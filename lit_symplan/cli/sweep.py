@@ -80,7 +80,8 @@ def load_grid(path: str, seeds: int | None = None) -> dict:
         raise ValueError(f"grid {p}: scale file {grid['scale']} does not exist")
     for name, axis in (grid.get("vary") or {}).items():
         if not isinstance(axis, dict) or set(axis) != {"arg", "values"} or not axis["values"]:
-            raise ValueError(f"grid {p}: vary.{name} must be {{arg: --some.key, values: [v1, ...]}}, got {axis!r}")
+            raise ValueError(f"grid {p}: vary.{name} must be {{arg: --some.key, values: [v1, ...]}}, got "
+                             f"{axis!r}")
         if not str(axis["arg"]).startswith("--"):
             raise ValueError(f"grid {p}: vary.{name}.arg must be a command-line argument such as "
                              f"--data.train_envs, got {axis['arg']!r}")
@@ -88,7 +89,8 @@ def load_grid(path: str, seeds: int | None = None) -> dict:
         raise ValueError(f"grid {p}: checkpoint must be one of {CHECKPOINTS}, got {grid['checkpoint']!r}")
     for name, over in (grid.get("extra_evaluations") or {}).items():
         if not isinstance(over, dict):
-            raise ValueError(f"grid {p}: extra_evaluations.{name} must be a mapping of evaluate options, got {over!r}")
+            raise ValueError(f"grid {p}: extra_evaluations.{name} must be a mapping of evaluate options, got "
+                             f"{over!r}")
     return grid
 
 
@@ -142,7 +144,8 @@ def plan_runs(grid: dict) -> list[Run]:
                 evals[f"eval_{name}"] = _evaluate_cmd(py, run_dir / f"eval_{name}", cell,
                                                       {**base_eval, **over}, tags)
             env = {"OMP_NUM_THREADS": threads, "NUMBA_NUM_THREADS": threads, "MKL_NUM_THREADS": threads}
-            runs.append(Run(f"{cell}{suffix}", seed, run_dir, fit, evals, env, grid.get("checkpoint", "best")))
+            runs.append(Run(f"{cell}{suffix}", seed, run_dir, fit, evals, env,
+                            grid.get("checkpoint", "best")))
     return runs
 
 
@@ -184,7 +187,8 @@ def _execute(run: Run) -> dict:
         with open(run.run_dir / "fit.log", "w") as log:
             rc = subprocess.call(run.fit_cmd, stdout=log, stderr=subprocess.STDOUT, env=env)
         if rc != 0:
-            return {"cell": run.cell, "seed": run.seed, "status": f"fit failed (rc={rc}, see {run.run_dir / 'fit.log'})"}
+            return {"cell": run.cell, "seed": run.seed,
+                    "status": f"fit failed (rc={rc}, see {run.run_dir / 'fit.log'})"}
         (run.run_dir / "fit.done").write_text(json.dumps({"seconds": time.time() - t0}))
     ckpt = find_checkpoint(run.run_dir, run.checkpoint)
     for name, cmd in run.evals.items():
@@ -198,7 +202,8 @@ def _execute(run: Run) -> dict:
             rc = subprocess.call(cmd + ["--ckpt", str(ckpt), "--seed", str(run.seed)],
                                  stdout=log, stderr=subprocess.STDOUT, env=env)
         if rc != 0:
-            return {"cell": run.cell, "seed": run.seed, "status": f"evaluate failed (rc={rc}, see {log_path})"}
+            return {"cell": run.cell, "seed": run.seed,
+                    "status": f"evaluate failed (rc={rc}, see {log_path})"}
     return {"cell": run.cell, "seed": run.seed, "status": "ok", "seconds": round(time.time() - t0, 1)}
 
 

@@ -1,4 +1,4 @@
-"""`python -m lit_symplan fit|validate|test --config configs/cells/<cell>.yaml [--config configs/scale/<s>.yaml]`.
+"""`python -m lit_symplan fit|validate|test --config configs/cells/<cell>.yaml [--config <scale>.yaml]`.
 
 LightningCLI over ``PlannerModule`` and ``ExpertDataModule``. ``configs/base.yaml`` is read
 first (a default config file), so a cell file holds only its difference from it; later
@@ -65,7 +65,8 @@ def _build_cli_class():
             ckpt_path = cfg.get("ckpt_path") if sub else None
             if ckpt_path == "last":
                 ckpt_dir = (cfg.get("checkpoint") or {}).get("dirpath")
-                ckpt_path = str(newest_last_checkpoint([cfg.trainer.get("default_root_dir") or ".", ckpt_dir]))
+                ckpt_path = str(newest_last_checkpoint([cfg.trainer.get("default_root_dir") or ".",
+                                                        ckpt_dir]))
                 cfg.ckpt_path = ckpt_path
                 if sub == "fit" and cfg.get("checkpoint") is not None and not ckpt_dir:
                     cfg.checkpoint.dirpath = str(Path(ckpt_path).parent)   # the same run goes on
@@ -74,11 +75,13 @@ def _build_cli_class():
 
                 from ..lightning.config import check_model_config
                 try:
-                    hp = torch.load(ckpt_path, weights_only=True, map_location="cpu").get("hyper_parameters", {})
+                    ckpt = torch.load(ckpt_path, weights_only=True, map_location="cpu")
+                    hp = ckpt.get("hyper_parameters", {})
                 except Exception as exc:
                     raise ValueError(f"checkpoint {ckpt_path} refused or unreadable "
                                      f"({type(exc).__name__}: {_one_line(exc)[:200]})") from None
-                check_model_config({k: v for k, v in hp.items() if not k.startswith("_")}, f"checkpoint {ckpt_path}")
+                check_model_config({k: v for k, v in hp.items() if not k.startswith("_")},
+                                   f"checkpoint {ckpt_path}")
             super()._parse_ckpt_path()
 
         def before_instantiate_classes(self) -> None:

@@ -221,7 +221,8 @@ def _import_class(class_path: str):
     try:
         module = importlib.import_module(module_name)
     except ImportError as exc:
-        raise ValueError(f"planner class_path {class_path!r}: cannot import {module_name!r} ({exc})") from None
+        raise ValueError(f"planner class_path {class_path!r}: cannot import {module_name!r} "
+                         f"({exc})") from None
     if not hasattr(module, attr):
         raise ValueError(f"unknown planner class_path {class_path!r}: {module_name} has no {attr!r}")
     return getattr(module, attr)

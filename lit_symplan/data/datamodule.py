@@ -80,7 +80,8 @@ def manifest_sha256(root: Path) -> dict[int, str] | None:
     man = read_manifest(root)
     if man is None:
         return None
-    return {int(e): str(v["sha256"]) for e, v in man["envs"].items() if isinstance(v, dict) and v.get("sha256")}
+    envs = man["envs"].items()
+    return {int(e): str(v["sha256"]) for e, v in envs if isinstance(v, dict) and v.get("sha256")}
 
 
 def _oriented_endpoints(d: dict, shard: Path) -> tuple[np.ndarray, np.ndarray]:
@@ -147,7 +148,8 @@ def cache_is_fresh(shard: Path, cache_dir: Path, env: int, sha256: str | None = 
     except (OSError, json.JSONDecodeError):
         return False
     stamp = _shard_stamp(shard)
-    return all(meta.get(k) == v for k, v in stamp.items()) and (sha256 is None or meta.get("sha256") == sha256)
+    same_file = all(meta.get(k) == v for k, v in stamp.items())
+    return same_file and (sha256 is None or meta.get("sha256") == sha256)
 
 
 # ---------------------------------------------------------------------------------- dataset
@@ -168,7 +170,8 @@ class ExpertPaths(Dataset):
         self.rows = [np.asarray(r, np.int64) for r in rows]
         self.row_offsets = [np.concatenate([[0], np.cumsum(np.asarray(c, np.int64))]) for c in counts]
         self.local_env = list(local_env)
-        self.offsets = np.concatenate([[0], np.cumsum([int(o[-1]) for o in self.row_offsets])]).astype(np.int64)
+        self.offsets = np.concatenate([[0],
+                                       np.cumsum([int(o[-1]) for o in self.row_offsets])]).astype(np.int64)
         self._arrays = None
 
     def __getstate__(self):
@@ -291,12 +294,14 @@ class ExpertDataModule(pl.LightningDataModule):
         self.heldout_shards = {e: p for e, p in all_shards.items() if e >= HELDOUT_START}
         shards = {e: p for e, p in all_shards.items() if e < HELDOUT_START}
         if not shards:
-            raise FileNotFoundError(f"data root {str(root)!r} holds no env_XXXX.npz shards with env < {HELDOUT_START}")
+            raise FileNotFoundError(f"data root {str(root)!r} holds no env_XXXX.npz shards with env < "
+                                    f"{HELDOUT_START}")
         self.shards = shards
         self.val_env_ids = self._choose_val(val_envs, sorted(shards))
         candidates = [e for e in sorted(shards) if e not in set(self.val_env_ids)]
         if len(candidates) < train_envs:
-            raise ValueError(f"train_envs={train_envs} but {str(root)!r} holds only {len(candidates)} training "
+            raise ValueError(f"train_envs={train_envs} but {str(root)!r} holds only {len(candidates)} "
+                             "training "
                              f"shards (env < {HELDOUT_START}, excluding validation envs {self.val_env_ids})")
         self.train_env_ids = candidates[:train_envs]
         self.cache_dir = Path(cache_dir) if cache_dir else self.root / ".f32cache"
@@ -309,8 +314,9 @@ class ExpertDataModule(pl.LightningDataModule):
         if test_envs is not None:
             bad = [e for e in test_envs if int(e) not in self.heldout_shards]
             if bad:
-                raise ValueError(f"test_envs {bad} have no held-out shard (env >= {HELDOUT_START}) under {str(root)!r}")
-        self.test_env_ids = sorted(self.heldout_shards) if test_envs is None else sorted({int(e) for e in test_envs})
+                raise ValueError(f"test_envs {bad} have no held-out shard (env >= {HELDOUT_START}) under "
+                                 f"{str(root)!r}")
+        self.test_env_ids = sorted(self.heldout_shards if test_envs is None else {int(e) for e in test_envs})
         self.test_set = None
         self.space_name: Optional[str] = None    # "r3" or "se3", read off the shards by setup
         self._ready = False
@@ -329,7 +335,8 @@ class ExpertDataModule(pl.LightningDataModule):
         val = sorted({int(e) for e in val_envs})
         held = [e for e in val if e >= HELDOUT_START or e < 0]
         if held:
-            raise ValueError(f"val_envs {held} are not allowed: validation envs must lie in 0..{HELDOUT_START - 1} "
+            raise ValueError(f"val_envs {held} are not allowed: validation envs must lie in "
+                             f"0..{HELDOUT_START - 1} "
                              f"({HELDOUT_START}.. are the held-out test set)")
         missing = [e for e in val if e not in available]
         if missing:
@@ -352,7 +359,8 @@ class ExpertDataModule(pl.LightningDataModule):
         if self.sha256 is None:
             return None
         if env not in self.sha256:
-            raise ValueError(f"shard {shard_name(env)} under {str(self.root)!r} is not a finished environment "
+            raise ValueError(f"shard {shard_name(env)} under {str(self.root)!r} is not a finished "
+                             "environment "
                              f"of its manifest.json (no sha256 to check it against)")
         return self.sha256[env]
 
@@ -406,7 +414,8 @@ class ExpertDataModule(pl.LightningDataModule):
                 first = list(dict.fromkeys(pair.tolist()))[:pairs_cap]
                 keep = keep[np.isin(pair, first)]
             c = valid[keep] if per_pair_cap is None else np.minimum(valid[keep], per_pair_cap)
-            rows.append(keep); counts.append(c)
+            rows.append(keep)
+            counts.append(c)
         files = [_cache_paths(self.cache_dir, e)["paths"] for e in envs]
         return ExpertPaths(files, rows, counts, range(offset, offset + len(envs)))
 

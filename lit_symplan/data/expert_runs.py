@@ -80,7 +80,8 @@ def _call_planner(planner, scene, s, g, n: int, rng) -> list[PlanResult]:
         except Exception as exc:  # noqa: BLE001 - a planner crash is a counted failure, not a silent drop
             return [PlanResult(None, False, f"exception {type(exc).__name__}", info={"error": str(exc)})] * n
         if len(results) != n:
-            raise RuntimeError(f"{type(planner).__name__}.plan_many returned {len(results)} results for n={n}")
+            raise RuntimeError(f"{type(planner).__name__}.plan_many returned {len(results)} results for "
+                               f"n={n}")
         return results
     out = []
     for _ in range(n):
@@ -157,7 +158,8 @@ def run_chunk(cfg_dict: dict, out: str, env: int, chunk: int, single_thread: boo
     n_pairs = len(cfg.chunk_range(chunk))
     if n_pairs and all(k.startswith("exception") for k in fails) and sum(fails.values()) == n_pairs * M:
         # Every single run raised: that is a broken planner or config, not a planning failure.
-        raise RuntimeError(f"planner raised on every run of env {env} chunk {chunk}: {errors[0] if errors else '?'}")
+        raise RuntimeError(f"planner raised on every run of env {env} chunk {chunk}: "
+                           f"{errors[0] if errors else '?'}")
     arrays = {
         "start": np.asarray(rows["start"], np.float64).reshape(-1, 3),
         "goal": np.asarray(rows["goal"], np.float64).reshape(-1, 3),

@@ -62,7 +62,8 @@ class GenerationSummary:
         lines = [head, "-" * len(head)]
         for name, envs in man["splits"].items():
             es = [man["envs"][str(e)] for e in envs if str(e) in man["envs"]]
-            tot = {k: sum(x[k] for x in es) for k in ("rows", "paths_stored", "runs", "runs_failed", "pairs_dropped")}
+            tot = {k: sum(x[k] for x in es) for k in ("rows", "paths_stored", "runs", "runs_failed",
+                                                      "pairs_dropped")}
             lines.append(f"{name:<10}{f'{len(es)}/{len(envs)}':>10}{tot['rows']:>9}{tot['paths_stored']:>10}"
                          f"{tot['runs']:>9}{tot['runs_failed']:>8}{tot['pairs_dropped']:>9}")
         fails: Counter = Counter()
@@ -70,7 +71,8 @@ class GenerationSummary:
             fails.update(x["failures"])
         rate = self.runs_this_call / self.wall_seconds if self.wall_seconds > 0 else float("nan")
         lines.append(f"failures by reason: {dict(fails) or 'none'}")
-        lines.append(f"this run: {len(self.envs_generated)} envs generated, {len(self.envs_skipped)} already done, "
+        lines.append(f"this run: {len(self.envs_generated)} envs generated, {len(self.envs_skipped)} already "
+                     "done, "
                      f"{self.runs_this_call} runs in {self.wall_seconds:.1f} s ({rate:.1f} runs/s)")
         lines.append(f"dataset {'complete' if man['complete'] else 'INCOMPLETE'}: {self.out}")
         return "\n".join(lines)
@@ -172,7 +174,8 @@ def generate(cfg: GenerateConfig, out=None, workers: int | None = None, backend:
 
     t0 = time.perf_counter()
     total_runs = len(cfg.envs) * cfg.pairs_per_env * cfg.runs_per_pair
-    done_runs = total_runs - sum(len(cfg.chunk_range(c)) for cs in todo.values() for c in cs) * cfg.runs_per_pair
+    todo_pairs = sum(len(cfg.chunk_range(c)) for cs in todo.values() for c in cs)
+    done_runs = total_runs - todo_pairs * cfg.runs_per_pair
     from tqdm.auto import tqdm
     bar = tqdm(total=total_runs, initial=done_runs, unit="run", desc="expert runs", dynamic_ncols=True,
                disable=not progress, file=sys.stderr, smoothing=0.1)

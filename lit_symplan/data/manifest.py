@@ -152,7 +152,8 @@ def load_dataset_index(root) -> DatasetIndex:
         raise FileNotFoundError(f"dataset directory {root} does not exist")
     man = read_manifest(root)
     if man is None:
-        raise FileNotFoundError(f"{root} has no {MANIFEST} (generate it with `python -m lit_symplan generate`)")
+        raise FileNotFoundError(f"{root} has no {MANIFEST} (generate it with `python -m lit_symplan "
+                                "generate`)")
     shards = {}
     for e in (e for v in man["splits"].values() for e in v):
         p = root / shard_name(e)

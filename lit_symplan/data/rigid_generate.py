@@ -34,7 +34,8 @@ def load_config(path) -> dict:
     cfg.setdefault("expert", {})
     cfg["env_list"] = parse_env_range(cfg["envs"])
     if any(e >= HELDOUT_START for e in cfg["env_list"]):
-        raise ValueError(f"config {p}: envs {cfg['envs']!r} include held-out environments (>= {HELDOUT_START})")
+        raise ValueError(f"config {p}: envs {cfg['envs']!r} include held-out environments (>= "
+                         f"{HELDOUT_START})")
     return cfg
 
 

@@ -59,10 +59,17 @@ def generate_env(env_index: int, pairs: int, runs_per_pair: int, expert: RigidEx
             stats["pairs_dropped"] += 1
             continue
         X = np.stack([ok[j % len(ok)] for j in range(runs_per_pair)])        # (M, 64, 7)
-        rows_s.append(starts[p]); rows_g.append(goals[p]); rows_x.append(X); n_valid.append(len(ok)); rev.append(False)
+        rows_s.append(starts[p])
+        rows_g.append(goals[p])
+        rows_x.append(X)
+        n_valid.append(len(ok))
+        rev.append(False)
         if reversals:
-            rows_s.append(goals[p]); rows_g.append(starts[p]); rows_x.append(reverse_trajectory(X))
-            n_valid.append(len(ok)); rev.append(True)
+            rows_s.append(goals[p])
+            rows_g.append(starts[p])
+            rows_x.append(reverse_trajectory(X))
+            n_valid.append(len(ok))
+            rev.append(True)
     if not rows_x:
         raise ValueError(f"env {env_index}: the expert solved none of its {pairs} pairs")
     S, G, X = np.stack(rows_s), np.stack(rows_g), np.stack(rows_x)

@@ -68,10 +68,11 @@ def savez_deterministic(f, arrays: Mapping[str, np.ndarray]) -> None:
 def save_shard(path, scene: Scene, start, goal, paths, env_index: int, **extra) -> None:
     """Atomically write one environment's shard (see module docstring for the keys)."""
     s = scene.to_numpy()
-    start = np.asarray(start, np.float64); goal = np.asarray(goal, np.float64)
+    start, goal = np.asarray(start, np.float64), np.asarray(goal, np.float64)
     paths = np.asarray(paths, np.float64)
     if paths.ndim != 4 or paths.shape[0] != start.shape[0] or paths.shape[-1] != 3:
-        raise ValueError(f"paths must be (P, M, 64, 3) matching start (P, 3); got {paths.shape} and {start.shape}")
+        raise ValueError(f"paths must be (P, M, 64, 3) matching start (P, 3); got {paths.shape} and "
+                         f"{start.shape}")
     arrays = {k: getattr(s, k) for k in SCENE_KEYS}
     arrays.update(start=start, goal=goal, paths=paths, env_index=np.int64(env_index))
     arrays.update({k: np.asarray(v) for k, v in extra.items()})

@@ -53,7 +53,8 @@ class VerifyReport:
                  f"  bad endpoints:        {self.paths_bad_endpoints}",
                  f"  min clearance:        {self.min_clearance:.3g}" if self.paths_checked else
                  "  min clearance:        n/a",
-                 f"  missing shards:       {len(self.missing)}" + (f" (envs {self.missing[:10]}...)" if self.missing else "")]
+                 f"  missing shards:       {len(self.missing)}"
+                 + (f" (envs {self.missing[:10]}...)" if self.missing else "")]
         lines += [f"  PROBLEM: {p}" for p in self.problems[:50]]
         if len(self.problems) > 50:
             lines.append(f"  ... and {len(self.problems) - 50} more problems")
@@ -65,7 +66,8 @@ class VerifyReport:
         return "\n".join(lines)
 
 
-def _check_shard(path: Path, env: int, man: dict | None, rep: VerifyReport, rho: float, spacing: float) -> None:
+def _check_shard(path: Path, env: int, man: dict | None, rep: VerifyReport, rho: float,
+                 spacing: float) -> None:
     try:
         d = load_shard(path)
     except ValueError as exc:
@@ -80,9 +82,11 @@ def _check_shard(path: Path, env: int, man: dict | None, rep: VerifyReport, rho:
     if man is not None:
         entry = man["envs"].get(str(env))
         if entry is not None and entry.get("sha256") and sha256_file(path) != entry["sha256"]:
-            rep.problems.append(f"shard {path} does not match the sha256 in the manifest (modified after writing)")
+            rep.problems.append(f"shard {path} does not match the sha256 in the manifest (modified after "
+                                "writing)")
         if "config_hash" in d and str(d["config_hash"]) != man["config_hash"]:
-            rep.problems.append(f"shard {path} has config hash {d['config_hash']}, manifest {man['config_hash']}")
+            rep.problems.append(f"shard {path} has config hash {d['config_hash']}, manifest "
+                                f"{man['config_hash']}")
         ref = make_scene(env, **man["config"]["scene"])
         if not all(np.array_equal(getattr(ref, k), d[k]) for k in SCENE_KEYS):
             rep.problems.append(f"shard {path} holds a scene that differs from make_scene({env})")
@@ -97,7 +101,8 @@ def _check_shard(path: Path, env: int, man: dict | None, rep: VerifyReport, rho:
     rep.paths_bad_endpoints += int(bad_end.sum())
     if bad_end.any():
         r, m = map(int, np.argwhere(bad_end)[0])
-        rep.problems.append(f"shard {path}: {int(bad_end.sum())} paths do not join their row's start and goal "
+        rep.problems.append(f"shard {path}: {int(bad_end.sum())} paths do not join their row's start and "
+                            "goal "
                             f"(first: row {r}, path {m})")
     dmin = paths_min_sdf(np.ascontiguousarray(paths.reshape(n, -1, 3)), float(spacing),
                          *scene_arrays(shard_scene(d)))
@@ -111,7 +116,8 @@ def _check_shard(path: Path, env: int, man: dict | None, rep: VerifyReport, rho:
                             f"clearance {clear[r, m]:.4g})")
 
 
-def verify_dataset(root, rho: float = ROBOT_RADIUS, spacing: float = SPACING, progress: bool = False) -> VerifyReport:
+def verify_dataset(root, rho: float = ROBOT_RADIUS, spacing: float = SPACING,
+                   progress: bool = False) -> VerifyReport:
     """Recheck every shard under root (see module docstring) -> VerifyReport."""
     root = Path(root)
     if not root.is_dir():

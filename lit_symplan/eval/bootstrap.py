@@ -66,7 +66,7 @@ def same_problems(a, b, atol: float = 1e-9) -> None:
 
 def bootstrap_rates(num, den, n_boot: int = N_BOOT, seed: int = 0, idx=None) -> np.ndarray:
     """Per-environment counts (E,) -> (n_boot,) resampled rates in percent."""
-    num = np.asarray(num, np.float64); den = np.asarray(den, np.float64)
+    num, den = np.asarray(num, np.float64), np.asarray(den, np.float64)
     if num.shape != den.shape or num.ndim != 1 or num.size == 0:
         raise ValueError(f"num and den must be equal non-empty (E,) arrays, got {num.shape}, {den.shape}")
     if idx is None:
@@ -76,10 +76,11 @@ def bootstrap_rates(num, den, n_boot: int = N_BOOT, seed: int = 0, idx=None) -> 
 
 def paired_bootstrap_counts(a_num, b_num, den, n_boot: int = N_BOOT, seed: int = 0) -> dict:
     """Paired bootstrap of the rate difference A - B from per-environment counts over one den."""
-    a_num = np.asarray(a_num, np.float64); b_num = np.asarray(b_num, np.float64)
+    a_num, b_num = np.asarray(a_num, np.float64), np.asarray(b_num, np.float64)
     den = np.asarray(den, np.float64)
     if not (a_num.shape == b_num.shape == den.shape) or a_num.ndim != 1:
-        raise ValueError(f"counts must be matching (E,) arrays, got {a_num.shape}, {b_num.shape}, {den.shape}")
+        raise ValueError(f"counts must be matching (E,) arrays, got {a_num.shape}, {b_num.shape}, "
+                         f"{den.shape}")
     if n_boot < 2:
         raise ValueError(f"n_boot must be >= 2, got {n_boot}")
     E = a_num.size
@@ -113,7 +114,8 @@ def paired_bootstrap(a, b, metric: str = "free", n_boot: int = N_BOOT, seed: int
     out = paired_bootstrap_counts(a_num, b_num, a_den, n_boot=n_boot, seed=seed)
     out["metric"] = metric
     out["unit"] = unit
-    out["a"] = str(a.get("planner_name", "")); out["b"] = str(b.get("planner_name", ""))
+    out["a"] = str(a.get("planner_name", ""))
+    out["b"] = str(b.get("planner_name", ""))
     return out
 
 
@@ -129,7 +131,7 @@ def across_seeds(values) -> dict:
 
 def seed_matched(a_values, b_values) -> dict:
     """Per-seed differences a_i - b_i -> across_seeds of them (the paper's seed-matched gaps)."""
-    a = np.asarray(a_values, np.float64).ravel(); b = np.asarray(b_values, np.float64).ravel()
+    a, b = np.asarray(a_values, np.float64).ravel(), np.asarray(b_values, np.float64).ravel()
     if a.shape != b.shape:
         raise ValueError(f"seed-matched comparison needs the same number of runs, got {a.size} and {b.size}")
     return across_seeds(a - b)

@@ -145,7 +145,9 @@ def _mpl_query(d: dict, q: int):
     for k in range(min(8, d["samples"].shape[1])):
         p = d["samples"][q, k]
         ax.plot(p[:, 0], p[:, 1], p[:, 2], color="#2ca02c" if d["free"][q, k] else "#d62728", lw=1)
-    ax.set_xlim(-1, 1); ax.set_ylim(-1, 1); ax.set_zlim(-1, 1)
+    ax.set_xlim(-1, 1)
+    ax.set_ylim(-1, 1)
+    ax.set_zlim(-1, 1)
     ax.set_title(f"query {q}: {int(d['free'][q].sum())}/{d['free'].shape[1]} free", fontsize=8)
     return fig
 
@@ -159,7 +161,8 @@ class ResidualCallback(_EveryNEpochs):
             raise ValueError(f"action must be one of {ACTIONS}, got {action!r}")
         if every_n_epochs < 1 or K < 1 or steps < 1:
             raise ValueError(f"every_n_epochs, K, steps must be >= 1, got {every_n_epochs}, {K}, {steps}")
-        self.every_n_epochs, self.K, self.action, self.steps, self.seed = every_n_epochs, K, action, steps, seed
+        self.every_n_epochs, self.K, self.action = every_n_epochs, K, action
+        self.steps, self.seed = steps, seed
         self.envs, self.pairs = parse_env_range(envs), pairs
         self.history: list[dict] = []
         self._base = None
@@ -175,7 +178,7 @@ class ResidualCallback(_EveryNEpochs):
         pl_module.eval()
         try:
             field = pl_module.field
-            gen = torch.Generator().manual_seed(self.seed)      # CPU, as the objectives draw noise; same noise every time
+            gen = torch.Generator().manual_seed(self.seed)      # CPU, as objectives draw: the same noise
             states = flow_states(field, pl_module.objective.prior, base["scene"], base["start"], base["goal"],
                                  self.steps, gen)
             r = residual(field, states, K=self.K, action=self.action,
@@ -236,7 +239,8 @@ def _find_beside(ckpt_path, name: str, levels: int = 4) -> Path | None:
 
 
 def load_curve(ckpt_path) -> list[dict] | None:
-    """The held-out curve a run wrote (heldout_curve.json up to four directories above the ckpt: W&B nests save_dir/project/run/checkpoints)."""
+    """The held-out curve a run wrote (heldout_curve.json up to four directories above the ckpt:
+    W&B nests save_dir/project/run/checkpoints)."""
     f = _find_beside(ckpt_path, "heldout_curve.json")
     if f is None:
         return None

@@ -22,7 +22,8 @@ PRIOR_STDS = (0.005, 0.01, 0.02, 0.05, 0.1)
 
 def straight_lines(start, goal, n: int = N_WAYPOINTS) -> torch.Tensor:
     """start, goal (Q, 3) -> (Q, n, 3) evenly spaced waypoints, exact endpoints."""
-    s = torch.as_tensor(start); g = torch.as_tensor(goal, dtype=s.dtype)
+    s = torch.as_tensor(start)
+    g = torch.as_tensor(goal, dtype=s.dtype)
     w = torch.linspace(0.0, 1.0, n, dtype=s.dtype, device=s.device)
     x = s[:, None, :] + w[None, :, None] * (g - s)[:, None, :]
     x[:, 0], x[:, -1] = s, g
@@ -35,7 +36,8 @@ class StraightLineSampler:
     name = "straight"
 
     def sample_batch(self, scenes, start, goal, num_samples: int = 1, steps: int = 0, generator=None):
-        x = straight_lines(torch.as_tensor(start, dtype=torch.float64), torch.as_tensor(goal, dtype=torch.float64))
+        x = straight_lines(torch.as_tensor(start, dtype=torch.float64),
+                           torch.as_tensor(goal, dtype=torch.float64))
         return x[:, None].expand(-1, num_samples, -1, -1).clone()
 
 
@@ -49,7 +51,7 @@ class PriorSampler:
         self.name = f"prior(std={self.std:g})"
 
     def sample_batch(self, scenes, start, goal, num_samples: int = 20, steps: int = 0, generator=None):
-        s = torch.as_tensor(start, dtype=torch.float64); g = torch.as_tensor(goal, dtype=torch.float64)
+        s, g = torch.as_tensor(start, dtype=torch.float64), torch.as_tensor(goal, dtype=torch.float64)
         base = straight_lines(s, g)[:, None].expand(-1, num_samples, -1, -1)
         eps = torch.randn(base.shape, generator=generator, dtype=torch.float64) * self.std
         eps[:, :, 0] = 0.0

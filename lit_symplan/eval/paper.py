@@ -25,7 +25,8 @@ WORLD_VS_STRAIGHT = {"diff": -1.02, "ci95": (-3.06, 0.90), "se": 1.01, "se_unpai
 
 # Table two-by-two (60 envs, converged): row -> (global only, + local geometry).
 TWO_BY_TWO = {
-    "world": {"label": "world frame", "global": 14.60, "local": 54.54, "adds": 40.0, "cells": ("world", "world_local")},
+    "world": {"label": "world frame", "global": 14.60, "local": 54.54, "adds": 40.0,
+              "cells": ("world", "world_local")},
     "reduced": {"label": "(s,g) reduction", "global": 51.10, "local": 79.37, "adds": 28.3,
                 "cells": ("reduced", "reduced_local")},
     "reduced_so2": {"label": "+ equivariant backbone", "global": 51.27, "local": 82.13, "adds": 30.9,

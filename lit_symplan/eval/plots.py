@@ -64,7 +64,8 @@ def teaser(runs: list[dict]):
     bot.axvline(0, color="k", lw=0.5)
     bot.set_yticks(np.arange(len(mech)), ["roll aug*", "frame averaging", "SO(2) backbone"])
     bot.set_xlabel("gain over reduced (points); black: paper")
-    bot.set_title("mechanisms for the residual roll" + (f"  (not run: {', '.join(missing)})" if missing else ""),
+    not_run = f"  (not run: {', '.join(missing)})" if missing else ""
+    bot.set_title("mechanisms for the residual roll" + not_run,
                   fontsize=9)
     fig.tight_layout()
     return fig
@@ -86,7 +87,9 @@ def scaling(runs: list[dict]):
         ax.plot(list(d), list(d.values()), "k--" if c == "world" else "k-", marker="s", alpha=0.5,
                 label=f"{c} (paper end points)")
     ax.set_xscale("log")
-    ticks = sorted({20, 60, 125, 250} | {x for c in shown for x in group(by[c], key=lambda m: int(m["tags"]["train_envs"]))})
+    ticks = sorted({20, 60, 125,
+                    250} | {x for c in shown for x in group(by[c],
+                                                            key=lambda m: int(m["tags"]["train_envs"]))})
     ax.set_xticks(ticks, [str(t) for t in ticks])
     ax.minorticks_off()
     ax.set_xlabel("training environments")

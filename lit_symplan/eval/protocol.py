@@ -153,13 +153,15 @@ def evaluate_sampler(sampler, problems, scenes: dict, samples: int = 20, steps: 
     with torch.no_grad():
         if warmup:   # one untimed call, so lazy initialisation / kernel compilation is not billed to a query
             i0 = groups[env_order[0]][0]
-            sampler.sample_batch(Scene.stack([scenes[problems[i0].env_index]]).to_torch(dtype=dtype, device=device),
+            sampler.sample_batch(Scene.stack([scenes[problems[i0].env_index]]).to_torch(dtype=dtype,
+                                                                                        device=device),
                                  torch.as_tensor(start[i0:i0 + 1], dtype=dtype, device=device),
                                  torch.as_tensor(goal[i0:i0 + 1], dtype=dtype, device=device),
                                  num_samples=1, steps=steps, generator=torch.Generator().manual_seed(0))
         for c in range(0, len(env_order), chunk):
             idx = [i for e in env_order[c:c + chunk] for i in groups[e]]
-            batch = Scene.stack([scenes[problems[i].env_index] for i in idx]).to_torch(dtype=dtype, device=device)
+            batch = Scene.stack([scenes[problems[i].env_index] for i in idx]).to_torch(dtype=dtype,
+                                                                                       device=device)
             s = torch.as_tensor(start[idx], dtype=dtype, device=device)
             g = torch.as_tensor(goal[idx], dtype=dtype, device=device)
             if device.type == "cuda":
@@ -210,7 +212,8 @@ def evaluate_classical(planner, problems, scenes: dict, samples: int = 1, seed: 
     bar = _progress(Q, name or getattr(planner, "name", type(planner).__name__), progress)
     if warmup:
         p0 = problems[0]
-        planner.plan(scenes[p0.env_index], np.asarray(p0.start), np.asarray(p0.goal), np.random.default_rng(0))
+        planner.plan(scenes[p0.env_index], np.asarray(p0.start), np.asarray(p0.goal),
+                     np.random.default_rng(0))
     for q, p in enumerate(problems):
         rng = np.random.default_rng([int(seed), q])
         t0 = time.perf_counter()

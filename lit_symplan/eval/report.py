@@ -86,7 +86,8 @@ def replications_table(runs) -> str:
             w = cell_stat(_by_condition(g.get(p["cells"][0], []), cond))
             r = cell_stat(_by_condition(g.get(p["cells"][1], []), cond))
             rows.append([cond, _ms(w), f"{pw:.2f}", _ms(r), f"{pr:.2f}", _diff(r, w), f"{pgap:+.2f}"])
-    return markdown(["condition", "world (ours)", "paper", "reduced (ours)", "paper", "gap (ours)", "paper"], rows)
+    return markdown(["condition", "world (ours)", "paper", "reduced (ours)", "paper", "gap (ours)", "paper"],
+                    rows)
 
 
 def other_cells_table(runs) -> str:
@@ -96,7 +97,8 @@ def other_cells_table(runs) -> str:
              _diff(st.get("query_conditioned"), st.get("world")), "+1.01 over world"],
             ["translation", _ms(st.get("translation")), "-", _diff(st.get("translation"), st.get("world")),
              f"+{paper.TRANSLATION_SPLIT['translations']} over world (scaling grid)"],
-            ["world_se3_aug", _ms(st.get("world_se3_aug")), "17.5", _diff(st.get("world_se3_aug"), st.get("world")),
+            ["world_se3_aug", _ms(st.get("world_se3_aug")), "17.5",
+             _diff(st.get("world_se3_aug"), st.get("world")),
              f"at most +{paper.WORLD_SE3_AUG_MAX_GAIN} over world"]]
     for c, gain in paper.MECHANISMS.items():
         rows.append([c, _ms(st.get(c)), "-", _diff(st.get(c), st.get("reduced")), f"+{gain} over reduced"])
@@ -137,9 +139,10 @@ def scaling_table(runs) -> str:
         pw, pr = paper.SCALING["world"].get(n), paper.SCALING["reduced"].get(n)
         rows.append([str(n), _ms(w), "-" if pw is None else f"{pw}", _ms(r), "-" if pr is None else f"{pr}",
                      _diff(r, w), "-" if n not in gaps else f"+{gaps[n]}"])
-    return markdown(["training envs", "world (ours)", "paper", "reduced (ours)", "paper", "gap (ours)",
-                     "paper gap (seed-matched)"], rows) + \
-        "\n\nThe paper's grid holds 20 epochs fixed; ours holds the run's own epoch budget fixed across env counts."
+    table = markdown(["training envs", "world (ours)", "paper", "reduced (ours)", "paper", "gap (ours)",
+                      "paper gap (seed-matched)"], rows)
+    return table + ("\n\nThe paper's grid holds 20 epochs fixed; ours holds the run's own epoch budget "
+                    "fixed across env counts.")
 
 
 def residual_table(runs) -> str:
@@ -157,14 +160,17 @@ def residual_table(runs) -> str:
         b = res.get(("so2", 9))
         sc = m.get("scene_code_std")
         rows.append([cell, cellv("so2", 9), cellv("so2", 32), str(pr.get("so2", "-")), cellv("se3", 9),
-                     cellv("se3", 32), str(pr.get("se3", "-")), "-" if b is None else f"{b['budget_share']:.1e}",
+                     cellv("se3", 32), str(pr.get("se3", "-")),
+                     "-" if b is None else f"{b['budget_share']:.1e}",
                      "-" if sc is None else f"{sc['mean']:.6f}"])
     if not rows:
         return "No run carries residual diagnostics (evaluate a checkpoint without --no-residual)."
-    head = ["cell", "r SO(2) K=9", "K=32", "paper", "r SE(3) K=9", "K=32", "paper", "budget share (SO(2), K=9)",
+    head = ["cell", "r SO(2) K=9", "K=32", "paper", "r SE(3) K=9", "K=32", "paper",
+            "budget share (SO(2), K=9)",
             "scene-code std within env"]
-    return markdown(head, rows) + (f"\n\nPaper: the reduced model's budget is under {paper.BUDGET_SHARE_MAX:g} of "
-                                   "|f|^2; the world model's scene-code std is 0.000000.")
+    return markdown(head, rows) + (
+        f"\n\nPaper: the reduced model's budget is under {paper.BUDGET_SHARE_MAX:g} of "
+        "|f|^2; the world model's scene-code std is 0.000000.")
 
 
 def epochs_to_level_table(runs) -> str:
@@ -179,10 +185,11 @@ def epochs_to_level_table(runs) -> str:
         rows.append([c] + [str(e.get(k, "-")) for k in levels])
     if "reduced" in first and "reduced_so2" in first:
         a, b = first["reduced"], first["reduced_so2"]
-        rows.append(["*reduced / reduced_so2*"] + [f"{a[k] / b[k]:.1f}x" if k in a and k in b and b[k] else "-"
-                                                  for k in levels])
-    return markdown(["cell"] + [f"{k}%" for k in levels], rows) + \
-        "\n\nPaper: the SO(2) backbone reaches any level 2-3x sooner than the unconstrained model in the same frame."
+        ratio = [f"{a[k] / b[k]:.1f}x" if k in a and k in b and b[k] else "-" for k in levels]
+        rows.append(["*reduced / reduced_so2*"] + ratio)
+    return markdown(["cell"] + [f"{k}%" for k in levels], rows) + (
+        "\n\nPaper: the SO(2) backbone reaches any level 2-3x sooner than the unconstrained model "
+        "in the same frame.")
 
 
 def split_runs(runs: list[dict]) -> tuple[list[dict], list[dict]]:
@@ -199,12 +206,14 @@ def render(runs: list[dict]) -> str:
     in training scenes) are listed but never averaged into a cell."""
     all_runs = runs
     runs, heldout = split_runs(runs)
-    dirs = "\n".join(f"- `{m.get('dir', '?')}`: cell `{m.get('cell', '?')}`, {m.get('queries', '?')} queries x "
-                     f"{m.get('samples_per_query', '?')} samples"
-                     + (f", clutter {clutter_of(m)}" if clutter_of(m) is not None else "")
-                     + ("" if on_heldout_problems(m) or clutter_of(m) is not None
-                        else f", **other problems** (envs {(m.get('config') or {}).get('envs', '?')}; not in the tables)")
-                     + f", device {m.get('device', '?')}" for m in all_runs)
+    def line(m) -> str:
+        other = "" if on_heldout_problems(m) or clutter_of(m) is not None else (
+            f", **other problems** (envs {(m.get('config') or {}).get('envs', '?')}; not in the tables)")
+        clutter = f", clutter {clutter_of(m)}" if clutter_of(m) is not None else ""
+        return (f"- `{m.get('dir', '?')}`: cell `{m.get('cell', '?')}`, {m.get('queries', '?')} queries x "
+                f"{m.get('samples_per_query', '?')} samples{clutter}{other}, device {m.get('device', '?')}")
+
+    dirs = "\n".join(line(m) for m in all_runs)
     return "\n\n".join([
         "# lit_symplan report: ours beside the paper",
         "Runs:\n" + (dirs or "(none)"),
@@ -216,7 +225,8 @@ def render(runs: list[dict]) -> str:
         "## Clutter sweep: freshly generated layouts", clutter_table(all_runs),
         "## Non-equivariance residual and the symmetrisation budget", residual_table(runs),
         "## Epochs to level", epochs_to_level_table(runs),
-        "## Figures\n\n![teaser](fig1_teaser.png)\n\n![scaling](fig2a_scaling.png)\n\n![epochs](fig2b_epochs.png)",
+        "## Figures\n\n![teaser](fig1_teaser.png)\n\n![scaling](fig2a_scaling.png)\n\n"
+        "![epochs](fig2b_epochs.png)",
     ]) + "\n"
 
 

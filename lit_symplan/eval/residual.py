@@ -83,7 +83,8 @@ def residual(field, task: dict, K: int = 9, action: str = "so2", generator: torc
     if x.dim() != 3 or x.shape[-1] != 3:
         raise ValueError(f"task['x'] must be (B, N, 3), got {tuple(x.shape)}")
     f = field(x, task["t"], task["scene"], task["start"], task["goal"])
-    pb = pulled_back(field, task, motions(action, task["start"], task["goal"], K, generator, translation_scale))
+    pb = pulled_back(field, task,
+                     motions(action, task["start"], task["goal"], K, generator, translation_scale))
     inner = slice(1, x.shape[1] - 1)
     f, pb = f[:, inner].double(), pb[:, :, inner].double()
     Af = pb.mean(0)
@@ -123,7 +124,8 @@ def flow_states(field, prior, scene: Scene, start: torch.Tensor, goal: torch.Ten
     xs, ts = [], []
     for k in range(steps):
         t = torch.full((x.shape[0],), k / steps, dtype=x.dtype, device=x.device)
-        xs.append(x); ts.append(t)
+        xs.append(x)
+        ts.append(t)
         x = x + field(x, t, scene, start, goal) / steps
         x[:, 0], x[:, -1] = start, goal
     return {"x": torch.cat(xs, 0), "t": torch.cat(ts, 0), "scene": _cat_scenes([scene] * steps),
@@ -151,7 +153,8 @@ def planner_residuals(planner, envs=range(250, 255), pairs: int = 2, steps: int 
     field = copy.deepcopy(planner.field).double() if hasattr(planner, "field") else planner
     base = heldout_task(envs, pairs, dtype=dtype, device=device, clutter=clutter)
     gen = torch.Generator().manual_seed(seed)        # CPU: the objectives draw their noise on the CPU
-    states = flow_states(field, planner.objective.prior, base["scene"], base["start"], base["goal"], steps, gen)
+    states = flow_states(field, planner.objective.prior, base["scene"], base["start"], base["goal"], steps,
+                         gen)
     out = []
     for action in actions:
         for K in Ks:

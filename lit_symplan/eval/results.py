@@ -57,9 +57,11 @@ def build_results(scenes: list[Scene], env_index, query_env, start, goal, sample
          "sphere_count": np.asarray(stacked.sphere_count, np.int64),
          "box_count": np.asarray(stacked.box_count, np.int64),
          "query_env": np.asarray(query_env, np.int64),
-         "pair_index": np.arange(Q, dtype=np.int64) if pair_index is None else np.asarray(pair_index, np.int64),
+         "pair_index": np.arange(Q, dtype=np.int64) if pair_index is None else np.asarray(pair_index,
+                                                                                          np.int64),
          "start": np.asarray(start, np.float64), "goal": np.asarray(goal, np.float64),
-         "samples": np.asarray(samples, np.float32 if np.asarray(samples).dtype == np.float32 else np.float64),
+         "samples": np.asarray(samples,
+                               np.float32 if np.asarray(samples).dtype == np.float32 else np.float64),
          "clearance": clearance, "solved": solved, "free": solved & (clearance >= 0),
          "seconds": np.asarray(seconds, np.float64),
          "planner_name": np.array(str(planner_name)), "kind": np.array(str(kind)),
@@ -118,7 +120,8 @@ def validate_results(d, name: str = "results") -> None:
     if np.any(free != implied):
         n = int(np.sum(free != implied))
         raise ValueError(f"{name}: 'free' disagrees with solved & (clearance >= 0) on {n} samples")
-    counts_ok = (np.asarray(d["sphere_count"]) <= (S or 0)).all() and (np.asarray(d["box_count"]) <= (B or 0)).all()
+    counts_ok = ((np.asarray(d["sphere_count"]) <= (S or 0)).all()
+                 and (np.asarray(d["box_count"]) <= (B or 0)).all())
     if not counts_ok:
         raise ValueError(f"{name}: sphere_count/box_count exceed the padded sizes S={S}, B={B}")
     if "kind" in files and str(d["kind"]) not in KINDS:
@@ -144,7 +147,8 @@ def load_results(path) -> dict:
         with np.load(path, allow_pickle=False) as z:
             d = {k: z[k] for k in z.files}
     except (zipfile.BadZipFile, OSError, EOFError, ValueError) as exc:
-        raise ValueError(f"results file {path} is corrupt or truncated ({type(exc).__name__}: {exc})") from None
+        raise ValueError(f"results file {path} is corrupt or truncated ({type(exc).__name__}: "
+                         f"{exc})") from None
     validate_results(d, name=str(path))
     d.setdefault("solved", np.ones(d["free"].shape, bool))
     d.setdefault("pair_index", np.arange(d["free"].shape[0]))
@@ -178,7 +182,8 @@ def check_benchmark(d, name: str = "results") -> None:
         ref = make_scene(int(e), n_spheres=ns, n_boxes=nb)
         for k in SCENE_KEYS:
             n = ns if counts[k] == "sphere_count" else nb
-            got, want = np.asarray(getattr(stored, k)[i][:n], np.float64), np.asarray(getattr(ref, k), np.float64)
+            got, want = np.asarray(getattr(stored, k)[i][:n], np.float64), np.asarray(getattr(ref, k),
+                                                                                      np.float64)
             if got.shape != want.shape or not np.all(np.abs(got - want) <= SCENE_ATOL):
                 err = float(np.max(np.abs(got - want))) if got.shape == want.shape else float("nan")
                 raise ValueError(f"{name}: the scene stored for environment {e} is not the benchmark's "

@@ -9,7 +9,8 @@ K pose trajectories (64, 7); each is judged by the dense swept-body check (``col
 Samplers: ``geodesic`` (the floor: straight in position, slerp in rotation; deterministic so
 K = 1), ``expert`` (``RigidExpert``, one plan per problem, its failures count as not free),
 or a learned planner with ``sample(scene, start, goal, num_samples, steps, generator)``.
-``results.npz`` holds the keys of docs/design.md (results) with positions (samples (Q,K,64,3), start/goal (Q,3))
+``results.npz`` holds the keys of docs/design.md (results) with positions (samples (Q,K,64,3),
+start/goal (Q,3))
 plus samples_pose (Q,K,64,7), start_pose/goal_pose (Q,7), solved (Q,K), so every free flag is
 recheckable from the file (``recheck``).
 
@@ -49,16 +50,17 @@ def evaluate_rigid(sample_fn, problems, samples: int, desc: str = "rigid eval", 
     scenes = {e: make_scene(e) for e in envs}
     pos = {e: i for i, e in enumerate(envs)}
     Q = len(problems)
-    X = np.zeros((Q, samples, N_WAYPOINTS, 7)); solved = np.zeros((Q, samples), bool)
-    clr = np.zeros((Q, samples)); secs = np.zeros(Q)
+    X, solved = np.zeros((Q, samples, N_WAYPOINTS, 7)), np.zeros((Q, samples), bool)
+    clr, secs = np.zeros((Q, samples)), np.zeros(Q)
     for e in tqdm(envs, desc=desc, disable=not progress):
         idx = [i for i, p in enumerate(problems) if p.env_index == e]
-        S = np.stack([problems[i].start for i in idx]); G = np.stack([problems[i].goal for i in idx])
+        S, G = np.stack([problems[i].start for i in idx]), np.stack([problems[i].goal for i in idx])
         t0 = time.perf_counter()
         x, ok = sample_fn(scenes[e], S, G, samples)
         secs[idx] = (time.perf_counter() - t0) / len(idx)
         x = np.asarray(x, np.float64)
-        X[idx] = x; solved[idx] = np.asarray(ok, bool)
+        X[idx] = x
+        solved[idx] = np.asarray(ok, bool)
         clr[idx] = pose_clearance(x, scenes[e])
     st = Scene.stack([scenes[e] for e in envs])
     d = {k: np.asarray(getattr(st, k)) for k in SCENE_KEYS}
@@ -70,7 +72,8 @@ def evaluate_rigid(sample_fn, problems, samples: int, desc: str = "rigid eval", 
              samples_pose=X, samples=X[..., :3], clearance=clr, solved=solved,
              free=solved & (clr >= 0), seconds=secs, body_offsets=np.asarray(L_BODY_OFFSETS),
              state_space=np.array("se3"))
-    d["start"] = d["start_pose"][:, :3]; d["goal"] = d["goal_pose"][:, :3]
+    d["start"] = d["start_pose"][:, :3]
+    d["goal"] = d["goal_pose"][:, :3]
     return d
 
 

@@ -28,7 +28,8 @@ def rows(floor: dict, world: dict, reduced: dict, label: str) -> str:
     ratio = r / w if w > 0 else float("inf")
     pw, pr = PAPER["world_20ep"], PAPER["reduced_20ep"]
     return "\n".join([
-        "| Rigid body (SE(3)) | World | Reduced | Gap | Reduced/World | Floor (geodesic) | best-of-20 W / R |",
+        "| Rigid body (SE(3)) | World | Reduced | Gap | Reduced/World | Floor (geodesic) "
+        "| best-of-20 W / R |",
         "|---|---|---|---|---|---|---|",
         f"| ours, {label} | {w:.2f} | {r:.2f} | {r - w:+.2f} | {ratio:.2f}x | {f:.1f} | "
         f"{world['best_of_k']:.1f} / {reduced['best_of_k']:.1f} |",
@@ -37,9 +38,12 @@ def rows(floor: dict, world: dict, reduced: dict, label: str) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m lit_symplan.eval.rigid_table", description=__doc__.split("\n")[0])
-    ap.add_argument("--floor", required=True); ap.add_argument("--world", required=True)
-    ap.add_argument("--reduced", required=True); ap.add_argument("--label", default="20 ep., CPU scale")
+    ap = argparse.ArgumentParser(prog="python -m lit_symplan.eval.rigid_table",
+                                 description=__doc__.split("\n")[0])
+    ap.add_argument("--floor", required=True)
+    ap.add_argument("--world", required=True)
+    ap.add_argument("--reduced", required=True)
+    ap.add_argument("--label", default="20 ep., CPU scale")
     a = ap.parse_args(argv)
     try:
         print(rows(_free(a.floor), _free(a.world), _free(a.reduced), a.label))

@@ -45,7 +45,8 @@ def check_run_results(run_dir: Path, m: dict) -> None:
     if not res.exists():
         raise FileNotFoundError(f"{run_dir}: metrics.json was written with a results.npz that is missing")
     if want is not None and sha256_file(res) != want:
-        raise ValueError(f"{run_dir}: results.npz is not the file metrics.json was written with (sha256 differs)")
+        raise ValueError(f"{run_dir}: results.npz is not the file metrics.json was written with (sha256 "
+                         "differs)")
     load_benchmark_results(res)
 
 

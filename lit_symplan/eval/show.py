@@ -18,14 +18,16 @@ FREE_COLOR, COLLIDE_COLOR, MARK_COLOR = "#2ca02c", "#d62728", "#ff7f0e"
 
 def _sphere_mesh(c, r, n=12):
     u, v = np.meshgrid(np.linspace(0, 2 * np.pi, n), np.linspace(0, np.pi, n // 2 + 1))
-    x = c[0] + r * np.cos(u) * np.sin(v); y = c[1] + r * np.sin(u) * np.sin(v); z = c[2] + r * np.cos(v)
+    x, y, z = c[0] + r * np.cos(u) * np.sin(v), c[1] + r * np.sin(u) * np.sin(v), c[2] + r * np.cos(v)
     pts = np.stack([x.ravel(), y.ravel(), z.ravel()], -1)
     I, J, K = [], [], []
     cols = n
     for a in range(v.shape[0] - 1):
         for b in range(cols - 1):
             p = a * cols + b
-            I += [p, p + 1]; J += [p + cols, p + cols]; K += [p + 1, p + cols + 1]
+            I += [p, p + 1]
+            J += [p + cols, p + cols]
+            K += [p + 1, p + cols + 1]
     return pts, (I, J, K)
 
 
@@ -73,10 +75,12 @@ def scene_figure(scene: Scene, paths=None, start=None, goal=None, title: str = "
         for k, p in enumerate(P[:max_paths]):
             seg = segment_clearance(p, s)
             free = bool(seg.min() >= 0)
-            n_free += free; n_coll += not free
+            n_free += free
+            n_coll += not free
             fig.add_trace(go.Scatter3d(x=p[:, 0], y=p[:, 1], z=p[:, 2], mode="lines",
                                        line=dict(color=FREE_COLOR if free else COLLIDE_COLOR, width=4),
-                                       name=f"sample {k} ({'free' if free else f'collides, {seg.min():+.3f}'})"))
+                                       name=f"sample {k} ("
+                                            + ("free)" if free else f"collides, {seg.min():+.3f})")))
             for i in np.flatnonzero(seg < 0):
                 fig.add_trace(go.Scatter3d(x=p[i:i + 2, 0], y=p[i:i + 2, 1], z=p[i:i + 2, 2], mode="lines",
                                            line=dict(color=MARK_COLOR, width=12), showlegend=False,
@@ -85,7 +89,8 @@ def scene_figure(scene: Scene, paths=None, start=None, goal=None, title: str = "
                 i = int(np.argmin(seg))
                 mid = 0.5 * (p[i] + p[i + 1])
                 fig.add_trace(go.Scatter3d(x=[mid[0]], y=[mid[1]], z=[mid[2]], mode="markers",
-                                           marker=dict(color=MARK_COLOR, size=5, symbol="x"), showlegend=False,
+                                           marker=dict(color=MARK_COLOR, size=5,
+                                                       symbol="x"), showlegend=False,
                                            hovertext=f"sample {k}: deepest segment {i}"))
     for pt, sym, nm in ((start, "diamond", "start"), (goal, "cross", "goal")):
         if pt is not None:

@@ -8,12 +8,12 @@ from .augmentation import RollAugmentation, SE3Augmentation
 from .averaging import FrameAveraging, roll_average, tile_scene
 from .base import Conditioning, Frame
 from .equivariance import (
-                           assert_equivariant,
-                           equivariance_error,
-                           motion_with_roll,
-                           random_task,
-                           roll_about_query,
-                           transform_task,
+    assert_equivariant,
+    equivariance_error,
+    motion_with_roll,
+    random_task,
+    roll_about_query,
+    transform_task,
 )
 from .reduced import Reduced
 from .translation import Translation

@@ -12,7 +12,8 @@ rotating part vanished, which is equivariant trivially).
 and ``random_task`` draws small random problems (padded scenes included), so property tests
 and diagnostics share one definition. All of them act through a state space
 (``lit_symplan.geometry.spaces``): a motion moves states by ``space.act`` and velocities by
-turning each of their 3-vectors, so the same checks serve the point mass and the posed body. ``roll_about_query`` builds the motions that act as a
+turning each of their 3-vectors, so the same checks serve the point mass and the posed body.
+``roll_about_query`` builds the motions that act as a
 chosen roll R_1(theta) in the reduced frame (Proposition 1 read backwards).
 """
 from __future__ import annotations
@@ -35,7 +36,8 @@ def random_task(generator: torch.Generator, batch: int = 2, n_spheres: int = 3, 
     def u(*shape, lo=-1.0, hi=1.0):
         return lo + (hi - lo) * torch.rand(*shape, generator=generator, dtype=dtype)
     S, K = n_spheres + pad, n_boxes + pad
-    scene = Scene(u(batch, S, 3), u(batch, S, lo=0.05, hi=0.3), u(batch, K, 3), u(batch, K, 3, lo=0.05, hi=0.25),
+    scene = Scene(u(batch, S, 3), u(batch, S, lo=0.05, hi=0.3), u(batch, K, 3),
+                  u(batch, K, 3, lo=0.05, hi=0.25),
                   random_rotation(generator, (batch, K), dtype),
                   sphere_count=torch.full((batch,), n_spheres), box_count=torch.full((batch,), n_boxes))
     start, goal = u(batch, 3), u(batch, 3)

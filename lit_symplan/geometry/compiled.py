@@ -43,25 +43,29 @@ def batched_scene_arrays(scene: Scene):
 
 @nb.njit(**_JIT)
 def sphere_distance(x, y, z, sc, sr, i):
-    dx = x - sc[i, 0]; dy = y - sc[i, 1]; dz = z - sc[i, 2]
+    dx, dy, dz = x - sc[i, 0], y - sc[i, 1], z - sc[i, 2]
     return math.sqrt(dx * dx + dy * dy + dz * dz) - sr[i]
 
 
 @nb.njit(**_JIT)
 def sphere_gradient(x, y, z, sc, i, out):
     """Unit outward normal of sphere i at p (any unit vector, e_x, at the centre) into out[:3]."""
-    dx = x - sc[i, 0]; dy = y - sc[i, 1]; dz = z - sc[i, 2]
+    dx, dy, dz = x - sc[i, 0], y - sc[i, 1], z - sc[i, 2]
     n = math.sqrt(dx * dx + dy * dy + dz * dz)
     if n > 0:
-        out[0] = dx / n; out[1] = dy / n; out[2] = dz / n
+        out[0] = dx / n
+        out[1] = dy / n
+        out[2] = dz / n
     else:
-        out[0] = 1.0; out[1] = 0.0; out[2] = 0.0
+        out[0] = 1.0
+        out[1] = 0.0
+        out[2] = 0.0
 
 
 @nb.njit(**_JIT)
 def _box_q(x, y, z, bc, bh, br, i):
     """local = R^T (p - c) (column j of R is box axis j) and q = |local| - h."""
-    dx = x - bc[i, 0]; dy = y - bc[i, 1]; dz = z - bc[i, 2]
+    dx, dy, dz = x - bc[i, 0], y - bc[i, 1], z - bc[i, 2]
     l0 = br[i, 0, 0] * dx + br[i, 1, 0] * dy + br[i, 2, 0] * dz
     l1 = br[i, 0, 1] * dx + br[i, 1, 1] * dy + br[i, 2, 1] * dz
     l2 = br[i, 0, 2] * dx + br[i, 1, 2] * dy + br[i, 2, 2] * dz
@@ -71,7 +75,7 @@ def _box_q(x, y, z, bc, bh, br, i):
 @nb.njit(**_JIT)
 def box_distance(x, y, z, bc, bh, br, i):
     _, _, _, qx, qy, qz = _box_q(x, y, z, bc, bh, br, i)
-    ox = max(qx, 0.0); oy = max(qy, 0.0); oz = max(qz, 0.0)
+    ox, oy, oz = max(qx, 0.0), max(qy, 0.0), max(qz, 0.0)
     return math.sqrt(ox * ox + oy * oy + oz * oz) + min(max(qx, max(qy, qz)), 0.0)
 
 
@@ -80,12 +84,12 @@ def box_gradient(x, y, z, bc, bh, br, i, out):
     """Gradient of box i's exact sdf at p into out[:3]: outside, the normalised positive part of
     q mapped back to the world; inside, the outward axis of the nearest face."""
     l0, l1, l2, qx, qy, qz = _box_q(x, y, z, bc, bh, br, i)
-    ox = max(qx, 0.0); oy = max(qy, 0.0); oz = max(qz, 0.0)
+    ox, oy, oz = max(qx, 0.0), max(qy, 0.0), max(qz, 0.0)
     no = math.sqrt(ox * ox + oy * oy + oz * oz)
     if no > 0:
-        g0 = ox / no; g1 = oy / no; g2 = oz / no
+        g0, g1, g2 = ox / no, oy / no, oz / no
     else:
-        g0 = 0.0; g1 = 0.0; g2 = 0.0
+        g0, g1, g2 = 0.0, 0.0, 0.0
         if qx >= qy and qx >= qz:
             g0 = 1.0
         elif qy >= qz:
@@ -119,13 +123,15 @@ def sdf_grad_point(x, y, z, sc, sr, bc, bh, br, ns, nbx, out):
     for i in range(ns):
         d = sphere_distance(x, y, z, sc, sr, i)
         if d < best:
-            best = d; arg = i
+            best, arg = d, i
     for i in range(nbx):
         d = box_distance(x, y, z, bc, bh, br, i)
         if d < best:
-            best = d; arg = ns + i
+            best, arg = d, ns + i
     if arg < 0:
-        out[0] = 1.0; out[1] = 0.0; out[2] = 0.0
+        out[0] = 1.0
+        out[1] = 0.0
+        out[2] = 0.0
     elif arg < ns:
         sphere_gradient(x, y, z, sc, arg, out)
     else:
@@ -137,7 +143,7 @@ def sdf_grad_point(x, y, z, sc, sr, bc, bh, br, ns, nbx, out):
 def sdf_points(P, sc, sr, bc, bh, br):
     n = P.shape[0]
     out = np.empty(n)
-    ns = sr.shape[0]; nbx = bh.shape[0]
+    ns, nbx = sr.shape[0], bh.shape[0]
     for k in nb.prange(n):
         out[k] = sdf_point(P[k, 0], P[k, 1], P[k, 2], sc, sr, bc, bh, br, ns, nbx)
     return out
@@ -148,7 +154,7 @@ def sdf_grad_points(P, sc, sr, bc, bh, br):
     n = P.shape[0]
     d = np.empty(n)
     g = np.empty((n, 3))
-    ns = sr.shape[0]; nbx = bh.shape[0]
+    ns, nbx = sr.shape[0], bh.shape[0]
     for k in nb.prange(n):
         d[k] = sdf_grad_point(P[k, 0], P[k, 1], P[k, 2], sc, sr, bc, bh, br, ns, nbx, g[k])
     return d, g
@@ -162,8 +168,8 @@ def _path_min_sdf(path, spacing, sc, sr, bc, bh, br, ns, nbx, stop_below):
     """
     best = sdf_point(path[0, 0], path[0, 1], path[0, 2], sc, sr, bc, bh, br, ns, nbx)
     for i in range(path.shape[0] - 1):
-        ax = path[i, 0]; ay = path[i, 1]; az = path[i, 2]
-        ex = path[i + 1, 0] - ax; ey = path[i + 1, 1] - ay; ez = path[i + 1, 2] - az
+        ax, ay, az = path[i, 0], path[i, 1], path[i, 2]
+        ex, ey, ez = path[i + 1, 0] - ax, path[i + 1, 1] - ay, path[i + 1, 2] - az
         L = math.sqrt(ex * ex + ey * ey + ez * ez)
         n = max(1, int(math.ceil(L / spacing)))
         for j in range(1, n + 1):
@@ -181,7 +187,7 @@ def paths_min_sdf(paths, spacing, sc, sr, bc, bh, br):
     """paths (B, N, 3) in one scene -> (B,) min sdf along each resampled path."""
     B = paths.shape[0]
     out = np.empty(B)
-    ns = sr.shape[0]; nbx = bh.shape[0]
+    ns, nbx = sr.shape[0], bh.shape[0]
     for b in nb.prange(B):
         out[b] = _path_min_sdf(paths[b], spacing, sc, sr, bc, bh, br, ns, nbx, -np.inf)
     return out
@@ -210,7 +216,7 @@ def segment_free(ax, ay, az, bx, by, bz, rho, sc, sr, bc, bh, br, ns, nbx, min_s
     """
     if not min_step > 0.0:
         raise ValueError("segment_free: min_step must be positive")
-    ex = bx - ax; ey = by - ay; ez = bz - az
+    ex, ey, ez = bx - ax, by - ay, bz - az
     L = math.sqrt(ex * ex + ey * ey + ez * ez)
     if not L == L:
         return False

@@ -102,7 +102,8 @@ def transform_scene(scene: Scene, R, t) -> Scene:
 
     R (3,3) / t (3,) for an unbatched scene, or (E,3,3) / (E,3) for a batch of E scenes.
     """
-    sc = scene if scene.is_torch else scene.to_torch(dtype=R.dtype if isinstance(R, torch.Tensor) else torch.float64)
+    dtype = R.dtype if isinstance(R, torch.Tensor) else torch.float64
+    sc = scene if scene.is_torch else scene.to_torch(dtype=dtype)
     R = torch.as_tensor(R, dtype=sc.sphere_centers.dtype, device=sc.sphere_centers.device)
     t = torch.as_tensor(t, dtype=R.dtype, device=R.device)
     def pts(x):

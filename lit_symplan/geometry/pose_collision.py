@@ -29,13 +29,13 @@ _JIT = dict(cache=True, fastmath=False)
 def _body_min_sdf(px, py, pz, qw, qx, qy, qz, off, sc, sr, bc, bh, br, ns, nbx):
     """min_j sdf(p + R(q) o_j) for a (not necessarily normalised) quaternion."""
     n = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
-    w = qw / n; x = qx / n; y = qy / n; z = qz / n
-    r00 = 1 - 2 * (y * y + z * z); r01 = 2 * (x * y - w * z); r02 = 2 * (x * z + w * y)
-    r10 = 2 * (x * y + w * z); r11 = 1 - 2 * (x * x + z * z); r12 = 2 * (y * z - w * x)
-    r20 = 2 * (x * z - w * y); r21 = 2 * (y * z + w * x); r22 = 1 - 2 * (x * x + y * y)
+    w, x, y, z = qw / n, qx / n, qy / n, qz / n
+    r00, r01, r02 = 1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)
+    r10, r11, r12 = 2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)
+    r20, r21, r22 = 2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)
     best = np.inf
     for j in range(off.shape[0]):
-        ox = off[j, 0]; oy = off[j, 1]; oz = off[j, 2]
+        ox, oy, oz = off[j, 0], off[j, 1], off[j, 2]
         d = sdf_point(px + r00 * ox + r01 * oy + r02 * oz, py + r10 * ox + r11 * oy + r12 * oz,
                       pz + r20 * ox + r21 * oy + r22 * oz, sc, sr, bc, bh, br, ns, nbx)
         if d < best:
@@ -48,21 +48,23 @@ def _slerp(aw, ax, ay, az, bw, bx, by, bz, t, out):
     """Shortest-arc slerp of unit quaternions into out (4,)."""
     dot = aw * bw + ax * bx + ay * by + az * bz
     if dot < 0.0:
-        bw = -bw; bx = -bx; by = -by; bz = -bz; dot = -dot
+        bw, bx, by, bz, dot = -bw, -bx, -by, -bz, -dot
     if dot > 0.9999995:
-        ka = 1.0 - t; kb = t                        # lerp + renormalise in _body_min_sdf
+        ka, kb = 1.0 - t, t  # lerp + renormalise in _body_min_sdf
     else:
         th = math.acos(min(dot, 1.0))
         st = math.sin(th)
-        ka = math.sin((1.0 - t) * th) / st; kb = math.sin(t * th) / st
-    out[0] = ka * aw + kb * bw; out[1] = ka * ax + kb * bx
-    out[2] = ka * ay + kb * by; out[3] = ka * az + kb * bz
+        ka, kb = math.sin((1.0 - t) * th) / st, math.sin(t * th) / st
+    out[0] = ka * aw + kb * bw
+    out[1] = ka * ax + kb * bx
+    out[2] = ka * ay + kb * by
+    out[3] = ka * az + kb * bz
 
 
 @nb.njit(**_JIT)
 def segment_steps(a, b, spacing, r_max):
     """n = max(1, ceil((|dp| + r_max * angle) / spacing)) for poses a, b (7,)."""
-    dx = b[0] - a[0]; dy = b[1] - a[1]; dz = b[2] - a[2]
+    dx, dy, dz = b[0] - a[0], b[1] - a[1], b[2] - a[2]
     dot = abs(a[3] * b[3] + a[4] * b[4] + a[5] * b[5] + a[6] * b[6])
     na = math.sqrt(a[3] * a[3] + a[4] * a[4] + a[5] * a[5] + a[6] * a[6])
     nb_ = math.sqrt(b[3] * b[3] + b[4] * b[4] + b[5] * b[5] + b[6] * b[6])
@@ -78,7 +80,7 @@ def pose_path_min_sdf(path, off, spacing, r_max, sc, sr, bc, bh, br, ns, nbx, st
     p0 = path[0]
     best = _body_min_sdf(p0[0], p0[1], p0[2], p0[3], p0[4], p0[5], p0[6], off, sc, sr, bc, bh, br, ns, nbx)
     for i in range(path.shape[0] - 1):
-        a = path[i]; b = path[i + 1]
+        a, b = path[i], path[i + 1]
         n = segment_steps(a, b, spacing, r_max)
         for k in range(1, n + 1):
             t = k / n
@@ -102,7 +104,7 @@ def pose_segment_free(a, b, off, r_max, rho, sc, sr, bc, bh, br, ns, nbx, min_st
     below min_step / D are taken as min_step / D (the check's resolution near contact).
     """
     q = np.empty(4)
-    dx = b[0] - a[0]; dy = b[1] - a[1]; dz = b[2] - a[2]
+    dx, dy, dz = b[0] - a[0], b[1] - a[1], b[2] - a[2]
     dot = abs(a[3] * b[3] + a[4] * b[4] + a[5] * b[5] + a[6] * b[6])
     D = math.sqrt(dx * dx + dy * dy + dz * dz) + r_max * 2.0 * math.acos(min(dot, 1.0))
     t = 0.0
@@ -123,7 +125,8 @@ def pose_paths_min_sdf(paths, env, off, spacing, r_max, sc, sr, bc, bh, br, ns, 
     out = np.empty(paths.shape[0])
     for b in nb.prange(paths.shape[0]):
         e = env[b]
-        out[b] = pose_path_min_sdf(paths[b], off, spacing, r_max, sc[e], sr[e], bc[e], bh[e], br[e], ns[e], nbx[e],
+        out[b] = pose_path_min_sdf(paths[b], off, spacing, r_max, sc[e], sr[e], bc[e], bh[e], br[e], ns[e],
+                                   nbx[e],
                                    -np.inf)
     return out
 

@@ -45,7 +45,8 @@ def make_pose(p, q):
 def check_poses(name: str, x, n_waypoints: int | None = None, unit_tol: float = UNIT_TOL) -> None:
     """ValueError unless x is (..., [N,] 7), finite, with unit quaternions (to unit_tol)."""
     shp = tuple(np.shape(x))
-    if len(shp) == 0 or shp[-1] != POSE_DIM or (n_waypoints is not None and (len(shp) < 2 or shp[-2] != n_waypoints)):
+    bad_n = n_waypoints is not None and (len(shp) < 2 or shp[-2] != n_waypoints)
+    if len(shp) == 0 or shp[-1] != POSE_DIM or bad_n:
         want = f"(..., {n_waypoints}, 7)" if n_waypoints is not None else "(..., 7)"
         raise ValueError(f"{name} must be poses of shape {want} (x, y, z, qw, qx, qy, qz), got {shp}")
     check_finite(name, x)

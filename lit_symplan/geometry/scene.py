@@ -167,13 +167,15 @@ class Scene:
         S = max(s.n_spheres for s in np_scenes)
         B = max(s.n_boxes for s in np_scenes)
         E = len(np_scenes)
-        sc = np.zeros((E, S, 3)); sr = np.zeros((E, S))
-        bc = np.zeros((E, B, 3)); bh = np.zeros((E, B, 3)); br = np.tile(np.eye(3), (E, B, 1, 1))
+        sc, sr = np.zeros((E, S, 3)), np.zeros((E, S))
+        bc, bh, br = np.zeros((E, B, 3)), np.zeros((E, B, 3)), np.tile(np.eye(3), (E, B, 1, 1))
         for e, s in enumerate(np_scenes):
             if s.is_batched:
                 raise ValueError("Scene.stack takes unbatched scenes")
-            sc[e, :s.n_spheres] = s.sphere_centers; sr[e, :s.n_spheres] = s.sphere_radii
-            bc[e, :s.n_boxes] = s.box_centers; bh[e, :s.n_boxes] = s.box_half_extents
+            sc[e, :s.n_spheres] = s.sphere_centers
+            sr[e, :s.n_spheres] = s.sphere_radii
+            bc[e, :s.n_boxes] = s.box_centers
+            bh[e, :s.n_boxes] = s.box_half_extents
             br[e, :s.n_boxes] = s.box_rotations
         out = Scene(sc, sr, bc, bh, br,
                     sphere_count=np.array([s.n_spheres for s in np_scenes]),

@@ -120,7 +120,8 @@ def sdf_and_grad(points, scene: Scene):
     diff = p[:, :, None, :] - c_s[:, None, :, :]                                      # (E, P, S, 3)
     n_s = _safe_norm(diff)
     d_s = n_s - r_s[:, None, :]
-    ex = torch.zeros_like(diff); ex[..., 0] = 1.0
+    ex = torch.zeros_like(diff)
+    ex[..., 0] = 1.0
     g_s = torch.where((n_s > 0)[..., None], diff / n_s.clamp(min=1e-300)[..., None], ex)
     local = torch.einsum("ebji,ebpj->epbi", R_b, p[:, None, :, :] - c_b[:, :, None, :])
     sgn = torch.where(local >= 0, torch.ones_like(local), -torch.ones_like(local))
@@ -144,7 +145,7 @@ def sdf_and_grad(points, scene: Scene):
     else:
         d, idx = d_all.min(-1)
         g = torch.gather(g_all, 2, idx[..., None, None].expand(E, P, 1, 3)).squeeze(2)
-    d = d.reshape(lead); g = g.reshape(*lead, 3)
+    d, g = d.reshape(lead), g.reshape(*lead, 3)
     if was_numpy:
         return d.numpy(), g.numpy()
     return d, g

@@ -57,7 +57,8 @@ def endpoint_error(rule, start, goal, dtype=torch.float64) -> float:
     R, m, l = rule(s, g)
     phi_s = torch.einsum("bij,bj->bi", R, s - m)
     phi_g = torch.einsum("bij,bj->bi", R, g - m)
-    e1 = torch.zeros_like(s); e1[:, 0] = 1.0
+    e1 = torch.zeros_like(s)
+    e1[:, 0] = 1.0
     half = 0.5 * torch.linalg.norm(g - s, dim=-1)[:, None]          # l/2 measured, not the rule's l
     err = torch.maximum((phi_s + half * e1).abs().amax(-1), (phi_g - half * e1).abs().amax(-1))
     err = torch.maximum(err, (l - 2 * half[:, 0]).abs())

@@ -3,11 +3,12 @@
 A cell config names its parts by ``class_path``. Values that one part
 determines for another are *linked*, not repeated in YAML:
 
-    model.field.init_args.frame  --(cond_dim of that frame)-->  model.field.init_args.network.init_args.cond_dim
+    model.field.init_args.frame --(its cond_dim)--> model.field.init_args.network.init_args.cond_dim
 
 so switching ``frame`` in a cell file is enough: World supplies 6 query numbers, Translation
 3, Reduced / FrameAveraging 1 (12 more on poses). The frame's state space likewise sets the
-network's ``state_features`` and ``velocity_dim`` (3 and 3 for the point mass, 9 and 6 for poses). (The encoder's ``query_dim`` is set explicitly by the one cell
+network's ``state_features`` and ``velocity_dim`` (3 and 3 for the point mass, 9 and 6 for poses).
+(The encoder's ``query_dim`` is set explicitly by the one cell
 that needs it, query_conditioned: the SO(2) encoder has no such argument to link to.)
 
 A stored config (checkpoint hyper-parameters) is rebuilt only if every ``class_path`` in it
@@ -108,10 +109,12 @@ def model_parser(links: bool = True) -> ArgumentParser:
     return parser
 
 
-def resolve_model_config(config: dict, links: bool = True, origin: str = "model config") -> tuple[dict, Namespace, ArgumentParser]:
+def resolve_model_config(config: dict, links: bool = True,
+                         origin: str = "model config") -> tuple[dict, Namespace, ArgumentParser]:
     """Validate and complete a ``model:`` dict -> (plain full dict, parsed namespace, parser)."""
     if not isinstance(config, dict):
-        raise ValueError(f"{origin} must be a mapping of PlannerModule arguments, got {type(config).__name__}")
+        raise ValueError(f"{origin} must be a mapping of PlannerModule arguments, got "
+                         f"{type(config).__name__}")
     check_model_config(config, origin)
     parser = model_parser(links=links)
     try:

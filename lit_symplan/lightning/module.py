@@ -156,7 +156,8 @@ class PlannerModule(pl.LightningModule):
         dm = getattr(self._trainer, "datamodule", None)
         data_space = getattr(dm, "space_name", None)
         if data_space is not None and data_space != self.field.space.name:
-            raise ValueError(f"data root {str(getattr(dm, 'root', '?'))!r} holds {data_space} shards but the model "
+            raise ValueError(f"data root {str(getattr(dm, 'root', '?'))!r} holds {data_space} shards but the "
+                             "model "
                              f"plans in {self.field.space!r} ({self.field.space.name})")
 
     @torch.no_grad()

@@ -52,7 +52,8 @@ class VelocityField(nn.Module):
             raise ValueError(f"start/goal must be (B, {D}) = ({B}, {D}), "
                              f"got {tuple(start.shape)} / {tuple(goal.shape)}")
         if not scene.is_torch or scene.batch_shape != (B,):
-            raise ValueError(f"scene must be a torch Scene batched over B={B}, got batch shape {scene.batch_shape}")
+            raise ValueError(f"scene must be a torch Scene batched over B={B}, got batch shape "
+                             f"{scene.batch_shape}")
 
     def forward(self, x_t: torch.Tensor, t: torch.Tensor, scene: Scene, start: torch.Tensor,
                 goal: torch.Tensor) -> torch.Tensor:

@@ -33,9 +33,11 @@ def obstacle_features(scene: Scene) -> tuple[torch.Tensor, torch.Tensor]:
     c_b, h_b, R_b = scene.box_centers, scene.box_half_extents, scene.box_rotations
     B, S, K = r_s.shape[0], r_s.shape[-1], h_b.shape[-2]
     zs = c_s.new_zeros(B, S, 12)
-    one_s = c_s.new_zeros(B, S, 2); one_s[..., 0] = 1
+    one_s = c_s.new_zeros(B, S, 2)
+    one_s[..., 0] = 1
     f_s = torch.cat([c_s, r_s[..., None], zs, one_s], -1)
-    one_b = c_b.new_zeros(B, K, 2); one_b[..., 1] = 1
+    one_b = c_b.new_zeros(B, K, 2)
+    one_b[..., 1] = 1
     f_b = torch.cat([c_b, c_b.new_zeros(B, K, 1), h_b, R_b.reshape(B, K, 9), one_b], -1)
     m_s = scene.sphere_mask
     m_b = scene.box_mask

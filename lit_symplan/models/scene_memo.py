@@ -20,7 +20,8 @@ from ..geometry.scene import SCENE_KEYS
 
 
 def _scene_inputs(scene_f, obstacle_query) -> tuple:
-    counts = tuple(None if c is None else torch.as_tensor(c) for c in (scene_f.sphere_count, scene_f.box_count))
+    counts = tuple(None if c is None else torch.as_tensor(c) for c in (scene_f.sphere_count,
+                                                                       scene_f.box_count))
     return tuple(getattr(scene_f, k) for k in SCENE_KEYS) + counts + (obstacle_query,)
 
 
@@ -68,7 +69,8 @@ def scene_memoized(method):
 
 
 def _memoizing(module: torch.nn.Module) -> bool:
-    return any(getattr(getattr(type(module), n, None), "_scene_memoized", False) for n in ("forward", "tokens"))
+    return any(getattr(getattr(type(module), n, None), "_scene_memoized", False) for n in ("forward",
+                                                                                           "tokens"))
 
 
 @contextlib.contextmanager

@@ -35,7 +35,8 @@ from .tcn import dilation_schedule, film_input, waypoint_index
 
 
 class SO2ResidualBlock(nn.Module):
-    def __init__(self, c0: int, c1: int, z_dim: int, zr_dim: int, dilation: int, kernel_size: int, groups: int):
+    def __init__(self, c0: int, c1: int, z_dim: int, zr_dim: int, dilation: int, kernel_size: int,
+                 groups: int):
         super().__init__()
         pad = dilation * (kernel_size - 1) // 2
         self.conv0 = nn.Conv1d(c0 + c1, c0, kernel_size, dilation=dilation, padding=pad)
@@ -65,7 +66,8 @@ class SO2EquivariantTCN(nn.Module):
                  state_features: int = 3, velocity_dim: int = 3):
         super().__init__()
         if (state_features, velocity_dim) != (3, 3):
-            raise ValueError("SO2EquivariantTCN is built for the point mass (state_features 3, velocity_dim 3), "
+            raise ValueError("SO2EquivariantTCN is built for the point mass (state_features 3, velocity_dim "
+                             "3), "
                              f"got {state_features}, {velocity_dim}")
         self.state_features, self.velocity_dim = 3, 3
         if channels % 4:
@@ -81,7 +83,8 @@ class SO2EquivariantTCN(nn.Module):
         self.local_geometry = bool(local_geometry)
         self.encoder = SO2PointNetEncoder() if encoder is None else encoder
         if not isinstance(self.encoder, SO2PointNetEncoder):
-            raise ValueError(f"SO2EquivariantTCN needs an SO2PointNetEncoder, got {type(self.encoder).__name__}")
+            raise ValueError("SO2EquivariantTCN needs an SO2PointNetEncoder, got "
+                             f"{type(self.encoder).__name__}")
         self.time = TimeMLP(time_dim)
         self.query = nn.Sequential(nn.Linear(cond_dim, time_dim), nn.SiLU(), nn.Linear(time_dim, time_dim)) \
             if cond_dim else None
@@ -90,7 +93,8 @@ class SO2EquivariantTCN(nn.Module):
         n_inv, n_rot = (5, 2) if self.local_geometry else (3, 1)
         self.inp0 = nn.Conv1d(n_inv, c0, 1)
         self.inp1 = ComplexConv1d(n_rot, c1, 1)
-        self.blocks = nn.ModuleList(SO2ResidualBlock(c0, c1, z_dim, self.encoder.rot_dim, d, kernel_size, groups)
+        self.blocks = nn.ModuleList(SO2ResidualBlock(c0, c1, z_dim, self.encoder.rot_dim, d, kernel_size,
+                                                     groups)
                                     for d in dilation_schedule(n_blocks, dilations))
         self.head0 = nn.Sequential(nn.GroupNorm(groups, c0), nn.SiLU(), nn.Conv1d(c0, 1, 1))
         self.head_norm = RotNorm(c1)

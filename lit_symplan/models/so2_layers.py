@@ -38,8 +38,10 @@ class ComplexConv1d(nn.Module):
         self.cout, self.dilation = out_channels, dilation
         self.padding = dilation * (kernel_size - 1) // 2
         bound = 1 / math.sqrt(2 * in_channels * kernel_size)
-        self.weight_re = nn.Parameter(torch.empty(out_channels, in_channels, kernel_size).uniform_(-bound, bound))
-        self.weight_im = nn.Parameter(torch.empty(out_channels, in_channels, kernel_size).uniform_(-bound, bound))
+        self.weight_re = nn.Parameter(torch.empty(out_channels, in_channels, kernel_size).uniform_(-bound,
+                                                                                                   bound))
+        self.weight_im = nn.Parameter(torch.empty(out_channels, in_channels, kernel_size).uniform_(-bound,
+                                                                                                   bound))
 
     def forward(self, rot: torch.Tensor) -> torch.Tensor:
         B, _, C, N = rot.shape

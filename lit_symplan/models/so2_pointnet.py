@@ -42,8 +42,10 @@ def so2_obstacle_features(scene: Scene):
     rel_re = w_b[..., 0:1] * ax_w[..., 0, :] + w_b[..., 1:2] * ax_w[..., 1, :]
     rel_im = w_b[..., 0:1] * ax_w[..., 1, :] - w_b[..., 1:2] * ax_w[..., 0, :]
     z = c_s.new_zeros
-    one_s = z(B, S, 2); one_s[..., 0] = 1
-    one_b = z(B, K, 2); one_b[..., 1] = 1
+    one_s = z(B, S, 2)
+    one_s[..., 0] = 1
+    one_b = z(B, K, 2)
+    one_b[..., 1] = 1
     inv_s = torch.cat([a_s[..., None], w_s.norm(dim=-1, keepdim=True), r_s[..., None], z(B, S, 6), one_s,
                        z(B, S, 6)], -1)
     inv_b = torch.cat([a_b[..., None], w_b.norm(dim=-1, keepdim=True), z(B, K, 1), h_b, ax_a, one_b,

@@ -103,7 +103,8 @@ class DilatedTCN(nn.Module):
         self.inp = nn.Conv1d(in_dim, channels, 1)
         self.blocks = nn.ModuleList(ResidualBlock(channels, z_dim, d, kernel_size, groups)
                                     for d in dilation_schedule(n_blocks, dilations))
-        self.head = nn.Sequential(nn.GroupNorm(groups, channels), nn.SiLU(), nn.Conv1d(channels, self.velocity_dim, 1))
+        self.head = nn.Sequential(nn.GroupNorm(groups, channels), nn.SiLU(),
+                                  nn.Conv1d(channels, self.velocity_dim, 1))
         if int(obstacle_attention) != obstacle_attention or not 0 <= obstacle_attention <= n_blocks:
             raise ValueError(f"obstacle_attention must be a number of blocks in 0..{n_blocks}, "
                              f"got {obstacle_attention}")
@@ -111,7 +112,8 @@ class DilatedTCN(nn.Module):
         # attention after the last k blocks, where the features already hold the path's shape
         self.attention = nn.ModuleDict({
             str(i): ObstacleCrossAttention(channels, self.encoder.out_dim, attention_heads, groups)
-            for i in range(n_blocks - self.obstacle_attention, n_blocks)}) if self.obstacle_attention else None
+            for i in range(n_blocks - self.obstacle_attention,
+                           n_blocks)}) if self.obstacle_attention else None
 
     def encode(self, scene_f: Scene, cond: Conditioning) -> torch.Tensor:
         """The pooled obstacle code (B, out_dim) as the trunk sees it."""

@@ -68,7 +68,8 @@ class DDPM:
 
     def __repr__(self) -> str:
         return (f"DDPM(steps={self.steps}, prior_std={self.prior_std}, train_timesteps={self.T}, "
-                f"eta={self.eta}" + ("" if self.prior_modes is None else f", prior_modes={self.prior_modes}") + ")")
+                f"eta={self.eta}" + ("" if self.prior_modes is None else f", prior_modes={self.prior_modes}")
+                + ")")
 
     def prior(self, start, goal, generator: torch.Generator | None = None) -> torch.Tensor:
         return sample_prior(start, goal, self.prior_std, self.prior_modes, N_WAYPOINTS, generator)
@@ -122,7 +123,7 @@ class DDPM:
         y = (x - line) / self.prior_std
         B = x.shape[0]
         for k, k_next in zip(ks[:-1], ks[1:]):
-            a = float(self.alpha_bar[k]); a_next = float(self.alpha_bar[k_next])
+            a, a_next = float(self.alpha_bar[k]), float(self.alpha_bar[k_next])
             t = torch.full((B,), 1 - k / self.T, dtype=x.dtype, device=x.device)
             v = field(line + self.prior_std * y, t, scene, start, goal)
             y0 = math.sqrt(a) * y - math.sqrt(1 - a) * v

@@ -82,7 +82,8 @@ def gaussian_prior(start: torch.Tensor, goal: torch.Tensor, prior_std: float,
 def bridge_basis(n: int, modes: int, dtype=torch.float64, device=None) -> torch.Tensor:
     """(n, modes): column k is sqrt(2) sin(k pi tau) / (k pi) at tau = i / (n - 1), scaled so the
     largest row norm (the largest marginal std of the series) is 1; rows 0 and n-1 are 0."""
-    return _bridge_basis64(int(n), int(modes)).to(dtype=dtype, device=device, copy=True)  # callers may write to it
+    return _bridge_basis64(int(n), int(modes)).to(dtype=dtype, device=device,
+                                                  copy=True)  # callers may write to it
 
 
 @functools.lru_cache(maxsize=16)

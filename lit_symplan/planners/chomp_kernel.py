@@ -54,14 +54,18 @@ def chomp_objective_kernel(X, lam, eps, rho, sc, sr, bc, bh, br, ns, nbx):
     fs = 0.0
     fo = 0.0
     for i in range(N - 1):
-        ex = X[i + 1, 0] - X[i, 0]; ey = X[i + 1, 1] - X[i, 1]; ez = X[i + 1, 2] - X[i, 2]
+        ex, ey, ez = X[i + 1, 0] - X[i, 0], X[i + 1, 1] - X[i, 1], X[i + 1, 2] - X[i, 2]
         sl = ex * ex + ey * ey + ez * ez
         fs += 0.5 * sl / dt
-        mx = 0.5 * (X[i, 0] + X[i + 1, 0]); my = 0.5 * (X[i, 1] + X[i + 1, 1]); mz = 0.5 * (X[i, 2] + X[i + 1, 2])
+        mx = 0.5 * (X[i, 0] + X[i + 1, 0])
+        my = 0.5 * (X[i, 1] + X[i + 1, 1])
+        mz = 0.5 * (X[i, 2] + X[i + 1, 2])
         c, _ = _cost(sdf_grad_point(mx, my, mz, sc, sr, bc, bh, br, ns, nbx, g) - rho, eps)
         fo += c * math.sqrt(sl)
     for i in range(1, N - 1):
-        vx = 0.5 * (X[i + 1, 0] - X[i - 1, 0]); vy = 0.5 * (X[i + 1, 1] - X[i - 1, 1]); vz = 0.5 * (X[i + 1, 2] - X[i - 1, 2])
+        vx = 0.5 * (X[i + 1, 0] - X[i - 1, 0])
+        vy = 0.5 * (X[i + 1, 1] - X[i - 1, 1])
+        vz = 0.5 * (X[i + 1, 2] - X[i - 1, 2])
         c, _ = _cost(sdf_grad_point(X[i, 0], X[i, 1], X[i, 2], sc, sr, bc, bh, br, ns, nbx, g) - rho, eps)
         fo += c * math.sqrt(vx * vx + vy * vy + vz * vz)
     return fo + lam * fs
@@ -76,9 +80,11 @@ def _cull(X, R, sc, sr, bc, bh, br, ns, nbx):
     for k in range(2 * N - 1):
         i = k // 2
         if k % 2 == 0:
-            x = X[i, 0]; y = X[i, 1]; z = X[i, 2]
+            x, y, z = X[i, 0], X[i, 1], X[i, 2]
         else:
-            x = 0.5 * (X[i, 0] + X[i + 1, 0]); y = 0.5 * (X[i, 1] + X[i + 1, 1]); z = 0.5 * (X[i, 2] + X[i + 1, 2])
+            x = 0.5 * (X[i, 0] + X[i + 1, 0])
+            y = 0.5 * (X[i, 1] + X[i + 1, 1])
+            z = 0.5 * (X[i, 2] + X[i + 1, 2])
         for j in range(ns):
             if not keep_s[j] and sdf_point(x, y, z, sc[j:j + 1], sr[j:j + 1], bc, bh, br, 1, 0) < R:
                 keep_s[j] = True
@@ -142,18 +148,18 @@ def chomp_kernel(X0, Ainv, iters, eta, lam, eps, rho, max_step, check_every, sto
             c, dc = _cost(d, eps)
             if dc == 0.0 or sp == 0.0:
                 continue
-            hx = vx / sp; hy = vy / sp; hz = vz / sp
-            gx = dc * g[0]; gy = dc * g[1]; gz = dc * g[2]
+            hx, hy, hz = vx / sp, vy / sp, vz / sp
+            gx, gy, gz = dc * g[0], dc * g[1], dc * g[2]
             pg = gx * hx + gy * hy + gz * hz
             pa = ax * hx + ay * hy + az * hz
-            kx = (ax - pa * hx) / (sp * sp); ky = (ay - pa * hy) / (sp * sp); kz = (az - pa * hz) / (sp * sp)
+            kx, ky, kz = (ax - pa * hx) / (sp * sp), (ay - pa * hy) / (sp * sp), (az - pa * hz) / (sp * sp)
             w = sp * dt
             G[i - 1, 0] += w * ((gx - pg * hx) - c * kx)
             G[i - 1, 1] += w * ((gy - pg * hy) - c * ky)
             G[i - 1, 2] += w * ((gz - pg * hz) - c * kz)
         # ---- segment midpoints: projected gradient, half to each interior neighbour
         for i in range(N - 1):
-            ex = X[i + 1, 0] - X[i, 0]; ey = X[i + 1, 1] - X[i, 1]; ez = X[i + 1, 2] - X[i, 2]
+            ex, ey, ez = X[i + 1, 0] - X[i, 0], X[i + 1, 1] - X[i, 1], X[i + 1, 2] - X[i, 2]
             sl = math.sqrt(ex * ex + ey * ey + ez * ez)
             if sl == 0.0:
                 continue
@@ -162,22 +168,30 @@ def chomp_kernel(X0, Ainv, iters, eta, lam, eps, rho, max_step, check_every, sto
             c, dc = _cost(d, eps)
             if dc == 0.0:
                 continue
-            hx = ex / sl; hy = ey / sl; hz = ez / sl
-            gx = dc * g[0]; gy = dc * g[1]; gz = dc * g[2]
+            hx, hy, hz = ex / sl, ey / sl, ez / sl
+            gx, gy, gz = dc * g[0], dc * g[1], dc * g[2]
             pg = gx * hx + gy * hy + gz * hz
             w = 0.5 * sl                  # |x'| dt on this segment, split in two halves
             if i >= 1:
-                G[i - 1, 0] += w * (gx - pg * hx); G[i - 1, 1] += w * (gy - pg * hy); G[i - 1, 2] += w * (gz - pg * hz)
+                G[i - 1, 0] += w * (gx - pg * hx)
+                G[i - 1, 1] += w * (gy - pg * hy)
+                G[i - 1, 2] += w * (gz - pg * hz)
             if i + 1 <= N - 2:
-                G[i, 0] += w * (gx - pg * hx); G[i, 1] += w * (gy - pg * hy); G[i, 2] += w * (gz - pg * hz)
+                G[i, 0] += w * (gx - pg * hx)
+                G[i, 1] += w * (gy - pg * hy)
+                G[i, 2] += w * (gz - pg * hz)
         # ---- covariant step D = (dt / eta) A^{-1} G, limited to max_step per waypoint
         big = 0.0
         for r in range(n):
-            s0 = 0.0; s1 = 0.0; s2 = 0.0
+            s0, s1, s2 = 0.0, 0.0, 0.0
             for k in range(n):
                 a = Ainv[r, k]
-                s0 += a * G[k, 0]; s1 += a * G[k, 1]; s2 += a * G[k, 2]
-            D[r, 0] = s0 * dt / eta; D[r, 1] = s1 * dt / eta; D[r, 2] = s2 * dt / eta
+                s0 += a * G[k, 0]
+                s1 += a * G[k, 1]
+                s2 += a * G[k, 2]
+            D[r, 0] = s0 * dt / eta
+            D[r, 1] = s1 * dt / eta
+            D[r, 2] = s2 * dt / eta
             m = math.sqrt(D[r, 0] ** 2 + D[r, 1] ** 2 + D[r, 2] ** 2)
             if m > big:
                 big = m

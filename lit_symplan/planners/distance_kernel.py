@@ -19,7 +19,7 @@ def primitive_distances(P, sc, sr, bc, bh, br, ns, nbx):
     D = np.empty((M, ns + nbx))
     G = np.empty((M, ns + nbx, 3))
     for k in range(M):
-        x = P[k, 0]; y = P[k, 1]; z = P[k, 2]
+        x, y, z = P[k, 0], P[k, 1], P[k, 2]
         for i in range(ns):
             D[k, i] = sphere_distance(x, y, z, sc, sr, i)
             sphere_gradient(x, y, z, sc, i, G[k, i])

@@ -70,7 +70,8 @@ SAFETY_TIMEOUT = 10.0         # seconds
 
 
 def check_budget(max_iterations, timeout) -> None:
-    if isinstance(max_iterations, bool) or not isinstance(max_iterations, (int, np.integer)) or max_iterations < 1:
+    if isinstance(max_iterations, bool) or not isinstance(max_iterations,
+                                                          (int, np.integer)) or max_iterations < 1:
         raise ValueError(f"max_iterations must be an integer >= 1, got {max_iterations!r}")
     if not timeout > 0:
         raise ValueError(f"timeout must be positive, got {timeout}")
@@ -159,7 +160,8 @@ class OMPLContext:
         si = self.si
         s, g = si.allocState(), si.allocState()
         for i in range(3):
-            s[i] = float(start[i]); g[i] = float(goal[i])
+            s[i] = float(start[i])
+            g[i] = float(goal[i])
         path, status = rrt_connect(si, s, g, self.range, max_iterations, timeout)
         if path is None:
             return None, status
@@ -194,7 +196,8 @@ class RRTConnect:
     def context(self, scene) -> OMPLContext:
         """The OMPL set-up for this scene (cached for the last scene seen)."""
         if self._ctx is None or self._ctx[0] is not scene:
-            self._ctx = (scene, OMPLContext(as_arrays(scene), self.rho + self.margin, self.min_step, self.range))
+            self._ctx = (scene,
+                         OMPLContext(as_arrays(scene), self.rho + self.margin, self.min_step, self.range))
         return self._ctx[1]
 
     def solve_polyline(self, scene, start, goal, rng: np.random.Generator):

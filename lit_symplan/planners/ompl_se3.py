@@ -55,11 +55,12 @@ class SE3Context:
         r_max = float(np.linalg.norm(off, axis=1).max())
         space = ob.SE3StateSpace()
         b = ob.RealVectorBounds(3)
-        b.setLow(-bound); b.setHigh(bound)
+        b.setLow(-bound)
+        b.setHigh(bound)
         space.setBounds(b)
         space.setSubspaceWeight(1, 2.0 * r_max)
         si = ob.SpaceInformation(space)
-        rho = float(rho); ms = float(min_step)
+        rho, ms = float(rho), float(min_step)
 
         def valid(s):
             r = s.rotation()
@@ -86,7 +87,8 @@ class SE3Context:
         ou.RNG.setSeed(int(seed))
         si = self.si
         s, g = self.space.allocState(), self.space.allocState()
-        _set_pose(s, start); _set_pose(g, goal)
+        _set_pose(s, start)
+        _set_pose(g, goal)
         path, status = rrt_connect(si, s, g, range_, max_iterations, timeout)
         if path is None:
             return None, status
@@ -102,5 +104,6 @@ class SE3Context:
     def distance(self, a, b) -> float:
         """OMPL's own SE(3) distance between poses a, b (7,) (tests check it equals ours)."""
         s, g = self.space.allocState(), self.space.allocState()
-        _set_pose(s, a); _set_pose(g, b)
+        _set_pose(s, a)
+        _set_pose(g, b)
         return float(self.space.distance(s, g))

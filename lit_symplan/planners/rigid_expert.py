@@ -37,7 +37,8 @@ REFINE_STEP = 0.5
 
 def _pin(x: np.ndarray, start, goal) -> np.ndarray:
     x = np.array(x, dtype=np.float64, copy=True)
-    x[0] = start; x[-1] = goal
+    x[0] = start
+    x[-1] = goal
     return x
 
 
@@ -89,7 +90,8 @@ class RigidExpert:
         if range is not None and range <= 0:
             raise ValueError(f"range must be positive or None, got {range}")
         if margin < 0 or min_step <= 0 or refine_iters < 0:
-            raise ValueError(f"need margin >= 0, min_step > 0, refine_iters >= 0; got {margin}, {min_step}, {refine_iters}")
+            raise ValueError(f"need margin >= 0, min_step > 0, refine_iters >= 0; got {margin}, {min_step}, "
+                             f"{refine_iters}")
         self.max_iterations, self.timeout = int(max_iterations), float(timeout)
         self.range, self.margin, self.min_step = range, margin, min_step
         self.refine_iters, self.rho, self.offsets = refine_iters, rho, np.asarray(offsets, np.float64)
@@ -110,8 +112,9 @@ class RigidExpert:
         t0 = time.perf_counter()
         if not isinstance(rng, np.random.Generator):
             raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
-        start = np.array(start, np.float64); goal = np.array(goal, np.float64)   # pinned exactly as given
-        check_poses("start", start); check_poses("goal", goal)
+        start, goal = np.array(start, np.float64), np.array(goal, np.float64)  # pinned exactly as given
+        check_poses("start", start)
+        check_poses("goal", goal)
         if start.shape != (7,) or goal.shape != (7,):
             raise ValueError(f"start and goal must be single poses (7,), got {start.shape}, {goal.shape}")
         for name, p in (("start", start), ("goal", goal)):

@@ -33,10 +33,10 @@ def _shortcut_kernel(P0, u, rho, sc, sr, bc, bh, br, ns, nbx, min_step):
     for it in range(u.shape[0]):
         s[0] = 0.0
         for i in range(K - 1):
-            dx = P[i + 1, 0] - P[i, 0]; dy = P[i + 1, 1] - P[i, 1]; dz = P[i + 1, 2] - P[i, 2]
+            dx, dy, dz = P[i + 1, 0] - P[i, 0], P[i + 1, 1] - P[i, 1], P[i + 1, 2] - P[i, 2]
             s[i + 1] = s[i] + math.sqrt(dx * dx + dy * dy + dz * dz)
         L = s[K - 1]
-        a = u[it, 0] * L; b = u[it, 1] * L
+        a, b = u[it, 0] * L, u[it, 1] * L
         if a > b:
             a, b = b, a
         ia = 0
@@ -57,18 +57,23 @@ def _shortcut_kernel(P0, u, rho, sc, sr, bc, bh, br, ns, nbx, min_step):
         # new path: P[0..ia], pa, pb, P[ib+1..K-1]
         k = 0
         for i in range(ia + 1):
-            Q[k] = P[i]; k += 1
-        Q[k] = pa; k += 1
-        Q[k] = pb; k += 1
+            Q[k] = P[i]
+            k += 1
+        Q[k] = pa
+        k += 1
+        Q[k] = pb
+        k += 1
         for i in range(ib + 1, K):
-            Q[k] = P[i]; k += 1
+            Q[k] = P[i]
+            k += 1
         # drop vertices closer than 1e-9 to their predecessor (the split points may coincide)
         K = 1
         P[0] = Q[0]
         for i in range(1, k):
             d = abs(Q[i, 0] - P[K - 1, 0]) + abs(Q[i, 1] - P[K - 1, 1]) + abs(Q[i, 2] - P[K - 1, 2])
             if d > 1e-9 or i == k - 1:
-                P[K] = Q[i]; K += 1
+                P[K] = Q[i]
+                K += 1
         P[K - 1] = Q[k - 1]
     return P[:K].copy()
 

@@ -9,7 +9,8 @@ each obstacle separately (their min is not smooth). Each convex subproblem is th
     min  sum_i |x_{i+1} - x_i|^2 + mu sum_kj t_kj
     s.t. t_kj >= d_safe - d_kj(xi) (linearised),  t_kj >= 0,  |xi - xi0|_inf <= Delta,  xi in [-1,1]^3
 
-solved by Clarabel, an interior-point QP solver (the hinge penalty mu |d_safe - d|^+ written with slacks). A step is accepted
+solved by Clarabel, an interior-point QP solver (the hinge penalty mu |d_safe - d|^+ written with
+slacks). A step is accepted
 when the true merit f + mu sum |d_safe - d|^+ improves by at least ``accept_ratio`` of the
 model's prediction (then Delta grows by 1.5), else Delta halves; when the model predicts no
 improvement or Delta < min_trust the round ends, and if constraints are still violated, mu is
@@ -34,7 +35,7 @@ def _samples(N: int):
     """Collision samples of an N-waypoint path: (a (M,), b (M,), w0 (M,), w1 (M,))."""
     wa = np.arange(1, N - 1)
     sa = np.arange(0, N - 1)
-    a = np.concatenate([wa, sa]); b = np.concatenate([wa, sa + 1])
+    a, b = np.concatenate([wa, sa]), np.concatenate([wa, sa + 1])
     w0 = np.concatenate([np.ones(len(wa)), np.full(len(sa), 0.5)])
     w1 = np.concatenate([np.zeros(len(wa)), np.full(len(sa), 0.5)])
     return a, b, w0, w1
@@ -90,7 +91,9 @@ class TrajOpt:
 
     def solve_qp(self, X0, lin, smp, mu, trust):
         """One convex subproblem (Clarabel) -> (X_new, model merit at X_new) or None if it failed."""
-        N = X0.shape[0]; n = N - 2; nv = 3 * n
+        N = X0.shape[0]
+        n = N - 2
+        nv = 3 * n
         k, d0, g = lin
         K = len(k)
         a, b, w0, w1 = smp
@@ -98,7 +101,8 @@ class TrajOpt:
         A = sp.diags([-np.ones(n - 1), 2 * np.ones(n), -np.ones(n - 1)], [-1, 0, 1])
         P = sp.block_diag([2 * sp.kron(A, sp.eye(3)), sp.csc_matrix((K, K))], format="csc")
         q = np.zeros(nv + K)
-        q[0:3] = -2 * X0[0]; q[nv - 3:nv] = -2 * X0[-1]
+        q[0:3] = -2 * X0[0]
+        q[nv - 3:nv] = -2 * X0[-1]
         q[nv:] = mu
         # linearised hinge rows: sum_w w n . x_var + t >= d_safe - d0 + sum_w w n . x0_var
         rows, cols, vals = [], [], []
@@ -108,9 +112,13 @@ class TrajOpt:
             m = (wk != 0) & (ik >= 1) & (ik <= N - 2)
             r = np.nonzero(m)[0]
             for c in range(3):
-                rows.append(r); cols.append(3 * (ik[m] - 1) + c); vals.append(wk[m] * g[m, c])
+                rows.append(r)
+                cols.append(3 * (ik[m] - 1) + c)
+                vals.append(wk[m] * g[m, c])
             rhs = rhs + np.where(m, wk * np.einsum("kc,kc->k", g, X0[ik]), 0.0)
-        rows.append(np.arange(K)); cols.append(nv + np.arange(K)); vals.append(np.ones(K))
+        rows.append(np.arange(K))
+        cols.append(nv + np.arange(K))
+        vals.append(np.ones(K))
         Ac = sp.csc_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
                            shape=(K, nv + K))
         x0 = X0[1:-1].reshape(-1)
@@ -153,17 +161,22 @@ class TrajOpt:
                     out = self.solve_qp(X, lin, smp, mu, trust)
                     qps += 1
                     if out is None:
-                        stop = True; break
+                        stop = True
+                        break
                     Xn, model = out
                     model_gain = merit0 - model
                     if model_gain < 1e-7 * max(1.0, abs(merit0)):
-                        stop = True; break
+                        stop = True
+                        break
                     true_gain = merit0 - self.merit(Xn, arr, smp, mu)
                     if true_gain >= self.accept_ratio * model_gain:
-                        X = Xn; trust = min(1.5 * trust, 1.0); break
+                        X = Xn
+                        trust = min(1.5 * trust, 1.0)
+                        break
                     trust *= 0.5
                     if trust < self.min_trust:
-                        stop = True; break
+                        stop = True
+                        break
                 if stop:
                     break
             d, _ = self._distances(X, arr, smp)

@@ -42,7 +42,8 @@ def test_a_failed_stage_is_recorded_and_its_dependents_skipped(device_check, tmp
     monkeypatch.setenv("DEVICE_CHECK_TINY", "1")                 # the environment's way to say --tiny
     assert main(["--out", str(out), "--work", str(tmp_path / "work")]) == 1
     r = json.loads(out.read_text())
-    assert r["tiny"] and not r["ok"] and not r["stages"]["generate"]["ok"] and r["stages"]["generate"]["error"]
+    gen = r["stages"]["generate"]
+    assert r["tiny"] and not r["ok"] and not gen["ok"] and gen["error"]
     assert r["stages"]["fit_world"] == {"ok": False, "skipped": "needs generate"}
     assert r["stages"]["evaluate_reduced"] == {"ok": False, "skipped": "needs fit_reduced"}
 

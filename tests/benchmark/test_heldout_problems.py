@@ -67,7 +67,7 @@ def test_hash_sees_every_coordinate(problems):
 def test_heldout_ends_free_separated_and_in_bounds(problems):
     """Checked with the torch sdf (the sampler used numba): ends free for the robot sphere."""
     batch_env = np.array([p.env_index for p in problems])
-    s = np.stack([p.start for p in problems]); g = np.stack([p.goal for p in problems])
+    s, g = np.stack([p.start for p in problems]), np.stack([p.goal for p in problems])
     for e in range(250, 300):
         scene = make_scene(e)
         sel = batch_env == e
@@ -79,7 +79,7 @@ def test_heldout_ends_free_separated_and_in_bounds(problems):
 
 def test_straight_line_calibration(problems):
     """The straight segment is free on ~16 % of the 500 (paper: 15.6 %); numba and torch agree."""
-    s = np.stack([p.start for p in problems]); g = np.stack([p.goal for p in problems])
+    s, g = np.stack([p.start for p in problems]), np.stack([p.goal for p in problems])
     lam = np.linspace(0, 1, 64)[None, :, None]
     x = s[:, None] + lam * (g - s)[:, None]
     env = np.array([p.env_index for p in problems])
@@ -98,7 +98,7 @@ def test_training_and_heldout_pairs_are_disjoint():
     Control: drawing 'training' pairs from the held-out stream reproduces the test pairs."""
     for e in (0, 250, 299):
         test = env_problems(e, 10, _HELDOUT_STREAM)
-        ts = np.stack([p.start for p in test]); tg = np.stack([p.goal for p in test])
+        ts, tg = np.stack([p.start for p in test]), np.stack([p.goal for p in test])
         s, g = training_pairs(e, 600)
         gap = np.maximum(np.linalg.norm(s[:, None] - ts[None], axis=-1),
                          np.linalg.norm(g[:, None] - tg[None], axis=-1))

@@ -64,7 +64,8 @@ def test_obstacles_inside_the_box(env):
     for c in (s.sphere_centers, s.box_centers):
         assert np.all(np.abs(c) <= CENTER_BOUND) and CENTER_BOUND <= 1.0
     assert np.all((s.sphere_radii >= SPHERE_RADIUS_RANGE[0]) & (s.sphere_radii <= SPHERE_RADIUS_RANGE[1]))
-    assert np.all((s.box_half_extents >= BOX_HALF_EXTENT_RANGE[0]) & (s.box_half_extents <= BOX_HALF_EXTENT_RANGE[1]))
+    lo, hi = BOX_HALF_EXTENT_RANGE
+    assert np.all((s.box_half_extents >= lo) & (s.box_half_extents <= hi))
     assert rotation_error(s.box_rotations) < 1e-12
     s.validate()
     # every obstacle touches [-1, 1]^3: its centre is inside, so sdf there is negative
@@ -110,7 +111,9 @@ def test_golden_values_env_250():
     assert float(s.sphere_radii[0]) == pytest.approx(0.2682220434211807, abs=1e-15)
     assert s.box_centers[0].tolist() == pytest.approx(
         [-0.09729492433747045, 0.44548861365977055, -0.07474671022161794], abs=1e-15)
-    p = np.array([[0, 0, 0], [0.5, -0.5, 0.25], [-0.9, 0.9, -0.9], [0.95, 0.95, 0.95], [0.1, 0.7, -0.3]], float)
-    gold = [0.11981788838343602, -0.09704136656186513, 0.04360843582148621, 0.5289720920964726, 0.0721174250368927]
+    p = np.array([[0, 0, 0], [0.5, -0.5, 0.25], [-0.9, 0.9, -0.9], [0.95, 0.95, 0.95], [0.1, 0.7, -0.3]],
+                 float)
+    gold = [0.11981788838343602, -0.09704136656186513, 0.04360843582148621, 0.5289720920964726,
+            0.0721174250368927]
     assert sdf(p, s).tolist() == pytest.approx(gold, abs=1e-12)
     assert compiled.sdf_points(p, *compiled.scene_arrays(s)).tolist() == pytest.approx(gold, abs=1e-12)

@@ -20,7 +20,8 @@ def test_unknown_command_fails(capsys):
 
 
 def test_bad_input_is_one_line_error():
-    r = subprocess.run([sys.executable, "-m", "lit_symplan", "evaluate", "--planner", "nope", "--envs", "250"],
+    r = subprocess.run([sys.executable, "-m", "lit_symplan", "evaluate", "--planner", "nope", "--envs",
+                        "250"],
                        capture_output=True, text=True)
     assert r.returncode == 2
     assert r.stderr.strip().splitlines()[-1].startswith("error: unknown planner 'nope'")

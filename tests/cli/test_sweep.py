@@ -67,7 +67,8 @@ def test_vary_crosses_cells_and_extra_evaluations_each_get_a_folder(tmp_path):
 @pytest.mark.parametrize("bad,msg", [({"cells": ["nope"]}, "cell 'nope'"), ({"colour": 1}, "unknown keys"),
                                      ({"scale": "configs/scale/none.yaml"}, "scale file"),
                                      ({"vary": {"train_envs": [20, 60]}}, "vary.train_envs must be"),
-                                     ({"vary": {"e": {"arg": "data.train_envs", "values": [2]}}}, "command-line"),
+                                     ({"vary": {"e": {"arg": "data.train_envs", "values": [2]}}},
+                                      "command-line"),
                                      ({"extra_evaluations": {"c8": 8}}, "extra_evaluations.c8"),
                                      ({"checkpoint": "latest"}, "checkpoint must be")])
 def test_bad_grids_fail_before_work(tmp_path, bad, msg):

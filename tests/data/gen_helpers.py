@@ -31,7 +31,7 @@ def shard_files(root) -> dict[str, bytes]:
 
 def assert_same_arrays(a, b) -> None:
     """Every shard under a and b has the same keys and exactly equal arrays."""
-    fa, fb = sorted(p.name for p in Path(a).glob("env_*.npz")), sorted(p.name for p in Path(b).glob("env_*.npz"))
+    fa, fb = (sorted(p.name for p in Path(d).glob("env_*.npz")) for d in (a, b))
     assert fa == fb and fa
     for name in fa:
         with np.load(Path(a) / name) as x, np.load(Path(b) / name) as y:

@@ -82,7 +82,8 @@ def test_a_shard_the_manifest_does_not_list_is_refused(dataset, tmp_path):
     man = json.loads((root / "manifest.json").read_text())
     del man["envs"]["1"]
     (root / "manifest.json").write_text(json.dumps(man))
-    with pytest.raises(ValueError, match="env_0001.npz .* is not a finished environment of its manifest.json"):
+    with pytest.raises(ValueError,
+                       match="env_0001.npz .* is not a finished environment of its manifest.json"):
         _dm(root).setup()
 
 

@@ -21,7 +21,8 @@ def write_tiny_shards(root, envs, pairs, per_pair, seed=0):
         paths = np.empty((pairs, per_pair, 64, 3))
         for p in range(pairs):
             for j in range(per_pair):
-                x = s[p] + tau * (g[p] - s[p]) + rng.uniform(0, 0.2) * np.sin(np.pi * tau) * rng.normal(size=3)
+                x = s[p] + tau * (g[p] - s[p]) + rng.uniform(0,
+                                                             0.2) * np.sin(np.pi * tau) * rng.normal(size=3)
                 x[0], x[-1] = s[p], g[p]
                 paths[p, j] = x[::-1] if j % 2 else x
         save_shard(root / shard_name(e), make_scene(e), s, g, paths, env_index=e)
@@ -69,7 +70,8 @@ def test_batch_layout_and_scene_gather(shards):
     B = 8
     assert batch["paths"].shape == (B, 64, 3) and batch["paths"].dtype == torch.float32
     assert batch["start"].shape == batch["goal"].shape == (B, 3)
-    assert torch.equal(batch["paths"][:, 0], batch["start"]) and torch.equal(batch["paths"][:, -1], batch["goal"])
+    assert torch.equal(batch["paths"][:, 0], batch["start"]) and torch.equal(batch["paths"][:, -1],
+                                                                             batch["goal"])
     assert batch["env_index"].dtype == torch.long and set(batch["env_index"].tolist()) <= {0, 1, 2}
     sc = batch["scene"]
     assert sc.batch_shape == (B,) and sc.sphere_centers.dtype == torch.float32
@@ -98,7 +100,8 @@ def test_reversed_paths_get_their_own_endpoints(shards):
 
 def test_shuffle_depends_only_on_seed_and_epoch():
     a, b = EpochShuffleSampler(50, seed=3), EpochShuffleSampler(50, seed=3)
-    a.set_epoch(2); b.set_epoch(2)
+    a.set_epoch(2)
+    b.set_epoch(2)
     assert list(a) == list(b)
     b.set_epoch(3)
     assert list(a) != list(b)                          # negative control: epochs differ
@@ -109,7 +112,8 @@ def test_shuffle_depends_only_on_seed_and_epoch():
 def test_workers_give_the_same_batches(shards):
     kw = dict(root=str(shards), train_envs=2, val_envs=1, batch_size=5, seed=1)
     d0, d2 = ExpertDataModule(**kw, num_workers=0), ExpertDataModule(**kw, num_workers=2)
-    d0.setup(); d2.setup()
+    d0.setup()
+    d2.setup()
     b0, b2 = list(d0.train_dataloader()), list(d2.train_dataloader())
     assert len(b0) == len(b2)
     for x, y in zip(b0, b2):
@@ -167,7 +171,8 @@ def test_padding_runs_are_never_used_and_pairs_keep_their_reversals(tmp_path):
     assert len(dm.train_set) == 3 + 3 + 1 + 1
     assert [dm.train_set.locate(i)[1:] for i in range(8)] == [(0, 0), (0, 1), (0, 2), (1, 0), (1, 1), (1, 2),
                                                                (2, 0), (3, 0)]
-    dm = ExpertDataModule(str(root), train_envs=1, val_envs=0, batch_size=2, pairs_per_env=1, paths_per_pair=2)
+    dm = ExpertDataModule(str(root), train_envs=1, val_envs=0, batch_size=2, pairs_per_env=1,
+                          paths_per_pair=2)
     dm.setup()
     assert [dm.train_set.locate(i)[1] for i in range(len(dm.train_set))] == [0, 0, 1, 1]
 

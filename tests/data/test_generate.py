@@ -30,11 +30,13 @@ def test_layout_every_row_runs_start_to_goal_and_reversals_mirror(toy_dataset):
         d = load_shard(out / f"env_{e:04d}.npz")
         R, M = d["paths"].shape[:2]
         assert M == cfg.runs_per_pair and R == 2 * (cfg.pairs_per_env - len(d["dropped_pairs"]))
-        assert np.allclose(d["paths"][:, :, 0], d["start"][:, None]) and np.allclose(d["paths"][:, :, -1], d["goal"][:, None])
+        assert np.allclose(d["paths"][:, :, 0], d["start"][:, None]) and np.allclose(d["paths"][:, :, -1],
+                                                                                     d["goal"][:, None])
         fwd, rev = slice(0, None, 2), slice(1, None, 2)
         assert not d["reversed"][fwd].any() and d["reversed"][rev].all()
         assert np.array_equal(d["paths"][rev], d["paths"][fwd][:, :, ::-1])
-        assert np.array_equal(d["start"][rev], d["goal"][fwd]) and np.array_equal(d["pair_index"][rev], d["pair_index"][fwd])
+        assert np.array_equal(d["start"][rev], d["goal"][fwd]) and np.array_equal(d["pair_index"][rev],
+                                                                                  d["pair_index"][fwd])
         s, g = training_pairs(e, cfg.pairs_per_env)
         k = d["pair_index"][fwd]
         assert np.array_equal(d["start"][fwd], s[k]) and np.array_equal(d["goal"][fwd], g[k])

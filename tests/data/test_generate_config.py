@@ -74,7 +74,8 @@ def test_heldout_envs_only_in_the_heldout_split():
 
 
 @pytest.mark.parametrize("planner,match", [
-    ({"class_path": "toy_planners.NoSuchPlanner"}, r"unknown planner class_path 'toy_planners.NoSuchPlanner'"),
+    ({"class_path": "toy_planners.NoSuchPlanner"},
+     r"unknown planner class_path 'toy_planners.NoSuchPlanner'"),
     ({"class_path": "no_such_module.Planner"}, r"cannot import 'no_such_module'"),
     ({"class_path": TOY + "RandomDetour", "init_args": {"speed": 1}}, r"bad init_args \{'speed': 1\}"),
     ("no_such_planner", r"unknown planner 'no_such_planner'; registered: \[.*'expert'"),
@@ -93,7 +94,8 @@ def test_registry_name_and_nested_class_path():
     assert type(build_planner(cfg.planner)).__name__ == "StraightLine"
     p = build_planner(GenerateConfig.from_dict({**BASE, "planner": {
         "class_path": "lit_symplan.planners.Expert",
-        "init_args": {"rrt": {"class_path": "lit_symplan.planners.RRTConnect", "init_args": {"timeout": 0.5}}}}}).planner)
+        "init_args": {"rrt": {"class_path": "lit_symplan.planners.RRTConnect",
+                              "init_args": {"timeout": 0.5}}}}}).planner)
     assert p.rrt.timeout == 0.5
 
 
@@ -123,7 +125,8 @@ def test_cli_bad_config_is_one_line_exit_2(tmp_path, capsys):
 def test_cli_end_to_end(tmp_path, capsys):
     cfg = tmp_path / "toy.yaml"
     cfg.write_text(yaml.safe_dump({**toy_config().data_dict(), "chunk_pairs": 4}))
-    assert cli(["generate", "--config", str(cfg), "--out", str(tmp_path / "o"), "--workers", "1", "--no-progress"]) == 0
+    assert cli(["generate", "--config", str(cfg), "--out", str(tmp_path / "o"), "--workers", "1",
+                "--no-progress"]) == 0
     out = capsys.readouterr().out
     assert "dataset complete" in out and "failures by reason" in out and "runs/s" in out
     assert (tmp_path / "o" / "manifest.json").exists() and len(list((tmp_path / "o").glob("env_*.npz"))) == 6

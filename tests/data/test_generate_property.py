@@ -36,7 +36,8 @@ def digests(root) -> dict[str, str]:
     return {k: hashlib.sha256(v).hexdigest() for k, v in shard_files(root).items()}
 
 
-def interrupted_then_resumed(planner: str, c1: int, c2: int, n: int, fresh_process=lambda: None) -> dict[str, str]:
+def interrupted_then_resumed(planner: str, c1: int, c2: int, n: int, fresh_process=lambda: None) -> dict[str,
+                                                                                                         str]:
     """Run with chunk_pairs=c1, killed after n finished chunks (if there are that many), then
     resume with chunk_pairs=c2 -> sha256 of every shard. fresh_process() runs before the resume."""
     out = Path(tempfile.mkdtemp(prefix="gen_prop_"))

@@ -75,7 +75,8 @@ def test_stale_temp_files_and_lost_manifest_entries(tmp_path, reference):
     (tmp_path / "manifest.json").write_text(json.dumps(man))
     s = generate(toy_config("SlowDetour"), out=tmp_path, progress=False)
     assert s.envs_generated == [3] and s.manifest["complete"]
-    assert s.manifest["envs"]["1"]["sha256"] == json.loads((reference / "manifest.json").read_text())["envs"]["1"]["sha256"]
+    ref = json.loads((reference / "manifest.json").read_text())
+    assert s.manifest["envs"]["1"]["sha256"] == ref["envs"]["1"]["sha256"]
     assert shard_files(tmp_path) == shard_files(reference)
 
 
@@ -83,10 +84,12 @@ def test_stale_temp_files_and_lost_manifest_entries(tmp_path, reference):
 def test_resume_after_sigkill_of_a_real_process(tmp_path, reference):
     """SIGKILL the CLI while it works, rerun it, compare with the uninterrupted reference."""
     cfg_file = tmp_path / "toy.yaml"
-    cfg_file.write_text(yaml.safe_dump({**toy_config("SlowDetour").data_dict(), "chunk_pairs": 3, "workers": 1}))
+    cfg_file.write_text(yaml.safe_dump({**toy_config("SlowDetour").data_dict(), "chunk_pairs": 3,
+                                        "workers": 1}))
     out = tmp_path / "out"
     env = {**os.environ, "PYTHONPATH": str(TESTS_DATA), "TOY_SLEEP": "0.02", "NUMBA_NUM_THREADS": "1"}
-    cmd = [sys.executable, "-m", "lit_symplan", "generate", "--config", str(cfg_file), "--out", str(out), "--no-progress"]
+    cmd = [sys.executable, "-m", "lit_symplan", "generate", "--config", str(cfg_file), "--out", str(out),
+           "--no-progress"]
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.time() + 60
     while time.time() < deadline and len(list(out.glob("env_*.npz"))) < 2:

@@ -39,7 +39,7 @@ def test_recovers_known_difference_and_se():
 def test_negative_control_no_difference():
     rng = np.random.default_rng(2)
     p = rng.uniform(0.05, 0.8, 50)
-    a = rng.binomial(200, p); b = rng.binomial(200, p)
+    a, b = rng.binomial(200, p), rng.binomial(200, p)
     r = paired_bootstrap_counts(a, b, np.full(50, 200.0), n_boot=4000, seed=0)
     assert r["ci95"][0] < 0 < r["ci95"][1]
 

@@ -39,7 +39,8 @@ def test_callbacks_in_fit(tmp_path, logger_kind):
     from lit_symplan.eval.results import recheck
     d = held.measure(trainer.lightning_module)
     assert d["free"].shape == (4, 2) and recheck(d)["ok"]
-    assert float(m["heldout/free"]) == pytest.approx(free_rate(d["free"])) == pytest.approx(held.history[-1]["free"])
+    assert float(m["heldout/free"]) == pytest.approx(free_rate(d["free"]))
+    assert float(m["heldout/free"]) == pytest.approx(held.history[-1]["free"])
     assert float(m["heldout/best_of_k"]) == pytest.approx(best_of_k(d["free"]))
     assert float(m["residual/r_so2_K3"]) > 0
     assert [h["epoch"] for h in held.history] == [1, 2]

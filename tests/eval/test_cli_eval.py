@@ -19,7 +19,8 @@ def fake_planners(monkeypatch):
 def two_runs(tmp_path, fake_planners):
     common = ["--envs", "250-253", "--pairs", "3", "--no-progress"]
     assert cli(["evaluate", "--planner", "straight", "--out", str(tmp_path / "a"), *common]) == 0
-    assert cli(["evaluate", "--planner", "failing", "--out", str(tmp_path / "b"), "--no-floors", *common]) == 0
+    assert cli(["evaluate", "--planner", "failing", "--out", str(tmp_path / "b"), "--no-floors",
+                *common]) == 0
     return tmp_path
 
 
@@ -62,7 +63,8 @@ def test_evaluate_checkpoint_end_to_end(tiny_ckpt, tmp_path, capsys):
     assert "residual so2 K=9" in text and "scene code" in text
     m = json.loads((out / "metrics.json").read_text())
     assert m["kind"] == "learned" and m["clearance_over"] == "all" and m["samples_per_query"] == 3
-    assert {(r["action"], r["K"]) for r in m["residual"]} == {("so2", 9), ("so2", 32), ("se3", 9), ("se3", 32)}
+    assert {(r["action"], r["K"]) for r in m["residual"]} == {("so2", 9), ("so2", 32), ("se3", 9),
+                                                              ("se3", 32)}
     assert m["scene_code_std"]["mean"] > 0                     # reduced frame: the code varies with the query
     assert m["tags"] == {"train_envs": 4} and "floors" in m
     from lit_symplan import Planner

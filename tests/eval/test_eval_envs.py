@@ -26,7 +26,8 @@ def test_envs_out_of_range_or_twice_are_refused(tmp_path, capsys, envs, match):
 def test_seen_envs_need_the_flag_and_are_labelled(tmp_path, capsys):
     assert _eval(tmp_path / "seen", "--envs", "0-1") == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "environment 0 is a training/validation environment" in err[0] and "--seen-envs" in err[0]
+    assert len(err) == 1 and "--seen-envs" in err[0]
+    assert "environment 0 is a training/validation environment" in err[0]
     assert not (tmp_path / "seen").exists()
     assert _eval(tmp_path / "seen", "--envs", "0-1", "--seen-envs") == 0
     assert _eval(tmp_path / "held", "--envs", "250-251") == 0
@@ -34,7 +35,8 @@ def test_seen_envs_need_the_flag_and_are_labelled(tmp_path, capsys):
     assert seen["config"]["scenes"] == "seen" and held["config"]["scenes"] == "heldout"
     assert not on_heldout_problems(seen) and on_heldout_problems(held)
     report = render([held, seen])
-    assert f"`{seen['dir']}`" in report and "**other problems**" in report.split(f"`{seen['dir']}`")[1].split("\n")[0]
+    assert f"`{seen['dir']}`" in report
+    assert "**other problems**" in report.split(f"`{seen['dir']}`")[1].split("\n")[0]
     assert "**other problems**" not in report.split(f"`{held['dir']}`")[1].split("\n")[0]
 
 
@@ -52,7 +54,7 @@ def test_a_seen_label_hides_the_paper_numbers():
     pairs = {**held, "config": {**held["config"], "pairs_from": "training"}}
     assert on_heldout_problems(held) and not on_heldout_problems(seen) and not on_heldout_problems(pairs)
     paper_free = floors_table([held]).splitlines()[2].split("|")[3].strip()
-    assert paper_free != "-"                                            # control: a held-out row has the paper's
+    assert paper_free != "-"                              # control: a held-out row has the paper's
     for m in (seen, pairs):
         row = floors_table([m]).splitlines()[2]
         assert row.split("|")[3].strip() == "-" and "NOT held-out" in row

@@ -6,7 +6,8 @@ import torch
 
 from lit_symplan.cli.main import main as cli
 
-pytestmark = [pytest.mark.gpu, pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA device")]
+pytestmark = [pytest.mark.gpu,
+              pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA device")]
 
 
 def test_evaluate_on_cuda_bf16(tiny_ckpt, tmp_path):

@@ -43,7 +43,7 @@ def test_known_rates_and_clearance():
     d = _results(S)
     assert free_rate(d["free"]) == pytest.approx(100 * 3 / 12)
     assert best_of_k(d["free"]) == pytest.approx(100 * 2 / 3)
-    c_good = d["clearance"][0, 0]; c_bad = d["clearance"][0, 1]
+    c_good, c_bad = d["clearance"][0, 0], d["clearance"][0, 1]
     assert mean_clearance(d["clearance"], d["free"], "all") == pytest.approx((3 * c_good + 9 * c_bad) / 12)
     assert mean_clearance(d["clearance"], d["free"], "solved") == pytest.approx(c_good)
     m = summarize(d)

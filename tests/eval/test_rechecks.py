@@ -25,15 +25,18 @@ def _forge(d, out, rho=ROBOT_RADIUS, spacing=SPACING, **scene):
     Q, K = d["free"].shape
     from lit_symplan.eval.results import results_scene
     clr = clearance_multi(np.asarray(d["samples"], np.float64).reshape(Q * K, 64, 3),
-                          np.repeat(d["query_env"], K), results_scene(d), spacing=spacing, rho=rho).reshape(Q, K)
+                          np.repeat(d["query_env"], K), results_scene(d), spacing=spacing, rho=rho).reshape(Q,
+                                                                                                            K)
     clr = np.minimum(clr, 10.0)                          # no obstacle at all: inf, which the schema refuses
     n = len(d["env_index"])
     from lit_symplan.geometry.scene import Scene
     scenes = [Scene(*(np.asarray(d[k][i]) for k in ("sphere_centers", "sphere_radii", "box_centers",
                                                        "box_half_extents", "box_rotations")),
                     sphere_count=d["sphere_count"][i], box_count=d["box_count"][i]) for i in range(n)]
-    scenes = [s.replace(sphere_centers=s.sphere_centers[:int(s.sphere_count)], sphere_radii=s.sphere_radii[:int(s.sphere_count)],
-                        box_centers=s.box_centers[:int(s.box_count)], box_half_extents=s.box_half_extents[:int(s.box_count)],
+    scenes = [s.replace(sphere_centers=s.sphere_centers[:int(s.sphere_count)],
+                        sphere_radii=s.sphere_radii[:int(s.sphere_count)],
+                        box_centers=s.box_centers[:int(s.box_count)],
+                        box_half_extents=s.box_half_extents[:int(s.box_count)],
                         box_rotations=s.box_rotations[:int(s.box_count)], sphere_count=None, box_count=None)
               for s in scenes]
     f = build_results(scenes, d["env_index"], d["query_env"], d["start"], d["goal"], d["samples"], clr,

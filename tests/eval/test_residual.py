@@ -82,7 +82,8 @@ def test_flow_states_and_real_field():
         shifts = [(torch.eye(3, dtype=torch.float64).expand(8, 3, 3),
                    0.5 * torch.randn(8, 3, generator=g, dtype=torch.float64)) for _ in range(3)]
         f = field(states["x"], states["t"], states["scene"], states["start"], states["goal"])
-        trans[type(frame).__name__] = float((pulled_back(field, states, shifts) - f).abs().max() / f.abs().max())
+        trans[type(frame).__name__] = float((pulled_back(field, states,
+                                                         shifts) - f).abs().max() / f.abs().max())
     # untrained world network is far from SE(3)-equivariant; the reduced one only through its roll
     assert out["World"]["r"] > 1e-2 and out["Reduced"]["r"] > 0
     # the reduced frame is centred at the query's midpoint: translations act trivially on it

@@ -28,7 +28,8 @@ def test_colours():
 
 def test_show_cli(tmp_path, capsys):
     P, S = problem_set(envs=[250], pairs=2)
-    save_results(tmp_path / "results.npz", evaluate_sampler(PriorSampler(0.02), P, S, samples=3, progress=False))
+    save_results(tmp_path / "results.npz",
+                 evaluate_sampler(PriorSampler(0.02), P, S, samples=3, progress=False))
     assert cli(["show", "--results", str(tmp_path / "results.npz"), "--query", "1", "--cdn"]) == 0
     html = (tmp_path / "query_1.html").read_text()
     assert "plotly" in html.lower() and "samples free" in capsys.readouterr().out

@@ -32,7 +32,8 @@ def test_se3_moves_everything_consistently(seed):
 def test_roll_is_r1_in_the_reduced_frame(seed):
     b = batch(seed)
     out = RollAugmentation()(b, torch.Generator().manual_seed(seed))
-    assert torch.allclose(out["start"], b["start"], atol=1e-12) and torch.allclose(out["goal"], b["goal"], atol=1e-12)
+    assert torch.allclose(out["start"], b["start"], atol=1e-12) and torch.allclose(out["goal"], b["goal"],
+                                                                                   atol=1e-12)
     assert torch.allclose(sdf(out["paths"], out["scene"]), sdf(b["paths"], b["scene"]), atol=1e-10)
     R, m, _ = query_frame(b["start"], b["goal"])
     p, q = to_frame_points(b["paths"], R, m), to_frame_points(out["paths"], R, m)

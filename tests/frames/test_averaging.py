@@ -78,7 +78,7 @@ def test_symmetrisation_budget(seed):
     f, f_star = net("plain"), net("so2")
     inputs = frame_inputs(seed)
     F, F_star = orbit(f, inputs, k), orbit(f_star, inputs, k)
-    assert (F_star - F_star[0]).abs().max() < 1e-10                  # f* is equivariant: constant on the orbit
+    assert (F_star - F_star[0]).abs().max() < 1e-10       # f* is equivariant: constant on the orbit
     Af = roll_average(f, *inputs, k=k)
     lhs = ((F - F_star) ** 2).sum()
     rhs = k * ((Af - F_star[0]) ** 2).sum() + ((F - Af) ** 2).sum()
@@ -105,5 +105,6 @@ def test_inference_only_wrapping_shares_the_weights():
     task = random_task(torch.Generator().manual_seed(0))
     args = (task["x"], task["t"], task["scene"], task["start"], task["goal"])
     x_f, scene_f, cond = Reduced().to_frame(task["x"], task["scene"], task["start"], task["goal"])
-    ref = Reduced().from_frame(roll_average(h, x_f, task["t"], scene_f, cond, k=4), task["start"], task["goal"])
+    ref = Reduced().from_frame(roll_average(h, x_f, task["t"], scene_f, cond, k=4), task["start"],
+                               task["goal"])
     assert torch.allclose(fa(*args), ref, atol=1e-12)

@@ -28,7 +28,8 @@ def test_from_frame_rotates_back_without_translating():
     red = Reduced()
     v = red.from_frame(v_f, t["start"], t["goal"])
     assert torch.allclose(v.norm(dim=-1), v_f.norm(dim=-1))
-    e1 = torch.zeros(2, 1, 3, dtype=torch.float64); e1[..., 0] = 1
+    e1 = torch.zeros(2, 1, 3, dtype=torch.float64)
+    e1[..., 0] = 1
     u = (t["goal"] - t["start"]) / (t["goal"] - t["start"]).norm(dim=-1, keepdim=True)
     assert torch.allclose(red.from_frame(e1, t["start"], t["goal"])[:, 0], u, atol=1e-12)
     x_f, _, _ = red.to_frame(t["x"], t["scene"], t["start"], t["goal"])
@@ -48,7 +49,8 @@ def test_translation_recentres_only():
 def test_world_and_query_conditioned():
     t = task()
     x_f, scene_f, cond = World().to_frame(t["x"], t["scene"], t["start"], t["goal"])
-    assert x_f is t["x"] and scene_f is t["scene"] and cond.query.shape == (2, 6) and cond.obstacle_query is None
+    assert x_f is t["x"] and scene_f is t["scene"] and cond.query.shape == (2,
+                                                                            6) and cond.obstacle_query is None
     _, _, cond = QueryConditioned().to_frame(t["x"], t["scene"], t["start"], t["goal"])
     assert torch.equal(cond.obstacle_query, cond.query)
 

@@ -192,7 +192,8 @@ def test_segment_free_agrees_with_dense_check(seed, env):
         dense = compiled.min_sdf_along_paths(np.stack([a[i], b[i]]), scene, spacing=1e-4) - ROBOT_RADIUS
         if abs(dense) < 1e-4:
             continue
-        assert compiled.segment_free(*a[i], *b[i], ROBOT_RADIUS, *arrs, len(arrs[1]), len(arrs[3]), 1e-4) == (dense > 0)
+        assert compiled.segment_free(*a[i], *b[i], ROBOT_RADIUS, *arrs, len(arrs[1]), len(arrs[3]),
+                                     1e-4) == (dense > 0)
 
 
 def test_segment_free_guards():

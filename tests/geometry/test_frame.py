@@ -148,7 +148,8 @@ def test_residual_detects_a_wrong_roll_axis():
                           torch.ones(len(s), dtype=torch.float64))
     err, _ = residual_error(ident, torch.zeros(1, 3), torch.ones(1, 3), R2, torch.zeros(3))
     assert_property(err, False, 1e-9, what="rotation about the first axis")
-    err, theta = residual_error(ident, torch.zeros(1, 3), torch.ones(1, 3), roll(torch.tensor(0.3, dtype=torch.float64)), torch.zeros(3))
+    err, theta = residual_error(ident, torch.zeros(1, 3), torch.ones(1, 3),
+                                roll(torch.tensor(0.3, dtype=torch.float64)), torch.zeros(3))
     assert_property(err, True, 1e-12)
     assert abs(float(theta[0]) - 0.3) < 1e-12
 
@@ -159,7 +160,8 @@ def test_roll_is_R1():
     assert rotation_error(R) < 1e-14
     e1 = torch.tensor([1.0, 0, 0], dtype=torch.float64)
     assert torch.allclose(R @ e1, e1.expand(4, 3), atol=0)
-    assert torch.allclose(R[1, 1:, 1:], torch.tensor([[np.cos(0.4), -np.sin(0.4)], [np.sin(0.4), np.cos(0.4)]],
+    assert torch.allclose(R[1, 1:, 1:],
+                          torch.tensor([[np.cos(0.4), -np.sin(0.4)], [np.sin(0.4), np.cos(0.4)]],
                                                      dtype=torch.float64), atol=1e-15)
     assert torch.allclose(roll(th[1]) @ roll(th[2]), roll(th[1] + th[2]), atol=1e-14)
     assert isinstance(roll(np.array(0.1)), np.ndarray)
@@ -171,7 +173,8 @@ def test_frame_matches_design_formula():
     R, m, l = query_frame(s, g)
     u = (g - s) / np.linalg.norm(g - s)
     k = np.argmin(np.abs(u))
-    n = np.cross(u, np.eye(3)[k]); n /= np.linalg.norm(n)
+    n = np.cross(u, np.eye(3)[k])
+    n /= np.linalg.norm(n)
     np.testing.assert_allclose(R, np.stack([u, n, np.cross(u, n)]), atol=1e-15)
     np.testing.assert_allclose(m, (s + g) / 2, atol=0)
     assert abs(l - np.linalg.norm(g - s)) < 1e-15 and isinstance(R, np.ndarray)
@@ -192,11 +195,13 @@ def test_points_vectors_round_trip(task, seed):
     v_f = to_frame_vectors(p, R)
     assert torch.allclose(from_frame_vectors(v_f, R), p, atol=1e-12)
     # differences of points are free vectors: the two actions agree on them, and only on them
-    assert torch.allclose(p_f[:, :, 1:] - p_f[:, :, :-1], to_frame_vectors(p[:, :, 1:] - p[:, :, :-1], R), atol=1e-12)
+    assert torch.allclose(p_f[:, :, 1:] - p_f[:, :, :-1], to_frame_vectors(p[:, :, 1:] - p[:, :, :-1], R),
+                          atol=1e-12)
     assert (to_frame_vectors(p, R) - p_f).abs().max() > 1e-3          # control: vectors are not points
     # QueryFrame wraps the same maps
     qf = QueryFrame(s, g)
-    assert torch.allclose(qf.points(p), p_f, atol=0) and torch.allclose(qf.points_to_world(p_f), p, atol=1e-12)
+    assert torch.allclose(qf.points(p), p_f, atol=0) and torch.allclose(qf.points_to_world(p_f), p,
+                                                                        atol=1e-12)
     assert torch.allclose(qf.vectors_to_world(qf.vectors(p)), p, atol=1e-12)
 
 

@@ -66,7 +66,8 @@ def test_trajectory_wrong_shape(shape):
 
 
 def test_trajectory_non_finite():
-    x = np.zeros((2, 64, 3)); x[1, 5, 2] = np.nan
+    x = np.zeros((2, 64, 3))
+    x[1, 5, 2] = np.nan
     with pytest.raises(ValueError, match=r"traj contains NaN or inf \(first at index \[1, 5, 2\]\)"):
         check_trajectory("traj", x)
     check_trajectory("traj", np.zeros((2, 64, 3)))

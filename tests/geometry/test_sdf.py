@@ -118,7 +118,9 @@ def _box_surface(c, h, R, n):
         j, k = [x for x in range(3) if x != i]
         for sgn in (-1.0, 1.0):
             loc = torch.zeros(n * n, 3, dtype=F64)
-            loc[:, i] = sgn * h[i]; loc[:, j] = uu * h[j]; loc[:, k] = vv * h[k]
+            loc[:, i] = sgn * h[i]
+            loc[:, j] = uu * h[j]
+            loc[:, k] = vv * h[k]
             faces.append(loc)
     return c + torch.cat(faces) @ R.T
 
@@ -126,8 +128,9 @@ def _box_surface(c, h, R, n):
 def _sphere_surface(c, r, n):
     """Fibonacci-lattice samples on a sphere -> (n, 3)."""
     i = torch.arange(n, dtype=F64) + 0.5
-    phi = torch.arccos(1 - 2 * i / n); th = np.pi * (1 + 5 ** 0.5) * i
-    return c + r * torch.stack([torch.cos(th) * torch.sin(phi), torch.sin(th) * torch.sin(phi), torch.cos(phi)], -1)
+    phi, th = torch.arccos(1 - 2 * i / n), np.pi * (1 + 5 ** 0.5) * i
+    return c + r * torch.stack([torch.cos(th) * torch.sin(phi), torch.sin(th) * torch.sin(phi),
+                                torch.cos(phi)], -1)
 
 
 @pytest.mark.parametrize("broken,exact", [(False, True), (True, False)])
@@ -142,7 +145,8 @@ def test_union_against_brute_force(broken, exact, seed):
              zip(scene.box_centers, scene.box_half_extents, scene.box_rotations)]
     surf = torch.cat(surf)
     # sampling error: half a grid-cell diagonal on boxes, a lattice gap on spheres
-    delta = max(float(scene.box_half_extents.max()) * 2 ** 0.5 / (n - 1), float(scene.sphere_radii.max()) * 0.05)
+    delta = max(float(scene.box_half_extents.max()) * 2 ** 0.5 / (n - 1),
+                float(scene.sphere_radii.max()) * 0.05)
     p = random_points(seed, 300, bound=1.2)
     d = sdf(p, scene)
     if broken:   # control: a scene whose boxes are read with R instead of R^T
@@ -160,7 +164,8 @@ def test_sign_inside(seed):
     scene = random_scene(seed)
     p = random_points(seed, 2000, bound=1.0)
     in_s = (cdist(p, scene.sphere_centers) < scene.sphere_radii).any(-1)
-    local = torch.linalg.solve(scene.box_rotations[None], (p[:, None] - scene.box_centers[None])[..., None])[..., 0]
+    local = torch.linalg.solve(scene.box_rotations[None],
+                               (p[:, None] - scene.box_centers[None])[..., None])[..., 0]
     in_b = (local.abs() < scene.box_half_extents[None]).all(-1).any(-1)
     assert torch.equal(sdf(p, scene) < 0, in_s | in_b)
 
@@ -175,7 +180,8 @@ def test_box_one_lipschitz(field, lipschitz, seed):
     h = torch.rand(3, generator=gen, dtype=F64) * 0.4 + 0.05
     R = random_rotation(gen)
     p = random_points(seed, 4000, bound=1.0)
-    q = p + torch.randn(4000, 3, generator=gen, dtype=F64) * torch.tensor([0.01, 0.3], dtype=F64).repeat(2000)[:, None]
+    q = p + torch.randn(4000, 3, generator=gen, dtype=F64) * torch.tensor([0.01, 0.3],
+                                                                          dtype=F64).repeat(2000)[:, None]
     ratio = (field(p, c, h, R) - field(q, c, h, R)).abs() / torch.linalg.norm(p - q, dim=-1)
     assert_property((ratio - 1).clamp(min=0).max(), lipschitz, 1e-9, margin=1e-3, what="1-Lipschitz")
 
@@ -246,7 +252,8 @@ def test_gradient_closed_form_autograd_numba(env, seed, dtype):
         p64 = p.detach().double()
         ds, db = primitive_distances(p64, scene)
         two = torch.cat([ds, db], -1).topk(2, largest=False).values
-        c_b, R_b, h_b = (torch.as_tensor(x) for x in (scene.box_centers, scene.box_rotations, scene.box_half_extents))
+        c_b, R_b, h_b = (torch.as_tensor(x) for x in (scene.box_centers, scene.box_rotations,
+                                                      scene.box_half_extents))
         q = torch.einsum("bji,pbj->pbi", R_b, p64[:, None] - c_b[None]).abs() - h_b[None]
         edge = ((q > -1e-2) & (q < 1e-2)).sum(-1) >= 2
         ok = ((two[:, 1] - two[:, 0] > 1e-4) & ~edge.any(-1)).numpy()
@@ -280,7 +287,8 @@ def test_torch_matches_numba(env, seed, perturb, agree):
     ref = sdf(p, scene).numpy()
     arrs = list(compiled.scene_arrays(scene))
     if perturb:
-        arrs[4] = arrs[4].copy(); arrs[4][0] = arrs[4][0].T
+        arrs[4] = arrs[4].copy()
+        arrs[4][0] = arrs[4][0].T
     err = np.abs(compiled.sdf_points(p.numpy(), *arrs) - ref).max()
     assert_property(err, agree, 1e-6, what="numba sdf = torch sdf")
     if agree:

@@ -54,7 +54,8 @@ CONFIGS = Path(__file__).resolve().parents[2] / "configs"
 
 def fit_args(data_root, out_dir, cell: str = "reduced", *extra: str) -> list[str]:
     """CLI args for a quiet tiny-scale run writing only under out_dir."""
-    return ["fit", "--config", str(CONFIGS / "cells" / f"{cell}.yaml"), "--config", str(CONFIGS / "scale" / "tiny.yaml"),
+    return ["fit", "--config", str(CONFIGS / "cells" / f"{cell}.yaml"), "--config",
+            str(CONFIGS / "scale" / "tiny.yaml"),
             "--data.root", str(data_root), "--trainer.default_root_dir", str(out_dir),
             "--trainer.logger", "CSVLogger", "--trainer.logger.save_dir", str(out_dir),
             "--trainer.logger.name", "", "--trainer.logger.version", "run",

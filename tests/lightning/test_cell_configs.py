@@ -16,7 +16,8 @@ PAPER_CELLS = {"world", "query_conditioned", "translation", "reduced", "world_se
                "reduced_fa", "reduced_so2", "world_local", "reduced_local", "reduced_so2_local",
                "world_ddpm", "reduced_ddpm"}
 # every mechanism x {global only, + local geometry}
-PAPER_CELLS |= {f"{c}_local" for c in ("world", "query_conditioned", "translation", "reduced", "world_se3_aug",
+PAPER_CELLS |= {f"{c}_local" for c in ("world", "query_conditioned", "translation", "reduced",
+                                       "world_se3_aug",
                                        "reduced_roll_aug", "reduced_fa", "reduced_so2")}
 COND_DIM = {"World": 6, "QueryConditioned": 6, "Translation": 3, "Reduced": 1, "FrameAveraging": 1}
 
@@ -51,7 +52,8 @@ def test_cell_tiny_instantiates_and_runs(cell, tiny_batch):
 def test_scales_change_only_the_size():
     sizes = {}
     for scale in ("tiny", "cpu", "paper"):
-        cfg = model_config_from_files([CONFIGS / "cells" / "reduced.yaml", CONFIGS / "scale" / f"{scale}.yaml"])
+        cfg = model_config_from_files([CONFIGS / "cells" / "reduced.yaml",
+                                       CONFIGS / "scale" / f"{scale}.yaml"])
         sizes[scale] = sum(p.numel() for p in build_module(cfg).field.parameters())
     assert sizes["tiny"] < sizes["cpu"] < sizes["paper"]
     assert abs(sizes["paper"] - 2.16e6) / 2.16e6 < 0.005          # paper Sec. 4.1: 2.16M

@@ -20,7 +20,8 @@ WORSE = ["--trainer.callbacks+=ckpt_helpers.WorseningMetric", "--checkpoint.moni
 
 def _args(data_root, root, version, *extra):
     """Tiny reduced-cell fit args whose checkpoints go where Lightning puts them (the logger's dir)."""
-    return ["fit", "--config", str(CONFIGS / "cells" / "reduced.yaml"), "--config", str(CONFIGS / "scale" / "tiny.yaml"),
+    return ["fit", "--config", str(CONFIGS / "cells" / "reduced.yaml"), "--config",
+            str(CONFIGS / "scale" / "tiny.yaml"),
             "--data.root", str(data_root), "--trainer.default_root_dir", str(root),
             "--trainer.logger", "CSVLogger", "--trainer.logger.save_dir", str(root),
             "--trainer.logger.name", "", "--trainer.logger.version", version,
@@ -43,12 +44,14 @@ def test_last_is_the_final_epoch_when_validation_got_worse(tiny_shards, tmp_path
     from lit_symplan.data import ExpertDataModule
     from lit_symplan.lightning import build_module, model_config_from_files
     cfg = model_config_from_files([CONFIGS / "cells" / "reduced.yaml", CONFIGS / "scale" / "tiny.yaml"])
-    ckpt = cls(dirpath=tmp_path, monitor="val/worse", save_last=True, save_top_k=1, filename="best-{epoch:03d}-{step}",
+    ckpt = cls(dirpath=tmp_path, monitor="val/worse", save_last=True, save_top_k=1,
+               filename="best-{epoch:03d}-{step}",
                auto_insert_metric_name=False)
     pl.seed_everything(0)
     trainer = pl.Trainer(max_epochs=3, logger=False, enable_progress_bar=False, enable_model_summary=False,
                          num_sanity_val_steps=0, callbacks=[WorseningMetric(), ckpt])
-    trainer.fit(build_module(cfg), ExpertDataModule(str(tiny_shards), train_envs=4, val_envs=2, batch_size=32))
+    trainer.fit(build_module(cfg),
+                ExpertDataModule(str(tiny_shards), train_envs=4, val_envs=2, batch_size=32))
     last = _load(tmp_path / "last.ckpt")
     assert last["global_step"] == last_step
     assert sorted(p.name for p in tmp_path.glob("best-*.ckpt")) == ["best-000-4.ckpt"]
@@ -61,8 +64,10 @@ def test_cli_resumes_the_newest_run_through_last(tiny_shards, tmp_path):
     make_cli(_args(tiny_shards, tmp_path / "older", "old", "--trainer.max_epochs", "1"))   # an older run
     make_cli(_args(tiny_shards, tmp_path, "first", "--trainer.max_epochs", "2", *WORSE))
     last = tmp_path / "first" / "checkpoints" / "last.ckpt"
-    assert _load(last)["global_step"] == 8 and (tmp_path / "first" / "checkpoints" / "best-000-4.ckpt").exists()
-    cli = make_cli(_args(tiny_shards, tmp_path, "second", "--trainer.max_epochs", "3", "--ckpt_path", "last", *WORSE))
+    assert _load(last)["global_step"] == 8
+    assert (tmp_path / "first" / "checkpoints" / "best-000-4.ckpt").exists()
+    cli = make_cli(_args(tiny_shards, tmp_path, "second", "--trainer.max_epochs", "3", "--ckpt_path", "last",
+                         *WORSE))
     assert cli.trainer.global_step == 12
     assert _train_steps(tmp_path, "second") == 4              # one epoch ran: it went on from step 8
     assert _load(last)["global_step"] == 12                   # written on in the same run's directory
@@ -70,7 +75,8 @@ def test_cli_resumes_the_newest_run_through_last(tiny_shards, tmp_path):
 
 
 def test_ckpt_path_last_without_a_run_fails_with_one_line(tiny_shards, tmp_path, capsys):
-    assert cli_main(_args(tiny_shards, tmp_path, "v", "--trainer.max_epochs", "1", "--ckpt_path", "last")) == 2
+    assert cli_main(_args(tiny_shards, tmp_path, "v", "--trainer.max_epochs", "1", "--ckpt_path",
+                          "last")) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "no last.ckpt under" in err[0] and str(tmp_path) in err[0]
     assert not list(tmp_path.rglob("*.ckpt"))
@@ -95,7 +101,8 @@ def test_sigkill_mid_epoch_then_resume_through_last_is_bit_identical(tiny_shards
 
     def fit(root, version, *extra):
         return subprocess.run([sys.executable, "-m", "lit_symplan",
-                               *_args(tiny_shards, root, version, "--trainer.max_epochs", "3", *WORSE, *extra)],
+                               *_args(tiny_shards, root, version, "--trainer.max_epochs", "3", *WORSE,
+                                      *extra)],
                               env=env, capture_output=True, text=True, timeout=600)
 
     r = fit(tmp_path / "straight", "v")

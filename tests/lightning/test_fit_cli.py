@@ -42,7 +42,8 @@ def test_fast_dev_run_of_another_cell(tiny_shards, tmp_path, make_fit_args):
     (["--data.root", "/nonexistent/shards"], "/nonexistent/shards"),
     (["--data.val_envs", "[250]"], "held-out"),
 ])
-def test_bad_config_fails_with_one_line_before_training(tiny_shards, tmp_path, make_fit_args, capsys, extra, match):
+def test_bad_config_fails_with_one_line_before_training(tiny_shards, tmp_path, make_fit_args, capsys, extra,
+                                                        match):
     args = make_fit_args(tiny_shards, tmp_path, "reduced", *extra)
     assert cli_main(args) == 2
     err = capsys.readouterr().err.strip().splitlines()
@@ -64,7 +65,8 @@ def _trainer(root, extra_callbacks=()):
 
 def test_resume_continues_the_same_run(tiny_shards, tmp_path):
     from lit_symplan.lightning.config import CONFIG_DIR
-    cfg = model_config_from_files([CONFIG_DIR / "cells" / "reduced_roll_aug.yaml", CONFIG_DIR / "scale" / "tiny.yaml"])
+    cfg = model_config_from_files([CONFIG_DIR / "cells" / "reduced_roll_aug.yaml",
+                                   CONFIG_DIR / "scale" / "tiny.yaml"])
     dm = lambda: ExpertDataModule(str(tiny_shards), train_envs=4, val_envs=2, batch_size=32)  # noqa: E731
 
     def run(root, callbacks=(), ckpt_path=None):
@@ -100,7 +102,8 @@ def test_validate_and_test_from_a_checkpoint(tiny_run, tiny_shards, tmp_path, ma
     metrics = cli.trainer.callback_metrics
     assert key in metrics and torch.isfinite(metrics[key])
     if command == "validate":           # the EMA weights of the checkpoint reproduce its best val loss
-        best = [v for k, v in torch.load(tiny_run / "ckpt" / "last.ckpt", weights_only=True)["callbacks"].items()
+        best = [v for k, v in torch.load(tiny_run / "ckpt" / "last.ckpt",
+                                         weights_only=True)["callbacks"].items()
                 if k.startswith("ModelCheckpoint")][0]
         rows = [r for r in _metrics(tiny_run) if r["val/loss"]]
         assert float(metrics[key]) == pytest.approx(float(rows[-1]["val/loss"]), rel=1e-5)
@@ -110,7 +113,8 @@ def test_validate_and_test_from_a_checkpoint(tiny_run, tiny_shards, tmp_path, ma
 def test_default_logger_is_wandb_offline(tiny_shards, tmp_path, monkeypatch):
     from lit_symplan.lightning.config import CONFIG_DIR
     monkeypatch.delenv("WANDB_MODE", raising=False)
-    cli = make_cli(["fit", "--config", str(CONFIG_DIR / "scale" / "tiny.yaml"), "--data.root", str(tiny_shards),
+    cli = make_cli(["fit", "--config", str(CONFIG_DIR / "scale" / "tiny.yaml"), "--data.root",
+                    str(tiny_shards),
                     "--trainer.default_root_dir", str(tmp_path)], run=False)
     from lightning.pytorch.loggers import WandbLogger
     assert isinstance(cli.trainer.logger, WandbLogger)
@@ -119,7 +123,8 @@ def test_default_logger_is_wandb_offline(tiny_shards, tmp_path, monkeypatch):
 
 
 def test_no_validation_envs_checkpoints_without_a_monitor(tiny_shards, tmp_path, make_fit_args):
-    cli = make_cli(make_fit_args(tiny_shards, tmp_path, "reduced", "--data.val_envs", "0", "--trainer.max_steps", "2"))
+    cli = make_cli(make_fit_args(tiny_shards, tmp_path, "reduced", "--data.val_envs", "0",
+                                 "--trainer.max_steps", "2"))
     assert cli.trainer.checkpoint_callback.monitor is None
     assert (tmp_path / "ckpt" / "last.ckpt").exists()
 
@@ -141,13 +146,15 @@ def test_ddp_on_two_cpu_processes_splits_the_epoch_and_loads(tiny_shards, tmp_pa
     import sys
 
     from lit_symplan import Planner
-    args = make_fit_args(tiny_shards, tmp_path, "reduced", "--trainer.max_epochs", "1", "--trainer.strategy", "ddp",
+    args = make_fit_args(tiny_shards, tmp_path, "reduced", "--trainer.max_epochs", "1", "--trainer.strategy",
+                         "ddp",
                          "--trainer.devices", "2", "--trainer.accelerator", "cpu")
-    r = subprocess.run([sys.executable, "-m", "lit_symplan", *args], capture_output=True, text=True, timeout=900,
+    r = subprocess.run([sys.executable, "-m", "lit_symplan", *args], capture_output=True, text=True,
+                       timeout=900,
                        env={**__import__("os").environ, "OMP_NUM_THREADS": "1"})
     assert r.returncode == 0, r.stderr[-3000:]
     assert "Starting with 2 processes" in r.stdout + r.stderr
     ck = torch.load(tmp_path / "ckpt" / "last.ckpt", weights_only=True)
-    assert ck["global_step"] == 2              # 4 batches an epoch on one process (test above), 2 per rank here
+    assert ck["global_step"] == 2      # 4 batches an epoch on one process (test above), 2 per rank here
     planner = Planner.from_checkpoint(tmp_path / "ckpt" / "last.ckpt")
     assert planner.name == "reduced"

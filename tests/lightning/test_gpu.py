@@ -11,10 +11,12 @@ import torch
 from lit_symplan import Planner
 from lit_symplan.benchmark import make_scene
 
-pytestmark = [pytest.mark.gpu, pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA device")]
+pytestmark = [pytest.mark.gpu,
+              pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA device")]
 
 SHIPPED = Path(__file__).resolve().parents[2] / "checkpoints" / "reduced_cpu.ckpt"
-START, GOAL = np.array([0.2, -0.1, -0.3], np.float32), np.array([-0.8, 0.6, 0.1], np.float32)   # free in env 3
+START, GOAL = np.array([0.2, -0.1, -0.3], np.float32), np.array([-0.8, 0.6, 0.1],
+                                                                np.float32)   # free in env 3
 
 
 def test_planner_samples_on_cuda_in_bf16():
@@ -27,7 +29,8 @@ def test_planner_samples_on_cuda_in_bf16():
     assert torch.equal(x[:, 0].cpu(), torch.as_tensor(START).expand(8, 3))
     # the same noise on the CPU in fp32: bf16 on the GPU only rounds the network
     cpu = Planner.from_checkpoint(SHIPPED, precision="32")
-    y = cpu.sample(make_scene(3), START, GOAL, num_samples=8, steps=8, generator=torch.Generator().manual_seed(0))
+    y = cpu.sample(make_scene(3), START, GOAL, num_samples=8, steps=8,
+                   generator=torch.Generator().manual_seed(0))
     assert (x.cpu() - y).abs().max() < 0.05
 
 

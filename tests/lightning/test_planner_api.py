@@ -47,10 +47,12 @@ def test_from_checkpoint_rebuilds_with_ema_weights(planner, ckpt):
 def test_best_checkpoint_is_the_lowest_val_loss(tiny_run):
     best = list((tiny_run / "ckpt").glob("best-*.ckpt"))
     assert len(best) == 1
-    cb = [v for k, v in torch.load(best[0], weights_only=True)["callbacks"].items() if k.startswith("ModelCheckpoint")]
+    cb = [v for k, v in torch.load(best[0],
+                                   weights_only=True)["callbacks"].items() if k.startswith("ModelCheckpoint")]
     import csv
     rows = [r for r in csv.DictReader(open(tiny_run / "run" / "metrics.csv")) if r["val/loss"]]
-    assert float(cb[0]["best_model_score"]) == pytest.approx(min(float(r["val/loss"]) for r in rows), rel=1e-6)
+    assert float(cb[0]["best_model_score"]) == pytest.approx(min(float(r["val/loss"]) for r in rows),
+                                                             rel=1e-6)
 
 
 def test_sample_contract(planner, scene):
@@ -61,17 +63,20 @@ def test_sample_contract(planner, scene):
     assert torch.equal(x[:, -1], torch.as_tensor(GOAL).expand(6, 3))
     assert torch.isfinite(x).all()
     assert torch.equal(x, planner.sample(scene, START, GOAL, num_samples=6, steps=8, generator=g()))
-    other = planner.sample(scene, START, GOAL, num_samples=6, steps=8, generator=torch.Generator().manual_seed(8))
+    other = planner.sample(scene, START, GOAL, num_samples=6, steps=8,
+                           generator=torch.Generator().manual_seed(8))
     assert not torch.equal(x, other)                               # control: the seed matters
     x32 = planner.sample(scene.to_torch(torch.float32), torch.tensor(START, dtype=torch.float32),
                          torch.tensor(GOAL, dtype=torch.float32), num_samples=2, steps=2)
-    assert x32.dtype == torch.float32 and torch.equal(x32[:, 0, :], torch.tensor(START, dtype=torch.float32).expand(2, 3))
+    assert x32.dtype == torch.float32 and torch.equal(x32[:, 0, :],
+                                                      torch.tensor(START, dtype=torch.float32).expand(2, 3))
 
 
 def test_sample_batch_shapes_and_per_query_endpoints(planner):
     scenes = Scene.stack([make_scene(1), make_scene(2, n_spheres=10)])
-    s = np.stack([START, -START]); g = np.stack([GOAL, -GOAL])
-    x = planner.sample_batch(scenes, s, g, num_samples=3, steps=4, generator=torch.Generator().manual_seed(0), max_rows=4)
+    s, g = np.stack([START, -START]), np.stack([GOAL, -GOAL])
+    x = planner.sample_batch(scenes, s, g, num_samples=3, steps=4, generator=torch.Generator().manual_seed(0),
+                             max_rows=4)
     assert x.shape == (2, 3, 64, 3)
     assert torch.equal(x[1, :, 0], torch.as_tensor(-START).expand(3, 3))
     with pytest.raises(ValueError, match="queries"):
@@ -93,7 +98,8 @@ def test_a_start_or_goal_in_collision_is_refused_by_name(planner, scene):
         planner.sample(scene, START, inside, num_samples=2, steps=2)
     scenes = Scene.stack([scene, scene])
     with pytest.raises(ValueError, match=r"start is in collision at index \[1\].*index = query"):
-        planner.sample_batch(scenes, np.stack([START, inside]), np.stack([GOAL, GOAL]), num_samples=2, steps=2)
+        planner.sample_batch(scenes, np.stack([START, inside]), np.stack([GOAL, GOAL]), num_samples=2,
+                             steps=2)
     x = planner.sample(scene, START, inside, num_samples=2, steps=2, check_endpoints=False)   # opt-out
     assert x.shape == (2, 64, 3) and torch.equal(x[:, -1], torch.as_tensor(inside).expand(2, 3))
 
@@ -110,7 +116,8 @@ def test_velocity_broadcasts_an_unbatched_scene(planner, scene):
 # --------------------------------------------------------------- equivariance of the pipeline
 @pytest.fixture(scope="module")
 def untrained():
-    return {cell: Planner.from_config(CONFIGS / "cells" / f"{cell}.yaml", CONFIGS / "scale" / "tiny.yaml").double()
+    return {cell: Planner.from_config(CONFIGS / "cells" / f"{cell}.yaml",
+                                      CONFIGS / "scale" / "tiny.yaml").double()
             for cell in ("reduced", "world", "reduced_so2")}
 
 
@@ -123,13 +130,15 @@ def test_velocity_is_the_equivariant_world_pipeline(untrained, scene, cell, rota
     """v(T x, t | T s, T g, T O) = R v(x, t | s, g, O), through Planner.velocity (float64)."""
     p = untrained[cell]
     gen = torch.Generator().manual_seed(seed)
-    x = torch.as_tensor(np.linspace(START, GOAL, 64)) + 0.1 * torch.randn(64, 3, generator=gen, dtype=torch.float64)
+    x = torch.as_tensor(np.linspace(START, GOAL, 64)) + 0.1 * torch.randn(64, 3, generator=gen,
+                                                                          dtype=torch.float64)
     R, t = random_rigid_motion(gen, (), translation_scale=0.5)
     R = R if rotate else torch.eye(3, dtype=torch.float64)
     sc = scene.to_torch()
     s, g = torch.as_tensor(START), torch.as_tensor(GOAL)
     v = p.velocity(x, 0.4, sc, s, g)
-    v_moved = p.velocity(apply_points(R, t, x), 0.4, apply_scene(R, t, sc), apply_points(R, t, s), apply_points(R, t, g))
+    v_moved = p.velocity(apply_points(R, t, x), 0.4, apply_scene(R, t, sc), apply_points(R, t, s),
+                         apply_points(R, t, g))
     err = (v_moved - apply_vectors(R, v)).abs().max().item()
     assert (err < 1e-9) if equivariant else (err > 1e-4)
 

@@ -68,7 +68,8 @@ def test_module_from_python_objects_stores_no_objects(tiny_config):
 
 
 @pytest.mark.parametrize("kw,match", [({"lr": 0.0}, "lr"), ({"ema_decay": 1.0}, "ema_decay"),
-                                      ({"min_lr_ratio": 2.0}, "min_lr_ratio"), ({"warmup_steps": -1}, "warmup")])
+                                      ({"min_lr_ratio": 2.0}, "min_lr_ratio"), ({"warmup_steps": -1},
+                                                                                "warmup")])
 def test_bad_hyperparameters(tiny_config, kw, match):
     with pytest.raises(ValueError, match=match):
         build_module({**tiny_config, **kw})

@@ -30,7 +30,8 @@ def planner():
 
 
 def draw(planner, scene, **kw):
-    return planner.sample(scene, START, GOAL, num_samples=4, steps=3, generator=torch.Generator().manual_seed(1), **kw)
+    return planner.sample(scene, START, GOAL, num_samples=4, steps=3,
+                          generator=torch.Generator().manual_seed(1), **kw)
 
 
 def test_bad_precision_is_one_line_value_error(planner):
@@ -79,7 +80,8 @@ def test_bf16_autocasts_the_network_only(planner, monkeypatch):
     # "32" is the plain fp32 pipeline, bit for bit
     gen = torch.Generator().manual_seed(1)
     sc = scene.to_torch(torch.float32).repeat(4)
-    s, g = torch.as_tensor(START, dtype=torch.float32).expand(4, 3), torch.as_tensor(GOAL, dtype=torch.float32).expand(4, 3)
+    s = torch.as_tensor(START, dtype=torch.float32).expand(4, 3)
+    g = torch.as_tensor(GOAL, dtype=torch.float32).expand(4, 3)
     ref = planner.objective.sample(planner.field, sc, s, g, steps=3, generator=gen)
     ref[:, 0], ref[:, -1] = s, g
     assert torch.equal(x32, ref)

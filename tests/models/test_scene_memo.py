@@ -45,7 +45,8 @@ def uncached(planner: Planner, scenes: Scene, s, g, max_rows: int) -> torch.Tens
     out = []
     for lo in range(0, rows.numel(), max_rows):
         r = slice(lo, lo + max_rows)
-        scene_r = Scene(**{k: getattr(sc, k)[rows[r]] for k in ("sphere_centers", "sphere_radii", "box_centers",
+        scene_r = Scene(**{k: getattr(sc, k)[rows[r]] for k in ("sphere_centers", "sphere_radii",
+                                                                "box_centers",
                                                                   "box_half_extents", "box_rotations")},
                         sphere_count=sc.sphere_count[rows[r]], box_count=sc.box_count[rows[r]])
         out.append(planner.objective.sample(planner.field, scene_r, st[r], gt[r], steps=STEPS, generator=gen))

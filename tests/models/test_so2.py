@@ -45,7 +45,8 @@ def test_roll_equivariance(kind, equivariant, local_geometry, dtype, seed, theta
     net = tiny(kind, local_geometry, dtype)
     task = random_task(torch.Generator().manual_seed(seed), batch=2, dtype=dtype)
     Q = roll(torch.full((2,), theta, dtype=dtype))
-    err = equivariance_error(as_field(net, torch.rand(2, 1, dtype=dtype)), task, Q, torch.zeros(2, 3, dtype=dtype))
+    err = equivariance_error(as_field(net, torch.rand(2, 1, dtype=dtype)), task, Q,
+                             torch.zeros(2, 3, dtype=dtype))
     assert (err < tol[dtype]) if equivariant else (err > 1e-3), err
 
 

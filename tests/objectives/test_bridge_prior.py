@@ -36,7 +36,8 @@ def test_bridge_is_smooth_and_white_noise_is_not():
     def rough(x):
         n = x - straight_line(s, g)
         return float((n[:, 2:] - 2 * n[:, 1:-1] + n[:, :-2]).abs().mean())
-    smooth, white = rough(bridge_prior(s, g, 0.2, 8, generator=gen)), rough(gaussian_prior(s, g, 0.2, generator=gen))
+    smooth, white = rough(bridge_prior(s, g, 0.2, 8, generator=gen)), rough(gaussian_prior(s, g, 0.2,
+                                                                                           generator=gen))
     assert smooth < white / 20, (smooth, white)
 
 
@@ -49,7 +50,8 @@ def test_bridge_spreads_the_slowest_shape_and_white_noise_barely_does():
     bump = bump / bump.norm()
     def spread(x):
         return float(torch.einsum("n,bnd->bd", bump, x - straight_line(s, g)).std())
-    assert spread(bridge_prior(s, g, 0.2, 8, generator=gen)) > 4 * spread(gaussian_prior(s, g, 0.2, generator=gen))
+    assert spread(bridge_prior(s, g, 0.2, 8, generator=gen)) > 4 * spread(gaussian_prior(s, g, 0.2,
+                                                                                         generator=gen))
 
 
 def test_bridge_law_is_rotation_invariant_and_an_anisotropic_control_is_not():
@@ -90,6 +92,8 @@ def test_ddpm_with_the_bridge_is_smooth_end_to_end(eta):
     def in_span(x):
         r = x - straight_line(s, g)
         return torch.allclose(torch.einsum("mn,bnd->bmd", proj, r), r, atol=1e-9)
-    x = DDPM(steps=4, eta=eta, prior_modes=4).sample(zero, None, s, g, generator=torch.Generator().manual_seed(0))
+    x = DDPM(steps=4, eta=eta, prior_modes=4).sample(zero, None, s, g,
+                                                     generator=torch.Generator().manual_seed(0))
     assert in_span(x) and torch.equal(x[:, 0], s) and torch.equal(x[:, -1], g)
-    assert not in_span(DDPM(steps=4, eta=eta).sample(zero, None, s, g, generator=torch.Generator().manual_seed(0)))
+    assert not in_span(DDPM(steps=4, eta=eta).sample(zero, None, s, g,
+                                                     generator=torch.Generator().manual_seed(0)))

@@ -62,10 +62,12 @@ def test_prior_is_equivariant(seed):
     x0 = gaussian_prior(s, g, 0.2, generator=torch.Generator().manual_seed(1))
     x0_T = gaussian_prior(apply_points(Q, tau, s), apply_points(Q, tau, g), 0.2,
                           generator=torch.Generator().manual_seed(1))
-    noise, noise_T = x0 - straight_line(s, g), x0_T - straight_line(apply_points(Q, tau, s), apply_points(Q, tau, g))
+    noise, noise_T = x0 - straight_line(s, g), x0_T - straight_line(apply_points(Q, tau, s),
+                                                                    apply_points(Q, tau, g))
     assert torch.allclose(apply_points(Q, tau, straight_line(s, g)),
                           straight_line(apply_points(Q, tau, s), apply_points(Q, tau, g)), atol=1e-12)
-    assert torch.allclose(noise, noise_T, atol=1e-12)   # same eps; its law N(0, sigma^2 I) is rotation-invariant
+    assert torch.allclose(noise, noise_T,
+                          atol=1e-12)   # same eps; its law N(0, sigma^2 I) is rotation-invariant
 
 
 def test_fm_path_closed_form():

@@ -25,7 +25,8 @@ def test_primitive_distances_match_scene_sdf_and_gradients(seed):
     assert np.allclose(D.min(1), sdf(P, scene), atol=1e-12)
     h = 1e-6
     for c in range(3):
-        e = np.zeros(3); e[c] = h
+        e = np.zeros(3)
+        e[c] = h
         Dp, _ = primitive_distances(P + e, *SceneArrays(scene).full)
         Dm, _ = primitive_distances(P - e, *SceneArrays(scene).full)
         assert np.allclose((Dp - Dm) / (2 * h), G[..., c], atol=1e-4)

@@ -33,7 +33,8 @@ def test_heldout_problems_are_free_and_separated(problems):
         assert np.linalg.norm(p.goal[:3] - p.start[:3]) >= 1.0
         assert abs(np.linalg.norm(p.start[3:]) - 1) < 1e-12
     again = rigid_heldout_problems(envs=[250, 251], pairs=3)
-    assert all(np.array_equal(a.start, b.start) and np.array_equal(a.goal, b.goal) for a, b in zip(problems, again))
+    assert all(np.array_equal(a.start, b.start) and np.array_equal(a.goal, b.goal) for a, b in zip(problems,
+                                                                                                   again))
 
 
 def test_ompl_distance_is_our_se3_metric(expert, problems):
@@ -55,9 +56,11 @@ def test_segment_check_agrees_with_dense_check():
         free = pose_segment_free(p[0], p[1], L_BODY_OFFSETS, L_BODY_MAX_OFFSET, 0.03, *full, 1e-4)
         dense = pose_clearance(p, scene, spacing=0.002)
         if free:
-            assert dense >= 0; n_free += 1
+            assert dense >= 0
+            n_free += 1
         if dense < 0:
-            assert not free; n_col += 1
+            assert not free
+            n_col += 1
     assert n_free > 3 and n_col > 3                                 # both branches exercised
 
 
@@ -91,7 +94,8 @@ def test_expert_rejects_colliding_start_and_bad_rng(expert):
 
 def test_elastic_round_keeps_endpoints_and_unit_norm():
     rng = np.random.default_rng(1)
-    x = geodesic_trajectory(np.r_[rng.uniform(-1, 1, 3), 1, 0, 0, 0], np.r_[rng.uniform(-1, 1, 3), 0, 1, 0, 0])
+    x = geodesic_trajectory(np.r_[rng.uniform(-1, 1, 3), 1, 0, 0, 0],
+                            np.r_[rng.uniform(-1, 1, 3), 0, 1, 0, 0])
     x[10:20, :3] += 0.1
     y = elastic_round(x, 0.5)
     np.testing.assert_array_equal(y[[0, -1]], x[[0, -1]])

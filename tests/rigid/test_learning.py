@@ -32,7 +32,8 @@ def pose_task(seed, dtype=torch.float64, B=2):
 def field(frame, dtype=torch.float64):
     torch.manual_seed(0)
     enc = PointNetEncoder(hidden=16, out_dim=16, n_layers=2, query_dim=frame.obstacle_query_dim)
-    net = DilatedTCN(channels=16, n_blocks=2, dilations=(1, 2), cond_dim=frame.cond_dim, time_dim=16, encoder=enc,
+    net = DilatedTCN(channels=16, n_blocks=2, dilations=(1, 2), cond_dim=frame.cond_dim, time_dim=16,
+                     encoder=enc,
                      state_features=9, velocity_dim=6)
     return VelocityField(frame, net).to(dtype)
 
@@ -99,7 +100,8 @@ def test_rigid_motion_with_zero_residual_roll(frame_cls, trans_eq, zero_roll_eq,
     """SE(3) motions whose residual roll is 0: the reduced pose field is exactly equivariant."""
     f = field(frame_cls(space=SE3))
     task, Q0, tau0 = pose_task(seed)
-    Q, tau = motion_with_roll(task["start"][:, :3], task["goal"][:, :3], Q0, tau0, torch.zeros(2, dtype=torch.float64))
+    Q, tau = motion_with_roll(task["start"][:, :3], task["goal"][:, :3], Q0, tau0,
+                              torch.zeros(2, dtype=torch.float64))
     err = pose_equivariance_error(f, task, Q, tau)
     assert (err < tol[torch.float64]) if zero_roll_eq else (err > BROKEN), err
 
@@ -109,7 +111,8 @@ def test_reduced_is_not_equivariant_to_a_nonzero_roll(seed):
     """Negative control: the residual SO(2) is not removed by the reduction alone."""
     f = field(Reduced(space=SE3))
     task, Q0, tau0 = pose_task(seed)
-    Q, tau = motion_with_roll(task["start"][:, :3], task["goal"][:, :3], Q0, tau0, torch.full((2,), 0.7, dtype=torch.float64))
+    Q, tau = motion_with_roll(task["start"][:, :3], task["goal"][:, :3], Q0, tau0,
+                              torch.full((2,), 0.7, dtype=torch.float64))
     assert pose_equivariance_error(f, task, Q, tau) > BROKEN
 
 
@@ -164,11 +167,12 @@ def test_conditional_path_is_geodesic_with_its_target(seed):
         assert torch.allclose(xt[..., :3], ref[..., :3], atol=1e-12)
         assert quat_angle(xt[..., 3:], ref[..., 3:]).max() < 1e-6
     # finite difference of the path equals the target (spatial angular velocity)
-    t = torch.full((2,), 0.4, dtype=torch.float64); h = 1e-6
+    t, h = torch.full((2,), 0.4, dtype=torch.float64), 1e-6
     xa, u = fm.sample_path(x0, x1, t, SE3)
     xb, _ = fm.sample_path(x0, x1, t + h, SE3)
     assert torch.allclose((xb[..., :3] - xa[..., :3]) / h, u[..., :3], atol=1e-5)
-    w_fd = quat_log(quat_mul(xb[..., 3:], xa[..., 3:] * torch.tensor([1.0, -1, -1, -1], dtype=torch.float64))) / h
+    w_fd = quat_log(quat_mul(xb[..., 3:],
+                             xa[..., 3:] * torch.tensor([1.0, -1, -1, -1], dtype=torch.float64))) / h
     assert torch.allclose(w_fd, u[..., 3:], atol=1e-4)
     # endpoints carry no target
     assert u[:, [0, -1]].abs().max() < 1e-9
@@ -182,12 +186,14 @@ def test_sampling_keeps_unit_quaternions_and_exact_endpoints(seed):
 
     def wild(x, t, scene, s, g):
         return 50.0 * torch.randn(*x.shape[:-1], 6, dtype=x.dtype, generator=torch.Generator().manual_seed(1))
-    y = fm.sample(wild, task["scene"], task["start"], task["goal"], generator=torch.Generator().manual_seed(seed),
+    y = fm.sample(wild, task["scene"], task["start"], task["goal"],
+                  generator=torch.Generator().manual_seed(seed),
                   space=SE3)
     assert ((y[..., 3:].norm(dim=-1) - 1).abs().max() < 1e-12)
     assert torch.equal(y[:, 0], task["start"]) and torch.equal(y[:, -1], task["goal"])
     f = field(Reduced(space=SE3))
-    y = fm.sample(f, task["scene"], task["start"], task["goal"], generator=torch.Generator().manual_seed(seed))
+    y = fm.sample(f, task["scene"], task["start"], task["goal"],
+                  generator=torch.Generator().manual_seed(seed))
     assert ((y[..., 3:].norm(dim=-1) - 1).abs().max() < 1e-12)
 
 

@@ -95,7 +95,8 @@ def test_sphere_centers_match_numpy_and_torch():
     np.testing.assert_allclose(c_t.numpy(), c_n, atol=1e-12)
     # rigid: pairwise distances equal the body's
     d_body = np.linalg.norm(L_BODY_OFFSETS[:, None] - L_BODY_OFFSETS[None], axis=-1)
-    np.testing.assert_allclose(np.linalg.norm(c_n[:, :, None] - c_n[:, None], axis=-1), np.broadcast_to(d_body, (4, 5, 5)), atol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(c_n[:, :, None] - c_n[:, None], axis=-1),
+                               np.broadcast_to(d_body, (4, 5, 5)), atol=1e-12)
 
 
 # ------------------------------------------------------------------------------- SO(3)
@@ -174,7 +175,8 @@ def test_resample_keep_vertices_traces_the_same_curve():
     assert r.shape == (64, 7)
     # every original vertex is a waypoint; total SE(3) length unchanged
     for v in path:
-        assert np.abs(r - v).max(-1).min() < 1e-12 or quat_angle(torch.as_tensor(r[:, 3:]), torch.as_tensor(v[3:])).min() < 1e-9
+        assert np.abs(r - v).max(-1).min() < 1e-12 or quat_angle(torch.as_tensor(r[:, 3:]),
+                                                                 torch.as_tensor(v[3:])).min() < 1e-9
     L0 = pose_distance(path[:-1], path[1:]).sum()
     L1 = pose_distance(r[:-1], r[1:]).sum()
     assert abs(L0 - L1) < 1e-9 * max(L0, 1)
@@ -191,7 +193,8 @@ def test_numba_check_matches_torch_reference():
     ref = []
     for x in paths:
         D = torch.as_tensor(densify(x))
-        ref.append(float(sdf(sphere_centers(D[:, :3], quat_to_matrix(D[:, 3:])), scene.to_torch()).min()) - 0.03)
+        ref.append(float(sdf(sphere_centers(D[:, :3], quat_to_matrix(D[:, 3:])),
+                             scene.to_torch()).min()) - 0.03)
     np.testing.assert_allclose(c_nb, ref, atol=1e-9)
     # the multi-scene front end agrees
     from lit_symplan.benchmark import make_scenes
@@ -222,7 +225,7 @@ def test_check_catches_a_sphere_crossing_a_box_between_waypoints():
 
 def test_check_catches_translation_through_a_box():
     box = _box_scene([0.0, 0.0, 0.0], [0.01, 0.3, 0.3])
-    a = np.array([-0.3, 0, 0, 1.0, 0, 0, 0]); b = np.array([0.3, 0, 0, 1.0, 0, 0, 0])
+    a, b = np.array([-0.3, 0, 0, 1.0, 0, 0, 0]), np.array([0.3, 0, 0, 1.0, 0, 0, 0])
     assert (body_clearance(np.stack([a, b]), box) > 0).all()
     assert pose_clearance(np.stack([a, b]), box) < 0
     assert pose_clearance(np.stack([a, b]), _empty_scene()) == np.inf
