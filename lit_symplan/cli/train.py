@@ -6,6 +6,7 @@ first (a default config file), so a cell file holds only its difference from it;
 interpolation) fill the values one part determines for another:
 
     model.field.init_args.frame        -> model.field.init_args.network.init_args.cond_dim
+                                          (and state_features, velocity_dim: the frame's state space)
     seed_everything                    -> data.seed
 
 A forced checkpoint callback (``--checkpoint.*``, ``lit_symplan.lightning.checkpoint``) keeps the

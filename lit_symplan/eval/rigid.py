@@ -36,8 +36,12 @@ from ..geometry.poses import geodesic_trajectory
 from ..geometry.scene import SCENE_KEYS, Scene
 from ..planners.rigid_expert import RigidExpert
 from .metrics import best_of_k, free_rate
+from .paper import REPLICATIONS
 
-PAPER = {"floor": 4.8, "world_20ep": 2.8, "reduced_20ep": 6.2, "world_best": 3.1, "reduced_best": 10.0}
+_ROWS = REPLICATIONS["rigid"]["rows"]
+PAPER = {"floor": REPLICATIONS["rigid"]["floor"], "world_20ep": _ROWS["20 ep."][0],
+         "reduced_20ep": _ROWS["20 ep."][1], "world_best": _ROWS["155/159 ep."][0],
+         "reduced_best": _ROWS["155/159 ep."][1]}
 
 
 def evaluate_rigid(sample_fn, problems, samples: int, desc: str = "rigid eval", progress: bool = True):

@@ -2,7 +2,8 @@
 
     python -m lit_symplan.eval.rigid_table --floor DIR --world DIR --reduced DIR [--label "20 ep."]
 
-Each DIR holds a ``metrics.json`` written by ``python -m lit_symplan.eval.rigid --out DIR``.
+Each DIR holds a ``metrics.json`` written by ``python -m lit_symplan evaluate --domain rigid ...
+--out DIR`` (or ``evaluate --ckpt RIGID_CKPT --out DIR``).
 Prints a markdown table: free rate (%) of world and reduced, the gap, the ratio, the floor,
 with the paper's 20-epoch values (world 2.8, reduced 6.2, gap +3.4, floor 4.8).
 """
@@ -19,7 +20,8 @@ from .rigid import PAPER
 def _free(d: str) -> dict:
     p = Path(d) / "metrics.json"
     if not p.is_file():
-        raise FileNotFoundError(f"{p} does not exist (run python -m lit_symplan.eval.rigid --out {d})")
+        raise FileNotFoundError(f"{p} does not exist "
+                                f"(run python -m lit_symplan evaluate --domain rigid --out {d})")
     return json.loads(p.read_text())
 
 
