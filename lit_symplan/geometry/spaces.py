@@ -24,6 +24,7 @@ import torch
 
 from .se3 import apply_points, quat_to_matrix
 from .so3 import matrix_to_quat, quat_conj, quat_exp, quat_log, quat_mul, quat_normalize, random_quaternion
+from .validate import check_endpoints_free, check_in_workspace
 
 
 def turn(Q: torch.Tensor, v: torch.Tensor) -> torch.Tensor:
@@ -96,11 +97,10 @@ class StateSpace:
 
     def check(self, name: str, x) -> None:
         """ValueError naming ``name`` unless x (..., dim) are states inside the workspace."""
-        from .validate import check_in_workspace
         check_in_workspace(name, x)
 
     def check_endpoints_free(self, scene, start, goal) -> None:
-        from .validate import check_endpoints_free
+        """ValueError if the robot at a start or goal (Q, dim) overlaps its scene (batched over Q)."""
         check_endpoints_free(scene, start, goal)
 
     def __repr__(self) -> str:
@@ -170,7 +170,6 @@ class SE3Poses(StateSpace):
 
     def check(self, name, x):
         from .poses import check_poses
-        from .validate import check_in_workspace
         check_poses(name, x)
         check_in_workspace(name, x[..., :3])
 
@@ -192,6 +191,3 @@ def pin(x: torch.Tensor, start: torch.Tensor, goal: torch.Tensor) -> torch.Tenso
     x = x.clone()
     x[:, 0], x[:, -1] = start, goal
     return x
-
-
-SPACES = {space.name: space for space in (Euclidean3(), SE3Poses())}
