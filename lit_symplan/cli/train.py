@@ -1,4 +1,4 @@
-"""`python -m lit_symplan fit|validate|test --config configs/cells/<cell>.yaml [--config configs/scale/<s>.yaml]`.
+"""`python -m lit_symplan fit|validate|test --config configs/cells/<cell>.yaml [--config <scale>.yaml]`.
 
 LightningCLI over ``PlannerModule`` and ``ExpertDataModule``. ``configs/base.yaml`` is read
 first (a default config file), so a cell file holds only its difference from it; later
@@ -6,6 +6,7 @@ first (a default config file), so a cell file holds only its difference from it;
 interpolation) fill the values one part determines for another:
 
     model.field.init_args.frame        -> model.field.init_args.network.init_args.cond_dim
+                                          (and state_features, velocity_dim: the frame's state space)
     seed_everything                    -> data.seed
 
 A forced checkpoint callback (``--checkpoint.*``, ``lit_symplan.lightning.checkpoint``) keeps the
@@ -70,19 +71,23 @@ def _build_cli_class():
             ckpt_path = cfg.get("ckpt_path") if sub else None
             if ckpt_path == "last":
                 ckpt_dir = (cfg.get("checkpoint") or {}).get("dirpath")
-                ckpt_path = str(newest_last_checkpoint([cfg.trainer.get("default_root_dir") or ".", ckpt_dir]))
+                ckpt_path = str(newest_last_checkpoint([cfg.trainer.get("default_root_dir") or ".",
+                                                        ckpt_dir]))
                 cfg.ckpt_path = ckpt_path
                 if sub == "fit" and cfg.get("checkpoint") is not None and not ckpt_dir:
                     cfg.checkpoint.dirpath = str(Path(ckpt_path).parent)   # the same run goes on
             if ckpt_path and Path(ckpt_path).is_file():
                 import torch
+
                 from ..lightning.config import check_model_config
                 try:
-                    hp = torch.load(ckpt_path, weights_only=True, map_location="cpu").get("hyper_parameters", {})
+                    ckpt = torch.load(ckpt_path, weights_only=True, map_location="cpu")
+                    hp = ckpt.get("hyper_parameters", {})
                 except Exception as exc:
                     raise ValueError(f"checkpoint {ckpt_path} refused or unreadable "
                                      f"({type(exc).__name__}: {_one_line(exc)[:200]})") from None
-                check_model_config({k: v for k, v in hp.items() if not k.startswith("_")}, f"checkpoint {ckpt_path}")
+                check_model_config({k: v for k, v in hp.items() if not k.startswith("_")},
+                                   f"checkpoint {ckpt_path}")
             super()._parse_ckpt_path()
 
         def before_instantiate_classes(self) -> None:

@@ -149,18 +149,32 @@ class GenerateConfig:
         return GenerateConfig.from_dict(d, source="override")
 
 
-def load_config(path) -> GenerateConfig:
-    """Read and validate a YAML config file."""
+def read_mapping(path, allowed=None, required=(), what: str = "config") -> dict:
+    """A YAML file holding a mapping (of the ``allowed`` keys, if given); FileNotFoundError or a
+    one-line ValueError naming the file."""
     import yaml
 
-    path = Path(path)
-    if not path.exists():
-        raise FileNotFoundError(f"config file {path} does not exist")
+    p = Path(path)
+    if not p.exists():
+        raise FileNotFoundError(f"{what} file {p} does not exist")
     try:
-        raw = yaml.safe_load(path.read_text())
+        raw = yaml.safe_load(p.read_text()) or {}
     except yaml.YAMLError as exc:
-        raise ValueError(f"config {path} is not valid YAML: {str(exc).splitlines()[0]}") from None
-    return GenerateConfig.from_dict(raw if raw is not None else {}, source=f"config {path}")
+        raise ValueError(f"{what} {p} is not valid YAML: {str(exc).splitlines()[0]}") from None
+    if not isinstance(raw, dict):
+        raise ValueError(f"{what} {p} must be a mapping of keys, got {type(raw).__name__}")
+    unknown = set(raw) - set(allowed if allowed is not None else raw)
+    if unknown:
+        raise ValueError(f"{what} {p}: unknown keys {sorted(unknown)} (allowed: {sorted(allowed)})")
+    missing = [k for k in required if k not in raw]
+    if missing:
+        raise ValueError(f"{what} {p}: missing key {missing[0]!r}")
+    return raw
+
+
+def load_config(path) -> GenerateConfig:
+    """Read and validate a YAML config file."""
+    return GenerateConfig.from_dict(read_mapping(path), source=f"config {path}")
 
 
 # -------------------------------------------------------------------- planner
@@ -171,15 +185,11 @@ def build_planner(spec: dict):
     """
     init_args = {k: _instantiate_nested(v) for k, v in dict(spec.get("init_args") or {}).items()}
     if "name" in spec:
-        from .. import planners
+        from ..planners import PLANNERS
 
-        registry = getattr(planners, "PLANNERS", None)
-        if registry is None:
-            raise ValueError(f"planner {spec['name']!r}: lit_symplan.planners has no PLANNERS registry "
-                             f"yet; give a class_path instead")
-        if spec["name"] not in registry:
-            raise ValueError(f"unknown planner {spec['name']!r}; registered: {sorted(registry)}")
-        factory = registry[spec["name"]]
+        if spec["name"] not in PLANNERS:
+            raise ValueError(f"unknown planner {spec['name']!r}; registered: {sorted(PLANNERS)}")
+        factory = PLANNERS[spec["name"]]
     else:
         factory = _import_class(spec["class_path"])
     try:
@@ -211,7 +221,8 @@ def _import_class(class_path: str):
     try:
         module = importlib.import_module(module_name)
     except ImportError as exc:
-        raise ValueError(f"planner class_path {class_path!r}: cannot import {module_name!r} ({exc})") from None
+        raise ValueError(f"planner class_path {class_path!r}: cannot import {module_name!r} "
+                         f"({exc})") from None
     if not hasattr(module, attr):
         raise ValueError(f"unknown planner class_path {class_path!r}: {module_name} has no {attr!r}")
     return getattr(module, attr)

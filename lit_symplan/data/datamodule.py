@@ -1,5 +1,9 @@
 """Expert shards as a LightningDataModule: (environment, pair, path) triples, scenes gathered per batch.
 
+Either shard type: point-mass shards give paths (B, 64, 3), rigid-body shards
+(``rigid_shards``, ``state_space`` "se3") pose paths (B, 64, 7) from ``paths_pose``;
+``space_name`` says which, and one module never mixes them.
+
 Environments 250..299 are held out and are only read by ``test``. Training uses
 the first ``train_envs`` shards with env < 250 that are not validation environments;
 validation uses ``val_envs`` (an explicit list, or the N highest-index shards in 240..249).
@@ -34,11 +38,12 @@ import numpy as np
 import torch
 from torch.utils.data import DataLoader, Dataset, Sampler
 
+from ..constants import HELDOUT_START
 from ..geometry.scene import SCENE_KEYS, Scene
+from .rigid_shards import check_pose_shard, is_pose_shard
 from .shards import atomic_write_bytes, atomic_write_json, load_shard, shard_name
 
-HELDOUT_START = 250            # envs >= this are the held-out test set, never trained or validated on
-VAL_POOL = range(240, 250)     # where a validation *count* draws from (every data preset's val split)
+VAL_POOL = range(HELDOUT_START - 10, HELDOUT_START)   # where a validation *count* draws from (every preset's)
 _SHARD_RE = re.compile(r"^env_(\d{4,})\.npz$")
 CACHE_VERSION = 2
 ENDPOINT_ATOL = 1e-5
@@ -75,7 +80,8 @@ def manifest_sha256(root: Path) -> dict[int, str] | None:
     man = read_manifest(root)
     if man is None:
         return None
-    return {int(e): str(v["sha256"]) for e, v in man["envs"].items() if isinstance(v, dict) and v.get("sha256")}
+    envs = man["envs"].items()
+    return {int(e): str(v["sha256"]) for e, v in envs if isinstance(v, dict) and v.get("sha256")}
 
 
 def _oriented_endpoints(d: dict, shard: Path) -> tuple[np.ndarray, np.ndarray]:
@@ -113,7 +119,10 @@ def build_cache(shard: Path, cache_dir: Path, sha256: str | None = None) -> None
     if f"env_{env:04d}.npz" != shard.name:
         raise ValueError(f"shard {shard} holds env_index {env}, which does not match its file name")
     cp = _cache_paths(cache_dir, env)
-    paths32 = np.ascontiguousarray(d["paths"], dtype=np.float32)
+    space = "se3" if is_pose_shard(d) else "r3"
+    if space == "se3":
+        check_pose_shard(d, shard)
+    paths32 = np.ascontiguousarray(d["paths_pose" if space == "se3" else "paths"], dtype=np.float32)
     atomic_write_bytes(cp["paths"], lambda f: np.save(f, paths32))
     R, M = d["paths"].shape[:2]
     n_valid = np.asarray(d.get("n_valid", np.full(R, M)), np.int64)
@@ -124,7 +133,8 @@ def build_cache(shard: Path, cache_dir: Path, sha256: str | None = None) -> None
     if pair_index.shape != (R,):
         raise ValueError(f"shard {shard}: pair_index must be (R,) = ({R},), got {pair_index.shape}")
     scene = {k: np.asarray(d[k], np.float64) for k in SCENE_KEYS}
-    atomic_write_bytes(cp["scene"], lambda f: np.savez(f, **scene, row_valid=n_valid, row_pair=pair_index))
+    atomic_write_bytes(cp["scene"], lambda f: np.savez(f, **scene, row_valid=n_valid, row_pair=pair_index,
+                                                        space=np.array(space)))
     atomic_write_json(cp["meta"], {**stamp, "sha256": digest, "shape": list(paths32.shape)})
 
 
@@ -138,7 +148,8 @@ def cache_is_fresh(shard: Path, cache_dir: Path, env: int, sha256: str | None = 
     except (OSError, json.JSONDecodeError):
         return False
     stamp = _shard_stamp(shard)
-    return all(meta.get(k) == v for k, v in stamp.items()) and (sha256 is None or meta.get("sha256") == sha256)
+    same_file = all(meta.get(k) == v for k, v in stamp.items())
+    return same_file and (sha256 is None or meta.get("sha256") == sha256)
 
 
 # ---------------------------------------------------------------------------------- dataset
@@ -159,7 +170,8 @@ class ExpertPaths(Dataset):
         self.rows = [np.asarray(r, np.int64) for r in rows]
         self.row_offsets = [np.concatenate([[0], np.cumsum(np.asarray(c, np.int64))]) for c in counts]
         self.local_env = list(local_env)
-        self.offsets = np.concatenate([[0], np.cumsum([int(o[-1]) for o in self.row_offsets])]).astype(np.int64)
+        self.offsets = np.concatenate([[0],
+                                       np.cumsum([int(o[-1]) for o in self.row_offsets])]).astype(np.int64)
         self._arrays = None
 
     def __getstate__(self):
@@ -212,7 +224,7 @@ class EpochShuffleSampler(Sampler[int]):
 class SceneCollate:
     """Collate (local env, path) items into the training batch dict.
 
-    Returns {"paths": (B,64,3) float32, "start": (B,3), "goal": (B,3) (the paths' own first and
+    Returns {"paths": (B,64,D) float32, "start": (B,D), "goal": (B,D) (the paths' own first and
     last waypoints), "scene": torch float32 ``Scene`` batched over B (padded, with counts),
     "env_index": (B,) long}. Scenes are gathered from one stacked (E, ...) tensor per field.
     """
@@ -282,12 +294,14 @@ class ExpertDataModule(pl.LightningDataModule):
         self.heldout_shards = {e: p for e, p in all_shards.items() if e >= HELDOUT_START}
         shards = {e: p for e, p in all_shards.items() if e < HELDOUT_START}
         if not shards:
-            raise FileNotFoundError(f"data root {str(root)!r} holds no env_XXXX.npz shards with env < {HELDOUT_START}")
+            raise FileNotFoundError(f"data root {str(root)!r} holds no env_XXXX.npz shards with env < "
+                                    f"{HELDOUT_START}")
         self.shards = shards
         self.val_env_ids = self._choose_val(val_envs, sorted(shards))
         candidates = [e for e in sorted(shards) if e not in set(self.val_env_ids)]
         if len(candidates) < train_envs:
-            raise ValueError(f"train_envs={train_envs} but {str(root)!r} holds only {len(candidates)} training "
+            raise ValueError(f"train_envs={train_envs} but {str(root)!r} holds only {len(candidates)} "
+                             "training "
                              f"shards (env < {HELDOUT_START}, excluding validation envs {self.val_env_ids})")
         self.train_env_ids = candidates[:train_envs]
         self.cache_dir = Path(cache_dir) if cache_dir else self.root / ".f32cache"
@@ -300,9 +314,11 @@ class ExpertDataModule(pl.LightningDataModule):
         if test_envs is not None:
             bad = [e for e in test_envs if int(e) not in self.heldout_shards]
             if bad:
-                raise ValueError(f"test_envs {bad} have no held-out shard (env >= {HELDOUT_START}) under {str(root)!r}")
-        self.test_env_ids = sorted(self.heldout_shards) if test_envs is None else sorted({int(e) for e in test_envs})
+                raise ValueError(f"test_envs {bad} have no held-out shard (env >= {HELDOUT_START}) under "
+                                 f"{str(root)!r}")
+        self.test_env_ids = sorted(self.heldout_shards if test_envs is None else {int(e) for e in test_envs})
         self.test_set = None
+        self.space_name: Optional[str] = None    # "r3" or "se3", read off the shards by setup
         self._ready = False
 
     @staticmethod
@@ -319,8 +335,9 @@ class ExpertDataModule(pl.LightningDataModule):
         val = sorted({int(e) for e in val_envs})
         held = [e for e in val if e >= HELDOUT_START or e < 0]
         if held:
-            raise ValueError(f"val_envs {held} are not allowed: validation envs must lie in 0..{HELDOUT_START - 1} "
-                             f"(250..299 are the held-out test set)")
+            raise ValueError(f"val_envs {held} are not allowed: validation envs must lie in "
+                             f"0..{HELDOUT_START - 1} "
+                             f"({HELDOUT_START}.. are the held-out test set)")
         missing = [e for e in val if e not in available]
         if missing:
             raise ValueError(f"val_envs {missing} have no shard under the data root")
@@ -342,7 +359,8 @@ class ExpertDataModule(pl.LightningDataModule):
         if self.sha256 is None:
             return None
         if env not in self.sha256:
-            raise ValueError(f"shard {shard_name(env)} under {str(self.root)!r} is not a finished environment "
+            raise ValueError(f"shard {shard_name(env)} under {str(self.root)!r} is not a finished "
+                             "environment "
                              f"of its manifest.json (no sha256 to check it against)")
         return self.sha256[env]
 
@@ -354,12 +372,17 @@ class ExpertDataModule(pl.LightningDataModule):
     def _load_group(self, shards: dict[int, Path], envs: list[int]) -> Scene:
         """Validate/cache these envs, read their row info; return their stacked float32 scenes."""
         self.cache_dir.mkdir(parents=True, exist_ok=True)
-        scenes = []
+        scenes, spaces = [], set()
         for e in envs:
             self._ensure_cache(shards[e], e)
             with np.load(_cache_paths(self.cache_dir, e)["scene"], allow_pickle=False) as z:
                 scenes.append(Scene.from_dict({k: z[k] for k in SCENE_KEYS}))
                 self._rows[e] = (z["row_valid"], z["row_pair"])
+                spaces.add(str(z["space"]) if "space" in z.files else "r3")   # caches before poses: r3
+        spaces |= {self.space_name} - {None}          # the test split must match the training one
+        if len(spaces) > 1:
+            raise ValueError(f"data root {str(self.root)!r} mixes point-mass and rigid-body shards")
+        self.space_name = spaces.pop()
         return Scene.stack(scenes).to_torch(dtype=torch.float32)              # (E, ...) padded
 
     def setup(self, stage: Optional[str] = None) -> None:
@@ -391,7 +414,8 @@ class ExpertDataModule(pl.LightningDataModule):
                 first = list(dict.fromkeys(pair.tolist()))[:pairs_cap]
                 keep = keep[np.isin(pair, first)]
             c = valid[keep] if per_pair_cap is None else np.minimum(valid[keep], per_pair_cap)
-            rows.append(keep); counts.append(c)
+            rows.append(keep)
+            counts.append(c)
         files = [_cache_paths(self.cache_dir, e)["paths"] for e in envs]
         return ExpertPaths(files, rows, counts, range(offset, offset + len(envs)))
 

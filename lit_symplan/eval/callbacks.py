@@ -17,19 +17,16 @@
 * ``EpochsToLevel(monitor, levels)``: the first epoch at which the monitored rate reaches each
   level (the paper: the SO(2) backbone reaches any level 2-3x sooner), logged as
   ``epochs_to/<level>`` and written to ``<log_dir>/epochs_to_level.json``.
-Loggers are Lightning's; W&B runs offline unless WANDB_MODE says otherwise (sync later with
-``wandb sync``).
+Loggers are Lightning's; the CLI (``cli.train``) runs W&B offline unless WANDB_MODE says
+otherwise (sync later with ``wandb sync``).
 """
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 
 import lightning.pytorch as pl
 import torch
-
-os.environ.setdefault("WANDB_MODE", "offline")
 
 
 def _planner(pl_module):
@@ -159,6 +156,7 @@ def log_media(trainer, d: dict, history: list[dict], query: int = 0, views: dict
     for logger in trainer.loggers:
         if isinstance(logger, WandbLogger):
             import wandb
+
             from .show import query_figure
             fig = query_figure(d, query, max_paths=8)
             table = wandb.Table(data=[[h["epoch"], h["free"], h["best_of_k"]] for h in history],
@@ -183,7 +181,9 @@ def _mpl_query(d: dict, q: int):
     for k in range(min(8, d["samples"].shape[1])):
         p = d["samples"][q, k]
         ax.plot(p[:, 0], p[:, 1], p[:, 2], color="#2ca02c" if d["free"][q, k] else "#d62728", lw=1)
-    ax.set_xlim(-1, 1); ax.set_ylim(-1, 1); ax.set_zlim(-1, 1)
+    ax.set_xlim(-1, 1)
+    ax.set_ylim(-1, 1)
+    ax.set_zlim(-1, 1)
     ax.set_title(f"query {q}: {int(d['free'][q].sum())}/{d['free'].shape[1]} free", fontsize=8)
     return fig
 
@@ -197,7 +197,8 @@ class ResidualCallback(_EveryNEpochs):
             raise ValueError(f"action must be one of {ACTIONS}, got {action!r}")
         if every_n_epochs < 1 or K < 1 or steps < 1:
             raise ValueError(f"every_n_epochs, K, steps must be >= 1, got {every_n_epochs}, {K}, {steps}")
-        self.every_n_epochs, self.K, self.action, self.steps, self.seed = every_n_epochs, K, action, steps, seed
+        self.every_n_epochs, self.K, self.action = every_n_epochs, K, action
+        self.steps, self.seed = steps, seed
         self.envs, self.pairs = parse_env_range(envs), pairs
         self.history: list[dict] = []
         self._base = None
@@ -213,7 +214,7 @@ class ResidualCallback(_EveryNEpochs):
         pl_module.eval()
         try:
             field = pl_module.field
-            gen = torch.Generator().manual_seed(self.seed)      # CPU, as the objectives draw noise; same noise every time
+            gen = torch.Generator().manual_seed(self.seed)      # CPU, as objectives draw: the same noise
             states = flow_states(field, pl_module.objective.prior, base["scene"], base["start"], base["goal"],
                                  self.steps, gen)
             r = residual(field, states, K=self.K, action=self.action,
@@ -274,7 +275,8 @@ def _find_beside(ckpt_path, name: str, levels: int = 4) -> Path | None:
 
 
 def load_curve(ckpt_path) -> list[dict] | None:
-    """The held-out curve a run wrote (heldout_curve.json up to four directories above the ckpt: W&B nests save_dir/project/run/checkpoints)."""
+    """The held-out curve a run wrote (heldout_curve.json up to four directories above the ckpt:
+    W&B nests save_dir/project/run/checkpoints)."""
     f = _find_beside(ckpt_path, "heldout_curve.json")
     if f is None:
         return None

@@ -57,7 +57,8 @@ def endpoint_error(rule, start, goal, dtype=torch.float64) -> float:
     R, m, l = rule(s, g)
     phi_s = torch.einsum("bij,bj->bi", R, s - m)
     phi_g = torch.einsum("bij,bj->bi", R, g - m)
-    e1 = torch.zeros_like(s); e1[:, 0] = 1.0
+    e1 = torch.zeros_like(s)
+    e1[:, 0] = 1.0
     half = 0.5 * torch.linalg.norm(g - s, dim=-1)[:, None]          # l/2 measured, not the rule's l
     err = torch.maximum((phi_s + half * e1).abs().amax(-1), (phi_g - half * e1).abs().amax(-1))
     err = torch.maximum(err, (l - 2 * half[:, 0]).abs())
@@ -200,6 +201,7 @@ def rigid_motions(batch: int = 8, max_translation: float = 3.0):
     """Hypothesis strategy: T = (R (B,3,3), t (B,3)) float64 torch, row 0 from a hypothesis-chosen
     quaternion (so identity and axis rotations occur), the rest Haar-uniform from a seed."""
     from hypothesis import strategies as st
+
     from .se3 import quat_to_matrix, random_rigid_motion
 
     comp = st.floats(-1, 1, allow_nan=False, allow_infinity=False)

@@ -31,11 +31,12 @@ from .embeddings import TimeMLP
 from .local_geometry import local_geometry_features
 from .so2_layers import ComplexConv1d, RotNorm, SO2FiLM, magnitude
 from .so2_pointnet import SO2PointNetEncoder
-from .tcn import dilation_schedule, waypoint_index
+from .tcn import dilation_schedule, film_input, waypoint_index
 
 
 class SO2ResidualBlock(nn.Module):
-    def __init__(self, c0: int, c1: int, z_dim: int, zr_dim: int, dilation: int, kernel_size: int, groups: int):
+    def __init__(self, c0: int, c1: int, z_dim: int, zr_dim: int, dilation: int, kernel_size: int,
+                 groups: int):
         super().__init__()
         pad = dilation * (kernel_size - 1) // 2
         self.conv0 = nn.Conv1d(c0 + c1, c0, kernel_size, dilation=dilation, padding=pad)
@@ -61,8 +62,14 @@ class SO2EquivariantTCN(nn.Module):
     def __init__(self, channels: int = 176, n_blocks: int = 8,
                  dilations: Sequence[int] = (1, 2, 4, 8, 16, 32), cond_dim: int = 1,
                  time_dim: int = 116, local_geometry: bool = False,
-                 encoder: SO2PointNetEncoder | None = None, kernel_size: int = 3, groups: int = 8):
+                 encoder: SO2PointNetEncoder | None = None, kernel_size: int = 3, groups: int = 8,
+                 state_features: int = 3, velocity_dim: int = 3):
         super().__init__()
+        if (state_features, velocity_dim) != (3, 3):
+            raise ValueError("SO2EquivariantTCN is built for the point mass (state_features 3, velocity_dim "
+                             "3), "
+                             f"got {state_features}, {velocity_dim}")
+        self.state_features, self.velocity_dim = 3, 3
         if channels % 4:
             raise ValueError(f"SO2EquivariantTCN splits channels into C/2 invariant + C/4 complex: "
                              f"channels must be divisible by 4, got {channels}")
@@ -76,7 +83,8 @@ class SO2EquivariantTCN(nn.Module):
         self.local_geometry = bool(local_geometry)
         self.encoder = SO2PointNetEncoder() if encoder is None else encoder
         if not isinstance(self.encoder, SO2PointNetEncoder):
-            raise ValueError(f"SO2EquivariantTCN needs an SO2PointNetEncoder, got {type(self.encoder).__name__}")
+            raise ValueError("SO2EquivariantTCN needs an SO2PointNetEncoder, got "
+                             f"{type(self.encoder).__name__}")
         self.time = TimeMLP(time_dim)
         self.query = nn.Sequential(nn.Linear(cond_dim, time_dim), nn.SiLU(), nn.Linear(time_dim, time_dim)) \
             if cond_dim else None
@@ -85,7 +93,8 @@ class SO2EquivariantTCN(nn.Module):
         n_inv, n_rot = (5, 2) if self.local_geometry else (3, 1)
         self.inp0 = nn.Conv1d(n_inv, c0, 1)
         self.inp1 = ComplexConv1d(n_rot, c1, 1)
-        self.blocks = nn.ModuleList(SO2ResidualBlock(c0, c1, z_dim, self.encoder.rot_dim, d, kernel_size, groups)
+        self.blocks = nn.ModuleList(SO2ResidualBlock(c0, c1, z_dim, self.encoder.rot_dim, d, kernel_size,
+                                                     groups)
                                     for d in dilation_schedule(n_blocks, dilations))
         self.head0 = nn.Sequential(nn.GroupNorm(groups, c0), nn.SiLU(), nn.Conv1d(c0, 1, 1))
         self.head_norm = RotNorm(c1)
@@ -98,13 +107,7 @@ class SO2EquivariantTCN(nn.Module):
     def forward(self, x_f: torch.Tensor, t: torch.Tensor, scene_f: Scene, cond: Conditioning) -> torch.Tensor:
         """x_f (B, N, 3) reduced-frame waypoints, t (B,), scene_f batched -> v_f (B, N, 3)."""
         code, zr = self.encoder(scene_f, cond.obstacle_query)
-        parts = [self.time(t)]
-        if self.query is not None:
-            if cond.query.shape[-1] != self.cond_dim:
-                raise ValueError(f"network has cond_dim={self.cond_dim} but the frame supplies "
-                                 f"{cond.query.shape[-1]} query numbers")
-            parts.append(self.query(cond.query))
-        z = self.z_act(torch.cat(parts + [code], -1))
+        z = film_input(self, t, cond, code)
         xt = x_f.transpose(1, 2)                                            # (B, 3, N)
         w = xt[:, 1:3, None, :]                                             # (B, 2, 1, N)
         inv_in = [xt[:, :1], magnitude(w), waypoint_index(x_f).transpose(1, 2)]

@@ -27,8 +27,25 @@ import math
 import torch
 
 from ..constants import N_WAYPOINTS
-from .prior import (DEFAULT_PRIOR_STD, check_prior_modes, check_prior_std, check_steps, interior_mask,
-                    pin, prior_noise, sample_prior, straight_line)
+from .prior import (
+    DEFAULT_PRIOR_STD,
+    R3,
+    check_prior_modes,
+    check_prior_std,
+    check_steps,
+    interior_mask,
+    pin,
+    prior_noise,
+    sample_prior,
+    space_of,
+    straight_line,
+)
+
+
+def _euclidean_only(field, space) -> None:
+    space = space_of(field, space)
+    if space != R3:
+        raise ValueError(f"DDPM works on Euclidean3 (the point mass) only, not {space!r}: use FlowMatching")
 
 
 class DDPM:
@@ -51,7 +68,8 @@ class DDPM:
 
     def __repr__(self) -> str:
         return (f"DDPM(steps={self.steps}, prior_std={self.prior_std}, train_timesteps={self.T}, "
-                f"eta={self.eta}" + ("" if self.prior_modes is None else f", prior_modes={self.prior_modes}") + ")")
+                f"eta={self.eta}" + ("" if self.prior_modes is None else f", prior_modes={self.prior_modes}")
+                + ")")
 
     def prior(self, start, goal, generator: torch.Generator | None = None) -> torch.Tensor:
         return sample_prior(start, goal, self.prior_std, self.prior_modes, N_WAYPOINTS, generator)
@@ -73,7 +91,8 @@ class DDPM:
         y_k = a.sqrt() * y0 + (1 - a).sqrt() * eps
         return line + self.prior_std * y_k, a.sqrt() * eps - (1 - a).sqrt() * y0
 
-    def loss(self, field, batch: dict, generator: torch.Generator | None = None) -> torch.Tensor:
+    def loss(self, field, batch: dict, generator: torch.Generator | None = None, space=None) -> torch.Tensor:
+        _euclidean_only(field, space)
         x1, s, g = batch["paths"], batch["start"], batch["goal"]
         B = x1.shape[0]
         k = torch.randint(1, self.T + 1, (B,), generator=generator).to(x1.device)
@@ -104,7 +123,7 @@ class DDPM:
         y = (x - line) / self.prior_std
         B = x.shape[0]
         for k, k_next in zip(ks[:-1], ks[1:]):
-            a = float(self.alpha_bar[k]); a_next = float(self.alpha_bar[k_next])
+            a, a_next = float(self.alpha_bar[k]), float(self.alpha_bar[k_next])
             t = torch.full((B,), 1 - k / self.T, dtype=x.dtype, device=x.device)
             v = field(line + self.prior_std * y, t, scene, start, goal)
             y0 = math.sqrt(a) * y - math.sqrt(1 - a) * v

@@ -7,9 +7,15 @@ from hypothesis import strategies as st
 
 from lit_symplan.benchmark import heldout_problems, make_scene, make_scenes
 from lit_symplan.constants import ROBOT_RADIUS, SPACING
-from lit_symplan.geometry import (Scene, collision_free, path_clearance, resample_path,
-                                  resample_paths_padded, sdf)
-from lit_symplan.geometry import compiled
+from lit_symplan.geometry import (
+    Scene,
+    collision_free,
+    compiled,
+    path_clearance,
+    resample_path,
+    resample_paths_padded,
+    sdf,
+)
 from lit_symplan.geometry.testing import assert_property
 
 seeds = st.integers(0, 2 ** 31)
@@ -186,7 +192,8 @@ def test_segment_free_agrees_with_dense_check(seed, env):
         dense = compiled.min_sdf_along_paths(np.stack([a[i], b[i]]), scene, spacing=1e-4) - ROBOT_RADIUS
         if abs(dense) < 1e-4:
             continue
-        assert compiled.segment_free(*a[i], *b[i], ROBOT_RADIUS, *arrs, len(arrs[1]), len(arrs[3]), 1e-4) == (dense > 0)
+        assert compiled.segment_free(*a[i], *b[i], ROBOT_RADIUS, *arrs, len(arrs[1]), len(arrs[3]),
+                                     1e-4) == (dense > 0)
 
 
 def test_segment_free_guards():

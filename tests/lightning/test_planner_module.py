@@ -7,8 +7,14 @@ from pathlib import Path
 import pytest
 import torch
 
-from lit_symplan.lightning import EMAWarmupAverage, PlannerModule, WarmupCosine, build_module, is_plain
-from lit_symplan.lightning import model_config_from_files
+from lit_symplan.lightning import (
+    EMAWarmupAverage,
+    PlannerModule,
+    WarmupCosine,
+    build_module,
+    is_plain,
+    model_config_from_files,
+)
 
 CONFIGS = Path(__file__).resolve().parents[2] / "configs"
 
@@ -62,7 +68,8 @@ def test_module_from_python_objects_stores_no_objects(tiny_config):
 
 
 @pytest.mark.parametrize("kw,match", [({"lr": 0.0}, "lr"), ({"ema_decay": 1.0}, "ema_decay"),
-                                      ({"min_lr_ratio": 2.0}, "min_lr_ratio"), ({"warmup_steps": -1}, "warmup")])
+                                      ({"min_lr_ratio": 2.0}, "min_lr_ratio"), ({"warmup_steps": -1},
+                                                                                "warmup")])
 def test_bad_hyperparameters(tiny_config, kw, match):
     with pytest.raises(ValueError, match=match):
         build_module({**tiny_config, **kw})

@@ -1,6 +1,8 @@
 import numpy as np
 import pytest
-from hypothesis import given, strategies as st
+from helpers import blocked_problems
+from hypothesis import given
+from hypothesis import strategies as st
 
 from lit_symplan.benchmark import make_scene
 from lit_symplan.geometry import sdf
@@ -8,8 +10,6 @@ from lit_symplan.planners import TrajOpt
 from lit_symplan.planners.common import SceneArrays, straight_line
 from lit_symplan.planners.distance_kernel import primitive_distances
 from lit_symplan.planners.trajopt import _samples
-
-from helpers import blocked_problems
 
 
 @pytest.fixture(scope="module")
@@ -25,7 +25,8 @@ def test_primitive_distances_match_scene_sdf_and_gradients(seed):
     assert np.allclose(D.min(1), sdf(P, scene), atol=1e-12)
     h = 1e-6
     for c in range(3):
-        e = np.zeros(3); e[c] = h
+        e = np.zeros(3)
+        e[c] = h
         Dp, _ = primitive_distances(P + e, *SceneArrays(scene).full)
         Dm, _ = primitive_distances(P - e, *SceneArrays(scene).full)
         assert np.allclose((Dp - Dm) / (2 * h), G[..., c], atol=1e-4)
