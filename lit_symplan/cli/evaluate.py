@@ -153,10 +153,10 @@ def _load_planner(args):
 
 def run(args) -> dict:
     from ..benchmark import parse_env_range, problems_hash
+    from ..eval.compute_matched import compute_matched_metrics, main_steps, parse_steps
     from ..eval.floors import compute_floors
     from ..eval.metrics import summarize
     from ..eval.protocol import check_seen_envs, evaluate_classical, evaluate_sampler, problem_set
-    from ..eval.compute_matched import compute_matched_metrics, main_steps, parse_steps
     from ..eval.results import validate_results
 
     planner = _load_planner(args) if args.ckpt else None
@@ -186,8 +186,9 @@ def run(args) -> dict:
         evals_per_step = network_evals_per_step(planner)
         by_steps = {}
         for s in [steps] + [s for s in steps_list if s != steps]:
-            by_steps[s] = evaluate_sampler(planner, problems, scenes, samples=samples, steps=s, seed=args.seed,
-                                           chunk=args.chunk, progress=not args.no_progress, name=name)
+            by_steps[s] = evaluate_sampler(planner, problems, scenes, samples=samples, steps=s,
+                                           seed=args.seed, chunk=args.chunk,
+                                           progress=not args.no_progress, name=name)
         d = by_steps[steps]
         from ..eval.callbacks import load_curve, load_epochs_to_level
         meta = {"ckpt": str(args.ckpt), **_checkpoint_meta(args.ckpt)}

@@ -28,8 +28,7 @@ def main(argv=None, command: str = "export-ompl") -> int:
     from pathlib import Path
 
     from ..data.shards import atomic_write_bytes
-    from ..eval.ompl_log import benchmark_log, data_date, load_entries, write_database
-    from ..eval.ompl_log import check_experiment_name
+    from ..eval.ompl_log import benchmark_log, check_experiment_name, data_date, load_entries, write_database
     check_experiment_name(args.experiment)
     if args.time_limit < 0:
         raise ValueError(f"--time-limit must be >= 0 seconds, got {args.time_limit}")

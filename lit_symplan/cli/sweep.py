@@ -134,7 +134,8 @@ def run_identity_args(cell: str, suffix: str, seed: int, scale_path: str | None)
     if cell.startswith("rigid/"):
         return []
     scale = Path(scale_path).stem if scale_path else "base"
-    return [f"--run.scale={scale}", f"--run.name={cell}{suffix}-{scale}-s{seed}", f"--run.group={cell}{suffix}"]
+    return [f"--run.scale={scale}", f"--run.name={cell}{suffix}-{scale}-s{seed}",
+            f"--run.group={cell}{suffix}"]
 
 
 def plan_runs(grid: dict) -> list[Run]:

@@ -46,8 +46,12 @@ def _build_cli_class():
     from lightning.pytorch.cli import LightningCLI
 
     from ..lightning.checkpoint import EpochCheckpoint, newest_last_checkpoint
-    from ..lightning.wandb_run import (add_dashboard_callbacks, add_run_arguments, apply_identity,
-                                      save_dir_under_root)
+    from ..lightning.wandb_run import (
+        add_dashboard_callbacks,
+        add_run_arguments,
+        apply_identity,
+        save_dir_under_root,
+    )
 
     class SymplanCLI(LightningCLI):
         """LightningCLI with the project's links, forced checkpointing and W&B-offline default."""

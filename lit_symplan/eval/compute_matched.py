@@ -45,7 +45,8 @@ def compute_matched_metrics(d, steps: int | None = None, evals_per_step: int | N
     out = {"best_of_n": best_of_n_record(np.asarray(d["free"], bool)),
            "check_seconds_per_query": time_dense_check(d)}
     if steps is not None and evals_per_step is not None:
-        out.update(network_evals_per_step=int(evals_per_step), nfe_per_sample=int(steps) * int(evals_per_step))
+        out.update(network_evals_per_step=int(evals_per_step),
+                   nfe_per_sample=int(steps) * int(evals_per_step))
     return out
 
 

@@ -18,7 +18,8 @@ import numpy as np  # noqa: E402
 
 CLASSICAL_STYLE = dict(ls="--", lw=1.2)
 # classical planners at the same level (RRT-Connect and the expert both at 100%) stay visible
-LEVEL_STYLES = [dict(ls="--", lw=2.4), dict(ls=":", lw=1.6), dict(ls="-.", lw=1.2), dict(ls=(0, (1, 3)), lw=2.0)]
+LEVEL_STYLES = [dict(ls="--", lw=2.4), dict(ls=":", lw=1.6), dict(ls="-.", lw=1.2),
+                dict(ls=(0, (1, 3)), lw=2.0)]
 YLIM = (0, 105)
 
 
@@ -32,7 +33,8 @@ def _empty(ax, what):
 
 
 def _level_line(ax, c, color, i):
-    ax.axhline(c.y[0], color=color, label=f"{c.label} ({c.kind}) {c.y[0]:.1f}%", **LEVEL_STYLES[i % len(LEVEL_STYLES)])
+    ax.axhline(c.y[0], color=color, label=f"{c.label} ({c.kind}) {c.y[0]:.1f}%",
+               **LEVEL_STYLES[i % len(LEVEL_STYLES)])
     ax.axhspan(c.lo[0], c.hi[0], color=color, alpha=0.12, lw=0)
 
 
@@ -93,7 +95,8 @@ def success_vs_seconds(c):
             ax.plot(curve.x, curve.y, marker="o", ms=3, color=color, label=f"{curve.label} (learned)")
             ax.fill_between(curve.x, curve.lo, curve.hi, color=color, alpha=0.2, lw=0)
             for x, y, s in zip(curve.x, curve.y, curve.notes.get("steps", [])):
-                ax.annotate(f"{s}", (x, y), textcoords="offset points", xytext=(2, -8), fontsize=6, color=color)
+                ax.annotate(f"{s}", (x, y), textcoords="offset points", xytext=(2, -8), fontsize=6,
+                            color=color)
         else:
             ax.errorbar(curve.x, curve.y, yerr=yerr, fmt="s", ms=5, capsize=3, color=color,
                         label=f"{curve.label} ({curve.kind})")

@@ -121,7 +121,8 @@ def collect_curves(runs: list[dict], n_boot: int = N_BOOT, seed: int = 0) -> Cur
             bnum, bden = per_env_best(d)
             lo, hi = _band(bnum, bden, idx)
             out.seconds.append(Curve(label, kind, np.array([m["seconds_per_query"]]),
-                                     np.array([100 * bnum.sum() / bden.sum()]), np.array([lo]), np.array([hi])))
+                                     np.array([100 * bnum.sum() / bden.sum()]),
+                                     np.array([lo]), np.array([hi])))
             continue
         xs, fr, flo, fhi, secs, sr, slo, shi, steps = [], [], [], [], [], [], [], [], []
         for p, folder in _steps_points(m):
@@ -133,11 +134,13 @@ def collect_curves(runs: list[dict], n_boot: int = N_BOOT, seed: int = 0) -> Cur
             steps.append(p["steps"])
             fr.append(100 * fnum.sum() / fden.sum())
             lo, hi = _band(fnum, fden, idx)
-            flo.append(lo); fhi.append(hi)
+            flo.append(lo)
+            fhi.append(hi)
             secs.append(p["seconds_per_query"] + (p.get("check_seconds_per_query") or 0.0))
             sr.append(100 * bnum.sum() / bden.sum())
             lo, hi = _band(bnum, bden, idx)
-            slo.append(lo); shi.append(hi)
+            slo.append(lo)
+            shi.append(hi)
         out.nfe.append(Curve(label, kind, np.array(xs, float), np.array(fr), np.array(flo), np.array(fhi),
                              {"steps": steps}))
         out.seconds.append(Curve(label, kind, np.array(secs), np.array(sr), np.array(slo), np.array(shi),

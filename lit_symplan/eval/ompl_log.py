@@ -35,10 +35,10 @@ from pathlib import Path
 import numpy as np
 
 PICKS = ("shortest", "clearance")
-RUN_PROPERTIES = (("time", "REAL"), ("sampling time", "REAL"), ("check time", "REAL"), ("solved", "BOOLEAN"),
-                  ("solution length", "REAL"), ("solution clearance", "REAL"), ("solution smoothness", "REAL"),
-                  ("samples", "INTEGER"), ("free samples", "INTEGER"), ("environment", "INTEGER"),
-                  ("pair", "INTEGER"))
+RUN_PROPERTIES = (("time", "REAL"), ("sampling time", "REAL"), ("check time", "REAL"),
+                  ("solved", "BOOLEAN"), ("solution length", "REAL"), ("solution clearance", "REAL"),
+                  ("solution smoothness", "REAL"), ("samples", "INTEGER"), ("free samples", "INTEGER"),
+                  ("environment", "INTEGER"), ("pair", "INTEGER"))
 
 
 def path_lengths(paths) -> np.ndarray:
@@ -147,7 +147,8 @@ def benchmark_log(entries: list[tuple[dict, dict]], experiment: str = DEFAULT_EX
         try:
             same_problems(first, d)
         except ValueError as exc:
-            raise ValueError(f"{m.get('dir')} and {first_m.get('dir')} are not one experiment: {exc}") from None
+            raise ValueError(f"{m.get('dir')} and {first_m.get('dir')} are not one experiment: "
+                             f"{exc}") from None
     names = planner_names([m for _, m in entries])
     runs = [planner_runs(d, m, pick) for d, m in entries]
     Q = np.shape(first["free"])[0]
@@ -165,7 +166,8 @@ def benchmark_log(entries: list[tuple[dict, dict]], experiment: str = DEFAULT_EX
              f"PointMass3D held-out protocol: {Q} queries over {len(envs)} environments "
              f"({min(envs)}..{max(envs)}), problems_hash {first_m.get('problems_hash', '?')}.",
              "One run per query; a learned planner returns its "
-             + ("shortest" if pick == "shortest" else "largest-clearance") + " free sample (dense check, spacing 0.01).",
+             + ("shortest" if pick == "shortest" else "largest-clearance")
+             + " free sample (dense check, spacing 0.01).",
              "|>>>",
              "<<<|", *devices, "|>>>",
              f"{int(seed)} is the random seed",
@@ -220,6 +222,7 @@ def write_database(log_path, db_path) -> Path:
     import contextlib
     import io
     import os
+
     from ompl.tools import computeViews, readBenchmarkLog
     db_path = Path(db_path)
     tmp = db_path.with_name(f".{db_path.name}.tmp")

@@ -4,8 +4,9 @@ Tables: floors (Table floors, plus the floors measured on the same problems), tw
 + local geometry), replications (rigid body, DDPM), and the other cells (query-conditioned,
 translation, the mechanisms against their own baseline); ``write_report`` adds the
 compute-matched curves (curves.py: success against samples, network evaluations and seconds,
-learned beside classical, each with its paired-bootstrap band) as a table and three figures. Our cells are mean +/- SE across the
-runs given for that cell (``runs.cell_stat``); a cell with no run reads "not run".
+learned beside classical, each with its paired-bootstrap band) as a table and three figures.
+Our cells are mean +/- SE across the runs given for that cell (``runs.cell_stat``); a cell with
+no run reads "not run".
 """
 from __future__ import annotations
 

@@ -149,7 +149,9 @@ def add_dashboard_callbacks(cfg) -> list[str]:
     if every < 1:
         raise ValueError(f"run.dashboard_every must be >= 1 epochs, got {every}")
     callbacks = trainer.get("callbacks")
-    callbacks = [] if callbacks is None else (list(callbacks) if isinstance(callbacks, (list, tuple)) else [callbacks])
+    if callbacks is None:
+        callbacks = []
+    callbacks = list(callbacks) if isinstance(callbacks, (list, tuple)) else [callbacks]
     present = {str(_get(c, "class_path") or f"{type(c).__module__}.{type(c).__name__}") for c in callbacks}
     added = []
     for cp in (HELDOUT_CALLBACK, RESIDUAL_CALLBACK):
@@ -171,4 +173,5 @@ def add_run_arguments(parser) -> None:
     parser.add_argument("--run.tags", type=list[str], default=[], help="extra W&B tags")
     parser.add_argument("--run.dashboard", type=bool, default=True,
                         help="with a W&B logger, add the held-out and residual callbacks on fixed queries")
-    parser.add_argument("--run.dashboard_every", type=int, default=1, help="epochs between dashboard measurements")
+    parser.add_argument("--run.dashboard_every", type=int, default=1,
+                        help="epochs between dashboard measurements")

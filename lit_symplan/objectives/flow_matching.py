@@ -36,7 +36,6 @@ from .prior import (
     space_of,
 )
 
-
 TIME_SAMPLINGS = ("uniform", "logit_normal")
 
 
@@ -55,7 +54,8 @@ class FlowMatching:
             raise ValueError(f"time_sampling must be one of {TIME_SAMPLINGS}, got {time_sampling!r}")
         if not logit_std > 0:
             raise ValueError(f"logit_std must be > 0, got {logit_std}")
-        self.time_sampling, self.logit_mean, self.logit_std = time_sampling, float(logit_mean), float(logit_std)
+        self.time_sampling = time_sampling
+        self.logit_mean, self.logit_std = float(logit_mean), float(logit_std)
 
     def __repr__(self) -> str:
         modes = "" if self.prior_modes is None else f", prior_modes={self.prior_modes}"
@@ -65,7 +65,8 @@ class FlowMatching:
             f", time_sampling='logit_normal', logit_mean={self.logit_mean}, logit_std={self.logit_std}")
         return f"FlowMatching(steps={self.steps}, prior_std={self.prior_std}{modes}{rot}{times})"
 
-    def sample_times(self, n: int, dtype: torch.dtype, generator: torch.Generator | None = None) -> torch.Tensor:
+    def sample_times(self, n: int, dtype: torch.dtype,
+                     generator: torch.Generator | None = None) -> torch.Tensor:
         """n training times in (0, 1): uniform, or logit-normal (see the module docstring)."""
         if self.time_sampling == "uniform":
             return torch.rand(n, generator=generator, dtype=dtype)

@@ -5,6 +5,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from eval_helpers import StraightPlanner
 
 import lit_symplan.planners as planners_pkg
 from lit_symplan.cli.main import main as cli
@@ -12,8 +13,6 @@ from lit_symplan.eval.best_of_n import best_of_n
 from lit_symplan.eval.compute_matched import main_steps, network_evals_per_step, parse_steps
 from lit_symplan.eval.curves import collect_curves
 from lit_symplan.eval.runs import load_run
-
-from eval_helpers import StraightPlanner
 
 COMMON = ["--envs", "250-252", "--pairs", "2", "--no-progress", "--no-floors"]
 
@@ -113,5 +112,6 @@ def test_steps_helpers_and_the_cli_refusals(capsys, monkeypatch):
 
 def test_frame_averaging_counts_k_network_calls_per_step():
     from lit_symplan.frames import FrameAveraging, Reduced
-    assert network_evals_per_step(SimpleNamespace(field=SimpleNamespace(frame=FrameAveraging(Reduced(), k=4)))) == 4
+    fa = SimpleNamespace(field=SimpleNamespace(frame=FrameAveraging(Reduced(), k=4)))
+    assert network_evals_per_step(fa) == 4
     assert network_evals_per_step(SimpleNamespace(field=SimpleNamespace(frame=Reduced()))) == 1

@@ -6,6 +6,7 @@ import sqlite3
 
 import numpy as np
 import pytest
+from eval_helpers import StraightPlanner
 
 import lit_symplan.planners as planners_pkg
 from lit_symplan.benchmark import problems_hash
@@ -17,8 +18,6 @@ from lit_symplan.eval.metrics import summarize
 from lit_symplan.eval.ompl_log import smoothness
 from lit_symplan.eval.protocol import evaluate_sampler, problem_set
 from lit_symplan.eval.results import load_results
-
-from eval_helpers import StraightPlanner
 
 ENVS, PAIRS = "250-252", 4
 
@@ -66,7 +65,8 @@ def test_ompl_reader_builds_the_database_with_every_run(two_planners, tmp_path):
     con = read_with_ompl(log, tmp_path / "ompl_read.db")
     (exp,) = con.execute("SELECT * FROM experiments").fetchall()
     Q = 3 * PAIRS
-    assert exp["name"] == "pointmass3d_heldout" and exp["runcount"] == Q and exp["version"] == "lit_symplan 0.1.0"
+    assert exp["name"] == "pointmass3d_heldout" and exp["runcount"] == Q
+    assert exp["version"] == "lit_symplan 0.1.0"
     names = {r["id"]: r["name"] for r in con.execute("SELECT * FROM plannerConfigs")}
     assert sorted(names.values()) == ["prior_sampler", "straight"]
     assert {r[0] for r in con.execute("SELECT plannerid FROM bestPlannerConfigs")} == set(names)
@@ -90,9 +90,10 @@ def test_ompl_reader_builds_the_database_with_every_run(two_planners, tmp_path):
             continue
         k = int(np.argmin(np.where(free[q], lengths[q], np.inf)))           # the shortest free sample
         assert r["solution_length"] == pytest.approx(lengths[q, k])
-        assert r["solution_clearance"] == pytest.approx(learned["clearance"][q, k]) and r["solution_clearance"] >= 0
-        assert r["solution_smoothness"] == pytest.approx(ompl_smoothness(learned["samples"][q, k].astype(np.float64)),
-                                                         rel=1e-9, abs=1e-12)
+        assert r["solution_clearance"] == pytest.approx(learned["clearance"][q, k])
+        assert r["solution_clearance"] >= 0
+        smooth = ompl_smoothness(learned["samples"][q, k].astype(np.float64))
+        assert r["solution_smoothness"] == pytest.approx(smooth, rel=1e-9, abs=1e-12)
     straight = load_results(two_planners / "straight")
     sid = next(i for i, n in names.items() if n == "straight")
     solved = [r[0] for r in con.execute("SELECT solved FROM runs WHERE plannerid = ? ORDER BY id", (sid,))]

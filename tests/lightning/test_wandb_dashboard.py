@@ -43,7 +43,8 @@ def read_offline_run(run_dir: Path) -> dict:
 
 
 def fit_cmd(shards, root, cell="reduced", *extra):
-    return ["fit", "--config", str(CONFIGS / "cells" / f"{cell}.yaml"), "--config", str(CONFIGS / "scale" / "tiny.yaml"),
+    return ["fit", "--config", str(CONFIGS / "cells" / f"{cell}.yaml"),
+            "--config", str(CONFIGS / "scale" / "tiny.yaml"),
             "--data.root", str(shards), "--trainer.default_root_dir", str(root),
             "--trainer.enable_progress_bar", "false", "--trainer.enable_model_summary", "false", *extra]
 
@@ -60,7 +61,8 @@ def test_offline_run_files_carry_name_group_tags_and_dashboard_keys(tiny_shards,
     env = {k: v for k, v in os.environ.items() if k != "WANDB_SERVICE"}
     cmd = fit_cmd(tiny_shards, root, "reduced_local", "--trainer.max_epochs", "1", "--seed_everything", "3",
                   "--run.tags", "[probe]")
-    r = subprocess.run([sys.executable, "-m", "lit_symplan", *cmd], capture_output=True, text=True, timeout=600,
+    r = subprocess.run([sys.executable, "-m", "lit_symplan", *cmd], capture_output=True, text=True,
+                       timeout=600,
                        env={**env, "WANDB_MODE": "offline", "OMP_NUM_THREADS": "1"})
     assert r.returncode == 0, r.stderr[-3000:]
     (run_dir,) = (root / "wandb").glob("offline-run-*")
@@ -92,7 +94,8 @@ def test_dashboard_can_be_turned_off_and_other_loggers_are_left_alone(tiny_shard
     assert cli.trainer.logger._wandb_init["name"] == "mine" and "x" in cli.trainer.logger._wandb_init["tags"]
     assert "scale:tiny" in cli.trainer.logger._wandb_init["tags"]
     assert Path(cli.trainer.logger.save_dir) == tmp_path / "d"
-    cli = make_cli(fit_cmd(tiny_shards, tmp_path / "e", "reduced", "--trainer.logger", "WandbLogger"), run=False)
+    cli = make_cli(fit_cmd(tiny_shards, tmp_path / "e", "reduced", "--trainer.logger", "WandbLogger"),
+                   run=False)
     assert Path(cli.trainer.logger.save_dir) == tmp_path / "e"        # not the working directory
     assert cli.trainer.logger._wandb_init["group"] == "reduced"
 
@@ -122,14 +125,17 @@ def test_sweep_passes_the_names_and_groups_fit_gives_itself(tiny_shards, tmp_pat
 def test_identity_of_configs():
     cfg = {"seed_everything": 2, "config": ["configs/cells/world.yaml", "configs/scale/paper.yaml"],
            "data": {"train_envs": [0, 1, 2]},
-           "model": {"name": "world_se3_aug", "augmentation": {"class_path": "lit_symplan.frames.SE3Augmentation"},
+           "model": {"name": "world_se3_aug",
+                     "augmentation": {"class_path": "lit_symplan.frames.SE3Augmentation"},
                      "objective": {"class_path": "lit_symplan.objectives.DDPM"},
-                     "field": {"init_args": {"frame": {"class_path": "lit_symplan.frames.World"},
-                                             "network": {"class_path": "lit_symplan.models.SO2EquivariantTCN"}}}}}
+                     "field": {"init_args": {
+                         "frame": {"class_path": "lit_symplan.frames.World"},
+                         "network": {"class_path": "lit_symplan.models.SO2EquivariantTCN"}}}}}
     ident = run_identity(cfg)
     assert ident["name"] == "world_se3_aug-paper-s2" and ident["group"] == "world_se3_aug"
     assert ident["tags"] == ["frame:World", "mechanism:SE3Augmentation", "mechanism:SO2EquivariantTCN",
                              "objective:DDPM", "scale:paper", "train_envs:3"]
     assert scale_from_configs(["configs/cells/reduced.yaml"]) == "base"
     cfg["run"] = {"name": "n", "group": "g", "scale": "s", "tags": ["t"]}
-    assert run_identity(cfg) == {"name": "n", "group": "g", "tags": ident["tags"][:-2] + ["scale:s", "train_envs:3", "t"]}
+    tags = ident["tags"][:-2] + ["scale:s", "train_envs:3", "t"]
+    assert run_identity(cfg) == {"name": "n", "group": "g", "tags": tags}
