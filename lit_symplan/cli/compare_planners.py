@@ -10,6 +10,7 @@ report and ``evaluate --recheck``) and DIR/table.md, and prints the table. ``hyb
 without guidance, ``hybrid+guided`` (the same checkpoint) with the ``--guidance-*`` settings, so
 both can sit in one interleaved run; only they read ``--ckpt``.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -23,17 +24,27 @@ HYBRIDS = ("hybrid", "hybrid+guided")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="python -m lit_symplan compare-planners",
-                                 description="Hybrid and classical planners, interleaved on the same problems.")
+    ap = argparse.ArgumentParser(
+        prog="python -m lit_symplan compare-planners",
+        description="Hybrid and classical planners, interleaved on the same problems.",
+    )
     ap.add_argument("--ckpt", default=None, help="checkpoint of the hybrid's learned sampler")
-    ap.add_argument("--planners", nargs="+", default=list(DEFAULT_PLANNERS),
-                    help=f"planners to compare (default {' '.join(DEFAULT_PLANNERS)})")
+    ap.add_argument(
+        "--planners",
+        nargs="+",
+        default=list(DEFAULT_PLANNERS),
+        help=f"planners to compare (default {' '.join(DEFAULT_PLANNERS)})",
+    )
     ap.add_argument("--envs", default="250-299", help="held-out environments (250..299)")
     ap.add_argument("--pairs", type=int, default=10, help="start-goal pairs per environment")
     ap.add_argument("--seed", type=int, default=0, help="planning seed (rng per query = (seed, query))")
     ap.add_argument("--steps", type=int, default=8, help="the hybrid's integration steps")
-    ap.add_argument("--precision", default="auto", choices=["auto", "32", "bf16"],
-                    help="the hybrid's network precision while sampling")
+    ap.add_argument(
+        "--precision",
+        default="auto",
+        choices=["auto", "32", "bf16"],
+        help="the hybrid's network precision while sampling",
+    )
     ap.add_argument("--device", default="cpu", help="torch device of the hybrid's sampler")
     ap.add_argument("--out", default="results/compare_planners", help="output directory")
     ap.add_argument("--no-progress", action="store_true")
@@ -45,6 +56,7 @@ def build_parser() -> argparse.ArgumentParser:
 def build_planners(args) -> tuple[dict, dict]:
     """-> ({name: planner}, {name: extra config}) for args.planners, in order."""
     from ..planners import PLANNERS
+
     if len(set(args.planners)) != len(args.planners):
         raise ValueError(f"--planners lists a planner twice: {args.planners}")
     unknown = [n for n in args.planners if n not in HYBRIDS and n not in PLANNERS]
@@ -65,12 +77,18 @@ def build_planners(args) -> tuple[dict, dict]:
             if not Path(args.ckpt).exists():
                 raise FileNotFoundError(f"checkpoint {args.ckpt} does not exist")
             from .. import Planner
+
             if sampler is None:
-                sampler = Planner.from_checkpoint(args.ckpt, map_location=args.device, precision=args.precision)
+                sampler = Planner.from_checkpoint(
+                    args.ckpt, map_location=args.device, precision=args.precision
+                )
             g = guidance if n == "hybrid+guided" else None
             planners[n] = hybrid_from_args(sampler, args, g)
-            extra[n] = {"hybrid": planners[n].describe(), "precision": sampler.sample_precision,
-                        **({} if g is None else {"guidance": g.describe()})}
+            extra[n] = {
+                "hybrid": planners[n].describe(),
+                "precision": sampler.sample_precision,
+                **({} if g is None else {"guidance": g.describe()}),
+            }
         else:
             planners[n] = PLANNERS[n]()
             extra[n] = {"precision": None}
@@ -98,11 +116,23 @@ def run(args) -> tuple[list[dict], Path]:
     for n, (d, infos) in runs.items():
         m = summarize(d)
         m["shape"] = results_shape(d)
-        m.update(cell=n, tags={"interleaved_with": list(planners)},
-                 config={"envs": args.envs, "pairs": args.pairs, "samples": 1, "steps": args.steps,
-                         "seed": args.seed, "clutter": None, "chunk": 1, "pairs_from": "heldout_stream",
-                         "scenes": scenes_label, **extra[n]},
-                 problems_hash=problems_hash(problems))
+        m.update(
+            cell=n,
+            tags={"interleaved_with": list(planners)},
+            config={
+                "envs": args.envs,
+                "pairs": args.pairs,
+                "samples": 1,
+                "steps": args.steps,
+                "seed": args.seed,
+                "clutter": None,
+                "chunk": 1,
+                "pairs_from": "heldout_stream",
+                "scenes": scenes_label,
+                **extra[n],
+            },
+            problems_hash=problems_hash(problems),
+        )
         if n in HYBRIDS:
             m.update(ckpt=str(args.ckpt), **_checkpoint_meta(args.ckpt))
         records[n] = add_query_records(m, d, infos)
@@ -117,6 +147,7 @@ def run(args) -> tuple[list[dict], Path]:
 def main(argv=None, command: str = "compare-planners") -> int:
     args = build_parser().parse_args(argv)
     from ..eval.planner_comparison import comparison_markdown
+
     rows, out = run(args)
     print(comparison_markdown(rows))
     print(f"wrote {out}/<planner>/ and {out}/table.md", file=sys.stderr)

@@ -5,6 +5,7 @@
         [--guidance-margin M] [--guidance-final-steps F]       (objectives/guidance.py)
     --hybrid-samples N --hybrid-select shortest|clearance --hybrid-repair K   (planners/hybrid.py)
 """
+
 from __future__ import annotations
 
 import argparse
@@ -12,16 +13,37 @@ import argparse
 
 def add_guidance_args(ap: argparse.ArgumentParser) -> None:
     from ..objectives.guidance import DEFAULT_FINAL_STEPS, DEFAULT_MARGIN, DEFAULT_SCHEDULE, SCHEDULES
-    g = ap.add_argument_group("cost guidance (off unless --guidance-weight is given; never the paper's cells)")
-    g.add_argument("--guidance-weight", type=float, default=None, metavar="W",
-                   help="add -W s(t) grad C(x) to the velocity at every step, C = collision hinge on the exact SDF")
-    g.add_argument("--guidance-schedule", default=DEFAULT_SCHEDULE, choices=sorted(SCHEDULES),
-                   help=f"s(t) over flow time (default {DEFAULT_SCHEDULE})")
-    g.add_argument("--guidance-margin", type=float, default=DEFAULT_MARGIN,
-                   help=f"the hinge is max(0, rho + margin - sdf) (default {DEFAULT_MARGIN})")
-    g.add_argument("--guidance-final-steps", type=int, default=DEFAULT_FINAL_STEPS, metavar="F",
-                   help=f"guidance-only steps after the last Euler step, no network evaluation "
-                        f"(default {DEFAULT_FINAL_STEPS})")
+
+    g = ap.add_argument_group(
+        "cost guidance (off unless --guidance-weight is given; never the paper's cells)"
+    )
+    g.add_argument(
+        "--guidance-weight",
+        type=float,
+        default=None,
+        metavar="W",
+        help="add -W s(t) grad C(x) to the velocity at every step, C = collision hinge on the exact SDF",
+    )
+    g.add_argument(
+        "--guidance-schedule",
+        default=DEFAULT_SCHEDULE,
+        choices=sorted(SCHEDULES),
+        help=f"s(t) over flow time (default {DEFAULT_SCHEDULE})",
+    )
+    g.add_argument(
+        "--guidance-margin",
+        type=float,
+        default=DEFAULT_MARGIN,
+        help=f"the hinge is max(0, rho + margin - sdf) (default {DEFAULT_MARGIN})",
+    )
+    g.add_argument(
+        "--guidance-final-steps",
+        type=int,
+        default=DEFAULT_FINAL_STEPS,
+        metavar="F",
+        help=f"guidance-only steps after the last Euler step, no network evaluation "
+        f"(default {DEFAULT_FINAL_STEPS})",
+    )
 
 
 def guidance_from_args(args):
@@ -29,25 +51,53 @@ def guidance_from_args(args):
     if args.guidance_weight is None:
         return None
     from ..objectives.guidance import CollisionGuidance
-    return CollisionGuidance(weight=args.guidance_weight, schedule=args.guidance_schedule,
-                             margin=args.guidance_margin, final_steps=args.guidance_final_steps)
+
+    return CollisionGuidance(
+        weight=args.guidance_weight,
+        schedule=args.guidance_schedule,
+        margin=args.guidance_margin,
+        final_steps=args.guidance_final_steps,
+    )
 
 
 def add_hybrid_args(ap: argparse.ArgumentParser) -> None:
     from ..planners.hybrid import SELECTIONS
+
     h = ap.add_argument_group("hybrid planner (--planner hybrid --ckpt C)")
-    h.add_argument("--hybrid-samples", type=int, default=20, metavar="N",
-                   help="learned samples drawn per query in one batch (default 20)")
-    h.add_argument("--hybrid-select", default="shortest", choices=list(SELECTIONS),
-                   help="which free sample to return (default shortest)")
-    h.add_argument("--hybrid-repair", type=int, default=3, metavar="K",
-                   help="CHOMP warm starts from the K least-colliding samples when none is free (default 3)")
+    h.add_argument(
+        "--hybrid-samples",
+        type=int,
+        default=20,
+        metavar="N",
+        help="learned samples drawn per query in one batch (default 20)",
+    )
+    h.add_argument(
+        "--hybrid-select",
+        default="shortest",
+        choices=list(SELECTIONS),
+        help="which free sample to return (default shortest)",
+    )
+    h.add_argument(
+        "--hybrid-repair",
+        type=int,
+        default=3,
+        metavar="K",
+        help="CHOMP warm starts from the K least-colliding samples when none is free (default 3)",
+    )
 
 
-def hybrid_from_args(sampler, args, guidance):
+def hybrid_from_args(sampler, args, guidance, steps: int | None = None):
     from ..planners.hybrid import Hybrid
-    return Hybrid(sampler, samples=args.hybrid_samples, steps=args.steps, select=args.hybrid_select,
-                  repair_from=args.hybrid_repair, guidance=guidance)
+
+    steps = args.steps if steps is None else steps
+    return Hybrid(
+        sampler,
+        samples=args.hybrid_samples,
+        steps=steps,
+        select=args.hybrid_select,
+        repair_from=args.hybrid_repair,
+        guidance=guidance,
+    )
 
 
 def check_what(args) -> str:
@@ -71,6 +121,8 @@ def check_what(args) -> str:
     if args.ckpt:
         raise ValueError(f"--ckpt goes with --planner hybrid only, not with --planner {args.planner}")
     if args.guidance_weight is not None:
-        raise ValueError(f"--guidance-weight needs a learned sampler (--ckpt, or --planner hybrid --ckpt), "
-                         f"not --planner {args.planner}")
+        raise ValueError(
+            f"--guidance-weight needs a learned sampler (--ckpt, or --planner hybrid --ckpt), "
+            f"not --planner {args.planner}"
+        )
     return "classical"

@@ -1,4 +1,4 @@
-"""`python -m lit_symplan fit|validate|test --config configs/cells/<cell>.yaml [--config configs/scale/<s>.yaml]`.
+"""`python -m lit_symplan fit|validate|test --config configs/cells/<cell>.yaml [--config <scale>.yaml]`.
 
 LightningCLI over ``PlannerModule`` and ``ExpertDataModule``. ``configs/base.yaml`` is read
 first (a default config file), so a cell file holds only its difference from it; later
@@ -6,6 +6,7 @@ first (a default config file), so a cell file holds only its difference from it;
 interpolation) fill the values one part determines for another:
 
     model.field.init_args.frame        -> model.field.init_args.network.init_args.cond_dim
+                                          (and state_features, velocity_dim: the frame's state space)
     seed_everything                    -> data.seed
 
 A forced checkpoint callback (``--checkpoint.*``, ``lit_symplan.lightning.checkpoint``) keeps the
@@ -14,7 +15,9 @@ best validation model (``best-*.ckpt``) and the state at the end of every epoch 
 ``--ckpt_path last`` the newest ``last.ckpt`` under ``trainer.default_root_dir`` (and
 ``--checkpoint.dirpath``), writing on into that checkpoint's directory. The default logger is
 Weights & Biases in offline mode (``WANDB_MODE=offline`` unless set), under
-``trainer.default_root_dir`` unless its ``save_dir`` is given; pick
+``trainer.default_root_dir`` unless its ``save_dir`` is given, named ``<cell>-<scale>-s<seed>``,
+grouped by cell and tagged with frame, mechanism, objective, scale and training environments, with
+the held-out and residual callbacks on fixed queries added (lightning/wandb_run.py, ``--run.*``); pick
 CSV / TensorBoard with ``--trainer.logger CSVLogger`` or in YAML. A bad config (unknown class,
 wrong key, missing data directory) fails with one line before any training step.
 """
@@ -43,12 +46,19 @@ def _build_cli_class():
     from lightning.pytorch.cli import LightningCLI
 
     from ..lightning.checkpoint import EpochCheckpoint, newest_last_checkpoint
+    from ..lightning.wandb_run import (
+        add_dashboard_callbacks,
+        add_run_arguments,
+        apply_identity,
+        save_dir_under_root,
+    )
 
     class SymplanCLI(LightningCLI):
         """LightningCLI with the project's links, forced checkpointing and W&B-offline default."""
 
         def add_arguments_to_parser(self, parser) -> None:
             add_model_links(parser, "model")
+            add_run_arguments(parser)              # --run.*: W&B name, group, tags, dashboard
             parser.link_arguments("seed_everything", "data.seed", compute_fn=_seed_to_int)
             parser.add_lightning_class_args(EpochCheckpoint, "checkpoint")
             parser.set_defaults({
@@ -65,19 +75,23 @@ def _build_cli_class():
             ckpt_path = cfg.get("ckpt_path") if sub else None
             if ckpt_path == "last":
                 ckpt_dir = (cfg.get("checkpoint") or {}).get("dirpath")
-                ckpt_path = str(newest_last_checkpoint([cfg.trainer.get("default_root_dir") or ".", ckpt_dir]))
+                ckpt_path = str(newest_last_checkpoint([cfg.trainer.get("default_root_dir") or ".",
+                                                        ckpt_dir]))
                 cfg.ckpt_path = ckpt_path
                 if sub == "fit" and cfg.get("checkpoint") is not None and not ckpt_dir:
                     cfg.checkpoint.dirpath = str(Path(ckpt_path).parent)   # the same run goes on
             if ckpt_path and Path(ckpt_path).is_file():
                 import torch
+
                 from ..lightning.config import check_model_config
                 try:
-                    hp = torch.load(ckpt_path, weights_only=True, map_location="cpu").get("hyper_parameters", {})
+                    ckpt = torch.load(ckpt_path, weights_only=True, map_location="cpu")
+                    hp = ckpt.get("hyper_parameters", {})
                 except Exception as exc:
                     raise ValueError(f"checkpoint {ckpt_path} refused or unreadable "
                                      f"({type(exc).__name__}: {_one_line(exc)[:200]})") from None
-                check_model_config({k: v for k, v in hp.items() if not k.startswith("_")}, f"checkpoint {ckpt_path}")
+                check_model_config({k: v for k, v in hp.items() if not k.startswith("_")},
+                                   f"checkpoint {ckpt_path}")
             super()._parse_ckpt_path()
 
         def before_instantiate_classes(self) -> None:
@@ -89,6 +103,10 @@ def _build_cli_class():
             if val in (0, [], None) and cfg.get("checkpoint") is not None:
                 cfg.checkpoint.monitor = None
             _default_logger_under_root(cfg.trainer)
+            save_dir_under_root(cfg)               # also a WandbLogger named without its save_dir
+            apply_identity(cfg)                    # W&B name <cell>-<scale>-s<seed>, group, tags
+            if self.subcommand in (None, "fit"):   # None: make_cli(run=False), the fit parser
+                add_dashboard_callbacks(cfg)       # held-out free / best-of-N / residual / 3D views
 
     return SymplanCLI
 

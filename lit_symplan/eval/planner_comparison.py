@@ -12,16 +12,26 @@ Per planner: success (% of queries whose returned path passes the dense check), 
 seconds per query, and over its solved queries the mean path length, clearance and smoothness
 (``planners.quality``); the hybrid's row adds the share of queries each stage solved.
 """
+
 from __future__ import annotations
 
 import numpy as np
 
 from .per_query import stage_summary
-from .protocol import _finish, _group_by_env, _progress, _validate_scenes, device_name, plan_query, warm_up_planner
+from .protocol import (
+    _finish,
+    _group_by_env,
+    _progress,
+    _validate_scenes,
+    device_name,
+    plan_query,
+    warm_up_planner,
+)
 
 
-def evaluate_interleaved(planners: dict, problems, scenes: dict, seed: int = 0, progress: bool = True,
-                         warmup: bool = True) -> dict:
+def evaluate_interleaved(
+    planners: dict, problems, scenes: dict, seed: int = 0, progress: bool = True, warmup: bool = True
+) -> dict:
     """-> {name: (results mapping, infos per query)}; one returned path per query and planner."""
     if not planners:
         raise ValueError("no planners to compare")
@@ -41,15 +51,24 @@ def evaluate_interleaved(planners: dict, problems, scenes: dict, seed: int = 0, 
     for q, p in enumerate(problems):
         for j in range(len(names)):
             n = names[(q + j) % len(names)]
-            paths[n][q], solved[n][q], seconds[n][q], info = plan_query(planners[n], scenes[p.env_index], p, 1, seed, q)
+            paths[n][q], solved[n][q], seconds[n][q], info = plan_query(
+                planners[n], scenes[p.env_index], p, 1, seed, q
+            )
             infos[n].append(info)
         bar.update(1)
     bar.close()
     env_order, _ = _group_by_env(problems)
     env_pos = {e: i for i, e in enumerate(env_order)}
     where = f"{device_name('cpu')}, one query at a time, interleaved with {', '.join(names)}"
-    return {n: (_finish(problems, scenes, env_order, env_pos, paths[n], seconds[n], solved[n], n,
-                        "classical", where), infos[n]) for n in names}
+    return {
+        n: (
+            _finish(
+                problems, scenes, env_order, env_pos, paths[n], seconds[n], solved[n], n, "classical", where
+            ),
+            infos[n],
+        )
+        for n in names
+    }
 
 
 def _mean(values) -> float | None:
@@ -62,10 +81,16 @@ def comparison_rows(runs: dict) -> list[dict]:
     for name, recs in runs.items():
         ok = [r for r in recs if r["solved"]]
         sec = [r["seconds"] for r in recs]
-        row = {"planner": name, "queries": len(recs), "success": 100.0 * len(ok) / len(recs),
-               "median_seconds": float(np.median(sec)), "mean_seconds": float(np.mean(sec)),
-               "length": _mean([r["length"] for r in ok]), "clearance": _mean([r["clearance"] for r in ok]),
-               "smoothness": _mean([r["smoothness"] for r in ok])}
+        row = {
+            "planner": name,
+            "queries": len(recs),
+            "success": 100.0 * len(ok) / len(recs),
+            "median_seconds": float(np.median(sec)),
+            "mean_seconds": float(np.mean(sec)),
+            "length": _mean([r["length"] for r in ok]),
+            "clearance": _mean([r["clearance"] for r in ok]),
+            "smoothness": _mean([r["smoothness"] for r in ok]),
+        }
         if recs and "stage" in recs[0]:
             row["stages"] = stage_summary(recs)
         rows.append(row)
@@ -75,13 +100,22 @@ def comparison_rows(runs: dict) -> list[dict]:
 def comparison_markdown(rows: list[dict]) -> str:
     def f(v, fmt):
         return "-" if v is None else format(v, fmt)
-    out = ["| planner | success % | median s/query | mean s/query | length (solved) | clearance (solved) "
-           "| smoothness (solved) | solved by stage (learned / repair / fallback) |",
-           "|---|---|---|---|---|---|---|---|"]
+
+    out = [
+        "| planner | success % | median s/query | mean s/query | length (solved) | clearance (solved) "
+        "| smoothness (solved) | solved by stage (learned / repair / fallback) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for r in rows:
         st = r.get("stages")
-        share = "-" if st is None else " / ".join(f"{st['share'].get(s, 0.0):.1f}%"
-                                                 for s in ("learned", "repair", "fallback"))
-        out.append(f"| {r['planner']} | {r['success']:.1f} | {r['median_seconds']:.4f} | {r['mean_seconds']:.4f} "
-                   f"| {f(r['length'], '.3f')} | {f(r['clearance'], '+.4f')} | {f(r['smoothness'], '.5f')} | {share} |")
+        share = (
+            "-"
+            if st is None
+            else " / ".join(f"{st['share'].get(s, 0.0):.1f}%" for s in ("learned", "repair", "fallback"))
+        )
+        out.append(
+            f"| {r['planner']} | {r['success']:.1f} | {r['median_seconds']:.4f} | {r['mean_seconds']:.4f} "
+            f"| {f(r['length'], '.3f')} | {f(r['clearance'], '+.4f')} | {f(r['smoothness'], '.5f')} "
+            f"| {share} |"
+        )
     return "\n".join(out)

@@ -21,8 +21,7 @@ import time
 import numpy as np
 import torch
 
-from ..benchmark import (DEFAULT_SEED, Problem, clutter_counts, heldout_problems, make_scene,
-                         training_pairs)
+from ..benchmark import DEFAULT_SEED, Problem, clutter_counts, heldout_problems, make_scene, training_pairs
 from ..constants import HELDOUT_ENVS, HELDOUT_PAIRS, N_WAYPOINTS
 from ..geometry.scene import Scene
 from .floors import straight_lines
@@ -156,14 +155,16 @@ def evaluate_sampler(sampler, problems, scenes: dict, samples: int = 20, steps: 
     with torch.no_grad():
         if warmup:   # one untimed call, so lazy initialisation / kernel compilation is not billed to a query
             i0 = groups[env_order[0]][0]
-            sampler.sample_batch(Scene.stack([scenes[problems[i0].env_index]]).to_torch(dtype=dtype, device=device),
+            sampler.sample_batch(Scene.stack([scenes[problems[i0].env_index]]).to_torch(dtype=dtype,
+                                                                                        device=device),
                                  torch.as_tensor(start[i0:i0 + 1], dtype=dtype, device=device),
                                  torch.as_tensor(goal[i0:i0 + 1], dtype=dtype, device=device),
                                  num_samples=1, steps=steps, generator=torch.Generator().manual_seed(0),
                                  **(sample_kwargs or {}))
         for c in range(0, len(env_order), chunk):
             idx = [i for e in env_order[c:c + chunk] for i in groups[e]]
-            batch = Scene.stack([scenes[problems[i].env_index] for i in idx]).to_torch(dtype=dtype, device=device)
+            batch = Scene.stack([scenes[problems[i].env_index] for i in idx]).to_torch(dtype=dtype,
+                                                                                       device=device)
             s = torch.as_tensor(start[idx], dtype=dtype, device=device)
             g = torch.as_tensor(goal[idx], dtype=dtype, device=device)
             if device.type == "cuda":

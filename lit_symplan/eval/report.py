@@ -2,8 +2,11 @@
 
 Tables: floors (Table floors, plus the floors measured on the same problems), two-by-two (global /
 + local geometry), replications (rigid body, DDPM), and the other cells (query-conditioned,
-translation, the mechanisms against their own baseline). Our cells are mean +/- SE across the
-runs given for that cell (``runs.cell_stat``); a cell with no run reads "not run".
+translation, the mechanisms against their own baseline); ``write_report`` adds the
+compute-matched curves (curves.py: success against samples, network evaluations and seconds,
+learned beside classical, each with its paired-bootstrap band) as a table and three figures.
+Our cells are mean +/- SE across the runs given for that cell (``runs.cell_stat``); a cell with
+no run reads "not run".
 """
 from __future__ import annotations
 
@@ -11,7 +14,7 @@ from pathlib import Path
 
 from . import paper
 from .runs import cell_stat, group, on_heldout_problems, run_epochs
-from .table import markdown
+from .table import floor_rows, markdown
 
 NOT_RUN = "not run"
 
@@ -29,7 +32,9 @@ def _diff(a, b) -> str:
     return f"{a['mean'] - b['mean']:+.2f}"
 
 
-def floors_table(runs) -> str:
+def paper_floors_table(runs) -> str:
+    """Table floors in the paper's layout: each floor row over its runs' seeds, then the floors
+    measured on the same problems (``table.floor_rows``)."""
     g = group(runs)
     rows = []
     for key in paper.FLOOR_ORDER:
@@ -42,16 +47,7 @@ def floors_table(runs) -> str:
         rows.append([p["label"], _ms(st), f"{p['free']:.2f}", _ms(cell_stat(rs, "best_of_k")),
                      "-" if clr is None else f"{clr['mean']:+.3f}", f"{p['clearance']:+.3f}",
                      "-" if sec is None else f"{sec['mean']:.4f}", str(p["seconds"]), dev])
-    for m in runs:
-        fl = m.get("floors")
-        if fl:
-            pr = fl["prior"]
-            rows.append(["floor: straight line (same problems)", f"{fl['straight']['free']:.2f}", "15.60",
-                         f"{fl['straight']['best_of_k']:.2f}", "", "", "", "", ""])
-            rows.append([f"floor: best untrained prior (std {pr['std']:g})", f"{pr['free']:.2f}", "-",
-                         f"{pr['best_of_k']:.2f} (K={pr.get('samples', 20)})", "", "", "", "",
-                         f"paper best-of-20 {paper.PRIOR_BEST_OF_20}"])
-            break
+    rows += floor_rows([next((m for m in runs if m.get("floors")), {})])
     head = ["planner", "free % (ours)", "paper", "best-of-K % (ours)", "clearance (ours)", "paper",
             "s/query (ours)", "paper", "device"]
     note = ("Clearance: learned rows over all samples, classical rows over solved ones (Table floors). "
@@ -93,7 +89,8 @@ def replications_table(runs) -> str:
             w = cell_stat(_by_condition(g.get(p["cells"][0], []), cond))
             r = cell_stat(_by_condition(g.get(p["cells"][1], []), cond))
             rows.append([cond, _ms(w), f"{pw:.2f}", _ms(r), f"{pr:.2f}", _diff(r, w), f"{pgap:+.2f}"])
-    return markdown(["condition", "world (ours)", "paper", "reduced (ours)", "paper", "gap (ours)", "paper"], rows)
+    return markdown(["condition", "world (ours)", "paper", "reduced (ours)", "paper", "gap (ours)", "paper"],
+                    rows)
 
 
 def other_cells_table(runs) -> str:
@@ -103,7 +100,8 @@ def other_cells_table(runs) -> str:
              _diff(st.get("query_conditioned"), st.get("world")), "+1.01 over world"],
             ["translation", _ms(st.get("translation")), "-", _diff(st.get("translation"), st.get("world")),
              f"+{paper.TRANSLATION_SPLIT['translations']} over world (scaling grid)"],
-            ["world_se3_aug", _ms(st.get("world_se3_aug")), "17.5", _diff(st.get("world_se3_aug"), st.get("world")),
+            ["world_se3_aug", _ms(st.get("world_se3_aug")), "17.5",
+             _diff(st.get("world_se3_aug"), st.get("world")),
              f"at most +{paper.WORLD_SE3_AUG_MAX_GAIN} over world"]]
     for c, gain in paper.MECHANISMS.items():
         rows.append([c, _ms(st.get(c)), "-", _diff(st.get(c), st.get("reduced")), f"+{gain} over reduced"])
@@ -144,9 +142,10 @@ def scaling_table(runs) -> str:
         pw, pr = paper.SCALING["world"].get(n), paper.SCALING["reduced"].get(n)
         rows.append([str(n), _ms(w), "-" if pw is None else f"{pw}", _ms(r), "-" if pr is None else f"{pr}",
                      _diff(r, w), "-" if n not in gaps else f"+{gaps[n]}"])
-    return markdown(["training envs", "world (ours)", "paper", "reduced (ours)", "paper", "gap (ours)",
-                     "paper gap (seed-matched)"], rows) + \
-        "\n\nThe paper's grid holds 20 epochs fixed; ours holds the run's own epoch budget fixed across env counts."
+    table = markdown(["training envs", "world (ours)", "paper", "reduced (ours)", "paper", "gap (ours)",
+                      "paper gap (seed-matched)"], rows)
+    return table + ("\n\nThe paper's grid holds 20 epochs fixed; ours holds the run's own epoch budget "
+                    "fixed across env counts.")
 
 
 def residual_table(runs) -> str:
@@ -164,14 +163,17 @@ def residual_table(runs) -> str:
         b = res.get(("so2", 9))
         sc = m.get("scene_code_std")
         rows.append([cell, cellv("so2", 9), cellv("so2", 32), str(pr.get("so2", "-")), cellv("se3", 9),
-                     cellv("se3", 32), str(pr.get("se3", "-")), "-" if b is None else f"{b['budget_share']:.1e}",
+                     cellv("se3", 32), str(pr.get("se3", "-")),
+                     "-" if b is None else f"{b['budget_share']:.1e}",
                      "-" if sc is None else f"{sc['mean']:.6f}"])
     if not rows:
         return "No run carries residual diagnostics (evaluate a checkpoint without --no-residual)."
-    head = ["cell", "r SO(2) K=9", "K=32", "paper", "r SE(3) K=9", "K=32", "paper", "budget share (SO(2), K=9)",
+    head = ["cell", "r SO(2) K=9", "K=32", "paper", "r SE(3) K=9", "K=32", "paper",
+            "budget share (SO(2), K=9)",
             "scene-code std within env"]
-    return markdown(head, rows) + (f"\n\nPaper: the reduced model's budget is under {paper.BUDGET_SHARE_MAX:g} of "
-                                   "|f|^2; the world model's scene-code std is 0.000000.")
+    return markdown(head, rows) + (
+        f"\n\nPaper: the reduced model's budget is under {paper.BUDGET_SHARE_MAX:g} of "
+        "|f|^2; the world model's scene-code std is 0.000000.")
 
 
 def epochs_to_level_table(runs) -> str:
@@ -186,10 +188,11 @@ def epochs_to_level_table(runs) -> str:
         rows.append([c] + [str(e.get(k, "-")) for k in levels])
     if "reduced" in first and "reduced_so2" in first:
         a, b = first["reduced"], first["reduced_so2"]
-        rows.append(["*reduced / reduced_so2*"] + [f"{a[k] / b[k]:.1f}x" if k in a and k in b and b[k] else "-"
-                                                  for k in levels])
-    return markdown(["cell"] + [f"{k}%" for k in levels], rows) + \
-        "\n\nPaper: the SO(2) backbone reaches any level 2-3x sooner than the unconstrained model in the same frame."
+        ratio = [f"{a[k] / b[k]:.1f}x" if k in a and k in b and b[k] else "-" for k in levels]
+        rows.append(["*reduced / reduced_so2*"] + ratio)
+    return markdown(["cell"] + [f"{k}%" for k in levels], rows) + (
+        "\n\nPaper: the SO(2) backbone reaches any level 2-3x sooner than the unconstrained model "
+        "in the same frame.")
 
 
 def split_runs(runs: list[dict]) -> tuple[list[dict], list[dict]]:
@@ -199,23 +202,25 @@ def split_runs(runs: list[dict]) -> tuple[list[dict], list[dict]]:
     return [m for m in heldout if train_envs_of(m) in (None, 60, "60")], heldout
 
 
-def render(runs: list[dict]) -> str:
+def render(runs: list[dict], curves=None) -> str:
     """The whole report as markdown. Tables use only runs on the 500 held-out problems; runs with
     ``--clutter`` go to the clutter table, runs tagged with a training-environment count other
     than the paper's 60 only to the scaling table, and runs on other problems (e.g. unseen pairs
     in training scenes) are listed but never averaged into a cell."""
     all_runs = runs
     runs, heldout = split_runs(runs)
-    dirs = "\n".join(f"- `{m.get('dir', '?')}`: cell `{m.get('cell', '?')}`, {m.get('queries', '?')} queries x "
-                     f"{m.get('samples_per_query', '?')} samples"
-                     + (f", clutter {clutter_of(m)}" if clutter_of(m) is not None else "")
-                     + ("" if on_heldout_problems(m) or clutter_of(m) is not None
-                        else f", **other problems** (envs {(m.get('config') or {}).get('envs', '?')}; not in the tables)")
-                     + f", device {m.get('device', '?')}" for m in all_runs)
+    def line(m) -> str:
+        other = "" if on_heldout_problems(m) or clutter_of(m) is not None else (
+            f", **other problems** (envs {(m.get('config') or {}).get('envs', '?')}; not in the tables)")
+        clutter = f", clutter {clutter_of(m)}" if clutter_of(m) is not None else ""
+        return (f"- `{m.get('dir', '?')}`: cell `{m.get('cell', '?')}`, {m.get('queries', '?')} queries x "
+                f"{m.get('samples_per_query', '?')} samples{clutter}{other}, device {m.get('device', '?')}")
+
+    dirs = "\n".join(line(m) for m in all_runs)
     return "\n\n".join([
         "# lit_symplan report: ours beside the paper",
         "Runs:\n" + (dirs or "(none)"),
-        "## Table floors: the same held-out problems solved other ways", floors_table(runs),
+        "## Table floors: the same held-out problems solved other ways", paper_floors_table(runs),
         "## Table two-by-two: local geometry against the query frame", two_by_two_table(runs),
         "## Table replications", replications_table(runs),
         "## Other cells", other_cells_table(runs),
@@ -223,20 +228,35 @@ def render(runs: list[dict]) -> str:
         "## Clutter sweep: freshly generated layouts", clutter_table(all_runs),
         "## Non-equivariance residual and the symmetrisation budget", residual_table(runs),
         "## Epochs to level", epochs_to_level_table(runs),
-        "## Figures\n\n![teaser](fig1_teaser.png)\n\n![scaling](fig2a_scaling.png)\n\n![epochs](fig2b_epochs.png)",
-    ]) + "\n"
+        "## Figures\n\n![teaser](fig1_teaser.png)\n\n![scaling](fig2a_scaling.png)\n\n"
+        "![epochs](fig2b_epochs.png)",
+    ] + ([] if curves is None else [compute_matched_section(curves)])) + "\n"
+
+
+def compute_matched_section(curves) -> str:
+    """The compute-matched table (curves.curves_table) and its three figures."""
+    from .curve_plots import FIGURES
+    from .curves import curves_table
+    figs = "\n\n".join(f"![{name[:-4]}]({name})" for name in FIGURES)
+    return "## Compute-matched curves: success against samples, network evaluations and seconds\n\n" + \
+        curves_table(curves) + "\n\n" + figs
 
 
 def write_report(runs: list[dict], out) -> Path:
-    """report.md and the three PNG figures into out/."""
-    from . import plots
+    """report.md and the PNG figures (the paper's three, the three compute-matched ones) into out/."""
     from ..data.shards import atomic_write_bytes
+    from . import plots
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    text = render(runs)
-    atomic_write_bytes(out / "report.md", lambda f: f.write(text.encode()))
+    from .curve_plots import FIGURES
+    from .curves import collect_curves
     main, heldout = split_runs(runs)
+    curves = collect_curves(main)
+    text = render(runs, curves)
+    atomic_write_bytes(out / "report.md", lambda f: f.write(text.encode()))
     plots.save(plots.teaser(main), out / "fig1_teaser.png")
     plots.save(plots.scaling(heldout), out / "fig2a_scaling.png")
     plots.save(plots.epochs(main), out / "fig2b_epochs.png")
+    for name, draw in FIGURES.items():
+        plots.save(draw(curves), out / name)
     return out / "report.md"

@@ -102,7 +102,8 @@ class CostGuidance:
 
     def __repr__(self) -> str:
         extra = f", final_steps={self.final_steps}" if self.final_steps else ""
-        return f"{type(self).__name__}({self.name}, weight={self.weight:g}, schedule={self.schedule_name!r}{extra})"
+        return (f"{type(self).__name__}({self.name}, weight={self.weight:g}, "
+                f"schedule={self.schedule_name!r}{extra})")
 
     def describe(self) -> dict:
         """Plain-data settings (metrics.json's config.guidance)."""
@@ -195,8 +196,14 @@ class CollisionGuidance(CostGuidance):
                 "midpoints": self.midpoints, "compiled": self.compiled}
 
 
-def check_guidance(guidance: Optional[CostGuidance]) -> Optional[CostGuidance]:
-    if guidance is not None and not isinstance(guidance, CostGuidance):
+def check_guidance(guidance: Optional[CostGuidance], space=None) -> Optional[CostGuidance]:
+    """guidance itself (a CostGuidance or None); ValueError for anything else, or for a state
+    space other than the point mass's R^3 (the costs read waypoints as points)."""
+    if guidance is None:
+        return None
+    if not isinstance(guidance, CostGuidance):
         raise ValueError(f"guidance must be a CostGuidance (e.g. CollisionGuidance(weight=1.0)) or None, "
                          f"got {type(guidance).__name__}")
+    if space is not None and getattr(space, "dim", 3) != 3:
+        raise ValueError(f"cost guidance acts on point-mass waypoints (R^3), not on {space!r}")
     return guidance

@@ -1,10 +1,10 @@
-"""The command dispatcher: unknown commands, bad input as one line, rigid routing."""
+"""The command dispatcher: unknown commands, bad input as one line."""
 import subprocess
 import sys
 
 import pytest
 
-from lit_symplan.cli.main import COMMANDS, _rigid_route, main
+from lit_symplan.cli.main import COMMANDS, main
 
 
 def test_help_lists_every_command(capsys):
@@ -20,19 +20,14 @@ def test_unknown_command_fails(capsys):
 
 
 def test_bad_input_is_one_line_error():
-    r = subprocess.run([sys.executable, "-m", "lit_symplan", "evaluate", "--planner", "nope", "--envs", "250"],
+    r = subprocess.run([sys.executable, "-m", "lit_symplan", "evaluate", "--planner", "nope", "--envs",
+                        "250"],
                        capture_output=True, text=True)
     assert r.returncode == 2
     assert r.stderr.strip().splitlines()[-1].startswith("error: unknown planner 'nope'")
 
 
-def test_rigid_configs_route_to_rigid_module():
-    from lit_symplan.rigid import train as rtrain
-    fn, argv = _rigid_route("fit", ["--config", "configs/cells/rigid/reduced.yaml"])
-    assert fn is rtrain.main and argv[0] == "fit"
-    assert _rigid_route("fit", ["--config", "configs/cells/reduced.yaml"]) is None   # control
-    from lit_symplan.rigid import evaluate as reval
-    fn, argv = _rigid_route("evaluate", ["--domain", "rigid", "--planner", "geodesic"])
-    assert fn is reval.main and argv == ["--planner", "geodesic"]
-    with pytest.raises(ValueError, match="--domain"):
-        _rigid_route("evaluate", ["--domain", "mars"])
+def test_evaluate_domain_is_an_option_not_routing(capsys):
+    with pytest.raises(SystemExit) as exit_:                # argparse: a bad choice exits 2
+        main(["evaluate", "--domain", "mars", "--planner", "geodesic"])
+    assert exit_.value.code == 2 and "--domain" in capsys.readouterr().err

@@ -1,6 +1,7 @@
 """evaluate --planner hybrid, evaluate --guidance-weight and compare-planners, end to end on a
 few held-out problems with the tiny checkpoint (whose samples rarely are free, so the repair and
 the fallback do the work)."""
+
 import json
 
 import numpy as np
@@ -13,8 +14,26 @@ FEW = ["--envs", "250", "--pairs", "3", "--no-progress"]
 
 def test_evaluate_hybrid_records_stages_and_solves_everything(tiny_ckpt, tmp_path, capsys):
     out = tmp_path / "hybrid"
-    assert cli(["evaluate", "--planner", "hybrid", "--ckpt", str(tiny_ckpt), "--hybrid-samples", "4",
-                "--steps", "2", "--out", str(out), "--no-floors", *FEW]) == 0
+    assert (
+        cli(
+            [
+                "evaluate",
+                "--planner",
+                "hybrid",
+                "--ckpt",
+                str(tiny_ckpt),
+                "--hybrid-samples",
+                "4",
+                "--steps",
+                "2",
+                "--out",
+                str(out),
+                "--no-floors",
+                *FEW,
+            ]
+        )
+        == 0
+    )
     m = json.loads((out / "metrics.json").read_text())
     assert m["free"] == 100.0 and m["kind"] == "classical" and m["cell"] == "hybrid"
     assert m["config"]["hybrid"]["samples"] == 4 and m["config"]["hybrid"]["guidance"] is None
@@ -30,20 +49,68 @@ def test_evaluate_hybrid_records_stages_and_solves_everything(tiny_ckpt, tmp_pat
 
 def test_evaluate_with_guidance_is_recorded_and_named(tiny_ckpt, tmp_path):
     out = tmp_path / "guided"
-    assert cli(["evaluate", "--ckpt", str(tiny_ckpt), "--guidance-weight", "0.5", "--guidance-final-steps", "2",
-                "--samples", "2", "--steps", "2", "--out", str(out), "--no-floors", "--no-residual", *FEW]) == 0
+    assert (
+        cli(
+            [
+                "evaluate",
+                "--ckpt",
+                str(tiny_ckpt),
+                "--guidance-weight",
+                "0.5",
+                "--guidance-final-steps",
+                "2",
+                "--samples",
+                "2",
+                "--steps",
+                "2",
+                "--out",
+                str(out),
+                "--no-floors",
+                "--no-residual",
+                *FEW,
+            ]
+        )
+        == 0
+    )
     m = json.loads((out / "metrics.json").read_text())
-    assert m["config"]["guidance"] == {"cost": "collision_hinge", "weight": 0.5, "schedule": "constant",
-                                       "final_steps": 2, "margin": 0.04, "midpoints": True,
-                                       "compiled": True}
+    assert m["config"]["guidance"] == {
+        "cost": "collision_hinge",
+        "weight": 0.5,
+        "schedule": "constant",
+        "final_steps": 2,
+        "margin": 0.04,
+        "midpoints": True,
+        "compiled": True,
+    }
     assert m["planner_name"].endswith("+guided")
 
 
 def test_compare_planners_interleaved_matches_separate_runs(tiny_ckpt, tmp_path, capsys):
     out = tmp_path / "cmp"
     names = ["hybrid", "hybrid+guided", "rrt_connect", "straight"]
-    assert cli(["compare-planners", "--ckpt", str(tiny_ckpt), "--planners", *names, "--guidance-weight", "0.5",
-                "--guidance-final-steps", "2", "--hybrid-samples", "3", "--steps", "2", "--out", str(out), *FEW]) == 0
+    assert (
+        cli(
+            [
+                "compare-planners",
+                "--ckpt",
+                str(tiny_ckpt),
+                "--planners",
+                *names,
+                "--guidance-weight",
+                "0.5",
+                "--guidance-final-steps",
+                "2",
+                "--hybrid-samples",
+                "3",
+                "--steps",
+                "2",
+                "--out",
+                str(out),
+                *FEW,
+            ]
+        )
+        == 0
+    )
     table = capsys.readouterr().out
     assert "| hybrid | 100.0 |" in table and "| hybrid+guided | 100.0 |" in table
     assert "| rrt_connect | 100.0 |" in table and "| straight |" in table
@@ -59,23 +126,40 @@ def test_compare_planners_interleaved_matches_separate_runs(tiny_ckpt, tmp_path,
     # the same paths as a separate evaluate run (rng per query seeded alike; only the clock differs)
     sep = tmp_path / "rrt"
     assert cli(["evaluate", "--planner", "rrt_connect", "--out", str(sep), "--no-floors", *FEW]) == 0
-    assert np.array_equal(np.load(sep / "results.npz")["samples"], np.load(out / "rrt_connect" / "results.npz")["samples"])
+    assert np.array_equal(
+        np.load(sep / "results.npz")["samples"], np.load(out / "rrt_connect" / "results.npz")["samples"]
+    )
 
 
-@pytest.mark.parametrize("argv,message", [
-    (["evaluate", "--planner", "hybrid"], "--planner hybrid needs --ckpt"),
-    (["evaluate", "--planner", "rrt_connect", "--ckpt", "x.ckpt"], "--ckpt goes with --planner hybrid only"),
-    (["evaluate", "--planner", "rrt_connect", "--guidance-weight", "1"], "--guidance-weight needs a learned sampler"),
-    (["evaluate"], "one of --ckpt, --planner or --recheck is required"),
-    (["evaluate", "--planner", "hybrid", "--ckpt", "x.ckpt", "--frame-averaging", "4"], "--frame-averaging is for --ckpt alone"),
-    (["evaluate", "--recheck", "r.npz", "--ckpt", "x.ckpt"], "--recheck takes no --ckpt"),
-    (["compare-planners", "--planners", "hybrid"], "the hybrid planner needs --ckpt"),
-    (["compare-planners", "--planners", "rrt_connect", "nope"], "unknown planner 'nope'"),
-    (["compare-planners", "--planners", "straight", "straight"], "lists a planner twice"),
-    (["compare-planners", "--planners", "straight", "--guidance-weight", "1"], "add it to --planners"),
-    (["compare-planners", "--planners", "hybrid+guided", "--ckpt", "x.ckpt"], "hybrid+guided needs --guidance-weight"),
-    (["compare-planners", "--planners", "straight", "--ckpt", "x.ckpt"], "--ckpt is the hybrid's"),
-])
+@pytest.mark.parametrize(
+    "argv,message",
+    [
+        (["evaluate", "--planner", "hybrid"], "--planner hybrid needs --ckpt"),
+        (
+            ["evaluate", "--planner", "rrt_connect", "--ckpt", "x.ckpt"],
+            "--ckpt goes with --planner hybrid only",
+        ),
+        (
+            ["evaluate", "--planner", "rrt_connect", "--guidance-weight", "1"],
+            "--guidance-weight needs a learned sampler",
+        ),
+        (["evaluate"], "one of --ckpt, --planner or --recheck is required"),
+        (
+            ["evaluate", "--planner", "hybrid", "--ckpt", "x.ckpt", "--frame-averaging", "4"],
+            "--frame-averaging is for --ckpt alone",
+        ),
+        (["evaluate", "--recheck", "r.npz", "--ckpt", "x.ckpt"], "--recheck takes no --ckpt"),
+        (["compare-planners", "--planners", "hybrid"], "the hybrid planner needs --ckpt"),
+        (["compare-planners", "--planners", "rrt_connect", "nope"], "unknown planner 'nope'"),
+        (["compare-planners", "--planners", "straight", "straight"], "lists a planner twice"),
+        (["compare-planners", "--planners", "straight", "--guidance-weight", "1"], "add it to --planners"),
+        (
+            ["compare-planners", "--planners", "hybrid+guided", "--ckpt", "x.ckpt"],
+            "hybrid+guided needs --guidance-weight",
+        ),
+        (["compare-planners", "--planners", "straight", "--ckpt", "x.ckpt"], "--ckpt is the hybrid's"),
+    ],
+)
 def test_bad_combinations_are_one_line_errors(argv, message, capsys):
     assert cli(argv) == 2
     err = capsys.readouterr().err
@@ -85,5 +169,7 @@ def test_bad_combinations_are_one_line_errors(argv, message, capsys):
 def test_bad_guidance_values_are_one_line_errors(tiny_ckpt, capsys):
     assert cli(["evaluate", "--ckpt", str(tiny_ckpt), "--guidance-weight", "-1", *FEW]) == 2
     assert "guidance weight must be a finite number >= 0" in capsys.readouterr().err
-    assert cli(["evaluate", "--planner", "hybrid", "--ckpt", str(tiny_ckpt), "--hybrid-samples", "0", *FEW]) == 2
+    assert (
+        cli(["evaluate", "--planner", "hybrid", "--ckpt", str(tiny_ckpt), "--hybrid-samples", "0", *FEW]) == 2
+    )
     assert "samples must be an integer >= 1" in capsys.readouterr().err

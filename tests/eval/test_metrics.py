@@ -2,14 +2,13 @@
 import numpy as np
 import pytest
 import torch
+from eval_helpers import around_path, jump_path, wall_scene
 
 from lit_symplan.constants import ROBOT_RADIUS
-from lit_symplan.geometry import path_clearance, sdf
-from lit_symplan.geometry.scene import Scene
 from lit_symplan.eval.metrics import best_of_k, free_rate, mean_clearance, score_paths, summarize
 from lit_symplan.eval.results import build_results
-
-from eval_helpers import around_path, jump_path, wall_scene
+from lit_symplan.geometry import path_clearance, sdf
+from lit_symplan.geometry.scene import Scene
 
 
 def _results(samples, kind="learned", solved=None):
@@ -44,7 +43,7 @@ def test_known_rates_and_clearance():
     d = _results(S)
     assert free_rate(d["free"]) == pytest.approx(100 * 3 / 12)
     assert best_of_k(d["free"]) == pytest.approx(100 * 2 / 3)
-    c_good = d["clearance"][0, 0]; c_bad = d["clearance"][0, 1]
+    c_good, c_bad = d["clearance"][0, 0], d["clearance"][0, 1]
     assert mean_clearance(d["clearance"], d["free"], "all") == pytest.approx((3 * c_good + 9 * c_bad) / 12)
     assert mean_clearance(d["clearance"], d["free"], "solved") == pytest.approx(c_good)
     m = summarize(d)

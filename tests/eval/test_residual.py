@@ -1,12 +1,13 @@
 """r = 0 for an equivariant field, > 0 for a planted non-equivariant one (negative controls)."""
 import pytest
 import torch
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 
-from lit_symplan.frames.equivariance import random_task
+from lit_symplan.eval.protocol import problem_set
 from lit_symplan.eval.residual import flow_states, heldout_task, pulled_back, residual
 from lit_symplan.eval.scene_code import scene_code_std
-from lit_symplan.eval.protocol import problem_set
+from lit_symplan.frames.equivariance import random_task
 
 
 def _sphere_mean(scene):
@@ -81,7 +82,8 @@ def test_flow_states_and_real_field():
         shifts = [(torch.eye(3, dtype=torch.float64).expand(8, 3, 3),
                    0.5 * torch.randn(8, 3, generator=g, dtype=torch.float64)) for _ in range(3)]
         f = field(states["x"], states["t"], states["scene"], states["start"], states["goal"])
-        trans[type(frame).__name__] = float((pulled_back(field, states, shifts) - f).abs().max() / f.abs().max())
+        trans[type(frame).__name__] = float((pulled_back(field, states,
+                                                         shifts) - f).abs().max() / f.abs().max())
     # untrained world network is far from SE(3)-equivariant; the reduced one only through its roll
     assert out["World"]["r"] > 1e-2 and out["Reduced"]["r"] > 0
     # the reduced frame is centred at the query's midpoint: translations act trivially on it

@@ -2,7 +2,7 @@
 
 Every property runs on the real rule (``query_frame``) and on negative controls that must fail
 it (helpers in ``lit_symplan.geometry.testing``); float64 is exact to rounding, float32 is
-checked to TOL[float32].
+checked to tol[float32] (the conftest fixture).
 """
 import numpy as np
 import pytest
@@ -10,15 +10,33 @@ import torch
 from hypothesis import given
 from hypothesis import strategies as st
 
-from lit_symplan.geometry import (from_frame_points, from_frame_vectors, query_frame, roll,
-                                  scene_from_frame, scene_to_frame, to_frame_points,
-                                  to_frame_vectors, QueryFrame, sdf, Scene)
-from lit_symplan.geometry.testing import (assert_property, denominator, endpoint_error,
-                                          frame_axis_from_position, frame_origin_at_start,
-                                          frame_perturbed_axis, frame_without_midpoint,
-                                          residual_error, rigid_motions, rotation_error, tasks)
+from lit_symplan.geometry import (
+    QueryFrame,
+    Scene,
+    from_frame_points,
+    from_frame_vectors,
+    query_frame,
+    roll,
+    scene_from_frame,
+    scene_to_frame,
+    sdf,
+    to_frame_points,
+    to_frame_vectors,
+)
+from lit_symplan.geometry.testing import (
+    assert_property,
+    denominator,
+    endpoint_error,
+    frame_axis_from_position,
+    frame_origin_at_start,
+    frame_perturbed_axis,
+    frame_without_midpoint,
+    residual_error,
+    rigid_motions,
+    rotation_error,
+    tasks,
+)
 
-TOL = {torch.float32: 1e-4, torch.float64: 1e-9}
 DTYPES = [torch.float64, torch.float32]
 
 
@@ -26,21 +44,21 @@ DTYPES = [torch.float64, torch.float32]
 @pytest.mark.parametrize("rule,holds", [(query_frame, True), (frame_without_midpoint, False),
                                         (frame_origin_at_start, False), (frame_perturbed_axis, False)])
 @given(task=tasks())
-def test_endpoints(rule, holds, dtype, task):
+def test_endpoints(rule, holds, dtype, task, tol):
     """Phi(s) = (-l/2, 0, 0), Phi(g) = (+l/2, 0, 0)."""
     s, g = task
     if not holds:   # a control must fail on a batch it can fail on: shift it off the origin
         s, g = s + 0.5, g + 0.5
-    assert_property(endpoint_error(rule, s, g, dtype), holds, TOL[dtype] * 10, what="endpoints")
+    assert_property(endpoint_error(rule, s, g, dtype), holds, tol[dtype] * 10, what="endpoints")
 
 
 @pytest.mark.parametrize("dtype", DTYPES)
 @given(task=tasks())
-def test_rotation_is_proper(dtype, task):
+def test_rotation_is_proper(dtype, task, tol):
     R, _, _ = query_frame(torch.tensor(task[0], dtype=dtype), torch.tensor(task[1], dtype=dtype))
-    assert_property(rotation_error(R), True, TOL[dtype], what="R in SO(3)")
+    assert_property(rotation_error(R), True, tol[dtype], what="R in SO(3)")
     # control: the frame's rows as [u, u x n, n] form a reflection (det = -1), which must be caught
-    assert_property(rotation_error(R[:, [0, 2, 1]]), False, TOL[dtype], what="R in SO(3)")
+    assert_property(rotation_error(R[:, [0, 2, 1]]), False, tol[dtype], what="R in SO(3)")
 
 
 @pytest.mark.parametrize("rule,holds", [("argmin", True), ("argmax", False), ("fixed", False)])
@@ -81,10 +99,10 @@ def test_denominator_bound_is_tight():
                                         (frame_axis_from_position, True),
                                         (frame_without_midpoint, False), (frame_perturbed_axis, False)])
 @given(task=tasks(), T=rigid_motions())
-def test_proposition_1(rule, holds, dtype, task, T):
+def test_proposition_1(rule, holds, dtype, task, T, tol):
     """Phi_{TP} o T o Phi_P^{-1} = R_1(theta): a rotation about the first axis, for every T."""
     err, _ = residual_error(rule, *task, *T, dtype=dtype)
-    assert_property(err, holds, TOL[dtype] * 100, what="Proposition 1")
+    assert_property(err, holds, tol[dtype] * 100, what="Proposition 1")
 
 
 @pytest.mark.parametrize("rule,holds", [(query_frame, True), (frame_without_midpoint, True),
@@ -130,7 +148,8 @@ def test_residual_detects_a_wrong_roll_axis():
                           torch.ones(len(s), dtype=torch.float64))
     err, _ = residual_error(ident, torch.zeros(1, 3), torch.ones(1, 3), R2, torch.zeros(3))
     assert_property(err, False, 1e-9, what="rotation about the first axis")
-    err, theta = residual_error(ident, torch.zeros(1, 3), torch.ones(1, 3), roll(torch.tensor(0.3, dtype=torch.float64)), torch.zeros(3))
+    err, theta = residual_error(ident, torch.zeros(1, 3), torch.ones(1, 3),
+                                roll(torch.tensor(0.3, dtype=torch.float64)), torch.zeros(3))
     assert_property(err, True, 1e-12)
     assert abs(float(theta[0]) - 0.3) < 1e-12
 
@@ -141,7 +160,8 @@ def test_roll_is_R1():
     assert rotation_error(R) < 1e-14
     e1 = torch.tensor([1.0, 0, 0], dtype=torch.float64)
     assert torch.allclose(R @ e1, e1.expand(4, 3), atol=0)
-    assert torch.allclose(R[1, 1:, 1:], torch.tensor([[np.cos(0.4), -np.sin(0.4)], [np.sin(0.4), np.cos(0.4)]],
+    assert torch.allclose(R[1, 1:, 1:],
+                          torch.tensor([[np.cos(0.4), -np.sin(0.4)], [np.sin(0.4), np.cos(0.4)]],
                                                      dtype=torch.float64), atol=1e-15)
     assert torch.allclose(roll(th[1]) @ roll(th[2]), roll(th[1] + th[2]), atol=1e-14)
     assert isinstance(roll(np.array(0.1)), np.ndarray)
@@ -153,7 +173,8 @@ def test_frame_matches_design_formula():
     R, m, l = query_frame(s, g)
     u = (g - s) / np.linalg.norm(g - s)
     k = np.argmin(np.abs(u))
-    n = np.cross(u, np.eye(3)[k]); n /= np.linalg.norm(n)
+    n = np.cross(u, np.eye(3)[k])
+    n /= np.linalg.norm(n)
     np.testing.assert_allclose(R, np.stack([u, n, np.cross(u, n)]), atol=1e-15)
     np.testing.assert_allclose(m, (s + g) / 2, atol=0)
     assert abs(l - np.linalg.norm(g - s)) < 1e-15 and isinstance(R, np.ndarray)
@@ -174,11 +195,13 @@ def test_points_vectors_round_trip(task, seed):
     v_f = to_frame_vectors(p, R)
     assert torch.allclose(from_frame_vectors(v_f, R), p, atol=1e-12)
     # differences of points are free vectors: the two actions agree on them, and only on them
-    assert torch.allclose(p_f[:, :, 1:] - p_f[:, :, :-1], to_frame_vectors(p[:, :, 1:] - p[:, :, :-1], R), atol=1e-12)
+    assert torch.allclose(p_f[:, :, 1:] - p_f[:, :, :-1], to_frame_vectors(p[:, :, 1:] - p[:, :, :-1], R),
+                          atol=1e-12)
     assert (to_frame_vectors(p, R) - p_f).abs().max() > 1e-3          # control: vectors are not points
     # QueryFrame wraps the same maps
     qf = QueryFrame(s, g)
-    assert torch.allclose(qf.points(p), p_f, atol=0) and torch.allclose(qf.points_to_world(p_f), p, atol=1e-12)
+    assert torch.allclose(qf.points(p), p_f, atol=0) and torch.allclose(qf.points_to_world(p_f), p,
+                                                                        atol=1e-12)
     assert torch.allclose(qf.vectors_to_world(qf.vectors(p)), p, atol=1e-12)
 
 

@@ -4,8 +4,15 @@ import pytest
 import torch
 
 from lit_symplan.benchmark import make_scene, make_scenes
-from lit_symplan.geometry import (QueryFrame, Scene, check_endpoints_free, check_query,
-                                  check_scene, check_trajectory, query_frame)
+from lit_symplan.geometry import (
+    QueryFrame,
+    Scene,
+    check_endpoints_free,
+    check_query,
+    check_scene,
+    check_trajectory,
+    query_frame,
+)
 
 
 def test_degenerate_query_has_no_frame():
@@ -59,7 +66,8 @@ def test_trajectory_wrong_shape(shape):
 
 
 def test_trajectory_non_finite():
-    x = np.zeros((2, 64, 3)); x[1, 5, 2] = np.nan
+    x = np.zeros((2, 64, 3))
+    x[1, 5, 2] = np.nan
     with pytest.raises(ValueError, match=r"traj contains NaN or inf \(first at index \[1, 5, 2\]\)"):
         check_trajectory("traj", x)
     check_trajectory("traj", np.zeros((2, 64, 3)))

@@ -11,7 +11,7 @@ import torch
 
 from lit_symplan import Planner
 from lit_symplan.benchmark import make_scene
-from lit_symplan.frames import FrameAveraging, Reduced
+from lit_symplan.frames import Reduced
 from lit_symplan.geometry import Scene
 from lit_symplan.models import DilatedTCN, PointNetEncoder, VelocityField
 from lit_symplan.models.scene_memo import memoized_scene_encoding
@@ -45,7 +45,8 @@ def uncached(planner: Planner, scenes: Scene, s, g, max_rows: int) -> torch.Tens
     out = []
     for lo in range(0, rows.numel(), max_rows):
         r = slice(lo, lo + max_rows)
-        scene_r = Scene(**{k: getattr(sc, k)[rows[r]] for k in ("sphere_centers", "sphere_radii", "box_centers",
+        scene_r = Scene(**{k: getattr(sc, k)[rows[r]] for k in ("sphere_centers", "sphere_radii",
+                                                                "box_centers",
                                                                   "box_half_extents", "box_rotations")},
                         sphere_count=sc.sphere_count[rows[r]], box_count=sc.box_count[rows[r]])
         out.append(planner.objective.sample(planner.field, scene_r, st[r], gt[r], steps=STEPS, generator=gen))

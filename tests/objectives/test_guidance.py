@@ -1,5 +1,6 @@
 """Cost guidance (objectives/guidance.py): it lowers the collision cost of an untrained planner's
 samples, weight 0 changes nothing, endpoints stay pinned, and bad settings are one-line errors."""
+
 import functools
 
 import numpy as np
@@ -16,7 +17,9 @@ from lit_symplan.objectives.guidance import SCHEDULES, CollisionGuidance, CostGu
 def sphere_on_the_line() -> Scene:
     """A sphere of radius 0.3 at the origin, the query from (-0.8, 0, 0) to (0.8, 0, 0) through it
     (and a small box in a far corner, out of the way)."""
-    return Scene(np.zeros((1, 3)), np.array([0.3]), np.full((1, 3), 0.9), np.full((1, 3), 0.05), np.eye(3)[None])
+    return Scene(
+        np.zeros((1, 3)), np.array([0.3]), np.full((1, 3), 0.9), np.full((1, 3), 0.05), np.eye(3)[None]
+    )
 
 
 START, GOAL = np.array([-0.8, 0.0, 0.0]), np.array([0.8, 0.0, 0.0])
@@ -36,15 +39,22 @@ def penetration(x, scene):
 
 def draw(guidance=None, planner=None, n=8):
     p = planner or untrained_planner()
-    return p.sample(sphere_on_the_line(), START, GOAL, num_samples=n, steps=4,
-                    generator=torch.Generator().manual_seed(3), guidance=guidance)
+    return p.sample(
+        sphere_on_the_line(),
+        START,
+        GOAL,
+        num_samples=n,
+        steps=4,
+        generator=torch.Generator().manual_seed(3),
+        guidance=guidance,
+    )
 
 
 def test_guidance_reduces_penetration_of_an_untrained_planner():
     plain = draw()
     guided = draw(CollisionGuidance(weight=0.5))
     before, after = penetration(plain, sphere_on_the_line()), penetration(guided, sphere_on_the_line())
-    assert float(before.min()) > 0.1                       # every unguided sample runs through the sphere
+    assert float(before.min()) > 0.1  # every unguided sample runs through the sphere
     assert float(after.mean()) < 0.1 * float(before.mean()), (before, after)
     free = path_clearance(guided.double(), sphere_on_the_line()) >= 0
     assert free.float().mean() > (path_clearance(plain.double(), sphere_on_the_line()) >= 0).float().mean()
@@ -56,8 +66,10 @@ def test_more_weight_pushes_harder_and_weight_zero_is_no_guidance():
     plain = draw()
     assert torch.equal(draw(CollisionGuidance(weight=0.0, final_steps=0)), plain)
     scene = sphere_on_the_line()
-    costs = [float(penetration(draw(CollisionGuidance(weight=w, final_steps=0)), scene).mean())
-             for w in (0.0, 0.1, 0.4)]
+    costs = [
+        float(penetration(draw(CollisionGuidance(weight=w, final_steps=0)), scene).mean())
+        for w in (0.0, 0.1, 0.4)
+    ]
     assert costs[0] > costs[1] > costs[2], costs
 
 
@@ -88,7 +100,9 @@ def test_guidance_with_a_zero_field_projects_out_of_the_obstacle(objective):
 
     plain = objective.sample(zero, scene, s, g, x0=x0)
     guided = objective.sample(zero, scene, s, g, x0=x0, guidance=CollisionGuidance(weight=1.0))
-    assert float(collision_hinge(guided, scene, margin=0).mean()) < 0.2 * float(collision_hinge(plain, scene, margin=0).mean())
+    assert float(collision_hinge(guided, scene, margin=0).mean()) < 0.2 * float(
+        collision_hinge(plain, scene, margin=0).mean()
+    )
     assert torch.equal(guided[:, 0], s) and torch.equal(guided[:, -1], g)
 
 
@@ -103,18 +117,21 @@ def test_schedules():
     assert d["weight"] == 0.5 and d["cost"] == "collision_hinge" and d["schedule"] == "constant"
 
 
-@pytest.mark.parametrize("kwargs,message", [
-    (dict(weight=-1.0), "guidance weight must be a finite number >= 0"),
-    (dict(weight=float("nan")), "guidance weight must be a finite number >= 0"),
-    (dict(weight=True), "guidance weight must be a finite number >= 0"),
-    (dict(weight=1.0, margin=-0.1), "guidance margin must be a finite number >= 0"),
-    (dict(weight=1.0, schedule="cosine"), "unknown guidance schedule 'cosine'"),
-    (dict(weight=1.0, schedule=3), "guidance schedule must be a name or a callable"),
-    (dict(weight=1.0, schedule=lambda t: -t), "guidance schedule(0.1) = -0.1"),
-    (dict(weight=1.0, schedule=lambda t: float("inf")), "guidance schedule(0) = inf"),
-    (dict(weight=1.0, final_steps=1.5), "final_steps must be an integer >= 0"),
-    (dict(weight=1.0, final_steps=-1), "final_steps must be an integer >= 0"),
-])
+@pytest.mark.parametrize(
+    "kwargs,message",
+    [
+        (dict(weight=-1.0), "guidance weight must be a finite number >= 0"),
+        (dict(weight=float("nan")), "guidance weight must be a finite number >= 0"),
+        (dict(weight=True), "guidance weight must be a finite number >= 0"),
+        (dict(weight=1.0, margin=-0.1), "guidance margin must be a finite number >= 0"),
+        (dict(weight=1.0, schedule="cosine"), "unknown guidance schedule 'cosine'"),
+        (dict(weight=1.0, schedule=3), "guidance schedule must be a name or a callable"),
+        (dict(weight=1.0, schedule=lambda t: -t), "guidance schedule(0.1) = -0.1"),
+        (dict(weight=1.0, schedule=lambda t: float("inf")), "guidance schedule(0) = inf"),
+        (dict(weight=1.0, final_steps=1.5), "final_steps must be an integer >= 0"),
+        (dict(weight=1.0, final_steps=-1), "final_steps must be an integer >= 0"),
+    ],
+)
 def test_bad_settings_are_one_line_errors(kwargs, message):
     with pytest.raises(ValueError, match=None) as exc:
         CollisionGuidance(**kwargs)
@@ -126,7 +143,7 @@ def test_bad_guidance_objects_and_costs():
         CostGuidance("hinge", weight=1.0)
     with pytest.raises(ValueError, match="guidance must be a CostGuidance"):
         draw(guidance=0.5)
-    bad = CostGuidance(lambda x, scene: x.sum(), weight=1.0)          # one number, not one per sample
+    bad = CostGuidance(lambda x, scene: x.sum(), weight=1.0)  # one number, not one per sample
     with pytest.raises(ValueError, match="one value per sample"):
         draw(guidance=bad)
 
@@ -135,13 +152,14 @@ def test_compiled_hinge_gradient_equals_autograd():
     """The numba closed form and torch autograd of collision_hinge agree (padded batched scenes,
     points inside boxes and spheres included), with and without midpoints."""
     from lit_symplan.frames import random_task
+
     task = random_task(torch.Generator().manual_seed(5), batch=6)
     x = task["x"] * 0.8
     for midpoints in (True, False):
         kw = dict(weight=1.0, margin=0.1, midpoints=midpoints)
         a = CollisionGuidance(compiled=False, **kw).gradient(x, task["scene"])
         c = CollisionGuidance(**kw).gradient(x, task["scene"])
-        assert float(a.abs().sum()) > 10                     # many points inside the hinge
+        assert float(a.abs().sum()) > 10  # many points inside the hinge
         assert torch.allclose(a, c, atol=1e-12), float((a - c).abs().max())
     with pytest.raises(ValueError, match="batched over 6 rows, the samples over 2"):
         CollisionGuidance(weight=1.0).gradient(x[:2], task["scene"])

@@ -5,7 +5,8 @@ import functools
 
 import pytest
 import torch
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from lit_symplan.frames import Reduced, random_task, transform_task
 from lit_symplan.geometry.se3 import apply_points, random_rigid_motion

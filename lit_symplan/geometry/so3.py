@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from ..geometry.se3 import quat_to_matrix
+from .se3 import quat_to_matrix
 
 __all__ = ["quat_mul", "quat_conj", "quat_normalize", "quat_canonical", "quat_exp", "quat_log",
            "quat_angle", "slerp", "matrix_to_quat", "quat_to_matrix", "random_quaternion",
@@ -93,7 +93,8 @@ def matrix_to_quat(R: torch.Tensor) -> torch.Tensor:
     m = R
     tr = m[..., 0, 0] + m[..., 1, 1] + m[..., 2, 2]
     cand = torch.stack([
-        torch.stack([1 + tr, m[..., 2, 1] - m[..., 1, 2], m[..., 0, 2] - m[..., 2, 0], m[..., 1, 0] - m[..., 0, 1]], -1),
+        torch.stack([1 + tr, m[..., 2, 1] - m[..., 1, 2], m[..., 0, 2] - m[..., 2, 0],
+                     m[..., 1, 0] - m[..., 0, 1]], -1),
         torch.stack([m[..., 2, 1] - m[..., 1, 2], 1 + m[..., 0, 0] - m[..., 1, 1] - m[..., 2, 2],
                      m[..., 0, 1] + m[..., 1, 0], m[..., 0, 2] + m[..., 2, 0]], -1),
         torch.stack([m[..., 0, 2] - m[..., 2, 0], m[..., 0, 1] + m[..., 1, 0],

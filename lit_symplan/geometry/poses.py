@@ -13,14 +13,13 @@ segment into n = ceil(d / spacing) equal parts therefore moves no sphere centre 
 """
 from __future__ import annotations
 
-
 import numpy as np
 import torch
 
 from ..constants import N_WAYPOINTS, SPACING
-from ..geometry.validate import check_finite
 from .body import L_BODY_MAX_OFFSET
 from .so3 import quat_angle, quat_canonical, quat_normalize, slerp
+from .validate import check_finite
 
 POSE_DIM = 7
 UNIT_TOL = 1e-4
@@ -46,7 +45,8 @@ def make_pose(p, q):
 def check_poses(name: str, x, n_waypoints: int | None = None, unit_tol: float = UNIT_TOL) -> None:
     """ValueError unless x is (..., [N,] 7), finite, with unit quaternions (to unit_tol)."""
     shp = tuple(np.shape(x))
-    if len(shp) == 0 or shp[-1] != POSE_DIM or (n_waypoints is not None and (len(shp) < 2 or shp[-2] != n_waypoints)):
+    bad_n = n_waypoints is not None and (len(shp) < 2 or shp[-2] != n_waypoints)
+    if len(shp) == 0 or shp[-1] != POSE_DIM or bad_n:
         want = f"(..., {n_waypoints}, 7)" if n_waypoints is not None else "(..., 7)"
         raise ValueError(f"{name} must be poses of shape {want} (x, y, z, qw, qx, qy, qz), got {shp}")
     check_finite(name, x)
@@ -154,10 +154,4 @@ def normalize_poses(x):
 def reverse_trajectory(x):
     """The same path traced backwards (goal -> start)."""
     return x[..., ::-1, :].copy() if isinstance(x, np.ndarray) else torch.flip(x, dims=[-2])
-
-
-def total_length(path, r_max: float = L_BODY_MAX_OFFSET) -> float:
-    x, _ = _torch(path)
-    return float(pose_distance(x[:-1], x[1:], r_max).sum())
-
 

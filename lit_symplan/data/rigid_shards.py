@@ -21,14 +21,14 @@ from pathlib import Path
 
 import numpy as np
 
+from ..benchmark.rigid_problems import rigid_training_pairs
 from ..benchmark.scenes import DEFAULT_SEED, make_scene
 from ..constants import N_WAYPOINTS
-from ..data.shards import load_shard, save_shard, shard_name
-from .body import L_BODY_OFFSETS
-from .collision import pose_clearance
-from .expert import RigidExpert
-from .poses import check_poses, reverse_trajectory
-from .problems import rigid_training_pairs
+from ..geometry.body import L_BODY_OFFSETS
+from ..geometry.pose_collision import pose_clearance
+from ..geometry.poses import check_poses, reverse_trajectory
+from ..planners.rigid_expert import RigidExpert
+from .shards import load_shard, save_shard, shard_name
 
 GENERATOR = "rigid-expert-v1"
 PAIR_STREAM = 101
@@ -59,10 +59,17 @@ def generate_env(env_index: int, pairs: int, runs_per_pair: int, expert: RigidEx
             stats["pairs_dropped"] += 1
             continue
         X = np.stack([ok[j % len(ok)] for j in range(runs_per_pair)])        # (M, 64, 7)
-        rows_s.append(starts[p]); rows_g.append(goals[p]); rows_x.append(X); n_valid.append(len(ok)); rev.append(False)
+        rows_s.append(starts[p])
+        rows_g.append(goals[p])
+        rows_x.append(X)
+        n_valid.append(len(ok))
+        rev.append(False)
         if reversals:
-            rows_s.append(goals[p]); rows_g.append(starts[p]); rows_x.append(reverse_trajectory(X))
-            n_valid.append(len(ok)); rev.append(True)
+            rows_s.append(goals[p])
+            rows_g.append(starts[p])
+            rows_x.append(reverse_trajectory(X))
+            n_valid.append(len(ok))
+            rev.append(True)
     if not rows_x:
         raise ValueError(f"env {env_index}: the expert solved none of its {pairs} pairs")
     S, G, X = np.stack(rows_s), np.stack(rows_g), np.stack(rows_x)
@@ -92,9 +99,13 @@ def write_env(out, env_index: int, pairs: int, runs_per_pair: int, expert: Rigid
     return path, stats
 
 
-def load_rigid_shard(path) -> dict:
-    """``load_shard`` plus the rigid keys; ValueError naming the file if any is missing or off."""
-    d = load_shard(path)
+def is_pose_shard(d: dict) -> bool:
+    """Whether a loaded shard holds rigid-body poses (its ``state_space`` is "se3")."""
+    return str(np.asarray(d.get("state_space", "r3"))) == "se3"
+
+
+def check_pose_shard(d: dict, path) -> dict:
+    """The rigid keys of a loaded shard, checked; ValueError naming the file if any is missing or off."""
     missing = [k for k in RIGID_KEYS if k not in d]
     if missing:
         raise ValueError(f"shard {path} is not a rigid shard: missing keys {missing}")
@@ -105,6 +116,11 @@ def load_rigid_shard(path) -> dict:
         raise ValueError(f"shard {path}: paths_pose positions disagree with paths")
     check_poses(f"shard {path} paths_pose", X)
     return d
+
+
+def load_rigid_shard(path) -> dict:
+    """``load_shard`` plus the rigid keys (``check_pose_shard``)."""
+    return check_pose_shard(load_shard(path), path)
 
 
 def verify_shard(path) -> np.ndarray:
