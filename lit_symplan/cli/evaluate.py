@@ -189,6 +189,10 @@ def run(args) -> dict:
         raise ValueError(f"--domain {args.domain}: checkpoint {args.ckpt} plans in {planner.space!r}")
     if rigid:
         from ..eval.rigid import run as run_rigid
+        steps_list = parse_steps(args.steps)
+        if len(steps_list) > 1:
+            raise ValueError(f"--steps {args.steps}: the rigid body's evaluation takes one step count")
+        args.steps = steps_list[0]               # eval.rigid reads an int
         return run_rigid(args, planner)
     tags = _tags(args.tag)
     envs = parse_env_range(args.envs)
