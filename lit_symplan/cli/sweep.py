@@ -129,10 +129,7 @@ def _evaluate_cmd(py: str, out: Path, cell: str, options: dict, tags: dict) -> l
 
 def run_identity_args(cell: str, suffix: str, seed: int, scale_path: str | None) -> list[str]:
     """The W&B name and group fit would give the run itself (lightning/wandb_run.py), with the
-    varied values in the cell: name <cell><suffix>-<scale>-s<seed>, group <cell><suffix>. The
-    rigid body's own CLI takes no --run.* options."""
-    if cell.startswith("rigid/"):
-        return []
+    varied values in the cell: name <cell><suffix>-<scale>-s<seed>, group <cell><suffix>."""
     scale = Path(scale_path).stem if scale_path else "base"
     return [f"--run.scale={scale}", f"--run.name={cell}{suffix}-{scale}-s{seed}",
             f"--run.group={cell}{suffix}"]

@@ -145,6 +145,9 @@ def add_dashboard_callbacks(cfg) -> list[str]:
     run = _get(cfg, "run") or {}
     if not is_wandb(_get(trainer, "logger")) or not _get(run, "dashboard", default=True):
         return []
+    frame = _get(cfg, "model", "field", "init_args", "frame")
+    if _class_name(_get(frame, "init_args", "space")) == "SE3Poses":
+        return []                          # the held-out callbacks measure point-mass problems only
     every = int(_get(run, "dashboard_every", default=1))
     if every < 1:
         raise ValueError(f"run.dashboard_every must be >= 1 epochs, got {every}")

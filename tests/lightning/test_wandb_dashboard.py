@@ -139,3 +139,18 @@ def test_identity_of_configs():
     cfg["run"] = {"name": "n", "group": "g", "scale": "s", "tags": ["t"]}
     tags = ident["tags"][:-2] + ["scale:s", "train_envs:3", "t"]
     assert run_identity(cfg) == {"name": "n", "group": "g", "tags": tags}
+
+
+def test_dashboard_callbacks_only_for_point_mass_cells():
+    """The held-out callbacks measure point-mass problems: a pose cell (frame on SE3Poses) gets
+    none under a W&B logger, a point-mass cell gets both."""
+    from lit_symplan.lightning.wandb_run import add_dashboard_callbacks
+
+    def cfg(space):
+        frame = {"class_path": "lit_symplan.frames.Reduced",
+                 "init_args": {} if space is None else {"space": {"class_path": space}}}
+        return {"trainer": {"logger": {"class_path": "lightning.pytorch.loggers.WandbLogger"}},
+                "model": {"field": {"init_args": {"frame": frame}}}}
+    assert len(add_dashboard_callbacks(cfg(None))) == 2
+    assert len(add_dashboard_callbacks(cfg("lit_symplan.geometry.Euclidean3"))) == 2
+    assert add_dashboard_callbacks(cfg("lit_symplan.geometry.SE3Poses")) == []
