@@ -78,8 +78,8 @@ def primitive_distances(points, scene: Scene):
     q = local.abs() - h_b[:, None, :, :]                                               # (E, P, B, 3)
     d_b = _safe_norm(q.clamp(min=0)) + q.amax(-1).clamp(max=0)                         # (E, P, B)
     if m_s is not None:
-        d_s = torch.where(m_s.reshape(-1, 1, d_s.shape[-1]), d_s, torch.full_like(d_s, _INF))
-        d_b = torch.where(m_b.reshape(-1, 1, d_b.shape[-1]), d_b, torch.full_like(d_b, _INF))
+        d_s = torch.where(m_s.reshape(d_s.shape[0], 1, d_s.shape[-1]), d_s, torch.full_like(d_s, _INF))
+        d_b = torch.where(m_b.reshape(d_b.shape[0], 1, d_b.shape[-1]), d_b, torch.full_like(d_b, _INF))
     d_s = d_s.reshape(*lead, d_s.shape[-1])
     d_b = d_b.reshape(*lead, d_b.shape[-1])
     if was_numpy:
@@ -135,8 +135,8 @@ def sdf_and_grad(points, scene: Scene):
     g_local = torch.where(outside[..., None], qp / n_q.clamp(min=1e-300)[..., None], face) * sgn
     g_b = torch.einsum("ebij,epbj->epbi", R_b, g_local)                                # back to world
     if m_s is not None:
-        d_s = torch.where(m_s.reshape(-1, 1, d_s.shape[-1]), d_s, torch.full_like(d_s, _INF))
-        d_b = torch.where(m_b.reshape(-1, 1, d_b.shape[-1]), d_b, torch.full_like(d_b, _INF))
+        d_s = torch.where(m_s.reshape(d_s.shape[0], 1, d_s.shape[-1]), d_s, torch.full_like(d_s, _INF))
+        d_b = torch.where(m_b.reshape(d_b.shape[0], 1, d_b.shape[-1]), d_b, torch.full_like(d_b, _INF))
     d_all = torch.cat([d_s, d_b], -1)
     g_all = torch.cat([g_s, g_b], -2)
     if d_all.shape[-1] == 0:

@@ -321,6 +321,20 @@ def test_padded_obstacles_never_matter(use_counts, padding_ignored):
         assert torch.allclose(d, ref, atol=1e-14) and torch.allclose(g, ref_g, atol=1e-14)
 
 
+@pytest.mark.parametrize("n_spheres,n_boxes", [(4, 0), (0, 3)])
+def test_stacked_scenes_without_one_kind_of_obstacle(n_spheres, n_boxes):
+    """A stack whose scenes all lack boxes (or spheres) has a zero-width padded axis; its masks
+    must still broadcast (they used a -1 reshape that 0 elements cannot resolve)."""
+    scenes = [make_scene(e, n_spheres=n_spheres, n_boxes=n_boxes) for e in (260, 261)]
+    batch = Scene.stack(scenes)
+    p = torch.rand(2, 50, 3, generator=torch.Generator().manual_seed(1), dtype=F64) * 2 - 1
+    ref = torch.stack([sdf(p[e], s) for e, s in enumerate(scenes)])
+    assert torch.allclose(sdf(p, batch), ref, atol=1e-14)
+    d, g = sdf_and_grad(p, batch.to_torch())
+    ref_g = torch.stack([sdf_and_grad(p[e], s)[1] for e, s in enumerate(scenes)])
+    assert torch.allclose(d, ref, atol=1e-14) and torch.allclose(g, ref_g, atol=1e-14)
+
+
 def test_batched_scene_shape_errors():
     batch = make_scenes([250, 251])
     with pytest.raises(ValueError, match="leading dim 2"):
