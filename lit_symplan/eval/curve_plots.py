@@ -49,11 +49,18 @@ def success_vs_samples(c):
         style = {} if curve.kind == "learned" else CLASSICAL_STYLE
         ax.plot(curve.x, curve.y, marker=".", color=color, label=f"{curve.label} ({curve.kind})", **style)
         ax.fill_between(curve.x, curve.lo, curve.hi, color=color, alpha=0.2, lw=0)
-    ax.set_xlabel("samples drawn per query, N (exact best-of-N)")
-    ax.set_ylabel("success: a free path among them (%)")
+    return _finish(fig, ax, "samples drawn per query, N (exact best-of-N)",
+                   "success: a free path among them (%)", "success against samples per query",
+                   bool(c.best_of_n))
+
+
+def _finish(fig, ax, xlabel: str, ylabel: str, title: str, legend: bool):
+    """The labels, range, title and legend every curve figure shares."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
     ax.set_ylim(*YLIM)
-    ax.set_title("success against samples per query", fontsize=9)
-    if c.best_of_n:
+    ax.set_title(title, fontsize=9)
+    if legend:
         ax.legend(fontsize=7, loc="best")
     fig.tight_layout()
     return fig
@@ -75,14 +82,9 @@ def free_vs_nfe(c):
         ax.set_xscale("log", base=2)
         ax.set_xticks(xs, [f"{x:g}" for x in xs])
         ax.minorticks_off()
-    ax.set_xlabel("network evaluations per sample (NFE)")
-    ax.set_ylabel("free samples (%); classical: solved (%)")
-    ax.set_ylim(*YLIM)
-    ax.set_title("free rate against network evaluations", fontsize=9)
-    if c.nfe:
-        ax.legend(fontsize=7, loc="best")
-    fig.tight_layout()
-    return fig
+    return _finish(fig, ax, "network evaluations per sample (NFE)",
+                   "free samples (%); classical: solved (%)", "free rate against network evaluations",
+                   bool(c.nfe))
 
 
 def success_vs_seconds(c):
@@ -102,14 +104,8 @@ def success_vs_seconds(c):
                         label=f"{curve.label} ({curve.kind})")
     if c.seconds and all(np.all(k.x > 0) for k in c.seconds):
         ax.set_xscale("log")
-    ax.set_xlabel("wall-clock seconds per query (learned: K samples + dense check; labels: steps)")
-    ax.set_ylabel("success (%)")
-    ax.set_ylim(*YLIM)
-    ax.set_title("success against wall-clock time", fontsize=9)
-    if c.seconds:
-        ax.legend(fontsize=7, loc="best")
-    fig.tight_layout()
-    return fig
+    return _finish(fig, ax, "wall-clock seconds per query (learned: K samples + dense check; labels: steps)",
+                   "success (%)", "success against wall-clock time", bool(c.seconds))
 
 
 FIGURES = {"fig3a_success_vs_samples.png": success_vs_samples,
