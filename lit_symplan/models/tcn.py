@@ -13,6 +13,12 @@ here is equivariant beyond the 1D conv's own structure.
 
 Call: ``net(x_f, t, scene_f, cond) -> v_f`` with cond a ``frames.Conditioning``.
 
+``compile_trunk(mode)`` runs the residual blocks and the head (and the attention probe) through
+``torch.compile`` (inductor fuses each block's GroupNorm + FiLM + SiLU + residual around the
+convolutions). The parameters, their names and the state_dict are untouched, so a checkpoint
+of a compiled run loads into an eager network and back; ``compile_trunk(None)`` turns it off.
+Shapes are static (``dynamic=False``): each new batch size compiles once more.
+
 ``obstacle_attention=k`` (a probe, not the paper's trunk; 0 = off) adds after each of the last
 k blocks a cross-attention from each waypoint to the obstacle tokens (``obstacle_attention.py``).
 """
@@ -47,6 +53,31 @@ def film_input(net, t: torch.Tensor, cond: Conditioning, code: torch.Tensor) -> 
                              f"{cond.query.shape[-1]} query numbers")
         parts.append(net.query(cond.query))
     return net.z_act(torch.cat(parts + [code], -1))
+
+
+def trunk(net, h: torch.Tensor, z: torch.Tensor, tokens=None, mask=None) -> torch.Tensor:
+    """The blocks (and attention probe) and the head: (B, C, N), (B, z_dim) -> (B, velocity_dim, N)."""
+    for i, block in enumerate(net.blocks):
+        h = block(h, z)
+        if tokens is not None and str(i) in net.attention:
+            h = net.attention[str(i)](h, tokens, mask)
+    return net.head(h)
+
+
+COMPILE_MODES = ("default", "reduce-overhead", "max-autotune", "max-autotune-no-cudagraphs")
+_COMPILED: dict = {}
+
+
+def compiled_trunk(mode: str):
+    """``trunk`` through ``torch.compile(mode=mode, dynamic=False)``, one per mode per process.
+
+    A plain function of the network, not a bound method: a deep copy of the network (the EMA's
+    ``AveragedModel``) then runs its own weights through it, never the original's."""
+    if mode not in COMPILE_MODES:
+        raise ValueError(f"compile mode must be one of {COMPILE_MODES}, got {mode!r}")
+    if mode not in _COMPILED:
+        _COMPILED[mode] = torch.compile(trunk, mode=None if mode == "default" else mode, dynamic=False)
+    return _COMPILED[mode]
 
 
 def dilation_schedule(n_blocks: int, dilations: Sequence[int]) -> list[int]:
@@ -114,6 +145,14 @@ class DilatedTCN(nn.Module):
             str(i): ObstacleCrossAttention(channels, self.encoder.out_dim, attention_heads, groups)
             for i in range(n_blocks - self.obstacle_attention,
                            n_blocks)}) if self.obstacle_attention else None
+        self.compile_mode: str | None = None
+
+    def compile_trunk(self, mode: str | None = "default") -> "DilatedTCN":
+        """Run the trunk through ``torch.compile`` (``mode`` one of ``COMPILE_MODES``; None: eager)."""
+        if mode is not None:
+            compiled_trunk(mode)                  # validates the mode now, compiles on first call
+        self.compile_mode = mode
+        return self
 
     def encode(self, scene_f: Scene, cond: Conditioning) -> torch.Tensor:
         """The pooled obstacle code (B, out_dim) as the trunk sees it."""
@@ -134,8 +173,5 @@ class DilatedTCN(nn.Module):
             tokens, mask = self.encoder.tokens(scene_f, cond.obstacle_query)
             code = masked_max(tokens, mask)
         z = self.conditioning(t, scene_f, cond, code=code)               # (B, z_dim)
-        for i, block in enumerate(self.blocks):
-            h = block(h, z)
-            if tokens is not None and str(i) in self.attention:
-                h = self.attention[str(i)](h, tokens, mask)
-        return self.head(h).transpose(1, 2)                              # (B, N, velocity_dim)
+        run = trunk if self.compile_mode is None else compiled_trunk(self.compile_mode)
+        return run(self, h, z, tokens, mask).transpose(1, 2)             # (B, N, velocity_dim)

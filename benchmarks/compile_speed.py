@@ -1,0 +1,225 @@
+"""Eager vs ``torch.compile``: the bf16 training step and one query, variants interleaved.
+
+    python benchmarks/compile_speed.py [--cells reduced reduced_local] [--scales cpu paper]
+                                       [--variants eager trunk net trunk_mm] [--batch 128]
+                                       [--steps 12] [--queries 12] [--threads 1] [--json out.json]
+
+Variants of the same network (same initialisation, same batches):
+  * ``eager``    the network as written;
+  * ``trunk``    ``DilatedTCN.compile_trunk("default")``: the residual blocks and the head through
+                 inductor (what ``PlannerModule(compile=...)`` and ``Planner(compile=...)`` use);
+  * ``trunk_ma`` the same with mode ``max-autotune-no-cudagraphs``;
+  * ``net``      ``torch.compile`` of the whole network module (encoder, local geometry too);
+  * ``trunk_mm`` a compiled channels-last trunk that runs each dilated convolution as ONE
+                 matmul over the kernel's shifted copies (the same Conv1d parameters, read in
+                 place), GroupNorm by hand in fp32 (this script only; checked against eager).
+Training: ``BareStepper`` (loss, backward, clip, AdamW, schedule, EMA) of train_throughput.py
+in bf16 autocast; for each step index every variant runs its step on the same batch before
+the next index starts, so load drift from other processes hits every variant alike. Query:
+``Planner.sample`` 20 samples x 8 Euler steps in bf16, interleaved the same way. Reported:
+medians, and the median over steps of the per-step ratio eager / variant (> 1: variant
+faster). The first call of each variant (compilation included) is reported separately.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import os
+import statistics
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import torch
+import torch.nn.functional as F
+
+sys.path[:0] = [str(Path(__file__).resolve().parents[1]), str(Path(__file__).resolve().parent)]
+from train_throughput import BareStepper, config_for, make_batches, query_setup  # noqa: E402
+
+from lit_symplan.models.tcn import compiled_trunk, trunk  # noqa: E402
+
+
+def _group_norm_cl(y: torch.Tensor, norm) -> torch.Tensor:
+    """GroupNorm of channels-last y (B, N, C) in fp32 (as autocast runs nn.GroupNorm)."""
+    B, N, C = y.shape
+    g = y.float().reshape(B, N, norm.num_groups, C // norm.num_groups)
+    var, mean = torch.var_mean(g, dim=(1, 3), keepdim=True, unbiased=False)
+    g = (g - mean) * torch.rsqrt(var + norm.eps)
+    return g.reshape(B, N, C) * norm.weight + norm.bias
+
+
+def trunk_matmul(net, h: torch.Tensor, z: torch.Tensor, tokens=None, mask=None) -> torch.Tensor:
+    """``tcn.trunk`` channels-last, each dilated conv as one (B N, k C) @ (k C, C) matmul."""
+    if tokens is not None:
+        raise ValueError("trunk_matmul has no attention probe")
+    x = h.transpose(1, 2)                                                   # (B, N, C)
+    N = x.shape[1]
+    for block in net.blocks:
+        conv = block.conv
+        d, k, p = conv.dilation[0], conv.kernel_size[0], conv.padding[0]
+        xp = F.pad(x, (0, 0, p, p))
+        cols = torch.cat([xp[:, j * d:j * d + N] for j in range(k)], -1)     # (B, N, k C)
+        w = conv.weight.permute(0, 2, 1).reshape(conv.out_channels, -1)      # (C, k C), same order
+        y = _group_norm_cl(F.linear(cols, w, conv.bias), block.norm)
+        gamma, beta = block.film.proj(z).chunk(2, dim=-1)
+        y = (1 + gamma[:, None]) * y + beta[:, None]
+        x = x + F.linear(F.silu(y), block.out.weight[..., 0], block.out.bias)
+    gn, _, lin = net.head
+    y = F.silu(_group_norm_cl(x, gn))
+    return F.linear(y, lin.weight[..., 0], lin.bias).transpose(1, 2)
+
+
+_MM = {}
+
+
+def apply_variant(field, variant: str) -> None:
+    net = field.network
+    if variant == "trunk":
+        net.compile_trunk("default")
+    elif variant == "trunk_ma":
+        net.compile_trunk("max-autotune-no-cudagraphs")
+    elif variant == "net":
+        field.network = torch.compile(net, dynamic=False)
+    elif variant == "trunk_mm":
+        if "f" not in _MM:
+            _MM["f"] = torch.compile(trunk_matmul, dynamic=False)
+        net.compile_mode = "default"          # forward as written; Swap puts trunk_mm in its place
+    elif variant != "eager":
+        raise ValueError(variant)
+
+
+class Swap:
+    """trunk_mm reuses compile_mode "default" (so forward stays as written): swap it in per call."""
+
+    def __init__(self, variant):
+        self.on = variant == "trunk_mm"
+
+    def __enter__(self):
+        if self.on:
+            import lit_symplan.models.tcn as tcn
+            self.saved = tcn._COMPILED.get("default")
+            tcn._COMPILED["default"] = _MM["f"]
+
+    def __exit__(self, *a):
+        if self.on:
+            import lit_symplan.models.tcn as tcn
+            if self.saved is None:
+                tcn._COMPILED.pop("default", None)
+            else:
+                tcn._COMPILED["default"] = self.saved
+
+
+def check_matmul_trunk(cfg) -> float:
+    """max |trunk_matmul - trunk| in fp32 on random features (the two must agree)."""
+    stepper = BareStepper(cfg, "32")
+    net = stepper.field.network
+    torch.manual_seed(0)
+    h, z = torch.randn(4, net.channels, 64), torch.randn(4, net.blocks[0].film.proj.in_features)
+    with torch.no_grad():
+        return float((trunk_matmul(net, h, z) - trunk(net, h, z)).abs().max())
+
+
+def timed(fn):
+    t0 = time.perf_counter()
+    fn()
+    return time.perf_counter() - t0
+
+
+def train_rows(cfg, variants, batches, warmup):
+    steppers = {}
+    first = {}
+    for v in variants:
+        steppers[v] = BareStepper(cfg, "bf16")
+        apply_variant(steppers[v].field, v)
+    times = {v: [] for v in variants}
+    for i, b in enumerate(batches):
+        for v in variants:
+            with Swap(v):
+                t = steppers[v].step(b)
+            if i == 0:
+                first[v] = t
+            elif i >= warmup:
+                times[v].append(t)
+    return times, first
+
+
+def query_rows(cfg, variants, n, warmup=2):
+    planners, gens, first = {}, {}, {}
+    for v in variants:
+        planner, scene, s, g = query_setup(cfg)
+        apply_variant(planner.field, v)
+        planners[v], gens[v] = planner, torch.Generator().manual_seed(0)
+    times = {v: [] for v in variants}
+    for i in range(n + warmup):
+        for v in variants:
+            with Swap(v):
+                t = timed(lambda: planners[v].sample(scene, s, g, num_samples=20, steps=8, generator=gens[v],
+                                                     precision="bf16"))
+            if i == 0:
+                first[v] = t
+            elif i >= warmup:
+                times[v].append(t)
+    return times, first
+
+
+def summarize(kind, cell, scale, times, first, batch=None):
+    base = times["eager"]
+    out = []
+    for v, t in times.items():
+        ratio = statistics.median([a / b for a, b in zip(base, t)])
+        r = {"kind": kind, "cell": cell, "scale": scale, "variant": v, "median_ms": 1e3 * statistics.median(t),
+             "speedup_vs_eager": ratio, "first_call_s": first[v], "n": len(t)}
+        if batch:
+            r["samples_per_s"] = batch / statistics.median(t)
+        out.append(r)
+        print(f"{kind:<6}{cell:<15}{scale:<6}{v:<10}{r['median_ms']:>10.1f}{ratio:>9.2f}x"
+              f"{first[v]:>10.1f}{r.get('samples_per_s', float('nan')):>10.0f}", flush=True)
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--cells", nargs="+", default=["reduced", "reduced_local"])
+    ap.add_argument("--scales", nargs="+", default=["cpu", "paper"])
+    ap.add_argument("--paper-cells", nargs="+", default=["reduced"], help="cells run at the paper scale")
+    ap.add_argument("--variants", nargs="+", default=["eager", "trunk", "net", "trunk_mm"])
+    ap.add_argument("--batch", type=int, default=128)
+    ap.add_argument("--steps", type=int, default=12)
+    ap.add_argument("--warmup", type=int, default=3)
+    ap.add_argument("--queries", type=int, default=12)
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--json", default=None)
+    args = ap.parse_args(argv)
+    if args.variants[0] != "eager":
+        ap.error("the first variant must be eager (ratios are against it)")
+    torch.set_num_threads(args.threads)
+    logging.getLogger("lightning.pytorch").setLevel(logging.ERROR)
+    warnings.filterwarnings("ignore")
+    load0 = os.getloadavg()
+    print(f"{args.threads} thread(s), torch {torch.__version__}, load average at start "
+          f"{' '.join(f'{x:.2f}' for x in load0)}", flush=True)
+    batches = make_batches(args.warmup + args.steps, args.batch)
+    rows, t0 = [], time.time()
+    print(f"{'kind':<6}{'cell':<15}{'scale':<6}{'variant':<10}{'median ms':>10}{'speedup':>10}"
+          f"{'first s':>10}{'samp/s':>10}", flush=True)
+    for scale in args.scales:
+        for cell in (args.cells if scale != "paper" else args.paper_cells):
+            cfg = config_for(cell, scale)
+            if "trunk_mm" in args.variants:
+                print(f"  trunk_mm vs trunk, fp32, max abs diff: {check_matmul_trunk(cfg):.2e}", flush=True)
+            times, first = train_rows(cfg, args.variants, batches, args.warmup)
+            rows += summarize("train", cell, scale, times, first, args.batch)
+            times, first = query_rows(cfg, args.variants, args.queries)
+            rows += summarize("query", cell, scale, times, first)
+    load1 = os.getloadavg()
+    print(f"load average at end {' '.join(f'{x:.2f}' for x in load1)}; {time.time() - t0:.0f} s", flush=True)
+    if args.json:
+        Path(args.json).write_text(json.dumps({"threads": args.threads, "torch": torch.__version__,
+                                               "load_start": load0, "load_end": load1, "rows": rows}, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
