@@ -6,10 +6,11 @@
 
 Variants of the same network (same initialisation, same batches):
   * ``eager``    the network as written;
-  * ``trunk``    ``DilatedTCN.compile_trunk("default")``: the residual blocks and the head through
-                 inductor (what ``PlannerModule(compile=...)`` and ``Planner(compile=...)`` use);
-  * ``trunk_ma`` the same with mode ``max-autotune-no-cudagraphs``;
-  * ``net``      ``torch.compile`` of the whole network module (encoder, local geometry too);
+  * ``net``      ``DilatedTCN.set_compile("default")``: the network's whole forward (encoder,
+                 local geometry, blocks, head) through inductor; what ``PlannerModule(compile=true)``
+                 and ``Planner(compile=True)`` use;
+  * ``net_ma``   the same with mode ``max-autotune-no-cudagraphs``;
+  * ``trunk``    only the residual blocks and the head compiled (encoder and features eager);
   * ``trunk_mm`` a compiled channels-last trunk that runs each dilated convolution as ONE
                  matmul over the kernel's shifted copies (the same Conv1d parameters, read in
                  place), GroupNorm by hand in fp32 (this script only; checked against eager).
@@ -38,7 +39,7 @@ import torch.nn.functional as F
 sys.path[:0] = [str(Path(__file__).resolve().parents[1]), str(Path(__file__).resolve().parent)]
 from train_throughput import BareStepper, config_for, make_batches, query_setup  # noqa: E402
 
-from lit_symplan.models.tcn import compiled_trunk, trunk  # noqa: E402
+from lit_symplan.models.tcn import trunk  # noqa: E402
 
 
 def _group_norm_cl(y: torch.Tensor, norm) -> torch.Tensor:
@@ -71,44 +72,31 @@ def trunk_matmul(net, h: torch.Tensor, z: torch.Tensor, tokens=None, mask=None) 
     return F.linear(y, lin.weight[..., 0], lin.bias).transpose(1, 2)
 
 
-_MM = {}
+_TRUNKS: dict = {}
+
+
+def compile_trunk_only(net, fn) -> None:
+    """This instance's forward with only the trunk function ``fn`` compiled (prologue eager)."""
+    if fn not in _TRUNKS:
+        _TRUNKS[fn] = torch.compile(fn, dynamic=False)
+    compiled = _TRUNKS[fn]
+    def forward(x_f, t, scene_f, cond):
+        return compiled(net, *net.prepare(x_f, t, scene_f, cond)).transpose(1, 2)
+    net.forward = forward
 
 
 def apply_variant(field, variant: str) -> None:
     net = field.network
-    if variant == "trunk":
-        net.compile_trunk("default")
-    elif variant == "trunk_ma":
-        net.compile_trunk("max-autotune-no-cudagraphs")
-    elif variant == "net":
-        field.network = torch.compile(net, dynamic=False)
+    if variant == "net":
+        net.set_compile("default")                      # the library's compile (PlannerModule / Planner)
+    elif variant == "net_ma":
+        net.set_compile("max-autotune-no-cudagraphs")
+    elif variant == "trunk":
+        compile_trunk_only(net, trunk)
     elif variant == "trunk_mm":
-        if "f" not in _MM:
-            _MM["f"] = torch.compile(trunk_matmul, dynamic=False)
-        net.compile_mode = "default"          # forward as written; Swap puts trunk_mm in its place
+        compile_trunk_only(net, trunk_matmul)
     elif variant != "eager":
         raise ValueError(variant)
-
-
-class Swap:
-    """trunk_mm reuses compile_mode "default" (so forward stays as written): swap it in per call."""
-
-    def __init__(self, variant):
-        self.on = variant == "trunk_mm"
-
-    def __enter__(self):
-        if self.on:
-            import lit_symplan.models.tcn as tcn
-            self.saved = tcn._COMPILED.get("default")
-            tcn._COMPILED["default"] = _MM["f"]
-
-    def __exit__(self, *a):
-        if self.on:
-            import lit_symplan.models.tcn as tcn
-            if self.saved is None:
-                tcn._COMPILED.pop("default", None)
-            else:
-                tcn._COMPILED["default"] = self.saved
 
 
 def check_matmul_trunk(cfg) -> float:
@@ -136,8 +124,7 @@ def train_rows(cfg, variants, batches, warmup):
     times = {v: [] for v in variants}
     for i, b in enumerate(batches):
         for v in variants:
-            with Swap(v):
-                t = steppers[v].step(b)
+            t = steppers[v].step(b)
             if i == 0:
                 first[v] = t
             elif i >= warmup:
@@ -154,9 +141,8 @@ def query_rows(cfg, variants, n, warmup=2):
     times = {v: [] for v in variants}
     for i in range(n + warmup):
         for v in variants:
-            with Swap(v):
-                t = timed(lambda: planners[v].sample(scene, s, g, num_samples=20, steps=8, generator=gens[v],
-                                                     precision="bf16"))
+            t = timed(lambda: planners[v].sample(scene, s, g, num_samples=20, steps=8, generator=gens[v],
+                                                 precision="bf16"))
             if i == 0:
                 first[v] = t
             elif i >= warmup:
@@ -169,8 +155,8 @@ def summarize(kind, cell, scale, times, first, batch=None):
     out = []
     for v, t in times.items():
         ratio = statistics.median([a / b for a, b in zip(base, t)])
-        r = {"kind": kind, "cell": cell, "scale": scale, "variant": v, "median_ms": 1e3 * statistics.median(t),
-             "speedup_vs_eager": ratio, "first_call_s": first[v], "n": len(t)}
+        r = {"kind": kind, "cell": cell, "scale": scale, "variant": v, "n": len(t),
+             "median_ms": 1e3 * statistics.median(t), "speedup_vs_eager": ratio, "first_call_s": first[v]}
         if batch:
             r["samples_per_s"] = batch / statistics.median(t)
         out.append(r)
@@ -184,7 +170,7 @@ def main(argv=None) -> int:
     ap.add_argument("--cells", nargs="+", default=["reduced", "reduced_local"])
     ap.add_argument("--scales", nargs="+", default=["cpu", "paper"])
     ap.add_argument("--paper-cells", nargs="+", default=["reduced"], help="cells run at the paper scale")
-    ap.add_argument("--variants", nargs="+", default=["eager", "trunk", "net", "trunk_mm"])
+    ap.add_argument("--variants", nargs="+", default=["eager", "net", "trunk", "trunk_mm"])
     ap.add_argument("--batch", type=int, default=128)
     ap.add_argument("--steps", type=int, default=12)
     ap.add_argument("--warmup", type=int, default=3)
@@ -217,7 +203,8 @@ def main(argv=None) -> int:
     print(f"load average at end {' '.join(f'{x:.2f}' for x in load1)}; {time.time() - t0:.0f} s", flush=True)
     if args.json:
         Path(args.json).write_text(json.dumps({"threads": args.threads, "torch": torch.__version__,
-                                               "load_start": load0, "load_end": load1, "rows": rows}, indent=2))
+                                               "load_start": load0, "load_end": load1, "rows": rows},
+                                              indent=2))
     return 0
 
 

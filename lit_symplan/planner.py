@@ -18,6 +18,10 @@ the checkpoint's ``state_dict``).
 Sampling runs the network in ``planner.precision`` (``lit_symplan.precision``): "auto" (the
 default) is bf16 autocast where the CPU (AMX / AVX512-BF16) or GPU runs bf16 natively and
 fp32 elsewhere; "32" and "bf16" force one. ``sample_precision`` says which one a call uses.
+
+``compile=True`` (or a mode, "default" / "max-autotune-no-cudagraphs" ...) runs the network's
+trunk through ``torch.compile`` (``models.tcn.set_compile``): the first call of each batch
+size compiles (seconds to tens of seconds), later calls are faster (BENCHMARKS.md). Off by default.
 """
 from __future__ import annotations
 
@@ -65,13 +69,29 @@ class Planner(nn.Module):
     network's precision while sampling; ``velocity`` always runs in the planner's dtype).
     """
 
-    def __init__(self, field: nn.Module, objective, name: str = "planner", precision: str = "auto"):
+    def __init__(self, field: nn.Module, objective, name: str = "planner", precision: str = "auto",
+                 compile=None):
         super().__init__()
         self.field = field
         self.objective = objective
         self.name = str(name)
         self.precision = precision
+        if compile is not None:          # None: the network stays as it is (e.g. a compiled fit's)
+            self.compile_mode = compile
         self.eval()
+
+    @property
+    def compile_mode(self):
+        """None (eager) or the torch.compile mode of the network's trunk."""
+        from .models.tcn import DilatedTCN
+        return next((m.compile_mode for m in self.field.modules() if isinstance(m, DilatedTCN)), None)
+
+    @compile_mode.setter
+    def compile_mode(self, value) -> None:
+        """True = "default", False / None = eager, or a mode of ``models.tcn.COMPILE_MODES``."""
+        from .models.tcn import compile_networks
+        mode = "default" if value is True else None if value in (False, None) else value
+        compile_networks(self.field, mode)
 
     @property
     def precision(self) -> str:
@@ -88,9 +108,10 @@ class Planner(nn.Module):
 
     # ------------------------------------------------------------------ construction
     @classmethod
-    def from_module(cls, module, precision: str = "auto") -> "Planner":
-        """The planner inside a ``PlannerModule`` (shares its weights)."""
-        return cls(module.field, module.objective, module.name, precision=precision)
+    def from_module(cls, module, precision: str = "auto", compile=None) -> "Planner":
+        """The planner inside a ``PlannerModule`` (shares its weights; ``compile`` sets the shared
+        network's trunk, so it also applies to the module)."""
+        return cls(module.field, module.objective, module.name, precision=precision, compile=compile)
 
     @classmethod
     def from_config(cls, *yaml_paths: Union[str, Path]) -> "Planner":
@@ -107,12 +128,13 @@ class Planner(nn.Module):
 
     @classmethod
     def from_checkpoint(cls, path: Union[str, Path], map_location="cpu",
-                        precision: str = "auto") -> "Planner":
-        """Rebuild from a Lightning checkpoint without unpickling any object (see module doc)."""
+                        precision: str = "auto", compile=None) -> "Planner":
+        """Rebuild from a Lightning checkpoint without unpickling any object (see module doc).
+        Eager unless ``compile`` (a checkpoint trained with ``compile`` loads eager too)."""
         from .lightning.config import build_module
         check_precision(precision)
         module = load_checkpoint_module(path, map_location, build_module)
-        planner = cls.from_module(module, precision=precision)
+        planner = cls.from_module(module, precision=precision, compile=compile)
         return planner.to(map_location) if isinstance(map_location, (str, torch.device)) else planner
 
     # ------------------------------------------------------------------ properties
@@ -261,7 +283,8 @@ class Planner(nn.Module):
         return self.velocity(x_t, t, scene, start, goal)
 
     def extra_repr(self) -> str:
-        return f"name={self.name!r}, objective={self.objective!r}, precision={self.precision!r}"
+        return (f"name={self.name!r}, objective={self.objective!r}, precision={self.precision!r}"
+                + (f", compile={self.compile_mode!r}" if self.compile_mode else ""))
 
 
 def check_device(device) -> None:

@@ -77,12 +77,17 @@ class PlannerModule(pl.LightningModule):
         min_lr_ratio: final lr / lr of the cosine decay (1.0 = constant after warm-up).
         ema_decay: EMA decay of the weights, or None for no EMA.
         val_seed: seed of the fixed per-batch noise used by the validation loss.
+        compile: run the network's trunk through ``torch.compile`` while the Trainer runs
+            (``configure_model``; ``fit --model.compile true``). Off by default. The weights and
+            their names are unchanged, so the checkpoint loads into an eager ``Planner``
+            (``Planner.from_checkpoint`` never compiles unless asked: ``compile=True``).
     """
 
     def __init__(self, field: VelocityField, objective: Objective, augmentation: Optional[Callable] = None,
                  name: str = "planner", lr: float = 1e-3, weight_decay: float = 1e-4,
                  betas: tuple[float, float] = (0.9, 0.999), warmup_steps: int = 200,
-                 min_lr_ratio: float = 0.05, ema_decay: Optional[float] = 0.999, val_seed: int = 0):
+                 min_lr_ratio: float = 0.05, ema_decay: Optional[float] = 0.999, val_seed: int = 0,
+                 compile: bool = False):
         super().__init__()
         if lr <= 0:
             raise ValueError(f"lr must be > 0, got {lr}")
@@ -92,6 +97,8 @@ class PlannerModule(pl.LightningModule):
             raise ValueError(f"warmup_steps must be >= 0, got {warmup_steps}")
         if not 0.0 <= min_lr_ratio <= 1.0:
             raise ValueError(f"min_lr_ratio must be in [0, 1], got {min_lr_ratio}")
+        if not isinstance(compile, bool):
+            raise ValueError(f"compile must be true or false, got {compile!r}")
         if ema_decay is not None and not 0.0 <= ema_decay < 1.0:
             raise ValueError(f"ema_decay must be in [0, 1) or null, got {ema_decay}")
         for part, value in (("objective", objective), ("augmentation", augmentation)):
@@ -150,6 +157,12 @@ class PlannerModule(pl.LightningModule):
     def test_step(self, batch: dict, batch_idx: int) -> torch.Tensor:
         """The objective's loss on held-out environments' expert paths (``data.test_envs``)."""
         return self._fixed_noise_loss(batch, batch_idx, "test/loss")
+
+    def configure_model(self) -> None:
+        """``compile=True``: the trunk through torch.compile (BENCHMARKS.md "torch.compile")."""
+        if self.hparams.get("compile", False):
+            from ..models.tcn import compile_networks
+            compile_networks(self.field, "default")
 
     def setup(self, stage: str) -> None:
         # Lightning sets the data up first; its state space must be the model's

@@ -13,11 +13,13 @@ here is equivariant beyond the 1D conv's own structure.
 
 Call: ``net(x_f, t, scene_f, cond) -> v_f`` with cond a ``frames.Conditioning``.
 
-``compile_trunk(mode)`` runs the residual blocks and the head (and the attention probe) through
-``torch.compile`` (inductor fuses each block's GroupNorm + FiLM + SiLU + residual around the
-convolutions). The parameters, their names and the state_dict are untouched, so a checkpoint
-of a compiled run loads into an eager network and back; ``compile_trunk(None)`` turns it off.
-Shapes are static (``dynamic=False``): each new batch size compiles once more.
+``set_compile(mode)`` runs the network's forward (obstacle encoder, local-geometry features,
+residual blocks, head) through ``torch.compile``: inductor fuses each block's GroupNorm + FiLM +
+SiLU + residual around the convolutions, and the elementwise work of the encoder and of the
+local features. The parameters, their names and the state_dict are untouched, so a checkpoint
+of a compiled run loads into an eager network and back; ``set_compile(None)`` turns it off.
+Shapes are static (``dynamic=False``): each new batch size (and grad / no-grad, autocast on /
+off) compiles once more. BENCHMARKS.md "torch.compile" has the measured gains.
 
 ``obstacle_attention=k`` (a probe, not the paper's trunk; 0 = off) adds after each of the last
 k blocks a cross-attention from each waypoint to the obstacle tokens (``obstacle_attention.py``).
@@ -68,16 +70,36 @@ COMPILE_MODES = ("default", "reduce-overhead", "max-autotune", "max-autotune-no-
 _COMPILED: dict = {}
 
 
-def compiled_trunk(mode: str):
-    """``trunk`` through ``torch.compile(mode=mode, dynamic=False)``, one per mode per process.
+def network_forward(net, x_f, t, scene_f, cond):
+    """``DilatedTCN.forward`` as written (what ``compiled_forward`` compiles)."""
+    h, z, tokens, mask = net.prepare(x_f, t, scene_f, cond)
+    return trunk(net, h, z, tokens, mask).transpose(1, 2)
+
+
+def compiled_forward(mode: str):
+    """``network_forward`` through ``torch.compile(mode=mode, dynamic=False)``, one per mode.
 
     A plain function of the network, not a bound method: a deep copy of the network (the EMA's
     ``AveragedModel``) then runs its own weights through it, never the original's."""
     if mode not in COMPILE_MODES:
         raise ValueError(f"compile mode must be one of {COMPILE_MODES}, got {mode!r}")
     if mode not in _COMPILED:
-        _COMPILED[mode] = torch.compile(trunk, mode=None if mode == "default" else mode, dynamic=False)
+        _COMPILED[mode] = torch.compile(network_forward, mode=None if mode == "default" else mode,
+                                        dynamic=False)
     return _COMPILED[mode]
+
+
+def compile_networks(module: nn.Module, mode: str | None = "default") -> int:
+    """``set_compile(mode)`` on every network inside ``module`` that has one (the DilatedTCN
+    trunks); returns how many. ValueError when there is none (e.g. the SO(2) trunk), so asking
+    for compilation never silently does nothing."""
+    nets = [m for m in module.modules() if isinstance(m, DilatedTCN)]
+    if mode is not None and not nets:
+        raise ValueError(f"compile: {type(module).__name__} holds no DilatedTCN trunk to compile "
+                         "(torch.compile is wired for DilatedTCN only)")
+    for net in nets:
+        net.set_compile(mode)
+    return len(nets)
 
 
 def dilation_schedule(n_blocks: int, dilations: Sequence[int]) -> list[int]:
@@ -147,10 +169,10 @@ class DilatedTCN(nn.Module):
                            n_blocks)}) if self.obstacle_attention else None
         self.compile_mode: str | None = None
 
-    def compile_trunk(self, mode: str | None = "default") -> "DilatedTCN":
-        """Run the trunk through ``torch.compile`` (``mode`` one of ``COMPILE_MODES``; None: eager)."""
+    def set_compile(self, mode: str | None = "default") -> "DilatedTCN":
+        """Run forward through ``torch.compile`` (``mode`` one of ``COMPILE_MODES``; None: eager)."""
         if mode is not None:
-            compiled_trunk(mode)                  # validates the mode now, compiles on first call
+            compiled_forward(mode)                  # validates the mode now, compiles on first call
         self.compile_mode = mode
         return self
 
@@ -164,6 +186,12 @@ class DilatedTCN(nn.Module):
 
     def forward(self, x_f: torch.Tensor, t: torch.Tensor, scene_f: Scene, cond: Conditioning) -> torch.Tensor:
         """x_f (B, N, state_features), t (B,), scene_f batched over B -> v_f (B, N, velocity_dim)."""
+        run = network_forward if self.compile_mode is None else compiled_forward(self.compile_mode)
+        return run(self, x_f, t, scene_f, cond)
+
+    def prepare(self, x_f: torch.Tensor, t: torch.Tensor, scene_f: Scene, cond: Conditioning):
+        """The trunk's inputs: features h (B, C, N), FiLM input z (B, z_dim), and the obstacle
+        tokens and mask for the attention probe (None without it)."""
         feats = [x_f, waypoint_index(x_f)]
         if self.local_geometry:
             feats.append(local_geometry_features(x_f, scene_f))
@@ -172,6 +200,4 @@ class DilatedTCN(nn.Module):
         if self.attention is not None:                  # one encoder pass for the code and the tokens
             tokens, mask = self.encoder.tokens(scene_f, cond.obstacle_query)
             code = masked_max(tokens, mask)
-        z = self.conditioning(t, scene_f, cond, code=code)               # (B, z_dim)
-        run = trunk if self.compile_mode is None else compiled_trunk(self.compile_mode)
-        return run(self, h, z, tokens, mask).transpose(1, 2)             # (B, N, velocity_dim)
+        return h, self.conditioning(t, scene_f, cond, code=code), tokens, mask
