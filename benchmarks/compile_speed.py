@@ -6,11 +6,11 @@
 
 Variants of the same network (same initialisation, same batches):
   * ``eager``    the network as written;
-  * ``net``      ``DilatedTCN.set_compile("default")``: the network's whole forward (encoder,
-                 local geometry, blocks, head) through inductor; what ``PlannerModule(compile=true)``
-                 and ``Planner(compile=True)`` use;
+  * ``net``      ``DilatedTCN.set_compile("default")``: the network's forward after the encoder
+                 (local geometry, conditioning, blocks, head) through inductor; what
+                 ``PlannerModule(compile=true)`` and ``Planner(compile=True)`` use;
   * ``net_ma``   the same with mode ``max-autotune-no-cudagraphs``;
-  * ``trunk``    only the residual blocks and the head compiled (encoder and features eager);
+  * ``trunk``    only the residual blocks and the head compiled (local features eager);
   * ``trunk_mm`` a compiled channels-last trunk that runs each dilated convolution as ONE
                  matmul over the kernel's shifted copies (the same Conv1d parameters, read in
                  place), GroupNorm by hand in fp32 (this script only; checked against eager).
@@ -39,7 +39,7 @@ import torch.nn.functional as F
 sys.path[:0] = [str(Path(__file__).resolve().parents[1]), str(Path(__file__).resolve().parent)]
 from train_throughput import BareStepper, config_for, make_batches, query_setup  # noqa: E402
 
-from lit_symplan.models.tcn import trunk  # noqa: E402
+from lit_symplan.models.tcn import trunk, trunk_inputs  # noqa: E402
 
 
 def _group_norm_cl(y: torch.Tensor, norm) -> torch.Tensor:
@@ -81,7 +81,8 @@ def compile_trunk_only(net, fn) -> None:
         _TRUNKS[fn] = torch.compile(fn, dynamic=False)
     compiled = _TRUNKS[fn]
     def forward(x_f, t, scene_f, cond):
-        return compiled(net, *net.prepare(x_f, t, scene_f, cond)).transpose(1, 2)
+        h, z = trunk_inputs(net, x_f, t, scene_f, cond, net.encode(scene_f, cond))
+        return compiled(net, h, z).transpose(1, 2)
     net.forward = forward
 
 

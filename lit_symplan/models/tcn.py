@@ -70,10 +70,19 @@ COMPILE_MODES = ("default", "reduce-overhead", "max-autotune", "max-autotune-no-
 _COMPILED: dict = {}
 
 
-def network_forward(net, x_f, t, scene_f, cond):
-    """``DilatedTCN.forward`` as written (what ``compiled_forward`` compiles)."""
-    h, z, tokens, mask = net.prepare(x_f, t, scene_f, cond)
-    return trunk(net, h, z, tokens, mask).transpose(1, 2)
+def trunk_inputs(net, x_f, t, scene_f, cond, code) -> tuple[torch.Tensor, torch.Tensor]:
+    """The trunk's input features h (B, C, N) and FiLM input z (B, z_dim), given the code."""
+    feats = [x_f, waypoint_index(x_f)]
+    if net.local_geometry:
+        feats.append(local_geometry_features(x_f, scene_f))
+    return net.inp(torch.cat(feats, -1).transpose(1, 2)), film_input(net, t, cond, code)
+
+
+def network_forward(net, x_f, t, scene_f, cond, code, tokens=None, mask=None) -> torch.Tensor:
+    """``DilatedTCN.forward`` after the obstacle encoder (what ``compiled_forward`` compiles; the
+    encoder stays eager, where ``Planner``'s once-per-call memo of its output lives)."""
+    h, z = trunk_inputs(net, x_f, t, scene_f, cond, code)
+    return trunk(net, h, z, tokens, mask).transpose(1, 2)                # (B, N, velocity_dim)
 
 
 def compiled_forward(mode: str):
@@ -186,18 +195,11 @@ class DilatedTCN(nn.Module):
 
     def forward(self, x_f: torch.Tensor, t: torch.Tensor, scene_f: Scene, cond: Conditioning) -> torch.Tensor:
         """x_f (B, N, state_features), t (B,), scene_f batched over B -> v_f (B, N, velocity_dim)."""
-        run = network_forward if self.compile_mode is None else compiled_forward(self.compile_mode)
-        return run(self, x_f, t, scene_f, cond)
-
-    def prepare(self, x_f: torch.Tensor, t: torch.Tensor, scene_f: Scene, cond: Conditioning):
-        """The trunk's inputs: features h (B, C, N), FiLM input z (B, z_dim), and the obstacle
-        tokens and mask for the attention probe (None without it)."""
-        feats = [x_f, waypoint_index(x_f)]
-        if self.local_geometry:
-            feats.append(local_geometry_features(x_f, scene_f))
-        h = self.inp(torch.cat(feats, -1).transpose(1, 2))              # (B, C, N)
-        tokens = mask = code = None
+        tokens = mask = None
         if self.attention is not None:                  # one encoder pass for the code and the tokens
             tokens, mask = self.encoder.tokens(scene_f, cond.obstacle_query)
             code = masked_max(tokens, mask)
-        return h, self.conditioning(t, scene_f, cond, code=code), tokens, mask
+        else:
+            code = self.encode(scene_f, cond)
+        run = network_forward if self.compile_mode is None else compiled_forward(self.compile_mode)
+        return run(self, x_f, t, scene_f, cond, code, tokens, mask)
