@@ -19,7 +19,11 @@ in bf16 autocast; for each step index every variant runs its step on the same ba
 the next index starts, so load drift from other processes hits every variant alike. Query:
 ``Planner.sample`` 20 samples x 8 Euler steps in bf16, interleaved the same way. Reported:
 medians, and the median over steps of the per-step ratio eager / variant (> 1: variant
-faster). The first call of each variant (compilation included) is reported separately.
+faster). The first call of each variant (compilation included) is reported separately
+(inductor's on-disk cache makes it shorter when the same graph was compiled before). With
+``--peak`` it also measures the bf16 2048² matmul rate (best of 10) at the start and at the end,
+and gives each row's FLOPs (roofline.py's count, of the eager network) as a fraction of the
+start's peak.
 """
 from __future__ import annotations
 
@@ -37,6 +41,7 @@ import torch
 import torch.nn.functional as F
 
 sys.path[:0] = [str(Path(__file__).resolve().parents[1]), str(Path(__file__).resolve().parent)]
+from roofline import QUERY_SAMPLES, QUERY_STEPS, counted_flops, matmul_peak  # noqa: E402
 from train_throughput import BareStepper, config_for, make_batches, query_setup  # noqa: E402
 
 from lit_symplan.models.tcn import trunk, trunk_inputs  # noqa: E402
@@ -110,6 +115,18 @@ def check_matmul_trunk(cfg) -> float:
         return float((trunk_matmul(net, h, z) - trunk(net, h, z)).abs().max())
 
 
+def count_flops(cfg, batch) -> tuple[int, int]:
+    """Counted FLOPs of one bf16 training step (forward + backward) and of one query, eager."""
+    stepper = BareStepper(cfg, "bf16")
+    with torch.autocast("cpu", dtype=torch.bfloat16):
+        train = counted_flops(lambda: stepper.objective.loss(stepper.field, batch).backward())
+    planner, scene, s, g = query_setup(cfg)
+    gen = torch.Generator().manual_seed(0)
+    query = counted_flops(lambda: planner.sample(scene, s, g, num_samples=QUERY_SAMPLES, steps=QUERY_STEPS,
+                                                 generator=gen, precision="bf16"))
+    return train, query
+
+
 def timed(fn):
     t0 = time.perf_counter()
     fn()
@@ -151,7 +168,7 @@ def query_rows(cfg, variants, n, warmup=2):
     return times, first
 
 
-def summarize(kind, cell, scale, times, first, batch=None):
+def summarize(kind, cell, scale, times, first, batch=None, flops=None, peak=None):
     base = times["eager"]
     out = []
     for v, t in times.items():
@@ -160,9 +177,12 @@ def summarize(kind, cell, scale, times, first, batch=None):
              "median_ms": 1e3 * statistics.median(t), "speedup_vs_eager": ratio, "first_call_s": first[v]}
         if batch:
             r["samples_per_s"] = batch / statistics.median(t)
+        if flops and peak:
+            r["gflop"], r["fraction_of_peak"] = flops / 1e9, flops / statistics.median(t) / peak
         out.append(r)
         print(f"{kind:<6}{cell:<15}{scale:<6}{v:<10}{r['median_ms']:>10.1f}{ratio:>9.2f}x"
-              f"{first[v]:>10.1f}{r.get('samples_per_s', float('nan')):>10.0f}", flush=True)
+              f"{first[v]:>10.1f}{r.get('samples_per_s', float('nan')):>10.0f}"
+              f"{100 * r.get('fraction_of_peak', float('nan')):>9.1f}%", flush=True)
     return out
 
 
@@ -177,6 +197,7 @@ def main(argv=None) -> int:
     ap.add_argument("--warmup", type=int, default=3)
     ap.add_argument("--queries", type=int, default=12)
     ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--peak", action="store_true", help="measure the bf16 matmul peak, report of-peak")
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
     if args.variants[0] != "eager":
@@ -187,24 +208,35 @@ def main(argv=None) -> int:
     load0 = os.getloadavg()
     print(f"{args.threads} thread(s), torch {torch.__version__}, load average at start "
           f"{' '.join(f'{x:.2f}' for x in load0)}", flush=True)
+    peak = matmul_peak(2048, "bf16", 10) if args.peak else None
+    if peak:
+        print(f"bf16 2048^2 matmul at start: {peak / 1e9:.0f} GFLOP/s", flush=True)
     batches = make_batches(args.warmup + args.steps, args.batch)
     rows, t0 = [], time.time()
     print(f"{'kind':<6}{'cell':<15}{'scale':<6}{'variant':<10}{'median ms':>10}{'speedup':>10}"
-          f"{'first s':>10}{'samp/s':>10}", flush=True)
+          f"{'first s':>10}{'samp/s':>10}{'of peak':>10}", flush=True)
     for scale in args.scales:
         for cell in (args.cells if scale != "paper" else args.paper_cells):
             cfg = config_for(cell, scale)
             if "trunk_mm" in args.variants:
                 print(f"  trunk_mm vs trunk, fp32, max abs diff: {check_matmul_trunk(cfg):.2e}", flush=True)
+            ft = fq = None
+            if peak:
+                ft, fq = count_flops(cfg, batches[0])
             times, first = train_rows(cfg, args.variants, batches, args.warmup)
-            rows += summarize("train", cell, scale, times, first, args.batch)
+            rows += summarize("train", cell, scale, times, first, args.batch, ft, peak)
             times, first = query_rows(cfg, args.variants, args.queries)
-            rows += summarize("query", cell, scale, times, first)
+            rows += summarize("query", cell, scale, times, first, None, fq, peak)
+    peak_end = matmul_peak(2048, "bf16", 10) if args.peak else None
+    if peak_end:
+        print(f"bf16 2048^2 matmul at end: {peak_end / 1e9:.0f} GFLOP/s", flush=True)
     load1 = os.getloadavg()
     print(f"load average at end {' '.join(f'{x:.2f}' for x in load1)}; {time.time() - t0:.0f} s", flush=True)
     if args.json:
         Path(args.json).write_text(json.dumps({"threads": args.threads, "torch": torch.__version__,
-                                               "load_start": load0, "load_end": load1, "rows": rows},
+                                               "load_start": load0, "load_end": load1, "rows": rows,
+                                               "peak_gflop_per_s": [None if p is None else p / 1e9
+                                                                    for p in (peak, peak_end)]},
                                               indent=2))
     return 0
 
