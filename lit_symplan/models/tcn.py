@@ -13,6 +13,14 @@ here is equivariant beyond the 1D conv's own structure.
 
 Call: ``net(x_f, t, scene_f, cond) -> v_f`` with cond a ``frames.Conditioning``.
 
+``set_compile(mode)`` runs the network's forward (obstacle encoder, local-geometry features,
+residual blocks, head) through ``torch.compile``: inductor fuses each block's GroupNorm + FiLM +
+SiLU + residual around the convolutions, and the elementwise work of the encoder and of the
+local features. The parameters, their names and the state_dict are untouched, so a checkpoint
+of a compiled run loads into an eager network and back; ``set_compile(None)`` turns it off.
+Shapes are static (``dynamic=False``): each new batch size (and grad / no-grad, autocast on /
+off) compiles once more. BENCHMARKS.md "torch.compile" has the measured gains.
+
 ``obstacle_attention=k`` (a probe, not the paper's trunk; 0 = off) adds after each of the last
 k blocks a cross-attention from each waypoint to the obstacle tokens (``obstacle_attention.py``).
 """
@@ -47,6 +55,60 @@ def film_input(net, t: torch.Tensor, cond: Conditioning, code: torch.Tensor) -> 
                              f"{cond.query.shape[-1]} query numbers")
         parts.append(net.query(cond.query))
     return net.z_act(torch.cat(parts + [code], -1))
+
+
+def trunk(net, h: torch.Tensor, z: torch.Tensor, tokens=None, mask=None) -> torch.Tensor:
+    """The blocks (and attention probe) and the head: (B, C, N), (B, z_dim) -> (B, velocity_dim, N)."""
+    for i, block in enumerate(net.blocks):
+        h = block(h, z)
+        if tokens is not None and str(i) in net.attention:
+            h = net.attention[str(i)](h, tokens, mask)
+    return net.head(h)
+
+
+COMPILE_MODES = ("default", "reduce-overhead", "max-autotune", "max-autotune-no-cudagraphs")
+_COMPILED: dict = {}
+
+
+def trunk_inputs(net, x_f, t, scene_f, cond, code) -> tuple[torch.Tensor, torch.Tensor]:
+    """The trunk's input features h (B, C, N) and FiLM input z (B, z_dim), given the code."""
+    feats = [x_f, waypoint_index(x_f)]
+    if net.local_geometry:
+        feats.append(local_geometry_features(x_f, scene_f))
+    return net.inp(torch.cat(feats, -1).transpose(1, 2)), film_input(net, t, cond, code)
+
+
+def network_forward(net, x_f, t, scene_f, cond, code, tokens=None, mask=None) -> torch.Tensor:
+    """``DilatedTCN.forward`` after the obstacle encoder (what ``compiled_forward`` compiles; the
+    encoder stays eager, where ``Planner``'s once-per-call memo of its output lives)."""
+    h, z = trunk_inputs(net, x_f, t, scene_f, cond, code)
+    return trunk(net, h, z, tokens, mask).transpose(1, 2)                # (B, N, velocity_dim)
+
+
+def compiled_forward(mode: str):
+    """``network_forward`` through ``torch.compile(mode=mode, dynamic=False)``, one per mode.
+
+    A plain function of the network, not a bound method: a deep copy of the network (the EMA's
+    ``AveragedModel``) then runs its own weights through it, never the original's."""
+    if mode not in COMPILE_MODES:
+        raise ValueError(f"compile mode must be one of {COMPILE_MODES}, got {mode!r}")
+    if mode not in _COMPILED:
+        _COMPILED[mode] = torch.compile(network_forward, mode=None if mode == "default" else mode,
+                                        dynamic=False)
+    return _COMPILED[mode]
+
+
+def compile_networks(module: nn.Module, mode: str | None = "default") -> int:
+    """``set_compile(mode)`` on every network inside ``module`` that has one (the DilatedTCN
+    trunks); returns how many. ValueError when there is none (e.g. the SO(2) trunk), so asking
+    for compilation never silently does nothing."""
+    nets = [m for m in module.modules() if isinstance(m, DilatedTCN)]
+    if mode is not None and not nets:
+        raise ValueError(f"compile: {type(module).__name__} holds no DilatedTCN trunk to compile "
+                         "(torch.compile is wired for DilatedTCN only)")
+    for net in nets:
+        net.set_compile(mode)
+    return len(nets)
 
 
 def dilation_schedule(n_blocks: int, dilations: Sequence[int]) -> list[int]:
@@ -114,6 +176,14 @@ class DilatedTCN(nn.Module):
             str(i): ObstacleCrossAttention(channels, self.encoder.out_dim, attention_heads, groups)
             for i in range(n_blocks - self.obstacle_attention,
                            n_blocks)}) if self.obstacle_attention else None
+        self.compile_mode: str | None = None
+
+    def set_compile(self, mode: str | None = "default") -> "DilatedTCN":
+        """Run forward through ``torch.compile`` (``mode`` one of ``COMPILE_MODES``; None: eager)."""
+        if mode is not None:
+            compiled_forward(mode)                  # validates the mode now, compiles on first call
+        self.compile_mode = mode
+        return self
 
     def encode(self, scene_f: Scene, cond: Conditioning) -> torch.Tensor:
         """The pooled obstacle code (B, out_dim) as the trunk sees it."""
@@ -125,17 +195,11 @@ class DilatedTCN(nn.Module):
 
     def forward(self, x_f: torch.Tensor, t: torch.Tensor, scene_f: Scene, cond: Conditioning) -> torch.Tensor:
         """x_f (B, N, state_features), t (B,), scene_f batched over B -> v_f (B, N, velocity_dim)."""
-        feats = [x_f, waypoint_index(x_f)]
-        if self.local_geometry:
-            feats.append(local_geometry_features(x_f, scene_f))
-        h = self.inp(torch.cat(feats, -1).transpose(1, 2))              # (B, C, N)
-        tokens = mask = code = None
+        tokens = mask = None
         if self.attention is not None:                  # one encoder pass for the code and the tokens
             tokens, mask = self.encoder.tokens(scene_f, cond.obstacle_query)
             code = masked_max(tokens, mask)
-        z = self.conditioning(t, scene_f, cond, code=code)               # (B, z_dim)
-        for i, block in enumerate(self.blocks):
-            h = block(h, z)
-            if tokens is not None and str(i) in self.attention:
-                h = self.attention[str(i)](h, tokens, mask)
-        return self.head(h).transpose(1, 2)                              # (B, N, velocity_dim)
+        else:
+            code = self.encode(scene_f, cond)
+        run = network_forward if self.compile_mode is None else compiled_forward(self.compile_mode)
+        return run(self, x_f, t, scene_f, cond, code, tokens, mask)
