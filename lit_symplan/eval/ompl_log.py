@@ -34,16 +34,13 @@ from pathlib import Path
 
 import numpy as np
 
+from ..planners.quality import path_length
+
 PICKS = ("shortest", "clearance")
 RUN_PROPERTIES = (("time", "REAL"), ("sampling time", "REAL"), ("check time", "REAL"),
                   ("solved", "BOOLEAN"), ("solution length", "REAL"), ("solution clearance", "REAL"),
                   ("solution smoothness", "REAL"), ("samples", "INTEGER"), ("free samples", "INTEGER"),
                   ("environment", "INTEGER"), ("pair", "INTEGER"))
-
-
-def path_lengths(paths) -> np.ndarray:
-    """(..., N, 3) -> (...) polyline lengths."""
-    return np.linalg.norm(np.diff(np.asarray(paths, np.float64), axis=-2), axis=-1).sum(-1)
 
 
 def smoothness(paths) -> np.ndarray:
@@ -69,7 +66,7 @@ def chosen_samples(d, pick: str = "shortest") -> np.ndarray:
     if pick not in PICKS:
         raise ValueError(f"pick must be one of {PICKS}, got {pick!r}")
     free = np.asarray(d["free"], bool)
-    score = path_lengths(d["samples"]) if pick == "shortest" else -np.asarray(d["clearance"], np.float64)
+    score = path_length(d["samples"]) if pick == "shortest" else -np.asarray(d["clearance"], np.float64)
     score = np.where(free, score, np.inf)
     return np.where(free.any(1), score.argmin(1), -1)
 
@@ -81,7 +78,7 @@ def planner_runs(d, metrics: dict, pick: str = "shortest") -> list[list]:
     idx = chosen_samples(d, pick)
     q = np.arange(Q)
     sel = np.asarray(d["samples"], np.float64)[q, np.maximum(idx, 0)]
-    length, smooth = path_lengths(sel), smoothness(sel)
+    length, smooth = path_length(sel), smoothness(sel)
     clearance = np.asarray(d["clearance"], np.float64)[q, np.maximum(idx, 0)]
     sampling = np.asarray(d["seconds"], np.float64)
     learned = str(d.get("kind") or metrics.get("kind")) != "classical"

@@ -12,16 +12,17 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..planners.quality import path_length, path_smoothness
+
 
 def shape_stats(samples: np.ndarray, start: np.ndarray, goal: np.ndarray, clearance: np.ndarray) -> dict:
     """samples (Q, K, N, 3), start/goal (Q, 3), clearance (Q, K) -> the three numbers above."""
     x = np.asarray(samples, np.float64)
     if x.ndim != 4 or x.shape[-1] != 3:
         raise ValueError(f"samples must be (Q, K, N, 3), got {x.shape}")
-    second = x[:, :, 2:] - 2 * x[:, :, 1:-1] + x[:, :, :-2]
-    length = np.linalg.norm(np.diff(x, axis=2), axis=-1).sum(-1)
+    length = path_length(x)
     chord = np.linalg.norm(np.asarray(goal) - np.asarray(start), axis=-1)[:, None]
-    return {"roughness": float(np.abs(second).mean()), "length_ratio": float((length / chord).mean()),
+    return {"roughness": float(path_smoothness(x).mean()), "length_ratio": float((length / chord).mean()),
             "clearance": float(np.asarray(clearance, np.float64).mean())}
 
 
