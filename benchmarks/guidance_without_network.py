@@ -1,7 +1,7 @@
 """The control for cost guidance: how far does guidance get with no network at all?
 
     python benchmarks/guidance_without_network.py [--prior-modes 8] [--prior-std 0.2] [--weight 0.5]
-        [--out DIR]
+        [--smoothing S] [--out DIR]
 
 Samples with a field that predicts zero velocity, so a "sample" is a prior draw (the straight
 line plus the prior's noise: white, or the smooth bridge with ``--prior-modes K``) moved only by
@@ -68,6 +68,7 @@ def main(argv=None) -> int:
     ap.add_argument("--prior-modes", type=int, default=None, help="bridge prior modes (default: white prior)")
     ap.add_argument("--prior-std", type=float, default=0.2, help="prior std (0.2, the checkpoints')")
     ap.add_argument("--weight", type=float, default=0.5, help="guidance weight (0: the bare prior)")
+    ap.add_argument("--smoothing", type=float, default=0.0, help="guidance smoothing S")
     ap.add_argument("--envs", default="250-299")
     ap.add_argument("--out", default="outputs/guidance/no_network")
     args = ap.parse_args(argv)
@@ -77,7 +78,7 @@ def main(argv=None) -> int:
     fm = FlowMatching(prior_std=args.prior_std, prior_modes=args.prior_modes)
     kind = "white" if args.prior_modes is None else f"bridge {args.prior_modes}"
     name = f"zero-field ({kind} prior, std {args.prior_std:g})"
-    g = CollisionGuidance(weight=args.weight) if args.weight > 0 else None
+    g = CollisionGuidance(weight=args.weight, smoothing=args.smoothing) if args.weight > 0 else None
     d = evaluate_sampler(
         ZeroFieldSampler(fm, name),
         problems,

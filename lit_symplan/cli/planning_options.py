@@ -2,7 +2,7 @@
 ``compare-planners`` (the options and their checks live here, the commands only call them).
 
     --guidance-weight W [--guidance-schedule constant|linear|quadratic|decreasing]
-        [--guidance-margin M] [--guidance-final-steps F]       (objectives/guidance.py)
+        [--guidance-margin M] [--guidance-final-steps F] [--guidance-smoothing S]   (objectives/guidance.py)
     --hybrid-samples N --hybrid-select shortest|clearance --hybrid-repair K   (planners/hybrid.py)
 """
 
@@ -44,6 +44,14 @@ def add_guidance_args(ap: argparse.ArgumentParser) -> None:
         help=f"guidance-only steps after the last Euler step, no network evaluation "
         f"(default {DEFAULT_FINAL_STEPS})",
     )
+    g.add_argument(
+        "--guidance-smoothing",
+        type=float,
+        default=0.0,
+        metavar="S",
+        help="use the smoothed gradient (I + S A)^{-1} grad C, A the waypoints' second difference "
+        "(default 0: the raw gradient)",
+    )
 
 
 def guidance_from_args(args):
@@ -57,6 +65,7 @@ def guidance_from_args(args):
         schedule=args.guidance_schedule,
         margin=args.guidance_margin,
         final_steps=args.guidance_final_steps,
+        smoothing=args.guidance_smoothing,
     )
 
 

@@ -20,6 +20,13 @@ that reads world coordinates (the negative control there) breaks that.
 of length dt, no network evaluation): the last Euler step otherwise leaves the final
 waypoints with no correction at all. ``weight_at`` uses the schedule at t = 1 for them.
 
+``smoothing`` s > 0 replaces the raw gradient g by the Sobolev (H^1) gradient
+(I + s A)^{-1} g, A = tridiag(-1, 2, -1) over the interior waypoints (the matrix whose inverse
+preconditions CHOMP): a push on one colliding waypoint is spread over about sqrt(s) neighbours
+on each side, so the path bends as a whole instead of kinking, while a gradient that is
+already smooth passes nearly unchanged. The operator acts on the waypoint index and not on the
+coordinates, so it commutes with every rigid motion and the guided sampler stays equivariant.
+
     g = CollisionGuidance(weight=0.5)            # constant schedule, margin 0.04, 16 final steps
     x = planner.sample(scene, s, g_, num_samples=20, steps=8, guidance=g)
 """
@@ -70,10 +77,11 @@ class CostGuidance:
 
     schedule: a name in ``SCHEDULES`` or a callable t -> factor >= 0 (checked on a grid of t).
     final_steps: guidance-only steps after the last Euler step (module docstring).
+    smoothing: s >= 0 of the Sobolev gradient (I + s A)^{-1} g (module docstring); 0 = raw gradient.
     """
 
     def __init__(self, cost: Callable, weight: float, schedule: Union[str, Callable] = "constant",
-                 final_steps: int = 0, name: str = "cost"):
+                 final_steps: int = 0, name: str = "cost", smoothing: float = 0.0):
         if not callable(cost):
             raise ValueError(f"cost must be callable (x, scene) -> (B,), got {type(cost).__name__}")
         self.cost = cost
@@ -81,6 +89,8 @@ class CostGuidance:
         if isinstance(final_steps, bool) or not isinstance(final_steps, int) or final_steps < 0:
             raise ValueError(f"final_steps must be an integer >= 0, got {final_steps!r}")
         self.final_steps = int(final_steps)
+        self.smoothing = _check_nonnegative("guidance smoothing", smoothing)
+        self._sobolev = None                     # ((n, dtype, device), (I + s A)^{-1}), built on first use
         self.schedule_name, self.schedule = self._schedule(schedule)
         self.name = str(name)
 
@@ -102,13 +112,14 @@ class CostGuidance:
 
     def __repr__(self) -> str:
         extra = f", final_steps={self.final_steps}" if self.final_steps else ""
+        extra += f", smoothing={self.smoothing:g}" if self.smoothing else ""
         return (f"{type(self).__name__}({self.name}, weight={self.weight:g}, "
                 f"schedule={self.schedule_name!r}{extra})")
 
     def describe(self) -> dict:
         """Plain-data settings (metrics.json's config.guidance)."""
         return {"cost": self.name, "weight": self.weight, "schedule": self.schedule_name,
-                "final_steps": self.final_steps}
+                "final_steps": self.final_steps, "smoothing": self.smoothing}
 
     def weight_at(self, t: float) -> float:
         return self.weight * float(self.schedule(float(t)))
@@ -127,12 +138,28 @@ class CostGuidance:
         g[:, -1] = 0
         return g
 
+    def smooth(self, g: torch.Tensor) -> torch.Tensor:
+        """(I + s A)^{-1} g over the interior waypoints (B, N, 3); g itself at s = 0."""
+        if self.smoothing == 0:
+            return g
+        n = g.shape[1] - 2
+        key = (n, g.dtype, g.device)
+        if self._sobolev is None or self._sobolev[0] != key:
+            A = 2 * torch.eye(n, dtype=torch.float64) - torch.diag(torch.ones(n - 1, dtype=torch.float64), 1)
+            A = A - torch.diag(torch.ones(n - 1, dtype=torch.float64), -1)
+            M = torch.linalg.inv(torch.eye(n, dtype=torch.float64) + self.smoothing * A)
+            self._sobolev = (key, M.to(device=g.device, dtype=g.dtype))
+        out = g.clone()
+        out[:, 1:-1] = torch.einsum("ij,bjc->bic", self._sobolev[1], g[:, 1:-1])
+        return out
+
     def correction(self, x: torch.Tensor, t: float, scene) -> torch.Tensor:
-        """The velocity correction -w(t) grad C(x) (B, N, 3); zero without any computation at w = 0."""
+        """The velocity correction -w(t) S grad C(x) (B, N, 3), S the smoothing; zero without any
+        computation at w = 0."""
         w = self.weight_at(t)
         if w == 0:
             return torch.zeros_like(x)
-        return -w * self.gradient(x, scene)
+        return -w * self.smooth(self.gradient(x, scene))
 
     def finish(self, x: torch.Tensor, dt: float, scene) -> torch.Tensor:
         """``final_steps`` guidance-only steps of length dt at t = 1 (endpoints untouched)."""
@@ -150,12 +177,12 @@ class CollisionGuidance(CostGuidance):
 
     def __init__(self, weight: float, schedule: Union[str, Callable] = DEFAULT_SCHEDULE,
                  margin: float = DEFAULT_MARGIN, rho: float = ROBOT_RADIUS, midpoints: bool = True,
-                 final_steps: int = DEFAULT_FINAL_STEPS, compiled: bool = True):
+                 final_steps: int = DEFAULT_FINAL_STEPS, compiled: bool = True, smoothing: float = 0.0):
         self.margin = _check_nonnegative("guidance margin", margin)
         self.rho = _check_nonnegative("rho", rho)
         self.midpoints, self.compiled = bool(midpoints), bool(compiled)
         self._arrays = None                      # (scene, its numba arrays): one conversion per sampling call
-        super().__init__(self._hinge, weight, schedule, final_steps, name="collision")
+        super().__init__(self._hinge, weight, schedule, final_steps, name="collision", smoothing=smoothing)
 
     def _hinge(self, x, scene):
         return collision_hinge(x, scene, self.rho, self.margin, self.midpoints)

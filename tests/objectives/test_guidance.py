@@ -130,12 +130,50 @@ def test_schedules():
         (dict(weight=1.0, schedule=lambda t: float("inf")), "guidance schedule(0) = inf"),
         (dict(weight=1.0, final_steps=1.5), "final_steps must be an integer >= 0"),
         (dict(weight=1.0, final_steps=-1), "final_steps must be an integer >= 0"),
+        (dict(weight=1.0, smoothing=-2.0), "guidance smoothing must be a finite number >= 0"),
     ],
 )
 def test_bad_settings_are_one_line_errors(kwargs, message):
     with pytest.raises(ValueError, match=None) as exc:
         CollisionGuidance(**kwargs)
     assert message in str(exc.value) and "\n" not in str(exc.value)
+
+
+def test_smoothing_is_the_sobolev_gradient():
+    """smoothing s solves (I + s A) y = g over the interior waypoints (A the second difference,
+    ends pinned): checked against the equation itself, not the cached inverse. A lone push spreads
+    to its neighbours with its sum kept (A annihilates constants away from the ends), a smooth
+    gradient passes nearly unchanged, and s = 0 is the raw gradient, bit for bit."""
+    n = 64
+    g = torch.zeros(1, n, 3, dtype=torch.float64)
+    g[0, 32] = torch.tensor([1.0, -2.0, 0.5])
+    y = CollisionGuidance(weight=1.0, smoothing=9.0).smooth(g)
+    yi = y[0, 1:-1]
+    residual = yi + 9.0 * (2 * yi - torch.cat([yi[1:], yi[-1:] * 0]) - torch.cat([yi[:1] * 0, yi[:-1]]))
+    assert torch.allclose(residual, g[0, 1:-1], atol=1e-12)
+    assert torch.equal(y[0, 0], g[0, 0]) and torch.equal(y[0, -1], g[0, -1])
+    assert float(y[0, 32].norm()) < 0.3 * float(g[0, 32].norm())          # the peak is spread out
+    assert float(y[0, 29].norm()) > 0.05 * float(g[0, 32].norm())         # onto its neighbours
+    assert torch.allclose(y[0].sum(0), g[0].sum(0), rtol=1e-3)           # the same total push
+    tau = torch.linspace(0, 1, n, dtype=torch.float64)
+    bump = torch.sin(torch.pi * tau)[None, :, None] * torch.tensor([0.0, 0.0, 1.0], dtype=torch.float64)
+    assert float((CollisionGuidance(weight=1.0, smoothing=9.0).smooth(bump) - bump).abs().max()) < 0.03
+    assert CollisionGuidance(weight=1.0).smooth(g) is g
+
+
+def test_smoothed_guidance_is_smoother_and_still_pushes_out():
+    """What the guidance adds to the untrained (rough) samples is smoother with smoothing on."""
+    scene = sphere_on_the_line()
+    plain = draw()
+    raw, smooth = draw(CollisionGuidance(weight=0.5)), draw(CollisionGuidance(weight=0.5, smoothing=9.0))
+
+    def roughness(x):
+        return float((x[:, 2:] - 2 * x[:, 1:-1] + x[:, :-2]).norm(dim=-1).mean())
+
+    pushed_raw, pushed_smooth = roughness(raw - plain), roughness(smooth - plain)
+    assert pushed_smooth < 0.5 * pushed_raw, (pushed_smooth, pushed_raw)
+    assert float(penetration(smooth, scene).mean()) < 0.1 * float(penetration(draw(), scene).mean())
+    assert torch.equal(smooth[:, 0], raw[:, 0]) and torch.equal(smooth[:, -1], raw[:, -1])
 
 
 def test_bad_guidance_objects_and_costs():
