@@ -12,7 +12,13 @@ import argparse
 
 
 def add_guidance_args(ap: argparse.ArgumentParser) -> None:
-    from ..objectives.guidance import DEFAULT_FINAL_STEPS, DEFAULT_MARGIN, DEFAULT_SCHEDULE, SCHEDULES
+    from ..objectives.guidance import (
+        DEFAULT_FINAL_STEPS,
+        DEFAULT_MARGIN,
+        DEFAULT_SCHEDULE,
+        DEFAULT_SMOOTHING,
+        SCHEDULES,
+    )
 
     g = ap.add_argument_group(
         "cost guidance (off unless --guidance-weight is given; never the paper's cells)"
@@ -47,10 +53,10 @@ def add_guidance_args(ap: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--guidance-smoothing",
         type=float,
-        default=0.0,
+        default=DEFAULT_SMOOTHING,
         metavar="S",
         help="use the smoothed gradient (I + S A)^{-1} grad C, A the waypoints' second difference "
-        "(default 0: the raw gradient)",
+        f"(default {DEFAULT_SMOOTHING:g}; 0: the raw gradient)",
     )
 
 

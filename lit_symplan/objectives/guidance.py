@@ -27,7 +27,8 @@ on each side, so the path bends as a whole instead of kinking, while a gradient 
 already smooth passes nearly unchanged. The operator acts on the waypoint index and not on the
 coordinates, so it commutes with every rigid motion and the guided sampler stays equivariant.
 
-    g = CollisionGuidance(weight=0.5)            # constant schedule, margin 0.04, 16 final steps
+    g = CollisionGuidance(weight=1.0)            # constant schedule, margin 0.04, 16 final steps,
+                                                 # smoothing 16 (smoothing=0: the raw gradient)
     x = planner.sample(scene, s, g_, num_samples=20, steps=8, guidance=g)
 """
 from __future__ import annotations
@@ -44,6 +45,7 @@ from ..geometry.sdf import sdf
 DEFAULT_MARGIN = 0.04        # the defaults: the best of a small probe on envs 250-259 (RESULTS.md 8.2)
 DEFAULT_SCHEDULE = "constant"
 DEFAULT_FINAL_STEPS = 16
+DEFAULT_SMOOTHING = 16.0     # picked on validation envs 240-249 (0, 4, 16, 64 x weights 0.5, 1, 2)
 
 # w(t) = weight * shape(t), t in [0, 1] (0 at the prior, 1 at the data)
 SCHEDULES: dict[str, Callable[[float], float]] = {
@@ -177,7 +179,8 @@ class CollisionGuidance(CostGuidance):
 
     def __init__(self, weight: float, schedule: Union[str, Callable] = DEFAULT_SCHEDULE,
                  margin: float = DEFAULT_MARGIN, rho: float = ROBOT_RADIUS, midpoints: bool = True,
-                 final_steps: int = DEFAULT_FINAL_STEPS, compiled: bool = True, smoothing: float = 0.0):
+                 final_steps: int = DEFAULT_FINAL_STEPS, compiled: bool = True,
+                 smoothing: float = DEFAULT_SMOOTHING):
         self.margin = _check_nonnegative("guidance margin", margin)
         self.rho = _check_nonnegative("rho", rho)
         self.midpoints, self.compiled = bool(midpoints), bool(compiled)

@@ -158,14 +158,15 @@ def test_smoothing_is_the_sobolev_gradient():
     tau = torch.linspace(0, 1, n, dtype=torch.float64)
     bump = torch.sin(torch.pi * tau)[None, :, None] * torch.tensor([0.0, 0.0, 1.0], dtype=torch.float64)
     assert float((CollisionGuidance(weight=1.0, smoothing=9.0).smooth(bump) - bump).abs().max()) < 0.03
-    assert CollisionGuidance(weight=1.0).smooth(g) is g
+    assert CollisionGuidance(weight=1.0, smoothing=0.0).smooth(g) is g
 
 
 def test_smoothed_guidance_is_smoother_and_still_pushes_out():
     """What the guidance adds to the untrained (rough) samples is smoother with smoothing on."""
     scene = sphere_on_the_line()
     plain = draw()
-    raw, smooth = draw(CollisionGuidance(weight=0.5)), draw(CollisionGuidance(weight=0.5, smoothing=9.0))
+    raw = draw(CollisionGuidance(weight=0.5, smoothing=0.0))
+    smooth = draw(CollisionGuidance(weight=0.5, smoothing=9.0))
 
     def roughness(x):
         return float((x[:, 2:] - 2 * x[:, 1:-1] + x[:, :-2]).norm(dim=-1).mean())
