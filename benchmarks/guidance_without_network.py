@@ -6,9 +6,10 @@
 Samples with a field that predicts zero velocity, so a "sample" is a prior draw (the straight
 line plus the prior's noise: white, or the smooth bridge with ``--prior-modes K``) moved only by
 ``CollisionGuidance`` (the defaults of ``evaluate --guidance-weight``: constant schedule, margin
-0.04, 16 final steps). The 8 "steps" are then 8 guidance steps and the 16 final ones. Evaluated
-exactly as ``evaluate --ckpt`` on the 500 held-out problems (20 samples per query), written as a
-results.npz + metrics.json pair; the learned rows of RESULTS.md section 8.2 are read beside it.
+0.04, 16 final steps, smoothing 16; ``--smoothing 0`` for the raw gradient). The 8 "steps" are
+then 8 guidance steps and the 16 final ones. Evaluated exactly as ``evaluate --ckpt`` on the 500
+held-out problems (20 samples per query), written as a results.npz + metrics.json pair; the
+learned rows of RESULTS.md sections 8.2 and 8.3 are read beside it.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from lit_symplan.eval.protocol import evaluate_sampler, problem_set
 from lit_symplan.eval.shape import results_shape
 from lit_symplan.geometry.scene import Scene
 from lit_symplan.objectives import FlowMatching
-from lit_symplan.objectives.guidance import CollisionGuidance
+from lit_symplan.objectives.guidance import DEFAULT_SMOOTHING, CollisionGuidance
 
 
 class ZeroFieldSampler:
@@ -68,7 +69,7 @@ def main(argv=None) -> int:
     ap.add_argument("--prior-modes", type=int, default=None, help="bridge prior modes (default: white prior)")
     ap.add_argument("--prior-std", type=float, default=0.2, help="prior std (0.2, the checkpoints')")
     ap.add_argument("--weight", type=float, default=0.5, help="guidance weight (0: the bare prior)")
-    ap.add_argument("--smoothing", type=float, default=0.0, help="guidance smoothing S")
+    ap.add_argument("--smoothing", type=float, default=DEFAULT_SMOOTHING, help="guidance smoothing (0: raw)")
     ap.add_argument("--envs", default="250-299")
     ap.add_argument("--out", default="outputs/guidance/no_network")
     args = ap.parse_args(argv)
