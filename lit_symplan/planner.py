@@ -38,6 +38,7 @@ from .geometry.scene import SCENE_KEYS, Scene
 from .geometry.validate import check_count
 from .models.scene_memo import memoized_scene_encoding
 from .objectives.guidance import check_guidance
+from .objectives.prior import check_temperature
 from .precision import check_precision, network_autocast, resolve_precision
 
 
@@ -177,7 +178,7 @@ class Planner(nn.Module):
     @torch.no_grad()
     def sample(self, scene: Scene, start, goal, num_samples: int = 20, steps: Optional[int] = 8,
                generator: Optional[torch.Generator] = None, check_endpoints: bool = True,
-               precision: Optional[str] = None, guidance=None) -> torch.Tensor:
+               precision: Optional[str] = None, guidance=None, temperature: float = 1.0) -> torch.Tensor:
         """num_samples trajectories for one query -> (num_samples, 64, dim) world waypoints.
 
         scene: unbatched (numpy or torch); start, goal: (dim,). x[:, 0] == start and
@@ -189,6 +190,8 @@ class Planner(nn.Module):
         guidance: optional cost guidance (``lit_symplan.objectives.guidance``, e.g.
         ``CollisionGuidance(weight=1.0)``): the gradient of a cost at the current waypoints is
         added at every step. Off by default; the paper's cells are evaluated without it.
+        temperature: the prior's std times this (default 1, the prior the model was trained
+        on; < 1 starts the samples closer to the straight line: fewer, surer routes).
         """
         if scene.is_batched:
             raise ValueError("sample takes one unbatched scene; use sample_batch for many queries")
@@ -197,20 +200,21 @@ class Planner(nn.Module):
         out = self.sample_batch(batched, np.asarray(start)[None] if not isinstance(start, torch.Tensor)
                                 else start[None], np.asarray(goal)[None] if not isinstance(goal, torch.Tensor)
                                 else goal[None], num_samples=num_samples, steps=steps, generator=generator,
-                                check_endpoints=check_endpoints, precision=precision, guidance=guidance)
+                                check_endpoints=check_endpoints, precision=precision, guidance=guidance,
+                                temperature=temperature)
         return out[0]
 
     @torch.no_grad()
     def sample_batch(self, scenes: Scene, start, goal, num_samples: int = 20, steps: Optional[int] = 8,
                      generator: Optional[torch.Generator] = None, max_rows: int = 4096,
                      check_endpoints: bool = True, precision: Optional[str] = None,
-                     guidance=None) -> torch.Tensor:
+                     guidance=None, temperature: float = 1.0) -> torch.Tensor:
         """Many queries at once -> (Q, num_samples, 64, dim).
 
         scenes: batched over Q (padded, with counts), numpy or torch; start, goal: (Q, dim).
         Rows (query, sample) are integrated together, ``max_rows`` at a time. A query whose
         start or goal is in collision raises ValueError naming it (see ``sample``).
-        precision, guidance: as in ``sample``.
+        precision, guidance, temperature: as in ``sample``.
         """
         num_samples, max_rows = check_count("num_samples", num_samples), check_count("max_rows", max_rows)
         resolved = resolve_precision(self.precision if precision is None else precision, self.device,
@@ -233,6 +237,8 @@ class Planner(nn.Module):
                                  "(check_endpoints=False samples anyway)") from None
         rows = torch.arange(Q, device=self.device).repeat_interleave(num_samples)   # (Q*K,)
         extra = {} if guidance is None else {"guidance": check_guidance(guidance)}
+        if temperature != 1.0:           # 1 passes nothing, so objectives without the option still work
+            extra["temperature"] = check_temperature(temperature)
 
         def field(*args):                # autocast around the network call only (precision.py)
             with network_autocast(resolved, self.device):

@@ -4,7 +4,7 @@
               | --planner hybrid --ckpt CKPT) [--guidance-weight W ...] [--hybrid-samples N ...]
              [--out DIR] [--envs 250-299] [--pairs 10] [--samples 20] [--steps 8 | 1,2,4,8,16,32] [--seed S]
              [--clutter N] [--chunk C] [--cell NAME] [--tag key=value ...] [--no-floors]
-             [--seen-envs] [--training-pairs] [--precision auto|32|bf16]
+             [--seen-envs] [--training-pairs] [--precision auto|32|bf16] [--temperature T]
     evaluate --recheck DIR/results.npz      re-verify every free flag with the benchmark's rho,
                                             spacing and scenes (a file claiming others is refused)
     evaluate --domain rigid --planner geodesic|expert   the rigid body's floors (``eval.rigid``)
@@ -67,6 +67,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="integration steps (learned); a comma-separated list such as 1,2,4,8,16,32 "
                          "evaluates each (DIR/steps/<n>/, listed in metrics.json's nfe_curve)")
     ap.add_argument("--seed", type=int, default=0, help="sampling seed")
+    ap.add_argument("--temperature", type=float, default=1.0,
+                    help="a checkpoint's prior std times T while sampling (default 1, the trained prior; "
+                         "< 1 starts nearer the straight line); recorded in metrics.json's config")
     ap.add_argument("--clutter", type=int, default=None, help="regenerate layouts with N obstacles")
     ap.add_argument("--training-pairs", action="store_true",
                     help="each environment's first --pairs training pairs (the ones generate stores, for "
@@ -188,6 +191,9 @@ def run(args) -> dict:
     if args.domain is not None and rigid != (args.domain == "rigid"):
         raise ValueError(f"--domain {args.domain}: checkpoint {args.ckpt} plans in {planner.space!r}")
     if rigid:
+        if args.temperature != 1.0:
+            raise ValueError(f"--temperature {args.temperature:g} is for the point mass's evaluation, "
+                             f"not the rigid body's")
         from ..eval.rigid import run as run_rigid
         steps_list = parse_steps(args.steps)
         if len(steps_list) > 1:
@@ -210,6 +216,13 @@ def run(args) -> dict:
     problems, scenes = problem_set(envs, args.pairs, clutter=args.clutter, training=args.training_pairs)
     meta, infos, extra_config, queries = {}, None, {}, None
     learned = bool(args.ckpt) and not hybrid
+    if args.temperature != 1.0:
+        from ..objectives.prior import check_temperature
+        check_temperature(args.temperature)
+        if not learned:
+            raise ValueError(f"--temperature {args.temperature:g} is for a checkpoint's sampling (--ckpt), "
+                             f"not for --planner {args.planner}")
+        extra_config["temperature"] = args.temperature
     if guidance is not None:
         extra_config["guidance"] = guidance.describe()
     if hybrid:
@@ -226,6 +239,10 @@ def run(args) -> dict:
         name = getattr(planner, "name", None) or Path(args.ckpt).stem
         if guidance is not None:
             name = f"{name}+guided"
+        if args.temperature != 1.0:
+            name = f"{name}@T{args.temperature:g}"
+        sample_kwargs = {**({} if guidance is None else {"guidance": guidance}),
+                         **({} if args.temperature == 1.0 else {"temperature": args.temperature})}
         from ..eval.compute_matched import network_evals_per_step
         evals_per_step = network_evals_per_step(planner)
         by_steps = {}
@@ -233,7 +250,7 @@ def run(args) -> dict:
             by_steps[s] = evaluate_sampler(planner, problems, scenes, samples=samples, steps=s,
                                            seed=args.seed, chunk=args.chunk,
                                            progress=not args.no_progress, name=name,
-                                           sample_kwargs=None if guidance is None else {"guidance": guidance})
+                                           sample_kwargs=sample_kwargs or None)
         d = by_steps[steps]
         from ..eval.callbacks import load_curve, load_epochs_to_level
         meta = {"ckpt": str(args.ckpt), **_checkpoint_meta(args.ckpt)}

@@ -34,6 +34,7 @@ from .prior import (
     check_prior_modes,
     check_prior_std,
     check_steps,
+    check_temperature,
     interior_mask,
     pin,
     prior_noise,
@@ -72,8 +73,10 @@ class DDPM:
                 f"eta={self.eta}" + ("" if self.prior_modes is None else f", prior_modes={self.prior_modes}")
                 + ")")
 
-    def prior(self, start, goal, generator: torch.Generator | None = None) -> torch.Tensor:
-        return sample_prior(start, goal, self.prior_std, self.prior_modes, N_WAYPOINTS, generator)
+    def prior(self, start, goal, generator: torch.Generator | None = None,
+              temperature: float = 1.0) -> torch.Tensor:
+        return sample_prior(start, goal, self.prior_std * temperature, self.prior_modes, N_WAYPOINTS,
+                            generator)
 
     def _abar(self, k: torch.Tensor, like: torch.Tensor) -> torch.Tensor:
         return self.alpha_bar.to(like.device)[k.to(like.device)].to(like.dtype)
@@ -113,17 +116,19 @@ class DDPM:
     @torch.no_grad()
     def sample(self, field, scene, start, goal, steps: int | None = None,
                generator: torch.Generator | None = None, x0: torch.Tensor | None = None,
-               guidance=None, space=None) -> torch.Tensor:
+               guidance=None, space=None, temperature: float = 1.0) -> torch.Tensor:
         """DDIM from the prior with ``steps`` evaluations: (B, 64, 3), endpoints exact.
 
         x0 (B, 64, 3), optional: start from this prior sample instead of drawing one.
+        temperature: the initial noise's std times this (1 = the trained prior).
         guidance: optional ``objectives.guidance.CostGuidance``; its correction at the current
         waypoints, times 1/steps, is added after every DDIM update (never the default)."""
         _euclidean_only(field, space)
         steps = self.steps if steps is None else check_steps(steps)
         guidance = check_guidance(guidance)
         ks = self.schedule(steps)
-        x = self.prior(start, goal, generator) if x0 is None else pin(x0, start, goal)
+        temperature = check_temperature(temperature)
+        x = self.prior(start, goal, generator, temperature) if x0 is None else pin(x0, start, goal)
         line = straight_line(start, goal, x.shape[1])
         w = interior_mask(x.shape[1], x.dtype, x.device)
         y = (x - line) / self.prior_std

@@ -31,6 +31,7 @@ from .prior import (
     check_prior_modes,
     check_prior_std,
     check_steps,
+    check_temperature,
     interior_mask,
     pin,
     sample_prior,
@@ -74,11 +75,13 @@ class FlowMatching:
         u = torch.randn(n, generator=generator, dtype=torch.float64) * self.logit_std + self.logit_mean
         return torch.sigmoid(u).to(dtype)
 
-    def prior(self, start, goal, generator: torch.Generator | None = None, space=R3) -> torch.Tensor:
+    def prior(self, start, goal, generator: torch.Generator | None = None, space=R3,
+              temperature: float = 1.0) -> torch.Tensor:
         """x0 (B, 64, dim): the geodesic + white N(0, prior_std^2) noise on interior waypoints,
-        or + the smooth bridge when ``prior_modes`` is set."""
-        return sample_prior(start, goal, self.prior_std, self.prior_modes, N_WAYPOINTS, generator, space,
-                            self.prior_rot_std)
+        or + the smooth bridge when ``prior_modes`` is set; ``temperature`` scales both stds
+        (the same draws, shrunk towards the geodesic)."""
+        return sample_prior(start, goal, self.prior_std * temperature, self.prior_modes, N_WAYPOINTS,
+                            generator, space, self.prior_rot_std * temperature)
 
     @staticmethod
     def sample_path(x0: torch.Tensor, x1: torch.Tensor, t: torch.Tensor, space=R3):
@@ -99,15 +102,17 @@ class FlowMatching:
     @torch.no_grad()
     def sample(self, field, scene, start, goal, steps: int | None = None,
                generator: torch.Generator | None = None, x0: torch.Tensor | None = None,
-               guidance=None, space=None) -> torch.Tensor:
+               guidance=None, space=None, temperature: float = 1.0) -> torch.Tensor:
         """Euler integration on the manifold from the prior: (B, 64, dim) world trajectories,
         endpoints exact. x0 (B, 64, dim), optional: start from this prior sample instead.
+        temperature: the prior's stds times this (``check_temperature``; 1 = the trained prior).
         guidance: optional ``objectives.guidance.CostGuidance`` (the point mass only), whose
         correction -w(t) grad C(x) is added to the velocity at every step (never the default)."""
         space = space_of(field, space)
         steps = self.steps if steps is None else check_steps(steps)
         guidance = check_guidance(guidance, space)
-        x = self.prior(start, goal, generator, space) if x0 is None else pin(x0, start, goal)
+        temperature = check_temperature(temperature)
+        x = self.prior(start, goal, generator, space, temperature) if x0 is None else pin(x0, start, goal)
         dt = 1.0 / steps
         for k in range(steps):
             t = torch.full((x.shape[0],), k * dt, dtype=x.dtype, device=x.device)

@@ -29,6 +29,7 @@ planner stays SE(3)-equivariant.
 from __future__ import annotations
 
 import functools
+import math
 
 import torch
 
@@ -121,6 +122,15 @@ def check_prior_std(prior_std: float) -> float:
     if not prior_std > 0:
         raise ValueError(f"prior_std must be > 0, got {prior_std}")
     return float(prior_std)
+
+
+def check_temperature(temperature) -> float:
+    """The sampling temperature: a finite number > 0 (1 = the prior the model was trained on)."""
+    if isinstance(temperature, bool) or not isinstance(temperature, (int, float)) \
+            or not math.isfinite(temperature) or temperature <= 0:
+        raise ValueError(f"temperature must be a finite number > 0 (1 = the trained prior), "
+                         f"got {temperature!r}")
+    return float(temperature)
 
 
 def check_steps(steps) -> int:
