@@ -81,6 +81,7 @@ def test_evaluate_with_guidance_is_recorded_and_named(tiny_ckpt, tmp_path):
         "margin": 0.04,
         "midpoints": True,
         "compiled": True,
+        "smoothing": 16.0,
     }
     assert m["planner_name"].endswith("+guided")
 
