@@ -127,7 +127,7 @@ class DDPM:
         steps = self.steps if steps is None else check_steps(steps)
         guidance = check_guidance(guidance)
         ks = self.schedule(steps)
-        temperature = check_temperature(temperature)
+        temperature = check_temperature(temperature, given_x0=x0 is not None)
         x = self.prior(start, goal, generator, temperature) if x0 is None else pin(x0, start, goal)
         line = straight_line(start, goal, x.shape[1])
         w = interior_mask(x.shape[1], x.dtype, x.device)

@@ -111,7 +111,7 @@ class FlowMatching:
         space = space_of(field, space)
         steps = self.steps if steps is None else check_steps(steps)
         guidance = check_guidance(guidance, space)
-        temperature = check_temperature(temperature)
+        temperature = check_temperature(temperature, given_x0=x0 is not None)
         x = self.prior(start, goal, generator, space, temperature) if x0 is None else pin(x0, start, goal)
         dt = 1.0 / steps
         for k in range(steps):

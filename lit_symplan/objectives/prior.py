@@ -124,12 +124,16 @@ def check_prior_std(prior_std: float) -> float:
     return float(prior_std)
 
 
-def check_temperature(temperature) -> float:
-    """The sampling temperature: a finite number > 0 (1 = the prior the model was trained on)."""
+def check_temperature(temperature, given_x0: bool = False) -> float:
+    """The sampling temperature: a finite number > 0 (1 = the prior the model was trained on);
+    with ``given_x0`` (the caller passed its own prior sample) only 1, which changes nothing."""
     if isinstance(temperature, bool) or not isinstance(temperature, (int, float)) \
             or not math.isfinite(temperature) or temperature <= 0:
         raise ValueError(f"temperature must be a finite number > 0 (1 = the trained prior), "
                          f"got {temperature!r}")
+    if given_x0 and temperature != 1:
+        raise ValueError(f"temperature {temperature:g} scales a drawn prior, but x0 was given: "
+                         f"scale x0 instead")
     return float(temperature)
 
 

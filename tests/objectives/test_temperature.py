@@ -53,3 +53,18 @@ def test_bad_temperatures_are_one_line_errors(bad):
     with pytest.raises(ValueError) as exc:
         FlowMatching().sample(lambda x, t, *a: torch.zeros_like(x), None, s, g, temperature=bad)
     assert "temperature must be a finite number > 0" in str(exc.value) and "\n" not in str(exc.value)
+
+
+def test_temperature_with_a_given_x0_is_refused():
+    s, g = ends()
+    fm = FlowMatching(steps=2)
+    x0 = fm.prior(s, g, torch.Generator().manual_seed(0))
+
+    def zero(x, t, *args):
+        return torch.zeros_like(x)
+
+    with pytest.raises(ValueError, match="x0 was given"):
+        fm.sample(zero, None, s, g, x0=x0, temperature=0.5)
+    same = fm.sample(zero, None, s, g, x0=x0, temperature=1.0)
+    assert torch.equal(same, fm.sample(zero, None, s, g, x0=x0))
+
