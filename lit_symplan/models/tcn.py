@@ -13,10 +13,11 @@ here is equivariant beyond the 1D conv's own structure.
 
 Call: ``net(x_f, t, scene_f, cond) -> v_f`` with cond a ``frames.Conditioning``.
 
-``set_compile(mode)`` runs the network's forward (obstacle encoder, local-geometry features,
-residual blocks, head) through ``torch.compile``: inductor fuses each block's GroupNorm + FiLM +
-SiLU + residual around the convolutions, and the elementwise work of the encoder and of the
-local features. The parameters, their names and the state_dict are untouched, so a checkpoint
+``set_compile(mode)`` runs the network's forward after the obstacle encoder (local-geometry
+features, residual blocks, head) through ``torch.compile``: inductor fuses each block's
+GroupNorm + FiLM + SiLU + residual around the convolutions, and the elementwise work of the
+local features. The encoder stays eager, where ``Planner``'s once-per-call memo of its code
+lives. The parameters, their names and the state_dict are untouched, so a checkpoint
 of a compiled run loads into an eager network and back; ``set_compile(None)`` turns it off.
 Shapes are static (``dynamic=False``): each new batch size (and grad / no-grad, autocast on /
 off) compiles once more. BENCHMARKS.md "torch.compile" has the measured gains.
