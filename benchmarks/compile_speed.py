@@ -13,7 +13,12 @@ Variants of the same network (same initialisation, same batches):
   * ``trunk``    only the residual blocks and the head compiled (local features eager);
   * ``trunk_mm`` a compiled channels-last trunk that runs each dilated convolution as ONE
                  matmul over the kernel's shifted copies (the same Conv1d parameters, read in
-                 place), GroupNorm by hand in fp32 (this script only; checked against eager).
+                 place), GroupNorm by hand in fp32 (this script only; checked against eager);
+  * ``torch_sdf``, ``torch_sdf_net``  ``eager`` / ``net`` with the local-geometry features
+                 computed by the torch ``sdf_and_grad`` instead of the numba row kernel that
+                 ``sdf_and_grad_values`` runs on the CPU (the path before that kernel existed;
+                 the same values, ``tests/geometry/test_sdf.py``).
+``--baseline V`` (default eager) is the variant the speedups are against.
 Training: ``BareStepper`` (loss, backward, clip, AdamW, schedule, EMA) of train_throughput.py
 in bf16 autocast; for each step index every variant runs its step on the same batch before
 the next index starts, so load drift from other processes hits every variant alike. Query:
@@ -28,6 +33,7 @@ start's peak.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import logging
 import os
@@ -44,6 +50,8 @@ sys.path[:0] = [str(Path(__file__).resolve().parents[1]), str(Path(__file__).res
 from roofline import QUERY_SAMPLES, QUERY_STEPS, counted_flops, matmul_peak  # noqa: E402
 from train_throughput import BareStepper, config_for, make_batches, query_setup  # noqa: E402
 
+from lit_symplan.geometry.sdf import sdf_and_grad  # noqa: E402
+from lit_symplan.models import local_geometry  # noqa: E402
 from lit_symplan.models.tcn import trunk, trunk_inputs  # noqa: E402
 
 
@@ -93,7 +101,7 @@ def compile_trunk_only(net, fn) -> None:
 
 def apply_variant(field, variant: str) -> None:
     net = field.network
-    if variant == "net":
+    if variant in ("net", "torch_sdf_net"):
         net.set_compile("default")                      # the library's compile (PlannerModule / Planner)
     elif variant == "net_ma":
         net.set_compile("max-autotune-no-cudagraphs")
@@ -101,7 +109,7 @@ def apply_variant(field, variant: str) -> None:
         compile_trunk_only(net, trunk)
     elif variant == "trunk_mm":
         compile_trunk_only(net, trunk_matmul)
-    elif variant != "eager":
+    elif variant not in ("eager", "torch_sdf"):
         raise ValueError(variant)
 
 
@@ -127,6 +135,25 @@ def count_flops(cfg, batch) -> tuple[int, int]:
     return train, query
 
 
+def _torch_sdf_values(points, scene):
+    with torch.no_grad():
+        return sdf_and_grad(points, scene)
+
+
+@contextlib.contextmanager
+def local_geometry_impl(variant: str):
+    """The torch sdf for the ``torch_sdf*`` variants, the library's kernel otherwise."""
+    if not variant.startswith("torch_sdf"):
+        yield
+        return
+    saved = local_geometry.sdf_and_grad_values
+    local_geometry.sdf_and_grad_values = _torch_sdf_values
+    try:
+        yield
+    finally:
+        local_geometry.sdf_and_grad_values = saved
+
+
 def timed(fn):
     t0 = time.perf_counter()
     fn()
@@ -142,7 +169,8 @@ def train_rows(cfg, variants, batches, warmup):
     times = {v: [] for v in variants}
     for i, b in enumerate(batches):
         for v in variants:
-            t = steppers[v].step(b)
+            with local_geometry_impl(v):
+                t = steppers[v].step(b)
             if i == 0:
                 first[v] = t
             elif i >= warmup:
@@ -159,8 +187,9 @@ def query_rows(cfg, variants, n, warmup=2):
     times = {v: [] for v in variants}
     for i in range(n + warmup):
         for v in variants:
-            t = timed(lambda: planners[v].sample(scene, s, g, num_samples=20, steps=8, generator=gens[v],
-                                                 precision="bf16"))
+            with local_geometry_impl(v):
+                t = timed(lambda: planners[v].sample(scene, s, g, num_samples=20, steps=8, generator=gens[v],
+                                                     precision="bf16"))
             if i == 0:
                 first[v] = t
             elif i >= warmup:
@@ -168,13 +197,14 @@ def query_rows(cfg, variants, n, warmup=2):
     return times, first
 
 
-def summarize(kind, cell, scale, times, first, batch=None, flops=None, peak=None):
-    base = times["eager"]
+def summarize(kind, cell, scale, times, first, batch=None, flops=None, peak=None, baseline="eager"):
+    base = times[baseline]
     out = []
     for v, t in times.items():
         ratio = statistics.median([a / b for a, b in zip(base, t)])
         r = {"kind": kind, "cell": cell, "scale": scale, "variant": v, "n": len(t),
-             "median_ms": 1e3 * statistics.median(t), "speedup_vs_eager": ratio, "first_call_s": first[v]}
+             "median_ms": 1e3 * statistics.median(t), "speedup_vs_" + baseline: ratio,
+             "first_call_s": first[v]}
         if batch:
             r["samples_per_s"] = batch / statistics.median(t)
         if flops and peak:
@@ -192,6 +222,7 @@ def main(argv=None) -> int:
     ap.add_argument("--scales", nargs="+", default=["cpu", "paper"])
     ap.add_argument("--paper-cells", nargs="+", default=["reduced"], help="cells run at the paper scale")
     ap.add_argument("--variants", nargs="+", default=["eager", "net", "trunk", "trunk_mm"])
+    ap.add_argument("--baseline", default="eager", help="the variant the speedups are against")
     ap.add_argument("--batch", type=int, default=128)
     ap.add_argument("--steps", type=int, default=12)
     ap.add_argument("--warmup", type=int, default=3)
@@ -200,8 +231,8 @@ def main(argv=None) -> int:
     ap.add_argument("--peak", action="store_true", help="measure the bf16 matmul peak, report of-peak")
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
-    if args.variants[0] != "eager":
-        ap.error("the first variant must be eager (ratios are against it)")
+    if args.baseline not in args.variants:
+        ap.error(f"--baseline {args.baseline} is not among --variants {args.variants}")
     torch.set_num_threads(args.threads)
     logging.getLogger("lightning.pytorch").setLevel(logging.ERROR)
     warnings.filterwarnings("ignore")
@@ -224,9 +255,9 @@ def main(argv=None) -> int:
             if peak:
                 ft, fq = count_flops(cfg, batches[0])
             times, first = train_rows(cfg, args.variants, batches, args.warmup)
-            rows += summarize("train", cell, scale, times, first, args.batch, ft, peak)
+            rows += summarize("train", cell, scale, times, first, args.batch, ft, peak, args.baseline)
             times, first = query_rows(cfg, args.variants, args.queries)
-            rows += summarize("query", cell, scale, times, first, None, fq, peak)
+            rows += summarize("query", cell, scale, times, first, None, fq, peak, args.baseline)
     peak_end = matmul_peak(2048, "bf16", 10) if args.peak else None
     if peak_end:
         print(f"bf16 2048^2 matmul at end: {peak_end / 1e9:.0f} GFLOP/s", flush=True)

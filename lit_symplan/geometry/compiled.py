@@ -246,3 +246,21 @@ def clearance_multi(paths, env, scene: Scene, spacing: float = SPACING, rho: flo
     P = np.ascontiguousarray(paths, dtype=np.float64)
     arrs = batched_scene_arrays(scene)
     return paths_min_sdf_multi(P, np.ascontiguousarray(env, dtype=np.int64), float(spacing), *arrs) - rho
+
+
+@nb.njit(parallel=True, **_JIT)
+def sdf_grad_rows(P, sc, sr, bc, bh, br, ns, nbx):
+    """P (E, M, 3) with row e in scene e of stacked arrays (E, ...) -> sdf (E, M), grad (E, M, 3).
+
+    ``sdf_grad_point`` per point: the nearest primitive's closed-form gradient (0 in a row with
+    no obstacle, where the distance is +inf, as torch's ``sdf_and_grad``)."""
+    E, M = P.shape[0], P.shape[1]
+    d = np.empty((E, M))
+    g = np.empty((E, M, 3))
+    for e in nb.prange(E):
+        for k in range(M):
+            d[e, k] = sdf_grad_point(P[e, k, 0], P[e, k, 1], P[e, k, 2], sc[e], sr[e], bc[e], bh[e], br[e],
+                                     ns[e], nbx[e], g[e, k])
+            if ns[e] + nbx[e] == 0:
+                g[e, k, 0] = 0.0
+    return d, g

@@ -341,3 +341,40 @@ def test_batched_scene_shape_errors():
         sdf(np.zeros((3, 10, 3)), batch)
     with pytest.raises(ValueError, match="last dimension 3"):
         sdf(np.zeros((2, 10, 2)), batch)
+
+
+def test_values_kernel_matches_torch_on_padded_batches_and_empty_rows():
+    """``sdf_and_grad_values`` (the numba row kernel on the CPU) equals ``sdf_and_grad`` in float64
+    on a stacked batch with different counts, a row of padding only (sdf +inf, gradient 0 in
+    both), points inside boxes and at a sphere centre; float32 points come back float32."""
+    from lit_symplan.geometry.sdf import sdf_and_grad_values
+    scenes = [make_scene(250, n_spheres=20, n_boxes=20), make_scene(251, n_spheres=3, n_boxes=7),
+              make_scene(252, n_spheres=0, n_boxes=0), make_scene(253, n_spheres=5, n_boxes=0)]
+    batch = Scene.stack(scenes).to_torch()
+    p = torch.rand(4, 2, 300, 3, generator=torch.Generator().manual_seed(3), dtype=F64) * 2 - 1
+    p[0, 0, 0] = batch.sphere_centers[0, 0]                     # a sphere centre: the e_x subgradient
+    p[1, 0, 0] = batch.box_centers[1, 0]                        # a box centre: the nearest face
+    d_ref, g_ref = sdf_and_grad(p, batch)
+    d, g = sdf_and_grad_values(p, batch)
+    assert d.shape == d_ref.shape and g.shape == g_ref.shape and d.dtype == F64
+    assert torch.equal(torch.isinf(d), torch.isinf(d_ref)) and torch.isinf(d[2]).all()
+    fin = torch.isfinite(d_ref)
+    assert torch.allclose(d[fin], d_ref[fin], atol=1e-12) and torch.allclose(g, g_ref, atol=1e-12)
+    assert (g[2] == 0).all() and (g_ref[2] == 0).all()
+    d32, g32 = sdf_and_grad_values(p.float(), batch.to(dtype=torch.float32))
+    assert d32.dtype == torch.float32 and torch.allclose(g32.double(), g_ref, atol=1e-5)
+    with pytest.raises(ValueError, match="batched over E"):
+        sdf_and_grad_values(p[:3], batch)
+
+
+def test_values_kernel_is_opaque_to_torch_compile():
+    """The kernel is a registered op: a compiled function that reads it gives the eager values."""
+    from lit_symplan.geometry.sdf import sdf_and_grad_values
+    batch = Scene.stack([make_scene(e) for e in (0, 1)]).to_torch(torch.float32)
+    p = torch.rand(2, 64, 3, generator=torch.Generator().manual_seed(4)) * 2 - 1
+
+    def features(x):
+        d, g = sdf_and_grad_values(x, batch)
+        return d.clamp(-1, 1)[..., None] * g
+
+    assert torch.allclose(torch.compile(features, dynamic=False)(p), features(p), atol=1e-6)
