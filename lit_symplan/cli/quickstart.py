@@ -3,7 +3,8 @@
 1. build a PointMass3D scene, print its statistics and the straight-line free rate on the
    500 held-out problems (the paper's calibration anchor, 15.6%);
 2. evaluate the shipped CPU checkpoints on the same 500 problems: the best CPU planner
-   (``best_cpu.ckpt``), then the paper's world / reduced pair, compared with the paired
+   (``best_cpu.ckpt``), then the paper's world / reduced pair trained with the adopted recipe
+   (``world_recipe_cpu.ckpt`` / ``reduced_recipe_cpu.ckpt``), compared with the paired
    bootstrap over environments (the paper's headline);
 3. generate the `quickstart` expert dataset (resumable), train a reduced-frame planner on it
    with the adopted recipe (``configs/recipe/cpu.yaml``) for a short budget, and evaluate it on
@@ -52,7 +53,7 @@ def main(argv=None, command: str = "quickstart") -> int:
     ap.add_argument("--env", type=int, default=257, help="environment to describe")
     ap.add_argument("--out", default="outputs/quickstart")
     ap.add_argument("--checkpoints", default="checkpoints",
-                    help="where best_cpu.ckpt / world_cpu.ckpt / reduced_cpu.ckpt lie")
+                    help="where best_cpu.ckpt / world_recipe_cpu.ckpt / reduced_recipe_cpu.ckpt lie")
     ap.add_argument("--skip-train", action="store_true", help="stop after evaluating the shipped checkpoints")
     ap.add_argument("--epochs", type=int, default=2, help="training budget of stage 3")
     args = ap.parse_args(argv)
@@ -75,20 +76,20 @@ def main(argv=None, command: str = "quickstart") -> int:
         print(f"best_cpu: free {m['free']:.2f}%, best-of-20 {m['best_of_k']:.1f}% on the 500 held-out "
               "problems",
               flush=True)
-    pair = [ck / "world_cpu.ckpt", ck / "reduced_cpu.ckpt"]
-    missing = [str(p) for p in pair if not p.exists()]
+    pair = {"world": ck / "world_recipe_cpu.ckpt", "reduced": ck / "reduced_recipe_cpu.ckpt"}
+    missing = [str(p) for p in pair.values() if not p.exists()]
     if missing:
         print(f"skipped: {', '.join(missing)} not found")
     else:
-        for p in pair:
-            cell = p.stem.replace("_cpu", "")
-            if not (out / cell / "metrics.json").exists():
-                _run(py + ["evaluate", "--ckpt", str(p), "--out", str(out / cell), "--cell", cell,
-                           "--no-residual"])
+        for cell, p in pair.items():
+            d = out / p.stem                                   # the checkpoint's name: no stale cache
+            if not (d / "metrics.json").exists():
+                _run(py + ["evaluate", "--ckpt", str(p), "--out", str(d), "--cell", cell, "--no-residual"])
             else:
-                m = json.loads((out / cell / "metrics.json").read_text())
-                print(f"{cell}: free {m.get('free', float('nan')):.2f}% (cached in {out / cell})")
-        _run(py + ["compare", str(out / "reduced" / "results.npz"), str(out / "world" / "results.npz")])
+                m = json.loads((d / "metrics.json").read_text())
+                print(f"{cell}: free {m.get('free', float('nan')):.2f}% (cached in {d})")
+        _run(py + ["compare", str(out / pair["reduced"].stem / "results.npz"),
+                   str(out / pair["world"].stem / "results.npz")])
 
     if args.skip_train:
         return 0

@@ -2,7 +2,8 @@
 
 data/shipped_samples.npz holds 4 samples (steps 8, seed 0, fp32 network) of held-out problem 70
 from each checkpoint, and from reduced_cpu under 8-roll frame averaging, recorded before the
-state-space refactor; a change of geometry, prior or Euler step moves them."""
+state-space refactor (the recipe pair's when it was shipped); a change of geometry, prior or
+Euler step moves them."""
 from pathlib import Path
 
 import numpy as np
@@ -24,7 +25,7 @@ def _sample(planner):
                           generator=torch.Generator().manual_seed(0)).numpy()
 
 
-@pytest.mark.parametrize("name", ["world_cpu", "reduced_cpu", "best_cpu"])
+@pytest.mark.parametrize("name", ["world_cpu", "reduced_cpu", "best_cpu", "world_recipe_cpu", "reduced_recipe_cpu"])
 def test_shipped_checkpoint_samples_as_shipped(name):
     planner = Planner.from_checkpoint(ROOT / "checkpoints" / f"{name}.ckpt", precision="32")
     np.testing.assert_allclose(_sample(planner), REFERENCE[name], rtol=0, atol=1e-5)
