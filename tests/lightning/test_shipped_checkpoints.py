@@ -25,7 +25,10 @@ def _sample(planner):
                           generator=torch.Generator().manual_seed(0)).numpy()
 
 
-@pytest.mark.parametrize("name", ["world_cpu", "reduced_cpu", "best_cpu", "world_recipe_cpu", "reduced_recipe_cpu"])
+SHIPPED = ["world_cpu", "reduced_cpu", "best_cpu", "world_recipe_cpu", "reduced_recipe_cpu"]
+
+
+@pytest.mark.parametrize("name", SHIPPED)
 def test_shipped_checkpoint_samples_as_shipped(name):
     planner = Planner.from_checkpoint(ROOT / "checkpoints" / f"{name}.ckpt", precision="32")
     np.testing.assert_allclose(_sample(planner), REFERENCE[name], rtol=0, atol=1e-5)
