@@ -3,6 +3,7 @@
 ``--ckpt_path last`` names the newest ``last.ckpt`` under the run's root directory."""
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 from lightning.pytorch.callbacks import ModelCheckpoint
@@ -25,6 +26,19 @@ class EpochCheckpoint(ModelCheckpoint):
     @property
     def state_key(self) -> str:
         return super().state_key.replace(type(self).__qualname__, ModelCheckpoint.__qualname__, 1)
+
+    def load_state_dict(self, state_dict: dict) -> None:
+        """Lightning keeps a resumed run's best / last paths only if its directory equals the
+        saved one as a string; a run started under a relative root saved relative paths, and the
+        resumed callback holds the real path, so the state was dropped and the next epoch wrote
+        ``last-v1.ckpt`` beside a stale ``last.ckpt``. Compare them as real paths instead."""
+        state = dict(state_dict)
+        for key in ("dirpath", "best_model_path", "kth_best_model_path", "last_model_path"):
+            if state.get(key):
+                state[key] = os.path.realpath(state[key])
+        if state.get("best_k_models"):
+            state["best_k_models"] = {os.path.realpath(k): v for k, v in state["best_k_models"].items()}
+        super().load_state_dict(state)
 
     def _save_checkpoint(self, trainer, filepath: str) -> None:
         if filepath == self.last_model_path:

@@ -120,3 +120,20 @@ def test_sigkill_mid_epoch_then_resume_through_last_is_bit_identical(tiny_shards
         for k, v in a[key].items():
             assert torch.equal(b[key][k], v), f"{key}.{k}"
     assert _train_steps(tmp_path / "killed", "resumed") == 4
+
+
+@pytest.mark.parametrize("relative", [False, True])
+def test_resume_under_a_relative_root_writes_on_the_same_last_ckpt(tiny_shards, tmp_path, monkeypatch,
+                                                                   relative):
+    """`fit --trainer.default_root_dir runs/x` (relative, as users type it) and a resume through
+    `--ckpt_path last`: the resumed run writes on the same last.ckpt. The first run's checkpoint
+    state records its directory as given (relative), the resumed callback as a real path; unless
+    the two are compared as paths, Lightning drops the state and versions the file to
+    last-v1.ckpt, and the next `--ckpt_path last` resumes the stale last.ckpt."""
+    monkeypatch.chdir(tmp_path)
+    root = "runs/x" if relative else tmp_path / "runs" / "x"
+    make_cli(_args(tiny_shards, root, "first", "--trainer.max_epochs", "1"))
+    make_cli(_args(tiny_shards, root, "second", "--trainer.max_epochs", "2", "--ckpt_path", "last"))
+    ckpts = tmp_path / "runs" / "x" / "first" / "checkpoints"
+    assert not list(ckpts.glob("last-v*.ckpt")), sorted(p.name for p in ckpts.iterdir())
+    assert _load(ckpts / "last.ckpt")["global_step"] == 8
