@@ -365,6 +365,10 @@ def test_values_kernel_matches_torch_on_padded_batches_and_empty_rows():
     assert d32.dtype == torch.float32 and torch.allclose(g32.double(), g_ref, atol=1e-5)
     with pytest.raises(ValueError, match="batched over E"):
         sdf_and_grad_values(p[:3], batch)
+    # negative control: the kernel told every row is full reads the padding as obstacles
+    full = batch.replace(sphere_count=None, box_count=None)
+    d_bad, _ = sdf_and_grad_values(p, full)
+    assert not torch.allclose(d_bad[1:], d_ref[1:].clamp(max=1e9), atol=1e-6)
 
 
 def test_values_kernel_is_opaque_to_torch_compile():
