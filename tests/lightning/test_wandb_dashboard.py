@@ -19,18 +19,73 @@ DASHBOARD_KEYS = {"heldout/free", "heldout/best_of_k", "heldout/best_of_n_1", "h
                   "heldout/samples_3d", "heldout/samples_3d_env250_pair0", "heldout/samples_3d_env253_pair0"}
 
 
+_BLOCK, _HEADER = 32768, 7                 # the log is LevelDB's: 32 KiB blocks, 7-byte record headers
+_FULL, _FIRST, _MIDDLE, _LAST = 1, 2, 3, 4
+
+
+def offline_records(path: Path):
+    """The protobuf payloads of a .wandb transaction log, read from its documented LevelDB log layout
+    (wandb 0.31 removed the Python reader this test used, so the test reads the file itself)."""
+    raw = path.read_bytes()
+    assert raw[:4] == b":W&B" and int.from_bytes(raw[4:6], "little") == 0xBEE1, f"{path} is not a W&B log"
+    pos, parts = 7, []
+    while pos + _HEADER <= len(raw):
+        room = _BLOCK - pos % _BLOCK
+        if room < _HEADER:                        # a block's tail too short for a header is padding
+            pos += room
+            continue
+        crc, length, kind = raw[pos:pos + 4], int.from_bytes(raw[pos + 4:pos + 6], "little"), raw[pos + 6]
+        if kind == 0 and length == 0 and crc == bytes(4):
+            pos += room                           # zero padding to the block's end
+            continue
+        data = raw[pos + _HEADER:pos + _HEADER + length]
+        pos += _HEADER + length
+        if kind == _FULL:
+            yield data
+        elif kind == _FIRST:
+            parts = [data]
+        elif kind == _MIDDLE:
+            parts.append(data)
+        elif kind == _LAST:
+            yield b"".join(parts + [data])
+        else:
+            raise AssertionError(f"{path}: unknown record type {kind} at byte {pos}")
+
+
+def _write_log(path: Path, payloads) -> None:
+    """A log in the same layout (crc left zero: the reader does not check it), records split across blocks."""
+    out = bytearray(b":W&B" + (0xBEE1).to_bytes(2, "little") + b"\0")
+    for data in payloads:
+        first = True
+        while True:
+            room = _BLOCK - len(out) % _BLOCK
+            if room < _HEADER:
+                out += bytes(room)
+                continue
+            chunk, data = data[:room - _HEADER], data[room - _HEADER:]
+            kind = (_FULL if not data else _FIRST) if first else (_LAST if not data else _MIDDLE)
+            out += b"\1\1\1\1" + len(chunk).to_bytes(2, "little") + bytes([kind]) + chunk
+            first = False
+            if not data:
+                break
+    path.write_bytes(bytes(out))
+
+
+def test_log_reader_reassembles_records_across_blocks(tmp_path):
+    payloads = [b"a" * 10, bytes(range(256)) * 300, b"b" * (_BLOCK - 40), b"c" * 5]   # 76 KiB spans 3 blocks
+    _write_log(tmp_path / "run-x.wandb", payloads)
+    assert list(offline_records(tmp_path / "run-x.wandb")) == payloads
+    (tmp_path / "bad.wandb").write_bytes(b"LevelDB" + bytes(20))
+    with pytest.raises(AssertionError, match="not a W&B log"):
+        list(offline_records(tmp_path / "bad.wandb"))
+
+
 def read_offline_run(run_dir: Path) -> dict:
     """The run record (name, group, tags) and every logged history key of an offline .wandb file."""
     from wandb.proto import wandb_internal_pb2
-    from wandb.sdk.internal import datastore
     (path,) = run_dir.glob("run-*.wandb")
-    ds = datastore.DataStore()
-    ds.open_for_scan(str(path))
     out = {"keys": set()}
-    while True:
-        data = ds.scan_data()
-        if data is None:
-            break
+    for data in offline_records(path):
         rec = wandb_internal_pb2.Record()
         rec.ParseFromString(data)
         kind = rec.WhichOneof("record_type")
