@@ -1,8 +1,9 @@
 # The paper's scale (Sec. 4.1): the 2.16M-parameter network (read by lit_symplan.models.sizes.PAPER),
-# the first 60 of envs 0..249 for training, 240..249 for validation, GPU batch sizes in bf16.
+# the first 60 of envs 0..249 for training, 240..249 for validation, GPU batch sizes;
+# the network in bf16 where the hardware runs it natively (model.precision auto).
 trainer:
   max_epochs: 20
-  precision: bf16-mixed
+  precision: 32-true
   log_every_n_steps: 50
 data:
   root: data/paper
@@ -12,6 +13,7 @@ data:
   num_workers: 8
   pin_memory: true
 model:
+  precision: auto
   field:
     init_args:
       network:

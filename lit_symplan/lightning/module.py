@@ -6,7 +6,13 @@
     optimiser:       AdamW (no decay on biases / norms), linear warm-up then cosine decay
                      to ``min_lr_ratio * lr`` over ``trainer.estimated_stepping_batches``
     weights:         EMA (``lit_symplan.lightning.ema.EMA``) used for validation, checkpoints
-                     and sampling; gradient clipping and precision are Trainer settings.
+                     and sampling; gradient clipping is a Trainer setting.
+    precision:       ``precision="auto"`` autocasts the network to bf16 where the hardware runs
+                     bf16 natively and keeps fp32 elsewhere, by the rule ``Planner`` samples with
+                     (``lit_symplan.precision``); ``trainer.precision`` stays ``32-true``. Lightning's
+                     ``bf16-mixed`` is the same autocast unconditionally: on a CPU without AMX /
+                     AVX512-BF16 it is emulated and several times slower than fp32 (BENCHMARKS.md),
+                     so fit warns when it is asked for there.
 
 The frame, the network, the objective and the augmentation are constructor arguments chosen
 by ``class_path`` in YAML (configs/cells/*.yaml); the module knows nothing of which cell it is
@@ -26,6 +32,7 @@ from lightning.pytorch.utilities import rank_zero_warn
 
 from ..models import VelocityField
 from ..objectives.base import Objective
+from ..precision import check_precision, native_bf16, network_autocast, resolve_precision
 
 RNG_KEY = "symplan_rng_state"
 
@@ -81,14 +88,17 @@ class PlannerModule(pl.LightningModule):
             (``configure_model``; ``fit --model.compile true``). Off by default. The weights and
             their names are unchanged, so the checkpoint loads into an eager ``Planner``
             (``Planner.from_checkpoint`` never compiles unless asked: ``compile=True``).
+        precision: the network's precision in training, validation and test steps: "32" (the
+            paper's cells), "bf16" (autocast) or "auto" (bf16 where native, else fp32).
     """
 
     def __init__(self, field: VelocityField, objective: Objective, augmentation: Optional[Callable] = None,
                  name: str = "planner", lr: float = 1e-3, weight_decay: float = 1e-4,
                  betas: tuple[float, float] = (0.9, 0.999), warmup_steps: int = 200,
                  min_lr_ratio: float = 0.05, ema_decay: Optional[float] = 0.999, val_seed: int = 0,
-                 compile: bool = False):
+                 compile: bool = False, precision: str = "32"):
         super().__init__()
+        check_precision(precision)
         if lr <= 0:
             raise ValueError(f"lr must be > 0, got {lr}")
         if weight_decay < 0:
@@ -134,10 +144,26 @@ class PlannerModule(pl.LightningModule):
     def forward(self, x_t, t, scene, start, goal):
         return self.field(x_t, t, scene, start, goal)
 
+    def network_precision(self) -> str:
+        """``precision`` resolved for this module's device and dtype: "bf16", "32" or "64"."""
+        return resolve_precision(self.hparams.get("precision", "32"), self.device,
+                                 next(self.field.parameters()).dtype)
+
+    def _loss(self, batch: dict) -> torch.Tensor:
+        with network_autocast(self.network_precision(), self.device):
+            return self.objective.loss(self.field, batch)
+
+    def on_fit_start(self) -> None:
+        if (self.device.type == "cpu" and str(self.trainer.precision) == "bf16-mixed"
+                and not native_bf16("cpu")):
+            rank_zero_warn("trainer.precision bf16-mixed on a CPU without native bf16 (no AMX or "
+                           "AVX512-BF16): bf16 is emulated here and several times slower than fp32; "
+                           "use --trainer.precision 32-true --model.precision auto")
+
     def training_step(self, batch: dict, batch_idx: int) -> torch.Tensor:
         if self.augmentation is not None:
             batch = self.augmentation(batch)
-        loss = self.objective.loss(self.field, batch)
+        loss = self._loss(batch)
         # sync_dist: under DDP the epoch mean is over every rank's batches (a no-op on one device)
         self.log("train/loss", loss, on_step=True, on_epoch=True, prog_bar=True, sync_dist=True,
                  batch_size=batch["paths"].shape[0])
@@ -147,7 +173,7 @@ class PlannerModule(pl.LightningModule):
         devices = [self.device] if self.device.type == "cuda" else []
         with torch.random.fork_rng(devices=devices):
             torch.manual_seed(self.hparams.val_seed * 1_000_003 + batch_idx)
-            loss = self.objective.loss(self.field, batch)
+            loss = self._loss(batch)
         self.log(key, loss, on_epoch=True, prog_bar=True, sync_dist=True, batch_size=batch["paths"].shape[0])
         return loss
 

@@ -158,3 +158,24 @@ def test_ddp_on_two_cpu_processes_splits_the_epoch_and_loads(tiny_shards, tmp_pa
     assert ck["global_step"] == 2      # 4 batches an epoch on one process (test above), 2 per rank here
     planner = Planner.from_checkpoint(tmp_path / "ckpt" / "last.ckpt")
     assert planner.name == "reduced"
+
+
+@pytest.mark.parametrize("native", [False, True])
+def test_fit_warns_of_emulated_bf16_and_the_recipe_resolves_by_hardware(tiny_shards, tmp_path, make_fit_args,
+                                                                       monkeypatch, native):
+    import lit_symplan.lightning.module as module
+    import lit_symplan.precision as prec
+    from lit_symplan.lightning.config import CONFIG_DIR
+    monkeypatch.setattr(module, "native_bf16", lambda *a, **k: native)
+    monkeypatch.setattr(prec, "native_bf16", lambda *a, **k: native)
+    with pytest.warns(UserWarning) as record:
+        make_cli(make_fit_args(tiny_shards, tmp_path / "lightning", "reduced", "--trainer.max_steps", "1",
+                               "--trainer.precision", "bf16-mixed", "--data.val_envs", "0"))
+    emulated = [w for w in record if "bf16 is emulated here" in str(w.message)]
+    assert len(emulated) == (0 if native else 1)
+    # the recipe leaves the trainer in fp32 and lets the module pick: bf16 only where native
+    cli = make_cli(make_fit_args(tiny_shards, tmp_path / "recipe", "reduced", "--config",
+                                 str(CONFIG_DIR / "recipe" / "cpu.yaml"), "--trainer.max_steps", "1",
+                                 "--data.val_envs", "0"))
+    assert cli.trainer.precision == "32-true" and cli.model.hparams.precision == "auto"
+    assert cli.model.network_precision() == ("bf16" if native else "32")

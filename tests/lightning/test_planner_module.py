@@ -94,3 +94,38 @@ def test_weight_decay_skips_biases_and_norms(tiny_config):
     assert all(p.dim() >= 2 for p in decay["params"]) and all(p.dim() < 2 for p in no_decay["params"])
     n = sum(p.numel() for g in opt.param_groups for p in g["params"])
     assert n == sum(p.numel() for p in m.field.parameters())
+
+
+def _network_dtypes(module, batch, step) -> set:
+    """The dtypes the trunk's input convolution produced while ``step`` ran."""
+    seen = set()
+    hook = module.field.network.inp.register_forward_hook(lambda mod, inp, out: seen.add(out.dtype))
+    try:
+        step()
+    finally:
+        hook.remove()
+    return seen
+
+
+@pytest.mark.parametrize("precision,native,expect", [
+    ("32", True, torch.float32),
+    ("bf16", False, torch.bfloat16),                   # forced, even where emulated
+    ("auto", True, torch.bfloat16),
+    ("auto", False, torch.float32),                    # no AMX / AVX512-BF16: fp32
+])
+def test_training_precision_autocasts_the_network_by_hardware(tiny_config, tiny_batch, monkeypatch,
+                                                              precision, native, expect):
+    import lit_symplan.precision as prec
+    monkeypatch.setattr(prec, "native_bf16", lambda *a, **k: native)
+    m = build_module({**tiny_config, "precision": precision})
+    m.log = lambda *a, **k: None
+    assert _network_dtypes(m, tiny_batch, lambda: m.training_step(tiny_batch, 0)) == {expect}
+    assert _network_dtypes(m, tiny_batch, lambda: m.validation_step(tiny_batch, 0)) == {expect}
+    loss = m.training_step(tiny_batch, 0)
+    assert loss.dtype == torch.float32 and torch.isfinite(loss)
+
+
+def test_training_precision_is_checked_and_defaults_to_fp32(tiny_config):
+    assert build_module(tiny_config).network_precision() == "32"      # the paper's cells, unchanged
+    with pytest.raises(ValueError, match="precision must be one of auto, 32, bf16, got 'bf16-mixed'"):
+        build_module({**tiny_config, "precision": "bf16-mixed"})
