@@ -16,6 +16,10 @@ Training times are uniform (the paper), or with ``time_sampling="logit_normal"``
 u ~ N(logit_mean, logit_std^2) (Esser et al. 2024), which trains more often at mid t, where a
 sample's route around the obstacles is decided, and less at the ends. Sampling is unchanged.
 
+``clearance_weight = alpha > 0`` (a probe; point mass only) weighs each interior waypoint's error
+by 1 + alpha exp(-d(x1_i)_+ / clearance_scale), more where the expert passes close to an obstacle
+(``objectives.weighting``), normalised to mean weight 1 over the batch.
+
 ``field`` is a ``VelocityField`` (world in, world out); the frame is entirely its business.
 """
 from __future__ import annotations
@@ -37,6 +41,7 @@ from .prior import (
     sample_prior,
     space_of,
 )
+from .weighting import check_clearance_weighting, clearance_weights
 
 TIME_SAMPLINGS = ("uniform", "logit_normal")
 
@@ -44,8 +49,11 @@ TIME_SAMPLINGS = ("uniform", "logit_normal")
 class FlowMatching:
     def __init__(self, steps: int = 8, prior_std: float = DEFAULT_PRIOR_STD, prior_modes: int | None = None,
                  prior_rot_std: float = DEFAULT_PRIOR_ROT_STD, rot_weight: float = 1.0,
-                 time_sampling: str = "uniform", logit_mean: float = 0.0, logit_std: float = 1.0):
+                 time_sampling: str = "uniform", logit_mean: float = 0.0, logit_std: float = 1.0,
+                 clearance_weight: float = 0.0, clearance_scale: float = 0.05):
         self.steps = check_steps(steps)
+        self.clearance_weight, self.clearance_scale = check_clearance_weighting(clearance_weight,
+                                                                                clearance_scale)
         self.prior_std = check_prior_std(prior_std)
         self.prior_modes = check_prior_modes(prior_modes)
         self.prior_rot_std = check_prior_std(prior_rot_std)
@@ -65,7 +73,9 @@ class FlowMatching:
                if (self.prior_rot_std, self.rot_weight) != (DEFAULT_PRIOR_ROT_STD, 1.0) else "")
         times = "" if self.time_sampling == "uniform" else (
             f", time_sampling='logit_normal', logit_mean={self.logit_mean}, logit_std={self.logit_std}")
-        return f"FlowMatching(steps={self.steps}, prior_std={self.prior_std}{modes}{rot}{times})"
+        weights = "" if not self.clearance_weight else (
+            f", clearance_weight={self.clearance_weight}, clearance_scale={self.clearance_scale}")
+        return f"FlowMatching(steps={self.steps}, prior_std={self.prior_std}{modes}{rot}{times}{weights})"
 
     def sample_times(self, n: int, dtype: torch.dtype,
                      generator: torch.Generator | None = None) -> torch.Tensor:
@@ -97,6 +107,9 @@ class FlowMatching:
         v = field(x_t, t, batch["scene"], s, g)
         w = interior_mask(x1.shape[1], x1.dtype, x1.device)
         err = space.scale_tangent((v - target) ** 2, 1.0, self.rot_weight)
+        if self.clearance_weight:                    # weights normalised to mean 1 over the batch
+            w = w * clearance_weights(x1, batch["scene"], self.clearance_weight, self.clearance_scale)
+            return (err * w).sum() / (w.sum() * space.tangent_dim)
         return (err * w).sum() / (w.sum() * x1.shape[0] * space.tangent_dim)
 
     @torch.no_grad()

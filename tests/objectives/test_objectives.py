@@ -162,3 +162,44 @@ def test_bad_arguments_are_errors():
                 lambda: FlowMatching(time_sampling="beta"), lambda: FlowMatching(logit_std=0)):
         with pytest.raises(ValueError):
             bad()
+
+
+def test_clearance_weighting_closed_form_and_off_by_default():
+    """alpha = 0 is the paper's loss bit for bit; alpha > 0 weighs each interior waypoint by
+    1 + alpha exp(-d(x1)_+ / sigma), normalised by the weights' sum (checked against the formula)."""
+    from lit_symplan.geometry.sdf import sdf
+    from lit_symplan.objectives.prior import interior_mask
+    x1, scene, s, g = problem(seed=4, B=4)
+    batch = {"paths": x1, "start": s, "goal": g, "scene": scene}
+    zero = lambda x, t, *a: torch.zeros_like(x)                          # noqa: E731
+    plain, weighted = FlowMatching(prior_modes=4), FlowMatching(prior_modes=4, clearance_weight=3.0,
+                                                                 clearance_scale=0.1)
+    loss = lambda fm: fm.loss(zero, batch, generator=torch.Generator().manual_seed(9))   # noqa: E731
+    assert torch.equal(loss(plain), loss(FlowMatching(prior_modes=4, clearance_weight=0.0)))
+    gen = torch.Generator().manual_seed(9)
+    x0 = weighted.prior(s, g, gen)
+    weighted.sample_times(x1.shape[0], x1.dtype, gen)                     # the same draws, in order
+    d = sdf(x1, scene)                                                    # the torch reference
+    w = (1 + 3.0 * torch.exp(-d.clamp(min=0) / 0.1))[..., None]
+    w = interior_mask(x1.shape[1], x1.dtype, x1.device) * w
+    expect = ((x1 - x0) ** 2 * w).sum() / (w.sum() * 3)
+    assert float(loss(weighted)) == pytest.approx(float(expect), rel=1e-5)
+    assert float(loss(weighted)) != pytest.approx(float(loss(plain)), rel=1e-3)   # control: it moved
+    assert "clearance_weight=3.0" in repr(weighted) and "clearance" not in repr(plain)
+
+
+def test_clearance_weights_peak_inside_obstacles_and_are_refused_for_poses():
+    from lit_symplan.objectives.weighting import clearance_weights
+    x1, scene, *_ = problem(seed=4, B=2)
+    w = clearance_weights(x1, scene, 2.0, 0.05)
+    assert w.shape == (*x1.shape[:2], 1) and float(w.min()) >= 1.0 and float(w.max()) <= 3.0
+    assert bool((scene.sphere_count > 0).all())
+    inside = scene.sphere_centers[:, :1]                          # a sphere's centre: d < 0, full weight
+    assert torch.allclose(clearance_weights(inside, scene, 2.0, 0.05), torch.tensor(3.0, dtype=inside.dtype))
+    far = torch.full((2, 1, 3), 50.0, dtype=x1.dtype)             # far outside: weight -> 1
+    assert torch.allclose(clearance_weights(far, scene, 2.0, 0.05), torch.tensor(1.0, dtype=x1.dtype))
+    with pytest.raises(ValueError, match="point-mass paths"):
+        clearance_weights(torch.zeros(2, 64, 7), scene, 2.0, 0.05)
+    for bad in (dict(clearance_weight=-1.0), dict(clearance_scale=0.0)):
+        with pytest.raises(ValueError, match="clearance_"):
+            FlowMatching(**bad)
