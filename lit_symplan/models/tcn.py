@@ -22,6 +22,12 @@ of a compiled run loads into an eager network and back; ``set_compile(None)`` tu
 Shapes are static (``dynamic=False``): each new batch size (and grad / no-grad, autocast on /
 off) compiles once more. BENCHMARKS.md "torch.compile" has the measured gains.
 
+``line_offset=True`` (a probe, not the paper's trunk) adds to each waypoint's input its offset from
+the straight line between the path's two pinned endpoints, x_i - ((1 - tau_i) x_0 + tau_i x_63)
+(positions, 3): the query entering per waypoint, not only through FiLM. It is computed from the
+frame waypoints themselves, so it is a function of the frame input and keeps every frame's
+equivariance.
+
 ``obstacle_attention=k`` (a probe, not the paper's trunk; 0 = off) adds after each of the last
 k blocks a cross-attention from each waypoint to the obstacle tokens (``obstacle_attention.py``).
 """
@@ -45,6 +51,13 @@ def waypoint_index(x: torch.Tensor) -> torch.Tensor:
     """tau_i = i / (N - 1): (B, N, ...) -> (B, N, 1); invariant under every rigid motion."""
     N = x.shape[1]
     return torch.linspace(0, 1, N, dtype=x.dtype, device=x.device).expand(x.shape[0], N)[..., None]
+
+
+def line_offsets(x_f: torch.Tensor) -> torch.Tensor:
+    """(B, N, >= 3) -> (B, N, 3): each waypoint's position minus the straight line between the
+    first and last waypoint (the pinned start and goal) at its index."""
+    p, tau = x_f[..., :3], waypoint_index(x_f)
+    return p - ((1 - tau) * p[:, :1] + tau * p[:, -1:])
 
 
 def film_input(net, t: torch.Tensor, cond: Conditioning, code: torch.Tensor) -> torch.Tensor:
@@ -74,6 +87,8 @@ _COMPILED: dict = {}
 def trunk_inputs(net, x_f, t, scene_f, cond, code) -> tuple[torch.Tensor, torch.Tensor]:
     """The trunk's input features h (B, C, N) and FiLM input z (B, z_dim), given the code."""
     feats = [x_f, waypoint_index(x_f)]
+    if net.line_offset:
+        feats.append(line_offsets(x_f))
     if net.local_geometry:
         feats.append(local_geometry_features(x_f, scene_f))
     return net.inp(torch.cat(feats, -1).transpose(1, 2)), film_input(net, t, cond, code)
@@ -142,7 +157,7 @@ class DilatedTCN(nn.Module):
                  time_dim: int = 128, local_geometry: bool = False,
                  encoder: PointNetEncoder | None = None, kernel_size: int = 3, groups: int = 8,
                  obstacle_attention: int = 0, attention_heads: int = 4, state_features: int = 3,
-                 velocity_dim: int = 3):
+                 velocity_dim: int = 3, line_offset: bool = False):
         super().__init__()
         if local_geometry and state_features != 3:
             raise ValueError("local_geometry is defined for the point mass (state_features 3) only, "
@@ -155,14 +170,15 @@ class DilatedTCN(nn.Module):
             raise ValueError(f"cond_dim must be >= 0, got {cond_dim}")
         self.channels, self.n_blocks, self.cond_dim = channels, n_blocks, cond_dim
         self.state_features, self.velocity_dim = int(state_features), int(velocity_dim)
-        self.local_geometry = bool(local_geometry)
+        self.local_geometry, self.line_offset = bool(local_geometry), bool(line_offset)
         self.encoder = PointNetEncoder() if encoder is None else encoder
         self.time = TimeMLP(time_dim)
         self.query = nn.Sequential(nn.Linear(cond_dim, time_dim), nn.SiLU(), nn.Linear(time_dim, time_dim)) \
             if cond_dim else None
         z_dim = time_dim * (2 if cond_dim else 1) + self.encoder.out_dim
         self.z_act = nn.SiLU()
-        in_dim = self.state_features + 1 + (LOCAL_GEOMETRY_DIM if self.local_geometry else 0)
+        in_dim = (self.state_features + 1 + (LOCAL_GEOMETRY_DIM if self.local_geometry else 0)
+                  + (3 if self.line_offset else 0))
         self.inp = nn.Conv1d(in_dim, channels, 1)
         self.blocks = nn.ModuleList(ResidualBlock(channels, z_dim, d, kernel_size, groups)
                                     for d in dilation_schedule(n_blocks, dilations))
