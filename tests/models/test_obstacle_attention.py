@@ -96,4 +96,3 @@ def test_bad_block_count_is_an_error():
         with pytest.raises(ValueError, match="obstacle_attention"):
             DilatedTCN(channels=16, n_blocks=2, dilations=(1, 2), time_dim=16,
                        encoder=PointNetEncoder(16, 16, 2), obstacle_attention=bad)
-
