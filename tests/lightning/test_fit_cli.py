@@ -168,7 +168,9 @@ def test_fit_warns_of_emulated_bf16_and_the_recipe_resolves_by_hardware(tiny_sha
     from lit_symplan.lightning.config import CONFIG_DIR
     monkeypatch.setattr(module, "native_bf16", lambda *a, **k: native)
     monkeypatch.setattr(prec, "native_bf16", lambda *a, **k: native)
-    with pytest.warns(UserWarning) as record:
+    import warnings
+    with warnings.catch_warnings(record=True) as record:
+        warnings.simplefilter("always")
         make_cli(make_fit_args(tiny_shards, tmp_path / "lightning", "reduced", "--trainer.max_steps", "1",
                                "--trainer.precision", "bf16-mixed", "--data.val_envs", "0"))
     emulated = [w for w in record if "bf16 is emulated here" in str(w.message)]
