@@ -3,8 +3,8 @@
 ``VelocityField(frame, network)`` is what objectives train and sample; a network is either the
 plain ``DilatedTCN`` (with a ``PointNetEncoder``) or the roll-equivariant ``SO2EquivariantTCN``
 (with an ``SO2PointNetEncoder``), both called as ``net(x_f, t, scene_f, cond) -> v_f``.
-``paper_network(frame)`` / ``cpu_network(frame)`` build the two documented sizes (sizes.py);
-the contract a network keeps is ``base.PlannerNetwork``.
+``paper_network(frame)`` / ``cpu_network(frame)`` / ``tiny_network(frame)`` build the documented
+sizes (sizes.py); the contract a network keeps is ``base.PlannerNetwork``.
 Activations are SiLU throughout (on this CPU build Mish costs 5x as much for the same role).
 """
 from .embeddings import SinusoidalTimeEmbedding, TimeMLP
@@ -12,7 +12,7 @@ from .field import VelocityField
 from .film import FiLM
 from .local_geometry import local_geometry_features
 from .pointnet import PointNetEncoder, masked_max, obstacle_features
-from .sizes import CPU, PAPER, count_parameters, cpu_network, paper_network
+from .sizes import CPU, PAPER, TINY, count_parameters, cpu_network, paper_network, tiny_network
 from .so2 import SO2EquivariantTCN
 from .so2_layers import ComplexConv1d, ComplexLinear, RotNorm, SO2FiLM
 from .so2_pointnet import SO2PointNetEncoder, so2_obstacle_features
@@ -20,6 +20,6 @@ from .tcn import DilatedTCN
 
 __all__ = ["SinusoidalTimeEmbedding", "TimeMLP", "FiLM", "PointNetEncoder", "obstacle_features",
            "masked_max", "local_geometry_features", "DilatedTCN", "VelocityField",
-           "PAPER", "CPU", "paper_network", "cpu_network", "count_parameters",
+           "PAPER", "CPU", "TINY", "paper_network", "cpu_network", "tiny_network", "count_parameters",
            "ComplexConv1d", "ComplexLinear", "RotNorm", "SO2FiLM", "SO2PointNetEncoder",
            "so2_obstacle_features", "SO2EquivariantTCN"]

@@ -1,9 +1,11 @@
-"""The two documented network sizes, read from the scale presets that state them.
+"""The documented network sizes, read from the scale presets that state them.
 
-``configs/scale/paper.yaml`` (the paper's 2.16M parameters in the reduced frame, Sec. 4.1) and
-``configs/scale/cpu.yaml`` (the CPU reproduction scale) hold the numbers; ``PAPER`` / ``CPU``
-are their network init args, and ``paper_network(frame)`` / ``cpu_network(frame)`` build them
-for a frame, reading cond_dim, the encoder's query_dim and the per-waypoint sizes off it.
+``configs/scale/paper.yaml`` (the paper's 2.16M parameters in the reduced frame, Sec. 4.1),
+``configs/scale/cpu.yaml`` (the CPU reproduction scale) and ``configs/scale/tiny.yaml`` (smoke
+runs and the property tests' untrained networks) hold the numbers; ``PAPER`` / ``CPU`` / ``TINY``
+are their network init args, and ``paper_network(frame)`` / ``cpu_network(frame)`` /
+``tiny_network(frame)`` build them for a frame, reading cond_dim, the encoder's query_dim and
+the per-waypoint sizes off it.
 The SO(2) backbone takes the same arguments (on the point mass only).
 """
 from __future__ import annotations
@@ -28,6 +30,7 @@ def scale_network_size(scale: str) -> dict:
 
 PAPER = scale_network_size("paper")
 CPU = scale_network_size("cpu")
+TINY = scale_network_size("tiny")
 
 
 def _build(size: dict, frame: Frame | None, local_geometry: bool, equivariant: bool) -> nn.Module:
@@ -52,6 +55,12 @@ def cpu_network(frame: Frame | None = None, local_geometry: bool = False,
                 equivariant: bool = False) -> nn.Module:
     """The CPU-size trunk."""
     return _build(CPU, frame, local_geometry, equivariant)
+
+
+def tiny_network(frame: Frame | None = None, local_geometry: bool = False,
+                 equivariant: bool = False) -> nn.Module:
+    """The smoke-test trunk (about 9k parameters): what equivariance property tests run on."""
+    return _build(TINY, frame, local_geometry, equivariant)
 
 
 def count_parameters(module: nn.Module) -> int:

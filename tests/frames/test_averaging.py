@@ -10,24 +10,15 @@ from hypothesis import strategies as st
 from lit_symplan.frames import FrameAveraging, Reduced, World, roll_average
 from lit_symplan.frames.equivariance import random_task
 from lit_symplan.models import (
-    DilatedTCN,
-    PointNetEncoder,
-    SO2EquivariantTCN,
-    SO2PointNetEncoder,
     VelocityField,
+    tiny_network,
 )
 
 
 @functools.lru_cache(maxsize=None)
 def net(kind, seed=0):
     torch.manual_seed(seed)
-    if kind == "so2":
-        n = SO2EquivariantTCN(channels=16, n_blocks=2, dilations=(1, 2), cond_dim=1, time_dim=16,
-                              encoder=SO2PointNetEncoder(16, 16, 2))
-    else:
-        n = DilatedTCN(channels=16, n_blocks=2, dilations=(1, 2), cond_dim=1, time_dim=16,
-                       encoder=PointNetEncoder(16, 16, 2))
-    return n.double()
+    return tiny_network(Reduced(), equivariant=kind == "so2").double()
 
 
 def frame_inputs(seed):

@@ -14,21 +14,17 @@ from hypothesis import strategies as st
 from lit_symplan.frames import FrameAveraging, QueryConditioned, Reduced, Translation, World
 from lit_symplan.frames.equivariance import axial_fraction, equivariance_error, motion_with_roll, random_task
 from lit_symplan.geometry.se3 import random_rigid_motion
-from lit_symplan.models import DilatedTCN, PointNetEncoder, VelocityField
+from lit_symplan.models import VelocityField, tiny_network
 
 BROKEN = 1e-3            # a negative control must be at least this far from equivariant
 
 
 def tiny_tcn(frame, local_geometry=False):
-    enc = PointNetEncoder(hidden=16, out_dim=16, n_layers=2, query_dim=frame.obstacle_query_dim)
-    return DilatedTCN(channels=16, n_blocks=2, dilations=(1, 2), cond_dim=frame.cond_dim, time_dim=16,
-                      local_geometry=local_geometry, encoder=enc)
+    return tiny_network(frame, local_geometry)
 
 
 def tiny_so2(frame, local_geometry=False):
-    from lit_symplan.models import SO2EquivariantTCN, SO2PointNetEncoder
-    return SO2EquivariantTCN(channels=16, n_blocks=2, dilations=(1, 2), cond_dim=frame.cond_dim, time_dim=16,
-                             local_geometry=local_geometry, encoder=SO2PointNetEncoder(hidden=16, out_dim=16))
+    return tiny_network(frame, local_geometry, equivariant=True)
 
 
 @functools.lru_cache(maxsize=None)

@@ -1,8 +1,8 @@
-"""The two documented sizes. The paper config is 2.16M parameters (paper Sec. 4.1)."""
+"""The documented sizes. The paper config is 2.16M parameters (paper Sec. 4.1)."""
 import pytest
 
 from lit_symplan.frames import QueryConditioned, Reduced, Translation, World
-from lit_symplan.models import count_parameters, cpu_network, paper_network
+from lit_symplan.models import TINY, count_parameters, cpu_network, paper_network, tiny_network
 
 
 def test_paper_network_has_the_papers_parameter_count():
@@ -34,3 +34,12 @@ def test_so2_sizes_are_reported():
     n_cpu = count_parameters(cpu_network(Reduced(), equivariant=True))
     print(f"\nSO2EquivariantTCN: paper size {n_paper:,}, cpu size {n_cpu:,} parameters")
     assert n_cpu < n_paper < 2.16e6
+
+
+@pytest.mark.parametrize("equivariant", [False, True])
+def test_tiny_network_is_the_tiny_scale(equivariant):
+    """The property tests' networks are the smoke-run scale (configs/scale/tiny.yaml), not a copy."""
+    net = tiny_network(Reduced(), equivariant=equivariant)
+    assert TINY["channels"] == 16 and TINY["n_blocks"] == 2
+    assert net.channels == TINY["channels"] and len(net.blocks) == TINY["n_blocks"]
+    assert count_parameters(net) < count_parameters(cpu_network(Reduced(), equivariant=equivariant)) / 10

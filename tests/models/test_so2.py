@@ -7,29 +7,23 @@ import torch
 from hypothesis import given
 from hypothesis import strategies as st
 
-from lit_symplan.frames import Conditioning
+from lit_symplan.frames import Conditioning, Reduced
 from lit_symplan.frames.equivariance import equivariance_error, random_task
 from lit_symplan.geometry import roll
 from lit_symplan.models import (
     ComplexConv1d,
     ComplexLinear,
-    DilatedTCN,
     PointNetEncoder,
     SO2EquivariantTCN,
     SO2PointNetEncoder,
+    tiny_network,
 )
 
 
 @functools.lru_cache(maxsize=None)
 def tiny(kind, local_geometry, dtype):
     torch.manual_seed(0)
-    if kind == "so2":
-        net = SO2EquivariantTCN(channels=16, n_blocks=2, dilations=(1, 2), cond_dim=1, time_dim=16,
-                                local_geometry=local_geometry, encoder=SO2PointNetEncoder(16, 16, 2))
-    else:
-        net = DilatedTCN(channels=16, n_blocks=2, dilations=(1, 2), cond_dim=1, time_dim=16,
-                         local_geometry=local_geometry, encoder=PointNetEncoder(16, 16, 2))
-    return net.to(dtype)
+    return tiny_network(Reduced(), local_geometry, equivariant=kind == "so2").to(dtype)
 
 
 def as_field(net, l):

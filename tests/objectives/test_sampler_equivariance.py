@@ -11,11 +11,8 @@ from hypothesis import strategies as st
 from lit_symplan.frames import Reduced, random_task, transform_task
 from lit_symplan.geometry.se3 import apply_points, random_rigid_motion
 from lit_symplan.models import (
-    DilatedTCN,
-    PointNetEncoder,
-    SO2EquivariantTCN,
-    SO2PointNetEncoder,
     VelocityField,
+    tiny_network,
 )
 from lit_symplan.objectives import DDPM, FlowMatching
 
@@ -23,13 +20,7 @@ from lit_symplan.objectives import DDPM, FlowMatching
 @functools.lru_cache(maxsize=None)
 def field(kind):
     torch.manual_seed(0)
-    if kind == "so2":
-        net = SO2EquivariantTCN(channels=16, n_blocks=2, dilations=(1, 2), cond_dim=1, time_dim=16,
-                                encoder=SO2PointNetEncoder(16, 16, 2))
-    else:
-        net = DilatedTCN(channels=16, n_blocks=2, dilations=(1, 2), cond_dim=1, time_dim=16,
-                         encoder=PointNetEncoder(16, 16, 2))
-    return VelocityField(Reduced(), net).double()
+    return VelocityField(Reduced(), tiny_network(Reduced(), equivariant=kind == "so2")).double()
 
 
 @pytest.mark.parametrize("objective", [FlowMatching(steps=4), DDPM(steps=4)], ids=["fm", "ddpm"])
