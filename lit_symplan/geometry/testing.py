@@ -45,6 +45,12 @@ def assert_property(err: float, holds: bool, tol: float, margin: float = 1e-3, w
                               f"{err:.3g} <= margin {margin:.3g}")
 
 
+def exact_cdist(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+    """Pairwise distances computed directly: torch's default matmul shortcut loses ~1e-8, more
+    than the tolerances the geometry is checked to."""
+    return torch.cdist(a, b, compute_mode="donot_use_mm_for_euclid_dist")
+
+
 def _batch(start, goal, dtype=torch.float64):
     s = torch.as_tensor(start, dtype=dtype)
     g = torch.as_tensor(goal, dtype=dtype)

@@ -22,14 +22,10 @@ from lit_symplan.geometry import (
     sdf_and_grad,
 )
 from lit_symplan.geometry.testing import assert_property
+from lit_symplan.geometry.testing import exact_cdist as cdist
 
 seeds = st.integers(0, 2 ** 31)
 F64 = torch.float64
-
-
-def cdist(a, b):
-    """Pairwise distances computed directly (torch's default matmul shortcut loses ~1e-8)."""
-    return torch.cdist(a, b, compute_mode="donot_use_mm_for_euclid_dist")
 
 
 def random_scene(seed, S=5, B=5, dtype=F64) -> Scene:
