@@ -1,11 +1,14 @@
-"""Shared helpers for the generation tests: toy configs and shard comparison."""
+"""Shared helpers for the generation tests: toy configs, shard comparison, interruptions."""
 from __future__ import annotations
 
+from contextlib import contextmanager
 from pathlib import Path
+from unittest import mock
 
 import numba
 import numpy as np
 
+from lit_symplan.data import backends
 from lit_symplan.data.config import GenerateConfig
 
 # Two CPU cores shared by several test processes: numba's parallel kernels on these tiny inputs
@@ -38,3 +41,17 @@ def assert_same_arrays(a, b) -> None:
             assert sorted(x.files) == sorted(y.files), name
             for k in x.files:
                 assert np.array_equal(x[k], y[k]), (name, k)
+
+
+@contextmanager
+def interrupted_after(n: int):
+    """Inside it, the backend raises KeyboardInterrupt after n finished chunks (a kill between chunks)."""
+    real = backends.execute
+
+    def execute(*a, **kw):
+        for i, stats in enumerate(real(*a, **kw)):
+            if i == n:
+                raise KeyboardInterrupt
+            yield stats
+    with mock.patch("lit_symplan.data.generate.execute", execute):
+        yield

@@ -4,32 +4,16 @@ from __future__ import annotations
 import hashlib
 import json
 import tempfile
-from contextlib import contextmanager
 from pathlib import Path
-from unittest import mock
 
 import pytest
-from gen_helpers import shard_files, toy_config
+from gen_helpers import interrupted_after, shard_files, toy_config
 from hypothesis import given
 from hypothesis import strategies as st
 
-from lit_symplan.data import backends
 from lit_symplan.data.generate import generate
 
 SMALL = {"splits": {"train": [1], "val": [248]}}
-
-
-@contextmanager
-def interrupted_after(n: int):
-    real = backends.execute
-
-    def execute(*a, **kw):
-        for i, stats in enumerate(real(*a, **kw)):
-            if i == n:
-                raise KeyboardInterrupt
-            yield stats
-    with mock.patch("lit_symplan.data.generate.execute", execute):
-        yield
 
 
 def digests(root) -> dict[str, str]:

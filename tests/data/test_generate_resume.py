@@ -12,10 +12,9 @@ import time
 import numpy as np
 import pytest
 import yaml
-from gen_helpers import TESTS_DATA, shard_files, toy_config
+from gen_helpers import TESTS_DATA, interrupted_after, shard_files, toy_config
 
 from lit_symplan.cli.main import main as cli
-from lit_symplan.data import backends
 from lit_symplan.data.generate import generate
 from lit_symplan.data.shards import load_shard, save_shard, shard_scene
 from lit_symplan.data.verify import verify_dataset
@@ -29,23 +28,10 @@ def reference(tmp_path_factory):
     return out
 
 
-def _interrupt_after(n, monkeypatch):
-    """Make the backend raise KeyboardInterrupt after n finished chunks (a kill between chunks)."""
-    real = backends.execute
-
-    def execute(*a, **kw):
-        for i, st in enumerate(real(*a, **kw)):
-            if i == n:
-                raise KeyboardInterrupt
-            yield st
-    monkeypatch.setattr("lit_symplan.data.generate.execute", execute)
-
-
 @pytest.mark.parametrize("n", [1, 5])
-def test_resume_after_interrupt_is_identical(tmp_path, monkeypatch, reference, n):
+def test_resume_after_interrupt_is_identical(tmp_path, reference, n):
     cfg = toy_config("SlowDetour")
-    _interrupt_after(n, monkeypatch)
-    with pytest.raises(KeyboardInterrupt):
+    with interrupted_after(n), pytest.raises(KeyboardInterrupt):
         generate(cfg, out=tmp_path, progress=False)
     man = json.loads((tmp_path / "manifest.json").read_text())
     assert not man["complete"] and len(man["envs"]) < 6
@@ -53,7 +39,6 @@ def test_resume_after_interrupt_is_identical(tmp_path, monkeypatch, reference, n
     if man["envs"]:                                                    # what exists verifies
         rep = verify_dataset(tmp_path)
         assert rep.ok and len(rep.missing) == 6 - len(man["envs"]), rep.table()
-    monkeypatch.undo()
     s = generate(cfg, out=tmp_path, progress=False)
     assert s.manifest["complete"] and not (tmp_path / ".partial").exists()
     # the resumed run redid only what was missing, and the result is byte-identical
@@ -152,12 +137,10 @@ def test_verify_passes_and_catches_a_colliding_path(tmp_path, reference, capsys)
     assert cli(["generate", "--verify", str(tmp_path), "--no-progress"]) == 1
 
 
-def test_resume_with_other_chunking_never_mixes_chunks(tmp_path, monkeypatch, reference):
+def test_resume_with_other_chunking_never_mixes_chunks(tmp_path, reference):
     """Chunk files are numbered by chunk; a rerun with another chunk_pairs must redo, not reuse them."""
-    _interrupt_after(4, monkeypatch)
-    with pytest.raises(KeyboardInterrupt):
+    with interrupted_after(4), pytest.raises(KeyboardInterrupt):
         generate(toy_config("SlowDetour", chunk_pairs=3), out=tmp_path, progress=False)
-    monkeypatch.undo()
     generate(toy_config("SlowDetour", chunk_pairs=5), out=tmp_path, progress=False)
     assert shard_files(tmp_path) == shard_files(reference)
 
