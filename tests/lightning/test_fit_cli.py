@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import csv
+import warnings
 
 import lightning.pytorch as pl
 import pytest
@@ -168,7 +169,6 @@ def test_fit_warns_of_emulated_bf16_and_the_recipe_resolves_by_hardware(tiny_sha
     from lit_symplan.lightning.config import CONFIG_DIR
     monkeypatch.setattr(module, "native_bf16", lambda *a, **k: native)
     monkeypatch.setattr(prec, "native_bf16", lambda *a, **k: native)
-    import warnings
     with warnings.catch_warnings(record=True) as record:
         warnings.simplefilter("always")
         make_cli(make_fit_args(tiny_shards, tmp_path / "lightning", "reduced", "--trainer.max_steps", "1",
