@@ -25,7 +25,6 @@ size compiles (seconds to tens of seconds), later calls are faster (BENCHMARKS.m
 """
 from __future__ import annotations
 
-import pickle
 from pathlib import Path
 from typing import Optional, Union
 
@@ -36,6 +35,7 @@ from torch import nn
 from .constants import N_WAYPOINTS
 from .geometry.scene import SCENE_KEYS, Scene
 from .geometry.validate import check_count
+from .lightning.checkpoint import read_checkpoint
 from .models.scene_memo import memoized_scene_encoding
 from .objectives.guidance import check_guidance
 from .objectives.prior import check_temperature
@@ -320,17 +320,7 @@ def load_checkpoint_module(path: Union[str, Path], map_location, build):
     if not path.is_file():
         raise FileNotFoundError(f"checkpoint {path} does not exist")
     check_device(map_location)
-    try:
-        ckpt = torch.load(path, map_location=map_location, weights_only=True)
-    except pickle.UnpicklingError as exc:
-        raise ValueError(f"checkpoint {path} refused: it holds pickled objects beyond tensors and "
-                         f"plain data, which weights_only loading does not execute "
-                         f"({' '.join(str(exc).split())[:300]})") from None
-    except Exception as exc:   # truncated / not a torch file: struct, zip, EOF, runtime errors
-        raise ValueError(f"checkpoint {path} is not a readable torch checkpoint "
-                         f"({type(exc).__name__}: {exc})") from None
-    if not isinstance(ckpt, dict) or "state_dict" not in ckpt:
-        raise ValueError(f"checkpoint {path} has no state_dict")
+    ckpt = read_checkpoint(path, map_location)
     hp = ckpt.get("hyper_parameters") or {}
     config = {k: v for k, v in hp.items() if not k.startswith("_")}
     missing = [k for k in ("field", "objective") if k not in config]

@@ -117,10 +117,10 @@ def _tags(items) -> dict:
 
 def _checkpoint_meta(path: str) -> dict:
     """Epoch / global step stored by Lightning, when present (best effort, weights_only)."""
-    import torch
+    from ..lightning.checkpoint import read_checkpoint
     try:
-        ck = torch.load(path, map_location="cpu", weights_only=True)
-    except Exception:  # noqa: BLE001 - metadata is optional; from_checkpoint reports real errors
+        ck = read_checkpoint(path)
+    except (OSError, ValueError):   # metadata is optional; from_checkpoint reports real errors
         return {}
     return {k: int(ck[k]) for k in ("epoch", "global_step") if isinstance(ck, dict) and k in ck}
 

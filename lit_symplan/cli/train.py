@@ -81,15 +81,9 @@ def _build_cli_class():
                 if sub == "fit" and cfg.get("checkpoint") is not None and not ckpt_dir:
                     cfg.checkpoint.dirpath = str(Path(ckpt_path).parent)   # the same run goes on
             if ckpt_path and Path(ckpt_path).is_file():
-                import torch
-
+                from ..lightning.checkpoint import read_checkpoint
                 from ..lightning.config import check_model_config
-                try:
-                    ckpt = torch.load(ckpt_path, weights_only=True, map_location="cpu")
-                    hp = ckpt.get("hyper_parameters", {})
-                except Exception as exc:
-                    raise ValueError(f"checkpoint {ckpt_path} refused or unreadable "
-                                     f"({type(exc).__name__}: {_one_line(exc)[:200]})") from None
+                hp = read_checkpoint(ckpt_path).get("hyper_parameters", {})
                 check_model_config({k: v for k, v in hp.items() if not k.startswith("_")},
                                    f"checkpoint {ckpt_path}")
             super()._parse_ckpt_path()

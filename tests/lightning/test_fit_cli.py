@@ -140,6 +140,14 @@ def test_cli_refuses_a_foreign_class_in_a_checkpoint(tiny_run, tiny_shards, tmp_
     assert "not allowed" in capsys.readouterr().err
 
 
+def test_cli_names_a_file_that_is_no_checkpoint(tiny_shards, tmp_path, make_fit_args, capsys):
+    (tmp_path / "notes.ckpt").write_text("# a Markdown file\n")
+    args = make_fit_args(tiny_shards, tmp_path, "reduced")
+    assert cli_main([*args, "--ckpt_path", str(tmp_path / "notes.ckpt")]) == 2
+    err = capsys.readouterr().err
+    assert "notes.ckpt is not a torch checkpoint" in err and len(err.strip().splitlines()) == 1
+
+
 def test_ddp_on_two_cpu_processes_splits_the_epoch_and_loads(tiny_shards, tmp_path, make_fit_args):
     """The multi-device path the paper configs take on a GPU node (strategy=ddp), here with gloo on
     2 CPU processes: each rank sees half the batches, and the checkpoint loads as a Planner."""

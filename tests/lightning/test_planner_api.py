@@ -158,7 +158,8 @@ def test_pickled_object_in_checkpoint_is_refused_without_running(tmp_path, ckpt)
     sd["hyper_parameters"]["evil"] = _Exploit(marker)
     bad = tmp_path / "evil.ckpt"
     torch.save(sd, bad)
-    with pytest.raises(ValueError, match="refused"):
+    refusal = r"refused: it holds pickled objects beyond tensors and plain data \(GLOBAL \w+"
+    with pytest.raises(ValueError, match=refusal):   # the message names what it would have run
         Planner.from_checkpoint(bad)
     assert not marker.exists()
     torch.load(bad, weights_only=False)                 # control: an unsafe load would have run it
@@ -189,5 +190,16 @@ def test_checkpoint_without_config_or_file(tmp_path, ckpt):
     with pytest.raises(FileNotFoundError):
         Planner.from_checkpoint(tmp_path / "missing.ckpt")
     (tmp_path / "junk.ckpt").write_bytes(b"junk")
-    with pytest.raises(ValueError, match="junk.ckpt"):
+    with pytest.raises(ValueError, match="junk.ckpt is not a torch checkpoint"):
         Planner.from_checkpoint(tmp_path / "junk.ckpt")
+
+
+def test_text_or_truncated_file_is_named_as_not_a_checkpoint(tmp_path, ckpt):
+    text = tmp_path / "notes.ckpt"
+    text.write_text("# a Markdown file, not a checkpoint\n" * 20)    # a pickle reader chokes on '#'
+    cut = tmp_path / "cut.ckpt"
+    cut.write_bytes(Path(ckpt).read_bytes()[: Path(ckpt).stat().st_size // 2])
+    for bad in (text, cut):
+        with pytest.raises(ValueError, match=f"{bad.name} is not a torch checkpoint"):
+            Planner.from_checkpoint(bad)
+    Planner.from_checkpoint(ckpt)                                    # control: the whole file loads
