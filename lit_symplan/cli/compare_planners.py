@@ -17,6 +17,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from ..data.shards import atomic_write_text
 from .planning_options import add_guidance_args, add_hybrid_args, guidance_from_args, hybrid_from_args
 
 DEFAULT_PLANNERS = ("hybrid", "rrt_connect", "expert", "chomp", "trajopt")
@@ -139,8 +140,7 @@ def run(args) -> tuple[list[dict], Path]:
         write_run(out / n, d, m, queries=records[n])
     rows = comparison_rows(records)
     table = comparison_markdown(rows)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "table.md").write_text(table + "\n")
+    atomic_write_text(out / "table.md", table + "\n")
     return rows, out
 
 

@@ -34,7 +34,6 @@ from __future__ import annotations
 
 import argparse
 import itertools
-import json
 import os
 import subprocess
 import sys
@@ -42,6 +41,8 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
+
+from ..data.shards import atomic_write_json
 
 GRID_KEYS = {"name", "out", "scale", "cells", "seeds", "fit_args", "evaluate", "threads_per_run", "vary",
              "extra_evaluations", "checkpoint"}
@@ -204,7 +205,7 @@ def _execute(run: Run) -> dict:
         if rc != 0:
             return {"cell": run.cell, "seed": run.seed,
                     "status": f"fit failed (rc={rc}, see {run.run_dir / 'fit.log'})"}
-        (run.run_dir / "fit.done").write_text(json.dumps({"seconds": time.time() - t0}))
+        atomic_write_json(run.run_dir / "fit.done", {"seconds": time.time() - t0})
     ckpt = find_checkpoint(run.run_dir, run.checkpoint)
     for name, cmd in run.evals.items():
         if run.eval_done(name):
@@ -268,6 +269,6 @@ def main(argv=None, command: str = "sweep") -> int:
         summary = Path(grid["out"]) / f"sweep_{grid.get('name', 'grid')}.json"
         summary.parent.mkdir(parents=True, exist_ok=True)
         mine = [by_dir[r.run_dir] for r in plan if r.run_dir in by_dir]
-        summary.write_text(json.dumps({"grid": grid, "results": mine}, indent=2, default=str))
+        atomic_write_json(summary, {"grid": grid, "results": mine}, sort_keys=False, default=str)
         print(f"collect with: python -m lit_symplan report {grid['out']}/*/seed*/eval")
     return 1 if failed else 0

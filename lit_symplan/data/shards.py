@@ -47,8 +47,13 @@ def atomic_write_bytes(path: Path, write_fn) -> None:
         raise
 
 
-def atomic_write_json(path: Path, obj) -> None:
-    atomic_write_bytes(Path(path), lambda f: f.write(json.dumps(obj, indent=2, sort_keys=True).encode()))
+def atomic_write_json(path: Path, obj, **dumps_kwargs) -> None:
+    text = json.dumps(obj, **{"indent": 2, "sort_keys": True, **dumps_kwargs})
+    atomic_write_bytes(Path(path), lambda f: f.write(text.encode()))
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    atomic_write_bytes(Path(path), lambda f: f.write(text.encode()))
 
 
 _ZIP_EPOCH = (1980, 1, 1, 0, 0, 0)

@@ -9,12 +9,15 @@ Each returns a Figure; cells with no runs are left out and said so in the title.
 """
 from __future__ import annotations
 
+from pathlib import Path
+
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..data.shards import atomic_write_bytes  # noqa: E402
 from . import paper  # noqa: E402
 from .runs import cell_stat, group, run_cell  # noqa: E402
 
@@ -121,5 +124,7 @@ def epochs(runs: list[dict]):
 
 
 def save(fig, path) -> None:
-    fig.savefig(path, dpi=130)
+    """Write the figure atomically (a killed report leaves the old file, not half a PNG)."""
+    path = Path(path)
+    atomic_write_bytes(path, lambda f: fig.savefig(f, dpi=130, format=path.suffix.lstrip(".") or "png"))
     plt.close(fig)

@@ -244,7 +244,7 @@ def compute_matched_section(curves) -> str:
 
 def write_report(runs: list[dict], out) -> Path:
     """report.md and the PNG figures (the paper's three, the three compute-matched ones) into out/."""
-    from ..data.shards import atomic_write_bytes
+    from ..data.shards import atomic_write_text
     from . import plots
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -253,7 +253,7 @@ def write_report(runs: list[dict], out) -> Path:
     main, heldout = split_runs(runs)
     curves = collect_curves(main)
     text = render(runs, curves)
-    atomic_write_bytes(out / "report.md", lambda f: f.write(text.encode()))
+    atomic_write_text(out / "report.md", text)
     plots.save(plots.teaser(main), out / "fig1_teaser.png")
     plots.save(plots.scaling(heldout), out / "fig2a_scaling.png")
     plots.save(plots.epochs(main), out / "fig2b_epochs.png")

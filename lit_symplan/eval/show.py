@@ -120,6 +120,5 @@ def query_figure(d, q: int, max_paths: int = 20):
 
 def save_html(fig, path, offline: bool = True) -> None:
     """Write HTML; offline=True embeds plotly.js so the file opens with no network."""
-    from pathlib import Path
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    fig.write_html(str(path), include_plotlyjs=True if offline else "cdn")
+    from ..data.shards import atomic_write_text
+    atomic_write_text(path, fig.to_html(include_plotlyjs=True if offline else "cdn"))
