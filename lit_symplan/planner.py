@@ -317,8 +317,6 @@ def load_checkpoint_module(path: Union[str, Path], map_location, build):
     ``build(config, origin=...)`` from the stored class_path config; ValueError naming the file
     when it is unreadable, holds pickled objects, lacks a model config or does not match it."""
     path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"checkpoint {path} does not exist")
     check_device(map_location)
     ckpt = read_checkpoint(path, map_location)
     hp = ckpt.get("hyper_parameters") or {}
