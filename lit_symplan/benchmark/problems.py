@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..constants import HELDOUT_ENVS, HELDOUT_PAIRS, N_ENVS, ROBOT_RADIUS
+from ..constants import HELDOUT_ENVS, HELDOUT_PAIRS, N_BOXES, N_ENVS, N_SPHERES, ROBOT_RADIUS
 from ..geometry.compiled import scene_arrays, sdf_point
 from ..geometry.scene import Scene
 from .scenes import DEFAULT_SEED, env_rng, make_scene
@@ -96,8 +96,8 @@ def training_pairs(env_index: int, n_pairs: int, seed: int = DEFAULT_SEED, scene
     return sampler(scene, n_pairs, env_rng(env_index, seed, stream))
 
 
-def env_problems_pairs(env_index: int, pairs: int, stream: str, n_spheres: int = 20, n_boxes: int = 20,
-                       seed: int = DEFAULT_SEED):
+def env_problems_pairs(env_index: int, pairs: int, stream: str, n_spheres: int = N_SPHERES,
+                       n_boxes: int = N_BOXES, seed: int = DEFAULT_SEED):
     """(pairs, 6) [start | goal] of one environment's first ``pairs`` held-out ("heldout") or
     training ("training") pairs on the layout with these obstacle counts; None for training pairs
     of a layout other than the generated one (none exist)."""

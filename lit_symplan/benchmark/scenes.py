@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..constants import N_BOXES, N_SPHERES
 from ..geometry.scene import Scene
 
 GENERATOR_VERSION = "pointmass3d-v1"
@@ -41,7 +42,7 @@ def quat_to_matrix_np(q: np.ndarray) -> np.ndarray:
     ], -2)
 
 
-def make_scene(env_index: int, n_spheres: int = 20, n_boxes: int = 20, seed: int = DEFAULT_SEED,
+def make_scene(env_index: int, n_spheres: int = N_SPHERES, n_boxes: int = N_BOXES, seed: int = DEFAULT_SEED,
                size_scale: float = 1.0) -> Scene:
     """The PointMass3D scene of environment ``env_index`` (numpy float64, world frame)."""
     if n_spheres < 0 or n_boxes < 0:

@@ -13,6 +13,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+import numpy as np
+
 
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m lit_symplan compare",
@@ -44,10 +46,25 @@ def _fmt_pair(r: dict, a: str, b: str) -> str:
             f"B={r['n_boot']})")
 
 
+def _paper_line(a, b, metric: str):
+    """The paper's figure for the same comparison, or None: only where both runs are on the
+    held-out protocol, the metric is the free rate and the paper reports both (different) cells."""
+    from ..eval.paper import paper_difference
+    from ..eval.results import on_heldout_protocol
+    if metric != "free" or not (on_heldout_protocol(a) and on_heldout_protocol(b)):
+        return None
+    ca, cb = (str(np.asarray(d.get("planner_name", ""))) for d in (a, b))
+    p = paper_difference(ca, cb) if ca != cb else None   # one cell twice: a knob, not the paper's
+    if p is None:
+        return None
+    ci = f", 95% CI [{p['ci95'][0]:+.2f}, {p['ci95'][1]:+.2f}]" if "ci95" in p else ""
+    return (f"(paper, {ca} - {cb} on its 500 held-out problems: {p['diff']:+.2f} points{ci}; "
+            f"free {p['rate_a']:.2f} and {p['rate_b']:.2f})")
+
+
 def main(argv=None, command: str = "compare") -> int:
     args = build_parser().parse_args(argv)
     from ..eval.bootstrap import across_seeds, paired_bootstrap, seed_matched
-    from ..eval.paper import WORLD_VS_STRAIGHT
     from ..eval.results import load_benchmark_results as load_results
 
     if args.boot < 2:
@@ -63,11 +80,10 @@ def main(argv=None, command: str = "compare") -> int:
         r = paired_bootstrap(A[0], A[1], metric=args.metric, n_boot=args.boot, seed=args.seed,
                              unit=args.unit)
         print(_fmt_pair(r, args.results[0], args.results[1]))
-        p = WORLD_VS_STRAIGHT
-        print(f"(paper, world frame - straight line: {p['diff']:+.2f} "
-              f"[{p['ci95'][0]:+.2f}, {p['ci95'][1]:+.2f}], "
-              f"SE {p['se']:.2f} vs {p['se_unpaired']:.1f} unpaired)")
         out["paired"] = r
+        line = _paper_line(A[0], A[1], args.metric)
+        if line:
+            print(line)
     else:
         B = [load_results(p) for p in args.vs]
         ra, rb = [_rate(d, args.metric) for d in A], [_rate(d, args.metric) for d in B]

@@ -63,3 +63,24 @@ RESIDUAL = {"reduced": {"so2": 0.017, "se3": 0.0174}, "world": {"se3": 0.0881},
 BUDGET_SHARE_MAX = 3e-4
 SCENE_CODE_STD = {"world": 0.0}
 
+# The held-out free rate of every cell the paper reports one for (Table floors and the 2x2).
+FREE_BY_CELL = {**{k: v["free"] for k, v in FLOORS.items()},
+                **{r["cells"][0]: r["global"] for r in TWO_BY_TWO.values()},
+                **{r["cells"][1]: r["local"] for r in TWO_BY_TWO.values()}}
+
+
+def paper_difference(cell_a: str, cell_b: str):
+    """The paper's free(A) - free(B) on its 500 held-out problems, or None where it reports no
+    rate for one of the two cells. {"rate_a", "rate_b", "diff"}, plus "ci95" and "se" where the
+    paper gives an interval (world against the straight line only)."""
+    if cell_a not in FREE_BY_CELL or cell_b not in FREE_BY_CELL:
+        return None
+    ra, rb = FREE_BY_CELL[cell_a], FREE_BY_CELL[cell_b]
+    out = {"rate_a": ra, "rate_b": rb, "diff": ra - rb}
+    w = WORLD_VS_STRAIGHT
+    if (cell_a, cell_b) == ("world", "straight"):
+        out.update(diff=w["diff"], ci95=w["ci95"], se=w["se"])
+    elif (cell_a, cell_b) == ("straight", "world"):
+        out.update(diff=-w["diff"], ci95=(-w["ci95"][1], -w["ci95"][0]), se=w["se"])
+    return out
+

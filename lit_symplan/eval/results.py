@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..constants import N_ENVS, N_WAYPOINTS, ROBOT_RADIUS, SPACING
+from ..constants import HELDOUT_START, N_BOXES, N_ENVS, N_SPHERES, N_WAYPOINTS, ROBOT_RADIUS, SPACING
 from ..data.shards import atomic_write_bytes
 from ..geometry.scene import SCENE_KEYS, Scene
 
@@ -219,6 +219,18 @@ def load_benchmark_results(path) -> dict:
     d = load_results(path)
     check_benchmark(d, name=str(path))
     return d
+
+
+def on_heldout_protocol(d) -> bool:
+    """Whether a (checked) results mapping holds point-mass problems of the paper's held-out
+    protocol: held-out environments only, at the paper's clutter; the problems the paper's
+    figures are measured on."""
+    if str(np.asarray(d.get("state_space", "r3"))) == "se3":
+        return False
+    envs = np.asarray(d["env_index"])
+    spheres, boxes = np.asarray(d["sphere_count"]), np.asarray(d["box_count"])
+    clutter = np.all(spheres == N_SPHERES) and np.all(boxes == N_BOXES)
+    return bool(len(envs) and np.all(envs >= HELDOUT_START) and clutter)
 
 
 def results_scene(d) -> Scene:

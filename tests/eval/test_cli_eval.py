@@ -46,6 +46,45 @@ def test_compare_paired(two_runs, capsys):
     assert "seed-matched" in capsys.readouterr().out
 
 
+def _relabelled(src, dst, planner_name: str):
+    """A copy of src's results.npz whose planner is called planner_name (a stand-in for a cell)."""
+    d = dict(np.load(src / "results.npz"))
+    d["planner_name"] = np.array(planner_name)
+    dst.mkdir()
+    np.savez(dst / "results.npz", **d)
+    return str(dst)
+
+
+def test_compare_prints_the_papers_figure_only_for_its_comparison(two_runs, capsys):
+    a, b = str(two_runs / "a"), str(two_runs / "b")
+    assert cli(["compare", a, b, "--boot", "50"]) == 0                   # straight vs "failing": none
+    assert "(paper" not in capsys.readouterr().out
+    world = _relabelled(two_runs / "a", two_runs / "w", "world")
+    assert cli(["compare", world, a, "--boot", "50"]) == 0
+    assert "(paper, world - straight on its 500 held-out problems: -1.02 points, 95% CI [-3.06, +0.90]" \
+        in capsys.readouterr().out
+    assert cli(["compare", a, world, "--boot", "50"]) == 0               # reversed: the interval turns over
+    assert "straight - world on its 500 held-out problems: +1.02 points, 95% CI [-0.90, +3.06]" \
+        in capsys.readouterr().out
+    reduced = _relabelled(two_runs / "a", two_runs / "r", "reduced_local")
+    assert cli(["compare", reduced, world, "--boot", "50"]) == 0       # no interval in the paper: rates only
+    assert "reduced_local - world on its 500 held-out problems: +64.77 points; free 79.37 and 14.60)" \
+        in capsys.readouterr().out
+    for args in ([world, world], [world, a, "--metric", "best_of_k"]):   # one cell twice; another metric
+        assert cli(["compare", *args, "--boot", "50"]) == 0
+        assert "(paper" not in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("where", [["--envs", "0-1", "--seen-envs"],       # training environments
+                                   ["--envs", "250-251", "--clutter", "5"]])  # another clutter
+def test_compare_prints_no_paper_figure_off_the_heldout_protocol(where, fake_planners, tmp_path, capsys):
+    assert cli(["evaluate", "--planner", "straight", "--out", str(tmp_path / "s"), *where,
+                "--pairs", "2", "--no-progress", "--no-floors"]) == 0
+    world = _relabelled(tmp_path / "s", tmp_path / "w", "world")
+    assert cli(["compare", world, str(tmp_path / "s"), "--boot", "50"]) == 0
+    assert "(paper" not in capsys.readouterr().out
+
+
 def test_bad_input_is_one_line(fake_planners, tmp_path, capsys):
     assert cli(["evaluate", "--planner", "nope", "--envs", "250", "--pairs", "1"]) == 2
     assert "unknown planner" in capsys.readouterr().err
