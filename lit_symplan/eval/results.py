@@ -224,7 +224,8 @@ def load_benchmark_results(path) -> dict:
 def on_heldout_protocol(d) -> bool:
     """Whether a (checked) results mapping holds point-mass problems of the paper's held-out
     protocol: held-out environments only, at the paper's clutter; the problems the paper's
-    figures are measured on."""
+    figures are measured on. Re-derived from the file's own scenes, for callers that hold only a
+    results.npz; ``eval.runs.on_heldout_problems`` answers the same from a metrics.json's config."""
     if str(np.asarray(d.get("state_space", "r3"))) == "se3":
         return False
     envs = np.asarray(d["env_index"])
