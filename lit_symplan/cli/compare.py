@@ -49,7 +49,7 @@ def _fmt_pair(r: dict, a: str, b: str) -> str:
 def _paper_line(a, b, metric: str):
     """The paper's figure for the same comparison, or None: only where both runs are on the
     held-out protocol, the metric is the free rate and the paper reports both (different) cells."""
-    from ..eval.paper import paper_difference
+    from ..eval.paper import CLASSICAL, TRAIN_ENVS, paper_difference
     from ..eval.results import on_heldout_protocol
     if metric != "free" or not (on_heldout_protocol(a) and on_heldout_protocol(b)):
         return None
@@ -58,8 +58,12 @@ def _paper_line(a, b, metric: str):
     if p is None:
         return None
     ci = f", 95% CI [{p['ci95'][0]:+.2f}, {p['ci95'][1]:+.2f}]" if "ci95" in p else ""
+    # The files do not say how their models were trained, so the line says how the paper's were.
+    learned = [c for c in (ca, cb) if c not in CLASSICAL]
+    trained = (f"; its {' and '.join(learned)} trained to convergence on {TRAIN_ENVS} environments"
+               if learned else "")
     return (f"(paper, {ca} - {cb} on its 500 held-out problems: {p['diff']:+.2f} points{ci}; "
-            f"free {p['rate_a']:.2f} and {p['rate_b']:.2f})")
+            f"free {p['rate_a']:.2f} and {p['rate_b']:.2f}{trained})")
 
 
 def main(argv=None, command: str = "compare") -> int:

@@ -16,12 +16,17 @@ FLOORS = {
     "world": {"label": "flow, world frame", "free": 14.60, "clearance": -0.071, "seconds": 0.053},
     "reduced": {"label": "flow, (s,g) reduction", "free": 51.10, "clearance": -0.002, "seconds": 0.063},
 }
-FLOOR_ORDER = ("straight", "trajopt", "chomp", "rrt_connect", "expert", "world", "reduced")
+CLASSICAL = ("straight", "trajopt", "chomp", "rrt_connect", "expert")   # no training behind them
+FLOOR_ORDER = (*CLASSICAL, "world", "reduced")
 
 # Untrained-prior floor and the reduced model's best-of-20 (Sec. 4.2).
 PRIOR_BEST_OF_20 = 15.8
 REDUCED_BEST_OF_20 = 87.2
 WORLD_VS_STRAIGHT = {"diff": -1.02, "ci95": (-3.06, 0.90), "se": 1.01, "se_unpaired": 2.2}
+
+# Every learned rate above and in the two-by-two is of a model trained to convergence on this
+# many environments; a comparison of runs trained otherwise is not the paper's cell.
+TRAIN_ENVS = 60
 
 # Table two-by-two (60 envs, converged): row -> (global only, + local geometry).
 TWO_BY_TWO = {

@@ -61,14 +61,16 @@ def test_compare_prints_the_papers_figure_only_for_its_comparison(two_runs, caps
     assert "(paper" not in capsys.readouterr().out
     world = _relabelled(two_runs / "a", two_runs / "w", "world")
     assert cli(["compare", world, a, "--boot", "50"]) == 0
-    assert "(paper, world - straight on its 500 held-out problems: -1.02 points, 95% CI [-3.06, +0.90]" \
-        in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "(paper, world - straight on its 500 held-out problems: -1.02 points, 95% CI [-3.06, +0.90]" in out
+    assert "its world trained to convergence on 60 environments)" in out    # not this run's training
     assert cli(["compare", a, world, "--boot", "50"]) == 0               # reversed: the interval turns over
     assert "straight - world on its 500 held-out problems: +1.02 points, 95% CI [-0.90, +3.06]" \
         in capsys.readouterr().out
     reduced = _relabelled(two_runs / "a", two_runs / "r", "reduced_local")
     assert cli(["compare", reduced, world, "--boot", "50"]) == 0       # no interval in the paper: rates only
-    assert "reduced_local - world on its 500 held-out problems: +64.77 points; free 79.37 and 14.60)" \
+    assert ("reduced_local - world on its 500 held-out problems: +64.77 points; free 79.37 and 14.60; "
+            "its reduced_local and world trained to convergence on 60 environments)") \
         in capsys.readouterr().out
     for args in ([world, world], [world, a, "--metric", "best_of_k"]):   # one cell twice; another metric
         assert cli(["compare", *args, "--boot", "50"]) == 0
