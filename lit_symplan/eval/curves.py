@@ -152,7 +152,8 @@ def curves_table(c: Curves) -> str:
     """Markdown: each run's best-of-N at a few N, free rate per NFE and the seconds, with bands."""
     from .table import markdown
     if not c.best_of_n:
-        return "No run with a results.npz: no compute-matched curves."
+        return ("No run of the paper's setting (held-out problems, 40 obstacles, 60 training "
+                "environments or untagged) with a results.npz: no compute-matched curves.")
 
     def cell(y, lo, hi):
         return f"{y:.1f} [{lo:.1f}, {hi:.1f}]"

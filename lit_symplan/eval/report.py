@@ -157,12 +157,13 @@ def residual_table(runs) -> str:
             continue
         cell = m.get("cell", "?")
         pr = paper.RESIDUAL.get(cell, {})
+        label = cell if at_paper_envs(m) else f"{cell}, {train_envs_of(m)} envs"
 
         def cellv(a, k):
             return f"{res[(a, k)]['r']:.4f}" if (a, k) in res else NOT_RUN
         b = res.get(("so2", 9))
         sc = m.get("scene_code_std")
-        rows.append([cell, cellv("so2", 9), cellv("so2", 32), str(pr.get("so2", "-")), cellv("se3", 9),
+        rows.append([label, cellv("so2", 9), cellv("so2", 32), str(pr.get("so2", "-")), cellv("se3", 9),
                      cellv("se3", 32), str(pr.get("se3", "-")),
                      "-" if b is None else f"{b['budget_share']:.1e}",
                      "-" if sc is None else f"{sc['mean']:.6f}"])
@@ -199,22 +200,43 @@ def split_runs(runs: list[dict]) -> tuple[list[dict], list[dict]]:
     """(main, held-out): the runs of the paper's main setting (held-out problems, 40 obstacles,
     60 training envs or untagged), and every held-out run at 40 obstacles (for the scaling grid)."""
     heldout = [m for m in runs if clutter_of(m) is None and on_heldout_problems(m)]
-    return [m for m in heldout if train_envs_of(m) in (None, 60, "60")], heldout
+    return [m for m in heldout if at_paper_envs(m)], heldout
+
+
+def at_paper_envs(m: dict) -> bool:
+    """Trained on the paper's 60 environments, or untagged (taken to be the paper's setting)."""
+    return train_envs_of(m) in (None, paper.TRAIN_ENVS, str(paper.TRAIN_ENVS))
+
+
+def other_env_two_by_twos(heldout) -> list[str]:
+    """A two-by-two per other training-environment count that has any of its cells, so a grid at
+    another count (the paper's 20-environment cell, say) is tabled, never folded into the paper's."""
+    cells = {c for p in paper.TWO_BY_TWO.values() for c in p["cells"]}
+    by = group([m for m in heldout if not at_paper_envs(m)], key=lambda m: int(train_envs_of(m)))
+    out = []
+    for n in sorted(by):
+        if any(m.get("cell") in cells for m in by[n]):
+            out += [f"## Table two-by-two at {n} training environments (the paper's is at "
+                    f"{paper.TRAIN_ENVS}, converged)", two_by_two_table(by[n])]
+    return out
 
 
 def render(runs: list[dict], curves=None) -> str:
     """The whole report as markdown. Tables use only runs on the 500 held-out problems; runs with
     ``--clutter`` go to the clutter table, runs tagged with a training-environment count other
-    than the paper's 60 only to the scaling table, and runs on other problems (e.g. unseen pairs
-    in training scenes) are listed but never averaged into a cell."""
+    than the paper's 60 to the scaling table, a two-by-two of their own count and the residual
+    table (labelled with the count), and runs on other problems (e.g. unseen pairs in training
+    scenes) are listed but never averaged into a cell."""
     all_runs = runs
     runs, heldout = split_runs(runs)
     def line(m) -> str:
         other = "" if on_heldout_problems(m) or clutter_of(m) is not None else (
             f", **other problems** (envs {(m.get('config') or {}).get('envs', '?')}; not in the tables)")
         clutter = f", clutter {clutter_of(m)}" if clutter_of(m) is not None else ""
-        return (f"- `{m.get('dir', '?')}`: cell `{m.get('cell', '?')}`, {m.get('queries', '?')} queries x "
-                f"{m.get('samples_per_query', '?')} samples{clutter}{other}, device {m.get('device', '?')}")
+        envs = "" if at_paper_envs(m) else f", trained on {train_envs_of(m)} environments"
+        return (f"- `{m.get('dir', '?')}`: cell `{m.get('cell', '?')}`{envs}, {m.get('queries', '?')} "
+                f"queries x {m.get('samples_per_query', '?')} samples{clutter}{other}, "
+                f"device {m.get('device', '?')}")
 
     dirs = "\n".join(line(m) for m in all_runs)
     return "\n\n".join([
@@ -222,11 +244,12 @@ def render(runs: list[dict], curves=None) -> str:
         "Runs:\n" + (dirs or "(none)"),
         "## Table floors: the same held-out problems solved other ways", paper_floors_table(runs),
         "## Table two-by-two: local geometry against the query frame", two_by_two_table(runs),
+        *other_env_two_by_twos(heldout),
         "## Table replications", replications_table(runs),
         "## Other cells", other_cells_table(runs),
         "## Scaling: training environments (Fig. 2a)", scaling_table(heldout),
         "## Clutter sweep: freshly generated layouts", clutter_table(all_runs),
-        "## Non-equivariance residual and the symmetrisation budget", residual_table(runs),
+        "## Non-equivariance residual and the symmetrisation budget", residual_table(heldout),
         "## Epochs to level", epochs_to_level_table(runs),
         "## Figures\n\n![teaser](fig1_teaser.png)\n\n![scaling](fig2a_scaling.png)\n\n"
         "![epochs](fig2b_epochs.png)",

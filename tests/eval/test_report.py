@@ -36,7 +36,10 @@ def test_report_end_to_end(tmp_path, monkeypatch, capsys):
             _fake(tmp_path, "reduced", 40.0, seed=9, config={"clutter": 8}),
             _fake(tmp_path, "world", 99.0, seed=7, config={"envs": "0-49"}),     # seen scenes: listed only
             _fake(tmp_path, "world", 20.0, seed=5, tags={"train_envs": 60}),
-            _fake(tmp_path, "reduced", 33.0, seed=5, tags={"train_envs": 20})]
+            _fake(tmp_path, "reduced", 33.0, seed=5, tags={"train_envs": 20}),
+            _fake(tmp_path, "world_local", 40.0, tags={"train_envs": 20}),
+            _fake(tmp_path, "reduced_local", 50.0, tags={"train_envs": 20},
+                  residual=[{"action": "so2", "K": 9, "r": 0.1429, "budget_share": 2e-2}])]
     assert cli(["report", *runs, "--out", str(tmp_path / "rep")]) == 0
     md = (tmp_path / "rep" / "report.md").read_text()
     for f in ("fig1_teaser.png", "fig2a_scaling.png", "fig2b_epochs.png"):
@@ -51,6 +54,13 @@ def test_report_end_to_end(tmp_path, monkeypatch, capsys):
     assert "floor: best untrained prior" in md
     assert "| 8 | 10.00 | 40.00 | +30.00 | +29.4 |" in md       # clutter runs: only in the sweep table
     assert "| reduced | 0.0171 | not run | 0.017 |" in md
+    # a 2x2 at 20 envs gets its own table, never the paper's 60-environment one
+    assert "| world frame | 20.00 | 14.60 | not run | 54.54 | not run | +40.0 |" in md
+    assert "## Table two-by-two at 20 training environments (the paper's is at 60, converged)" in md
+    assert "| world frame | 14.50 ± 0.50 (n=2) | 14.60 | 40.00 | 54.54 | +25.50 | +40.0 |" in md
+    assert "| *the frame contributes* | +18.50 | +36.5 | +10.00 | +24.8 |" in md
+    assert "| reduced_local, 20 envs | 0.1429 |" in md
+    assert "cell `reduced_local`, trained on 20 environments" in md
     assert "| *reduced / reduced_so2* | 3.0x | 2.2x |" in md
 
 
