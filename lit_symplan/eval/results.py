@@ -20,6 +20,9 @@ Keys, E environments, Q queries, K samples per query:
     seconds (Q,)               wall time per query (all K samples of it)
     planner_name (), kind ()   e.g. "rrt_connect" / "classical", "reduced" / "learned"
     device ()                  where it ran, in words
+    provenance ()              JSON text: what produced the file (``eval.provenance``: the
+                               planner and how it was trained, the protocol, the commit); a
+                               file without it is refused by ``compare`` and ``report``
 
 so free == solved & (clearance >= 0) holds exactly, which ``validate_results`` checks.
 ``check_benchmark`` trusts nothing else in the file: rho and the spacing must be the benchmark's
@@ -28,6 +31,7 @@ rebuild; ``recheck``, ``compare`` and ``report`` run it (``load_benchmark_result
 """
 from __future__ import annotations
 
+import json
 import zipfile
 from pathlib import Path
 
@@ -39,13 +43,14 @@ from ..geometry.scene import SCENE_KEYS, Scene
 
 REQUIRED_KEYS = ("robot_radius", "spacing", "env_index") + SCENE_KEYS + (
     "sphere_count", "box_count", "query_env", "start", "goal", "samples", "free", "clearance", "seconds")
-OPTIONAL_KEYS = ("solved", "pair_index", "planner_name", "kind", "device")
+OPTIONAL_KEYS = ("solved", "pair_index", "planner_name", "kind", "device", "provenance")
 KINDS = ("learned", "classical", "floor")
 
 
 def build_results(scenes: list[Scene], env_index, query_env, start, goal, samples, clearance, seconds,
                   solved=None, pair_index=None, planner_name: str = "", kind: str = "learned",
-                  device: str = "", robot_radius: float = ROBOT_RADIUS, spacing: float = SPACING) -> dict:
+                  device: str = "", robot_radius: float = ROBOT_RADIUS, spacing: float = SPACING,
+                  provenance: dict | None = None) -> dict:
     """Assemble (and validate) a results dict; free is derived, never passed in."""
     stacked = Scene.stack([s.to_numpy() for s in scenes])
     clearance = np.asarray(clearance, np.float64)
@@ -66,6 +71,8 @@ def build_results(scenes: list[Scene], env_index, query_env, start, goal, sample
          "seconds": np.asarray(seconds, np.float64),
          "planner_name": np.array(str(planner_name)), "kind": np.array(str(kind)),
          "device": np.array(str(device))}
+    if provenance is not None:
+        d["provenance"] = np.array(json.dumps(provenance, sort_keys=True))
     validate_results(d)
     return d
 
@@ -132,6 +139,10 @@ def save_results(path, d: dict) -> Path:
     """Validate then write atomically (temp file + rename). Returns the path."""
     validate_results(d, name=str(path))
     path = Path(path)
+    d = dict(d)
+    prov = d.pop("provenance", None)
+    if prov is not None:
+        d["provenance"] = np.array(json.dumps(prov, sort_keys=True) if isinstance(prov, dict) else str(prov))
     atomic_write_bytes(path, lambda f: np.savez_compressed(f, **{k: np.asarray(v) for k, v in d.items()}))
     return path
 
@@ -154,7 +165,23 @@ def load_results(path) -> dict:
     d.setdefault("pair_index", np.arange(d["free"].shape[0]))
     for k in ("planner_name", "kind", "device"):
         d[k] = str(d[k]) if k in d else ""
+    d["provenance"] = parse_provenance(d.get("provenance"), name=str(path))
     return d
+
+
+def parse_provenance(raw, name: str = "results") -> dict | None:
+    """The ``provenance`` entry as a dict (None when the file has none); ValueError if malformed."""
+    if raw is None:
+        return None
+    if isinstance(raw, dict):
+        return raw
+    try:
+        p = json.loads(str(np.asarray(raw)))
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{name}: 'provenance' is not valid JSON ({exc})") from None
+    if not isinstance(p, dict):
+        raise ValueError(f"{name}: 'provenance' must be a JSON object, got {type(p).__name__}")
+    return p
 
 
 SCENE_ATOL = 1e-9
