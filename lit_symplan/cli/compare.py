@@ -1,10 +1,17 @@
 """`python -m lit_symplan compare`: paired bootstrap over environments, and across-seed summaries.
 
     compare A.npz B.npz                      paired bootstrap of free(A) - free(B) on the same problems
+    compare A B C ...                        seeds of one configuration (their provenance equal but
+                                             the seeds): across-seed mean +/- SE; several
+                                             configurations: the paired bootstrap of every pair
     compare A1 A2 A3 --vs B1 B2 B3           across-seed mean +/- SE of each group, the seed-matched
                                              difference (pairs in the order given) and the paired
-                                             bootstrap of every seed pair
-    compare --seeds R1 R2 R3                 across-seed mean +/- SE of one configuration
+                                             bootstrap of every seed pair (each group must be seeds
+                                             of one configuration)
+    compare --seeds R1 R2 R3                 across-seed mean +/- SE; refused unless they are seeds
+                                             of one configuration
+Every file must carry provenance (``eval.provenance``), which is verified against the file and
+its checkpoint; the paper's figure is printed only for two runs on its full protocol.
 Options: --metric free|best_of_k, --boot 10000, --seed 0, --json OUT.json. Results paths may be
 directories holding results.npz.
 """
@@ -22,7 +29,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("results", nargs="+", help="results.npz files (or directories holding one)")
     ap.add_argument("--vs", nargs="+", default=None, help="second group of runs (seed-matched by order)")
     ap.add_argument("--seeds", action="store_true",
-                    help="treat all positional results as seeds of one config")
+                    help="the positional results are seeds of one configuration (checked from their "
+                         "provenance: everything equal but the seeds)")
     ap.add_argument("--metric", default="free", choices=("free", "best_of_k"))
     ap.add_argument("--unit", default="environment", choices=("environment", "query"),
                     help="what the paired bootstrap resamples: environments (the paper's), or queries "
@@ -50,8 +58,7 @@ def _paper_line(a, b, metric: str):
     """The paper's figure for the same comparison, or None: only where both runs are on the
     held-out protocol, the metric is the free rate and the paper reports both (different) cells."""
     from ..eval.paper import CLASSICAL, TRAIN_ENVS, paper_difference
-    from ..eval.results import on_heldout_protocol
-    if metric != "free" or not (on_heldout_protocol(a) and on_heldout_protocol(b)):
+    if metric != "free" or not (a["provenance"]["protocol"]["full"] and b["provenance"]["protocol"]["full"]):
         return None
     ca, cb = (str(np.asarray(d.get("planner_name", ""))) for d in (a, b))
     p = paper_difference(ca, cb) if ca != cb else None   # one cell twice: a knob, not the paper's
@@ -66,20 +73,54 @@ def _paper_line(a, b, metric: str):
             f"free {p['rate_a']:.2f} and {p['rate_b']:.2f}{trained})")
 
 
+def _load(path):
+    """A results file with its provenance verified (refused without one)."""
+    from ..eval.provenance import verify
+    from ..eval.results import load_benchmark_results
+    d = load_benchmark_results(path)
+    verify(d, name=str(path))
+    return d
+
+
+def _one_configuration(runs, paths) -> str | None:
+    """None if the runs are seeds of one configuration, else the first difference, in words."""
+    from ..eval.provenance import config_key, first_difference
+    keys = [config_key(d["provenance"]) for d in runs]
+    for k, p in zip(keys[1:], paths[1:]):
+        diff = first_difference(keys[0], k)
+        if diff:
+            return f"{paths[0]} and {p} differ in {diff}"
+    return None
+
+
 def main(argv=None, command: str = "compare") -> int:
     args = build_parser().parse_args(argv)
     from ..eval.bootstrap import across_seeds, paired_bootstrap, seed_matched
-    from ..eval.results import load_benchmark_results as load_results
 
     if args.boot < 2:
         raise ValueError(f"--boot must be >= 2, got {args.boot}")
     out: dict = {}
-    A = [load_results(p) for p in args.results]
-    if args.seeds or (args.vs is None and len(A) != 2):
+    A = [_load(p) for p in args.results]
+    if args.vs is None and len(A) < 2:
+        raise ValueError("compare needs at least two results files (or --vs with a second group)")
+    if args.seeds or (args.vs is None and len(A) > 2 and _one_configuration(A, args.results) is None):
+        problem = _one_configuration(A, args.results)
+        if problem:
+            raise ValueError(f"--seeds: {problem}")
         s = across_seeds([_rate(d, args.metric) for d in A])
-        print(f"{len(A)} runs ({args.metric}): {s['mean']:.2f} +/- {s['se']:.2f} (SE across seeds; "
-              f"values {', '.join(f'{v:.2f}' for v in s['values'])})")
+        print(f"{len(A)} seeds of one configuration ({args.metric}): {s['mean']:.2f} +/- {s['se']:.2f} "
+              f"(SE across seeds; values {', '.join(f'{v:.2f}' for v in s['values'])})")
         out["group"] = s
+    elif args.vs is None and len(A) > 2:
+        print(f"{len(A)} runs of different configurations ({_one_configuration(A, args.results)}): "
+              f"the paired bootstrap of every pair")
+        out["pairwise"] = []
+        for i in range(len(A)):
+            for j in range(i + 1, len(A)):
+                r = paired_bootstrap(A[i], A[j], metric=args.metric, n_boot=args.boot, seed=args.seed,
+                                     unit=args.unit)
+                print("  " + _fmt_pair(r, args.results[i], args.results[j]))
+                out["pairwise"].append({"a": args.results[i], "b": args.results[j], **r})
     elif args.vs is None:
         r = paired_bootstrap(A[0], A[1], metric=args.metric, n_boot=args.boot, seed=args.seed,
                              unit=args.unit)
@@ -89,7 +130,11 @@ def main(argv=None, command: str = "compare") -> int:
         if line:
             print(line)
     else:
-        B = [load_results(p) for p in args.vs]
+        B = [_load(p) for p in args.vs]
+        for group, paths in ((A, args.results), (B, args.vs)):
+            problem = _one_configuration(group, paths)
+            if problem:
+                raise ValueError(f"--vs groups must each be seeds of one configuration: {problem}")
         ra, rb = [_rate(d, args.metric) for d in A], [_rate(d, args.metric) for d in B]
         ga, gb = across_seeds(ra), across_seeds(rb)
         print(f"A: {ga['mean']:.2f} +/- {ga['se']:.2f} over {ga['n']} runs;  "

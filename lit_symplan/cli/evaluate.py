@@ -140,19 +140,24 @@ def diagnostics(planner, problems, scenes, seed: int = 0, clutter: int | None = 
     return out
 
 
-def write_run(out: Path, d: dict, metrics: dict, queries: list | None = None) -> None:
+def write_run(out: Path, d: dict, metrics: dict, queries: list | None = None) -> dict:
     """results.npz then metrics.json (which names the results' sha256), once nothing can fail any
     more; an older metrics.json goes first, so a crash in between never pairs it with new results.
     ``queries`` (per-query records, eval/per_query.py) go to queries.json before metrics.json."""
     from ..data.manifest import sha256_file
     from ..data.shards import atomic_write_json
+    from ..eval.provenance import make_provenance
     from ..eval.results import save_results
+    prov = make_provenance(d, metrics)              # read from the checkpoint, never from flags
+    d, metrics = {**d, "provenance": prov}, {**metrics, "provenance": prov}
     out.mkdir(parents=True, exist_ok=True)
     (out / "metrics.json").unlink(missing_ok=True)
     save_results(out / "results.npz", d)
     if queries is not None:
         atomic_write_json(out / "queries.json", queries)
-    atomic_write_json(out / "metrics.json", {**metrics, "results_sha256": sha256_file(out / "results.npz")})
+    metrics = {**metrics, "results_sha256": sha256_file(out / "results.npz")}
+    atomic_write_json(out / "metrics.json", metrics)
+    return metrics
 
 
 def _load_planner(args):
@@ -306,7 +311,7 @@ def run(args) -> dict:
     if not args.no_floors:
         metrics["floors"] = compute_floors(problems, scenes, samples=samples if learned else 20,
                                            seed=args.seed)
-    write_run(out, d, metrics, queries=queries)
+    metrics = write_run(out, d, metrics, queries=queries)
     metrics["out"] = str(out)
     return metrics
 

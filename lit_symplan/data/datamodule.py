@@ -450,8 +450,14 @@ class ExpertDataModule(pl.LightningDataModule):
         return self.scenes[self.env_ids.index(int(env_index))]
 
     def state_dict(self) -> dict:
+        """What a resumed run must match, and what ``evaluate`` records of the data a model saw:
+        the number of training paths and the sha256 of the manifest that vouches for them."""
+        from .manifest import sha256_file
+        man = self.root / "manifest.json"
+        train = getattr(self, "train_set", None)
         return {"train_env_ids": list(self.train_env_ids), "val_env_ids": list(self.val_env_ids),
-                "seed": self.seed}
+                "seed": self.seed, "train_paths": None if train is None else int(len(train)),
+                "manifest_sha256": sha256_file(man) if man.is_file() else None}
 
     def load_state_dict(self, state: dict) -> None:
         # A resumed run must train on the same environments; anything else is a different run.

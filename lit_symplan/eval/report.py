@@ -125,6 +125,10 @@ def clutter_table(runs) -> str:
 
 
 def train_envs_of(m: dict):
+    """Training environments: the checkpoint's (provenance); a tag only for runs without one."""
+    tr = (m.get("provenance") or {}).get("training") or {}
+    if tr.get("train_envs") is not None:
+        return tr["train_envs"]
     return (m.get("tags") or {}).get("train_envs")
 
 
@@ -199,13 +203,42 @@ def epochs_to_level_table(runs) -> str:
 def split_runs(runs: list[dict]) -> tuple[list[dict], list[dict]]:
     """(main, held-out): the runs of the paper's main setting (held-out problems, 40 obstacles,
     60 training envs or untagged), and every held-out run at 40 obstacles (for the scaling grid)."""
-    heldout = [m for m in runs if clutter_of(m) is None and on_heldout_problems(m)]
+    heldout = [m for m in runs if clutter_of(m) is None and on_full_protocol(m)]
     return [m for m in heldout if at_paper_envs(m)], heldout
 
 
+def on_full_protocol(m: dict) -> bool:
+    """The paper's protocol exactly (provenance ``full``: its 500 held-out problems, 20 x 8 for a
+    learned planner); a run without provenance (render called on hand-made records) by its config."""
+    prov = m.get("provenance")
+    return bool(prov["protocol"]["full"]) if prov else on_heldout_problems(m)
+
+
+def other_runs_table(runs) -> str:
+    """The runs no paper table takes (subsets, seen scenes, other samples or steps), each with
+    what it is, so that they are shown without being placed beside the paper's figures."""
+    from .provenance import label
+    rows = []
+    for m in runs:
+        prov = m.get("provenance")
+        if not prov or on_full_protocol(m) or clutter_of(m) is not None:
+            continue
+        rows.append([m.get("cell", "?"), label(prov), str(train_envs_of(m) or "-"), str(run_epochs(m) or "-"),
+                     f"{m['free']:.2f}", f"{m['best_of_k']:.2f}", f"`{m.get('dir', '?')}`"])
+    if not rows:
+        return "None: every run given is on the paper's protocol (or in the clutter sweep)."
+    return markdown(["cell", "problems", "training envs", "epochs", "free %", "best-of-K %", "run"], rows)
+
+
 def at_paper_envs(m: dict) -> bool:
-    """Trained on the paper's 60 environments, or untagged (taken to be the paper's setting)."""
-    return train_envs_of(m) in (None, paper.TRAIN_ENVS, str(paper.TRAIN_ENVS))
+    """Trained on the paper's 60 environments; a classical planner or a floor trains on nothing
+    and belongs to every table. A learned run with provenance but no training record (a sampler
+    evaluated without a checkpoint) is at no count; a hand-made record without provenance
+    (``render`` on plain dicts) is judged by its tag, untagged taken as the paper's setting."""
+    n = train_envs_of(m)
+    if m.get("provenance") and m["provenance"]["planner"]["kind"] == "learned":
+        return n is not None and int(n) == paper.TRAIN_ENVS
+    return n in (None, paper.TRAIN_ENVS, str(paper.TRAIN_ENVS))
 
 
 def other_env_two_by_twos(heldout) -> list[str]:
@@ -221,6 +254,12 @@ def other_env_two_by_twos(heldout) -> list[str]:
     return out
 
 
+def _what(m: dict) -> str:
+    """A run's problems in words: its provenance label, else its environments."""
+    from .provenance import label
+    return label(m["provenance"]) if m.get("provenance") else f"envs {(m.get('config') or {}).get('envs', '?')}"
+
+
 def render(runs: list[dict], curves=None) -> str:
     """The whole report as markdown. Tables use only runs on the 500 held-out problems; runs with
     ``--clutter`` go to the clutter table, runs tagged with a training-environment count other
@@ -230,8 +269,8 @@ def render(runs: list[dict], curves=None) -> str:
     all_runs = runs
     runs, heldout = split_runs(runs)
     def line(m) -> str:
-        other = "" if on_heldout_problems(m) or clutter_of(m) is not None else (
-            f", **other problems** (envs {(m.get('config') or {}).get('envs', '?')}; not in the tables)")
+        other = "" if on_full_protocol(m) or clutter_of(m) is not None else (
+            f", **other problems** ({_what(m)}; not in the paper's tables)")
         clutter = f", clutter {clutter_of(m)}" if clutter_of(m) is not None else ""
         envs = "" if at_paper_envs(m) else f", trained on {train_envs_of(m)} environments"
         return (f"- `{m.get('dir', '?')}`: cell `{m.get('cell', '?')}`{envs}, {m.get('queries', '?')} "
@@ -251,6 +290,7 @@ def render(runs: list[dict], curves=None) -> str:
         "## Clutter sweep: freshly generated layouts", clutter_table(all_runs),
         "## Non-equivariance residual and the symmetrisation budget", residual_table(heldout),
         "## Epochs to level", epochs_to_level_table(runs),
+        "## Runs on other problems (in no paper table)", other_runs_table(all_runs),
         "## Figures\n\n![teaser](fig1_teaser.png)\n\n![scaling](fig2a_scaling.png)\n\n"
         "![epochs](fig2b_epochs.png)",
     ] + ([] if curves is None else [compute_matched_section(curves)])) + "\n"
@@ -274,7 +314,8 @@ def write_report(runs: list[dict], out) -> Path:
     from .curve_plots import FIGURES
     from .curves import collect_curves
     main, heldout = split_runs(runs)
-    curves = collect_curves(main)
+    # the curves compare planners on the same problems, whatever their number (not a paper table)
+    curves = collect_curves([m for m in runs if clutter_of(m) is None and on_heldout_problems(m)])
     text = render(runs, curves)
     atomic_write_text(out / "report.md", text)
     plots.save(plots.teaser(main), out / "fig1_teaser.png")

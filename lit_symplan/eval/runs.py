@@ -15,9 +15,20 @@ from pathlib import Path
 
 from .bootstrap import across_seeds
 
+# numbers report and compare print, recomputed from results.npz (metrics.summarize)
+RECOMPUTED = ("queries", "samples_per_query", "environments", "free", "best_of_k", "clearance",
+              "clearance_all", "solved", "seconds_per_query", "kind", "planner_name")
 
-def load_run(path) -> dict:
-    """metrics.json of a run directory (or the file itself), with ``dir`` added."""
+
+def load_run(path, check_checkpoint: bool = True) -> dict:
+    """A run directory's record for the tables: metrics.json's diagnostics with every number
+    that results.npz holds recomputed from it, and ``provenance`` verified against the file (and
+    its checkpoint when on disk). metrics.json is a cache: a number it states that the results
+    do not give, a cell or a configuration its provenance does not say, is refused with a
+    one-line ValueError, as is a run without results.npz or without provenance."""
+    from .metrics import summarize
+    from .provenance import problems_kind, verify
+    from .results import load_benchmark_results
     p = Path(path)
     f = p / "metrics.json" if p.is_dir() else p
     if not f.exists():
@@ -26,11 +37,37 @@ def load_run(path) -> dict:
         m = json.loads(f.read_text())
     except json.JSONDecodeError as exc:
         raise ValueError(f"{f} is not valid JSON ({exc})") from None
-    for k in ("free", "best_of_k"):
-        if k not in m:
-            raise ValueError(f"{f} has no {k!r}: not a metrics.json written by evaluate")
-    check_run_results(f.parent, m)
-    m["dir"] = str(f.parent)
+    if not isinstance(m, dict) or "free" not in m:
+        raise ValueError(f"{f} has no 'free': not a metrics.json written by evaluate")
+    run_dir = f.parent
+    if not (run_dir / "results.npz").exists():
+        raise FileNotFoundError(f"{run_dir}: no results.npz beside metrics.json (the tables are "
+                                f"computed from it, never from metrics.json alone)")
+    check_run_results(run_dir, m)
+    d = load_benchmark_results(run_dir / "results.npz")
+    prov = verify(d, name=str(run_dir / "results.npz"), check_checkpoint=check_checkpoint)
+    fresh = summarize(d)
+    for k in RECOMPUTED:
+        a, b = m.get(k), fresh.get(k)
+        same = a == b or (isinstance(a, (int, float)) and isinstance(b, (int, float))
+                          and abs(a - b) <= 1e-9 * max(1.0, abs(b)))
+        if not same:
+            raise ValueError(f"{f}: {k} {a!r} is not what its results.npz gives ({b!r}): metrics.json was "
+                             f"edited or is stale; rerun evaluate")
+    cfg = m.get("config") or {}
+    if cfg and problems_kind(cfg) != prov["protocol"]["problems"]:
+        raise ValueError(f"{f}: config says the problems are {problems_kind(cfg)!r}, its results' "
+                         f"provenance says {prov['protocol']['problems']!r}")
+    if m.get("cell") != prov["planner"]["cell"]:
+        raise ValueError(f"{f}: cell {m.get('cell')!r} is not its results' provenance cell "
+                         f"{prov['planner']['cell']!r}")
+    tagged = (m.get("tags") or {}).get("train_envs")
+    trained = (prov.get("training") or {}).get("train_envs")
+    if tagged is not None and trained is not None and int(tagged) != int(trained):
+        raise ValueError(f"{f}: tagged train_envs={tagged}, but its checkpoint trained on {trained}")
+    m.update(fresh)
+    m["provenance"] = prov
+    m["dir"] = str(run_dir)
     return m
 
 
@@ -57,6 +94,8 @@ def on_heldout_problems(m: dict) -> bool:
     (``--training-pairs``) is not a held-out number, nor is one whose envs do not parse."""
     from ..benchmark import parse_env_range
     from ..constants import HELDOUT_ENVS
+    if m.get("provenance"):
+        return m["provenance"]["protocol"]["problems"] == "heldout"
     cfg = m.get("config") or {}
     if cfg.get("scenes") == "seen" or cfg.get("pairs_from") == "training":
         return False
@@ -72,6 +111,10 @@ def run_cell(m: dict) -> str:
 
 
 def run_epochs(m: dict) -> int | None:
+    """Epochs trained: the checkpoint's (provenance), else a tag, else metrics.json's epoch + 1."""
+    tr = (m.get("provenance") or {}).get("training") or {}
+    if tr.get("epochs") is not None:
+        return int(tr["epochs"])
     tags = m.get("tags") or {}
     if "epochs" in tags:
         return int(tags["epochs"])

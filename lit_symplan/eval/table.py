@@ -35,10 +35,18 @@ def floors_rows(metrics_list: list[dict], with_floors: bool = True) -> tuple[lis
     for m in metrics_list:
         clutter = (m.get("config") or {}).get("clutter")
         heldout = on_heldout_problems(m)
-        # the paper's numbers are for the held-out problems on the 40-obstacle layouts only
-        p = FLOORS.get(paper_key(m), {}) if clutter is None and heldout else {}
+        prov = m.get("provenance")
+        # the paper's numbers are for its full protocol only (500 held-out problems, 40
+        # obstacles, 20 x 8 for a learned planner); a run without provenance is judged by its config
+        full = prov["protocol"]["full"] if prov else (clutter is None and heldout)
+        p = FLOORS.get(paper_key(m), {}) if full else {}
         K = m.get("samples_per_query", "")
-        where = ("" if clutter is None else f", {clutter} obstacles") + ("" if heldout else ", NOT held-out")
+        if prov:
+            from .provenance import label
+            where = "" if full else f"; {label(prov)}"
+        else:
+            where = (("" if clutter is None else f", {clutter} obstacles")
+                     + ("" if heldout else ", NOT held-out"))
         rows.append([f"{m.get('cell') or m.get('planner_name', '?')} ({m.get('kind', '?')}{where})",
                      _f(m.get("free")), _f(p.get("free")), f"{_f(m.get('best_of_k'))} (K={K})",
                      f"{_f(m.get('clearance'), '{:+.3f}')} ({m.get('clearance_over', '?')})",
@@ -61,7 +69,10 @@ def floor_rows(metrics_list: list[dict]) -> list[list[str]]:
         if key in seen:
             continue
         seen.add(key)
-        paper40 = (m.get("config") or {}).get("clutter") is None and on_heldout_problems(m)
+        prov = m.get("provenance")
+        # the paper's floors are over its 500 held-out problems, not over a subset of them
+        paper40 = (prov["protocol"]["problems"] == "heldout" and prov["protocol"]["queries"] == 500
+                   if prov else (m.get("config") or {}).get("clutter") is None and on_heldout_problems(m))
         rows.append(["floor: straight line", _f(fl["straight"]["free"]),
                      _f(FLOORS["straight"]["free"]) if paper40 else "-",
                      _f(fl["straight"]["best_of_k"]) + " (K=1)", "", "", "", "", "same problems"])

@@ -78,3 +78,49 @@ def straight_batches(n_batches=2, B=16):
 def tiny_module():
     from lit_symplan.lightning.config import build_module, model_config_from_files
     return build_module(model_config_from_files(["configs/scale/tiny.yaml"]))
+
+
+def fake_run(base, out, cell: str, free: float, *, kind: str = "learned", samples: int = 20, steps: int = 8,
+             train_envs: int | None = 60, epochs: int = 20, seed: int = 0, config: dict | None = None,
+             **extra) -> str:
+    """An `evaluate --out` directory for ``cell`` on ``base``'s problems (a run directory written by
+    evaluate), with ``free`` percent of its samples free and a consistent provenance (a training
+    record with no checkpoint on disk), as a trained cell's evaluation would write it."""
+    import json
+    from pathlib import Path
+
+    from lit_symplan.data.manifest import sha256_file
+    from lit_symplan.eval.metrics import summarize
+    from lit_symplan.eval.provenance import env_span, is_full, problems_kind
+    from lit_symplan.eval.results import load_results, save_results
+    d = load_results(base)
+    base_m = json.loads((Path(base) / "metrics.json").read_text())
+    cfg = {**base_m["config"], **(config or {})}
+    Q = d["free"].shape[0]
+    K = samples if kind == "learned" else 1
+    d["samples"] = np.repeat(d["samples"][:, :1], K, 1).astype(np.float32)
+    n = int(round(free / 100 * Q * K))
+    clr = np.full(Q * K, -0.01)
+    clr[:n] = 0.01
+    d.update(clearance=clr.reshape(Q, K), solved=np.ones((Q, K), bool), free=clr.reshape(Q, K) >= 0,
+             seconds=np.full(Q, 0.05), planner_name=cell, kind=kind)
+    E = len(d["env_index"])
+    problems = problems_kind(cfg)
+    st = steps if kind == "learned" else None
+    training = None if kind != "learned" else {
+        "ckpt": f"/nonexistent/{cell}-s{seed}.ckpt", "ckpt_sha256": "0" * 64, "cell": cell,
+        "train_envs": train_envs, "epochs": epochs, "steps": 100 * epochs, "seed": seed}
+    d["provenance"] = {
+        "schema": 1, "planner": {"name": cell, "kind": kind, "cell": cell, "state_space": "r3"},
+        "training": training,
+        "protocol": {"problems": problems, "full": is_full(problems, Q, E, kind, K, st), "queries": Q,
+                     "environments": E, "envs": env_span(d["env_index"]), "samples": K, "steps": st,
+                     "seed": 0, "clutter": cfg.get("clutter")},
+        "code": {"version": "test", "commit": None}}
+    out = Path(out)
+    out.mkdir(parents=True)
+    save_results(out / "results.npz", d)
+    m = {**summarize(d), "cell": cell, "config": {**cfg, "samples": K, "steps": st},
+         "provenance": d["provenance"], **extra, "results_sha256": sha256_file(out / "results.npz")}
+    (out / "metrics.json").write_text(json.dumps(m))
+    return str(out)

@@ -3,7 +3,7 @@ import json
 
 import numpy as np
 import pytest
-from eval_helpers import FailingPlanner, StraightPlanner
+from eval_helpers import FailingPlanner, StraightPlanner, fake_run
 
 import lit_symplan.planners as planners_pkg
 from lit_symplan.cli.main import main as cli
@@ -41,25 +41,45 @@ def test_compare_paired(two_runs, capsys):
     r = json.loads((two_runs / "c.json").read_text())["paired"]
     free_a = np.load(two_runs / "a" / "results.npz")["free"].mean() * 100
     assert r["diff"] == pytest.approx(free_a)
-    assert cli(["compare", a, a, b, "--boot", "50"]) == 0                  # 3 runs: across seeds
+    capsys.readouterr()
+    assert cli(["compare", a, a, a, "--boot", "50"]) == 0                  # one configuration: seeds
+    assert "3 seeds of one configuration" in capsys.readouterr().out
+    assert cli(["compare", a, a, b, "--boot", "50"]) == 0                  # two planners: every pair
+    out = capsys.readouterr().out
+    assert "3 runs of different configurations" in out and "SE across seeds" not in out
+    assert out.count("95% CI") == 3
     assert cli(["compare", a, a, "--vs", b, b, "--boot", "50"]) == 0       # seed-matched groups
     assert "seed-matched" in capsys.readouterr().out
 
 
-def _relabelled(src, dst, planner_name: str):
-    """A copy of src's results.npz whose planner is called planner_name (a stand-in for a cell)."""
-    d = dict(np.load(src / "results.npz"))
-    d["planner_name"] = np.array(planner_name)
-    dst.mkdir()
-    np.savez(dst / "results.npz", **d)
-    return str(dst)
-
-
-def test_compare_prints_the_papers_figure_only_for_its_comparison(two_runs, capsys):
+def test_compare_refuses_what_is_not_seeds_or_has_no_provenance(two_runs, capsys):
     a, b = str(two_runs / "a"), str(two_runs / "b")
-    assert cli(["compare", a, b, "--boot", "50"]) == 0                   # straight vs "failing": none
-    assert "(paper" not in capsys.readouterr().out
-    world = _relabelled(two_runs / "a", two_runs / "w", "world")
+    assert cli(["compare", a, b, "--seeds"]) == 2
+    assert "--seeds: " in (err := capsys.readouterr().err) and "differ in planner.cell" in err
+    assert cli(["compare", a, "--vs", a, b]) == 2
+    assert "must each be seeds of one configuration" in capsys.readouterr().err
+    assert cli(["compare", a]) == 2
+    assert "at least two results files" in capsys.readouterr().err
+    d = dict(np.load(two_runs / "a" / "results.npz"))
+    d.pop("provenance")
+    (two_runs / "old").mkdir()
+    np.savez(two_runs / "old" / "results.npz", **d)
+    assert cli(["compare", str(two_runs / "old"), b]) == 2
+    assert "has no provenance" in capsys.readouterr().err
+
+
+@pytest.fixture(scope="module")
+def full_straight(tmp_path_factory):
+    """The real straight line on the paper's 500 problems (a classical row, full protocol)."""
+    out = tmp_path_factory.mktemp("full") / "straight"
+    assert cli(["evaluate", "--planner", "straight", "--out", str(out), "--no-progress", "--no-floors"]) == 0
+    return out
+
+
+def test_compare_prints_the_papers_figure_only_for_its_comparison(full_straight, tmp_path, capsys):
+    a = str(full_straight)
+    world = fake_run(full_straight, tmp_path / "w", "world", 15.0)
+    reduced = fake_run(full_straight, tmp_path / "r", "reduced_local", 80.0)
     assert cli(["compare", world, a, "--boot", "50"]) == 0
     out = capsys.readouterr().out
     assert "(paper, world - straight on its 500 held-out problems: -1.02 points, 95% CI [-3.06, +0.90]" in out
@@ -67,7 +87,6 @@ def test_compare_prints_the_papers_figure_only_for_its_comparison(two_runs, caps
     assert cli(["compare", a, world, "--boot", "50"]) == 0               # reversed: the interval turns over
     assert "straight - world on its 500 held-out problems: +1.02 points, 95% CI [-0.90, +3.06]" \
         in capsys.readouterr().out
-    reduced = _relabelled(two_runs / "a", two_runs / "r", "reduced_local")
     assert cli(["compare", reduced, world, "--boot", "50"]) == 0       # no interval in the paper: rates only
     assert ("reduced_local - world on its 500 held-out problems: +64.77 points; free 79.37 and 14.60; "
             "its reduced_local and world trained to convergence on 60 environments)") \
@@ -75,16 +94,28 @@ def test_compare_prints_the_papers_figure_only_for_its_comparison(two_runs, caps
     for args in ([world, world], [world, a, "--metric", "best_of_k"]):   # one cell twice; another metric
         assert cli(["compare", *args, "--boot", "50"]) == 0
         assert "(paper" not in capsys.readouterr().out
+    few = fake_run(full_straight, tmp_path / "few", "world", 15.0, samples=4)   # not 20 x 8
+    assert cli(["compare", few, a, "--boot", "50"]) == 0
+    assert "(paper" not in capsys.readouterr().out
 
 
 @pytest.mark.parametrize("where", [["--envs", "0-1", "--seen-envs"],       # training environments
-                                   ["--envs", "250-251", "--clutter", "5"]])  # another clutter
+                                   ["--envs", "250-251", "--clutter", "5"],  # another clutter
+                                   ["--envs", "250-252", "--pairs", "2"]])   # a subset of the protocol
 def test_compare_prints_no_paper_figure_off_the_heldout_protocol(where, fake_planners, tmp_path, capsys):
     assert cli(["evaluate", "--planner", "straight", "--out", str(tmp_path / "s"), *where,
                 "--pairs", "2", "--no-progress", "--no-floors"]) == 0
-    world = _relabelled(tmp_path / "s", tmp_path / "w", "world")
+    world = fake_run(tmp_path / "s", tmp_path / "w", "world", 50.0)
     assert cli(["compare", world, str(tmp_path / "s"), "--boot", "50"]) == 0
     assert "(paper" not in capsys.readouterr().out
+
+
+def test_evaluate_labels_a_subset_and_prints_no_paper_figure(fake_planners, tmp_path, capsys):
+    assert cli(["evaluate", "--planner", "straight", "--out", str(tmp_path / "s"), "--envs", "250-252",
+                "--pairs", "2", "--no-progress"]) == 0
+    out = capsys.readouterr().out
+    row = next(line for line in out.splitlines() if line.startswith("| straight"))
+    assert "subset of the held-out protocol, 6 queries" in row and "15.60" not in out
 
 
 def test_bad_input_is_one_line(fake_planners, tmp_path, capsys):

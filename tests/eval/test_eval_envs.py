@@ -36,8 +36,12 @@ def test_seen_envs_need_the_flag_and_are_labelled(tmp_path, capsys):
     assert not on_heldout_problems(seen) and on_heldout_problems(held)
     report = render([held, seen])
     assert f"`{seen['dir']}`" in report
-    assert "**other problems**" in report.split(f"`{seen['dir']}`")[1].split("\n")[0]
-    assert "**other problems**" not in report.split(f"`{held['dir']}`")[1].split("\n")[0]
+    seen_line = report.split(f"`{seen['dir']}`")[1].split("\n")[0]
+    held_line = report.split(f"`{held['dir']}`")[1].split("\n")[0]
+    assert "**other problems** (seen environments, 2 queries" in seen_line
+    # held-out environments but 2 of the protocol's 500 queries: a subset, never the paper's tables
+    assert "**other problems** (subset of the held-out protocol, 2 queries" in held_line
+    assert "| straight | subset of the held-out protocol, 2 queries |" in report
 
 
 def test_training_pairs_imply_seen_envs(tmp_path):
