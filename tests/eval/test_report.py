@@ -1,5 +1,4 @@
 """The report renders from tiny results: paper numbers beside ours, "not run" where missing."""
-import json
 
 import pytest
 from eval_helpers import fake_run
