@@ -322,6 +322,7 @@ def main(argv=None, command: str = "evaluate") -> int:
         from ..eval.results import load_benchmark_results, recheck
         rep = recheck(load_benchmark_results(args.recheck))
         print(f"{args.recheck}: {rep['samples']} samples, {rep['free_mismatch']} free flags differ, "
+              f"{rep['solved_mismatch']} unsolved flags the file cannot back, "
               f"max |clearance error| {rep['max_clearance_error']:.2e} -> "
               f"{'OK' if rep['ok'] else 'MISMATCH'}")
         return 0 if rep["ok"] else 1

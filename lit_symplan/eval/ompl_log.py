@@ -6,8 +6,11 @@ script) turns the log into the SQLite database that Planner Arena opens.
 
 Per run (columns of the database's ``runs`` table; OMPL's own names where OMPL has one):
 
-    time REAL                  seconds to the answer: a classical planner's planning time; a
-                               learned planner's K samples plus the dense check of them
+    time REAL                  seconds to the answer: a classical planner's planning time, one
+                               query at a time; a learned planner's K samples plus the dense check
+                               of them, where the sampling time is measured per environment (all
+                               of its queries in one batched call) and divided evenly among its
+                               queries (docs/metrics.md, "seconds")
     sampling time REAL         learned: the K samples alone (classical: the planning time)
     check time REAL            learned: the dense check of the K samples (metrics.json's
                                check_seconds_per_query, an average; classical: 0, the planner checks

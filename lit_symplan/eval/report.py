@@ -257,7 +257,9 @@ def other_env_two_by_twos(heldout) -> list[str]:
 def _what(m: dict) -> str:
     """A run's problems in words: its provenance label, else its environments."""
     from .provenance import label
-    return label(m["provenance"]) if m.get("provenance") else f"envs {(m.get('config') or {}).get('envs', '?')}"
+    if m.get("provenance"):
+        return label(m["provenance"])
+    return f"envs {(m.get('config') or {}).get('envs', '?')}"
 
 
 def render(runs: list[dict], curves=None) -> str:

@@ -267,12 +267,29 @@ def results_scene(d) -> Scene:
                  sphere_count=np.asarray(d["sphere_count"]), box_count=np.asarray(d["box_count"]))
 
 
+UNSOLVED_ATOL = 1e-9
+
+
+def unsolved_mismatch(d, samples, solved) -> int:
+    """Samples whose ``solved`` flag the file cannot back: a learned planner returns every sample
+    (all solved), and a classical failure stores the straight line, so an unsolved sample that is
+    not the straight line between its query's endpoints was marked unsolved after the fact."""
+    if str(np.asarray(d.get("kind", "learned"))) != "classical":      # learned samples and floors
+        return int(np.sum(~solved))
+    start, goal = np.asarray(d["start"], np.float64), np.asarray(d["goal"], np.float64)
+    tau = np.linspace(0.0, 1.0, samples.shape[2])[None, :, None]
+    line = start[:, None] + tau * (goal - start)[:, None]                     # (Q, 64, 3)
+    is_line = np.all(np.abs(samples - line[:, None]) <= UNSOLVED_ATOL, axis=(-1, -2))   # (Q, K)
+    return int(np.sum(~solved & ~is_line))
+
+
 def recheck(d, tol: float = 1e-6) -> dict:
     """Recompute clearance and free with the benchmark's rho and spacing on the scenes rebuilt from
     env_index (``check_benchmark`` first: a file whose constants or scenes differ is refused).
 
-    Returns {"samples", "free_mismatch", "max_clearance_error", "ok"}; ``ok`` is True when
-    every stored free flag is reproduced and clearance agrees to ``tol``.
+    Returns {"samples", "free_mismatch", "solved_mismatch", "max_clearance_error", "ok"}; ``ok``
+    is True when every stored free flag is reproduced, every unsolved flag is backed by the file
+    (``unsolved_mismatch``) and clearance agrees to ``tol``.
     """
     from ..geometry.compiled import clearance_multi
     Q, K = d["free"].shape
@@ -283,6 +300,7 @@ def recheck(d, tol: float = 1e-6) -> dict:
     solved = np.asarray(d.get("solved", np.ones((Q, K), bool)), bool)
     free = solved & (clr >= 0)
     mism = int(np.sum(free != np.asarray(d["free"])))
+    bad_solved = unsolved_mismatch(d, paths.reshape(Q, K, N_WAYPOINTS, 3), solved)
     err = float(np.max(np.abs(clr - d["clearance"]))) if clr.size else 0.0
-    return {"samples": int(Q * K), "free_mismatch": mism, "max_clearance_error": err,
-            "ok": bool(mism == 0 and err <= tol)}
+    return {"samples": int(Q * K), "free_mismatch": mism, "solved_mismatch": bad_solved,
+            "max_clearance_error": err, "ok": bool(mism == 0 and bad_solved == 0 and err <= tol)}

@@ -109,3 +109,36 @@ def test_metrics_names_the_results_it_was_written_with(straight_run):
     from lit_symplan.data.manifest import sha256_file
     m = json.loads((straight_run / "metrics.json").read_text())
     assert m["results_sha256"] == sha256_file(straight_run / "results.npz")
+
+
+class _BentPlanner:
+    """A classical planner whose solutions bend off the straight line (a detour through z)."""
+
+    name = "bent"
+
+    def plan(self, scene, start, goal, rng):
+        from lit_symplan.planners.base import PlanResult
+        t = np.linspace(0, 1, 64)[:, None]
+        path = start + t * (goal - start) + np.sin(np.pi * t) * np.array([0.0, 0.0, 0.05])
+        return PlanResult(path, True, "", 0.0)
+
+
+@pytest.mark.parametrize("kind", ["classical", "learned"])
+def test_recheck_rederives_solved(kind, tmp_path, monkeypatch, capsys):
+    """Unsolved must mean 'no path': every learned sample is returned, and a classical failure
+    stores the straight line. Marking solutions unsolved (free 0.00 in every table) is caught."""
+    import lit_symplan.planners as planners_pkg
+    from lit_symplan.eval.results import recheck
+    monkeypatch.setattr(planners_pkg, "PLANNERS", {"bent": _BentPlanner}, raising=False)
+    assert cli(["evaluate", "--planner", "bent", "--envs", "250-251", "--pairs", "2", "--no-progress",
+                "--no-floors", "--out", str(tmp_path / "run")]) == 0
+    d = load_results(tmp_path / "run")
+    d["kind"] = kind
+    assert recheck(d)["ok"]                                             # control: as written
+    d["solved"] = np.zeros_like(d["solved"])
+    d["free"] = np.zeros_like(d["free"])
+    save_results(tmp_path / "tampered.npz", d)                          # self-consistent: free = solved & ...
+    rep = recheck(load_results(tmp_path / "tampered.npz"))
+    assert not rep["ok"] and rep["solved_mismatch"] == d["free"].size
+    assert cli(["evaluate", "--recheck", str(tmp_path / "tampered.npz")]) == 1
+    assert "MISMATCH" in capsys.readouterr().out
