@@ -13,7 +13,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from . import paper
-from .runs import cell_stat, group, on_heldout_problems, run_epochs
+from .runs import cell_stat, group, on_heldout_problems, run_epochs, train_envs_of
 from .table import floor_rows, markdown
 
 NOT_RUN = "not run"
@@ -122,14 +122,6 @@ def clutter_table(runs) -> str:
         p = paper.CLUTTER_GAP.get(n)
         rows.append([str(n), _ms(w), _ms(r), _diff(r, w), "-" if p is None else f"+{p}"])
     return markdown(["obstacles", "world (ours)", "reduced (ours)", "gap (ours)", "paper gap"], rows)
-
-
-def train_envs_of(m: dict):
-    """Training environments: the checkpoint's (provenance); a tag only for runs without one."""
-    tr = (m.get("provenance") or {}).get("training") or {}
-    if tr.get("train_envs") is not None:
-        return tr["train_envs"]
-    return (m.get("tags") or {}).get("train_envs")
 
 
 PAPER_SCALING_ENVS = (20, 60, 125, 250)

@@ -121,6 +121,14 @@ def run_epochs(m: dict) -> int | None:
     return int(m["epoch"]) + 1 if "epoch" in m else None
 
 
+def train_envs_of(m: dict):
+    """Training environments: the checkpoint's (provenance); a tag only for runs without one."""
+    tr = (m.get("provenance") or {}).get("training") or {}
+    if tr.get("train_envs") is not None:
+        return tr["train_envs"]
+    return (m.get("tags") or {}).get("train_envs")
+
+
 def group(runs: list[dict], key=run_cell) -> dict:
     out: dict = {}
     for m in runs:
