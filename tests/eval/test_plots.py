@@ -6,11 +6,13 @@ from lit_symplan.eval import plots
 
 
 def _run(cell, values):
-    return {"cell": cell, "free": values[-1], "history": [{"epoch": e, "free": v} for e, v in enumerate(values)]}
+    history = [{"epoch": e, "free": v} for e, v in enumerate(values)]
+    return {"cell": cell, "free": values[-1], "history": history}
 
 
 def test_seed_band_is_mean_and_se_on_the_common_epochs():
-    e, mean, lo, hi = plots.seed_band([_run("a", [1.0, 3.0, 5.0])["history"], _run("a", [3.0, 5.0])["history"]])
+    a, b = _run("a", [1.0, 3.0, 5.0])["history"], _run("a", [3.0, 5.0])["history"]
+    e, mean, lo, hi = plots.seed_band([a, b])
     assert e.tolist() == [0, 1]                                   # epoch 2: one seed only, left out
     assert mean.tolist() == [2.0, 4.0]
     assert hi - mean == pytest.approx([1.0, 1.0])                 # std 1.414 (ddof 1) / sqrt 2
