@@ -104,10 +104,23 @@ class HeldoutFreeRate(_EveryNEpochs):
         return d
 
     def _run(self, trainer, pl_module):
+        import sys
+        import time
+
         from .metrics import best_of_k, free_rate
+        # the measurement can take most of a small epoch: say so instead of a bar sitting at 100%
+        loud = trainer.is_global_zero and getattr(trainer, "enable_progress_bar", False)
+        if loud:
+            n = len(self._setup_problems()[0])
+            print(f"epoch {trainer.current_epoch + 1}: held-out check, {n} queries x {self.samples} samples "
+                  f"x {self.steps} steps ...", file=sys.stderr, flush=True)
+        t0 = time.perf_counter()
         d = self.measure(pl_module)
         rec = {"epoch": trainer.current_epoch + 1, "step": int(trainer.global_step),
                "free": free_rate(d["free"]), "best_of_k": best_of_k(d["free"])}
+        if loud:
+            print(f"epoch {rec['epoch']}: held-out free {rec['free']:.2f}%, best-of-{self.samples} "
+                  f"{rec['best_of_k']:.2f}% ({time.perf_counter() - t0:.1f} s)", file=sys.stderr, flush=True)
         self.history.append(rec)
         pl_module.log("heldout/free", rec["free"], sync_dist=False)
         pl_module.log("heldout/best_of_k", rec["best_of_k"], sync_dist=False)

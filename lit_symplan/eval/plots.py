@@ -148,10 +148,10 @@ def epochs(runs: list[dict]):
         e, mean, lo, hi = seed_band(hs)
         if not len(e):
             continue
-        ax.plot(e + 1, mean, marker=".", color=colours[c],
+        ax.plot(e, mean, marker=".", color=colours[c],
                 label=f"{c} ({len(hs)} seed{'s' if len(hs) > 1 else ''})")
         if len(hs) > 1:
-            ax.fill_between(e + 1, lo, hi, color=colours[c], alpha=0.2, lw=0)
+            ax.fill_between(e, lo, hi, color=colours[c], alpha=0.2, lw=0)
     ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_xlabel("epochs trained")
     ax.set_ylabel("held-out free (%)")

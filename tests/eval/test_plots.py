@@ -6,14 +6,14 @@ from lit_symplan.eval import plots
 
 
 def _run(cell, values):
-    history = [{"epoch": e, "free": v} for e, v in enumerate(values)]
+    history = [{"epoch": e, "free": v} for e, v in enumerate(values, start=1)]   # as HeldoutFreeRate
     return {"cell": cell, "free": values[-1], "history": history}
 
 
 def test_seed_band_is_mean_and_se_on_the_common_epochs():
     a, b = _run("a", [1.0, 3.0, 5.0])["history"], _run("a", [3.0, 5.0])["history"]
     e, mean, lo, hi = plots.seed_band([a, b])
-    assert e.tolist() == [0, 1]                                   # epoch 2: one seed only, left out
+    assert e.tolist() == [1, 2]                                   # epoch 3: one seed only, left out
     assert mean.tolist() == [2.0, 4.0]
     assert hi - mean == pytest.approx([1.0, 1.0])                 # std 1.414 (ddof 1) / sqrt 2
     e, mean, lo, hi = plots.seed_band([_run("a", [1.0, 2.0])["history"]])
@@ -27,7 +27,7 @@ def test_epochs_figure_draws_a_line_per_cell_not_per_seed():
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
     assert labels == ["reduced (1 seed)", "world (2 seeds)"]
     assert len(ax.lines) == 2 and len(ax.collections) == 1         # one band: the cell with two seeds
-    assert ax.lines[1].get_xdata().tolist() == [1, 2, 3]          # epochs trained, from 1
+    assert ax.lines[1].get_xdata().tolist() == [1, 2, 3]          # epochs trained, as recorded
     assert all(float(t).is_integer() for t in ax.get_xticks())
     colours = {tuple(line.get_color()) if not isinstance(line.get_color(), str) else line.get_color()
                for line in ax.lines}
