@@ -320,7 +320,8 @@ def load_checkpoint_module(path: Union[str, Path], map_location, build):
     check_device(map_location)
     ckpt = read_checkpoint(path, map_location)
     hp = ckpt.get("hyper_parameters") or {}
-    config = {k: v for k, v in hp.items() if not k.startswith("_")}
+    # init_from named the weights training started from; the checkpoint's own replace them
+    config = {k: v for k, v in hp.items() if not k.startswith("_") and k != "init_from"}
     missing = [k for k in ("field", "objective") if k not in config]
     if missing:
         raise ValueError(f"checkpoint {path} stores no model config ({missing} missing from its "

@@ -48,6 +48,18 @@ def is_plain(value: Any) -> bool:
     return False
 
 
+def load_field_weights(field: torch.nn.Module, path: str) -> None:
+    """Copy a checkpoint's ``field.*`` weights into ``field`` (same architecture), one-line errors."""
+    from .checkpoint import read_checkpoint
+    state = read_checkpoint(path)["state_dict"]
+    sub = {k[len("field."):]: v for k, v in state.items() if k.startswith("field.")}
+    try:
+        field.load_state_dict(sub, strict=True)
+    except RuntimeError as exc:
+        raise ValueError(f"init_from {path}: its weights do not fit this model "
+                         f"({' '.join(str(exc).split())[:200]})") from None
+
+
 class WarmupCosine:
     """lr multiplier: linear warm-up over ``warmup`` steps, then cosine to ``min_ratio``.
 
@@ -90,13 +102,17 @@ class PlannerModule(pl.LightningModule):
             (``Planner.from_checkpoint`` never compiles unless asked: ``compile=True``).
         precision: the network's precision in training, validation and test steps: "32" (the
             paper's cells), "bf16" (autocast) or "auto" (bf16 where native, else fp32).
+        init_from: a checkpoint whose weights (its EMA weights when it has them) the field starts
+            from, e.g. the teacher of a distilled sampler; the architecture must be the same.
+            Recorded in the hyper-parameters; ``Planner.from_checkpoint`` ignores it (the
+            checkpoint's own weights replace these).
     """
 
     def __init__(self, field: VelocityField, objective: Objective, augmentation: Optional[Callable] = None,
                  name: str = "planner", lr: float = 1e-3, weight_decay: float = 1e-4,
                  betas: tuple[float, float] = (0.9, 0.999), warmup_steps: int = 200,
                  min_lr_ratio: float = 0.05, ema_decay: Optional[float] = 0.999, val_seed: int = 0,
-                 compile: bool = False, precision: str = "32"):
+                 compile: bool = False, precision: str = "32", init_from: Optional[str] = None):
         super().__init__()
         check_precision(precision)
         if lr <= 0:
@@ -122,6 +138,8 @@ class PlannerModule(pl.LightningModule):
         with warnings.catch_warnings():   # we strip objects ourselves, below
             warnings.filterwarnings("ignore", message=".*is an instance of `nn.Module`.*")
             self.save_hyperparameters()
+        if init_from is not None:
+            load_field_weights(self.field, init_from)
         objects = [k for k, v in self.hparams.items() if not is_plain(v)]
         if objects:
             self.remove_ignored_hparams(objects)
@@ -194,6 +212,8 @@ class PlannerModule(pl.LightningModule):
         # Lightning sets the data up first; its state space must be the model's
         dm = getattr(self._trainer, "datamodule", None)
         data_space = getattr(dm, "space_name", None)
+        if hasattr(dm, "check_objective"):          # couplings: the model's prior must be the teacher's
+            dm.check_objective(self.objective)
         if data_space is not None and data_space != self.field.space.name:
             raise ValueError(f"data root {str(getattr(dm, 'root', '?'))!r} holds {data_space} shards but the "
                              "model "

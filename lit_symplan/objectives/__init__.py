@@ -6,5 +6,6 @@ Each is three functions over a world ``VelocityField``: ``sample_path``, ``loss`
 from .ddpm import DDPM
 from .flow_matching import FlowMatching
 from .prior import DEFAULT_PRIOR_STD, gaussian_prior, pin, straight_line
+from .reflow import Reflow
 
-__all__ = ["DEFAULT_PRIOR_STD", "gaussian_prior", "pin", "straight_line", "FlowMatching", "DDPM"]
+__all__ = ["DEFAULT_PRIOR_STD", "gaussian_prior", "pin", "straight_line", "FlowMatching", "DDPM", "Reflow"]

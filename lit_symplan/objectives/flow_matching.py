@@ -98,10 +98,15 @@ class FlowMatching:
         """x0, x1 (B, N, dim), t (B,) -> (x_t, target = log_x0(x1) (B, N, tangent_dim))."""
         return space.interpolate(x0, x1, t[:, None, None]), space.logmap(x0, x1)
 
+    def training_prior(self, batch: dict, generator: torch.Generator | None, space) -> torch.Tensor:
+        """x0 the loss pairs with ``batch["paths"]``: an independent prior draw (``Reflow``
+        overrides it with the coupled draw the batch carries)."""
+        return self.prior(batch["start"], batch["goal"], generator, space)
+
     def loss(self, field, batch: dict, generator: torch.Generator | None = None, space=None) -> torch.Tensor:
         space = space_of(field, space)
         x1, s, g = batch["paths"], batch["start"], batch["goal"]
-        x0 = self.prior(s, g, generator, space)
+        x0 = self.training_prior(batch, generator, space)
         t = self.sample_times(x1.shape[0], x1.dtype, generator).to(x1.device)
         x_t, target = self.sample_path(x0, x1, t, space)
         v = field(x_t, t, batch["scene"], s, g)
