@@ -21,7 +21,7 @@ import numpy as np
 
 from .best_of_n import best_of_n_record
 from .metrics import score_paths
-from .results import results_scene
+from .results import results_scene, results_space
 
 
 def network_evals_per_step(planner) -> int:
@@ -36,7 +36,7 @@ def time_dense_check(d) -> float:
     stored samples (the kernel is already compiled by the evaluation itself)."""
     Q = np.shape(d["free"])[0]
     t0 = time.perf_counter()
-    score_paths(d["samples"], d["query_env"], results_scene(d))
+    score_paths(d["samples"], d["query_env"], results_scene(d), space=results_space(d))
     return (time.perf_counter() - t0) / max(Q, 1)
 
 

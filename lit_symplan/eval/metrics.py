@@ -14,21 +14,23 @@ from __future__ import annotations
 import numpy as np
 
 from ..constants import N_WAYPOINTS, ROBOT_RADIUS, SPACING
+from ..geometry.spaces import Euclidean3, StateSpace
 
 
-def score_paths(paths, query_env, scene, spacing: float = SPACING, rho: float = ROBOT_RADIUS):
-    """Dense clearance of paths (Q, K, 64, 3) with query_env (Q,) into a batched scene -> (Q, K).
+def score_paths(paths, query_env, scene, spacing: float = SPACING, rho: float = ROBOT_RADIUS,
+                space: StateSpace = Euclidean3()):
+    """Dense clearance of paths (Q, K, 64, D) with query_env (Q,) into a batched scene -> (Q, K).
 
-    Uses the compiled (numba) kernel ``clearance_multi`` on exactly the array it is given (cast to
-    float64), so a later ``recheck`` from the stored samples reproduces it bit for bit.
+    The space's compiled (numba) check (``StateSpace.clearance``, D = ``space.dim``) on exactly
+    the array it is given (cast to float64), so a later ``recheck`` from the stored samples
+    reproduces it bit for bit.
     """
-    from ..geometry.compiled import clearance_multi
     P = np.asarray(paths)
-    if P.ndim != 4 or P.shape[2:] != (N_WAYPOINTS, 3):
-        raise ValueError(f"paths must be (Q, K, {N_WAYPOINTS}, 3), got {P.shape}")
+    if P.ndim != 4 or P.shape[2:] != (N_WAYPOINTS, space.dim):
+        raise ValueError(f"paths must be (Q, K, {N_WAYPOINTS}, {space.dim}), got {P.shape}")
     Q, K = P.shape[:2]
     env = np.repeat(np.asarray(query_env, np.int64), K)
-    c = clearance_multi(P.reshape(Q * K, N_WAYPOINTS, 3).astype(np.float64), env, scene,
+    c = space.clearance(P.reshape(Q * K, N_WAYPOINTS, space.dim).astype(np.float64), env, scene,
                         spacing=spacing, rho=rho)
     return c.reshape(Q, K)
 
@@ -96,4 +98,5 @@ def summarize(d) -> dict:
         "clearance_all": mean_clearance(d["clearance"], free, "all"),
         "solved": 100.0 * float(np.asarray(d.get("solved", free), bool).mean()),
         "seconds_per_query": float(np.mean(d["seconds"])),
+        "state_space": str(d.get("state_space", "r3")) or "r3",
     }

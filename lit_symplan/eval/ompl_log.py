@@ -14,7 +14,8 @@ Per run (columns of the database's ``runs`` table; OMPL's own names where OMPL h
                                as it plans)
     solved BOOLEAN             a free path was returned: a learned planner returns one of its free
                                samples (behind the collision check), a classical one its own path
-    solution length REAL       polyline length of the returned path (NULL when unsolved)
+    solution length REAL       polyline length of the returned path (NULL when unsolved); for
+                               poses, of the body's reference point, as smoothness below
     solution clearance REAL    min over the densely resampled path of sdf - rho (NULL when unsolved)
     solution smoothness REAL   OMPL's smoothness of the returned waypoints (NULL when unsolved):
                                sum over interior waypoints of (2 theta / (a + b))^2, theta the turning
@@ -35,6 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from ..planners.quality import path_length
+from .results import positions
 
 PICKS = ("shortest", "clearance")
 RUN_PROPERTIES = (("time", "REAL"), ("sampling time", "REAL"), ("check time", "REAL"),
@@ -66,7 +68,7 @@ def chosen_samples(d, pick: str = "shortest") -> np.ndarray:
     if pick not in PICKS:
         raise ValueError(f"pick must be one of {PICKS}, got {pick!r}")
     free = np.asarray(d["free"], bool)
-    score = path_length(d["samples"]) if pick == "shortest" else -np.asarray(d["clearance"], np.float64)
+    score = path_length(positions(d["samples"], d)) if pick == "shortest" else -np.asarray(d["clearance"], np.float64)
     score = np.where(free, score, np.inf)
     return np.where(free.any(1), score.argmin(1), -1)
 
@@ -77,7 +79,7 @@ def planner_runs(d, metrics: dict, pick: str = "shortest") -> list[list]:
     Q, K = free.shape
     idx = chosen_samples(d, pick)
     q = np.arange(Q)
-    sel = np.asarray(d["samples"], np.float64)[q, np.maximum(idx, 0)]
+    sel = positions(np.asarray(d["samples"], np.float64)[q, np.maximum(idx, 0)], d)
     length, smooth = path_length(sel), smoothness(sel)
     clearance = np.asarray(d["clearance"], np.float64)[q, np.maximum(idx, 0)]
     sampling = np.asarray(d["seconds"], np.float64)
@@ -179,7 +181,8 @@ def benchmark_log(entries: list[tuple[dict, dict]], experiment: str = DEFAULT_EX
         common = {"kind": d.get("kind") or m.get("kind"), "samples_per_query": np.shape(d["free"])[1],
                   "steps": cfg.get("steps") if (d.get("kind") or m.get("kind")) == "learned" else None,
                   "precision": cfg.get("precision"), "device": d.get("device") or m.get("device"),
-                  "source": m.get("dir"), "results_sha256": m.get("results_sha256")}
+                  "source": m.get("dir"), "results_sha256": m.get("results_sha256"),
+                  "state space": d.get("state_space")}
         common = {k: _one_line(v) for k, v in common.items() if v not in (None, "")}
         lines += [name, f"{len(common)} common properties"]
         lines += [f"{k} = {v}" for k, v in common.items()]
@@ -203,6 +206,10 @@ def load_entries(paths) -> list[tuple[dict, dict]]:
         if not (run_dir / "results.npz").exists():
             raise FileNotFoundError(f"{run_dir}: no results.npz (export-ompl needs the per-query results)")
         out.append((load_results(run_dir), m))
+    spaces = sorted({d["state_space"] for d, _ in out})
+    if len(spaces) > 1:
+        raise ValueError(f"the results plan in different state spaces {spaces}: one experiment holds "
+                         f"one robot's problems")
     return out
 
 

@@ -6,7 +6,8 @@
 
 ``d`` is a results mapping (results.py) and ``infos`` the ``PlanResult.info`` per query that
 ``evaluate_classical(..., infos=[])`` collects. Length, clearance and smoothness are those of the
-first sample of each query (``planners.quality``; clearance is the results file's dense one).
+first sample of each query (``planners.quality`` on the positions, a pose's reference point;
+clearance is the results file's dense one).
 """
 from __future__ import annotations
 
@@ -14,10 +15,11 @@ import numpy as np
 
 from ..planners.hybrid import STAGES
 from ..planners.quality import path_length, path_smoothness
+from .results import positions
 
 
 def records(d, infos=None) -> list[dict]:
-    x = np.asarray(d["samples"], np.float64)[:, 0]
+    x = positions(np.asarray(d["samples"], np.float64)[:, 0], d)
     free = np.asarray(d["free"], bool)[:, 0]
     clearance = np.asarray(d["clearance"], np.float64)[:, 0]
     env = np.asarray(d["env_index"])[np.asarray(d["query_env"])]

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..constants import N_WAYPOINTS
 from .per_query import stage_summary
 from .protocol import (
     _finish,
@@ -25,22 +26,26 @@ from .protocol import (
     _validate_scenes,
     device_name,
     plan_query,
+    space_of,
     warm_up_planner,
 )
 
 
 def evaluate_interleaved(
-    planners: dict, problems, scenes: dict, seed: int = 0, progress: bool = True, warmup: bool = True
+    planners: dict, problems, scenes: dict, seed: int = 0, progress: bool = True, warmup: bool = True,
+    space=None,
 ) -> dict:
-    """-> {name: (results mapping, infos per query)}; one returned path per query and planner."""
+    """-> {name: (results mapping, infos per query)}; one returned path per query and planner.
+    Every planner plans in ``space`` (default: the first planner's, ``protocol.space_of``)."""
     if not planners:
         raise ValueError("no planners to compare")
     if not problems:
         raise ValueError("no problems to evaluate")
-    _validate_scenes(problems, scenes)
+    space = space_of(next(iter(planners.values())), space)
+    _validate_scenes(problems, scenes, space)
     names = list(planners)
     Q = len(problems)
-    paths = {n: np.zeros((Q, 1, 64, 3)) for n in names}
+    paths = {n: np.zeros((Q, 1, N_WAYPOINTS, space.dim)) for n in names}
     solved = {n: np.zeros((Q, 1), bool) for n in names}
     seconds = {n: np.zeros(Q) for n in names}
     infos = {n: [] for n in names}
@@ -52,7 +57,7 @@ def evaluate_interleaved(
         for j in range(len(names)):
             n = names[(q + j) % len(names)]
             paths[n][q], solved[n][q], seconds[n][q], info = plan_query(
-                planners[n], scenes[p.env_index], p, 1, seed, q
+                planners[n], scenes[p.env_index], p, 1, seed, q, space
             )
             infos[n].append(info)
         bar.update(1)
@@ -63,7 +68,8 @@ def evaluate_interleaved(
     return {
         n: (
             _finish(
-                problems, scenes, env_order, env_pos, paths[n], seconds[n], solved[n], n, "classical", where
+                problems, scenes, env_order, env_pos, paths[n], seconds[n], solved[n], n, "classical", where,
+                space,
             ),
             infos[n],
         )

@@ -2,15 +2,20 @@
 
 Default: envs 250..299 x 10 start-goal pairs = 500 problems; learned planners draw 20 samples per
 problem with 8 Euler steps, classical planners one run per problem. Every sample is checked on the
-polyline densely resampled at spacing 0.01 (``metrics.score_paths``), never at the waypoints alone.
+path densely resampled at spacing 0.01 (``metrics.score_paths``: the state space's own check),
+never at the waypoints alone.
 
-* ``problem_set(envs, pairs, clutter)`` -> (problems, {env: scene}); ``clutter=N`` builds freshly
-  generated layouts with N obstacles (half spheres, half boxes) for the clutter sweep.
+Nothing here knows a state's size: the state space (``geometry.spaces``; a sampler's ``space``
+unless given) says D, the problems, the dense check and the geodesic.
+
+* ``problem_set(envs, pairs, clutter, space=...)`` -> (problems, {env: scene}); ``clutter=N``
+  builds freshly generated layouts with N obstacles (half spheres, half boxes) for the clutter
+  sweep.
 * ``evaluate_sampler(sampler, ...)``: anything with ``sample_batch(scenes, start, goal, num_samples,
-  steps, generator) -> (Q, K, 64, 3)`` (``lit_symplan.Planner``, the floors), all queries of one
+  steps, generator) -> (Q, K, 64, D)`` (``lit_symplan.Planner``, the floors), all queries of one
   environment per call (``chunk`` environments at a time).
 * ``evaluate_classical(planner, ...)``: anything with ``plan(scene, start, goal, rng) -> PlanResult``.
-  A failure without a path stores the straight line with ``solved = False``.
+  A failure without a path stores the geodesic with ``solved = False``.
 Both return a validated results mapping (results.py).
 """
 from __future__ import annotations
@@ -21,10 +26,10 @@ import time
 import numpy as np
 import torch
 
-from ..benchmark import DEFAULT_SEED, Problem, clutter_counts, heldout_problems, make_scene, training_pairs
+from ..benchmark import DEFAULT_SEED, Problem, clutter_counts, make_scene
 from ..constants import HELDOUT_ENVS, HELDOUT_PAIRS, N_WAYPOINTS
 from ..geometry.scene import Scene
-from .floors import straight_lines
+from ..geometry.spaces import Euclidean3, StateSpace
 from .metrics import score_paths
 from .results import build_results
 
@@ -32,8 +37,9 @@ ENDPOINT_TOL = 1e-3
 
 
 def problem_set(envs=HELDOUT_ENVS, pairs: int = HELDOUT_PAIRS, clutter: int | None = None,
-                seed: int = DEFAULT_SEED, training: bool = False):
-    """Held-out problems and their scenes; clutter=N regenerates every layout with N obstacles.
+                seed: int = DEFAULT_SEED, training: bool = False, space: StateSpace = Euclidean3()):
+    """Held-out problems of ``space`` and their scenes; clutter=N regenerates every layout with N
+    obstacles.
 
     training=True takes each environment's first ``pairs`` *training* pairs instead (the stream
     ``generate`` draws a dataset's pairs from, so they are the pairs a model trained on that
@@ -54,10 +60,10 @@ def problem_set(envs=HELDOUT_ENVS, pairs: int = HELDOUT_PAIRS, clutter: int | No
             raise ValueError("training pairs exist only for the generated layouts, not with clutter")
         problems = []
         for e in envs:
-            s, g = training_pairs(e, pairs, seed=seed, scene=scenes[e])
+            s, g = space.training_pairs(e, pairs, seed, scene=scenes[e])
             problems.extend(Problem(e, s[i], g[i], i) for i in range(pairs))
         return problems, scenes
-    problems = heldout_problems(envs, pairs, seed=seed, **kw)
+    problems = space.heldout_problems(envs, pairs, seed, **kw)
     return problems, scenes
 
 
@@ -73,8 +79,12 @@ def check_seen_envs(envs, allow: bool) -> str:
     return "seen" if seen else "heldout"
 
 
-def _validate_scenes(problems, scenes: dict) -> None:
-    """Every problem's scene exists and is well formed (Scene.validate), named by environment."""
+def _validate_scenes(problems, scenes: dict, space: StateSpace) -> None:
+    """Every problem's scene exists and is well formed (Scene.validate), named by environment,
+    and every problem's start and goal are states of ``space``."""
+    bad = [p for p in problems if np.shape(p.start) != (space.dim,) or np.shape(p.goal) != (space.dim,)]
+    if bad:
+        raise ValueError(f"problem {bad[0]!r} is not a query in {space!r} (states of {space.dim} numbers)")
     for e in sorted({p.env_index for p in problems}):
         if e not in scenes:
             raise ValueError(f"no scene for environment {e}")
@@ -125,12 +135,19 @@ def _progress(total, desc, enabled):
     return tqdm(total=total, desc=desc, unit="query", disable=not enabled, leave=False)
 
 
+def space_of(planner, space: StateSpace | None = None) -> StateSpace:
+    """``space`` if given, else the planner's (``planner.space``), else the point mass."""
+    return space if space is not None else getattr(planner, "space", None) or Euclidean3()
+
+
 def evaluate_sampler(sampler, problems, scenes: dict, samples: int = 20, steps: int = 8, seed: int = 0,
                      chunk: int = 1, progress: bool = True, kind: str = "learned", name: str | None = None,
-                     dtype=torch.float32, warmup: bool = True, sample_kwargs: dict | None = None) -> dict:
+                     dtype=torch.float32, warmup: bool = True, sample_kwargs: dict | None = None,
+                     space: StateSpace | None = None) -> dict:
     """Run a batch sampler over the problems, ``chunk`` environments per ``sample_batch`` call.
 
     sample_kwargs: extra keyword arguments of every ``sample_batch`` call (e.g. ``guidance``).
+    space: the state space (default ``space_of(sampler)``); samples are (Q, K, 64, space.dim).
 
     seconds[q] = wall time of the call that produced q's samples / queries in that call, after one
     untimed warm-up call (``warmup``); GPU work is synchronised before the clock is read.
@@ -141,13 +158,15 @@ def evaluate_sampler(sampler, problems, scenes: dict, samples: int = 20, steps: 
         raise ValueError(f"chunk must be >= 1 environments, got {chunk}")
     if not problems:
         raise ValueError("no problems to evaluate")
-    _validate_scenes(problems, scenes)
+    space = space_of(sampler, space)
+    _validate_scenes(problems, scenes, space)
+    D = space.dim
     device = _sampler_device(sampler)
     gen = torch.Generator().manual_seed(int(seed))   # CPU: the objectives draw their noise on the CPU
     env_order, groups = _group_by_env(problems)
     env_pos = {e: i for i, e in enumerate(env_order)}
     Q = len(problems)
-    out = np.zeros((Q, samples, N_WAYPOINTS, 3), np.float32)
+    out = np.zeros((Q, samples, N_WAYPOINTS, D), np.float32)
     seconds = np.zeros(Q)
     start = np.stack([p.start for p in problems]).astype(np.float64)
     goal = np.stack([p.goal for p in problems]).astype(np.float64)
@@ -176,9 +195,9 @@ def evaluate_sampler(sampler, problems, scenes: dict, samples: int = 20, steps: 
                 torch.cuda.synchronize(device)
             dt = time.perf_counter() - t0
             x = torch.as_tensor(x)
-            if tuple(x.shape) != (len(idx), samples, N_WAYPOINTS, 3):
+            if tuple(x.shape) != (len(idx), samples, N_WAYPOINTS, D):
                 raise ValueError(f"sample_batch returned shape {tuple(x.shape)}, expected "
-                                 f"{(len(idx), samples, N_WAYPOINTS, 3)}")
+                                 f"{(len(idx), samples, N_WAYPOINTS, D)}")
             out[idx] = x.detach().float().cpu().numpy()
             seconds[idx] = dt / len(idx)
             bar.update(len(idx))
@@ -192,13 +211,14 @@ def evaluate_sampler(sampler, problems, scenes: dict, samples: int = 20, steps: 
     out[:, :, 0] = start[:, None].astype(np.float32)
     out[:, :, -1] = goal[:, None].astype(np.float32)
     return _finish(problems, scenes, env_order, env_pos, out, seconds, None,
-                   name or getattr(sampler, "name", type(sampler).__name__), kind, device_name(device))
+                   name or getattr(sampler, "name", type(sampler).__name__), kind, device_name(device), space)
 
 
 def evaluate_classical(planner, problems, scenes: dict, samples: int = 1, seed: int = 0,
                        progress: bool = True, name: str | None = None, warmup: bool = True,
-                       infos: list | None = None) -> dict:
+                       infos: list | None = None, space: StateSpace | None = None) -> dict:
     """Run a classical planner once per sample; rng per query is seeded by (seed, query index).
+    Paths are (64, space.dim) (``space`` default ``space_of(planner)``).
 
     infos: a list to append each query's ``PlanResult.info`` of its first sample to (with
     ``reason``), e.g. the hybrid planner's stage per query.
@@ -210,25 +230,27 @@ def evaluate_classical(planner, problems, scenes: dict, samples: int = 1, seed: 
         raise ValueError(f"samples must be >= 1, got {samples}")
     if not problems:
         raise ValueError("no problems to evaluate")
-    _validate_scenes(problems, scenes)
+    space = space_of(planner, space)
+    _validate_scenes(problems, scenes, space)
     env_order, _ = _group_by_env(problems)
     env_pos = {e: i for i, e in enumerate(env_order)}
     Q = len(problems)
-    out = np.zeros((Q, samples, N_WAYPOINTS, 3))
+    out = np.zeros((Q, samples, N_WAYPOINTS, space.dim))
     solved = np.zeros((Q, samples), bool)
     seconds = np.zeros(Q)
     bar = _progress(Q, name or getattr(planner, "name", type(planner).__name__), progress)
     if warmup:
         warm_up_planner(planner, scenes[problems[0].env_index], problems[0])
     for q, p in enumerate(problems):
-        out[q], solved[q], seconds[q], info = plan_query(planner, scenes[p.env_index], p, samples, seed, q)
+        out[q], solved[q], seconds[q], info = plan_query(planner, scenes[p.env_index], p, samples, seed, q,
+                                                         space)
         if infos is not None:
             infos.append(info)
         bar.update(1)
     bar.close()
     return _finish(problems, scenes, env_order, env_pos, out, seconds, solved,
                    name or getattr(planner, "name", type(planner).__name__), "classical",
-                   f"{device_name('cpu')}, one query at a time")
+                   f"{device_name('cpu')}, one query at a time", space)
 
 
 def warm_up_planner(planner, scene, problem) -> None:
@@ -238,20 +260,23 @@ def warm_up_planner(planner, scene, problem) -> None:
     run(scene, np.asarray(problem.start), np.asarray(problem.goal), np.random.default_rng(0))
 
 
-def plan_query(planner, scene, p, samples: int, seed: int, q: int):
-    """``samples`` plans of problem p (query index q, rng seeded by (seed, q)) -> (paths (K, 64, 3),
+def plan_query(planner, scene, p, samples: int, seed: int, q: int, space: StateSpace | None = None):
+    """``samples`` plans of problem p (query index q, rng seeded by (seed, q)) -> (paths (K, 64, D),
     solved (K,), seconds, the first plan's info with its ``reason``). A failure without a path
-    stores the straight line with solved False."""
+    stores the space's geodesic with solved False."""
+    space = space_of(planner, space)
+    D = space.dim
     rng = np.random.default_rng([int(seed), q])
-    out = np.zeros((samples, N_WAYPOINTS, 3))
+    out = np.zeros((samples, N_WAYPOINTS, D))
     solved = np.zeros(samples, bool)
     info = {}
     t0 = time.perf_counter()
     for k in range(samples):
         res = planner.plan(scene, np.asarray(p.start), np.asarray(p.goal), rng)
         path = None if res.path is None else np.asarray(res.path, np.float64)
-        if path is None or path.shape != (N_WAYPOINTS, 3) or not np.all(np.isfinite(path)):
-            path = straight_lines(p.start[None], p.goal[None])[0].numpy()
+        if path is None or path.shape != (N_WAYPOINTS, D) or not np.all(np.isfinite(path)):
+            ends = [torch.as_tensor(np.asarray(x, np.float64))[None] for x in (p.start, p.goal)]
+            path = space.geodesic(*ends, N_WAYPOINTS)[0].numpy()
             ok = False
         else:
             ok = bool(res.success)
@@ -261,14 +286,15 @@ def plan_query(planner, scene, p, samples: int, seed: int, q: int):
     return out, solved, time.perf_counter() - t0, info
 
 
-def _finish(problems, scenes, env_order, env_pos, samples, seconds, solved, name, kind, device) -> dict:
+def _finish(problems, scenes, env_order, env_pos, samples, seconds, solved, name, kind, device,
+            space: StateSpace) -> dict:
     scene_list = [scenes[e] for e in env_order]
     stacked = Scene.stack([s.to_numpy() for s in scene_list])
     query_env = np.array([env_pos[p.env_index] for p in problems], np.int64)
-    clearance = score_paths(samples, query_env, stacked)
+    clearance = score_paths(samples, query_env, stacked, space=space)
     return build_results(scene_list, env_order, query_env,
                          np.stack([p.start for p in problems]), np.stack([p.goal for p in problems]),
                          samples, clearance, seconds, solved=solved,
                          pair_index=[p.pair_index for p in problems], planner_name=name, kind=kind,
-                         device=device)
+                         device=device, space=space)
 

@@ -10,10 +10,14 @@ Keys, E environments, Q queries, K samples per query:
     sphere_count (E,), box_count (E,)                    real entries per environment
     query_env (Q,)             index into the E axis (not an environment number)
     pair_index (Q,)            start-goal pair within its environment
-    start (Q,3), goal (Q,3)
-    samples (Q,K,64,3)         world-frame trajectories
+    start (Q,D), goal (Q,D)    D = the state space's dim (3 for the point mass, 7 for poses)
+    samples (Q,K,64,D)         world-frame trajectories (poses (x, y, z, qw, qx, qy, qz))
+    state_space ()             the space's name ("r3", "se3"; a file without it is "r3"),
+                               which gives the dense check (``StateSpace.clearance``: the robot
+                               sphere, or the five-sphere body swept along the pose geodesics)
     free (Q,K) bool            whole resampled path has sdf >= rho, and solved
-    clearance (Q,K)            min over the resampled path of sdf - rho (negative iff it collides)
+    clearance (Q,K)            min over the resampled path of sdf - rho (negative iff it collides;
+                               for poses the min over the body's spheres)
     solved (Q,K) bool          the planner returned a path it claims is a solution; a classical
                                failure with no path stores the straight line in samples and
                                solved False, so free is False whatever the line's clearance
@@ -26,8 +30,8 @@ Keys, E environments, Q queries, K samples per query:
 
 so free == solved & (clearance >= 0) holds exactly, which ``validate_results`` checks.
 ``check_benchmark`` trusts nothing else in the file: rho and the spacing must be the benchmark's
-constants and every scene the one its ``env_index`` and obstacle counts (the clutter setting)
-rebuild; ``recheck``, ``compare`` and ``report`` run it (``load_benchmark_results``).
+constants, every scene the one its ``env_index`` and obstacle counts (the clutter setting)
+rebuild, and every query one of the space's benchmark problems; ``recheck``, ``compare`` and ``report`` run it (``load_benchmark_results``).
 """
 from __future__ import annotations
 
@@ -40,18 +44,22 @@ import numpy as np
 from ..constants import HELDOUT_START, N_BOXES, N_ENVS, N_SPHERES, N_WAYPOINTS, ROBOT_RADIUS, SPACING
 from ..data.shards import atomic_write_bytes
 from ..geometry.scene import SCENE_KEYS, Scene
+from ..geometry.spaces import Euclidean3, StateSpace, space_named
 
 REQUIRED_KEYS = ("robot_radius", "spacing", "env_index") + SCENE_KEYS + (
     "sphere_count", "box_count", "query_env", "start", "goal", "samples", "free", "clearance", "seconds")
-OPTIONAL_KEYS = ("solved", "pair_index", "planner_name", "kind", "device", "provenance")
+OPTIONAL_KEYS = ("solved", "pair_index", "planner_name", "kind", "device", "provenance", "state_space")
+DEFAULT_SPACE = "r3"          # files written before the key existed hold point-mass samples
 KINDS = ("learned", "classical", "floor")
 
 
 def build_results(scenes: list[Scene], env_index, query_env, start, goal, samples, clearance, seconds,
                   solved=None, pair_index=None, planner_name: str = "", kind: str = "learned",
                   device: str = "", robot_radius: float = ROBOT_RADIUS, spacing: float = SPACING,
-                  provenance: dict | None = None) -> dict:
-    """Assemble (and validate) a results dict; free is derived, never passed in."""
+                  provenance: dict | None = None, space: StateSpace = Euclidean3()) -> dict:
+    """Assemble (and validate) a results dict; free is derived, never passed in.
+
+    start, goal (Q, D), samples (Q, K, 64, D), clearance (Q, K) with D = ``space.dim``."""
     stacked = Scene.stack([s.to_numpy() for s in scenes])
     clearance = np.asarray(clearance, np.float64)
     solved = np.ones(clearance.shape, bool) if solved is None else np.asarray(solved, bool)
@@ -70,7 +78,7 @@ def build_results(scenes: list[Scene], env_index, query_env, start, goal, sample
          "clearance": clearance, "solved": solved, "free": solved & (clearance >= 0),
          "seconds": np.asarray(seconds, np.float64),
          "planner_name": np.array(str(planner_name)), "kind": np.array(str(kind)),
-         "device": np.array(str(device))}
+         "device": np.array(str(device)), "state_space": np.array(space.name)}
     if provenance is not None:
         d["provenance"] = np.array(json.dumps(provenance, sort_keys=True))
     validate_results(d)
@@ -99,11 +107,15 @@ def validate_results(d, name: str = "results") -> None:
     for k, shp in want.items():
         if None in shp or np.shape(d[k]) != shp:
             raise _shape_error(name, k, np.shape(d[k]), str(tuple("?" if s is None else s for s in shp)))
+    try:
+        D = results_space(d).dim
+    except ValueError as exc:
+        raise ValueError(f"{name}: {exc}") from None
     samples = np.shape(d["samples"])
-    if len(samples) != 4 or samples[2:] != (N_WAYPOINTS, 3):
-        raise _shape_error(name, "samples", samples, f"(Q, K, {N_WAYPOINTS}, 3)")
+    if len(samples) != 4 or samples[2:] != (N_WAYPOINTS, D):
+        raise _shape_error(name, "samples", samples, f"(Q, K, {N_WAYPOINTS}, {D})")
     Q, K = samples[:2]
-    per_query = {"query_env": (Q,), "start": (Q, 3), "goal": (Q, 3), "free": (Q, K),
+    per_query = {"query_env": (Q,), "start": (Q, D), "goal": (Q, D), "free": (Q, K),
                  "clearance": (Q, K), "seconds": (Q,)}
     if "solved" in files:
         per_query["solved"] = (Q, K)
@@ -165,6 +177,7 @@ def load_results(path) -> dict:
     d.setdefault("pair_index", np.arange(d["free"].shape[0]))
     for k in ("planner_name", "kind", "device"):
         d[k] = str(d[k]) if k in d else ""
+    d["state_space"] = results_space(d).name
     d["provenance"] = parse_provenance(d.get("provenance"), name=str(path))
     return d
 
@@ -215,14 +228,14 @@ def check_benchmark(d, name: str = "results") -> None:
                 err = float(np.max(np.abs(got - want))) if got.shape == want.shape else float("nan")
                 raise ValueError(f"{name}: the scene stored for environment {e} is not the benchmark's "
                                  f"({k} differs by up to {err:.3g})")
-    if str(np.asarray(d.get("state_space", "r3"))) != "se3":   # rigid-body pose problems are their own
-        _check_queries(d, name, stored)
+    _check_queries(d, name, stored)
 
 
 def _check_queries(d, name: str, stored: Scene) -> None:
     """Each query is pair ``pair_index`` of its environment's held-out stream (or, on the generated
-    layouts, of its training pairs, ``evaluate --training-pairs``) for that environment's layout."""
-    from ..benchmark import env_problems_pairs
+    layouts, of its training pairs, ``evaluate --training-pairs``) for that environment's layout,
+    as the file's state space draws them (``StateSpace.problem_pairs``)."""
+    space = results_space(d)
     qe, pi = np.asarray(d["query_env"]), np.asarray(d["pair_index"])
     ends = np.concatenate([np.asarray(d["start"]), np.asarray(d["goal"])], axis=1)
     for i, e in enumerate(np.asarray(d["env_index"]).tolist()):
@@ -233,7 +246,7 @@ def _check_queries(d, name: str, stored: Scene) -> None:
             raise ValueError(f"{name}: a negative pair_index in environment {e}")
         counts = (int(stored.sphere_count[i]), int(stored.box_count[i]))
         for stream in ("heldout", "training"):
-            ref = env_problems_pairs(int(e), int(pi[qs].max()) + 1, stream, *counts)
+            ref = space.problem_pairs(int(e), int(pi[qs].max()) + 1, stream, *counts)
             if ref is not None and np.all(np.abs(ends[qs] - ref[pi[qs]]) <= SCENE_ATOL):
                 break
         else:
@@ -248,13 +261,23 @@ def load_benchmark_results(path) -> dict:
     return d
 
 
+def results_space(d) -> StateSpace:
+    """The state space a results mapping's samples live in (``state_space``; "r3" when absent)."""
+    return space_named(str(np.asarray(d.get("state_space", DEFAULT_SPACE))))
+
+
+def positions(x, d) -> np.ndarray:
+    """The positions (..., 3) of states x (..., D) of results mapping d (a pose's reference point)."""
+    return np.asarray(results_space(d).position(np.asarray(x, np.float64)))
+
+
 def on_heldout_protocol(d) -> bool:
-    """Whether a (checked) results mapping holds point-mass problems of the paper's held-out
-    protocol: held-out environments only, at the paper's clutter; the problems the paper's
-    figures are measured on. Re-derived from the file's own scenes, for callers that hold only a
-    results.npz; ``eval.runs.on_heldout_problems`` answers the same from a metrics.json's config."""
-    if str(np.asarray(d.get("state_space", "r3"))) == "se3":
-        return False
+    """Whether a (checked) results mapping holds problems of the paper's held-out protocol in
+    its own state space: held-out environments only, at the paper's clutter; the problems the
+    paper's figures are measured on. Re-derived from the file's own scenes, for callers that
+    hold only a results.npz; ``eval.runs.on_heldout_problems`` answers the same from a
+    metrics.json's config (two files of different spaces are never one comparison:
+    ``cli.compare`` refuses them)."""
     envs = np.asarray(d["env_index"])
     spheres, boxes = np.asarray(d["sphere_count"]), np.asarray(d["box_count"])
     clutter = np.all(spheres == N_SPHERES) and np.all(boxes == N_BOXES)
@@ -274,12 +297,12 @@ def recheck(d, tol: float = 1e-6) -> dict:
     Returns {"samples", "free_mismatch", "max_clearance_error", "ok"}; ``ok`` is True when
     every stored free flag is reproduced and clearance agrees to ``tol``.
     """
-    from ..geometry.compiled import clearance_multi
+    space = results_space(d)
     Q, K = d["free"].shape
-    paths = np.asarray(d["samples"], np.float64).reshape(Q * K, N_WAYPOINTS, 3)
+    paths = np.asarray(d["samples"], np.float64).reshape(Q * K, N_WAYPOINTS, space.dim)
     env = np.repeat(np.asarray(d["query_env"]), K)
     check_benchmark(d)
-    clr = clearance_multi(paths, env, results_scene(d), spacing=SPACING, rho=ROBOT_RADIUS).reshape(Q, K)
+    clr = space.clearance(paths, env, results_scene(d), spacing=SPACING, rho=ROBOT_RADIUS).reshape(Q, K)
     solved = np.asarray(d.get("solved", np.ones((Q, K), bool)), bool)
     free = solved & (clr >= 0)
     mism = int(np.sum(free != np.asarray(d["free"])))

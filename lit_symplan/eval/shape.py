@@ -27,5 +27,8 @@ def shape_stats(samples: np.ndarray, start: np.ndarray, goal: np.ndarray, cleara
 
 
 def results_shape(d) -> dict:
-    """shape_stats of a results mapping (results.py schema)."""
-    return shape_stats(d["samples"], d["start"], d["goal"], d["clearance"])
+    """shape_stats of a results mapping (results.py schema), on the positions (a pose's
+    reference point): the same three numbers for every state space."""
+    from .results import positions
+    return shape_stats(positions(d["samples"], d), positions(d["start"], d), positions(d["goal"], d),
+                       d["clearance"])

@@ -3,15 +3,17 @@
 Free paths are drawn green, colliding ones red, and on every colliding path the segments whose
 dense resampling (spacing 0.01, the evaluation's own check) comes closer than rho to an obstacle
 are overdrawn thick in orange with a marker at the deepest point, so a collision between two
-free waypoints is visible. Start is a black diamond, goal a black cross.
+free waypoints is visible. Start is a black diamond, goal a black cross. Every state space is
+drawn by its positions (a pose's reference point), and judged by its own dense check
+(``StateSpace.clearance`` per segment: for poses the swept five-sphere body).
 """
 from __future__ import annotations
 
 import numpy as np
 
 from ..constants import ROBOT_RADIUS, SPACING
-from ..geometry.compiled import scene_arrays, sdf_points
 from ..geometry.scene import Scene
+from ..geometry.spaces import Euclidean3, StateSpace
 
 FREE_COLOR, COLLIDE_COLOR, MARK_COLOR = "#2ca02c", "#d62728", "#ff7f0e"
 
@@ -40,21 +42,20 @@ def _box_mesh(c, h, R):
     return c + (signs * h) @ R.T, _BOX_TRIS
 
 
-def segment_clearance(path, scene: Scene, spacing: float = SPACING, rho: float = ROBOT_RADIUS) -> np.ndarray:
-    """(N-1,) clearance of each segment of one path, on the evaluation's resampling rule."""
+def segment_clearance(path, scene: Scene, spacing: float = SPACING, rho: float = ROBOT_RADIUS,
+                      space: StateSpace = Euclidean3()) -> np.ndarray:
+    """(N-1,) clearance of each segment of one path (N, D) in an unbatched scene, on the
+    evaluation's own check (each segment as a two-waypoint path of ``space.clearance``)."""
     path = np.asarray(path, np.float64)
-    arrs = scene_arrays(scene)
-    out = np.empty(len(path) - 1)
-    for i in range(len(path) - 1):
-        n = max(1, int(np.ceil(np.linalg.norm(path[i + 1] - path[i]) / spacing)))
-        t = np.arange(n + 1)[:, None] / n
-        out[i] = sdf_points(path[i] + t * (path[i + 1] - path[i]), *arrs).min() - rho
-    return out
+    segments = np.stack([path[:-1], path[1:]], 1)                        # (N-1, 2, D)
+    return space.clearance(segments, np.zeros(len(segments), np.int64), Scene.stack([scene.to_numpy()]),
+                           spacing=spacing, rho=rho)
 
 
 def scene_figure(scene: Scene, paths=None, start=None, goal=None, title: str = "", max_paths: int = 20,
-                 obstacle_opacity: float = 0.35):
-    """plotly Figure of an unbatched scene with optional paths (K, 64, 3) coloured by free/colliding."""
+                 obstacle_opacity: float = 0.35, space: StateSpace = Euclidean3()):
+    """plotly Figure of an unbatched scene with optional paths (K, 64, D) of ``space`` coloured by
+    free/colliding, drawn by their positions."""
     import plotly.graph_objects as go
     s = scene.to_numpy()
     if s.is_batched:
@@ -70,10 +71,11 @@ def scene_figure(scene: Scene, paths=None, start=None, goal=None, title: str = "
                                 opacity=obstacle_opacity, hoverinfo="skip", showlegend=False))
     n_free = n_coll = 0
     if paths is not None:
-        P = np.asarray(paths, np.float64)
-        P = P[None] if P.ndim == 2 else P
-        for k, p in enumerate(P[:max_paths]):
-            seg = segment_clearance(p, s)
+        X = np.asarray(paths, np.float64)
+        X = X[None] if X.ndim == 2 else X
+        for k, x in enumerate(X[:max_paths]):
+            seg = segment_clearance(x, s, space=space)
+            p = np.asarray(space.position(x))
             free = bool(seg.min() >= 0)
             n_free += free
             n_coll += not free
@@ -94,7 +96,7 @@ def scene_figure(scene: Scene, paths=None, start=None, goal=None, title: str = "
                                            hovertext=f"sample {k}: deepest segment {i}"))
     for pt, sym, nm in ((start, "diamond", "start"), (goal, "cross", "goal")):
         if pt is not None:
-            pt = np.asarray(pt, float)
+            pt = np.asarray(space.position(np.asarray(pt, float)))
             fig.add_trace(go.Scatter3d(x=[pt[0]], y=[pt[1]], z=[pt[2]], mode="markers", name=nm,
                                        marker=dict(color="black", size=6, symbol=sym)))
     if paths is not None:
@@ -107,7 +109,7 @@ def scene_figure(scene: Scene, paths=None, start=None, goal=None, title: str = "
 
 def query_figure(d, q: int, max_paths: int = 20):
     """The figure of query q of a results mapping (results.load_results)."""
-    from .results import results_scene
+    from .results import results_scene, results_space
     Q = len(d["query_env"])
     if not 0 <= q < Q:
         raise ValueError(f"query {q} is out of range: the results hold queries 0..{Q - 1}")
@@ -115,7 +117,8 @@ def query_figure(d, q: int, max_paths: int = 20):
     scene = results_scene(d)[e]
     title = (f"{d.get('planner_name', '')}: query {q}, env {int(d['env_index'][e])}, "
              f"pair {int(d['pair_index'][q])}")
-    return scene_figure(scene, d["samples"][q], d["start"][q], d["goal"][q], title=title, max_paths=max_paths)
+    return scene_figure(scene, d["samples"][q], d["start"][q], d["goal"][q], title=title, max_paths=max_paths,
+                        space=results_space(d))
 
 
 def save_html(fig, path, offline: bool = True) -> None:

@@ -10,6 +10,13 @@ In the manner of a Riemannian-flow-matching ``Manifold``, each space gives
 and the group action of a rigid motion T = (Q, tau) of the workspace: ``act`` on states,
 ``turn`` on tangent vectors and frame features (both are stacks of free 3-vectors).
 
+Evaluation asks the space, never a shape: ``clearance(paths (B, N, dim), env (B,), scene)`` is
+the dense check against a stacked scene (negative exactly on collision), ``geodesic`` is the
+trivial floor (``floor_name``), ``expert()`` the classical planner that makes the data and
+is every fallback, ``heldout_problems`` / ``training_pairs`` / ``problem_pairs`` the benchmark's
+problems for this robot. Those reach into benchmark and planners, above geometry, so they are
+imported when called.
+
     Euclidean3   the point mass: x = p in R^3, tangent = velocity (3)
     SE3Poses     the rigid body: x = (p, q) in R^3 x S^3 (unit quaternion, q ~ -q), tangent =
                  (v, omega) with omega the *spatial* angular velocity, exp(x, u) = (p + v,
@@ -20,8 +27,10 @@ R; ``frame_features`` / ``endpoint_features`` say what the network sees beyond t
 """
 from __future__ import annotations
 
+import numpy as np
 import torch
 
+from ..constants import N_BOXES, N_SPHERES, ROBOT_RADIUS, SPACING
 from .se3 import apply_points, quat_to_matrix
 from .so3 import matrix_to_quat, quat_conj, quat_exp, quat_log, quat_mul, quat_normalize, random_quaternion
 from .validate import check_endpoints_free, check_in_workspace
@@ -103,6 +112,50 @@ class StateSpace:
         """ValueError if the robot at a start or goal (Q, dim) overlaps its scene (batched over Q)."""
         check_endpoints_free(scene, start, goal)
 
+    # ------------------------------------------------------------------ evaluation
+    floor_name: str = "geodesic"   # what the trivial floor is called in results and tables
+
+    def clearance(self, paths, env, scene, spacing: float = SPACING, rho: float = ROBOT_RADIUS):
+        """Dense clearance of paths (B, N, dim) (float64 numpy), path b in scene env[b] of a
+        stacked scene -> (B,): min over the densely resampled path of sdf - rho."""
+        raise NotImplementedError
+
+    def expert(self, **kwargs):
+        """The expert planner of this space (``plan(scene, start (dim,), goal (dim,), rng)``)."""
+        raise NotImplementedError
+
+    def heldout_problems(self, envs, pairs: int, seed: int, **scene_kw) -> list:
+        """The held-out ``benchmark.Problem`` list of these environments (``pairs`` each)."""
+        raise NotImplementedError
+
+    def training_pairs(self, env_index: int, pairs: int, seed: int, scene=None, **scene_kw):
+        """One environment's first ``pairs`` training pairs -> (start (P, dim), goal (P, dim))."""
+        raise NotImplementedError
+
+    def problem_pairs(self, env_index: int, pairs: int, stream: str, n_spheres: int, n_boxes: int,
+                      seed: int | None = None):
+        """(pairs, 2 dim) [start | goal] of an environment's held-out ("heldout") or training
+        ("training") stream on the layout with these obstacle counts; None where no such stream
+        exists. What ``eval.results.check_benchmark`` compares a file's queries with."""
+        from ..benchmark.scenes import DEFAULT_SEED
+        seed = DEFAULT_SEED if seed is None else seed
+        kw = {} if (n_spheres, n_boxes) == (N_SPHERES, N_BOXES) else dict(n_spheres=n_spheres, n_boxes=n_boxes)
+        if stream == "heldout":
+            probs = self.heldout_problems([env_index], pairs, seed, **kw)
+            return np.array([np.concatenate([p.start, p.goal]) for p in probs])
+        if stream != "training":
+            raise ValueError(f"stream must be 'heldout' or 'training', got {stream!r}")
+        if kw:
+            return None
+        s, g = self.training_pairs(env_index, pairs, seed)
+        return np.concatenate([s, g], axis=1)
+
+    def _paths(self, paths):
+        P = np.ascontiguousarray(paths, dtype=np.float64)
+        if P.ndim != 3 or P.shape[-1] != self.dim:
+            raise ValueError(f"{self!r}: paths must have shape (B, N, {self.dim}), got {P.shape}")
+        return P
+
     def __repr__(self) -> str:
         return f"{type(self).__name__}()"
 
@@ -132,6 +185,24 @@ class Euclidean3(StateSpace):
 
     def act(self, Q, tau, x):
         return apply_points(Q, tau, x)
+
+    floor_name = "straight"
+
+    def clearance(self, paths, env, scene, spacing=SPACING, rho=ROBOT_RADIUS):
+        from .compiled import clearance_multi  # numba: compiled on first use only
+        return clearance_multi(self._paths(paths), env, scene, spacing=spacing, rho=rho)
+
+    def expert(self, **kwargs):
+        from ..planners.expert import Expert
+        return Expert(**kwargs)
+
+    def heldout_problems(self, envs, pairs, seed, **scene_kw):
+        from ..benchmark.problems import heldout_problems
+        return heldout_problems(envs, pairs, seed=seed, **scene_kw)
+
+    def training_pairs(self, env_index, pairs, seed, scene=None, **scene_kw):
+        from ..benchmark.problems import training_pairs
+        return training_pairs(env_index, pairs, seed=seed, scene=scene, **scene_kw)
 
 
 class SE3Poses(StateSpace):
@@ -185,9 +256,35 @@ class SE3Poses(StateSpace):
                 raise ValueError(f"{name} pose {int(np.argmin(c))} is in collision "
                                  f"(body clearance {float(np.min(c)):.3g})")
 
+    def clearance(self, paths, env, scene, spacing=SPACING, rho=ROBOT_RADIUS):
+        from .pose_collision import pose_clearance_multi
+        return pose_clearance_multi(self._paths(paths), env, scene, spacing=spacing, rho=rho)
+
+    def expert(self, **kwargs):
+        from ..planners.rigid_expert import RigidExpert
+        return RigidExpert(**kwargs)
+
+    def heldout_problems(self, envs, pairs, seed, **scene_kw):
+        from ..benchmark.rigid_problems import rigid_heldout_problems
+        return rigid_heldout_problems(envs, pairs, seed=seed, **scene_kw)
+
+    def training_pairs(self, env_index, pairs, seed, scene=None, **scene_kw):
+        from ..benchmark.rigid_problems import rigid_training_pairs
+        return rigid_training_pairs(env_index, pairs, seed=seed, scene=scene, **scene_kw)
+
 
 def pin(x: torch.Tensor, start: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
     """Set x[:, 0] = start and x[:, -1] = goal exactly (out of place)."""
     x = x.clone()
     x[:, 0], x[:, -1] = start, goal
     return x
+
+
+SPACES = {s.name: s for s in (Euclidean3(), SE3Poses())}
+
+
+def space_named(name: str) -> StateSpace:
+    """The state space called ``name`` ("r3", "se3"); ValueError naming the known ones otherwise."""
+    if name not in SPACES:
+        raise ValueError(f"unknown state space {name!r}; known: {sorted(SPACES)}")
+    return SPACES[name]

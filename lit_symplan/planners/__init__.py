@@ -4,16 +4,19 @@ resampling, CHOMP, TrajOpt and the expert pipeline that makes the training data.
 Every planner has ``plan(scene, start, goal, rng) -> PlanResult`` with a (64, 3) float64 path,
 path[0] == start and path[-1] == goal exactly, or a failure with a reason. ``PLANNERS`` maps the
 CLI's names to the classes (constructible with no arguments = the documented defaults); it is
-meant for the command-line boundary only. ``Hybrid`` (a learned sampler with CHOMP repair and
+meant for the command-line boundary only, and ``planners_for(space)`` gives each state space's
+(the rigid body: "geodesic" and the SE(3) "expert", with (64, 7) pose paths). ``Hybrid`` (a learned sampler with CHOMP repair and
 the expert as fallback) needs a sampler, so it is not in ``PLANNERS``: ``evaluate --planner
 hybrid --ckpt C`` builds it.
 """
+from ..geometry.spaces import SE3Poses
 from .base import ClassicalPlanner, PlanResult
 from .chomp import CHOMP
 from .expert import Expert
 from .hybrid import Hybrid
 from .ompl_rrt import RRTConnect
 from .resample import resample_uniform
+from .rigid_expert import RigidExpert
 from .shortcut import shortcut
 from .straight import StraightLine
 from .trajopt import TrajOpt
@@ -21,5 +24,21 @@ from .trajopt import TrajOpt
 PLANNERS = {"straight": StraightLine, "rrt_connect": RRTConnect, "chomp": CHOMP,
             "trajopt": TrajOpt, "expert": Expert}
 
+
+def pose_geodesic() -> StraightLine:
+    return StraightLine(space=SE3Poses())
+
+
+# The classical planners of each state space (``StateSpace.name``), as the CLI names them.
+PLANNERS_BY_SPACE = {"r3": PLANNERS, "se3": {"geodesic": pose_geodesic, "expert": RigidExpert}}
+
+
+def planners_for(space) -> dict:
+    """{name: factory} of the classical planners of ``space``; ValueError for a space without any."""
+    if space.name not in PLANNERS_BY_SPACE:
+        raise ValueError(f"no classical planners for {space!r}")
+    return PLANNERS_BY_SPACE[space.name]
+
 __all__ = ["PlanResult", "ClassicalPlanner", "StraightLine", "RRTConnect", "shortcut",
-           "resample_uniform", "CHOMP", "TrajOpt", "Expert", "Hybrid", "PLANNERS"]
+           "resample_uniform", "CHOMP", "TrajOpt", "Expert", "Hybrid", "RigidExpert", "PLANNERS",
+           "PLANNERS_BY_SPACE", "planners_for"]

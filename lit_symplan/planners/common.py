@@ -10,12 +10,15 @@ from __future__ import annotations
 import time
 
 import numpy as np
+import torch
 
 from ..constants import N_WAYPOINTS, ROBOT_RADIUS, SPACING
 from ..geometry.compiled import _path_min_sdf, scene_arrays, sdf_point
 from ..geometry.scene import Scene
+from ..geometry.spaces import Euclidean3
 
 PLAN_MARGIN = 1e-3        # planners keep sdf >= rho + PLAN_MARGIN; the dense check uses rho
+R3 = Euclidean3()
 
 
 class SceneArrays:
@@ -94,6 +97,7 @@ def endpoint_failure(arr: SceneArrays, start, goal, rho: float = ROBOT_RADIUS) -
 
 
 def straight_line(start: np.ndarray, goal: np.ndarray, n: int = N_WAYPOINTS) -> np.ndarray:
-    """(n, 3) evenly spaced points from start to goal, endpoints exact."""
-    t = np.linspace(0.0, 1.0, n)[:, None]
-    return pin_endpoints(start[None] + t * (goal - start)[None], start, goal)
+    """(n, 3) evenly spaced points from start to goal, endpoints exact: the point mass's
+    ``geodesic`` (float64 numpy in and out)."""
+    ends = [torch.as_tensor(np.asarray(x, np.float64))[None] for x in (start, goal)]
+    return R3.geodesic(*ends, n)[0].numpy()

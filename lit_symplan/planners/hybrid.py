@@ -18,7 +18,13 @@ on an idle or a loaded machine; wall time is only recorded. ``PlanResult.info`` 
 the time to the solution, all stages included.
 
 The sampler is anything with ``sample(scene, start, goal, num_samples, steps, generator,
-guidance=...)`` returning (num_samples, 64, 3), e.g. ``lit_symplan.Planner``:
+guidance=...)`` returning (num_samples, 64, D), e.g. ``lit_symplan.Planner``; its ``space``
+(``geometry.spaces``, the point mass when it has none) gives D, the dense check
+(``StateSpace.clearance``) and the fallback (``StateSpace.expert()``). For poses (the rigid
+body) there is no repair stage: CHOMP optimises a point's waypoints against the sdf and has no
+pose form, so a pose query none of whose samples is free goes straight to the SE(3) expert
+(``RigidExpert``), and ``describe()`` records ``repair_from = 0`` with the reason. Lengths and
+smoothness are of the positions (a pose's reference point).
 
     hybrid = Hybrid.from_checkpoint("checkpoints/best_cpu.ckpt")
     res = hybrid.plan(scene, start, goal, np.random.default_rng(0))
@@ -33,14 +39,15 @@ import torch
 
 from ..constants import N_WAYPOINTS, ROBOT_RADIUS
 from ..geometry.scene import Scene
+from ..geometry.spaces import Euclidean3
 from .base import PlanResult
 from .chomp import CHOMP
-from .common import as_arrays, check_endpoints, check_rng, endpoint_failure, pin_endpoints, straight_line
-from .expert import Expert
+from .common import as_arrays, check_rng, pin_endpoints, straight_line
 from .quality import path_length, path_smoothness
 
 STAGES = ("learned", "repair", "fallback")
 SELECTIONS = ("shortest", "clearance")
+NO_POSE_REPAIR = "CHOMP optimises points only: no repair stage for poses, the expert is the fallback"
 
 
 def _count(name: str, v, minimum: int) -> int:
@@ -51,9 +58,10 @@ def _count(name: str, v, minimum: int) -> int:
 
 class Hybrid:
     """Hyper-parameters (defaults): samples 20, steps 8, select "shortest", repair_from 3,
-    repair = CHOMP() (the planner setting: 300 iterations, stop at the first free iterate),
-    fallback = Expert(), guidance None (``objectives.guidance``; the first stage's sampling
-    uses it when given), precision None (the sampler's own)."""
+    repair = CHOMP() (the planner setting: 300 iterations, stop at the first free iterate; the
+    point mass only), fallback = the space's expert (``Expert()``, ``RigidExpert()``), guidance
+    None (``objectives.guidance``; the first stage's sampling uses it when given), precision None
+    (the sampler's own)."""
 
     name = "hybrid"
 
@@ -74,12 +82,16 @@ class Hybrid:
             from ..objectives.guidance import check_guidance
             check_guidance(guidance)
         self.sampler = sampler
+        self.space = getattr(sampler, "space", None) or Euclidean3()
+        self.points = self.space == Euclidean3()
+        if repair is not None and not self.points:
+            raise ValueError(f"repair: {NO_POSE_REPAIR} (the sampler plans in {self.space!r})")
         self.samples = _count("samples", samples, 1)
         self.steps = _count("steps", steps, 1)
-        self.repair_from = _count("repair_from", repair_from, 0)
+        self.repair_from = _count("repair_from", repair_from, 0) if self.points else 0
         self.select, self.guidance, self.precision, self.rho = select, guidance, precision, float(rho)
-        self.repair = CHOMP(rho=self.rho) if repair is None else repair
-        self.fallback = Expert(rho=self.rho) if fallback is None else fallback
+        self.repair = (CHOMP(rho=self.rho) if repair is None else repair) if self.points else None
+        self.fallback = self.space.expert(rho=self.rho) if fallback is None else fallback
 
     @classmethod
     def from_checkpoint(cls, path, map_location="cpu", precision: str = "auto", **kwargs) -> "Hybrid":
@@ -90,10 +102,14 @@ class Hybrid:
     def describe(self) -> dict:
         """Plain-data settings (metrics.json's config.hybrid)."""
         g = self.guidance
-        return {"samples": self.samples, "steps": self.steps, "select": self.select,
-                "repair_from": self.repair_from, "repair_iters": self.repair.iters,
-                "fallback": getattr(self.fallback, "name", type(self.fallback).__name__),
-                "guidance": None if g is None else (g.describe() if hasattr(g, "describe") else repr(g))}
+        out = {"samples": self.samples, "steps": self.steps, "select": self.select,
+               "repair_from": self.repair_from, "repair_iters": None if self.repair is None else self.repair.iters,
+               "fallback": getattr(self.fallback, "name", type(self.fallback).__name__),
+               "guidance": None if g is None else (g.describe() if hasattr(g, "describe") else repr(g)),
+               "state_space": self.space.name}
+        if self.repair is None:
+            out["repair"] = NO_POSE_REPAIR
+        return out
 
     # ------------------------------------------------------------------ stages
     def _learned(self, scene, start, goal, rng) -> np.ndarray:
@@ -104,34 +120,56 @@ class Hybrid:
         x = self.sampler.sample(scene, start, goal, num_samples=self.samples, steps=self.steps,
                                 generator=gen, **kw)
         x = np.asarray(torch.as_tensor(x).detach().cpu().double().numpy())
-        if x.shape != (self.samples, N_WAYPOINTS, 3):
-            raise ValueError(f"sampler returned shape {x.shape}, expected {(self.samples, N_WAYPOINTS, 3)}")
+        want = (self.samples, N_WAYPOINTS, self.space.dim)
+        if x.shape != want:
+            raise ValueError(f"sampler returned shape {x.shape}, expected {want}")
         x[:, 0], x[:, -1] = start, goal
         return x
 
     def _best_free(self, paths: np.ndarray, clearance: np.ndarray) -> int:
         free = np.flatnonzero(clearance >= 0)
         if self.select == "shortest":
-            return int(free[np.argmin(path_length(paths[free]))])
+            return int(free[np.argmin(path_length(self.space.position(paths[free])))])
         return int(free[np.argmax(clearance[free])])
+
+    def _clearance(self, paths: np.ndarray, scene: Scene) -> np.ndarray:
+        """The space's dense check of paths (B, N, D) in one scene -> (B,)."""
+        return self.space.clearance(paths, np.zeros(len(paths), np.int64), Scene.stack([scene.to_numpy()]),
+                                    rho=self.rho)
+
+    def _query(self, scene, start, goal):
+        """-> (start, goal) float64 (D,), the scene's arrays for the point-mass stages (else the
+        scene), and '' or why the query cannot be planned (an endpoint in collision)."""
+        D = self.space.dim
+        ends = []
+        for name, v in (("start", start), ("goal", goal)):
+            a = np.array(v, dtype=np.float64)
+            if a.shape != (D,):
+                raise ValueError(f"{name} must have shape ({D},), got {a.shape}")
+            self.space.check(name, a)
+            ends.append(a)
+        if not isinstance(scene, Scene):
+            raise ValueError(f"expected a Scene, got {type(scene).__name__}")
+        c = self._clearance(np.stack(ends)[:, None], scene)             # one-waypoint paths
+        why = "start in collision" if c[0] < 0 else "goal in collision" if c[1] < 0 else ""
+        return ends[0], ends[1], as_arrays(scene) if self.points else scene, why
 
     def warm_up(self, scene: Scene, start, goal, rng: np.random.Generator) -> None:
         """Run every stage once on this query (sampling, a CHOMP repair from the straight line,
         the fallback), so compilation is never billed to a timed query."""
-        start, goal = check_endpoints(start, goal)
-        arr = as_arrays(scene)
-        if endpoint_failure(arr, start, goal, self.rho):
+        start, goal, arr, why = self._query(scene, start, goal)
+        if why:
             return
         self._learned(scene, start, goal, rng)
-        self.repair.optimize(straight_line(start, goal, N_WAYPOINTS), arr)
+        if self.repair is not None:
+            self.repair.optimize(straight_line(start, goal, N_WAYPOINTS), arr)
         self.fallback.plan(arr, start, goal, rng)
 
     def plan(self, scene: Scene, start, goal, rng: np.random.Generator) -> PlanResult:
+        """start, goal (D,) -> PlanResult with a (64, D) path and the stage record in ``info``."""
         t0 = time.perf_counter()
-        start, goal = check_endpoints(start, goal)
+        start, goal, arr, why = self._query(scene, start, goal)
         check_rng(rng)
-        arr = as_arrays(scene)
-        why = endpoint_failure(arr, start, goal, self.rho)
         if why:
             return PlanResult(None, False, why, time.perf_counter() - t0, {"stage": "none"})
         info = {"stage": "none", "stage_seconds": {}, "learned_free": 0, "repairs": 0}
@@ -139,15 +177,16 @@ class Hybrid:
         def done(path, stage, t_stage):
             info["stage_seconds"][stage] = time.perf_counter() - t_stage
             path = pin_endpoints(path, start, goal)
-            clr = arr.clearance(path, rho=self.rho)
-            info.update(stage=stage, clearance=clr, length=float(path_length(path)),
-                        smoothness=float(path_smoothness(path)))
+            clr = float(self._clearance(path[None], scene)[0])
+            pos = self.space.position(path)
+            info.update(stage=stage, clearance=clr, length=float(path_length(pos)),
+                        smoothness=float(path_smoothness(pos)))
             return PlanResult(path, clr >= 0, "" if clr >= 0 else "returned path collides",
                               time.perf_counter() - t0, info)
 
         t = time.perf_counter()
         paths = self._learned(scene, start, goal, rng)
-        clearance = np.array([arr.clearance(p, rho=self.rho) for p in paths])
+        clearance = self._clearance(paths, scene)
         info["learned_free"] = int((clearance >= 0).sum())
         if info["learned_free"]:
             return done(paths[self._best_free(paths, clearance)], "learned", t)
@@ -157,7 +196,7 @@ class Hybrid:
         for i in np.argsort(-clearance, kind="stable")[:self.repair_from]:
             info["repairs"] += 1
             r = self.repair.optimize(paths[i], arr)
-            if r.free and arr.clearance(pin_endpoints(r.path, start, goal), rho=self.rho) >= 0:
+            if r.free and self._clearance(pin_endpoints(r.path, start, goal)[None], scene)[0] >= 0:
                 return done(r.path, "repair", t)
         if self.repair_from:
             info["stage_seconds"]["repair"] = time.perf_counter() - t

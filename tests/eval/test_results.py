@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 from eval_helpers import FailingPlanner, StraightPlanner
 
-from lit_symplan.eval.floors import PriorSampler, StraightLineSampler
+from lit_symplan.eval.floors import GeodesicSampler, PriorSampler
 from lit_symplan.eval.protocol import evaluate_classical, evaluate_sampler, problem_set
 from lit_symplan.eval.results import load_results, recheck, save_results, validate_results
 
@@ -75,7 +75,7 @@ def test_corrupt_file(tmp_path):
 def test_classical_protocol_and_failure_without_path(tiny):
     P, S = tiny
     ok = evaluate_classical(StraightPlanner(), P, S, progress=False)
-    line = evaluate_sampler(StraightLineSampler(), P, S, samples=1, progress=False)
+    line = evaluate_sampler(GeodesicSampler(), P, S, samples=1, progress=False)
     np.testing.assert_array_equal(ok["free"], line["free"])
     bad = evaluate_classical(FailingPlanner(), P, S, progress=False)
     assert not bad["free"].any() and not bad["solved"].any()
@@ -85,7 +85,7 @@ def test_classical_protocol_and_failure_without_path(tiny):
 def test_unpinned_sampler_is_refused(tiny):
     P, S = tiny
 
-    class Drifting(StraightLineSampler):
+    class Drifting(GeodesicSampler):
         def sample_batch(self, *a, **k):
             return super().sample_batch(*a, **k) + 0.01
 

@@ -126,9 +126,9 @@ def test_device_errors_say_what_is_wrong(tmp_path, monkeypatch, capsys):
 
 
 def test_the_protocol_validates_its_scenes():
-    from lit_symplan.eval.floors import StraightLineSampler
+    from lit_symplan.eval.floors import GeodesicSampler
     from lit_symplan.eval.protocol import evaluate_sampler, problem_set
     problems, scenes = problem_set([250], 1)
     scenes[250] = _broken("negative radius")
     with pytest.raises(ValueError, match="environment 250: scene has a negative sphere radius"):
-        evaluate_sampler(StraightLineSampler(), problems, scenes, samples=1, progress=False)
+        evaluate_sampler(GeodesicSampler(), problems, scenes, samples=1, progress=False)
