@@ -68,7 +68,8 @@ def chosen_samples(d, pick: str = "shortest") -> np.ndarray:
     if pick not in PICKS:
         raise ValueError(f"pick must be one of {PICKS}, got {pick!r}")
     free = np.asarray(d["free"], bool)
-    score = path_length(positions(d["samples"], d)) if pick == "shortest" else -np.asarray(d["clearance"], np.float64)
+    clearance = np.asarray(d["clearance"], np.float64)
+    score = path_length(positions(d["samples"], d)) if pick == "shortest" else -clearance
     score = np.where(free, score, np.inf)
     return np.where(free.any(1), score.argmin(1), -1)
 

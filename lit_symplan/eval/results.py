@@ -31,7 +31,8 @@ Keys, E environments, Q queries, K samples per query:
 so free == solved & (clearance >= 0) holds exactly, which ``validate_results`` checks.
 ``check_benchmark`` trusts nothing else in the file: rho and the spacing must be the benchmark's
 constants, every scene the one its ``env_index`` and obstacle counts (the clutter setting)
-rebuild, and every query one of the space's benchmark problems; ``recheck``, ``compare`` and ``report`` run it (``load_benchmark_results``).
+rebuild, and every query one of the space's benchmark problems; ``recheck``, ``compare`` and
+``report`` run it (``load_benchmark_results``).
 """
 from __future__ import annotations
 

@@ -139,7 +139,8 @@ class StateSpace:
         exists. What ``eval.results.check_benchmark`` compares a file's queries with."""
         from ..benchmark.scenes import DEFAULT_SEED
         seed = DEFAULT_SEED if seed is None else seed
-        kw = {} if (n_spheres, n_boxes) == (N_SPHERES, N_BOXES) else dict(n_spheres=n_spheres, n_boxes=n_boxes)
+        paper = (n_spheres, n_boxes) == (N_SPHERES, N_BOXES)
+        kw = {} if paper else dict(n_spheres=n_spheres, n_boxes=n_boxes)
         if stream == "heldout":
             probs = self.heldout_problems([env_index], pairs, seed, **kw)
             return np.array([np.concatenate([p.start, p.goal]) for p in probs])

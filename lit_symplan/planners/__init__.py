@@ -5,7 +5,8 @@ Every planner has ``plan(scene, start, goal, rng) -> PlanResult`` with a (64, 3)
 path[0] == start and path[-1] == goal exactly, or a failure with a reason. ``PLANNERS`` maps the
 CLI's names to the classes (constructible with no arguments = the documented defaults); it is
 meant for the command-line boundary only, and ``planners_for(space)`` gives each state space's
-(the rigid body: "geodesic" and the SE(3) "expert", with (64, 7) pose paths). ``Hybrid`` (a learned sampler with CHOMP repair and
+(the rigid body: "geodesic" and the SE(3) "expert", with (64, 7) pose paths). ``Hybrid`` (a
+learned sampler with CHOMP repair and
 the expert as fallback) needs a sampler, so it is not in ``PLANNERS``: ``evaluate --planner
 hybrid --ckpt C`` builds it.
 """

@@ -66,7 +66,7 @@ class Hybrid:
     name = "hybrid"
 
     def __init__(self, sampler, samples: int = 20, steps: int = 8, select: str = "shortest",
-                 repair_from: int = 3, repair: CHOMP | None = None, fallback: Expert | None = None,
+                 repair_from: int = 3, repair: CHOMP | None = None, fallback=None,
                  guidance=None, precision: str | None = None, rho: float = ROBOT_RADIUS):
         if not callable(getattr(sampler, "sample", None)):
             raise ValueError(f"sampler must have a sample(scene, start, goal, ...) method, got "
@@ -103,7 +103,8 @@ class Hybrid:
         """Plain-data settings (metrics.json's config.hybrid)."""
         g = self.guidance
         out = {"samples": self.samples, "steps": self.steps, "select": self.select,
-               "repair_from": self.repair_from, "repair_iters": None if self.repair is None else self.repair.iters,
+               "repair_from": self.repair_from,
+               "repair_iters": None if self.repair is None else self.repair.iters,
                "fallback": getattr(self.fallback, "name", type(self.fallback).__name__),
                "guidance": None if g is None else (g.describe() if hasattr(g, "describe") else repr(g)),
                "state_space": self.space.name}
