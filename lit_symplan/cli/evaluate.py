@@ -7,10 +7,13 @@
              [--seen-envs] [--training-pairs] [--precision auto|32|bf16] [--temperature T]
     evaluate --recheck DIR/results.npz      re-verify every free flag with the benchmark's rho,
                                             spacing and scenes (a file claiming others is refused)
-    evaluate --domain rigid --planner geodesic|expert   the rigid body's floors (``eval.rigid``)
+    evaluate --domain rigid --planner geodesic|expert   the rigid body's classical planners
 
-A checkpoint is evaluated in its own state space: one of the rigid body (poses, SE3Poses) on the
-rigid held-out problems with the swept-body check (``eval.rigid``), without ``--domain``.
+Every run goes through the one protocol (``eval.protocol``) in its state space: a checkpoint's
+own (the rigid body's poses, ``SE3Poses``: its held-out problems and the swept-body check,
+without ``--domain``), else ``--domain`` (point mass by default), whose classical planners
+``planners.planners_for`` names (rigid: ``geodesic``, the floor, and ``expert``, the SE(3)
+expert with ``--max-iterations`` / ``--timeout``).
 
 Writes DIR/results.npz (results.py schema) and DIR/metrics.json (metrics.summarize plus the
 floors on the same problems, the run's configuration and the compute-matched numbers of
@@ -25,8 +28,8 @@ labelled ``config.scenes = "seen"`` and kept out of the held-out tables.
 ``--precision`` is the network's precision while sampling (``lit_symplan.precision``; "auto":
 bf16 where the hardware runs it natively); ``config.precision`` records the one used.
 ``--planner hybrid --ckpt C`` runs ``planners.Hybrid`` around the checkpoint (learned samples,
-CHOMP repair, expert fallback) and also writes DIR/queries.json (per query: the stage that
-solved it, seconds, length, clearance, smoothness); ``--guidance-weight W`` turns on cost
+CHOMP repair for the point mass, the space's expert as fallback) and also writes
+DIR/queries.json (per query: the stage that solved it, seconds, length, clearance, smoothness); ``--guidance-weight W`` turns on cost
 guidance for a checkpoint's sampling or the hybrid's first stage (cli/planning_options.py).
 """
 from __future__ import annotations
@@ -34,6 +37,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..planners.ompl_rrt import MAX_ITERATIONS, SAFETY_TIMEOUT
@@ -173,140 +177,191 @@ def _load_planner(args):
     return planner
 
 
-def run(args) -> dict:
-    from ..benchmark import parse_env_range, problems_hash
-    from ..eval.compute_matched import compute_matched_metrics, main_steps, parse_steps
-    from ..eval.floors import compute_floors
-    from ..eval.metrics import summarize
-    from ..eval.protocol import check_seen_envs, evaluate_classical, evaluate_sampler, problem_set
-    from ..eval.results import validate_results
+@dataclass
+class Evaluation:
+    """What one planner's run produced, before metrics: the results of the main step count (and
+    of every other in ``by_steps``) and what metrics.json records about how they were made."""
+    d: dict
+    name: str
+    samples: int
+    precision: str | None = None
+    learned: bool = False
+    evals_per_step: int | None = None
+    by_steps: dict = field(default_factory=dict)
+    meta: dict = field(default_factory=dict)
+    config: dict = field(default_factory=dict)
+    infos: list | None = None
 
-    hybrid = check_what(args) == "hybrid"
-    guidance = guidance_from_args(args)
-    planner = _load_planner(args) if args.ckpt else None
-    if (hybrid or guidance is not None) and planner is not None and planner.space.name != "r3":
-        raise ValueError(f"--planner hybrid and --guidance-weight are for the point mass, "
-                         f"not {planner.space!r}")
-    rigid = planner.space.name == "se3" if planner is not None else args.domain == "rigid"
-    if args.domain is not None and rigid != (args.domain == "rigid"):
+
+def _space(args, planner):
+    """The state space of the run: the checkpoint's, else --domain's (the point mass by default)."""
+    from ..geometry import Euclidean3, SE3Poses
+    named = {"pointmass": Euclidean3(), "rigid": SE3Poses()}
+    if planner is None:
+        return named[args.domain or "pointmass"]
+    if args.domain is not None and named[args.domain] != planner.space:
         raise ValueError(f"--domain {args.domain}: checkpoint {args.ckpt} plans in {planner.space!r}")
-    if rigid:
-        if args.temperature != 1.0:
-            raise ValueError(f"--temperature {args.temperature:g} is for the point mass's evaluation, "
-                             f"not the rigid body's")
-        from ..eval.rigid import run as run_rigid
-        steps_list = parse_steps(args.steps)
-        if len(steps_list) > 1:
-            raise ValueError(f"--steps {args.steps}: the rigid body's evaluation takes one step count")
-        args.steps = steps_list[0]               # eval.rigid reads an int
-        return run_rigid(args, planner)
-    tags = _tags(args.tag)
-    envs = parse_env_range(args.envs)
-    scenes_label = check_seen_envs(envs, allow=args.seen_envs or args.training_pairs)
+    return planner.space
+
+
+def _check_args(args, what: str, space, steps_list) -> None:
     for k in ("pairs", "chunk"):
         if getattr(args, k) < 1:
             raise ValueError(f"--{k} must be positive, got {getattr(args, k)}")
-    steps_list = parse_steps(args.steps)
-    steps = main_steps(steps_list)
-    if len(steps_list) > 1 and not args.ckpt:
-        raise ValueError(f"--steps {args.steps}: a list of step counts is for a learned planner (--ckpt); "
-                         f"classical planners take no steps")
-    if len(steps_list) > 1 and hybrid:
-        raise ValueError(f"--steps {args.steps}: the hybrid planner takes one step count")
-    problems, scenes = problem_set(envs, args.pairs, clutter=args.clutter, training=args.training_pairs)
-    meta, infos, extra_config, queries = {}, None, {}, None
-    learned = bool(args.ckpt) and not hybrid
+    if len(steps_list) > 1 and what != "learned":
+        raise ValueError(f"--steps {args.steps}: a list of step counts is for a learned planner (--ckpt) "
+                         f"alone, not for --planner {args.planner}")
+    if args.guidance_weight is not None and space.name != "r3":
+        raise ValueError(f"--guidance-weight guides a point's waypoints down the sdf, not {space!r}")
     if args.temperature != 1.0:
         from ..objectives.prior import check_temperature
         check_temperature(args.temperature)
-        if not learned:
+        if what != "learned":
             raise ValueError(f"--temperature {args.temperature:g} is for a checkpoint's sampling (--ckpt), "
                              f"not for --planner {args.planner}")
-        extra_config["temperature"] = args.temperature
-    if guidance is not None:
-        extra_config["guidance"] = guidance.describe()
-    if hybrid:
-        planner = hybrid_from_args(planner, args, guidance, steps=steps)
-        samples = 1 if args.samples is None else args.samples
-        name, precision, infos = "hybrid", planner.sampler.sample_precision, []
-        evals_per_step, by_steps = None, {}
-        extra_config["hybrid"] = planner.describe()
-        meta = {"ckpt": str(args.ckpt), **_checkpoint_meta(args.ckpt)}
-        d = evaluate_classical(planner, problems, scenes, samples=samples, seed=args.seed,
-                               progress=not args.no_progress, name=name, infos=infos)
-    elif args.ckpt:
-        samples = 20 if args.samples is None else args.samples
-        name = getattr(planner, "name", None) or Path(args.ckpt).stem
-        if guidance is not None:
-            name = f"{name}+guided"
-        if args.temperature != 1.0:
-            name = f"{name}@T{args.temperature:g}"
-        sample_kwargs = {**({} if guidance is None else {"guidance": guidance}),
-                         **({} if args.temperature == 1.0 else {"temperature": args.temperature})}
-        from ..eval.compute_matched import network_evals_per_step
-        evals_per_step = network_evals_per_step(planner)
-        by_steps = {}
-        for s in [steps] + [s for s in steps_list if s != steps]:
-            by_steps[s] = evaluate_sampler(planner, problems, scenes, samples=samples, steps=s,
-                                           seed=args.seed, chunk=args.chunk,
-                                           progress=not args.no_progress, name=name,
-                                           sample_kwargs=sample_kwargs or None)
-        d = by_steps[steps]
-        from ..eval.callbacks import load_curve, load_epochs_to_level
-        meta = {"ckpt": str(args.ckpt), **_checkpoint_meta(args.ckpt)}
-        precision = planner.sample_precision
-        curve, levels = load_curve(args.ckpt), load_epochs_to_level(args.ckpt)
-        if curve:
-            meta["history"] = curve
-        if levels:
-            meta["epochs_to_level"] = levels["reached"]
-    else:
-        from ..planners import PLANNERS
-        if args.planner not in PLANNERS:
-            raise ValueError(f"unknown planner {args.planner!r}; choose from {sorted(PLANNERS)}")
-        samples = 1 if args.samples is None else args.samples
-        name, precision, evals_per_step, by_steps = args.planner, None, None, {}
-        d = evaluate_classical(PLANNERS[args.planner](), problems, scenes, samples=samples, seed=args.seed,
-                               progress=not args.no_progress, name=name)
-    out = Path(args.out) if args.out else Path("results") / (args.cell or name)
+
+
+def _checkpoint_record(args) -> dict:
+    return {"ckpt": str(args.ckpt), **_checkpoint_meta(args.ckpt)}
+
+
+def _run_learned(args, planner, space, problems, scenes, steps, steps_list) -> Evaluation:
+    """A checkpoint's samples at each step count (the main one first)."""
+    from ..eval.callbacks import load_curve, load_epochs_to_level
+    from ..eval.compute_matched import network_evals_per_step
+    from ..eval.protocol import evaluate_sampler
+    guidance = guidance_from_args(args)
+    name = getattr(planner, "name", None) or Path(args.ckpt).stem
+    name += "" if guidance is None else "+guided"
+    name += "" if args.temperature == 1.0 else f"@T{args.temperature:g}"
+    kw = {**({} if guidance is None else {"guidance": guidance}),
+          **({} if args.temperature == 1.0 else {"temperature": args.temperature})}
+    samples = 20 if args.samples is None else args.samples
+    by_steps = {s: evaluate_sampler(planner, problems, scenes, samples=samples, steps=s, seed=args.seed,
+                                    chunk=args.chunk, progress=not args.no_progress, name=name,
+                                    sample_kwargs=kw or None, space=space)
+                for s in [steps] + [s for s in steps_list if s != steps]}
+    meta = _checkpoint_record(args)
+    curve, levels = load_curve(args.ckpt), load_epochs_to_level(args.ckpt)
+    if curve:
+        meta["history"] = curve
+    if levels:
+        meta["epochs_to_level"] = levels["reached"]
+    config = {**({} if args.temperature == 1.0 else {"temperature": args.temperature}),
+              **({} if guidance is None else {"guidance": guidance.describe()})}
+    return Evaluation(by_steps[steps], name, samples, planner.sample_precision, True,
+                      network_evals_per_step(planner), by_steps, meta, config)
+
+
+def _run_hybrid(args, planner, space, problems, scenes, steps, steps_list) -> Evaluation:
+    """``planners.Hybrid`` around the checkpoint, one plan per query and sample."""
+    from ..eval.protocol import evaluate_classical
+    guidance = guidance_from_args(args)
+    hybrid = hybrid_from_args(planner, args, guidance, steps=steps)
+    samples, infos = 1 if args.samples is None else args.samples, []
+    d = evaluate_classical(hybrid, problems, scenes, samples=samples, seed=args.seed,
+                           progress=not args.no_progress, name="hybrid", infos=infos, space=space)
+    config = {"hybrid": hybrid.describe(), **({} if guidance is None else {"guidance": guidance.describe()})}
+    return Evaluation(d, "hybrid", samples, hybrid.sampler.sample_precision, meta=_checkpoint_record(args),
+                      config=config, infos=infos)
+
+
+def _run_classical(args, planner, space, problems, scenes, steps, steps_list) -> Evaluation:
+    """One of the space's classical planners (``planners.planners_for``)."""
+    from ..eval.protocol import evaluate_classical
+    from ..planners import planners_for
+    known = planners_for(space)
+    if args.planner not in known:
+        raise ValueError(f"unknown planner {args.planner!r} for {space!r}; choose from {sorted(known)}")
+    budget = {"max_iterations": args.max_iterations, "timeout": args.timeout}
+    planner = known[args.planner](**budget) if args.planner == "expert" and space.name == "se3" else \
+        known[args.planner]()
+    samples = 1 if args.samples is None else args.samples
+    d = evaluate_classical(planner, problems, scenes, samples=samples, seed=args.seed,
+                           progress=not args.no_progress, name=args.planner, space=space)
+    return Evaluation(d, args.planner, samples)
+
+
+RUNNERS = {"learned": _run_learned, "hybrid": _run_hybrid, "classical": _run_classical}
+
+
+def _describe(args, ev: Evaluation, d, steps: int, problems, scenes_label: str, tags: dict) -> dict:
+    """metrics.json of one results mapping: summary, shape, compute-matched numbers, config."""
+    from ..benchmark import problems_hash
+    from ..eval.compute_matched import compute_matched_metrics
+    from ..eval.metrics import summarize
+    from ..eval.results import validate_results
     from ..eval.shape import results_shape
+    validate_results(d)
+    m = summarize(d)
+    m["shape"] = results_shape(d)            # how the samples fail: roughness, length, clearance
+    m.update(compute_matched_metrics(d, steps if ev.learned else None, ev.evals_per_step))
+    m.update(cell=args.cell or ev.name, tags=tags, **ev.meta,
+             config={"envs": args.envs, "pairs": args.pairs, "samples": ev.samples, "steps": steps,
+                     "seed": args.seed, "clutter": args.clutter, "chunk": args.chunk,
+                     "precision": ev.precision,
+                     "pairs_from": "training" if args.training_pairs else "heldout_stream",
+                     "scenes": scenes_label, **ev.config},
+             problems_hash=problems_hash(problems))
+    return m
+
+
+def _nfe_curve(args, ev, metrics, steps, steps_list, out, describe) -> list:
+    """Write each other step count's run to DIR/steps/<n>/ -> metrics.json's nfe_curve."""
+    from ..eval.compute_matched import nfe_entry
+    curve = []
+    for s in sorted(steps_list):
+        if s == steps:
+            curve.append(nfe_entry(metrics, s, "."))
+            continue
+        sub = describe(ev.by_steps[s], s)
+        sub["steps_of"] = ".."               # a point of the parent run's nfe_curve
+        write_run(out / "steps" / str(s), ev.by_steps[s], sub)
+        curve.append(nfe_entry(sub, s, f"steps/{s}"))
+    return curve
+
+
+def run(args) -> dict:
+    """evaluate: choose what runs (``check_what``) and in which state space, run it on the space's
+    problems through the one protocol, then write results.npz and metrics.json."""
+    from ..benchmark import parse_env_range
+    from ..eval.compute_matched import main_steps, parse_steps
+    from ..eval.floors import compute_floors
+    from ..eval.protocol import check_seen_envs, problem_set
+
+    what = check_what(args)
+    planner = _load_planner(args) if args.ckpt else None
+    space = _space(args, planner)
+    steps_list = parse_steps(args.steps)
+    steps = main_steps(steps_list)
+    _check_args(args, what, space, steps_list)
+    tags = _tags(args.tag)
+    envs = parse_env_range(args.envs)
+    scenes_label = check_seen_envs(envs, allow=args.seen_envs or args.training_pairs)
+    problems, scenes = problem_set(envs, args.pairs, clutter=args.clutter, training=args.training_pairs,
+                                   space=space)
+    ev = RUNNERS[what](args, planner, space, problems, scenes, steps, steps_list)
+    out = Path(args.out) if args.out else Path("results") / (args.cell or ev.name)
 
     def describe(d, s):
-        validate_results(d)
-        m = summarize(d)
-        m["shape"] = results_shape(d)            # how the samples fail: roughness, length, clearance
-        m.update(compute_matched_metrics(d, s if learned else None, evals_per_step))
-        m.update(cell=args.cell or name, tags=tags, **meta,
-                 config={"envs": args.envs, "pairs": args.pairs, "samples": samples, "steps": s,
-                         "seed": args.seed, "clutter": args.clutter, "chunk": args.chunk,
-                         "precision": precision,
-                         "pairs_from": "training" if args.training_pairs else "heldout_stream",
-                         "scenes": scenes_label, **extra_config},
-                 problems_hash=problems_hash(problems))
-        return m
+        return _describe(args, ev, d, s, problems, scenes_label, tags)
 
-    metrics = describe(d, steps)
-    if infos is not None:
+    metrics = describe(ev.d, steps)
+    queries = None
+    if ev.infos is not None:
         from ..eval.per_query import add_query_records
-        queries = add_query_records(metrics, d, infos)
+        queries = add_query_records(metrics, ev.d, ev.infos)
     if len(steps_list) > 1:
-        from ..eval.compute_matched import nfe_entry
-        curve = []
-        for s in sorted(steps_list):
-            if s == steps:
-                curve.append(nfe_entry(metrics, s, "."))
-                continue
-            sub = describe(by_steps[s], s)
-            sub["steps_of"] = ".."               # a point of the parent run's nfe_curve
-            write_run(out / "steps" / str(s), by_steps[s], sub)
-            curve.append(nfe_entry(sub, s, f"steps/{s}"))
-        metrics["nfe_curve"] = curve
-    if learned and not args.no_residual:
-        metrics.update(diagnostics(planner, problems, scenes, seed=args.seed, clutter=args.clutter))
+        metrics["nfe_curve"] = _nfe_curve(args, ev, metrics, steps, steps_list, out, describe)
+    if ev.learned and not args.no_residual:
+        if space.name == "r3":
+            metrics.update(diagnostics(planner, problems, scenes, seed=args.seed, clutter=args.clutter))
+        else:                                # flow_states integrate x + v / steps: points only
+            metrics["residual"] = []
     if not args.no_floors:
-        metrics["floors"] = compute_floors(problems, scenes, samples=samples if learned else 20,
-                                           seed=args.seed)
-    write_run(out, d, metrics, queries=queries)
+        metrics["floors"] = compute_floors(problems, scenes, samples=ev.samples if ev.learned else 20,
+                                           seed=args.seed, space=space)
+    write_run(out, ev.d, metrics, queries=queries)
     metrics["out"] = str(out)
     return metrics
 
@@ -322,10 +377,6 @@ def main(argv=None, command: str = "evaluate") -> int:
         return 0 if rep["ok"] else 1
     from ..eval.table import floors_table
     metrics = run(args)
-    if metrics.get("domain") == "rigid":
-        print(json.dumps({k: v for k, v in metrics.items() if k != "out"}, indent=1))
-        print(f"wrote {metrics['out']}/results.npz and metrics.json", file=sys.stderr)
-        return 0
     print(floors_table([metrics]))
     for r in metrics.get("residual", []):
         print(f"residual {r['action']} K={r['K']}: r = {r['r']:.4f}, budget share {r['budget_share']:.2e} "

@@ -2,11 +2,12 @@
 
 ``floors_table(metrics_list)`` follows Table floors: free %, best-of-K %, clearance (learned rows
 over all samples, classical rows over solved ones), s/query and the device, each learned number
-followed by the floors measured on the same problems (straight line, best untrained prior).
+followed by the floors measured on the same problems (the space's trivial floor, the point
+mass's straight line or the rigid body's geodesic, and the best untrained prior).
 """
 from __future__ import annotations
 
-from .paper import FLOORS, PRIOR_BEST_OF_20
+from .paper import FLOORS, PRIOR_BEST_OF_20, REPLICATIONS
 from .runs import on_heldout_problems
 
 
@@ -36,7 +37,8 @@ def floors_rows(metrics_list: list[dict], with_floors: bool = True) -> tuple[lis
         clutter = (m.get("config") or {}).get("clutter")
         heldout = on_heldout_problems(m)
         # the paper's numbers are for the held-out problems on the 40-obstacle layouts only
-        p = FLOORS.get(paper_key(m), {}) if clutter is None and heldout else {}
+        point_mass = m.get("state_space", "r3") == "r3"
+        p = FLOORS.get(paper_key(m), {}) if clutter is None and heldout and point_mass else {}
         K = m.get("samples_per_query", "")
         where = ("" if clutter is None else f", {clutter} obstacles") + ("" if heldout else ", NOT held-out")
         rows.append([f"{m.get('cell') or m.get('planner_name', '?')} ({m.get('kind', '?')}{where})",
@@ -57,16 +59,19 @@ def floor_rows(metrics_list: list[dict]) -> list[list[str]]:
         fl = m.get("floors")
         if not fl:
             continue
-        key = (round(fl["straight"]["free"], 6), round(fl["prior"]["best_of_k"], 6))
+        name = next(k for k in fl if k != "prior")            # the space's floor_name
+        key = (name, round(fl[name]["free"], 6), round(fl["prior"]["best_of_k"], 6))
         if key in seen:
             continue
         seen.add(key)
         paper40 = (m.get("config") or {}).get("clutter") is None and on_heldout_problems(m)
-        rows.append(["floor: straight line", _f(fl["straight"]["free"]),
-                     _f(FLOORS["straight"]["free"]) if paper40 else "-",
-                     _f(fl["straight"]["best_of_k"]) + " (K=1)", "", "", "", "", "same problems"])
+        point_mass = m.get("state_space", "r3") == "r3"
+        paper_floor = FLOORS["straight"]["free"] if point_mass else REPLICATIONS["rigid"]["floor"]
+        rows.append([f"floor: {'straight line' if name == 'straight' else name}", _f(fl[name]["free"]),
+                     _f(paper_floor) if paper40 else "-",
+                     _f(fl[name]["best_of_k"]) + " (K=1)", "", "", "", "", "same problems"])
         pr = fl["prior"]
-        paper_prior = f"; paper {PRIOR_BEST_OF_20})" if paper40 else ")"
+        paper_prior = f"; paper {PRIOR_BEST_OF_20})" if paper40 and point_mass else ")"
         rows.append([f"floor: best untrained prior (std={pr['std']:g})", _f(pr["free"]), "-",
                      f"{_f(pr['best_of_k'])} (K={pr.get('samples', '?')}" + paper_prior,
                      "", "", "", "", "same problems"])

@@ -6,9 +6,8 @@ path[0] == start and path[-1] == goal exactly, or a failure with a reason. ``PLA
 CLI's names to the classes (constructible with no arguments = the documented defaults); it is
 meant for the command-line boundary only, and ``planners_for(space)`` gives each state space's
 (the rigid body: "geodesic" and the SE(3) "expert", with (64, 7) pose paths). ``Hybrid`` (a
-learned sampler with CHOMP repair and
-the expert as fallback) needs a sampler, so it is not in ``PLANNERS``: ``evaluate --planner
-hybrid --ckpt C`` builds it.
+learned sampler with CHOMP repair and the expert as fallback) needs a sampler, so it is not in
+``PLANNERS``: ``evaluate --planner hybrid --ckpt C`` builds it.
 """
 from ..geometry.spaces import SE3Poses
 from .base import ClassicalPlanner, PlanResult
@@ -30,16 +29,17 @@ def pose_geodesic() -> StraightLine:
     return StraightLine(space=SE3Poses())
 
 
-# The classical planners of each state space (``StateSpace.name``), as the CLI names them.
-PLANNERS_BY_SPACE = {"r3": PLANNERS, "se3": {"geodesic": pose_geodesic, "expert": RigidExpert}}
+POSE_PLANNERS = {"geodesic": pose_geodesic, "expert": RigidExpert}
 
 
 def planners_for(space) -> dict:
-    """{name: factory} of the classical planners of ``space``; ValueError for a space without any."""
-    if space.name not in PLANNERS_BY_SPACE:
+    """{name: factory} of the classical planners of ``space`` (``StateSpace.name``), as the CLI
+    names them; ValueError for a space without any."""
+    by_space = {"r3": PLANNERS, "se3": POSE_PLANNERS}        # looked up now: tests swap PLANNERS
+    if space.name not in by_space:
         raise ValueError(f"no classical planners for {space!r}")
-    return PLANNERS_BY_SPACE[space.name]
+    return by_space[space.name]
 
 __all__ = ["PlanResult", "ClassicalPlanner", "StraightLine", "RRTConnect", "shortcut",
            "resample_uniform", "CHOMP", "TrajOpt", "Expert", "Hybrid", "RigidExpert", "PLANNERS",
-           "PLANNERS_BY_SPACE", "planners_for"]
+           "POSE_PLANNERS", "planners_for"]
