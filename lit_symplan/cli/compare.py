@@ -51,8 +51,9 @@ def _paper_line(a, b, metric: str):
     held-out protocol, the metric is the free rate and the paper reports both (different) cells."""
     from ..eval.paper import CLASSICAL, TRAIN_ENVS, paper_difference
     from ..eval.results import on_heldout_protocol
-    if metric != "free" or not (on_heldout_protocol(a) and on_heldout_protocol(b)):
-        return None
+    point_mass = all(str(np.asarray(d.get("state_space", "r3"))) == "r3" for d in (a, b))
+    if metric != "free" or not point_mass or not (on_heldout_protocol(a) and on_heldout_protocol(b)):
+        return None                      # the paper's paired figures are the point mass's
     ca, cb = (str(np.asarray(d.get("planner_name", ""))) for d in (a, b))
     p = paper_difference(ca, cb) if ca != cb else None   # one cell twice: a knob, not the paper's
     if p is None:

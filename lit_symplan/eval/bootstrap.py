@@ -55,7 +55,11 @@ def _env_stats(d, metric: str, unit: str = "environment"):
 
 
 def same_problems(a, b, atol: float = 1e-9) -> None:
-    """Raise ValueError unless a and b hold the identical problems (envs, starts, goals)."""
+    """Raise ValueError unless a and b hold the identical problems (state space, envs, starts,
+    goals)."""
+    sa, sb = (str(np.asarray(d.get("state_space", "r3"))) for d in (a, b))
+    if sa != sb:
+        raise ValueError(f"results plan in different state spaces ({sa} vs {sb}): not the same problems")
     if not np.array_equal(np.asarray(a["env_index"]), np.asarray(b["env_index"])):
         raise ValueError("results are on different environments: env_index differs "
                          f"({len(a['env_index'])} vs {len(b['env_index'])} environments)")

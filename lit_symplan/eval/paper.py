@@ -38,12 +38,13 @@ TWO_BY_TWO = {
                     "cells": ("reduced_so2", "reduced_so2_local")},
 }
 
-# Table replications: condition -> (world, reduced, gap as printed).
+# Table replications: condition -> (world, reduced, gap as printed); "space" is the state space
+# (``StateSpace.name``) whose runs fill the condition's rows.
 REPLICATIONS = {
-    "rigid": {"label": "SE(3) rigid body", "floor": 4.8,
+    "rigid": {"label": "SE(3) rigid body", "floor": 4.8, "space": "se3",
               "rows": {"20 ep.": (2.8, 6.2, 3.4), "155/159 ep.": (3.1, 10.0, 6.9)},
               "cells": ("rigid_world", "rigid_reduced")},
-    "ddpm": {"label": "DDPM, matched network evaluations",
+    "ddpm": {"label": "DDPM, matched network evaluations", "space": "r3",
              "rows": {"20 ep.": (12.27, 28.97, 16.71), "300 ep.": (13.51, 50.52, 37.01)},
              "cells": ("world_ddpm", "reduced_ddpm")},
 }

@@ -79,11 +79,32 @@ def _by_condition(runs, label: str):
     return [m for e, m in with_ep if longer and e == max(longer)]
 
 
+def state_space_of(m: dict) -> str:
+    """The state space a run planned in (metrics.json's ``state_space``; "r3" when absent)."""
+    return str(m.get("state_space") or "r3")
+
+
+def measured_floor(runs):
+    """The trivial floor (the space's ``floor_name`` entry of ``floors``) measured with any of these
+    runs, or None."""
+    for m in runs:
+        fl = m.get("floors") or {}
+        name = next((k for k in fl if k != "prior"), None)
+        if name is not None:
+            return fl[name]["free"]
+    return None
+
+
 def replications_table(runs) -> str:
-    g = group(runs)
+    """Each condition's rows from the runs of its state space (rigid: the pose runs' metrics.json),
+    with the floor measured on the same problems beside the paper's."""
     rows = []
     for key, p in paper.REPLICATIONS.items():
-        head = p["label"] + (f", floor {p['floor']}" if "floor" in p else "")
+        mine = [m for m in runs if state_space_of(m) == p["space"]]
+        g = group(mine)
+        ours = measured_floor(mine)
+        head = p["label"] + (f", floor {p['floor']}" if "floor" in p else "") + (
+            f" (ours {ours:.2f})" if "floor" in p and ours is not None else "")
         rows.append([f"**{head}**", "", "", "", "", "", ""])
         for cond, (pw, pr, pgap) in p["rows"].items():
             w = cell_stat(_by_condition(g.get(p["cells"][0], []), cond))
@@ -197,9 +218,11 @@ def epochs_to_level_table(runs) -> str:
 
 
 def split_runs(runs: list[dict]) -> tuple[list[dict], list[dict]]:
-    """(main, held-out): the runs of the paper's main setting (held-out problems, 40 obstacles,
-    60 training envs or untagged), and every held-out run at 40 obstacles (for the scaling grid)."""
-    heldout = [m for m in runs if clutter_of(m) is None and on_heldout_problems(m)]
+    """(main, held-out): the point-mass runs of the paper's main setting (held-out problems, 40
+    obstacles, 60 training envs or untagged), and every held-out point-mass run at 40 obstacles
+    (for the scaling grid). Runs in another state space go to the replications table only."""
+    heldout = [m for m in runs if clutter_of(m) is None and on_heldout_problems(m)
+               and state_space_of(m) == "r3"]
     return [m for m in heldout if at_paper_envs(m)], heldout
 
 
@@ -228,13 +251,16 @@ def render(runs: list[dict], curves=None) -> str:
     table (labelled with the count), and runs on other problems (e.g. unseen pairs in training
     scenes) are listed but never averaged into a cell."""
     all_runs = runs
+    others = [m for m in all_runs if state_space_of(m) != "r3" and clutter_of(m) is None
+              and on_heldout_problems(m) and at_paper_envs(m)]
     runs, heldout = split_runs(runs)
     def line(m) -> str:
         other = "" if on_heldout_problems(m) or clutter_of(m) is not None else (
             f", **other problems** (envs {(m.get('config') or {}).get('envs', '?')}; not in the tables)")
         clutter = f", clutter {clutter_of(m)}" if clutter_of(m) is not None else ""
         envs = "" if at_paper_envs(m) else f", trained on {train_envs_of(m)} environments"
-        return (f"- `{m.get('dir', '?')}`: cell `{m.get('cell', '?')}`{envs}, {m.get('queries', '?')} "
+        space = "" if state_space_of(m) == "r3" else f", state space {state_space_of(m)}"
+        return (f"- `{m.get('dir', '?')}`: cell `{m.get('cell', '?')}`{space}{envs}, {m.get('queries', '?')} "
                 f"queries x {m.get('samples_per_query', '?')} samples{clutter}{other}, "
                 f"device {m.get('device', '?')}")
 
@@ -245,10 +271,11 @@ def render(runs: list[dict], curves=None) -> str:
         "## Table floors: the same held-out problems solved other ways", paper_floors_table(runs),
         "## Table two-by-two: local geometry against the query frame", two_by_two_table(runs),
         *other_env_two_by_twos(heldout),
-        "## Table replications", replications_table(runs),
+        "## Table replications", replications_table(runs + others),
         "## Other cells", other_cells_table(runs),
         "## Scaling: training environments (Fig. 2a)", scaling_table(heldout),
-        "## Clutter sweep: freshly generated layouts", clutter_table(all_runs),
+        "## Clutter sweep: freshly generated layouts",
+        clutter_table([m for m in all_runs if state_space_of(m) == "r3"]),
         "## Non-equivariance residual and the symmetrisation budget", residual_table(heldout),
         "## Epochs to level", epochs_to_level_table(runs),
         "## Figures\n\n![teaser](fig1_teaser.png)\n\n![scaling](fig2a_scaling.png)\n\n"

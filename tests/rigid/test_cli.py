@@ -1,38 +1,25 @@
-"""The rigid body through the one CLI: generate, evaluate --domain rigid, the table (tiny inputs;
-one-line errors)."""
+"""The rigid body through the one CLI: generate, and evaluate --domain rigid through the one
+protocol (tiny inputs; one-line errors)."""
 import json
 
-import numpy as np
-
 from lit_symplan.cli.main import main as cli
-from lit_symplan.eval import rigid as evaluate
-from lit_symplan.eval import rigid_table as table
+from lit_symplan.eval.results import load_benchmark_results, recheck
 
 
 def test_evaluate_geodesic_writes_recheckable_results(tmp_path, capsys):
     out = tmp_path / "geo"
     assert cli(["evaluate", "--domain", "rigid", "--planner", "geodesic", "--envs", "250", "--pairs", "3",
-                "--out", str(out), "--no-progress"]) == 0
+                "--out", str(out), "--no-progress", "--no-floors"]) == 0
     m = json.loads((out / "metrics.json").read_text())
-    assert m["queries"] == 3 and m["paper"]["floor"] == 4.8
-    with np.load(out / "results.npz") as z:
-        d = {k: z[k] for k in z.files}
-    assert d["samples_pose"].shape == (3, 1, 64, 7) and d["samples"].shape == (3, 1, 64, 3)
-    np.testing.assert_array_equal(evaluate.recheck(d), d["free"])
+    assert m["queries"] == 3 and m["state_space"] == "se3" and m["cell"] == "geodesic"
+    d = load_benchmark_results(out)
+    assert d["samples"].shape == (3, 1, 64, 7) and d["start"].shape == (3, 7) and d["state_space"] == "se3"
+    assert "samples_pose" not in d and recheck(d)["ok"]
+    assert cli(["evaluate", "--recheck", str(out / "results.npz")]) == 0
     assert cli(["evaluate", "--domain", "rigid", "--planner", "geodesic", "--envs", "9-3"]) == 2
     assert "error" in capsys.readouterr().err
-    assert cli(["evaluate", "--domain", "rigid", "--planner", "geodesic", "--clutter", "5"]) == 2
-    assert "for the point mass" in capsys.readouterr().err
-
-
-def test_table_formats_rows(tmp_path):
-    for name, free in (("f", 9.8), ("w", 3.0), ("r", 6.0)):
-        (tmp_path / name).mkdir()
-        (tmp_path / name / "metrics.json").write_text(json.dumps({"free": free, "best_of_k": 2 * free}))
-    text = table.rows(*(json.loads((tmp_path / n / "metrics.json").read_text()) for n in "fwr"), "20 ep.")
-    assert "| ours, 20 ep. | 3.00 | 6.00 | +3.00 | 2.00x | 9.8 |" in text
-    assert "| paper, 20 ep. | 2.8 | 6.2 | +3.4 |" in text
-    assert table.main(["--floor", str(tmp_path / "missing"), "--world", "x", "--reduced", "y"]) == 2
+    assert cli(["evaluate", "--domain", "rigid", "--planner", "chomp", "--envs", "250"]) == 2
+    assert "unknown planner 'chomp' for SE3Poses()" in capsys.readouterr().err
 
 
 def test_generate_rejects_bad_configs(tmp_path, capsys):

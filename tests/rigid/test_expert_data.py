@@ -6,11 +6,15 @@ from lit_symplan.benchmark import make_scene
 from lit_symplan.benchmark.rigid_problems import rigid_heldout_problems
 from lit_symplan.data.rigid_shards import load_rigid_shard, verify_shard, write_env
 from lit_symplan.data.shards import load_shard
-from lit_symplan.eval.rigid import evaluate_rigid, expert_sampler, geodesic_sampler, recheck, summarize
+from lit_symplan.eval.floors import GeodesicSampler
+from lit_symplan.eval.metrics import summarize
+from lit_symplan.eval.protocol import evaluate_classical, evaluate_sampler
+from lit_symplan.eval.results import recheck
 from lit_symplan.geometry.body import L_BODY_MAX_OFFSET, L_BODY_OFFSETS
 from lit_symplan.geometry.compiled import scene_arrays
 from lit_symplan.geometry.pose_collision import pose_clearance, pose_segment_free
 from lit_symplan.geometry.poses import geodesic_trajectory, pose_distance
+from lit_symplan.geometry.spaces import SE3Poses
 from lit_symplan.planners.rigid_expert import RigidExpert, elastic_round
 
 
@@ -124,18 +128,21 @@ def test_rigid_shard_roundtrip(tmp_path, expert):
 
 
 def test_evaluate_floor_and_expert(problems, expert):
-    d = evaluate_rigid(geodesic_sampler, problems, 2, progress=False)
-    assert d["samples_pose"].shape == (6, 2, 64, 7) and d["free"].shape == (6, 2)
-    np.testing.assert_array_equal(recheck(d), d["free"])
-    e = evaluate_rigid(expert_sampler(expert), problems, 1, progress=False)
+    """The one protocol on poses: the geodesic floor and the SE(3) expert, rechecked from the arrays."""
+    scenes = {e: make_scene(e) for e in (250, 251)}
+    d = evaluate_sampler(GeodesicSampler(SE3Poses()), problems, scenes, samples=2, steps=0, progress=False,
+                         kind="floor", warmup=False)
+    assert d["samples"].shape == (6, 2, 64, 7) and d["free"].shape == (6, 2)
+    assert str(d["state_space"]) == "se3" and d["start"].shape == (6, 7)
+    assert recheck(d)["ok"]
+    e = evaluate_classical(expert, problems, scenes, progress=False, space=SE3Poses())
     assert [int(q) for q in e["query_env"]] == [0, 0, 0, 1, 1, 1]
-    np.testing.assert_array_equal(e["start_pose"], np.stack([p.start for p in problems]))
-    assert summarize(e)["free"] == 100.0
-    np.testing.assert_array_equal(recheck(e), e["free"])
+    np.testing.assert_array_equal(e["start"], np.stack([p.start for p in problems]))
+    assert summarize(e)["free"] == 100.0 and recheck(e)["ok"]
     # negative control: a sample pushed through an obstacle is recomputed as not free
     bad = dict(e)
-    X = e["samples_pose"].copy()
-    sc = make_scene(problems[0].env_index)
-    X[0, 0, 32, :3] = sc.sphere_centers[0]
-    bad["samples_pose"] = X
-    assert not recheck(bad)[0, 0]
+    X = e["samples"].copy()
+    X[0, 0, 32, :3] = scenes[problems[0].env_index].sphere_centers[0]
+    bad["samples"] = X
+    rep = recheck(bad)
+    assert not rep["ok"] and rep["free_mismatch"] == 1

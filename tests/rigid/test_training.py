@@ -3,7 +3,6 @@ ExpertDataModule -> `fit` -> checkpoint -> Planner -> `test` / `evaluate`; confi
 checkpoint allow-list and one-line failures."""
 import json
 
-import numpy as np
 import pytest
 import torch
 
@@ -13,7 +12,8 @@ from lit_symplan.benchmark.rigid_problems import rigid_heldout_problems
 from lit_symplan.cli.main import main as cli
 from lit_symplan.data import ExpertDataModule
 from lit_symplan.data.rigid_shards import write_env
-from lit_symplan.eval.rigid import evaluate_rigid, learned_sampler, recheck
+from lit_symplan.eval.protocol import evaluate_sampler
+from lit_symplan.eval.results import recheck
 from lit_symplan.geometry import SE3Poses
 from lit_symplan.lightning import model_config_from_files
 from lit_symplan.planners.rigid_expert import RigidExpert
@@ -70,8 +70,8 @@ def test_fit_test_evaluate_through_the_one_cli(rigid_data, tmp_path):
     assert x.shape == (3, 64, 7)
     assert torch.equal(x[:, 0], torch.as_tensor(prob[0].start).expand(3, 7))
     assert (x[..., 3:].norm(dim=-1) - 1).abs().max() < 1e-12
-    d = evaluate_rigid(learned_sampler(planner, steps=2), prob, 2, progress=False)
-    np.testing.assert_array_equal(recheck(d), d["free"])
+    d = evaluate_sampler(planner, prob, {250: make_scene(250)}, samples=2, steps=2, progress=False)
+    assert d["samples"].shape == (2, 2, 64, 7) and recheck(d)["ok"]
     test = ["test", "--config", f"{CELLS}/reduced.yaml", "--config", f"{CELLS}/scale_tiny.yaml",
             "--data.root", str(rigid_data), "--data.train_envs", "2", "--data.val_envs", "[2]",
             "--ckpt_path", str(ckpt), "--trainer.default_root_dir", str(tmp_path / "t"), *QUIET]
@@ -80,7 +80,7 @@ def test_fit_test_evaluate_through_the_one_cli(rigid_data, tmp_path):
     assert cli(["evaluate", "--ckpt", str(ckpt), "--envs", "250", "--pairs", "2", "--samples", "2",
                 "--steps", "2", "--out", str(out), "--no-progress"]) == 0
     m = json.loads((out / "metrics.json").read_text())
-    assert m["domain"] == "rigid" and m["queries"] == 2 and m["samples_per_query"] == 2
+    assert m["state_space"] == "se3" and m["queries"] == 2 and m["samples_per_query"] == 2
 
 
 def test_cli_rejects_bad_config_and_foreign_checkpoints(tmp_path, capsys):
