@@ -2,13 +2,16 @@
 problems in one process, queries interleaved (eval/planner_comparison.py).
 
     compare-planners --ckpt C [--planners hybrid [hybrid+guided] rrt_connect expert chomp trajopt]
+                     [--domain pointmass|rigid]
                      [--envs 250-299] [--pairs 10] [--seed 0] [--steps 8] [--precision auto|32|bf16]
                      [--guidance-weight W ...] [--hybrid-samples N ...] [--out DIR]
 
 Writes DIR/<planner>/{results.npz, queries.json, metrics.json} (each readable by compare,
 report and ``evaluate --recheck``) and DIR/table.md, and prints the table. ``hybrid`` samples
 without guidance, ``hybrid+guided`` (the same checkpoint) with the ``--guidance-*`` settings, so
-both can sit in one interleaved run; only they read ``--ckpt``.
+both can sit in one interleaved run; only they read ``--ckpt``. The problems and planners are
+those of the checkpoint's state space (``--domain`` without one; the rigid body's planners are
+hybrid, expert and geodesic, ``planners.planners_for``).
 """
 
 from __future__ import annotations
@@ -20,7 +23,8 @@ from pathlib import Path
 from ..data.shards import atomic_write_text
 from .planning_options import add_guidance_args, add_hybrid_args, guidance_from_args, hybrid_from_args
 
-DEFAULT_PLANNERS = ("hybrid", "rrt_connect", "expert", "chomp", "trajopt")
+DEFAULT_PLANNERS = {"r3": ("hybrid", "rrt_connect", "expert", "chomp", "trajopt"),
+                    "se3": ("hybrid", "expert", "geodesic")}
 HYBRIDS = ("hybrid", "hybrid+guided")
 
 
@@ -33,9 +37,12 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument(
         "--planners",
         nargs="+",
-        default=list(DEFAULT_PLANNERS),
-        help=f"planners to compare (default {' '.join(DEFAULT_PLANNERS)})",
+        default=None,
+        help=f"planners to compare (default {' '.join(DEFAULT_PLANNERS['r3'])}; rigid: "
+        f"{' '.join(DEFAULT_PLANNERS['se3'])})",
     )
+    ap.add_argument("--domain", choices=["pointmass", "rigid"], default=None,
+                    help="the benchmark without --ckpt (a checkpoint's is its own state space)")
     ap.add_argument("--envs", default="250-299", help="held-out environments (250..299)")
     ap.add_argument("--pairs", type=int, default=10, help="start-goal pairs per environment")
     ap.add_argument("--seed", type=int, default=0, help="planning seed (rng per query = (seed, query))")
@@ -54,35 +61,48 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
-def build_planners(args) -> tuple[dict, dict]:
-    """-> ({name: planner}, {name: extra config}) for args.planners, in order."""
-    from ..planners import PLANNERS
-
-    if len(set(args.planners)) != len(args.planners):
-        raise ValueError(f"--planners lists a planner twice: {args.planners}")
-    unknown = [n for n in args.planners if n not in HYBRIDS and n not in PLANNERS]
-    if unknown:
-        raise ValueError(f"unknown planner {unknown[0]!r}; choose from {sorted(PLANNERS) + list(HYBRIDS)}")
-    guidance = guidance_from_args(args)
-    if "hybrid+guided" in args.planners and guidance is None:
+def _check_names(args, guidance) -> None:
+    """The checks of --planners, --ckpt and guidance that need no state space (one-line errors)."""
+    names = args.planners or []
+    if len(set(names)) != len(names):
+        raise ValueError(f"--planners lists a planner twice: {names}")
+    if "hybrid+guided" in names and guidance is None:
         raise ValueError("hybrid+guided needs --guidance-weight")
-    if guidance is not None and "hybrid+guided" not in args.planners:
+    if guidance is not None and "hybrid+guided" not in names:
         raise ValueError("--guidance-weight is for hybrid+guided: add it to --planners")
-    if args.ckpt and not any(n in HYBRIDS for n in args.planners):
+    if args.ckpt and args.planners is not None and not any(n in HYBRIDS for n in names):
         raise ValueError("--ckpt is the hybrid's: add hybrid to --planners")
-    planners, extra, sampler = {}, {}, None
+
+
+def build_planners(args) -> tuple[dict, dict, object]:
+    """-> ({name: planner}, {name: extra config}, the state space) for args.planners, in order
+    (default: the space's ``DEFAULT_PLANNERS``)."""
+    from ..planners import planners_for
+    from .evaluate import _space
+
+    guidance = guidance_from_args(args)
+    _check_names(args, guidance)
+    sampler = None
+    if args.ckpt:
+        if not Path(args.ckpt).exists():
+            raise FileNotFoundError(f"checkpoint {args.ckpt} does not exist")
+        from .. import Planner
+
+        sampler = Planner.from_checkpoint(args.ckpt, map_location=args.device, precision=args.precision)
+    space = _space(args, sampler)
+    known = planners_for(space)
+    if args.planners is None:
+        args.planners = list(DEFAULT_PLANNERS[space.name])
+    unknown = [n for n in args.planners if n not in HYBRIDS and n not in known]
+    if unknown:
+        raise ValueError(f"unknown planner {unknown[0]!r}; choose from {sorted(known) + list(HYBRIDS)}")
+    if guidance is not None and space.name != "r3":
+        raise ValueError(f"--guidance-weight guides a point's waypoints down the sdf, not {space!r}")
+    planners, extra = {}, {}
     for n in args.planners:
         if n in HYBRIDS:
-            if not args.ckpt:
-                raise ValueError("the hybrid planner needs --ckpt (the learned sampler of its first stage)")
-            if not Path(args.ckpt).exists():
-                raise FileNotFoundError(f"checkpoint {args.ckpt} does not exist")
-            from .. import Planner
-
             if sampler is None:
-                sampler = Planner.from_checkpoint(
-                    args.ckpt, map_location=args.device, precision=args.precision
-                )
+                raise ValueError("the hybrid planner needs --ckpt (the learned sampler of its first stage)")
             g = guidance if n == "hybrid+guided" else None
             planners[n] = hybrid_from_args(sampler, args, g)
             extra[n] = {
@@ -91,9 +111,9 @@ def build_planners(args) -> tuple[dict, dict]:
                 **({} if g is None else {"guidance": g.describe()}),
             }
         else:
-            planners[n] = PLANNERS[n]()
+            planners[n] = known[n]()
             extra[n] = {"precision": None}
-    return planners, extra
+    return planners, extra, space
 
 
 def run(args) -> tuple[list[dict], Path]:
@@ -109,9 +129,10 @@ def run(args) -> tuple[list[dict], Path]:
     scenes_label = check_seen_envs(envs, allow=False)
     if args.pairs < 1 or args.steps < 1:
         raise ValueError(f"--pairs and --steps must be positive, got {args.pairs}, {args.steps}")
-    planners, extra = build_planners(args)
-    problems, scenes = problem_set(envs, args.pairs)
-    runs = evaluate_interleaved(planners, problems, scenes, seed=args.seed, progress=not args.no_progress)
+    planners, extra, space = build_planners(args)
+    problems, scenes = problem_set(envs, args.pairs, space=space)
+    runs = evaluate_interleaved(planners, problems, scenes, seed=args.seed, progress=not args.no_progress,
+                                space=space)
     out = Path(args.out)
     records = {}
     for n, (d, infos) in runs.items():
