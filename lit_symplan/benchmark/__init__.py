@@ -5,7 +5,6 @@ from .problems import (
     SAMPLE_BOUND,
     Problem,
     env_problems,
-    env_problems_pairs,
     heldout_problems,
     parse_env_range,
     problems_hash,

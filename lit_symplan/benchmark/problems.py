@@ -8,10 +8,11 @@ from __future__ import annotations
 
 import hashlib
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
-from ..constants import HELDOUT_ENVS, HELDOUT_PAIRS, N_BOXES, N_ENVS, N_SPHERES, ROBOT_RADIUS
+from ..constants import HELDOUT_ENVS, HELDOUT_PAIRS, N_ENVS, ROBOT_RADIUS
 from ..geometry.compiled import scene_arrays, sdf_point
 from ..geometry.scene import Scene
 from .scenes import DEFAULT_SEED, env_rng, make_scene
@@ -96,21 +97,23 @@ def training_pairs(env_index: int, n_pairs: int, seed: int = DEFAULT_SEED, scene
     return sampler(scene, n_pairs, env_rng(env_index, seed, stream))
 
 
-def env_problems_pairs(env_index: int, pairs: int, stream: str, n_spheres: int = N_SPHERES,
-                       n_boxes: int = N_BOXES, seed: int = DEFAULT_SEED):
-    """(pairs, 6) [start | goal] of one environment's first ``pairs`` held-out ("heldout") or
-    training ("training") pairs on the layout with these obstacle counts; None for training pairs
-    of a layout other than the generated one (none exist)."""
-    kw = {} if (n_spheres, n_boxes) == (20, 20) else dict(n_spheres=n_spheres, n_boxes=n_boxes)
-    if stream == "heldout":
-        probs = heldout_problems([env_index], pairs, seed=seed, **kw)
-        return np.array([np.concatenate([p.start, p.goal]) for p in probs])
-    if stream != "training":
-        raise ValueError(f"stream must be 'heldout' or 'training', got {stream!r}")
-    if kw:
-        return None
-    s, g = training_pairs(env_index, pairs, seed=seed)
-    return np.concatenate([s, g], axis=1)
+@dataclass(frozen=True)
+class PairStreams:
+    """How one robot's start-goal pairs are drawn: ``sampler(scene, n, rng) -> (start, goal)`` on
+    the held-out and the training random streams (``StateSpace.pair_streams``)."""
+    sampler: Callable
+    heldout: int
+    training: int
+
+    def heldout_problems(self, envs, pairs: int, seed: int = DEFAULT_SEED, **scene_kw) -> list[Problem]:
+        return heldout_problems(envs, pairs, seed, self.heldout, self.sampler, **scene_kw)
+
+    def training_pairs(self, env_index: int, pairs: int, seed: int = DEFAULT_SEED, scene: Scene | None = None,
+                       **scene_kw):
+        return training_pairs(env_index, pairs, seed, scene, self.training, self.sampler, **scene_kw)
+
+
+POINT_PAIRS = PairStreams(sample_pairs, _HELDOUT_STREAM, _TRAIN_STREAM)
 
 
 def problems_hash(problems: list[Problem]) -> str:

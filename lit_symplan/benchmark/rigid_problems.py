@@ -14,7 +14,7 @@ from ..constants import HELDOUT_ENVS, HELDOUT_PAIRS, ROBOT_RADIUS
 from ..geometry.pose_collision import body_clearance
 from ..geometry.scene import Scene
 from ..geometry.so3 import random_quaternion_np
-from .problems import MIN_SEPARATION, SAMPLE_BOUND, Problem, heldout_problems, rejection_pairs, training_pairs
+from .problems import MIN_SEPARATION, SAMPLE_BOUND, PairStreams, Problem, rejection_pairs
 from .scenes import DEFAULT_SEED
 
 _RIGID_HELDOUT_STREAM = 29
@@ -49,13 +49,16 @@ def sample_pose_pairs(scene: Scene, n_pairs: int, rng: np.random.Generator, rho:
                            min_separation, _MAX_TRIES)
 
 
+POSE_PAIRS = PairStreams(sample_pose_pairs, _RIGID_HELDOUT_STREAM, _RIGID_TRAIN_STREAM)
+
+
 def rigid_heldout_problems(envs=HELDOUT_ENVS, pairs: int = HELDOUT_PAIRS, seed: int = DEFAULT_SEED,
                            **scene_kw) -> list[Problem]:
     """The held-out rigid problems: by default envs 250..299 x 10 pairs = 500."""
-    return heldout_problems(envs, pairs, seed, _RIGID_HELDOUT_STREAM, sample_pose_pairs, **scene_kw)
+    return POSE_PAIRS.heldout_problems(envs, pairs, seed, **scene_kw)
 
 
 def rigid_training_pairs(env_index: int, n_pairs: int, seed: int = DEFAULT_SEED,
                          scene: Scene | None = None, **scene_kw):
     """Training pose pairs of one environment -> (start (P,7), goal (P,7))."""
-    return training_pairs(env_index, n_pairs, seed, scene, _RIGID_TRAIN_STREAM, sample_pose_pairs, **scene_kw)
+    return POSE_PAIRS.training_pairs(env_index, n_pairs, seed, scene, **scene_kw)

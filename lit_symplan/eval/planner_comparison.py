@@ -23,10 +23,9 @@ from .protocol import (
     _finish,
     _group_by_env,
     _progress,
-    _validate_scenes,
     device_name,
     plan_query,
-    space_of,
+    prepare,
     warm_up_planner,
 )
 
@@ -39,10 +38,7 @@ def evaluate_interleaved(
     Every planner plans in ``space`` (default: the first planner's, ``protocol.space_of``)."""
     if not planners:
         raise ValueError("no planners to compare")
-    if not problems:
-        raise ValueError("no problems to evaluate")
-    space = space_of(next(iter(planners.values())), space)
-    _validate_scenes(problems, scenes, space)
+    space = prepare(next(iter(planners.values())), problems, scenes, 1, space)
     names = list(planners)
     Q = len(problems)
     paths = {n: np.zeros((Q, 1, N_WAYPOINTS, space.dim)) for n in names}

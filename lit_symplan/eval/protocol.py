@@ -140,6 +140,18 @@ def space_of(planner, space: StateSpace | None = None) -> StateSpace:
     return space if space is not None else getattr(planner, "space", None) or Euclidean3()
 
 
+def prepare(planner, problems, scenes: dict, samples: int, space: StateSpace | None) -> StateSpace:
+    """The checks every evaluation starts with (samples >= 1, some problems, their scenes and
+    states) -> the run's state space (``space_of``)."""
+    if samples < 1:
+        raise ValueError(f"samples must be >= 1, got {samples}")
+    if not problems:
+        raise ValueError("no problems to evaluate")
+    space = space_of(planner, space)
+    _validate_scenes(problems, scenes, space)
+    return space
+
+
 def evaluate_sampler(sampler, problems, scenes: dict, samples: int = 20, steps: int = 8, seed: int = 0,
                      chunk: int = 1, progress: bool = True, kind: str = "learned", name: str | None = None,
                      dtype=torch.float32, warmup: bool = True, sample_kwargs: dict | None = None,
@@ -152,14 +164,9 @@ def evaluate_sampler(sampler, problems, scenes: dict, samples: int = 20, steps: 
     seconds[q] = wall time of the call that produced q's samples / queries in that call, after one
     untimed warm-up call (``warmup``); GPU work is synchronised before the clock is read.
     """
-    if samples < 1:
-        raise ValueError(f"samples must be >= 1, got {samples}")
     if chunk < 1:
         raise ValueError(f"chunk must be >= 1 environments, got {chunk}")
-    if not problems:
-        raise ValueError("no problems to evaluate")
-    space = space_of(sampler, space)
-    _validate_scenes(problems, scenes, space)
+    space = prepare(sampler, problems, scenes, samples, space)
     D = space.dim
     device = _sampler_device(sampler)
     gen = torch.Generator().manual_seed(int(seed))   # CPU: the objectives draw their noise on the CPU
@@ -226,12 +233,7 @@ def evaluate_classical(planner, problems, scenes: dict, samples: int = 1, seed: 
     seconds[q] = wall time of q's plan() calls, after one untimed warm-up plan (numba compilation
     of a planner's kernels would otherwise be billed to the first query).
     """
-    if samples < 1:
-        raise ValueError(f"samples must be >= 1, got {samples}")
-    if not problems:
-        raise ValueError("no problems to evaluate")
-    space = space_of(planner, space)
-    _validate_scenes(problems, scenes, space)
+    space = prepare(planner, problems, scenes, samples, space)
     env_order, _ = _group_by_env(problems)
     env_pos = {e: i for i, e in enumerate(env_order)}
     Q = len(problems)

@@ -124,13 +124,17 @@ class StateSpace:
         """The expert planner of this space (``plan(scene, start (dim,), goal (dim,), rng)``)."""
         raise NotImplementedError
 
+    def pair_streams(self):
+        """How the benchmark draws this robot's start-goal pairs (``benchmark.problems.PairStreams``)."""
+        raise NotImplementedError
+
     def heldout_problems(self, envs, pairs: int, seed: int, **scene_kw) -> list:
         """The held-out ``benchmark.Problem`` list of these environments (``pairs`` each)."""
-        raise NotImplementedError
+        return self.pair_streams().heldout_problems(envs, pairs, seed, **scene_kw)
 
     def training_pairs(self, env_index: int, pairs: int, seed: int, scene=None, **scene_kw):
         """One environment's first ``pairs`` training pairs -> (start (P, dim), goal (P, dim))."""
-        raise NotImplementedError
+        return self.pair_streams().training_pairs(env_index, pairs, seed, scene, **scene_kw)
 
     def problem_pairs(self, env_index: int, pairs: int, stream: str, n_spheres: int, n_boxes: int,
                       seed: int | None = None):
@@ -197,13 +201,9 @@ class Euclidean3(StateSpace):
         from ..planners.expert import Expert
         return Expert(**kwargs)
 
-    def heldout_problems(self, envs, pairs, seed, **scene_kw):
-        from ..benchmark.problems import heldout_problems
-        return heldout_problems(envs, pairs, seed=seed, **scene_kw)
-
-    def training_pairs(self, env_index, pairs, seed, scene=None, **scene_kw):
-        from ..benchmark.problems import training_pairs
-        return training_pairs(env_index, pairs, seed=seed, scene=scene, **scene_kw)
+    def pair_streams(self):
+        from ..benchmark.problems import POINT_PAIRS
+        return POINT_PAIRS
 
 
 class SE3Poses(StateSpace):
@@ -265,13 +265,9 @@ class SE3Poses(StateSpace):
         from ..planners.rigid_expert import RigidExpert
         return RigidExpert(**kwargs)
 
-    def heldout_problems(self, envs, pairs, seed, **scene_kw):
-        from ..benchmark.rigid_problems import rigid_heldout_problems
-        return rigid_heldout_problems(envs, pairs, seed=seed, **scene_kw)
-
-    def training_pairs(self, env_index, pairs, seed, scene=None, **scene_kw):
-        from ..benchmark.rigid_problems import rigid_training_pairs
-        return rigid_training_pairs(env_index, pairs, seed=seed, scene=scene, **scene_kw)
+    def pair_streams(self):
+        from ..benchmark.rigid_problems import POSE_PAIRS
+        return POSE_PAIRS
 
 
 def pin(x: torch.Tensor, start: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:

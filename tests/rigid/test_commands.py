@@ -6,7 +6,7 @@ import shutil
 
 import numpy as np
 import pytest
-from conftest import RIGID_EVAL
+from rigid_helpers import RIGID_EVAL
 
 from lit_symplan import Planner
 from lit_symplan.cli.main import main as cli
@@ -126,14 +126,14 @@ def test_export_ompl_writes_rigid_runs_and_refuses_mixed_spaces(rigid_learned_ru
 
 def test_hybrid_on_poses_solves_every_query_with_the_se3_expert(tiny_rigid_ckpt, tmp_path):
     out = tmp_path / "hybrid"
-    assert cli(["evaluate", "--planner", "hybrid", "--ckpt", str(tiny_rigid_ckpt), *RIGID_EVAL, "--steps", "2",
-                "--hybrid-samples", "4", "--no-floors", "--out", str(out)]) == 0
+    assert cli(["evaluate", "--planner", "hybrid", "--ckpt", str(tiny_rigid_ckpt), *RIGID_EVAL,
+                "--steps", "2", "--hybrid-samples", "4", "--no-floors", "--out", str(out)]) == 0
     d = load_benchmark_results(out)
     assert d["samples"].shape == (4, 1, 64, 7) and d["free"].all()
     m = json.loads((out / "metrics.json").read_text())
-    assert m["config"]["hybrid"]["repair_from"] == 0 and "no repair stage for poses" in m["config"]["hybrid"][
-        "repair"]
-    assert m["config"]["hybrid"]["fallback"] == "rigid_expert" and m["free"] == 100.0
+    h = m["config"]["hybrid"]
+    assert h["repair_from"] == 0 and "no repair stage for poses" in h["repair"]
+    assert h["fallback"] == "rigid_expert" and h["state_space"] == "se3" and m["free"] == 100.0
     stages = {q["stage"] for q in json.loads((out / "queries.json").read_text())}
     assert stages <= {"learned", "fallback"}
 
