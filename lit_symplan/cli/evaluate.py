@@ -91,7 +91,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="extra metadata stored in metrics.json (e.g. train_envs=60, run_seed=1)")
     ap.add_argument("--no-floors", action="store_true", help="skip the floors on the same problems")
     ap.add_argument("--no-residual", action="store_true",
-                    help="skip the residual r (K=9, 32; SO(2) and SE(3)) and the scene-code spread (learned)")
+                    help="skip the residual r (K=9, 32; SO(2) and SE(3)) and the scene-code spread (learned; "
+                         "measured for point-mass checkpoints only)")
     ap.add_argument("--frame-averaging", type=int, default=None, metavar="K",
                     help="average a reduced-frame checkpoint's field over K rolls at inference only "
                          "(paper eq. frame-averaging; the weights are unchanged)")
@@ -354,11 +355,8 @@ def run(args) -> dict:
         queries = add_query_records(metrics, ev.d, ev.infos)
     if len(steps_list) > 1:
         metrics["nfe_curve"] = _nfe_curve(args, ev, metrics, steps, steps_list, out, describe)
-    if ev.learned and not args.no_residual:
-        if space.name == "r3":
-            metrics.update(diagnostics(planner, problems, scenes, seed=args.seed, clutter=args.clutter))
-        else:                                # flow_states integrate x + v / steps: points only
-            metrics["residual"] = []
+    if ev.learned and not args.no_residual and space.name == "r3":   # flow_states step x + v: points only
+        metrics.update(diagnostics(planner, problems, scenes, seed=args.seed, clutter=args.clutter))
     if not args.no_floors:
         metrics["floors"] = compute_floors(problems, scenes, samples=ev.samples if ev.learned else 20,
                                            seed=args.seed, space=space)

@@ -83,19 +83,20 @@ class HeldoutFreeRate(_EveryNEpochs):
         self.history: list[dict] = []
         self._problems = None
 
-    def _setup_problems(self):
+    def _setup_problems(self, space=None):
+        """The subset's problems in the model's state space (drawn once)."""
         if self._problems is None:
-            from .protocol import problem_set
-            self._problems, self._scenes = problem_set(self.envs, self.pairs)
+            from .protocol import problem_set, space_of
+            self._problems, self._scenes = problem_set(self.envs, self.pairs, space=space_of(None, space))
         return self._problems, self._scenes
 
     @torch.no_grad()
     def measure(self, pl_module) -> dict:
         """Run the protocol on the subset now -> results mapping (also usable outside training)."""
         from .protocol import evaluate_sampler
-        problems, scenes = self._setup_problems()
         was_training = pl_module.training
         planner = _planner(pl_module)
+        problems, scenes = self._setup_problems(getattr(planner, "space", None))
         try:
             d = evaluate_sampler(planner, problems, scenes, samples=self.samples, steps=self.steps,
                                  seed=self.seed, chunk=len(self.envs), progress=False, warmup=False)

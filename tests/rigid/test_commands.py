@@ -20,7 +20,7 @@ def test_evaluate_a_rigid_checkpoint_writes_the_one_schema(rigid_learned_run):
     np.testing.assert_allclose(np.linalg.norm(d["samples"][..., 3:], axis=-1), 1, atol=1e-5)
     m = json.loads((rigid_learned_run / "metrics.json").read_text())
     assert m["state_space"] == "se3" and m["cell"] == "rigid_reduced" and m["kind"] == "learned"
-    assert set(m["floors"]) == {"geodesic", "prior"} and m["residual"] == []
+    assert set(m["floors"]) == {"geodesic", "prior"} and "residual" not in m    # the residual: points only
     assert m["config"]["samples"] == 3 and len(m["problems_hash"]) == 64
 
 
@@ -155,3 +155,10 @@ def test_compare_planners_on_poses(tiny_rigid_ckpt, tmp_path, capsys):
     assert cli(["compare-planners", "--domain", "rigid", "--planners", "rrt_connect", *RIGID_EVAL,
                 "--out", str(tmp_path / "bad")]) == 2
     assert "unknown planner 'rrt_connect'" in capsys.readouterr().err
+
+
+def test_the_heldout_callback_measures_a_pose_model_on_pose_problems(tiny_rigid_ckpt):
+    from lit_symplan.eval.callbacks import HeldoutFreeRate
+    planner = Planner.from_checkpoint(tiny_rigid_ckpt)
+    d = HeldoutFreeRate(envs="250", pairs=2, samples=2, steps=2, log_plots=False).measure(planner)
+    assert d["state_space"] == "se3" and d["samples"].shape == (2, 2, 64, 7)
