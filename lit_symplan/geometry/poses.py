@@ -1,9 +1,11 @@
-"""Poses in SE(3) as 7-vectors (x, y, z, qw, qx, qy, qz) and their geodesic trajectories.
+"""Poses in SE(3) as 7-vectors (x, y, z, qw, qx, qy, qz): checks, the metric, densification.
 
 A pose trajectory is (..., N, 7); the path it traces is piecewise geodesic: straight in
 position and slerp in orientation, both at constant rate on each segment (the paper's
-gamma(x)). The SE(3) metric used throughout (resampling, densification, the OMPL range) is
-the one that bounds how far any body sphere moves,
+gamma(x)). The geodesic from a start to a goal pose, the floor, is the space's
+(``spaces.SE3Poses.geodesic``); ``interpolate_segment`` is its closed form inside one segment.
+The SE(3) metric used throughout (resampling, densification, the OMPL range) is the one that
+bounds how far any body sphere moves,
 
     d((p, q), (p', q')) = |p' - p| + r_max * angle(q, q'),    r_max = max_j |o_j|,
 
@@ -68,24 +70,6 @@ def interpolate_segment(a, b, t):
     """Geodesic point between poses a, b (..., 7) at t (...,): lerp position, slerp rotation."""
     p = a[..., :3] + t[..., None] * (b[..., :3] - a[..., :3])
     return torch.cat([p, slerp(a[..., 3:], b[..., 3:], t)], -1)
-
-
-def geodesic_trajectory(start, goal, n: int = N_WAYPOINTS):
-    """The trivial baseline: n poses evenly spaced on the geodesic start -> goal.
-
-    start, goal (..., 7) -> (..., n, 7), endpoints exact (numpy in, numpy out).
-    """
-    s, was_np = _torch(start)
-    g, _ = _torch(goal)
-    check_poses("start", s)
-    check_poses("goal", g)
-    t = torch.linspace(0, 1, n, dtype=s.dtype)
-    shape = s.shape[:-1] + (n,)
-    x = interpolate_segment(s[..., None, :].expand(*shape, 7), g[..., None, :].expand(*shape, 7),
-                            t.expand(shape))
-    x[..., 0, :] = s
-    x[..., -1, :] = g
-    return x.numpy() if was_np else x
 
 
 def segment_counts(path, spacing: float = SPACING, r_max: float = L_BODY_MAX_OFFSET):

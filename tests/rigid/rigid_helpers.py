@@ -1,4 +1,5 @@
 """Helpers of the rigid tests: geodesic pose batches and the evaluation arguments they share."""
+import numpy as np
 import torch
 
 CELLS = "configs/cells/rigid"
@@ -17,3 +18,10 @@ def geodesic_pose_batches(n_batches: int = 1, B: int = 8):
              "scene": Scene.stack([scene] * B).to_torch(dtype=torch.float32),
              "env_index": torch.zeros(B, dtype=torch.long)}
     return torch.utils.data.DataLoader([batch] * n_batches, batch_size=None, collate_fn=lambda b: b)
+
+
+def pose_geodesic(start, goal) -> np.ndarray:
+    """``SE3Poses.geodesic`` of one pose pair (7,), (7,) -> (64, 7) float64 numpy."""
+    from lit_symplan.geometry import SE3Poses
+    ends = [torch.as_tensor(np.asarray(x, np.float64))[None] for x in (start, goal)]
+    return SE3Poses().geodesic(*ends, 64)[0].numpy()

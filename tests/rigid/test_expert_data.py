@@ -1,6 +1,7 @@
 """OMPL SE(3) expert, the swept-body edge check, rigid shards and the rigid evaluation."""
 import numpy as np
 import pytest
+from rigid_helpers import pose_geodesic
 
 from lit_symplan.benchmark import make_scene
 from lit_symplan.benchmark.rigid_problems import rigid_heldout_problems
@@ -13,7 +14,7 @@ from lit_symplan.eval.results import recheck
 from lit_symplan.geometry.body import L_BODY_MAX_OFFSET, L_BODY_OFFSETS
 from lit_symplan.geometry.compiled import scene_arrays
 from lit_symplan.geometry.pose_collision import pose_clearance, pose_segment_free
-from lit_symplan.geometry.poses import geodesic_trajectory, pose_distance
+from lit_symplan.geometry.poses import pose_distance
 from lit_symplan.geometry.spaces import SE3Poses
 from lit_symplan.planners.rigid_expert import RigidExpert, elastic_round
 
@@ -98,7 +99,7 @@ def test_expert_rejects_colliding_start_and_bad_rng(expert):
 
 def test_elastic_round_keeps_endpoints_and_unit_norm():
     rng = np.random.default_rng(1)
-    x = geodesic_trajectory(np.r_[rng.uniform(-1, 1, 3), 1, 0, 0, 0],
+    x = pose_geodesic(np.r_[rng.uniform(-1, 1, 3), 1, 0, 0, 0],
                             np.r_[rng.uniform(-1, 1, 3), 0, 1, 0, 0])
     x[10:20, :3] += 0.1
     y = elastic_round(x, 0.5)

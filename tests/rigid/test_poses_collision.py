@@ -4,6 +4,7 @@ import pytest
 import torch
 from hypothesis import given
 from hypothesis import strategies as st
+from rigid_helpers import pose_geodesic
 
 from lit_symplan.benchmark import make_scene
 from lit_symplan.geometry import Scene, sdf
@@ -12,7 +13,6 @@ from lit_symplan.geometry.pose_collision import body_clearance, pose_clearance, 
 from lit_symplan.geometry.poses import (
     check_poses,
     densify,
-    geodesic_trajectory,
     pose_distance,
     resample_keep_vertices,
     segment_counts,
@@ -134,7 +134,7 @@ def test_small_angle_exp_log_finite():
 def test_geodesic_trajectory_endpoints_and_unit_quaternions():
     rng = np.random.default_rng(1)
     s, g = _rng_pose(rng), _rng_pose(rng)
-    x = geodesic_trajectory(s, g)
+    x = pose_geodesic(s, g)
     assert x.shape == (64, 7)
     np.testing.assert_array_equal(x[0], s)
     np.testing.assert_array_equal(x[-1], g)
@@ -188,7 +188,7 @@ def test_resample_keep_vertices_traces_the_same_curve():
 def test_numba_check_matches_torch_reference():
     scene = make_scene(257)
     rng = np.random.default_rng(4)
-    paths = np.stack([geodesic_trajectory(*_rng_pose(rng, 2)) for _ in range(6)])
+    paths = np.stack([pose_geodesic(*_rng_pose(rng, 2)) for _ in range(6)])
     c_nb = pose_clearance(paths, scene)
     ref = []
     for x in paths:
