@@ -244,3 +244,12 @@ def test_bad_inputs_raise():
         pose_clearance(np.zeros((4, 3)), scene)
     with pytest.raises(ValueError, match="spacing"):
         pose_clearance(np.zeros((2, 7)), scene, spacing=0.0)
+
+
+def test_geodesic_trajectory_is_the_space_geodesic():
+    from lit_symplan.geometry.poses import geodesic_trajectory
+    rng = np.random.default_rng(3)
+    s, g = _rng_pose(rng, 4), _rng_pose(rng, 4)
+    x = geodesic_trajectory(s, g)
+    assert x.shape == (4, 64, 7)
+    np.testing.assert_array_equal(x[1], pose_geodesic(s[1], g[1]))
