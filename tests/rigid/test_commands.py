@@ -162,3 +162,15 @@ def test_the_heldout_callback_measures_a_pose_model_on_pose_problems(tiny_rigid_
     planner = Planner.from_checkpoint(tiny_rigid_ckpt)
     d = HeldoutFreeRate(envs="250", pairs=2, samples=2, steps=2, log_plots=False).measure(planner)
     assert d["state_space"] == "se3" and d["samples"].shape == (2, 2, 64, 7)
+
+
+def test_evaluate_the_se3_expert_and_refuse_a_foreign_domain(tiny_rigid_ckpt, tmp_path, capsys):
+    out = tmp_path / "expert"
+    assert cli(["evaluate", "--domain", "rigid", "--planner", "expert", "--envs", "250", "--pairs", "1",
+                "--no-floors", "--no-progress", "--out", str(out)]) == 0
+    d = load_benchmark_results(out)
+    assert d["free"].all() and d["kind"] == "classical" and d["samples"].shape == (1, 1, 64, 7)
+    assert cli(["evaluate", "--domain", "pointmass", "--ckpt", str(tiny_rigid_ckpt), *RIGID_EVAL]) == 2
+    assert "plans in SE3Poses()" in capsys.readouterr().err
+    assert cli(["evaluate", "--ckpt", str(tiny_rigid_ckpt), *RIGID_EVAL, "--guidance-weight", "1"]) == 2
+    assert "not SE3Poses()" in capsys.readouterr().err
