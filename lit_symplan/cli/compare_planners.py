@@ -21,7 +21,14 @@ import sys
 from pathlib import Path
 
 from ..data.shards import atomic_write_text
-from .planning_options import add_guidance_args, add_hybrid_args, guidance_from_args, hybrid_from_args
+from .planning_options import (
+    DOMAINS,
+    add_guidance_args,
+    add_hybrid_args,
+    guidance_from_args,
+    hybrid_from_args,
+    space_from_args,
+)
 
 DEFAULT_PLANNERS = {"r3": ("hybrid", "rrt_connect", "expert", "chomp", "trajopt"),
                     "se3": ("hybrid", "expert", "geodesic")}
@@ -41,7 +48,7 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"planners to compare (default {' '.join(DEFAULT_PLANNERS['r3'])}; rigid: "
         f"{' '.join(DEFAULT_PLANNERS['se3'])})",
     )
-    ap.add_argument("--domain", choices=["pointmass", "rigid"], default=None,
+    ap.add_argument("--domain", choices=DOMAINS, default=None,
                     help="the benchmark without --ckpt (a checkpoint's is its own state space)")
     ap.add_argument("--envs", default="250-299", help="held-out environments (250..299)")
     ap.add_argument("--pairs", type=int, default=10, help="start-goal pairs per environment")
@@ -78,7 +85,6 @@ def build_planners(args) -> tuple[dict, dict, object]:
     """-> ({name: planner}, {name: extra config}, the state space) for args.planners, in order
     (default: the space's ``DEFAULT_PLANNERS``)."""
     from ..planners import planners_for
-    from .evaluate import _space
 
     guidance = guidance_from_args(args)
     _check_names(args, guidance)
@@ -89,7 +95,7 @@ def build_planners(args) -> tuple[dict, dict, object]:
         from .. import Planner
 
         sampler = Planner.from_checkpoint(args.ckpt, map_location=args.device, precision=args.precision)
-    space = _space(args, sampler)
+    space = space_from_args(args, sampler)
     known = planners_for(space)
     if args.planners is None:
         args.planners = list(DEFAULT_PLANNERS[space.name])

@@ -43,11 +43,13 @@ from pathlib import Path
 
 from ..planners.ompl_rrt import MAX_ITERATIONS, SAFETY_TIMEOUT
 from .planning_options import (
+    DOMAINS,
     add_guidance_args,
     add_hybrid_args,
     check_what,
     guidance_from_args,
     hybrid_from_args,
+    space_from_args,
 )
 
 
@@ -96,7 +98,7 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--frame-averaging", type=int, default=None, metavar="K",
                     help="average a reduced-frame checkpoint's field over K rolls at inference only "
                          "(paper eq. frame-averaging; the weights are unchanged)")
-    ap.add_argument("--domain", choices=["pointmass", "rigid"], default=None,
+    ap.add_argument("--domain", choices=DOMAINS, default=None,
                     help="which benchmark --planner runs on (a checkpoint's is its own state space)")
     ap.add_argument("--max-iterations", type=int, default=MAX_ITERATIONS,
                     help="rigid expert: RRT-Connect iterations per call (the budget)")
@@ -193,17 +195,6 @@ class Evaluation:
     meta: dict = field(default_factory=dict)
     config: dict = field(default_factory=dict)
     infos: list | None = None
-
-
-def _space(args, planner):
-    """The state space of the run: the checkpoint's, else --domain's (the point mass by default)."""
-    from ..geometry import Euclidean3, SE3Poses
-    named = {"pointmass": Euclidean3(), "rigid": SE3Poses()}
-    if planner is None:
-        return named[args.domain or "pointmass"]
-    if args.domain is not None and named[args.domain] != planner.space:
-        raise ValueError(f"--domain {args.domain}: checkpoint {args.ckpt} plans in {planner.space!r}")
-    return planner.space
 
 
 def _check_args(args, what: str, space, steps_list) -> None:
@@ -333,7 +324,7 @@ def run(args) -> dict:
 
     what = check_what(args)
     planner = _load_planner(args) if args.ckpt else None
-    space = _space(args, planner)
+    space = space_from_args(args, planner)
     steps_list = parse_steps(args.steps)
     steps = main_steps(steps_list)
     _check_args(args, what, space, steps_list)
