@@ -58,8 +58,10 @@ def _paper_line(a, b, metric: str):
     """The paper's figure for the same comparison, or None: only where both runs are on the
     held-out protocol, the metric is the free rate and the paper reports both (different) cells."""
     from ..eval.paper import CLASSICAL, TRAIN_ENVS, paper_difference
-    if metric != "free" or not (a["provenance"]["protocol"]["full"] and b["provenance"]["protocol"]["full"]):
-        return None
+    point_mass = all(str(np.asarray(d.get("state_space", "r3"))) == "r3" for d in (a, b))
+    if metric != "free" or not point_mass or not (a["provenance"]["protocol"]["full"]
+                                                  and b["provenance"]["protocol"]["full"]):
+        return None                      # the paper's paired figures are the point mass's full protocol
     ca, cb = (str(np.asarray(d.get("planner_name", ""))) for d in (a, b))
     p = paper_difference(ca, cb) if ca != cb else None   # one cell twice: a knob, not the paper's
     if p is None:

@@ -1,9 +1,12 @@
-"""Poses in SE(3) as 7-vectors (x, y, z, qw, qx, qy, qz) and their geodesic trajectories.
+"""Poses in SE(3) as 7-vectors (x, y, z, qw, qx, qy, qz): checks, the metric, densification.
 
 A pose trajectory is (..., N, 7); the path it traces is piecewise geodesic: straight in
 position and slerp in orientation, both at constant rate on each segment (the paper's
-gamma(x)). The SE(3) metric used throughout (resampling, densification, the OMPL range) is
-the one that bounds how far any body sphere moves,
+gamma(x)). The geodesic from a start to a goal pose, the floor, is the space's
+(``spaces.SE3Poses.geodesic``, ``geodesic_trajectory`` for numpy callers);
+``interpolate_segment`` is its closed form inside one segment.
+The SE(3) metric used throughout (resampling, densification, the OMPL range) is the one that
+bounds how far any body sphere moves,
 
     d((p, q), (p', q')) = |p' - p| + r_max * angle(q, q'),    r_max = max_j |o_j|,
 
@@ -71,20 +74,16 @@ def interpolate_segment(a, b, t):
 
 
 def geodesic_trajectory(start, goal, n: int = N_WAYPOINTS):
-    """The trivial baseline: n poses evenly spaced on the geodesic start -> goal.
-
-    start, goal (..., 7) -> (..., n, 7), endpoints exact (numpy in, numpy out).
-    """
+    """start, goal (..., 7) -> (..., n, 7): the space's geodesic (``SE3Poses.geodesic``, the
+    one implementation), checked and shaped for numpy or torch callers (numpy in, numpy out)."""
+    from .spaces import SE3Poses
     s, was_np = _torch(start)
     g, _ = _torch(goal)
     check_poses("start", s)
     check_poses("goal", g)
-    t = torch.linspace(0, 1, n, dtype=s.dtype)
-    shape = s.shape[:-1] + (n,)
-    x = interpolate_segment(s[..., None, :].expand(*shape, 7), g[..., None, :].expand(*shape, 7),
-                            t.expand(shape))
-    x[..., 0, :] = s
-    x[..., -1, :] = g
+    lead = s.shape[:-1]
+    x = SE3Poses().geodesic(s.reshape(-1, POSE_DIM), g.to(s.dtype).reshape(-1, POSE_DIM), n)
+    x = x.reshape(*lead, n, POSE_DIM)
     return x.numpy() if was_np else x
 
 

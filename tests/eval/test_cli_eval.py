@@ -3,7 +3,8 @@ import json
 
 import numpy as np
 import pytest
-from eval_helpers import FailingPlanner, StraightPlanner, fake_run
+from eval_helpers import FailingPlanner, StraightPlanner
+from run_fakes import fake_run
 
 import lit_symplan.planners as planners_pkg
 from lit_symplan.cli.main import main as cli

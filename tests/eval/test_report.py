@@ -1,7 +1,7 @@
 """The report renders from tiny results: paper numbers beside ours, "not run" where missing."""
 
 import pytest
-from eval_helpers import fake_run
+from run_fakes import fake_run
 
 from lit_symplan.cli.main import main as cli
 from lit_symplan.eval.report import render
