@@ -324,7 +324,7 @@ def load_checkpoint_module(path: Union[str, Path], map_location, build):
     missing = [k for k in ("field", "objective") if k not in config]
     if missing:
         raise ValueError(f"checkpoint {path} stores no model config ({missing} missing from its "
-                         f"hyper-parameters): train through the CLI or PlannerModule.from_config")
+                         f"hyper-parameters): train through the CLI or lightning.build_module")
     module = build(config, origin=f"checkpoint {path}")
     try:
         module.load_state_dict(ckpt["state_dict"], strict=True)

@@ -13,7 +13,7 @@ from .frames import (
 )
 from .resample import collision_free, path_clearance, resample_path, resample_paths_padded
 from .scene import SCENE_KEYS, Scene
-from .sdf import primitive_distances, sdf, sdf_and_grad
+from .sdf import check_endpoints_free, primitive_distances, sdf, sdf_and_grad
 from .se3 import (
     apply_points,
     apply_scene,
@@ -24,7 +24,7 @@ from .se3 import (
     random_rotation,
 )
 from .spaces import Euclidean3, SE3Poses, StateSpace
-from .validate import check_endpoints_free, check_finite, check_query, check_scene, check_trajectory
+from .validate import check_finite, check_query, check_scene, check_trajectory
 
 # Generic names: to_frame / from_frame act on points.
 to_frame = to_frame_points

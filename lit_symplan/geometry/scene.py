@@ -16,6 +16,8 @@ from typing import Any, Sequence
 import numpy as np
 import torch
 
+from .validate import check_scene
+
 SCENE_KEYS = ("sphere_centers", "sphere_radii", "box_centers", "box_half_extents", "box_rotations")
 
 
@@ -198,7 +200,6 @@ class Scene:
     # ------------------------------------------------------------------ validation
     def validate(self, atol: float = 1e-6) -> "Scene":
         """Raise ValueError naming the problem if the scene is malformed; returns self."""
-        from .validate import check_scene
         check_scene(self, atol=atol)
         return self
 

@@ -19,7 +19,9 @@ from __future__ import annotations
 import numpy as np
 import torch
 
+from ..constants import ROBOT_RADIUS
 from .scene import Scene
+from .validate import check_points, check_scene, to_numpy
 
 _INF = float("inf")
 
@@ -201,3 +203,20 @@ def sdf_and_grad_values(points: torch.Tensor, scene: Scene) -> tuple[torch.Tenso
     flat = points.detach().reshape(points.shape[0], -1, 3)
     d, g = _sdf_grad_rows(flat, *_stacked(scene, points))
     return d.reshape(points.shape[:-1]), g.reshape(points.shape)
+
+
+def check_endpoints_free(scene, start, goal, rho: float | None = None) -> None:
+    """Raise ValueError if start or goal (..., 3) is in collision, i.e. sdf(p) - rho < 0.
+
+    A planner cannot connect a point the robot cannot occupy; saying so beats a silent failure.
+    """
+    rho = ROBOT_RADIUS if rho is None else rho
+    check_scene(scene)
+    for name, p in (("start", start), ("goal", goal)):
+        check_points(name, p)
+        c = np.asarray(to_numpy(sdf(np.asarray(to_numpy(p), dtype=np.float64), scene, validate=False))) - rho
+        if np.any(c < 0):
+            i = np.unravel_index(int(np.argmin(c)), c.shape) if c.ndim else ()
+            where = f" at index {[int(j) for j in i]}" if c.ndim else ""
+            raise ValueError(f"{name} is in collision{where}: sdf - rho = {float(c.min()):.3g} < 0 "
+                             f"(robot radius {rho:g})")

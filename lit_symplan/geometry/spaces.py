@@ -24,7 +24,8 @@ import torch
 
 from .se3 import apply_points, quat_to_matrix
 from .so3 import matrix_to_quat, quat_conj, quat_exp, quat_log, quat_mul, quat_normalize, random_quaternion
-from .validate import check_endpoints_free, check_in_workspace
+from .sdf import check_endpoints_free
+from .validate import check_in_workspace
 
 
 def turn(Q: torch.Tensor, v: torch.Tensor) -> torch.Tensor:

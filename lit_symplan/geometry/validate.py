@@ -9,14 +9,15 @@ from ..constants import FRAME_MIN_LENGTH, N_WAYPOINTS, WORKSPACE_HIGH, WORKSPACE
 WORKSPACE_TOL = 0.1    # queries this far outside the cube are still accepted
 
 
-def _np(x):
+def to_numpy(x):
+    """A torch tensor (detached, on the CPU) or array-like as a numpy array."""
     if isinstance(x, torch.Tensor):
         return x.detach().cpu().numpy()
     return np.asarray(x)
 
 
 def check_finite(name: str, x) -> None:
-    a = _np(x)
+    a = to_numpy(x)
     if not np.all(np.isfinite(a)):
         bad = np.argwhere(~np.isfinite(a))[0].tolist()
         raise ValueError(f"{name} contains NaN or inf (first at index {bad})")
@@ -40,7 +41,7 @@ def check_trajectory(name: str, x, n_waypoints: int | None = N_WAYPOINTS, dim: i
 def check_in_workspace(name: str, x, tol: float = WORKSPACE_TOL) -> None:
     """Points (..., 3) must be finite and inside the workspace cube, give or take ``tol``."""
     check_points(name, x)
-    a = _np(x)
+    a = to_numpy(x)
     lo, hi = WORKSPACE_LOW - tol, WORKSPACE_HIGH + tol
     out = (a < lo) | (a > hi)
     if np.any(out):
@@ -61,7 +62,7 @@ def check_count(name: str, n, minimum: int = 1) -> int:
 def check_query(start, goal, min_length: float = FRAME_MIN_LENGTH) -> None:
     check_points("start", start)
     check_points("goal", goal)
-    l = np.linalg.norm(_np(goal) - _np(start), axis=-1)
+    l = np.linalg.norm(to_numpy(goal) - to_numpy(start), axis=-1)
     if np.any(l < min_length):
         raise ValueError(f"degenerate query: |goal - start| = {float(np.min(l)):.3g} < {min_length:g}, "
                          "start and goal (nearly) coincide so the query defines no frame")
@@ -103,22 +104,3 @@ def check_scene(scene, atol: float = 1e-6) -> None:
         det = np.linalg.det(R)
         if np.any(det < 0):
             raise ValueError("scene.box_rotations contain a reflection (det < 0)")
-
-
-def check_endpoints_free(scene, start, goal, rho: float | None = None) -> None:
-    """Raise ValueError if start or goal (..., 3) is in collision, i.e. sdf(p) - rho < 0.
-
-    A planner cannot connect a point the robot cannot occupy; saying so beats a silent failure.
-    """
-    from ..constants import ROBOT_RADIUS
-    from .sdf import sdf
-    rho = ROBOT_RADIUS if rho is None else rho
-    check_scene(scene)
-    for name, p in (("start", start), ("goal", goal)):
-        check_points(name, p)
-        c = np.asarray(_np(sdf(np.asarray(_np(p), dtype=np.float64), scene, validate=False))) - rho
-        if np.any(c < 0):
-            i = np.unravel_index(int(np.argmin(c)), c.shape) if c.ndim else ()
-            where = f" at index {[int(j) for j in i]}" if c.ndim else ""
-            raise ValueError(f"{name} is in collision{where}: sdf - rho = {float(c.min()):.3g} < 0 "
-                             f"(robot radius {rho:g})")

@@ -24,6 +24,8 @@ import yaml
 from jsonargparse import ArgumentParser, Namespace
 
 from ..constants import CONFIG_DIR
+from ..frames.base import Frame
+from .module import PlannerModule
 
 ALLOWED_CLASS_PREFIXES: tuple[str, ...] = ("lit_symplan.",)
 BASE_CONFIG = CONFIG_DIR / "base.yaml"
@@ -69,7 +71,6 @@ def check_model_config(config: Any, origin: str = "model config") -> None:
 
 def configured_frame(frame):
     """The frame a config names, instantiated (frames are tiny and parameter-free)."""
-    from ..frames.base import Frame
     if isinstance(frame, Frame):
         return frame
     if isinstance(frame, Namespace):
@@ -101,7 +102,6 @@ def add_model_links(parser: ArgumentParser, prefix: str = "model") -> None:
 
 def model_parser(links: bool = True) -> ArgumentParser:
     """A parser for a ``model:`` section (PlannerModule init args)."""
-    from .module import PlannerModule
     parser = ArgumentParser(exit_on_error=False)
     parser.add_class_arguments(PlannerModule, "model", fail_untyped=False)
     if links:
@@ -143,7 +143,6 @@ def config_parser() -> ArgumentParser:
     Accepts the same YAML as the CLI (``trainer`` / ``data`` sections are carried as plain
     dicts and ignored), so ``Planner.from_config`` builds exactly the model ``fit`` would.
     """
-    from .module import PlannerModule
     defaults = [str(BASE_CONFIG)] if BASE_CONFIG.is_file() else []
     parser = ArgumentParser(exit_on_error=False, default_config_files=defaults)
     parser.add_argument("--config", action="config")

@@ -117,7 +117,7 @@ class PlannerModule(pl.LightningModule):
         self.field = field
         self.objective = objective
         self.augmentation = augmentation
-        # Under LightningCLI (or PlannerModule.from_config) this stores the plain config dict;
+        # Under LightningCLI (or lightning.build_module) this stores the plain config dict;
         # a module built from Python objects keeps only its plain arguments (see is_plain).
         with warnings.catch_warnings():   # we strip objects ourselves, below
             warnings.filterwarnings("ignore", message=".*is an instance of `nn.Module`.*")
@@ -130,12 +130,6 @@ class PlannerModule(pl.LightningModule):
             self._rebuildable = True
 
     # ------------------------------------------------------------------ construction
-    @classmethod
-    def from_config(cls, config: dict) -> "PlannerModule":
-        """Build from a ``model:`` config dict (class_path / init_args), keeping it as hparams."""
-        from .config import build_module
-        return build_module(config)
-
     @property
     def name(self) -> str:
         return str(self.hparams.get("name", "planner"))
@@ -227,7 +221,7 @@ class PlannerModule(pl.LightningModule):
         if not self._rebuildable:
             rank_zero_warn("PlannerModule was built from Python objects, so its checkpoint stores no model "
                            "config and Planner.from_checkpoint cannot rebuild it; build it with "
-                           "PlannerModule.from_config(...) or the CLI.")
+                           "lit_symplan.lightning.build_module(config) or the CLI.")
         hp = checkpoint.get("hyper_parameters", {})
         bad = [k for k, v in hp.items() if not is_plain(v)]
         for k in bad:   # never pickle objects into a checkpoint
