@@ -22,9 +22,9 @@ from __future__ import annotations
 
 import torch
 
+from .sdf import check_endpoints_free
 from .se3 import apply_points, quat_to_matrix
 from .so3 import matrix_to_quat, quat_conj, quat_exp, quat_log, quat_mul, quat_normalize, random_quaternion
-from .sdf import check_endpoints_free
 from .validate import check_in_workspace
 
 
