@@ -4,8 +4,8 @@
              [--ray-address ADDR] [--no-progress]
     generate --verify DIR
 
-A preset that says ``space: se3`` (configs/data/rigid_*.yaml) generates rigid-body pose shards
-(``data.rigid_generate``); every other preset, point-mass shards.
+A preset that says ``space: se3`` (configs/data/rigid_*.yaml) generates rigid-body pose shards,
+through the same pipeline (workers, Ray, resume, manifest) as the point-mass presets.
 Rerunning the same command resumes where a killed run stopped. Exit status: 0 when the
 dataset is complete (or verifies), 1 when verification finds a bad path or file, 2 on bad input.
 """
@@ -31,22 +31,6 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
-def _preset_space(path) -> str:
-    """The ``space`` a data preset names: "se3" (the rigid body) or "r3" (the default)."""
-    from pathlib import Path
-
-    import yaml
-    p = Path(path)
-    try:
-        raw = yaml.safe_load(p.read_text()) if p.is_file() else None
-    except yaml.YAMLError:
-        return "r3"                       # the point-mass loader reports the YAML error in one line
-    space = raw.get("space", "r3") if isinstance(raw, dict) else "r3"
-    if space not in ("r3", "se3"):
-        raise ValueError(f"config {p}: space must be r3 (point mass) or se3 (rigid body), got {space!r}")
-    return space
-
-
 def main(argv=None, command: str = "generate") -> int:
     args = build_parser().parse_args(argv)
     if args.verify:
@@ -55,11 +39,6 @@ def main(argv=None, command: str = "generate") -> int:
         rep = verify_dataset(args.verify, progress=not args.no_progress)
         print(rep.table())
         return 0 if rep.ok else 1
-    if _preset_space(args.config) == "se3":
-        from ..data.rigid_generate import generate as generate_rigid
-        if args.workers is not None or args.backend not in (None, "local"):
-            raise ValueError("rigid presets (space: se3) generate in this process: drop --workers/--backend")
-        return generate_rigid(args.config, args.out, progress=not args.no_progress)
     from ..data.config import load_config
     from ..data.generate import generate
 

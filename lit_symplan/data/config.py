@@ -2,6 +2,8 @@
 
 Keys (everything else is an error naming the unknown key)::
 
+    space: r3                    # r3: the point mass; se3: the rigid L body (pose shards), see
+                                 # data.expert_data; with se3 the planner plans poses (RigidExpert)
     seed: 0                      # planner randomness: pair p of env e uses rng(seed, e, p)
     splits:                      # split name -> environment range ('0-249' or a list of ints);
                                  # held-out envs 250..299 only in a split named 'heldout'
@@ -22,10 +24,11 @@ Keys (everything else is an error naming the unknown key)::
     backend: local               # local | ray (CLI --backend overrides)
     ray_address: null            # ray.init(address=...); null starts a local Ray
 
-Only ``seed, splits, pairs_per_env, runs_per_pair, reversals, min_valid_runs, planner, scene``
-determine the data; their canonical JSON hashes to ``config_hash``, stored in every shard so a
-rerun never mixes shards of two configs. ``chunk_pairs`` and the execution keys do not change a
-single byte of the output (per-pair seeding), which the tests check.
+Only ``space, seed, splits, pairs_per_env, runs_per_pair, reversals, min_valid_runs, planner,
+scene`` determine the data; their canonical JSON (with the space's ``fingerprint``, e.g. the
+body's sphere offsets; ``space`` is left out when it is r3) hashes to ``config_hash``, stored
+in every shard so a rerun never mixes shards of two configs. ``chunk_pairs`` and the execution
+keys do not change a single byte of the output (per-pair seeding), which the tests check.
 """
 from __future__ import annotations
 
@@ -39,11 +42,12 @@ from typing import Any
 
 from ..benchmark import parse_env_range
 from ..constants import HELDOUT_ENVS, N_ENVS
+from .expert_data import EXPERT_DATA, ExpertData, PointMassData, expert_data
 
 HELDOUT_SPLIT = "heldout"   # the one split that may (and must only) hold environments 250..299
 
 BACKENDS = ("local", "ray")
-DATA_KEYS = ("seed", "splits", "pairs_per_env", "runs_per_pair", "reversals", "min_valid_runs",
+DATA_KEYS = ("space", "seed", "splits", "pairs_per_env", "runs_per_pair", "reversals", "min_valid_runs",
              "planner", "scene")
 SCENE_DEFAULTS = {"n_spheres": 20, "n_boxes": 20, "seed": 0, "size_scale": 1.0}
 
@@ -63,6 +67,7 @@ class GenerateConfig:
     workers: int | None = None             # None: os.cpu_count()
     backend: str = "local"
     ray_address: str | None = None
+    space: str = "r3"
 
     # ---------------------------------------------------------------- derived
     @property
@@ -91,13 +96,20 @@ class GenerateConfig:
         lo = chunk * self.chunk_pairs
         return range(lo, min(lo + self.chunk_pairs, self.pairs_per_env))
 
+    @property
+    def expert_data(self) -> ExpertData:
+        """What differs between the spaces' data (pairs, dense check, shard keys)."""
+        return expert_data(self.space)
+
     def data_dict(self) -> dict:
-        """The keys that determine the data (JSON-safe)."""
+        """The keys that determine the data (JSON-safe); ``space`` only when it is not r3, so
+        point-mass datasets keep the hash they were generated with."""
         d = dataclasses.asdict(self)
-        return {k: d[k] for k in DATA_KEYS}
+        return {k: d[k] for k in DATA_KEYS if k != "space" or d[k] != PointMassData.name}
 
     def config_hash(self) -> str:
-        blob = json.dumps(self.data_dict(), sort_keys=True, separators=(",", ":"))
+        blob = json.dumps(self.data_dict() | self.expert_data.fingerprint(), sort_keys=True,
+                          separators=(",", ":"))
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
     def as_dict(self) -> dict:
@@ -129,6 +141,15 @@ class GenerateConfig:
             kw["reversals"] = raw["reversals"]
         if "scene" in raw:
             kw["scene"] = _parse_scene(raw["scene"], source)
+        if "space" in raw:
+            if not isinstance(raw["space"], str):
+                raise ValueError(f"{source}: 'space' must be one of {sorted(EXPERT_DATA)}, got "
+                                 f"{raw['space']!r}")
+            try:
+                expert_data(raw["space"])
+            except ValueError as exc:
+                raise ValueError(f"{source}: {exc}") from None
+            kw["space"] = raw["space"]
         if "backend" in raw:
             kw["backend"] = _backend(raw["backend"], source)
         for k in ("out", "ray_address"):

@@ -1,8 +1,8 @@
 """Expert shards as a LightningDataModule: (environment, pair, path) triples, scenes gathered per batch.
 
-Either shard type: point-mass shards give paths (B, 64, 3), rigid-body shards
-(``rigid_shards``, ``state_space`` "se3") pose paths (B, 64, 7) from ``paths_pose``;
-``space_name`` says which, and one module never mixes them.
+Either shard type: point-mass shards give paths (B, 64, 3), pose shards (``expert_data``,
+``state_space`` "se3") pose paths (B, 64, 7) from ``paths_pose``; ``space_name`` says which,
+and one module never mixes them.
 
 Environments 250..299 are held out and are only read by ``test``. Training uses
 the first ``train_envs`` shards with env < 250 that are not validation environments;
@@ -11,11 +11,16 @@ validation uses ``val_envs`` (an explicit list, or the N highest-index shards in
 Memory: the paper's 250 x 600 pairs x 30 paths x 64 x 3 waypoints are ~3.5 GB in float32,
 ~6.9 GB in the shards' float64. ``prepare_data`` therefore converts each selected shard once
 into a float32 ``.npy`` cache beside it (``<root>/.f32cache/``, validated through
-``load_shard``, atomic, keyed by the shard's sha256 and a stamp that any change to the file
-moves) and ``setup`` opens those caches memory-mapped, so worker processes share pages and only
-touched paths are read. With ``<root>/manifest.json`` (what ``generate`` writes) every shard read
-must be one of its finished environments with the sha256 recorded there; a shard changed after
-generate wrote it is refused. A directory without a manifest is read unchecked, with a warning.
+``load_shard``, atomic) and ``setup`` opens those caches memory-mapped, so worker processes
+share pages and only touched paths are read. With ``<root>/manifest.json`` (what ``generate``
+writes) every shard read must be one of its finished environments with the sha256 recorded
+there; a shard changed after generate wrote it is refused. A directory without a manifest is
+read unchecked, with a warning.
+
+The cache is trusted no more than the shard: its ``env_XXXX.json`` records the sha256 of the
+shard it was built from (which must be the manifest's) and of each cache file, and every use
+(``prepare_data``, ``setup``) rehashes the cache files against it, so an edited
+``.paths.npy`` or ``.scene.npz`` is rebuilt from the (checked) shard, never trained on.
 
 Each environment's scene is held once, stacked and padded into a torch float32 batch
 ``Scene`` (E, ...); a training batch (the dict the objectives consume, see ``collate``)
@@ -40,12 +45,13 @@ from torch.utils.data import DataLoader, Dataset, Sampler
 
 from ..constants import HELDOUT_START
 from ..geometry.scene import SCENE_KEYS, Scene
-from .rigid_shards import check_pose_shard, is_pose_shard
+from .expert_data import shard_space
+from .manifest import read_manifest, sha256_file
 from .shards import atomic_write_bytes, atomic_write_json, load_shard, shard_name
 
 VAL_POOL = range(HELDOUT_START - 10, HELDOUT_START)   # where a validation *count* draws from (every preset's)
 _SHARD_RE = re.compile(r"^env_(\d{4,})\.npz$")
-CACHE_VERSION = 2
+CACHE_VERSION = 3
 ENDPOINT_ATOL = 1e-5
 
 
@@ -61,6 +67,9 @@ def list_shards(root: Union[str, Path]) -> dict[int, Path]:
 
 
 # ---------------------------------------------------------------------------------- cache
+CACHE_FILES = ("paths", "scene")          # the cache's data files; "meta" describes them
+
+
 def _cache_paths(cache_dir: Path, env: int) -> dict[str, Path]:
     stem = f"env_{env:04d}"
     return {"paths": cache_dir / f"{stem}.paths.npy", "meta": cache_dir / f"{stem}.json",
@@ -69,14 +78,13 @@ def _cache_paths(cache_dir: Path, env: int) -> dict[str, Path]:
 
 def _shard_stamp(shard: Path) -> dict:
     """What any change to the file changes: rewriting it, or resetting its mtime, moves ctime."""
-    st = shard.stat()
+    st = Path(shard).stat()
     return {"version": CACHE_VERSION, "size": st.st_size, "mtime_ns": st.st_mtime_ns,
             "ctime_ns": st.st_ctime_ns, "inode": st.st_ino}
 
 
 def manifest_sha256(root: Path) -> dict[int, str] | None:
     """{env: sha256} of the shards ``generate`` finished under root, or None without a manifest."""
-    from .manifest import read_manifest
     man = read_manifest(root)
     if man is None:
         return None
@@ -106,7 +114,6 @@ def _oriented_endpoints(d: dict, shard: Path) -> tuple[np.ndarray, np.ndarray]:
 def build_cache(shard: Path, cache_dir: Path, sha256: str | None = None) -> None:
     """Validate one shard (its sha256 against ``sha256`` when given, load_shard, endpoint check)
     and write its float32 cache atomically, keyed by the shard's sha256 and stamp."""
-    from .manifest import sha256_file
     shard = Path(shard)
     stamp = _shard_stamp(shard)             # before reading: a change while we read moves it
     digest = sha256_file(shard)
@@ -119,10 +126,9 @@ def build_cache(shard: Path, cache_dir: Path, sha256: str | None = None) -> None
     if f"env_{env:04d}.npz" != shard.name:
         raise ValueError(f"shard {shard} holds env_index {env}, which does not match its file name")
     cp = _cache_paths(cache_dir, env)
-    space = "se3" if is_pose_shard(d) else "r3"
-    if space == "se3":
-        check_pose_shard(d, shard)
-    paths32 = np.ascontiguousarray(d["paths_pose" if space == "se3" else "paths"], dtype=np.float32)
+    data = shard_space(d)
+    paths32 = np.ascontiguousarray(data.states(d, shard)[2], dtype=np.float32)         # (R, M, 64, D)
+    space = data.name
     atomic_write_bytes(cp["paths"], lambda f: np.save(f, paths32))
     R, M = d["paths"].shape[:2]
     n_valid = np.asarray(d.get("n_valid", np.full(R, M)), np.int64)
@@ -135,11 +141,13 @@ def build_cache(shard: Path, cache_dir: Path, sha256: str | None = None) -> None
     scene = {k: np.asarray(d[k], np.float64) for k in SCENE_KEYS}
     atomic_write_bytes(cp["scene"], lambda f: np.savez(f, **scene, row_valid=n_valid, row_pair=pair_index,
                                                         space=np.array(space)))
-    atomic_write_json(cp["meta"], {**stamp, "sha256": digest, "shape": list(paths32.shape)})
+    atomic_write_json(cp["meta"], {**stamp, "sha256": digest, "shape": list(paths32.shape),
+                                   "files": {k: sha256_file(cp[k]) for k in CACHE_FILES}})
 
 
 def cache_is_fresh(shard: Path, cache_dir: Path, env: int, sha256: str | None = None) -> bool:
-    """The cache was built from this very file (stamp) and, when given, from these bytes (sha256)."""
+    """The cache was built from this very file (stamp) and, when given, from these bytes
+    (sha256), and its own files are the bytes it wrote (their sha256, recomputed now)."""
     cp = _cache_paths(cache_dir, env)
     if not all(p.exists() for p in cp.values()):
         return False
@@ -149,7 +157,10 @@ def cache_is_fresh(shard: Path, cache_dir: Path, env: int, sha256: str | None = 
         return False
     stamp = _shard_stamp(shard)
     same_file = all(meta.get(k) == v for k, v in stamp.items())
-    return same_file and (sha256 is None or meta.get("sha256") == sha256)
+    if not (same_file and (sha256 is None or meta.get("sha256") == sha256)):
+        return False
+    files = meta.get("files") or {}
+    return all(files.get(k) == sha256_file(cp[k]) for k in CACHE_FILES)
 
 
 # ---------------------------------------------------------------------------------- dataset
@@ -299,10 +310,11 @@ class ExpertDataModule(pl.LightningDataModule):
         self.shards = shards
         self.val_env_ids = self._choose_val(val_envs, sorted(shards))
         candidates = [e for e in sorted(shards) if e not in set(self.val_env_ids)]
-        if len(candidates) < train_envs:
-            raise ValueError(f"train_envs={train_envs} but {str(root)!r} holds only {len(candidates)} "
-                             "training "
-                             f"shards (env < {HELDOUT_START}, excluding validation envs {self.val_env_ids})")
+        if train_envs > len(candidates):         # never topped up from validation or held-out shards
+            shown = candidates if len(candidates) <= 12 else candidates[:6] + ["..."] + candidates[-3:]
+            raise ValueError(f"train_envs={train_envs} exceeds the {len(candidates)} training candidates "
+                             f"under {str(root)!r} (shards with env < {HELDOUT_START}, validation envs "
+                             f"{self.val_env_ids} excluded): {shown}")
         self.train_env_ids = candidates[:train_envs]
         self.cache_dir = Path(cache_dir) if cache_dir else self.root / ".f32cache"
         self.sha256 = manifest_sha256(self.root)
@@ -319,6 +331,7 @@ class ExpertDataModule(pl.LightningDataModule):
         self.test_env_ids = sorted(self.heldout_shards if test_envs is None else {int(e) for e in test_envs})
         self.test_set = None
         self.space_name: Optional[str] = None    # "r3" or "se3", read off the shards by setup
+        self._checked: dict[int, tuple] = {}      # env -> file stamps when this process last hashed it
         self._ready = False
 
     @staticmethod
@@ -366,8 +379,16 @@ class ExpertDataModule(pl.LightningDataModule):
 
     def _ensure_cache(self, shard: Path, env: int) -> None:
         want = self._expected_sha256(env)
+        if self._checked.get(env) == self._stamps(shard, env):
+            return              # hashed by this process already, and no file has changed since
         if not cache_is_fresh(shard, self.cache_dir, env, want):
             build_cache(shard, self.cache_dir, want)
+        self._checked[env] = self._stamps(shard, env)
+
+    def _stamps(self, shard: Path, env: int) -> tuple:
+        cp = _cache_paths(self.cache_dir, env)
+        files = [shard] + [cp[k] for k in ("meta",) + CACHE_FILES]
+        return tuple(tuple(_shard_stamp(f).values()) if f.exists() else None for f in files)
 
     def _load_group(self, shards: dict[int, Path], envs: list[int]) -> Scene:
         """Validate/cache these envs, read their row info; return their stacked float32 scenes."""

@@ -1,21 +1,24 @@
 """One unit of generation work: the expert runs of a chunk of start-goal pairs of one env.
 
-For pair p of environment e (``benchmark.training_pairs(e, P)[p]``) the planner is run
+Every state space runs through here; what differs (the pairs, the dense check, D = 3 for the
+point mass or 7 for poses) comes from the config's ``ExpertData`` (``data.expert_data``).
+For pair p of environment e (``expert_data.pairs(e, P, ...)[p]``) the planner is run
 ``runs_per_pair`` times with one generator ``np.random.default_rng([seed, e, p, PAIR_STREAM])``,
 so a pair's paths depend on (config, e, p) alone, never on the worker, the chunking or the
 order in which work is done. Every returned path is filtered before it is stored:
 
-    valid(x)  <=>  success claimed, x is a finite (64, 3) array,
+    valid(x)  <=>  success claimed, x is a finite (64, D) array of valid states,
                    |x_0 - s|_inf <= ENDPOINT_ATOL, |x_63 - g|_inf <= ENDPOINT_ATOL,
-                   min over the polyline resampled at 0.01 of sdf - rho >= 0, for x and reversed x
+                   the space's dense-check clearance >= 0, for x and reversed x
 
-(the dense check of ``geometry.compiled.paths_min_sdf``; both directions are checked so that
+(``ExpertData.clearance``: sdf - rho along the polyline resampled at 0.01 for the point mass,
+the five body spheres along the SE(3) geodesics for poses; both directions are checked so that
 ``--verify`` on the stored reversal can never disagree by a rounding of the sample points).
 A run that fails any test counts as a failure under a reason; it is never retried. A pair
 keeps its V valid runs when V >= min_valid_runs and is dropped (and counted) otherwise.
 
 Rows written for a kept pair, with M = runs_per_pair (the shard layout of ``generate.py``):
-    forward row:  start = s, goal = g, paths[j] = valid[j mod V]                    (M, 64, 3)
+    forward row:  start = s, goal = g, paths[j] = valid[j mod V]                    (M, 64, D)
     reverse row:  start = g, goal = s, paths[j] = valid[j mod V][::-1]   (if reversals)
 with ``n_valid = V``: entries j >= V repeat earlier ones, so a consumer can take paths[:V].
 The chunk is written atomically to ``<out>/.partial/env_XXXX/chunk_YYYY.npz``.
@@ -29,11 +32,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..benchmark import make_scene, training_pairs
-from ..constants import N_WAYPOINTS, ROBOT_RADIUS, SPACING
-from ..geometry.compiled import paths_min_sdf, scene_arrays
+from ..benchmark import make_scene
+from ..constants import N_WAYPOINTS
 from ..planners.base import PlanResult
 from .config import GenerateConfig, build_planner
+from .expert_data import ExpertData
 from .shards import atomic_write_bytes, savez_deterministic
 
 PAIR_STREAM = 101            # keeps planner draws apart from the benchmark's scene/pair streams
@@ -60,9 +63,9 @@ def env_scene(cfg: GenerateConfig, env: int):
 
 
 def env_scene_and_pairs(cfg: GenerateConfig, env: int):
-    """The scene of env and its P training pairs -> (Scene, start (P,3), goal (P,3))."""
+    """The scene of env and its P training pairs -> (Scene, start (P,D), goal (P,D))."""
     scene = env_scene(cfg, env)
-    start, goal = training_pairs(env, cfg.pairs_per_env, seed=cfg.scene["seed"], scene=scene)
+    start, goal = cfg.expert_data.pairs(env, cfg.pairs_per_env, cfg.scene["seed"], scene)
     return scene, start, goal
 
 
@@ -92,9 +95,9 @@ def _call_planner(planner, scene, s, g, n: int, rng) -> list[PlanResult]:
     return out
 
 
-def filter_runs(results: list[PlanResult], s, g, arrs, rho: float = ROBOT_RADIUS,
-                spacing: float = SPACING) -> tuple[list[np.ndarray], Counter]:
-    """Keep the runs that pass ``valid`` (module docstring) -> (paths [(64,3)], failure reasons)."""
+def filter_runs(results: list[PlanResult], s, g, space: ExpertData,
+                scene) -> tuple[list[np.ndarray], Counter]:
+    """Keep the runs that pass ``valid`` (module docstring) -> (paths [(64,D)], failure reasons)."""
     fails: Counter = Counter()
     cands = []
     for res in results:
@@ -102,7 +105,7 @@ def filter_runs(results: list[PlanResult], s, g, arrs, rho: float = ROBOT_RADIUS
             fails[_reason(res)] += 1
             continue
         x = None if res.path is None else np.asarray(res.path, np.float64)
-        if x is None or x.shape != (N_WAYPOINTS, 3) or not np.all(np.isfinite(x)):
+        if x is None or not space.check_states(x):
             fails["bad_output"] += 1
         elif np.abs(x[0] - s).max() > ENDPOINT_ATOL or np.abs(x[-1] - g).max() > ENDPOINT_ATOL:
             fails["endpoints"] += 1
@@ -111,9 +114,9 @@ def filter_runs(results: list[PlanResult], s, g, arrs, rho: float = ROBOT_RADIUS
     if not cands:
         return [], fails
     both = np.stack(cands + [c[::-1] for c in cands])
-    d = paths_min_sdf(np.ascontiguousarray(both), float(spacing), *arrs)
+    c = space.clearance(both, scene)                                       # (2K,)
     k = len(cands)
-    ok = (d[:k] >= rho) & (d[k:] >= rho)
+    ok = (c[:k] >= 0) & (c[k:] >= 0)
     fails["dense_check"] += int((~ok).sum())
     return [c for c, o in zip(cands, ok) if o], +fails
 
@@ -132,7 +135,7 @@ def run_chunk(cfg_dict: dict, out: str, env: int, chunk: int, single_thread: boo
     cfg = GenerateConfig.from_dict(cfg_dict, source="worker config")
     planner = build_planner(cfg.planner)
     scene, starts, goals = env_scene_and_pairs(cfg, env)
-    arrs = scene_arrays(scene)
+    space, D = cfg.expert_data, cfg.expert_data.dim
     M = cfg.runs_per_pair
     rows = {k: [] for k in CHUNK_KEYS}
     fails: Counter = Counter()
@@ -141,13 +144,13 @@ def run_chunk(cfg_dict: dict, out: str, env: int, chunk: int, single_thread: boo
         s, g = starts[p], goals[p]
         results = _call_planner(planner, scene, s, g, M, pair_rng(cfg.seed, env, p))
         errors += [r.info["error"] for r in results if "error" in (r.info or {})][:1]
-        valid, f = filter_runs(results, s, g, arrs)
+        valid, f = filter_runs(results, s, g, space, scene)
         fails.update(f)
         runs_ok += len(valid)
         if len(valid) < cfg.min_valid_runs:
             dropped.append(p)
             continue
-        fwd = np.stack([valid[j % len(valid)] for j in range(M)])          # (M, 64, 3)
+        fwd = np.stack([valid[j % len(valid)] for j in range(M)])          # (M, 64, D)
         for rev in ((False, True) if cfg.reversals else (False,)):
             rows["start"].append(g if rev else s)
             rows["goal"].append(s if rev else g)
@@ -161,9 +164,9 @@ def run_chunk(cfg_dict: dict, out: str, env: int, chunk: int, single_thread: boo
         raise RuntimeError(f"planner raised on every run of env {env} chunk {chunk}: "
                            f"{errors[0] if errors else '?'}")
     arrays = {
-        "start": np.asarray(rows["start"], np.float64).reshape(-1, 3),
-        "goal": np.asarray(rows["goal"], np.float64).reshape(-1, 3),
-        "paths": np.asarray(rows["paths"], np.float64).reshape(-1, M, N_WAYPOINTS, 3),
+        "start": np.asarray(rows["start"], np.float64).reshape(-1, D),
+        "goal": np.asarray(rows["goal"], np.float64).reshape(-1, D),
+        "paths": np.asarray(rows["paths"], np.float64).reshape(-1, M, N_WAYPOINTS, D),
         "n_valid": np.asarray(rows["n_valid"], np.int64),
         "pair_index": np.asarray(rows["pair_index"], np.int64),
         "reversed": np.asarray(rows["reversed"], bool),

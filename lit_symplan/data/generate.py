@@ -1,4 +1,5 @@
-"""Expert dataset generation: per-environment shards, resumable, on processes or Ray.
+"""Expert dataset generation for every state space: per-environment shards, resumable, on
+processes or Ray.
 
     generate(cfg, out) -> GenerationSummary
 
@@ -7,7 +8,8 @@ Shard ``env_XXXX.npz`` (plain numpy; written by ``shards.save_shard``) holds the
 M = ``runs_per_pair`` paths per row::
 
     start (R, 3), goal (R, 3)          every path of row r runs start[r] -> goal[r]
-    paths (R, M, 64, 3)                world-frame waypoints, float64
+    paths (R, M, 64, 3)                world-frame waypoints (positions), float64
+    (pose shards, ``space: se3``: also start_pose, goal_pose, paths_pose ... 7; see expert_data)
     n_valid (R,)                       paths[r, :n_valid[r]] are distinct runs; later entries
                                        repeat them cyclically (failed runs are padding)
     pair_index (R,)                    which training pair (``training_pairs(env, P)[k]``)
@@ -19,11 +21,18 @@ M = ``runs_per_pair`` paths per row::
 
 Resumption: work is split into (env, chunk-of-pairs) tasks. A finished chunk is a file under
 ``DIR/.partial/``; once all chunks of an env exist they are joined into the shard (atomic
-rename) and the partial files removed. A rerun skips envs whose shard loads cleanly with this
-config's hash, reuses finished chunks, and redoes only the rest: killing the run at any moment
-loses at most the chunks in flight, and the result is byte-identical to an uninterrupted run
-(per-pair seeding, deterministic zip). A shard that does not load, or that belongs to another
-config, stops the run before any work with an error naming the file.
+rename) and the partial files removed. A rerun skips an env only when its shard is the file
+the manifest recorded (same sha256), reuses finished chunks, and redoes only the rest: killing
+the run at any moment loses at most the chunks in flight, and the result is byte-identical to
+an uninterrupted run (per-pair seeding, deterministic zip). A shard the manifest does not
+vouch for (no manifest, or no entry: a kill between the shard's rename and the manifest
+write, or a deleted manifest) is never taken on its own word: the env is generated again from
+the config and seed, and the shard is kept only if it is byte-identical to that; otherwise the
+run stops with an error naming the file. A shard that does not load, that belongs to another
+config, or that differs from its manifest entry stops the run before any work, likewise.
+
+The whole run holds ``lock.output_lock(out)``: a second run on one directory is refused in
+one line naming the first, before it writes anything.
 """
 from __future__ import annotations
 
@@ -40,6 +49,7 @@ import numpy as np
 from .backends import execute
 from .config import GenerateConfig, build_planner
 from .expert_runs import CHUNK_KEYS, chunk_path, env_scene, load_chunk, partial_dir
+from .lock import output_lock
 from .manifest import new_manifest, read_manifest, sha256_file, write_manifest
 from .shards import load_shard, save_shard, shard_name
 
@@ -105,8 +115,9 @@ def _entry_from_shard(cfg: GenerateConfig, path: Path, d: dict | None = None, se
             "failures": st["failures"], "seconds": seconds}
 
 
-def assemble_shard(cfg: GenerateConfig, out: Path, env: int) -> dict:
-    """Join an env's chunk files into its shard (atomic), drop the partials, return its manifest entry."""
+def assemble_shard(cfg: GenerateConfig, out: Path, env: int, path: Path | None = None) -> dict:
+    """Join an env's chunk files into its shard (atomic; at ``path``, default ``out/env_XXXX.npz``),
+    return its manifest entry. The partial files are removed only when the shard is the real one."""
     h = cfg.config_hash()
     parts = [load_chunk(chunk_path(out, env, c), h, cfg.chunk_range(c)) for c in range(cfg.n_chunks)]
     missing = [c for c, p in enumerate(parts) if p is None]
@@ -119,13 +130,33 @@ def assemble_shard(cfg: GenerateConfig, out: Path, env: int) -> dict:
     stats = {"pairs": cfg.pairs_per_env, "runs": sum(st["runs"] for _, st in parts),
              "runs_ok": sum(st["runs_ok"] for _, st in parts), "failures": dict(sorted(fails.items())),
              "dropped_pairs": dropped}
-    scene = env_scene(cfg, env)
-    path = out / shard_name(env)
-    save_shard(path, scene, arrays.pop("start"), arrays.pop("goal"), arrays.pop("paths"), env,
-               **arrays, dropped_pairs=np.asarray(dropped, np.int64), config_hash=np.asarray(h),
+    states = cfg.expert_data.shard_arrays(arrays.pop("start"), arrays.pop("goal"), arrays.pop("paths"))
+    final = path is None
+    path = out / shard_name(env) if final else path
+    save_shard(path, env_scene(cfg, env), states.pop("start"), states.pop("goal"), states.pop("paths"), env,
+               **states, **arrays, dropped_pairs=np.asarray(dropped, np.int64), config_hash=np.asarray(h),
                stats=np.asarray(json.dumps(stats, sort_keys=True)))
-    shutil.rmtree(partial_dir(out, env), ignore_errors=True)
+    if final:
+        shutil.rmtree(partial_dir(out, env), ignore_errors=True)
     return _entry_from_shard(cfg, path, seconds=sum(st["seconds"] for _, st in parts))
+
+
+def confirm_shard(cfg: GenerateConfig, out: Path, env: int) -> dict:
+    """An existing shard the manifest does not vouch for, against the env regenerated from the
+    config and seed (its chunks are finished): the manifest entry when byte-identical, else a
+    ValueError naming the file. The regenerated chunks are kept either way until it is settled,
+    so after the user deletes a refused shard the rerun only joins them."""
+    path = out / shard_name(env)
+    fresh = partial_dir(out, env) / "regenerated.npz"
+    entry = assemble_shard(cfg, out, env, path=fresh)
+    found = sha256_file(path)
+    fresh.unlink()
+    if found != entry["sha256"]:
+        raise ValueError(f"shard {path} is not what this config and seed generate (sha256 {found[:12]}..., "
+                         f"regenerated {entry['sha256'][:12]}...): it was changed after it was written; "
+                         f"delete it and rerun to replace it")
+    shutil.rmtree(partial_dir(out, env), ignore_errors=True)
+    return entry | {"shard": path.name}
 
 
 def generate(cfg: GenerateConfig, out=None, workers: int | None = None, backend: str | None = None,
@@ -141,8 +172,37 @@ def generate(cfg: GenerateConfig, out=None, workers: int | None = None, backend:
             import ray  # noqa: F401
         except ImportError:
             raise ValueError("--backend ray needs Ray: pip install 'lit_symplan[ray]'") from None
-    out = Path(cfg.out)
-    out.mkdir(parents=True, exist_ok=True)
+    with output_lock(cfg.out, "generate"):
+        return _generate(cfg, Path(cfg.out), progress)
+
+
+def _plan_work(cfg: GenerateConfig, out: Path, man: dict, summary: GenerationSummary):
+    """Everything that can fail on existing files fails here, before any planning.
+
+    -> (todo {env: chunks to run}, suspect [envs whose existing shard must be regenerated and
+    compared]); skipped envs go to ``summary.envs_skipped``.
+    """
+    h = cfg.config_hash()
+    todo: dict[int, list[int]] = {}
+    suspect: list[int] = []
+    for env in cfg.envs:
+        path = out / shard_name(env)
+        recorded = man["envs"].pop(str(env), None)
+        if _existing_shard(path, h):
+            if recorded is not None and sha256_file(path) != recorded.get("sha256"):
+                raise ValueError(f"shard {path} is not the file this dataset's manifest recorded (sha256 "
+                                 f"differs): it changed after it was written; delete it to regenerate")
+            if recorded is not None:
+                man["envs"][str(env)] = recorded
+                summary.envs_skipped.append(env)
+                continue
+            suspect.append(env)        # killed between rename and manifest write, or manifest lost
+        todo[env] = [c for c in range(cfg.n_chunks)
+                     if load_chunk(chunk_path(out, env, c), h, cfg.chunk_range(c)) is None]
+    return todo, suspect
+
+
+def _generate(cfg: GenerateConfig, out: Path, progress: bool) -> GenerationSummary:
     h = cfg.config_hash()
     man = read_manifest(out)
     if man is not None and man["config_hash"] != h:
@@ -153,23 +213,8 @@ def generate(cfg: GenerateConfig, out=None, workers: int | None = None, backend:
         fresh["envs"] = {k: v for k, v in man["envs"].items() if int(k) in cfg.split_of}
         fresh["wall_seconds"] = float(man.get("wall_seconds", 0.0))
     man = fresh
-
-    # Everything that can fail on existing files fails here, before any planning.
-    todo: dict[int, list[int]] = {}
     summary = GenerationSummary(out, man)
-    for env in cfg.envs:
-        path = out / shard_name(env)
-        if _existing_shard(path, h):
-            if str(env) not in man["envs"]:   # killed between the shard's rename and the manifest write
-                man["envs"][str(env)] = _entry_from_shard(cfg, path)
-            elif sha256_file(path) != man["envs"][str(env)].get("sha256"):
-                raise ValueError(f"shard {path} is not the file this dataset's manifest recorded (sha256 "
-                                 f"differs): it changed after it was written; delete it to regenerate")
-            summary.envs_skipped.append(env)
-            continue
-        man["envs"].pop(str(env), None)
-        todo[env] = [c for c in range(cfg.n_chunks)
-                     if load_chunk(chunk_path(out, env, c), h, cfg.chunk_range(c)) is None]
+    todo, suspect = _plan_work(cfg, out, man, summary)
     write_manifest(out, man)
 
     t0 = time.perf_counter()
@@ -182,10 +227,14 @@ def generate(cfg: GenerateConfig, out=None, workers: int | None = None, backend:
     failed = 0
 
     def finish(env: int) -> None:
-        man["envs"][str(env)] = assemble_shard(cfg, out, env)
+        if env in suspect:
+            man["envs"][str(env)] = confirm_shard(cfg, out, env)
+            summary.envs_skipped.append(env)
+        else:
+            man["envs"][str(env)] = assemble_shard(cfg, out, env)
+            summary.envs_generated.append(env)
         man["wall_seconds"] = fresh_wall + time.perf_counter() - t0
         write_manifest(out, man)
-        summary.envs_generated.append(env)
 
     fresh_wall = man["wall_seconds"]
     try:

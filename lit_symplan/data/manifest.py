@@ -3,6 +3,7 @@
 Top-level keys::
 
     format              "lit_symplan-expert-v1"
+    state_space         "r3" (point mass) or "se3" (poses), the config's ``space``
     generator_version   lit_symplan.benchmark.GENERATOR_VERSION (the scenes' generator)
     config, config_hash the full config and the hash of the keys that determine the data
     seeds               how every random draw is seeded (planner, scenes, pairs)
@@ -51,7 +52,7 @@ def layout(cfg: GenerateConfig) -> dict:
                          "dropped, counted in envs[e].pairs_dropped and listed in the shard's dropped_pairs",
         "extra_keys": {"n_valid": "(R,) int64", "pair_index": "(R,) int64, index into training_pairs(env, P)",
                        "reversed": "(R,) bool", "dropped_pairs": "(D,) int64", "config_hash": "() str",
-                       "stats": "() str, JSON"},
+                       "stats": "() str, JSON", **cfg.expert_data.extra_keys()},
     }
 
 
@@ -61,14 +62,15 @@ def seeds(cfg: GenerateConfig) -> dict:
         "scene_seed": cfg.scene["seed"],
         "planner_rng": f"numpy.random.default_rng([seed, env, pair, {PAIR_STREAM}]), one per pair, "
                        "shared by that pair's runs in order",
-        "pairs": "lit_symplan.benchmark.training_pairs(env, pairs_per_env, seed=scene_seed)",
+        "pairs": cfg.expert_data.pairs_doc,
         "scene": "lit_symplan.benchmark.make_scene(env, **config.scene)",
     }
 
 
 def new_manifest(cfg: GenerateConfig) -> dict:
-    return {"format": FORMAT, "generator_version": GENERATOR_VERSION, "lit_symplan_version": __version__,
-            "config": cfg.as_dict(), "config_hash": cfg.config_hash(), "seeds": seeds(cfg),
+    return {"format": FORMAT, "state_space": cfg.space, "generator_version": GENERATOR_VERSION,
+            "lit_symplan_version": __version__, "config": cfg.as_dict(), "config_hash": cfg.config_hash(),
+            "seeds": seeds(cfg),
             "layout": layout(cfg), "splits": {k: list(v) for k, v in cfg.splits.items()},
             "envs": {}, "counts": {}, "wall_seconds": 0.0, "complete": False}
 

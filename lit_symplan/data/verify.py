@@ -3,11 +3,14 @@
 For every shard ``env_XXXX.npz`` under DIR (those the manifest lists, plus any others):
 
 * it loads (``load_shard``: a corrupt or truncated file is reported by name), its env_index
-  matches its name, and its sha256 / config hash match the manifest when there is one;
+  matches its name, and its sha256 / config hash match the manifest;
+* the manifest exists and records it as finished: a shard it does not vouch for is a problem
+  (``generate`` regenerates such an env and compares before it records it);
 * its scene equals ``make_scene(env, **config.scene)`` (float64, exactly);
-* every path p of row r has |p_0 - start_r|_inf, |p_63 - goal_r|_inf <= ENDPOINT_ATOL;
-* every path is free: min over the polyline resampled at 0.01 of sdf >= rho
-  (``geometry.compiled.paths_min_sdf``), padding repeats included.
+* every path p of row r has |p_0 - start_r|_inf, |p_63 - goal_r|_inf <= ENDPOINT_ATOL (full
+  states: poses for a pose shard);
+* every path is free by its space's dense check (``ExpertData.clearance``: the point at
+  rho, or the five body spheres, along the path resampled at 0.01), padding repeats included.
 
 The report counts shards, paths, failures; ``ok`` is False when any check fails.
 """
@@ -21,8 +24,8 @@ import numpy as np
 
 from ..benchmark import make_scene
 from ..constants import ROBOT_RADIUS, SPACING
-from ..geometry.compiled import paths_min_sdf, scene_arrays
 from ..geometry.scene import SCENE_KEYS
+from .expert_data import shard_space
 from .expert_runs import ENDPOINT_ATOL
 from .generate import GENERATED_KEYS
 from .manifest import read_manifest, sha256_file
@@ -66,8 +69,7 @@ class VerifyReport:
         return "\n".join(lines)
 
 
-def _check_shard(path: Path, env: int, man: dict | None, rep: VerifyReport, rho: float,
-                 spacing: float) -> None:
+def _check_shard(path: Path, env: int, man: dict | None, rep: VerifyReport) -> None:
     try:
         d = load_shard(path)
     except ValueError as exc:
@@ -81,7 +83,10 @@ def _check_shard(path: Path, env: int, man: dict | None, rep: VerifyReport, rho:
         rep.problems.append(f"shard {path} lacks the generator's keys {missing}")
     if man is not None:
         entry = man["envs"].get(str(env))
-        if entry is not None and entry.get("sha256") and sha256_file(path) != entry["sha256"]:
+        if entry is None or not entry.get("sha256"):
+            rep.problems.append(f"shard {path} is not a finished environment of the manifest (no sha256 "
+                                "to check it against): rerun generate, which regenerates and compares it")
+        elif sha256_file(path) != entry["sha256"]:
             rep.problems.append(f"shard {path} does not match the sha256 in the manifest (modified after "
                                 "writing)")
         if "config_hash" in d and str(d["config_hash"]) != man["config_hash"]:
@@ -90,7 +95,15 @@ def _check_shard(path: Path, env: int, man: dict | None, rep: VerifyReport, rho:
         ref = make_scene(env, **man["config"]["scene"])
         if not all(np.array_equal(getattr(ref, k), d[k]) for k in SCENE_KEYS):
             rep.problems.append(f"shard {path} holds a scene that differs from make_scene({env})")
-    paths, start, goal = d["paths"], d["start"], d["goal"]                 # (R,M,64,3), (R,3), (R,3)
+    try:
+        space = shard_space(d)
+        start, goal, paths = space.states(d, path)                         # (R,D), (R,D), (R,M,64,D)
+    except ValueError as exc:
+        rep.problems.append(f"shard {path}: {exc}")
+        return
+    if man is not None and space.name != man.get("state_space", "r3"):
+        rep.problems.append(f"shard {path} holds {space.name} data in a {man.get('state_space', 'r3')} "
+                            "dataset")
     R, M = paths.shape[:2]
     n = R * M
     rep.paths_checked += n
@@ -104,9 +117,7 @@ def _check_shard(path: Path, env: int, man: dict | None, rep: VerifyReport, rho:
         rep.problems.append(f"shard {path}: {int(bad_end.sum())} paths do not join their row's start and "
                             "goal "
                             f"(first: row {r}, path {m})")
-    dmin = paths_min_sdf(np.ascontiguousarray(paths.reshape(n, -1, 3)), float(spacing),
-                         *scene_arrays(shard_scene(d)))
-    clear = (dmin - rho).reshape(R, M)
+    clear = space.clearance(paths.reshape(n, *paths.shape[2:]), shard_scene(d)).reshape(R, M)
     rep.min_clearance = min(rep.min_clearance, float(clear.min()))
     hit = clear < 0
     rep.paths_colliding += int(hit.sum())
@@ -116,8 +127,7 @@ def _check_shard(path: Path, env: int, man: dict | None, rep: VerifyReport, rho:
                             f"clearance {clear[r, m]:.4g})")
 
 
-def verify_dataset(root, rho: float = ROBOT_RADIUS, spacing: float = SPACING,
-                   progress: bool = False) -> VerifyReport:
+def verify_dataset(root, progress: bool = False) -> VerifyReport:
     """Recheck every shard under root (see module docstring) -> VerifyReport."""
     root = Path(root)
     if not root.is_dir():
@@ -126,6 +136,9 @@ def verify_dataset(root, rho: float = ROBOT_RADIUS, spacing: float = SPACING,
     on_disk = {int(m.group(1)): p for p in root.iterdir() if (m := _SHARD_RE.match(p.name)) and p.is_file()}
     listed = [e for v in man["splits"].values() for e in v] if man else []
     rep = VerifyReport(root)
+    if man is None:
+        rep.problems.append(f"{root} has no manifest.json: no shard can be checked against the sha256 "
+                            "generate recorded (rerun generate with the dataset's config)")
     rep.missing = [e for e in listed if e not in on_disk]
     envs = sorted(on_disk)
     if not envs:
@@ -133,5 +146,5 @@ def verify_dataset(root, rho: float = ROBOT_RADIUS, spacing: float = SPACING,
         return rep
     from tqdm.auto import tqdm
     for env in tqdm(envs, desc="verify", unit="shard", disable=not progress):
-        _check_shard(root / shard_name(env), env, man, rep, rho, spacing)
+        _check_shard(root / shard_name(env), env, man, rep)
     return rep

@@ -1,11 +1,9 @@
-"""OMPL SE(3) expert, the swept-body edge check, rigid shards and the rigid evaluation."""
+"""OMPL SE(3) expert, the swept-body edge check and the rigid evaluation (pose shards: tests/data)."""
 import numpy as np
 import pytest
 
 from lit_symplan.benchmark import make_scene
 from lit_symplan.benchmark.rigid_problems import rigid_heldout_problems
-from lit_symplan.data.rigid_shards import load_rigid_shard, verify_shard, write_env
-from lit_symplan.data.shards import load_shard
 from lit_symplan.eval.rigid import evaluate_rigid, expert_sampler, geodesic_sampler, recheck, summarize
 from lit_symplan.geometry.body import L_BODY_MAX_OFFSET, L_BODY_OFFSETS
 from lit_symplan.geometry.compiled import scene_arrays
@@ -102,25 +100,6 @@ def test_elastic_round_keeps_endpoints_and_unit_norm():
     np.testing.assert_allclose(np.linalg.norm(y[:, 3:], axis=1), 1, atol=1e-12)
     # smoothing shortens the detour
     assert pose_distance(y[:-1], y[1:]).sum() < pose_distance(x[:-1], x[1:]).sum()
-
-
-def test_rigid_shard_roundtrip(tmp_path, expert):
-    path, stats = write_env(tmp_path, 3, pairs=2, runs_per_pair=2, expert=expert)
-    assert stats["pairs_kept"] == 2
-    d = load_rigid_shard(path)
-    assert d["paths_pose"].shape == (4, 2, 64, 7) and d["paths"].shape == (4, 2, 64, 3)
-    assert d["start_pose"].shape == (4, 7) and d["start"].shape == (4, 3)
-    # reversal rows: start and goal swapped, paths traced backwards
-    np.testing.assert_array_equal(d["start_pose"][1], d["goal_pose"][0])
-    np.testing.assert_array_equal(d["paths_pose"][1, 0], d["paths_pose"][0, 0][::-1])
-    assert list(d["reversed"]) == [False, True, False, True]
-    assert (verify_shard(path) >= 0).all()
-    assert load_shard(path)["paths"].shape[-1] == 3                  # point-mass reader still works
-    _, again = write_env(tmp_path, 3, pairs=2, runs_per_pair=2, expert=expert)
-    assert again is None                                             # resumable: clean shard skipped
-    path.write_bytes(b"not a zip")
-    with pytest.raises(ValueError, match="corrupt"):
-        load_rigid_shard(path)
 
 
 def test_evaluate_floor_and_expert(problems, expert):

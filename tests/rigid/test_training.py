@@ -12,11 +12,11 @@ from lit_symplan.benchmark import make_scene
 from lit_symplan.benchmark.rigid_problems import rigid_heldout_problems
 from lit_symplan.cli.main import main as cli
 from lit_symplan.data import ExpertDataModule
-from lit_symplan.data.rigid_shards import write_env
+from lit_symplan.data.config import GenerateConfig
+from lit_symplan.data.generate import generate
 from lit_symplan.eval.rigid import evaluate_rigid, learned_sampler, recheck
 from lit_symplan.geometry import SE3Poses
 from lit_symplan.lightning import model_config_from_files
-from lit_symplan.planners.rigid_expert import RigidExpert
 
 CELLS = "configs/cells/rigid"
 QUIET = ["--trainer.enable_progress_bar", "false", "--trainer.logger", "false"]
@@ -25,9 +25,12 @@ QUIET = ["--trainer.enable_progress_bar", "false", "--trainer.logger", "false"]
 @pytest.fixture(scope="session")
 def rigid_data(tmp_path_factory):
     root = tmp_path_factory.mktemp("rigid_data")
-    ex = RigidExpert(refine_iters=2)
-    for e in (0, 1, 2, 250):
-        write_env(root, e, pairs=3, runs_per_pair=1, expert=ex)
+    cfg = GenerateConfig.from_dict({
+        "space": "se3", "splits": {"train": [0, 1, 2], "heldout": [250]}, "pairs_per_env": 3,
+        "runs_per_pair": 1, "chunk_pairs": 3, "workers": 1,
+        "planner": {"class_path": "lit_symplan.planners.rigid_expert.RigidExpert",
+                    "init_args": {"refine_iters": 2}}})
+    generate(cfg, out=root, progress=False)
     return root
 
 
