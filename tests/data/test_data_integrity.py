@@ -1,18 +1,22 @@
 """Data that cannot be silently wrong: fit reads only the bytes generate recorded (manifest
-sha256), the cache follows the file, and a resumed generate re-verifies what it skips."""
+sha256), the cache follows the file and its own bytes, a resumed generate re-derives what it
+skips from the config and seed, and train_envs never reaches past the training candidates."""
 from __future__ import annotations
 
+import json
 import os
 import shutil
 
 import numpy as np
 import pytest
+import torch
 from gen_helpers import toy_config
 
 from lit_symplan.data import ExpertDataModule
 from lit_symplan.data.datamodule import _cache_paths
 from lit_symplan.data.generate import generate
 from lit_symplan.data.shards import load_shard, save_shard, shard_scene
+from lit_symplan.data.verify import verify_dataset
 
 
 @pytest.fixture(scope="module")
@@ -101,3 +105,107 @@ def test_a_resumed_generate_reverifies_what_it_skips(dataset, tmp_path):
     _rewrite_as_straight_lines(root / "env_0002.npz")
     with pytest.raises(ValueError, match=r"env_0002.npz is not the file this dataset's manifest recorded"):
         generate(toy_config("SlowDetour"), out=root, progress=False)
+
+
+# ------------------------------------------------------------------ the training cache
+def _first_batch(root):
+    dm = _dm(root)
+    dm.setup()
+    return next(iter(dm.train_dataloader()))
+
+
+@pytest.mark.parametrize("edit", ["paths_plus_10", "scene_zeroed"])
+def test_an_edited_cache_is_rebuilt_never_trained_on(dataset, tmp_path, edit):
+    root = _copy(dataset, tmp_path)
+    clean = _first_batch(root)                                   # builds the caches
+    cp = _cache_paths(root / ".f32cache", 0)
+    if edit == "paths_plus_10":
+        np.save(cp["paths"], np.load(cp["paths"]) + 10)
+    else:
+        with np.load(cp["scene"]) as z:
+            d = {k: z[k] for k in z.files}
+        for k in ("sphere_radii", "box_half_extents"):
+            d[k] = np.zeros_like(d[k])
+        np.savez(cp["scene"], **d)
+    edited = cp["paths" if edit == "paths_plus_10" else "scene"].read_bytes()
+    again = _first_batch(root)
+    # negative control: the file really was edited, and the check put the shard's bytes back
+    assert cp["paths" if edit == "paths_plus_10" else "scene"].read_bytes() != edited
+    assert torch.equal(again["paths"], clean["paths"])
+    for k in ("sphere_radii", "box_half_extents"):
+        assert torch.equal(getattr(again["scene"], k), getattr(clean["scene"], k))
+
+
+def test_a_cache_is_hashed_once_per_process_but_edits_still_show(dataset, tmp_path, monkeypatch):
+    """prepare_data then setup hash each cache once; an edit in between is still caught."""
+    from lit_symplan.data import datamodule
+    root = _copy(dataset, tmp_path)
+    dm = _dm(root)
+    dm.prepare_data()
+    calls = []
+    real = datamodule.cache_is_fresh
+    monkeypatch.setattr(datamodule, "cache_is_fresh", lambda *a, **k: calls.append(a[2]) or real(*a, **k))
+    cp = _cache_paths(root / ".f32cache", 0)
+    np.save(cp["paths"], np.load(cp["paths"]) + 10)
+    dm.setup()
+    assert calls == [0]                                          # only the edited env is rehashed
+    assert np.abs(np.load(cp["paths"])).max() < 2                # and it was rebuilt
+
+
+# ------------------------------------------------------------------ resume without the manifest's word
+@pytest.mark.parametrize("lose", ["manifest", "entry"])
+def test_a_resume_regenerates_what_the_manifest_does_not_vouch_for(dataset, tmp_path, lose):
+    root = _copy(dataset, tmp_path)
+    man_path = root / "manifest.json"
+    ref = json.loads(man_path.read_text())
+    _lose(root, lose, 2)
+    s = generate(toy_config("SlowDetour"), out=root, progress=False)     # control: intact shards pass
+    assert s.manifest["complete"] and s.manifest["envs"]["2"]["sha256"] == ref["envs"]["2"]["sha256"]
+    assert s.runs_this_call > 0 and verify_dataset(root).ok               # it regenerated, not trusted
+    _rewrite_as_straight_lines(root / "env_0002.npz")
+    _lose(root, lose, 2)
+    with pytest.raises(ValueError, match=r"env_0002.npz is not what this config and seed generate"):
+        generate(toy_config("SlowDetour"), out=root, progress=False)
+    man = json.loads(man_path.read_text())
+    assert "2" not in man["envs"]                                         # never recorded as good
+    rep = verify_dataset(root)
+    assert not rep.ok and any("env_0002.npz" in p and "not a finished environment" in p
+                              for p in rep.problems), rep.table()
+    with pytest.raises(ValueError, match="not a finished environment"):   # and fit refuses it
+        ExpertDataModule(str(root), train_envs=4, val_envs=[248], batch_size=4).setup()
+    (root / "env_0002.npz").unlink()                                     # the way out the error names
+    s = generate(toy_config("SlowDetour"), out=root, progress=False)
+    assert s.manifest["complete"] and s.manifest["envs"]["2"]["sha256"] == ref["envs"]["2"]["sha256"]
+    assert 2 in s.envs_generated and verify_dataset(root).ok
+
+
+def _lose(root, what, env):
+    man_path = root / "manifest.json"
+    if what == "manifest":
+        man_path.unlink()
+    else:
+        man = json.loads(man_path.read_text())
+        del man["envs"][str(env)]
+        man_path.write_text(json.dumps(man))
+
+
+def test_verify_without_a_manifest_is_not_ok(dataset, tmp_path):
+    root = _copy(dataset, tmp_path)
+    assert verify_dataset(root).ok                                        # control
+    (root / "manifest.json").unlink()
+    rep = verify_dataset(root)
+    assert not rep.ok and any("no manifest.json" in p for p in rep.problems)
+
+
+# ------------------------------------------------------------------ train_envs
+def test_train_envs_beyond_the_candidates_is_an_error(dataset, tmp_path):
+    """Shards 0-3, 248, 249 and a held-out 250; validation 248: five candidates, never 250."""
+    root = _copy(dataset, tmp_path)
+    shutil.copy(root / "env_0000.npz", root / "env_0250.npz")          # a held-out shard is present
+    dm = ExpertDataModule(str(root), train_envs=5, val_envs=[248])      # control: every candidate
+    assert dm.train_env_ids == [0, 1, 2, 3, 249]
+    with pytest.raises(ValueError) as err:
+        ExpertDataModule(str(root), train_envs=6, val_envs=[248])
+    msg = str(err.value)
+    assert "\n" not in msg and msg.startswith("train_envs=6 exceeds the 5 training candidates")
+    assert msg.endswith(": [0, 1, 2, 3, 249]")
