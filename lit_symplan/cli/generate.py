@@ -6,8 +6,10 @@
 
 A preset that says ``space: se3`` (configs/data/rigid_*.yaml) generates rigid-body pose shards,
 through the same pipeline (workers, Ray, resume, manifest) as the point-mass presets.
-Rerunning the same command resumes where a killed run stopped. Exit status: 0 when the
-dataset is complete (or verifies), 1 when verification finds a bad path or file, 2 on bad input.
+Rerunning the same command resumes where a killed run stopped. One run per output directory:
+a second is refused in one line naming the first (``data/lock.py``). Exit status: 0 when the
+dataset is complete (or verifies), 1 when verification finds a bad path or file, 2 on bad input
+or a locked directory.
 """
 from __future__ import annotations
 
