@@ -1,5 +1,6 @@
-"""Expert data: generation (``data.generate.generate``: resumable shards + manifest), reading
-(``load_dataset_index``, ``load_shard``), checking (``verify_dataset``), and the Lightning
+"""Expert data: generation for every state space (``data.generate.generate``: resumable shards
++ manifest; per-space parts in ``expert_data``), reading (``load_dataset_index``, ``load_shard``),
+checking (``verify_dataset``), the output lock (``output_lock``), and the Lightning
 ``ExpertDataModule``. Everything loads lazily, so generation workers never import lightning.
 """
 
@@ -12,6 +13,8 @@ _LAZY = {
     "verify_dataset": ".verify",
     "load_shard": ".shards",
     "save_shard": ".shards",
+    "output_lock": ".lock",
+    "OutputLocked": ".lock",
 }
 
 

@@ -35,21 +35,25 @@ def test_table_formats_rows(tmp_path):
     assert table.main(["--floor", str(tmp_path / "missing"), "--world", "x", "--reduced", "y"]) == 2
 
 
+RIGID = "planner: {class_path: lit_symplan.planners.rigid_expert.RigidExpert, init_args: {refine_iters: 1}}\n"
+
+
 def test_generate_rejects_bad_configs(tmp_path, capsys):
     bad = tmp_path / "bad.yaml"
-    bad.write_text("space: se3\nenvs: '250-251'\npairs_per_env: 1\nruns_per_pair: 1\n")
+    bad.write_text("space: se3\nsplits: {train: '250-251'}\npairs_per_env: 1\nruns_per_pair: 1\n" + RIGID)
     assert cli(["generate", "--config", str(bad)]) == 2
-    bad.write_text("space: se3\nenvs: '0'\npairs_per_env: 1\nruns_per_pair: 1\nbogus: 3\n")
+    bad.write_text("space: se3\nsplits: {train: '0'}\npairs_per_env: 1\nruns_per_pair: 1\nbogus: 3\n" + RIGID)
     assert cli(["generate", "--config", str(bad)]) == 2
-    bad.write_text("space: mars\nenvs: '0'\n")
+    bad.write_text("space: mars\nsplits: {train: '0'}\n" + RIGID)
     assert cli(["generate", "--config", str(bad)]) == 2
     err = capsys.readouterr().err
-    assert "held-out" in err and "bogus" in err and "space must be" in err
+    assert "held-out" in err and "bogus" in err and "unknown state space 'mars'" in err
 
 
 def test_generate_tiny(tmp_path):
     cfg = tmp_path / "c.yaml"
-    cfg.write_text("space: se3\nenvs: '5'\npairs_per_env: 1\nruns_per_pair: 1\nexpert: {refine_iters: 1}\n")
+    cfg.write_text("space: se3\nsplits: {train: '5'}\npairs_per_env: 1\nruns_per_pair: 1\nworkers: 1\n"
+                   + RIGID)
     assert cli(["generate", "--config", str(cfg), "--out", str(tmp_path / "d"), "--no-progress"]) == 0
     man = json.loads((tmp_path / "d" / "manifest.json").read_text())
     assert man["splits"]["train"] == [5] and (tmp_path / "d" / "env_0005.npz").is_file()
