@@ -124,7 +124,10 @@ class GenerateConfig:
         known = {f.name for f in dataclasses.fields(cls)}
         unknown = sorted(set(raw) - known)
         if unknown:
-            raise ValueError(f"{source}: unknown key(s) {unknown}; known keys: {sorted(known)}")
+            hint = ("; a rigid preset names its envs under splits: {train: '0-29'} and its expert as "
+                    "planner: {class_path: lit_symplan.planners.rigid_expert.RigidExpert, init_args: ...}"
+                    if {"envs", "expert"} & set(unknown) else "")
+            raise ValueError(f"{source}: unknown key(s) {unknown}; known keys: {sorted(known)}{hint}")
         for req in ("splits", "planner"):
             if req not in raw:
                 raise ValueError(f"{source}: missing required key {req!r}")

@@ -134,6 +134,15 @@ def test_the_body_is_part_of_the_config_hash(monkeypatch):
     assert rigid_config().config_hash() != h
 
 
+def test_the_old_rigid_format_is_told_the_new_one():
+    with pytest.raises(ValueError, match=r"unknown key\(s\) \['envs', 'expert'\].*planner: \{class_path: "
+                                         r"lit_symplan.planners.rigid_expert.RigidExpert"):
+        GenerateConfig.from_dict({"space": "se3", "envs": "0-3", "expert": {}, "splits": {"train": "0"},
+                                  "planner": EXPERT})
+    with pytest.raises(ValueError, match=r"unknown key\(s\) \['bogus'\]; known keys: \[[^;]*\]$"):
+        rigid_config(bogus=1)                                 # no hint where it does not apply
+
+
 def test_bad_space_is_one_line():
     with pytest.raises(ValueError, match=r"unknown state space 'so3'; known: \['r3', 'se3'\]"):
         rigid_config(space="so3")
