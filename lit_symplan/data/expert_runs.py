@@ -21,7 +21,9 @@ Rows written for a kept pair, with M = runs_per_pair (the shard layout of ``gene
     forward row:  start = s, goal = g, paths[j] = valid[j mod V]                    (M, 64, D)
     reverse row:  start = g, goal = s, paths[j] = valid[j mod V][::-1]   (if reversals)
 with ``n_valid = V``: entries j >= V repeat earlier ones, so a consumer can take paths[:V].
-The chunk is written atomically to ``<out>/.partial/env_XXXX/chunk_YYYY.npz``.
+The chunk is written atomically to ``<out>/.partial/env_XXXX/chunk_YYYY.npz``; its sha256
+comes back with its statistics, and the generator reuses a chunk on resume only when its
+manifest recorded that digest.
 """
 from __future__ import annotations
 
@@ -37,7 +39,7 @@ from ..constants import N_WAYPOINTS
 from ..planners.base import PlanResult
 from .config import GenerateConfig, build_planner
 from .expert_data import ExpertData
-from .shards import atomic_write_bytes, savez_deterministic
+from .shards import atomic_write_bytes, savez_deterministic, sha256_file
 
 PAIR_STREAM = 101            # keeps planner draws apart from the benchmark's scene/pair streams
 ENDPOINT_ATOL = 1e-6
@@ -178,8 +180,9 @@ def run_chunk(cfg_dict: dict, out: str, env: int, chunk: int, single_thread: boo
              "dropped_pairs": dropped, "first_error": errors[0] if errors else None,
              "seconds": time.perf_counter() - t0}
     arrays["meta"] = np.asarray(json.dumps(stats, sort_keys=True))
-    atomic_write_bytes(chunk_path(out, env, chunk), lambda f: savez_deterministic(f, arrays))
-    return stats
+    path = chunk_path(out, env, chunk)
+    atomic_write_bytes(path, lambda f: savez_deterministic(f, arrays))
+    return stats | {"sha256": sha256_file(path)}      # what the generator records to trust it later
 
 
 def load_chunk(path: Path, config_hash: str, pairs: range) -> tuple[dict, dict] | None:

@@ -22,9 +22,10 @@ M = ``runs_per_pair`` paths per row::
 Resumption: work is split into (env, chunk-of-pairs) tasks. A finished chunk is a file under
 ``DIR/.partial/``; once all chunks of an env exist they are joined into the shard (atomic
 rename) and the partial files removed. A rerun skips an env only when its shard is the file
-the manifest recorded (same sha256), reuses finished chunks, and redoes only the rest: killing
-the run at any moment loses at most the chunks in flight, and the result is byte-identical to
-an uninterrupted run (per-pair seeding, deterministic zip). A shard the manifest does not
+the manifest recorded (same sha256), reuses a finished chunk only when the manifest recorded
+its sha256 (``manifest["chunks"]``, written as each chunk comes back), and redoes the rest:
+killing the run at any moment loses at most the chunks in flight, and the result is
+byte-identical to an uninterrupted run (per-pair seeding, deterministic zip). A shard the manifest does not
 vouch for (no manifest, or no entry: a kill between the shard's rename and the manifest
 write, or a deleted manifest) is never taken on its own word: the env is generated again from
 the config and seed, and the shard is kept only if it is byte-identical to that; otherwise the
@@ -180,9 +181,21 @@ def _plan_work(cfg: GenerateConfig, out: Path, man: dict, summary: GenerationSum
     """Everything that can fail on existing files fails here, before any planning.
 
     -> (todo {env: chunks to run}, suspect [envs whose existing shard must be regenerated and
-    compared]); skipped envs go to ``summary.envs_skipped``.
+    compared]); skipped envs go to ``summary.envs_skipped``. A chunk file counts as finished
+    only when it loads for this config and its sha256 is the one ``man["chunks"]`` recorded.
     """
     h = cfg.config_hash()
+    recorded_chunks, man["chunks"] = man.get("chunks", {}), {}
+
+    def finished(env: int, c: int) -> bool:
+        path, key = chunk_path(out, env, c), chunk_key(env, c)
+        if key not in recorded_chunks or load_chunk(path, h, cfg.chunk_range(c)) is None:
+            return False
+        if sha256_file(path) != recorded_chunks[key]:
+            return False                 # changed after its worker wrote it: redo it
+        man["chunks"][key] = recorded_chunks[key]
+        return True
+
     todo: dict[int, list[int]] = {}
     suspect: list[int] = []
     for env in cfg.envs:
@@ -197,9 +210,12 @@ def _plan_work(cfg: GenerateConfig, out: Path, man: dict, summary: GenerationSum
                 summary.envs_skipped.append(env)
                 continue
             suspect.append(env)        # killed between rename and manifest write, or manifest lost
-        todo[env] = [c for c in range(cfg.n_chunks)
-                     if load_chunk(chunk_path(out, env, c), h, cfg.chunk_range(c)) is None]
+        todo[env] = [c for c in range(cfg.n_chunks) if not finished(env, c)]
     return todo, suspect
+
+
+def chunk_key(env: int, chunk: int) -> str:
+    return f"{int(env)}/{int(chunk)}"
 
 
 def _generate(cfg: GenerateConfig, out: Path, progress: bool) -> GenerationSummary:
@@ -212,6 +228,7 @@ def _generate(cfg: GenerateConfig, out: Path, progress: bool) -> GenerationSumma
     if man is not None:
         fresh["envs"] = {k: v for k, v in man["envs"].items() if int(k) in cfg.split_of}
         fresh["wall_seconds"] = float(man.get("wall_seconds", 0.0))
+        fresh["chunks"] = dict(man.get("chunks", {}))
     man = fresh
     summary = GenerationSummary(out, man)
     todo, suspect = _plan_work(cfg, out, man, summary)
@@ -228,11 +245,13 @@ def _generate(cfg: GenerateConfig, out: Path, progress: bool) -> GenerationSumma
 
     def finish(env: int) -> None:
         if env in suspect:
-            man["envs"][str(env)] = confirm_shard(cfg, out, env)
+            man["envs"][str(env)] = confirm_shard(cfg, out, env)     # raises, chunks kept, if edited
             summary.envs_skipped.append(env)
         else:
             man["envs"][str(env)] = assemble_shard(cfg, out, env)
             summary.envs_generated.append(env)
+        for c in range(cfg.n_chunks):
+            man["chunks"].pop(chunk_key(env, c), None)
         man["wall_seconds"] = fresh_wall + time.perf_counter() - t0
         write_manifest(out, man)
 
@@ -252,8 +271,11 @@ def _generate(cfg: GenerateConfig, out: Path, progress: bool) -> GenerationSumma
                 raise ValueError(f"a worker finished env {st['env']} chunk {st['chunk']} but its file is not "
                                  f"under {out}: with --backend ray the output directory must be on a "
                                  f"filesystem shared by every node")
+            man["chunks"][chunk_key(st["env"], st["chunk"])] = st["sha256"]
             remaining[st["env"]].discard(st["chunk"])
-            if not remaining[st["env"]]:
+            if remaining[st["env"]]:
+                write_manifest(out, man)          # the chunk is now one a resume may reuse
+            else:
                 finish(st["env"])
     finally:
         bar.close()

@@ -9,6 +9,7 @@ Top-level keys::
     seeds               how every random draw is seeded (planner, scenes, pairs)
     layout              the shard layout (rows, reversals, padding), see ``layout()``
     splits              {name: [env, ...]}
+    chunks              {"7/2": sha256} of finished chunks of unfinished envs (what a resume may reuse)
     envs                {"7": {split, shard, sha256, rows, paths_stored (R x M, padding included),
                                paths_valid (sum of n_valid), pairs_kept, pairs_dropped, runs,
                                runs_ok, runs_failed, failures {reason: count}, seconds}}
@@ -20,7 +21,6 @@ Top-level keys::
 """
 from __future__ import annotations
 
-import hashlib
 import json
 import time
 from dataclasses import dataclass
@@ -30,7 +30,7 @@ from .. import __version__
 from ..benchmark import GENERATOR_VERSION
 from .config import GenerateConfig
 from .expert_runs import PAIR_STREAM
-from .shards import atomic_write_json, shard_name
+from .shards import atomic_write_json, sha256_file, shard_name  # noqa: F401 - sha256_file re-exported
 
 FORMAT = "lit_symplan-expert-v1"
 MANIFEST = "manifest.json"
@@ -72,7 +72,7 @@ def new_manifest(cfg: GenerateConfig) -> dict:
             "lit_symplan_version": __version__, "config": cfg.as_dict(), "config_hash": cfg.config_hash(),
             "seeds": seeds(cfg),
             "layout": layout(cfg), "splits": {k: list(v) for k, v in cfg.splits.items()},
-            "envs": {}, "counts": {}, "wall_seconds": 0.0, "complete": False}
+            "envs": {}, "chunks": {}, "counts": {}, "wall_seconds": 0.0, "complete": False}
 
 
 def refresh_counts(man: dict) -> dict:
@@ -103,14 +103,6 @@ def read_manifest(root) -> dict | None:
         if k not in man:
             raise ValueError(f"manifest {p} has no {k!r} key: not a lit_symplan expert dataset")
     return man
-
-
-def sha256_file(path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
 
 
 @dataclass

@@ -11,6 +11,7 @@ meaningful integrity check. ``np.load`` reads it like any ``np.savez`` file.
 """
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import tempfile
@@ -54,6 +55,15 @@ def atomic_write_json(path: Path, obj, **dumps_kwargs) -> None:
 
 def atomic_write_text(path: Path, text: str) -> None:
     atomic_write_bytes(Path(path), lambda f: f.write(text.encode()))
+
+
+def sha256_file(path) -> str:
+    """The sha256 hex digest of a file's bytes (read in 1 MiB blocks)."""
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
 
 
 _ZIP_EPOCH = (1980, 1, 1, 0, 0, 0)

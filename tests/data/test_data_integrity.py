@@ -179,6 +179,27 @@ def test_a_resume_regenerates_what_the_manifest_does_not_vouch_for(dataset, tmp_
     assert 2 in s.envs_generated and verify_dataset(root).ok
 
 
+def test_an_edited_chunk_is_redone_not_joined(dataset, tmp_path):
+    from gen_helpers import interrupted_after, shard_files
+
+    from lit_symplan.data.expert_runs import chunk_path
+    from lit_symplan.data.shards import savez_deterministic
+    root = tmp_path / "r"
+    cfg = toy_config("SlowDetour")                      # env 0: chunks 0, 1, 2 of 3, 3, 2 pairs
+    with interrupted_after(2), pytest.raises(KeyboardInterrupt):
+        generate(cfg, out=root, progress=False)
+    chunk = chunk_path(root, 0, 0)
+    with np.load(chunk) as z:
+        d = {k: z[k] for k in z.files}
+    d["paths"][:, :, 1:-1] += 1e-3                     # still plausible paths, other bytes
+    chunk.write_bytes(b"")
+    with open(chunk, "wb") as f:
+        savez_deterministic(f, d)
+    s = generate(cfg, out=root, progress=False)
+    assert s.runs_this_call == 6 * 8 * 2 - 3 * 2         # chunk 1 reused, chunk 0 redone
+    assert shard_files(root) == shard_files(dataset)    # negative control: joined, it would differ
+
+
 def _lose(root, what, env):
     man_path = root / "manifest.json"
     if what == "manifest":

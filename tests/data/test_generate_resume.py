@@ -43,7 +43,9 @@ def test_resume_after_interrupt_is_identical(tmp_path, reference, n):
     assert s.manifest["complete"] and not (tmp_path / ".partial").exists()
     # the resumed run redid only what was missing, and the result is byte-identical
     tasks = [(e, c) for e in cfg.envs for c in range(cfg.n_chunks)]
-    done_before = sum(len(cfg.chunk_range(c)) for _, c in tasks[: n + 1]) * cfg.runs_per_pair
+    # the n chunks whose completion the generator recorded; the one that finished as the kill
+    # came was never recorded (its sha256 unknown), so it is redone, not trusted
+    done_before = sum(len(cfg.chunk_range(c)) for _, c in tasks[:n]) * cfg.runs_per_pair
     assert s.runs_this_call == 6 * 8 * 2 - done_before
     assert shard_files(tmp_path) == shard_files(reference)
     again = generate(cfg, out=tmp_path, progress=False)
