@@ -39,9 +39,11 @@ class ExpertData:
     pairs_doc: str = ""
 
     def pairs(self, env: int, n_pairs: int, seed: int, scene):
+        """The env's first n_pairs training pairs (scene seed ``seed``) -> start (P, D), goal (P, D)."""
         raise NotImplementedError
 
     def clearance(self, paths: np.ndarray, scene) -> np.ndarray:
+        """paths (K, 64, D) in one unbatched scene -> (K,) clearance; < 0 exactly on collision."""
         raise NotImplementedError
 
     def check_states(self, x: np.ndarray) -> bool:
@@ -49,6 +51,7 @@ class ExpertData:
         return x.shape == (N_WAYPOINTS, self.dim) and bool(np.all(np.isfinite(x)))
 
     def shard_arrays(self, start, goal, paths) -> dict:
+        """start (R, D), goal (R, D), paths (R, M, 64, D) -> the shard keys that hold them."""
         return {"start": start, "goal": goal, "paths": paths}
 
     def extra_keys(self) -> dict:
@@ -56,6 +59,8 @@ class ExpertData:
         return {}
 
     def states(self, d: dict, path=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """A loaded shard -> (start (R, D), goal (R, D), paths (R, M, 64, D)), checked; a
+        ValueError naming ``path`` when its keys are missing or disagree."""
         return d["start"], d["goal"], d["paths"]
 
     def fingerprint(self) -> dict:
