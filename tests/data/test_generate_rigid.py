@@ -93,7 +93,8 @@ def test_resume_after_an_interrupt_is_identical(reference, tmp_path):
     man = json.loads((tmp_path / "manifest.json").read_text())
     assert not man["complete"] and list((tmp_path / ".partial").rglob("chunk_*.npz"))
     s = generate(rigid_config(), out=tmp_path, progress=False)
-    assert s.manifest["complete"] and s.runs_this_call == 2       # 4 chunks of one run: 2 were done
+    # 4 one-run chunks: the first was recorded; the second, finished as the kill came, was not
+    assert s.manifest["complete"] and s.runs_this_call == 3
     assert shard_files(tmp_path) == shard_files(reference)
 
 
