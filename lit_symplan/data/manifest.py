@@ -3,11 +3,13 @@
 Top-level keys::
 
     format              "lit_symplan-expert-v1"
+    state_space         "r3" (point mass) or "se3" (poses), the config's ``space``
     generator_version   lit_symplan.benchmark.GENERATOR_VERSION (the scenes' generator)
     config, config_hash the full config and the hash of the keys that determine the data
     seeds               how every random draw is seeded (planner, scenes, pairs)
     layout              the shard layout (rows, reversals, padding), see ``layout()``
     splits              {name: [env, ...]}
+    chunks              {"7/2": sha256} of finished chunks of unfinished envs (what a resume may reuse)
     envs                {"7": {split, shard, sha256, rows, paths_stored (R x M, padding included),
                                paths_valid (sum of n_valid), pairs_kept, pairs_dropped, runs,
                                runs_ok, runs_failed, failures {reason: count}, seconds}}
@@ -19,7 +21,6 @@ Top-level keys::
 """
 from __future__ import annotations
 
-import hashlib
 import json
 import time
 from dataclasses import dataclass
@@ -29,7 +30,7 @@ from .. import __version__
 from ..benchmark import GENERATOR_VERSION
 from .config import GenerateConfig
 from .expert_runs import PAIR_STREAM
-from .shards import atomic_write_json, shard_name
+from .shards import atomic_write_json, sha256_file, shard_name  # noqa: F401 - sha256_file re-exported
 
 FORMAT = "lit_symplan-expert-v1"
 MANIFEST = "manifest.json"
@@ -51,7 +52,7 @@ def layout(cfg: GenerateConfig) -> dict:
                          "dropped, counted in envs[e].pairs_dropped and listed in the shard's dropped_pairs",
         "extra_keys": {"n_valid": "(R,) int64", "pair_index": "(R,) int64, index into training_pairs(env, P)",
                        "reversed": "(R,) bool", "dropped_pairs": "(D,) int64", "config_hash": "() str",
-                       "stats": "() str, JSON"},
+                       "stats": "() str, JSON", **cfg.expert_data.extra_keys()},
     }
 
 
@@ -61,16 +62,17 @@ def seeds(cfg: GenerateConfig) -> dict:
         "scene_seed": cfg.scene["seed"],
         "planner_rng": f"numpy.random.default_rng([seed, env, pair, {PAIR_STREAM}]), one per pair, "
                        "shared by that pair's runs in order",
-        "pairs": "lit_symplan.benchmark.training_pairs(env, pairs_per_env, seed=scene_seed)",
+        "pairs": cfg.expert_data.pairs_doc,
         "scene": "lit_symplan.benchmark.make_scene(env, **config.scene)",
     }
 
 
 def new_manifest(cfg: GenerateConfig) -> dict:
-    return {"format": FORMAT, "generator_version": GENERATOR_VERSION, "lit_symplan_version": __version__,
-            "config": cfg.as_dict(), "config_hash": cfg.config_hash(), "seeds": seeds(cfg),
+    return {"format": FORMAT, "state_space": cfg.space, "generator_version": GENERATOR_VERSION,
+            "lit_symplan_version": __version__, "config": cfg.as_dict(), "config_hash": cfg.config_hash(),
+            "seeds": seeds(cfg),
             "layout": layout(cfg), "splits": {k: list(v) for k, v in cfg.splits.items()},
-            "envs": {}, "counts": {}, "wall_seconds": 0.0, "complete": False}
+            "envs": {}, "chunks": {}, "counts": {}, "wall_seconds": 0.0, "complete": False}
 
 
 def refresh_counts(man: dict) -> dict:
@@ -101,14 +103,6 @@ def read_manifest(root) -> dict | None:
         if k not in man:
             raise ValueError(f"manifest {p} has no {k!r} key: not a lit_symplan expert dataset")
     return man
-
-
-def sha256_file(path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
 
 
 @dataclass

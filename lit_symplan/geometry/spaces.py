@@ -31,9 +31,10 @@ import numpy as np
 import torch
 
 from ..constants import N_BOXES, N_SPHERES, ROBOT_RADIUS, SPACING
+from .sdf import check_endpoints_free
 from .se3 import apply_points, quat_to_matrix
 from .so3 import matrix_to_quat, quat_conj, quat_exp, quat_log, quat_mul, quat_normalize, random_quaternion
-from .validate import check_endpoints_free, check_in_workspace
+from .validate import check_in_workspace
 
 
 def turn(Q: torch.Tensor, v: torch.Tensor) -> torch.Tensor:
