@@ -36,7 +36,9 @@ stage (cli/planning_options.py; the point mass only).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import shutil
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -319,12 +321,35 @@ def _nfe_curve(args, ev, metrics, steps, steps_list, out, describe) -> list:
     return curve
 
 
+@contextlib.contextmanager
+def _locked_out(out: Path):
+    """Hold ``out``'s output lock (``data.lock``): a second evaluate on it is refused in one line
+    instead of overwriting the first. A run that fails leaves no directory it created behind."""
+    from ..data.lock import LOCK_NAME, output_lock
+    created = not out.exists()
+    try:
+        with output_lock(out, "evaluate --out"):
+            yield out
+    except BaseException:
+        if created and out.is_dir() and [p.name for p in out.iterdir()] == [LOCK_NAME]:
+            shutil.rmtree(out, ignore_errors=True)
+        raise
+
+
 def run(args) -> dict:
     """evaluate: choose what runs (``check_what``) and in which state space, run it on the space's
-    problems through the one protocol, then write results.npz and metrics.json."""
+    problems through the one protocol, then write results.npz and metrics.json, holding the
+    output directory's lock (for the whole run when ``--out`` is given, else from when the
+    default ``results/<name>`` is known)."""
+    if args.out:
+        with _locked_out(Path(args.out)):
+            return _run(args, locked=True)
+    return _run(args, locked=False)
+
+
+def _run(args, locked: bool) -> dict:
     from ..benchmark import parse_env_range
     from ..eval.compute_matched import main_steps, parse_steps
-    from ..eval.floors import compute_floors
     from ..eval.protocol import check_seen_envs, problem_set
 
     what = check_what(args)
@@ -344,6 +369,13 @@ def run(args) -> dict:
     def describe(d, s):
         return _describe(args, ev, d, s, problems, scenes_label, tags)
 
+    with contextlib.nullcontext() if locked else _locked_out(out):
+        return _write(args, ev, out, describe, planner, space, problems, scenes, steps, steps_list)
+
+
+def _write(args, ev, out, describe, planner, space, problems, scenes, steps, steps_list) -> dict:
+    """The diagnostics, the floors and every results file of one evaluation under ``out``."""
+    from ..eval.floors import compute_floors
     metrics = describe(ev.d, steps)
     queries = None
     if ev.infos is not None:

@@ -158,3 +158,19 @@ def test_evaluate_precision_flag_is_recorded(tiny_ckpt, tmp_path, capsys):
     with pytest.raises(SystemExit):
         cli(["evaluate", "--ckpt", str(tiny_ckpt), "--precision", "fp16"])
     assert "invalid choice: 'fp16'" in capsys.readouterr().err
+
+
+def test_a_second_evaluate_on_one_out_is_refused(fake_planners, tmp_path, capsys):
+    """evaluate holds its --out directory's lock: another run writing there is refused in one line
+    and the first run's files are untouched (control: the same call once the lock is free)."""
+    from lit_symplan.data.lock import output_lock
+    out = tmp_path / "run"
+    with output_lock(out, "evaluate --out"):                  # stands in for a run in progress
+        assert cli(["evaluate", "--planner", "straight", "--envs", "250", "--pairs", "1", "--no-progress",
+                    "--no-floors", "--out", str(out)]) == 2
+        err = capsys.readouterr().err
+        assert "is being written by `evaluate --out`" in err and len(err.strip().splitlines()) == 1
+        assert not (out / "results.npz").exists()
+    assert cli(["evaluate", "--planner", "straight", "--envs", "250", "--pairs", "1", "--no-progress",
+                "--no-floors", "--out", str(out)]) == 0
+    assert (out / "results.npz").exists()
