@@ -54,7 +54,8 @@ def _order(repair_from):
                fallback=FailingFallback())
     res = h.plan(one_sphere(), START, GOAL, np.random.default_rng(0))
     paths = bowed_paths()
-    got = [int(np.flatnonzero([np.allclose(s, p, atol=1e-12, rtol=0) for p in paths])[0]) for s in repair.starts]
+    same = [[np.allclose(s, p, atol=1e-12, rtol=0) for p in paths] for s in repair.starts]
+    got = [int(np.flatnonzero(row)[0]) for row in same]
     return res, got
 
 

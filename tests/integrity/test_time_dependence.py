@@ -39,6 +39,7 @@ def test_field_output_depends_on_t(frame, equivariant):
 def test_negative_control_zero_time_embedding_is_caught(frame, equivariant, monkeypatch):
     """The breakage itself: the embedding sees t = 0 whatever t is, and the gap closes."""
     forward = SinusoidalTimeEmbedding.forward
-    monkeypatch.setattr(SinusoidalTimeEmbedding, "forward", lambda self, t: forward(self, torch.zeros_like(t)))
+    monkeypatch.setattr(SinusoidalTimeEmbedding, "forward",
+                        lambda self, t: forward(self, torch.zeros_like(t)))
     task = random_task(torch.Generator().manual_seed(0), batch=3)
     assert _t_gap(_field(frame, equivariant), task) < 1e-12
