@@ -13,5 +13,8 @@ TRAIN_ENVS = range(0, HELDOUT_START)
 N_SPHERES = 20            # obstacles per environment at the paper's clutter: spheres ...
 N_BOXES = 20              # ... and oriented boxes
 HELDOUT_PAIRS = 10        # start-goal pairs per held-out environment (500 problems)
+# clearances are reported up to the workspace's diagonal: a path in a scene without obstacles
+# (sdf = +inf) reads this finite value, which no path among obstacles in the cube can exceed
+MAX_CLEARANCE = (WORKSPACE_HIGH - WORKSPACE_LOW) * 3 ** 0.5
 FRAME_MIN_LENGTH = 1e-6   # below this |g - s| a query has no frame
 CONFIG_DIR = Path(__file__).resolve().parents[1] / "configs"   # the YAML presets beside the package

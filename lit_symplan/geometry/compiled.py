@@ -12,7 +12,7 @@ import math
 import numba as nb
 import numpy as np
 
-from ..constants import ROBOT_RADIUS, SPACING
+from ..constants import MAX_CLEARANCE, ROBOT_RADIUS, SPACING
 from .scene import Scene
 
 _JIT = dict(cache=True, fastmath=False)
@@ -242,10 +242,12 @@ def min_sdf_along_paths(paths, scene: Scene, spacing: float = SPACING):
 
 
 def clearance_multi(paths, env, scene: Scene, spacing: float = SPACING, rho: float = ROBOT_RADIUS):
-    """paths (B, N, 3), env (B,) into a batched scene -> clearance (B,) = min sdf - rho."""
+    """paths (B, N, 3), env (B,) into a batched scene -> clearance (B,) = min sdf - rho, at most
+    ``MAX_CLEARANCE`` (a scene without obstacles has sdf +inf; results files hold finite numbers)."""
     P = np.ascontiguousarray(paths, dtype=np.float64)
     arrs = batched_scene_arrays(scene)
-    return paths_min_sdf_multi(P, np.ascontiguousarray(env, dtype=np.int64), float(spacing), *arrs) - rho
+    c = paths_min_sdf_multi(P, np.ascontiguousarray(env, dtype=np.int64), float(spacing), *arrs) - rho
+    return np.minimum(c, MAX_CLEARANCE)
 
 
 @nb.njit(parallel=True, **_JIT)

@@ -47,7 +47,10 @@ def obstacle_features(scene: Scene) -> tuple[torch.Tensor, torch.Tensor]:
 
 
 def masked_max(h: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
-    """h (B, O, C), mask (B, O) -> (B, C) max over real entries; 0 where a row has none."""
+    """h (B, O, C), mask (B, O) -> (B, C) max over real entries; 0 where a row has none (also
+    when O = 0: an empty scene has a code like any other, and its straight line can be planned)."""
+    if h.shape[1] == 0:
+        return h.new_zeros(h.shape[0], h.shape[2])
     neg = torch.finfo(h.dtype).min
     out = h.masked_fill(~mask[..., None], neg).amax(1)
     return torch.where(mask.any(1, keepdim=True), out, torch.zeros_like(out))

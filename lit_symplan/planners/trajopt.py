@@ -180,7 +180,8 @@ class TrajOpt:
                 if stop:
                     break
             d, _ = self._distances(X, arr, smp)
-            if d.min() >= self.d_safe - 1e-4 and arr.clearance(X, self.spacing, self.rho) >= 0:
+            far = d.size == 0 or d.min() >= self.d_safe - 1e-4           # no obstacle: nothing to be near
+            if far and arr.clearance(X, self.spacing, self.rho) >= 0:
                 return X, {"rounds": rnd + 1, "qps": qps, "mu": mu}
             mu *= self.mu_factor
             trust = max(trust, self.trust0)
