@@ -13,6 +13,11 @@ TRAIN_ENVS = range(0, HELDOUT_START)
 N_SPHERES = 20            # obstacles per environment at the paper's clutter: spheres ...
 N_BOXES = 20              # ... and oriented boxes
 HELDOUT_PAIRS = 10        # start-goal pairs per held-out environment (500 problems)
+# Sizes a run may ask for: far above anything the paper or a CPU study uses, low enough that a
+# typo (an extra few zeros) is refused in one line instead of running for days or out of memory.
+MAX_SAMPLES = 10_000      # samples per query (num_samples, --samples, --hybrid-samples)
+MAX_STEPS = 10_000        # integration / denoising steps per sample (--steps, objective steps)
+MAX_EPOCHS = 100_000      # --trainer.max_epochs (the paper's longest run is 300)
 # clearances are reported up to the workspace's diagonal: a path in a scene without obstacles
 # (sdf = +inf) reads this finite value, which no path among obstacles in the cube can exceed
 MAX_CLEARANCE = (WORKSPACE_HIGH - WORKSPACE_LOW) * 3 ** 0.5

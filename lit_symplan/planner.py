@@ -32,9 +32,9 @@ import numpy as np
 import torch
 from torch import nn
 
-from .constants import N_WAYPOINTS
+from .constants import MAX_SAMPLES, MAX_STEPS, N_WAYPOINTS
 from .geometry.scene import SCENE_KEYS, Scene
-from .geometry.validate import check_count
+from .geometry.validate import check_bounded, check_count
 from .lightning.checkpoint import read_checkpoint
 from .models.scene_memo import memoized_scene_encoding
 from .objectives.guidance import check_guidance
@@ -216,11 +216,12 @@ class Planner(nn.Module):
         start or goal is in collision raises ValueError naming it (see ``sample``).
         precision, guidance, temperature: as in ``sample``.
         """
-        num_samples, max_rows = check_count("num_samples", num_samples), check_count("max_rows", max_rows)
+        num_samples = check_bounded("num_samples", num_samples, MAX_SAMPLES, "MAX_SAMPLES")
+        max_rows = check_count("max_rows", max_rows)
         resolved = resolve_precision(self.precision if precision is None else precision, self.device,
                                      self.dtype)
         if steps is not None:
-            check_count("steps", steps, minimum=0)
+            check_bounded("steps", steps, MAX_STEPS, "MAX_STEPS", minimum=0)
         if not scenes.is_batched:
             raise ValueError("sample_batch takes a scene batched over queries (Scene.stack)")
         out_dtype = _out_dtype(start)

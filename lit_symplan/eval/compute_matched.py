@@ -19,6 +19,7 @@ import time
 
 import numpy as np
 
+from ..constants import MAX_STEPS
 from .best_of_n import best_of_n_record
 from .metrics import score_paths
 from .results import results_scene
@@ -70,6 +71,9 @@ def parse_steps(text) -> list[int]:
         raise ValueError(f"--steps takes integers, got {text!r}") from None
     if any(v < 0 for v in values):
         raise ValueError(f"--steps must be >= 0 integration steps, got {text!r}")
+    if any(v > MAX_STEPS for v in values):
+        raise ValueError(f"--steps must be <= {MAX_STEPS} (MAX_STEPS in lit_symplan/constants.py), "
+                         f"got {text!r}")
     if len(set(values)) != len(values):
         raise ValueError(f"--steps lists a step count twice: {text!r}")
     return values

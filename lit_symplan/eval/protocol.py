@@ -22,8 +22,9 @@ import numpy as np
 import torch
 
 from ..benchmark import DEFAULT_SEED, Problem, clutter_counts, heldout_problems, make_scene, training_pairs
-from ..constants import HELDOUT_ENVS, HELDOUT_PAIRS, N_WAYPOINTS
+from ..constants import HELDOUT_ENVS, HELDOUT_PAIRS, MAX_SAMPLES, N_WAYPOINTS
 from ..geometry.scene import Scene
+from ..geometry.validate import check_bounded
 from .floors import straight_lines
 from .metrics import score_paths
 from .results import build_results
@@ -137,6 +138,7 @@ def evaluate_sampler(sampler, problems, scenes: dict, samples: int = 20, steps: 
     """
     if samples < 1:
         raise ValueError(f"samples must be >= 1, got {samples}")
+    check_bounded("samples", samples, MAX_SAMPLES, "MAX_SAMPLES")
     if chunk < 1:
         raise ValueError(f"chunk must be >= 1 environments, got {chunk}")
     if not problems:
@@ -208,6 +210,7 @@ def evaluate_classical(planner, problems, scenes: dict, samples: int = 1, seed: 
     """
     if samples < 1:
         raise ValueError(f"samples must be >= 1, got {samples}")
+    check_bounded("samples", samples, MAX_SAMPLES, "MAX_SAMPLES")
     if not problems:
         raise ValueError("no problems to evaluate")
     _validate_scenes(problems, scenes)

@@ -58,6 +58,15 @@ def check_count(name: str, n, minimum: int = 1) -> int:
     return int(n)
 
 
+def check_bounded(name: str, n, maximum: int, bound: str, minimum: int = 1) -> int:
+    """check_count, and at most ``maximum``; the error names the bound (``bound``, its name in
+    lit_symplan/constants.py), so a size without a sensible limit is refused in one line."""
+    n = check_count(name, n, minimum)
+    if n > maximum:
+        raise ValueError(f"{name} must be <= {maximum} ({bound} in lit_symplan/constants.py), got {n}")
+    return n
+
+
 def check_query(start, goal, min_length: float = FRAME_MIN_LENGTH) -> None:
     check_points("start", start)
     check_points("goal", goal)

@@ -33,7 +33,7 @@ import math
 
 import torch
 
-from ..constants import N_WAYPOINTS
+from ..constants import MAX_STEPS, N_WAYPOINTS
 from ..geometry.spaces import Euclidean3, StateSpace, pin
 
 DEFAULT_PRIOR_STD = 0.2
@@ -138,6 +138,9 @@ def check_temperature(temperature, given_x0: bool = False) -> float:
 
 
 def check_steps(steps) -> int:
+    """A positive integer number of steps, at most ``constants.MAX_STEPS``."""
     if int(steps) != steps or int(steps) < 1:
         raise ValueError(f"steps must be a positive integer, got {steps}")
+    if int(steps) > MAX_STEPS:
+        raise ValueError(f"steps must be <= {MAX_STEPS} (MAX_STEPS in lit_symplan/constants.py), got {steps}")
     return int(steps)

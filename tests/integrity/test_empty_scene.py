@@ -76,7 +76,8 @@ def test_evaluate_a_checkpoint_at_clutter_zero(tmp_path, capsys):
     from lit_symplan.eval.results import load_results, recheck
     ckpt = Path(__file__).resolve().parents[2] / "checkpoints" / "reduced_cpu.ckpt"
     assert cli(["evaluate", "--ckpt", str(ckpt), "--envs", "250-251", "--pairs", "1", "--samples", "2",
-                "--clutter", "0", "--no-floors", "--no-residual", "--no-progress", "--out", str(tmp_path)]) == 0
+                "--clutter", "0", "--no-floors", "--no-residual", "--no-progress",
+                "--out", str(tmp_path)]) == 0
     d = load_results(tmp_path / "results.npz")
     assert d["free"].all() and np.all(d["clearance"] == MAX_CLEARANCE)
     assert recheck(d)["ok"]
