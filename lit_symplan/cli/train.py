@@ -13,8 +13,10 @@ A forced checkpoint callback (``--checkpoint.*``, ``lit_symplan.lightning.checkp
 best validation model (``best-*.ckpt``) and the state at the end of every epoch (``last.ckpt``);
 ``fit --ckpt_path <last.ckpt>`` resumes the same run (optimizer, schedule, EMA, RNG), and
 ``--ckpt_path last`` the newest ``last.ckpt`` under ``trainer.default_root_dir`` (and
-``--checkpoint.dirpath``), writing on into that checkpoint's directory. The default logger is
-Weights & Biases in offline mode (``WANDB_MODE=offline`` unless set), under
+``--checkpoint.dirpath``) whose model config is this one, writing on into that checkpoint's
+directory. A ``fit`` whose config disagrees with the checkpoint it resumes is refused (one line
+naming the run and the first differing key), never silently overridden by the checkpoint's.
+The default logger is Weights & Biases in offline mode (``WANDB_MODE=offline`` unless set), under
 ``trainer.default_root_dir`` unless its ``save_dir`` is given, named ``<cell>-<scale>-s<seed>``,
 grouped by cell and tagged with frame, mechanism, objective, scale and training environments, with
 the held-out and residual callbacks on fixed queries added (lightning/wandb_run.py, ``--run.*``); pick
@@ -45,7 +47,7 @@ DEFAULT_LOG_DIR = "runs"
 def _build_cli_class():
     from lightning.pytorch.cli import LightningCLI
 
-    from ..lightning.checkpoint import EpochCheckpoint, newest_last_checkpoint
+    from ..lightning.checkpoint import EpochCheckpoint, last_checkpoints
     from ..lightning.wandb_run import (
         add_dashboard_callbacks,
         add_run_arguments,
@@ -75,23 +77,53 @@ def _build_cli_class():
             ckpt_path = cfg.get("ckpt_path") if sub else None
             if ckpt_path == "last":
                 ckpt_dir = (cfg.get("checkpoint") or {}).get("dirpath")
-                ckpt_path = str(newest_last_checkpoint([cfg.trainer.get("default_root_dir") or ".",
-                                                        ckpt_dir]))
+                found = last_checkpoints([cfg.trainer.get("default_root_dir") or ".", ckpt_dir])
+                if sub == "fit":       # only the run of this config goes on
+                    ckpt_path = next((str(p) for p in found if not self._disagreement(sub, p)), None)
+                    if ckpt_path is None:
+                        raise ValueError(f"--ckpt_path last: the newest {found[0].name} is {found[0]}, a run "
+                                         f"of another config ({self._disagreement(sub, found[0])}); resume "
+                                         f"it with its own config or name a checkpoint file")
+                else:
+                    ckpt_path = str(found[0])
                 cfg.ckpt_path = ckpt_path
                 if sub == "fit" and cfg.get("checkpoint") is not None and not ckpt_dir:
                     cfg.checkpoint.dirpath = str(Path(ckpt_path).parent)   # the same run goes on
             if ckpt_path and Path(ckpt_path).is_file():
-                from ..lightning.checkpoint import read_checkpoint
-                from ..lightning.config import check_model_config
-                hp = read_checkpoint(ckpt_path).get("hyper_parameters", {})
-                check_model_config({k: v for k, v in hp.items() if not k.startswith("_")},
-                                   f"checkpoint {ckpt_path}")
+                why = self._disagreement(sub, ckpt_path)
+                if why and sub == "fit":
+                    raise ValueError(f"--ckpt_path {ckpt_path}: the checkpoint's model config differs from "
+                                     f"this config ({why}); resume with the run's own config")
             super()._parse_ckpt_path()
+
+        def _disagreement(self, sub: str, ckpt_path) -> str:
+            """'' when resuming ``ckpt_path`` keeps this config's model as it is, else the first
+            differing key (and how many more). Vets the checkpoint first (allow-list)."""
+            import copy
+
+            from ..lightning.checkpoint import read_checkpoint
+            from ..lightning.config import check_model_config
+            hp = dict(read_checkpoint(ckpt_path).get("hyper_parameters", {}))
+            hp.pop("_instantiator", None)
+            check_model_config({k: v for k, v in hp.items() if not k.startswith("_")},
+                               f"checkpoint {ckpt_path}")
+            if not hp:
+                return ""
+            mine = self.config[sub].model
+            theirs = self.parser.parse_object({sub: {"model": hp}}, copy.deepcopy(self.config))[sub].model
+            a, b = _flatten(mine), _flatten(theirs)
+            keys = [k for k in sorted(set(a) | set(b)) if a.get(k) != b.get(k)]
+            if not keys:
+                return ""
+            more = f", and {len(keys) - 1} more" if len(keys) > 1 else ""
+            return f"model.{keys[0]}: checkpoint {b.get(keys[0])!r}, config {a.get(keys[0])!r}{more}"
 
         def before_instantiate_classes(self) -> None:
             cfg = self.config[self.subcommand] if self.subcommand else self.config
             from ..lightning.config import check_model_config
             check_model_config(cfg.get("model"), "model config")
+            if self.subcommand in (None, "fit"):
+                check_epochs(cfg.trainer)
             # Without validation environments there is no val/loss to rank checkpoints by.
             val = cfg.data.get("val_envs")
             if val in (0, [], None) and cfg.get("checkpoint") is not None:
@@ -103,6 +135,39 @@ def _build_cli_class():
                 add_dashboard_callbacks(cfg)       # held-out free / best-of-N / residual / 3D views
 
     return SymplanCLI
+
+
+def _flatten(node, prefix: str = "") -> dict:
+    """A nested config (Namespace / dict / list) -> {dotted key: leaf value}."""
+    if hasattr(node, "as_dict"):
+        node = node.as_dict()
+    if isinstance(node, dict):
+        items = node.items()
+    elif isinstance(node, (list, tuple)):
+        items = ((str(i), v) for i, v in enumerate(node))
+    else:
+        return {prefix: node}
+    out = {}
+    for k, v in items:
+        out.update(_flatten(v, f"{prefix}.{k}" if prefix else str(k)))
+    return out
+
+
+def check_epochs(trainer_cfg) -> None:
+    """``--trainer.max_epochs`` in 1..MAX_EPOCHS, or -1 only beside a positive ``max_steps``
+    (Lightning reads -1 as "forever"); None keeps Lightning's default. ValueError naming the bound."""
+    from ..constants import MAX_EPOCHS
+    epochs, steps = trainer_cfg.get("max_epochs"), trainer_cfg.get("max_steps")
+    bound = f"1..{MAX_EPOCHS} (MAX_EPOCHS in lit_symplan/constants.py)"
+    if epochs is None:
+        return
+    if epochs == -1:
+        if steps is None or steps < 1:
+            raise ValueError(f"--trainer.max_epochs -1 trains forever: give --trainer.max_steps N >= 1, or "
+                             f"max_epochs in {bound}")
+        return
+    if not 1 <= epochs <= MAX_EPOCHS:
+        raise ValueError(f"--trainer.max_epochs must be in {bound}, got {epochs}")
 
 
 def trainer_defaults() -> dict:

@@ -102,12 +102,18 @@ class EpochCheckpoint(ModelCheckpoint):
             self._save_last_checkpoint(trainer, self._monitor_candidates(trainer))
 
 
-def newest_last_checkpoint(roots) -> Path:
-    """The most recently written ``last.ckpt`` under any of ``roots`` (searched recursively)."""
+def last_checkpoints(roots) -> list[Path]:
+    """Every ``last.ckpt`` under any of ``roots`` (searched recursively), the newest first;
+    FileNotFoundError naming the roots when there is none."""
     roots = [Path(r) for r in dict.fromkeys(str(r) for r in roots if r)]
-    found = [p for r in roots if r.is_dir() for p in r.rglob(LAST_NAME) if p.is_file()]
+    found = {p.resolve() for r in roots if r.is_dir() for p in r.rglob(LAST_NAME) if p.is_file()}
     if not found:
         where = " or ".join(str(r) for r in roots) or "the current directory"
         raise FileNotFoundError(f"--ckpt_path last: no {LAST_NAME} under {where}; nothing to resume "
                                 f"(start without --ckpt_path, or give a checkpoint file)")
-    return max(found, key=lambda p: (p.stat().st_mtime_ns, str(p)))
+    return sorted(found, key=lambda p: (p.stat().st_mtime_ns, str(p)), reverse=True)
+
+
+def newest_last_checkpoint(roots) -> Path:
+    """The most recently written ``last.ckpt`` under any of ``roots`` (searched recursively)."""
+    return last_checkpoints(roots)[0]
