@@ -67,3 +67,22 @@ def test_start_within_rho_is_start_in_collision():
         assert not r.success and r.reason == "start in collision", (name, r.reason)
         r = PLANNERS[name]().plan(scene, goal, start, np.random.default_rng(0))
         assert not r.success and r.reason == "goal in collision", (name, r.reason)
+
+
+def test_learned_and_hybrid_refuse_a_start_within_rho():
+    """The learned planner raises naming the start; the hybrid reports 'start in collision'."""
+    import torch
+
+    from lit_symplan import Planner
+    from lit_symplan.frames import Reduced
+    from lit_symplan.models import VelocityField, tiny_network
+    from lit_symplan.objectives import FlowMatching
+    from lit_symplan.planners import Hybrid
+    scene = one_sphere()
+    start, goal = np.array([R + RHO / 2, 0.0, 0.0]), np.array([0.6, 0.6, 0.0])
+    torch.manual_seed(0)
+    planner = Planner(VelocityField(Reduced(), tiny_network(Reduced())), FlowMatching())
+    with pytest.raises(ValueError, match="start is in collision"):
+        planner.sample(scene, start, goal, num_samples=2, steps=1)
+    r = Hybrid(planner, samples=2, steps=1).plan(scene, start, goal, np.random.default_rng(0))
+    assert not r.success and r.reason == "start in collision"
