@@ -27,9 +27,10 @@ import numpy as np
 import torch
 
 from ..benchmark import DEFAULT_SEED, Problem, clutter_counts, make_scene
-from ..constants import HELDOUT_ENVS, HELDOUT_PAIRS, N_WAYPOINTS
+from ..constants import HELDOUT_ENVS, HELDOUT_PAIRS, MAX_SAMPLES, N_WAYPOINTS
 from ..geometry.scene import Scene
 from ..geometry.spaces import Euclidean3, StateSpace
+from ..geometry.validate import check_bounded
 from .metrics import score_paths
 from .results import build_results
 
@@ -145,6 +146,7 @@ def prepare(planner, problems, scenes: dict, samples: int, space: StateSpace | N
     states) -> the run's state space (``space_of``)."""
     if samples < 1:
         raise ValueError(f"samples must be >= 1, got {samples}")
+    check_bounded("samples", samples, MAX_SAMPLES, "MAX_SAMPLES")
     if not problems:
         raise ValueError("no problems to evaluate")
     space = space_of(planner, space)

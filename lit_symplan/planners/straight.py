@@ -11,11 +11,13 @@ from ..constants import N_WAYPOINTS, ROBOT_RADIUS
 from ..geometry.scene import Scene
 from ..geometry.spaces import Euclidean3, StateSpace
 from .base import PlanResult
+from .common import as_arrays, endpoint_failure
 
 
 class StraightLine:
     """Always returns the geodesic path (64, dim); success iff it passes the space's dense check.
-    Named by the space's ``floor_name`` ("straight", "geodesic")."""
+    Named by the space's ``floor_name`` ("straight", "geodesic"). An end the robot cannot occupy
+    is reported as such ("start in collision"), like every planner."""
 
     def __init__(self, rho: float = ROBOT_RADIUS, space: StateSpace = Euclidean3()):
         self.rho, self.space, self.name = rho, space, space.floor_name
@@ -34,5 +36,17 @@ class StraightLine:
         clr = float(self.space.clearance(path[None], np.zeros(1, np.int64), Scene.stack([scene.to_numpy()]),
                                          rho=self.rho)[0])
         ok = clr >= 0
-        return PlanResult(path, ok, "" if ok else f"{self.name} path collides", time.perf_counter() - t0,
+        why = "" if ok else (self._end_failure(scene, *ends) or f"{self.name} path collides")
+        return PlanResult(path, ok, why, time.perf_counter() - t0,
                           {"clearance": clr})
+
+    def _end_failure(self, scene: Scene, start, goal) -> str:
+        """'' when the robot fits at both ends, else "start in collision" / "goal in collision"."""
+        if self.space.name == "r3":
+            return endpoint_failure(as_arrays(scene), start[0].numpy(), goal[0].numpy(), self.rho)
+        for name, x in (("start", start), ("goal", goal)):
+            try:
+                self.space.check_endpoints_free(scene, x.numpy(), x.numpy())
+            except ValueError:
+                return f"{name} in collision"
+        return ""
