@@ -12,13 +12,15 @@ trainer:
   default_root_dir: runs
   num_sanity_val_steps: 0
 data:
-  root: data/cpu
-  train_envs: 60
-  val_envs: 10
-  batch_size: 128
-  num_workers: 0
-  paths_per_pair: null
-  val_paths_per_pair: 1
+  class_path: lit_symplan.data.datamodule.ExpertDataModule
+  init_args:
+    root: data/cpu
+    train_envs: 60
+    val_envs: 10
+    batch_size: 128
+    num_workers: 0
+    paths_per_pair: null
+    val_paths_per_pair: 1
 model:
   name: reduced
   field:

@@ -61,7 +61,7 @@ def _build_cli_class():
         def add_arguments_to_parser(self, parser) -> None:
             add_model_links(parser, "model")
             add_run_arguments(parser)              # --run.*: W&B name, group, tags, dashboard
-            parser.link_arguments("seed_everything", "data.seed", compute_fn=_seed_to_int)
+            parser.link_arguments("seed_everything", "data.init_args.seed", compute_fn=_seed_to_int)
             parser.add_lightning_class_args(EpochCheckpoint, "checkpoint")
             parser.set_defaults({
                 "checkpoint.monitor": "val/loss", "checkpoint.mode": "min", "checkpoint.save_last": True,
@@ -125,7 +125,7 @@ def _build_cli_class():
             if self.subcommand in (None, "fit"):
                 check_epochs(cfg.trainer)
             # Without validation environments there is no val/loss to rank checkpoints by.
-            val = cfg.data.get("val_envs")
+            val = data_args(cfg).get("val_envs")
             if val in (0, [], None) and cfg.get("checkpoint") is not None:
                 cfg.checkpoint.monitor = None
             _default_logger_under_root(cfg.trainer)
@@ -170,6 +170,14 @@ def check_epochs(trainer_cfg) -> None:
         raise ValueError(f"--trainer.max_epochs must be in {bound}, got {epochs}")
 
 
+def data_args(cfg) -> dict:
+    """The data module's init_args of a parsed config (data is chosen by class_path: the expert
+    shards' ``ExpertDataModule`` by default, ``CouplingDataModule`` for reflow)."""
+    data = cfg.get("data")
+    args = data.get("init_args") if hasattr(data, "get") else None
+    return args if args is not None else {}
+
+
 def trainer_defaults() -> dict:
     return {"logger": {"class_path": "lightning.pytorch.loggers.WandbLogger",
                        "init_args": {"project": "lit_symplan", "offline": True, "save_dir": DEFAULT_LOG_DIR}}}
@@ -192,7 +200,8 @@ def make_cli(args: list[str], run: bool = True):
 
     run=False builds model, data and trainer without running (the subcommand is dropped).
     """
-    from ..data.datamodule import ExpertDataModule
+    import lightning.pytorch as pl
+
     from ..lightning.module import PlannerModule
     os.environ.setdefault("WANDB_MODE", "offline")
     defaults = [str(BASE_CONFIG)] if BASE_CONFIG.is_file() else []
@@ -207,7 +216,7 @@ def make_cli(args: list[str], run: bool = True):
         warnings.filterwarnings("ignore", message=".*is an instance of `nn.Module`.*")
         # the dispatcher hands us sys.argv[2:] as args on purpose
         warnings.filterwarnings("ignore", message=".*LightningCLI's args parameter is intended.*")
-        return cli_cls(PlannerModule, ExpertDataModule, subclass_mode_model=False, subclass_mode_data=False,
+        return cli_cls(PlannerModule, pl.LightningDataModule, subclass_mode_model=False, subclass_mode_data=True,
                        args=args, run=run, auto_configure_optimizers=False,
                        save_config_kwargs={"overwrite": True}, trainer_defaults=trainer_defaults(),
                        parser_kwargs=parser_kwargs)

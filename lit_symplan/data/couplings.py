@@ -75,7 +75,8 @@ class CouplingDataModule(pl.LightningDataModule):
         self.save_hyperparameters()
         self.root = Path(root)
         self.manifest = read_couplings_manifest(self.root)
-        envs = [int(e) for e in self.manifest["envs"]]
+        # the environments the manifest vouches for (an interrupted `couplings` run resumes later)
+        envs = sorted(int(e) for e in self.manifest["sha256"])
         if not 0 <= val_envs < len(envs):
             raise ValueError(f"val_envs must be in 0..{len(envs) - 1} (the couplings hold {len(envs)} "
                              f"environments), got {val_envs}")

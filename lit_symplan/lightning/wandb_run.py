@@ -86,7 +86,7 @@ def run_tags(cfg, scale: str) -> list[str]:
         mechanisms.append("SO2EquivariantTCN")
     tags = [f"frame:{frame_name}"] + [f"mechanism:{m}" for m in mechanisms or ["none"]]
     tags += [f"objective:{_class_name(_get(model, 'objective')) or '?'}", f"scale:{scale}",
-             f"train_envs:{_train_envs(_get(cfg, 'data', 'train_envs'))}"]
+             f"train_envs:{_train_envs(_get(cfg, 'data', 'init_args', 'train_envs', default=_get(cfg, 'data', 'train_envs')))}"]
     if _get(network, "init_args", "local_geometry"):
         tags.append("local_geometry")
     return tags
