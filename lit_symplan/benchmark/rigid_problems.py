@@ -4,13 +4,17 @@ Positions are drawn exactly as for the point mass (uniform in [-0.95, 0.95]^3, |
 ``lit_symplan.benchmark.problems`` constants); orientations are Haar-uniform. A pose is kept
 only if all five spheres are free (min_j sdf(c_j) >= rho) at start and goal. Held-out rigid
 problems use envs 250..299 x 10 pairs (500) like the point-mass set, from their own random
-streams, so they are reproducible and never coincide with a training pair.
+streams, so they are reproducible and never coincide with a training pair. ``offsets`` is the
+body (``geometry.body``; the calibration sweep passes other L's), default the calibrated one.
 """
 from __future__ import annotations
+
+import functools
 
 import numpy as np
 
 from ..constants import HELDOUT_ENVS, HELDOUT_PAIRS, ROBOT_RADIUS
+from ..geometry.body import L_BODY_OFFSETS
 from ..geometry.pose_collision import body_clearance
 from ..geometry.scene import Scene
 from ..geometry.so3 import random_quaternion_np
@@ -27,7 +31,7 @@ RigidProblem = Problem        # start / goal (7,) poses (x, y, z, qw, qx, qy, qz
 
 
 def sample_free_poses(scene: Scene, n: int, rng: np.random.Generator, rho: float = ROBOT_RADIUS,
-                      bound: float = SAMPLE_BOUND) -> np.ndarray:
+                      bound: float = SAMPLE_BOUND, offsets=L_BODY_OFFSETS) -> np.ndarray:
     """n poses (n, 7) with the whole body free, positions uniform in [-bound, bound]^3."""
     out = []
     tries = 0
@@ -37,22 +41,26 @@ def sample_free_poses(scene: Scene, n: int, rng: np.random.Generator, rho: float
             raise ValueError(f"could not sample {n} free body poses (scene too cluttered?)")
         cand = np.concatenate([rng.uniform(-bound, bound, size=(_BLOCK, 3)),
                                random_quaternion_np(rng, _BLOCK)], 1)
-        ok = body_clearance(cand, scene, rho) >= 0
+        ok = body_clearance(cand, scene, rho, offsets) >= 0
         out.extend(cand[ok])
     return np.array(out[:n]).reshape(n, 7)
 
 
 def sample_pose_pairs(scene: Scene, n_pairs: int, rng: np.random.Generator, rho: float = ROBOT_RADIUS,
-                      min_separation: float = MIN_SEPARATION, bound: float = SAMPLE_BOUND):
+                      min_separation: float = MIN_SEPARATION, bound: float = SAMPLE_BOUND,
+                      offsets=L_BODY_OFFSETS):
     """n_pairs free (start, goal) poses with |p_g - p_s| >= min_separation -> (n,7), (n,7)."""
-    return rejection_pairs(n_pairs, lambda: sample_free_poses(scene, 2, rng, rho, bound), lambda s, g: True,
+    return rejection_pairs(n_pairs, lambda: sample_free_poses(scene, 2, rng, rho, bound, offsets),
+                           lambda s, g: True,
                            min_separation, _MAX_TRIES)
 
 
 def rigid_heldout_problems(envs=HELDOUT_ENVS, pairs: int = HELDOUT_PAIRS, seed: int = DEFAULT_SEED,
-                           **scene_kw) -> list[Problem]:
-    """The held-out rigid problems: by default envs 250..299 x 10 pairs = 500."""
-    return heldout_problems(envs, pairs, seed, _RIGID_HELDOUT_STREAM, sample_pose_pairs, **scene_kw)
+                           offsets=L_BODY_OFFSETS, **scene_kw) -> list[Problem]:
+    """The held-out rigid problems for the body ``offsets`` (5, 3): by default envs 250..299 x 10
+    pairs = 500."""
+    sampler = functools.partial(sample_pose_pairs, offsets=offsets)
+    return heldout_problems(envs, pairs, seed, _RIGID_HELDOUT_STREAM, sampler, **scene_kw)
 
 
 def rigid_training_pairs(env_index: int, n_pairs: int, seed: int = DEFAULT_SEED,

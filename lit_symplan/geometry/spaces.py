@@ -16,12 +16,15 @@ and the group action of a rigid motion T = (Q, tau) of the workspace: ``act`` on
                  exp(omega) q); a motion acts by (p, q) -> (Q p + tau, Q q).
 
 A frame (``lit_symplan.frames``) maps positions as points and turns the rest by its rotation
-R; ``frame_features`` / ``endpoint_features`` say what the network sees beyond the positions.
+R; ``frame_features`` / ``endpoint_features`` say what the network sees beyond the positions,
+and ``geometry_points`` where in the frame the robot reads the local geometry (paper Sec. 5.3):
+the point itself, or the body's ``geometry_point_count`` sphere centres.
 """
 from __future__ import annotations
 
 import torch
 
+from .body import L_BODY_OFFSETS, sphere_centers
 from .se3 import apply_points, quat_to_matrix
 from .so3 import matrix_to_quat, quat_conj, quat_exp, quat_log, quat_mul, quat_normalize, random_quaternion
 from .validate import check_endpoints_free, check_in_workspace
@@ -53,6 +56,7 @@ class StateSpace:
     tangent_dim: int = 3     # numbers per velocity
     feature_dim: int = 3     # numbers per waypoint the network sees in a frame
     query_dim: int = 0       # numbers the endpoints add to a frame's conditioning
+    geometry_point_count: int = 1   # points per waypoint at which local geometry is read
 
     def expmap(self, x: torch.Tensor, u: torch.Tensor) -> torch.Tensor:
         raise NotImplementedError
@@ -94,6 +98,11 @@ class StateSpace:
     def endpoint_features(self, start: torch.Tensor, goal: torch.Tensor, R: torch.Tensor) -> torch.Tensor:
         """(B, query_dim): the endpoints' non-positional part, turned by the frame's R (B,3,3)."""
         return start.new_zeros(start.shape[0], 0)
+
+    def geometry_points(self, x_f: torch.Tensor) -> torch.Tensor:
+        """Frame features (B, N, feature_dim) -> (B, N, geometry_point_count, 3): the points, in
+        the same frame, at which the robot occupying each waypoint reads the scene's sdf."""
+        return x_f[..., None, :3]
 
     def check(self, name: str, x) -> None:
         """ValueError naming ``name`` unless x (..., dim) are states inside the workspace."""
@@ -167,6 +176,16 @@ class SE3Poses(StateSpace):
 
     def endpoint_features(self, start, goal, R):
         return torch.cat([rotation_features(R @ quat_to_matrix(q[:, 3:])) for q in (start, goal)], -1)
+
+    geometry_point_count = len(L_BODY_OFFSETS)
+
+    def geometry_points(self, x_f):
+        """The five sphere centres p_f + M_f o_j (B, N, 5, 3), M_f = [c1 c2 c1 x c2] rebuilt from
+        the frame features (p_f, c1, c2) of ``frame_features``; a rigid motion of the frame moves
+        them as points, so the sdf there is invariant and its gradient turns with the frame."""
+        c1, c2 = x_f[..., 3:6], x_f[..., 6:9]
+        M_f = torch.stack([c1, c2, torch.linalg.cross(c1, c2)], -1)           # (B, N, 3, 3) columns
+        return sphere_centers(x_f[..., :3], M_f)
 
     def check(self, name, x):
         from .poses import check_poses

@@ -7,7 +7,9 @@ determines for another are *linked*, not repeated in YAML:
 
 so switching ``frame`` in a cell file is enough: World supplies 6 query numbers, Translation
 3, Reduced / FrameAveraging 1 (12 more on poses). The frame's state space likewise sets the
-network's ``state_features`` and ``velocity_dim`` (3 and 3 for the point mass, 9 and 6 for poses).
+network's ``state_features`` and ``velocity_dim`` (3 and 3 for the point mass, 9 and 6 for poses)
+and its ``space`` (as a class_path, so the stored config stays plain YAML): where the network's
+local geometry is read.
 (The encoder's ``query_dim`` is set explicitly by the one cell
 that needs it, query_conditioned: the SO(2) encoder has no such argument to link to.)
 
@@ -85,11 +87,18 @@ def frame_cond_dim(frame) -> int:
     return int(configured_frame(frame).cond_dim)
 
 
+def space_config(frame) -> dict:
+    """The configured frame's state space as a class_path mapping (it takes no arguments)."""
+    space = configured_frame(frame).space
+    return {"class_path": f"{type(space).__module__}.{type(space).__name__}"}
+
+
 #: network argument <- what the frame (and its state space) determines
 NETWORK_LINKS = {
     "cond_dim": frame_cond_dim,
     "state_features": lambda frame: configured_frame(frame).space.feature_dim,
     "velocity_dim": lambda frame: configured_frame(frame).space.tangent_dim,
+    "space": space_config,
 }
 
 

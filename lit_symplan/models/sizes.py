@@ -42,7 +42,8 @@ def _build(size: dict, frame: Frame | None, local_geometry: bool, equivariant: b
         return SO2EquivariantTCN(cond_dim=frame.cond_dim, local_geometry=local_geometry, encoder=enc, **kw)
     enc = PointNetEncoder(query_dim=frame.obstacle_query_dim, **size["encoder"])
     return DilatedTCN(cond_dim=frame.cond_dim, local_geometry=local_geometry, encoder=enc,
-                      state_features=frame.space.feature_dim, velocity_dim=frame.space.tangent_dim, **kw)
+                      state_features=frame.space.feature_dim, velocity_dim=frame.space.tangent_dim,
+                      space=frame.space, **kw)
 
 
 def paper_network(frame: Frame | None = None, local_geometry: bool = False,

@@ -27,6 +27,7 @@ from torch import nn
 
 from ..frames.base import Conditioning
 from ..geometry.scene import Scene
+from ..geometry.spaces import Euclidean3, StateSpace
 from .embeddings import TimeMLP
 from .local_geometry import local_geometry_features
 from .so2_layers import ComplexConv1d, RotNorm, SO2FiLM, magnitude
@@ -63,8 +64,10 @@ class SO2EquivariantTCN(nn.Module):
                  dilations: Sequence[int] = (1, 2, 4, 8, 16, 32), cond_dim: int = 1,
                  time_dim: int = 116, local_geometry: bool = False,
                  encoder: SO2PointNetEncoder | None = None, kernel_size: int = 3, groups: int = 8,
-                 state_features: int = 3, velocity_dim: int = 3):
+                 state_features: int = 3, velocity_dim: int = 3, space: StateSpace | None = None):
         super().__init__()
+        if space is not None and not isinstance(space, Euclidean3):
+            raise ValueError(f"SO2EquivariantTCN is built for the point mass (Euclidean3), got space {space!r}")
         if (state_features, velocity_dim) != (3, 3):
             raise ValueError("SO2EquivariantTCN is built for the point mass (state_features 3, velocity_dim "
                              "3), "

@@ -7,7 +7,8 @@ WaveNet-style (van den Oord et al. 2016) residual blocks, each
 with z = [time embedding, query embedding, obstacle code] (B, z_dim) the same for every
 waypoint (paper Sec. 4.1). Inputs per waypoint: the frame features (``state_features``: the
 coordinates, 3, or a pose's position and two rotation columns, 9), the waypoint index
-tau = i/63 (1) and, with ``local_geometry`` (point mass only), [d, grad d] (4). Output:
+tau = i/63 (1) and, with ``local_geometry``, [d, grad d] at each of the ``space``'s geometry
+points (``local_geometry.py``: 4 for the point mass, 20 for the body's five spheres). Output:
 (B, 64, velocity_dim) in the frame the input came in (3, or a pose's (v, omega), 6). Nothing
 here is equivariant beyond the 1D conv's own structure.
 
@@ -42,7 +43,8 @@ from ..frames.base import Conditioning
 from ..geometry.scene import Scene
 from .embeddings import TimeMLP
 from .film import FiLM
-from .local_geometry import LOCAL_GEOMETRY_DIM, local_geometry_features
+from ..geometry.spaces import Euclidean3, StateSpace
+from .local_geometry import local_geometry_dim, local_geometry_features
 from .obstacle_attention import ObstacleCrossAttention
 from .pointnet import PointNetEncoder, masked_max
 
@@ -90,7 +92,7 @@ def trunk_inputs(net, x_f, t, scene_f, cond, code) -> tuple[torch.Tensor, torch.
     if net.line_offset:
         feats.append(line_offsets(x_f))
     if net.local_geometry:
-        feats.append(local_geometry_features(x_f, scene_f))
+        feats.append(local_geometry_features(x_f, scene_f, net.space))
     return net.inp(torch.cat(feats, -1).transpose(1, 2)), film_input(net, t, cond, code)
 
 
@@ -157,11 +159,15 @@ class DilatedTCN(nn.Module):
                  time_dim: int = 128, local_geometry: bool = False,
                  encoder: PointNetEncoder | None = None, kernel_size: int = 3, groups: int = 8,
                  obstacle_attention: int = 0, attention_heads: int = 4, state_features: int = 3,
-                 velocity_dim: int = 3, line_offset: bool = False):
+                 velocity_dim: int = 3, line_offset: bool = False, space: StateSpace | None = None):
         super().__init__()
-        if local_geometry and state_features != 3:
-            raise ValueError("local_geometry is defined for the point mass (state_features 3) only, "
-                             f"got state_features={state_features}")
+        space = Euclidean3() if space is None else space
+        if not isinstance(space, StateSpace):
+            raise ValueError(f"space must be a lit_symplan StateSpace, got {type(space).__name__}")
+        if space.feature_dim != state_features:
+            raise ValueError(f"state_features={state_features} but {space!r} gives {space.feature_dim} "
+                             f"frame features per waypoint")
+        self.space = space           # where local geometry is read (linked from the frame's space)
         if kernel_size % 2 != 1:
             raise ValueError(f"kernel_size must be odd (same-length output), got {kernel_size}")
         if channels % groups:
@@ -177,7 +183,7 @@ class DilatedTCN(nn.Module):
             if cond_dim else None
         z_dim = time_dim * (2 if cond_dim else 1) + self.encoder.out_dim
         self.z_act = nn.SiLU()
-        in_dim = (self.state_features + 1 + (LOCAL_GEOMETRY_DIM if self.local_geometry else 0)
+        in_dim = (self.state_features + 1 + (local_geometry_dim(space) if self.local_geometry else 0)
                   + (3 if self.line_offset else 0))
         self.inp = nn.Conv1d(in_dim, channels, 1)
         self.blocks = nn.ModuleList(ResidualBlock(channels, z_dim, d, kernel_size, groups)
