@@ -49,7 +49,8 @@ def main(argv=None) -> None:
         t0 = time.perf_counter()
         off = l_body_offsets(BASE_LONG_ARM * s, BASE_SHORT_ARM * s)
         floor, n = geodesic_floor(off)
-        rows.append(dict(scale=s, long_arm=round(BASE_LONG_ARM * s, 6), short_arm=round(BASE_SHORT_ARM * s, 6),
+        rows.append(dict(scale=s, long_arm=round(BASE_LONG_ARM * s, 6),
+                         short_arm=round(BASE_SHORT_ARM * s, 6),
                          r_max=round(float(np.linalg.norm(off, axis=1).max()), 4), floor=round(floor, 2),
                          queries=n, seconds=round(time.perf_counter() - t0, 2)))
         print(json.dumps(rows[-1]), flush=True)

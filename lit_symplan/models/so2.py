@@ -67,7 +67,8 @@ class SO2EquivariantTCN(nn.Module):
                  state_features: int = 3, velocity_dim: int = 3, space: StateSpace | None = None):
         super().__init__()
         if space is not None and not isinstance(space, Euclidean3):
-            raise ValueError(f"SO2EquivariantTCN is built for the point mass (Euclidean3), got space {space!r}")
+            raise ValueError(f"SO2EquivariantTCN is built for the point mass (Euclidean3), "
+                             f"got space {space!r}")
         if (state_features, velocity_dim) != (3, 3):
             raise ValueError("SO2EquivariantTCN is built for the point mass (state_features 3, velocity_dim "
                              "3), "

@@ -41,9 +41,9 @@ from torch import nn
 
 from ..frames.base import Conditioning
 from ..geometry.scene import Scene
+from ..geometry.spaces import Euclidean3, StateSpace
 from .embeddings import TimeMLP
 from .film import FiLM
-from ..geometry.spaces import Euclidean3, StateSpace
 from .local_geometry import local_geometry_dim, local_geometry_features
 from .obstacle_attention import ObstacleCrossAttention
 from .pointnet import PointNetEncoder, masked_max
@@ -161,12 +161,16 @@ class DilatedTCN(nn.Module):
                  obstacle_attention: int = 0, attention_heads: int = 4, state_features: int = 3,
                  velocity_dim: int = 3, line_offset: bool = False, space: StateSpace | None = None):
         super().__init__()
-        space = Euclidean3() if space is None else space
-        if not isinstance(space, StateSpace):
+        if space is None and state_features == 3:
+            space = Euclidean3()
+        if space is not None and not isinstance(space, StateSpace):
             raise ValueError(f"space must be a lit_symplan StateSpace, got {type(space).__name__}")
-        if space.feature_dim != state_features:
+        if space is not None and space.feature_dim != state_features:
             raise ValueError(f"state_features={state_features} but {space!r} gives {space.feature_dim} "
                              f"frame features per waypoint")
+        if local_geometry and space is None:
+            raise ValueError(f"local_geometry with state_features={state_features} needs the state space "
+                             "that says where the robot reads the geometry (space: ...)")
         self.space = space           # where local geometry is read (linked from the frame's space)
         if kernel_size % 2 != 1:
             raise ValueError(f"kernel_size must be odd (same-length output), got {kernel_size}")

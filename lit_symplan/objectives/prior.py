@@ -25,6 +25,12 @@ Brownian bridge pinned at both ends,
 scaled by c so that its largest marginal std (mid-path) is ``prior_std``. Each coordinate is an
 independent draw from one law, so it is rotation-invariant like the white prior, and the
 planner stays SE(3)-equivariant.
+
+On poses the same series runs on all six tangent coordinates (v, omega) of the geodesic, the
+angular block scaled to ``rotation_std`` at mid-path, and is pinned at both ends (eps_0 =
+eps_{N-1} = 0). omega is the spatial angular velocity, so a motion T = (Q, tau) maps
+exp_x(v, omega) to exp_{T x}(Q v, Q omega): with each 3-vector block isotropic, the prior of
+T P is T applied to the prior of P in law, in every frame (``tests/rigid/test_body_recipe.py``).
 """
 from __future__ import annotations
 

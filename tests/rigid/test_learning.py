@@ -29,11 +29,12 @@ def pose_task(seed, dtype=torch.float64, B=2):
     return task, Q, tau
 
 
-def field(frame, dtype=torch.float64):
+def field(frame, dtype=torch.float64, local_geometry=False):
+    """An untrained tiny pose field; ``local_geometry`` reads [d, grad d] at the five spheres."""
     torch.manual_seed(0)
     enc = PointNetEncoder(hidden=16, out_dim=16, n_layers=2, query_dim=frame.obstacle_query_dim)
     net = DilatedTCN(channels=16, n_blocks=2, dilations=(1, 2), cond_dim=frame.cond_dim, time_dim=16,
-                     encoder=enc,
+                     encoder=enc, local_geometry=local_geometry, space=SE3,
                      state_features=9, velocity_dim=6)
     return VelocityField(frame, net).to(dtype)
 
@@ -84,21 +85,24 @@ CASES = [(World, False, False), (Translation, True, False), (Reduced, True, True
 
 
 @pytest.mark.parametrize("dtype", [torch.float64, torch.float32])
+@pytest.mark.parametrize("local_geometry", [False, True])
 @pytest.mark.parametrize("frame_cls,trans_eq,zero_roll_eq", CASES)
 @given(seed=seeds)
-def test_translation(frame_cls, trans_eq, zero_roll_eq, dtype, seed, tol):
-    f = field(frame_cls(space=SE3), dtype)
+def test_translation(frame_cls, trans_eq, zero_roll_eq, local_geometry, dtype, seed, tol):
+    f = field(frame_cls(space=SE3), dtype, local_geometry)
     task, _, tau = pose_task(seed, dtype)
     Q = torch.eye(3, dtype=dtype).expand(2, 3, 3)
     err = pose_equivariance_error(f, task, Q, tau)
     assert (err < tol[dtype]) if trans_eq else (err > BROKEN), err
 
 
+@pytest.mark.parametrize("local_geometry", [False, True])
 @pytest.mark.parametrize("frame_cls,trans_eq,zero_roll_eq", CASES)
 @given(seed=seeds)
-def test_rigid_motion_with_zero_residual_roll(frame_cls, trans_eq, zero_roll_eq, seed, tol):
-    """SE(3) motions whose residual roll is 0: the reduced pose field is exactly equivariant."""
-    f = field(frame_cls(space=SE3))
+def test_rigid_motion_with_zero_residual_roll(frame_cls, trans_eq, zero_roll_eq, local_geometry, seed, tol):
+    """SE(3) motions whose residual roll is 0: the reduced pose field is exactly equivariant,
+    with the body's local geometry too (read at the sphere centres in the frame)."""
+    f = field(frame_cls(space=SE3), local_geometry=local_geometry)
     task, Q0, tau0 = pose_task(seed)
     Q, tau = motion_with_roll(task["start"][:, :3], task["goal"][:, :3], Q0, tau0,
                               torch.zeros(2, dtype=torch.float64))
@@ -106,20 +110,22 @@ def test_rigid_motion_with_zero_residual_roll(frame_cls, trans_eq, zero_roll_eq,
     assert (err < tol[torch.float64]) if zero_roll_eq else (err > BROKEN), err
 
 
+@pytest.mark.parametrize("local_geometry", [False, True])
 @given(seed=seeds)
-def test_reduced_is_not_equivariant_to_a_nonzero_roll(seed):
+def test_reduced_is_not_equivariant_to_a_nonzero_roll(local_geometry, seed):
     """Negative control: the residual SO(2) is not removed by the reduction alone."""
-    f = field(Reduced(space=SE3))
+    f = field(Reduced(space=SE3), local_geometry=local_geometry)
     task, Q0, tau0 = pose_task(seed)
     Q, tau = motion_with_roll(task["start"][:, :3], task["goal"][:, :3], Q0, tau0,
                               torch.full((2,), 0.7, dtype=torch.float64))
     assert pose_equivariance_error(f, task, Q, tau) > BROKEN
 
 
+@pytest.mark.parametrize("local_geometry", [False, True])
 @pytest.mark.parametrize("k", [1, 4])
 @given(seed=seeds, j=st.integers(0, 7))
-def test_frame_averaging_at_and_off_its_rolls(k, seed, j, tol):
-    f = field(FrameAveraging(Reduced(space=SE3), k=k))
+def test_frame_averaging_at_and_off_its_rolls(k, local_geometry, seed, j, tol):
+    f = field(FrameAveraging(Reduced(space=SE3), k=k), local_geometry=local_geometry)
     task, Q0, tau0 = pose_task(seed)
     th = torch.full((2,), 2 * math.pi * (j % k) / k, dtype=torch.float64)
     Q, tau = motion_with_roll(task["start"][:, :3], task["goal"][:, :3], Q0, tau0, th)

@@ -45,7 +45,8 @@ def test_datamodule_reads_pose_shards(rigid_data):
         ExpertDataModule(str(rigid_data), train_envs=1, val_envs=[260])
 
 
-@pytest.mark.parametrize("cell,frame,cond", [("reduced", "Reduced", 13), ("world", "World", 18)])
+@pytest.mark.parametrize("cell,frame,cond", [("reduced", "Reduced", 13), ("world", "World", 18),
+                                             ("reduced_local", "Reduced", 13), ("world_local", "World", 18)])
 def test_cell_configs_link_the_space(cell, frame, cond):
     cfg = model_config_from_files([f"{CELLS}/{cell}.yaml"])
     assert cfg["name"] == f"rigid_{cell}"
@@ -53,6 +54,11 @@ def test_cell_configs_link_the_space(cell, frame, cond):
     assert type(p.field.frame).__name__ == frame and p.space == SE3Poses()
     assert p.field.network.cond_dim == p.field.frame.cond_dim == cond
     assert (p.field.network.state_features, p.field.network.velocity_dim) == (9, 6)
+    # the network's space is linked too: local geometry at the five spheres, 4 numbers each
+    assert p.field.network.space == SE3Poses()
+    local = cell.endswith("_local")
+    assert p.field.network.local_geometry == local
+    assert p.field.network.inp.in_channels == 9 + 1 + (20 if local else 0)
 
 
 @pytest.mark.slow
