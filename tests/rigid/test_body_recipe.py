@@ -31,8 +31,8 @@ PAPER_FLOOR, BAND = 4.8, 0.5
 def geodesic_floor(offsets) -> float:
     """% of the 500 rigid held-out problems (drawn for this body) whose geodesic is free."""
     probs = rigid_heldout_problems(offsets=offsets)
-    free = [pose_clearance(geodesic_trajectory(p.start, p.goal), make_scene(p.env_index), offsets=offsets) >= 0
-            for p in probs]
+    free = [pose_clearance(geodesic_trajectory(p.start, p.goal), make_scene(p.env_index),
+                           offsets=offsets) >= 0 for p in probs]
     return 100.0 * float(np.mean(free))
 
 
@@ -48,7 +48,8 @@ def test_the_calibrated_body_has_the_papers_floor_and_the_old_one_does_not():
 def test_l_body_offsets_are_centred_and_bad_arms_are_named():
     off = l_body_offsets(0.3, 0.1)
     assert off.shape == (5, 3) and np.allclose(off.mean(0), 0)
-    assert np.isclose(np.linalg.norm(off[3] - off[0]), 0.3) and np.isclose(np.linalg.norm(off[4] - off[0]), 0.1)
+    assert np.isclose(np.linalg.norm(off[3] - off[0]), 0.3)
+    assert np.isclose(np.linalg.norm(off[4] - off[0]), 0.1)
     for bad in ((0.1, 0.1), (0.0, 0.1), (0.2, -0.1)):
         with pytest.raises(ValueError, match="arm lengths"):
             l_body_offsets(*bad)
@@ -89,7 +90,8 @@ def test_body_local_geometry_reads_each_sphere_and_the_point_mass_is_unchanged()
     # the point mass: one point per waypoint, [d, grad d] as before
     p = task["x"][..., :3]
     d1, g1 = sdf_and_grad_values(p, task["scene"])
-    assert torch.equal(local_geometry_features(p, task["scene"]), torch.cat([d1.clamp(-1, 1)[..., None], g1], -1))
+    want = torch.cat([d1.clamp(-1, 1)[..., None], g1], -1)
+    assert torch.equal(local_geometry_features(p, task["scene"]), want)
 
 
 def test_network_refuses_a_space_that_does_not_match_its_features():
@@ -171,5 +173,6 @@ def test_pose_sampler_with_local_geometry_is_equivariant(frame_cls, equivariant,
     x = fm.sample(f, task["scene"], task["start"], task["goal"], x0=x0)
     x_T = fm.sample(f, moved["scene"], moved["start"], moved["goal"], x0=SE3.act(Q, tau, x0))
     Tx = SE3.act(Q, tau, x)
-    err = max(float((x_T[..., :3] - Tx[..., :3]).abs().max()), float(quat_angle(x_T[..., 3:], Tx[..., 3:]).max()))
+    err = max(float((x_T[..., :3] - Tx[..., :3]).abs().max()),
+              float(quat_angle(x_T[..., 3:], Tx[..., 3:]).max()))
     assert (err < 1e-7) if equivariant else (err > BROKEN), err
