@@ -148,6 +148,7 @@ class SE3Poses(StateSpace):
 
     name = "se3"
     dim, tangent_dim, feature_dim, query_dim = 7, 6, 9, 12
+    geometry_point_count = len(L_BODY_OFFSETS)      # the body's sphere centres
 
     def expmap(self, x, u):
         q = quat_normalize(quat_mul(quat_exp(u[..., 3:]), x[..., 3:]))
@@ -176,8 +177,6 @@ class SE3Poses(StateSpace):
 
     def endpoint_features(self, start, goal, R):
         return torch.cat([rotation_features(R @ quat_to_matrix(q[:, 3:])) for q in (start, goal)], -1)
-
-    geometry_point_count = len(L_BODY_OFFSETS)
 
     def geometry_points(self, x_f):
         """The five sphere centres p_f + M_f o_j (B, N, 5, 3), M_f = [c1 c2 c1 x c2] rebuilt from
