@@ -23,7 +23,8 @@ checked densely (``benchmarks/rigid_body_floor.py``):
     floor (%)    9.8   6.6   6.4   5.4   5.6   5.4   5.2   5.2   5.0   4.6   4.4   4.4   4.4
 
 s = 1.9 (floor 5.0%, inside 4.8 +- 0.5) gives a = 0.285, b = 0.095, sphere spacing 0.095 (a gap
-of 0.035 between neighbouring spheres, far below the smallest obstacle, radius 0.16).
+of 0.035 between neighbouring spheres, far below the smallest obstacle: sphere radius 0.16,
+box half extent 0.10).
 Extent: 0.345 along the long arm, 0.155 along the short one (including the radius);
 r_max = max_j |o_j| ~ 0.172. The body before this calibration was s = 1 (floor 9.8%).
 """
