@@ -216,14 +216,24 @@ def make_cli(args: list[str], run: bool = True):
         warnings.filterwarnings("ignore", message=".*is an instance of `nn.Module`.*")
         # the dispatcher hands us sys.argv[2:] as args on purpose
         warnings.filterwarnings("ignore", message=".*LightningCLI's args parameter is intended.*")
-        return cli_cls(PlannerModule, pl.LightningDataModule, subclass_mode_model=False, subclass_mode_data=True,
+        return cli_cls(PlannerModule, pl.LightningDataModule, subclass_mode_model=False,
+                       subclass_mode_data=True,
                        args=args, run=run, auto_configure_optimizers=False,
                        save_config_kwargs={"overwrite": True}, trainer_defaults=trainer_defaults(),
                        parser_kwargs=parser_kwargs)
 
 
 def _one_line(exc: BaseException) -> str:
-    msg = " ".join(str(exc).split())
+    """The reason, on one line. jsonargparse reports a data module that failed to build as "Does
+    not validate against any of the Union subtypes" with the module's own error in a list below:
+    that error is the reason."""
+    text = str(exc)
+    if text.startswith("Does not validate against any of the Union subtypes"):
+        reasons = [line.strip()[2:] for line in text.splitlines() if line.strip().startswith("- ")
+                   and "Expected a <class 'NoneType'>" not in line]
+        if reasons:
+            text = reasons[0]
+    msg = " ".join(text.split())
     return msg if msg else type(exc).__name__
 
 
@@ -234,6 +244,8 @@ def main(argv: list[str], command: str = "fit") -> int:
         make_cli([command, *argv])
     except argparse.ArgumentError as exc:       # jsonargparse: unknown class, wrong key, bad value
         raise ValueError(f"bad config: {_one_line(exc)}") from None
+    except ValueError as exc:                   # a part refused its arguments (data root, val_envs)
+        raise ValueError(_one_line(exc)) from None
     except SystemExit as exc:                   # --help / --print_config exit cleanly
         return int(exc.code or 0) if isinstance(exc.code, int) else 0
     return 0

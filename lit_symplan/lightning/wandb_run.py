@@ -62,6 +62,11 @@ def _seed(value) -> str:
     return str(value) if isinstance(value, int) and not isinstance(value, bool) else "random"
 
 
+def _data_arg(cfg, key: str):
+    """A data module argument of a parsed config (init_args of its class_path, or a plain dict)."""
+    return _get(cfg, "data", "init_args", key, default=_get(cfg, "data", key))
+
+
 def _train_envs(value) -> str:
     if isinstance(value, (list, tuple)):
         return str(len(value))
@@ -86,7 +91,7 @@ def run_tags(cfg, scale: str) -> list[str]:
         mechanisms.append("SO2EquivariantTCN")
     tags = [f"frame:{frame_name}"] + [f"mechanism:{m}" for m in mechanisms or ["none"]]
     tags += [f"objective:{_class_name(_get(model, 'objective')) or '?'}", f"scale:{scale}",
-             f"train_envs:{_train_envs(_get(cfg, 'data', 'init_args', 'train_envs', default=_get(cfg, 'data', 'train_envs')))}"]
+             f"train_envs:{_train_envs(_data_arg(cfg, 'train_envs'))}"]
     if _get(network, "init_args", "local_geometry"):
         tags.append("local_geometry")
     return tags
