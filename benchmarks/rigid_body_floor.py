@@ -21,7 +21,7 @@ from lit_symplan.benchmark import make_scene
 from lit_symplan.benchmark.rigid_problems import rigid_heldout_problems
 from lit_symplan.geometry.body import l_body_offsets
 from lit_symplan.geometry.pose_collision import pose_clearance
-from lit_symplan.geometry.poses import geodesic_trajectory
+from lit_symplan.geometry.spaces import geodesic_trajectory
 
 BASE_LONG_ARM, BASE_SHORT_ARM = 0.15, 0.05       # the uncalibrated L (s = 1)
 

@@ -113,7 +113,7 @@ def test_no_circle_at_import_time():
 
 
 # eval's own deferred circle is not this test's to police yet; every other subpackage is clean.
-DEFERRED_EXEMPT = ("lit_symplan.eval.",)
+DEFERRED_EXEMPT: tuple[str, ...] = ()
 
 
 def test_no_circle_through_deferred_imports():

@@ -100,7 +100,7 @@ def training_pairs(env_index: int, n_pairs: int, seed: int = DEFAULT_SEED, scene
 @dataclass(frozen=True)
 class PairStreams:
     """How one robot's start-goal pairs are drawn: ``sampler(scene, n, rng) -> (start, goal)`` on
-    the held-out and the training random streams (``StateSpace.pair_streams``)."""
+    the held-out and the training random streams (registered per state space in ``benchmark.streams``)."""
     sampler: Callable
     heldout: int
     training: int

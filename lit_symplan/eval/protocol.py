@@ -27,6 +27,7 @@ import numpy as np
 import torch
 
 from ..benchmark import DEFAULT_SEED, Problem, clutter_counts, make_scene
+from ..benchmark.streams import heldout_problems_for, training_pairs_for
 from ..constants import HELDOUT_ENVS, HELDOUT_PAIRS, MAX_SAMPLES, N_WAYPOINTS
 from ..geometry.scene import Scene
 from ..geometry.spaces import Euclidean3, StateSpace
@@ -61,10 +62,10 @@ def problem_set(envs=HELDOUT_ENVS, pairs: int = HELDOUT_PAIRS, clutter: int | No
             raise ValueError("training pairs exist only for the generated layouts, not with clutter")
         problems = []
         for e in envs:
-            s, g = space.training_pairs(e, pairs, seed, scene=scenes[e])
+            s, g = training_pairs_for(space, e, pairs, seed, scene=scenes[e])
             problems.extend(Problem(e, s[i], g[i], i) for i in range(pairs))
         return problems, scenes
-    problems = space.heldout_problems(envs, pairs, seed, **kw)
+    problems = heldout_problems_for(space, envs, pairs, seed, **kw)
     return problems, scenes
 
 

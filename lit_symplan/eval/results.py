@@ -235,7 +235,8 @@ def check_benchmark(d, name: str = "results") -> None:
 def _check_queries(d, name: str, stored: Scene) -> None:
     """Each query is pair ``pair_index`` of its environment's held-out stream (or, on the generated
     layouts, of its training pairs, ``evaluate --training-pairs``) for that environment's layout,
-    as the file's state space draws them (``StateSpace.problem_pairs``)."""
+    as the file's state space draws them (``benchmark.streams.problem_pairs``)."""
+    from ..benchmark.streams import problem_pairs
     space = results_space(d)
     qe, pi = np.asarray(d["query_env"]), np.asarray(d["pair_index"])
     ends = np.concatenate([np.asarray(d["start"]), np.asarray(d["goal"])], axis=1)
@@ -247,7 +248,7 @@ def _check_queries(d, name: str, stored: Scene) -> None:
             raise ValueError(f"{name}: a negative pair_index in environment {e}")
         counts = (int(stored.sphere_count[i]), int(stored.box_count[i]))
         for stream in ("heldout", "training"):
-            ref = space.problem_pairs(int(e), int(pi[qs].max()) + 1, stream, *counts)
+            ref = problem_pairs(space, int(e), int(pi[qs].max()) + 1, stream, *counts)
             if ref is not None and np.all(np.abs(ends[qs] - ref[pi[qs]]) <= SCENE_ATOL):
                 break
         else:

@@ -3,7 +3,7 @@
 A pose trajectory is (..., N, 7); the path it traces is piecewise geodesic: straight in
 position and slerp in orientation, both at constant rate on each segment (the paper's
 gamma(x)). The geodesic from a start to a goal pose, the floor, is the space's
-(``spaces.SE3Poses.geodesic``, ``geodesic_trajectory`` for numpy callers);
+(``spaces.SE3Poses.geodesic``, ``spaces.geodesic_trajectory`` for numpy callers);
 ``interpolate_segment`` is its closed form inside one segment.
 The SE(3) metric used throughout (resampling, densification, the OMPL range) is the one that
 bounds how far any body sphere moves,
@@ -71,20 +71,6 @@ def interpolate_segment(a, b, t):
     """Geodesic point between poses a, b (..., 7) at t (...,): lerp position, slerp rotation."""
     p = a[..., :3] + t[..., None] * (b[..., :3] - a[..., :3])
     return torch.cat([p, slerp(a[..., 3:], b[..., 3:], t)], -1)
-
-
-def geodesic_trajectory(start, goal, n: int = N_WAYPOINTS):
-    """start, goal (..., 7) -> (..., n, 7): the space's geodesic (``SE3Poses.geodesic``, the
-    one implementation), checked and shaped for numpy or torch callers (numpy in, numpy out)."""
-    from .spaces import SE3Poses
-    s, was_np = _torch(start)
-    g, _ = _torch(goal)
-    check_poses("start", s)
-    check_poses("goal", g)
-    lead = s.shape[:-1]
-    x = SE3Poses().geodesic(s.reshape(-1, POSE_DIM), g.to(s.dtype).reshape(-1, POSE_DIM), n)
-    x = x.reshape(*lead, n, POSE_DIM)
-    return x.numpy() if was_np else x
 
 
 def segment_counts(path, spacing: float = SPACING, r_max: float = L_BODY_MAX_OFFSET):

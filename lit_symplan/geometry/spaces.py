@@ -32,8 +32,10 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from ..constants import N_BOXES, N_SPHERES, ROBOT_RADIUS, SPACING
+from ..constants import N_WAYPOINTS, ROBOT_RADIUS, SPACING
 from .body import L_BODY_OFFSETS, sphere_centers
+from .poses import POSE_DIM, check_poses
+from .poses import _torch as pose_tensor
 from .sdf import check_endpoints_free
 from .se3 import apply_points, quat_to_matrix
 from .so3 import matrix_to_quat, quat_conj, quat_exp, quat_log, quat_mul, quat_normalize, random_quaternion
@@ -130,41 +132,6 @@ class StateSpace:
         stacked scene -> (B,): min over the densely resampled path of sdf - rho."""
         raise NotImplementedError
 
-    def expert(self, **kwargs):
-        """The expert planner of this space (``plan(scene, start (dim,), goal (dim,), rng)``)."""
-        raise NotImplementedError
-
-    def pair_streams(self):
-        """How the benchmark draws this robot's start-goal pairs (``benchmark.problems.PairStreams``)."""
-        raise NotImplementedError
-
-    def heldout_problems(self, envs, pairs: int, seed: int, **scene_kw) -> list:
-        """The held-out ``benchmark.Problem`` list of these environments (``pairs`` each)."""
-        return self.pair_streams().heldout_problems(envs, pairs, seed, **scene_kw)
-
-    def training_pairs(self, env_index: int, pairs: int, seed: int, scene=None, **scene_kw):
-        """One environment's first ``pairs`` training pairs -> (start (P, dim), goal (P, dim))."""
-        return self.pair_streams().training_pairs(env_index, pairs, seed, scene, **scene_kw)
-
-    def problem_pairs(self, env_index: int, pairs: int, stream: str, n_spheres: int, n_boxes: int,
-                      seed: int | None = None):
-        """(pairs, 2 dim) [start | goal] of an environment's held-out ("heldout") or training
-        ("training") stream on the layout with these obstacle counts; None where no such stream
-        exists. What ``eval.results.check_benchmark`` compares a file's queries with."""
-        from ..benchmark.scenes import DEFAULT_SEED
-        seed = DEFAULT_SEED if seed is None else seed
-        paper = (n_spheres, n_boxes) == (N_SPHERES, N_BOXES)
-        kw = {} if paper else dict(n_spheres=n_spheres, n_boxes=n_boxes)
-        if stream == "heldout":
-            probs = self.heldout_problems([env_index], pairs, seed, **kw)
-            return np.array([np.concatenate([p.start, p.goal]) for p in probs])
-        if stream != "training":
-            raise ValueError(f"stream must be 'heldout' or 'training', got {stream!r}")
-        if kw:
-            return None
-        s, g = self.training_pairs(env_index, pairs, seed)
-        return np.concatenate([s, g], axis=1)
-
     def _paths(self, paths):
         P = np.ascontiguousarray(paths, dtype=np.float64)
         if P.ndim != 3 or P.shape[-1] != self.dim:
@@ -206,14 +173,6 @@ class Euclidean3(StateSpace):
     def clearance(self, paths, env, scene, spacing=SPACING, rho=ROBOT_RADIUS):
         from .compiled import clearance_multi  # numba: compiled on first use only
         return clearance_multi(self._paths(paths), env, scene, spacing=spacing, rho=rho)
-
-    def expert(self, **kwargs):
-        from ..planners.expert import Expert
-        return Expert(**kwargs)
-
-    def pair_streams(self):
-        from ..benchmark.problems import POINT_PAIRS
-        return POINT_PAIRS
 
 
 class SE3Poses(StateSpace):
@@ -260,7 +219,6 @@ class SE3Poses(StateSpace):
         return sphere_centers(x_f[..., :3], M_f)
 
     def check(self, name, x):
-        from .poses import check_poses
         check_poses(name, x)
         check_in_workspace(name, x[..., :3])
 
@@ -280,13 +238,19 @@ class SE3Poses(StateSpace):
         from .pose_collision import pose_clearance_multi
         return pose_clearance_multi(self._paths(paths), env, scene, spacing=spacing, rho=rho)
 
-    def expert(self, **kwargs):
-        from ..planners.rigid_expert import RigidExpert
-        return RigidExpert(**kwargs)
 
-    def pair_streams(self):
-        from ..benchmark.rigid_problems import POSE_PAIRS
-        return POSE_PAIRS
+
+def geodesic_trajectory(start, goal, n: int = N_WAYPOINTS):
+    """start, goal (..., 7) -> (..., n, 7): the space's geodesic (``SE3Poses.geodesic``, the
+    one implementation), checked and shaped for numpy or torch callers (numpy in, numpy out)."""
+    s, was_np = pose_tensor(start)
+    g, _ = pose_tensor(goal)
+    check_poses("start", s)
+    check_poses("goal", g)
+    lead = s.shape[:-1]
+    x = SE3Poses().geodesic(s.reshape(-1, POSE_DIM), g.to(s.dtype).reshape(-1, POSE_DIM), n)
+    x = x.reshape(*lead, n, POSE_DIM)
+    return x.numpy() if was_np else x
 
 
 def pin(x: torch.Tensor, start: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:

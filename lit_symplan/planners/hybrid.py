@@ -20,7 +20,7 @@ the time to the solution, all stages included.
 The sampler is anything with ``sample(scene, start, goal, num_samples, steps, generator,
 guidance=...)`` returning (num_samples, 64, D), e.g. ``lit_symplan.Planner``; its ``space``
 (``geometry.spaces``, the point mass when it has none) gives D, the dense check
-(``StateSpace.clearance``) and the fallback (``StateSpace.expert()``). For poses (the rigid
+(``StateSpace.clearance``) and the fallback (``planners.experts.expert_for(space)``). For poses (the rigid
 body) there is no repair stage: CHOMP optimises a point's waypoints against the sdf and has no
 pose form, so a pose query none of whose samples is free goes straight to the SE(3) expert
 (``RigidExpert``), and ``describe()`` records ``repair_from = 0`` with the reason. Lengths and
@@ -43,6 +43,7 @@ from ..geometry.spaces import Euclidean3
 from .base import PlanResult
 from .chomp import CHOMP
 from .common import as_arrays, check_rng, pin_endpoints, straight_line
+from .experts import expert_for
 from .quality import path_length, path_smoothness
 
 STAGES = ("learned", "repair", "fallback")
@@ -91,7 +92,7 @@ class Hybrid:
         self.repair_from = _count("repair_from", repair_from, 0) if self.points else 0
         self.select, self.guidance, self.precision, self.rho = select, guidance, precision, float(rho)
         self.repair = (CHOMP(rho=self.rho) if repair is None else repair) if self.points else None
-        self.fallback = self.space.expert(rho=self.rho) if fallback is None else fallback
+        self.fallback = expert_for(self.space, rho=self.rho) if fallback is None else fallback
 
     @classmethod
     def from_checkpoint(cls, path, map_location="cpu", precision: str = "auto", **kwargs) -> "Hybrid":

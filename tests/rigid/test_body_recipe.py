@@ -14,10 +14,10 @@ from lit_symplan.frames.equivariance import motion_with_roll, random_task, trans
 from lit_symplan.geometry import Euclidean3, SE3Poses
 from lit_symplan.geometry.body import L_BODY_OFFSETS, l_body_offsets, sphere_centers
 from lit_symplan.geometry.pose_collision import pose_clearance
-from lit_symplan.geometry.poses import geodesic_trajectory
 from lit_symplan.geometry.sdf import sdf_and_grad_values
 from lit_symplan.geometry.se3 import quat_to_matrix, random_rigid_motion, random_rotation
 from lit_symplan.geometry.so3 import quat_angle
+from lit_symplan.geometry.spaces import geodesic_trajectory
 from lit_symplan.models import DilatedTCN, PointNetEncoder, VelocityField
 from lit_symplan.models.local_geometry import local_geometry_dim, local_geometry_features
 from lit_symplan.objectives import FlowMatching

@@ -247,7 +247,7 @@ def test_bad_inputs_raise():
 
 
 def test_geodesic_trajectory_is_the_space_geodesic():
-    from lit_symplan.geometry.poses import geodesic_trajectory
+    from lit_symplan.geometry.spaces import geodesic_trajectory
     rng = np.random.default_rng(3)
     s, g = _rng_pose(rng, 4), _rng_pose(rng, 4)
     x = geodesic_trajectory(s, g)
