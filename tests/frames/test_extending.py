@@ -1,4 +1,4 @@
-"""The README's "a new frame" example, run as written: on both state spaces it is exactly
+"""The "a new frame" example of docs/usage.md, run as written: on both state spaces it is exactly
 translation-equivariant and (the negative control) not rotation-equivariant."""
 import pytest
 import torch
