@@ -29,7 +29,7 @@ labelled ``config.scenes = "seen"`` and kept out of the held-out tables.
 bf16 where the hardware runs it natively); ``config.precision`` records the one used.
 ``--planner hybrid --ckpt C`` runs ``planners.Hybrid`` around the checkpoint (learned samples,
 CHOMP repair for the point mass, the space's expert as fallback) and also writes
-DIR/queries.json (per query: the stage that solved it, seconds, length, clearance, smoothness);
+DIR/queries.json (per query: the stage that solved it, seconds, length, clearance, roughness);
 ``--guidance-weight W`` turns on cost guidance for a checkpoint's sampling or the hybrid's first
 stage (cli/planning_options.py; the point mass only).
 """

@@ -1,11 +1,11 @@
 """Per-query records of a planner run (one returned path per query), and the hybrid's stage shares.
 
-    records(d, infos) -> [{query, env, pair, solved, seconds, length, clearance, smoothness,
+    records(d, infos) -> [{query, env, pair, solved, seconds, length, clearance, roughness,
                            stage?, stage_seconds?, reason?}, ...]      (queries.json)
     stage_summary(records) -> {"share": {stage: % of queries}, "median_seconds": {stage: s}}
 
 ``d`` is a results mapping (results.py) and ``infos`` the ``PlanResult.info`` per query that
-``evaluate_classical(..., infos=[])`` collects. Length, clearance and smoothness are those of the
+``evaluate_classical(..., infos=[])`` collects. Length, clearance and roughness are those of the
 first sample of each query (``planners.quality`` on the positions, a pose's reference point;
 clearance is the results file's dense one).
 """
@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..planners.hybrid import STAGES
-from ..planners.quality import path_length, path_smoothness
+from ..planners.quality import path_length, path_roughness
 from .results import positions
 
 
@@ -27,12 +27,12 @@ def records(d, infos=None) -> list[dict]:
     seconds = np.asarray(d["seconds"], np.float64)
     if infos is not None and len(infos) != len(x):
         raise ValueError(f"{len(infos)} infos for {len(x)} queries")
-    length, smooth = path_length(x), path_smoothness(x)
+    length, smooth = path_length(x), path_roughness(x)
     out = []
     for q in range(len(x)):
         r = {"query": q, "env": int(env[q]), "pair": int(pair[q]), "solved": bool(free[q]),
              "seconds": float(seconds[q]), "length": float(length[q]), "clearance": float(clearance[q]),
-             "smoothness": float(smooth[q])}
+             "roughness": float(smooth[q])}
         if infos is not None:
             info = infos[q]
             for k in ("stage", "stage_seconds", "learned_free", "repairs"):

@@ -9,7 +9,7 @@ Query q is planned by every planner before query q + 1, the order of the planner
 with q; each planner's rng for q is seeded by (seed, q) exactly as in ``evaluate_classical``,
 so every path is the one a separate ``evaluate --planner`` run produces (only the clock differs).
 Per planner: success (% of queries whose returned path passes the dense check), median and mean
-seconds per query, and over its solved queries the mean path length, clearance and smoothness
+seconds per query, and over its solved queries the mean path length, clearance and roughness (docs/metrics.md)
 (``planners.quality``); the hybrid's row adds the share of queries each stage solved.
 """
 
@@ -91,7 +91,7 @@ def comparison_rows(runs: dict) -> list[dict]:
             "mean_seconds": float(np.mean(sec)),
             "length": _mean([r["length"] for r in ok]),
             "clearance": _mean([r["clearance"] for r in ok]),
-            "smoothness": _mean([r["smoothness"] for r in ok]),
+            "roughness": _mean([r["roughness"] for r in ok]),
         }
         if recs and "stage" in recs[0]:
             row["stages"] = stage_summary(recs)
@@ -105,7 +105,7 @@ def comparison_markdown(rows: list[dict]) -> str:
 
     out = [
         "| planner | success % | median s/query | mean s/query | length (solved) | clearance (solved) "
-        "| smoothness (solved) | solved by stage (learned / repair / fallback) |",
+        "| roughness (solved) | solved by stage (learned / repair / fallback) |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
@@ -117,7 +117,7 @@ def comparison_markdown(rows: list[dict]) -> str:
         )
         out.append(
             f"| {r['planner']} | {r['success']:.1f} | {r['median_seconds']:.4f} | {r['mean_seconds']:.4f} "
-            f"| {f(r['length'], '.3f')} | {f(r['clearance'], '+.4f')} | {f(r['smoothness'], '.5f')} "
+            f"| {f(r['length'], '.3f')} | {f(r['clearance'], '+.4f')} | {f(r['roughness'], '.5f')} "
             f"| {share} |"
         )
     return "\n".join(out)

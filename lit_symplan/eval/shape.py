@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..planners.quality import path_length, path_smoothness
+from ..planners.quality import path_length, path_roughness
 
 
 def shape_stats(samples: np.ndarray, start: np.ndarray, goal: np.ndarray, clearance: np.ndarray) -> dict:
@@ -22,7 +22,7 @@ def shape_stats(samples: np.ndarray, start: np.ndarray, goal: np.ndarray, cleara
         raise ValueError(f"samples must be (Q, K, N, 3), got {x.shape}")
     length = path_length(x)
     chord = np.linalg.norm(np.asarray(goal) - np.asarray(start), axis=-1)[:, None]
-    return {"roughness": float(path_smoothness(x).mean()), "length_ratio": float((length / chord).mean()),
+    return {"roughness": float(path_roughness(x).mean()), "length_ratio": float((length / chord).mean()),
             "clearance": float(np.asarray(clearance, np.float64).mean())}
 
 

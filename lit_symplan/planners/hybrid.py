@@ -14,7 +14,7 @@ Every classical stage stops on iteration counts (CHOMP's ``iters``, RRT-Connect'
 on an idle or a loaded machine; wall time is only recorded. ``PlanResult.info`` holds per query:
 ``stage`` (which stage solved it, or "none"), ``stage_seconds`` (each stage run), ``learned_free``
 (free samples out of ``samples``), ``repairs`` (CHOMP runs), and the returned path's
-``length``, ``clearance`` and ``smoothness`` (``planners.quality``); ``PlanResult.seconds`` is
+``length``, ``clearance`` and ``roughness`` (``planners.quality``); ``PlanResult.seconds`` is
 the time to the solution, all stages included.
 
 The sampler is anything with ``sample(scene, start, goal, num_samples, steps, generator,
@@ -24,7 +24,7 @@ guidance=...)`` returning (num_samples, 64, D), e.g. ``lit_symplan.Planner``; it
 body) there is no repair stage: CHOMP optimises a point's waypoints against the sdf and has no
 pose form, so a pose query none of whose samples is free goes straight to the SE(3) expert
 (``RigidExpert``), and ``describe()`` records ``repair_from = 0`` with the reason. Lengths and
-smoothness are of the positions (a pose's reference point).
+roughness are of the positions (a pose's reference point).
 
     hybrid = Hybrid.from_checkpoint("checkpoints/best_cpu.ckpt")
     res = hybrid.plan(scene, start, goal, np.random.default_rng(0))
@@ -44,7 +44,7 @@ from .base import PlanResult
 from .chomp import CHOMP
 from .common import as_arrays, check_rng, pin_endpoints, straight_line
 from .experts import expert_for
-from .quality import path_length, path_smoothness
+from .quality import path_length, path_roughness
 
 STAGES = ("learned", "repair", "fallback")
 SELECTIONS = ("shortest", "clearance")
@@ -182,7 +182,7 @@ class Hybrid:
             clr = float(self._clearance(path[None], scene)[0])
             pos = self.space.position(path)
             info.update(stage=stage, clearance=clr, length=float(path_length(pos)),
-                        smoothness=float(path_smoothness(pos)))
+                        roughness=float(path_roughness(pos)))
             return PlanResult(path, clr >= 0, "" if clr >= 0 else "returned path collides",
                               time.perf_counter() - t0, info)
 

@@ -1,7 +1,7 @@
 """Per-path quality numbers shared by the hybrid planner and the planner comparison.
 
     length      polyline length of the 64 waypoints (metres)
-    smoothness  mean |x_{i+1} - 2 x_i + x_{i-1}| over interior waypoints and coordinates
+    roughness   mean |x_{i+1} - 2 x_i + x_{i-1}| over interior waypoints and coordinates
                 (the "roughness" of eval/shape.py for one path; lower is smoother)
     clearance   the dense check's min over the resampled polyline of sdf - rho
                 (``SceneArrays.clearance``; >= 0 iff the path is free)
@@ -24,7 +24,7 @@ def path_length(paths) -> np.ndarray:
     return np.linalg.norm(np.diff(x, axis=-2), axis=-1).sum(-1)
 
 
-def path_smoothness(paths) -> np.ndarray:
+def path_roughness(paths) -> np.ndarray:
     """(..., N, 3) -> (...) mean absolute second difference (lower is smoother)."""
     x = _paths(paths)
     return np.abs(x[..., 2:, :] - 2 * x[..., 1:-1, :] + x[..., :-2, :]).mean(axis=(-1, -2))

@@ -40,7 +40,7 @@ def test_evaluate_hybrid_records_stages_and_solves_everything(tiny_ckpt, tmp_pat
     assert "guidance" not in m["config"] and m["ckpt"] == str(tiny_ckpt)
     q = json.loads((out / "queries.json").read_text())
     assert len(q) == 3 and all(r["solved"] and r["stage"] in ("learned", "repair", "fallback") for r in q)
-    assert all(r["length"] > 0 and r["clearance"] >= 0 and r["smoothness"] >= 0 for r in q)
+    assert all(r["length"] > 0 and r["clearance"] >= 0 and r["roughness"] >= 0 for r in q)
     assert sum(m["stages"]["share"].values()) == pytest.approx(100.0)
     d = np.load(out / "results.npz")
     assert np.allclose([r["seconds"] for r in q], d["seconds"])

@@ -11,7 +11,7 @@ from helpers import blocked_problems, reference_clearance
 
 from lit_symplan.geometry.scene import Scene
 from lit_symplan.planners import CHOMP, Hybrid
-from lit_symplan.planners.quality import path_length, path_smoothness
+from lit_symplan.planners.quality import path_length, path_roughness
 
 
 def wall_and_sphere() -> Scene:
@@ -59,7 +59,7 @@ def test_no_free_sample_is_repaired_by_chomp_and_the_stage_recorded():
     assert info["stage"] == "repair" and info["learned_free"] == 0 and info["repairs"] >= 1
     assert set(info["stage_seconds"]) == {"learned", "repair"}
     assert info["length"] == pytest.approx(float(path_length(res.path)))
-    assert info["smoothness"] == pytest.approx(float(path_smoothness(res.path)))
+    assert info["roughness"] == pytest.approx(float(path_roughness(res.path)))
     assert info["clearance"] >= 0 and res.seconds >= sum(info["stage_seconds"].values()) * 0.999
     assert np.array_equal(res.path[0], START) and np.array_equal(res.path[-1], GOAL)
 
