@@ -1,0 +1,191 @@
+"""Dense collision check of Panda joint-space paths against the exact scene SDF (numba).
+
+Clearance of one configuration q (7,): forward kinematics (``panda.fk_frames``) places the
+cover's sphere centres c_s(q) (``panda_spheres``), and
+
+    clearance(q) = min( min_{s moving} sdf(c_s(q)) - r_s ,  min_{(a,b) self pairs} |c_a - c_b| - r_a - r_b )
+
+with ``sdf_point`` the project's exact sphere/box SDF. Negative is exactly "collides".
+
+The dense check of a path bounds how far any sphere moves between two checked samples. Along
+a joint-space segment q(t) = a + t (b - a), joint j turns by |b_j - a_j| t, and centre s is at
+most reach[s, j] from joint j's axis (``PandaSpheres.reach``: the sum of the fixed offsets on the
+chain between them, read from the URDF), so
+
+    |c_s(t) - c_s(t')| <= D |t - t'|,      D = max_s  sum_j reach[s, j] |b_j - a_j| .
+
+Segment i is split into n_i = max(1, ceil(D_i / spacing)) equal steps of t: no sphere centre
+(hence no point of its surface) moves more than ``spacing`` between samples, the same
+guarantee as the point mass's 0.01 polyline check. ``segment_free`` is the continuous
+version for the planner (conservative advancement: sdf is 1-Lipschitz and a self pair's
+distance changes at most 2 D per unit t, so nothing can touch before t + c(t) / (2 D)).
+
+The ``rho`` of the other spaces has no role here (the spheres carry their own radii).
+"""
+from __future__ import annotations
+
+import functools
+import math
+
+import numba as nb
+import numpy as np
+
+from ..constants import SPACING
+from .compiled import batched_scene_arrays, sdf_point
+from .panda import N_JOINTS, fk_frames, panda
+from .panda_spheres import panda_spheres
+from .scene import Scene
+
+_JIT = dict(cache=True, fastmath=False)
+
+
+@functools.cache
+def arm_arrays() -> tuple:
+    """(parent, static, kind, qindex, axis, held, frame, centre, radius, moving, pairs, reach):
+    the robot's argument tail of the kernels below."""
+    s = panda_spheres()
+    return panda().kernel_args + (s.frame, s.centre, s.radius, s.moving.astype(np.bool_),
+                                  np.ascontiguousarray(s.self_pairs), np.ascontiguousarray(s.reach))
+
+
+@nb.njit(**_JIT)
+def sphere_centres(q, parent, static, kind, qindex, axis, held, frame, centre, T, W):
+    """W (S, 3) <- world sphere centres at q (7,); T (F, 4, 4) is scratch."""
+    fk_frames(q, parent, static, kind, qindex, axis, held, T)
+    for s in range(frame.shape[0]):
+        f = frame[s]
+        for i in range(3):
+            W[s, i] = (T[f, i, 0] * centre[s, 0] + T[f, i, 1] * centre[s, 1] + T[f, i, 2] * centre[s, 2]
+                       + T[f, i, 3])
+
+
+@nb.njit(**_JIT)
+def config_clearance(q, parent, static, kind, qindex, axis, held, frame, centre, radius, moving, pairs,
+                     reach, sc, sr, bc, bh, br, ns, nbx, T, W):
+    """clearance(q) of the module docstring for one configuration q (7,)."""
+    sphere_centres(q, parent, static, kind, qindex, axis, held, frame, centre, T, W)
+    best = np.inf
+    for s in range(frame.shape[0]):
+        if moving[s]:
+            d = sdf_point(W[s, 0], W[s, 1], W[s, 2], sc, sr, bc, bh, br, ns, nbx) - radius[s]
+            if d < best:
+                best = d
+    for p in range(pairs.shape[0]):
+        a, b = pairs[p, 0], pairs[p, 1]
+        dx, dy, dz = W[a, 0] - W[b, 0], W[a, 1] - W[b, 1], W[a, 2] - W[b, 2]
+        d = math.sqrt(dx * dx + dy * dy + dz * dz) - radius[a] - radius[b]
+        if d < best:
+            best = d
+    return best
+
+
+@nb.njit(**_JIT)
+def segment_speed(a, b, reach):
+    """D = max_s sum_j reach[s, j] |b_j - a_j|: the fastest a sphere centre moves per unit t."""
+    D = 0.0
+    for s in range(reach.shape[0]):
+        v = 0.0
+        for j in range(reach.shape[1]):
+            v += reach[s, j] * abs(b[j] - a[j])
+        if v > D:
+            D = v
+    return D
+
+
+@nb.njit(**_JIT)
+def path_clearance(path, spacing, parent, static, kind, qindex, axis, held, frame, centre, radius, moving,
+                   pairs, reach, sc, sr, bc, bh, br, ns, nbx, stop_below):
+    """Min clearance over the densified joint path (N, 7); stops early below stop_below."""
+    T = np.empty((parent.shape[0], 4, 4))
+    W = np.empty((frame.shape[0], 3))
+    q = np.empty(path.shape[1])
+    best = config_clearance(path[0], parent, static, kind, qindex, axis, held, frame, centre, radius, moving,
+                            pairs, reach, sc, sr, bc, bh, br, ns, nbx, T, W)
+    for i in range(path.shape[0] - 1):
+        a, b = path[i], path[i + 1]
+        n = max(1, int(math.ceil(segment_speed(a, b, reach) / spacing)))
+        for k in range(1, n + 1):
+            t = k / n
+            for j in range(q.shape[0]):
+                q[j] = a[j] + t * (b[j] - a[j])
+            d = config_clearance(q, parent, static, kind, qindex, axis, held, frame, centre, radius, moving,
+                                 pairs, reach, sc, sr, bc, bh, br, ns, nbx, T, W)
+            if d < best:
+                best = d
+        if best < stop_below:
+            return best
+    return best
+
+
+@nb.njit(parallel=True, **_JIT)
+def paths_clearance(paths, env, spacing, parent, static, kind, qindex, axis, held, frame, centre, radius,
+                    moving, pairs, reach, sc, sr, bc, bh, br, ns, nbx):
+    """Paths (B, N, 7) (N = 1: single configurations), path b in stacked scene env[b] -> (B,)."""
+    out = np.empty(paths.shape[0])
+    for b in nb.prange(paths.shape[0]):
+        e = env[b]
+        out[b] = path_clearance(paths[b], spacing, parent, static, kind, qindex, axis, held, frame, centre,
+                                radius, moving, pairs, reach, sc[e], sr[e], bc[e], bh[e], br[e], ns[e], nbx[e],
+                                -np.inf)
+    return out
+
+
+@nb.njit(**_JIT)
+def segment_free(a, b, margin, min_step, parent, static, kind, qindex, axis, held, frame, centre, radius,
+                 moving, pairs, reach, sc, sr, bc, bh, br, ns, nbx):
+    """Continuous check that clearance(a + t (b - a)) >= margin for all t in [0, 1] (conservative
+    advancement; steps below min_step / (2 D) are taken as min_step / (2 D))."""
+    T = np.empty((parent.shape[0], 4, 4))
+    W = np.empty((frame.shape[0], 3))
+    q = np.empty(a.shape[0])
+    D2 = 2.0 * segment_speed(a, b, reach)
+    t = 0.0
+    while True:
+        for j in range(q.shape[0]):
+            q[j] = a[j] + t * (b[j] - a[j])
+        c = config_clearance(q, parent, static, kind, qindex, axis, held, frame, centre, radius, moving,
+                             pairs, reach, sc, sr, bc, bh, br, ns, nbx, T, W) - margin
+        if c < 0.0:
+            return False
+        if t >= 1.0 or D2 <= 0.0:
+            return True
+        t = min(1.0, t + max(c, min_step) / D2)
+
+
+# ---------------------------------------------------------------------------- front ends
+def _joint_paths(paths) -> np.ndarray:
+    P = np.ascontiguousarray(paths, dtype=np.float64)
+    if P.ndim < 2 or P.shape[-1] != N_JOINTS:
+        raise ValueError(f"joint paths must have shape (..., N, {N_JOINTS}), got {P.shape}")
+    if not np.all(np.isfinite(P)):
+        raise ValueError("joint paths contain NaN or inf")
+    return P
+
+
+def arm_clearance_multi(paths, env, scene: Scene, spacing: float = SPACING) -> np.ndarray:
+    """paths (B, N, 7), env (B,) indices into a batched scene (None: all 0) -> clearance (B,)."""
+    P = _joint_paths(paths)
+    if P.ndim != 3:
+        raise ValueError(f"arm_clearance_multi takes paths (B, N, {N_JOINTS}), got {P.shape}")
+    if not spacing > 0:
+        raise ValueError(f"spacing must be positive, got {spacing}")
+    arrs = batched_scene_arrays(scene)
+    env = np.zeros(len(P), np.int64) if env is None else np.ascontiguousarray(env, dtype=np.int64)
+    if env.shape != P.shape[:1] or (env.size and (env.min() < 0 or env.max() >= arrs[0].shape[0])):
+        raise ValueError(f"env indices {env.shape} must index the {arrs[0].shape[0]} scenes, one per path")
+    return paths_clearance(P, env, float(spacing), *arm_arrays(), *arrs)
+
+
+def arm_clearance(paths, scene: Scene, spacing: float = SPACING) -> np.ndarray:
+    """Clearance of joint paths (..., N, 7) in one scene -> (...): negative exactly on collision."""
+    P = _joint_paths(paths)
+    flat = P.reshape(-1, *P.shape[-2:])
+    return arm_clearance_multi(flat, None, scene, spacing).reshape(P.shape[:-2])
+
+
+def configuration_clearance(q, scene: Scene, env=None) -> np.ndarray:
+    """Clearance of single configurations (..., 7) -> (...); with env (B,), q (B, 7) each in its
+    scene of a batched scene."""
+    Q = _joint_paths(np.asarray(q, np.float64)[..., None, :])
+    flat = Q.reshape(-1, 1, N_JOINTS)
+    return arm_clearance_multi(flat, env, scene).reshape(Q.shape[:-2])

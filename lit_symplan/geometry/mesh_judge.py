@@ -1,0 +1,113 @@
+"""The outside judge of the arm's collision check: pybullet on the URDF's collision meshes.
+
+pybullet (DIRECT mode, no GUI) loads ``panda.urdf`` with a fixed base (its .obj collision
+meshes become convex hulls), holds the fingers at ``FINGER_OPENING`` and adds every scene
+sphere and box as a static body. A configuration collides for the judge when
+``p.getClosestPoints`` with distance 0 reports a contact of negative distance between a moving
+link and an obstacle, or between two links of the pairs our cover checks (bodies two or more
+apart, less ``ALLOWED_BODY_PAIRS``, ``panda_spheres``). The fixed base link is left out against the scene, as in our check.
+
+A path is judged at the same kind of samples as ``arm_collision`` but ``refine`` times denser.
+Only the judge imports ``pybullet``.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..constants import SPACING
+from .arm_collision import arm_arrays, segment_speed
+from .panda import FINGER_OPENING, N_JOINTS, panda, urdf_path
+from .panda_spheres import ALLOWED_BODY_PAIRS, frame_bodies
+from .scene import Scene
+
+
+def _quat_xyzw(R: np.ndarray) -> list:
+    """Rotation matrix (3, 3) -> pybullet's quaternion (x, y, z, w)."""
+    from .so3 import matrix_to_quat
+    import torch
+    w, x, y, z = matrix_to_quat(torch.as_tensor(R, dtype=torch.float64)[None])[0].tolist()
+    return [x, y, z, w]
+
+
+class PandaMeshJudge:
+    """pybullet's verdict on configurations and joint paths in one scene (unbatched)."""
+
+    def __init__(self, scene: Scene):
+        try:
+            import pybullet as p
+        except ImportError as e:                                    # pragma: no cover
+            raise ImportError("the mesh judge needs pybullet (the 'arm' extra)") from e
+        s = scene.to_numpy()
+        if s.is_batched:
+            raise ValueError("PandaMeshJudge takes one unbatched scene")
+        self.p = p
+        self.cid = p.connect(p.DIRECT)
+        self.robot = p.loadURDF(urdf_path(), useFixedBase=True, physicsClientId=self.cid)
+        names = {}
+        for j in range(p.getNumJoints(self.robot, physicsClientId=self.cid)):
+            info = p.getJointInfo(self.robot, j, physicsClientId=self.cid)
+            names[info[12].decode()] = j                 # child link name -> link index
+            if info[1].decode().startswith("panda_finger_joint"):
+                p.resetJointState(self.robot, j, FINGER_OPENING, physicsClientId=self.cid)
+        m = panda()
+        self.joints = [names[m.frame_names[int(np.argmax(m.qindex == j))]] for j in range(N_JOINTS)]
+        body = frame_bodies()
+        links = {f: names[n] for f, n in enumerate(m.frame_names) if n in names}     # frame -> link
+        self.moving = sorted(links.values())
+        allowed = {tuple(sorted(p)) for p in ALLOWED_BODY_PAIRS}
+        self.self_pairs = [(links[a], links[b]) for a in links for b in links
+                           if a < b and abs(int(body[a]) - int(body[b])) >= 2
+                           and tuple(sorted((int(body[a]), int(body[b])))) not in allowed]
+        self.obstacles = []
+        for c, r in zip(s.sphere_centers, s.sphere_radii):
+            shape = p.createCollisionShape(p.GEOM_SPHERE, radius=float(r), physicsClientId=self.cid)
+            self.obstacles.append(p.createMultiBody(0, shape, basePosition=list(map(float, c)),
+                                                    physicsClientId=self.cid))
+        for c, h, R in zip(s.box_centers, s.box_half_extents, s.box_rotations):
+            shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=list(map(float, h)), physicsClientId=self.cid)
+            self.obstacles.append(p.createMultiBody(0, shape, basePosition=list(map(float, c)),
+                                                    baseOrientation=_quat_xyzw(R), physicsClientId=self.cid))
+
+    def close(self) -> None:
+        if self.cid is not None:
+            self.p.disconnect(self.cid)
+            self.cid = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def collides(self, q) -> bool:
+        """Whether the meshes at configuration q (7,) touch an obstacle or a checked link pair."""
+        p, cid = self.p, self.cid
+        q = panda().check("q", q)
+        for j, v in zip(self.joints, q):
+            p.resetJointState(self.robot, j, float(v), physicsClientId=cid)
+        for ob in self.obstacles:
+            for link in self.moving:
+                if any(c[8] < 0 for c in p.getClosestPoints(self.robot, ob, 0.0, linkIndexA=link,
+                                                            physicsClientId=cid)):
+                    return True
+        for a, b in self.self_pairs:
+            if any(c[8] < 0 for c in p.getClosestPoints(self.robot, self.robot, 0.0, linkIndexA=a,
+                                                        linkIndexB=b, physicsClientId=cid)):
+                return True
+        return False
+
+    def path_collides(self, path, spacing: float = SPACING, refine: int = 2) -> bool:
+        """Whether any sample of the joint path (N, 7) collides, the path split as in
+        ``arm_collision`` at ``spacing / refine``."""
+        P = np.asarray(path, np.float64)
+        reach = arm_arrays()[-1]
+        if self.collides(P[0]):
+            return True
+        for a, b in zip(P[:-1], P[1:]):
+            n = max(1, math.ceil(refine * segment_speed(a, b, reach) / spacing))
+            for k in range(1, n + 1):
+                if self.collides(a + (k / n) * (b - a)):
+                    return True
+        return False

@@ -1,0 +1,204 @@
+"""Spheres covering the Panda's collision meshes, fitted here from the URDF's own .obj files.
+
+For every link with a collision mesh (read through pytorch_kinematics' URDF parser: file,
+origin, scale), the mesh's vertices are put in the link frame and replaced by their convex
+hull, which is the shape pybullet collides a URDF .obj mesh as. The hull is covered by K
+spheres (``SPHERES_PER_LINK``):
+
+    1. points: the hull's vertices, ``_SAMPLES`` points uniform on its faces (area-weighted)
+       and ``_SAMPLES`` uniform inside it (in the tetrahedra of centroid and face), seeded;
+    2. centres: Lloyd's k-means on those points, started from a farthest-point choice;
+    3. radii: each sphere's radius is the largest distance to the points of its cell, so every
+       point is covered; then all radii of the link grow by the largest shortfall measured on
+       a second, independent and four times denser point set, plus ``SLACK``.
+
+So the union of a link's spheres contains its hull up to the density of that check, and any
+obstacle the spheres clear, the mesh clears: the mesh judge (``geometry/mesh_judge.py``)
+measures it. Bodies for self-collision: a frame belongs to the rigid body of the last arm
+joint above it (0: the fixed base, 1..7: the links moved by joint 1..7; the hand and the held
+fingers join body 7); sphere pairs of bodies two or more apart are checked, except the body
+pairs listed in ``ALLOWED_BODY_PAIRS`` (the cover overlaps there at the joint between them
+for most configurations, as for the adjacent ones; see ``docs/arm.md``).
+
+    panda_spheres()  -> PandaSpheres: frame (S,), local centres (S, 3), radius (S,), body (S,),
+                        moving (S,) bool, self_pairs (P, 2), reach (S, 7) speed bounds
+"""
+from __future__ import annotations
+
+import functools
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from .panda import N_JOINTS, panda, urdf_path
+
+SPHERES_PER_LINK = {"panda_link0": 3, "panda_link1": 4, "panda_link2": 4, "panda_link3": 4,
+                    "panda_link4": 4, "panda_link5": 6, "panda_link6": 4, "panda_link7": 3,
+                    "panda_hand": 4, "panda_leftfinger": 2, "panda_rightfinger": 2}
+SLACK = 5e-4          # m added to every radius beyond the measured shortfall
+ALLOWED_BODY_PAIRS = ((5, 7),)     # link 5 and the wrist (link 7 + hand) around joint 6
+_SAMPLES = 3000
+_SEED = 1234
+
+
+def read_obj_vertices(path: str) -> np.ndarray:
+    """The ``v x y z`` lines of a Wavefront .obj -> (V, 3) float64."""
+    out = []
+    with open(path) as f:
+        for line in f:
+            if line.startswith("v "):
+                out.append([float(t) for t in line.split()[1:4]])
+    if not out:
+        raise ValueError(f"{path} has no vertices")
+    return np.array(out, np.float64)
+
+
+def _rpy_matrix(rpy) -> np.ndarray:
+    """URDF fixed-axis roll-pitch-yaw -> R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    r, p, y = rpy
+    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                     [-sp, cp * sr, cp * cr]])
+
+
+def link_collision_points() -> dict:
+    """{link name: (V, 3) collision-mesh vertices in the link frame} for every link with one."""
+    from pytorch_kinematics.urdf_parser_py.urdf import URDF
+    path = urdf_path()
+    with open(path, "rb") as f:
+        robot = URDF.from_xml_string(f.read())
+    root = os.path.dirname(path)
+    out = {}
+    for link in robot.links:
+        pts = []
+        for c in link.collisions:
+            g = c.geometry
+            fn = g.filename.replace("package://", "")
+            V = read_obj_vertices(os.path.join(root, fn)) * np.asarray(g.scale if g.scale else 1.0)
+            if c.origin is not None:
+                V = V @ _rpy_matrix(c.origin.rpy).T + np.asarray(c.origin.xyz)
+            pts.append(V)
+        if pts:
+            out[link.name] = np.concatenate(pts)
+    return out
+
+
+def _hull_samples(V: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
+    """Hull vertices + n points on the hull's faces + n points inside it -> (M, 3)."""
+    from scipy.spatial import ConvexHull
+    hull = ConvexHull(V)
+    tri = V[hull.simplices]                                          # (T, 3, 3)
+    area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+    k = rng.choice(len(tri), size=n, p=area / area.sum())
+    u, v = rng.random(n), rng.random(n)
+    flip = u + v > 1
+    u[flip], v[flip] = 1 - u[flip], 1 - v[flip]
+    surf = tri[k, 0] + u[:, None] * (tri[k, 1] - tri[k, 0]) + v[:, None] * (tri[k, 2] - tri[k, 0])
+    # inside: the hull is the union of the tetrahedra (centroid, face); pick one by volume and a
+    # uniform point in it (sorted uniforms give uniform barycentric weights)
+    o = V[hull.vertices].mean(0)
+    vol = np.abs(np.einsum("ti,ti->t", tri[:, 0] - o, np.cross(tri[:, 1] - o, tri[:, 2] - o)))
+    k = rng.choice(len(tri), size=n, p=vol / vol.sum())
+    w = np.diff(np.sort(rng.random((n, 3)), axis=1), axis=1, prepend=0.0, append=1.0)   # (n, 4)
+    inside = w[:, :1] * o + np.einsum("nk,nkd->nd", w[:, 1:], tri[k])
+    return np.concatenate([V[hull.vertices], surf, inside])
+
+
+def fit_spheres(V: np.ndarray, k: int, seed: int = _SEED, iters: int = 50):
+    """Cover the convex hull of V (N, 3) with k spheres -> centres (k, 3), radii (k,)."""
+    if k < 1:
+        raise ValueError(f"need at least one sphere, got k={k}")
+    rng = np.random.default_rng(seed)
+    P = _hull_samples(V, _SAMPLES, rng)
+    C = [P[np.argmax(np.linalg.norm(P - P.mean(0), axis=1))]]         # farthest-point start
+    for _ in range(1, k):
+        d = np.min(np.linalg.norm(P[:, None] - np.array(C)[None], axis=2), axis=1)
+        C.append(P[np.argmax(d)])
+    C = np.array(C)
+    for _ in range(iters):                                            # Lloyd
+        lab = np.argmin(np.linalg.norm(P[:, None] - C[None], axis=2), axis=1)
+        C = np.array([P[lab == j].mean(0) if np.any(lab == j) else C[j] for j in range(k)])
+    d = np.linalg.norm(P[:, None] - C[None], axis=2)
+    lab = np.argmin(d, axis=1)
+    r = np.array([d[lab == j, j].max() if np.any(lab == j) else 0.0 for j in range(k)])
+    check = _hull_samples(V, 4 * _SAMPLES, np.random.default_rng(seed + 1))
+    short = np.max(np.min(np.linalg.norm(check[:, None] - C[None], axis=2) - r[None], axis=1))
+    return C, r + max(float(short), 0.0) + SLACK
+
+
+@dataclass(frozen=True)
+class PandaSpheres:
+    """The cover. S spheres: frame (S,) chain frame index, centre (S, 3) in that frame, radius (S,),
+    body (S,) rigid body 0..7, moving (S,) False for the fixed base (never checked against the
+    scene: its contacts are the scene's, not a motion's), self_pairs (P, 2) sphere indices
+    checked for self-collision, reach (S, 7): reach[s, j] bounds the distance from joint j's
+    axis to centre s over all configurations (0 where joint j does not move s), so centre s
+    moves at most sum_j reach[s, j] |dq_j| along a joint-space segment dq."""
+
+    frame: np.ndarray
+    centre: np.ndarray
+    radius: np.ndarray
+    body: np.ndarray
+    moving: np.ndarray
+    self_pairs: np.ndarray
+    reach: np.ndarray
+    link_names: tuple
+
+    @property
+    def n(self) -> int:
+        return len(self.radius)
+
+
+def frame_bodies() -> np.ndarray:
+    """(F,) rigid body of every chain frame: the index 1..7 of the last arm joint above it, 0 for none."""
+    m = panda()
+    body = np.zeros(m.n_frames, np.int64)
+    for f in range(m.n_frames):
+        p = m.parent[f]
+        body[f] = m.qindex[f] + 1 if m.qindex[f] >= 0 else (body[p] if p >= 0 else 0)
+    return body
+
+
+def _reach(frame: int, centre: np.ndarray) -> np.ndarray:
+    """(7,) bound on the distance from each arm joint's axis to a point fixed in ``frame``."""
+    m = panda()
+    out = np.zeros(N_JOINTS)
+    chain = [frame]
+    while m.parent[chain[-1]] >= 0:
+        chain.append(int(m.parent[chain[-1]]))
+    # walk from the point up towards the root, adding the length of every fixed offset passed
+    length = float(np.linalg.norm(centre))
+    for f in chain:
+        if m.qindex[f] >= 0:
+            out[m.qindex[f]] = length       # joint f turns about an axis through frame f's origin
+        length += float(np.linalg.norm(m.static[f, :3, 3])) + abs(float(m.held[f]))
+    return out
+
+
+@functools.cache
+def panda_spheres() -> PandaSpheres:
+    """The fitted cover of the Panda (deterministic; cached per process)."""
+    m = panda()
+    pts = link_collision_points()
+    unknown = set(pts) - set(SPHERES_PER_LINK)
+    if unknown:                                                        # pragma: no cover
+        raise ValueError(f"links with collision meshes but no sphere count: {sorted(unknown)}")
+    bodies = frame_bodies()
+    frame, centre, radius = [], [], []
+    for name, k in SPHERES_PER_LINK.items():
+        C, r = fit_spheres(pts[name], k)
+        f = m.frame(name)
+        frame += [f] * k
+        centre.append(C)
+        radius.append(r)
+    frame = np.array(frame, np.int64)
+    centre, radius = np.concatenate(centre), np.concatenate(radius)
+    body = bodies[frame]
+    allowed = {tuple(sorted(p)) for p in ALLOWED_BODY_PAIRS}
+    pairs = [(a, b) for a in range(len(frame)) for b in range(a + 1, len(frame))
+             if abs(body[a] - body[b]) >= 2 and tuple(sorted((body[a], body[b]))) not in allowed]
+    reach = np.stack([_reach(int(f), c) for f, c in zip(frame, centre)])
+    return PandaSpheres(frame, np.ascontiguousarray(centre), radius, body, body > 0,
+                        np.array(pairs, np.int64).reshape(-1, 2), reach, tuple(SPHERES_PER_LINK))
