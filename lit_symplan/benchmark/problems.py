@@ -73,26 +73,30 @@ def sample_pairs(scene: Scene, n_pairs: int, rng: np.random.Generator, rho: floa
 
 
 def env_problems(env_index: int, n_pairs: int, stream: int, seed: int = DEFAULT_SEED,
-                 scene: Scene | None = None, sampler=sample_pairs, **scene_kw) -> list[Problem]:
-    """The first n_pairs problems of one environment's ``stream``, drawn by ``sampler``."""
-    scene = make_scene(env_index, seed=seed, **scene_kw) if scene is None else scene
+                 scene: Scene | None = None, sampler=sample_pairs, scene_maker=make_scene,
+                 **scene_kw) -> list[Problem]:
+    """The first n_pairs problems of one environment's ``stream``, drawn by ``sampler`` in the
+    scene ``scene_maker(env_index, seed=seed, **scene_kw)`` (the PointMass3D scenes by default)."""
+    scene = scene_maker(env_index, seed=seed, **scene_kw) if scene is None else scene
     s, g = sampler(scene, n_pairs, env_rng(env_index, seed, stream))
     return [Problem(env_index, s[i], g[i], i) for i in range(n_pairs)]
 
 
 def heldout_problems(envs=HELDOUT_ENVS, pairs: int = HELDOUT_PAIRS, seed: int = DEFAULT_SEED,
-                     stream: int = _HELDOUT_STREAM, sampler=sample_pairs, **scene_kw) -> list[Problem]:
+                     stream: int = _HELDOUT_STREAM, sampler=sample_pairs, scene_maker=make_scene,
+                     **scene_kw) -> list[Problem]:
     """The held-out evaluation problems: by default 50 envs (250..299) x 10 pairs = 500."""
     out: list[Problem] = []
     for e in envs:
-        out.extend(env_problems(int(e), pairs, stream, seed, sampler=sampler, **scene_kw))
+        out.extend(env_problems(int(e), pairs, stream, seed, sampler=sampler, scene_maker=scene_maker,
+                                **scene_kw))
     return out
 
 
 def training_pairs(env_index: int, n_pairs: int, seed: int = DEFAULT_SEED, scene: Scene | None = None,
-                   stream: int = _TRAIN_STREAM, sampler=sample_pairs, **scene_kw):
+                   stream: int = _TRAIN_STREAM, sampler=sample_pairs, scene_maker=make_scene, **scene_kw):
     """Training start-goal pairs of one environment -> (start (P,3), goal (P,3))."""
-    scene = make_scene(env_index, seed=seed, **scene_kw) if scene is None else scene
+    scene = scene_maker(env_index, seed=seed, **scene_kw) if scene is None else scene
     return sampler(scene, n_pairs, env_rng(env_index, seed, stream))
 
 

@@ -121,6 +121,59 @@ def solve_status(status, state: dict, timeout: float) -> str:
     return status.asString()
 
 
+def simplify(si, path) -> None:
+    """OMPL's PathSimplifier on SpaceInformation si, in place: drop vertices, partial shortcuts, collapse close vertices.
+    Every new edge is checked by the path's own motion validator."""
+    _, og, _ = _import_ompl()
+    ps = og.PathSimplifier(si)
+    ps.reduceVertices(path)
+    ps.partialShortcutPath(path)
+    ps.reduceVertices(path)
+    ps.collapseCloseVertices(path)
+
+
+class CheckedSpace:
+    """An OMPL state space with our validity and motion checks: the part every context shares.
+
+    space: an OMPL state space with its bounds; valid(state) -> bool; check_motion(a, b) -> bool
+    (a continuous edge check); write(state, x) / read(state) -> (dim,) convert between OMPL
+    states and numpy. ``solve`` reseeds OMPL, runs ``rrt_connect`` and, if asked, ``simplify``.
+    """
+
+    def __init__(self, space, valid, check_motion, write, read):
+        ob, _, _ = _import_ompl()
+        si = ob.SpaceInformation(space)
+
+        class _Motion(ob.MotionValidator):
+            def checkMotion(self, a, b):
+                return check_motion(a, b)
+
+        si.setStateValidityChecker(valid)
+        self._mv = _Motion(si)
+        si.setMotionValidator(self._mv)
+        si.setup()
+        self.space, self.si, self.write, self.read = space, si, write, read
+        _LIVE.append(self)
+
+    def close(self):
+        self.si = self.space = self._mv = None
+
+    def solve(self, start: np.ndarray, goal: np.ndarray, seed: int, max_iterations: int = MAX_ITERATIONS,
+              timeout: float = SAFETY_TIMEOUT, range_: float | None = None, simplified: bool = True):
+        """-> (polyline (K, dim) or None, status string). Endpoints as OMPL returns them."""
+        _, _, ou = _import_ompl()
+        ou.RNG.setSeed(int(seed))
+        s, g = self.space.allocState(), self.space.allocState()
+        self.write(s, start)
+        self.write(g, goal)
+        path, status = rrt_connect(self.si, s, g, range_, max_iterations, timeout)
+        if path is None:
+            return None, status
+        if simplified:
+            simplify(self.si, path)
+        return np.stack([self.read(path.getState(i)) for i in range(path.getStateCount())]), status
+
+
 class OMPLContext:
     """One scene's OMPL space information (validity + motion checking), reused across queries."""
 

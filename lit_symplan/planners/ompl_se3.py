@@ -21,12 +21,11 @@ from ..geometry.body import L_BODY_OFFSETS
 from ..geometry.compiled import scene_arrays
 from ..geometry.pose_collision import _body_min_sdf, pose_segment_free
 from ..geometry.scene import Scene
-from .ompl_rrt import (  # one lazy OMPL import,
-    _LIVE,
+from .ompl_rrt import (  # one lazy OMPL import, one checked space, solve and termination rule
     MAX_ITERATIONS,
     SAFETY_TIMEOUT,
-    _import_ompl,  # one solve and termination rule
-    rrt_connect,
+    CheckedSpace,
+    _import_ompl,
 )
 
 
@@ -43,7 +42,7 @@ def _set_pose(s, x) -> None:
     r.w, r.x, r.y, r.z = (float(v) for v in q)
 
 
-class SE3Context:
+class SE3Context(CheckedSpace):
     """One scene's OMPL SE(3) space information for the body, reused across queries."""
 
     def __init__(self, scene: Scene, rho: float, min_step: float = 1e-3, offsets=L_BODY_OFFSETS,
@@ -59,47 +58,22 @@ class SE3Context:
         b.setHigh(bound)
         space.setBounds(b)
         space.setSubspaceWeight(1, 2.0 * r_max)
-        si = ob.SpaceInformation(space)
         rho, ms = float(rho), float(min_step)
 
         def valid(s):
             r = s.rotation()
             return _body_min_sdf(s.getX(), s.getY(), s.getZ(), r.w, r.x, r.y, r.z, off, *full) >= rho
 
-        class _SweptBody(ob.MotionValidator):
-            def checkMotion(self, a, b):
-                return pose_segment_free(_to_pose(a), _to_pose(b), off, r_max, rho, *full, ms)
+        def swept_body_free(a, b):
+            return pose_segment_free(_to_pose(a), _to_pose(b), off, r_max, rho, *full, ms)
 
-        si.setStateValidityChecker(valid)
-        self._mv = _SweptBody(si)
-        si.setMotionValidator(self._mv)
-        si.setup()
-        self.space, self.si, self.r_max = space, si, r_max
-        _LIVE.append(self)
-
-    def close(self):
-        self.si = self.space = self._mv = None
+        super().__init__(space, valid, swept_body_free, _set_pose, _to_pose)
+        self.r_max = r_max
 
     def solve(self, start: np.ndarray, goal: np.ndarray, seed: int, max_iterations: int = MAX_ITERATIONS,
               timeout: float = SAFETY_TIMEOUT, range_: float | None = None, simplify: bool = True):
         """-> (pose polyline (K, 7) or None, status string). Endpoints as given."""
-        ob, og, ou = _import_ompl()   # already imported by __init__: returns the cached modules
-        ou.RNG.setSeed(int(seed))
-        si = self.si
-        s, g = self.space.allocState(), self.space.allocState()
-        _set_pose(s, start)
-        _set_pose(g, goal)
-        path, status = rrt_connect(si, s, g, range_, max_iterations, timeout)
-        if path is None:
-            return None, status
-        if simplify:
-            ps = og.PathSimplifier(si)
-            ps.reduceVertices(path)
-            ps.partialShortcutPath(path)
-            ps.reduceVertices(path)
-            ps.collapseCloseVertices(path)
-        X = np.stack([_to_pose(path.getState(i)) for i in range(path.getStateCount())])
-        return X, status
+        return super().solve(start, goal, seed, max_iterations, timeout, range_, simplify)
 
     def distance(self, a, b) -> float:
         """OMPL's own SE(3) distance between poses a, b (7,) (tests check it equals ours)."""

@@ -1,4 +1,4 @@
-"""Arc-length resampling of a polyline to a fixed number of waypoints.
+"""Arc-length resampling of a polyline (in R^d) to a fixed number of waypoints.
 
 ``resample_uniform`` places n points at equal arc length s_j = j L / (n - 1) along the polyline
 (endpoints exact). It cuts corners by at most half a waypoint spacing, so it can turn a valid
@@ -15,8 +15,8 @@ from ..constants import N_WAYPOINTS
 
 def _clean(path) -> np.ndarray:
     P = np.asarray(path, dtype=np.float64)
-    if P.ndim != 2 or P.shape[1] != 3 or P.shape[0] < 2:
-        raise ValueError(f"path must have shape (K>=2, 3), got {P.shape}")
+    if P.ndim != 2 or P.shape[1] < 1 or P.shape[0] < 2:
+        raise ValueError(f"path must have shape (K>=2, d), got {P.shape}")
     if not np.all(np.isfinite(P)):
         raise ValueError("path has non-finite coordinates")
     keep = np.ones(len(P), bool)
@@ -25,7 +25,9 @@ def _clean(path) -> np.ndarray:
 
 
 def resample_uniform(path, n: int = N_WAYPOINTS, keep_vertices: bool = False) -> np.ndarray:
-    """Polyline (K, 3) -> (n, 3) at uniform arc length; out[0] == path[0], out[-1] == path[-1].
+    """Polyline (K, d) -> (n, d) at uniform Euclidean arc length (d = 3: points; d = 7: the
+    Panda's joint space, where a polyline is what the arm's dense check traces); out[0] ==
+    path[0], out[-1] == path[-1].
 
     A path of zero length (start == goal) returns n copies of the point.
     """
@@ -41,7 +43,7 @@ def resample_uniform(path, n: int = N_WAYPOINTS, keep_vertices: bool = False) ->
     else:
         s = np.concatenate([[0.0], np.cumsum(seg)])                 # (K,)
         t = np.linspace(0.0, s[-1], n)
-        out = np.stack([np.interp(t, s, P[:, k]) for k in range(3)], 1)
+        out = np.stack([np.interp(t, s, P[:, k]) for k in range(P.shape[1])], 1)
     out[0] = first
     out[-1] = last
     return out
@@ -62,5 +64,5 @@ def _keep_vertices(P: np.ndarray, seg: np.ndarray, n: int) -> np.ndarray:
         t = np.arange(1, m[i] + 2) / (m[i] + 1)
         parts.append(P[i] + t[:, None] * (P[i + 1] - P[i]))
     out = np.concatenate(parts, 0)
-    assert out.shape == (n, 3)
+    assert out.shape == (n, P.shape[1])
     return out
