@@ -28,7 +28,7 @@ from .scenes import DEFAULT_SEED, env_rng
 
 GENERATOR_VERSION = "panda-tabletop-v1"
 TABLE_HALF = (1.0, 1.0, 0.02)           # m; the table's top face is z = 0
-ARM_SPHERES = 40                        # clutter per environment (calibrated)
+ARM_SPHERES = 35                        # clutter per environment (calibrated)
 ARM_BOXES = 6
 SPHERE_RADIUS_RANGE = (0.03, 0.06)      # m
 BOX_HALF_RANGE = (0.04, 0.10)           # m

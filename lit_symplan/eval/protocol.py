@@ -54,7 +54,7 @@ def problem_set(envs=HELDOUT_ENVS, pairs: int = HELDOUT_PAIRS, clutter: int | No
         n_s, n_b = clutter_counts(int(clutter))
         kw = dict(n_spheres=n_s, n_boxes=n_b)
     envs = [int(e) for e in envs]
-    scenes = {e: make_scene(e, seed=seed, **kw) for e in envs}
+    scenes = {e: space.make_scene(e, seed=seed, **kw) for e in envs}
     if training:
         if clutter is not None:
             raise ValueError("training pairs exist only for the generated layouts, not with clutter")

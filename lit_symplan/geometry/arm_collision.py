@@ -17,8 +17,9 @@ chain between them, read from the URDF), so
 Segment i is split into n_i = max(1, ceil(D_i / spacing)) equal steps of t: no sphere centre
 (hence no point of its surface) moves more than ``spacing`` between samples, the same
 guarantee as the point mass's 0.01 polyline check. ``segment_free`` is the continuous
-version for the planner (conservative advancement: sdf is 1-Lipschitz and a self pair's
-distance changes at most 2 D per unit t, so nothing can touch before t + c(t) / (2 D)).
+version for the planner (conservative advancement sphere by sphere: sdf is 1-Lipschitz, so
+sphere s cannot touch an obstacle before its clearance / v_s has passed, v_s = sum_j
+reach[s, j] |b_j - a_j|, and a self pair not before its distance / (v_a + v_b)).
 
 The ``rho`` of the other spaces has no role here (the spheres carry their own radii).
 """
@@ -131,25 +132,56 @@ def paths_clearance(paths, env, spacing, parent, static, kind, qindex, axis, hel
 
 
 @nb.njit(**_JIT)
+def _advance(q, v, margin, parent, static, kind, qindex, axis, held, frame, centre, radius, moving, pairs,
+             sc, sr, bc, bh, br, ns, nbx, T, W):
+    """-> (clearance(q) - margin, dt): no sphere can lose its margin within dt, sphere s moving
+    at most v[s] per unit t (sdf is 1-Lipschitz; a pair's distance shrinks at most v_a + v_b)."""
+    sphere_centres(q, parent, static, kind, qindex, axis, held, frame, centre, T, W)
+    best, dt = np.inf, np.inf
+    for s in range(frame.shape[0]):
+        if moving[s]:
+            d = sdf_point(W[s, 0], W[s, 1], W[s, 2], sc, sr, bc, bh, br, ns, nbx) - radius[s] - margin
+            best = min(best, d)
+            if v[s] > 0.0:
+                dt = min(dt, d / v[s])
+    for p in range(pairs.shape[0]):
+        a, b = pairs[p, 0], pairs[p, 1]
+        dx, dy, dz = W[a, 0] - W[b, 0], W[a, 1] - W[b, 1], W[a, 2] - W[b, 2]
+        d = math.sqrt(dx * dx + dy * dy + dz * dz) - radius[a] - radius[b] - margin
+        best = min(best, d)
+        if v[a] + v[b] > 0.0:
+            dt = min(dt, d / (v[a] + v[b]))
+    return best, dt
+
+
+@nb.njit(**_JIT)
 def segment_free(a, b, margin, min_step, parent, static, kind, qindex, axis, held, frame, centre, radius,
                  moving, pairs, reach, sc, sr, bc, bh, br, ns, nbx):
-    """Continuous check that clearance(a + t (b - a)) >= margin for all t in [0, 1] (conservative
-    advancement; steps below min_step / (2 D) are taken as min_step / (2 D))."""
+    """Continuous check that clearance(a + t (b - a)) >= margin for all t in [0, 1].
+
+    Conservative advancement sphere by sphere: centre s moves at most v_s = sum_j reach[s, j]
+    |b_j - a_j| per unit t, so from t nothing touches before t + min_s (its clearance / v_s)
+    (pairs: / (v_a + v_b)); steps below min_step / D (D = max_s v_s) are taken as min_step / D,
+    the check's resolution near contact."""
     T = np.empty((parent.shape[0], 4, 4))
     W = np.empty((frame.shape[0], 3))
     q = np.empty(a.shape[0])
-    D2 = 2.0 * segment_speed(a, b, reach)
+    v = np.zeros(frame.shape[0])
+    for s in range(frame.shape[0]):
+        for j in range(reach.shape[1]):
+            v[s] += reach[s, j] * abs(b[j] - a[j])
+    D = v.max()
     t = 0.0
     while True:
         for j in range(q.shape[0]):
             q[j] = a[j] + t * (b[j] - a[j])
-        c = config_clearance(q, parent, static, kind, qindex, axis, held, frame, centre, radius, moving,
-                             pairs, reach, sc, sr, bc, bh, br, ns, nbx, T, W) - margin
+        c, dt = _advance(q, v, margin, parent, static, kind, qindex, axis, held, frame, centre, radius,
+                         moving, pairs, sc, sr, bc, bh, br, ns, nbx, T, W)
         if c < 0.0:
             return False
-        if t >= 1.0 or D2 <= 0.0:
+        if t >= 1.0 or D <= 0.0:
             return True
-        t = min(1.0, t + max(c, min_step) / D2)
+        t = min(1.0, t + max(dt, min_step / D))
 
 
 # ---------------------------------------------------------------------------- front ends

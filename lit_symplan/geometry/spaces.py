@@ -21,6 +21,8 @@ imported when called.
     SE3Poses     the rigid body: x = (p, q) in R^3 x S^3 (unit quaternion, q ~ -q), tangent =
                  (v, omega) with omega the *spatial* angular velocity, exp(x, u) = (p + v,
                  exp(omega) q); a motion acts by (p, q) -> (Q p + tau, Q q).
+    ArmJoints    the Franka Panda: x = q in the box of joint limits in R^7, tangent = dq (7);
+                 only a turn Rz(theta) about the base axis acts: q1 -> q1 + theta (partial).
 
 A frame (``lit_symplan.frames``) maps positions as points and turns the rest by its rotation
 R; ``frame_features`` / ``endpoint_features`` say what the network sees beyond the positions.
@@ -127,6 +129,12 @@ class StateSpace:
     def heldout_problems(self, envs, pairs: int, seed: int, **scene_kw) -> list:
         """The held-out ``benchmark.Problem`` list of these environments (``pairs`` each)."""
         raise NotImplementedError
+
+    def make_scene(self, env_index: int, seed: int | None = None, **scene_kw):
+        """The scene of environment ``env_index`` this space's problems live in (the PointMass3D
+        scenes unless a space says otherwise)."""
+        from ..benchmark.scenes import DEFAULT_SEED, make_scene
+        return make_scene(env_index, seed=DEFAULT_SEED if seed is None else seed, **scene_kw)
 
     def training_pairs(self, env_index: int, pairs: int, seed: int, scene=None, **scene_kw):
         """One environment's first ``pairs`` training pairs -> (start (P, dim), goal (P, dim))."""
@@ -274,6 +282,112 @@ class SE3Poses(StateSpace):
         return rigid_training_pairs(env_index, pairs, seed=seed, scene=scene, **scene_kw)
 
 
+class ArmJoints(StateSpace):
+    """The Franka Panda in joint space: a waypoint is q (7,) in radians, inside the box of the
+    URDF's joint limits (``geometry.panda``); the tangent is dq (7,), exp(q, u) = q + u.
+
+    No rigid motion of the workspace acts on joint angles, except a turn by theta about the
+    base's z axis, which the first joint absorbs: ``act`` takes only those (tau = 0, Q = Rz(theta))
+    and adds theta to q1. The result can leave q1's limits: the action is partial, and ``act``
+    does not clip (a caller that needs a configuration checks ``check``). Clearance, the floor
+    (straight joint-space interpolation), the expert (``planners.arm_expert``) and the problems
+    (``benchmark.arm_problems`` on ``benchmark.tabletop``) are the arm's; the scenes' other
+    spaces' ``rho`` plays no role (the arm's spheres carry their own radii). Needs the ``arm``
+    extra when a method that loads the URDF is called.
+    """
+
+    name = "panda"
+    dim, tangent_dim, feature_dim, query_dim = 7, 7, 7, 0
+
+    def expmap(self, x, u):
+        return x + u
+
+    def logmap(self, x, y):
+        return y - x
+
+    def interpolate(self, x0, x1, t):
+        return (1 - t) * x0 + t * x1
+
+    def position(self, x):
+        raise ValueError("ArmJoints states are joint angles: they have no workspace position")
+
+    @staticmethod
+    def yaw(Q: torch.Tensor, tau: torch.Tensor, atol: float = 1e-9) -> torch.Tensor:
+        """theta (B,) of motions T = (Q = Rz(theta), tau = 0); ValueError for any other motion."""
+        ez = Q.new_tensor([0.0, 0.0, 1.0])
+        if (torch.any(tau.abs() > atol) or torch.any((Q[..., :, 2] - ez).abs() > atol)
+                or torch.any((Q[..., 2, :] - ez).abs() > atol)):
+            raise ValueError("only turns about the base's z axis (Q = Rz(theta), tau = 0) act on joint angles")
+        return torch.atan2(Q[..., 1, 0], Q[..., 0, 0])
+
+    def act(self, Q, tau, x):
+        theta = self.yaw(Q, tau).reshape(Q.shape[0], *([1] * (x.dim() - 1)))
+        return torch.cat([x[..., :1] + theta, x[..., 1:]], -1)
+
+    def random_states(self, generator, positions):
+        from .panda import panda
+        m = panda()
+        lo, hi = (torch.as_tensor(v, dtype=positions.dtype) for v in (m.lower, m.upper))
+        u = torch.rand(*positions.shape[:-1], self.dim, generator=generator, dtype=positions.dtype)
+        return lo + u * (hi - lo)
+
+    def check(self, name, x):
+        from .panda import panda
+        x = x.detach().cpu().numpy() if isinstance(x, torch.Tensor) else x
+        panda().check(name, x)
+
+    def check_endpoints_free(self, scene, start, goal) -> None:
+        """ValueError if the arm at a start or goal (Q, 7) collides (batched over Q)."""
+        from .arm_collision import configuration_clearance
+        for name, x in (("start", start), ("goal", goal)):
+            x = np.asarray(x.detach().cpu() if isinstance(x, torch.Tensor) else x, np.float64).reshape(-1, 7)
+            c = configuration_clearance(x, scene, env=np.arange(len(x)) if scene.is_batched else None)
+            if np.any(c < 0):
+                raise ValueError(f"{name} configuration {int(np.argmin(c))} is in collision "
+                                 f"(clearance {float(np.min(c)):.3g})")
+
+    floor_name = "straight"
+
+    def clearance(self, paths, env, scene, spacing=SPACING, rho=ROBOT_RADIUS):
+        """Dense clearance of joint paths (B, N, 7) (``arm_collision``); ``rho`` is not used."""
+        from .arm_collision import arm_clearance_multi
+        return arm_clearance_multi(self._paths(paths), env, scene, spacing=spacing)
+
+    def expert(self, **kwargs):
+        from ..planners.arm_expert import ArmExpert
+        return ArmExpert(**kwargs)
+
+    def make_scene(self, env_index, seed=None, **scene_kw):
+        from ..benchmark.scenes import DEFAULT_SEED
+        from ..benchmark.tabletop import make_tabletop_scene
+        return make_tabletop_scene(env_index, seed=DEFAULT_SEED if seed is None else seed, **scene_kw)
+
+    def heldout_problems(self, envs, pairs, seed, **scene_kw):
+        from ..benchmark.arm_problems import arm_heldout_problems
+        return arm_heldout_problems(envs, pairs, seed=seed, **scene_kw)
+
+    def training_pairs(self, env_index, pairs, seed, scene=None, **scene_kw):
+        from ..benchmark.arm_problems import arm_training_pairs
+        return arm_training_pairs(env_index, pairs, seed=seed, scene=scene, **scene_kw)
+
+    def problem_pairs(self, env_index, pairs, stream, n_spheres, n_boxes, seed=None):
+        """As ``StateSpace.problem_pairs`` on the tabletop layouts; n_boxes counts the table."""
+        from ..benchmark.tabletop import ARM_BOXES, ARM_SPHERES
+        from ..benchmark.scenes import DEFAULT_SEED
+        seed = DEFAULT_SEED if seed is None else seed
+        kw = {} if (n_spheres, n_boxes) == (ARM_SPHERES, ARM_BOXES + 1) else dict(n_spheres=n_spheres,
+                                                                                  n_boxes=n_boxes - 1)
+        if stream == "heldout":
+            probs = self.heldout_problems([env_index], pairs, seed, **kw)
+            return np.array([np.concatenate([p.start, p.goal]) for p in probs])
+        if stream != "training":
+            raise ValueError(f"stream must be 'heldout' or 'training', got {stream!r}")
+        if kw:
+            return None
+        s, g = self.training_pairs(env_index, pairs, seed)
+        return np.concatenate([s, g], axis=1)
+
+
 def pin(x: torch.Tensor, start: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
     """Set x[:, 0] = start and x[:, -1] = goal exactly (out of place)."""
     x = x.clone()
@@ -281,11 +395,11 @@ def pin(x: torch.Tensor, start: torch.Tensor, goal: torch.Tensor) -> torch.Tenso
     return x
 
 
-SPACES = {s.name: s for s in (Euclidean3(), SE3Poses())}
+SPACES = {s.name: s for s in (Euclidean3(), SE3Poses(), ArmJoints())}
 
 
 def space_named(name: str) -> StateSpace:
-    """The state space called ``name`` ("r3", "se3"); ValueError naming the known ones otherwise."""
+    """The state space called ``name`` ("r3", "se3", "panda"); ValueError naming the known ones otherwise."""
     if name not in SPACES:
         raise ValueError(f"unknown state space {name!r}; known: {sorted(SPACES)}")
     return SPACES[name]
