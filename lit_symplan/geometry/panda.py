@@ -21,7 +21,9 @@ value inside their limits), so the hand is one rigid body with link 7.
 """
 from __future__ import annotations
 
+import contextlib
 import functools
+import io
 import math
 import os
 from dataclasses import dataclass
@@ -140,7 +142,8 @@ def panda() -> PandaModel:
         raise ImportError(_ARM_HINT) from e
     with open(urdf_path()) as f:
         text = f.read()
-    chain = pk.build_chain_from_urdf(text).to(dtype=torch.float64)
+    with contextlib.redirect_stderr(io.StringIO()):     # the parser lists tags it skips (material, contact)
+        chain = pk.build_chain_from_urdf(text).to(dtype=torch.float64)
     names = chain.get_joint_parameter_names()
     lo, hi = chain.get_joint_limits()
     F = len(chain.parents_indices)

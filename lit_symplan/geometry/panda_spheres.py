@@ -14,7 +14,10 @@ spheres (``SPHERES_PER_LINK``):
 
 So the union of a link's spheres contains its hull up to the density of that check, and any
 obstacle the spheres clear, the mesh clears: the mesh judge (``geometry/mesh_judge.py``)
-measures it. Bodies for self-collision: a frame belongs to the rigid body of the last arm
+measures it. The fixed base is covered instead by spheres centred on the base's z axis that
+contain its hull turned through every angle (``fit_axial_spheres``): the base is then
+symmetric under the turns about that axis that act on the arm, so self-collision with it (the
+only use of its spheres) is exactly invariant, as the base-yaw frame needs. Bodies for self-collision: a frame belongs to the rigid body of the last arm
 joint above it (0: the fixed base, 1..7: the links moved by joint 1..7; the hand and the held
 fingers join body 7); sphere pairs of bodies two or more apart are checked, except the body
 pairs listed in ``ALLOWED_BODY_PAIRS`` (the cover overlaps there at the joint between them
@@ -25,7 +28,9 @@ for most configurations, as for the adjacent ones; see ``docs/arm.md``).
 """
 from __future__ import annotations
 
+import contextlib
 import functools
+import io
 import os
 from dataclasses import dataclass
 
@@ -68,7 +73,8 @@ def link_collision_points() -> dict:
     from pytorch_kinematics.urdf_parser_py.urdf import URDF
     path = urdf_path()
     with open(path, "rb") as f:
-        robot = URDF.from_xml_string(f.read())
+        with contextlib.redirect_stderr(io.StringIO()):     # skipped tags (material, contact)
+            robot = URDF.from_xml_string(f.read())
     root = os.path.dirname(path)
     out = {}
     for link in robot.links:
@@ -120,6 +126,24 @@ def fit_spheres(V: np.ndarray, k: int, seed: int = _SEED, iters: int = 50):
     for _ in range(iters):                                            # Lloyd
         lab = np.argmin(np.linalg.norm(P[:, None] - C[None], axis=2), axis=1)
         C = np.array([P[lab == j].mean(0) if np.any(lab == j) else C[j] for j in range(k)])
+    d = np.linalg.norm(P[:, None] - C[None], axis=2)
+    lab = np.argmin(d, axis=1)
+    r = np.array([d[lab == j, j].max() if np.any(lab == j) else 0.0 for j in range(k)])
+    check = _hull_samples(V, 4 * _SAMPLES, np.random.default_rng(seed + 1))
+    short = np.max(np.min(np.linalg.norm(check[:, None] - C[None], axis=2) - r[None], axis=1))
+    return C, r + max(float(short), 0.0) + SLACK
+
+
+def fit_axial_spheres(V: np.ndarray, k: int, seed: int = _SEED):
+    """Cover the hull of V (N, 3) turned through every angle about the z axis with k spheres
+    centred on that axis -> centres (k, 3), radii (k,). A point's distance to a centre on the
+    axis does not change as it turns, so covering the points covers all their turns."""
+    if k < 1:
+        raise ValueError(f"need at least one sphere, got k={k}")
+    P = _hull_samples(V, _SAMPLES, np.random.default_rng(seed))
+    z0, z1 = P[:, 2].min(), P[:, 2].max()
+    C = np.zeros((k, 3))
+    C[:, 2] = z0 + (np.arange(k) + 0.5) * (z1 - z0) / k
     d = np.linalg.norm(P[:, None] - C[None], axis=2)
     lab = np.argmin(d, axis=1)
     r = np.array([d[lab == j, j].max() if np.any(lab == j) else 0.0 for j in range(k)])
@@ -188,8 +212,8 @@ def panda_spheres() -> PandaSpheres:
     bodies = frame_bodies()
     frame, centre, radius = [], [], []
     for name, k in SPHERES_PER_LINK.items():
-        C, r = fit_spheres(pts[name], k)
         f = m.frame(name)
+        C, r = fit_axial_spheres(pts[name], k) if bodies[f] == 0 else fit_spheres(pts[name], k)
         frame += [f] * k
         centre.append(C)
         radius.append(r)

@@ -1,0 +1,69 @@
+"""The Panda's classical rows on the held-out tabletop problems: straight interpolation and the expert.
+
+    python benchmarks/arm_benchmark.py --out DIR [--envs 250-299] [--max-iterations 100000]
+
+Writes DIR/arm_benchmark.json (summary) and DIR/arm_expert_paths.npz (the expert's paths, for
+``benchmarks/arm_judge.py``); prints the summary. Progress on stderr.
+"""
+import argparse
+import json
+import os
+import sys
+import time
+
+import numpy as np
+
+from lit_symplan.benchmark.problems import parse_env_range, problems_hash
+from lit_symplan.constants import N_WAYPOINTS
+from lit_symplan.geometry.spaces import space_named
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--envs", default="250-299")
+    ap.add_argument("--pairs", type=int, default=10)
+    ap.add_argument("--max-iterations", type=int, default=100_000)
+    ap.add_argument("--timeout", type=float, default=600.0, help="wall-clock safety net per problem (s)")
+    a = ap.parse_args(argv)
+    arm = space_named("panda")
+    envs = parse_env_range(a.envs)
+    probs = arm.heldout_problems(envs, a.pairs, 0)
+    scenes = {e: arm.make_scene(e) for e in envs}
+    S = np.stack([p.start for p in probs])
+    G = np.stack([p.goal for p in probs])
+    tau = np.linspace(0, 1, N_WAYPOINTS)[None, :, None]
+    from lit_symplan.geometry.scene import Scene
+    stacked = Scene.stack([scenes[e] for e in envs])
+    env = np.array([envs.index(p.env_index) for p in probs])
+    straight = arm.clearance(S[:, None] + tau * (G - S)[:, None], env, stacked) >= 0
+    expert = arm.expert(max_iterations=a.max_iterations, timeout=a.timeout)
+    ok, secs, reasons, paths = [], [], [], np.full((len(probs), N_WAYPOINTS, 7), np.nan)
+    for i, p in enumerate(probs):
+        r = expert.plan(scenes[p.env_index], p.start, p.goal, np.random.default_rng([p.env_index, p.pair_index]))
+        ok.append(bool(r.success))
+        secs.append(r.seconds)
+        if r.path is not None:
+            paths[i] = r.path
+        if not r.success:
+            reasons.append(f"env {p.env_index} pair {p.pair_index}: {r.reason}")
+        print(f"{i + 1}/{len(probs)} ok={np.mean(ok):.3f} {r.seconds:.1f}s", file=sys.stderr, flush=True)
+    ok = np.array(ok)
+    recheck = arm.clearance(np.nan_to_num(paths), env, stacked) >= 0
+    out = {"problems": len(probs), "problems_hash": problems_hash(probs),
+           "straight_free": float(straight.mean()), "expert_success": float(ok.mean()),
+           "expert_rechecked_free": float((recheck & ok).mean()),
+           "expert_seconds_median": float(np.median(secs)), "expert_seconds_max": float(np.max(secs)),
+           "max_iterations": a.max_iterations, "failures": reasons}
+    os.makedirs(a.out, exist_ok=True)
+    np.savez(os.path.join(a.out, "arm_expert_paths.npz"), paths=paths, success=ok, env_index=np.array(
+        [p.env_index for p in probs]), pair_index=np.array([p.pair_index for p in probs]))
+    with open(os.path.join(a.out, "arm_benchmark.json"), "w") as f:
+        json.dump(out, f, indent=1)
+    print(json.dumps(out, indent=1))
+
+
+if __name__ == "__main__":
+    t0 = time.perf_counter()
+    main()
+    print(f"{time.perf_counter() - t0:.0f} s", file=sys.stderr)
