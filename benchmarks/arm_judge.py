@@ -1,0 +1,71 @@
+"""Our arm collision verdicts against pybullet's on the URDF's collision meshes.
+
+    python benchmarks/arm_judge.py --out DIR [--random 500] [--expert DIR/arm_expert_paths.npz]
+
+Paths: ``--random`` straight joint-space paths (64 waypoints) in the held-out tabletop scenes,
+from a held-out start to a random perturbation of it (normal, 0.5 rad per joint, clipped to
+the limits), so that about half pass our check; and, given ``--expert``, the expert's paths.
+For every path: our dense check, and the judge (``PandaMeshJudge.path_collides``, twice as
+dense). Prints and writes DIR/arm_judge.json: how many we call free, how many of those collide
+for the judge (the target is none), and the conservative rate (the judge finds free among those
+we call colliding). Progress on stderr.
+"""
+import argparse
+import json
+import os
+import sys
+
+import numpy as np
+
+from lit_symplan.constants import N_WAYPOINTS
+from lit_symplan.geometry.arm_collision import arm_clearance
+from lit_symplan.geometry.mesh_judge import PandaMeshJudge
+from lit_symplan.geometry.panda import panda
+from lit_symplan.geometry.spaces import space_named
+
+
+def judge(paths, envs, arm):
+    ours, theirs = [], []
+    for i, (x, e) in enumerate(zip(paths, envs)):
+        scene = arm.make_scene(int(e))
+        ours.append(bool(arm_clearance(x, scene) >= 0))
+        with PandaMeshJudge(scene) as J:
+            theirs.append(not J.path_collides(x))
+        if (i + 1) % 50 == 0:
+            print(f"{i + 1}/{len(paths)}", file=sys.stderr, flush=True)
+    ours, theirs = np.array(ours), np.array(theirs)
+    return {"paths": len(ours), "we_call_free": int(ours.sum()), "judge_free": int(theirs.sum()),
+            "we_free_judge_collides": int((ours & ~theirs).sum()),
+            "we_collide_judge_free": int((~ours & theirs).sum()),
+            "conservative_rate": float((~ours & theirs).sum() / max(1, (~ours).sum()))}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--random", type=int, default=500)
+    ap.add_argument("--expert", default=None)
+    a = ap.parse_args(argv)
+    arm, m = space_named("panda"), panda()
+    probs = arm.heldout_problems(range(250, 300), 10, 0)
+    rng = np.random.default_rng(7)
+    tau = np.linspace(0, 1, N_WAYPOINTS)[:, None]
+    paths, envs = [], []
+    for i in range(a.random):
+        p = probs[i % len(probs)]
+        b = np.clip(p.start + rng.normal(scale=0.5, size=7), m.lower, m.upper)
+        paths.append(p.start + tau * (b - p.start))
+        envs.append(p.env_index)
+    out = {"random": judge(paths, envs, arm)}
+    if a.expert:
+        d = np.load(a.expert)
+        ok = d["success"]
+        out["expert"] = judge(d["paths"][ok], d["env_index"][ok], arm)
+    os.makedirs(a.out, exist_ok=True)
+    with open(os.path.join(a.out, "arm_judge.json"), "w") as f:
+        json.dump(out, f, indent=1)
+    print(json.dumps(out, indent=1))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,46 @@
+"""The Panda's expert: RRT-Connect in joint space through the shared OMPL machinery."""
+import pytest
+
+pytest.importorskip("pytorch_kinematics")
+pytest.importorskip("pybullet_data")
+
+import numpy as np  # noqa: E402
+
+from lit_symplan.constants import N_WAYPOINTS  # noqa: E402
+from lit_symplan.geometry.arm_collision import arm_clearance  # noqa: E402
+from lit_symplan.geometry.spaces import space_named  # noqa: E402
+from lit_symplan.planners.ompl_rrt import CheckedSpace  # noqa: E402
+
+ARM = space_named("panda")
+
+
+@pytest.fixture(scope="module")
+def problem():
+    p = ARM.heldout_problems([250], 2, 0)[1]
+    return p, ARM.make_scene(250)
+
+
+def test_expert_plans_a_free_path_deterministically(problem):
+    p, scene = problem
+    expert = ARM.expert(max_iterations=20_000)
+    a = expert.plan(scene, p.start, p.goal, np.random.default_rng(0))
+    assert a.success, a.reason
+    assert a.path.shape == (N_WAYPOINTS, 7)
+    assert np.array_equal(a.path[0], p.start) and np.array_equal(a.path[-1], p.goal)
+    assert arm_clearance(a.path, scene) >= 0
+    ARM.check("path", a.path)
+    b = expert.plan(scene, p.start, p.goal, np.random.default_rng(0))
+    assert np.array_equal(a.path, b.path)
+    assert isinstance(expert.context(scene, a.info["margin"]), CheckedSpace)
+
+
+def test_expert_refuses_colliding_ends_and_bad_input(problem):
+    p, scene = problem
+    expert = ARM.expert(max_iterations=100)
+    folded = np.array([0.0, 1.7, 0.0, -0.2, 0.0, 1.0, 0.0])      # onto the table
+    r = expert.plan(scene, folded, p.goal, np.random.default_rng(0))
+    assert not r.success and r.reason == "start in collision"
+    with pytest.raises(ValueError, match="joint 4"):
+        expert.plan(scene, np.array([0, 0, 0, 0.5, 0, 1, 0.0]), p.goal, np.random.default_rng(0))
+    with pytest.raises(ValueError, match="max_iterations"):
+        ARM.expert(max_iterations=0)
