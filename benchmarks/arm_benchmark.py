@@ -1,9 +1,12 @@
 """The Panda's classical rows on the held-out tabletop problems: straight interpolation and the expert.
 
-    python benchmarks/arm_benchmark.py --out DIR [--envs 250-299] [--max-iterations 100000]
+    python benchmarks/arm_benchmark.py --out DIR [--envs 250-299] [--max-iterations 30000]
 
-Writes DIR/arm_benchmark.json (summary) and DIR/arm_expert_paths.npz (the expert's paths, for
-``benchmarks/arm_judge.py``); prints the summary. Progress on stderr.
+The expert visits the problems pair by pair across the environments (pair 0 of every
+environment, then pair 1, ...), so a run stopped early has measured an even sample; each result
+is appended to DIR/arm_expert.jsonl as it comes. At the end it writes DIR/arm_benchmark.json
+(summary) and DIR/arm_expert_paths.npz (the expert's paths, for ``benchmarks/arm_judge.py``)
+and prints the summary. Progress on stderr.
 """
 import argparse
 import json
@@ -23,7 +26,7 @@ def main(argv=None):
     ap.add_argument("--out", required=True)
     ap.add_argument("--envs", default="250-299")
     ap.add_argument("--pairs", type=int, default=10)
-    ap.add_argument("--max-iterations", type=int, default=100_000)
+    ap.add_argument("--max-iterations", type=int, default=30_000)
     ap.add_argument("--timeout", type=float, default=600.0, help="wall-clock safety net per problem (s)")
     a = ap.parse_args(argv)
     arm = space_named("panda")
@@ -37,25 +40,34 @@ def main(argv=None):
     stacked = Scene.stack([scenes[e] for e in envs])
     env = np.array([envs.index(p.env_index) for p in probs])
     straight = arm.clearance(S[:, None] + tau * (G - S)[:, None], env, stacked) >= 0
+    print(f"straight free {straight.mean():.4f} of {len(probs)}", file=sys.stderr, flush=True)
+    os.makedirs(a.out, exist_ok=True)
+    log = open(os.path.join(a.out, "arm_expert.jsonl"), "w")
     expert = arm.expert(max_iterations=a.max_iterations, timeout=a.timeout)
     ok, secs, reasons, paths = [], [], [], np.full((len(probs), N_WAYPOINTS, 7), np.nan)
-    for i, p in enumerate(probs):
-        r = expert.plan(scenes[p.env_index], p.start, p.goal, np.random.default_rng([p.env_index, p.pair_index]))
+    order = sorted(range(len(probs)), key=lambda i: (probs[i].pair_index, probs[i].env_index))
+    for n, i in enumerate(order):
+        p = probs[i]
+        rng = np.random.default_rng([p.env_index, p.pair_index])
+        r = expert.plan(scenes[p.env_index], p.start, p.goal, rng)
         ok.append(bool(r.success))
         secs.append(r.seconds)
         if r.path is not None:
             paths[i] = r.path
         if not r.success:
             reasons.append(f"env {p.env_index} pair {p.pair_index}: {r.reason}")
-        print(f"{i + 1}/{len(probs)} ok={np.mean(ok):.3f} {r.seconds:.1f}s", file=sys.stderr, flush=True)
-    ok = np.array(ok)
+        log.write(json.dumps({"env": p.env_index, "pair": p.pair_index, "success": ok[-1],
+                              "seconds": round(r.seconds, 3), "reason": r.reason}) + "\n")
+        log.flush()
+        print(f"{n + 1}/{len(probs)} ok={np.mean(ok):.3f} {r.seconds:.1f}s", file=sys.stderr, flush=True)
+    ok = np.array(ok)[np.argsort(order)]
+    secs = np.array(secs)[np.argsort(order)]
     recheck = arm.clearance(np.nan_to_num(paths), env, stacked) >= 0
     out = {"problems": len(probs), "problems_hash": problems_hash(probs),
            "straight_free": float(straight.mean()), "expert_success": float(ok.mean()),
            "expert_rechecked_free": float((recheck & ok).mean()),
            "expert_seconds_median": float(np.median(secs)), "expert_seconds_max": float(np.max(secs)),
            "max_iterations": a.max_iterations, "failures": reasons}
-    os.makedirs(a.out, exist_ok=True)
     np.savez(os.path.join(a.out, "arm_expert_paths.npz"), paths=paths, success=ok, env_index=np.array(
         [p.env_index for p in probs]), pair_index=np.array([p.pair_index for p in probs]))
     with open(os.path.join(a.out, "arm_benchmark.json"), "w") as f:

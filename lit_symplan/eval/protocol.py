@@ -26,7 +26,7 @@ import time
 import numpy as np
 import torch
 
-from ..benchmark import DEFAULT_SEED, Problem, clutter_counts, make_scene
+from ..benchmark import DEFAULT_SEED, Problem, clutter_counts
 from ..constants import HELDOUT_ENVS, HELDOUT_PAIRS, N_WAYPOINTS
 from ..geometry.scene import Scene
 from ..geometry.spaces import Euclidean3, StateSpace

@@ -21,7 +21,9 @@ version for the planner (conservative advancement sphere by sphere: sdf is 1-Lip
 sphere s cannot touch an obstacle before its clearance / v_s has passed, v_s = sum_j
 reach[s, j] |b_j - a_j|, and a self pair not before its distance / (v_a + v_b)).
 
-The ``rho`` of the other spaces has no role here (the spheres carry their own radii).
+A path that leaves the joint limits at a waypoint has negative clearance too (at most minus its
+largest violation, in radians); the limits are a box, so segments between waypoints inside it
+stay inside. The ``rho`` of the other spaces has no role here (the spheres carry their own radii).
 """
 from __future__ import annotations
 
@@ -126,8 +128,8 @@ def paths_clearance(paths, env, spacing, parent, static, kind, qindex, axis, hel
     for b in nb.prange(paths.shape[0]):
         e = env[b]
         out[b] = path_clearance(paths[b], spacing, parent, static, kind, qindex, axis, held, frame, centre,
-                                radius, moving, pairs, reach, sc[e], sr[e], bc[e], bh[e], br[e], ns[e], nbx[e],
-                                -np.inf)
+                                radius, moving, pairs, reach, sc[e], sr[e], bc[e], bh[e], br[e], ns[e],
+                                nbx[e], -np.inf)
     return out
 
 
@@ -205,7 +207,10 @@ def arm_clearance_multi(paths, env, scene: Scene, spacing: float = SPACING) -> n
     env = np.zeros(len(P), np.int64) if env is None else np.ascontiguousarray(env, dtype=np.int64)
     if env.shape != P.shape[:1] or (env.size and (env.min() < 0 or env.max() >= arrs[0].shape[0])):
         raise ValueError(f"env indices {env.shape} must index the {arrs[0].shape[0]} scenes, one per path")
-    return paths_clearance(P, env, float(spacing), *arm_arrays(), *arrs)
+    clr = paths_clearance(P, env, float(spacing), *arm_arrays(), *arrs)
+    m = panda()
+    over = np.maximum(np.maximum(m.lower - P, P - m.upper), 0.0).max(axis=(1, 2)) if P.size else np.zeros(0)
+    return np.where(over > 0, np.minimum(clr, -over), clr)
 
 
 def arm_clearance(paths, scene: Scene, spacing: float = SPACING) -> np.ndarray:

@@ -5,7 +5,8 @@ meshes become convex hulls), holds the fingers at ``FINGER_OPENING`` and adds ev
 sphere and box as a static body. A configuration collides for the judge when
 ``p.getClosestPoints`` with distance 0 reports a contact of negative distance between a moving
 link and an obstacle, or between two links of the pairs our cover checks (bodies two or more
-apart, less ``ALLOWED_BODY_PAIRS``, ``panda_spheres``). The fixed base link is left out against the scene, as in our check.
+apart, less ``ALLOWED_BODY_PAIRS``, ``panda_spheres``). The fixed base link is left out against
+the scene, as in our check.
 
 A path is judged at the same kind of samples as ``arm_collision`` but ``refine`` times denser.
 Only the judge imports ``pybullet``.
@@ -25,8 +26,9 @@ from .scene import Scene
 
 def _quat_xyzw(R: np.ndarray) -> list:
     """Rotation matrix (3, 3) -> pybullet's quaternion (x, y, z, w)."""
-    from .so3 import matrix_to_quat
     import torch
+
+    from .so3 import matrix_to_quat
     w, x, y, z = matrix_to_quat(torch.as_tensor(R, dtype=torch.float64)[None])[0].tolist()
     return [x, y, z, w]
 
@@ -66,7 +68,8 @@ class PandaMeshJudge:
             self.obstacles.append(p.createMultiBody(0, shape, basePosition=list(map(float, c)),
                                                     physicsClientId=self.cid))
         for c, h, R in zip(s.box_centers, s.box_half_extents, s.box_rotations):
-            shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=list(map(float, h)), physicsClientId=self.cid)
+            shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=list(map(float, h)),
+                                           physicsClientId=self.cid)
             self.obstacles.append(p.createMultiBody(0, shape, basePosition=list(map(float, c)),
                                                     baseOrientation=_quat_xyzw(R), physicsClientId=self.cid))
 

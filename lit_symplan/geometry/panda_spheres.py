@@ -17,11 +17,13 @@ obstacle the spheres clear, the mesh clears: the mesh judge (``geometry/mesh_jud
 measures it. The fixed base is covered instead by spheres centred on the base's z axis that
 contain its hull turned through every angle (``fit_axial_spheres``): the base is then
 symmetric under the turns about that axis that act on the arm, so self-collision with it (the
-only use of its spheres) is exactly invariant, as the base-yaw frame needs. Bodies for self-collision: a frame belongs to the rigid body of the last arm
-joint above it (0: the fixed base, 1..7: the links moved by joint 1..7; the hand and the held
-fingers join body 7); sphere pairs of bodies two or more apart are checked, except the body
-pairs listed in ``ALLOWED_BODY_PAIRS`` (the cover overlaps there at the joint between them
-for most configurations, as for the adjacent ones; see ``docs/arm.md``).
+only use of its spheres) is exactly invariant, as the base-yaw frame needs.
+
+Bodies for self-collision: a frame belongs to the rigid body of the last arm joint above it (0:
+the fixed base, 1..7: the links moved by joint 1..7; the hand and the held fingers join body 7);
+sphere pairs of bodies two or more apart are checked, except the body pairs listed in
+``ALLOWED_BODY_PAIRS``: link 5 and the wrist overlap in the cover at every configuration (their
+meshes nest around joint 6), so, as for adjacent bodies, that pair is not checked (nor judged).
 
     panda_spheres()  -> PandaSpheres: frame (S,), local centres (S, 3), radius (S,), body (S,),
                         moving (S,) bool, self_pairs (P, 2), reach (S, 7) speed bounds

@@ -317,7 +317,8 @@ class ArmJoints(StateSpace):
         ez = Q.new_tensor([0.0, 0.0, 1.0])
         if (torch.any(tau.abs() > atol) or torch.any((Q[..., :, 2] - ez).abs() > atol)
                 or torch.any((Q[..., 2, :] - ez).abs() > atol)):
-            raise ValueError("only turns about the base's z axis (Q = Rz(theta), tau = 0) act on joint angles")
+            raise ValueError("only turns about the base's z axis (Q = Rz(theta), tau = 0) act on joint "
+                             "angles")
         return torch.atan2(Q[..., 1, 0], Q[..., 0, 0])
 
     def act(self, Q, tau, x):
@@ -372,8 +373,8 @@ class ArmJoints(StateSpace):
 
     def problem_pairs(self, env_index, pairs, stream, n_spheres, n_boxes, seed=None):
         """As ``StateSpace.problem_pairs`` on the tabletop layouts; n_boxes counts the table."""
-        from ..benchmark.tabletop import ARM_BOXES, ARM_SPHERES
         from ..benchmark.scenes import DEFAULT_SEED
+        from ..benchmark.tabletop import ARM_BOXES, ARM_SPHERES
         seed = DEFAULT_SEED if seed is None else seed
         kw = {} if (n_spheres, n_boxes) == (ARM_SPHERES, ARM_BOXES + 1) else dict(n_spheres=n_spheres,
                                                                                   n_boxes=n_boxes - 1)

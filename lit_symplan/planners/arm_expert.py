@@ -23,7 +23,7 @@ from ..geometry.panda import N_JOINTS, panda
 from ..geometry.scene import Scene
 from .base import PlanResult
 from .common import PLAN_MARGIN, pin_endpoints
-from .ompl_rrt import MAX_ITERATIONS, SAFETY_TIMEOUT, CheckedSpace, _import_ompl, check_budget
+from .ompl_rrt import MAX_ITERATIONS, CheckedSpace, _import_ompl, check_budget
 from .resample import resample_uniform
 
 
@@ -103,7 +103,8 @@ class ArmExpert:
             raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
         start, goal = panda().check("start", start), panda().check("goal", goal)
         if start.shape != (N_JOINTS,) or goal.shape != (N_JOINTS,):
-            raise ValueError(f"start and goal must be single configurations (7,), got {start.shape}, {goal.shape}")
+            raise ValueError(f"start and goal must be single configurations (7,), got {start.shape}, "
+                             f"{goal.shape}")
         ends = configuration_clearance(np.stack([start, goal]), scene)
         for name, c in zip(("start", "goal"), ends):
             if c < 0:

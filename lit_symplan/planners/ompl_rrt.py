@@ -122,7 +122,8 @@ def solve_status(status, state: dict, timeout: float) -> str:
 
 
 def simplify(si, path) -> None:
-    """OMPL's PathSimplifier on SpaceInformation si, in place: drop vertices, partial shortcuts, collapse close vertices.
+    """OMPL's PathSimplifier on SpaceInformation si, in place: drop vertices, partial shortcuts,
+    collapse close vertices.
     Every new edge is checked by the path's own motion validator."""
     _, og, _ = _import_ompl()
     ps = og.PathSimplifier(si)

@@ -21,7 +21,8 @@ from lit_symplan.geometry.scene import Scene  # noqa: E402
 
 
 def empty_scene():
-    return Scene(np.full((1, 3), 50.0), np.array([0.1]), np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3, 3)))
+    return Scene(np.full((1, 3), 50.0), np.array([0.1]), np.zeros((0, 3)), np.zeros((0, 3)),
+                 np.zeros((0, 3, 3)))
 
 
 def test_spheres_cover_every_collision_mesh_vertex():
@@ -81,7 +82,8 @@ def test_segment_free_agrees_with_the_dense_check():
     assert n_free > 0
 
 
-@pytest.mark.parametrize("bad,match", [(np.zeros((4, 6)), r"\(\.\.\., N, 7\)"), (np.full((2, 7), np.nan), "NaN")])
+@pytest.mark.parametrize("bad,match", [(np.zeros((4, 6)), r"\(\.\.\., N, 7\)"),
+                                       (np.full((2, 7), np.nan), "NaN")])
 def test_bad_paths_are_named(bad, match):
     with pytest.raises(ValueError, match=match):
         arm_clearance(bad, empty_scene())
@@ -116,3 +118,12 @@ def test_judge_sees_a_collision_we_see():
     assert configuration_clearance(q, scene) < 0
     with PandaMeshJudge(scene) as J:
         assert J.collides(q)
+
+
+def test_a_path_outside_the_joint_limits_is_not_free():
+    m = panda()
+    q = np.zeros((2, 7))
+    q[:, 3], q[:, 5] = -1.5, 1.5                      # a free pose in an empty scene
+    assert arm_clearance(q, empty_scene()) >= 0
+    q[1, 0] = m.upper[0] + 0.2
+    assert np.isclose(arm_clearance(q, empty_scene()), -0.2)

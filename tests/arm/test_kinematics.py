@@ -33,7 +33,8 @@ def test_compiled_fk_equals_pytorch_kinematics_on_1000_configurations():
 
 
 def test_fk_torch_is_differentiable_and_batched():
-    q = torch.as_tensor(random_configurations(6).reshape(2, 3, N_JOINTS), dtype=torch.float64).requires_grad_()
+    q = torch.as_tensor(random_configurations(6).reshape(2, 3, N_JOINTS), dtype=torch.float64)
+    q.requires_grad_()
     T = panda().fk_torch(q)
     assert T.shape == (2, 3, panda().n_frames, 4, 4)
     T[..., panda().frame("panda_hand"), :3, 3].sum().backward()

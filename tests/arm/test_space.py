@@ -39,7 +39,8 @@ def test_maps_and_straight_floor():
 
 def test_base_yaw_turns_the_arm_with_the_world():
     """FK(act(Rz, q)) = Rz FK(q): turning q1 by theta turns every moving link by Rz(theta) about
-    the base axis (the fixed base, never checked against the scene, stays); a turn about another axis is refused, and not turning q1 is a negative control."""
+    the base axis (the fixed base, never checked against the scene, stays); a turn about another
+    axis is refused, and not turning q1 is a negative control."""
     q = torch.as_tensor(np.random.default_rng(0).uniform(panda().lower, panda().upper, size=(1, 7)) * 0.5)
     theta = 0.7
     Q, tau = rz(theta), torch.zeros(1, 3, dtype=torch.float64)
