@@ -25,15 +25,16 @@ from lit_symplan.geometry.spaces import space_named
 
 
 def judge(paths, envs, arm):
-    ours, theirs = [], []
-    for i, (x, e) in enumerate(zip(paths, envs)):
-        scene = arm.make_scene(int(e))
-        ours.append(bool(arm_clearance(x, scene) >= 0))
+    ours, theirs = np.zeros(len(paths), bool), np.zeros(len(paths), bool)
+    done = 0
+    for e in sorted(set(int(v) for v in envs)):          # one judge per scene
+        scene = arm.make_scene(e)
         with PandaMeshJudge(scene) as J:
-            theirs.append(not J.path_collides(x))
-        if (i + 1) % 50 == 0:
-            print(f"{i + 1}/{len(paths)}", file=sys.stderr, flush=True)
-    ours, theirs = np.array(ours), np.array(theirs)
+            for i in [i for i, v in enumerate(envs) if int(v) == e]:
+                ours[i] = arm_clearance(paths[i], scene) >= 0
+                theirs[i] = not J.path_collides(paths[i])
+                done += 1
+        print(f"{done}/{len(paths)}", file=sys.stderr, flush=True)
     return {"paths": len(ours), "we_call_free": int(ours.sum()), "judge_free": int(theirs.sum()),
             "we_free_judge_collides": int((ours & ~theirs).sum()),
             "we_collide_judge_free": int((~ours & theirs).sum()),

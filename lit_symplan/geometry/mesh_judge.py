@@ -57,7 +57,6 @@ class PandaMeshJudge:
         self.joints = [names[m.frame_names[int(np.argmax(m.qindex == j))]] for j in range(N_JOINTS)]
         body = frame_bodies()
         links = {f: names[n] for f, n in enumerate(m.frame_names) if n in names}     # frame -> link
-        self.moving = sorted(links.values())
         allowed = {tuple(sorted(p)) for p in ALLOWED_BODY_PAIRS}
         self.self_pairs = [(links[a], links[b]) for a in links for b in links
                            if a < b and abs(int(body[a]) - int(body[b])) >= 2
@@ -90,11 +89,10 @@ class PandaMeshJudge:
         q = panda().check("q", q)
         for j, v in zip(self.joints, q):
             p.resetJointState(self.robot, j, float(v), physicsClientId=cid)
-        for ob in self.obstacles:
-            for link in self.moving:
-                if any(c[8] < 0 for c in p.getClosestPoints(self.robot, ob, 0.0, linkIndexA=link,
-                                                            physicsClientId=cid)):
-                    return True
+        for ob in self.obstacles:          # c[3]: the robot's link (-1, the fixed base, is left out)
+            contacts = p.getClosestPoints(self.robot, ob, 0.0, physicsClientId=cid)
+            if any(c[8] < 0 and c[3] >= 0 for c in contacts):
+                return True
         for a, b in self.self_pairs:
             if any(c[8] < 0 for c in p.getClosestPoints(self.robot, self.robot, 0.0, linkIndexA=a,
                                                         linkIndexB=b, physicsClientId=cid)):
