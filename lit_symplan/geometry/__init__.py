@@ -23,7 +23,7 @@ from .se3 import (
     random_rigid_motion,
     random_rotation,
 )
-from .spaces import Euclidean3, SE3Poses, StateSpace
+from .spaces import ArmJoints, Euclidean3, SE3Poses, StateSpace
 from .validate import check_endpoints_free, check_finite, check_query, check_scene, check_trajectory
 
 # Generic names: to_frame / from_frame act on points.

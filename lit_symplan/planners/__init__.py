@@ -5,11 +5,13 @@ Every planner has ``plan(scene, start, goal, rng) -> PlanResult`` with a (64, 3)
 path[0] == start and path[-1] == goal exactly, or a failure with a reason. ``PLANNERS`` maps the
 CLI's names to the classes (constructible with no arguments = the documented defaults); it is
 meant for the command-line boundary only, and ``planners_for(space)`` gives each state space's
-(the rigid body: "geodesic" and the SE(3) "expert", with (64, 7) pose paths). ``Hybrid`` (a
+(the rigid body: "geodesic" and the SE(3) "expert", with (64, 7) pose paths; the Panda:
+"straight" and the joint-space "expert", with (64, 7) joint paths). ``Hybrid`` (a
 learned sampler with CHOMP repair and the expert as fallback) needs a sampler, so it is not in
 ``PLANNERS``: ``evaluate --planner hybrid --ckpt C`` builds it.
 """
-from ..geometry.spaces import SE3Poses
+from ..geometry.spaces import ArmJoints, SE3Poses
+from .arm_expert import ArmExpert
 from .base import ClassicalPlanner, PlanResult
 from .chomp import CHOMP
 from .expert import Expert
@@ -32,10 +34,17 @@ def pose_geodesic() -> StraightLine:
 POSE_PLANNERS = {"geodesic": pose_geodesic, "expert": RigidExpert}
 
 
+def arm_straight() -> StraightLine:
+    return StraightLine(space=ArmJoints())
+
+
+ARM_PLANNERS = {"straight": arm_straight, "expert": ArmExpert}   # the URDF loads when one is used
+
+
 def planners_for(space) -> dict:
     """{name: factory} of the classical planners of ``space`` (``StateSpace.name``), as the CLI
     names them; ValueError for a space without any."""
-    by_space = {"r3": PLANNERS, "se3": POSE_PLANNERS}        # looked up now: tests swap PLANNERS
+    by_space = {"r3": PLANNERS, "se3": POSE_PLANNERS, "panda": ARM_PLANNERS}   # now: tests swap PLANNERS
     if space.name not in by_space:
         raise ValueError(f"no classical planners for {space!r}")
     return by_space[space.name]

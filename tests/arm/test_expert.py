@@ -44,3 +44,12 @@ def test_expert_refuses_colliding_ends_and_bad_input(problem):
         expert.plan(scene, np.array([0, 0, 0, 0.5, 0, 1, 0.0]), p.goal, np.random.default_rng(0))
     with pytest.raises(ValueError, match="max_iterations"):
         ARM.expert(max_iterations=0)
+
+
+def test_the_arm_planners_are_the_spaces(problem):
+    from lit_symplan.planners import planners_for
+    p, scene = problem
+    planners = planners_for(ARM)
+    assert sorted(planners) == ["expert", "straight"]
+    r = planners["straight"]().plan(scene, p.start, p.goal)
+    assert r.path.shape == (N_WAYPOINTS, 7) and r.success == (arm_clearance(r.path, scene) >= 0)
