@@ -6,11 +6,12 @@ path[0] == start and path[-1] == goal exactly, or a failure with a reason. ``PLA
 CLI's names to the classes (constructible with no arguments = the documented defaults); it is
 meant for the command-line boundary only, and ``planners_for(space)`` gives each state space's
 (the rigid body: "geodesic" and the SE(3) "expert", with (64, 7) pose paths; the Panda:
-"straight" and the joint-space "expert", with (64, 7) joint paths). ``Hybrid`` (a
+"straight", joint-space "chomp" and the joint-space "expert", with (64, 7) joint paths). ``Hybrid`` (a
 learned sampler with CHOMP repair and the expert as fallback) needs a sampler, so it is not in
 ``PLANNERS``: ``evaluate --planner hybrid --ckpt C`` builds it.
 """
 from ..geometry.spaces import ArmJoints, SE3Poses
+from .arm_chomp import ArmCHOMP
 from .arm_expert import ArmExpert
 from .base import ClassicalPlanner, PlanResult
 from .chomp import CHOMP
@@ -38,7 +39,7 @@ def arm_straight() -> StraightLine:
     return StraightLine(space=ArmJoints())
 
 
-ARM_PLANNERS = {"straight": arm_straight, "expert": ArmExpert}   # the URDF loads when one is used
+ARM_PLANNERS = {"straight": arm_straight, "chomp": ArmCHOMP, "expert": ArmExpert}   # the URDF loads when one is used
 
 
 def planners_for(space) -> dict:

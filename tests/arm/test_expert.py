@@ -50,6 +50,6 @@ def test_the_arm_planners_are_the_spaces(problem):
     from lit_symplan.planners import planners_for
     p, scene = problem
     planners = planners_for(ARM)
-    assert sorted(planners) == ["expert", "straight"]
+    assert sorted(planners) == ["chomp", "expert", "straight"]
     r = planners["straight"]().plan(scene, p.start, p.goal)
     assert r.path.shape == (N_WAYPOINTS, 7) and r.success == (arm_clearance(r.path, scene) >= 0)
