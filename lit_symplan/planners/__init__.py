@@ -39,7 +39,7 @@ def arm_straight() -> StraightLine:
     return StraightLine(space=ArmJoints())
 
 
-ARM_PLANNERS = {"straight": arm_straight, "chomp": ArmCHOMP, "expert": ArmExpert}   # the URDF loads when one is used
+ARM_PLANNERS = {"straight": arm_straight, "chomp": ArmCHOMP, "expert": ArmExpert}   # URDF loaded on use
 
 
 def planners_for(space) -> dict:
