@@ -26,8 +26,8 @@ import time
 import numpy as np
 import torch
 
-from ..benchmark import DEFAULT_SEED, Problem, clutter_counts, make_scene
-from ..benchmark.streams import heldout_problems_for, training_pairs_for
+from ..benchmark import DEFAULT_SEED, Problem, clutter_counts
+from ..benchmark.streams import heldout_problems_for, scene_for, training_pairs_for
 from ..constants import HELDOUT_ENVS, HELDOUT_PAIRS, MAX_SAMPLES, N_WAYPOINTS
 from ..geometry.scene import Scene
 from ..geometry.spaces import Euclidean3, StateSpace
@@ -56,7 +56,7 @@ def problem_set(envs=HELDOUT_ENVS, pairs: int = HELDOUT_PAIRS, clutter: int | No
         n_s, n_b = clutter_counts(int(clutter))
         kw = dict(n_spheres=n_s, n_boxes=n_b)
     envs = [int(e) for e in envs]
-    scenes = {e: make_scene(e, seed=seed, **kw) for e in envs}
+    scenes = {e: scene_for(space, e, seed=seed, **kw) for e in envs}
     if training:
         if clutter is not None:
             raise ValueError("training pairs exist only for the generated layouts, not with clutter")
