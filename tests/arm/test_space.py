@@ -8,7 +8,7 @@ import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
 from lit_symplan.benchmark.problems import problems_hash  # noqa: E402
-from lit_symplan.benchmark.streams import heldout_problems_for, scene_for, training_pairs_for  # noqa: E402
+from lit_symplan.benchmark.streams import heldout_problems_for, problem_pairs, scene_for, training_pairs_for  # noqa: E402
 from lit_symplan.benchmark.tabletop import TABLE_HALF, make_tabletop_scene  # noqa: E402
 from lit_symplan.geometry.arm_collision import configuration_clearance  # noqa: E402
 from lit_symplan.geometry.panda import panda  # noqa: E402
@@ -85,7 +85,7 @@ def test_tabletop_scene_and_problems():
         assert configuration_clearance(np.stack([p.start, p.goal]), sc).min() >= 0
     s, g = training_pairs_for(ARM, 260, 3, 0)
     assert s.shape == (3, 7) and not np.allclose(s, np.stack([p.start for p in probs[:3]]))
-    pp = ARM.problem_pairs(260, 3, "heldout", scene.n_spheres, scene.n_boxes)
+    pp = problem_pairs(ARM, 260, 3, "heldout", scene.n_spheres, scene.n_boxes)
     assert np.allclose(pp, np.stack([np.concatenate([p.start, p.goal]) for p in probs[:3]]))
 
 
