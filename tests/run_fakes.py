@@ -1,6 +1,8 @@
-"""Run directories written as a trained cell's evaluation would write them, on the problems of a
-real run (for table-placement tests of report and compare; no model is trained)."""
+"""Stand-ins shared by the test folders: run directories written as a trained cell's evaluation
+would write them, on the problems of a real run (table-placement tests of report and compare; no
+model is trained), and straight-line 'expert' batches for one-step fits."""
 import numpy as np
+import torch
 
 
 def fake_run(base, out, cell: str, free: float, *, kind: str = "learned", samples: int = 20, steps: int = 8,
@@ -48,3 +50,17 @@ def fake_run(base, out, cell: str, free: float, *, kind: str = "learned", sample
          "provenance": d["provenance"], **extra, "results_sha256": sha256_file(out / "results.npz")}
     (out / "metrics.json").write_text(json.dumps(m))
     return str(out)
+
+
+def straight_batches(n_batches=2, B=16):
+    """Straight-line 'expert' batches in the DataModule's batch format (env 0)."""
+    from lit_symplan.benchmark import make_scene, training_pairs
+    from lit_symplan.geometry.scene import Scene
+    scene = make_scene(0)
+    s, g = training_pairs(0, B)
+    tau = np.linspace(0, 1, 64)[None, :, None]
+    batch = {"paths": torch.tensor(s[:, None] + tau * (g - s)[:, None], dtype=torch.float32),
+             "start": torch.tensor(s, dtype=torch.float32), "goal": torch.tensor(g, dtype=torch.float32),
+             "scene": Scene.stack([scene] * B).to_torch(dtype=torch.float32),
+             "env_index": torch.zeros(B, dtype=torch.long)}
+    return torch.utils.data.DataLoader([batch] * n_batches, batch_size=None, collate_fn=lambda b: b)

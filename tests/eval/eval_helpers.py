@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 import torch
+from run_fakes import straight_batches  # noqa: F401  (shared with the other test folders)
 
 from lit_symplan.geometry.scene import Scene
 from lit_symplan.planners.base import PlanResult
@@ -59,20 +60,6 @@ class FailingPlanner:
 
     def plan(self, scene, start, goal, rng):
         return PlanResult(None, False, "timeout", 0.0)
-
-
-def straight_batches(n_batches=2, B=16):
-    """Straight-line 'expert' batches in the DataModule's batch format (env 0)."""
-    from lit_symplan.benchmark import make_scene, training_pairs
-    from lit_symplan.geometry.scene import Scene
-    scene = make_scene(0)
-    s, g = training_pairs(0, B)
-    tau = np.linspace(0, 1, 64)[None, :, None]
-    batch = {"paths": torch.tensor(s[:, None] + tau * (g - s)[:, None], dtype=torch.float32),
-             "start": torch.tensor(s, dtype=torch.float32), "goal": torch.tensor(g, dtype=torch.float32),
-             "scene": Scene.stack([scene] * B).to_torch(dtype=torch.float32),
-             "env_index": torch.zeros(B, dtype=torch.long)}
-    return torch.utils.data.DataLoader([batch] * n_batches, batch_size=None, collate_fn=lambda b: b)
 
 
 def tiny_module():

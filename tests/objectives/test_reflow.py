@@ -6,6 +6,7 @@ import lightning.pytorch as pl
 import numpy as np
 import pytest
 import torch
+from run_fakes import straight_batches
 
 from lit_symplan import Planner
 from lit_symplan.benchmark import make_scene, training_pairs
@@ -50,17 +51,6 @@ def test_reflow_refuses_a_batch_without_couplings():
     assert Reflow().steps == 2 and "Reflow(steps=2" in repr(Reflow())
 
 
-def _straight_loader(B=8):
-    scene = make_scene(0)
-    s, g = training_pairs(0, B)
-    tau = np.linspace(0, 1, 64)[None, :, None]
-    batch = {"paths": torch.tensor(s[:, None] + tau * (g - s)[:, None], dtype=torch.float32),
-             "start": torch.tensor(s, dtype=torch.float32), "goal": torch.tensor(g, dtype=torch.float32),
-             "scene": Scene.stack([scene] * B).to_torch(dtype=torch.float32),
-             "env_index": torch.zeros(B, dtype=torch.long)}
-    return torch.utils.data.DataLoader([batch], batch_size=None, collate_fn=lambda b: b)
-
-
 @pytest.fixture(scope="module")
 def teacher(tmp_path_factory):
     """A tiny flow with the bridge prior, one optimiser step (a checkpoint, not a good planner)."""
@@ -71,7 +61,7 @@ def teacher(tmp_path_factory):
     torch.manual_seed(0)
     trainer = pl.Trainer(max_epochs=1, limit_train_batches=1, logger=False, enable_checkpointing=False,
                          enable_progress_bar=False, default_root_dir=root, num_sanity_val_steps=0)
-    trainer.fit(build_module(cfg), train_dataloaders=_straight_loader())
+    trainer.fit(build_module(cfg), train_dataloaders=straight_batches(1, B=8))
     path = root / "teacher.ckpt"
     trainer.save_checkpoint(path)
     return path, cfg
