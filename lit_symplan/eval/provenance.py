@@ -250,14 +250,15 @@ def config_key(p: dict) -> dict:
 
 
 def first_difference(a: dict, b: dict, prefix: str = "") -> str | None:
-    """The dotted path of the first field where two nested dicts differ, or None."""
+    """The dotted path of the first field where two nested dicts differ, or None. A field one side
+    does not record (None: a checkpoint written before it was recorded) is not a difference."""
     for k in sorted(set(a) | set(b)):
         x, y = a.get(k), b.get(k)
         if isinstance(x, dict) and isinstance(y, dict):
             sub = first_difference(x, y, f"{prefix}{k}.")
             if sub:
                 return sub
-        elif x != y:
+        elif x != y and x is not None and y is not None:
             return f"{prefix}{k} ({x!r} vs {y!r})"
     return None
 
