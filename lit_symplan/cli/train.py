@@ -241,11 +241,29 @@ def main(argv: list[str], command: str = "fit") -> int:
     if command not in SUBCOMMANDS:
         raise ValueError(f"unknown training command {command!r} (one of {', '.join(SUBCOMMANDS)})")
     try:
-        make_cli([command, *argv])
+        cli = make_cli([command, *argv])
     except argparse.ArgumentError as exc:       # jsonargparse: unknown class, wrong key, bad value
         raise ValueError(f"bad config: {_one_line(exc)}") from None
     except ValueError as exc:                   # a part refused its arguments (data root, val_envs)
         raise ValueError(_one_line(exc)) from None
     except SystemExit as exc:                   # --help / --print_config exit cleanly
         return int(exc.code or 0) if isinstance(exc.code, int) else 0
+    if command == "fit":
+        report_checkpoints(cli)
     return 0
+
+
+def report_checkpoints(cli) -> None:
+    """Say where fit left its checkpoints and how to evaluate them (stderr, after training)."""
+    import sys
+    ck = getattr(cli.trainer, "checkpoint_callback", None)
+    best, last = (getattr(ck, k, "") or "" for k in ("best_model_path", "last_model_path"))
+    if not (best or last):
+        return
+    name = getattr(cli.model, "name", "planner")
+    if best:
+        print(f"best checkpoint (validation loss): {best}", file=sys.stderr)
+    if last:
+        print(f"last checkpoint (end of the final epoch): {last}", file=sys.stderr)
+    print(f"evaluate it on the 500 held-out problems: python -m lit_symplan evaluate --ckpt {last or best} "
+          f"--out results/{name}", file=sys.stderr)

@@ -189,3 +189,14 @@ def test_fit_warns_of_emulated_bf16_and_the_recipe_resolves_by_hardware(tiny_sha
                                  "--data.val_envs", "0"))
     assert cli.trainer.precision == "32-true" and cli.model.hparams.precision == "auto"
     assert cli.model.network_precision() == ("bf16" if native else "32")
+
+
+def test_fit_says_where_its_checkpoints_are_and_how_to_evaluate_them(tiny_shards, tmp_path, make_fit_args,
+                                                                   capsys):
+    args = make_fit_args(tiny_shards, tmp_path, "reduced", "--trainer.max_epochs", "1")
+    assert cli_main(args) == 0
+    err = capsys.readouterr().err
+    last = tmp_path / "ckpt" / "last.ckpt"
+    assert last.is_file() and f"last checkpoint (end of the final epoch): {last}" in err
+    assert "best checkpoint (validation loss): " in err
+    assert f"python -m lit_symplan evaluate --ckpt {last} --out results/reduced" in err
