@@ -25,10 +25,11 @@ import numba as nb
 import numpy as np
 
 from ..constants import N_WAYPOINTS, SPACING
-from ..geometry.arm_collision import arm_arrays, arm_clearance, configuration_clearance, sphere_centres
+from ..geometry.arm_collision import arm_arrays, arm_clearance, sphere_centres
 from ..geometry.compiled import scene_arrays, sdf_grad_point
 from ..geometry.panda import N_JOINTS, panda
 from ..geometry.scene import Scene
+from .arm_expert import arm_endpoints
 from .base import PlanResult
 from .chomp import smoothness_metric_inverse
 from .chomp_kernel import _cost
@@ -141,14 +142,9 @@ class ArmCHOMP:
         """start, goal (7,) -> PlanResult with the latest iterate (64, 7); success iff it is free."""
         t0 = time.perf_counter()
         m = panda()
-        start, goal = m.check("start", start), m.check("goal", goal)
-        if start.shape != (N_JOINTS,) or goal.shape != (N_JOINTS,):
-            raise ValueError(f"start and goal must be single configurations (7,), got {start.shape}, "
-                             f"{goal.shape}")
-        ends = configuration_clearance(np.stack([start, goal]), scene)
-        for name, c in zip(("start", "goal"), ends):
-            if c < 0:
-                return PlanResult(None, False, f"{name} in collision", time.perf_counter() - t0)
+        start, goal, ends, why = arm_endpoints(scene, start, goal)
+        if why:
+            return PlanResult(None, False, why, time.perf_counter() - t0)
         X = start + np.linspace(0, 1, N_WAYPOINTS)[:, None] * (goal - start)
         arrs = scene_arrays(scene)
         full = arm_arrays() + arrs + (int(arrs[1].shape[0]), int(arrs[3].shape[0]))

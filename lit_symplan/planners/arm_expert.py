@@ -36,6 +36,18 @@ def _read(s) -> np.ndarray:
     return np.array([s[i] for i in range(N_JOINTS)], dtype=np.float64)
 
 
+
+def arm_endpoints(scene: Scene, start, goal):
+    """Checked configurations (7,) and their clearances (2,), with the failure ("start in
+    collision", "goal in collision") or ''; ValueError for a shape or a joint limit."""
+    start, goal = panda().check("start", start), panda().check("goal", goal)
+    if start.shape != (N_JOINTS,) or goal.shape != (N_JOINTS,):
+        raise ValueError(f"start and goal must be single configurations (7,), got {start.shape}, "
+                         f"{goal.shape}")
+    ends = configuration_clearance(np.stack([start, goal]), scene)
+    why = next((f"{name} in collision" for name, c in zip(("start", "goal"), ends) if c < 0), "")
+    return start, goal, ends, why
+
 class JointContext(CheckedSpace):
     """One scene's OMPL joint space for the Panda (clearance >= margin), reused across queries."""
 
@@ -101,14 +113,9 @@ class ArmExpert:
         t0 = time.perf_counter()
         if not isinstance(rng, np.random.Generator):
             raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
-        start, goal = panda().check("start", start), panda().check("goal", goal)
-        if start.shape != (N_JOINTS,) or goal.shape != (N_JOINTS,):
-            raise ValueError(f"start and goal must be single configurations (7,), got {start.shape}, "
-                             f"{goal.shape}")
-        ends = configuration_clearance(np.stack([start, goal]), scene)
-        for name, c in zip(("start", "goal"), ends):
-            if c < 0:
-                return PlanResult(None, False, f"{name} in collision", time.perf_counter() - t0)
+        start, goal, ends, why = arm_endpoints(scene, start, goal)
+        if why:
+            return PlanResult(None, False, why, time.perf_counter() - t0)
         margin = float(min(self.margin, ends.min()))
         ctx = self.context(scene, margin)
         X, status = ctx.solve(start, goal, int(rng.integers(1, 2**31 - 1)), self.max_iterations, self.timeout,
