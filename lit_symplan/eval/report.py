@@ -13,7 +13,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from . import paper
-from .runs import cell_stat, group, on_heldout_problems, run_epochs, train_envs_of
+from .runs import cell_stat, group, on_heldout_problems, run_cell, run_epochs, train_envs_of
 from .table import floor_rows, markdown
 
 NOT_RUN = "not run"
@@ -278,12 +278,38 @@ def _what(m: dict) -> str:
     return f"envs {(m.get('config') or {}).get('envs', '?')}"
 
 
+def check_one_configuration_per_cell(runs) -> None:
+    """ValueError unless the runs a table averages as seeds of one cell are seeds of one training
+    configuration: runs of one cell, state space and training-environment count on the full
+    protocol must agree in everything but the seeds (epochs included, except for the rigid rows,
+    which the replications table splits by epochs), as ``compare --seeds`` requires."""
+    from .provenance import config_key, first_difference
+    seen: dict = {}
+    for m in runs:
+        prov = m.get("provenance")
+        if not prov or not prov.get("training") or not on_full_protocol(m):
+            continue
+        key = config_key(prov).get("training") or {}
+        if state_space_of(m) != "r3":
+            key = {k: v for k, v in key.items() if k not in ("epochs", "steps")}
+        group = (run_cell(m), state_space_of(m), train_envs_of(m))
+        if group in seen:
+            diff = first_difference(seen[group][0], key)
+            if diff:
+                raise ValueError(f"report: cell {group[0]!r} has runs of two configurations "
+                                 f"({seen[group][1]} and {m.get('dir', '?')} differ in training.{diff}); "
+                                 f"give them different --cell names or report them apart")
+        else:
+            seen[group] = (key, m.get("dir", "?"))
+
+
 def render(runs: list[dict], curves=None) -> str:
     """The whole report as markdown. Tables use only runs on the 500 held-out problems; runs with
     ``--clutter`` go to the clutter table, runs tagged with a training-environment count other
     than the paper's 60 to the scaling table, a two-by-two of their own count and the residual
     table (labelled with the count), and runs on other problems (e.g. unseen pairs in training
     scenes) are listed but never averaged into a cell."""
+    check_one_configuration_per_cell(runs)
     all_runs = runs
     others = [m for m in all_runs if state_space_of(m) != "r3" and clutter_of(m) is None
               and on_full_protocol(m)]      # the replications' figures are over their 500 problems

@@ -93,3 +93,16 @@ def test_report_rejects_non_runs(tmp_path):
 def test_render_with_nothing_run():
     md = render([])
     assert md.count("not run") > 10
+
+
+def test_report_refuses_to_average_two_configurations_of_one_cell(bases, tmp_path, capsys):
+    """Two seeds of one cell are averaged; a white-prior and a recipe model of the same cell are
+    not seeds of anything (control: the same two with matching training records)."""
+    a = fake_run(bases / "full", tmp_path / "a", "world", 10.0, seed=0)
+    b = fake_run(bases / "full", tmp_path / "b", "world", 12.0, seed=1)
+    assert cli(["report", a, b, "--out", str(tmp_path / "rep")]) == 0
+    assert "11.00 ± 1.00 (n=2)" in (tmp_path / "rep" / "report.md").read_text()
+    c = fake_run(bases / "full", tmp_path / "c", "world", 12.0, seed=1, epochs=8)
+    assert cli(["report", a, c, "--out", str(tmp_path / "rep2")]) == 2
+    err = capsys.readouterr().err
+    assert "cell 'world' has runs of two configurations" in err and "training.epochs (20 vs 8)" in err
