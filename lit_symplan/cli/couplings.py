@@ -43,8 +43,10 @@ def main(argv=None, command: str = "couplings") -> int:
     torch.set_num_threads(max(1, torch.get_num_threads()))
     planner = Planner.from_checkpoint(args.ckpt, precision="32")
     planner.eval()
-    man = build_couplings(planner, args.out, envs, pairs=args.pairs, draws=args.draws, steps=args.steps,
-                          seed=args.seed, teacher=args.ckpt, progress=not args.no_progress)
+    from ..data.lock import output_lock
+    with output_lock(args.out, "couplings --out"):    # a second run on one directory is refused
+        man = build_couplings(planner, args.out, envs, pairs=args.pairs, draws=args.draws, steps=args.steps,
+                              seed=args.seed, teacher=args.ckpt, progress=not args.no_progress)
     free = sum(man["free"].values()) / max(1, len(man["free"]))
     print(f"{len(man['sha256'])} environments x {args.pairs} pairs x {args.draws} draws, teacher free "
           f"{free:.2f}% at {args.steps} steps")

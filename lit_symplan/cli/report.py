@@ -17,9 +17,11 @@ def main(argv=None, command: str = "report") -> int:
     ap.add_argument("runs", nargs="+", help="result directories written by `evaluate --out`")
     ap.add_argument("--out", default="report", help="output directory (default ./report)")
     args = ap.parse_args(argv)
+    from ..data.lock import output_lock
     from ..eval.report import write_report
     from ..eval.runs import load_run
     runs = [load_run(p) for p in args.runs]
-    path = write_report(runs, args.out)
+    with output_lock(args.out, "report --out"):       # one report writes a directory at a time
+        path = write_report(runs, args.out)
     print(f"wrote {path} and 6 figures for {len(runs)} runs")
     return 0

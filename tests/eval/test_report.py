@@ -106,3 +106,11 @@ def test_report_refuses_to_average_two_configurations_of_one_cell(bases, tmp_pat
     assert cli(["report", a, c, "--out", str(tmp_path / "rep2")]) == 2
     err = capsys.readouterr().err
     assert "cell 'world' has runs of two configurations" in err and "training.epochs (20 vs 8)" in err
+
+
+def test_a_second_report_on_one_out_is_refused(bases, tmp_path, capsys):
+    from lit_symplan.data.lock import output_lock
+    with output_lock(tmp_path / "rep", "report --out"):
+        assert cli(["report", str(bases / "full"), "--out", str(tmp_path / "rep")]) == 2
+        assert "is being written by `report --out`" in capsys.readouterr().err
+    assert cli(["report", str(bases / "full"), "--out", str(tmp_path / "rep")]) == 0      # control
