@@ -23,7 +23,7 @@ from ..geometry.panda import N_JOINTS, panda
 from ..geometry.scene import Scene
 from .base import PlanResult
 from .common import PLAN_MARGIN, pin_endpoints
-from .ompl_rrt import MAX_ITERATIONS, CheckedSpace, _import_ompl, check_budget
+from .ompl_rrt import MAX_ITERATIONS, CheckedSpace, _import_ompl, check_rrt_options
 from .resample import resample_uniform
 
 
@@ -90,11 +90,7 @@ class ArmExpert:
 
     def __init__(self, max_iterations: int = MAX_ITERATIONS, timeout: float = 60.0,
                  range: float | None = ARM_RANGE, margin: float = PLAN_MARGIN, min_step: float = 1e-3):
-        check_budget(max_iterations, timeout)
-        if range is not None and range <= 0:
-            raise ValueError(f"range must be positive or None, got {range}")
-        if margin < 0 or min_step <= 0:
-            raise ValueError(f"need margin >= 0 and min_step > 0, got {margin}, {min_step}")
+        check_rrt_options(max_iterations, timeout, range, margin, min_step)
         self.max_iterations, self.timeout = int(max_iterations), float(timeout)
         self.range, self.margin, self.min_step = range, margin, min_step
         self._ctx = None

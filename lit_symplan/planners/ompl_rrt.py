@@ -77,6 +77,15 @@ def check_budget(max_iterations, timeout) -> None:
         raise ValueError(f"timeout must be positive, got {timeout}")
 
 
+def check_rrt_options(max_iterations, timeout, range, margin, min_step) -> None:
+    """The options every RRT-Connect expert shares (point mass, body, arm), one-line errors."""
+    check_budget(max_iterations, timeout)
+    if range is not None and range <= 0:
+        raise ValueError(f"range must be positive or None, got {range}")
+    if margin < 0 or min_step <= 0:
+        raise ValueError(f"need margin >= 0 and min_step > 0, got {margin}, {min_step}")
+
+
 def rrt_connect(si, start, goal, range_: float | None, max_iterations: int, timeout: float):
     """One RRT-Connect solve on SpaceInformation si between allocated states -> (OMPL path or None,
     status string); shared by the point mass and the rigid body (``ompl_se3``)."""
@@ -238,11 +247,7 @@ class RRTConnect:
     def __init__(self, max_iterations: int = MAX_ITERATIONS, timeout: float = SAFETY_TIMEOUT,
                  range: float | None = None, margin: float = PLAN_MARGIN, min_step: float = 1e-3,
                  rho: float = ROBOT_RADIUS):
-        check_budget(max_iterations, timeout)
-        if range is not None and range <= 0:
-            raise ValueError(f"range must be positive or None, got {range}")
-        if margin < 0 or min_step <= 0:
-            raise ValueError(f"need margin >= 0 and min_step > 0, got {margin}, {min_step}")
+        check_rrt_options(max_iterations, timeout, range, margin, min_step)
         self.max_iterations, self.timeout = int(max_iterations), float(timeout)
         self.range, self.margin, self.min_step, self.rho = range, margin, min_step, rho
         self._ctx: tuple | None = None

@@ -27,7 +27,7 @@ from ..geometry.poses import check_poses, resample_keep_vertices
 from ..geometry.scene import Scene
 from ..geometry.so3 import slerp
 from .base import PlanResult
-from .ompl_rrt import MAX_ITERATIONS, SAFETY_TIMEOUT, check_budget
+from .ompl_rrt import MAX_ITERATIONS, SAFETY_TIMEOUT, check_rrt_options
 from .ompl_se3 import SE3Context
 
 PLAN_MARGIN = 1e-3
@@ -86,12 +86,9 @@ class RigidExpert:
     def __init__(self, max_iterations: int = MAX_ITERATIONS, timeout: float = SAFETY_TIMEOUT,
                  range: float | None = None, margin: float = PLAN_MARGIN, min_step: float = 1e-3,
                  refine_iters: int = REFINE_ITERS, rho: float = ROBOT_RADIUS, offsets=L_BODY_OFFSETS):
-        check_budget(max_iterations, timeout)
-        if range is not None and range <= 0:
-            raise ValueError(f"range must be positive or None, got {range}")
-        if margin < 0 or min_step <= 0 or refine_iters < 0:
-            raise ValueError(f"need margin >= 0, min_step > 0, refine_iters >= 0; got {margin}, {min_step}, "
-                             f"{refine_iters}")
+        check_rrt_options(max_iterations, timeout, range, margin, min_step)
+        if refine_iters < 0:
+            raise ValueError(f"refine_iters must be >= 0, got {refine_iters}")
         self.max_iterations, self.timeout = int(max_iterations), float(timeout)
         self.range, self.margin, self.min_step = range, margin, min_step
         self.refine_iters, self.rho, self.offsets = refine_iters, rho, np.asarray(offsets, np.float64)
