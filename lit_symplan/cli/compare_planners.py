@@ -137,38 +137,40 @@ def run(args) -> tuple[list[dict], Path]:
         raise ValueError(f"--pairs and --steps must be positive, got {args.pairs}, {args.steps}")
     planners, extra, space = build_planners(args)
     problems, scenes = problem_set(envs, args.pairs, space=space)
-    runs = evaluate_interleaved(planners, problems, scenes, seed=args.seed, progress=not args.no_progress,
-                                space=space)
     out = Path(args.out)
-    records = {}
-    for n, (d, infos) in runs.items():
-        m = summarize(d)
-        m["shape"] = results_shape(d)
-        m.update(
-            cell=n,
-            tags={"interleaved_with": list(planners)},
-            config={
-                "envs": args.envs,
-                "pairs": args.pairs,
-                "samples": 1,
-                "steps": args.steps,
-                "seed": args.seed,
-                "clutter": None,
-                "chunk": 1,
-                "pairs_from": "heldout_stream",
-                "scenes": scenes_label,
-                **extra[n],
-            },
-            problems_hash=problems_hash(problems),
-        )
-        if n in HYBRIDS:
-            m.update(ckpt=str(args.ckpt), **_checkpoint_meta(args.ckpt))
-        records[n] = add_query_records(m, d, infos)
-        write_run(out / n, d, m, queries=records[n])
-    rows = comparison_rows(records)
-    table = comparison_markdown(rows)
-    atomic_write_text(out / "table.md", table + "\n")
-    return rows, out
+    from ..data.lock import output_lock
+    with output_lock(out, "compare-planners --out"):     # one comparison writes a directory at a time
+        runs = evaluate_interleaved(planners, problems, scenes, seed=args.seed, progress=not args.no_progress,
+                                    space=space)
+        records = {}
+        for n, (d, infos) in runs.items():
+            m = summarize(d)
+            m["shape"] = results_shape(d)
+            m.update(
+                cell=n,
+                tags={"interleaved_with": list(planners)},
+                config={
+                    "envs": args.envs,
+                    "pairs": args.pairs,
+                    "samples": 1,
+                    "steps": args.steps,
+                    "seed": args.seed,
+                    "clutter": None,
+                    "chunk": 1,
+                    "pairs_from": "heldout_stream",
+                    "scenes": scenes_label,
+                    **extra[n],
+                },
+                problems_hash=problems_hash(problems),
+            )
+            if n in HYBRIDS:
+                m.update(ckpt=str(args.ckpt), **_checkpoint_meta(args.ckpt))
+            records[n] = add_query_records(m, d, infos)
+            write_run(out / n, d, m, queries=records[n])
+        rows = comparison_rows(records)
+        table = comparison_markdown(rows)
+        atomic_write_text(out / "table.md", table + "\n")
+        return rows, out
 
 
 def main(argv=None, command: str = "compare-planners") -> int:

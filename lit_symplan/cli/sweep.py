@@ -252,7 +252,18 @@ def main(argv=None, command: str = "sweep") -> int:
         for r in runs:
             print(("[done] " if r.done else "") + " ".join(r.fit_cmd))
         return 0
+    from contextlib import ExitStack
+
     from tqdm import tqdm
+
+    from ..data.lock import output_lock
+    with ExitStack() as held:       # a second sweep on one output root is refused before any run
+        for out in dict.fromkeys(str(g["out"]) for g in grids):
+            held.enter_context(output_lock(out, "sweep"))
+        return _sweep(args, grids, plans, runs, tqdm)
+
+
+def _sweep(args, grids, plans, runs, tqdm) -> int:
     todo = [r for r in runs if not r.done]
     names = ", ".join(str(g.get("name", p)) for g, p in zip(grids, args.grid))
     print(f"sweep {names}: {len(runs)} runs, {len(runs) - len(todo)} already done")

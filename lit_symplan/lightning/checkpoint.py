@@ -55,6 +55,31 @@ class EpochCheckpoint(ModelCheckpoint):
 
     _kind: str | None = None
     _last_step: int | None = None
+    _lock = None
+
+    def setup(self, trainer, pl_module, stage: str) -> None:
+        """Resolve the directory, then (fit, rank zero) hold its output lock until the run ends:
+        two fits writing one checkpoint directory (two ``--ckpt_path last`` resumes of one run,
+        or two runs given one ``dirpath``) would overwrite each other's ``last.ckpt``; the
+        second is refused in one line naming the first."""
+        super().setup(trainer, pl_module, stage)
+        if stage == "fit" and trainer.is_global_zero and self.dirpath and self._lock is None:
+            from ..data.lock import output_lock
+            lock = output_lock(self.dirpath, "fit")
+            lock.__enter__()
+            self._lock = lock
+
+    def _release(self) -> None:
+        lock, self._lock = self._lock, None
+        if lock is not None:
+            lock.__exit__(None, None, None)
+
+    def teardown(self, trainer, pl_module, stage: str) -> None:
+        self._release()
+        super().teardown(trainer, pl_module, stage)
+
+    def on_exception(self, trainer, pl_module, exception: BaseException) -> None:
+        self._release()                 # a failed fit frees its directory (teardown may not run)
 
     @property
     def state_key(self) -> str:

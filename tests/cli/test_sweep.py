@@ -180,3 +180,20 @@ def test_find_checkpoint_best_or_last(tmp_path):
     (run / "last.ckpt").unlink()
     with pytest.raises(FileNotFoundError, match="no last.ckpt"):
         find_checkpoint(tmp_path / "run", "last")
+
+
+def test_a_second_sweep_on_one_out_is_refused_before_any_run(tmp_path):
+    from lit_symplan.cli.sweep import main
+    from lit_symplan.data.lock import OutputLocked, output_lock, read_holder
+    g = _grid(tmp_path, seeds=[0])
+    for r in plan_runs(load_grid(str(g))):                  # every run done: the control runs nothing
+        (r.run_dir / "eval").mkdir(parents=True)
+        (r.run_dir / "eval" / "metrics.json").write_text("{}")
+    out = tmp_path / "out"
+    with output_lock(out, "sweep"):
+        with pytest.raises(OutputLocked, match=r"is being written by `sweep` \(pid"):
+            main(["--grid", str(g)])
+        assert not (out / "sweep_t.json").exists()            # refused before it wrote anything
+        assert main(["--grid", str(g), "--dry-run"]) == 0      # a dry run writes nothing, needs no lock
+    assert main(["--grid", str(g)]) == 0                        # control: free again, so it runs
+    assert (out / "sweep_t.json").exists() and read_holder(out) == {}

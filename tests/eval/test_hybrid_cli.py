@@ -174,3 +174,16 @@ def test_bad_guidance_values_are_one_line_errors(tiny_ckpt, capsys):
         cli(["evaluate", "--planner", "hybrid", "--ckpt", str(tiny_ckpt), "--hybrid-samples", "0", *FEW]) == 2
     )
     assert "samples must be an integer >= 1" in capsys.readouterr().err
+
+
+def test_a_second_compare_planners_on_one_out_is_refused(tmp_path, capsys):
+    from lit_symplan.data.lock import output_lock, read_holder
+    out = tmp_path / "cmp"
+    args = ["compare-planners", "--planners", "straight", "--steps", "1", "--out", str(out), *FEW]
+    with output_lock(out, "compare-planners --out"):
+        assert cli(args) == 2
+        err = capsys.readouterr().err.strip()
+        assert err.count("\n") == 0 and "is being written by `compare-planners --out`" in err
+        assert not (out / "table.md").exists()
+    assert cli(args) == 0 and (out / "table.md").exists()          # control: the lock is free again
+    assert read_holder(out) == {}

@@ -74,6 +74,21 @@ def test_cli_resumes_the_newest_run_through_last(tiny_shards, tmp_path):
     assert (tmp_path / "first" / "checkpoints" / "best-000-4.ckpt").exists()
 
 
+def test_a_second_fit_on_one_checkpoint_directory_is_refused(tiny_shards, tmp_path, capsys):
+    """Two fits writing one checkpoint directory would overwrite each other's last.ckpt: while one
+    holds it, the second fails in one line before a step; once it is free, a fit runs."""
+    from lit_symplan.data.lock import output_lock, read_holder
+    ckpts = tmp_path / "v" / "checkpoints"
+    args = _args(tiny_shards, tmp_path, "v", "--trainer.max_epochs", "1")
+    with output_lock(ckpts, "fit"):
+        assert cli_main(args) == 2
+        err = capsys.readouterr().err.strip()
+        assert err.count("\n") == 0 and "is being written by `fit` (pid" in err
+        assert not (ckpts / "last.ckpt").exists()
+    assert cli_main(args) == 0 and (ckpts / "last.ckpt").exists()       # control: free, so it trains
+    assert read_holder(ckpts) == {}                                       # and it let go at the end
+
+
 def test_ckpt_path_last_without_a_run_fails_with_one_line(tiny_shards, tmp_path, capsys):
     assert cli_main(_args(tiny_shards, tmp_path, "v", "--trainer.max_epochs", "1", "--ckpt_path",
                           "last")) == 2
