@@ -1,5 +1,4 @@
 """Benchmark constants fixed by the paper (Sec. "Setup and Calibration"). One place only."""
-from pathlib import Path
 
 N_WAYPOINTS = 64          # waypoints per trajectory
 ROBOT_RADIUS = 0.03       # rho: the point-mass robot is a sphere of this radius
@@ -22,4 +21,4 @@ MAX_EPOCHS = 100_000      # --trainer.max_epochs (the paper's longest run is 300
 # (sdf = +inf) reads this finite value, which no path among obstacles in the cube can exceed
 MAX_CLEARANCE = (WORKSPACE_HIGH - WORKSPACE_LOW) * 3 ** 0.5
 FRAME_MIN_LENGTH = 1e-6   # below this |g - s| a query has no frame
-CONFIG_DIR = Path(__file__).resolve().parents[1] / "configs"   # the YAML presets beside the package
+from .presets import CONFIG_DIR  # noqa: E402,F401  (the packaged YAML presets; one definition)

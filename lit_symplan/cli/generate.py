@@ -46,7 +46,8 @@ def main(argv=None, command: str = "generate") -> int:
 
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
-    cfg = load_config(args.config)
+    from ..presets import find_config
+    cfg = load_config(find_config(args.config))
     try:
         summary = generate(cfg, out=args.out, workers=args.workers, backend=args.backend,
                            ray_address=args.ray_address, progress=not args.no_progress)

@@ -23,6 +23,7 @@ COMMANDS = {
     "export-ompl": ("lit_symplan.cli.export_ompl", "OMPL benchmark log (Planner Arena) of results files"),
     "couplings": ("lit_symplan.cli.couplings", "a trained planner's couplings for reflow distillation"),
     "quickstart": ("lit_symplan.cli.quickstart", "the README's main job on a small default"),
+    "presets": ("lit_symplan.cli.presets", "list the YAML presets shipped in the package"),
 }
 
 

@@ -52,8 +52,9 @@ def main(argv=None, command: str = "quickstart") -> int:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--env", type=int, default=257, help="environment to describe")
     ap.add_argument("--out", default="outputs/quickstart")
-    ap.add_argument("--checkpoints", default="checkpoints",
-                    help="where best_cpu.ckpt / world_recipe_cpu.ckpt / reduced_recipe_cpu.ckpt lie")
+    ap.add_argument("--checkpoints", default=None,
+                    help="where best_cpu.ckpt / world_recipe_cpu.ckpt / reduced_recipe_cpu.ckpt lie "
+                         "(default: the package's shipped checkpoints)")
     ap.add_argument("--skip-train", action="store_true", help="stop after evaluating the shipped checkpoints")
     ap.add_argument("--epochs", type=int, default=2, help="training budget of stage 3")
     args = ap.parse_args(argv)
@@ -66,7 +67,8 @@ def main(argv=None, command: str = "quickstart") -> int:
     _straight_line(args.env)
 
     print("\n== 2. shipped checkpoints on the 500 held-out problems ==")
-    ck = Path(args.checkpoints)
+    from ..presets import CHECKPOINT_DIR
+    ck = Path(args.checkpoints) if args.checkpoints else CHECKPOINT_DIR
     best = ck / "best_cpu.ckpt"
     if best.exists():
         if not (out / "best_cpu" / "metrics.json").exists():

@@ -69,18 +69,19 @@ class Run:
 
 def load_grid(path: str, seeds: int | None = None) -> dict:
     from ..data.config import read_mapping
-    p = Path(path)
+    from ..presets import find_config, packaged_preset
+    p = find_config(path)
     grid = read_mapping(p, GRID_KEYS, ("cells", "out"), what="grid")
     if seeds is not None:
         if seeds < 1:
             raise ValueError(f"--seeds must be >= 1, got {seeds}")
         grid["seeds"] = list(range(seeds))
     grid.setdefault("seeds", [0])
-    cfg_root = Path("configs/cells")
-    for c in grid["cells"]:
-        if not (cfg_root / f"{c}.yaml").exists():
-            raise ValueError(f"grid {p}: cell {c!r} has no config {cfg_root / (c + '.yaml')}")
-    if grid.get("scale") and not Path(grid["scale"]).exists():
+    for c in grid["cells"]:      # each fit finds configs/cells/<cell>.yaml here or among the presets
+        cell_cfg = f"configs/cells/{c}.yaml"
+        if not Path(cell_cfg).is_file() and packaged_preset(cell_cfg) is None:
+            raise ValueError(f"grid {p}: cell {c!r} has no config {cell_cfg}")
+    if grid.get("scale") and not Path(grid["scale"]).is_file() and packaged_preset(grid["scale"]) is None:
         raise ValueError(f"grid {p}: scale file {grid['scale']} does not exist")
     for name, axis in (grid.get("vary") or {}).items():
         if not isinstance(axis, dict) or set(axis) != {"arg", "values"} or not axis["values"]:

@@ -237,9 +237,33 @@ def _one_line(exc: BaseException) -> str:
     return msg if msg else type(exc).__name__
 
 
+def resolve_config_args(argv: list[str]) -> list[str]:
+    """Each ``--config``/``-c`` file named as a preset (``configs/cells/world.yaml``) that is not a
+    file here becomes the packaged preset's path, so a fit runs from any directory; a YAML path
+    that is neither is refused in one line naming both places (presets.find_config)."""
+    from ..presets import find_config
+    out, i = [], 0
+    while i < len(argv):
+        a = argv[i]
+        if a in ("--config", "-c") and i + 1 < len(argv):
+            out += [a, _resolved(argv[i + 1], find_config)]
+            i += 2
+            continue
+        if a.startswith("--config="):
+            a = "--config=" + _resolved(a[len("--config="):], find_config)
+        out.append(a)
+        i += 1
+    return out
+
+
+def _resolved(value: str, find_config) -> str:
+    return str(find_config(value)) if value.endswith((".yaml", ".yml")) else value
+
+
 def main(argv: list[str], command: str = "fit") -> int:
     if command not in SUBCOMMANDS:
         raise ValueError(f"unknown training command {command!r} (one of {', '.join(SUBCOMMANDS)})")
+    argv = resolve_config_args(list(argv))
     try:
         cli = make_cli([command, *argv])
     except argparse.ArgumentError as exc:       # jsonargparse: unknown class, wrong key, bad value

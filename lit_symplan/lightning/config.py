@@ -22,7 +22,6 @@ someone else can name which of *our* classes to build, nothing else. The path is
 from __future__ import annotations
 
 import importlib
-from pathlib import Path
 from typing import Any, Iterable, Optional, Union
 
 import yaml
@@ -199,10 +198,8 @@ def config_parser() -> ArgumentParser:
 
 def model_config_from_files(paths: Iterable[str]) -> dict:
     """The complete ``model:`` dict that base.yaml + these files (in order) define."""
-    paths = [str(p) for p in paths]
-    for p in paths:
-        if not Path(p).is_file():
-            raise FileNotFoundError(f"config file {p} does not exist")
+    from ..presets import find_config
+    paths = [str(find_config(p)) for p in paths]      # a preset name finds the packaged file
     parser = config_parser()
     args = [a for p in paths for a in ("--config", p)]
     try:

@@ -1,0 +1,56 @@
+"""The package's own files: the YAML presets and the shipped checkpoints.
+
+Both live inside the package (``lit_symplan/configs``, ``lit_symplan/checkpoints``; a clone has
+``configs`` and ``checkpoints`` at its root as links to them) and are found through
+``importlib.resources``, so an installed wheel has them too. A preset is named as the docs name
+it, ``configs/cells/world.yaml``: a file of that path in the working directory (a user's own
+config, or a clone's root) wins; otherwise the packaged preset of that name is used, so every
+documented command also runs from an empty directory.
+"""
+from __future__ import annotations
+
+from importlib.resources import files
+from pathlib import Path
+
+PACKAGE_DIR = Path(str(files("lit_symplan")))
+CONFIG_DIR = PACKAGE_DIR / "configs"            # the YAML presets
+CHECKPOINT_DIR = PACKAGE_DIR / "checkpoints"    # the shipped checkpoints
+_PREFIX = "configs/"
+
+
+def packaged_preset(path) -> Path | None:
+    """The packaged file a preset name refers to (``configs/x.yaml`` or ``x.yaml`` under the presets),
+    or None when there is none."""
+    name = str(path).replace("\\", "/")
+    if Path(name).is_absolute():
+        return None
+    name = name[len(_PREFIX):] if name.startswith(_PREFIX) else name
+    cand = CONFIG_DIR / name
+    return cand if cand.is_file() else None
+
+
+def find_config(path) -> Path:
+    """``path`` when that file exists, else the packaged preset of that name; FileNotFoundError
+    naming both places otherwise."""
+    p = Path(path)
+    if p.is_file():
+        return p
+    packaged = packaged_preset(path)
+    if packaged is not None:
+        return packaged
+    raise FileNotFoundError(f"config {path} not found (neither a file here nor a packaged preset under "
+                            f"{CONFIG_DIR}; list them with `python -m lit_symplan presets`)")
+
+
+def presets() -> list[str]:
+    """Every packaged preset, as the name that finds it (``configs/cells/world.yaml``)."""
+    return sorted(_PREFIX + p.relative_to(CONFIG_DIR).as_posix() for p in CONFIG_DIR.rglob("*.yaml"))
+
+
+def shipped_checkpoint(name: str = "best_cpu") -> Path:
+    """The path of a checkpoint shipped with the package (``checkpoints/<name>.ckpt``)."""
+    path = CHECKPOINT_DIR / f"{name}.ckpt"
+    if not path.is_file():
+        known = sorted(p.stem for p in CHECKPOINT_DIR.glob("*.ckpt"))
+        raise FileNotFoundError(f"no shipped checkpoint {name!r} (shipped: {', '.join(known) or 'none'})")
+    return path
