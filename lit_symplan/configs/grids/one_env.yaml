@@ -1,4 +1,4 @@
-# The fitting ladder's first rung (RESULTS.md section 3): one environment (env 0) at the
+# The fitting ladder's first rung (docs/experiments/one_environment.md): one environment (env 0) at the
 # paper's density, the white-noise prior against the bridge prior, with and without local
 # geometry, the adopted recipe otherwise (lr 3e-3, bf16), 25 epochs = 3,500 steps. Each run is
 # judged on 100 new pairs in env 0 and on 100 of its own training pairs; validation is env 240,
