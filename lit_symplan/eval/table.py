@@ -8,6 +8,7 @@ mass's straight line or the rigid body's geodesic, and the best untrained prior)
 from __future__ import annotations
 
 from .paper import FLOORS, PRIOR_BEST_OF_20, REPLICATIONS
+from .provenance import HELDOUT_QUERIES as HQ  # 500: the protocol's problems
 from .runs import on_heldout_problems
 
 
@@ -30,6 +31,21 @@ def paper_key(m: dict) -> str:
     return str(m.get("cell") or m.get("planner_name") or "")
 
 
+def full_protocol(m: dict) -> bool:
+    """Whether a run is the paper's full protocol, so its figure may stand beside ours: from the
+    provenance when there is one; otherwise only what the file shows it to be (500 held-out
+    problems at the training density and, for a learned planner, 20 samples x 8 steps), never
+    assumed from what it does not say (a bare ``summarize`` of a few queries is not full)."""
+    from .provenance import is_full
+    prov = m.get("provenance")
+    if prov:
+        return bool(prov["protocol"]["full"])
+    cfg = m.get("config") or {}
+    problems = "heldout" if cfg.get("clutter") is None and on_heldout_problems(m) else "other"
+    return is_full(problems, m.get("queries"), m.get("environments"), m.get("kind", "learned"),
+                   m.get("samples_per_query"), cfg.get("steps"))
+
+
 def floors_rows(metrics_list: list[dict], with_floors: bool = True) -> tuple[list[str], list[list[str]]]:
     header = ["planner", "free %", "paper", "best-of-K %", "clearance", "paper", "s/query", "paper", "device"]
     rows = []
@@ -38,9 +54,7 @@ def floors_rows(metrics_list: list[dict], with_floors: bool = True) -> tuple[lis
         heldout = on_heldout_problems(m)
         prov = m.get("provenance")
         point_mass = m.get("state_space", "r3") == "r3"
-        # the paper's numbers are for its full protocol only (500 held-out problems, 40
-        # obstacles, 20 x 8 for a learned planner); a run without provenance is judged by its config
-        full = prov["protocol"]["full"] if prov else (clutter is None and heldout)
+        full = full_protocol(m)      # the paper's numbers are for its full protocol only
         p = FLOORS.get(paper_key(m), {}) if full and point_mass else {}
         K = m.get("samples_per_query", "")
         if prov:
@@ -48,7 +62,9 @@ def floors_rows(metrics_list: list[dict], with_floors: bool = True) -> tuple[lis
             where = "" if full else f"; {label(prov)}"
         else:
             where = (("" if clutter is None else f", {clutter} obstacles")
-                     + ("" if heldout else ", NOT held-out"))
+                     + ("" if heldout else ", NOT held-out")
+                     + ("" if full or clutter is not None or not heldout
+                        else f"; subset, {m.get('queries', '?')} queries"))
         rows.append([f"{m.get('cell') or m.get('planner_name', '?')} ({m.get('kind', '?')}{where})",
                      _f(m.get("free")), _f(p.get("free")), f"{_f(m.get('best_of_k'))} (K={K})",
                      f"{_f(m.get('clearance'), '{:+.3f}')} ({m.get('clearance_over', '?')})",
@@ -74,8 +90,9 @@ def floor_rows(metrics_list: list[dict]) -> list[list[str]]:
         seen.add(key)
         prov = m.get("provenance")
         # the paper's floors are over its 500 held-out problems, not over a subset of them
-        paper40 = (prov["protocol"]["problems"] == "heldout" and prov["protocol"]["queries"] == 500
-                   if prov else (m.get("config") or {}).get("clutter") is None and on_heldout_problems(m))
+        paper40 = (prov["protocol"]["problems"] == "heldout" and prov["protocol"]["queries"] == HQ
+                   if prov else (m.get("config") or {}).get("clutter") is None and on_heldout_problems(m)
+                   and m.get("queries") == HQ)
         point_mass = m.get("state_space", "r3") == "r3"
         paper_floor = FLOORS["straight"]["free"] if point_mass else REPLICATIONS["rigid"]["floor"]
         rows.append([f"floor: {'straight line' if name == 'straight' else name}", _f(fl[name]["free"]),

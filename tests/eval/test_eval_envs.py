@@ -52,8 +52,8 @@ def test_training_pairs_imply_seen_envs(tmp_path):
 
 
 def test_a_seen_label_hides_the_paper_numbers():
-    held = {"cell": "straight", "kind": "classical", "free": 1.0, "best_of_k": 1.0,
-            "config": {"envs": "250-299", "clutter": None}}
+    held = {"cell": "straight", "kind": "classical", "free": 1.0, "best_of_k": 1.0, "queries": 500,
+            "environments": 50, "config": {"envs": "250-299", "clutter": None}}
     seen = {**held, "config": {**held["config"], "scenes": "seen"}}
     pairs = {**held, "config": {**held["config"], "pairs_from": "training"}}
     assert on_heldout_problems(held) and not on_heldout_problems(seen) and not on_heldout_problems(pairs)
