@@ -333,6 +333,8 @@ def render(runs: list[dict], curves=None) -> str:
         *other_env_two_by_twos(heldout),
         "## Table replications", replications_table(runs + others),
         "## Other cells", other_cells_table(runs),
+        "## The paper's orderings, tested (seed-matched, paired bootstrap over environments)",
+        orderings_section(runs),
         "## Scaling: training environments (Fig. 2a)", scaling_table(heldout),
         "## Clutter sweep: freshly generated layouts",
         clutter_table([m for m in all_runs if state_space_of(m) == "r3"]),
@@ -342,6 +344,17 @@ def render(runs: list[dict], curves=None) -> str:
         "## Figures\n\n![teaser](fig1_teaser.png)\n\n![scaling](fig2a_scaling.png)\n\n"
         "![epochs](fig2b_epochs.png)",
     ] + ([] if curves is None else [compute_matched_section(curves)])) + "\n"
+
+
+def orderings_section(runs) -> str:
+    """orderings.orderings_table over the runs that have their results file (the bootstrap needs
+    the per-environment counts, which metrics.json does not hold)."""
+    from .orderings import orderings_table
+    from .results import load_results
+    with_files = [m for m in runs if m.get("dir") and (Path(m["dir"]) / "results.npz").is_file()]
+    if not with_files:
+        return "No run given with its results.npz: the orderings need per-environment counts."
+    return orderings_table(with_files, lambda m: load_results(Path(m["dir"]) / "results.npz"))
 
 
 def compute_matched_section(curves) -> str:

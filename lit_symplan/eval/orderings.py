@@ -1,0 +1,166 @@
+"""The paper's orderings, tested: each claim is a contrast between cells (A - B, or the
+interaction of the two-by-two), measured per seed with the paired bootstrap over environments
+on the same problems, matched across seeds, and judged by a rule that can fail.
+
+A contrast is ``sum(rate of plus cells) - sum(rate of minus cells)``; one bootstrap replicate
+draws the environments once and recomputes every cell's rate on that draw (each cell with its
+own samples per query, so a classical planner's one run and a learned planner's 20 samples pair
+correctly). Seeds are matched by the training seed of the provenance; a cell without training (the
+straight line) pairs with every seed.
+
+Rules, on each seed's 95% interval [lo, hi]:
+
+    positive     holds if lo > 0           contradicted if hi < 0
+    negative     holds if hi < 0           contradicted if lo > 0
+    not_above    holds if lo <= 0          contradicted if lo > 0      (A does not beat B)
+    small(x)     holds if -x <= lo, hi <= x   contradicted if hi < -x or lo > x
+    at_most(x)   holds if hi <= x          contradicted if lo > x
+
+The verdict is "yes" when the rule holds on every seed, "no" when it is contradicted on every
+seed, else "undecided" (the intervals straddle the rule's edge, or the seeds disagree).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .bootstrap import N_BOOT, across_seeds, bootstrap_rates, same_problems
+from .metrics import per_env_counts
+
+
+@dataclass(frozen=True)
+class Claim:
+    text: str                 # the paper's claim, in words
+    plus: tuple[str, ...]     # cells whose rates are added
+    minus: tuple[str, ...]    # cells whose rates are subtracted
+    paper: str                # the paper's figure for the contrast
+    rule: str                 # positive | negative | not_above | small | at_most
+    bound: float = 0.0        # x of small(x) / at_most(x)
+
+    @property
+    def contrast(self) -> str:
+        if len(self.plus) == 2:       # the interaction of a two-by-two
+            return f"({self.plus[0]} - {self.minus[0]}) - ({self.minus[1]} - {self.plus[1]})"
+        return f"{self.plus[0]} - {self.minus[0]}"
+
+
+CLAIMS = (
+    Claim("the world model does not beat the straight line", ("world",), ("straight",),
+          "-1.02 [-3.06, +0.90]", "not_above"),
+    Claim("the frame beats the world frame by a large margin", ("reduced",), ("world",), "+36.5", "positive"),
+    Claim("query conditioning alone is worth about a point", ("query_conditioned",), ("world",),
+          "+1.01", "small", 2.0),
+    Claim("translation is part of the frame's gain", ("translation",), ("world",), "+12.3 of +30.1",
+          "positive"),
+    Claim("SE(3) augmentation barely moves the world model", ("world_se3_aug",), ("world",),
+          "at most +2.1", "at_most", 2.1),
+    Claim("roll augmentation is worth under a point", ("reduced_roll_aug",), ("reduced",), "+0.8",
+          "small", 1.0),
+    Claim("frame averaging is worth under a point", ("reduced_fa",), ("reduced",), "+0.68", "small", 1.0),
+    Claim("the SO(2) backbone is worth little at convergence", ("reduced_so2",), ("reduced",),
+          "+0.15 (converged)", "small", 1.0),
+    Claim("local geometry is a large effect in the world frame", ("world_local",), ("world",), "+40.0",
+          "positive"),
+    Claim("with local geometry the frame still adds", ("reduced_local",), ("world_local",), "+24.8",
+          "positive"),
+    Claim("frame and local geometry are sub-additive", ("reduced_local", "world"), ("world_local", "reduced"),
+          "-11.7", "negative"),
+    Claim("DDPM shows the frame's gap", ("reduced_ddpm",), ("world_ddpm",), "+37.0 (300 epochs)", "positive"),
+)
+
+
+def judge(rule: str, lo: float, hi: float, bound: float = 0.0) -> str:
+    """'holds', 'contradicted' or 'undecided' for one interval (see the module doc)."""
+    x = bound
+    if rule == "positive":
+        return "holds" if lo > 0 else "contradicted" if hi < 0 else "undecided"
+    if rule == "negative":
+        return "holds" if hi < 0 else "contradicted" if lo > 0 else "undecided"
+    if rule == "not_above":
+        return "holds" if lo <= 0 else "contradicted"
+    if rule == "small":
+        return "holds" if -x <= lo and hi <= x else "contradicted" if hi < -x or lo > x else "undecided"
+    if rule == "at_most":
+        return "holds" if hi <= x else "contradicted" if lo > x else "undecided"
+    raise ValueError(f"unknown rule {rule!r} (positive, negative, not_above, small, at_most)")
+
+
+def verdict(judgements: list[str]) -> str:
+    if judgements and all(j == "holds" for j in judgements):
+        return "yes"
+    if judgements and all(j == "contradicted" for j in judgements):
+        return "no"
+    return "undecided"
+
+
+def contrast_bootstrap(plus: list, minus: list, n_boot: int = N_BOOT, seed: int = 0) -> dict:
+    """Observed contrast and its paired-bootstrap interval over environments for results mappings
+    on the same problems (ValueError naming the mismatch otherwise)."""
+    every = list(plus) + list(minus)
+    for d in every[1:]:
+        same_problems(every[0], d)
+    counts = [per_env_counts(d)[1:] for d in every]
+    E = counts[0][0].size
+    idx = np.random.default_rng(seed).integers(0, E, size=(n_boot, E))
+    signs = [1.0] * len(plus) + [-1.0] * len(minus)
+    boot = sum(s * bootstrap_rates(num, den, idx=idx) for s, (num, den) in zip(signs, counts))
+    obs = sum(s * 100.0 * num.sum() / den.sum() for s, (num, den) in zip(signs, counts))
+    lo, hi = np.percentile(boot, [2.5, 97.5])
+    return {"diff": float(obs), "ci95": [float(lo), float(hi)], "se": float(boot.std(ddof=1)),
+            "environments": int(E), "n_boot": int(n_boot)}
+
+
+def run_seed(m: dict):
+    """The training seed of a run (None for a planner that was not trained)."""
+    tr = (m.get("provenance") or {}).get("training") or {}
+    return tr.get("seed")
+
+
+def evaluate_claim(claim: Claim, by_cell: dict, load, n_boot: int = N_BOOT) -> dict | None:
+    """One claim over the runs ``by_cell`` (cell -> list of run dicts); ``load(run)`` gives its
+    results mapping. None when a cell of the claim has no run, or no seed is common to its cells."""
+    cells = claim.plus + claim.minus
+    if any(not by_cell.get(c) for c in cells):
+        return None
+    seeded = [c for c in cells if run_seed(by_cell[c][0]) is not None]
+    seeds = (sorted(set.intersection(*[{run_seed(m) for m in by_cell[c]} for c in seeded])) if seeded
+             else [None])
+    if not seeds:
+        return None
+    per_seed = []
+    for s in seeds:
+        pick = {c: next(m for m in by_cell[c] if c not in seeded or run_seed(m) == s) for c in cells}
+        r = contrast_bootstrap([load(pick[c]) for c in claim.plus], [load(pick[c]) for c in claim.minus],
+                               n_boot=n_boot)
+        r["seed"] = s
+        r["judgement"] = judge(claim.rule, *r["ci95"], claim.bound)
+        per_seed.append(r)
+    return {"claim": claim, "per_seed": per_seed, "across": across_seeds([r["diff"] for r in per_seed]),
+            "verdict": verdict([r["judgement"] for r in per_seed])}
+
+
+def orderings_table(runs: list[dict], load, n_boot: int = N_BOOT) -> str:
+    """Every claim of CLAIMS as a markdown row: ours per seed with its interval, seed-matched mean
+    +/- SE, the paper's figure and the verdict ("not run" where a cell has no run)."""
+    from .runs import group
+    from .table import markdown
+    by_cell = group(runs)
+    rows = []
+    for c in CLAIMS:
+        t = evaluate_claim(c, by_cell, load, n_boot)
+        if t is None:
+            rows.append([c.text, f"`{c.contrast}`", "not run", "", c.paper, ""])
+            continue
+        seeds = "; ".join(f"seed {r['seed']}: {r['diff']:+.2f} [{r['ci95'][0]:+.2f}, {r['ci95'][1]:+.2f}]"
+                          if r["seed"] is not None else f"{r['diff']:+.2f} [{r['ci95'][0]:+.2f}, "
+                          f"{r['ci95'][1]:+.2f}]" for r in t["per_seed"])
+        a = t["across"]
+        mean = (f"**{a['mean']:+.2f} +/- {a['se']:.2f}** (n={a['n']})" if a["n"] > 1
+                else f"**{a['mean']:+.2f}**")
+        rows.append([c.text, f"`{c.contrast}`", seeds, mean, c.paper, t["verdict"]])
+    rule = ("Each seed: the paired bootstrap over environments (95% interval); the verdict is 'yes' when "
+            "the claim's rule holds on every seed's interval, 'no' when every seed contradicts it, else "
+            "'undecided' (lit_symplan/eval/orderings.py).")
+    return markdown(["the paper's claim", "contrast", "ours, per seed [95% CI]", "seed-matched",
+                     "paper", "reproduces?"], rows) + "\n\n" + rule
