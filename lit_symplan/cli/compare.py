@@ -12,8 +12,8 @@
                                              of one configuration
 Every file must carry provenance (``eval.provenance``), which is verified against the file and
 its checkpoint; the paper's figure is printed only for two runs on its full protocol.
-Options: --metric free|best_of_k, --boot 10000, --seed 0, --json OUT.json. Results paths may be
-directories holding results.npz.
+Options: --metric free|best_of_k, --boot 10000, --seed 0, --out OUT.json (also write the numbers
+there; the table always goes to stdout). Results paths may be directories holding results.npz.
 """
 from __future__ import annotations
 
@@ -31,13 +31,17 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--seeds", action="store_true",
                     help="the positional results are seeds of one configuration (checked from their "
                          "provenance: everything equal but the seeds)")
-    ap.add_argument("--metric", default="free", choices=("free", "best_of_k"))
+    ap.add_argument("--metric", default="free", choices=("free", "best_of_k"),
+                    help="what is compared: the free rate over all samples, or best-of-K (a query counts "
+                         "when any of its samples is free)")
     ap.add_argument("--unit", default="environment", choices=("environment", "query"),
                     help="what the paired bootstrap resamples: environments (the paper's), or queries "
                          "(one-environment runs, where there is one environment only)")
     ap.add_argument("--boot", type=int, default=10_000, help="bootstrap replicates")
-    ap.add_argument("--seed", type=int, default=0, help="bootstrap seed")
-    ap.add_argument("--json", default=None, help="also write the numbers to this JSON file")
+    ap.add_argument("--seed", type=int, default=0, help="random seed of the bootstrap resampling")
+    ap.add_argument("--out", default=None, metavar="OUT.json",
+                    help="also write the numbers to this JSON file")
+    ap.add_argument("--json", dest="out", default=None, help=argparse.SUPPRESS)   # --out's older spelling
     return ap
 
 
@@ -154,7 +158,8 @@ def main(argv=None, command: str = "compare") -> int:
                 out["pairs"].append(r)
         else:
             print("groups differ in size: no seed-matched difference", file=sys.stderr)
-    if args.json:
+    if args.out:
         from ..data.shards import atomic_write_json
-        atomic_write_json(args.json, out)
+        atomic_write_json(args.out, out)
+        print(f"wrote {args.out}", file=sys.stderr)
     return 0

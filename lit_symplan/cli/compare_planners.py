@@ -7,7 +7,8 @@ problems in one process, queries interleaved (eval/planner_comparison.py).
                      [--guidance-weight W ...] [--hybrid-samples N ...] [--out DIR]
 
 Writes DIR/<planner>/{results.npz, queries.json, metrics.json} (each readable by compare,
-report and ``evaluate --recheck``) and DIR/table.md, and prints the table. ``hybrid`` samples
+report and ``evaluate --recheck``) and DIR/table.md (DIR: --out, default outputs/compare_planners),
+and prints the table. ``hybrid`` samples
 without guidance, ``hybrid+guided`` (the same checkpoint) with the ``--guidance-*`` settings, so
 both can sit in one interleaved run; only they read ``--ckpt``. The problems and planners are
 those of the checkpoint's state space (``--domain`` without one; the rigid body's planners are
@@ -21,6 +22,7 @@ import sys
 from pathlib import Path
 
 from ..data.shards import atomic_write_text
+from .main import OUTPUT_ROOT
 from .planning_options import (
     DOMAINS,
     add_guidance_args,
@@ -33,6 +35,7 @@ from .planning_options import (
 DEFAULT_PLANNERS = {"r3": ("hybrid", "rrt_connect", "expert", "chomp", "trajopt"),
                     "se3": ("hybrid", "expert", "geodesic")}
 HYBRIDS = ("hybrid", "hybrid+guided")
+DEFAULT_OUT = f"{OUTPUT_ROOT}/compare_planners"
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -50,9 +53,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     ap.add_argument("--domain", choices=DOMAINS, default=None,
                     help="the benchmark without --ckpt (a checkpoint's is its own state space)")
-    ap.add_argument("--envs", default="250-299", help="held-out environments (250..299)")
+    ap.add_argument("--envs", default="250-299",
+                    help="environments, a range or list such as 250-299 (default: the 50 held-out ones; "
+                         "250..299 only)")
     ap.add_argument("--pairs", type=int, default=10, help="start-goal pairs per environment")
-    ap.add_argument("--seed", type=int, default=0, help="planning seed (rng per query = (seed, query))")
+    ap.add_argument("--seed", type=int, default=0,
+                    help="random seed of the planners (rng per query = (seed, query))")
     ap.add_argument("--steps", type=int, default=8, help="the hybrid's integration steps")
     ap.add_argument(
         "--precision",
@@ -61,8 +67,8 @@ def build_parser() -> argparse.ArgumentParser:
         help="the hybrid's network precision while sampling",
     )
     ap.add_argument("--device", default="cpu", help="torch device of the hybrid's sampler")
-    ap.add_argument("--out", default="results/compare_planners", help="output directory")
-    ap.add_argument("--no-progress", action="store_true")
+    ap.add_argument("--out", default=DEFAULT_OUT, help=f"output directory (default {DEFAULT_OUT})")
+    ap.add_argument("--no-progress", action="store_true", help="no progress bars (they go to stderr)")
     add_guidance_args(ap)
     add_hybrid_args(ap)
     return ap

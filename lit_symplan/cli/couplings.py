@@ -16,12 +16,13 @@ def build_parser() -> argparse.ArgumentParser:
                                  description="A trained planner's couplings (x0, Phi(x0)) for reflow.")
     ap.add_argument("--ckpt", required=True, help="the teacher checkpoint")
     ap.add_argument("--out", required=True, help="output directory (shards + couplings.json)")
-    ap.add_argument("--envs", default="0-59", help="training environments (each < 240), e.g. 0-59")
+    ap.add_argument("--envs", default="0-59",
+                    help="environments, a range or list such as 0-59 (training ones only, each < 240)")
     ap.add_argument("--pairs", type=int, default=200, help="training start-goal pairs per environment")
     ap.add_argument("--draws", type=int, default=2, help="prior draws per pair")
     ap.add_argument("--steps", type=int, default=8, help="the teacher's Euler steps per draw")
-    ap.add_argument("--seed", type=int, default=0, help="seed of the prior draws")
-    ap.add_argument("--no-progress", action="store_true", help="no progress bar")
+    ap.add_argument("--seed", type=int, default=0, help="random seed of the prior draws")
+    ap.add_argument("--no-progress", action="store_true", help="no progress bars (they go to stderr)")
     return ap
 
 

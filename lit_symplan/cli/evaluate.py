@@ -15,10 +15,11 @@ without ``--domain``), else ``--domain`` (point mass by default), whose classica
 ``planners.planners_for`` names (rigid: ``geodesic``, the floor, and ``expert``, the SE(3)
 expert with ``--max-iterations`` / ``--timeout``).
 
-Writes DIR/results.npz (results.py schema) and DIR/metrics.json (metrics.summarize plus the
-floors on the same problems, the run's configuration and the compute-matched numbers of
-eval/compute_matched.py: exact best-of-N for N = 1..K, NFE per sample, the dense check's time),
-and prints the table with the paper's numbers beside ours. ``--steps`` takes a list for a
+Writes DIR/results.npz (DIR: --out, default outputs/<cell or planner name>; results.py schema)
+and DIR/metrics.json (metrics.summarize plus the floors on the same problems, the run's
+configuration and the compute-matched numbers of eval/compute_matched.py: exact best-of-N for
+N = 1..K, NFE per sample, the dense check's time), and prints the table with the paper's numbers
+beside ours. ``--steps`` takes a list for a
 learned planner: each step count is its own results file, the protocol's 8 (or, when 8 is not
 listed, the first value) in DIR itself and every other in DIR/steps/<n>/, and DIR/metrics.json's
 ``nfe_curve`` lists them all (free rate, best-of-K and seconds against network evaluations).
@@ -44,6 +45,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..planners.ompl_rrt import MAX_ITERATIONS, SAFETY_TIMEOUT
+from .main import OUTPUT_ROOT
 from .planning_options import (
     DOMAINS,
     add_guidance_args,
@@ -64,9 +66,11 @@ def build_parser() -> argparse.ArgumentParser:
     what.add_argument("--planner", help="classical planner: straight, rrt_connect, chomp, trajopt, expert; "
                                         "or hybrid (needs --ckpt)")
     what.add_argument("--recheck", metavar="RESULTS", help="re-verify free flags of a results.npz and exit")
-    ap.add_argument("--out", default=None, help="output directory (default results/<name>)")
+    ap.add_argument("--out", default=None,
+                    help=f"output directory (default {OUTPUT_ROOT}/<name>: --cell, else the planner's name)")
     ap.add_argument("--envs", default="250-299",
-                    help="held-out environments, e.g. 250-299 (0..299, each at most once)")
+                    help="environments, a range or list such as 250-299 (default: the 50 held-out ones; "
+                         "0..299, each at most once)")
     ap.add_argument("--seen-envs", action="store_true",
                     help="allow training/validation environments (< 250) in --envs; the run is labelled "
                          "config.scenes = 'seen' and never shown as the held-out protocol")
@@ -75,7 +79,7 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--steps", default="8",
                     help="integration steps (learned); a comma-separated list such as 1,2,4,8,16,32 "
                          "evaluates each (DIR/steps/<n>/, listed in metrics.json's nfe_curve)")
-    ap.add_argument("--seed", type=int, default=0, help="sampling seed")
+    ap.add_argument("--seed", type=int, default=0, help="random seed of the planners' sampling")
     ap.add_argument("--temperature", type=float, default=1.0,
                     help="a checkpoint's prior std times T while sampling (default 1, the trained prior; "
                          "< 1 starts nearer the straight line); recorded in metrics.json's config")
@@ -106,7 +110,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="rigid expert: RRT-Connect iterations per call (the budget)")
     ap.add_argument("--timeout", type=float, default=SAFETY_TIMEOUT,
                     help="rigid expert: wall-clock safety net per RRT-Connect call, seconds")
-    ap.add_argument("--no-progress", action="store_true")
+    ap.add_argument("--no-progress", action="store_true", help="no progress bars (they go to stderr)")
     add_guidance_args(ap)
     add_hybrid_args(ap)
     return ap
@@ -340,7 +344,7 @@ def run(args) -> dict:
     """evaluate: choose what runs (``check_what``) and in which state space, run it on the space's
     problems through the one protocol, then write results.npz and metrics.json, holding the
     output directory's lock (for the whole run when ``--out`` is given, else from when the
-    default ``results/<name>`` is known)."""
+    default ``outputs/<name>`` is known)."""
     if args.out:
         with _locked_out(Path(args.out)):
             return _run(args, locked=True)
@@ -364,7 +368,7 @@ def _run(args, locked: bool) -> dict:
     problems, scenes = problem_set(envs, args.pairs, clutter=args.clutter, training=args.training_pairs,
                                    space=space)
     ev = RUNNERS[what](args, planner, space, problems, scenes, steps, steps_list)
-    out = Path(args.out) if args.out else Path("results") / (args.cell or ev.name)
+    out = Path(args.out) if args.out else Path(OUTPUT_ROOT) / (args.cell or ev.name)
 
     def describe(d, s):
         return _describe(args, ev, d, s, problems, scenes_label, tags)

@@ -11,12 +11,12 @@ from __future__ import annotations
 import argparse
 
 
-def main(argv=None, command: str = "export-ompl") -> int:
+def build_parser() -> argparse.ArgumentParser:
     from ..eval.ompl_log import DEFAULT_EXPERIMENT, PICKS
     ap = argparse.ArgumentParser(prog="python -m lit_symplan export-ompl", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("runs", nargs="+", help="result directories written by `evaluate --out`")
-    ap.add_argument("--out", required=True, help="the benchmark log to write (e.g. bench.log)")
+    ap.add_argument("--out", required=True, help="the benchmark log file to write (e.g. bench.log)")
     ap.add_argument("--db", default=None, help="also write OMPL's SQLite database here (e.g. bench.db)")
     ap.add_argument("--experiment", default=DEFAULT_EXPERIMENT, help="the experiment's name (one word)")
     ap.add_argument("--pick", choices=PICKS, default="shortest",
@@ -24,7 +24,12 @@ def main(argv=None, command: str = "export-ompl") -> int:
     ap.add_argument("--time-limit", type=float, default=0.0,
                     help="seconds per run written in the log's header (default 0: the planners' budgets are "
                          "counts, not times)")
-    args = ap.parse_args(argv)
+    return ap
+
+
+def main(argv=None, command: str = "export-ompl") -> int:
+    args = build_parser().parse_args(argv)
+    import sys
     from pathlib import Path
 
     from ..data.shards import atomic_write_bytes
@@ -37,7 +42,8 @@ def main(argv=None, command: str = "export-ompl") -> int:
                          date=data_date(args.runs))
     out = Path(args.out)
     atomic_write_bytes(out, lambda f: f.write(text.encode()))
-    print(f"wrote {out}: {len(entries)} planners x {len(entries[0][0]['free'])} runs")
+    print(f"wrote {out}: {len(entries)} planners x {len(entries[0][0]['free'])} runs", file=sys.stderr)
     if args.db:
-        print(f"wrote {write_database(out, args.db)} with OMPL's reader (open it in Planner Arena)")
+        print(f"wrote {write_database(out, args.db)} with OMPL's reader (open it in Planner Arena)",
+              file=sys.stderr)
     return 0

@@ -25,11 +25,11 @@ def build_parser() -> argparse.ArgumentParser:
     what.add_argument("--verify", metavar="DIR", help="recheck every stored path of DIR with the dense check")
     ap.add_argument("--out", help="output directory (default: the config's 'out')")
     ap.add_argument("--workers", type=int, help="local worker processes (default: config, else all cores)")
-    ap.add_argument("--backend", choices=["local", "ray"],
-                    help="where tasks run (default: config, else local)")
+    ap.add_argument("--backend", choices=["local", "ray"], default=None,
+                    help="where tasks run: local worker processes or Ray tasks (default: config, else local)")
     ap.add_argument("--ray-address",
                     help="ray.init(address=...): 'auto', 'ray://host:10001'; default local Ray")
-    ap.add_argument("--no-progress", action="store_true", help="no progress bar")
+    ap.add_argument("--no-progress", action="store_true", help="no progress bars (they go to stderr)")
     return ap
 
 

@@ -2,12 +2,16 @@
 
 The dispatcher only maps names to modules, so each command's imports (lightning, ompl, ray)
 load only when that command runs. Every command exits non-zero with a one-line reason on bad
-input (ValueError / FileNotFoundError are turned into `error: ...`).
+input (ValueError / FileNotFoundError are turned into `error: ...`). The conventions every
+command follows (--out, one default output root, one meaning per flag, stdout / stderr) are
+docs/cli.md's, checked by tests/cli/test_conventions.py.
 """
 from __future__ import annotations
 
 import importlib
 import sys
+
+OUTPUT_ROOT = "outputs"     # where a command's default output goes (docs/cli.md)
 
 COMMANDS = {
     "fit": ("lit_symplan.cli.train", "train a learned planner (LightningCLI)"),

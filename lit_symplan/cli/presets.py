@@ -8,12 +8,16 @@ from __future__ import annotations
 import argparse
 
 
-def main(argv=None, command: str = "presets") -> int:
+def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m lit_symplan presets", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("prefix", nargs="?", default="",
                     help="only presets whose name starts with this (e.g. configs/cells)")
-    args = ap.parse_args(argv)
+    return ap
+
+
+def main(argv=None, command: str = "presets") -> int:
+    args = build_parser().parse_args(argv)
     from ..presets import CONFIG_DIR, presets
     names = [n for n in presets() if n.startswith(args.prefix)]
     if not names:

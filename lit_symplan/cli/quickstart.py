@@ -11,6 +11,7 @@
    a subset of held-out environments.
 
 Each stage's files land under --out (default outputs/quickstart); rerunning skips finished work.
+The numbers go to stdout, the commands each stage runs (``$ ...``) and where its files went to stderr.
 """
 from __future__ import annotations
 
@@ -22,9 +23,14 @@ from pathlib import Path
 
 import numpy as np
 
+from .main import OUTPUT_ROOT
+
+DEFAULT_OUT = f"{OUTPUT_ROOT}/quickstart"
+
 
 def _run(cmd: list[str]) -> None:
-    print("$ " + " ".join(cmd[2:] if cmd[:2] == [sys.executable, "-m"] else cmd), flush=True)
+    print("$ " + " ".join(cmd[2:] if cmd[:2] == [sys.executable, "-m"] else cmd), file=sys.stderr, flush=True)
+    sys.stdout.flush()                   # this stage's heading before the command's own output
     rc = subprocess.call(cmd)
     if rc != 0:
         raise ValueError(f"stage failed (exit {rc}): {' '.join(cmd)}")
@@ -47,17 +53,23 @@ def _straight_line(env: int) -> None:
     print(f"straight line free rate: {100 * np.mean(free):.1f}%  (paper: 15.6%)", flush=True)
 
 
-def main(argv=None, command: str = "quickstart") -> int:
+def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m lit_symplan quickstart", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--env", type=int, default=257, help="environment to describe")
-    ap.add_argument("--out", default="outputs/quickstart")
+    ap.add_argument("--env", type=int, default=257,
+                    help="the environment whose scene statistics stage 1 prints (default 257, held out)")
+    ap.add_argument("--out", default=DEFAULT_OUT,
+                    help=f"output directory of every stage (default {DEFAULT_OUT})")
     ap.add_argument("--checkpoints", default=None,
                     help="where best_cpu.ckpt / world_recipe_cpu.ckpt / reduced_recipe_cpu.ckpt lie "
                          "(default: the package's shipped checkpoints)")
     ap.add_argument("--skip-train", action="store_true", help="stop after evaluating the shipped checkpoints")
     ap.add_argument("--epochs", type=int, default=2, help="training budget of stage 3")
-    args = ap.parse_args(argv)
+    return ap
+
+
+def main(argv=None, command: str = "quickstart") -> int:
+    args = build_parser().parse_args(argv)
     if args.epochs < 1:
         raise ValueError(f"--epochs must be >= 1, got {args.epochs}")
     out = Path(args.out)
@@ -81,7 +93,7 @@ def main(argv=None, command: str = "quickstart") -> int:
     pair = {"world": ck / "world_recipe_cpu.ckpt", "reduced": ck / "reduced_recipe_cpu.ckpt"}
     missing = [str(p) for p in pair.values() if not p.exists()]
     if missing:
-        print(f"skipped: {', '.join(missing)} not found")
+        print(f"skipped: {', '.join(missing)} not found", file=sys.stderr)
     else:
         for cell, p in pair.items():
             d = out / p.stem                                   # the checkpoint's name: no stale cache
@@ -110,5 +122,6 @@ def main(argv=None, command: str = "quickstart") -> int:
         ckpts = sorted(run_dir.rglob("last.ckpt"))
     _run(py + ["evaluate", "--ckpt", str(ckpts[-1]), "--out", str(out / "fit_reduced_eval"),
                "--envs", "250-259", "--cell", "reduced", "--tag", "train_envs=20", "--no-residual"])
-    print(f"\ndone: results under {out}; next: python -m lit_symplan report {out}/*/ --out {out}/report")
+    print(f"\ndone: results under {out}; next: python -m lit_symplan report {out}/*/ --out {out}/report",
+          file=sys.stderr)
     return 0

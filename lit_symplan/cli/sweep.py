@@ -9,7 +9,8 @@ with a varied axis inside the cell (`world-train_envs20-cpu-s0`, group `world-tr
 Seeds are the same list for every cell, which is what makes within-seed differences
 (the paper's seed-matched numbers) possible. Locally runs go one after another or N at a time
 (a process pool); `--backend ray` dispatches each run as a Ray task (`ray.init(address=...)`),
-the engine for users with a cluster. Grid file keys:
+the engine for users with a cluster. Every file a sweep writes lies under its grid's `out` (no
+--out flag: each grid names its own root, and several grids share one pool). Grid file keys:
 
     name: cpu_frames                      # results go to <out>/<cell>/seed<k>/
     out: runs/cpu_frames
@@ -231,17 +232,24 @@ def _ray_execute(runs: list[Run], address: str | None) -> list[dict]:
     return ray.get([remote.remote(r) for r in runs])
 
 
-def main(argv=None, command: str = "sweep") -> int:
+def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m lit_symplan sweep", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--grid", required=True, action="append",
                     help="grid YAML (see above); repeat to run several grids through one pool")
     ap.add_argument("--seeds", type=int, default=None, help="use seeds 0..N-1 (overrides the grid)")
     ap.add_argument("--parallel", type=int, default=1, help="runs at a time on this machine")
-    ap.add_argument("--backend", choices=["local", "ray"], default="local")
-    ap.add_argument("--ray-address", default=None, help="Ray cluster address (default: start local)")
+    ap.add_argument("--backend", choices=["local", "ray"], default=None,
+                    help="where runs go: a local process pool or Ray tasks (default local)")
+    ap.add_argument("--ray-address", default=None,
+                    help="ray.init(address=...): 'auto', 'ray://host:10001'; default local Ray")
     ap.add_argument("--dry-run", action="store_true", help="print the commands and exit")
-    args = ap.parse_args(argv)
+    ap.add_argument("--no-progress", action="store_true", help="no progress bars (they go to stderr)")
+    return ap
+
+
+def main(argv=None, command: str = "sweep") -> int:
+    args = build_parser().parse_args(argv)
     if args.parallel < 1:
         raise ValueError(f"--parallel must be >= 1, got {args.parallel}")
     grids = [load_grid(g, args.seeds) for g in args.grid]        # every grid checked before any work
@@ -267,12 +275,13 @@ def main(argv=None, command: str = "sweep") -> int:
 def _sweep(args, grids, plans, runs, tqdm) -> int:
     todo = [r for r in runs if not r.done]
     names = ", ".join(str(g.get("name", p)) for g, p in zip(grids, args.grid))
-    print(f"sweep {names}: {len(runs)} runs, {len(runs) - len(todo)} already done")
+    print(f"sweep {names}: {len(runs)} runs, {len(runs) - len(todo)} already done", file=sys.stderr)
     if args.backend == "ray":
         results = _ray_execute(todo, args.ray_address)
     else:
         with ThreadPoolExecutor(args.parallel) as pool:   # each run is its own process
-            results = list(tqdm(pool.map(execute, todo), total=len(todo), desc="runs", unit="run"))
+            results = list(tqdm(pool.map(execute, todo), total=len(todo), desc="runs", unit="run",
+                                disable=args.no_progress))
     failed = [r for r in results if r["status"] not in ("ok", "skipped")]
     for r in results:
         print(f"  {r['cell']:<28} seed {r['seed']}: {r['status']}")
@@ -282,5 +291,6 @@ def _sweep(args, grids, plans, runs, tqdm) -> int:
         summary.parent.mkdir(parents=True, exist_ok=True)
         mine = [by_dir[r.run_dir] for r in plan if r.run_dir in by_dir]
         atomic_write_json(summary, {"grid": grid, "results": mine}, sort_keys=False, default=str)
-        print(f"collect with: python -m lit_symplan report {grid['out']}/*/seed*/eval")
+        print(f"wrote {summary}; collect with: python -m lit_symplan report {grid['out']}/*/seed*/eval",
+              file=sys.stderr)
     return 1 if failed else 0

@@ -195,6 +195,22 @@ def _default_logger_under_root(trainer_cfg) -> None:
         args.save_dir = str(root)
 
 
+PROG = "python -m lit_symplan"
+DESCRIPTIONS = {            # one line each, the first of --help after the usage
+    "fit": "Train a learned planner (LightningCLI: configs/base.yaml, then each --config).",
+    "validate": "Validate a learned planner (LightningCLI: a config and --ckpt_path).",
+    "test": "Test a learned planner (LightningCLI: a config and --ckpt_path).",
+}
+
+
+def headline(subcommand: str) -> dict:
+    """The subcommand parser's usage line and one-line description: ``--help`` starts with
+    ``usage: python -m lit_symplan fit ...``, not jsonargparse's full option list. (jsonargparse
+    sets a subcommand's ``prog`` itself, to ``<prog> [options] fit``, so the usage is given.)"""
+    return {"usage": f"{PROG} {subcommand} [-c CONFIG ...] [--KEY VALUE ...]",
+            "description": DESCRIPTIONS[subcommand]}
+
+
 def make_cli(args: list[str], run: bool = True):
     """Build (and with run=True execute) the CLI on ``args`` = [subcommand, options...].
 
@@ -207,9 +223,10 @@ def make_cli(args: list[str], run: bool = True):
     defaults = [str(BASE_CONFIG)] if BASE_CONFIG.is_file() else []
     kwargs = {"default_config_files": defaults, "exit_on_error": False}
     if run:
-        parser_kwargs = {"exit_on_error": False, **{c: dict(kwargs) for c in SUBCOMMANDS}}
+        parser_kwargs = {"exit_on_error": False, "prog": PROG,
+                         **{c: {**kwargs, **headline(c)} for c in SUBCOMMANDS}}
     else:   # no subcommands: the parser is the fit parser itself
-        parser_kwargs = dict(kwargs)
+        parser_kwargs = {**kwargs, **headline("fit")}
         args = args[1:] if args and args[0] in SUBCOMMANDS else args
     cli_cls = _build_cli_class()
     with warnings.catch_warnings():
