@@ -307,4 +307,4 @@ def report_checkpoints(cli) -> None:
     if last:
         print(f"last checkpoint (end of the final epoch): {last}", file=sys.stderr)
     print(f"evaluate it on the 500 held-out problems: python -m lit_symplan evaluate --ckpt {last or best} "
-          f"--out results/{name}", file=sys.stderr)
+          f"--out outputs/{name}", file=sys.stderr)

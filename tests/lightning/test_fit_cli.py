@@ -199,4 +199,4 @@ def test_fit_says_where_its_checkpoints_are_and_how_to_evaluate_them(tiny_shards
     last = tmp_path / "ckpt" / "last.ckpt"
     assert last.is_file() and f"last checkpoint (end of the final epoch): {last}" in err
     assert "best checkpoint (validation loss): " in err
-    assert f"python -m lit_symplan evaluate --ckpt {last} --out results/reduced" in err
+    assert f"python -m lit_symplan evaluate --ckpt {last} --out outputs/reduced" in err
