@@ -128,12 +128,18 @@ def fit_spheres(V: np.ndarray, k: int, seed: int = _SEED, iters: int = 50):
     for _ in range(iters):                                            # Lloyd
         lab = np.argmin(np.linalg.norm(P[:, None] - C[None], axis=2), axis=1)
         C = np.array([P[lab == j].mean(0) if np.any(lab == j) else C[j] for j in range(k)])
+    return C, _covering_radii(V, P, C, seed)
+
+
+def _covering_radii(V: np.ndarray, P: np.ndarray, C: np.ndarray, seed: int) -> np.ndarray:
+    """Radii for centres C (k, 3) that cover the samples P of V's hull (each sample's nearest
+    centre reaches it), grown by the worst shortfall on a fresh, denser sample, plus SLACK."""
     d = np.linalg.norm(P[:, None] - C[None], axis=2)
     lab = np.argmin(d, axis=1)
-    r = np.array([d[lab == j, j].max() if np.any(lab == j) else 0.0 for j in range(k)])
+    r = np.array([d[lab == j, j].max() if np.any(lab == j) else 0.0 for j in range(len(C))])
     check = _hull_samples(V, 4 * _SAMPLES, np.random.default_rng(seed + 1))
     short = np.max(np.min(np.linalg.norm(check[:, None] - C[None], axis=2) - r[None], axis=1))
-    return C, r + max(float(short), 0.0) + SLACK
+    return r + max(float(short), 0.0) + SLACK
 
 
 def fit_axial_spheres(V: np.ndarray, k: int, seed: int = _SEED):
@@ -146,12 +152,7 @@ def fit_axial_spheres(V: np.ndarray, k: int, seed: int = _SEED):
     z0, z1 = P[:, 2].min(), P[:, 2].max()
     C = np.zeros((k, 3))
     C[:, 2] = z0 + (np.arange(k) + 0.5) * (z1 - z0) / k
-    d = np.linalg.norm(P[:, None] - C[None], axis=2)
-    lab = np.argmin(d, axis=1)
-    r = np.array([d[lab == j, j].max() if np.any(lab == j) else 0.0 for j in range(k)])
-    check = _hull_samples(V, 4 * _SAMPLES, np.random.default_rng(seed + 1))
-    short = np.max(np.min(np.linalg.norm(check[:, None] - C[None], axis=2) - r[None], axis=1))
-    return C, r + max(float(short), 0.0) + SLACK
+    return C, _covering_radii(V, P, C, seed)
 
 
 @dataclass(frozen=True)

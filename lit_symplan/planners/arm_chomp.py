@@ -31,7 +31,7 @@ from ..geometry.panda import N_JOINTS, panda
 from ..geometry.scene import Scene
 from .arm_expert import arm_endpoints
 from .base import PlanResult
-from .chomp import smoothness_metric_inverse
+from .chomp import check_chomp_options, smoothness_metric_inverse
 from .chomp_kernel import _cost
 
 _JIT = dict(cache=True, fastmath=False)
@@ -127,14 +127,8 @@ class ArmCHOMP:
 
     def __init__(self, iters: int = 300, eta: float = 0.1, lam: float = 0.05, eps: float = 0.15,
                  max_step: float = 0.1, check_every: int = 5, spacing: float = SPACING):
-        for name, v in (("iters", iters), ("check_every", check_every)):
-            if int(v) != v or v < 1:
-                raise ValueError(f"{name} must be a positive integer, got {v}")
-        for name, v in (("eta", eta), ("eps", eps), ("max_step", max_step), ("spacing", spacing)):
-            if not v > 0:
-                raise ValueError(f"{name} must be positive, got {v}")
-        if lam < 0:
-            raise ValueError(f"lam must be >= 0, got {lam}")
+        check_chomp_options({"iters": iters, "check_every": check_every}, 1, eta=eta, eps=eps,
+                            max_step=max_step, spacing=spacing, lam=lam)
         self.iters, self.eta, self.lam, self.eps = int(iters), float(eta), float(lam), float(eps)
         self.max_step, self.check_every, self.spacing = float(max_step), int(check_every), float(spacing)
 

@@ -22,7 +22,7 @@ from ..geometry.compiled import scene_arrays
 from ..geometry.panda import N_JOINTS, panda
 from ..geometry.scene import Scene
 from .base import PlanResult
-from .common import PLAN_MARGIN, pin_endpoints
+from .common import PLAN_MARGIN, rrt_waypoints
 from .ompl_rrt import MAX_ITERATIONS, CheckedSpace, _import_ompl, check_rrt_options
 from .resample import resample_uniform
 
@@ -114,16 +114,11 @@ class ArmExpert:
             return PlanResult(None, False, why, time.perf_counter() - t0)
         margin = float(min(self.margin, ends.min()))
         ctx = self.context(scene, margin)
-        X, status = ctx.solve(start, goal, int(rng.integers(1, 2**31 - 1)), self.max_iterations, self.timeout,
-                              self.range)
-        if X is None:
-            return PlanResult(None, False, f"no exact solution ({status})", time.perf_counter() - t0)
-        X = pin_endpoints(X, start, goal)
-        info = {"vertices": len(X), "margin": margin}
-        if len(X) > N_WAYPOINTS:
-            return PlanResult(None, False, f"shortcut path has {len(X)} > {N_WAYPOINTS} vertices",
-                              time.perf_counter() - t0, info)
-        x = pin_endpoints(resample_uniform(X, N_WAYPOINTS, keep_vertices=True), start, goal)
+        info = {"margin": margin}
+        x, failed = rrt_waypoints(ctx, start, goal, rng, self,
+                                  lambda X: resample_uniform(X, N_WAYPOINTS, keep_vertices=True), info, t0)
+        if failed:
+            return failed
         clr = float(arm_clearance(x, scene, SPACING))
         info["clearance"] = clr
         ok = clr >= 0

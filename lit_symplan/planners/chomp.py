@@ -30,6 +30,20 @@ def smoothness_metric_inverse(n_interior: int) -> np.ndarray:
     return _AINV[n_interior]
 
 
+def check_chomp_options(counts: dict, least: int, eta, eps, max_step, spacing, lam) -> None:
+    """The options every CHOMP shares (point mass, arm), one-line errors: ``counts`` integers of
+    at least ``least``, the step sizes and spacing positive, the smoothness weight ``lam`` >= 0."""
+    kind = "positive" if least == 1 else "non-negative"
+    for name, v in counts.items():
+        if int(v) != v or v < least:
+            raise ValueError(f"{name} must be a {kind} integer, got {v}")
+    for name, v in (("eta", eta), ("eps", eps), ("max_step", max_step), ("spacing", spacing)):
+        if not v > 0:
+            raise ValueError(f"{name} must be positive, got {v}")
+    if lam < 0:
+        raise ValueError(f"lam must be >= 0, got {lam}")
+
+
 @dataclass
 class CHOMPResult:
     path: np.ndarray          # (N, 3) the returned iterate (the latest free one if any, else the last)
@@ -54,15 +68,9 @@ class CHOMP:
                  max_step: float = 0.02, check_every: int = 5, stop_when_free: bool = True,
                  min_iters: int = 0, rho: float = ROBOT_RADIUS, spacing: float = SPACING,
                  cull_every: int = 5):
-        for name, v in (("iters", iters), ("check_every", check_every), ("min_iters", min_iters),
-                        ("cull_every", cull_every)):
-            if int(v) != v or v < 0:
-                raise ValueError(f"{name} must be a non-negative integer, got {v}")
-        for name, v in (("eta", eta), ("eps", eps), ("max_step", max_step), ("spacing", spacing)):
-            if not v > 0:
-                raise ValueError(f"{name} must be positive, got {v}")
-        if lam < 0:
-            raise ValueError(f"lam must be >= 0, got {lam}")
+        check_chomp_options({"iters": iters, "check_every": check_every, "min_iters": min_iters,
+                             "cull_every": cull_every}, 0, eta=eta, eps=eps, max_step=max_step,
+                            spacing=spacing, lam=lam)
         self.iters, self.eta, self.lam, self.eps = int(iters), float(eta), float(lam), float(eps)
         self.max_step, self.check_every = float(max_step), int(check_every)
         self.stop_when_free, self.min_iters = bool(stop_when_free), int(min_iters)

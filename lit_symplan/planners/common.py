@@ -76,6 +76,24 @@ def pin_endpoints(path: np.ndarray, start: np.ndarray, goal: np.ndarray) -> np.n
     return p
 
 
+def rrt_waypoints(ctx, start, goal, rng: np.random.Generator, planner, resample, info: dict, t0: float):
+    """An OMPL context's shortcut RRT-Connect path as N_WAYPOINTS waypoints: ``ctx.solve`` with the
+    planner's iteration / time / range options, the ends pinned, more vertices than waypoints
+    refused, then ``resample(X)`` (keeping the vertices) with the ends pinned again. Returns
+    (waypoints, None) or (None, the failed PlanResult); ``info`` gains the vertex count."""
+    from .base import PlanResult
+    X, status = ctx.solve(start, goal, int(rng.integers(1, 2**31 - 1)), planner.max_iterations,
+                          planner.timeout, planner.range)
+    if X is None:
+        return None, PlanResult(None, False, f"no exact solution ({status})", time.perf_counter() - t0)
+    X = pin_endpoints(X, start, goal)
+    info["vertices"] = len(X)
+    if len(X) > N_WAYPOINTS:
+        return None, PlanResult(None, False, f"shortcut path has {len(X)} > {N_WAYPOINTS} vertices",
+                                time.perf_counter() - t0, info)
+    return pin_endpoints(resample(X), start, goal), None
+
+
 def begin_plan(scene, start, goal, rho: float):
     """A query's common start: -> (t0, start, goal, scene arrays, the failed PlanResult when an end
     is in collision, else None)."""

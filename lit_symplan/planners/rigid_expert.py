@@ -27,19 +27,12 @@ from ..geometry.poses import check_poses, resample_keep_vertices
 from ..geometry.scene import Scene
 from ..geometry.so3 import slerp
 from .base import PlanResult
+from .common import PLAN_MARGIN, pin_endpoints, rrt_waypoints
 from .ompl_rrt import MAX_ITERATIONS, SAFETY_TIMEOUT, check_rrt_options
 from .ompl_se3 import SE3Context
 
-PLAN_MARGIN = 1e-3
 REFINE_ITERS = 20
 REFINE_STEP = 0.5
-
-
-def _pin(x: np.ndarray, start, goal) -> np.ndarray:
-    x = np.array(x, dtype=np.float64, copy=True)
-    x[0] = start
-    x[-1] = goal
-    return x
 
 
 def elastic_round(x: np.ndarray, step: float) -> np.ndarray:
@@ -123,20 +116,15 @@ class RigidExpert:
                body_clearance(goal, scene, self.rho, self.offsets)) < self.margin:
             margin = 0.0
         ctx = self.context(scene, margin)
-        X, status = ctx.solve(start, goal, int(rng.integers(1, 2**31 - 1)), self.max_iterations, self.timeout,
-                              self.range)
-        if X is None:
-            return PlanResult(None, False, f"no exact solution ({status})", time.perf_counter() - t0)
-        X = _pin(X, start, goal)
-        info = {"vertices": len(X), "margin": margin}
-        if len(X) > N_WAYPOINTS:
-            return PlanResult(None, False, f"shortcut path has {len(X)} > {N_WAYPOINTS} vertices",
-                              time.perf_counter() - t0, info)
-        x = _pin(resample_keep_vertices(X, N_WAYPOINTS, ctx.r_max), start, goal)
+        info = {"margin": margin}
+        x, failed = rrt_waypoints(ctx, start, goal, rng, self,
+                                  lambda X: resample_keep_vertices(X, N_WAYPOINTS, ctx.r_max), info, t0)
+        if failed:
+            return failed
         if self.refine_iters:
             x, info["refine_accepted"] = refine(x, scene, self.rho + margin, self.refine_iters,
                                                 offsets=self.offsets)
-        x = _pin(x, start, goal)
+        x = pin_endpoints(x, start, goal)
         clr = float(pose_clearance(x, scene, SPACING, self.rho, self.offsets))
         info["clearance"] = clr
         ok = clr >= 0
