@@ -71,11 +71,12 @@ class Planner(nn.Module):
     """
 
     def __init__(self, field: nn.Module, objective, name: str = "planner", precision: str = "auto",
-                 compile=None):
+                 compile=None, hybrid_samples: int | None = None):
         super().__init__()
         self.field = field
         self.objective = objective
         self.name = str(name)
+        self.hybrid_samples = hybrid_samples   # the checkpoint's planning default (Hybrid's samples)
         self.precision = precision
         if compile is not None:          # None: the network stays as it is (e.g. a compiled fit's)
             self.compile_mode = compile
@@ -112,7 +113,8 @@ class Planner(nn.Module):
     def from_module(cls, module, precision: str = "auto", compile=None) -> "Planner":
         """The planner inside a ``PlannerModule`` (shares its weights; ``compile`` sets the shared
         network's trunk, so it also applies to the module)."""
-        return cls(module.field, module.objective, module.name, precision=precision, compile=compile)
+        return cls(module.field, module.objective, module.name, precision=precision, compile=compile,
+                   hybrid_samples=module.hparams.get("hybrid_samples"))
 
     @classmethod
     def from_config(cls, *yaml_paths: Union[str, Path]) -> "Planner":

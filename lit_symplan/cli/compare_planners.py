@@ -59,7 +59,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--pairs", type=int, default=10, help="start-goal pairs per environment")
     ap.add_argument("--seed", type=int, default=0,
                     help="random seed of the planners (rng per query = (seed, query))")
-    ap.add_argument("--steps", type=int, default=8, help="the hybrid's integration steps")
+    ap.add_argument("--steps", type=int, default=None,
+                    help="the hybrid's integration steps (default: the checkpoint's objective steps)")
     ap.add_argument(
         "--precision",
         default="auto",
@@ -139,7 +140,7 @@ def run(args) -> tuple[list[dict], Path]:
 
     envs = parse_env_range(args.envs)
     scenes_label = check_seen_envs(envs, allow=False)
-    if args.pairs < 1 or args.steps < 1:
+    if args.pairs < 1 or (args.steps is not None and args.steps < 1):
         raise ValueError(f"--pairs and --steps must be positive, got {args.pairs}, {args.steps}")
     planners, extra, space = build_planners(args)
     problems, scenes = problem_set(envs, args.pairs, space=space)
@@ -159,7 +160,7 @@ def run(args) -> tuple[list[dict], Path]:
                     "envs": args.envs,
                     "pairs": args.pairs,
                     "samples": 1,
-                    "steps": args.steps,
+                    "steps": planners[n].steps if n in HYBRIDS else args.steps,
                     "seed": args.seed,
                     "clutter": None,
                     "chunk": 1,

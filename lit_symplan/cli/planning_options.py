@@ -83,9 +83,10 @@ def add_hybrid_args(ap: argparse.ArgumentParser) -> None:
     h.add_argument(
         "--hybrid-samples",
         type=int,
-        default=20,
+        default=None,
         metavar="N",
-        help="learned samples drawn per query in one batch (default 20)",
+        help="learned samples drawn per query in one batch (default: the checkpoint's "
+             "hybrid_samples, else 20)",
     )
     h.add_argument(
         "--hybrid-select",

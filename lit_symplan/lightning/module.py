@@ -96,6 +96,9 @@ class PlannerModule(pl.LightningModule):
         min_lr_ratio: final lr / lr of the cosine decay (1.0 = constant after warm-up).
         ema_decay: EMA decay of the weights, or None for no EMA.
         val_seed: seed of the fixed per-batch noise used by the validation loss.
+        hybrid_samples: the samples a ``Hybrid`` built on this checkpoint draws per query unless
+            told otherwise (a distilled few-step sampler plans with a handful); None: the
+            hybrid's default, 20. Its integration steps default to the objective's ``steps``.
         compile: run the network's trunk through ``torch.compile`` while the Trainer runs
             (``configure_model``; ``fit --model.compile true``). Off by default. The weights and
             their names are unchanged, so the checkpoint loads into an eager ``Planner``
@@ -112,9 +115,13 @@ class PlannerModule(pl.LightningModule):
                  name: str = "planner", lr: float = 1e-3, weight_decay: float = 1e-4,
                  betas: tuple[float, float] = (0.9, 0.999), warmup_steps: int = 200,
                  min_lr_ratio: float = 0.05, ema_decay: Optional[float] = 0.999, val_seed: int = 0,
-                 compile: bool = False, precision: str = "32", init_from: Optional[str] = None):
+                 compile: bool = False, precision: str = "32", init_from: Optional[str] = None,
+                 hybrid_samples: Optional[int] = None):
         super().__init__()
         check_precision(precision)
+        if hybrid_samples is not None and (isinstance(hybrid_samples, bool)
+                                           or not isinstance(hybrid_samples, int) or hybrid_samples < 1):
+            raise ValueError(f"hybrid_samples must be an integer >= 1 or null, got {hybrid_samples!r}")
         if lr <= 0:
             raise ValueError(f"lr must be > 0, got {lr}")
         if weight_decay < 0:

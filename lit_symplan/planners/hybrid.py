@@ -47,6 +47,7 @@ from .experts import expert_for
 from .quality import path_length, path_roughness
 
 STAGES = ("learned", "repair", "fallback")
+DEFAULT_SAMPLES, DEFAULT_STEPS = 20, 8    # a sampler that records neither (the paper's 20 x 8)
 SELECTIONS = ("shortest", "clearance")
 NO_POSE_REPAIR = "CHOMP optimises points only: no repair stage for poses, the expert is the fallback"
 
@@ -58,7 +59,9 @@ def _count(name: str, v, minimum: int) -> int:
 
 
 class Hybrid:
-    """Hyper-parameters (defaults): samples 20, steps 8, select "shortest", repair_from 3,
+    """Hyper-parameters (defaults): samples and steps from the sampler when it records them (a
+    checkpoint's ``hybrid_samples`` and its objective's ``steps``: a distilled few-step sampler
+    plans with its own), else 20 and 8; select "shortest", repair_from 3,
     repair = CHOMP() (the planner setting: 300 iterations, stop at the first free iterate; the
     point mass only), fallback = the space's expert (``Expert()``, ``RigidExpert()``), guidance
     None (``objectives.guidance``; the first stage's sampling uses it when given), precision None
@@ -66,8 +69,8 @@ class Hybrid:
 
     name = "hybrid"
 
-    def __init__(self, sampler, samples: int = 20, steps: int = 8, select: str = "shortest",
-                 repair_from: int = 3, repair: CHOMP | None = None, fallback=None,
+    def __init__(self, sampler, samples: int | None = None, steps: int | None = None,
+                 select: str = "shortest", repair_from: int = 3, repair: CHOMP | None = None, fallback=None,
                  guidance=None, precision: str | None = None, rho: float = ROBOT_RADIUS):
         if not callable(getattr(sampler, "sample", None)):
             raise ValueError(f"sampler must have a sample(scene, start, goal, ...) method, got "
@@ -87,6 +90,10 @@ class Hybrid:
         self.points = self.space == Euclidean3()
         if repair is not None and not self.points:
             raise ValueError(f"repair: {NO_POSE_REPAIR} (the sampler plans in {self.space!r})")
+        if samples is None:
+            samples = getattr(sampler, "hybrid_samples", None) or DEFAULT_SAMPLES
+        if steps is None:
+            steps = getattr(getattr(sampler, "objective", None), "steps", None) or DEFAULT_STEPS
         self.samples = _count("samples", samples, 1)
         self.steps = _count("steps", steps, 1)
         self.repair_from = _count("repair_from", repair_from, 0) if self.points else 0
@@ -96,7 +103,8 @@ class Hybrid:
 
     @classmethod
     def from_checkpoint(cls, path, map_location="cpu", precision: str = "auto", **kwargs) -> "Hybrid":
-        """A hybrid around ``Planner.from_checkpoint(path)``; kwargs go to ``Hybrid``."""
+        """A hybrid around ``Planner.from_checkpoint(path)``; kwargs go to ``Hybrid`` (samples and
+        steps left out come from the checkpoint: its ``hybrid_samples``, its objective's steps)."""
         from ..planner import Planner
         return cls(Planner.from_checkpoint(path, map_location=map_location, precision=precision), **kwargs)
 

@@ -30,6 +30,7 @@ ALLOWED = {
     ("--envs", "couplings"): "default 0-59: couplings are built on training environments",
     ("--pairs", "couplings"): "default 200: each environment's training pairs, not held-out queries",
     ("--steps", "evaluate"): "a string: a comma-separated list of step counts, one results file each",
+    ("--steps", "compare-planners"): "default none: the hybrid plans with the checkpoint's own steps",
     ("--seeds", "compare"): "a switch (the results are seeds of one configuration); sweep --seeds N counts",
 }
 # commands that write but have no --out -> why (docs/cli.md, "Outputs")

@@ -12,6 +12,7 @@ data:
 model:
   name: reduced_local_reflow
   init_from: checkpoints/best_cpu.ckpt
+  hybrid_samples: 4        # Hybrid.from_checkpoint on the student: 4 samples x its 2 steps
   objective:
     class_path: lit_symplan.objectives.Reflow
     init_args: {steps: 2, prior_std: 0.2, prior_modes: 8}
