@@ -8,12 +8,14 @@
     evaluate --recheck DIR/results.npz      re-verify every free flag with the benchmark's rho,
                                             spacing and scenes (a file claiming others is refused)
     evaluate --domain rigid --planner geodesic|expert   the rigid body's classical planners
+    evaluate --domain arm --planner straight|chomp|expert   the Panda's (docs/arm.md)
 
 Every run goes through the one protocol (``eval.protocol``) in its state space: a checkpoint's
 own (the rigid body's poses, ``SE3Poses``: its held-out problems and the swept-body check,
-without ``--domain``), else ``--domain`` (point mass by default), whose classical planners
-``planners.planners_for`` names (rigid: ``geodesic``, the floor, and ``expert``, the SE(3)
-expert with ``--max-iterations`` / ``--timeout``).
+without ``--domain``; the arm's joint angles, ``ArmJoints``), else ``--domain`` (point mass by
+default), whose classical planners ``planners.planners_for`` names (rigid: ``geodesic``, the
+floor, and ``expert``, the SE(3) expert; arm: ``straight``, ``chomp`` and ``expert``, the
+joint-space expert; both experts with ``--max-iterations`` / ``--timeout``).
 
 Writes DIR/results.npz (DIR: --out, default outputs/<cell or planner name>; results.py schema)
 and DIR/metrics.json (metrics.summarize plus the floors on the same problems, the run's
@@ -107,9 +109,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--domain", choices=DOMAINS, default=None,
                     help="which benchmark --planner runs on (a checkpoint's is its own state space)")
     ap.add_argument("--max-iterations", type=int, default=MAX_ITERATIONS,
-                    help="rigid expert: RRT-Connect iterations per call (the budget)")
+                    help="rigid / arm expert: RRT-Connect iterations per call (the budget)")
     ap.add_argument("--timeout", type=float, default=SAFETY_TIMEOUT,
-                    help="rigid expert: wall-clock safety net per RRT-Connect call, seconds")
+                    help="rigid / arm expert: wall-clock safety net per RRT-Connect call, seconds")
     ap.add_argument("--no-progress", action="store_true", help="no progress bars (they go to stderr)")
     add_guidance_args(ap)
     add_hybrid_args(ap)
@@ -278,7 +280,7 @@ def _run_classical(args, planner, space, problems, scenes, steps, steps_list) ->
     if args.planner not in known:
         raise ValueError(f"unknown planner {args.planner!r} for {space!r}; choose from {sorted(known)}")
     budget = {"max_iterations": args.max_iterations, "timeout": args.timeout}
-    planner = known[args.planner](**budget) if args.planner == "expert" and space.name == "se3" else \
+    planner = known[args.planner](**budget) if args.planner == "expert" and space.name != "r3" else \
         known[args.planner]()
     samples = 1 if args.samples is None else args.samples
     d = evaluate_classical(planner, problems, scenes, samples=samples, seed=args.seed,

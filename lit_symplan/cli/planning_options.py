@@ -4,7 +4,7 @@
     --guidance-weight W [--guidance-schedule constant|linear|quadratic|decreasing]
         [--guidance-margin M] [--guidance-final-steps F] [--guidance-smoothing S]   (objectives/guidance.py)
     --hybrid-samples N --hybrid-select shortest|clearance --hybrid-repair K   (planners/hybrid.py)
-    --domain pointmass|rigid   the state space of a run without a checkpoint (``space_from_args``)
+    --domain pointmass|rigid|arm   the state space of a run without a checkpoint (``space_from_args``)
 """
 
 from __future__ import annotations
@@ -117,14 +117,14 @@ def hybrid_from_args(sampler, args, guidance, steps: int | None = None):
     )
 
 
-DOMAINS = ("pointmass", "rigid")       # --domain: the benchmark a run without a checkpoint plans on
+DOMAINS = ("pointmass", "rigid", "arm")    # --domain: the benchmark a run without a checkpoint plans on
 
 
 def space_from_args(args, planner=None):
     """The state space of a run: the checkpoint's (``planner.space``), else ``--domain``'s (the
     point mass by default); ValueError when --domain names another space than the checkpoint's."""
-    from ..geometry import Euclidean3, SE3Poses
-    named = dict(zip(DOMAINS, (Euclidean3(), SE3Poses())))
+    from ..geometry import ArmJoints, Euclidean3, SE3Poses
+    named = dict(zip(DOMAINS, (Euclidean3(), SE3Poses(), ArmJoints())))
     domain = getattr(args, "domain", None)
     if planner is None:
         return named[domain or "pointmass"]

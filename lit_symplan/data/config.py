@@ -2,8 +2,10 @@
 
 Keys (everything else is an error naming the unknown key)::
 
-    space: r3                    # r3: the point mass; se3: the rigid L body (pose shards), see
-                                 # data.expert_data; with se3 the planner plans poses (RigidExpert)
+    space: r3                    # r3: the point mass; se3: the rigid L body (pose shards); panda:
+                                 # the Franka Panda's joint angles on the tabletop (arm shards), see
+                                 # data.expert_data; the planner plans in that space (RigidExpert,
+                                 # ArmExpert)
     seed: 0                      # planner randomness: pair p of env e uses rng(seed, e, p)
     splits:                      # split name -> environment range ('0-249' or a list of ints);
                                  # held-out envs 250..299 only in a split named 'heldout'
@@ -18,7 +20,9 @@ Keys (everything else is an error naming the unknown key)::
       class_path: lit_symplan.planners.Expert
       init_args:                 # nested {class_path, init_args} values are instantiated too
         rrt: {class_path: lit_symplan.planners.RRTConnect, init_args: {max_iterations: 100000}}
-    scene: {n_spheres: 20, n_boxes: 20, seed: 0, size_scale: 1.0}   # benchmark.make_scene
+    scene: {n_spheres: 20, n_boxes: 20, seed: 0, size_scale: 1.0}   # the space's scenes (ExpertData.scene):
+                                 # benchmark.make_scene; panda: make_tabletop_scene (n_boxes on the
+                                 # table, the table besides; default 35 spheres, 6 boxes)
     out: data/cpu                # default output dir (CLI --out overrides)
     workers: null                # local processes; null = all cores (CLI --workers overrides)
     backend: local               # local | ray (CLI --backend overrides)
@@ -42,14 +46,13 @@ from typing import Any
 
 from ..benchmark import parse_env_range
 from ..constants import HELDOUT_ENVS, N_ENVS
-from .expert_data import EXPERT_DATA, ExpertData, PointMassData, expert_data
+from .expert_data import EXPERT_DATA, SCENE_DEFAULTS, ExpertData, PointMassData, expert_data
 
 HELDOUT_SPLIT = "heldout"   # the one split that may (and must only) hold environments 250..299
 
 BACKENDS = ("local", "ray")
 DATA_KEYS = ("space", "seed", "splits", "pairs_per_env", "runs_per_pair", "reversals", "min_valid_runs",
              "planner", "scene")
-SCENE_DEFAULTS = {"n_spheres": 20, "n_boxes": 20, "seed": 0, "size_scale": 1.0}
 
 
 @dataclass
@@ -142,8 +145,6 @@ class GenerateConfig:
             if not isinstance(raw["reversals"], bool):
                 raise ValueError(f"{source}: 'reversals' must be true or false, got {raw['reversals']!r}")
             kw["reversals"] = raw["reversals"]
-        if "scene" in raw:
-            kw["scene"] = _parse_scene(raw["scene"], source)
         if "space" in raw:
             if not isinstance(raw["space"], str):
                 raise ValueError(f"{source}: 'space' must be one of {sorted(EXPERT_DATA)}, got "
@@ -153,6 +154,12 @@ class GenerateConfig:
             except ValueError as exc:
                 raise ValueError(f"{source}: {exc}") from None
             kw["space"] = raw["space"]
+        data = expert_data(kw.get("space", PointMassData.name))
+        kw["scene"] = _parse_scene(raw.get("scene", {}), source, data.scene_defaults())
+        try:
+            data.check_scene(kw["scene"])
+        except ValueError as exc:
+            raise ValueError(f"{source}: {exc}") from None
         if "backend" in raw:
             kw["backend"] = _backend(raw["backend"], source)
         for k in ("out", "ray_address"):
@@ -323,13 +330,14 @@ def _parse_planner(raw, source) -> dict:
     raise ValueError(f"{source}: 'planner' must be a registry name or {{class_path, init_args}}, got {raw!r}")
 
 
-def _parse_scene(raw, source) -> dict:
+def _parse_scene(raw, source, defaults: dict) -> dict:
+    """The ``scene`` keys over the space's ``defaults`` (``ExpertData.scene_defaults``)."""
     if not isinstance(raw, dict):
         raise ValueError(f"{source}: 'scene' must be a mapping, got {raw!r}")
-    unknown = sorted(set(raw) - set(SCENE_DEFAULTS))
+    unknown = sorted(set(raw) - set(defaults))
     if unknown:
-        raise ValueError(f"{source}: unknown scene key(s) {unknown}; known: {sorted(SCENE_DEFAULTS)}")
-    out = dict(SCENE_DEFAULTS)
+        raise ValueError(f"{source}: unknown scene key(s) {unknown}; known: {sorted(defaults)}")
+    out = dict(defaults)
     for k in ("n_spheres", "n_boxes", "seed"):
         if k in raw:
             out[k] = _int(raw[k], f"scene.{k}", 0, source)

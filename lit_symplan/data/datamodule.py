@@ -1,8 +1,8 @@
 """Expert shards as a LightningDataModule: (environment, pair, path) triples, scenes gathered per batch.
 
-Either shard type: point-mass shards give paths (B, 64, 3), pose shards (``expert_data``,
-``state_space`` "se3") pose paths (B, 64, 7) from ``paths_pose``; ``space_name`` says which,
-and one module never mixes them.
+Every shard type: point-mass shards give paths (B, 64, 3), pose shards (``expert_data``,
+``state_space`` "se3") pose paths (B, 64, 7) from ``paths_pose``, arm shards (``state_space``
+"panda") joint paths (B, 64, 7); ``space_name`` says which, and one module never mixes them.
 
 Environments 250..299 are held out and are only read by ``test``. Training uses
 the first ``train_envs`` shards with env < 250 that are not validation environments;
@@ -167,7 +167,7 @@ def cache_is_fresh(shard: Path, cache_dir: Path, env: int, sha256: str | None = 
 class ExpertPaths(Dataset):
     """(env, row, path) triples over memory-mapped float32 path arrays.
 
-    files[k]: the ``.npy`` cache of local environment k, shape (R_k, M_k, 64, 3) (a row is a
+    files[k]: the ``.npy`` cache of local environment k, shape (R_k, M_k, 64, D) (a row is a
     start-goal pair, a time-reversed pair being its own row). rows[k]: the row indices used;
     counts[k]: how many paths of each used row (its valid runs, capped by paths_per_pair).
     Item i -> (local env index, path (64,3) float32). The memmaps are opened lazily in each
@@ -330,7 +330,7 @@ class ExpertDataModule(pl.LightningDataModule):
                                  f"{str(root)!r}")
         self.test_env_ids = sorted(self.heldout_shards if test_envs is None else {int(e) for e in test_envs})
         self.test_set = None
-        self.space_name: Optional[str] = None    # "r3" or "se3", read off the shards by setup
+        self.space_name: Optional[str] = None    # "r3", "se3" or "panda", read off the shards by setup
         self._checked: dict[int, tuple] = {}      # env -> file stamps when this process last hashed it
         self._ready = False
 
@@ -402,7 +402,7 @@ class ExpertDataModule(pl.LightningDataModule):
                 spaces.add(str(z["space"]) if "space" in z.files else "r3")   # caches before poses: r3
         spaces |= {self.space_name} - {None}          # the test split must match the training one
         if len(spaces) > 1:
-            raise ValueError(f"data root {str(self.root)!r} mixes point-mass and rigid-body shards")
+            raise ValueError(f"data root {str(self.root)!r} mixes shards of state spaces {sorted(spaces)}")
         self.space_name = spaces.pop()
         return Scene.stack(scenes).to_torch(dtype=torch.float32)              # (E, ...) padded
 

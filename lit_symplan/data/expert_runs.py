@@ -1,7 +1,8 @@
 """One unit of generation work: the expert runs of a chunk of start-goal pairs of one env.
 
-Every state space runs through here; what differs (the pairs, the dense check, D = 3 for the
-point mass or 7 for poses) comes from the config's ``ExpertData`` (``data.expert_data``).
+Every state space runs through here; what differs (the scene, the pairs, the dense check, D = 3
+for the point mass or 7 for poses and joint angles) comes from the config's ``ExpertData``
+(``data.expert_data``).
 For pair p of environment e (``expert_data.pairs(e, P, ...)[p]``) the planner is run
 ``runs_per_pair`` times with one generator ``np.random.default_rng([seed, e, p, PAIR_STREAM])``,
 so a pair's paths depend on (config, e, p) alone, never on the worker, the chunking or the
@@ -12,7 +13,8 @@ order in which work is done. Every returned path is filtered before it is stored
                    the space's dense-check clearance >= 0, for x and reversed x
 
 (``ExpertData.clearance``: sdf - rho along the polyline resampled at 0.01 for the point mass,
-the five body spheres along the SE(3) geodesics for poses; both directions are checked so that
+the five body spheres along the SE(3) geodesics for poses, the arm's sphere cover along the
+joint-space segments, negative outside the joint limits; both directions are checked so that
 ``--verify`` on the stored reversal can never disagree by a rounding of the sample points).
 A run that fails any test counts as a failure under a reason; it is never retried. A pair
 keeps its V valid runs when V >= min_valid_runs and is dropped (and counted) otherwise.
@@ -34,7 +36,6 @@ from pathlib import Path
 
 import numpy as np
 
-from ..benchmark import make_scene
 from ..constants import N_WAYPOINTS
 from ..planners.base import PlanResult
 from .config import GenerateConfig, build_planner
@@ -59,9 +60,9 @@ def pair_rng(seed: int, env: int, pair: int) -> np.random.Generator:
 
 
 def env_scene(cfg: GenerateConfig, env: int):
-    sc = cfg.scene
-    return make_scene(env, n_spheres=sc["n_spheres"], n_boxes=sc["n_boxes"], seed=sc["seed"],
-                      size_scale=sc["size_scale"])
+    """The scene env's data is planned in: the space's (``ExpertData.scene``; the PointMass3D
+    scene, or the arm's tabletop) for the config's ``scene`` keys."""
+    return cfg.expert_data.scene(env, cfg.scene)
 
 
 def env_scene_and_pairs(cfg: GenerateConfig, env: int):

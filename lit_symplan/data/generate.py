@@ -9,7 +9,8 @@ M = ``runs_per_pair`` paths per row::
 
     start (R, 3), goal (R, 3)          every path of row r runs start[r] -> goal[r]
     paths (R, M, 64, 3)                world-frame waypoints (positions), float64
-    (pose shards, ``space: se3``: also start_pose, goal_pose, paths_pose ... 7; see expert_data)
+    (pose shards, ``space: se3``: also start_pose, goal_pose, paths_pose ... 7; arm shards,
+    ``space: panda``: start, goal, paths hold the 7 joint angles; see expert_data)
     n_valid (R,)                       paths[r, :n_valid[r]] are distinct runs; later entries
                                        repeat them cyclically (failed runs are padding)
     pair_index (R,)                    which training pair (``training_pairs(env, P)[k]``)

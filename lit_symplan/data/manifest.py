@@ -3,8 +3,9 @@
 Top-level keys::
 
     format              "lit_symplan-expert-v1"
-    state_space         "r3" (point mass) or "se3" (poses), the config's ``space``
-    generator_version   lit_symplan.benchmark.GENERATOR_VERSION (the scenes' generator)
+    state_space         "r3" (point mass), "se3" (poses) or "panda" (arm joints), the config's ``space``
+    generator_version   the scenes' generator (``ExpertData.generator_version``:
+                        lit_symplan.benchmark.GENERATOR_VERSION, the arm's tabletop one)
     config, config_hash the full config and the hash of the keys that determine the data
     seeds               how every random draw is seeded (planner, scenes, pairs)
     layout              the shard layout (rows, reversals, padding), see ``layout()``
@@ -27,7 +28,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .. import __version__
-from ..benchmark import GENERATOR_VERSION
 from .config import GenerateConfig
 from .expert_runs import PAIR_STREAM
 from .shards import atomic_write_json, sha256_file, shard_name  # noqa: F401 - sha256_file re-exported
@@ -63,13 +63,14 @@ def seeds(cfg: GenerateConfig) -> dict:
         "planner_rng": f"numpy.random.default_rng([seed, env, pair, {PAIR_STREAM}]), one per pair, "
                        "shared by that pair's runs in order",
         "pairs": cfg.expert_data.pairs_doc,
-        "scene": "lit_symplan.benchmark.make_scene(env, **config.scene)",
+        "scene": cfg.expert_data.scene_doc,
     }
 
 
 def new_manifest(cfg: GenerateConfig) -> dict:
-    return {"format": FORMAT, "state_space": cfg.space, "generator_version": GENERATOR_VERSION,
-            "lit_symplan_version": __version__, "config": cfg.as_dict(), "config_hash": cfg.config_hash(),
+    return {"format": FORMAT, "state_space": cfg.space,
+            "generator_version": cfg.expert_data.generator_version, "lit_symplan_version": __version__,
+            "config": cfg.as_dict(), "config_hash": cfg.config_hash(),
             "seeds": seeds(cfg),
             "layout": layout(cfg), "splits": {k: list(v) for k, v in cfg.splits.items()},
             "envs": {}, "chunks": {}, "counts": {}, "wall_seconds": 0.0, "complete": False}

@@ -1,7 +1,8 @@
 """Expert shards: one ``env_XXXX.npz`` per environment, plain numpy, written atomically.
 
-A shard holds the scene keys (``geometry.scene.SCENE_KEYS``) plus ``start (P,3)``, ``goal (P,3)``,
-``paths (P,M,64,3)`` and ``env_index ()``. Writes go to a temp file in the same directory,
+A shard holds the scene keys (``geometry.scene.SCENE_KEYS``) plus ``start (P,D)``, ``goal (P,D)``,
+``paths (P,M,64,D)`` and ``env_index ()``, D = 3 (positions; a pose shard's reference points) or
+7 (an arm shard's joint angles, ``data.expert_data``). Writes go to a temp file in the same directory,
 are fsync'd, then renamed, so a shard is either complete or absent: an interrupted run
 loses nothing and a rerun resumes by skipping shards that load cleanly.
 
@@ -85,8 +86,9 @@ def save_shard(path, scene: Scene, start, goal, paths, env_index: int, **extra) 
     s = scene.to_numpy()
     start, goal = np.asarray(start, np.float64), np.asarray(goal, np.float64)
     paths = np.asarray(paths, np.float64)
-    if paths.ndim != 4 or paths.shape[0] != start.shape[0] or paths.shape[-1] != 3:
-        raise ValueError(f"paths must be (P, M, 64, 3) matching start (P, 3); got {paths.shape} and "
+    if paths.ndim != 4 or start.ndim != 2 or paths.shape[0] != start.shape[0] or \
+            paths.shape[-1] != start.shape[-1]:
+        raise ValueError(f"paths must be (P, M, 64, D) matching start (P, D); got {paths.shape} and "
                          f"{start.shape}")
     arrays = {k: getattr(s, k) for k in SCENE_KEYS}
     arrays.update(start=start, goal=goal, paths=paths, env_index=np.int64(env_index))

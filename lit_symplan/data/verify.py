@@ -6,11 +6,13 @@ For every shard ``env_XXXX.npz`` under DIR (those the manifest lists, plus any o
   matches its name, and its sha256 / config hash match the manifest;
 * the manifest exists and records it as finished: a shard it does not vouch for is a problem
   (``generate`` regenerates such an env and compares before it records it);
-* its scene equals ``make_scene(env, **config.scene)`` (float64, exactly);
+* its scene equals the one its space builds (``ExpertData.scene(env, config.scene)``:
+  ``make_scene``, or the arm's tabletop; float64, exactly);
 * every path p of row r has |p_0 - start_r|_inf, |p_63 - goal_r|_inf <= ENDPOINT_ATOL (full
   states: poses for a pose shard);
 * every path is free by its space's dense check (``ExpertData.clearance``: the point at
-  rho, or the five body spheres, along the path resampled at 0.01), padding repeats included.
+  rho, the five body spheres, or the arm's sphere cover (inside its joint limits), along the
+  path resampled at 0.01), padding repeats included.
 
 The report counts shards, paths, failures; ``ok`` is False when any check fails.
 """
@@ -22,10 +24,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..benchmark import make_scene
 from ..constants import ROBOT_RADIUS, SPACING
 from ..geometry.scene import SCENE_KEYS
-from .expert_data import shard_space
+from .expert_data import PointMassData, expert_data, shard_space
 from .expert_runs import ENDPOINT_ATOL
 from .generate import GENERATED_KEYS
 from .manifest import read_manifest, sha256_file
@@ -92,9 +93,15 @@ def _check_shard(path: Path, env: int, man: dict | None, rep: VerifyReport) -> N
         if "config_hash" in d and str(d["config_hash"]) != man["config_hash"]:
             rep.problems.append(f"shard {path} has config hash {d['config_hash']}, manifest "
                                 f"{man['config_hash']}")
-        ref = make_scene(env, **man["config"]["scene"])
-        if not all(np.array_equal(getattr(ref, k), d[k]) for k in SCENE_KEYS):
-            rep.problems.append(f"shard {path} holds a scene that differs from make_scene({env})")
+        try:
+            data = expert_data(man.get("state_space", PointMassData.name))
+        except ValueError as exc:
+            rep.problems.append(f"manifest of {path.parent}: {exc}")
+        else:
+            ref = data.scene(env, man["config"]["scene"])
+            if not all(np.array_equal(getattr(ref, k), d[k]) for k in SCENE_KEYS):
+                rep.problems.append(f"shard {path} holds a scene that differs from its {data.name} "
+                                    f"benchmark scene of env {env}")
     try:
         space = shard_space(d)
         start, goal, paths = space.states(d, path)                         # (R,D), (R,D), (R,M,64,D)

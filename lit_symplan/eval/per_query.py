@@ -6,7 +6,8 @@
 
 ``d`` is a results mapping (results.py) and ``infos`` the ``PlanResult.info`` per query that
 ``evaluate_classical(..., infos=[])`` collects. Length, clearance and roughness are those of the
-first sample of each query (``planners.quality`` on the positions, a pose's reference point;
+first sample of each query (``planners.quality`` on the space's path coordinates: the positions,
+a pose's reference point, or the arm's joint angles;
 clearance is the results file's dense one).
 """
 from __future__ import annotations
@@ -15,11 +16,11 @@ import numpy as np
 
 from ..planners.hybrid import STAGES
 from ..planners.quality import path_length, path_roughness
-from .results import positions
+from .results import path_coordinates
 
 
 def records(d, infos=None) -> list[dict]:
-    x = positions(np.asarray(d["samples"], np.float64)[:, 0], d)
+    x = path_coordinates(np.asarray(d["samples"], np.float64)[:, 0], d)
     free = np.asarray(d["free"], bool)[:, 0]
     clearance = np.asarray(d["clearance"], np.float64)[:, 0]
     env = np.asarray(d["env_index"])[np.asarray(d["query_env"])]

@@ -42,7 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..constants import HELDOUT_START, N_BOXES, N_ENVS, N_SPHERES, N_WAYPOINTS, ROBOT_RADIUS, SPACING
+from ..constants import HELDOUT_START, N_ENVS, N_WAYPOINTS, ROBOT_RADIUS, SPACING
 from ..data.shards import atomic_write_bytes
 from ..geometry.scene import SCENE_KEYS, Scene
 from ..geometry.spaces import Euclidean3, StateSpace, space_named
@@ -203,8 +203,11 @@ SCENE_ATOL = 1e-9
 
 def check_benchmark(d, name: str = "results") -> None:
     """ValueError unless rho and spacing are the benchmark's and each stored scene is the one
-    ``make_scene(env_index, n_spheres, n_boxes)`` rebuilds (counts = the clutter setting)."""
-    from ..benchmark import make_scene
+    the file's state space rebuilds for its env_index and obstacle counts (the clutter setting):
+    ``benchmark.streams.scene_for`` on the space's ``layout`` of the counts (the PointMass3D
+    scenes of the point mass and the body, the arm's tabletop)."""
+    from ..benchmark.streams import problems_of, scene_for
+    space = results_space(d)
     for key, want in (("robot_radius", ROBOT_RADIUS), ("spacing", SPACING)):
         got = float(np.asarray(d[key]))
         if not abs(got - want) <= 1e-12:
@@ -220,7 +223,7 @@ def check_benchmark(d, name: str = "results") -> None:
               "box_half_extents": "box_count", "box_rotations": "box_count"}
     for i, e in enumerate(envs.tolist()):
         ns, nb = int(stored.sphere_count[i]), int(stored.box_count[i])
-        ref = make_scene(int(e), n_spheres=ns, n_boxes=nb)
+        ref = scene_for(space, int(e), **problems_of(space).layout(ns, nb))
         for k in SCENE_KEYS:
             n = ns if counts[k] == "sphere_count" else nb
             got, want = np.asarray(getattr(stored, k)[i][:n], np.float64), np.asarray(getattr(ref, k),
@@ -273,6 +276,12 @@ def positions(x, d) -> np.ndarray:
     return np.asarray(results_space(d).position(np.asarray(x, np.float64)))
 
 
+def path_coordinates(x, d) -> np.ndarray:
+    """What length and roughness of states x (..., D) of results mapping d are measured on
+    (``StateSpace.path_coordinates``: the positions; the arm's joint angles)."""
+    return np.asarray(results_space(d).path_coordinates(np.asarray(x, np.float64)))
+
+
 def on_heldout_protocol(d) -> bool:
     """Whether a (checked) results mapping holds problems of the paper's held-out protocol in
     its own state space: held-out environments only, at the paper's clutter; the problems the
@@ -280,9 +289,10 @@ def on_heldout_protocol(d) -> bool:
     hold only a results.npz; ``eval.runs.on_heldout_problems`` answers the same from a
     metrics.json's config (two files of different spaces are never one comparison:
     ``cli.compare`` refuses them)."""
+    from ..benchmark.streams import problems_of
     envs = np.asarray(d["env_index"])
-    spheres, boxes = np.asarray(d["sphere_count"]), np.asarray(d["box_count"])
-    clutter = np.all(spheres == N_SPHERES) and np.all(boxes == N_BOXES)
+    layout = problems_of(results_space(d)).layout      # {} for the space's own (the paper's) layout
+    clutter = all(not layout(int(ns), int(nb)) for ns, nb in zip(d["sphere_count"], d["box_count"]))
     return bool(len(envs) and np.all(envs >= HELDOUT_START) and clutter)
 
 

@@ -1,7 +1,7 @@
 """Shape statistics of sampled paths: how they fail, beside the free rate.
 
     roughness   mean |x_{i+1} - 2 x_i + x_{i-1}| over interior waypoints and coordinates
-    length      polyline length / |g - s|
+    length      polyline length / |g - s| (on ``StateSpace.path_coordinates``)
     clearance   mean over samples of the minimum clearance (the results file's own)
 
 The expert's paths read roughness 0.0014 and length 1.28 on held-out problems; a sampler that
@@ -16,10 +16,10 @@ from ..planners.quality import path_length, path_roughness
 
 
 def shape_stats(samples: np.ndarray, start: np.ndarray, goal: np.ndarray, clearance: np.ndarray) -> dict:
-    """samples (Q, K, N, 3), start/goal (Q, 3), clearance (Q, K) -> the three numbers above."""
+    """samples (Q, K, N, c), start/goal (Q, c), clearance (Q, K) -> the three numbers above."""
     x = np.asarray(samples, np.float64)
-    if x.ndim != 4 or x.shape[-1] != 3:
-        raise ValueError(f"samples must be (Q, K, N, 3), got {x.shape}")
+    if x.ndim != 4 or np.shape(start)[-1] != x.shape[-1]:
+        raise ValueError(f"samples must be (Q, K, N, c) with start (Q, c), got {x.shape}, {np.shape(start)}")
     length = path_length(x)
     chord = np.linalg.norm(np.asarray(goal) - np.asarray(start), axis=-1)[:, None]
     return {"roughness": float(path_roughness(x).mean()), "length_ratio": float((length / chord).mean()),
@@ -27,8 +27,9 @@ def shape_stats(samples: np.ndarray, start: np.ndarray, goal: np.ndarray, cleara
 
 
 def results_shape(d) -> dict:
-    """shape_stats of a results mapping (results.py schema), on the positions (a pose's
-    reference point): the same three numbers for every state space."""
-    from .results import positions
-    return shape_stats(positions(d["samples"], d), positions(d["start"], d), positions(d["goal"], d),
-                       d["clearance"])
+    """shape_stats of a results mapping (results.py schema), on the space's path coordinates
+    (``StateSpace.path_coordinates``: the positions, a pose's reference point; the arm's joint
+    angles): the same three numbers for every state space."""
+    from .results import path_coordinates
+    x = (path_coordinates(d[k], d) for k in ("samples", "start", "goal"))
+    return shape_stats(*x, d["clearance"])

@@ -12,9 +12,10 @@ and the group action of a rigid motion T = (Q, tau) of the workspace: ``act`` on
 
 Evaluation asks the space, never a shape: ``clearance(paths (B, N, dim), env (B,), scene)`` is
 the dense check against a stacked scene (negative exactly on collision), ``geodesic`` is the
-trivial floor (``floor_name``), ``expert()`` the classical planner that makes the data and
-is every fallback, ``heldout_problems`` / ``training_pairs`` / ``problem_pairs`` the benchmark's
-problems for this robot. Those reach into benchmark and planners, above geometry, so they are
+trivial floor (``floor_name``), ``path_coordinates`` what a path's length and roughness are
+measured on (positions; the arm's joint angles), ``expert()`` the classical planner that makes
+the data and is every fallback, ``heldout_problems`` / ``training_pairs`` / ``problem_pairs`` the
+benchmark's problems for this robot. Those reach into benchmark and planners, above geometry, so they are
 imported when called.
 
     Euclidean3   the point mass: x = p in R^3, tangent = velocity (3)
@@ -96,6 +97,11 @@ class StateSpace:
 
     def position(self, x: torch.Tensor) -> torch.Tensor:
         return x[..., :3]
+
+    def path_coordinates(self, x):
+        """The coordinates (..., c) in which a path's length and roughness are measured
+        (``eval.shape``, ``planners.quality``): the workspace position (a pose's reference point)."""
+        return self.position(x)
 
     def act(self, Q: torch.Tensor, tau: torch.Tensor, x: torch.Tensor) -> torch.Tensor:
         """T = (Q (B,3,3), tau (B,3)) on states (B, ..., dim)."""
@@ -283,6 +289,10 @@ class ArmJoints(StateSpace):
 
     def position(self, x):
         raise ValueError("ArmJoints states are joint angles: they have no workspace position")
+
+    def path_coordinates(self, x):
+        """Length and roughness of an arm path are measured on its joint angles (rad)."""
+        return x
 
     @staticmethod
     def yaw(Q: torch.Tensor, tau: torch.Tensor, atol: float = 1e-9) -> torch.Tensor:

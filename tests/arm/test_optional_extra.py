@@ -1,4 +1,5 @@
-"""Without the 'arm' extra the package imports, the other spaces work, and the arm says what is missing."""
+"""Without the 'arm' extra the package imports, the other spaces work (an arm data config parses), and
+the arm says what is missing when it is used."""
 import subprocess
 import sys
 
@@ -9,13 +10,18 @@ sys.modules['pybullet'] = None
 sys.modules['pybullet_data'] = None
 import lit_symplan, lit_symplan.geometry.spaces as s, lit_symplan.planners, lit_symplan.eval.protocol
 from lit_symplan.benchmark.streams import heldout_problems_for
+from lit_symplan.data.config import GenerateConfig
 arm = s.space_named('panda')
 assert s.space_named('r3').dim == 3
-try:
-    heldout_problems_for(arm, [250], 1, 0)
-except ImportError as e:
-    assert "arm" in str(e), e
-    print("ok")
+cfg = GenerateConfig.from_dict({'space': 'panda', 'splits': {'train': [0]}, 'planner': {'class_path': 'a.B'}})
+assert cfg.expert_data.name == 'panda' and cfg.scene['n_spheres'] == 35    # the arm's data, not yet used
+for use in (lambda: heldout_problems_for(arm, [250], 1, 0), cfg.config_hash):
+    try:
+        use()
+        raise AssertionError("the arm ran without its extra")
+    except ImportError as e:
+        assert "arm" in str(e), e
+print("ok")
 """
 
 

@@ -145,7 +145,7 @@ def test_the_old_rigid_format_is_told_the_new_one():
 
 
 def test_bad_space_is_one_line():
-    with pytest.raises(ValueError, match=r"unknown state space 'so3'; known: \['r3', 'se3'\]"):
+    with pytest.raises(ValueError, match=r"unknown state space 'so3'; known: \['panda', 'r3', 'se3'\]"):
         rigid_config(space="so3")
 
 
