@@ -18,7 +18,7 @@ def test_our_classes_pass(cp):
 
 @pytest.mark.parametrize("cp,names", [
     ("lit_symplan.models.tcn.nn.Linear", "torch.nn.modules.linear.Linear"),   # tcn imports torch.nn as nn
-    ("lit_symplan.lightning.config.Path", "pathlib"),                         # config imports Path
+    ("lit_symplan.lightning.checkpoint.Path", "pathlib"),                     # checkpoint imports Path
     ("lit_symplan.lightning.config.yaml.safe_load", "function"),              # not even a class
     ("lit_symplan.frames.Nope", "no such attribute"),
     ("lit_symplan.nope.Thing", "no such attribute"),
