@@ -42,3 +42,11 @@ def test_hybrid_samples_is_checked():
     with pytest.raises(ValueError, match="hybrid_samples"):            # the config's type check
         build_module({**cfg, "hybrid_samples": 2.5})
     assert build_module({**cfg, "hybrid_samples": 3}).hparams["hybrid_samples"] == 3     # control
+
+
+def test_the_shipped_fast_checkpoint_plans_with_four_samples_of_two_steps():
+    from lit_symplan import shipped_checkpoint
+    from lit_symplan.objectives import Reflow
+    hybrid = Hybrid.from_checkpoint(shipped_checkpoint("fast_cpu"))
+    assert (hybrid.samples, hybrid.steps) == (4, 2)
+    assert isinstance(hybrid.sampler.objective, Reflow) and hybrid.sampler.name == "reduced_local_reflow"
