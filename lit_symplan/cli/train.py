@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 import warnings
 from pathlib import Path
 from typing import Any
@@ -282,7 +283,18 @@ def main(argv: list[str], command: str = "fit") -> int:
         raise ValueError(f"unknown training command {command!r} (one of {', '.join(SUBCOMMANDS)})")
     argv = resolve_config_args(list(argv))
     try:
+        from lightning.pytorch.utilities.exceptions import SIGTERMException
+    except ImportError:                          # older Lightning: no such exception to tell apart
+        SIGTERMException = ()
+    try:
         cli = make_cli([command, *argv])
+    except SIGTERMException:
+        # Lightning stops a fit on SIGTERM (a preemption, a `kill`) by raising this SystemExit,
+        # whose exit code is 0: the epochs it did not train would pass for a finished run
+        # (``sweep`` would evaluate it). Say so and exit 128 + SIGTERM instead.
+        print(f"error: {command} stopped by SIGTERM before its max_epochs: the last end-of-epoch state is "
+              f"in last.ckpt; resume with --ckpt_path last", file=sys.stderr)
+        return 143
     except argparse.ArgumentError as exc:       # jsonargparse: unknown class, wrong key, bad value
         raise ValueError(f"bad config: {_one_line(exc)}") from None
     except ValueError as exc:                   # a part refused its arguments (data root, val_envs)

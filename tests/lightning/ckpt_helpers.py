@@ -21,3 +21,17 @@ class KillAtStep(pl.Callback):
             import os
             import signal
             os.kill(os.getpid(), signal.SIGKILL)
+
+
+class TermAtStep(pl.Callback):
+    """SIGTERM this process once training reaches ``step`` (a scheduler's preemption at a known
+    point); Lightning's handler stops the fit gracefully."""
+
+    def __init__(self, step: int):
+        self.step = step
+
+    def on_train_batch_end(self, trainer, pl_module, outputs, batch, batch_idx):
+        if trainer.global_step == self.step:
+            import os
+            import signal
+            os.kill(os.getpid(), signal.SIGTERM)

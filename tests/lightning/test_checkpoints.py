@@ -89,6 +89,32 @@ def test_a_second_fit_on_one_checkpoint_directory_is_refused(tiny_shards, tmp_pa
     assert read_holder(ckpts) == {}                                       # and it let go at the end
 
 
+def test_a_fit_stopped_by_sigterm_is_not_reported_finished(tiny_shards, tmp_path):
+    """Lightning returns normally after a SIGTERM (a preemption, a `kill`); fit says it stopped
+    early and exits 143, so a sweep does not evaluate a half-trained model as finished. Control:
+    the same fit untouched exits 0."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+    env = {**os.environ, "OMP_NUM_THREADS": "1",
+           "PYTHONPATH": os.pathsep.join([str(Path(__file__).parent), os.environ.get("PYTHONPATH", "")])}
+
+    def fit(root, *extra):
+        return subprocess.run([sys.executable, "-m", "lit_symplan",
+                               *_args(tiny_shards, root, "v", "--trainer.max_epochs", "3", *extra)],
+                              env=env, capture_output=True, text=True, timeout=600)
+
+    stopped = fit(tmp_path / "term", "--trainer.callbacks+=ckpt_helpers.TermAtStep",
+                  "--trainer.callbacks.step=6")
+    assert stopped.returncode == 143, stopped.stderr[-2000:]
+    err = [line for line in stopped.stderr.splitlines() if line.startswith("error:")]
+    assert len(err) == 1 and "fit stopped by SIGTERM before its max_epochs" in err[0]
+    assert "--ckpt_path last" in err[0]
+    assert _load(tmp_path / "term" / "v" / "checkpoints" / "last.ckpt")["global_step"] == 4   # epoch 0's end
+    assert fit(tmp_path / "ctl").returncode == 0
+
+
 def test_ckpt_path_last_without_a_run_fails_with_one_line(tiny_shards, tmp_path, capsys):
     assert cli_main(_args(tiny_shards, tmp_path, "v", "--trainer.max_epochs", "1", "--ckpt_path",
                           "last")) == 2
