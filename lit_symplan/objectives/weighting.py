@@ -4,9 +4,10 @@
 
 with d the signed distance of the expert waypoint x1_i to the scene. A probe, not the paper's
 loss (alpha = 0 is the paper's uniform weighting). The hypothesis it tests: the fitted model's
-failures are small errors at obstacle edges (docs/experiments/one_environment.md section 3.1: most colliding samples miss by a
-few hundredths), while the loss spends most of its weight on waypoints in open space, where an
-error of the same size costs nothing. Defined for the point mass (positions in R^3) only.
+failures are small errors at obstacle edges (docs/experiments/one_environment.md section 3.1:
+most colliding samples miss by a few hundredths), while the loss spends most of its weight on
+waypoints in open space, where an error of the same size costs nothing. Defined for the point
+mass (positions in R^3) only.
 """
 from __future__ import annotations
 
