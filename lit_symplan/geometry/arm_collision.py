@@ -62,6 +62,30 @@ def sphere_centres(q, parent, static, kind, qindex, axis, held, frame, centre, T
                        + T[f, i, 3])
 
 
+@nb.njit(parallel=True, **_JIT)
+def batch_sphere_centres(Q, parent, static, kind, qindex, axis, held, frame, centre, keep):
+    """Q (M, 7) -> (M, len(keep), 3): the world centres of the cover's spheres ``keep`` at each q."""
+    out = np.empty((Q.shape[0], keep.shape[0], 3))
+    for m in nb.prange(Q.shape[0]):
+        T = np.empty((parent.shape[0], 4, 4))
+        W = np.empty((frame.shape[0], 3))
+        sphere_centres(Q[m], parent, static, kind, qindex, axis, held, frame, centre, T, W)
+        for k in range(keep.shape[0]):
+            out[m, k] = W[keep[k]]
+    return out
+
+
+def moving_sphere_centres(q) -> np.ndarray:
+    """Configurations (..., 7) -> (..., S, 3): the world centres of the S spheres that move with the
+    arm (the fixed base's are left out, as in the scene check). No limit check: frame coordinates
+    (q1 shifted by the base-yaw frame) are numbers, not configurations."""
+    Q = np.ascontiguousarray(np.asarray(q, np.float64).reshape(-1, N_JOINTS))
+    s = panda_spheres()
+    keep = np.flatnonzero(s.moving).astype(np.int64)
+    out = batch_sphere_centres(Q, *panda().kernel_args, s.frame, s.centre, keep)
+    return out.reshape(*np.shape(q)[:-1], len(keep), 3)
+
+
 @nb.njit(**_JIT)
 def config_clearance(q, parent, static, kind, qindex, axis, held, frame, centre, radius, moving, pairs,
                      reach, sc, sr, bc, bh, br, ns, nbx, T, W):

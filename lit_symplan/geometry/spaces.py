@@ -308,6 +308,22 @@ class ArmJoints(StateSpace):
         theta = self.yaw(Q, tau).reshape(Q.shape[0], *([1] * (x.dim() - 1)))
         return torch.cat([x[..., :1] + theta, x[..., 1:]], -1)
 
+    @property
+    def geometry_point_count(self) -> int:
+        """The cover's spheres that move with the arm (37 of 40; loads the URDF on first use)."""
+        from .panda_spheres import panda_spheres
+        return int(panda_spheres().moving.sum())
+
+    def geometry_points(self, x_f):
+        """Frame joint angles (B, N, 7) -> (B, N, S, 3): the moving spheres' centres by forward
+        kinematics (numba, not differentiated: local geometry is an input). In the base-yaw frame
+        q1 is shifted by -theta and the scene turned by Rz(-theta); the base axis is the world z
+        axis, so these centres are the world's turned by the same Rz(-theta): the sdf there is
+        invariant and its gradient turns with the frame."""
+        from .arm_collision import moving_sphere_centres
+        pts = moving_sphere_centres(x_f.detach().cpu().double().numpy())
+        return torch.as_tensor(pts, dtype=x_f.dtype, device=x_f.device)
+
     def random_states(self, generator, positions):
         from .panda import panda
         m = panda()

@@ -48,9 +48,10 @@ def arm_data(tmp_path_factory):
 def checkpoints(arm_data, tmp_path_factory):
     """One optimizer step of each arm cell on the tiny shards -> {cell: last.ckpt}."""
     out = {}
-    for cell in ("world", "base_yaw"):
+    for cell in ("world", "base_yaw", "base_yaw_local"):
         root = tmp_path_factory.mktemp(f"fit_{cell}")
-        args = ["fit", "--config", f"{CELLS}/{cell}.yaml", "--config", f"{CELLS}/scale_tiny.yaml",
+        frame = ["--config", f"{CELLS}/base_yaw.yaml"] if cell.endswith("_local") else []
+        args = ["fit", *frame, "--config", f"{CELLS}/{cell}.yaml", "--config", f"{CELLS}/scale_tiny.yaml",
                 "--data.root", str(arm_data), "--trainer.max_steps", "1",
                 "--trainer.default_root_dir", str(root), *QUIET]
         assert cli(args) == 0
@@ -158,12 +159,16 @@ def test_the_arm_code_enters_the_config_hash(monkeypatch):
     assert cfg.config_hash() != h and isinstance(expert_data("panda"), ArmData)
 
 
-@pytest.mark.parametrize("cell,frame", [("world", "JointWorld"), ("base_yaw", "BaseYaw")])
+@pytest.mark.parametrize("cell,frame", [("world", "JointWorld"), ("base_yaw", "BaseYaw"),
+                                        ("base_yaw_local", "BaseYaw")])
 def test_one_fit_step_per_arm_cell(checkpoints, cell, frame):
     p = Planner.from_checkpoint(checkpoints[cell])
     assert p.name == f"arm_{cell}" and p.space == ArmJoints() and type(p.field.frame).__name__ == frame
     net = p.field.network
     assert (net.cond_dim, net.state_features, net.velocity_dim) == (14, 7, 7)
+    assert net.local_geometry == cell.endswith("_local")
+    # 7 angles + the index, and with local geometry [d, grad d] at the 37 moving spheres
+    assert net.inp.in_channels == 8 + (4 * 37 if net.local_geometry else 0)
 
 
 def test_evaluate_an_arm_checkpoint_and_the_classical_planners(checkpoints, tmp_path, capsys):

@@ -83,3 +83,33 @@ def test_turns_leaving_the_limits_are_caught_in_the_world():
 def test_frames_refuse_other_spaces():
     with pytest.raises(ValueError, match="ArmJoints"):
         BaseYaw(SE3Poses())
+
+
+# ------------------------------------------------------------------------------- local geometry
+def test_geometry_points_are_the_moving_spheres_by_forward_kinematics():
+    """Checked against pytorch_kinematics' frames and the cover's own offsets, not our kernel."""
+    from lit_symplan.geometry.panda_spheres import panda_spheres
+    x, *_ = task(2)
+    pts = ARM.geometry_points(x)                                               # (B, 16, S, 3)
+    sph = panda_spheres()
+    keep = np.flatnonzero(sph.moving)
+    assert ARM.geometry_point_count == len(keep) == pts.shape[2]
+    frames = panda().fk_torch(x.reshape(-1, 7))                                # (M, F, 4, 4)
+    T = frames[:, sph.frame[keep]]                                             # (M, S, 4, 4)
+    c = torch.as_tensor(sph.centre[keep], dtype=T.dtype)
+    want = (T[..., :3, :3] @ c[..., None])[..., 0] + T[..., :3, 3]
+    assert torch.allclose(pts.reshape(want.shape), want, atol=1e-9)
+
+
+@pytest.mark.parametrize("frame,equivariant", [(BaseYaw(), True), (JointWorld(), False)])
+def test_local_geometry_is_invariant_under_base_turns_in_the_base_yaw_frame(frame, equivariant):
+    from lit_symplan.models.local_geometry import local_geometry_dim, local_geometry_features
+    x, scene, s, g, _ = task(3)
+    x2, scene2, s2, g2 = turned(0.7, x, scene, s, g)
+    f1, f2 = (local_geometry_features(xf, sf, ARM) for xf, sf, _ in
+              (frame.to_frame(x, scene, s, g), frame.to_frame(x2, scene2, s2, g2)))
+    assert f1.shape == (3, 16, local_geometry_dim(ARM)) == (3, 16, 4 * ARM.geometry_point_count)
+    d1, d2 = f1[..., 0::4], f2[..., 0::4]
+    assert torch.allclose(d1, d2, atol=1e-9)          # the sdf at the spheres: the same in any frame
+    err = (f2 - f1).abs().max().item()                # the gradients: equal only in the turning frame
+    assert (err < 1e-9) if equivariant else (err > 1e-3)
