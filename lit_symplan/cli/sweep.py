@@ -114,7 +114,8 @@ def _variants(grid: dict) -> list[tuple[str, list, dict]]:
 
 
 def _evaluate_cmd(py: str, out: Path, cell: str, options: dict, tags: dict) -> list:
-    cmd = [py, "-m", "lit_symplan", "evaluate", "--out", str(out), "--cell", cell]
+    # a cell under a state space's folder (rigid/world) is named as its model is (rigid_world)
+    cmd = [py, "-m", "lit_symplan", "evaluate", "--out", str(out), "--cell", cell.replace("/", "_")]
     options = dict(options)
     given = options.pop("tag", None)
     given = [given] if isinstance(given, str) else list(given or [])
@@ -134,6 +135,7 @@ def run_identity_args(cell: str, suffix: str, seed: int, scale_path: str | None)
     """The W&B name and group fit would give the run itself (lightning/wandb_run.py), with the
     varied values in the cell: name <cell><suffix>-<scale>-s<seed>, group <cell><suffix>."""
     scale = Path(scale_path).stem if scale_path else "base"
+    cell = cell.replace("/", "_")                         # rigid/world -> rigid_world, its model's name
     return [f"--run.scale={scale}", f"--run.name={cell}{suffix}-{scale}-s{seed}",
             f"--run.group={cell}{suffix}"]
 

@@ -50,8 +50,7 @@ def checkpoints(arm_data, tmp_path_factory):
     out = {}
     for cell in ("world", "base_yaw", "base_yaw_local"):
         root = tmp_path_factory.mktemp(f"fit_{cell}")
-        frame = ["--config", f"{CELLS}/base_yaw.yaml"] if cell.endswith("_local") else []
-        args = ["fit", *frame, "--config", f"{CELLS}/{cell}.yaml", "--config", f"{CELLS}/scale_tiny.yaml",
+        args = ["fit", "--config", f"{CELLS}/{cell}.yaml", "--config", f"{CELLS}/scale_tiny.yaml",
                 "--data.root", str(arm_data), "--trainer.max_steps", "1",
                 "--trainer.default_root_dir", str(root), *QUIET]
         assert cli(args) == 0

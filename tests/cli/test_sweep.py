@@ -26,6 +26,16 @@ def test_plan_is_seed_matched_and_substitutes_run_dir(tmp_path):
         assert list(r.evals) == ["eval"] and ev[ev.index("--cell") + 1] == r.cell
 
 
+def test_a_cell_of_another_state_space_is_evaluated_under_its_model_name(tmp_path):
+    runs = plan_runs(load_grid(str(_grid(tmp_path, cells=["rigid/world", "arm/base_yaw_local"], seeds=[0]))))
+    for r, name in zip(runs, ("rigid_world", "arm_base_yaw_local")):
+        ev = r.evals["eval"]
+        assert ev[ev.index("--cell") + 1] == name                  # what report and the paper table key on
+        assert r.run_dir == tmp_path / "out" / r.cell / "seed0"    # the folder keeps the config's path
+        assert r.fit_cmd[r.fit_cmd.index("--config") + 1] == f"configs/cells/{r.cell}.yaml"
+        assert f"--run.group={name}" in r.fit_cmd
+
+
 def test_finished_runs_are_skipped(tmp_path):
     runs = plan_runs(load_grid(str(_grid(tmp_path))))
     (runs[1].run_dir / "eval").mkdir(parents=True)

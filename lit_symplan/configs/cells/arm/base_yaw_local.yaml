@@ -1,10 +1,13 @@
-# Panda, base_yaw frame + local geometry: every waypoint also reads [d, grad d] at each of the 37
-# spheres that move with the arm (forward kinematics of the frame's joint angles, the scene in the
-# same frame; 148 numbers, ArmJoints.geometry_points). Compose after base_yaw.yaml:
-#   fit --config configs/cells/arm/base_yaw.yaml --config configs/cells/arm/base_yaw_local.yaml --config configs/cells/arm/scale_cpu.yaml ...
+# Panda, the base_yaw frame (see base_yaw.yaml) + local geometry: every waypoint also reads [d, grad d] at
+# each of the 37 spheres that move with the arm, placed by forward kinematics of the frame's joint
+# angles in the scene of the same frame (148 numbers; ArmJoints.geometry_points).
 model:
   name: arm_base_yaw_local
   field:
     init_args:
+      frame:
+        class_path: lit_symplan.frames.BaseYaw
+        init_args:
+          space: {class_path: lit_symplan.geometry.ArmJoints}   # the Panda: joint angles (rad)
       network:
         init_args: {local_geometry: true}
