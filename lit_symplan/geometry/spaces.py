@@ -72,6 +72,7 @@ class StateSpace:
     feature_dim: int = 3     # numbers per waypoint the network sees in a frame
     query_dim: int = 0       # numbers the endpoints add to a frame's conditioning
     geometry_point_count: int = 1   # points per waypoint at which local geometry is read
+    uses_rho: bool = True           # the robot's size is the scenes' rho (not the arm's: its spheres)
 
     def expmap(self, x: torch.Tensor, u: torch.Tensor) -> torch.Tensor:
         raise NotImplementedError
@@ -277,6 +278,7 @@ class ArmJoints(StateSpace):
 
     name = "panda"
     dim, tangent_dim, feature_dim, query_dim = 7, 7, 7, 0
+    uses_rho = False
 
     def expmap(self, x, u):
         return x + u

@@ -24,7 +24,7 @@ guidance=...)`` returning (num_samples, 64, D), e.g. ``lit_symplan.Planner``; it
 body) there is no repair stage: CHOMP optimises a point's waypoints against the sdf and has no
 pose form, so a pose query none of whose samples is free goes straight to the SE(3) expert
 (``RigidExpert``), and ``describe()`` records ``repair_from = 0`` with the reason. Lengths and
-roughness are of the positions (a pose's reference point).
+roughness are of the space's path coordinates (a pose's reference point, an arm's joint angles).
 
     hybrid = Hybrid.from_checkpoint("checkpoints/best_cpu.ckpt")
     res = hybrid.plan(scene, start, goal, np.random.default_rng(0))
@@ -99,7 +99,9 @@ class Hybrid:
         self.repair_from = _count("repair_from", repair_from, 0) if self.points else 0
         self.select, self.guidance, self.precision, self.rho = select, guidance, precision, float(rho)
         self.repair = (CHOMP(rho=self.rho) if repair is None else repair) if self.points else None
-        self.fallback = expert_for(self.space, rho=self.rho) if fallback is None else fallback
+        if fallback is None:         # the arm's spheres carry their own radii: no rho for its expert
+            fallback = expert_for(self.space, **({"rho": self.rho} if self.space.uses_rho else {}))
+        self.fallback = fallback
 
     @classmethod
     def from_checkpoint(cls, path, map_location="cpu", precision: str = "auto", **kwargs) -> "Hybrid":
@@ -139,7 +141,7 @@ class Hybrid:
     def _best_free(self, paths: np.ndarray, clearance: np.ndarray) -> int:
         free = np.flatnonzero(clearance >= 0)
         if self.select == "shortest":
-            return int(free[np.argmin(path_length(self.space.position(paths[free])))])
+            return int(free[np.argmin(path_length(self.space.path_coordinates(paths[free])))])
         return int(free[np.argmax(clearance[free])])
 
     def _clearance(self, paths: np.ndarray, scene: Scene) -> np.ndarray:
@@ -188,7 +190,7 @@ class Hybrid:
             info["stage_seconds"][stage] = time.perf_counter() - t_stage
             path = pin_endpoints(path, start, goal)
             clr = float(self._clearance(path[None], scene)[0])
-            pos = self.space.position(path)
+            pos = self.space.path_coordinates(path)
             info.update(stage=stage, clearance=clr, length=float(path_length(pos)),
                         roughness=float(path_roughness(pos)))
             return PlanResult(path, clr >= 0, "" if clr >= 0 else "returned path collides",

@@ -173,7 +173,9 @@ def test_one_fit_step_per_arm_cell(checkpoints, cell, frame):
 def test_evaluate_an_arm_checkpoint_and_the_classical_planners(checkpoints, tmp_path, capsys):
     runs = {"learned": ["--ckpt", str(checkpoints["base_yaw"]), "--samples", "2", "--steps", "2"],
             "straight": ["--domain", "arm", "--planner", "straight"],
-            "expert": ["--domain", "arm", "--planner", "expert", "--max-iterations", "20000"]}
+            "expert": ["--domain", "arm", "--planner", "expert", "--max-iterations", "20000"],
+            "hybrid": ["--planner", "hybrid", "--ckpt", str(checkpoints["base_yaw_local"]),
+                       "--hybrid-samples", "2", "--steps", "2"]}
     for name, args in runs.items():
         out = tmp_path / name
         assert cli(["evaluate", *args, *EVAL, "--out", str(out)]) == 0, name
@@ -184,6 +186,10 @@ def test_evaluate_an_arm_checkpoint_and_the_classical_planners(checkpoints, tmp_
         assert cli(["evaluate", "--recheck", str(out / "results.npz")]) == 0, name
         assert "0 free flags differ" in capsys.readouterr().out
     assert json.loads((tmp_path / "expert" / "metrics.json").read_text())["free"] == 100.0
+    # the hybrid of an untrained sampler: its samples collide, the joint-space expert solves both
+    h = json.loads((tmp_path / "hybrid" / "metrics.json").read_text())
+    assert h["free"] == 100.0 and h["stages"]["queries"] == 2
+    assert h["config"]["hybrid"]["fallback"] == "arm_expert" and h["config"]["hybrid"]["repair_from"] == 0
     # negative control: the checkpoint's space is not the one --domain names
     assert cli(["evaluate", "--ckpt", str(checkpoints["world"]), "--domain", "rigid", *EVAL,
                 "--out", str(tmp_path / "x")]) == 2
