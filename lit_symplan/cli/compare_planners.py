@@ -68,6 +68,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="the hybrid's network precision while sampling",
     )
     ap.add_argument("--device", default="cpu", help="torch device of the hybrid's sampler")
+    ap.add_argument("--batch", type=int, default=1,
+                    help="queries the hybrid plans together: its learned stage samples a block of this many "
+                         "in one network call, each billed its share (default 1: one query at a time)")
     ap.add_argument("--out", default=DEFAULT_OUT, help=f"output directory (default {DEFAULT_OUT})")
     ap.add_argument("--no-progress", action="store_true", help="no progress bars (they go to stderr)")
     add_guidance_args(ap)
@@ -142,13 +145,15 @@ def run(args) -> tuple[list[dict], Path]:
     scenes_label = check_seen_envs(envs, allow=False)
     if args.pairs < 1 or (args.steps is not None and args.steps < 1):
         raise ValueError(f"--pairs and --steps must be positive, got {args.pairs}, {args.steps}")
+    if args.batch < 1:
+        raise ValueError(f"--batch must be >= 1 queries, got {args.batch}")
     planners, extra, space = build_planners(args)
     problems, scenes = problem_set(envs, args.pairs, space=space)
     out = Path(args.out)
     from ..data.lock import output_lock
     with output_lock(out, "compare-planners --out"):     # one comparison writes a directory at a time
         runs = evaluate_interleaved(planners, problems, scenes, seed=args.seed, progress=not args.no_progress,
-                                    space=space)
+                                    space=space, batch=args.batch)
         records = {}
         for n, (d, infos) in runs.items():
             m = summarize(d)
@@ -164,6 +169,7 @@ def run(args) -> tuple[list[dict], Path]:
                     "seed": args.seed,
                     "clutter": None,
                     "chunk": 1,
+                    "batch": args.batch if n in HYBRIDS else 1,
                     "pairs_from": "heldout_stream",
                     "scenes": scenes_label,
                     **extra[n],

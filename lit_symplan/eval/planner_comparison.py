@@ -5,9 +5,11 @@ machine whose load drifts during the run bills the drift to every planner alike.
     rows = comparison_rows({name: per_query.records(d, infos) for name, (d, infos) in runs.items()})
     print(comparison_markdown(rows))
 
-Query q is planned by every planner before query q + 1, the order of the planners rotating
-with q; each planner's rng for q is seeded by (seed, q) exactly as in ``evaluate_classical``,
-so every path is the one a separate ``evaluate --planner`` run produces (only the clock differs).
+Query q is planned by every planner before query q + 1, the order of the planners rotating with
+q; each planner's rng for q is seeded by (seed, q) exactly as in ``evaluate_classical``, so every
+path is the one a separate ``evaluate --planner`` run produces (only the clock differs). With
+``batch`` > 1 the hybrid samples a block of queries in one call (``Hybrid.plan_batch``): its
+paths then depend on the block, and its seconds are its share of the block's batched call.
 Per planner: success (% of queries whose returned path passes the dense check), median and mean
 seconds per query, and over its solved queries the mean path length, clearance and roughness (docs/metrics.md)
 (``planners.quality``); the hybrid's row adds the share of queries each stage solved.
@@ -24,6 +26,7 @@ from .protocol import (
     _group_by_env,
     _progress,
     device_name,
+    plan_queries_batched,
     plan_query,
     prepare,
     warm_up_planner,
@@ -32,12 +35,19 @@ from .protocol import (
 
 def evaluate_interleaved(
     planners: dict, problems, scenes: dict, seed: int = 0, progress: bool = True, warmup: bool = True,
-    space=None,
+    space=None, batch: int = 1,
 ) -> dict:
     """-> {name: (results mapping, infos per query)}; one returned path per query and planner.
-    Every planner plans in ``space`` (default: the first planner's, ``protocol.space_of``)."""
+    Every planner plans in ``space`` (default: the first planner's, ``protocol.space_of``).
+
+    batch > 1: the queries go in consecutive blocks of ``batch``; a planner with ``plan_batch``
+    (the hybrid) plans a block in one call, its learned stage sampling the block's queries
+    together, and is billed per query its share; the others plan the block's queries one by
+    one. The planners' order rotates with the block. batch = 1 is one query at a time."""
     if not planners:
         raise ValueError("no planners to compare")
+    if isinstance(batch, bool) or not isinstance(batch, (int, np.integer)) or batch < 1:
+        raise ValueError(f"batch must be an integer >= 1, got {batch!r}")
     space = prepare(next(iter(planners.values())), problems, scenes, 1, space)
     names = list(planners)
     Q = len(problems)
@@ -49,18 +59,25 @@ def evaluate_interleaved(
         for n in names:
             warm_up_planner(planners[n], scenes[problems[0].env_index], problems[0])
     bar = _progress(Q, "interleaved", progress)
-    for q, p in enumerate(problems):
+    for b, lo in enumerate(range(0, Q, batch)):
+        qs = range(lo, min(lo + batch, Q))
         for j in range(len(names)):
-            n = names[(q + j) % len(names)]
-            paths[n][q], solved[n][q], seconds[n][q], info = plan_query(
-                planners[n], scenes[p.env_index], p, 1, seed, q, space
-            )
-            infos[n].append(info)
-        bar.update(1)
+            n = names[(b + j) % len(names)]
+            pl = planners[n]
+            if batch > 1 and callable(getattr(pl, "plan_batch", None)):
+                planned = plan_queries_batched(pl, scenes, [problems[q] for q in qs], seed, qs, space)
+            else:
+                planned = [plan_query(pl, scenes[problems[q].env_index], problems[q], 1, seed, q, space)
+                           for q in qs]
+            for q, (paths[n][q], solved[n][q], seconds[n][q], info) in zip(qs, planned):
+                infos[n].append(info)
+        bar.update(len(qs))
     bar.close()
     env_order, _ = _group_by_env(problems)
     env_pos = {e: i for i, e in enumerate(env_order)}
-    where = f"{device_name('cpu')}, one query at a time, interleaved with {', '.join(names)}"
+    how = ("one query at a time" if batch == 1
+           else f"blocks of {batch} queries (the hybrid samples a block at once)")
+    where = f"{device_name('cpu')}, {how}, interleaved with {', '.join(names)}"
     return {
         n: (
             _finish(

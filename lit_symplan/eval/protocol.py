@@ -278,17 +278,35 @@ def plan_query(planner, scene, p, samples: int, seed: int, q: int, space: StateS
     t0 = time.perf_counter()
     for k in range(samples):
         res = planner.plan(scene, np.asarray(p.start), np.asarray(p.goal), rng)
-        path = None if res.path is None else np.asarray(res.path, np.float64)
-        if path is None or path.shape != (N_WAYPOINTS, D) or not np.all(np.isfinite(path)):
-            ends = [torch.as_tensor(np.asarray(x, np.float64))[None] for x in (p.start, p.goal)]
-            path = space.geodesic(*ends, N_WAYPOINTS)[0].numpy()
-            ok = False
-        else:
-            ok = bool(res.success)
-        out[k], solved[k] = path, ok
+        out[k], solved[k] = result_path(res, p, space)
         if k == 0:
             info = {**res.info, "reason": res.reason}
     return out, solved, time.perf_counter() - t0, info
+
+
+def result_path(res, p, space: StateSpace) -> tuple[np.ndarray, bool]:
+    """A PlanResult's (64, D) path and success; a failure without a usable path stores the
+    space's geodesic between the problem's ends, unsolved."""
+    path = None if res.path is None else np.asarray(res.path, np.float64)
+    if path is None or path.shape != (N_WAYPOINTS, space.dim) or not np.all(np.isfinite(path)):
+        ends = [torch.as_tensor(np.asarray(x, np.float64))[None] for x in (p.start, p.goal)]
+        return space.geodesic(*ends, N_WAYPOINTS)[0].numpy(), False
+    return path, bool(res.success)
+
+
+def plan_queries_batched(planner, scenes: dict, problems, seed: int, qs, space: StateSpace):
+    """Problems planned together by ``planner.plan_batch`` (one plan each, query q's rng seeded by
+    (seed, q) as in ``plan_query``) -> per query (paths (1, 64, D), solved (1,), seconds, info),
+    seconds being what ``plan_batch`` bills the query (its share of the batched work)."""
+    rngs = [np.random.default_rng([int(seed), int(q)]) for q in qs]
+    results = planner.plan_batch([scenes[p.env_index] for p in problems],
+                                 np.stack([np.asarray(p.start, np.float64) for p in problems]),
+                                 np.stack([np.asarray(p.goal, np.float64) for p in problems]), rngs)
+    out = []
+    for res, p in zip(results, problems):
+        path, ok = result_path(res, p, space)
+        out.append((path[None], np.array([ok]), float(res.seconds), {**res.info, "reason": res.reason}))
+    return out
 
 
 def _finish(problems, scenes, env_order, env_pos, samples, seconds, solved, name, kind, device,

@@ -184,6 +184,78 @@ class Hybrid:
         check_rng(rng)
         if why:
             return PlanResult(None, False, why, time.perf_counter() - t0, {"stage": "none"})
+        t = time.perf_counter()
+        paths = self._learned(scene, start, goal, rng)
+        return self._after_sampling(scene, start, goal, arr, paths, rng, t0, t)
+
+    def plan_batch(self, scenes, starts, goals, rngs) -> list[PlanResult]:
+        """Many queries, the learned stage of all of them in one batched network call.
+
+        scenes: one Scene per query; starts, goals (B, D); rngs: one Generator per query. The
+        sampler's ``sample_batch`` draws every query's ``samples`` together (the network's
+        per-call cost is paid once for the batch, not once a query); each query is then checked,
+        repaired and falls back on its own, exactly as in ``plan``. A query's ``seconds`` is its
+        share of the batched call (the call's time over the queries in it) plus its own stages;
+        ``info["batch"]`` is the number of queries sampled together. Each query's rng gives one
+        draw, as in ``plan``, and the batched call's noise is seeded by the first query's, so a
+        learned path depends on the batch it was planned in, while repair and fallback see each
+        rng as ``plan`` leaves it; ``plan`` (one query at a time) is unchanged. A sampler without
+        ``sample_batch`` plans the queries one by one.
+        """
+        starts, goals = np.asarray(starts, np.float64), np.asarray(goals, np.float64)
+        if not (len(scenes) == len(starts) == len(goals) == len(rngs)):
+            raise ValueError(f"plan_batch needs one scene, start, goal and rng per query, got {len(scenes)}, "
+                             f"{len(starts)}, {len(goals)}, {len(rngs)}")
+        if not callable(getattr(self.sampler, "sample_batch", None)):
+            return [self.plan(*q) for q in zip(scenes, starts, goals, rngs)]
+        t0 = time.perf_counter()
+        queries, out = [], [None] * len(scenes)
+        for i, (scene, s, g, rng) in enumerate(zip(scenes, starts, goals, rngs)):
+            check_rng(rng)
+            s, g, arr, why = self._query(scene, s, g)
+            if why:
+                out[i] = PlanResult(None, False, why, 0.0, {"stage": "none"})
+            else:
+                queries.append((i, s, g, arr))
+        if not queries:
+            return out
+        t = time.perf_counter()
+        idx = [q[0] for q in queries]
+        # one draw from every query's rng, as plan's learned stage takes, so that each rng enters
+        # repair and fallback in plan's state; the batched call is seeded by the first draw
+        seeds = [int(rngs[i].integers(0, 2**63 - 1)) for i in idx]
+        paths = self._learned_batch([scenes[i] for i in idx], np.stack([q[1] for q in queries]),
+                                    np.stack([q[2] for q in queries]), seeds[0])
+        share = (time.perf_counter() - t0) / len(queries)      # validation and the batched call
+        for k, (i, s, g, arr) in enumerate(queries):
+            t_own = time.perf_counter()
+            res = self._after_sampling(scenes[i], s, g, arr, paths[k], rngs[i], t_own, t_own)
+            res.seconds += share
+            res.info["batch"] = len(queries)
+            if "learned" in res.info.get("stage_seconds", {}):
+                res.info["stage_seconds"]["learned"] += share
+            out[i] = res
+        return out
+
+    def _learned_batch(self, scenes, starts, goals, seed: int) -> np.ndarray:
+        """(Q, samples, 64, D) samples of Q queries in one ``sample_batch`` call, ends pinned."""
+        gen = torch.Generator().manual_seed(seed)
+        kw = {} if self.guidance is None else {"guidance": self.guidance}
+        if self.precision is not None:
+            kw["precision"] = self.precision
+        stacked = Scene.stack([sc.to_numpy() for sc in scenes])
+        x = self.sampler.sample_batch(stacked, starts, goals, num_samples=self.samples, steps=self.steps,
+                                      generator=gen, check_endpoints=False, **kw)
+        x = np.asarray(torch.as_tensor(x).detach().cpu().double().numpy())
+        want = (len(starts), self.samples, N_WAYPOINTS, self.space.dim)
+        if x.shape != want:
+            raise ValueError(f"sampler returned shape {x.shape}, expected {want}")
+        x[:, :, 0], x[:, :, -1] = starts[:, None], goals[:, None]
+        return x
+
+    def _after_sampling(self, scene, start, goal, arr, paths, rng, t0, t) -> PlanResult:
+        """The rest of ``plan`` once the learned stage's samples (samples, 64, D) exist: check,
+        select, repair, fall back. t0: when the query started; t: when its learned stage did."""
         info = {"stage": "none", "stage_seconds": {}, "learned_free": 0, "repairs": 0}
 
         def done(path, stage, t_stage):
@@ -196,8 +268,6 @@ class Hybrid:
             return PlanResult(path, clr >= 0, "" if clr >= 0 else "returned path collides",
                               time.perf_counter() - t0, info)
 
-        t = time.perf_counter()
-        paths = self._learned(scene, start, goal, rng)
         clearance = self._clearance(paths, scene)
         info["learned_free"] = int((clearance >= 0).sum())
         if info["learned_free"]:

@@ -124,6 +124,18 @@ def test_compare_planners_interleaved_matches_separate_runs(tiny_ckpt, tmp_path,
     assert plain["hybrid"]["guidance"] is None and "guidance" not in plain
     assert guided["guidance"]["weight"] == 0.5 and guided["hybrid"]["guidance"]["weight"] == 0.5
     assert "stages" in json.loads((out / "hybrid" / "metrics.json").read_text())
+    assert plain["batch"] == 1
+    # --batch: the hybrid samples blocks of queries at once; the classical rows are unchanged
+    blk = tmp_path / "blk"
+    assert cli(["compare-planners", "--ckpt", str(tiny_ckpt), "--planners", "hybrid", "rrt_connect",
+                "--hybrid-samples", "3", "--steps", "2", "--batch", "3", "--out", str(blk), *FEW]) == 0
+    capsys.readouterr()
+    hb = json.loads((blk / "hybrid" / "metrics.json").read_text())
+    assert hb["config"]["batch"] == 3 and hb["free"] == 100.0
+    assert json.loads((blk / "rrt_connect" / "metrics.json").read_text())["config"]["batch"] == 1
+    assert cli(["evaluate", "--recheck", str(blk / "hybrid")]) == 0
+    assert np.array_equal(np.load(blk / "rrt_connect" / "results.npz")["samples"],
+                          np.load(out / "rrt_connect" / "results.npz")["samples"])
     # the same paths as a separate evaluate run (rng per query seeded alike; only the clock differs)
     sep = tmp_path / "rrt"
     assert cli(["evaluate", "--planner", "rrt_connect", "--out", str(sep), "--no-floors", *FEW]) == 0
@@ -159,6 +171,7 @@ def test_compare_planners_interleaved_matches_separate_runs(tiny_ckpt, tmp_path,
             "hybrid+guided needs --guidance-weight",
         ),
         (["compare-planners", "--planners", "straight", "--ckpt", "x.ckpt"], "--ckpt is the hybrid's"),
+        (["compare-planners", "--planners", "straight", "--batch", "0"], "--batch must be >= 1"),
     ],
 )
 def test_bad_combinations_are_one_line_errors(argv, message, capsys):
