@@ -219,7 +219,6 @@ class Hybrid:
                 queries.append((i, s, g, arr))
         if not queries:
             return out
-        t = time.perf_counter()
         idx = [q[0] for q in queries]
         # one draw from every query's rng, as plan's learned stage takes, so that each rng enters
         # repair and fallback in plan's state; the batched call is seeded by the first draw
