@@ -84,9 +84,11 @@ def test_a_sampler_without_sample_batch_plans_one_by_one_and_bad_input_is_named(
 def test_the_untrained_planner_in_blocks_solves_every_query_and_repeats_itself():
     from lit_symplan import Planner
     torch.manual_seed(0)
-    h = Hybrid(Planner.from_config("configs/cells/reduced.yaml", "configs/scale/tiny.yaml"), samples=3, steps=2)
+    planner = Planner.from_config("configs/cells/reduced.yaml", "configs/scale/tiny.yaml")
+    h = Hybrid(planner, samples=3, steps=2)
     probs = blocked_problems(3)
-    args = ([s for s, _ in probs], np.stack([p.start for _, p in probs]), np.stack([p.goal for _, p in probs]))
+    args = ([s for s, _ in probs], np.stack([p.start for _, p in probs]),
+            np.stack([p.goal for _, p in probs]))
     a = h.plan_batch(*args, [np.random.default_rng([0, q]) for q in range(3)])
     b = h.plan_batch(*args, [np.random.default_rng([0, q]) for q in range(3)])
     for x, y, (scene, _) in zip(a, b, probs):
