@@ -23,7 +23,7 @@ from ..geometry.panda import N_JOINTS, panda
 from ..geometry.scene import Scene
 from .base import PlanResult
 from .common import PLAN_MARGIN, rrt_waypoints
-from .ompl_rrt import MAX_ITERATIONS, CheckedSpace, _import_ompl, check_rrt_options
+from .ompl_rrt import MAX_ITERATIONS, CheckedSpace, _import_ompl, check_rrt_options, check_shortcut_rounds
 from .resample import resample_uniform
 
 
@@ -83,14 +83,17 @@ class ArmExpert:
     max_iterations: RRT-Connect iterations per call (the budget); timeout: a wall-clock safety
     net, whose expiry is the failure reason; range: OMPL's RRT range in radians (``ARM_RANGE``;
     None: OMPL's default, 0.2 x the joint box's diagonal); margin: clearance kept while planning (shrunk to
-    the ends' own clearance when they are closer); min_step of the continuous edge check.
+    the ends' own clearance when they are closer); min_step of the continuous edge check;
+    shortcut_rounds of OMPL's partial shortcutting (``ompl_rrt.simplify``).
     """
 
     name = "arm_expert"
 
     def __init__(self, max_iterations: int = MAX_ITERATIONS, timeout: float = 60.0,
-                 range: float | None = ARM_RANGE, margin: float = PLAN_MARGIN, min_step: float = 1e-3):
+                 range: float | None = ARM_RANGE, margin: float = PLAN_MARGIN, min_step: float = 1e-3,
+                 shortcut_rounds: int = 1):
         check_rrt_options(max_iterations, timeout, range, margin, min_step)
+        self.shortcut_rounds = check_shortcut_rounds(shortcut_rounds)
         self.max_iterations, self.timeout = int(max_iterations), float(timeout)
         self.range, self.margin, self.min_step = range, margin, min_step
         self._ctx = None

@@ -83,7 +83,7 @@ def rrt_waypoints(ctx, start, goal, rng: np.random.Generator, planner, resample,
     (waypoints, None) or (None, the failed PlanResult); ``info`` gains the vertex count."""
     from .base import PlanResult
     X, status = ctx.solve(start, goal, int(rng.integers(1, 2**31 - 1)), planner.max_iterations,
-                          planner.timeout, planner.range)
+                          planner.timeout, planner.range, planner.shortcut_rounds)
     if X is None:
         return None, PlanResult(None, False, f"no exact solution ({status})", time.perf_counter() - t0)
     X = pin_endpoints(X, start, goal)

@@ -130,15 +130,25 @@ def solve_status(status, state: dict, timeout: float) -> str:
     return status.asString()
 
 
-def simplify(si, path) -> None:
-    """OMPL's PathSimplifier on SpaceInformation si, in place: drop vertices, partial shortcuts,
-    collapse close vertices.
-    Every new edge is checked by the path's own motion validator."""
+def check_shortcut_rounds(rounds) -> int:
+    """The experts' ``shortcut_rounds`` (an int >= 0), with a one-line error."""
+    if isinstance(rounds, bool) or not isinstance(rounds, (int, np.integer)) or rounds < 0:
+        raise ValueError(f"shortcut_rounds must be an integer >= 0, got {rounds!r}")
+    return int(rounds)
+
+
+def simplify(si, path, rounds: int = 1) -> None:
+    """OMPL's PathSimplifier on SpaceInformation si, in place: drop vertices, then ``rounds`` x
+    (partial shortcuts, drop vertices), then collapse close vertices. Every new edge is checked by
+    the path's own motion validator. One round is the experts' default; more rounds straighten the
+    parts of a compound state separately (partial shortcutting works per subspace, so an SE(3)
+    path's rotations get shortcut apart from its positions: RESULTS.md section 5)."""
     _, og, _ = _import_ompl()
     ps = og.PathSimplifier(si)
     ps.reduceVertices(path)
-    ps.partialShortcutPath(path)
-    ps.reduceVertices(path)
+    for _ in range(rounds):
+        ps.partialShortcutPath(path)
+        ps.reduceVertices(path)
     ps.collapseCloseVertices(path)
 
 
@@ -147,7 +157,8 @@ class CheckedSpace:
 
     space: an OMPL state space with its bounds; valid(state) -> bool; check_motion(a, b) -> bool
     (a continuous edge check); write(state, x) / read(state) -> (dim,) convert between OMPL
-    states and numpy. ``solve`` reseeds OMPL, runs ``rrt_connect`` and, if asked, ``simplify``.
+    states and numpy. ``solve`` reseeds OMPL, runs ``rrt_connect`` and ``simplify`` (unless
+    shortcut_rounds is 0: the raw planner's polyline).
     """
 
     def __init__(self, space, valid, check_motion, write, read):
@@ -169,8 +180,9 @@ class CheckedSpace:
         self.si = self.space = self._mv = None
 
     def solve(self, start: np.ndarray, goal: np.ndarray, seed: int, max_iterations: int = MAX_ITERATIONS,
-              timeout: float = SAFETY_TIMEOUT, range_: float | None = None, simplified: bool = True):
+              timeout: float = SAFETY_TIMEOUT, range_: float | None = None, shortcut_rounds: int = 1):
         """-> (polyline (K, dim) or None, status string). Endpoints as OMPL returns them."""
+        shortcut_rounds = check_shortcut_rounds(shortcut_rounds)
         _, _, ou = _import_ompl()
         ou.RNG.setSeed(int(seed))
         s, g = self.space.allocState(), self.space.allocState()
@@ -179,8 +191,8 @@ class CheckedSpace:
         path, status = rrt_connect(self.si, s, g, range_, max_iterations, timeout)
         if path is None:
             return None, status
-        if simplified:
-            simplify(self.si, path)
+        if shortcut_rounds:
+            simplify(self.si, path, shortcut_rounds)
         return np.stack([self.read(path.getState(i)) for i in range(path.getStateCount())]), status
 
 

@@ -22,8 +22,6 @@ from ..geometry.compiled import scene_arrays
 from ..geometry.pose_collision import _body_min_sdf, pose_segment_free
 from ..geometry.scene import Scene
 from .ompl_rrt import (  # one lazy OMPL import, one checked space, solve and termination rule
-    MAX_ITERATIONS,
-    SAFETY_TIMEOUT,
     CheckedSpace,
     _import_ompl,
 )
@@ -69,11 +67,6 @@ class SE3Context(CheckedSpace):
 
         super().__init__(space, valid, swept_body_free, _set_pose, _to_pose)
         self.r_max = r_max
-
-    def solve(self, start: np.ndarray, goal: np.ndarray, seed: int, max_iterations: int = MAX_ITERATIONS,
-              timeout: float = SAFETY_TIMEOUT, range_: float | None = None, simplify: bool = True):
-        """-> (pose polyline (K, 7) or None, status string). Endpoints as given."""
-        return super().solve(start, goal, seed, max_iterations, timeout, range_, simplify)
 
     def distance(self, a, b) -> float:
         """OMPL's own SE(3) distance between poses a, b (7,) (tests check it equals ours)."""

@@ -28,7 +28,7 @@ from ..geometry.scene import Scene
 from ..geometry.so3 import slerp
 from .base import PlanResult
 from .common import PLAN_MARGIN, pin_endpoints, rrt_waypoints
-from .ompl_rrt import MAX_ITERATIONS, SAFETY_TIMEOUT, check_rrt_options
+from .ompl_rrt import MAX_ITERATIONS, SAFETY_TIMEOUT, check_rrt_options, check_shortcut_rounds
 from .ompl_se3 import SE3Context
 
 REFINE_ITERS = 20
@@ -71,15 +71,20 @@ class RigidExpert:
     max_iterations: RRT-Connect iterations per call (the budget); timeout: a wall-clock safety
     net per call, whose expiry is the failure reason; range: OMPL's RRT range in the SE(3) metric (None:
     OMPL's default, 0.2 x the space's extent); margin added to rho while planning; min_step
-    of the swept-body check; refine_iters rounds of refinement (0 disables it).
+    of the swept-body check; shortcut_rounds rounds of OMPL's partial shortcutting (``ompl_rrt.simplify``:
+    1 is the paper-replication data's setting; 10 straightens the rotations, which wander 2.1x the
+    ends' angle after one round and 1.5x after ten, RESULTS.md section 5); refine_iters rounds of
+    refinement (0 disables it).
     """
 
     name = "rigid_expert"
 
     def __init__(self, max_iterations: int = MAX_ITERATIONS, timeout: float = SAFETY_TIMEOUT,
                  range: float | None = None, margin: float = PLAN_MARGIN, min_step: float = 1e-3,
-                 refine_iters: int = REFINE_ITERS, rho: float = ROBOT_RADIUS, offsets=L_BODY_OFFSETS):
+                 refine_iters: int = REFINE_ITERS, rho: float = ROBOT_RADIUS, offsets=L_BODY_OFFSETS,
+                 shortcut_rounds: int = 1):
         check_rrt_options(max_iterations, timeout, range, margin, min_step)
+        self.shortcut_rounds = check_shortcut_rounds(shortcut_rounds)
         if refine_iters < 0:
             raise ValueError(f"refine_iters must be >= 0, got {refine_iters}")
         self.max_iterations, self.timeout = int(max_iterations), float(timeout)

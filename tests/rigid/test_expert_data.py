@@ -93,6 +93,35 @@ def test_expert_rejects_colliding_start_and_bad_rng(expert):
         RigidExpert(timeout=0)
     with pytest.raises(ValueError, match="max_iterations must be an integer"):
         RigidExpert(max_iterations=0.5)
+    for bad in (-1, 1.5, True):
+        with pytest.raises(ValueError, match="shortcut_rounds must be an integer"):
+            RigidExpert(shortcut_rounds=bad)
+
+
+def _turn_and_length(path):
+    """Total rotation turned (rad) and translation length of a pose path (64, 7)."""
+    q = path[:, 3:]
+    dots = np.clip(np.abs(np.sum(q[1:] * q[:-1], axis=1)), 0, 1)
+    return float(np.sum(2 * np.arccos(dots))), float(np.linalg.norm(np.diff(path[:, :3], axis=0), axis=1).sum())
+
+
+def test_more_shortcut_rounds_straighten_the_expert(problems):
+    """Ten rounds of partial shortcutting: every path still free, and over the problems less turning
+    and no longer translation than one round from the same seeds (the data's rotation wander).
+    The control: zero rounds (the raw RRT-Connect polyline) turns and travels the most."""
+    totals = {}
+    for rounds in (0, 1, 10):
+        ex, turn, length = RigidExpert(shortcut_rounds=rounds), 0.0, 0.0
+        for p in problems:
+            sc = make_scene(p.env_index)
+            r = ex.plan(sc, p.start, p.goal, np.random.default_rng(7))
+            assert r.success, (rounds, r.reason)
+            assert pose_clearance(r.path, sc) >= 0
+            t, n = _turn_and_length(r.path)
+            turn, length = turn + t, length + n
+        totals[rounds] = (turn, length)
+    assert totals[10][0] < totals[1][0] < totals[0][0], totals
+    assert totals[10][1] <= totals[1][1] < totals[0][1], totals
 
 
 def test_elastic_round_keeps_endpoints_and_unit_norm():
