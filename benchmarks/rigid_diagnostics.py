@@ -64,8 +64,12 @@ def loss_split(ckpt: str, root: str, batches: int) -> None:
 def data_wander(root: str) -> None:
     paths = [np.asarray(load_shard(f"{root}/env_{e:04d}.npz")["paths_pose"]).reshape(-1, 64, 7)
              for e in range(0, 60, 6)]
-    turned, ratio = rotation_wander(np.concatenate(paths))
-    print(f"expert paths (envs 0, 6, ..., 54): turned {turned:.2f} rad, {ratio:.2f}x the ends' distance")
+    x = np.concatenate(paths)
+    turned, ratio = rotation_wander(x)
+    travel = np.linalg.norm(np.diff(x[..., :3], axis=1), axis=-1).sum(-1)
+    line = np.maximum(np.linalg.norm(x[:, -1, :3] - x[:, 0, :3], axis=-1), 1e-9)
+    print(f"expert paths (envs 0, 6, ..., 54): turned {turned:.2f} rad, {ratio:.2f}x the ends' distance; "
+          f"centre path {np.median(travel / line):.3f}x the straight line (medians of {len(x)} paths)")
 
 
 def sample_stats(results: str) -> None:

@@ -72,8 +72,9 @@ class RigidExpert:
     net per call, whose expiry is the failure reason; range: OMPL's RRT range in the SE(3) metric (None:
     OMPL's default, 0.2 x the space's extent); margin added to rho while planning; min_step
     of the swept-body check; shortcut_rounds rounds of OMPL's partial shortcutting (``ompl_rrt.simplify``:
-    1 is the paper-replication data's setting; 10 straightens the rotations, which wander 2.1x the
-    ends' angle after one round and 1.5x after ten, RESULTS.md section 5); refine_iters rounds of
+    1 is the paper-replication data's setting; 10 straightens the paths: over 4,000 training paths
+    the rotations turn 2.46x the ends' angle after one round, 1.97x after ten, and the centre travels
+    1.42x / 1.26x the straight line, RESULTS.md section 5); refine_iters rounds of
     refinement (0 disables it).
     """
 

@@ -1,7 +1,8 @@
 # rigid_cpu60.yaml with a straighter expert: ten rounds of OMPL's partial shortcutting instead of
-# one (RigidExpert shortcut_rounds). After one round the expert's rotations turn 2.1x the ends'
-# angle (median, 60 training problems), after ten 1.5x, and the paths are 12% shorter (RESULTS.md
-# section 5). The same envs, pairs, seeds and budget: 60 training envs x 100 pairs x 4 paths =
+# one (RigidExpert shortcut_rounds). Medians over 4,000 training paths: the rotations turn 1.97x
+# the ends' angle (2.46x after one round) and the centre travels 1.26x the straight line (1.42x)
+# (`benchmarks/rigid_diagnostics.py --data DIR`; RESULTS.md section 5). 14,000 expert runs in 769 s
+# on one process. The same envs, pairs, seeds and budget: 60 training envs x 100 pairs x 4 paths =
 # 24,000 paths, validation envs 240-249.
 space: se3          # the rigid L body: pose shards (lit_symplan.data.expert_data.PoseData)
 seed: 0

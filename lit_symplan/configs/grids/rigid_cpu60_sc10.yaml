@@ -1,5 +1,5 @@
 # rigid_cpu60_rot01.yaml on the straighter expert's data (configs/data/rigid_cpu60_sc10.yaml: ten
-# rounds of partial shortcutting, rotations wandering 1.5x the ends' angle instead of 2.1x). The
+# rounds of partial shortcutting: rotations turning 1.97x the ends' angle instead of 2.46x). The
 # same rot_weight 0.1, seeds, schedule and protocol; only the training data's expert differs.
 #   python -m lit_symplan generate --config configs/data/rigid_cpu60_sc10.yaml
 #   python -m lit_symplan sweep --grid configs/grids/rigid_cpu60_sc10.yaml --parallel 2
