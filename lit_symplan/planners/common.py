@@ -76,6 +76,19 @@ def pin_endpoints(path: np.ndarray, start: np.ndarray, goal: np.ndarray) -> np.n
     return p
 
 
+def ends_margin(margin: float, ends_clearance: float) -> float:
+    """The planning margin a query's ends allow: ``margin`` halved until the ends' clearance
+    admits it, 0 once it would fall below ``PLAN_MARGIN``. Halving (not the ends' clearance
+    itself) keeps one OMPL set-up per rung; with the default margin (PLAN_MARGIN) an end closer
+    than it means 0, as before."""
+    m = float(margin)
+    while m > ends_clearance:
+        if m / 2 < PLAN_MARGIN:
+            return 0.0
+        m /= 2
+    return m
+
+
 def rrt_waypoints(ctx, start, goal, rng: np.random.Generator, planner, resample, info: dict, t0: float):
     """An OMPL context's shortcut RRT-Connect path as N_WAYPOINTS waypoints: ``ctx.solve`` with the
     planner's iteration / time / range options, the ends pinned, more vertices than waypoints

@@ -27,7 +27,7 @@ from ..geometry.poses import check_poses, resample_keep_vertices
 from ..geometry.scene import Scene
 from ..geometry.so3 import slerp
 from .base import PlanResult
-from .common import PLAN_MARGIN, pin_endpoints, rrt_waypoints
+from .common import PLAN_MARGIN, ends_margin, pin_endpoints, rrt_waypoints
 from .ompl_rrt import MAX_ITERATIONS, SAFETY_TIMEOUT, check_rrt_options, check_shortcut_rounds
 from .ompl_se3 import SE3Context
 
@@ -70,7 +70,8 @@ class RigidExpert:
 
     max_iterations: RRT-Connect iterations per call (the budget); timeout: a wall-clock safety
     net per call, whose expiry is the failure reason; range: OMPL's RRT range in the SE(3) metric (None:
-    OMPL's default, 0.2 x the space's extent); margin added to rho while planning; min_step
+    OMPL's default, 0.2 x the space's extent); margin added to rho while planning and refining (halved
+    for a query whose ends are closer, ``common.ends_margin``: the clearance the data keeps); min_step
     of the swept-body check; shortcut_rounds rounds of OMPL's partial shortcutting (``ompl_rrt.simplify``:
     1 is the paper-replication data's setting; 10 straightens the paths: over 4,000 training paths
     the rotations turn 2.46x the ends' angle after one round, 1.97x after ten, and the centre travels
@@ -116,11 +117,9 @@ class RigidExpert:
         for name, p in (("start", start), ("goal", goal)):
             if body_clearance(p, scene, self.rho, self.offsets) < 0:
                 return PlanResult(None, False, f"{name} in collision", time.perf_counter() - t0)
-        # an endpoint inside the safety margin (free, but by less than margin): plan without it
-        margin = self.margin
-        if min(body_clearance(start, scene, self.rho, self.offsets),
-               body_clearance(goal, scene, self.rho, self.offsets)) < self.margin:
-            margin = 0.0
+        # an endpoint inside the safety margin (free, but by less than margin): a smaller margin
+        margin = ends_margin(self.margin, min(body_clearance(start, scene, self.rho, self.offsets),
+                                              body_clearance(goal, scene, self.rho, self.offsets)))
         ctx = self.context(scene, margin)
         info = {"margin": margin}
         x, failed = rrt_waypoints(ctx, start, goal, rng, self,

@@ -14,6 +14,7 @@ from lit_symplan.geometry.compiled import scene_arrays
 from lit_symplan.geometry.pose_collision import pose_clearance, pose_segment_free
 from lit_symplan.geometry.poses import pose_distance
 from lit_symplan.geometry.spaces import SE3Poses
+from lit_symplan.planners.common import PLAN_MARGIN, ends_margin
 from lit_symplan.planners.rigid_expert import RigidExpert, elastic_round
 
 
@@ -155,3 +156,31 @@ def test_evaluate_floor_and_expert(problems, expert):
     bad["samples"] = X
     rep = recheck(bad)
     assert not rep["ok"] and rep["free_mismatch"] == 1
+
+
+def test_ends_margin_halves_to_what_the_ends_allow():
+    assert ends_margin(PLAN_MARGIN, 0.5) == PLAN_MARGIN
+    assert ends_margin(PLAN_MARGIN, 0.9 * PLAN_MARGIN) == 0.0      # the default: as before, no margin
+    assert ends_margin(0.02, 0.5) == 0.02
+    assert ends_margin(0.02, 0.007) == 0.005
+    assert ends_margin(0.02, 0.0015) == 0.00125
+    assert ends_margin(0.02, 0.0005) == 0.0
+    assert ends_margin(0.0, 0.0) == 0.0
+
+
+def test_a_larger_margin_buys_the_data_clearance(problems):
+    """margin 0.02: every delivered path keeps the body 0.02 (or what its ends allow) from the scene
+    by the dense check; the control (the default margin) grazes closer on these problems."""
+    from lit_symplan.geometry.pose_collision import body_clearance
+    wide, tight = RigidExpert(margin=0.02), RigidExpert()
+    closer = 0
+    for p in problems:
+        sc = make_scene(p.env_index)
+        allowed = ends_margin(0.02, min(body_clearance(p.start, sc), body_clearance(p.goal, sc)))
+        r = wide.plan(sc, p.start, p.goal, np.random.default_rng(3))
+        assert r.success, r.reason
+        assert r.info["margin"] == allowed
+        assert pose_clearance(r.path, sc) >= allowed - 1e-12
+        t = tight.plan(sc, p.start, p.goal, np.random.default_rng(3))
+        closer += pose_clearance(t.path, sc) < allowed
+    assert closer >= 1
