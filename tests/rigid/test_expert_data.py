@@ -103,7 +103,8 @@ def _turn_and_length(path):
     """Total rotation turned (rad) and translation length of a pose path (64, 7)."""
     q = path[:, 3:]
     dots = np.clip(np.abs(np.sum(q[1:] * q[:-1], axis=1)), 0, 1)
-    return float(np.sum(2 * np.arccos(dots))), float(np.linalg.norm(np.diff(path[:, :3], axis=0), axis=1).sum())
+    travel = np.linalg.norm(np.diff(path[:, :3], axis=0), axis=1).sum()
+    return float(np.sum(2 * np.arccos(dots))), float(travel)
 
 
 def test_more_shortcut_rounds_straighten_the_expert(problems):
