@@ -6,8 +6,8 @@
 --ckpt + --data: the flow-matching error per tangent coordinate (v, omega) on validation batches
 of the dataset (the checkpoint's own objective, prior and times, seeded), beside the target's
 mean square, and the share of the error that is rotation. --data alone also gives the expert
-paths' rotation wander (total turn / the ends' distance). --results: the samples' free rate,
-the free rate of their reference points alone as a sphere of 0.03, the share inside the
+paths' rotation wander (total turn / the ends' distance), length and clearance. --results: the
+samples' free rate, the free rate of their reference points alone as a sphere of 0.03, the share inside the
 workspace, and their rotation wander.
 """
 from __future__ import annotations
@@ -72,6 +72,21 @@ def data_wander(root: str) -> None:
           f"centre path {np.median(travel / line):.3f}x the straight line (medians of {len(x)} paths)")
 
 
+def data_clearance(root: str) -> None:
+    """How close the expert's paths pass to the scene: every fourth path of envs 0, 12, ..., 48."""
+    from lit_symplan.benchmark.scenes import make_scene
+    from lit_symplan.constants import SPACING
+    from lit_symplan.geometry.pose_collision import pose_clearance
+    c = []
+    for e in range(0, 60, 12):
+        scene = make_scene(e)
+        paths = np.asarray(load_shard(f"{root}/env_{e:04d}.npz")["paths_pose"]).reshape(-1, 64, 7)
+        c += [pose_clearance(p, scene, SPACING) for p in paths[::4]]
+    c = np.array(c)
+    print(f"expert paths' clearance (envs 0, 12, ..., 48, every 4th path, dense check): "
+          f"median {np.median(c):.4f}, {100 * np.mean(c < 0.01):.0f}% pass within 0.01")
+
+
 def sample_stats(results: str) -> None:
     from lit_symplan.eval.results import load_results, results_scene
     d = load_results(results)
@@ -100,6 +115,7 @@ def main() -> None:
     torch.set_num_threads(1)
     if a.data:
         data_wander(a.data)
+        data_clearance(a.data)
         if a.ckpt:
             loss_split(a.ckpt, a.data, a.batches)
     if a.results:

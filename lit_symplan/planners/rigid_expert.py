@@ -75,7 +75,8 @@ class RigidExpert:
     of the swept-body check; shortcut_rounds rounds of OMPL's partial shortcutting (``ompl_rrt.simplify``:
     1 is the paper-replication data's setting; 10 straightens the paths: over 4,000 training paths
     the rotations turn 2.46x the ends' angle after one round, 1.97x after ten, and the centre travels
-    1.42x / 1.26x the straight line, RESULTS.md section 5); refine_iters rounds of
+    1.42x / 1.26x the straight line, but the paths move onto the obstacles, median clearance 0.007
+    -> 0.001, and a planner trained on them is worse, RESULTS.md section 5); refine_iters rounds of
     refinement (0 disables it).
     """
 
