@@ -46,6 +46,8 @@ def test_expert_refuses_colliding_ends_and_bad_input(problem):
         expert.plan(scene, np.array([0, 0, 0, 0.5, 0, 1, 0.0]), p.goal, np.random.default_rng(0))
     with pytest.raises(ValueError, match="max_iterations"):
         expert_for(ARM, max_iterations=0)
+    with pytest.raises(ValueError, match="shortcut_rounds must be an integer"):
+        expert_for(ARM, shortcut_rounds=-1)
 
 
 def test_the_arm_planners_are_the_spaces(problem):

@@ -1,6 +1,7 @@
 """OMPL SE(3) expert, the swept-body edge check and the rigid evaluation (pose shards: tests/data)."""
 import numpy as np
 import pytest
+import torch
 from rigid_helpers import pose_geodesic
 
 from lit_symplan.benchmark import make_scene
@@ -13,6 +14,7 @@ from lit_symplan.geometry.body import L_BODY_MAX_OFFSET, L_BODY_OFFSETS
 from lit_symplan.geometry.compiled import scene_arrays
 from lit_symplan.geometry.pose_collision import pose_clearance, pose_segment_free
 from lit_symplan.geometry.poses import pose_distance
+from lit_symplan.geometry.so3 import quat_angle
 from lit_symplan.geometry.spaces import SE3Poses
 from lit_symplan.planners.common import PLAN_MARGIN, ends_margin
 from lit_symplan.planners.rigid_expert import RigidExpert, elastic_round
@@ -101,10 +103,9 @@ def test_expert_rejects_colliding_start_and_bad_rng(expert):
 
 def _turn_and_length(path):
     """Total rotation turned (rad) and translation length of a pose path (64, 7)."""
-    q = path[:, 3:]
-    dots = np.clip(np.abs(np.sum(q[1:] * q[:-1], axis=1)), 0, 1)
+    q = torch.as_tensor(path[:, 3:])
     travel = np.linalg.norm(np.diff(path[:, :3], axis=0), axis=1).sum()
-    return float(np.sum(2 * np.arccos(dots))), float(travel)
+    return float(quat_angle(q[1:], q[:-1]).sum()), float(travel)
 
 
 def test_more_shortcut_rounds_straighten_the_expert(problems):
