@@ -16,6 +16,8 @@ from __future__ import annotations
 import torch
 from torch import nn
 
+from .pointwise import PointwiseConv1d
+
 
 class ObstacleCrossAttention(nn.Module):
     def __init__(self, channels: int, token_dim: int, heads: int = 4, groups: int = 8):
@@ -24,9 +26,9 @@ class ObstacleCrossAttention(nn.Module):
             raise ValueError(f"channels={channels} must be divisible by heads={heads}")
         self.heads = heads
         self.norm = nn.GroupNorm(groups, channels)
-        self.q = nn.Conv1d(channels, channels, 1)
+        self.q = PointwiseConv1d(channels, channels)
         self.kv = nn.Linear(token_dim, 2 * channels)
-        self.out = nn.Conv1d(channels, channels, 1)
+        self.out = PointwiseConv1d(channels, channels)
         nn.init.zeros_(self.out.weight)          # starts as the identity: the plain trunk
         nn.init.zeros_(self.out.bias)
 

@@ -30,6 +30,7 @@ from ..geometry.scene import Scene
 from ..geometry.spaces import Euclidean3, StateSpace
 from .embeddings import TimeMLP
 from .local_geometry import local_geometry_features
+from .pointwise import PointwiseConv1d
 from .so2_layers import ComplexConv1d, RotNorm, SO2FiLM, magnitude
 from .so2_pointnet import SO2PointNetEncoder
 from .tcn import dilation_schedule, film_input, waypoint_index
@@ -46,8 +47,8 @@ class SO2ResidualBlock(nn.Module):
         self.norm1 = RotNorm(c1)
         self.film = SO2FiLM(z_dim, c0, c1, zr_dim)
         self.act = nn.SiLU()
-        self.gate = nn.Conv1d(c0, c1, 1)
-        self.out0 = nn.Conv1d(c0 + c1, c0, 1)
+        self.gate = PointwiseConv1d(c0, c1)
+        self.out0 = PointwiseConv1d(c0 + c1, c0)
         self.out1 = ComplexConv1d(c1, c1, 1)
 
     def forward(self, inv, rot, z, zr):
@@ -95,12 +96,12 @@ class SO2EquivariantTCN(nn.Module):
         z_dim = time_dim * (2 if cond_dim else 1) + self.encoder.out_dim
         self.z_act = nn.SiLU()
         n_inv, n_rot = (5, 2) if self.local_geometry else (3, 1)
-        self.inp0 = nn.Conv1d(n_inv, c0, 1)
+        self.inp0 = PointwiseConv1d(n_inv, c0)
         self.inp1 = ComplexConv1d(n_rot, c1, 1)
         self.blocks = nn.ModuleList(SO2ResidualBlock(c0, c1, z_dim, self.encoder.rot_dim, d, kernel_size,
                                                      groups)
                                     for d in dilation_schedule(n_blocks, dilations))
-        self.head0 = nn.Sequential(nn.GroupNorm(groups, c0), nn.SiLU(), nn.Conv1d(c0, 1, 1))
+        self.head0 = nn.Sequential(nn.GroupNorm(groups, c0), nn.SiLU(), PointwiseConv1d(c0, 1))
         self.head_norm = RotNorm(c1)
         self.head1 = ComplexConv1d(c1, 1, 1)
 

@@ -20,6 +20,8 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from .pointwise import pointwise_conv1d
+
 EPS = 1e-6
 
 
@@ -47,7 +49,9 @@ class ComplexConv1d(nn.Module):
         B, _, C, N = rot.shape
         W = torch.cat([torch.cat([self.weight_re, -self.weight_im], 1),
                        torch.cat([self.weight_im, self.weight_re], 1)], 0)    # (2Cout, 2Cin, k)
-        out = F.conv1d(rot.reshape(B, 2 * C, N), W, padding=self.padding, dilation=self.dilation)
+        x = rot.reshape(B, 2 * C, N)
+        out = pointwise_conv1d(x, W) if W.shape[-1] == 1 else \
+            F.conv1d(x, W, padding=self.padding, dilation=self.dilation)
         return out.reshape(B, 2, self.cout, N)
 
 

@@ -43,10 +43,11 @@ from ..frames.base import Conditioning
 from ..geometry.scene import Scene
 from ..geometry.spaces import Euclidean3, StateSpace
 from .embeddings import TimeMLP
-from .film import FiLM
+from .film import FiLM, group_norm_film
 from .local_geometry import local_geometry_dim, local_geometry_features
 from .obstacle_attention import ObstacleCrossAttention
 from .pointnet import PointNetEncoder, masked_max
+from .pointwise import PointwiseConv1d
 
 
 def waypoint_index(x: torch.Tensor) -> torch.Tensor:
@@ -144,10 +145,10 @@ class ResidualBlock(nn.Module):
         self.norm = nn.GroupNorm(groups, channels)
         self.film = FiLM(z_dim, channels)
         self.act = nn.SiLU()
-        self.out = nn.Conv1d(channels, channels, 1)
+        self.out = PointwiseConv1d(channels, channels)
 
     def forward(self, x: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
-        h = self.film(self.norm(self.conv(x)), z)                       # (B, C, N)
+        h = group_norm_film(self.norm, self.film, self.conv(x), z)      # (B, C, N)
         return x + self.out(self.act(h))
 
 
@@ -189,11 +190,11 @@ class DilatedTCN(nn.Module):
         self.z_act = nn.SiLU()
         in_dim = (self.state_features + 1 + (local_geometry_dim(space) if self.local_geometry else 0)
                   + (3 if self.line_offset else 0))
-        self.inp = nn.Conv1d(in_dim, channels, 1)
+        self.inp = PointwiseConv1d(in_dim, channels)
         self.blocks = nn.ModuleList(ResidualBlock(channels, z_dim, d, kernel_size, groups)
                                     for d in dilation_schedule(n_blocks, dilations))
         self.head = nn.Sequential(nn.GroupNorm(groups, channels), nn.SiLU(),
-                                  nn.Conv1d(channels, self.velocity_dim, 1))
+                                  PointwiseConv1d(channels, self.velocity_dim))
         if int(obstacle_attention) != obstacle_attention or not 0 <= obstacle_attention <= n_blocks:
             raise ValueError(f"obstacle_attention must be a number of blocks in 0..{n_blocks}, "
                              f"got {obstacle_attention}")
