@@ -10,7 +10,9 @@ coordinates, 3, or a pose's position and two rotation columns, 9), the waypoint 
 tau = i/63 (1) and, with ``local_geometry``, [d, grad d] at each of the ``space``'s geometry
 points (``local_geometry.py``: 4 for the point mass, 20 for the body's five spheres). Output:
 (B, 64, velocity_dim) in the frame the input came in (3, or a pose's (v, omega), 6). Nothing
-here is equivariant beyond the 1D conv's own structure.
+here is equivariant beyond the 1D conv's own structure. As computed, the 1x1 convolutions are
+``PointwiseConv1d`` (batched matmuls, ``pointwise.py``) and each block's GroupNorm affine is folded
+into its FiLM (``film.group_norm_film``): the same function and parameters, fewer slow passes.
 
 Call: ``net(x_f, t, scene_f, cond) -> v_f`` with cond a ``frames.Conditioning``.
 
