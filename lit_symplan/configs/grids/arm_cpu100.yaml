@@ -1,6 +1,7 @@
 # The Panda's learned cells on 90 training scenes (configs/data/arm_cpu100.yaml: 90 envs x 40 pairs
-# x 4 paths = 14,400 joint paths, validation envs 90-99), the recipe (bridge prior, lr 3e-3), 40
-# epochs = 4,520 steps at batch 128, the local-geometry pair first, seeds matched across cells.
+# x 4 paths, 14,340 valid joint paths as generated, validation envs 90-99), the recipe (bridge prior,
+# lr 3e-3), 40 epochs = 4,480 steps (112 an epoch) at batch 128, the local-geometry pair first, seeds
+# matched across cells.
 # One knob against configs/grids/arm_cpu.yaml: the number of training scenes (26 there, 90 here).
 #   python -m lit_symplan generate --config configs/data/arm_cpu100.yaml
 #   python -m lit_symplan sweep --grid configs/grids/arm_cpu100.yaml --parallel 2
