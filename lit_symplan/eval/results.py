@@ -305,10 +305,13 @@ def results_scene(d) -> Scene:
 UNSOLVED_ATOL = 1e-9
 
 
-def unsolved_mismatch(d, samples, solved) -> int:
+def unsolved_mismatch(d, samples, solved, clearance=None) -> int:
     """Samples whose ``solved`` flag the file cannot back: a learned planner returns every sample
-    (all solved), and a classical failure stores the straight line, so an unsolved sample that is
-    not the straight line between its query's endpoints was marked unsolved after the fact."""
+    (all solved); a classical failure stores either the straight line (no usable path) or the
+    planner's own failed attempt, which is in collision (CHOMP still colliding after its
+    iterations). So an unsolved classical sample that is neither the straight line between its
+    query's endpoints nor in collision (``clearance``, re-derived, < 0) was marked unsolved after
+    the fact; without ``clearance`` every unsolved sample off the line counts."""
     if str(np.asarray(d.get("kind", "learned"))) != "classical":      # learned samples and floors
         return int(np.sum(~solved))
     import torch
@@ -316,7 +319,8 @@ def unsolved_mismatch(d, samples, solved) -> int:
     start, goal = (torch.as_tensor(np.asarray(d[k], np.float64)) for k in ("start", "goal"))
     line = space.geodesic(start, goal, samples.shape[2]).numpy()             # (Q, 64, dim): the floor
     is_line = np.all(np.abs(samples - line[:, None]) <= UNSOLVED_ATOL, axis=(-1, -2))   # (Q, K)
-    return int(np.sum(~solved & ~is_line))
+    colliding = np.zeros_like(is_line) if clearance is None else np.asarray(clearance) < 0
+    return int(np.sum(~solved & ~is_line & ~colliding))
 
 
 def recheck(d, tol: float = 1e-6) -> dict:
@@ -336,7 +340,7 @@ def recheck(d, tol: float = 1e-6) -> dict:
     solved = np.asarray(d.get("solved", np.ones((Q, K), bool)), bool)
     free = solved & (clr >= 0)
     mism = int(np.sum(free != np.asarray(d["free"])))
-    bad_solved = unsolved_mismatch(d, paths.reshape(Q, K, N_WAYPOINTS, space.dim), solved)
+    bad_solved = unsolved_mismatch(d, paths.reshape(Q, K, N_WAYPOINTS, space.dim), solved, clr)
     err = float(np.max(np.abs(clr - d["clearance"]))) if clr.size else 0.0
     return {"samples": int(Q * K), "free_mismatch": mism, "solved_mismatch": bad_solved,
             "max_clearance_error": err, "ok": bool(mism == 0 and bad_solved == 0 and err <= tol)}

@@ -135,10 +135,52 @@ def test_recheck_rederives_solved(kind, tmp_path, monkeypatch, capsys):
     d = load_results(tmp_path / "run")
     d["kind"] = kind
     assert recheck(d)["ok"]                                             # control: as written
+    n_free = int(d["free"].sum())
+    assert n_free > 0
     d["solved"] = np.zeros_like(d["solved"])
     d["free"] = np.zeros_like(d["free"])
     save_results(tmp_path / "tampered.npz", d)                          # self-consistent: free = solved & ...
     rep = recheck(load_results(tmp_path / "tampered.npz"))
-    assert not rep["ok"] and rep["solved_mismatch"] == d["free"].size
+    # a classical failure may store its own colliding attempt; a free one marked unsolved is caught
+    assert not rep["ok"] and rep["solved_mismatch"] == (n_free if kind == "classical" else d["free"].size)
     assert cli(["evaluate", "--recheck", str(tmp_path / "tampered.npz")]) == 1
     assert "MISMATCH" in capsys.readouterr().out
+
+
+class _StuckPlanner:
+    """A classical planner that fails and returns its attempt: a detour through the scene's first
+    sphere, in collision (as CHOMP returns a path still colliding after its iterations)."""
+
+    name = "stuck"
+
+    def plan(self, scene, start, goal, rng):
+        from lit_symplan.planners.base import PlanResult
+        c = np.asarray(scene.sphere_centers, np.float64)[0]
+        t = np.linspace(0, 1, 64)[:, None]
+        bend = np.where(t < 0.5, 2 * t, 2 - 2 * t)                       # 0 -> 1 at the middle -> 0
+        line = start + t * (goal - start)
+        path = line + bend * (c - (start + goal) / 2)                   # the middle waypoint at c
+        return PlanResult(path, False, "still colliding", 0.0)
+
+
+def test_recheck_backs_a_classical_failure_that_stores_its_colliding_attempt(tmp_path, monkeypatch):
+    import lit_symplan.planners as planners_pkg
+    from lit_symplan.eval.results import recheck
+    monkeypatch.setattr(planners_pkg, "PLANNERS", {"stuck": _StuckPlanner}, raising=False)
+    assert cli(["evaluate", "--planner", "stuck", "--envs", "250-251", "--pairs", "2", "--no-progress",
+                "--no-floors", "--out", str(tmp_path / "run")]) == 0
+    d = load_results(tmp_path / "run")
+    assert str(d["kind"]) == "classical" and not d["solved"].any() and (d["clearance"] < 0).all()
+    assert recheck(d)["ok"]
+    # control: the same failure flags on free, bent paths are what the check exists to catch
+    t = np.linspace(0, 1, 64)[None, None, :, None]
+    bent = d["start"][:, None, None] + t * (d["goal"] - d["start"])[:, None, None] \
+        + np.sin(np.pi * t) * np.array([0.0, 0.0, 1e-4])
+    from lit_symplan.eval.results import results_scene
+    Q, K = d["solved"].shape
+    d["samples"] = np.broadcast_to(bent, (Q, K, 64, 3)).astype(d["samples"].dtype)
+    clr = clearance_multi(np.asarray(d["samples"], np.float64).reshape(Q * K, 64, 3),
+                          np.repeat(d["query_env"], K), results_scene(d)).reshape(Q, K)
+    d["clearance"] = clr
+    rep = recheck(d)
+    assert rep["solved_mismatch"] == int((clr >= 0).sum()) > 0 and not rep["ok"]
