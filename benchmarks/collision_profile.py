@@ -32,16 +32,17 @@ def profile(path: str) -> dict:
         return {"file": path, "free": 100.0, "not_free": 0}
     dense = np.asarray(d["clearance"])[bad]
     hit = c[bad] < 0
-    by_part = hit.reshape(hit.shape[0], 8, -1).mean((0, 2)) if N % 8 == 0 else hit.mean(0)
+    by_part = [part.mean() for part in np.array_split(hit, 8, axis=-1)]     # eighths of the waypoints
     waypoint_hit = hit.any(-1)
+    firsts = np.argmax(hit[waypoint_hit], -1)          # none when every failure is between waypoints
     return {"file": path, "free": 100 * float(np.mean(~bad)), "not_free": int(bad.sum()),
             "median_dense_clearance": float(np.median(dense)),
             "within": {t: float(np.mean(dense > -t)) for t in (0.01, 0.02, 0.05)},
             "waypoints_in_collision": float(hit.mean()),
             "between_waypoints_only": float(np.mean(~waypoint_hit)),
             "by_eighth": [float(x) for x in by_part],
-            "first_hit_quartiles": [float(x) for x in np.quantile(np.argmax(hit[waypoint_hit], -1),
-                                                                   [0.25, 0.5, 0.75])]}
+            "first_hit_quartiles": [float(x) for x in np.quantile(firsts, [0.25, 0.5, 0.75])]
+            if firsts.size else [float("nan")] * 3}
 
 
 def main(argv=None) -> int:
