@@ -23,7 +23,14 @@ from ..geometry.panda import N_JOINTS, panda
 from ..geometry.scene import Scene
 from .base import PlanResult
 from .common import PLAN_MARGIN, rrt_waypoints
-from .ompl_rrt import MAX_ITERATIONS, CheckedSpace, _import_ompl, check_rrt_options, check_shortcut_rounds
+from .ompl_rrt import (
+    MAX_ITERATIONS,
+    CheckedSpace,
+    _import_ompl,
+    check_attempts,
+    check_rrt_options,
+    check_shortcut_rounds,
+)
 from .resample import resample_uniform
 
 
@@ -75,6 +82,7 @@ class JointContext(CheckedSpace):
 
 
 ARM_RANGE = 0.7    # rad: on the slowest held-out problems ~15x faster than OMPL's default (2.4 here)
+ARM_ATTEMPTS = 4   # restarts: a held-out problem one 200,000-iteration solve missed fell at a second try
 
 
 class ArmExpert:
@@ -84,16 +92,18 @@ class ArmExpert:
     net, whose expiry is the failure reason; range: OMPL's RRT range in radians (``ARM_RANGE``;
     None: OMPL's default, 0.2 x the joint box's diagonal); margin: clearance kept while planning (shrunk to
     the ends' own clearance when they are closer); min_step of the continuous edge check;
-    shortcut_rounds of OMPL's partial shortcutting (``ompl_rrt.simplify``).
+    shortcut_rounds of OMPL's partial shortcutting (``ompl_rrt.simplify``); attempts: RRT-Connect
+    solves from fresh trees before giving up (``common.rrt_waypoints``; ``ARM_ATTEMPTS``).
     """
 
     name = "arm_expert"
 
     def __init__(self, max_iterations: int = MAX_ITERATIONS, timeout: float = 60.0,
                  range: float | None = ARM_RANGE, margin: float = PLAN_MARGIN, min_step: float = 1e-3,
-                 shortcut_rounds: int = 1):
+                 shortcut_rounds: int = 1, attempts: int = ARM_ATTEMPTS):
         check_rrt_options(max_iterations, timeout, range, margin, min_step)
         self.shortcut_rounds = check_shortcut_rounds(shortcut_rounds)
+        self.attempts = check_attempts(attempts)
         self.max_iterations, self.timeout = int(max_iterations), float(timeout)
         self.range, self.margin, self.min_step = range, margin, min_step
         self._ctx = None

@@ -93,12 +93,24 @@ def rrt_waypoints(ctx, start, goal, rng: np.random.Generator, planner, resample,
     """An OMPL context's shortcut RRT-Connect path as N_WAYPOINTS waypoints: ``ctx.solve`` with the
     planner's iteration / time / range options, the ends pinned, more vertices than waypoints
     refused, then ``resample(X)`` (keeping the vertices) with the ends pinned again. Returns
-    (waypoints, None) or (None, the failed PlanResult); ``info`` gains the vertex count."""
+    (waypoints, None) or (None, the failed PlanResult); ``info`` gains the vertex count.
+
+    A failed solve is restarted from fresh trees ``planner.attempts - 1`` more times (RRT-Connect's
+    time to a solution is heavy-tailed, so restarts solve what one long run does not); each attempt's
+    OMPL seed is the next draw from ``rng``, so a query solved at attempt k ends identically whatever
+    the number of attempts allowed. ``info["attempts"]`` says how many were used."""
     from .base import PlanResult
-    X, status = ctx.solve(start, goal, int(rng.integers(1, 2**31 - 1)), planner.max_iterations,
-                          planner.timeout, planner.range, planner.shortcut_rounds)
+    attempts = planner.attempts
+    for attempt in range(1, attempts + 1):
+        X, status = ctx.solve(start, goal, int(rng.integers(1, 2**31 - 1)), planner.max_iterations,
+                              planner.timeout, planner.range, planner.shortcut_rounds)
+        if X is not None:
+            break
+    info["attempts"] = attempt
     if X is None:
-        return None, PlanResult(None, False, f"no exact solution ({status})", time.perf_counter() - t0)
+        tries = f" in {attempts} attempts" if attempts > 1 else ""
+        return None, PlanResult(None, False, f"no exact solution ({status}){tries}", time.perf_counter() - t0,
+                                dict(info))
     X = pin_endpoints(X, start, goal)
     info["vertices"] = len(X)
     if len(X) > N_WAYPOINTS:

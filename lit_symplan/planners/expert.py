@@ -19,7 +19,7 @@ from ..geometry.scene import Scene
 from .base import PlanResult
 from .chomp import CHOMP
 from .common import as_arrays, check_endpoints, check_rng, endpoint_failure, pin_endpoints
-from .ompl_rrt import RRTConnect
+from .ompl_rrt import RRTConnect, check_attempts
 from .resample import resample_uniform
 from .shortcut import DEFAULT_ITERS, shortcut
 
@@ -40,13 +40,12 @@ class Expert:
 
     def __init__(self, rrt: RRTConnect | None = None, shortcut_iters: int = DEFAULT_ITERS,
                  refiner: CHOMP | None = None, attempts: int = 3, rho: float = ROBOT_RADIUS):
-        if attempts < 1:
-            raise ValueError(f"attempts must be >= 1, got {attempts}")
         if shortcut_iters < 0:
             raise ValueError(f"shortcut_iters must be >= 0, got {shortcut_iters}")
         self.rrt = RRTConnect(rho=rho) if rrt is None else rrt
         self.refiner = default_refiner() if refiner is None else refiner
-        self.shortcut_iters, self.attempts, self.rho = int(shortcut_iters), int(attempts), float(rho)
+        self.shortcut_iters, self.rho = int(shortcut_iters), float(rho)
+        self.attempts = check_attempts(attempts)
 
     def plan(self, scene: Scene, start, goal, rng: np.random.Generator) -> PlanResult:
         return self.plan_many(scene, start, goal, 1, rng)[0]

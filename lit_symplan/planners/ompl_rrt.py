@@ -130,6 +130,13 @@ def solve_status(status, state: dict, timeout: float) -> str:
     return status.asString()
 
 
+def check_attempts(attempts) -> int:
+    """The experts' ``attempts`` (RRT-Connect restarts after a failed solve; an int >= 1)."""
+    if isinstance(attempts, bool) or not isinstance(attempts, (int, np.integer)) or attempts < 1:
+        raise ValueError(f"attempts must be an integer >= 1, got {attempts!r}")
+    return int(attempts)
+
+
 def check_shortcut_rounds(rounds) -> int:
     """The experts' ``shortcut_rounds`` (an int >= 0), with a one-line error."""
     if isinstance(rounds, bool) or not isinstance(rounds, (int, np.integer)) or rounds < 0:

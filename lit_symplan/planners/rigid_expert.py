@@ -28,7 +28,7 @@ from ..geometry.scene import Scene
 from ..geometry.so3 import slerp
 from .base import PlanResult
 from .common import PLAN_MARGIN, ends_margin, pin_endpoints, rrt_waypoints
-from .ompl_rrt import MAX_ITERATIONS, SAFETY_TIMEOUT, check_rrt_options, check_shortcut_rounds
+from .ompl_rrt import MAX_ITERATIONS, SAFETY_TIMEOUT, check_attempts, check_rrt_options, check_shortcut_rounds
 from .ompl_se3 import SE3Context
 
 REFINE_ITERS = 20
@@ -77,7 +77,8 @@ class RigidExpert:
     the rotations turn 2.46x the ends' angle after one round, 1.97x after ten, and the centre travels
     1.42x / 1.26x the straight line, but the paths move onto the obstacles, median clearance 0.007
     -> 0.001, and a planner trained on them is worse, RESULTS.md section 5); refine_iters rounds of
-    refinement (0 disables it).
+    refinement (0 disables it); attempts: RRT-Connect solves from fresh trees before giving up
+    (``common.rrt_waypoints``; 1, the setting every rigid dataset was generated with).
     """
 
     name = "rigid_expert"
@@ -85,9 +86,10 @@ class RigidExpert:
     def __init__(self, max_iterations: int = MAX_ITERATIONS, timeout: float = SAFETY_TIMEOUT,
                  range: float | None = None, margin: float = PLAN_MARGIN, min_step: float = 1e-3,
                  refine_iters: int = REFINE_ITERS, rho: float = ROBOT_RADIUS, offsets=L_BODY_OFFSETS,
-                 shortcut_rounds: int = 1):
+                 shortcut_rounds: int = 1, attempts: int = 1):
         check_rrt_options(max_iterations, timeout, range, margin, min_step)
         self.shortcut_rounds = check_shortcut_rounds(shortcut_rounds)
+        self.attempts = check_attempts(attempts)
         if refine_iters < 0:
             raise ValueError(f"refine_iters must be >= 0, got {refine_iters}")
         self.max_iterations, self.timeout = int(max_iterations), float(timeout)

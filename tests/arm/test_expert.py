@@ -57,3 +57,13 @@ def test_the_arm_planners_are_the_spaces(problem):
     assert sorted(planners) == ["chomp", "expert", "straight"]
     r = planners["straight"]().plan(scene, p.start, p.goal)
     assert r.path.shape == (N_WAYPOINTS, 7) and r.success == (arm_clearance(r.path, scene) >= 0)
+
+
+def test_restarts_leave_a_problem_solved_at_the_first_attempt_unchanged(problem):
+    p, scene = problem
+    one, four = (expert_for(ARM, max_iterations=20_000, attempts=n).plan(
+        scene, p.start, p.goal, np.random.default_rng(0)) for n in (1, 4))
+    assert one.success and four.success and four.info["attempts"] == 1
+    assert np.array_equal(one.path, four.path)
+    with pytest.raises(ValueError, match="attempts must be an integer >= 1"):
+        expert_for(ARM, attempts=0)

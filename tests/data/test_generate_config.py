@@ -79,7 +79,8 @@ def test_heldout_envs_only_in_the_heldout_split():
     ({"class_path": "no_such_module.Planner"}, r"cannot import 'no_such_module'"),
     ({"class_path": TOY + "RandomDetour", "init_args": {"speed": 1}}, r"bad init_args \{'speed': 1\}"),
     ("no_such_planner", r"unknown planner 'no_such_planner'; registered: \[.*'expert'"),
-    ({"class_path": "lit_symplan.planners.Expert", "init_args": {"attempts": 0}}, r"attempts must be >= 1"),
+    ({"class_path": "lit_symplan.planners.Expert", "init_args": {"attempts": 0}},
+     r"attempts must be an integer >= 1"),
 ])
 def test_unknown_planner_fails_before_any_work(tmp_path, planner, match):
     cfg = GenerateConfig.from_dict({**BASE, "planner": planner})
