@@ -82,7 +82,6 @@ class JointContext(CheckedSpace):
 
 
 ARM_RANGE = 0.7    # rad: on the slowest held-out problems ~15x faster than OMPL's default (2.4 here)
-ARM_ATTEMPTS = 4   # restarts: a held-out problem one 200,000-iteration solve missed fell at a second try
 
 
 class ArmExpert:
@@ -93,14 +92,16 @@ class ArmExpert:
     None: OMPL's default, 0.2 x the joint box's diagonal); margin: clearance kept while planning (shrunk to
     the ends' own clearance when they are closer); min_step of the continuous edge check;
     shortcut_rounds of OMPL's partial shortcutting (``ompl_rrt.simplify``); attempts: RRT-Connect
-    solves from fresh trees before giving up (``common.rrt_waypoints``; ``ARM_ATTEMPTS``).
+    solves from fresh trees before giving up (``common.rrt_waypoints``; 1, the setting of every arm
+    number in RESULTS.md; on two of the held-out problems 200,000 iterations leave unsolved, 4 attempts
+    of 30,000 solved neither: docs/arm.md).
     """
 
     name = "arm_expert"
 
     def __init__(self, max_iterations: int = MAX_ITERATIONS, timeout: float = 60.0,
                  range: float | None = ARM_RANGE, margin: float = PLAN_MARGIN, min_step: float = 1e-3,
-                 shortcut_rounds: int = 1, attempts: int = ARM_ATTEMPTS):
+                 shortcut_rounds: int = 1, attempts: int = 1):
         check_rrt_options(max_iterations, timeout, range, margin, min_step)
         self.shortcut_rounds = check_shortcut_rounds(shortcut_rounds)
         self.attempts = check_attempts(attempts)
