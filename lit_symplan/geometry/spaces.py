@@ -133,6 +133,17 @@ class StateSpace:
         """ValueError if the robot at a start or goal (Q, dim) overlaps its scene (batched over Q)."""
         check_endpoints_free(scene, start, goal)
 
+    def _check_states_free(self, scene, start, goal, state_clearance, noun: str, measure: str) -> None:
+        """``check_endpoints_free`` for a space whose ``state_clearance(x (Q, dim), scene, env)`` gives
+        the robot's clearance at single states: ValueError naming the first colliding end."""
+        for name, x in (("start", start), ("goal", goal)):
+            x = np.asarray(x.detach().cpu() if isinstance(x, torch.Tensor) else x, np.float64)
+            x = x.reshape(-1, self.dim)
+            c = state_clearance(x, scene, env=np.arange(len(x)) if scene.is_batched else None)
+            if np.any(c < 0):
+                raise ValueError(f"{name} {noun} {int(np.argmin(c))} is in collision "
+                                 f"({measure} {float(np.min(c)):.3g})")
+
     # ------------------------------------------------------------------ evaluation
     floor_name: str = "geodesic"   # what the trivial floor is called in results and tables
 
@@ -233,15 +244,8 @@ class SE3Poses(StateSpace):
 
     def check_endpoints_free(self, scene, start, goal) -> None:
         """ValueError if the body at a start or goal pose (Q, 7) overlaps its scene (batched over Q)."""
-        import numpy as np
-
         from .pose_collision import body_clearance
-        for name, x in (("start", start), ("goal", goal)):
-            x = np.asarray(x.detach().cpu() if isinstance(x, torch.Tensor) else x, np.float64).reshape(-1, 7)
-            c = body_clearance(x, scene, env=np.arange(len(x)) if scene.is_batched else None)
-            if np.any(c < 0):
-                raise ValueError(f"{name} pose {int(np.argmin(c))} is in collision "
-                                 f"(body clearance {float(np.min(c)):.3g})")
+        self._check_states_free(scene, start, goal, body_clearance, "pose", "body clearance")
 
     def clearance(self, paths, env, scene, spacing=SPACING, rho=ROBOT_RADIUS):
         from .pose_collision import pose_clearance_multi
@@ -341,12 +345,7 @@ class ArmJoints(StateSpace):
     def check_endpoints_free(self, scene, start, goal) -> None:
         """ValueError if the arm at a start or goal (Q, 7) collides (batched over Q)."""
         from .arm_collision import configuration_clearance
-        for name, x in (("start", start), ("goal", goal)):
-            x = np.asarray(x.detach().cpu() if isinstance(x, torch.Tensor) else x, np.float64).reshape(-1, 7)
-            c = configuration_clearance(x, scene, env=np.arange(len(x)) if scene.is_batched else None)
-            if np.any(c < 0):
-                raise ValueError(f"{name} configuration {int(np.argmin(c))} is in collision "
-                                 f"(clearance {float(np.min(c)):.3g})")
+        self._check_states_free(scene, start, goal, configuration_clearance, "configuration", "clearance")
 
     floor_name = "straight"
 
