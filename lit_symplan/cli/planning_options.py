@@ -3,7 +3,8 @@
 
     --guidance-weight W [--guidance-schedule constant|linear|quadratic|decreasing]
         [--guidance-margin M] [--guidance-final-steps F] [--guidance-smoothing S]   (objectives/guidance.py)
-    --hybrid-samples N --hybrid-select shortest|clearance --hybrid-repair K   (planners/hybrid.py)
+    --hybrid-samples N --hybrid-temperature T --hybrid-select shortest|clearance --hybrid-repair K
+        (planners/hybrid.py)
     --domain pointmass|rigid|arm   the state space of a run without a checkpoint (``space_from_args``)
 """
 
@@ -89,6 +90,13 @@ def add_hybrid_args(ap: argparse.ArgumentParser) -> None:
              "hybrid_samples, else 20)",
     )
     h.add_argument(
+        "--hybrid-temperature",
+        type=float,
+        default=1.0,
+        metavar="T",
+        help="the learned stage's prior std times T (default 1, the prior the model was trained with)",
+    )
+    h.add_argument(
         "--hybrid-select",
         default="shortest",
         choices=list(SELECTIONS),
@@ -114,6 +122,7 @@ def hybrid_from_args(sampler, args, guidance, steps: int | None = None):
         select=args.hybrid_select,
         repair_from=args.hybrid_repair,
         guidance=guidance,
+        temperature=args.hybrid_temperature,
     )
 
 

@@ -65,13 +65,15 @@ class Hybrid:
     repair = CHOMP() (the planner setting: 300 iterations, stop at the first free iterate; the
     point mass only), fallback = the space's expert (``Expert()``, ``RigidExpert()``), guidance
     None (``objectives.guidance``; the first stage's sampling uses it when given), precision None
-    (the sampler's own)."""
+    (the sampler's own), temperature 1 (the prior's std times this in the learned stage; below 1
+    more samples are free and fewer are diverse: RESULTS.md section 9.4)."""
 
     name = "hybrid"
 
     def __init__(self, sampler, samples: int | None = None, steps: int | None = None,
                  select: str = "shortest", repair_from: int = 3, repair: CHOMP | None = None, fallback=None,
-                 guidance=None, precision: str | None = None, rho: float = ROBOT_RADIUS):
+                 guidance=None, precision: str | None = None, rho: float = ROBOT_RADIUS,
+                 temperature: float = 1.0):
         if not callable(getattr(sampler, "sample", None)):
             raise ValueError(f"sampler must have a sample(scene, start, goal, ...) method, got "
                              f"{type(sampler).__name__}")
@@ -98,6 +100,8 @@ class Hybrid:
         self.steps = _count("steps", steps, 1)
         self.repair_from = _count("repair_from", repair_from, 0) if self.points else 0
         self.select, self.guidance, self.precision, self.rho = select, guidance, precision, float(rho)
+        from ..objectives.prior import check_temperature
+        self.temperature = check_temperature(temperature)
         self.repair = (CHOMP(rho=self.rho) if repair is None else repair) if self.points else None
         if fallback is None:         # the arm's spheres carry their own radii: no rho for its expert
             fallback = expert_for(self.space, **({"rho": self.rho} if self.space.uses_rho else {}))
@@ -113,7 +117,8 @@ class Hybrid:
     def describe(self) -> dict:
         """Plain-data settings (metrics.json's config.hybrid)."""
         g = self.guidance
-        out = {"samples": self.samples, "steps": self.steps, "select": self.select,
+        out = {"samples": self.samples, "steps": self.steps, "temperature": self.temperature,
+               "select": self.select,
                "repair_from": self.repair_from,
                "repair_iters": None if self.repair is None else self.repair.iters,
                "fallback": getattr(self.fallback, "name", type(self.fallback).__name__),
@@ -124,11 +129,19 @@ class Hybrid:
         return out
 
     # ------------------------------------------------------------------ stages
-    def _learned(self, scene, start, goal, rng) -> np.ndarray:
-        gen = torch.Generator().manual_seed(int(rng.integers(0, 2**63 - 1)))
+    def _sampling_options(self) -> dict:
+        """The keyword arguments of the learned stage's sampler call beyond the counts (a default
+        passes nothing, so a sampler without the option still works)."""
         kw = {} if self.guidance is None else {"guidance": self.guidance}
         if self.precision is not None:
             kw["precision"] = self.precision
+        if self.temperature != 1.0:
+            kw["temperature"] = self.temperature
+        return kw
+
+    def _learned(self, scene, start, goal, rng) -> np.ndarray:
+        gen = torch.Generator().manual_seed(int(rng.integers(0, 2**63 - 1)))
+        kw = self._sampling_options()
         x = self.sampler.sample(scene, start, goal, num_samples=self.samples, steps=self.steps,
                                 generator=gen, **kw)
         x = np.asarray(torch.as_tensor(x).detach().cpu().double().numpy())
@@ -239,9 +252,7 @@ class Hybrid:
     def _learned_batch(self, scenes, starts, goals, seed: int) -> np.ndarray:
         """(Q, samples, 64, D) samples of Q queries in one ``sample_batch`` call, ends pinned."""
         gen = torch.Generator().manual_seed(seed)
-        kw = {} if self.guidance is None else {"guidance": self.guidance}
-        if self.precision is not None:
-            kw["precision"] = self.precision
+        kw = self._sampling_options()
         stacked = Scene.stack([sc.to_numpy() for sc in scenes])
         x = self.sampler.sample_batch(stacked, starts, goals, num_samples=self.samples, steps=self.steps,
                                       generator=gen, check_endpoints=False, **kw)

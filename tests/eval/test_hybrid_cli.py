@@ -24,6 +24,8 @@ def test_evaluate_hybrid_records_stages_and_solves_everything(tiny_ckpt, tmp_pat
                 str(tiny_ckpt),
                 "--hybrid-samples",
                 "4",
+                "--hybrid-temperature",
+                "0.5",
                 "--steps",
                 "2",
                 "--out",
@@ -37,6 +39,7 @@ def test_evaluate_hybrid_records_stages_and_solves_everything(tiny_ckpt, tmp_pat
     m = json.loads((out / "metrics.json").read_text())
     assert m["free"] == 100.0 and m["kind"] == "classical" and m["cell"] == "hybrid"
     assert m["config"]["hybrid"]["samples"] == 4 and m["config"]["hybrid"]["guidance"] is None
+    assert m["config"]["hybrid"]["temperature"] == 0.5
     assert "guidance" not in m["config"] and m["ckpt"] == str(tiny_ckpt)
     q = json.loads((out / "queries.json").read_text())
     assert len(q) == 3 and all(r["solved"] and r["stage"] in ("learned", "repair", "fallback") for r in q)

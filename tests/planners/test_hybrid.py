@@ -102,6 +102,29 @@ def test_the_sampler_gets_samples_steps_and_guidance():
     s2 = FixedPaths([arc(0.6)])
     Hybrid(s2).plan(wall_and_sphere(), START, GOAL, np.random.default_rng(0))
     assert s2.calls == [{"num_samples": 20, "steps": 8}]  # no guidance unless given
+    s3 = FixedPaths([arc(0.6)])
+    h = Hybrid(s3, samples=2, temperature=0.5)
+    h.plan(wall_and_sphere(), START, GOAL, np.random.default_rng(0))
+    assert s3.calls == [{"num_samples": 2, "steps": 8, "temperature": 0.5}]
+    assert h.describe()["temperature"] == 0.5 and Hybrid(s2).describe()["temperature"] == 1.0
+
+
+def test_the_temperature_reaches_a_real_planners_prior():
+    """Through a real (untrained) Planner: the hybrid's learned stage at temperature T draws what
+    ``Planner.sample(temperature=T)`` draws from the same generator state, and not what T = 1 draws."""
+    from lit_symplan import Planner
+
+    torch.manual_seed(0)
+    planner = Planner.from_config("configs/cells/reduced.yaml", "configs/scale/tiny.yaml")
+    scene, p = blocked_problems(1)[0]
+    seed = int(np.random.default_rng(5).integers(0, 2**63 - 1))      # the draw _learned takes
+    want = planner.sample(scene, p.start, p.goal, num_samples=3, steps=2,
+                          generator=torch.Generator().manual_seed(seed), temperature=0.5).double().numpy()
+    got = Hybrid(planner, samples=3, steps=2, temperature=0.5)._learned(scene, p.start, p.goal,
+                                                                         np.random.default_rng(5))
+    warm = Hybrid(planner, samples=3, steps=2)._learned(scene, p.start, p.goal, np.random.default_rng(5))
+    assert np.allclose(got[:, 1:-1], want[:, 1:-1], atol=1e-6)
+    assert not np.allclose(warm[:, 1:-1], want[:, 1:-1], atol=1e-3)
 
 
 def test_untrained_planner_on_held_out_problems_is_always_solved_and_deterministic():
@@ -131,6 +154,7 @@ def test_bad_input():
         (dict(repair="chomp"), "repair must be a CHOMP"),
         (dict(fallback=3), "fallback must have"),
         (dict(guidance=0.5), "guidance must be a CostGuidance"),
+        (dict(temperature=0.0), "temperature must be a finite number > 0"),
     ]:
         with pytest.raises(ValueError, match=msg):
             Hybrid(s, **kw)
