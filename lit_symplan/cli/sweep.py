@@ -19,6 +19,8 @@ the engine for users with a cluster. Every file a sweep writes lies under its gr
     seeds: [0, 1, 2]                      # or --seeds N for 0..N-1
     fit_args: ["--trainer.max_epochs=20"] # extra LightningCLI arguments, same for every cell;
                                           # "{run_dir}" is replaced by the run's directory
+    cell_args:                            # optional: more arguments for one cell, after fit_args
+      reduced_so2: ["--model.compile=false"]   # (so they win; here: a trunk compile does not cover)
     evaluate: {envs: "250-299", pairs: 10, samples: 20, steps: 8}
     vary:                                 # optional axes, crossed; each value is its own run in
       train_envs:                         # <out>/<cell>-train_envs<value>/seed<k>/, its evaluation
@@ -46,7 +48,7 @@ from pathlib import Path
 from ..data.shards import atomic_write_json
 
 GRID_KEYS = {"name", "out", "scale", "cells", "seeds", "fit_args", "evaluate", "threads_per_run", "vary",
-             "extra_evaluations", "checkpoint"}
+             "extra_evaluations", "checkpoint", "cell_args"}
 CHECKPOINTS = ("best", "last")
 
 
@@ -91,6 +93,13 @@ def load_grid(path: str, seeds: int | None = None) -> dict:
         if not str(axis["arg"]).startswith("--"):
             raise ValueError(f"grid {p}: vary.{name}.arg must be a command-line argument such as "
                              f"--data.train_envs, got {axis['arg']!r}")
+    for cell, args in (grid.get("cell_args") or {}).items():
+        if cell not in grid["cells"]:
+            raise ValueError(f"grid {p}: cell_args names {cell!r}, which is not one of its cells "
+                             f"{grid['cells']}")
+        if not isinstance(args, list) or not all(isinstance(a, str) and a.startswith("--") for a in args):
+            raise ValueError(f"grid {p}: cell_args.{cell} must be a list of arguments such as "
+                             f"--model.compile=false, got {args!r}")
     if grid.setdefault("checkpoint", "best") not in CHECKPOINTS:
         raise ValueError(f"grid {p}: checkpoint must be one of {CHECKPOINTS}, got {grid['checkpoint']!r}")
     for name, over in (grid.get("extra_evaluations") or {}).items():
@@ -155,6 +164,7 @@ def plan_runs(grid: dict) -> list[Run]:
             fit += run_identity_args(cell, suffix, seed, grid.get("scale"))
             # "{run_dir}" in a fit argument becomes this run's directory (e.g. a logger save_dir)
             fit += [str(a).replace("{run_dir}", str(run_dir)) for a in grid.get("fit_args", [])]
+            fit += list((grid.get("cell_args") or {}).get(cell, []))
             fit += vary_args                                  # last, so the varied value wins
             evals = {"eval": _evaluate_cmd(py, run_dir / "eval", cell, base_eval, tags)}
             for name, over in (grid.get("extra_evaluations") or {}).items():

@@ -74,7 +74,20 @@ def test_vary_crosses_cells_and_extra_evaluations_each_get_a_folder(tmp_path):
     assert r.done
 
 
+def test_cell_args_go_to_their_cell_only_and_after_fit_args(tmp_path):
+    g = _grid(tmp_path, seeds=[0], fit_args=["--model.compile=true"],
+              cell_args={"reduced": ["--model.compile=false"]})
+    world, reduced = plan_runs(load_grid(str(g)))
+    assert "--model.compile=false" not in world.fit_cmd
+    assert reduced.fit_cmd.index("--model.compile=false") > reduced.fit_cmd.index("--model.compile=true")
+    # the shipped grid that compiles every cell leaves the SO(2) trunk (which compile does not cover) eager
+    so2 = [r for r in plan_runs(load_grid("configs/grids/recipe_cpu.yaml")) if r.cell == "reduced_so2"][0]
+    assert so2.fit_cmd.index("--model.compile=false") > so2.fit_cmd.index("--model.compile=true")
+
+
 @pytest.mark.parametrize("bad,msg", [({"cells": ["nope"]}, "cell 'nope'"), ({"colour": 1}, "unknown keys"),
+                                     ({"cell_args": {"translation": ["--x=1"]}}, "not one of its cells"),
+                                     ({"cell_args": {"world": "--x=1"}}, "cell_args.world must be"),
                                      ({"scale": "configs/scale/none.yaml"}, "scale file"),
                                      ({"vary": {"train_envs": [20, 60]}}, "vary.train_envs must be"),
                                      ({"vary": {"e": {"arg": "data.train_envs", "values": [2]}}},

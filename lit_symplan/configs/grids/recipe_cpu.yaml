@@ -26,4 +26,6 @@ fit_args:
   - --trainer.callbacks.every_n_epochs=1
   - --trainer.callbacks+=lit_symplan.eval.callbacks.EpochsToLevel
   - --trainer.callbacks.levels=[10,20,30,40,50]
+cell_args:      # torch.compile is wired for the DilatedTCN trunk only; the SO(2) trunk runs eager
+  reduced_so2: [--model.compile=false]
 evaluate: {envs: "250-299", pairs: 10, samples: 20, steps: 8}
