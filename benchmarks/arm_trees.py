@@ -1,0 +1,77 @@
+"""How far RRT-Connect's two trees grow on arm problems: a diagnostic for problems the expert leaves
+unsolved. An end whose tree stays small after many iterations lies in a pocket of the free space
+that almost every extension leaves through a collision (docs/arm.md, "What the three are").
+
+    python benchmarks/arm_trees.py 297/4 266/6 250/6 250/0 [--iterations 20000] [--seed 7]
+
+Each argument is a held-out problem as env/pair. One RRT-Connect solve on the expert's own OMPL
+set-up (``ArmExpert().context``: joint limits, the exact sphere-SDF check, the expert's range), then
+per tree (1 = grown from the start, 2 = from the goal) its vertex count and how far its vertices
+lie from its root (joint-space distance, rad). Needs the arm extra.
+"""
+import argparse
+
+import numpy as np
+
+from lit_symplan.benchmark.streams import heldout_problems_for, scene_for
+from lit_symplan.geometry.spaces import space_named
+from lit_symplan.planners.arm_expert import ARM_RANGE, ArmExpert
+from lit_symplan.planners.common import PLAN_MARGIN
+from lit_symplan.planners.ompl_rrt import _import_ompl, termination
+
+
+def tree_sizes(ctx, start, goal, iterations: int, seed: int, range_: float = ARM_RANGE) -> dict:
+    """One RRT-Connect solve of (start, goal) on a CheckedSpace -> {"status", "trees": {1: ..., 2: ...}}
+    with each tree's vertex count and the max / median distance of its vertices from its root."""
+    ob, og, ou = _import_ompl()
+    ou.RNG.setSeed(int(seed))
+    s, g = ctx.space.allocState(), ctx.space.allocState()
+    ctx.write(s, start)
+    ctx.write(g, goal)
+    pdef = ob.ProblemDefinition(ctx.si)
+    pdef.setStartAndGoalStates(s, g)
+    planner = og.RRTConnect(ctx.si)
+    planner.setRange(float(range_))
+    planner.setProblemDefinition(pdef)
+    planner.setup()
+    ptc, _ = termination(ob, int(iterations), 3600.0)
+    status = planner.solve(ptc)
+    data = ob.PlannerData(ctx.si)
+    planner.getPlannerData(data)
+    n = data.numVertices()
+    tags = np.array([data.getVertex(i).getTag() for i in range(n)])
+    X = np.array([ctx.read(data.getVertex(i).getState()) for i in range(n)]).reshape(n, -1)
+    trees = {}
+    for tag, root in ((1, start), (2, goal)):
+        d = np.linalg.norm(X[tags == tag] - root, axis=1)
+        trees[tag] = {"vertices": int(len(d)), "max_distance": float(d.max()) if len(d) else 0.0,
+                      "median_distance": float(np.median(d)) if len(d) else 0.0}
+    return {"status": status.asString(), "solved": bool(pdef.hasExactSolution()), "trees": trees}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("problems", nargs="+", help="held-out problems as env/pair, e.g. 297/4")
+    ap.add_argument("--iterations", type=int, default=20_000)
+    ap.add_argument("--seed", type=int, default=7)
+    a = ap.parse_args(argv)
+    arm = space_named("panda")
+    for spec in a.problems:
+        try:
+            env, pair = (int(v) for v in spec.split("/"))
+        except ValueError:
+            raise SystemExit(f"error: problem {spec!r} is not env/pair such as 297/4") from None
+        probs = [p for p in heldout_problems_for(arm, [env], pair + 1, 0) if p.pair_index == pair]
+        if not probs:
+            raise SystemExit(f"error: no held-out problem {spec}")
+        p = probs[0]
+        r = tree_sizes(ArmExpert().context(scene_for(arm, env), PLAN_MARGIN), p.start, p.goal, a.iterations,
+                       a.seed)
+        for tag, name in ((1, "start"), (2, "goal")):
+            t = r["trees"][tag]
+            print(f"{spec} {r['status']}: {name} tree {t['vertices']} vertices, max distance from its end "
+                  f"{t['max_distance']:.2f} rad, median {t['median_distance']:.2f}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
