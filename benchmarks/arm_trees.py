@@ -17,23 +17,19 @@ from lit_symplan.benchmark.streams import heldout_problems_for, scene_for
 from lit_symplan.geometry.spaces import space_named
 from lit_symplan.planners.arm_expert import ARM_RANGE, ArmExpert
 from lit_symplan.planners.common import PLAN_MARGIN
-from lit_symplan.planners.ompl_rrt import _import_ompl, termination
+from lit_symplan.planners.ompl_rrt import _import_ompl, rrt_connect_problem, termination
 
 
 def tree_sizes(ctx, start, goal, iterations: int, seed: int, range_: float = ARM_RANGE) -> dict:
-    """One RRT-Connect solve of (start, goal) on a CheckedSpace -> {"status", "trees": {1: ..., 2: ...}}
-    with each tree's vertex count and the max / median distance of its vertices from its root."""
-    ob, og, ou = _import_ompl()
+    """One RRT-Connect solve of (start, goal) on a CheckedSpace -> {"status", "solved", "trees"}: for
+    tree 1 (from the start) and 2 (from the goal) its vertex count and the min / median / max distance
+    of its vertices from its root."""
+    ob, _, ou = _import_ompl()
     ou.RNG.setSeed(int(seed))
     s, g = ctx.space.allocState(), ctx.space.allocState()
     ctx.write(s, start)
     ctx.write(g, goal)
-    pdef = ob.ProblemDefinition(ctx.si)
-    pdef.setStartAndGoalStates(s, g)
-    planner = og.RRTConnect(ctx.si)
-    planner.setRange(float(range_))
-    planner.setProblemDefinition(pdef)
-    planner.setup()
+    pdef, planner = rrt_connect_problem(ctx.si, s, g, range_)
     ptc, _ = termination(ob, int(iterations), 3600.0)
     status = planner.solve(ptc)
     data = ob.PlannerData(ctx.si)
@@ -44,8 +40,9 @@ def tree_sizes(ctx, start, goal, iterations: int, seed: int, range_: float = ARM
     trees = {}
     for tag, root in ((1, start), (2, goal)):
         d = np.linalg.norm(X[tags == tag] - root, axis=1)
-        trees[tag] = {"vertices": int(len(d)), "max_distance": float(d.max()) if len(d) else 0.0,
-                      "median_distance": float(np.median(d)) if len(d) else 0.0}
+        stat = (lambda f: float(f(d)) if len(d) else float("nan"))
+        trees[tag] = {"vertices": int(len(d)), "min_distance": stat(np.min),
+                      "median_distance": stat(np.median), "max_distance": stat(np.max)}
     return {"status": status.asString(), "solved": bool(pdef.hasExactSolution()), "trees": trees}
 
 

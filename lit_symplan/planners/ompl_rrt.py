@@ -86,9 +86,9 @@ def check_rrt_options(max_iterations, timeout, range, margin, min_step) -> None:
         raise ValueError(f"need margin >= 0 and min_step > 0, got {margin}, {min_step}")
 
 
-def rrt_connect(si, start, goal, range_: float | None, max_iterations: int, timeout: float):
-    """One RRT-Connect solve on SpaceInformation si between allocated states -> (OMPL path or None,
-    status string); shared by the point mass and the rigid body (``ompl_se3``)."""
+def rrt_connect_problem(si, start, goal, range_: float | None):
+    """An RRT-Connect planner set up on SpaceInformation si for allocated start / goal states ->
+    (ProblemDefinition, planner); ``rrt_connect`` solves it, diagnostics read its planner data."""
     ob, og, _ = _import_ompl()
     pdef = ob.ProblemDefinition(si)
     pdef.setStartAndGoalStates(start, goal)
@@ -97,6 +97,14 @@ def rrt_connect(si, start, goal, range_: float | None, max_iterations: int, time
         planner.setRange(float(range_))
     planner.setProblemDefinition(pdef)
     planner.setup()
+    return pdef, planner
+
+
+def rrt_connect(si, start, goal, range_: float | None, max_iterations: int, timeout: float):
+    """One RRT-Connect solve on SpaceInformation si between allocated states -> (OMPL path or None,
+    status string); shared by the point mass and the rigid body (``ompl_se3``)."""
+    ob, _, _ = _import_ompl()
+    pdef, planner = rrt_connect_problem(si, start, goal, range_)
     ptc, state = termination(ob, max_iterations, timeout)
     status = planner.solve(ptc)
     if not pdef.hasExactSolution():

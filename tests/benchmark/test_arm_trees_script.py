@@ -23,6 +23,7 @@ def test_both_trees_are_counted_and_rooted_at_their_ends(capsys):
     assert r["solved"] and set(r["trees"]) == {1, 2}
     for t in r["trees"].values():
         assert t["vertices"] >= 1 and 0.0 <= t["median_distance"] <= t["max_distance"]
+        assert t["min_distance"] < 1e-9                   # its root (start for tree 1, goal for 2) is in it
     again = mod["tree_sizes"](ctx, p.start, p.goal, 20_000, 7)
     assert again == r                                                   # seeded: the same trees
     mod["main"](["250/1", "--iterations", "2000"])
