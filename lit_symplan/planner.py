@@ -67,16 +67,20 @@ class Planner(nn.Module):
 
     Attributes: ``field`` (the VelocityField), ``objective`` (FlowMatching / DDPM), ``name``
     (the cell name, used in result tables), ``precision`` ("auto", "32" or "bf16": the
-    network's precision while sampling; ``velocity`` always runs in the planner's dtype).
+    network's precision while sampling; ``velocity`` always runs in the planner's dtype),
+    ``planning_defaults`` (the settings a ``Hybrid`` on this planner takes unless told otherwise:
+    the checkpoint's ``hybrid_samples`` / ``hybrid_temperature`` / ``hybrid_polish`` as "samples",
+    "temperature", "polish"; empty for a checkpoint that records none).
     """
 
     def __init__(self, field: nn.Module, objective, name: str = "planner", precision: str = "auto",
-                 compile=None, hybrid_samples: int | None = None):
+                 compile=None, planning_defaults: dict | None = None):
         super().__init__()
         self.field = field
         self.objective = objective
         self.name = str(name)
-        self.hybrid_samples = hybrid_samples   # the checkpoint's planning default (Hybrid's samples)
+        # the checkpoint's planning defaults for a Hybrid on it: {"samples", "temperature", "polish"}
+        self.planning_defaults = dict(planning_defaults or {})
         self.precision = precision
         if compile is not None:          # None: the network stays as it is (e.g. a compiled fit's)
             self.compile_mode = compile
@@ -114,7 +118,7 @@ class Planner(nn.Module):
         """The planner inside a ``PlannerModule`` (shares its weights; ``compile`` sets the shared
         network's trunk, so it also applies to the module)."""
         return cls(module.field, module.objective, module.name, precision=precision, compile=compile,
-                   hybrid_samples=module.hparams.get("hybrid_samples"))
+                   planning_defaults=module.planning_defaults)
 
     @classmethod
     def from_config(cls, *yaml_paths: Union[str, Path]) -> "Planner":

@@ -3,7 +3,8 @@
 
     --guidance-weight W [--guidance-schedule constant|linear|quadratic|decreasing]
         [--guidance-margin M] [--guidance-final-steps F] [--guidance-smoothing S]   (objectives/guidance.py)
-    --hybrid-samples N --hybrid-temperature T --hybrid-select shortest|clearance --hybrid-repair K
+    --hybrid-samples N --hybrid-temperature T --hybrid-polish N --hybrid-select shortest|clearance
+        --hybrid-repair K
         (planners/hybrid.py)
     --domain pointmass|rigid|arm   the state space of a run without a checkpoint (``space_from_args``)
 """
@@ -92,9 +93,18 @@ def add_hybrid_args(ap: argparse.ArgumentParser) -> None:
     h.add_argument(
         "--hybrid-temperature",
         type=float,
-        default=1.0,
+        default=None,
         metavar="T",
-        help="the learned stage's prior std times T (default 1, the prior the model was trained with)",
+        help="the learned stage's prior std times T (default: the checkpoint's hybrid_temperature, "
+             "else 1, the prior the model was trained with)",
+    )
+    h.add_argument(
+        "--hybrid-polish",
+        type=int,
+        default=None,
+        metavar="N",
+        help="run the expert's CHOMP refiner for N iterations on a learned or repaired path, kept when "
+             "free (default: the checkpoint's hybrid_polish, else 0: none)",
     )
     h.add_argument(
         "--hybrid-select",
@@ -123,6 +133,7 @@ def hybrid_from_args(sampler, args, guidance, steps: int | None = None):
         repair_from=args.hybrid_repair,
         guidance=guidance,
         temperature=args.hybrid_temperature,
+        polish=args.hybrid_polish,
     )
 
 

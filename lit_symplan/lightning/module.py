@@ -99,6 +99,9 @@ class PlannerModule(pl.LightningModule):
         hybrid_samples: the samples a ``Hybrid`` built on this checkpoint draws per query unless
             told otherwise (a distilled few-step sampler plans with a handful); None: the
             hybrid's default, 20. Its integration steps default to the objective's ``steps``.
+        hybrid_temperature: the prior temperature of that hybrid's learned stage (None: 1).
+        hybrid_polish: CHOMP iterations of the expert's refiner run on that hybrid's learned and
+            repaired paths (None or 0: none; ``Hybrid(polish=...)``).
         compile: run the network's trunk through ``torch.compile`` while the Trainer runs
             (``configure_model``; ``fit --model.compile true``). Off by default. The weights and
             their names are unchanged, so the checkpoint loads into an eager ``Planner``
@@ -116,12 +119,19 @@ class PlannerModule(pl.LightningModule):
                  betas: tuple[float, float] = (0.9, 0.999), warmup_steps: int = 200,
                  min_lr_ratio: float = 0.05, ema_decay: Optional[float] = 0.999, val_seed: int = 0,
                  compile: bool = False, precision: str = "32", init_from: Optional[str] = None,
-                 hybrid_samples: Optional[int] = None):
+                 hybrid_samples: Optional[int] = None, hybrid_temperature: Optional[float] = None,
+                 hybrid_polish: Optional[int] = None):
         super().__init__()
         check_precision(precision)
-        if hybrid_samples is not None and (isinstance(hybrid_samples, bool)
-                                           or not isinstance(hybrid_samples, int) or hybrid_samples < 1):
-            raise ValueError(f"hybrid_samples must be an integer >= 1 or null, got {hybrid_samples!r}")
+        for key, value, least in (("hybrid_samples", hybrid_samples, 1), ("hybrid_polish", hybrid_polish, 0)):
+            if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < least):
+                raise ValueError(f"{key} must be an integer >= {least} or null, got {value!r}")
+        if hybrid_temperature is not None:
+            from ..objectives.prior import check_temperature
+            try:
+                check_temperature(hybrid_temperature)
+            except ValueError as e:
+                raise ValueError(f"hybrid_temperature: {e}") from None
         if lr <= 0:
             raise ValueError(f"lr must be > 0, got {lr}")
         if weight_decay < 0:
@@ -158,6 +168,13 @@ class PlannerModule(pl.LightningModule):
     @property
     def name(self) -> str:
         return str(self.hparams.get("name", "planner"))
+
+    @property
+    def planning_defaults(self) -> dict:
+        """The hybrid settings this checkpoint records ({"samples", "temperature", "polish"}, those
+        set), for ``Planner.planning_defaults``."""
+        keys = {"samples": "hybrid_samples", "temperature": "hybrid_temperature", "polish": "hybrid_polish"}
+        return {k: self.hparams[h] for k, h in keys.items() if self.hparams.get(h) is not None}
 
     # ------------------------------------------------------------------ steps
     def forward(self, x_t, t, scene, start, goal):

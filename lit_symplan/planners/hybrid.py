@@ -2,12 +2,19 @@
 fallback, so that it solves every query and the question becomes how fast and how well.
 
     1. learned   draw ``samples`` trajectories in one batched call (optionally cost-guided),
-                 check each densely, return the best free one ("shortest" or "clearance");
+                 check each densely, return the best free one ("shortest" or "clearance"),
+                 polished when ``polish`` is set (below);
     2. repair    if none is free, warm-start CHOMP from the ``repair_from`` samples that collide
                  least (highest dense clearance, i.e. the shallowest penetration), one after the
                  other, and return the first that passes the dense check;
     3. fallback  else the expert pipeline (``Expert``: RRT-Connect + shortcut + resample + CHOMP
                  refinement), reused as it is.
+
+``polish`` (a CHOMP, e.g. ``expert.default_refiner(15)``; off by default): the path a learned or a
+repair stage returns is run through it, as the expert's own paths are through its refiner, and
+the polished path replaces it only when it passes the dense check (``info["polished"]``); the
+fallback's path is the expert's, refined already. It buys clearance (the refiner's wider margin)
+for a millisecond or so (RESULTS.md section 9.6).
 
 Every classical stage stops on iteration counts (CHOMP's ``iters``, RRT-Connect's
 ``max_iterations``), never on the clock, so the path is a function of (scene, query, rng state)
@@ -43,6 +50,7 @@ from ..geometry.spaces import Euclidean3
 from .base import PlanResult
 from .chomp import CHOMP
 from .common import as_arrays, check_rng, pin_endpoints, straight_line
+from .expert import default_refiner
 from .experts import expert_for
 from .quality import path_length, path_roughness
 
@@ -59,21 +67,24 @@ def _count(name: str, v, minimum: int) -> int:
 
 
 class Hybrid:
-    """Hyper-parameters (defaults): samples and steps from the sampler when it records them (a
-    checkpoint's ``hybrid_samples`` and its objective's ``steps``: a distilled few-step sampler
-    plans with its own), else 20 and 8; select "shortest", repair_from 3,
+    """Hyper-parameters (defaults): samples, temperature and polish from the sampler when it records
+    them (a checkpoint's ``planning_defaults``: its ``hybrid_samples``, ``hybrid_temperature``,
+    ``hybrid_polish``), steps from its objective's ``steps`` (a distilled few-step sampler plans with
+    its own), else 20 samples x 8 steps, T 1, no polish; select "shortest", repair_from 3,
     repair = CHOMP() (the planner setting: 300 iterations, stop at the first free iterate; the
     point mass only), fallback = the space's expert (``Expert()``, ``RigidExpert()``), guidance
     None (``objectives.guidance``; the first stage's sampling uses it when given), precision None
     (the sampler's own), temperature 1 (the prior's std times this in the learned stage; below 1
-    more samples are free and fewer are diverse: RESULTS.md section 9.4)."""
+    more samples are free and fewer are diverse: RESULTS.md section 9.4), polish None (a CHOMP
+    run on the learned and repaired paths, or an iteration count N for ``default_refiner(N)``;
+    0 is none; the point mass only)."""
 
     name = "hybrid"
 
     def __init__(self, sampler, samples: int | None = None, steps: int | None = None,
                  select: str = "shortest", repair_from: int = 3, repair: CHOMP | None = None, fallback=None,
                  guidance=None, precision: str | None = None, rho: float = ROBOT_RADIUS,
-                 temperature: float = 1.0):
+                 temperature: float | None = None, polish: CHOMP | int | None = None):
         if not callable(getattr(sampler, "sample", None)):
             raise ValueError(f"sampler must have a sample(scene, start, goal, ...) method, got "
                              f"{type(sampler).__name__}")
@@ -92,8 +103,9 @@ class Hybrid:
         self.points = self.space == Euclidean3()
         if repair is not None and not self.points:
             raise ValueError(f"repair: {NO_POSE_REPAIR} (the sampler plans in {self.space!r})")
+        recorded = getattr(sampler, "planning_defaults", None) or {}
         if samples is None:
-            samples = getattr(sampler, "hybrid_samples", None) or DEFAULT_SAMPLES
+            samples = recorded.get("samples") or DEFAULT_SAMPLES
         if steps is None:
             steps = getattr(getattr(sampler, "objective", None), "steps", None) or DEFAULT_STEPS
         self.samples = _count("samples", samples, 1)
@@ -101,16 +113,29 @@ class Hybrid:
         self.repair_from = _count("repair_from", repair_from, 0) if self.points else 0
         self.select, self.guidance, self.precision, self.rho = select, guidance, precision, float(rho)
         from ..objectives.prior import check_temperature
-        self.temperature = check_temperature(temperature)
+        self.temperature = check_temperature(recorded.get("temperature", 1.0) if temperature is None
+                                             else temperature)
+        self.polish = self._polisher(recorded.get("polish") if polish is None else polish)
         self.repair = (CHOMP(rho=self.rho) if repair is None else repair) if self.points else None
         if fallback is None:         # the arm's spheres carry their own radii: no rho for its expert
             fallback = expert_for(self.space, **({"rho": self.rho} if self.space.uses_rho else {}))
         self.fallback = fallback
 
+    def _polisher(self, polish) -> CHOMP | None:
+        if polish is None or isinstance(polish, CHOMP):
+            if polish is not None and not self.points:
+                raise ValueError(f"polish: {NO_POSE_REPAIR} (the sampler plans in {self.space!r})")
+            return polish
+        n = _count("polish", polish, 0)
+        if n and not self.points:
+            raise ValueError(f"polish: {NO_POSE_REPAIR} (the sampler plans in {self.space!r})")
+        return default_refiner(n) if n else None
+
     @classmethod
     def from_checkpoint(cls, path, map_location="cpu", precision: str = "auto", **kwargs) -> "Hybrid":
-        """A hybrid around ``Planner.from_checkpoint(path)``; kwargs go to ``Hybrid`` (samples and
-        steps left out come from the checkpoint: its ``hybrid_samples``, its objective's steps)."""
+        """A hybrid around ``Planner.from_checkpoint(path)``; kwargs go to ``Hybrid`` (samples,
+        temperature, polish and steps left out come from the checkpoint: its planning defaults,
+        its objective's steps)."""
         from ..planner import Planner
         return cls(Planner.from_checkpoint(path, map_location=map_location, precision=precision), **kwargs)
 
@@ -121,6 +146,7 @@ class Hybrid:
                "select": self.select,
                "repair_from": self.repair_from,
                "repair_iters": None if self.repair is None else self.repair.iters,
+               "polish_iters": 0 if self.polish is None else self.polish.iters,
                "fallback": getattr(self.fallback, "name", type(self.fallback).__name__),
                "guidance": None if g is None else (g.describe() if hasattr(g, "describe") else repr(g)),
                "state_space": self.space.name}
@@ -272,6 +298,14 @@ class Hybrid:
             info["stage_seconds"][stage] = time.perf_counter() - t_stage
             path = pin_endpoints(path, start, goal)
             clr = float(self._clearance(path[None], scene)[0])
+            if self.polish is not None and stage != "fallback":      # the expert's path is refined already
+                t_polish = time.perf_counter()
+                polished = pin_endpoints(self.polish.optimize(path, arr).path, start, goal)
+                c = float(self._clearance(polished[None], scene)[0])
+                info["polished"] = c >= 0
+                if c >= 0:
+                    path, clr = polished, c
+                info["stage_seconds"]["polish"] = time.perf_counter() - t_polish
             pos = self.space.path_coordinates(path)
             info.update(stage=stage, clearance=clr, length=float(path_length(pos)),
                         roughness=float(path_roughness(pos)))

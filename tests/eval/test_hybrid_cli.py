@@ -26,6 +26,8 @@ def test_evaluate_hybrid_records_stages_and_solves_everything(tiny_ckpt, tmp_pat
                 "4",
                 "--hybrid-temperature",
                 "0.5",
+                "--hybrid-polish",
+                "10",
                 "--steps",
                 "2",
                 "--out",
@@ -39,11 +41,12 @@ def test_evaluate_hybrid_records_stages_and_solves_everything(tiny_ckpt, tmp_pat
     m = json.loads((out / "metrics.json").read_text())
     assert m["free"] == 100.0 and m["kind"] == "classical" and m["cell"] == "hybrid"
     assert m["config"]["hybrid"]["samples"] == 4 and m["config"]["hybrid"]["guidance"] is None
-    assert m["config"]["hybrid"]["temperature"] == 0.5
+    assert m["config"]["hybrid"]["temperature"] == 0.5 and m["config"]["hybrid"]["polish_iters"] == 10
     assert "guidance" not in m["config"] and m["ckpt"] == str(tiny_ckpt)
     q = json.loads((out / "queries.json").read_text())
     assert len(q) == 3 and all(r["solved"] and r["stage"] in ("learned", "repair", "fallback") for r in q)
     assert all(r["length"] > 0 and r["clearance"] >= 0 and r["roughness"] >= 0 for r in q)
+    assert all(("polished" in r) == (r["stage"] != "fallback") for r in q)    # the expert's path is refined
     assert sum(m["stages"]["share"].values()) == pytest.approx(100.0)
     d = np.load(out / "results.npz")
     assert np.allclose([r["seconds"] for r in q], d["seconds"])

@@ -1,6 +1,7 @@
-"""A checkpoint carries its planning defaults: ``hybrid_samples`` (trained into the module's
-hyper-parameters) and its objective's steps; ``Hybrid.from_checkpoint`` plans with them unless
-told otherwise, and a checkpoint without them keeps the paper's 20 x 8."""
+"""A checkpoint carries its planning defaults: ``hybrid_samples``, ``hybrid_temperature`` and
+``hybrid_polish`` (trained into the module's hyper-parameters) and its objective's steps;
+``Hybrid.from_checkpoint`` plans with them unless told otherwise, and a checkpoint without them
+keeps the paper's 20 x 8, T 1, no polish."""
 import lightning.pytorch as pl
 import pytest
 import torch
@@ -33,6 +34,18 @@ def test_a_distilled_checkpoint_plans_with_its_own_settings(tmp_path):
     assert (told.samples, told.steps) == (7, 3)
     plain = Hybrid.from_checkpoint(_ckpt(tmp_path, "plain"))                       # control: 20 x 8
     assert (plain.samples, plain.steps) == (20, 8)
+    assert (plain.temperature, plain.polish) == (1.0, None)
+
+
+def test_a_checkpoint_records_its_temperature_and_polish(tmp_path):
+    path = _ckpt(tmp_path, "cold", hybrid_samples=2, hybrid_temperature=0.5, hybrid_polish=15)
+    cold = Hybrid.from_checkpoint(path)
+    assert (cold.samples, cold.temperature, cold.polish.iters) == (2, 0.5, 15)
+    assert cold.sampler.planning_defaults == {"samples": 2, "temperature": 0.5, "polish": 15}
+    d = cold.describe()
+    assert (d["temperature"], d["polish_iters"]) == (0.5, 15)
+    told = Hybrid.from_checkpoint(path, temperature=1.0, polish=0)                 # explicit settings win
+    assert (told.temperature, told.polish) == (1.0, None)
 
 
 def test_hybrid_samples_is_checked():
@@ -42,6 +55,12 @@ def test_hybrid_samples_is_checked():
     with pytest.raises(ValueError, match="hybrid_samples"):            # the config's type check
         build_module({**cfg, "hybrid_samples": 2.5})
     assert build_module({**cfg, "hybrid_samples": 3}).hparams["hybrid_samples"] == 3     # control
+    with pytest.raises(ValueError, match="hybrid_polish must be an integer >= 0 or null, got -1"):
+        build_module({**cfg, "hybrid_polish": -1})
+    with pytest.raises(ValueError, match="hybrid_temperature: temperature must be a finite number > 0"):
+        build_module({**cfg, "hybrid_temperature": 0.0})
+    m = build_module({**cfg, "hybrid_temperature": 0.5, "hybrid_polish": 0})
+    assert m.planning_defaults == {"temperature": 0.5, "polish": 0}
 
 
 def test_the_shipped_fast_checkpoint_plans_with_four_samples_of_two_steps():

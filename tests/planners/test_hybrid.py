@@ -164,3 +164,59 @@ def test_bad_input():
         Hybrid(s).plan(wall_and_sphere(), START, GOAL, 0)
     res = Hybrid(s).plan(wall_and_sphere(), np.zeros(3), GOAL, np.random.default_rng(0))
     assert not res.success and res.reason == "start in collision" and s.calls == []
+
+
+class Scrambling(CHOMP):
+    """A polish that ruins every path (returns the straight line through the sphere)."""
+
+    def optimize(self, path, scene, track=False):
+        r = super().optimize(path, scene)
+        r.path = arc(0.0)
+        return r
+
+
+def test_polish_refines_the_learned_and_the_repaired_path_but_not_the_fallbacks():
+    from lit_symplan.planners.common import as_arrays, pin_endpoints
+    from lit_symplan.planners.expert import default_refiner
+
+    scene = wall_and_sphere()
+    free = arc(0.45)
+    raw = Hybrid(FixedPaths([arc(0.0), free]), samples=2).plan(scene, START, GOAL, np.random.default_rng(0))
+    assert raw.info["stage"] == "learned" and np.allclose(raw.path, free) and "polished" not in raw.info
+    h = Hybrid(FixedPaths([arc(0.0), free]), samples=2, polish=15)
+    res = h.plan(scene, START, GOAL, np.random.default_rng(0))
+    want = pin_endpoints(default_refiner(15).optimize(free, as_arrays(scene)).path, START, GOAL)
+    assert res.info["stage"] == "learned" and res.info["polished"] is True
+    assert np.allclose(res.path, want) and not np.allclose(res.path, free)
+    assert reference_clearance(res.path, scene) >= 0
+    assert res.info["clearance"] == pytest.approx(reference_clearance(res.path, scene), abs=1e-3)
+    assert "polish" in res.info["stage_seconds"] and h.describe()["polish_iters"] == 15
+    assert Hybrid(FixedPaths([free])).describe()["polish_iters"] == 0
+    rep = Hybrid(straight_through(), samples=3, polish=15).plan(scene, START, GOAL, np.random.default_rng(0))
+    assert rep.info["stage"] == "repair" and "polished" in rep.info and rep.success
+    fb = Hybrid(straight_through(), samples=3, repair_from=0, polish=15).plan(
+        scene, START, GOAL, np.random.default_rng(0))
+    assert fb.info["stage"] == "fallback" and "polished" not in fb.info and fb.success
+
+
+def test_a_polish_that_collides_is_not_taken():
+    scene = wall_and_sphere()
+    free = arc(0.45)
+    res = Hybrid(FixedPaths([free]), samples=1, polish=Scrambling(iters=5)).plan(
+        scene, START, GOAL, np.random.default_rng(0))
+    assert res.success and res.info["polished"] is False and np.allclose(res.path, free)
+
+
+def test_polish_bad_input_and_poses():
+    from lit_symplan.geometry import SE3Poses
+
+    s = straight_through()
+    for bad in (-1, 2.5, True, "15"):
+        with pytest.raises(ValueError, match="polish must be an integer >= 0"):
+            Hybrid(s, polish=bad)
+    assert Hybrid(s, polish=0).polish is None                  # 0 is none
+    poses = FixedPaths(np.zeros((1, 64, 7)))
+    poses.space = SE3Poses()
+    with pytest.raises(ValueError, match="polish: CHOMP optimises points only"):
+        Hybrid(poses, polish=15)
+    assert Hybrid(poses, polish=0).polish is None
