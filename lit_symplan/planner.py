@@ -69,8 +69,8 @@ class Planner(nn.Module):
     (the cell name, used in result tables), ``precision`` ("auto", "32" or "bf16": the
     network's precision while sampling; ``velocity`` always runs in the planner's dtype),
     ``planning_defaults`` (the settings a ``Hybrid`` on this planner takes unless told otherwise:
-    the checkpoint's ``hybrid_samples`` / ``hybrid_temperature`` / ``hybrid_polish`` as "samples",
-    "temperature", "polish"; empty for a checkpoint that records none).
+    the checkpoint's ``hybrid_samples`` / ``hybrid_steps`` / ``hybrid_temperature`` / ``hybrid_polish``
+    as "samples", "steps", "temperature", "polish"; empty for a checkpoint that records none).
     """
 
     def __init__(self, field: nn.Module, objective, name: str = "planner", precision: str = "auto",
@@ -79,7 +79,7 @@ class Planner(nn.Module):
         self.field = field
         self.objective = objective
         self.name = str(name)
-        # the checkpoint's planning defaults for a Hybrid on it: {"samples", "temperature", "polish"}
+        # the checkpoint's planning defaults for a Hybrid on it: {"samples", "steps", "temperature", "polish"}
         self.planning_defaults = dict(planning_defaults or {})
         self.precision = precision
         if compile is not None:          # None: the network stays as it is (e.g. a compiled fit's)

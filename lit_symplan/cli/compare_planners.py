@@ -60,7 +60,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--seed", type=int, default=0,
                     help="random seed of the planners (rng per query = (seed, query))")
     ap.add_argument("--steps", type=int, default=None,
-                    help="the hybrid's integration steps (default: the checkpoint's objective steps)")
+                    help="the hybrid's integration steps (default: the checkpoint's hybrid_steps, else its "
+                         "objective's steps)")
     ap.add_argument(
         "--precision",
         default="auto",

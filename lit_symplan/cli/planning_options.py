@@ -103,8 +103,8 @@ def add_hybrid_args(ap: argparse.ArgumentParser) -> None:
         type=int,
         default=None,
         metavar="N",
-        help="run the expert's CHOMP refiner for N iterations on a learned or repaired path, kept when "
-             "free (default: the checkpoint's hybrid_polish, else 0: none)",
+        help="N CHOMP iterations (planners.hybrid.default_polish; 3 reach the expert's clearance) on a "
+             "learned or repaired path, kept when free (default: the checkpoint's hybrid_polish, else 0)",
     )
     h.add_argument(
         "--hybrid-select",

@@ -99,9 +99,10 @@ class PlannerModule(pl.LightningModule):
         hybrid_samples: the samples a ``Hybrid`` built on this checkpoint draws per query unless
             told otherwise (a distilled few-step sampler plans with a handful); None: the
             hybrid's default, 20. Its integration steps default to the objective's ``steps``.
+        hybrid_steps: that hybrid's integration steps (None: the objective's ``steps``).
         hybrid_temperature: the prior temperature of that hybrid's learned stage (None: 1).
-        hybrid_polish: CHOMP iterations of the expert's refiner run on that hybrid's learned and
-            repaired paths (None or 0: none; ``Hybrid(polish=...)``).
+        hybrid_polish: CHOMP iterations (``planners.hybrid.default_polish``) run on that hybrid's
+            learned and repaired paths (None or 0: none; ``Hybrid(polish=...)``).
         compile: run the network's trunk through ``torch.compile`` while the Trainer runs
             (``configure_model``; ``fit --model.compile true``). Off by default. The weights and
             their names are unchanged, so the checkpoint loads into an eager ``Planner``
@@ -119,11 +120,12 @@ class PlannerModule(pl.LightningModule):
                  betas: tuple[float, float] = (0.9, 0.999), warmup_steps: int = 200,
                  min_lr_ratio: float = 0.05, ema_decay: Optional[float] = 0.999, val_seed: int = 0,
                  compile: bool = False, precision: str = "32", init_from: Optional[str] = None,
-                 hybrid_samples: Optional[int] = None, hybrid_temperature: Optional[float] = None,
-                 hybrid_polish: Optional[int] = None):
+                 hybrid_samples: Optional[int] = None, hybrid_steps: Optional[int] = None,
+                 hybrid_temperature: Optional[float] = None, hybrid_polish: Optional[int] = None):
         super().__init__()
         check_precision(precision)
-        for key, value, least in (("hybrid_samples", hybrid_samples, 1), ("hybrid_polish", hybrid_polish, 0)):
+        for key, value, least in (("hybrid_samples", hybrid_samples, 1), ("hybrid_steps", hybrid_steps, 1),
+                                  ("hybrid_polish", hybrid_polish, 0)):
             if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < least):
                 raise ValueError(f"{key} must be an integer >= {least} or null, got {value!r}")
         if hybrid_temperature is not None:
@@ -171,9 +173,9 @@ class PlannerModule(pl.LightningModule):
 
     @property
     def planning_defaults(self) -> dict:
-        """The hybrid settings this checkpoint records ({"samples", "temperature", "polish"}, those
-        set), for ``Planner.planning_defaults``."""
-        keys = {"samples": "hybrid_samples", "temperature": "hybrid_temperature", "polish": "hybrid_polish"}
+        """The hybrid settings this checkpoint records ({"samples", "steps", "temperature", "polish"},
+        those set), for ``Planner.planning_defaults``."""
+        keys = {k: f"hybrid_{k}" for k in ("samples", "steps", "temperature", "polish")}
         return {k: self.hparams[h] for k, h in keys.items() if self.hparams.get(h) is not None}
 
     # ------------------------------------------------------------------ steps

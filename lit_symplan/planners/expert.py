@@ -24,12 +24,11 @@ from .resample import resample_uniform
 from .shortcut import DEFAULT_ITERS, shortcut
 
 
-def default_refiner(iters: int = 60) -> CHOMP:
-    """CHOMP as a refiner: a fixed ``iters`` (60) iterations from a free path, wider obstacle
-    margin (eps 0.1) and stronger smoothing than the planner setting; the latest iterate passing
-    the dense check (checked every 5 iterations) is kept. The hybrid's polish is this refiner
-    with fewer iterations (``Hybrid(polish=...)``)."""
-    return CHOMP(iters=iters, eta=5.0, lam=0.2, eps=0.1, max_step=0.01, check_every=5, stop_when_free=False)
+def default_refiner() -> CHOMP:
+    """CHOMP as a refiner: a fixed 60 iterations from a free path, wider obstacle margin (eps 0.1)
+    and stronger smoothing than the planner setting; the latest iterate passing the dense check
+    (checked every 5 iterations) is kept."""
+    return CHOMP(iters=60, eta=5.0, lam=0.2, eps=0.1, max_step=0.01, check_every=5, stop_when_free=False)
 
 
 class Expert:

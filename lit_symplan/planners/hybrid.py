@@ -10,11 +10,11 @@ fallback, so that it solves every query and the question becomes how fast and ho
     3. fallback  else the expert pipeline (``Expert``: RRT-Connect + shortcut + resample + CHOMP
                  refinement), reused as it is.
 
-``polish`` (a CHOMP, e.g. ``expert.default_refiner(15)``; off by default): the path a learned or a
+``polish`` (a CHOMP, or N for ``default_polish(N)``; off by default): the path a learned or a
 repair stage returns is run through it, as the expert's own paths are through its refiner, and
 the polished path replaces it only when it passes the dense check (``info["polished"]``); the
-fallback's path is the expert's, refined already. It buys clearance (the refiner's wider margin)
-for a millisecond or so (RESULTS.md section 9.6).
+fallback's path is the expert's, refined already. Three iterations at a wider margin buy the
+expert's clearance for a fraction of a millisecond (RESULTS.md section 9.6).
 
 Every classical stage stops on iteration counts (CHOMP's ``iters``, RRT-Connect's
 ``max_iterations``), never on the clock, so the path is a function of (scene, query, rng state)
@@ -50,7 +50,6 @@ from ..geometry.spaces import Euclidean3
 from .base import PlanResult
 from .chomp import CHOMP
 from .common import as_arrays, check_rng, pin_endpoints, straight_line
-from .expert import default_refiner
 from .experts import expert_for
 from .quality import path_length, path_roughness
 
@@ -60,6 +59,15 @@ SELECTIONS = ("shortest", "clearance")
 NO_POSE_REPAIR = "CHOMP optimises points only: no repair stage for poses, the expert is the fallback"
 
 
+def default_polish(iters: int = 3) -> CHOMP:
+    """The hybrid's polish: the expert's CHOMP refiner (``expert.default_refiner``: eta 5, lam 0.2,
+    max_step 0.01) for ``iters`` iterations at a wider obstacle margin, eps 0.15 (the refiner's
+    0.1 needs about three times the iterations for the same clearance), and no dense checks inside
+    (the hybrid checks the result once). Chosen on envs 200-249, outside the protocol's: the fewest
+    iterations, then the smallest margin, whose mean clearance reached the expert's there."""
+    return CHOMP(iters=iters, eta=5.0, lam=0.2, eps=0.15, max_step=0.01, check_every=0, stop_when_free=False)
+
+
 def _count(name: str, v, minimum: int) -> int:
     if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < minimum:
         raise ValueError(f"{name} must be an integer >= {minimum}, got {v!r}")
@@ -67,16 +75,17 @@ def _count(name: str, v, minimum: int) -> int:
 
 
 class Hybrid:
-    """Hyper-parameters (defaults): samples, temperature and polish from the sampler when it records
-    them (a checkpoint's ``planning_defaults``: its ``hybrid_samples``, ``hybrid_temperature``,
-    ``hybrid_polish``), steps from its objective's ``steps`` (a distilled few-step sampler plans with
-    its own), else 20 samples x 8 steps, T 1, no polish; select "shortest", repair_from 3,
+    """Hyper-parameters (defaults): samples, steps, temperature and polish from the sampler when it
+    records them (a checkpoint's ``planning_defaults``: its ``hybrid_samples``, ``hybrid_steps``,
+    ``hybrid_temperature``, ``hybrid_polish``), steps else from its objective's ``steps`` (a distilled
+    few-step sampler plans with its own), else 20 samples x 8 steps, T 1, no polish; select
+    "shortest", repair_from 3,
     repair = CHOMP() (the planner setting: 300 iterations, stop at the first free iterate; the
     point mass only), fallback = the space's expert (``Expert()``, ``RigidExpert()``), guidance
     None (``objectives.guidance``; the first stage's sampling uses it when given), precision None
     (the sampler's own), temperature 1 (the prior's std times this in the learned stage; below 1
     more samples are free and fewer are diverse: RESULTS.md section 9.4), polish None (a CHOMP
-    run on the learned and repaired paths, or an iteration count N for ``default_refiner(N)``;
+    run on the learned and repaired paths, or an iteration count N for ``default_polish(N)``;
     0 is none; the point mass only)."""
 
     name = "hybrid"
@@ -107,7 +116,8 @@ class Hybrid:
         if samples is None:
             samples = recorded.get("samples") or DEFAULT_SAMPLES
         if steps is None:
-            steps = getattr(getattr(sampler, "objective", None), "steps", None) or DEFAULT_STEPS
+            steps = (recorded.get("steps") or getattr(getattr(sampler, "objective", None), "steps", None)
+                     or DEFAULT_STEPS)
         self.samples = _count("samples", samples, 1)
         self.steps = _count("steps", steps, 1)
         self.repair_from = _count("repair_from", repair_from, 0) if self.points else 0
@@ -122,14 +132,12 @@ class Hybrid:
         self.fallback = fallback
 
     def _polisher(self, polish) -> CHOMP | None:
-        if polish is None or isinstance(polish, CHOMP):
-            if polish is not None and not self.points:
-                raise ValueError(f"polish: {NO_POSE_REPAIR} (the sampler plans in {self.space!r})")
-            return polish
-        n = _count("polish", polish, 0)
-        if n and not self.points:
+        if polish is not None and not isinstance(polish, CHOMP):
+            n = _count("polish", polish, 0)
+            polish = default_polish(n) if n else None
+        if polish is not None and not self.points:
             raise ValueError(f"polish: {NO_POSE_REPAIR} (the sampler plans in {self.space!r})")
-        return default_refiner(n) if n else None
+        return polish
 
     @classmethod
     def from_checkpoint(cls, path, map_location="cpu", precision: str = "auto", **kwargs) -> "Hybrid":
@@ -294,10 +302,12 @@ class Hybrid:
         select, repair, fall back. t0: when the query started; t: when its learned stage did."""
         info = {"stage": "none", "stage_seconds": {}, "learned_free": 0, "repairs": 0}
 
-        def done(path, stage, t_stage):
+        def done(path, stage, t_stage, clr=None):
+            """clr: the dense clearance of ``path`` when the stage has it already (pinned ends)."""
             info["stage_seconds"][stage] = time.perf_counter() - t_stage
             path = pin_endpoints(path, start, goal)
-            clr = float(self._clearance(path[None], scene)[0])
+            if clr is None:
+                clr = float(self._clearance(path[None], scene)[0])
             if self.polish is not None and stage != "fallback":      # the expert's path is refined already
                 t_polish = time.perf_counter()
                 polished = pin_endpoints(self.polish.optimize(path, arr).path, start, goal)
@@ -315,15 +325,19 @@ class Hybrid:
         clearance = self._clearance(paths, scene)
         info["learned_free"] = int((clearance >= 0).sum())
         if info["learned_free"]:
-            return done(paths[self._best_free(paths, clearance)], "learned", t)
+            best = self._best_free(paths, clearance)
+            return done(paths[best], "learned", t, float(clearance[best]))
         info["stage_seconds"]["learned"] = time.perf_counter() - t
 
         t = time.perf_counter()
         for i in np.argsort(-clearance, kind="stable")[:self.repair_from]:
             info["repairs"] += 1
             r = self.repair.optimize(paths[i], arr)
-            if r.free and self._clearance(pin_endpoints(r.path, start, goal)[None], scene)[0] >= 0:
-                return done(r.path, "repair", t)
+            if r.free:
+                path = pin_endpoints(r.path, start, goal)
+                c = float(self._clearance(path[None], scene)[0])
+                if c >= 0:
+                    return done(path, "repair", t, c)
         if self.repair_from:
             info["stage_seconds"]["repair"] = time.perf_counter() - t
 

@@ -38,14 +38,14 @@ def test_a_distilled_checkpoint_plans_with_its_own_settings(tmp_path):
 
 
 def test_a_checkpoint_records_its_temperature_and_polish(tmp_path):
-    path = _ckpt(tmp_path, "cold", hybrid_samples=2, hybrid_temperature=0.5, hybrid_polish=15)
+    path = _ckpt(tmp_path, "cold", hybrid_samples=2, hybrid_steps=3, hybrid_temperature=0.5, hybrid_polish=15)
     cold = Hybrid.from_checkpoint(path)
-    assert (cold.samples, cold.temperature, cold.polish.iters) == (2, 0.5, 15)
-    assert cold.sampler.planning_defaults == {"samples": 2, "temperature": 0.5, "polish": 15}
+    assert (cold.samples, cold.steps, cold.temperature, cold.polish.iters) == (2, 3, 0.5, 15)
+    assert cold.sampler.planning_defaults == {"samples": 2, "steps": 3, "temperature": 0.5, "polish": 15}
     d = cold.describe()
     assert (d["temperature"], d["polish_iters"]) == (0.5, 15)
-    told = Hybrid.from_checkpoint(path, temperature=1.0, polish=0)                 # explicit settings win
-    assert (told.temperature, told.polish) == (1.0, None)
+    told = Hybrid.from_checkpoint(path, steps=2, temperature=1.0, polish=0)        # explicit settings win
+    assert (told.steps, told.temperature, told.polish) == (2, 1.0, None)
 
 
 def test_hybrid_samples_is_checked():
@@ -55,6 +55,8 @@ def test_hybrid_samples_is_checked():
     with pytest.raises(ValueError, match="hybrid_samples"):            # the config's type check
         build_module({**cfg, "hybrid_samples": 2.5})
     assert build_module({**cfg, "hybrid_samples": 3}).hparams["hybrid_samples"] == 3     # control
+    with pytest.raises(ValueError, match="hybrid_steps must be an integer >= 1 or null, got 0"):
+        build_module({**cfg, "hybrid_steps": 0})
     with pytest.raises(ValueError, match="hybrid_polish must be an integer >= 0 or null, got -1"):
         build_module({**cfg, "hybrid_polish": -1})
     with pytest.raises(ValueError, match="hybrid_temperature: temperature must be a finite number > 0"):
@@ -63,9 +65,10 @@ def test_hybrid_samples_is_checked():
     assert m.planning_defaults == {"temperature": 0.5, "polish": 0}
 
 
-def test_the_shipped_fast_checkpoint_plans_with_four_samples_of_two_steps():
+def test_the_shipped_fast_checkpoint_plans_with_one_sample_of_one_step_and_a_polish():
     from lit_symplan import shipped_checkpoint
     from lit_symplan.objectives import Reflow
     hybrid = Hybrid.from_checkpoint(shipped_checkpoint("fast_cpu"))
-    assert (hybrid.samples, hybrid.steps) == (4, 2)
+    assert (hybrid.samples, hybrid.steps, hybrid.temperature, hybrid.polish.iters) == (1, 1, 0.5, 5)
+    assert hybrid.sampler.objective.steps == 2          # its own sampling default stays the student's 2
     assert isinstance(hybrid.sampler.objective, Reflow) and hybrid.sampler.name == "reduced_local_reflow"

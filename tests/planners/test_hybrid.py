@@ -177,7 +177,7 @@ class Scrambling(CHOMP):
 
 def test_polish_refines_the_learned_and_the_repaired_path_but_not_the_fallbacks():
     from lit_symplan.planners.common import as_arrays, pin_endpoints
-    from lit_symplan.planners.expert import default_refiner
+    from lit_symplan.planners.hybrid import default_polish
 
     scene = wall_and_sphere()
     free = arc(0.45)
@@ -185,7 +185,7 @@ def test_polish_refines_the_learned_and_the_repaired_path_but_not_the_fallbacks(
     assert raw.info["stage"] == "learned" and np.allclose(raw.path, free) and "polished" not in raw.info
     h = Hybrid(FixedPaths([arc(0.0), free]), samples=2, polish=15)
     res = h.plan(scene, START, GOAL, np.random.default_rng(0))
-    want = pin_endpoints(default_refiner(15).optimize(free, as_arrays(scene)).path, START, GOAL)
+    want = pin_endpoints(default_polish(15).optimize(free, as_arrays(scene)).path, START, GOAL)
     assert res.info["stage"] == "learned" and res.info["polished"] is True
     assert np.allclose(res.path, want) and not np.allclose(res.path, free)
     assert reference_clearance(res.path, scene) >= 0

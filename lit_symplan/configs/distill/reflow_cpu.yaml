@@ -12,7 +12,12 @@ data:
 model:
   name: reduced_local_reflow
   init_from: checkpoints/best_cpu.ckpt
-  hybrid_samples: 4        # Hybrid.from_checkpoint on the student: 4 samples x its 2 steps
+  # Hybrid.from_checkpoint on the student: 1 sample of 1 step at T 0.5, then a 5-iteration CHOMP
+  # polish (chosen on envs 200-249: the fastest median whose clearance reaches the expert's)
+  hybrid_samples: 1
+  hybrid_steps: 1
+  hybrid_temperature: 0.5
+  hybrid_polish: 5
   objective:
     class_path: lit_symplan.objectives.Reflow
     init_args: {steps: 2, prior_std: 0.2, prior_modes: 8}
