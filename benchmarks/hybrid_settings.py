@@ -97,7 +97,8 @@ def polish_grid(ckpt: str, setting: str, envs, pairs: int, iters=ITERS, margins=
     res = plan_blocks(hybrid, problems, scenes)
     rows = []
     for it, eps in itertools.product(iters, margins):
-        polish = CHOMP(iters=it, eta=5.0, lam=0.2, eps=eps, max_step=0.01, check_every=0, stop_when_free=False)
+        polish = CHOMP(iters=it, eta=5.0, lam=0.2, eps=eps, max_step=0.01, check_every=0,
+                       stop_when_free=False)
         c, length = polished_quality(res, problems, scenes, polish)
         rows.append({"iters": it, "eps": eps, "clearance": c, "length": length})
     return {"expert_clearance": e_clr, "hybrid_clearance": float(np.mean([r.info["clearance"] for r in res])),
@@ -169,17 +170,19 @@ def main(argv=None):
         for row in r["rows"]:
             print(f"| {row['iters']} | {row['eps']:g} | {row['clearance']:+.4f} | {row['length']:.3f} |")
         c = r["choice"]
-        print("choice: " + (f"{c['iters']} iterations at eps {c['eps']:g}" if c else "none reaches the expert"))
+        print("choice: " + (f"{c['iters']} iterations at eps {c['eps']:g}" if c
+                            else "none reaches the expert"))
         return r
     if not a.settings:
         raise SystemExit("error: timed needs one or more settings such as 1x1p5")
     r = timed(a.ckpt, a.settings, envs, a.pairs)
     print(f"expert median {r['expert_median_ms']:.2f} ms, clearance {r['expert_clearance']:+.4f}")
-    print("| setting | solved | median ms | median ratio | mean ratio | clearance | length | learned / repair / "
-          "fallback |\n|---|---|---|---|---|---|---|---|")
+    print("| setting | solved | median ms | median ratio | mean ratio | clearance | length "
+          "| learned / repair / fallback |\n|---|---|---|---|---|---|---|---|")
     for row in r["rows"]:
         s = row["stages"]
-        print(f"| {row['setting']} | {100 * row['solved']:.1f} | {row['median_ms']:.2f} | {row['median_ratio']:.2f}x "
+        print(f"| {row['setting']} | {100 * row['solved']:.1f} | {row['median_ms']:.2f} "
+              f"| {row['median_ratio']:.2f}x "
               f"| {row['mean_ratio']:.2f}x | {row['clearance']:+.4f} | {row['length']:.3f} | "
               f"{s['learned']} / {s['repair']} / {s['fallback']} |")
     c = r["choice"]

@@ -23,7 +23,8 @@ def test_settings_parse_and_bad_ones_are_named(mod):
 
 def test_the_polish_rule_takes_the_fewest_iterations_then_the_smallest_margin(mod):
     rows = [{"iters": it, "eps": e, "clearance": c} for it, e, c in
-            [(2, 0.1, 0.020), (2, 0.2, 0.029), (3, 0.1, 0.025), (3, 0.15, 0.031), (3, 0.2, 0.033), (5, 0.1, 0.04)]]
+            [(2, 0.1, 0.020), (2, 0.2, 0.029), (3, 0.1, 0.025), (3, 0.15, 0.031), (3, 0.2, 0.033),
+             (5, 0.1, 0.04)]]
     assert mod["choose_polish"](rows, 0.030) == rows[3]
     assert mod["choose_polish"](rows, 0.028) == rows[1]
     assert mod["choose_polish"](rows, 0.05) is None                   # negative control: none reaches it
