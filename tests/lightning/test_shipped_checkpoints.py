@@ -2,8 +2,9 @@
 
 data/shipped_samples.npz holds 4 samples (steps 8, seed 0, fp32 network) of held-out problem 70
 from each checkpoint, and from reduced_cpu under 8-roll frame averaging, recorded before the
-state-space refactor (the recipe pair's when it was shipped); a change of geometry, prior or
-Euler step moves them."""
+state-space refactor (the recipe pair's when it was shipped; fast_cpu's from the file as it was
+before its planning defaults were rewritten, its weights untouched); a change of geometry, prior
+or Euler step moves them."""
 from pathlib import Path
 
 import numpy as np
@@ -25,7 +26,7 @@ def _sample(planner):
                           generator=torch.Generator().manual_seed(0)).numpy()
 
 
-SHIPPED = ["world_cpu", "reduced_cpu", "best_cpu", "world_recipe_cpu", "reduced_recipe_cpu"]
+SHIPPED = ["world_cpu", "reduced_cpu", "best_cpu", "world_recipe_cpu", "reduced_recipe_cpu", "fast_cpu"]
 
 
 @pytest.mark.parametrize("name", SHIPPED)
