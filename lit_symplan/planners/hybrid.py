@@ -13,8 +13,8 @@ fallback, so that it solves every query and the question becomes how fast and ho
 ``polish`` (a CHOMP, or N for ``default_polish(N)``; off by default): the path a learned or a
 repair stage returns is run through it, as the expert's own paths are through its refiner, and
 the polished path replaces it only when it passes the dense check (``info["polished"]``); the
-fallback's path is the expert's, refined already. Three iterations at a wider margin buy the
-expert's clearance for a fraction of a millisecond (RESULTS.md section 9.6).
+fallback's path is the expert's, refined already. Three to five iterations at a wider margin buy
+the expert's clearance for a fraction of a millisecond (RESULTS.md section 9.6).
 
 Every classical stage stops on iteration counts (CHOMP's ``iters``, RRT-Connect's
 ``max_iterations``), never on the clock, so the path is a function of (scene, query, rng state)
@@ -63,8 +63,9 @@ def default_polish(iters: int = 3) -> CHOMP:
     """The hybrid's polish: the expert's CHOMP refiner (``expert.default_refiner``: eta 5, lam 0.2,
     max_step 0.01) for ``iters`` iterations at a wider obstacle margin, eps 0.15 (the refiner's
     0.1 needs about three times the iterations for the same clearance), and no dense checks inside
-    (the hybrid checks the result once). Chosen on envs 200-249, outside the protocol's: the fewest
-    iterations, then the smallest margin, whose mean clearance reached the expert's there."""
+    (the hybrid checks the result once). The margin was chosen on envs 200-249, outside the
+    protocol's (``benchmarks/hybrid_settings.py polish``); the shipped fast hybrid's 5 iterations by
+    its ``timed`` rule."""
     return CHOMP(iters=iters, eta=5.0, lam=0.2, eps=0.15, max_step=0.01, check_every=0, stop_when_free=False)
 
 
