@@ -103,7 +103,7 @@ def add_hybrid_args(ap: argparse.ArgumentParser) -> None:
         type=int,
         default=None,
         metavar="N",
-        help="N CHOMP iterations (planners.hybrid.default_polish; 3 reach the expert's clearance) on a "
+        help="N CHOMP iterations (planners.hybrid.default_polish; 3-5 reach the expert's clearance) on a "
              "learned or repaired path, kept when free (default: the checkpoint's hybrid_polish, else 0)",
     )
     h.add_argument(

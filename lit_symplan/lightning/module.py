@@ -98,7 +98,7 @@ class PlannerModule(pl.LightningModule):
         val_seed: seed of the fixed per-batch noise used by the validation loss.
         hybrid_samples: the samples a ``Hybrid`` built on this checkpoint draws per query unless
             told otherwise (a distilled few-step sampler plans with a handful); None: the
-            hybrid's default, 20. Its integration steps default to the objective's ``steps``.
+            hybrid's default, 20.
         hybrid_steps: that hybrid's integration steps (None: the objective's ``steps``).
         hybrid_temperature: the prior temperature of that hybrid's learned stage (None: 1).
         hybrid_polish: CHOMP iterations (``planners.hybrid.default_polish``) run on that hybrid's
