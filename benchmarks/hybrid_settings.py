@@ -11,17 +11,18 @@ the smallest margin, whose mean clearance reaches the expert's (``planners.hybri
 is its answer, 3 iterations at eps 0.15 for 2 x 2). Untimed: clearance does not depend on load.
 
 ``timed``: each setting SxKpP (samples x steps, polish iterations, T 0.5) and the expert plan the
-same problems, block by block (50 queries; the hybrid samples a block at once), and each setting's
-median and mean seconds a query are printed as ratios to the expert's in the same run. The rule:
+same problems interleaved as ``compare-planners --batch 50`` plans them (the same function), and each
+setting's median and mean seconds a query are printed as ratios to the expert's in the same run. The rule:
 the lowest median ratio among settings whose mean clearance reaches the expert's. Times are only
 worth reading on an otherwise idle machine; name the CPU beside them.
 """
 import argparse
 import itertools
-import time
 
 import numpy as np
 
+from lit_symplan.eval.per_query import records
+from lit_symplan.eval.planner_comparison import comparison_rows, evaluate_interleaved
 from lit_symplan.eval.protocol import device_name, problem_set
 from lit_symplan.planners.chomp import CHOMP
 from lit_symplan.planners.common import as_arrays, pin_endpoints
@@ -47,32 +48,25 @@ def parse_setting(spec: str) -> tuple[int, int, int]:
     return out
 
 
-def plan_blocks(hybrid: Hybrid, problems, scenes, block: int = 50) -> list:
-    """The hybrid's results on every problem, a block of queries sampled at once, rng (0, query)."""
-    out = []
-    for lo in range(0, len(problems), block):
-        ps = problems[lo:lo + block]
-        out += hybrid.plan_batch([scenes[p.env_index] for p in ps], np.stack([p.start for p in ps]),
-                                 np.stack([p.goal for p in ps]),
-                                 [np.random.default_rng([0, lo + i]) for i in range(len(ps))])
-    return out
+def interleaved(planners: dict, problems, scenes, block: int = 50) -> dict:
+    """``eval.planner_comparison.evaluate_interleaved`` (what ``compare-planners`` runs: blocks of
+    ``block`` queries, a hybrid sampling its block at once, rng (0, query), the planners' order
+    rotating) -> {name: (results mapping, per-query records)}."""
+    runs = evaluate_interleaved(planners, problems, scenes, seed=0, progress=False, batch=block)
+    return {n: (d, records(d, infos)) for n, (d, infos) in runs.items()}
 
 
-def expert_paths(problems, scenes) -> list:
-    ex = Expert()
-    return [ex.plan(as_arrays(scenes[p.env_index]), p.start, p.goal, np.random.default_rng([0, q]))
-            for q, p in enumerate(problems)]
-
-
-def polished_quality(results, problems, scenes, polish: CHOMP) -> tuple[float, float]:
-    """Mean clearance and length of the returned paths when each learned or repaired path is
-    replaced by its polish where that is free (the hybrid's rule; the expert's paths unchanged)."""
+def polished_quality(d, recs, problems, scenes, polish: CHOMP) -> tuple[float, float]:
+    """Mean clearance and length of the hybrid's returned paths (results mapping ``d``, records
+    ``recs``) when each learned or repaired path is replaced by its polish where that is free (the
+    hybrid's rule; the expert's paths unchanged). Clearances are re-derived from the paths."""
     clr, length = [], []
-    for p, r in zip(problems, results):
-        path, c = r.path, r.info["clearance"]
-        if r.info["stage"] in ("learned", "repair"):
-            arr = as_arrays(scenes[p.env_index])
-            cand = pin_endpoints(polish.optimize(r.path, arr).path, p.start, p.goal)
+    for q, (p, r) in enumerate(zip(problems, recs)):
+        arr = as_arrays(scenes[p.env_index])
+        path = np.asarray(d["samples"][q, 0], np.float64)
+        c = arr.clearance(path)
+        if r["stage"] in ("learned", "repair"):
+            cand = pin_endpoints(polish.optimize(path, arr).path, p.start, p.goal)
             cc = arr.clearance(cand)
             if cc >= 0:
                 path, c = cand, cc
@@ -90,61 +84,44 @@ def choose_polish(rows: list[dict], expert_clearance: float):
 def polish_grid(ckpt: str, setting: str, envs, pairs: int, iters=ITERS, margins=MARGINS) -> dict:
     samples, steps, _ = parse_setting(setting)
     problems, scenes = problem_set(envs=envs, pairs=pairs)
-    er = expert_paths(problems, scenes)
-    e_clr = float(np.mean([as_arrays(scenes[p.env_index]).clearance(r.path) for p, r in zip(problems, er)
-                           if r.success]))
     hybrid = Hybrid.from_checkpoint(ckpt, samples=samples, steps=steps, temperature=TEMPERATURE, polish=0)
-    res = plan_blocks(hybrid, problems, scenes)
+    runs = interleaved({"hybrid": hybrid, "expert": Expert()}, problems, scenes)
+    expert, hyb = comparison_rows({n: recs for n, (_, recs) in runs.items()})[::-1]
+    d, recs = runs["hybrid"]
     rows = []
     for it, eps in itertools.product(iters, margins):
         polish = CHOMP(iters=it, eta=5.0, lam=0.2, eps=eps, max_step=0.01, check_every=0,
                        stop_when_free=False)
-        c, length = polished_quality(res, problems, scenes, polish)
+        c, length = polished_quality(d, recs, problems, scenes, polish)
         rows.append({"iters": it, "eps": eps, "clearance": c, "length": length})
-    return {"expert_clearance": e_clr, "hybrid_clearance": float(np.mean([r.info["clearance"] for r in res])),
-            "rows": rows, "choice": choose_polish(rows, e_clr), "problems": len(problems)}
+    return {"expert_clearance": expert["clearance"], "hybrid_clearance": hyb["clearance"],
+            "rows": rows, "choice": choose_polish(rows, expert["clearance"]), "problems": len(problems)}
 
 
 def timed(ckpt: str, settings: list[str], envs, pairs: int, block: int = 50) -> dict:
     """Each setting and the expert, interleaved block by block on the same problems."""
     problems, scenes = problem_set(envs=envs, pairs=pairs)
-    parsed = [parse_setting(s) for s in settings]
-    hy = {s: Hybrid.from_checkpoint(ckpt, samples=a, steps=k, temperature=TEMPERATURE, polish=p)
-          for s, (a, k, p) in zip(settings, parsed)}
-    ex, p0 = Expert(), problems[0]
-    for h in hy.values():
-        h.warm_up(scenes[p0.env_index], p0.start, p0.goal, np.random.default_rng(0))
-    ex.plan(as_arrays(scenes[p0.env_index]), p0.start, p0.goal, np.random.default_rng(0))
-    sec = {s: [] for s in settings}
-    info = {s: [] for s in settings}
-    e_sec, e_clr = [], []
-    for lo in range(0, len(problems), block):
-        ps = problems[lo:lo + block]
-        for s, h in hy.items():
-            rs = h.plan_batch([scenes[p.env_index] for p in ps], np.stack([p.start for p in ps]),
-                              np.stack([p.goal for p in ps]),
-                              [np.random.default_rng([0, lo + i]) for i in range(len(ps))])
-            sec[s] += [r.seconds for r in rs]
-            info[s] += [dict(r.info, solved=r.success) for r in rs]
-        for i, p in enumerate(ps):
-            t0 = time.perf_counter()
-            r = ex.plan(as_arrays(scenes[p.env_index]), p.start, p.goal, np.random.default_rng([0, lo + i]))
-            e_sec.append(time.perf_counter() - t0)
-            if r.success:
-                e_clr.append(as_arrays(scenes[p.env_index]).clearance(r.path))
-    em, ea = float(np.median(e_sec)), float(np.mean(e_sec))
-    rows = []
-    for s in settings:
-        st = [i["stage"] for i in info[s]]
-        rows.append({"setting": s, "solved": float(np.mean([i["solved"] for i in info[s]])),
-                     "median_ratio": float(np.median(sec[s])) / em, "mean_ratio": float(np.mean(sec[s])) / ea,
-                     "median_ms": 1e3 * float(np.median(sec[s])),
-                     "clearance": float(np.mean([i["clearance"] for i in info[s]])),
-                     "length": float(np.mean([i["length"] for i in info[s]])),
-                     "stages": {k: st.count(k) for k in ("learned", "repair", "fallback")}})
-    ok = [r for r in rows if r["clearance"] >= np.mean(e_clr) and r["solved"] == 1.0]
-    return {"expert_median_ms": 1e3 * em, "expert_clearance": float(np.mean(e_clr)), "rows": rows,
-            "choice": min(ok, key=lambda r: r["median_ratio"]) if ok else None}
+    planners = {s: Hybrid.from_checkpoint(ckpt, samples=a, steps=k, temperature=TEMPERATURE, polish=p)
+                for s, (a, k, p) in zip(settings, (parse_setting(s) for s in settings))}
+    if "expert" in planners:
+        raise SystemExit("error: 'expert' is not a setting")
+    planners["expert"] = Expert()
+    runs = interleaved(planners, problems, scenes, block)
+    rows = comparison_rows({n: recs for n, (_, recs) in runs.items()})
+    expert = rows.pop()
+    out = []
+    for r in rows:
+        share = r["stages"]["share"]
+        out.append({"setting": r["planner"], "solved": r["success"] / 100,
+                    "median_ratio": r["median_seconds"] / expert["median_seconds"],
+                    "mean_ratio": r["mean_seconds"] / expert["mean_seconds"],
+                    "median_ms": 1e3 * r["median_seconds"], "clearance": r["clearance"],
+                    "length": r["length"],
+                    "stages": {k: round(share.get(k, 0.0) * r["queries"] / 100) for k in
+                               ("learned", "repair", "fallback")}})
+    ok = [r for r in out if r["clearance"] >= expert["clearance"] and r["solved"] == 1.0]
+    return {"expert_median_ms": 1e3 * expert["median_seconds"], "expert_clearance": expert["clearance"],
+            "rows": out, "choice": min(ok, key=lambda r: r["median_ratio"]) if ok else None}
 
 
 def main(argv=None):

@@ -35,17 +35,19 @@ def test_an_idle_polish_reproduces_the_hybrids_own_paths(mod):
     hybrid's recorded ones, so the grid's numbers come from the paths, not from the records."""
     from lit_symplan.eval.protocol import problem_set
     from lit_symplan.planners.chomp import CHOMP
+    from lit_symplan.planners.expert import Expert
     from lit_symplan.planners.hybrid import Hybrid
-    from lit_symplan.planners.quality import path_length
     problems, scenes = problem_set(envs=range(200, 201), pairs=3)
     h = Hybrid.from_checkpoint("checkpoints/fast_cpu.ckpt", samples=1, steps=1, temperature=0.5, polish=0)
-    res = mod["plan_blocks"](h, problems, scenes)
+    runs = mod["interleaved"]({"hybrid": h, "expert": Expert()}, problems, scenes)
+    d, recs = runs["hybrid"]
+    assert len(recs) == 3 and all(r["stage"] in ("learned", "repair", "fallback") for r in recs)
     idle = CHOMP(iters=0, check_every=0, stop_when_free=False)
-    c, length = mod["polished_quality"](res, problems, scenes, idle)
-    assert c == pytest.approx(np.mean([r.info["clearance"] for r in res]), abs=1e-9)
-    assert length == pytest.approx(np.mean([path_length(r.path) for r in res]), abs=1e-9)
-    c5, _ = mod["polished_quality"](res, problems, scenes, CHOMP(iters=5, eps=0.15, check_every=0,
-                                                                   stop_when_free=False))
+    c, length = mod["polished_quality"](d, recs, problems, scenes, idle)
+    assert c == pytest.approx(np.mean([r["clearance"] for r in recs]), abs=1e-9)
+    assert length == pytest.approx(np.mean([r["length"] for r in recs]), abs=1e-9)
+    c5, _ = mod["polished_quality"](d, recs, problems, scenes, CHOMP(iters=5, eps=0.15, check_every=0,
+                                                                    stop_when_free=False))
     assert c5 != pytest.approx(c, abs=1e-6)                           # a real polish moves the paths
 
 
