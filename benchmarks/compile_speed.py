@@ -55,34 +55,33 @@ from lit_symplan.models import local_geometry  # noqa: E402
 from lit_symplan.models.tcn import trunk, trunk_inputs  # noqa: E402
 
 
-def _group_norm_cl(y: torch.Tensor, norm) -> torch.Tensor:
+def _group_norm_cl(y: torch.Tensor, norm, affine: bool = True) -> torch.Tensor:
     """GroupNorm of channels-last y (B, N, C) in fp32 (as autocast runs nn.GroupNorm)."""
     B, N, C = y.shape
     g = y.float().reshape(B, N, norm.num_groups, C // norm.num_groups)
     var, mean = torch.var_mean(g, dim=(1, 3), keepdim=True, unbiased=False)
-    g = (g - mean) * torch.rsqrt(var + norm.eps)
-    return g.reshape(B, N, C) * norm.weight + norm.bias
+    g = ((g - mean) * torch.rsqrt(var + norm.eps)).reshape(B, N, C)
+    return g * norm.weight + norm.bias if affine else g
 
 
-def trunk_matmul(net, h: torch.Tensor, z: torch.Tensor, tokens=None, mask=None) -> torch.Tensor:
-    """``tcn.trunk`` channels-last, each dilated conv as one (B N, k C) @ (k C, C) matmul."""
+def trunk_matmul(net, h: torch.Tensor, modulation: torch.Tensor, tokens=None, mask=None) -> torch.Tensor:
+    """``tcn.trunk`` (rows in, rows out) with each dilated conv as one (B N, k C) @ (k C, C) matmul."""
     if tokens is not None:
         raise ValueError("trunk_matmul has no attention probe")
-    x = h.transpose(1, 2)                                                   # (B, N, C)
+    x = h                                                                   # (B, N, C)
     N = x.shape[1]
-    for block in net.blocks:
+    for i, block in enumerate(net.blocks):
         conv = block.conv
         d, k, p = conv.dilation[0], conv.kernel_size[0], conv.padding[0]
         xp = F.pad(x, (0, 0, p, p))
         cols = torch.cat([xp[:, j * d:j * d + N] for j in range(k)], -1)     # (B, N, k C)
         w = conv.weight.permute(0, 2, 1).reshape(conv.out_channels, -1)      # (C, k C), same order
-        y = _group_norm_cl(F.linear(cols, w, conv.bias), block.norm)
-        gamma, beta = block.film.proj(z).chunk(2, dim=-1)
-        y = (1 + gamma[:, None]) * y + beta[:, None]
+        y = _group_norm_cl(F.linear(cols, w, conv.bias), block.norm, affine=False)
+        y = modulation[:, i, 0, None] * y + modulation[:, i, 1, None]      # the folded norm affine + FiLM
         x = x + F.linear(F.silu(y), block.out.weight[..., 0], block.out.bias)
     gn, _, lin = net.head
     y = F.silu(_group_norm_cl(x, gn))
-    return F.linear(y, lin.weight[..., 0], lin.bias).transpose(1, 2)
+    return F.linear(y, lin.weight[..., 0], lin.bias)
 
 
 _TRUNKS: dict = {}
@@ -94,8 +93,8 @@ def compile_trunk_only(net, fn) -> None:
         _TRUNKS[fn] = torch.compile(fn, dynamic=False)
     compiled = _TRUNKS[fn]
     def forward(x_f, t, scene_f, cond):
-        h, z = trunk_inputs(net, x_f, t, scene_f, cond, net.encode(scene_f, cond))
-        return compiled(net, h, z).transpose(1, 2)
+        h, modulation = trunk_inputs(net, x_f, t, scene_f, cond, net.encode(scene_f, cond))
+        return compiled(net, h, modulation)
     net.forward = forward
 
 
@@ -118,9 +117,9 @@ def check_matmul_trunk(cfg) -> float:
     stepper = BareStepper(cfg, "32")
     net = stepper.field.network
     torch.manual_seed(0)
-    h, z = torch.randn(4, net.channels, 64), torch.randn(4, net.blocks[0].film.proj.in_features)
+    h, modulation = torch.randn(4, 64, net.channels), torch.randn(4, len(net.blocks), 2, net.channels)
     with torch.no_grad():
-        return float((trunk_matmul(net, h, z) - trunk(net, h, z)).abs().max())
+        return float((trunk_matmul(net, h, modulation) - trunk(net, h, modulation)).abs().max())
 
 
 def count_flops(cfg, batch) -> tuple[int, int]:

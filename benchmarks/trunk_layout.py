@@ -1,16 +1,18 @@
-"""The trunk's pointwise convolutions and GroupNorm + FiLM: as written against as shipped, one run.
+"""The plain trunk as the paper writes it against the trunk as shipped, one run.
 
     python benchmarks/trunk_layout.py [--repeats 7] [--threads 1] [--json out.json]
 
-"As written" is the trunk in its textbook form: every 1x1 convolution an ``nn.Conv1d`` (oneDNN)
-and each block's GroupNorm (with its affine) followed by FiLM's product and sum. "Shipped" is
-what ``lit_symplan.models`` runs: the 1x1 convolutions as batched matrix products
-(``models/pointwise.py``) and the norm's affine folded into FiLM (``models/film.py:
-group_norm_film``). Same parameters, same inputs; the two are swapped in place and timed
-alternately, so they share the machine's state, and each row reports the ratio and the largest
-difference of their outputs. Rows:
+"As written" is ``lit_symplan.models.tcn.textbook_forward``: (B, C, N) features, every convolution
+an ``nn.Conv1d`` (oneDNN's NCW kernels), each block's GroupNorm (with its affine) followed by FiLM's
+product and sum, FiLM's projection of z block by block. "Shipped" is ``tcn.network_forward``: the
+features as rows (B, N, C) with channels-last convolutions and one matrix product per 1x1
+convolution (``models/rows.py``), the norms' affines folded into FiLM for all blocks at once, and
+FiLM's projections split into a time part and a query-and-scene part computed once per sampling
+call. Same parameters, same inputs; the two are swapped in place and timed alternately, so they
+share the machine's state, and each row reports the ratio and the largest difference of their
+outputs. Rows:
 
-  * the ``cpu`` network's residual blocks alone at 100 rows (where the change acts);
+  * the ``cpu`` reduced_local network after its encoder (``network_forward``) at 100 rows;
   * ``Planner.sample`` on ``checkpoints/best_cpu.ckpt``, one held-out query, 20 samples x 8 steps;
   * ``Planner.sample_batch`` on ``checkpoints/fast_cpu.ckpt``, 50 queries x 2 samples x 2 steps
     (the fast hybrid's learned stage in blocks of 50);
@@ -28,30 +30,24 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from torch import nn
 
 from lit_symplan.benchmark import heldout_problems, make_scene
 from lit_symplan.geometry import Scene
 from lit_symplan.models import tcn
-from lit_symplan.models.pointwise import PointwiseConv1d
 from lit_symplan.planner import Planner
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _block_as_written(self, x, z):
-    return x + self.out(self.act(self.film(self.norm(self.conv(x)), z)))
-
-
 @contextlib.contextmanager
 def as_written():
-    """The trunk with oneDNN 1x1 convolutions and separate GroupNorm / FiLM passes."""
-    saved = PointwiseConv1d.forward, tcn.ResidualBlock.forward
-    PointwiseConv1d.forward, tcn.ResidualBlock.forward = nn.Conv1d.forward, _block_as_written
+    """The trunk in its textbook form (``tcn.textbook_forward``)."""
+    saved = tcn.network_forward
+    tcn.network_forward = tcn.textbook_forward
     try:
         yield
     finally:
-        PointwiseConv1d.forward, tcn.ResidualBlock.forward = saved
+        tcn.network_forward = saved
 
 
 def alternate(fn, repeats: int) -> dict:
@@ -99,19 +95,22 @@ def batched_queries(n: int = 50):
                                         generator=torch.Generator().manual_seed(0))
 
 
-def trunk_blocks(rows: int = 100):
-    """The ``cpu`` network's residual blocks alone (no encoder, features or head), ``rows`` rows."""
+def trunk_after_encoder(rows: int = 100):
+    """The ``cpu`` reduced_local network after its encoder (features, FiLM, blocks, head), ``rows`` rows."""
     torch.manual_seed(0)
     from train_throughput import config_for, fresh_module
-    net = fresh_module(config_for("reduced_local", "cpu")).field.network
-    x, z = torch.randn(rows, net.channels, 64), torch.randn(rows, net.blocks[0].film.proj.in_features)
+    field = fresh_module(config_for("reduced_local", "cpu")).field
+    p = heldout_problems()[0]
+    sc = make_scene(p.env_index).to_torch(torch.float32).repeat(rows)
+    s = torch.as_tensor(p.start, dtype=torch.float32).expand(rows, 3)
+    g = torch.as_tensor(p.goal, dtype=torch.float32).expand(rows, 3)
+    x_f, scene_f, cond = field.frame.to_frame(torch.randn(rows, 64, 3), sc, s, g)
+    code = field.network.encode(scene_f, cond)
+    t = torch.rand(rows)
 
     @torch.inference_mode()
     def run():
-        h = x
-        for block in net.blocks:
-            h = block(h, z)
-        return h
+        return tcn.network_forward(field.network, x_f, t, scene_f, cond, code)
 
     return run
 
@@ -146,7 +145,8 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     torch.set_num_threads(args.threads)
     rows = {}
-    for name, make in (("trunk blocks, 100 rows", trunk_blocks), ("query best_cpu 20x8", single_query),
+    for name, make in (("network after encoder, 100 rows", trunk_after_encoder),
+                       ("query best_cpu 20x8", single_query),
                        ("50 queries fast_cpu 2x2", batched_queries),
                        ("train step cpu reduced_local b128", training_step)):
         rows[name] = alternate(make(), args.repeats)

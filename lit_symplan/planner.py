@@ -36,10 +36,10 @@ from .constants import MAX_SAMPLES, MAX_STEPS, N_WAYPOINTS
 from .geometry.scene import SCENE_KEYS, Scene
 from .geometry.validate import check_bounded, check_count
 from .lightning.checkpoint import read_checkpoint
-from .models.scene_memo import memoized_scene_encoding
 from .objectives.guidance import check_guidance
 from .objectives.prior import check_temperature
 from .precision import check_precision, network_autocast, resolve_precision
+from .scene_memo import memoized_scene_encoding
 
 
 def _as_tensor(x, dtype, device) -> torch.Tensor:
@@ -203,11 +203,10 @@ class Planner(nn.Module):
             raise ValueError("sample takes one unbatched scene; use sample_batch for many queries")
         sc = self._scene(scene)
         batched = Scene(**{k: getattr(sc, k)[None] for k in SCENE_KEYS})      # a batch of one, no padding
-        out = self.sample_batch(batched, np.asarray(start)[None] if not isinstance(start, torch.Tensor)
-                                else start[None], np.asarray(goal)[None] if not isinstance(goal, torch.Tensor)
-                                else goal[None], num_samples=num_samples, steps=steps, generator=generator,
-                                check_endpoints=check_endpoints, precision=precision, guidance=guidance,
-                                temperature=temperature)
+        one = [np.asarray(p)[None] if not isinstance(p, torch.Tensor) else p[None] for p in (start, goal)]
+        out = self._sample_batch(batched, *one, num_samples=num_samples, steps=steps, generator=generator,
+                                 check_endpoints=check_endpoints, precision=precision, guidance=guidance,
+                                 temperature=temperature)
         return out[0]
 
     @torch.no_grad()
@@ -222,18 +221,25 @@ class Planner(nn.Module):
         start or goal is in collision raises ValueError naming it (see ``sample``).
         precision, guidance, temperature: as in ``sample``.
         """
+        if not scenes.is_batched:
+            raise ValueError("sample_batch takes a scene batched over queries (Scene.stack)")
+        return self._sample_batch(self._scene(scenes), start, goal, num_samples, steps, generator, max_rows,
+                                  check_endpoints, precision, guidance, temperature)
+
+    def _sample_batch(self, sc: Scene, start, goal, num_samples: int = 20, steps: Optional[int] = 8,
+                      generator: Optional[torch.Generator] = None, max_rows: int = 4096,
+                      check_endpoints: bool = True, precision: Optional[str] = None,
+                      guidance=None, temperature: float = 1.0) -> torch.Tensor:
+        """``sample_batch`` on a scene already validated and on the planner's dtype and device."""
         num_samples = check_bounded("num_samples", num_samples, MAX_SAMPLES, "MAX_SAMPLES")
         max_rows = check_count("max_rows", max_rows)
         resolved = resolve_precision(self.precision if precision is None else precision, self.device,
                                      self.dtype)
         if steps is not None:
             check_bounded("steps", steps, MAX_STEPS, "MAX_STEPS", minimum=0)
-        if not scenes.is_batched:
-            raise ValueError("sample_batch takes a scene batched over queries (Scene.stack)")
         out_dtype = _out_dtype(start)
         s, g = self._query(start, goal, batched=True)
         Q = s.shape[0]
-        sc = self._scene(scenes)
         if sc.batch_shape != (Q,):
             raise ValueError(f"scenes are batched over {sc.batch_shape}, but there are {Q} queries")
         if check_endpoints:              # the geometry layer's check; a batched scene pairs with (Q, dim)

@@ -10,18 +10,29 @@ five of the six degrees of freedom; the residual is R_1(theta) (Proposition 1).
 from __future__ import annotations
 
 from ..geometry.frames import from_frame_vectors, query_frame, scene_to_frame, to_frame_points
+from ..scene_memo import scene_memoized
 from .base import Conditioning, Frame
 
 
 class Reduced(Frame):
     cond_dim = 1
 
+    @scene_memoized
+    def query_transform(self, start, goal, validate: bool = True):
+        """R (B, 3, 3), m (B, 3), l (B,) of the query; once per sampling call (``scene_memo``)."""
+        return query_frame(start, goal, validate=validate)
+
+    @scene_memoized
+    def scene_in_frame(self, scene, R, m):
+        """The scene as the network sees it; once per sampling call."""
+        return scene_to_frame(scene, R, m)
+
     def points_to_frame(self, x, scene, start, goal):
-        R, m, l = query_frame(start, goal)                               # (B,3,3), (B,3), (B,)
-        scene_f = scene_to_frame(scene, R, m)
+        R, m, l = self.query_transform(start, goal)                      # (B,3,3), (B,3), (B,)
+        scene_f = self.scene_in_frame(scene, R, m)
         x_f = None if x is None else to_frame_points(x, R, m)
         return x_f, scene_f, Conditioning(l[:, None])
 
     def vectors_from_frame(self, v_f, start, goal):
-        R, _, _ = query_frame(start, goal, validate=False)
+        R, _, _ = self.query_transform(start, goal, validate=False)
         return from_frame_vectors(v_f, R)

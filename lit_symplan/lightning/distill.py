@@ -21,7 +21,7 @@ from ..data.couplings import FORMAT, MANIFEST
 from ..data.manifest import sha256_file
 from ..data.shards import atomic_write_json, save_shard, shard_name
 from ..geometry.scene import Scene
-from ..models.scene_memo import memoized_scene_encoding
+from ..scene_memo import memoized_scene_encoding
 
 MAX_DRAWS, MAX_PAIRS = 1000, 100_000
 

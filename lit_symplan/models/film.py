@@ -6,7 +6,6 @@ The same (gamma, beta) is applied to every one of the 64 waypoints (paper Sec. 4
 from __future__ import annotations
 
 import torch
-import torch.nn.functional as F
 from torch import nn
 
 
@@ -22,16 +21,14 @@ class FiLM(nn.Module):
         return (1 + gamma) * h + beta
 
 
-def group_norm_film(norm: nn.GroupNorm, film: FiLM, h: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
-    """``film(norm(h), z)`` with the GroupNorm's affine folded into FiLM's: one pass over h.
-
-    (1 + gamma) * (w * h_n + b) + beta = h_n * [w (1 + gamma)] + [b (1 + gamma) + beta], with h_n
-    the normalised h, so the per-channel (B, C, 1) scale and shift are formed first and applied
-    once (``addcmul``) instead of the norm's affine, FiLM's product and FiLM's sum each passing
-    over the (B, C, N) features."""
-    gamma, beta = film.proj(z).unsqueeze(-1).chunk(2, dim=1)             # (B, C, 1) each
-    h_n = F.group_norm(h, norm.num_groups, None, None, norm.eps)
+def fold_norm_film(gamma: torch.Tensor, beta: torch.Tensor, weight: torch.Tensor | None = None,
+                   bias: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+    """FiLM (gamma, beta) after a norm's per-channel affine (weight, bias; None: no affine) as one
+    per-channel (scale, shift) on the normalised features h_n: (1 + gamma) * (w * h_n + b) + beta
+    = h_n * [w (1 + gamma)] + [b (1 + gamma) + beta]. Any leading dims (e.g. (B, n_blocks, C) for
+    every block at once); the scale and shift are formed on these small tensors, so the features
+    are passed over once (``addcmul``) instead of by the affine, FiLM's product and FiLM's sum."""
     g1 = 1 + gamma
-    if norm.affine:
-        return torch.addcmul(norm.bias[:, None] * g1 + beta, h_n, norm.weight[:, None] * g1)
-    return torch.addcmul(beta, h_n, g1)
+    if weight is None:
+        return g1, beta
+    return g1 * weight, torch.addcmul(beta, g1, bias)

@@ -17,6 +17,7 @@ import torch
 from torch import nn
 
 from .pointwise import PointwiseConv1d
+from .rows import group_norm_rows, linear_rows
 
 
 class ObstacleCrossAttention(nn.Module):
@@ -33,12 +34,12 @@ class ObstacleCrossAttention(nn.Module):
         nn.init.zeros_(self.out.bias)
 
     def forward(self, h: torch.Tensor, tokens: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
-        """h (B, C, N), tokens (B, O, token_dim), mask (B, O) bool -> (B, C, N)."""
-        B, C, N = h.shape
+        """Rows h (B, N, C), tokens (B, O, token_dim), mask (B, O) bool -> rows (B, N, C)."""
+        B, N, C = h.shape
         d = C // self.heads
-        q = self.q(self.norm(h)).view(B, self.heads, d, N).transpose(2, 3)        # (B, H, N, d)
+        q = linear_rows(self.q, group_norm_rows(self.norm, h)).view(B, N, self.heads, d).transpose(1, 2)
         k, v = self.kv(tokens).view(B, -1, 2, self.heads, d).permute(2, 0, 3, 1, 4)  # (B, H, O, d) each
-        q, k, v = (t.to(h.dtype) for t in (q, k, v))
+        q, k, v = (t.to(h.dtype) for t in (q, k, v))                               # q (B, H, N, d)
         any_obstacle = mask.any(1)
         # a scene with no real obstacle would softmax over nothing: give it one dummy key, zeroed below
         safe = mask | ~any_obstacle[:, None]
@@ -47,4 +48,4 @@ class ObstacleCrossAttention(nn.Module):
         scores = scores.masked_fill(~safe[:, None, None, :], torch.finfo(scores.dtype).min)
         a = scores.softmax(-1) @ v                                                   # (B, H, N, d)
         a = a * any_obstacle[:, None, None, None].to(a.dtype)
-        return h + self.out(a.transpose(2, 3).reshape(B, C, N))
+        return h + linear_rows(self.out, a.transpose(1, 2).reshape(B, N, C))

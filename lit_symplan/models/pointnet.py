@@ -20,7 +20,7 @@ import torch
 from torch import nn
 
 from ..geometry.scene import Scene
-from .scene_memo import scene_memoized
+from ..scene_memo import scene_memoized
 
 OBSTACLE_FEATURES = 18
 
@@ -77,6 +77,7 @@ class PointNetEncoder(nn.Module):
         """Parameters spent on the appended query: its columns of the first layer."""
         return self.query_dim * self.mlp[0].out_features
 
+    @scene_memoized
     def forward(self, scene_f: Scene, obstacle_query: torch.Tensor | None = None) -> torch.Tensor:
         """scene_f batched over B, obstacle_query (B, query_dim) or None -> code (B, out_dim)."""
         return masked_max(*self.tokens(scene_f, obstacle_query))

@@ -16,8 +16,8 @@ import torch
 from torch import nn
 
 from ..geometry.scene import Scene
+from ..scene_memo import scene_memoized
 from .pointnet import masked_max
-from .scene_memo import scene_memoized
 from .so2_layers import ComplexLinear
 
 INV_FEATURES, ROT_FEATURES = 17, 4

@@ -10,9 +10,16 @@ coordinates, 3, or a pose's position and two rotation columns, 9), the waypoint 
 tau = i/63 (1) and, with ``local_geometry``, [d, grad d] at each of the ``space``'s geometry
 points (``local_geometry.py``: 4 for the point mass, 20 for the body's five spheres). Output:
 (B, 64, velocity_dim) in the frame the input came in (3, or a pose's (v, omega), 6). Nothing
-here is equivariant beyond the 1D conv's own structure. As computed, the 1x1 convolutions are
-``PointwiseConv1d`` (batched matmuls, ``pointwise.py``) and each block's GroupNorm affine is folded
-into its FiLM (``film.group_norm_film``): the same function and parameters, fewer slow passes.
+here is equivariant beyond the 1D conv's own structure.
+
+As computed (the same function and parameters, fewer and faster passes; BENCHMARKS.md "The trunk
+in rows"): the features flow as rows (B, N, C) (``rows.py``: each 1x1 convolution one matrix
+product, the dilated ones oneDNN's channels-last kernel); each block's GroupNorm affine is folded
+into its FiLM (``film.fold_norm_film``, for all blocks at once); and FiLM's projections of all
+blocks are one product, split as W z = W_time SiLU(time(t)) + W_rest SiLU([query, code]) (z's SiLU
+is elementwise), the second part (``film_context``) depending on the query and scene alone, so
+that ``Planner`` computes it once per sampling call like the obstacle code (``scene_memo.py``), and
+the first embedded once per step when every row shares its time (``objectives.one_time``).
 
 Call: ``net(x_f, t, scene_f, cond) -> v_f`` with cond a ``frames.Conditioning``.
 
@@ -39,17 +46,20 @@ from __future__ import annotations
 from typing import Sequence
 
 import torch
+import torch.nn.functional as F
 from torch import nn
 
 from ..frames.base import Conditioning
 from ..geometry.scene import Scene
 from ..geometry.spaces import Euclidean3, StateSpace
+from ..scene_memo import scene_memoized
 from .embeddings import TimeMLP
-from .film import FiLM, group_norm_film
+from .film import FiLM, fold_norm_film
 from .local_geometry import local_geometry_dim, local_geometry_features
 from .obstacle_attention import ObstacleCrossAttention
 from .pointnet import PointNetEncoder, masked_max
 from .pointwise import PointwiseConv1d
+from .rows import conv_rows, group_norm_rows, linear_rows, rows
 
 
 def waypoint_index(x: torch.Tensor) -> torch.Tensor:
@@ -67,43 +77,81 @@ def line_offsets(x_f: torch.Tensor) -> torch.Tensor:
 
 def film_input(net, t: torch.Tensor, cond: Conditioning, code: torch.Tensor) -> torch.Tensor:
     """z = SiLU([time(t), query(cond.query) if the net reads one, code]): what FiLM sees (B, z_dim)."""
-    parts = [net.time(t)]
-    if net.query is not None:
-        if cond.query.shape[-1] != net.cond_dim:
-            raise ValueError(f"network has cond_dim={net.cond_dim} but the frame supplies "
-                             f"{cond.query.shape[-1]} query numbers")
-        parts.append(net.query(cond.query))
-    return net.z_act(torch.cat(parts + [code], -1))
+    return net.z_act(torch.cat([net.time(t), *query_and_code(net, cond, code)], -1))
 
 
-def trunk(net, h: torch.Tensor, z: torch.Tensor, tokens=None, mask=None) -> torch.Tensor:
-    """The blocks (and attention probe) and the head: (B, C, N), (B, z_dim) -> (B, velocity_dim, N)."""
+def query_and_code(net, cond: Conditioning, code: torch.Tensor) -> list[torch.Tensor]:
+    """z's parts after the time embedding: [query embedding (if the net reads one), code]."""
+    if net.query is None:
+        return [code]
+    if cond.query.shape[-1] != net.cond_dim:
+        raise ValueError(f"network has cond_dim={net.cond_dim} but the frame supplies "
+                         f"{cond.query.shape[-1]} query numbers")
+    return [net.query(cond.query), code]
+
+
+def block_modulation(net, t: torch.Tensor, cond: Conditioning, code: torch.Tensor) -> torch.Tensor:
+    """Every block's per-channel (scale, shift) of its normalised features, (B, n_blocks, 2, C): FiLM's
+    projection of z for all blocks at once, with each GroupNorm's affine folded in (``fold_norm_film``)."""
+    context, w_time, norm_weight, norm_bias = net.film_context(cond.query, code)
+    if t.dim() == 1 and t.shape[0] > 1 and t.stride(0) == 0:    # one time for every row (objectives.one_time)
+        gb = context + net.z_act(net.time(t[:1])) @ w_time.t()
+    else:
+        gb = torch.addmm(context, net.z_act(net.time(t)), w_time.t())
+    gamma, beta = gb.view(gb.shape[0], len(net.blocks), 2, net.channels).unbind(2)
+    return torch.stack(fold_norm_film(gamma, beta, norm_weight, norm_bias), 2)
+
+
+def trunk(net, h: torch.Tensor, modulation: torch.Tensor, tokens=None, mask=None) -> torch.Tensor:
+    """The blocks (and attention probe) and the head: rows (B, N, C), the blocks' modulation
+    (B, n_blocks, 2, C) -> (B, N, velocity_dim)."""
     for i, block in enumerate(net.blocks):
-        h = block(h, z)
+        h = block(h, modulation[:, i])
         if tokens is not None and str(i) in net.attention:
             h = net.attention[str(i)](h, tokens, mask)
-    return net.head(h)
+    norm, act, out = net.head
+    return linear_rows(out, act(group_norm_rows(norm, h)))
 
 
 COMPILE_MODES = ("default", "reduce-overhead", "max-autotune", "max-autotune-no-cudagraphs")
 _COMPILED: dict = {}
 
 
-def trunk_inputs(net, x_f, t, scene_f, cond, code) -> tuple[torch.Tensor, torch.Tensor]:
-    """The trunk's input features h (B, C, N) and FiLM input z (B, z_dim), given the code."""
+def waypoint_features(net, x_f: torch.Tensor, scene_f: Scene) -> torch.Tensor:
+    """What the trunk reads at each waypoint: (B, N, in_dim), see the module docstring."""
     feats = [x_f, waypoint_index(x_f)]
     if net.line_offset:
         feats.append(line_offsets(x_f))
     if net.local_geometry:
         feats.append(local_geometry_features(x_f, scene_f, net.space))
-    return net.inp(torch.cat(feats, -1).transpose(1, 2)), film_input(net, t, cond, code)
+    return torch.cat(feats, -1)
+
+
+def trunk_inputs(net, x_f, t, scene_f, cond, code) -> tuple[torch.Tensor, torch.Tensor]:
+    """The trunk's input rows (B, N, C) and the blocks' modulation (B, n_blocks, 2, C), given the code."""
+    return linear_rows(net.inp, waypoint_features(net, x_f, scene_f)), block_modulation(net, t, cond, code)
 
 
 def network_forward(net, x_f, t, scene_f, cond, code, tokens=None, mask=None) -> torch.Tensor:
     """``DilatedTCN.forward`` after the obstacle encoder (what ``compiled_forward`` compiles; the
     encoder stays eager, where ``Planner``'s once-per-call memo of its output lives)."""
-    h, z = trunk_inputs(net, x_f, t, scene_f, cond, code)
-    return trunk(net, h, z, tokens, mask).transpose(1, 2)                # (B, N, velocity_dim)
+    h, modulation = trunk_inputs(net, x_f, t, scene_f, cond, code)
+    return trunk(net, h, modulation, tokens, mask)                            # (B, N, velocity_dim)
+
+
+def textbook_forward(net, x_f, t, scene_f, cond, code, tokens=None, mask=None) -> torch.Tensor:
+    """``network_forward`` as the paper writes the trunk: (B, C, N) features, every convolution an
+    ``nn.Conv1d`` (oneDNN's NCW kernels), GroupNorm with its affine, then FiLM of z, block by block.
+    The same function of the same parameters; the reference the fast forms are tested and timed
+    against (tests/models/test_trunk_rows.py, benchmarks/trunk_layout.py)."""
+    h = nn.Conv1d.forward(net.inp, waypoint_features(net, x_f, scene_f).transpose(1, 2))
+    z = film_input(net, t, cond, code)
+    for i, b in enumerate(net.blocks):
+        h = h + nn.Conv1d.forward(b.out, b.act(b.film(b.norm(b.conv(h)), z)))
+        if tokens is not None and str(i) in net.attention:
+            h = net.attention[str(i)](h.transpose(1, 2), tokens, mask).transpose(1, 2)
+    norm, act, out = net.head
+    return nn.Conv1d.forward(out, act(norm(h))).transpose(1, 2)
 
 
 def compiled_forward(mode: str):
@@ -149,9 +197,11 @@ class ResidualBlock(nn.Module):
         self.act = nn.SiLU()
         self.out = PointwiseConv1d(channels, channels)
 
-    def forward(self, x: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
-        h = group_norm_film(self.norm, self.film, self.conv(x), z)      # (B, C, N)
-        return x + self.out(self.act(h))
+    def forward(self, x: torch.Tensor, modulation: torch.Tensor) -> torch.Tensor:
+        """Rows x (B, N, C), this block's (scale, shift) (B, 2, C) (``block_modulation``) -> rows."""
+        h = F.group_norm(conv_rows(self.conv, x), self.norm.num_groups, None, None, self.norm.eps)
+        scale, shift = modulation[..., None, None].unbind(1)                        # (B, C, 1, 1) each
+        return x + linear_rows(self.out, rows(self.act(torch.addcmul(shift, h, scale))))
 
 
 class DilatedTCN(nn.Module):
@@ -214,6 +264,22 @@ class DilatedTCN(nn.Module):
             compiled_forward(mode)                  # validates the mode now, compiles on first call
         self.compile_mode = mode
         return self
+
+    @scene_memoized
+    def film_context(self, query: torch.Tensor, code: torch.Tensor) -> tuple[torch.Tensor, ...]:
+        """What ``block_modulation`` needs besides t: the query-and-scene part of every block's FiLM
+        projection with its bias (B, n_blocks * 2C), the time part's stacked weights
+        (n_blocks * 2C, time_dim), and the blocks' GroupNorm weights and biases (n_blocks, C) each
+        (None without an affine). Memoised per sampling call."""
+        weights = torch.cat([b.film.proj.weight for b in self.blocks])
+        bias = torch.cat([b.film.proj.bias for b in self.blocks])
+        td = self.time.embed.dim
+        rest = self.z_act(torch.cat(query_and_code(self, Conditioning(query), code), -1))
+        norms = [b.norm for b in self.blocks]
+        affine = norms[0].affine
+        return (torch.addmm(bias, rest, weights[:, td:].t()), weights[:, :td],
+                torch.stack([n.weight for n in norms]) if affine else None,
+                torch.stack([n.bias for n in norms]) if affine else None)
 
     def encode(self, scene_f: Scene, cond: Conditioning) -> torch.Tensor:
         """The pooled obstacle code (B, out_dim) as the trunk sees it."""

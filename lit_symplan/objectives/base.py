@@ -22,6 +22,15 @@ from __future__ import annotations
 
 from typing import Protocol
 
+import torch
+
+
+def one_time(value: float, rows: int, like: torch.Tensor) -> torch.Tensor:
+    """The flow time of one integration step for every row: (rows,), a broadcast view of one
+    number (stride 0), which tells the trunk that all rows share it so that it embeds it once
+    (``models.tcn.block_modulation``); any other consumer sees an ordinary (rows,) tensor."""
+    return torch.full((1,), value, dtype=like.dtype, device=like.device).expand(rows)
+
 
 class Objective(Protocol):
     def loss(self, field, batch): ...

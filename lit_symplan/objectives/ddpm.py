@@ -27,6 +27,7 @@ import math
 import torch
 
 from ..constants import N_WAYPOINTS
+from .base import one_time
 from .guidance import check_guidance
 from .prior import (
     DEFAULT_PRIOR_STD,
@@ -135,7 +136,7 @@ class DDPM:
         B = x.shape[0]
         for k, k_next in zip(ks[:-1], ks[1:]):
             a, a_next = float(self.alpha_bar[k]), float(self.alpha_bar[k_next])
-            t = torch.full((B,), 1 - k / self.T, dtype=x.dtype, device=x.device)
+            t = one_time(1 - k / self.T, B, x)
             v = field(line + self.prior_std * y, t, scene, start, goal)
             y0 = math.sqrt(a) * y - math.sqrt(1 - a) * v
             eps = math.sqrt(1 - a) * y + math.sqrt(a) * v

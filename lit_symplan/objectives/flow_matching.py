@@ -27,6 +27,7 @@ from __future__ import annotations
 import torch
 
 from ..constants import N_WAYPOINTS
+from .base import one_time
 from .guidance import check_guidance
 from .prior import (
     DEFAULT_PRIOR_ROT_STD,
@@ -133,7 +134,7 @@ class FlowMatching:
         x = self.prior(start, goal, generator, space, temperature) if x0 is None else pin(x0, start, goal)
         dt = 1.0 / steps
         for k in range(steps):
-            t = torch.full((x.shape[0],), k * dt, dtype=x.dtype, device=x.device)
+            t = one_time(k * dt, x.shape[0], x)
             v = field(x, t, scene, start, goal)
             if guidance is not None:
                 v = v + guidance.correction(x, k * dt, scene)

@@ -1,4 +1,4 @@
-"""The obstacle encoding is computed once per sampling call (models/scene_memo.py): the samples
+"""The obstacle encoding is computed once per sampling call (lit_symplan/scene_memo.py): the samples
 are bit-identical to the uncached field's, the encoder really runs once per chunk, and training
 (gradients on) never sees the memo."""
 from __future__ import annotations
@@ -14,7 +14,7 @@ from lit_symplan.benchmark import make_scene
 from lit_symplan.frames import Reduced
 from lit_symplan.geometry import Scene
 from lit_symplan.models import DilatedTCN, PointNetEncoder, VelocityField
-from lit_symplan.models.scene_memo import memoized_scene_encoding
+from lit_symplan.scene_memo import memoized_scene_encoding
 
 CONFIGS = Path(__file__).resolve().parents[2] / "configs"
 STARTS = np.array([[0.2, -0.1, -0.3], [0.2, -0.1, -0.3]])
@@ -108,6 +108,26 @@ def test_memo_is_off_with_gradients_and_outside_the_context():
             a = f.scene_code(sc, s, g)
             b = f.scene_code(sc, s + 0.0, g)                                # equal content, new tensors
             c = f.scene_code(sc, s, g + 1e-3)                               # another query: recomputed
-        (m,) = memos["network.encoder"].values()
+        m = memos["network.encoder"][("forward", (False, None))]
         assert (m.misses, m.hits) == (2, 1) and torch.equal(a, b) and not torch.equal(a, c)
     assert getattr(f.network.encoder, "_scene_memos") is None               # restored
+
+
+def test_the_frame_and_film_context_are_computed_once_per_call():
+    """Within one sampling call the frame's query transform and scene_f, the encoder's code and
+    the FiLM projections' query-and-scene part run once; the time part and the trunk every step."""
+    planner = cell("reduced")
+    f = planner.field
+    B, steps = 4, 5
+    sc = make_scene(3).to_torch(torch.float64).repeat(B)
+    s, g = torch.as_tensor(STARTS[0]).expand(B, 3), torch.as_tensor(GOALS[0]).expand(B, 3)
+    with torch.no_grad(), memoized_scene_encoding(f) as memos:
+        for k in range(steps):
+            f(torch.randn(B, 64, 3, dtype=torch.float64), torch.full((B,), k / steps, dtype=torch.float64),
+              sc, s, g)
+    off = (False, None)
+    frame, net, enc = memos["frame"], memos["network"], memos["network.encoder"]
+    for memo in (frame[("query_transform", off)], frame[("scene_in_frame", off)],
+                 net[("film_context", off)], enc[("forward", off)]):
+        assert (memo.misses, memo.hits) == (1, steps - 1)
+    assert (frame[("query_transform", off, ("validate", False))].hits == steps - 1)   # from_frame's R
