@@ -6,7 +6,7 @@
         frame velocities (``space.tangent_dim``), each 3-vector a free vector.
     net.cond_dim        the length of ``cond.query`` it reads (linked from the frame in YAML)
     net.encode(scene_f, cond) -> (B, code) the pooled obstacle code; sampling caches it once per
-        call (``scene_memo``), so the trunk must not read the obstacles any other way.
+        call (``lit_symplan.scene_memo``), so the trunk must not read the obstacles any other way.
     net.encoder.query_dim   numbers appended to each obstacle (``frame.obstacle_query_dim``)
     net.state_features, net.velocity_dim   optional, 3 when absent (a point-mass-only network)
 

@@ -16,7 +16,6 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from .pointwise import PointwiseConv1d
 from .rows import group_norm_rows, linear_rows
 
 
@@ -27,9 +26,9 @@ class ObstacleCrossAttention(nn.Module):
             raise ValueError(f"channels={channels} must be divisible by heads={heads}")
         self.heads = heads
         self.norm = nn.GroupNorm(groups, channels)
-        self.q = PointwiseConv1d(channels, channels)
+        self.q = nn.Conv1d(channels, channels, 1)
         self.kv = nn.Linear(token_dim, 2 * channels)
-        self.out = PointwiseConv1d(channels, channels)
+        self.out = nn.Conv1d(channels, channels, 1)
         nn.init.zeros_(self.out.weight)          # starts as the identity: the plain trunk
         nn.init.zeros_(self.out.bias)
 

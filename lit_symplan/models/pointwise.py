@@ -8,7 +8,9 @@ BLAS rate. The dilated kernel-3 convolutions stay with oneDNN: there it is as fa
 matmul rewrite we tried.
 
 ``PointwiseConv1d`` is an ``nn.Conv1d(in, out, 1)`` (same parameters, names and shapes, so every
-checkpoint loads unchanged) whose forward is ``pointwise_conv1d``.
+checkpoint loads unchanged) whose forward is ``pointwise_conv1d``. The SO(2) trunk, which works on
+(B, C, N), uses it; the plain trunk works on rows (B, N, C), where a 1x1 convolution is one matrix
+product over all rows (``rows.linear_rows``).
 """
 from __future__ import annotations
 

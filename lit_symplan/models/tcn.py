@@ -58,7 +58,6 @@ from .film import FiLM, fold_norm_film
 from .local_geometry import local_geometry_dim, local_geometry_features
 from .obstacle_attention import ObstacleCrossAttention
 from .pointnet import PointNetEncoder, masked_max
-from .pointwise import PointwiseConv1d
 from .rows import conv_rows, group_norm_rows, linear_rows, rows
 
 
@@ -195,7 +194,7 @@ class ResidualBlock(nn.Module):
         self.norm = nn.GroupNorm(groups, channels)
         self.film = FiLM(z_dim, channels)
         self.act = nn.SiLU()
-        self.out = PointwiseConv1d(channels, channels)
+        self.out = nn.Conv1d(channels, channels, 1)
 
     def forward(self, x: torch.Tensor, modulation: torch.Tensor) -> torch.Tensor:
         """Rows x (B, N, C), this block's (scale, shift) (B, 2, C) (``block_modulation``) -> rows."""
@@ -242,11 +241,11 @@ class DilatedTCN(nn.Module):
         self.z_act = nn.SiLU()
         in_dim = (self.state_features + 1 + (local_geometry_dim(space) if self.local_geometry else 0)
                   + (3 if self.line_offset else 0))
-        self.inp = PointwiseConv1d(in_dim, channels)
+        self.inp = nn.Conv1d(in_dim, channels, 1)
         self.blocks = nn.ModuleList(ResidualBlock(channels, z_dim, d, kernel_size, groups)
                                     for d in dilation_schedule(n_blocks, dilations))
         self.head = nn.Sequential(nn.GroupNorm(groups, channels), nn.SiLU(),
-                                  PointwiseConv1d(channels, self.velocity_dim))
+                                  nn.Conv1d(channels, self.velocity_dim, 1))
         if int(obstacle_attention) != obstacle_attention or not 0 <= obstacle_attention <= n_blocks:
             raise ValueError(f"obstacle_attention must be a number of blocks in 0..{n_blocks}, "
                              f"got {obstacle_attention}")
