@@ -97,13 +97,15 @@ def test_weight_decay_skips_biases_and_norms(tiny_config):
 
 
 def _network_dtypes(module, batch, step) -> set:
-    """The dtypes the trunk's input convolution produced while ``step`` ran."""
+    """The dtypes the trunk's 1x1 convolutions (``rows.linear_rows``) produced while ``step`` ran."""
+    from lit_symplan.models import tcn
     seen = set()
-    hook = module.field.network.inp.register_forward_hook(lambda mod, inp, out: seen.add(out.dtype))
+    original = tcn.linear_rows
+    tcn.linear_rows = lambda conv, h: (lambda out: seen.add(out.dtype) or out)(original(conv, h))
     try:
         step()
     finally:
-        hook.remove()
+        tcn.linear_rows = original
     return seen
 
 
