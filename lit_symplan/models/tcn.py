@@ -143,14 +143,13 @@ def textbook_forward(net, x_f, t, scene_f, cond, code, tokens=None, mask=None) -
     ``nn.Conv1d`` (oneDNN's NCW kernels), GroupNorm with its affine, then FiLM of z, block by block.
     The same function of the same parameters; the reference the fast forms are tested and timed
     against (tests/models/test_trunk_rows.py, benchmarks/trunk_layout.py)."""
-    h = nn.Conv1d.forward(net.inp, waypoint_features(net, x_f, scene_f).transpose(1, 2))
+    h = net.inp(waypoint_features(net, x_f, scene_f).transpose(1, 2))
     z = film_input(net, t, cond, code)
     for i, b in enumerate(net.blocks):
-        h = h + nn.Conv1d.forward(b.out, b.act(b.film(b.norm(b.conv(h)), z)))
+        h = h + b.out(b.act(b.film(b.norm(b.conv(h)), z)))
         if tokens is not None and str(i) in net.attention:
             h = net.attention[str(i)](h.transpose(1, 2), tokens, mask).transpose(1, 2)
-    norm, act, out = net.head
-    return nn.Conv1d.forward(out, act(norm(h))).transpose(1, 2)
+    return net.head(h).transpose(1, 2)
 
 
 def compiled_forward(mode: str):
