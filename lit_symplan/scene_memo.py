@@ -45,7 +45,7 @@ def _same(a, b) -> bool:
 
 
 class SceneMemo:
-    """A one-entry memo: the last inputs and output of one encoder method; counts its hits."""
+    """A one-entry memo: the last inputs and output of one memoised method; counts its hits."""
 
     def __init__(self):
         self.inputs, self.output, self.hits, self.misses = None, None, 0, 0
@@ -99,12 +99,12 @@ def memoized_scene_encoding(module: torch.nn.Module):
     """Within the context, the scene-memoized methods of the submodules of ``module`` reuse their
     output for bit-identical inputs; yields {submodule name: {(method, autocast, *options): SceneMemo}}
     (for tests)."""
-    encoders = {name: m for name, m in module.named_modules() if _memoizing(m)}
-    saved = {name: getattr(m, "_scene_memos", None) for name, m in encoders.items()}
-    for m in encoders.values():
+    holders = {name: m for name, m in module.named_modules() if _memoizing(m)}
+    saved = {name: getattr(m, "_scene_memos", None) for name, m in holders.items()}
+    for m in holders.values():
         m._scene_memos = {}
     try:
-        yield {name: m._scene_memos for name, m in encoders.items()}
+        yield {name: m._scene_memos for name, m in holders.items()}
     finally:
-        for name, m in encoders.items():
+        for name, m in holders.items():
             m._scene_memos = saved[name]
