@@ -166,8 +166,10 @@ def scaling_table(runs) -> str:
 
 
 def residual_table(runs) -> str:
-    """r (SO(2) rolls and SE(3), K = 9 and 32), the budget share and the scene-code spread per run."""
-    rows = []
+    """r (SO(2) rolls and SE(3), K = 9 and 32), the budget share and the scene-code spread per run;
+    runs that would share a row label (seeds of one cell) are told apart by their training seed."""
+    from .orderings import run_seed
+    rows, kept = [], []
     for m in runs:
         res = {(r["action"], r["K"]): r for r in m.get("residual", [])}
         if not res and "scene_code_std" not in m:
@@ -184,8 +186,13 @@ def residual_table(runs) -> str:
                      cellv("se3", 32), str(pr.get("se3", "-")),
                      "-" if b is None else f"{b['budget_share']:.1e}",
                      "-" if sc is None else f"{sc['mean']:.6f}"])
+        kept.append(m)
     if not rows:
         return "No run carries residual diagnostics (evaluate a checkpoint without --no-residual)."
+    labels = [r[0] for r in rows]
+    for r, m in zip(rows, kept):
+        if labels.count(r[0]) > 1 and run_seed(m) is not None:
+            r[0] = f"{r[0]}, seed {run_seed(m)}"
     head = ["cell", "r SO(2) K=9", "K=32", "paper", "r SE(3) K=9", "K=32", "paper",
             "budget share (SO(2), K=9)",
             "scene-code std within env"]

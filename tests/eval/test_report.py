@@ -114,3 +114,18 @@ def test_a_second_report_on_one_out_is_refused(bases, tmp_path, capsys):
         assert cli(["report", str(bases / "full"), "--out", str(tmp_path / "rep")]) == 2
         assert "is being written by `report --out`" in capsys.readouterr().err
     assert cli(["report", str(bases / "full"), "--out", str(tmp_path / "rep")]) == 0      # control
+
+
+def test_residual_rows_of_two_seeds_name_their_seed(bases, tmp_path):
+    """Two seeds of one cell would give two identical row labels in the residual table: each names
+    its training seed; a cell with one run keeps its plain label."""
+    from lit_symplan.eval.runs import load_run
+
+    def run(cell, seed, r):
+        return load_run(fake_run(bases / "full", tmp_path / f"{cell}{seed}", cell, 20.0, seed=seed,
+                                 residual=[{"action": "so2", "K": 9, "r": r, "budget_share": 1e-2}]))
+
+    md = render([run("reduced", 0, 0.1348), run("reduced", 1, 0.1404), run("world", 3, 0.7560)])
+    table = md.split("## Non-equivariance residual")[1].split("##")[0]
+    assert "| reduced, seed 0 | 0.1348 |" in table and "| reduced, seed 1 | 0.1404 |" in table
+    assert "| world | 0.7560 |" in table and "world, seed" not in table
