@@ -54,3 +54,27 @@ def shipped_checkpoint(name: str = "best_cpu") -> Path:
         known = sorted(p.stem for p in CHECKPOINT_DIR.glob("*.ckpt"))
         raise FileNotFoundError(f"no shipped checkpoint {name!r} (shipped: {', '.join(known) or 'none'})")
     return path
+
+
+CHECKPOINT_INDEX = CHECKPOINT_DIR / "index.yaml"    # each shipped checkpoint's measured level
+
+
+def checkpoint_index() -> dict:
+    """The shipped checkpoints' index (``checkpoints/index.yaml``): ``{"floor": {...}, "checkpoints":
+    {name: {role, cell, what, free, best_of_20, source, learns}}}``, ``learns`` derived here: free
+    above the floor's. ValueError when the index and the ``.ckpt`` files disagree (a checkpoint
+    without a level, a level without its file, a planner below the floor)."""
+    import yaml
+    index = yaml.safe_load(CHECKPOINT_INDEX.read_text())
+    shipped = {p.stem for p in CHECKPOINT_DIR.glob("*.ckpt")}
+    listed = set(index["checkpoints"])
+    if shipped != listed:
+        raise ValueError(f"{CHECKPOINT_INDEX}: lists {sorted(listed - shipped)} without a .ckpt and misses "
+                         f"{sorted(shipped - listed)}")
+    floor = float(index["floor"]["free"])
+    for name, entry in index["checkpoints"].items():
+        entry["learns"] = float(entry["free"]) > floor
+        if entry["role"] == "planner" and not entry["learns"]:
+            raise ValueError(f"{CHECKPOINT_INDEX}: {name} is a planner below the floor "
+                             f"({entry['free']} <= {floor})")
+    return index

@@ -28,6 +28,7 @@ COMMANDS = {
     "couplings": ("lit_symplan.cli.couplings", "a trained planner's couplings for reflow distillation"),
     "quickstart": ("lit_symplan.cli.quickstart", "the README's main job on a small default"),
     "presets": ("lit_symplan.cli.presets", "list the YAML presets shipped in the package"),
+    "checkpoints": ("lit_symplan.cli.checkpoints", "list the shipped checkpoints with their level"),
 }
 
 

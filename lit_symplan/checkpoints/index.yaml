@@ -1,0 +1,52 @@
+# The shipped checkpoints and the levels measured for them (RESULTS.md), read by
+# `python -m lit_symplan checkpoints` and docs/checkpoints.md. One place for these numbers:
+# the docs name a checkpoint and point here rather than repeat its level.
+#
+# protocol: the point mass's 500 held-out problems (environments 250-499 x 2 pairs, 40 obstacles),
+#           20 samples per query at temperature 1, the checkpoint's own step count; AMD EPYC CPU, fp32.
+# role:     planner (use it), baseline (the world frame beside its reduced pair), record (kept to
+#           reproduce old rows; below the floor). Above / below the floor is derived from `free`.
+floor: {planner: straight line, free: 16.20, source: "RESULTS.md section 1"}
+checkpoints:
+  best_cpu:
+    cell: reduced_local
+    role: planner
+    what: the shipped planner (reduced frame + local geometry, bridge prior, 30 epochs)
+    free: 55.61
+    best_of_20: 91.80
+    source: RESULTS.md section 3, docs/experiments/shipped_planner.md
+  fast_cpu:
+    cell: reduced_local
+    role: planner
+    what: a 2-step reflow student of best_cpu, the fast hybrid's learned stage (2 steps)
+    free: 42.70
+    best_of_20: 78.40
+    source: RESULTS.md section 9.1
+  reduced_recipe_cpu:
+    cell: reduced
+    role: planner
+    what: the recipe's reduced frame, global geometry only (8 epochs, 60 environments, seed 0)
+    free: 25.57
+    best_of_20: 88.60
+    source: RESULTS.md section 2.1, docs/experiments/headline_pair.md
+  world_recipe_cpu:
+    cell: world
+    role: baseline
+    what: the recipe's world frame, the baseline of reduced_recipe_cpu (the paper's world model is below the floor too)
+    free: 11.12
+    best_of_20: 47.00
+    source: RESULTS.md section 2.1, docs/experiments/headline_pair.md
+  reduced_cpu:
+    cell: reduced
+    role: record
+    what: the white-prior run's model (4 epochs), underfit; kept to reproduce that run's rows
+    free: 11.49
+    best_of_20: 45.20
+    source: RESULTS.md section 3, docs/experiments/white_prior_cpu_repro.md
+  world_cpu:
+    cell: world
+    role: record
+    what: the white-prior run's model (4 epochs), underfit; kept to reproduce that run's rows
+    free: 9.07
+    best_of_20: 43.40
+    source: RESULTS.md section 3, docs/experiments/white_prior_cpu_repro.md
