@@ -4,9 +4,12 @@ pybullet (DIRECT mode, no GUI) loads ``panda.urdf`` with a fixed base (its .obj 
 meshes become convex hulls), holds the fingers at ``FINGER_OPENING`` and adds every scene
 sphere and box as a static body. A configuration collides for the judge when
 ``p.getClosestPoints`` with distance 0 reports a contact of negative distance between a moving
-link and an obstacle, or between two links of the pairs our cover checks (bodies two or more
-apart, less ``ALLOWED_BODY_PAIRS``, ``panda_spheres``). The fixed base link is left out against
-the scene, as in our check.
+link and an obstacle, or between two links of the robot (``self_contact``). Every pair of links
+with collision meshes is judged except a URDF parent and its child (they touch at their joint
+by design) and two links of one rigid body (link 7 and the hand, joined by the massless link 8:
+their contact is the same at every configuration). That is more than our cover checks (bodies
+two or more apart): the judge does not take our word for which pairs can touch. The fixed base
+link is left out against the scene, as in our check.
 
 A path is judged at the same kind of samples as ``arm_collision`` but ``refine`` times denser.
 Only the judge imports ``pybullet``.
@@ -20,7 +23,7 @@ import numpy as np
 from ..constants import SPACING
 from .arm_collision import arm_arrays, segment_speed
 from .panda import FINGER_OPENING, N_JOINTS, panda, urdf_path
-from .panda_spheres import ALLOWED_BODY_PAIRS, frame_bodies
+from .panda_spheres import frame_bodies
 from .scene import Scene
 
 
@@ -47,20 +50,22 @@ class PandaMeshJudge:
         self.p = p
         self.cid = p.connect(p.DIRECT)
         self.robot = p.loadURDF(urdf_path(), useFixedBase=True, physicsClientId=self.cid)
-        names = {}
+        names, parent = {}, {}
         for j in range(p.getNumJoints(self.robot, physicsClientId=self.cid)):
             info = p.getJointInfo(self.robot, j, physicsClientId=self.cid)
             names[info[12].decode()] = j                 # child link name -> link index
+            parent[j] = info[16]
             if info[1].decode().startswith("panda_finger_joint"):
                 p.resetJointState(self.robot, j, FINGER_OPENING, physicsClientId=self.cid)
         m = panda()
         self.joints = [names[m.frame_names[int(np.argmax(m.qindex == j))]] for j in range(N_JOINTS)]
         body = frame_bodies()
-        links = {f: names[n] for f, n in enumerate(m.frame_names) if n in names}     # frame -> link
-        allowed = {tuple(sorted(p)) for p in ALLOWED_BODY_PAIRS}
+        links = {f: names.get(n, -1) for f, n in enumerate(m.frame_names)            # frame -> link (-1 base)
+                 if (n in names or m.parent[f] < 0)
+                 and p.getCollisionShapeData(self.robot, names.get(n, -1), physicsClientId=self.cid)}
         self.self_pairs = [(links[a], links[b]) for a in links for b in links
-                           if a < b and abs(int(body[a]) - int(body[b])) >= 2
-                           and tuple(sorted((int(body[a]), int(body[b])))) not in allowed]
+                           if a < b and body[a] != body[b]
+                           and parent.get(links[b]) != links[a] and parent.get(links[a]) != links[b]]
         self.obstacles = []
         for c, r in zip(s.sphere_centers, s.sphere_radii):
             shape = p.createCollisionShape(p.GEOM_SPHERE, radius=float(r), physicsClientId=self.cid)
@@ -83,12 +88,24 @@ class PandaMeshJudge:
     def __exit__(self, *exc):
         self.close()
 
-    def collides(self, q) -> bool:
-        """Whether the meshes at configuration q (7,) touch an obstacle or a checked link pair."""
-        p, cid = self.p, self.cid
+    def _set(self, q) -> None:
         q = panda().check("q", q)
         for j, v in zip(self.joints, q):
-            p.resetJointState(self.robot, j, float(v), physicsClientId=cid)
+            self.p.resetJointState(self.robot, j, float(v), physicsClientId=self.cid)
+
+    def self_contact(self, q) -> float:
+        """The deepest contact between two judged links at q (7,), in metres (negative: in contact;
+        0.0 when none touches)."""
+        self._set(q)
+        p, cid = self.p, self.cid
+        return min([min([c[8] for c in p.getClosestPoints(self.robot, self.robot, 0.0, linkIndexA=a,
+                                                           linkIndexB=b, physicsClientId=cid)], default=0.0)
+                    for a, b in self.self_pairs], default=0.0)
+
+    def collides(self, q) -> bool:
+        """Whether the meshes at configuration q (7,) touch an obstacle or each other."""
+        p, cid = self.p, self.cid
+        self._set(q)
         for ob in self.obstacles:          # c[3]: the robot's link (-1, the fixed base, is left out)
             contacts = p.getClosestPoints(self.robot, ob, 0.0, physicsClientId=cid)
             if any(c[8] < 0 and c[3] >= 0 for c in contacts):

@@ -16,7 +16,15 @@ from lit_symplan.geometry.arm_collision import (  # noqa: E402
 from lit_symplan.geometry.compiled import scene_arrays  # noqa: E402
 from lit_symplan.geometry.mesh_judge import PandaMeshJudge  # noqa: E402
 from lit_symplan.geometry.panda import panda  # noqa: E402
-from lit_symplan.geometry.panda_spheres import fit_spheres, link_collision_points, panda_spheres  # noqa: E402
+from lit_symplan.geometry.panda_spheres import (  # noqa: E402
+    SUBCOVER_PAIRS,
+    _hull_samples,
+    fit_spheres,
+    link_collision_points,
+    panda_spheres,
+    shortfall,
+    wrist_reach_points,
+)
 from lit_symplan.geometry.scene import Scene  # noqa: E402
 
 
@@ -32,6 +40,81 @@ def test_spheres_cover_every_collision_mesh_vertex():
         C, r = S.centre[S.frame == f], S.radius[S.frame == f]
         excess = np.min(np.linalg.norm(V[:, None] - C[None], axis=2) - r[None], axis=1)
         assert excess.max() <= 0, name
+
+
+def test_spheres_cover_a_fresh_dense_sample_of_every_hull():
+    # the cell radii cover the fit's own samples only; the growth by the shortfall measured on a
+    # second sample is what covers the rest of the hull (1.5-1.9 mm on links 1-5; fresh seed here)
+    S = panda_spheres()
+    for name, V in link_collision_points().items():
+        f = panda().frame(name)
+        keep = (S.frame == f) & ~S.pair_only
+        P = _hull_samples(V, 12000, np.random.default_rng(99))
+        assert shortfall(P, S.centre[keep], S.radius[keep]) <= 0, name
+
+
+def test_the_pair_subcover_covers_what_the_wrist_can_reach():
+    S, pts = panda_spheres(), link_collision_points()
+    for (_, near), (link, _k) in SUBCOVER_PAIRS.items():
+        keep = S.pair_only & (S.frame == panda().frame(link))
+        fresh = _hull_samples(pts[link], 6000, np.random.default_rng(98))
+        (P,), tau = wrist_reach_points(link, near, [fresh], pts)
+        assert 0 < tau < 0.015 and len(P) > 100
+        assert shortfall(P, S.centre[keep], S.radius[keep]) <= 0
+
+
+def self_clearance(q, pairs):
+    """min over the sphere pairs of |c_a - c_b| - r_a - r_b at configurations q (B, 7), from fk."""
+    S = panda_spheres()
+    T = panda().fk(q)[:, S.frame]
+    c = np.einsum("bsij,sj->bsi", T[..., :3, :3], S.centre) + T[..., :3, 3]
+    a, b = pairs[:, 0], pairs[:, 1]
+    return (np.linalg.norm(c[:, a] - c[:, b], axis=-1) - S.radius[a] - S.radius[b]).min(axis=1)
+
+
+def test_self_clearance_is_the_distance_less_both_radii():
+    S, m = panda_spheres(), panda()
+    q = np.random.default_rng(5).uniform(m.lower, m.upper, size=(300, 7))
+    ours = configuration_clearance(q, empty_scene())       # the scene's one sphere is 50 m away
+    assert np.allclose(ours, self_clearance(q, S.self_pairs), atol=1e-12)
+    assert (ours < 0).any() and (ours >= 0).any()
+
+
+def test_the_subcover_pairs_link5_with_the_wrist_only():
+    S = panda_spheres()
+    a, b = S.self_pairs[:, 0], S.self_pairs[:, 1]
+    sub = S.pair_only[a] | S.pair_only[b]
+    assert sub.any() and not (S.pair_only[a] & S.pair_only[b]).any()
+    other = np.where(S.pair_only[a], b, a)[sub]
+    assert set(S.body[other]) == {7}
+    assert not S.moving[S.pair_only].any() and S.moving.sum() == 37
+
+
+@pytest.mark.slow
+def test_no_configuration_we_call_free_self_collides_for_the_mesh_judge():
+    # 2,000 random configurations, no clutter: every one the cover calls free has no mesh contact
+    # between any two links (URDF parent/child and one-body pairs aside). Negative control: the
+    # same check without the link 5 / wrist pair calls some mesh contacts free.
+    S, m = panda_spheres(), panda()
+    q = np.random.default_rng(6).uniform(m.lower, m.upper, size=(2000, 7))
+    ours = configuration_clearance(q, empty_scene()) >= 0
+    with PandaMeshJudge(empty_scene()) as J:
+        depth = np.array([J.self_contact(x) for x in q])
+    assert ours.sum() > 800 and (depth < 0).sum() > 100
+    assert not np.any(ours & (depth < 0))
+    sub = S.pair_only[S.self_pairs].any(axis=1)
+    without = self_clearance(q, S.self_pairs[~sub]) >= 0
+    assert np.sum(without & (depth < 0)) > 20
+
+
+def test_the_judge_sees_link5_against_the_hand():
+    # the judge is not blind to the pair: the wrist folded back (q6 = 0) onto link 5
+    with PandaMeshJudge(empty_scene()) as J:
+        q = np.array([0.0, 0.0, 0.0, -1.5, 0.0, 0.0, 0.0])
+        assert J.self_contact(q) < -0.01
+        q[5] = 2.0
+        assert J.self_contact(q) == 0.0
+    assert configuration_clearance(np.array([0.0, 0.0, 0.0, -1.5, 0.0, 0.0, 0.0]), empty_scene()) < 0
 
 
 def test_fit_refuses_no_spheres():
@@ -106,7 +189,7 @@ def judged(n_paths, seed):
 
 
 def test_no_path_we_call_free_collides_for_the_mesh_judge():
-    ours, judge = judged(30, seed=4)
+    ours, judge = judged(50, seed=4)
     assert ours.sum() >= 5
     assert not np.any(ours & judge)
 
