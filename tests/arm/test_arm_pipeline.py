@@ -152,7 +152,7 @@ def test_the_config_takes_the_tabletop_layout_and_refuses_one_it_cannot_build():
 def test_the_arm_code_enters_the_config_hash(monkeypatch):
     cfg = load_config(PRESET)
     fp = ARM.fingerprint()["panda"]
-    assert fp["spheres"] == 40 and len(fp["sphere_cover"]) == 16 and fp["scenes"] == GENERATOR_VERSION
+    assert fp["spheres"] == 48 and len(fp["sphere_cover"]) == 16 and fp["scenes"] == GENERATOR_VERSION
     h = cfg.config_hash()
     monkeypatch.setattr(expert_data_module, "_arm_fingerprint", lambda: {**fp, "sphere_cover": "0" * 16})
     assert cfg.config_hash() != h and isinstance(expert_data("panda"), ArmData)
