@@ -141,14 +141,16 @@ def _checkpoint_meta(path: str) -> dict:
     return {k: int(ck[k]) for k in ("epoch", "global_step") if isinstance(ck, dict) and k in ck}
 
 
-def diagnostics(planner, problems, scenes, seed: int = 0, clutter: int | None = None) -> dict:
+def diagnostics(planner, problems, scenes, seed: int = 0, clutter: int | None = None,
+                progress: bool = False) -> dict:
     """Residual r on the flow states of the first 5 environments x 2 pairs, and the within-
     environment std of the scene code over all evaluated queries (residual.py, scene_code.py)."""
     from ..eval.residual import planner_residuals
     from ..eval.scene_code import scene_code_std
     envs = sorted({p.env_index for p in problems})[:5]
     pairs = min(2, sum(p.env_index == envs[0] for p in problems))
-    res = planner_residuals(planner, envs=envs, pairs=pairs, steps=8, Ks=(9, 32), seed=seed, clutter=clutter)
+    res = planner_residuals(planner, envs=envs, pairs=pairs, steps=8, Ks=(9, 32), seed=seed, clutter=clutter,
+                            progress=progress)
     out = {"residual": res}
     if hasattr(planner, "field") and hasattr(planner.field, "scene_code") and pairs >= 2:
         sc = scene_code_std(planner.field, problems, scenes, dtype=planner.dtype, device=planner.device)
@@ -390,10 +392,11 @@ def _write(args, ev, out, describe, planner, space, problems, scenes, steps, ste
     if len(steps_list) > 1:
         metrics["nfe_curve"] = _nfe_curve(args, ev, metrics, steps, steps_list, out, describe)
     if ev.learned and not args.no_residual and space.name == "r3":   # flow_states step x + v: points only
-        metrics.update(diagnostics(planner, problems, scenes, seed=args.seed, clutter=args.clutter))
+        metrics.update(diagnostics(planner, problems, scenes, seed=args.seed, clutter=args.clutter,
+                                   progress=not args.no_progress))
     if not args.no_floors:
         metrics["floors"] = compute_floors(problems, scenes, samples=ev.samples if ev.learned else 20,
-                                           seed=args.seed, space=space)
+                                           seed=args.seed, space=space, progress=not args.no_progress)
     metrics = write_run(out, ev.d, metrics, queries=queries)
     metrics["out"] = str(out)
     return metrics

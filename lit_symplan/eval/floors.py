@@ -62,18 +62,23 @@ class PriorSampler:
 
 
 def compute_floors(problems, scenes: dict, samples: int = 20, seed: int = 0, stds=PRIOR_STDS,
-                   space: StateSpace = Euclidean3()) -> dict:
+                   space: StateSpace = Euclidean3(), progress: bool = False) -> dict:
     """The trivial-floor and best-untrained-prior numbers on exactly these problems.
 
     Returns {floor_name: {free, best_of_k}, "prior": {std, free, best_of_k, grid: {std: {...}}}},
-    floor_name = ``space.floor_name``.
+    floor_name = ``space.floor_name``. ``progress``: one bar over the floors on stderr, saying how to skip them.
     """
+    from tqdm.auto import tqdm
     kw = dict(steps=0, seed=seed, progress=False, kind="floor", warmup=False, space=space)
-    line = evaluate_sampler(GeodesicSampler(space), problems, scenes, samples=1, **kw)
-    grid = {}
-    for std in stds:
-        r = evaluate_sampler(PriorSampler(std, space), problems, scenes, samples=samples, **kw)
-        grid[f"{std:g}"] = {"free": free_rate(r["free"]), "best_of_k": best_of_k(r["free"])}
+    with tqdm(total=1 + len(stds), desc="floors (skip them: --no-floors)", unit="floor", disable=not progress,
+              leave=False) as bar:
+        line = evaluate_sampler(GeodesicSampler(space), problems, scenes, samples=1, **kw)
+        bar.update(1)
+        grid = {}
+        for std in stds:
+            r = evaluate_sampler(PriorSampler(std, space), problems, scenes, samples=samples, **kw)
+            grid[f"{std:g}"] = {"free": free_rate(r["free"]), "best_of_k": best_of_k(r["free"])}
+            bar.update(1)
     best = max(grid, key=lambda k: (grid[k]["best_of_k"], grid[k]["free"]))
     return {space.floor_name: {"free": free_rate(line["free"]), "best_of_k": best_of_k(line["free"])},
             "prior": {"std": float(best), **grid[best], "samples": int(samples), "grid": grid}}

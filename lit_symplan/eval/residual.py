@@ -62,29 +62,34 @@ def motions(action: str, start: torch.Tensor, goal: torch.Tensor, K: int,
 
 
 @torch.no_grad()
-def pulled_back(field, task: dict, moves) -> torch.Tensor:
-    """(K, B, N, 3): Q_k^T f(T_k x, t, T_k P) for each motion."""
+def pulled_back(field, task: dict, moves, bar=None) -> torch.Tensor:
+    """(K, B, N, 3): Q_k^T f(T_k x, t, T_k P) for each motion (``bar``: a tqdm bar, one tick a motion)."""
     out = []
     for Q, tau in moves:
         moved = transform_task(task, Q, tau)
         v = field(moved["x"], moved["t"], moved["scene"], moved["start"], moved["goal"])
         out.append(torch.einsum("bji,bnj->bni", Q, v))               # Q^T v
+        if bar is not None:
+            bar.update(1)
     return torch.stack(out, 0)
 
 
 @torch.no_grad()
 def residual(field, task: dict, K: int = 9, action: str = "so2", generator: torch.Generator | None = None,
-             translation_scale: float = 0.5) -> dict:
+             translation_scale: float = 0.5, bar=None) -> dict:
     """r, the budget and the orbit decomposition for a world field on a batch of states.
 
     task: dict(x (B,64,3), t (B,), scene (torch Scene batched over B), start, goal (B,3)).
+    bar: a tqdm bar ticked once per field evaluation (K + 1), or None.
     """
     x = task["x"]
     if x.dim() != 3 or x.shape[-1] != 3:
         raise ValueError(f"task['x'] must be (B, N, 3), got {tuple(x.shape)}")
     f = field(x, task["t"], task["scene"], task["start"], task["goal"])
+    if bar is not None:
+        bar.update(1)
     pb = pulled_back(field, task,
-                     motions(action, task["start"], task["goal"], K, generator, translation_scale))
+                     motions(action, task["start"], task["goal"], K, generator, translation_scale), bar)
     inner = slice(1, x.shape[1] - 1)
     f, pb = f[:, inner].double(), pb[:, :, inner].double()
     Af = pb.mean(0)
@@ -143,9 +148,15 @@ def heldout_task(envs=range(250, 255), pairs: int = 2, dtype=torch.float32, devi
     return {"scene": scene, "start": start, "goal": goal}
 
 
+RESIDUAL_PROGRESS = "residual r (skip it: --no-residual)"     # the bar's label: this stage is minutes
+
+
 def planner_residuals(planner, envs=range(250, 255), pairs: int = 2, steps: int = 8, Ks=(9, 32),
-                      actions=ACTIONS, seed: int = 0, clutter: int | None = None) -> list[dict]:
-    """r for a ``Planner`` on its own flow states of held-out problems, for every K and action."""
+                      actions=ACTIONS, seed: int = 0, clutter: int | None = None,
+                      progress: bool = False) -> list[dict]:
+    """r for a ``Planner`` on its own flow states of held-out problems, for every K and action;
+    ``progress``: a bar on stderr over the field evaluations (the flow's steps, then K + 1 each)."""
+    from tqdm.auto import tqdm
     p = next(iter(planner.parameters()), None)
     dtype = torch.float64
     device = p.device if p is not None else torch.device("cpu")
@@ -153,11 +164,14 @@ def planner_residuals(planner, envs=range(250, 255), pairs: int = 2, steps: int 
     field = copy.deepcopy(planner.field).double() if hasattr(planner, "field") else planner
     base = heldout_task(envs, pairs, dtype=dtype, device=device, clutter=clutter)
     gen = torch.Generator().manual_seed(seed)        # CPU: the objectives draw their noise on the CPU
-    states = flow_states(field, planner.objective.prior, base["scene"], base["start"], base["goal"], steps,
-                         gen)
-    out = []
-    for action in actions:
-        for K in Ks:
-            out.append(residual(field, states, K=K, action=action,
-                                generator=torch.Generator().manual_seed(seed + K)))
+    total = steps + len(actions) * sum(int(K) + 1 for K in Ks)
+    with tqdm(total=total, desc=RESIDUAL_PROGRESS, unit="eval", disable=not progress, leave=False) as bar:
+        states = flow_states(field, planner.objective.prior, base["scene"], base["start"], base["goal"],
+                             steps, gen)
+        bar.update(steps)
+        out = []
+        for action in actions:
+            for K in Ks:
+                out.append(residual(field, states, K=K, action=action,
+                                    generator=torch.Generator().manual_seed(seed + K), bar=bar))
     return out

@@ -99,3 +99,29 @@ def test_scene_code_std_world_is_exactly_constant():
     r = scene_code_std(VelocityField(Reduced(), cpu_network(Reduced())).eval(), problems, scenes)
     assert w["mean"] == 0.0 and w["dim"] == 128
     assert r["mean"] > 1e-4
+
+
+@pytest.mark.parametrize("progress", [True, False])
+def test_the_residual_stage_shows_progress_and_says_how_to_skip_it(progress, capsys):
+    from types import SimpleNamespace
+
+    from lit_symplan.eval.residual import RESIDUAL_PROGRESS, planner_residuals
+    from lit_symplan.frames import World
+    from lit_symplan.models import VelocityField, cpu_network
+    from lit_symplan.objectives import FlowMatching
+    torch.manual_seed(0)
+    field = VelocityField(World(), cpu_network(World())).eval()
+    planner = SimpleNamespace(field=field, objective=FlowMatching(prior_std=0.1), parameters=field.parameters)
+    res = planner_residuals(planner, envs=[250], pairs=1, steps=1, Ks=(2,), actions=("so2",),
+                            progress=progress)
+    assert [r["K"] for r in res] == [2]
+    err = capsys.readouterr().err
+    assert (RESIDUAL_PROGRESS in err) == progress and "--no-residual" in RESIDUAL_PROGRESS
+
+
+@pytest.mark.parametrize("progress", [True, False])
+def test_the_floors_stage_shows_progress_and_says_how_to_skip_it(progress, capsys):
+    from lit_symplan.eval.floors import compute_floors
+    problems, scenes = problem_set([250], 1)
+    compute_floors(problems, scenes, samples=2, stds=(0.1,), progress=progress)
+    assert ("floors (skip them: --no-floors)" in capsys.readouterr().err) == progress
