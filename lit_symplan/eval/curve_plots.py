@@ -49,6 +49,8 @@ def success_vs_samples(c):
         style = {} if curve.kind == "learned" else CLASSICAL_STYLE
         ax.plot(curve.x, curve.y, marker=".", color=color, label=f"{curve.label} ({curve.kind})", **style)
         ax.fill_between(curve.x, curve.lo, curve.hi, color=color, alpha=0.2, lw=0)
+    from matplotlib.ticker import MaxNLocator
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))      # N counts samples: whole numbers only
     return _finish(fig, ax, "samples drawn per query, N (exact best-of-N)",
                    "success: a free path among them (%)", "success against samples per query",
                    bool(c.best_of_n))
@@ -103,8 +105,11 @@ def success_vs_seconds(c):
             ax.errorbar(curve.x, curve.y, yerr=yerr, fmt="s", ms=5, capsize=3, color=color,
                         label=f"{curve.label} ({curve.kind})")
     if c.seconds and all(np.all(k.x > 0) for k in c.seconds):
+        from matplotlib.ticker import FuncFormatter, NullFormatter
         ax.set_xscale("log")
-    return _finish(fig, ax, "wall-clock seconds per query (learned: K samples + dense check; labels: steps)",
+        ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))   # 0.001, not 10^-3
+        ax.xaxis.set_minor_formatter(NullFormatter())                        # no "3x10^-1" between
+    return _finish(fig, ax, "seconds per query (learned: K samples + dense check;\nlabels: steps)",
                    "success (%)", "success against wall-clock time", bool(c.seconds))
 
 

@@ -66,7 +66,8 @@ def compute_floors(problems, scenes: dict, samples: int = 20, seed: int = 0, std
     """The trivial-floor and best-untrained-prior numbers on exactly these problems.
 
     Returns {floor_name: {free, best_of_k}, "prior": {std, free, best_of_k, grid: {std: {...}}}},
-    floor_name = ``space.floor_name``. ``progress``: one bar over the floors on stderr, saying how to skip them.
+    floor_name = ``space.floor_name``. ``progress``: one bar over the floors on stderr, saying how
+    to skip them.
     """
     from tqdm.auto import tqdm
     kw = dict(steps=0, seed=seed, progress=False, kind="floor", warmup=False, space=space)

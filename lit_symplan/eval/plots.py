@@ -49,12 +49,13 @@ def teaser(runs: list[dict]):
     g = group(runs)
     fig, (top, bot) = plt.subplots(2, 1, figsize=(7.5, 6.5), gridspec_kw=dict(height_ratios=[3, 2]))
     ys = np.arange(len(TEASER_CELLS))
-    missing = []
+    missing, drawn = [], 0
     for i, c in enumerate(TEASER_CELLS):
         st = cell_stat(g.get(c, []))
         if st:
             top.barh(i, st["mean"], xerr=st["se"], color="#4c72b0", alpha=0.85,
-                     label=None if missing or i else "ours (mean ± SE over seeds)")
+                     label=None if drawn else ("ours (mean ± SE over seeds)" if st["n"] > 1 else "ours"))
+            drawn += 1
             top.plot([st["mean"]], [i], "o", color="#4c72b0", ms=4)       # a 0.0 bar still shows
             top.text(st["mean"] + 1, i, f"{st['mean']:.1f}", va="center", fontsize=8)
         else:
@@ -69,7 +70,8 @@ def teaser(runs: list[dict]):
     top.set_yticks(ys, TEASER_CELLS)
     top.set_xlabel("held-out free (%)")
     _legend_outside(top)
-    top.set_title("frame vs world" + (f"\n(not run: {', '.join(missing)})" if missing else ""), fontsize=9)
+    top.set_title("frame vs world" + (f"\n(none placed: {', '.join(missing)}; report.md says why)"
+                                      if missing else ""), fontsize=9)
     mech = list(MECHANISM_BASE)
     missing = []
     for j, c in enumerate(mech):
@@ -84,10 +86,10 @@ def teaser(runs: list[dict]):
         bot.plot([paper.MECHANISMS[c]] * 2, [j - 0.4, j + 0.4], color="k", lw=2,
                  label="paper" if j == 0 else None)
     bot.axvline(0, color="k", lw=0.5)
-    bot.set_yticks(np.arange(len(mech)), ["roll aug*", "frame averaging", "SO(2) backbone"])
+    bot.set_yticks(np.arange(len(mech)), ["roll augmentation", "frame averaging", "SO(2) backbone"])
     bot.set_xlabel("gain over reduced (points)")
     _legend_outside(bot)
-    not_run = f"\n(not run: {', '.join(missing)})" if missing else ""
+    not_run = f"\n(none placed: {', '.join(missing)} or its base)" if missing else ""
     bot.set_title("mechanisms for the residual roll" + not_run, fontsize=9)
     fig.tight_layout()
     return fig
@@ -160,6 +162,19 @@ def epochs(runs: list[dict]):
     if by:
         _legend_outside(ax)
     fig.tight_layout()
+    return fig
+
+
+def nothing_placed(name: str, why: str):
+    """A figure that says it has nothing of the runs given to draw, and why, instead of drawing the
+    paper's marks alone (``why``: the report's placement note)."""
+    import textwrap
+    fig, ax = plt.subplots(figsize=(7, 3.2))
+    ax.axis("off")
+    text = textwrap.fill(why.strip("*"), 90)
+    ax.text(0.5, 0.6, f"{name}: none of the runs given is placed in this figure", ha="center", va="center",
+            fontsize=10, weight="bold", transform=ax.transAxes)
+    ax.text(0.5, 0.3, text, ha="center", va="center", fontsize=7, transform=ax.transAxes, wrap=True)
     return fig
 
 

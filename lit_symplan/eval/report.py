@@ -13,6 +13,9 @@ from __future__ import annotations
 from pathlib import Path
 
 from . import paper
+from . import placement as pl
+from .placement import at_paper_envs, clutter_of, on_full_protocol, placement_note, state_space_of
+from .placement import what as _what
 from .runs import cell_stat, group, on_heldout_problems, run_cell, run_epochs, train_envs_of
 from .table import floor_rows, markdown
 
@@ -79,11 +82,6 @@ def _by_condition(runs, label: str):
     return [m for e, m in with_ep if longer and e == max(longer)]
 
 
-def state_space_of(m: dict) -> str:
-    """The state space a run planned in (metrics.json's ``state_space``; "r3" when absent)."""
-    return str(m.get("state_space") or "r3")
-
-
 def measured_floor(runs):
     """The trivial floor (the space's ``floor_name`` entry of ``floors``) measured with any of these
     runs, or None."""
@@ -93,6 +91,14 @@ def measured_floor(runs):
         if name is not None:
             return fl[name]["free"]
     return None
+
+
+def straight_floor(runs):
+    """The point mass's floor on these runs' problems: measured with a run (``floors``), else the
+    straight-line cell's rate, else None."""
+    fl = measured_floor(runs)
+    st = cell_stat(group(runs).get("straight", []))
+    return fl if fl is not None else (st["mean"] if st else None)
 
 
 def replications_table(runs) -> str:
@@ -127,10 +133,6 @@ def other_cells_table(runs) -> str:
     for c, gain in paper.MECHANISMS.items():
         rows.append([c, _ms(st.get(c)), "-", _diff(st.get(c), st.get("reduced")), f"+{gain} over reduced"])
     return markdown(["cell", "free % (ours)", "paper", "gain (ours)", "paper gain"], rows)
-
-
-def clutter_of(m: dict):
-    return (m.get("config") or {}).get("clutter")
 
 
 def clutter_table(runs) -> str:
@@ -188,7 +190,7 @@ def residual_table(runs) -> str:
                      "-" if sc is None else f"{sc['mean']:.6f}"])
         kept.append(m)
     if not rows:
-        return "No run carries residual diagnostics (evaluate a checkpoint without --no-residual)."
+        return "No residual placed (why, below)."
     labels = [r[0] for r in rows]
     for r, m in zip(rows, kept):
         if labels.count(r[0]) > 1 and run_seed(m) is not None:
@@ -205,7 +207,7 @@ def epochs_to_level_table(runs) -> str:
     """First epoch each run reached each held-out free level, and unconstrained / SO(2) per level."""
     g = group([m for m in runs if m.get("epochs_to_level")])
     if not g:
-        return "No run carries an epochs-to-level record (train with the EpochsToLevel callback)."
+        return "No epochs-to-level record placed (why, below; train with the EpochsToLevel callback)."
     levels = sorted({k for ms in g.values() for m in ms for k in m["epochs_to_level"]}, key=float)
     rows = []
     first = {c: ms[0]["epochs_to_level"] for c, ms in g.items()}
@@ -230,13 +232,6 @@ def split_runs(runs: list[dict]) -> tuple[list[dict], list[dict]]:
     return [m for m in heldout if at_paper_envs(m)], heldout
 
 
-def on_full_protocol(m: dict) -> bool:
-    """The paper's protocol exactly (provenance ``full``: its 500 held-out problems, 20 x 8 for a
-    learned planner); a run without provenance (render called on hand-made records) by its config."""
-    prov = m.get("provenance")
-    return bool(prov["protocol"]["full"]) if prov else on_heldout_problems(m)
-
-
 def other_runs_table(runs) -> str:
     """The runs no paper table takes (subsets, seen scenes, other samples or steps), each with
     what it is, so that they are shown without being placed beside the paper's figures."""
@@ -253,17 +248,6 @@ def other_runs_table(runs) -> str:
     return markdown(["cell", "problems", "training envs", "epochs", "free %", "best-of-K %", "run"], rows)
 
 
-def at_paper_envs(m: dict) -> bool:
-    """Trained on the paper's 60 environments; a classical planner or a floor trains on nothing
-    and belongs to every table. A learned run with provenance but no training record (a sampler
-    evaluated without a checkpoint) is at no count; a hand-made record without provenance
-    (``render`` on plain dicts) is judged by its tag, untagged taken as the paper's setting."""
-    n = train_envs_of(m)
-    if m.get("provenance") and m["provenance"]["planner"]["kind"] == "learned":
-        return n is not None and int(n) == paper.TRAIN_ENVS
-    return n in (None, paper.TRAIN_ENVS, str(paper.TRAIN_ENVS))
-
-
 def other_env_two_by_twos(heldout) -> list[str]:
     """A two-by-two per other training-environment count that has any of its cells, so a grid at
     another count (the paper's 20-environment cell, say) is tabled, never folded into the paper's."""
@@ -275,14 +259,6 @@ def other_env_two_by_twos(heldout) -> list[str]:
             out += [f"## Table two-by-two at {n} training environments (the paper's is at "
                     f"{paper.TRAIN_ENVS}, converged)", two_by_two_table(by[n])]
     return out
-
-
-def _what(m: dict) -> str:
-    """A run's problems in words: its provenance label, else its environments."""
-    from .provenance import label
-    if m.get("provenance"):
-        return label(m["provenance"])
-    return f"envs {(m.get('config') or {}).get('envs', '?')}"
 
 
 def check_one_configuration_per_cell(runs) -> None:
@@ -310,17 +286,96 @@ def check_one_configuration_per_cell(runs) -> None:
             seen[group] = (key, m.get("dir", "?"))
 
 
+def _table_cells() -> dict:
+    """The cells each table or figure draws, for its placement gate."""
+    from .orderings import CLAIMS
+    from .plots import MECHANISM_BASE, TEASER_CELLS
+    two = {c for p in paper.TWO_BY_TWO.values() for c in p["cells"]}
+    return {"floors": set(paper.FLOOR_ORDER), "two_by_two": two,
+            "replications": {c for p in paper.REPLICATIONS.values() for c in p["cells"]},
+            "other": {"query_conditioned", "translation", "world_se3_aug", "world", "reduced",
+                      *paper.MECHANISMS},
+            "orderings": {c for cl in CLAIMS for c in cl.plus + cl.minus},
+            "world_reduced": {"world", "reduced"},
+            "teaser": set(TEASER_CELLS) | set(MECHANISM_BASE) | {"straight"}}
+
+
+def _replication_envs(m):
+    """The point-mass rows (DDPM) are at the paper's 60 environments; another space's at any count."""
+    return pl.paper_envs(m) if state_space_of(m) == "r3" else None
+
+
+def _with_results_file(m):
+    ok = m.get("dir") and (Path(m["dir"]) / "results.npz").is_file()
+    return None if ok else "no results.npz beside its metrics.json (the bootstrap needs it)"
+
+
+def _with_residual(m):
+    return None if m.get("residual") or "scene_code_std" in m else (
+        "no residual in its metrics.json (evaluated with --no-residual, or not a learned point-mass planner)")
+
+
+def gates() -> dict:
+    """Each table's and figure's placement gates (placement.py), by section name."""
+    c = _table_cells()
+    return {
+        "floors": (*pl.MAIN, pl.cells(c["floors"], "Table floors")),
+        "two_by_two": (*pl.MAIN, pl.cells(c["two_by_two"], "the two-by-two")),
+        "replications": (pl.full_protocol, pl.no_clutter, pl.cells(c["replications"], "the replications"),
+                         _replication_envs),
+        "other": (*pl.MAIN, pl.cells(c["other"], "this table")),
+        "orderings": (*pl.MAIN, pl.cells(c["orderings"], "any ordering"), _with_results_file),
+        "scaling": (*pl.HELDOUT, pl.with_train_envs, pl.cells(c["world_reduced"], "this table")),
+        "clutter": (pl.point_mass, pl.clutter_only, pl.cells(c["world_reduced"], "this table")),
+        "residual": (*pl.HELDOUT, _with_residual),
+        "epochs_to_level": (*pl.MAIN, pl.carries("epochs_to_level", "epochs-to-level record")),
+        "other_problems": (lambda m: None if not on_full_protocol(m) and clutter_of(m) is None else
+                           "on the paper's protocol (placed in the tables above)",),
+        "fig1": (*pl.MAIN, pl.cells(c["teaser"], "Fig. 1")),
+        "fig2a": (*pl.HELDOUT, pl.with_train_envs),
+        "fig2b": (*pl.MAIN, pl.carries("history", "held-out training curve (history)")),
+    }
+
+
+def one_count_cells(runs) -> dict:
+    """{dir: reason} for Fig. 2a's runs whose cell was given at one training-environment count only."""
+    by = group([m for m in runs if train_envs_of(m) is not None])
+    return {m.get("dir", "?"): f"cell {c} at one training-environment count only (a curve needs two)"
+            for c, ms in by.items() if len({int(train_envs_of(m)) for m in ms}) < 2 for m in ms}
+
+
+PAPER_FIGURES = {"fig1": ("fig1_teaser.png", "teaser"), "fig2a": ("fig2a_scaling.png", "scaling"),
+           "fig2b": ("fig2b_epochs.png", "epochs")}
+
+
+def figure_placements(runs) -> dict:
+    """{figure: (placed runs, the placement note)} for the paper's three figures."""
+    g = gates()
+    out = {}
+    for key in PAPER_FIGURES:
+        extra = one_count_cells(pl.placed(runs, g[key])) if key == "fig2a" else None
+        mine = [m for m in pl.placed(runs, g[key]) if not extra or m.get("dir", "?") not in extra]
+        out[key] = (mine, placement_note(runs, g[key], extra))
+    return out
+
+
 def render(runs: list[dict], curves=None) -> str:
     """The whole report as markdown. Tables use only runs on the 500 held-out problems; runs with
     ``--clutter`` go to the clutter table, runs tagged with a training-environment count other
     than the paper's 60 to the scaling table, a two-by-two of their own count and the residual
     table (labelled with the count), and runs on other problems (e.g. unseen pairs in training
-    scenes) are listed but never averaged into a cell."""
+    scenes) are listed but never averaged into a cell. Under each table and figure, which runs it
+    placed and why it left each other run out (placement.py)."""
     check_one_configuration_per_cell(runs)
     all_runs = runs
     others = [m for m in all_runs if state_space_of(m) != "r3" and clutter_of(m) is None
               and on_full_protocol(m)]      # the replications' figures are over their 500 problems
     runs, heldout = split_runs(runs)
+    g = gates()
+
+    def note(key: str) -> str:
+        return placement_note(all_runs, g[key])
+
     def line(m) -> str:
         other = "" if on_full_protocol(m) or clutter_of(m) is not None else (
             f", **other problems** ({_what(m)}; not in the paper's tables)")
@@ -332,36 +387,41 @@ def render(runs: list[dict], curves=None) -> str:
                 f"device {m.get('device', '?')}")
 
     dirs = "\n".join(line(m) for m in all_runs)
+    figs = figure_placements(all_runs)
+    figures = "\n\n".join(f"![{name}]({file})\n\n{key}: {figs[key][1]}"
+                           for key, (file, name) in PAPER_FIGURES.items())
     return "\n\n".join([
         "# lit_symplan report: ours beside the paper",
         "Runs:\n" + (dirs or "(none)"),
         "## Table floors: the same held-out problems solved other ways", paper_floors_table(runs),
+        note("floors"),
         "## Table two-by-two: local geometry against the query frame", two_by_two_table(runs),
+        note("two_by_two"),
         *other_env_two_by_twos(heldout),
-        "## Table replications", replications_table(runs + others),
-        "## Other cells", other_cells_table(runs),
+        "## Table replications", replications_table(runs + others), note("replications"),
+        "## Other cells", other_cells_table(runs), note("other"),
         "## The paper's orderings, tested (seed-matched, paired bootstrap over environments)",
-        orderings_section(runs),
-        "## Scaling: training environments (Fig. 2a)", scaling_table(heldout),
+        orderings_section(pl.placed(all_runs, g["orderings"]), straight_floor(runs)), note("orderings"),
+        "## Scaling: training environments (Fig. 2a)", scaling_table(heldout), note("scaling"),
         "## Clutter sweep: freshly generated layouts",
-        clutter_table([m for m in all_runs if state_space_of(m) == "r3"]),
+        clutter_table([m for m in all_runs if state_space_of(m) == "r3"]), note("clutter"),
         "## Non-equivariance residual and the symmetrisation budget", residual_table(heldout),
-        "## Epochs to level", epochs_to_level_table(runs),
+        note("residual"),
+        "## Epochs to level", epochs_to_level_table(runs), note("epochs_to_level"),
         "## Runs on other problems (in no paper table)", other_runs_table(all_runs),
-        "## Figures\n\n![teaser](fig1_teaser.png)\n\n![scaling](fig2a_scaling.png)\n\n"
-        "![epochs](fig2b_epochs.png)",
+        "## Figures", figures,
     ] + ([] if curves is None else [compute_matched_section(curves)])) + "\n"
 
 
-def orderings_section(runs) -> str:
-    """orderings.orderings_table over the runs that have their results file (the bootstrap needs
-    the per-environment counts, which metrics.json does not hold)."""
+def orderings_section(runs, floor=None) -> str:
+    """orderings.orderings_table over the runs placed in it (those with their results file: the
+    bootstrap needs the per-environment counts, which metrics.json does not hold); ``floor``: the
+    straight line's rate on the same problems, against which a verdict is qualified."""
     from .orderings import orderings_table
     from .results import load_results
-    with_files = [m for m in runs if m.get("dir") and (Path(m["dir"]) / "results.npz").is_file()]
-    if not with_files:
-        return "No run given with its results.npz: the orderings need per-environment counts."
-    return orderings_table(with_files, lambda m: load_results(Path(m["dir"]) / "results.npz"))
+    if not runs:
+        return "No ordering tested: no run was placed (why, below)."
+    return orderings_table(runs, lambda m: load_results(Path(m["dir"]) / "results.npz"), floor=floor)
 
 
 def compute_matched_section(curves) -> str:
@@ -381,14 +441,14 @@ def write_report(runs: list[dict], out) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     from .curve_plots import FIGURES
     from .curves import collect_curves
-    main, heldout = split_runs(runs)
     # the curves compare planners on the same problems, whatever their number (not a paper table)
     curves = collect_curves([m for m in runs if clutter_of(m) is None and on_heldout_problems(m)])
     text = render(runs, curves)
     atomic_write_text(out / "report.md", text)
-    plots.save(plots.teaser(main), out / "fig1_teaser.png")
-    plots.save(plots.scaling(heldout), out / "fig2a_scaling.png")
-    plots.save(plots.epochs(main), out / "fig2b_epochs.png")
+    for key, (mine, why) in figure_placements(runs).items():
+        file, draw = PAPER_FIGURES[key]
+        fig = getattr(plots, draw)(mine) if mine else plots.nothing_placed(file, why)
+        plots.save(fig, out / file)
     for name, draw in FIGURES.items():
         plots.save(draw(curves), out / name)
     return out / "report.md"

@@ -13,7 +13,8 @@ def bases(tmp_path_factory):
     environments: the problems fake cells are written on (``eval_helpers.fake_run``)."""
     root = tmp_path_factory.mktemp("bases")
     for name, where in (("full", []), ("clutter8", ["--envs", "250-251", "--pairs", "2", "--clutter", "8"]),
-                        ("seen", ["--envs", "0-1", "--pairs", "2", "--seen-envs"])):
+                        ("seen", ["--envs", "0-1", "--pairs", "2", "--seen-envs"]),
+                        ("subset", ["--envs", "250-252", "--pairs", "2"])):
         assert cli(["evaluate", "--planner", "straight", "--out", str(root / name), "--no-progress",
                     "--no-floors", *where]) == 0
     return root
@@ -129,3 +130,61 @@ def test_residual_rows_of_two_seeds_name_their_seed(bases, tmp_path):
     table = md.split("## Non-equivariance residual")[1].split("##")[0]
     assert "| reduced, seed 0 | 0.1348 |" in table and "| reduced, seed 1 | 0.1404 |" in table
     assert "| world | 0.7560 |" in table and "world, seed" not in table
+
+
+def _section(md: str, heading: str) -> str:
+    return md.split(heading)[1].split("\n## ")[0]
+
+
+def test_a_subset_run_is_left_out_with_its_true_reason(bases, tmp_path, monkeypatch):
+    """A run on 3 environments with a residual and its results.npz: every table and figure says it
+    left the run out because its problems are not the paper's, never "no residual" or "no
+    results.npz"; a figure with nothing placed says so instead of drawing the paper alone."""
+    from lit_symplan.eval import plots
+    from lit_symplan.eval.report import write_report
+    from lit_symplan.eval.runs import load_run
+    sub = load_run(fake_run(bases / "subset", tmp_path / "sub", "world", 30.0,
+                            residual=[{"action": "so2", "K": 9, "r": 0.5, "budget_share": 1e-2}],
+                            history=[{"epoch": 0, "free": 10.0}]))
+    drawn = []
+    real = plots.nothing_placed
+    monkeypatch.setattr(plots, "nothing_placed",
+                        lambda name, why: drawn.append((name, why)) or real(name, why))
+    md = write_report([sub], tmp_path / "one").read_text()
+    why = f"`{sub['dir']}` (other problems: subset of the held-out protocol, 6 queries)"
+    for heading in ("## Non-equivariance residual", "## The paper's orderings", "## Table floors",
+                    "## Figures"):
+        assert "Placed: none of the runs given." in _section(md, heading) and why in _section(md, heading)
+    assert "No run carries residual" not in md and "No run given with its results.npz" not in md
+    assert [n for n, _ in drawn] == ["fig1_teaser.png", "fig2a_scaling.png", "fig2b_epochs.png"]
+    one = {n: (tmp_path / "one" / n).read_bytes() for n, _ in drawn}
+    # control: a full-protocol run of a figure's cell is drawn, and the figure changes with it
+    full = load_run(fake_run(bases / "full", tmp_path / "full_w", "world", 12.0,
+                             history=[{"epoch": 0, "free": 5.0}, {"epoch": 1, "free": 12.0}]))
+    drawn.clear()
+    md = write_report([sub, full], tmp_path / "two").read_text()
+    assert [n for n, _ in drawn] == ["fig2a_scaling.png"]              # one env count: no curve
+    assert "cell world at one training-environment count only" in _section(md, "## Figures")
+    assert f"Placed: `{full['dir']}`." in _section(md, "## Non-equivariance residual") or \
+        "no residual in its metrics.json" in _section(md, "## Non-equivariance residual")
+    for n in ("fig1_teaser.png", "fig2b_epochs.png"):
+        assert (tmp_path / "two" / n).read_bytes() != one[n]
+
+
+def test_an_ordering_of_models_below_the_floor_is_not_a_reproduction(bases, tmp_path):
+    """world 9 and reduced 11.5 against the straight line's 16.2 on the same problems: the frame's
+    gain is not tested; the same gain above the floor reads 'yes' (control)."""
+    from lit_symplan.eval.runs import load_run
+
+    def rows(world, reduced):
+        runs = [load_run(str(bases / "full"))] + [
+            load_run(fake_run(bases / "full", tmp_path / f"{c}{f}", c, f)) for c, f in
+            (("world", world), ("reduced", reduced))]
+        table = _section(render(runs), "## The paper's orderings")
+        return next(line for line in table.splitlines() if "frame beats the world frame" in line)
+
+    low = rows(9.0, 11.5)
+    assert "not tested: every model is below the floor (reduced 11.50, world 9.00; straight line 16.20)" \
+        in low
+    high = rows(20.0, 50.0)
+    assert high.rstrip().endswith("| yes |") and "below the floor" not in high
