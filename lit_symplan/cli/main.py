@@ -25,6 +25,7 @@ COMMANDS = {
     "show": ("lit_symplan.cli.show", "interactive 3D view of a results query"),
     "sweep": ("lit_symplan.cli.sweep", "run a grid of cells x seeds"),
     "export-ompl": ("lit_symplan.cli.export_ompl", "OMPL benchmark log (Planner Arena) of results files"),
+    "ompl-benchmark": ("lit_symplan.cli.ompl_benchmark", "OMPL's harness: learned planner vs OMPL's"),
     "couplings": ("lit_symplan.cli.couplings", "a trained planner's couplings for reflow distillation"),
     "quickstart": ("lit_symplan.cli.quickstart", "the README's main job on a small default"),
     "presets": ("lit_symplan.cli.presets", "list the YAML presets shipped in the package"),

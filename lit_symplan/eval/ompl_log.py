@@ -225,8 +225,8 @@ def data_date(paths) -> str:
 
 
 def write_database(log_path, db_path) -> Path:
-    """OMPL's reader on the log -> a fresh SQLite database (written beside, then renamed), with
-    OMPL's best-planner views."""
+    """OMPL's reader on the log (or a list of logs, one experiment each) -> a fresh SQLite
+    database (written beside, then renamed), with OMPL's best-planner views."""
     import contextlib
     import io
     import os
@@ -237,7 +237,8 @@ def write_database(log_path, db_path) -> Path:
     tmp.unlink(missing_ok=True)
     try:
         with contextlib.redirect_stdout(io.StringIO()):      # the reader prints a line per planner
-            readBenchmarkLog(str(tmp), [str(log_path)], False)
+            logs = [log_path] if isinstance(log_path, (str, Path)) else list(log_path)
+            readBenchmarkLog(str(tmp), [str(p) for p in logs], False)
             computeViews(str(tmp), False)
         os.replace(tmp, db_path)
     finally:
