@@ -1,5 +1,5 @@
 """`python -m lit_symplan ompl-benchmark --ckpt CKPT [--envs 250-299] [--pairs 1]
-[--planners RRTConnect PRM BITstar] [--runs 1] [--time-limit 10] [--compare-hybrid] [--out DIR]`
+[--baselines RRTConnect PRM BITstar] [--runs 1] [--max-time 10] [--compare-hybrid] [--out DIR]`
 
 OMPL's own harness (``ompl.tools.Benchmark``) on held-out problems of the checkpoint's state
 space: per problem, the learned planner (``lit_symplan.ompl.LearnedPlanner``, the hybrid's stages
@@ -9,7 +9,8 @@ the learned planner's settings and per-run stage added: lit_symplan/ompl/harness
 DIR/benchmark.db (OMPL's readBenchmarkLog on every log, the database Planner Arena opens) and
 DIR/summary.json (per planner: runs, solved, median time; the learned planner's stages; with
 --compare-hybrid also ``Hybrid.plan`` on each problem with the same rng, i.e. ``evaluate --planner
-hybrid``'s query: its success and whether its path is the learned planner's first run's).
+hybrid``'s query: its success and whether its path is the learned planner's first run's) and
+DIR/first_runs.npz (the learned planner's first-run path of query q as ``q<q>``, when solved).
 """
 from __future__ import annotations
 
@@ -29,37 +30,26 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--pairs", type=int, default=10, help="start-goal pairs per environment")
     ap.add_argument("--seed", type=int, default=0,
                     help="random seed: the learned planner's rng for query q is seeded by (seed, q)")
-    ap.add_argument("--steps", default="8",
+    ap.add_argument("--steps", type=int, default=8,
                     help="integration steps of the learned stage (default 8, as evaluate --planner hybrid)")
-    ap.add_argument("--planners", nargs="+", default=["RRTConnect", "PRM", "BITstar"],
+    ap.add_argument("--baselines", nargs="+", default=["RRTConnect", "PRM", "BITstar"],
                     help="OMPL geometric planners beside ours, by class name (default RRTConnect PRM "
                          "BITstar)")
     ap.add_argument("--fallback", default="RRTConnect",
                     help="the OMPL planner the learned planner falls back to (default RRTConnect; none: "
                          "no fallback)")
     ap.add_argument("--runs", type=int, default=1, help="runs of each planner per problem (OMPL's runCount)")
-    ap.add_argument("--time-limit", type=float, default=10.0,
+    ap.add_argument("--max-time", type=float, default=10.0,
                     help="seconds per run (OMPL's maxTime, default 10)")
-    ap.add_argument("--memory", type=float, default=4096.0, help="MB per run (OMPL's maxMem, default 4096)")
+    ap.add_argument("--max-mem", type=float, default=4096.0, help="MB per run (OMPL's maxMem, default 4096)")
     ap.add_argument("--simplify", action="store_true",
                     help="let OMPL simplify every solved path and record the simplified one too")
     ap.add_argument("--compare-hybrid", action="store_true",
                     help="also plan each problem with Hybrid.plan (evaluate --planner hybrid's query) and "
                          "compare")
-    ap.add_argument("--experiment", default="lit_symplan_heldout", help="OMPL's experiment name (one word)")
     ap.add_argument("--out", default=DEFAULT_OUT, help=f"output directory (default {DEFAULT_OUT})")
     add_hybrid_args(ap)
     return ap
-
-
-def _steps(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise ValueError(f"--steps takes one integer here, got {text!r}") from None
-    if n < 1:
-        raise ValueError(f"--steps must be >= 1, got {n}")
-    return n
 
 
 def main(argv=None, command: str = "ompl-benchmark") -> int:
@@ -72,36 +62,38 @@ def main(argv=None, command: str = "ompl-benchmark") -> int:
 
     from ..benchmark.problems import parse_env_range
     from ..data.shards import atomic_write_bytes
-    from ..eval.ompl_log import check_experiment_name, write_database
+    from ..eval.ompl_log import write_database
     from ..eval.protocol import problem_set
     from ..planner import Planner
     from ..planners.quality import path_length
     from .planning_options import hybrid_from_args
 
-    check_experiment_name(args.experiment)
-    if args.runs < 1 or not args.time_limit > 0 or not args.memory > 0 or args.pairs < 1:
-        raise ValueError("--runs and --pairs must be >= 1, --time-limit and --memory positive")
+    if args.runs < 1 or not args.max_time > 0 or not args.max_mem > 0 or args.pairs < 1:
+        raise ValueError("--runs and --pairs must be >= 1, --max-time and --max-mem positive")
     from ..ompl.harness import benchmark_problem, check_baselines
     from ..ompl.params import PARSERS
-    check_baselines(args.planners)
+    check_baselines(args.baselines)
     fallback = PARSERS["fallback"](args.fallback)
     sampler = Planner.from_checkpoint(args.ckpt)
-    hybrid = hybrid_from_args(sampler, args, None, steps=_steps(args.steps))
+    hybrid = hybrid_from_args(sampler, args, None, steps=args.steps)
     space = hybrid.space
     problems, scenes = problem_set(parse_env_range(args.envs), args.pairs, space=space)
     out = Path(args.out)
     (out / "logs").mkdir(parents=True, exist_ok=True)
     p0 = problems[0]
     hybrid.warm_up(scenes[p0.env_index], p0.start, p0.goal, np.random.default_rng(0))  # compile first
-    logs, queries = [], []
+    logs, queries, first_runs = [], [], {}
     for q, p in enumerate(problems):
-        runs = benchmark_problem(hybrid, space, scenes[p.env_index], p, q, baselines=args.planners,
-                                 runs=args.runs, time_limit=args.time_limit, memory_mb=args.memory,
-                                 seed=args.seed, experiment=args.experiment, simplify=args.simplify,
+        runs = benchmark_problem(hybrid, space, scenes[p.env_index], p, q, baselines=args.baselines,
+                                 runs=args.runs, time_limit=args.max_time, memory_mb=args.max_mem,
+                                 seed=args.seed, experiment=f"lit_symplan_{space.name}_heldout",
+                                 simplify=args.simplify,
                                  settings={"fallback": fallback})
         log = out / "logs" / f"query_{q}.log"
         atomic_write_bytes(log, lambda f, text=runs.log: f.write(text.encode()))
         logs.append(log)
+        if runs.paths[0] is not None:
+            first_runs[f"q{q}"] = runs.paths[0]
         record = {"query": q, "environment": p.env_index, "pair": p.pair_index,
                   "stages": [s for s, _ in runs.stages], "solved": [x is not None for x in runs.paths]}
         if args.compare_hybrid:
@@ -117,7 +109,7 @@ def main(argv=None, command: str = "ompl-benchmark") -> int:
         print(f"query {q}: {record['stages']}", file=sys.stderr)
     db = write_database(logs, out / "benchmark.db")
     summary = {"checkpoint": str(args.ckpt), "state_space": space.name, "envs": args.envs,
-               "pairs": args.pairs, "seed": args.seed, "runs": args.runs, "time_limit": args.time_limit,
+               "pairs": args.pairs, "seed": args.seed, "runs": args.runs, "max_time": args.max_time,
                "planners": planner_table(db), "queries": queries}
     if args.compare_hybrid:
         summary["vs_hybrid"] = {
@@ -126,6 +118,7 @@ def main(argv=None, command: str = "ompl-benchmark") -> int:
             "hybrid_solved": sum(r["hybrid"]["solved"] for r in queries),
             "same_path": sum(r["hybrid"]["same_path"] for r in queries),
             "same_stage": sum(r["hybrid"]["stage"] == r["stages"][0] for r in queries)}
+    atomic_write_bytes(out / "first_runs.npz", lambda f: np.savez(f, **first_runs))
     atomic_write_bytes(out / "summary.json", lambda f: f.write(json.dumps(summary, indent=1).encode()))
     print(f"wrote {db} (OMPL's reader on {len(logs)} logs; open it in Planner Arena) and "
           f"{out / 'summary.json'}", file=sys.stderr)
