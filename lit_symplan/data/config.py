@@ -20,6 +20,8 @@ Keys (everything else is an error naming the unknown key)::
       class_path: lit_symplan.planners.Expert
       init_args:                 # nested {class_path, init_args} values are instantiated too
         rrt: {class_path: lit_symplan.planners.RRTConnect, init_args: {max_iterations: 100000}}
+    directions: null             # r3 only: null = the benchmark's pairs (every direction); k = each env's
+                                 # pairs lie along k axes of its own (benchmark.directions)
     scene: {n_spheres: 20, n_boxes: 20, seed: 0, size_scale: 1.0}   # the space's scenes (ExpertData.scene):
                                  # benchmark.make_scene; panda: make_tabletop_scene (n_boxes on the
                                  # table, the table besides; default 35 spheres, 6 boxes)
@@ -29,10 +31,11 @@ Keys (everything else is an error naming the unknown key)::
     ray_address: null            # ray.init(address=...); null starts a local Ray
 
 Only ``space, seed, splits, pairs_per_env, runs_per_pair, reversals, min_valid_runs, planner,
-scene`` determine the data; their canonical JSON (with the space's ``fingerprint``, e.g. the
-body's sphere offsets; ``space`` is left out when it is r3) hashes to ``config_hash``, stored
-in every shard so a rerun never mixes shards of two configs. ``chunk_pairs`` and the execution
-keys do not change a single byte of the output (per-pair seeding), which the tests check.
+scene, directions`` determine the data; their canonical JSON (with the space's ``fingerprint``, e.g.
+the body's sphere offsets; ``space`` is left out when it is r3, ``directions`` when null) hashes
+to ``config_hash``, stored in every shard so a rerun never mixes shards of two configs.
+``chunk_pairs`` and the execution keys do not change a single byte of the output (per-pair
+seeding), which the tests check.
 """
 from __future__ import annotations
 
@@ -52,7 +55,7 @@ HELDOUT_SPLIT = "heldout"   # the one split that may (and must only) hold enviro
 
 BACKENDS = ("local", "ray")
 DATA_KEYS = ("space", "seed", "splits", "pairs_per_env", "runs_per_pair", "reversals", "min_valid_runs",
-             "planner", "scene")
+             "planner", "scene", "directions")
 
 
 @dataclass
@@ -71,6 +74,7 @@ class GenerateConfig:
     backend: str = "local"
     ray_address: str | None = None
     space: str = "r3"
+    directions: int | None = None            # r3 only: start-goal axes per environment (None: all)
 
     # ---------------------------------------------------------------- derived
     @property
@@ -108,7 +112,8 @@ class GenerateConfig:
         """The keys that determine the data (JSON-safe); ``space`` only when it is not r3, so
         point-mass datasets keep the hash they were generated with."""
         d = dataclasses.asdict(self)
-        return {k: d[k] for k in DATA_KEYS if k != "space" or d[k] != PointMassData.name}
+        return {k: d[k] for k in DATA_KEYS
+                if (k != "space" or d[k] != PointMassData.name) and (k != "directions" or d[k] is not None)}
 
     def config_hash(self) -> str:
         blob = json.dumps(self.data_dict() | self.expert_data.fingerprint(), sort_keys=True,
@@ -155,6 +160,11 @@ class GenerateConfig:
                 raise ValueError(f"{source}: {exc}") from None
             kw["space"] = raw["space"]
         data = expert_data(kw.get("space", PointMassData.name))
+        if raw.get("directions") is not None:
+            if data.name != PointMassData.name:
+                raise ValueError(f"{source}: 'directions' is for the point mass (space r3), "
+                                 f"not {data.name!r}")
+            kw["directions"] = _int(raw["directions"], "directions", 1, source)
         kw["scene"] = _parse_scene(raw.get("scene", {}), source, data.scene_defaults())
         try:
             data.check_scene(kw["scene"])

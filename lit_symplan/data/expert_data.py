@@ -107,8 +107,13 @@ class PointMassData(ExpertData):
     name, dim = "r3", 3
     pairs_doc = "lit_symplan.benchmark.training_pairs(env, pairs_per_env, seed=scene_seed)"
 
-    def pairs(self, env, n_pairs, seed, scene):
-        return training_pairs(env, n_pairs, seed=seed, scene=scene)
+    def pairs(self, env, n_pairs, seed, scene, directions: int | None = None):
+        """``directions`` k: the env's pairs along k axes of its own (``benchmark.directions``)."""
+        if directions is None:
+            return training_pairs(env, n_pairs, seed=seed, scene=scene)
+        from ..benchmark.directions import few_direction_pairs
+        from ..benchmark.problems import POINT_PAIRS
+        return few_direction_pairs(env, n_pairs, seed, scene, directions, POINT_PAIRS.training)
 
     def clearance(self, paths, scene):
         return paths_min_sdf(np.ascontiguousarray(paths, np.float64), float(SPACING),

@@ -68,7 +68,8 @@ def env_scene(cfg: GenerateConfig, env: int):
 def env_scene_and_pairs(cfg: GenerateConfig, env: int):
     """The scene of env and its P training pairs -> (Scene, start (P,D), goal (P,D))."""
     scene = env_scene(cfg, env)
-    start, goal = cfg.expert_data.pairs(env, cfg.pairs_per_env, cfg.scene["seed"], scene)
+    few = {} if cfg.directions is None else {"directions": cfg.directions}
+    start, goal = cfg.expert_data.pairs(env, cfg.pairs_per_env, cfg.scene["seed"], scene, **few)
     return scene, start, goal
 
 
