@@ -404,6 +404,8 @@ def _write(args, ev, out, describe, planner, space, problems, scenes, steps, ste
 
 def main(argv=None, command: str = "evaluate") -> int:
     args = build_parser().parse_args(argv)
+    from .parent_watch import watch_parent
+    watch_parent()                               # a sweep's evaluation dies with its sweep
     if check_what(args) == "recheck":
         from ..eval.results import load_benchmark_results, recheck
         rep = recheck(load_benchmark_results(args.recheck))

@@ -45,6 +45,7 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..class_paths import check_yaml_file
 from ..data.shards import atomic_write_json
 
 GRID_KEYS = {"name", "out", "scale", "cells", "seeds", "fit_args", "evaluate", "threads_per_run", "vary",
@@ -80,12 +81,16 @@ def load_grid(path: str, seeds: int | None = None) -> dict:
             raise ValueError(f"--seeds must be >= 1, got {seeds}")
         grid["seeds"] = list(range(seeds))
     grid.setdefault("seeds", [0])
+    _check_names(grid, p)
     for c in grid["cells"]:      # each fit finds configs/cells/<cell>.yaml here or among the presets
         cell_cfg = f"configs/cells/{c}.yaml"
         if not Path(cell_cfg).is_file() and packaged_preset(cell_cfg) is None:
             raise ValueError(f"grid {p}: cell {c!r} has no config {cell_cfg}")
+        check_yaml_file(find_config(cell_cfg), f"grid {p}: cell {c}")
     if grid.get("scale") and not Path(grid["scale"]).is_file() and packaged_preset(grid["scale"]) is None:
         raise ValueError(f"grid {p}: scale file {grid['scale']} does not exist")
+    if grid.get("scale"):
+        check_yaml_file(find_config(grid["scale"]), f"grid {p}: scale")
     for name, axis in (grid.get("vary") or {}).items():
         if not isinstance(axis, dict) or set(axis) != {"arg", "values"} or not axis["values"]:
             raise ValueError(f"grid {p}: vary.{name} must be {{arg: --some.key, values: [v1, ...]}}, got "
@@ -106,7 +111,45 @@ def load_grid(path: str, seeds: int | None = None) -> dict:
         if not isinstance(over, dict):
             raise ValueError(f"grid {p}: extra_evaluations.{name} must be a mapping of evaluate options, got "
                              f"{over!r}")
+    _check_fit_arguments(grid, p)
     return grid
+
+
+def _check_names(grid: dict, p) -> None:
+    """Every name a grid turns into a path under its ``out`` is a plain name (``data.paths``)."""
+    from ..data.paths import plain_name, relative_parts
+    if not isinstance(grid["cells"], list) or not grid["cells"]:
+        raise ValueError(f"grid {p}: cells must be a non-empty list of cell names, got {grid['cells']!r}")
+    if not isinstance(grid["out"], str) or not grid["out"]:
+        raise ValueError(f"grid {p}: out must be a directory path, got {grid['out']!r}")
+    if "name" in grid:
+        plain_name(grid["name"], f"grid {p}: name")
+    for c in grid["cells"]:
+        relative_parts(c, f"grid {p}: cell")
+    seeds = grid["seeds"]
+    if not isinstance(seeds, list) or not all(isinstance(s, int) and not isinstance(s, bool) and s >= 0
+                                              for s in seeds) or len(set(seeds)) != len(seeds):
+        raise ValueError(f"grid {p}: seeds must be a list of distinct integers >= 0, got {seeds!r}")
+    for name, axis in (grid.get("vary") or {}).items():
+        if not str(name).isidentifier():
+            raise ValueError(f"grid {p}: vary axis name {name!r} must be an identifier such as train_envs")
+        for v in (axis.get("values") or []) if isinstance(axis, dict) else []:
+            plain_name(v, f"grid {p}: vary.{name} value")
+    for name in grid.get("extra_evaluations") or {}:
+        plain_name(f"eval_{name}", f"grid {p}: extra_evaluations name")
+
+
+def _check_fit_arguments(grid: dict, p) -> None:
+    """Every class a grid's fit arguments name (fit_args, cell_args, vary values) is held to the
+    allow-list (``lit_symplan.class_paths``) before any fit imports it."""
+    from ..class_paths import check_argument_value
+    args = [str(a) for a in grid.get("fit_args") or []]
+    args += [str(a) for v in (grid.get("cell_args") or {}).values() if isinstance(v, list) for a in v]
+    args += [f"{axis['arg']}={v}" for axis in (grid.get("vary") or {}).values() for v in axis["values"]]
+    for a in args:
+        key, _, value = a.partition("=")
+        if value:
+            check_argument_value(key, value, f"grid {p}")
 
 
 def _variants(grid: dict) -> list[tuple[str, list, dict]]:
@@ -150,13 +193,15 @@ def run_identity_args(cell: str, suffix: str, seed: int, scale_path: str | None)
 
 
 def plan_runs(grid: dict) -> list[Run]:
+    from ..data.paths import inside
     runs = []
     py = sys.executable
     threads = str(grid.get("threads_per_run", 1))
     base_eval = grid.get("evaluate") or {}
     for cell, (suffix, vary_args, tags) in itertools.product(grid["cells"], _variants(grid)):
         for seed in grid["seeds"]:
-            run_dir = Path(grid["out"]) / f"{cell}{suffix}" / f"seed{seed}"
+            run_dir = inside(grid["out"], Path(grid["out"]) / f"{cell}{suffix}" / f"seed{seed}",
+                             "run directory")
             fit = [py, "-m", "lit_symplan", "fit", "--config", f"configs/cells/{cell}.yaml"]
             if grid.get("scale"):
                 fit += ["--config", grid["scale"]]
@@ -168,12 +213,20 @@ def plan_runs(grid: dict) -> list[Run]:
             fit += vary_args                                  # last, so the varied value wins
             evals = {"eval": _evaluate_cmd(py, run_dir / "eval", cell, base_eval, tags)}
             for name, over in (grid.get("extra_evaluations") or {}).items():
+                inside(run_dir, run_dir / f"eval_{name}", "evaluation directory")
                 evals[f"eval_{name}"] = _evaluate_cmd(py, run_dir / f"eval_{name}", cell,
                                                       {**base_eval, **over}, tags)
             env = {"OMP_NUM_THREADS": threads, "NUMBA_NUM_THREADS": threads, "MKL_NUM_THREADS": threads}
             runs.append(Run(f"{cell}{suffix}", seed, run_dir, fit, evals, env,
                             grid.get("checkpoint", "best")))
     return runs
+
+
+def summary_path(grid: dict) -> Path:
+    """<out>/sweep_<name>.json, checked to stay under out (``data.paths``)."""
+    from ..data.paths import inside, plain_name
+    name = plain_name(grid.get("name", "grid"), "grid name")
+    return inside(grid["out"], Path(grid["out"]) / f"sweep_{name}.json", "sweep summary")
 
 
 def find_checkpoint(run_dir: Path, which: str = "best") -> Path:
@@ -208,7 +261,8 @@ def _execute(run: Run) -> dict:
     if run.done:
         return {"cell": run.cell, "seed": run.seed, "status": "skipped"}
     run.run_dir.mkdir(parents=True, exist_ok=True)
-    env = {**os.environ, **run.env}
+    from .parent_watch import PARENT_ENV
+    env = {**os.environ, **run.env, PARENT_ENV: str(os.getpid())}    # the children die with this sweep
     t0 = time.time()
     if not (run.run_dir / "fit.done").exists() or not any(run.run_dir.rglob("*.ckpt")):
         # a fit stopped part-way (killed, machine lost) resumes from its per-epoch last.ckpt
@@ -266,6 +320,8 @@ def main(argv=None, command: str = "sweep") -> int:
         raise ValueError(f"--parallel must be >= 1, got {args.parallel}")
     grids = [load_grid(g, args.seeds) for g in args.grid]        # every grid checked before any work
     plans = [plan_runs(g) for g in grids]
+    for g in grids:                   # every path a grid derives is checked before any work
+        summary_path(g)
     runs = [r for plan in plans for r in plan]
     if len({r.run_dir for r in runs}) != len(runs):
         raise ValueError("two grids plan the same run directory; give them different `out` or cells")
@@ -299,7 +355,7 @@ def _sweep(args, grids, plans, runs, tqdm) -> int:
         print(f"  {r['cell']:<28} seed {r['seed']}: {r['status']}")
     by_dir = {r.run_dir: res for r, res in zip(todo, results)}
     for grid, plan in zip(grids, plans):
-        summary = Path(grid["out"]) / f"sweep_{grid.get('name', 'grid')}.json"
+        summary = summary_path(grid)
         summary.parent.mkdir(parents=True, exist_ok=True)
         mine = [by_dir[r.run_dir] for r in plan if r.run_dir in by_dir]
         atomic_write_json(summary, {"grid": grid, "results": mine}, sort_keys=False, default=str)

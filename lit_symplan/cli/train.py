@@ -12,9 +12,10 @@ interpolation) fill the values one part determines for another:
 A forced checkpoint callback (``--checkpoint.*``, ``lit_symplan.lightning.checkpoint``) keeps the
 best validation model (``best-*.ckpt``) and the state at the end of every epoch (``last.ckpt``);
 ``fit --ckpt_path <last.ckpt>`` resumes the same run (optimizer, schedule, EMA, RNG), and
-``--ckpt_path last`` the newest ``last.ckpt`` under ``trainer.default_root_dir`` (and
-``--checkpoint.dirpath``) whose model config is this one, writing on into that checkpoint's
-directory. A ``fit`` whose config disagrees with the checkpoint it resumes is refused (one line
+``--ckpt_path last`` the newest state (``last*.ckpt``, furthest trained) under
+``trainer.default_root_dir`` (and ``--checkpoint.dirpath``) whose model config is this one, writing
+on into that checkpoint's directory, always to ``last.ckpt``. A fit holds the lock of its
+``trainer.default_root_dir`` (when given) while it trains: one fit per run directory. A ``fit`` whose config disagrees with the checkpoint it resumes is refused (one line
 naming the run and the first differing key), never silently overridden by the checkpoint's.
 The default logger is Weights & Biases in offline mode (``WANDB_MODE=offline`` unless set), under
 ``trainer.default_root_dir`` unless its ``save_dir`` is given, named ``<cell>-<scale>-s<seed>``,
@@ -118,6 +119,14 @@ def _build_cli_class():
                 return ""
             more = f", and {len(keys) - 1} more" if len(keys) > 1 else ""
             return f"model.{keys[0]}: checkpoint {b.get(keys[0])!r}, config {a.get(keys[0])!r}{more}"
+
+        def _run_subcommand(self, subcommand: str) -> None:
+            """A fit holds its run directory's lock (``trainer.default_root_dir`` when given) while
+            it trains: one fit per run directory at a time."""
+            from ..lightning.checkpoint import run_directory_lock
+            root = self.config[subcommand].trainer.get("default_root_dir") if subcommand == "fit" else None
+            with run_directory_lock(root):
+                super()._run_subcommand(subcommand)
 
         def before_instantiate_classes(self) -> None:
             cfg = self.config[self.subcommand] if self.subcommand else self.config
@@ -278,10 +287,33 @@ def _resolved(value: str, find_config) -> str:
     return str(find_config(value)) if value.endswith((".yaml", ".yml")) else value
 
 
+def check_fit_argv(argv: list[str]) -> None:
+    """Every class a fit command line names, in its ``--config`` files or as a ``--key value``, is
+    held to the allow-list (``lit_symplan.class_paths``) before jsonargparse imports anything."""
+    from ..class_paths import check_argument_value, check_yaml_file
+    i = 0
+    while i < len(argv):
+        a = argv[i]
+        key, value = (a.split("=", 1) + [None])[:2] if a.startswith("--") else (a, None)
+        if value is None and a.startswith("-") and i + 1 < len(argv) and not argv[i + 1].startswith("-"):
+            value, i = argv[i + 1], i + 1
+        if key in ("--config", "-c") and value is not None:
+            if value.endswith((".yaml", ".yml")) and Path(value).is_file():
+                check_yaml_file(value)
+            else:
+                check_argument_value(key, value)
+        elif key.startswith("--") and value is not None:
+            check_argument_value(key, value)
+        i += 1
+
+
 def main(argv: list[str], command: str = "fit") -> int:
     if command not in SUBCOMMANDS:
         raise ValueError(f"unknown training command {command!r} (one of {', '.join(SUBCOMMANDS)})")
     argv = resolve_config_args(list(argv))
+    check_fit_argv(argv)
+    from .parent_watch import watch_parent
+    watch_parent()                               # a sweep's fit dies with its sweep
     try:
         from lightning.pytorch.utilities.exceptions import SIGTERMException
     except ImportError:                          # older Lightning: no such exception to tell apart

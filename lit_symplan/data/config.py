@@ -41,13 +41,13 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
-import importlib
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from ..benchmark import parse_env_range
+from ..class_paths import check_class_paths, import_class
 from ..constants import HELDOUT_ENVS, N_ENVS
 from .expert_data import EXPERT_DATA, SCENE_DEFAULTS, ExpertData, PointMassData, expert_data
 
@@ -222,8 +222,10 @@ def load_config(path) -> GenerateConfig:
 def build_planner(spec: dict):
     """Instantiate a planner from a normalised spec (registry name or class_path + init_args).
 
-    A class_path is imported with importlib, never evaluated; the result must have ``plan``.
+    Every class_path (the planner's and any nested in init_args) must name a class defined in
+    lit_symplan (``class_paths``), checked before anything is imported; the result must have ``plan``.
     """
+    check_class_paths(spec, "planner")
     init_args = {k: _instantiate_nested(v) for k, v in dict(spec.get("init_args") or {}).items()}
     if "name" in spec:
         from ..planners import PLANNERS
@@ -256,17 +258,11 @@ def _instantiate_nested(v):
 
 
 def _import_class(class_path: str):
-    module_name, _, attr = class_path.rpartition(".")
-    if not module_name:
+    """The planner class a class_path names, only if it is defined in lit_symplan (or a prefix
+    the user trusts, ``class_paths.TRUST_ENV``): checked before its module is imported."""
+    if not isinstance(class_path, str) or "." not in class_path:
         raise ValueError(f"planner class_path {class_path!r} must be 'package.module.Class'")
-    try:
-        module = importlib.import_module(module_name)
-    except ImportError as exc:
-        raise ValueError(f"planner class_path {class_path!r}: cannot import {module_name!r} "
-                         f"({exc})") from None
-    if not hasattr(module, attr):
-        raise ValueError(f"unknown planner class_path {class_path!r}: {module_name} has no {attr!r}")
-    return getattr(module, attr)
+    return import_class(class_path, "planner", "class_path")
 
 
 # -------------------------------------------------------------------- helpers
@@ -325,7 +321,12 @@ def _parse_planner(raw, source) -> dict:
             raise ValueError(f"{source}: 'planner' must not be empty")
         return {"name": raw, "init_args": {}}
     if isinstance(raw, dict) and "name" in raw and "class_path" not in raw:   # normalised form
-        return _parse_planner(raw["name"], source) | {"init_args": dict(raw.get("init_args") or {})}
+        spec = _parse_planner(raw["name"], source) | {"init_args": dict(raw.get("init_args") or {})}
+        try:
+            check_class_paths(spec, "planner")
+        except ValueError as exc:
+            raise ValueError(f"{source}: {exc}") from None
+        return spec
     if isinstance(raw, dict):
         extra = sorted(set(raw) - {"class_path", "init_args"})
         if extra or "class_path" not in raw:
@@ -336,7 +337,12 @@ def _parse_planner(raw, source) -> dict:
         init_args = raw.get("init_args") or {}
         if not isinstance(init_args, dict):
             raise ValueError(f"{source}: planner.init_args must be a mapping, got {init_args!r}")
-        return {"class_path": raw["class_path"], "init_args": dict(init_args)}
+        spec = {"class_path": raw["class_path"], "init_args": dict(init_args)}
+        try:
+            check_class_paths(spec, "planner")
+        except ValueError as exc:
+            raise ValueError(f"{source}: {exc}") from None
+        return spec
     raise ValueError(f"{source}: 'planner' must be a registry name or {{class_path, init_args}}, got {raw!r}")
 
 

@@ -14,79 +14,26 @@ local geometry is read.
 that needs it, query_conditioned: the SO(2) encoder has no such argument to link to.)
 
 A stored config (checkpoint hyper-parameters) is rebuilt only if every ``class_path`` in it
-names a class defined inside ``lit_symplan`` (``ALLOWED_CLASS_PREFIXES``): a checkpoint from
-someone else can name which of *our* classes to build, nothing else. The path is resolved (only
-``lit_symplan`` modules are imported) and the class it reaches must itself be defined there, so
-``lit_symplan.<module>.<something that module imported>`` is refused, not just a foreign prefix.
+names a class defined inside ``lit_symplan`` (or a prefix the user trusts explicitly): a
+checkpoint from someone else can name which of *our* classes to build, nothing else
+(``lit_symplan.class_paths``, the one allow-list every YAML the package reads goes through).
 """
 from __future__ import annotations
 
-import importlib
 from typing import Any, Iterable, Optional, Union
 
 import yaml
 from jsonargparse import ArgumentParser, Namespace
 
+from ..class_paths import PACKAGE_PREFIXES, check_class_paths, check_yaml_file
 from ..constants import CONFIG_DIR
 from ..frames.base import Frame
 from .module import PlannerModule
 
-ALLOWED_CLASS_PREFIXES: tuple[str, ...] = ("lit_symplan.",)
+ALLOWED_CLASS_PREFIXES = PACKAGE_PREFIXES   # the classes a checkpoint may name (class_paths.py)
 BASE_CONFIG = CONFIG_DIR / "base.yaml"
 FRAME_KEY = "field.init_args.frame"
 NETWORK_KEY = "field.init_args.network.init_args"
-
-
-def _outside(class_path: Any, allowed: tuple[str, ...]) -> str:
-    """'' when ``class_path`` names a class defined under ``allowed``, else what it names instead.
-
-    Imports only modules whose names lie under ``allowed`` (the longest such prefix of the path),
-    then follows attributes; the object reached must be a class whose own ``__module__`` is under
-    ``allowed`` (a re-export such as ``lit_symplan.frames.Reduced`` is the same class)."""
-    if not isinstance(class_path, str) or not class_path.startswith(allowed):
-        return "a path outside them"
-    parts = class_path.split(".")
-    for i in range(len(parts) - 1, 0, -1):
-        name = ".".join(parts[:i])
-        if not (name + ".").startswith(allowed):
-            break
-        try:
-            obj = importlib.import_module(name)
-        except ImportError:
-            continue
-        for attr in parts[i:]:
-            obj = getattr(obj, attr, None)
-            if obj is None:
-                return "nothing (no such attribute)"
-        if not isinstance(obj, type):
-            return f"a {type(obj).__name__}, not a class"
-        where = f"{obj.__module__}.{obj.__qualname__}"
-        return "" if (obj.__module__ + ".").startswith(allowed) else where
-    return "nothing (no such module)"
-
-
-def check_class_paths(config: Any, origin: str = "config",
-                      allowed: Iterable[str] = ALLOWED_CLASS_PREFIXES) -> None:
-    """Raise ValueError if any ``class_path`` in a nested config does not name a class defined
-    under ``allowed`` (see ``_outside``)."""
-    allowed = tuple(allowed)
-
-    def walk(node, where):
-        if isinstance(node, Namespace):
-            node = node.as_dict()
-        if isinstance(node, dict):
-            cp = node.get("class_path")
-            bad = _outside(cp, allowed) if cp is not None else ""
-            if bad:
-                raise ValueError(f"{origin}: class_path {cp!r} at {where or '<root>'} is not allowed: it "
-                                 f"names {bad} (only classes defined under {', '.join(allowed)})")
-            for k, v in node.items():
-                walk(v, f"{where}.{k}" if where else str(k))
-        elif isinstance(node, (list, tuple)):
-            for i, v in enumerate(node):
-                walk(v, f"{where}[{i}]")
-
-    walk(config, "")
 
 
 def check_model_config(config: Any, origin: str = "model config") -> None:
@@ -200,6 +147,8 @@ def model_config_from_files(paths: Iterable[str]) -> dict:
     """The complete ``model:`` dict that base.yaml + these files (in order) define."""
     from ..presets import find_config
     paths = [str(find_config(p)) for p in paths]      # a preset name finds the packaged file
+    for p in paths:                                   # vetted before jsonargparse imports a class
+        check_yaml_file(p)
     parser = config_parser()
     args = [a for p in paths for a in ("--config", p)]
     try:

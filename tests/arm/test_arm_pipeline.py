@@ -138,7 +138,7 @@ def test_a_state_outside_the_joint_limits_is_refused(arm_data, tmp_path):
 
 
 def test_the_config_takes_the_tabletop_layout_and_refuses_one_it_cannot_build():
-    raw = {"space": "panda", "splits": {"train": [0]}, "planner": {"class_path": "x.Y"}}
+    raw = {"space": "panda", "splits": {"train": [0]}, "planner": "straight"}
     cfg = GenerateConfig.from_dict(raw)
     assert cfg.scene["n_spheres"] == ARM_SPHERES and cfg.scene["n_boxes"] == ARM_BOXES
     assert GenerateConfig.from_dict({**raw, "scene": {"n_spheres": 10}}).scene["n_boxes"] == ARM_BOXES

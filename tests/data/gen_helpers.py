@@ -1,6 +1,7 @@
 """Shared helpers for the generation tests: toy configs, shard comparison, interruptions."""
 from __future__ import annotations
 
+import os
 from contextlib import contextmanager
 from pathlib import Path
 from unittest import mock
@@ -8,6 +9,7 @@ from unittest import mock
 import numba
 import numpy as np
 
+from lit_symplan.class_paths import TRUST_ENV
 from lit_symplan.data import backends
 from lit_symplan.data.config import GenerateConfig
 
@@ -16,6 +18,8 @@ from lit_symplan.data.config import GenerateConfig
 numba.set_num_threads(1)
 
 TOY = "toy_planners."
+# The toy planners live outside lit_symplan: the tests trust them as a user would, explicitly.
+os.environ[TRUST_ENV] = ",".join(filter(None, [os.environ.get(TRUST_ENV), TOY.rstrip(".")]))
 TESTS_DATA = Path(__file__).resolve().parent
 
 

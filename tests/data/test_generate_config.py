@@ -75,18 +75,17 @@ def test_heldout_envs_only_in_the_heldout_split():
 
 @pytest.mark.parametrize("planner,match", [
     ({"class_path": "toy_planners.NoSuchPlanner"},
-     r"unknown planner class_path 'toy_planners.NoSuchPlanner'"),
-    ({"class_path": "no_such_module.Planner"}, r"cannot import 'no_such_module'"),
+     r"class_path 'toy_planners.NoSuchPlanner'.*names nothing \(no such attribute\)"),
+    ({"class_path": "no_such_module.Planner"}, r"class_path 'no_such_module.Planner'.*is not allowed"),
     ({"class_path": TOY + "RandomDetour", "init_args": {"speed": 1}}, r"bad init_args \{'speed': 1\}"),
     ("no_such_planner", r"unknown planner 'no_such_planner'; registered: \[.*'expert'"),
     ({"class_path": "lit_symplan.planners.Expert", "init_args": {"attempts": 0}},
      r"attempts must be an integer >= 1"),
 ])
 def test_unknown_planner_fails_before_any_work(tmp_path, planner, match):
-    cfg = GenerateConfig.from_dict({**BASE, "planner": planner})
     out = tmp_path / "never"
-    with pytest.raises(ValueError, match=match):
-        generate(cfg, out=out, progress=False)
+    with pytest.raises(ValueError, match=match):       # at parse (class paths) or before any work
+        generate(GenerateConfig.from_dict({**BASE, "planner": planner}), out=out, progress=False)
     assert not out.exists()
 
 

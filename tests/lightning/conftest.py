@@ -6,14 +6,20 @@ stored time-reversed (g -> s), as the real generator may do.
 """
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from lit_symplan.class_paths import TRUST_ENV
+
 from lit_symplan.benchmark import make_scene, training_pairs
 from lit_symplan.constants import N_WAYPOINTS
 from lit_symplan.data.shards import save_shard, shard_name
+
+# The test callbacks (ckpt_helpers) live outside lit_symplan: trusted explicitly, as a user would.
+os.environ[TRUST_ENV] = ",".join(filter(None, [os.environ.get(TRUST_ENV), "ckpt_helpers"]))
 
 TINY_ENVS = (0, 1, 2, 3, 248, 249, 250)   # 250: a held-out shard, read only by `test`
 
