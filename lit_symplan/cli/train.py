@@ -15,8 +15,9 @@ best validation model (``best-*.ckpt``) and the state at the end of every epoch 
 ``--ckpt_path last`` the newest state (``last*.ckpt``, furthest trained) under
 ``trainer.default_root_dir`` (and ``--checkpoint.dirpath``) whose model config is this one, writing
 on into that checkpoint's directory, always to ``last.ckpt``. A fit holds the lock of its
-``trainer.default_root_dir`` (when given) while it trains: one fit per run directory. A ``fit`` whose config disagrees with the checkpoint it resumes is refused (one line
-naming the run and the first differing key), never silently overridden by the checkpoint's.
+``trainer.default_root_dir`` (when given) while it trains: one fit per run directory. A ``fit``
+whose config disagrees with the checkpoint it resumes is refused (one line naming the run and
+the first differing key), never silently overridden by the checkpoint's.
 The default logger is Weights & Biases in offline mode (``WANDB_MODE=offline`` unless set), under
 ``trainer.default_root_dir`` unless its ``save_dir`` is given, named ``<cell>-<scale>-s<seed>``,
 grouped by cell and tagged with frame, mechanism, objective, scale and training environments, with

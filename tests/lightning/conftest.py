@@ -12,9 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lit_symplan.class_paths import TRUST_ENV
-
 from lit_symplan.benchmark import make_scene, training_pairs
+from lit_symplan.class_paths import TRUST_ENV
 from lit_symplan.constants import N_WAYPOINTS
 from lit_symplan.data.shards import save_shard, shard_name
 

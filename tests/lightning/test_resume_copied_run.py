@@ -75,7 +75,8 @@ def test_a_versioned_directory_resumes_its_newest_state_and_drops_the_version(ti
     shutil.rmtree(root / "scratch")
     cli = make_cli(_args(tiny_shards, root, "--trainer.max_epochs", "3", "--ckpt_path", "last"))
     assert cli.trainer.global_step == 12
-    assert sorted(p.name for p in ckpts.glob("last*.ckpt")) == ["last.ckpt"] and _step(ckpts / "last.ckpt") == 12
+    assert sorted(p.name for p in ckpts.glob("last*.ckpt")) == ["last.ckpt"]
+    assert _step(ckpts / "last.ckpt") == 12
 
 
 @pytest.mark.slow
