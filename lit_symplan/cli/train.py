@@ -141,7 +141,7 @@ def _build_cli_class():
                 cfg.checkpoint.monitor = None
             _default_logger_under_root(cfg.trainer)
             save_dir_under_root(cfg)               # also a WandbLogger named without its save_dir
-            apply_identity(cfg)                    # W&B name <cell>-<scale>-s<seed>, group, tags
+            apply_identity(cfg, self.subcommand or "fit")   # W&B name, group, tags, job type
             if self.subcommand in (None, "fit"):   # None: make_cli(run=False), the fit parser
                 add_dashboard_callbacks(cfg)       # held-out free / best-of-N / residual / 3D views
 
@@ -240,6 +240,7 @@ def make_cli(args: list[str], run: bool = True):
         parser_kwargs = {**kwargs, **headline("fit")}
         args = args[1:] if args and args[0] in SUBCOMMANDS else args
     cli_cls = _build_cli_class()
+    from ..lightning.run_record import RunConfig
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message=".*is an instance of `nn.Module`.*")
         # the dispatcher hands us sys.argv[2:] as args on purpose
@@ -247,7 +248,7 @@ def make_cli(args: list[str], run: bool = True):
         return cli_cls(PlannerModule, pl.LightningDataModule, subclass_mode_model=False,
                        subclass_mode_data=True,
                        args=args, run=run, auto_configure_optimizers=False,
-                       save_config_kwargs={"overwrite": True}, trainer_defaults=trainer_defaults(),
+                       save_config_callback=RunConfig, trainer_defaults=trainer_defaults(),
                        parser_kwargs=parser_kwargs)
 
 

@@ -72,7 +72,7 @@ class CouplingDataModule(pl.LightningDataModule):
     def __init__(self, root: str, val_envs: int = 2, batch_size: int = 128, only_free: bool = False,
                  seed: int = 0, num_workers: int = 0):
         super().__init__()
-        self.save_hyperparameters()
+        self.save_hyperparameters(logger=False)   # the loggers get the sectioned config (run_record.py)
         self.root = Path(root)
         self.manifest = read_couplings_manifest(self.root)
         # the environments the manifest vouches for (an interrupted `couplings` run resumes later)

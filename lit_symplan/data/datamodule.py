@@ -287,7 +287,7 @@ class ExpertDataModule(pl.LightningDataModule):
                  cache_dir: Optional[str] = None, pin_memory: bool = False,
                  test_envs: Optional[list[int]] = None):
         super().__init__()
-        self.save_hyperparameters()
+        self.save_hyperparameters(logger=False)   # the loggers get the sectioned config (run_record.py)
         self.root = Path(root)
         if not self.root.is_dir():
             raise FileNotFoundError(f"data root {str(root)!r} does not exist or is not a directory "

@@ -4,10 +4,10 @@
   small held-out subset at the end of every n-th validation epoch (EMA weights are swapped in
   then), logged as ``heldout/free``, ``heldout/best_of_k`` and the exact ``heldout/best_of_n_<N>``
   (N = 1, 2, 4, ..., samples; eval/best_of_n.py); the curve is kept in ``history``
-  and written to ``<log_dir>/heldout_curve.json`` (``evaluate`` copies it into metrics.json for
-  Fig. 2b). Under a ``WandbLogger`` it also logs a 3D view of one query's samples (plotly,
-  ``heldout/samples_3d``), of the first pair of each of the first ``views`` environments
-  (``heldout/samples_3d_env<e>_pair<p>``: the same queries in every run) and the
+  and written to the run's own ``heldout_curve.json`` (in lightning/run_record.run_dir; ``evaluate``
+  copies it into metrics.json for Fig. 2b). Under a ``WandbLogger`` it also logs a 3D view of one
+  query's samples (plotly, ``heldout/samples_3d``), of the first pair of each of the first
+  ``views`` environments (``heldout/samples_3d_env<e>_pair<p>``: the same queries in every run) and the
   free-rate-per-epoch chart; under TensorBoard a matplotlib 3D figure; under CSV only the
   numbers. The default subset (10 envs x 2 pairs x 8 samples x 8 steps = 1,280 network rows) is a
   few batches' worth of forward passes, far below 10% of an epoch.
@@ -38,8 +38,9 @@ def _planner(pl_module):
 
 
 def _log_dir(trainer) -> Path | None:
-    d = trainer.log_dir or trainer.default_root_dir
-    return Path(d) if d else None
+    """This run's own directory (never the W&B save_dir that every run under a root shares)."""
+    from ..lightning.run_record import run_dir
+    return run_dir(trainer)
 
 
 def _write_json(trainer, name: str, obj) -> None:

@@ -156,7 +156,9 @@ class PlannerModule(pl.LightningModule):
         # a module built from Python objects keeps only its plain arguments (see is_plain).
         with warnings.catch_warnings():   # we strip objects ourselves, below
             warnings.filterwarnings("ignore", message=".*is an instance of `nn.Module`.*")
-            self.save_hyperparameters()
+            # logger=False: the loggers get the whole resolved config, in sections, from
+            # lightning/run_record.py (a bare "name" here would read as anything's name)
+            self.save_hyperparameters(logger=False)
         if init_from is not None:
             load_field_weights(self.field, init_from)
         objects = [k for k, v in self.hparams.items() if not is_plain(v)]
@@ -205,7 +207,17 @@ class PlannerModule(pl.LightningModule):
         # sync_dist: under DDP the epoch mean is over every rank's batches (a no-op on one device)
         self.log("train/loss", loss, on_step=True, on_epoch=True, prog_bar=True, sync_dist=True,
                  batch_size=batch["paths"].shape[0])
+        if self._trainer is not None and self.trainer.optimizers:
+            self.log("train/lr", float(self.trainer.optimizers[0].param_groups[0]["lr"]), on_step=True)
         return loss
+
+    def on_before_optimizer_step(self, optimizer) -> None:
+        # the gradient's 2-norm before any clipping (Lightning clips after this hook): what
+        # --trainer.gradient_clip_val acts on
+        grads = [p.grad for p in self.field.parameters() if p.grad is not None]
+        if grads:
+            norm = torch.linalg.vector_norm(torch.stack([torch.linalg.vector_norm(g.float()) for g in grads]))
+            self.log("train/grad_norm", norm, on_step=True)
 
     def _fixed_noise_loss(self, batch: dict, batch_idx: int, key: str) -> torch.Tensor:
         devices = [self.device] if self.device.type == "cuda" else []

@@ -22,8 +22,11 @@ The dashboard: with a W&B logger, ``fit`` adds ``HeldoutFreeRate`` and ``Residua
 (``--run.dashboard false`` adds nothing). Both measure fixed problems (held-out environments
 250-259 x 2 pairs; residual on 250-253 x 2 pairs with fixed noise), so every run of a sweep is
 compared on the same queries: ``heldout/free``, ``heldout/best_of_k``, ``heldout/best_of_n_<N>``,
-``residual/r_so2_K9``, ``residual/budget_so2_K9`` and the 3D views ``heldout/samples_3d`` and
-``heldout/samples_3d_env<e>_pair<p>``.
+``residual/r_<so2|se3>_K<9|32>``, ``residual/budget_<so2|se3>_K<9|32>`` and the 3D views
+``heldout/samples_3d`` and ``heldout/samples_3d_env<e>_pair<p>``. Every logger also gets
+``train/lr`` and ``train/grad_norm`` (the module), and the resolved config as nested sections
+(``model.*``, ``data.*``, ``trainer.*``, ``seed_everything``; lightning/run_record.py). The W&B job
+type is the command (fit, validate, test).
 """
 from __future__ import annotations
 
@@ -112,14 +115,20 @@ def is_wandb(logger_cfg) -> bool:
     return bool(cp) and str(cp).rsplit(".", 1)[-1] == "WandbLogger"
 
 
-def apply_identity(cfg) -> dict | None:
-    """Fill name / group / tags into the config's WandbLogger (given values win; tags merge).
-    Returns the identity, or None when the logger is not W&B."""
+def apply_identity(cfg, job_type: str | None = None) -> dict | None:
+    """Fill name / group / tags and the job type (the command: fit, validate, test) into the
+    config's WandbLogger (given values win; tags merge); a validate or test run is named
+    ``<name>-<command>``, so it is never a second run of the fit's name. Returns the identity, or
+    None when the logger is not W&B."""
     logger = _get(cfg, "trainer", "logger")
     if not is_wandb(logger):
         return None
     ident = run_identity(cfg)
+    if job_type not in (None, "fit"):
+        ident["name"] = f"{ident['name']}-{job_type}"
     args = logger.get("init_args")
+    if job_type is not None and _get(args, "job_type") is None:
+        args["job_type"] = job_type
     if _get(args, "name") is None:
         args["name"] = ident["name"]
     if _get(args, "group") is None:
@@ -142,9 +151,13 @@ def save_dir_under_root(cfg) -> None:
         args["save_dir"] = str(root)
 
 
+RESIDUALS = [(K, action) for action in ("so2", "se3") for K in (9, 32)]   # the dashboard's residuals
+
+
 def add_dashboard_callbacks(cfg) -> list[str]:
-    """With a W&B logger and ``run.dashboard``, append HeldoutFreeRate and ResidualCallback every
-    ``run.dashboard_every`` epochs unless present. Returns the class paths added."""
+    """With a W&B logger and ``run.dashboard``, append HeldoutFreeRate and a ResidualCallback per
+    (K, action) of RESIDUALS every ``run.dashboard_every`` epochs unless the config has them
+    (a ResidualCallback of its own keeps the defaults out). Returns the class paths added."""
     from jsonargparse import Namespace
     trainer = _get(cfg, "trainer")
     run = _get(cfg, "run") or {}
@@ -162,10 +175,14 @@ def add_dashboard_callbacks(cfg) -> list[str]:
     callbacks = list(callbacks) if isinstance(callbacks, (list, tuple)) else [callbacks]
     present = {str(_get(c, "class_path") or f"{type(c).__module__}.{type(c).__name__}") for c in callbacks}
     added = []
-    for cp in (HELDOUT_CALLBACK, RESIDUAL_CALLBACK):
-        if cp not in present:
-            callbacks.append(Namespace(class_path=cp, init_args=Namespace(every_n_epochs=every)))
-            added.append(cp)
+    if HELDOUT_CALLBACK not in present:
+        callbacks.append(Namespace(class_path=HELDOUT_CALLBACK, init_args=Namespace(every_n_epochs=every)))
+        added.append(HELDOUT_CALLBACK)
+    if RESIDUAL_CALLBACK not in present:
+        for K, action in RESIDUALS:
+            callbacks.append(Namespace(class_path=RESIDUAL_CALLBACK,
+                                       init_args=Namespace(every_n_epochs=every, K=K, action=action)))
+            added.append(RESIDUAL_CALLBACK)
     trainer["callbacks"] = callbacks
     return added
 

@@ -45,9 +45,11 @@ def test_callbacks_in_fit(tmp_path, logger_kind):
     assert float(m["residual/r_so2_K3"]) > 0
     assert [h["epoch"] for h in held.history] == [1, 2]
     assert lvl.reached == {"0": 1}                           # 101% is never reached
-    curve = json.loads((Path(trainer.log_dir) / "heldout_curve.json").read_text())
+    from lit_symplan.lightning.run_record import run_dir
+    curve = json.loads((run_dir(trainer) / "heldout_curve.json").read_text())    # the run's own file
     assert [c["epoch"] for c in curve] == [1, 2]
-    ckpt = Path(trainer.log_dir) / "checkpoints" / "last.ckpt"      # where ModelCheckpoint puts it
+    assert not (tmp_path / "heldout_curve.json").exists()          # never the root every run shares
+    ckpt = run_dir(trainer) / "checkpoints" / "last.ckpt"          # where ModelCheckpoint puts it
     trainer.save_checkpoint(ckpt)
     assert [c["epoch"] for c in load_curve(ckpt)] == [1, 2]          # what `evaluate --ckpt` copies
     assert load_epochs_to_level(ckpt)["reached"] == {"0": 1}

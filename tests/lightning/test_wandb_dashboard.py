@@ -16,6 +16,8 @@ CONFIGS = Path(__file__).resolve().parents[2] / "configs"
 
 DASHBOARD_KEYS = {"heldout/free", "heldout/best_of_k", "heldout/best_of_n_1", "heldout/best_of_n_2",
                   "heldout/best_of_n_4", "heldout/best_of_n_8", "residual/r_so2_K9", "residual/budget_so2_K9",
+                  "residual/r_so2_K32", "residual/r_se3_K9", "residual/r_se3_K32", "train/lr",
+                  "train/grad_norm",
                   "heldout/samples_3d", "heldout/samples_3d_env250_pair0", "heldout/samples_3d_env253_pair0"}
 
 
@@ -91,7 +93,12 @@ def read_offline_run(run_dir: Path) -> dict:
         kind = rec.WhichOneof("record_type")
         if kind == "run":
             out.update(name=rec.run.display_name, group=rec.run.run_group, tags=list(rec.run.tags),
-                       project=rec.run.project)
+                       project=rec.run.project, job_type=rec.run.job_type)
+            kind, rec = "config", rec.run                     # the run record carries the first config
+        if kind == "config":
+            for item in rec.config.update:
+                key = item.key or ".".join(item.nested_key)
+                out.setdefault("config", {})[key] = json.loads(item.value_json)
         elif kind == "history":
             out["keys"] |= {item.key or item.nested_key[0] for item in rec.history.item}   # media: nested
     return out
@@ -131,6 +138,32 @@ def test_offline_run_files_carry_name_group_tags_and_dashboard_keys(tiny_shards,
     assert len(list(run_dir.rglob("*.plotly.json"))) >= 5          # query 0 + 4 fixed environment views
     assert list(cwd.iterdir()) == []
     assert list(root.rglob("last.ckpt"))                           # checkpoints below the root too
+    # the config: in sections, nothing bare; the trainer settings and the seed are in it
+    config = run["config"]
+    assert run["job_type"] == "fit" and config["subcommand"] == "fit"
+    assert not {"name", "seed", "lr"} & set(config), sorted(config)
+    assert config["model"]["name"] == "reduced_local" and config["seed_everything"] == 3
+    assert config["trainer"]["max_epochs"] == 1 and config["trainer"]["default_root_dir"] == str(root)
+    # a validate in the same root is a run of its own, with its own job type and files
+    (ckpt,) = root.rglob("last.ckpt")
+    fit_dir = ckpt.parent.parent
+    assert (fit_dir / "config.yaml").is_file() and (fit_dir / "heldout_curve.json").is_file()
+    fit_files = {f: (fit_dir / f).read_bytes() for f in ("config.yaml", "heldout_curve.json")}
+    cmd = ["validate", *fit_cmd(tiny_shards, root, "reduced_local", "--seed_everything", "3")[1:],
+           "--ckpt_path", str(ckpt)]
+    r = subprocess.run([sys.executable, "-m", "lit_symplan", *cmd], capture_output=True, text=True,
+                       timeout=600, env={**env, "WANDB_MODE": "offline", "OMP_NUM_THREADS": "1"})
+    assert r.returncode == 0, r.stderr[-3000:]
+    (val_dir,) = [d for d in (root / "wandb").glob("offline-run-*") if d != run_dir]
+    val = read_offline_run(val_dir)
+    assert val["job_type"] == "validate" and val["name"] == "reduced_local-tiny-s3-validate"
+    assert {f: (fit_dir / f).read_bytes() for f in fit_files} == fit_files      # the fit's files kept
+    assert not (root / "config.yaml").exists() and not (root / "heldout_curve.json").exists()
+    assert len(list(root.rglob("config.yaml"))) == 2                          # one per run
+    from lit_symplan.lightning.checkpoint import read_checkpoint
+    from lit_symplan.lightning.run_record import CONFIG_KEY
+    stored = read_checkpoint(ckpt)[CONFIG_KEY]                                   # and in the checkpoint
+    assert stored["trainer"]["max_epochs"] == 1 and stored["seed_everything"] == 3
 
 
 def test_dashboard_can_be_turned_off_and_other_loggers_are_left_alone(tiny_shards, tmp_path, monkeypatch):
@@ -206,6 +239,6 @@ def test_dashboard_callbacks_only_for_point_mass_cells():
                  "init_args": {} if space is None else {"space": {"class_path": space}}}
         return {"trainer": {"logger": {"class_path": "lightning.pytorch.loggers.WandbLogger"}},
                 "model": {"field": {"init_args": {"frame": frame}}}}
-    assert len(add_dashboard_callbacks(cfg(None))) == 2
-    assert len(add_dashboard_callbacks(cfg("lit_symplan.geometry.Euclidean3"))) == 2
+    assert len(add_dashboard_callbacks(cfg(None))) == 5               # held-out + 4 residuals
+    assert len(add_dashboard_callbacks(cfg("lit_symplan.geometry.Euclidean3"))) == 5
     assert add_dashboard_callbacks(cfg("lit_symplan.geometry.SE3Poses")) == []
