@@ -74,8 +74,10 @@ def env_scene_and_pairs(cfg: GenerateConfig, env: int):
 
 
 def _reason(res: PlanResult) -> str:
+    """The failure's kind, for the tally: the reason up to its first colon (the details after it
+    differ from run to run), whole, never cut mid-word."""
     r = (res.reason or "failed").split(":")[0].strip()
-    return r[:40] or "failed"
+    return r or "failed"
 
 
 def _call_planner(planner, scene, s, g, n: int, rng) -> list[PlanResult]:

@@ -47,7 +47,10 @@ def paper_floors_table(runs) -> str:
         clr = cell_stat(rs, "clearance")
         sec = cell_stat(rs, "seconds_per_query")
         dev = rs[0].get("device", "") if rs else ""
-        rows.append([p["label"], _ms(st), f"{p['free']:.2f}", _ms(cell_stat(rs, "best_of_k")),
+        ours = _ms(st)
+        if st is None and key == "straight" and measured_floor(runs) is not None:
+            ours = f"{measured_floor(runs):.2f} (the floor row below)"      # measured with the runs
+        rows.append([p["label"], ours, f"{p['free']:.2f}", _ms(cell_stat(rs, "best_of_k")),
                      "-" if clr is None else f"{clr['mean']:+.3f}", f"{p['clearance']:+.3f}",
                      "-" if sec is None else f"{sec['mean']:.4f}", str(p["seconds"]), dev])
     rows += floor_rows([next((m for m in runs if m.get("floors")), {})])

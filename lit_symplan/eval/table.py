@@ -65,7 +65,9 @@ def floors_rows(metrics_list: list[dict], with_floors: bool = True) -> tuple[lis
                      + ("" if heldout else ", NOT held-out")
                      + ("" if full or clutter is not None or not heldout
                         else f"; subset, {m.get('queries', '?')} queries"))
-        rows.append([f"{m.get('cell') or m.get('planner_name', '?')} ({m.get('kind', '?')}{where})",
+        # the hybrid runs as a classical planner (one plan per query) but is not one
+        kind = "hybrid" if str(m.get("planner_name", "")).startswith("hybrid") else m.get("kind", "?")
+        rows.append([f"{m.get('cell') or m.get('planner_name', '?')} ({kind}{where})",
                      _f(m.get("free")), _f(p.get("free")), f"{_f(m.get('best_of_k'))} (K={K})",
                      f"{_f(m.get('clearance'), '{:+.3f}')} ({m.get('clearance_over', '?')})",
                      _f(p.get("clearance"), "{:+.3f}"), _f(m.get("seconds_per_query"), "{:.4f}"),

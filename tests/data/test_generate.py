@@ -133,3 +133,12 @@ def test_dataset_index_lists_splits_and_shards(toy_dataset):
 def test_dataset_index_missing(tmp_path):
     with pytest.raises(FileNotFoundError, match="manifest.json"):
         load_dataset_index(tmp_path)
+
+
+def test_a_failure_reason_is_tallied_whole():
+    """The tally keeps a reason's kind (up to its first colon) whole: a long one is not cut off."""
+    from lit_symplan.data.expert_runs import _reason
+    from lit_symplan.planners.base import PlanResult
+    long = "RRT-Connect found no path within its iteration budget of 30000 iterations"
+    assert _reason(PlanResult(path=None, success=False, reason=f"{long}: 30000 iterations, 1.2 s")) == long
+    assert _reason(PlanResult(path=None, success=False, reason=None)) == "failed"

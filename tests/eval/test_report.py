@@ -188,3 +188,17 @@ def test_an_ordering_of_models_below_the_floor_is_not_a_reproduction(bases, tmp_
         in low
     high = rows(20.0, 50.0)
     assert high.rstrip().endswith("| yes |") and "below the floor" not in high
+
+
+def test_the_straight_row_shows_the_floor_measured_with_the_runs_and_the_hybrid_is_no_classical():
+    from lit_symplan.eval.table import floors_table
+    floors = {"straight": {"free": 16.2, "best_of_k": 16.2},
+              "prior": {"std": 0.1, "free": 1.0, "best_of_k": 2.0, "samples": 20}}
+    m = {"cell": "world", "free": 10.0, "best_of_k": 40.0, "queries": 500, "samples_per_query": 20,
+         "kind": "learned", "config": {"envs": "250-299"}, "floors": floors}
+    table = render([m]).split("## Table floors")[1].split("\n## ")[0]
+    assert "| straight line | 16.20 (the floor row below) | 15.60 |" in table
+    assert "| straight line | not run |" in render([{**m, "floors": None}])          # control: none measured
+    hybrid = {**m, "cell": None, "planner_name": "hybrid", "kind": "classical", "samples_per_query": 1}
+    assert "| hybrid (hybrid" in floors_table([hybrid], with_floors=False)
+    assert "| rrt_connect (classical" in floors_table([{**hybrid, "planner_name": "rrt_connect"}], False)
