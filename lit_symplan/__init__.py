@@ -7,6 +7,14 @@ symmetry mechanisms, and the paper's evaluation protocol.
 
 __version__ = "0.1.0"
 
+import os as _os  # noqa: E402
+
+# numba's parallel kernels start an OpenMP pool of one thread per core and set the process's
+# OpenMP thread count to it, which torch shares: under OMP_NUM_THREADS=1 torch would run (and
+# label its device) with every core. A thread count the user gave holds for numba too.
+if "OMP_NUM_THREADS" in _os.environ:
+    _os.environ.setdefault("NUMBA_NUM_THREADS", _os.environ["OMP_NUM_THREADS"])
+
 from .presets import find_config, shipped_checkpoint  # noqa: E402  (no torch: stdlib only)
 
 

@@ -241,8 +241,13 @@ def make_cli(args: list[str], run: bool = True):
         args = args[1:] if args and args[0] in SUBCOMMANDS else args
     cli_cls = _build_cli_class()
     from ..lightning.run_record import RunConfig
+    _quiet_lightning_tips()
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message=".*is an instance of `nn.Module`.*")
+        # said on every fit and none of them ours to act on: the EMA is a WeightAveraging that never
+        # shards; Lightning's own use of a deprecated torch pytree API
+        warnings.filterwarnings("ignore", message=".*WeightAveraging doesn't support sharding.*")
+        warnings.filterwarnings("ignore", message=".*isinstance\\(treespec, LeafSpec\\)` is deprecated.*")
         # the dispatcher hands us sys.argv[2:] as args on purpose
         warnings.filterwarnings("ignore", message=".*LightningCLI's args parameter is intended.*")
         return cli_cls(PlannerModule, pl.LightningDataModule, subclass_mode_model=False,
@@ -250,6 +255,20 @@ def make_cli(args: list[str], run: bool = True):
                        args=args, run=run, auto_configure_optimizers=False,
                        save_config_callback=RunConfig, trainer_defaults=trainer_defaults(),
                        parser_kwargs=parser_kwargs)
+
+
+class _NoAdvert:
+    """A logging filter that drops Lightning's advertisement for its cloud logger."""
+
+    def filter(self, record) -> bool:
+        return "litlogger" not in record.getMessage()
+
+
+def _quiet_lightning_tips() -> None:
+    import logging
+    log = logging.getLogger("lightning.pytorch.utilities.rank_zero")
+    if not any(isinstance(f, _NoAdvert) for f in log.filters):
+        log.addFilter(_NoAdvert())
 
 
 def _one_line(exc: BaseException) -> str:

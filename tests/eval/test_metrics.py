@@ -76,3 +76,26 @@ def test_metric_inputs_are_checked():
         best_of_k(np.zeros(4, bool))
     with pytest.raises(ValueError, match="over"):
         mean_clearance(np.zeros(3), np.ones(3, bool), "some")
+
+
+@pytest.mark.parametrize("numba_threads", [None, "2"])
+def test_omp_num_threads_holds_after_numba_starts_its_pool(numba_threads, tmp_path):
+    """`evaluate` under OMP_NUM_THREADS=1 runs torch on, and labels its device with, 1 thread; the
+    control, a numba pool of 2 given explicitly, shows why it would not: numba's pool resets the
+    OpenMP thread count torch shares."""
+    import json
+    import os
+    import subprocess
+    import sys
+    if (os.cpu_count() or 1) < 2:
+        pytest.skip("needs two cores to tell 1 thread from the pool's")
+    env = {k: v for k, v in os.environ.items() if k not in ("OMP_NUM_THREADS", "NUMBA_NUM_THREADS")}
+    env["OMP_NUM_THREADS"] = "1"
+    if numba_threads:
+        env["NUMBA_NUM_THREADS"] = numba_threads
+    cmd = [sys.executable, "-m", "lit_symplan", "evaluate", "--planner", "straight", "--envs", "250",
+           "--pairs", "1", "--no-floors", "--no-progress", "--out", str(tmp_path / "ev")]
+    out = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    device = json.loads((tmp_path / "ev" / "metrics.json").read_text())["device"]
+    assert f"({numba_threads or 1} torch threads)" in device

@@ -127,6 +127,8 @@ def test_offline_run_files_carry_name_group_tags_and_dashboard_keys(tiny_shards,
                        timeout=600,
                        env={**env, "WANDB_MODE": "offline", "OMP_NUM_THREADS": "1"})
     assert r.returncode == 0, r.stderr[-3000:]
+    for noise in ("litlogger", "WeightAveraging", "LeafSpec"):      # fit says only what is ours to act on
+        assert noise not in r.stderr, noise
     (run_dir,) = (root / "wandb").glob("offline-run-*")
     run = read_offline_run(run_dir)
     assert run["name"] == "reduced_local-tiny-s3" and run["group"] == "reduced_local"
