@@ -171,7 +171,7 @@ def nothing_placed(name: str, why: str):
     import textwrap
     fig, ax = plt.subplots(figsize=(7, 3.2))
     ax.axis("off")
-    text = textwrap.fill(why.strip("*"), 90)
+    text = textwrap.fill(why.strip("*").replace("`", ""), 90)      # markdown marks read as noise here
     ax.text(0.5, 0.6, f"{name}: none of the runs given is placed in this figure", ha="center", va="center",
             fontsize=10, weight="bold", transform=ax.transAxes)
     ax.text(0.5, 0.3, text, ha="center", va="center", fontsize=7, transform=ax.transAxes, wrap=True)
