@@ -35,6 +35,7 @@ def installed(tmp_path_factory):
     with zipfile.ZipFile(wheel) as z:
         names = z.namelist()
         assert "lit_symplan/configs/base.yaml" in names and "lit_symplan/checkpoints/best_cpu.ckpt" in names
+        assert "lit_symplan/checkpoints/index.yaml" in names            # `checkpoints` lists their levels
         z.extractall(site)
     empty = tmp / "empty"
     empty.mkdir()
