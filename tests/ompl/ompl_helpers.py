@@ -13,7 +13,7 @@ def spaces():
     try:
         import pybullet_data  # noqa: F401
         import pytorch_kinematics  # noqa: F401
-        arm = pytest.param(ArmJoints(), id="panda")
+        arm = pytest.param(ArmJoints(), id="panda", marks=pytest.mark.slow)     # the arm's kernels compile
     except ImportError:
         arm = pytest.param(ArmJoints(), id="panda", marks=pytest.mark.skip(reason="needs the arm extra"))
     return [pytest.param(Euclidean3(), id="r3"), pytest.param(SE3Poses(), id="se3"), arm]
