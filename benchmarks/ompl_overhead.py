@@ -3,13 +3,16 @@
 held-out queries, one process, interleaved (each query planned both ways before the next, the
 order alternating), the same rng per query so both plan the same path.
 
-    OMP_NUM_THREADS=1 NUMBA_NUM_THREADS=1 python benchmarks/ompl_overhead.py [--ckpt lit_symplan/checkpoints/fast_cpu.ckpt]
-        [--envs 250-259] [--pairs 4] [--samples N] [--steps N]
+    OMP_NUM_THREADS=1 NUMBA_NUM_THREADS=1 python benchmarks/ompl_overhead.py
+        [--ckpt lit_symplan/checkpoints/fast_cpu.ckpt] [--envs 250-259] [--pairs 4] [--samples N]
+        [--steps N] [--ptc seconds|clock]
 
 Timed per query: Hybrid.plan(scene, start, goal, rng); through OMPL: writing the ends into
 OMPL states, ``setStartAndGoalStates``, ``clear``, ``solve`` and reading the path back into
-numpy. Each environment's SimpleSetup and planner are built once, before its queries (a user
-reuses them across queries; that set-up is timed apart and printed). Prints the CPU, the load,
+numpy; ``--ptc seconds`` solves with ``ss.solve(600.0)`` (OMPL then checks the clock in a thread of its
+own), ``--ptc clock`` with ``ss.solve(ob.timedPlannerTerminationCondition(600.0))`` (the clock read
+at each check, no thread). Each environment's SimpleSetup and planner are built once, before its
+queries (a user reuses them across queries; that set-up is timed apart and printed). Prints the CPU, the load,
 both totals and medians, the ratio of the totals and the median of the per-query ratios, and
 how many queries gave the same path and the same stage both ways.
 """
@@ -18,6 +21,7 @@ import os
 import time
 
 import numpy as np
+from ompl import base as ob
 
 from lit_symplan.benchmark.problems import parse_env_range
 from lit_symplan.eval.protocol import device_name, problem_set
@@ -34,6 +38,7 @@ def main() -> None:
     ap.add_argument("--samples", type=int, default=None, help="default: the checkpoint's")
     ap.add_argument("--steps", type=int, default=None, help="default: the checkpoint's")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--ptc", choices=("seconds", "clock"), default="seconds")
     args = ap.parse_args()
     hybrid = Hybrid.from_checkpoint(args.ckpt, samples=args.samples, steps=args.steps)
     space = hybrid.space
@@ -59,7 +64,7 @@ def main() -> None:
         ss.setStartAndGoalStates(a, b)
         ss.clear()
         planner.rng = np.random.default_rng([args.seed, q])
-        ss.solve(600.0)
+        ss.solve(600.0) if args.ptc == "seconds" else ss.solve(ob.timedPlannerTerminationCondition(600.0))
         if not ss.haveExactSolutionPath():
             return None, planner.info.get("stage")
         path = ss.getSolutionPath()
@@ -85,7 +90,7 @@ def main() -> None:
     print(f"CPU: {device_name('cpu')}; load average {load0:.1f} -> {os.getloadavg()[0]:.1f}")
     polish = 0 if hybrid.polish is None else hybrid.polish.iters
     print(f"checkpoint {args.ckpt}: {hybrid.samples} samples x {hybrid.steps} steps, T {hybrid.temperature}, "
-          f"polish {polish}; {len(problems)} queries ({args.envs} x {args.pairs})")
+          f"polish {polish}; {len(problems)} queries ({args.envs} x {args.pairs}); --ptc {args.ptc}")
     print(f"Hybrid.plan:            total {t_h.sum():.3f} s, median {np.median(t_h) * 1e3:.1f} ms")
     print(f"SimpleSetup.solve:      total {t_o.sum():.3f} s, median {np.median(t_o) * 1e3:.1f} ms")
     print(f"ratio of totals {t_o.sum() / t_h.sum():.3f}; median per-query ratio {np.median(t_o / t_h):.3f}; "

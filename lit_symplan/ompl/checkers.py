@@ -19,7 +19,7 @@ from ..constants import ROBOT_RADIUS, SPACING
 from ..geometry.body import L_BODY_OFFSETS
 from ..geometry.compiled import _path_min_sdf, scene_arrays
 from ..geometry.scene import Scene
-from .states import check_state, ompl_space, reader
+from .states import check_state, ompl_space, values
 
 
 def _scene_tail(scene: Scene) -> tuple:
@@ -47,9 +47,8 @@ def path_clearance_fn(space, scene: Scene, rho: float = ROBOT_RADIUS, spacing: f
         arm, lo, hi = arm_arrays(), np.asarray(panda().lower), np.asarray(panda().upper)
 
         def arm_clearance(P):
-            over = float(np.maximum(np.maximum(lo - P, P - hi), 0.0).max())
-            if over > 0:                      # outside the joint limits, as arm_clearance says
-                return -over
+            if (P < lo).any() or (P > hi).any():      # outside the joint limits, as arm_clearance says
+                return float(np.maximum(np.maximum(lo - P, P - hi), 0.0).max()) * -1.0
             return arm_path_clearance(P, spacing, *arm, *tail, 0.0)
         return arm_clearance
     raise ValueError(f"no collision check for {space!r}")
@@ -62,15 +61,15 @@ class SceneChecker:
     validator alive as long as it lives."""
 
     def __init__(self, space, scene: Scene, rho: float = ROBOT_RADIUS):
-        clearance, read = path_clearance_fn(space, scene, rho), reader(space)
+        clearance, read = path_clearance_fn(space, scene, rho), values(space)
         self.space, self.clearance = space, clearance
 
         def valid(s) -> bool:
-            return bool(clearance(check_state("a", read(s))[None]) >= 0.0)
+            return bool(clearance(np.array((check_state("a", read(s)),))) >= 0.0)
 
         class DenseMotion(ob.MotionValidator):
-            def checkMotion(self, a, b) -> bool:
-                P = np.stack([check_state("a", read(a)), check_state("a", read(b))])
+            def checkMotion(self, a, b) -> bool:       # once per edge: lists of floats, one array
+                P = np.array((check_state("a", read(a)), check_state("a", read(b))))
                 return bool(clearance(P) >= 0.0)
 
         self.valid, self._motion_class, self.motion = valid, DenseMotion, None

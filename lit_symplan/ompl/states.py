@@ -1,36 +1,38 @@
 """The OMPL state space of each of our state spaces, the check that a user's space is one, and
 the conversion between OMPL states and numpy.
 
-    r3     RealVectorStateSpace(3), bounds inside the workspace cube [-1, 1]^3
-    se3    SE3StateSpace, its R^3 bounds inside the cube; a state is (x, y, z, qw, qx, qy, qz)
+    r3     RealVectorStateSpace(3), bounds inside [-1.1, 1.1]^3: the workspace cube [-1, 1]^3 and the
+           0.1 the project accepts states beyond it (``geometry.validate.WORKSPACE_TOL``; a learned
+           sample may leave the cube a little, and the dense check does not mind)
+    se3    SE3StateSpace, its R^3 bounds inside the same box; a state is (x, y, z, qw, qx, qy, qz)
     panda  RealVectorStateSpace(7), bounds inside the URDF's joint limits (needs the ``arm`` extra)
 
-A user's bounds may be tighter than the region the model was trained on (each state we return
-also satisfies the user's bounds), never wider: the model has not seen what lies outside.
+A user's bounds may be tighter than that box (each state we return also satisfies the user's
+bounds), never wider: the model has not seen what lies outside. ``ompl_space`` uses the box.
 """
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from ompl import base as ob
 
 from ..constants import WORKSPACE_HIGH, WORKSPACE_LOW
 from ..geometry.body import L_BODY_OFFSETS
-from ..planners.arm_expert import _read as read_joints
-from ..planners.arm_expert import _write as write_joints
+from ..geometry.validate import WORKSPACE_TOL
 from ..planners.ompl_se3 import _set_pose as write_pose
-from ..planners.ompl_se3 import _to_pose as read_pose
 
 BOUNDS_TOL = 1e-9        # bounds compared at this tolerance (they are typed in as decimals)
 OMPL_NAMES = {"r3": "RealVectorStateSpace(3)", "se3": "SE3StateSpace", "panda": "RealVectorStateSpace(7)"}
 
 
 def trained_bounds(space) -> tuple[np.ndarray, np.ndarray]:
-    """(low, high) of the box the model of ``space`` plans in: the workspace cube for the
-    position of r3 / se3, the joint limits for the arm."""
+    """(low, high) of the box the model of ``space`` plans in: the workspace cube and its
+    tolerance for the position of r3 / se3, the joint limits for the arm."""
     if space.name == "panda":
         from ..geometry.panda import panda
         return np.asarray(panda().lower, np.float64), np.asarray(panda().upper, np.float64)
-    return np.full(3, WORKSPACE_LOW), np.full(3, WORKSPACE_HIGH)
+    return np.full(3, WORKSPACE_LOW - WORKSPACE_TOL), np.full(3, WORKSPACE_HIGH + WORKSPACE_TOL)
 
 
 def _spec(space) -> str:
@@ -85,29 +87,42 @@ def check_ompl_space(space, ompl_state_space) -> None:
                          f"of coordinate {i} are [{low[i]:g}, {high[i]:g}], trained [{lo[i]:g}, {hi[i]:g}]")
 
 
+def _pose_values(s) -> list:
+    r = s.rotation()
+    return [s.getX(), s.getY(), s.getZ(), r.w, r.x, r.y, r.z]
+
+
+def values(space):
+    """state -> its numbers as a list of floats (x, y, z[, qw, qx, qy, qz] or the 7 joint angles):
+    the fast read, for the checkers OMPL calls on every state and motion."""
+    if space.name == "se3":
+        return _pose_values
+    if space.name == "panda":
+        return lambda s: [s[0], s[1], s[2], s[3], s[4], s[5], s[6]]
+    return lambda s: [s[0], s[1], s[2]]
+
+
 def reader(space):
     """state -> (dim,) float64 for our ``space``."""
-    if space.name == "se3":
-        return read_pose
-    if space.name == "panda":
-        return read_joints
-    return lambda s: np.array([s[0], s[1], s[2]], dtype=np.float64)
+    read = values(space)
+    return lambda s: np.array(read(s), dtype=np.float64)
 
 
 def writer(space):
     """(state, x (dim,)) -> None: x written into the OMPL state (a pose's quaternion normalised)."""
     if space.name == "se3":
         return write_pose
-    if space.name == "panda":
-        return write_joints
+    n = space.dim
 
     def write(s, x) -> None:
-        s[0], s[1], s[2] = float(x[0]), float(x[1]), float(x[2])
+        v = np.asarray(x, np.float64).tolist()
+        for i in range(n):
+            s[i] = v[i]
     return write
 
 
-def check_state(name: str, x: np.ndarray) -> np.ndarray:
-    """ValueError (one line) for a state with NaN or inf, else x."""
-    if not np.all(np.isfinite(x)):
-        raise ValueError(f"{name} state contains NaN or inf: {np.array2string(x, precision=4)}")
+def check_state(name: str, x):
+    """ValueError (one line) for a state (a list or an array of floats) with NaN or inf, else x."""
+    if not all(map(math.isfinite, x)):
+        raise ValueError(f"{name} state contains NaN or inf: {[float(v) for v in x]}")
     return x
