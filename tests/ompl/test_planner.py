@@ -173,3 +173,6 @@ def test_solves_again_and_clear_forgets_the_solution():
     assert data.numStartVertices() == 1 and data.numGoalVertices() == 1
     planner.clear()
     assert planner.solution is None
+    ss.setup()
+    planner.setup()                                  # OMPL's contract: set-up twice, then valid
+    planner.checkValidity()
