@@ -163,3 +163,15 @@ def test_rotation_by_90_degrees_about_an_axis_permutes_the_output_exactly():
     # and the scene is really turned by the helper (boxes included)
     moved = transform_scene(task["scene"], Q, torch.zeros(2, 3, dtype=torch.float64))
     assert torch.allclose(moved.box_rotations, Q[:, None] @ task["scene"].box_rotations)
+
+
+@pytest.mark.parametrize("local_geometry", [False, True])
+def test_the_residual_the_evaluation_reports_is_zero_for_it_and_not_for_the_plain_trunk(local_geometry):
+    """``evaluate``'s residual r under SE(3) (eval.residual, K = 9 random rigid motions), fp32: the
+    SO(3) backbone's is rounding, the plain world trunk's is not (the paper's world model: 0.088)."""
+    from lit_symplan.eval.residual import residual
+    task, _, _ = task_and_motion(5, torch.float32)
+    g = torch.Generator().manual_seed(0)
+    r_so3, r_plain = (residual(field(kind, local_geometry, torch.float32), task, K=9, action="se3",
+                               generator=g)["r"] for kind in ("so3", "plain"))
+    assert r_so3 < FP32_TOL and r_plain > PLAIN_BROKEN, (r_so3, r_plain)
