@@ -16,9 +16,16 @@ def blocks() -> list[str]:
     return [textwrap.dedent(b) for b in re.findall(r"```python\n(.*?)```", DOC.read_text(), re.S)]
 
 
-def run(code: str) -> subprocess.CompletedProcess:
+def _no_core_dump() -> None:
+    import resource
+    resource.setrlimit(resource.RLIMIT_CORE, (0, 0))
+
+
+def run(code: str, cwd=DOC.parents[1]) -> subprocess.CompletedProcess:
+    """``python -c code`` in cwd (the repository: the example names a shipped checkpoint by its
+    path), no core file left behind by a crash."""
     return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600,
-                          cwd=DOC.parents[1])
+                          cwd=cwd, preexec_fn=_no_core_dump)
 
 
 @pytest.mark.slow
@@ -28,14 +35,14 @@ def test_the_simple_setup_example_solves():
     assert out.stdout.strip().splitlines()[-1].startswith("Exact solution")
 
 
-def test_the_reproduction_crashes_and_the_workaround_does_not():
+def test_the_reproduction_crashes_and_the_workaround_does_not(tmp_path):
     repro = blocks()[1]
     assert "getStartState(0)" in repro
-    crashed = run(repro)
+    crashed = run(repro, tmp_path)
     assert crashed.returncode != 0
     fixed = repro.replace("s, g = pdef.getStartState(0), pdef.getGoal().getState()",
                           "pis = self.getPlannerInputStates(); pis.restart(); "
                           "s, g = pis.nextStart(), pis.nextGoal()")
     assert fixed != repro
-    ok = run(fixed)
+    ok = run(fixed, tmp_path)
     assert ok.returncode == 0, ok.stderr[-2000:]
