@@ -61,6 +61,12 @@ def paper_floors_table(runs) -> str:
     return markdown(head, rows) + "\n\n" + note
 
 
+#: rows beyond the paper's two-by-two, placed only when one of their cells ran (no paper numbers):
+#: the world frame with the symmetry by architecture (models/so3.py)
+BEYOND_TWO_BY_TWO = {"world_equivariant": {"label": "world frame + SO(3) backbone (beyond the paper)",
+                                           "cells": ("world_equivariant", "world_equivariant_local")}}
+
+
 def two_by_two_table(runs) -> str:
     g = group(runs)
     rows, stats = [], {}
@@ -70,6 +76,10 @@ def two_by_two_table(runs) -> str:
         gain = _diff(b, a)
         rows.append([p["label"], _ms(a), f"{p['global']:.2f}", _ms(b), f"{p['local']:.2f}", gain,
                      f"{p['adds']:+.1f}"])
+    for p in BEYOND_TWO_BY_TWO.values():
+        a, b = (cell_stat(g.get(c, [])) for c in p["cells"])
+        if a is not None or b is not None:
+            rows.append([p["label"], _ms(a), "-", _ms(b), "-", _diff(b, a), "-"])
     (wa, wb), (ra, rb) = stats["world"], stats["reduced"]
     rows.append(["*the frame contributes*", _diff(ra, wa), "+36.5", _diff(rb, wb), "+24.8", "", ""])
     head = ["", "global only (ours)", "paper", "+ local (ours)", "paper", "geometry adds (ours)", "paper"]
@@ -293,7 +303,7 @@ def _table_cells() -> dict:
     """The cells each table or figure draws, for its placement gate."""
     from .orderings import CLAIMS
     from .plots import MECHANISM_BASE, TEASER_CELLS
-    two = {c for p in paper.TWO_BY_TWO.values() for c in p["cells"]}
+    two = {c for p in (*paper.TWO_BY_TWO.values(), *BEYOND_TWO_BY_TWO.values()) for c in p["cells"]}
     return {"floors": set(paper.FLOOR_ORDER), "two_by_two": two,
             "replications": {c for p in paper.REPLICATIONS.values() for c in p["cells"]},
             "other": {"query_conditioned", "translation", "world_se3_aug", "world", "reduced",
