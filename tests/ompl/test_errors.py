@@ -122,8 +122,15 @@ def test_other_bad_arguments_are_one_line(scene):
     for args, kwargs, words in [((si, h, "scene"), {}, "scene must be a lit_symplan Scene"),
                                 ((si, object(), scene), {}, "expected a checkpoint path"),
                                 ((si, h, scene), {"sampels": 3}, "unknown settings ['sampels']"),
-                                ((si, h, scene), {"samples": 0}, "samples must be an integer >= 1"),
-                                ((si, "no/such.ckpt", scene), {}, "no/such.ckpt")]:
-        with pytest.raises((ValueError, FileNotFoundError)) as e:
+                                ((si, h, scene), {"samples": 0}, "samples must be an integer >= 1")]:
+        with pytest.raises(ValueError) as e:
             LearnedPlanner(*args, **kwargs)
         assert words in one_line(e), str(e.value)
+
+
+@pytest.mark.slow
+def test_a_missing_checkpoint_is_one_line(scene):
+    """(slow: loading a checkpoint imports lightning)"""
+    with pytest.raises((ValueError, FileNotFoundError)) as e:
+        LearnedPlanner(ob.SpaceInformation(ompl_space(Euclidean3())), "no/such.ckpt", scene)
+    assert "no/such.ckpt" in one_line(e)
