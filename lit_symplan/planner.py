@@ -35,7 +35,7 @@ from torch import nn
 from .constants import MAX_SAMPLES, MAX_STEPS, N_WAYPOINTS
 from .geometry.scene import SCENE_KEYS, Scene
 from .geometry.validate import check_bounded, check_count
-from .lightning.checkpoint import read_checkpoint
+from .lightning.checkpoint_file import read_checkpoint
 from .objectives.guidance import check_guidance
 from .objectives.prior import check_temperature
 from .precision import check_precision, network_autocast, resolve_precision
@@ -136,12 +136,14 @@ class Planner(nn.Module):
     @classmethod
     def from_checkpoint(cls, path: Union[str, Path], map_location="cpu",
                         precision: str = "auto", compile=None) -> "Planner":
-        """Rebuild from a Lightning checkpoint without unpickling any object (see module doc).
-        Eager unless ``compile`` (a checkpoint trained with ``compile`` loads eager too)."""
-        from .lightning.config import build_module
+        """Rebuild from a Lightning checkpoint without unpickling any object (see module doc) and
+        without importing Lightning (the field and objective are built from the stored config, not
+        the LightningModule). Eager unless ``compile`` (a checkpoint trained with ``compile`` loads
+        eager too)."""
         check_precision(precision)
-        module = load_checkpoint_module(path, map_location, build_module)
-        planner = cls.from_module(module, precision=precision, compile=compile)
+        planner = load_checkpoint_planner(cls, path, map_location, precision)
+        if compile is not None:          # after the weights: compiling wraps the trunk
+            planner.compile_mode = compile
         return planner.to(map_location) if isinstance(map_location, (str, torch.device)) else planner
 
     # ------------------------------------------------------------------ properties
@@ -325,10 +327,12 @@ def check_device(device) -> None:
         raise ValueError(f"device {str(device)!r}: MPS is not available on this machine")
 
 
-def load_checkpoint_module(path: Union[str, Path], map_location, build):
-    """Load a Lightning checkpoint with ``weights_only=True`` and rebuild its module with
-    ``build(config, origin=...)`` from the stored class_path config; ValueError naming the file
-    when it is unreadable, holds pickled objects, lacks a model config or does not match it."""
+def load_checkpoint_planner(cls, path: Union[str, Path], map_location, precision: str = "auto"):
+    """Load a Lightning checkpoint with ``weights_only=True``, build a ``cls`` (a Planner) from the
+    stored class_path config (``lightning.config.build_parts``) and load the weights into it (its
+    state dict is the LightningModule's: ``field.*``); ValueError naming the file when it is
+    unreadable, holds pickled objects, lacks a model config or does not match it."""
+    from .lightning.config import build_parts
     path = Path(path)
     check_device(map_location)
     ckpt = read_checkpoint(path, map_location)
@@ -339,10 +343,12 @@ def load_checkpoint_module(path: Union[str, Path], map_location, build):
     if missing:
         raise ValueError(f"checkpoint {path} stores no model config ({missing} missing from its "
                          f"hyper-parameters): train through the CLI or lightning.build_module")
-    module = build(config, origin=f"checkpoint {path}")
+    field, objective, defaults = build_parts(config, origin=f"checkpoint {path}")
+    planner = cls(field, objective, str(config.get("name", "planner")), precision=precision,
+                  planning_defaults=defaults)
     try:
-        module.load_state_dict(ckpt["state_dict"], strict=True)
+        planner.load_state_dict(ckpt["state_dict"], strict=True)
     except RuntimeError as exc:
         raise ValueError(f"checkpoint {path}: weights do not match its config "
                          f"({' '.join(str(exc).split())[:300]})") from None
-    return module
+    return planner

@@ -133,7 +133,7 @@ def _tags(items) -> dict:
 
 def _checkpoint_meta(path: str) -> dict:
     """Epoch / global step stored by Lightning, when present (best effort, weights_only)."""
-    from ..lightning.checkpoint import read_checkpoint
+    from ..lightning.checkpoint_file import read_checkpoint
     try:
         ck = read_checkpoint(path)
     except (OSError, ValueError):   # metadata is optional; from_checkpoint reports real errors

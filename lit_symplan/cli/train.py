@@ -34,8 +34,6 @@ import warnings
 from pathlib import Path
 from typing import Any
 
-from ..lightning.config import BASE_CONFIG, add_model_links
-
 SUBCOMMANDS = ("fit", "validate", "test")
 
 
@@ -62,6 +60,7 @@ def _build_cli_class():
         """LightningCLI with the project's links, forced checkpointing and W&B-offline default."""
 
         def add_arguments_to_parser(self, parser) -> None:
+            from ..lightning.config import add_model_links
             add_model_links(parser, "model")
             add_run_arguments(parser)              # --run.*: W&B name, group, tags, dashboard
             parser.link_arguments("seed_everything", "data.init_args.seed", compute_fn=_seed_to_int)
@@ -222,6 +221,61 @@ def headline(subcommand: str) -> dict:
             "description": DESCRIPTIONS[subcommand]}
 
 
+FULL_HELP = "--help-full"
+#: the options most runs set, as the short help lists them (each one is LightningCLI's: a test checks)
+SHORT_OPTIONS = (
+    ("-c, --config CONFIG", "a YAML file or a packaged preset name, read after configs/base.yaml; "
+                            "repeat it, later files override earlier ones"),
+    ("--print_config", "print the complete config these arguments give, and exit"),
+    ("--seed_everything SEED", "the run's seed (also the data's)"),
+    ("--ckpt_path PATH", "a checkpoint to resume (fit) or to evaluate (validate, test); "
+                         "`last`: the newest last.ckpt under the run's root"),
+    ("--trainer.max_epochs N", "Lightning's Trainer options, --trainer.KEY VALUE"),
+    ("--trainer.default_root_dir DIR", "where the run's checkpoints and logs go (default runs/)"),
+    ("--trainer.logger LOGGER", "W&B offline by default; CSVLogger or TensorBoardLogger"),
+    ("--model.name NAME", "the cell name in result tables; --model.KEY VALUE sets the PlannerModule"),
+    ("--model.lr LR", "AdamW's learning rate (also --model.warmup_steps, --model.ema_decay)"),
+    ("--model.precision PRECISION", "the network's precision: 32, bf16 or auto (bf16 where native)"),
+    ("--data.root DIR", "the expert shards (`generate` writes them); --data.KEY VALUE sets the data "
+                        "module, --data.help CLASS lists its options"),
+    ("--checkpoint.monitor KEY", "what ranks best-*.ckpt (val/loss); --checkpoint.KEY VALUE"),
+    ("--run.name NAME", "the W&B run's name (default <cell>-<scale>-s<seed>); --run.KEY VALUE"),
+)
+EXAMPLE = "python -m lit_symplan fit -c configs/cells/reduced_local.yaml -c configs/scale/cpu.yaml"
+
+
+def short_help(subcommand: str) -> str:
+    """``fit --help`` (and validate's, test's): the headline, the options most runs set and the
+    presets, without importing Lightning or building the CLI (``--help-full`` does: every option)."""
+    import textwrap
+
+    from ..presets import presets
+    h = headline(subcommand)
+    lines = [f"usage: {h['usage']}", "", h["description"], "",
+             f"The options most runs set. `{PROG} {subcommand} {FULL_HELP}` lists every option",
+             "(LightningCLI's listing, several hundred lines; it builds the whole CLI).", "", "options:"]
+    for flag, text in (("-h, --help", "this short help"), (FULL_HELP, "every option, then exit"),
+                       *SHORT_OPTIONS):
+        lines += textwrap.wrap(text, width=96, initial_indent=f"  {flag:<31} ", subsequent_indent=" " * 34)
+    groups: dict[str, list[str]] = {}
+    for name in presets():
+        folder, _, stem = name.rpartition("/")
+        groups.setdefault(folder, []).append(stem.rsplit(".", 1)[0])
+    lines += ["", f"presets (`{PROG} presets` lists their paths):"]
+    for folder in sorted(g for g in groups if g.count("/") >= 1 and "grids" not in g):
+        lines += textwrap.wrap(", ".join(groups[folder]), width=96, initial_indent=f"  {folder + '/':<21} ",
+                               subsequent_indent=" " * 24)
+    lines += ["", "example:", f"  {EXAMPLE}"]
+    return "\n".join(lines)
+
+
+def help_request(argv: list[str]) -> str:
+    """"short" for -h / --help (the short help), "full" for --help-full, else ""."""
+    if FULL_HELP in argv:
+        return "full"
+    return "short" if any(a in ("-h", "--help") for a in argv) else ""
+
+
 def make_cli(args: list[str], run: bool = True):
     """Build (and with run=True execute) the CLI on ``args`` = [subcommand, options...].
 
@@ -229,6 +283,7 @@ def make_cli(args: list[str], run: bool = True):
     """
     import lightning.pytorch as pl
 
+    from ..lightning.config import BASE_CONFIG
     from ..lightning.module import PlannerModule
     os.environ.setdefault("WANDB_MODE", "offline")
     defaults = [str(BASE_CONFIG)] if BASE_CONFIG.is_file() else []
@@ -331,6 +386,12 @@ def check_fit_argv(argv: list[str]) -> None:
 def main(argv: list[str], command: str = "fit") -> int:
     if command not in SUBCOMMANDS:
         raise ValueError(f"unknown training command {command!r} (one of {', '.join(SUBCOMMANDS)})")
+    wants = help_request(argv)
+    if wants == "short":
+        print(short_help(command))
+        return 0
+    if wants == "full":                          # LightningCLI's own --help
+        argv = ["--help" if a == FULL_HELP else a for a in argv]
     argv = resolve_config_args(list(argv))
     check_fit_argv(argv)
     from .parent_watch import watch_parent

@@ -67,7 +67,7 @@ def checkpoint_training(path) -> dict:
     """The training record of a checkpoint, read from the file (hyperparameters, the data
     module's state, the trainer's counters); ValueError if the file is not a checkpoint."""
     from ..data.manifest import sha256_file
-    from ..lightning.checkpoint import read_checkpoint
+    from ..lightning.checkpoint_file import read_checkpoint
     ck = read_checkpoint(path)
     hp = ck.get("hyper_parameters") or {}
     field = _init_args(hp.get("field"))

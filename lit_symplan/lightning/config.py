@@ -28,7 +28,6 @@ from jsonargparse import ArgumentParser, Namespace
 from ..class_paths import PACKAGE_PREFIXES, check_class_paths, check_yaml_file
 from ..constants import CONFIG_DIR
 from ..frames.base import Frame
-from .module import PlannerModule
 
 ALLOWED_CLASS_PREFIXES = PACKAGE_PREFIXES   # the classes a checkpoint may name (class_paths.py)
 BASE_CONFIG = CONFIG_DIR / "base.yaml"
@@ -90,6 +89,7 @@ def add_model_links(parser: ArgumentParser, prefix: str = "model") -> None:
 
 def model_parser(links: bool = True) -> ArgumentParser:
     """A parser for a ``model:`` section (PlannerModule init args)."""
+    from .module import PlannerModule  # Lightning: only when a LightningModule is built
     parser = ArgumentParser(exit_on_error=False)
     parser.add_class_arguments(PlannerModule, "model", fail_untyped=False)
     if links:
@@ -125,12 +125,42 @@ def build_module(config: dict, links: bool = True, origin: str = "model config")
     return module
 
 
+def build_parts(config: dict, origin: str = "model config") -> tuple:
+    """The field, objective and planning defaults of a ``model:`` dict (a checkpoint's stored
+    config), built without the LightningModule, so without importing Lightning: the same
+    allow-list (``check_model_config``), the same links and the same classes as ``build_module``
+    (whose module holds just these: the objective and augmentation have no weights), one-line
+    ValueErrors naming ``origin``. The other training arguments are not needed to sample."""
+    if not isinstance(config, dict):
+        raise ValueError(f"{origin} must be a mapping of PlannerModule arguments, got "
+                         f"{type(config).__name__}")
+    check_model_config(config, origin)
+    from ..models.field import VelocityField
+    from ..objectives.base import Objective
+    from .planning_defaults import planning_defaults
+    parser = ArgumentParser(exit_on_error=False)
+    parser.add_argument("--model.field", type=VelocityField)
+    parser.add_argument("--model.objective", type=Objective)
+    add_model_links(parser)
+    try:
+        cfg = parser.parse_object({"model": {k: config.get(k) for k in ("field", "objective")}})
+    except Exception as exc:   # jsonargparse reports argparse.ArgumentError / ValueError
+        raise ValueError(f"{origin} is invalid: {_first_line(exc)}") from None
+    try:
+        built = parser.instantiate(cfg).model
+        defaults = planning_defaults(config)
+    except Exception as exc:
+        raise ValueError(f"{origin} could not be built: {_first_line(exc)}") from None
+    return built.field, built.objective, defaults
+
+
 def config_parser() -> ArgumentParser:
     """The model view of a ``fit`` config file: base.yaml + ``--config`` files, links applied.
 
     Accepts the same YAML as the CLI (``trainer`` / ``data`` sections are carried as plain
     dicts and ignored), so ``Planner.from_config`` builds exactly the model ``fit`` would.
     """
+    from .module import PlannerModule
     defaults = [str(BASE_CONFIG)] if BASE_CONFIG.is_file() else []
     parser = ArgumentParser(exit_on_error=False, default_config_files=defaults)
     parser.add_argument("--config", action="config")

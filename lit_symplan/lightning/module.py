@@ -33,6 +33,7 @@ from lightning.pytorch.utilities import rank_zero_warn
 from ..models import VelocityField
 from ..objectives.base import Objective
 from ..precision import check_precision, native_bf16, network_autocast, resolve_precision
+from .planning_defaults import check_planning_hparams, planning_defaults
 
 RNG_KEY = "symplan_rng_state"
 
@@ -50,7 +51,7 @@ def is_plain(value: Any) -> bool:
 
 def load_field_weights(field: torch.nn.Module, path: str) -> None:
     """Copy a checkpoint's ``field.*`` weights into ``field`` (same architecture), one-line errors."""
-    from .checkpoint import read_checkpoint
+    from .checkpoint_file import read_checkpoint
     state = read_checkpoint(path)["state_dict"]
     sub = {k[len("field."):]: v for k, v in state.items() if k.startswith("field.")}
     try:
@@ -124,16 +125,7 @@ class PlannerModule(pl.LightningModule):
                  hybrid_temperature: Optional[float] = None, hybrid_polish: Optional[int] = None):
         super().__init__()
         check_precision(precision)
-        for key, value, least in (("hybrid_samples", hybrid_samples, 1), ("hybrid_steps", hybrid_steps, 1),
-                                  ("hybrid_polish", hybrid_polish, 0)):
-            if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < least):
-                raise ValueError(f"{key} must be an integer >= {least} or null, got {value!r}")
-        if hybrid_temperature is not None:
-            from ..objectives.prior import check_temperature
-            try:
-                check_temperature(hybrid_temperature)
-            except ValueError as e:
-                raise ValueError(f"hybrid_temperature: {e}") from None
+        check_planning_hparams(hybrid_samples, hybrid_steps, hybrid_temperature, hybrid_polish)
         if lr <= 0:
             raise ValueError(f"lr must be > 0, got {lr}")
         if weight_decay < 0:
@@ -177,8 +169,7 @@ class PlannerModule(pl.LightningModule):
     def planning_defaults(self) -> dict:
         """The hybrid settings this checkpoint records ({"samples", "steps", "temperature", "polish"},
         those set), for ``Planner.planning_defaults``."""
-        keys = {k: f"hybrid_{k}" for k in ("samples", "steps", "temperature", "polish")}
-        return {k: self.hparams[h] for k, h in keys.items() if self.hparams.get(h) is not None}
+        return planning_defaults(self.hparams)
 
     # ------------------------------------------------------------------ steps
     def forward(self, x_t, t, scene, start, goal):

@@ -195,16 +195,52 @@ def test_wrote_lines_go_to_stderr(name):
     assert stray_prints(path.read_text()) == []
 
 
+@pytest.mark.parametrize("flag", ["--help", "--help-full"])
 @pytest.mark.parametrize("sub", LIGHTNING)
-def test_lightning_help_starts_with_a_headline(sub, capsys, monkeypatch):
+def test_lightning_help_starts_with_a_headline(sub, flag, capsys, monkeypatch):
+    """--help: the headline and the options most runs set, under 100 lines; --help-full: the
+    headline and LightningCLI's full listing."""
     monkeypatch.setenv("COLUMNS", "100")                 # argparse wraps at the terminal's width
     monkeypatch.setenv("WANDB_MODE", "offline")          # make_cli would set it for the whole session
-    assert main([sub, "--help"]) == 0
+    assert main([sub, flag]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert lines[0].startswith(f"usage: {PROG} {sub} ") and len(lines[0]) < 100
     from lit_symplan.cli.train import DESCRIPTIONS
     assert lines[1:4] == ["", DESCRIPTIONS[sub], ""]       # one line saying what it does
-    assert any("--trainer.max_epochs" in line for line in lines)      # the full list follows
+    assert any("--trainer.max_epochs" in line for line in lines)
+    if flag == "--help":
+        assert len(lines) < 100 and max(map(len, lines)) <= 100 and any("--help-full" in x for x in lines)
+    else:
+        assert len(lines) > 300 and any("--trainer.accumulate_grad_batches" in x for x in lines)
+
+
+def test_short_help_names_only_options_the_full_listing_has(capsys, monkeypatch):
+    """Every option of the short help is one of LightningCLI's (the data module's own arguments are
+    its class's, listed by --data.help); a made-up option is caught (negative control)."""
+    import inspect
+
+    from lit_symplan.cli import train
+    from lit_symplan.data import ExpertDataModule
+    monkeypatch.setenv("COLUMNS", "100")
+    monkeypatch.setenv("WANDB_MODE", "offline")
+    assert main(["fit", "--help-full"]) == 0
+    full = capsys.readouterr().out
+
+    def missing(options):
+        out = []
+        for flags, _ in options:
+            for flag in (f.split()[0] for f in flags.split(", ")):
+                if flag.startswith("--data."):
+                    ok = flag[len("--data."):] in inspect.signature(ExpertDataModule).parameters
+                else:
+                    ok = re.search(rf"(^|\s){re.escape(flag)}[\s,]", full, re.M) is not None
+                if not ok:
+                    out.append(flag)
+        return out
+
+    assert missing(train.SHORT_OPTIONS) == []
+    assert missing([("--trainer.max_epoch N", ""), ("--data.rooot DIR", "")]) == ["--trainer.max_epoch",
+                                                                                 "--data.rooot"]
 
 
 # -- negative controls: the checkers flag what breaks a convention ------------------------------
