@@ -39,7 +39,7 @@ from .lightning.checkpoint_file import read_checkpoint
 from .objectives.guidance import check_guidance
 from .objectives.prior import check_temperature
 from .precision import check_precision, network_autocast, resolve_precision
-from .scene_memo import memoized_scene_encoding
+from .scene_memo import LastScene, memoized_scene_encoding
 
 
 def _as_tensor(x, dtype, device) -> torch.Tensor:
@@ -82,6 +82,7 @@ class Planner(nn.Module):
         # the checkpoint's planning defaults for a Hybrid on it: {"samples", "steps", "temperature", "polish"}
         self.planning_defaults = dict(planning_defaults or {})
         self.precision = precision
+        self._last_scene = LastScene()
         if compile is not None:          # None: the network stays as it is (e.g. a compiled fit's)
             self.compile_mode = compile
         self.eval()
@@ -154,23 +155,30 @@ class Planner(nn.Module):
 
     @property
     def device(self) -> torch.device:
-        p = next(self.field.parameters(), None)
-        return p.device if p is not None else torch.device("cpu")
+        return self._placement()[1]
 
     @property
     def dtype(self) -> torch.dtype:
+        return self._placement()[0]
+
+    def _placement(self) -> tuple[torch.dtype, torch.device]:
+        """(dtype, device) of the network's weights, read once (a sampling call asks a dozen times)."""
         p = next(self.field.parameters(), None)
-        return p.dtype if p is not None else torch.float32
+        return (p.dtype, p.device) if p is not None else (torch.float32, torch.device("cpu"))
 
     def _scene(self, scene: Scene) -> Scene:
+        """The scene validated and on the planner's dtype and device (the last numpy scene's
+        result again when this one is bit-identical: ``scene_memo.LastScene``)."""
         if not isinstance(scene, Scene):
             raise ValueError(f"scene must be a lit_symplan Scene, got {type(scene).__name__}")
-        scene.validate()
-        return scene.to_torch(dtype=self.dtype, device=self.device)
+        dtype, device = self._placement()
+        return self._last_scene.get(scene, (dtype, str(device)),
+                                    lambda: scene.validate().to_torch(dtype=dtype, device=device))
 
     def _query(self, start, goal, batched: bool):
-        s = _as_tensor(start, self.dtype, self.device)
-        g = _as_tensor(goal, self.dtype, self.device)
+        dtype, device = self._placement()
+        s = _as_tensor(start, dtype, device)
+        g = _as_tensor(goal, dtype, device)
         D = self.space.dim
         shape = (s.shape[0], D) if batched and s.dim() == 2 else (D,)
         if s.shape != shape or g.shape != s.shape:
@@ -235,8 +243,8 @@ class Planner(nn.Module):
         """``sample_batch`` on a scene already validated and on the planner's dtype and device."""
         num_samples = check_bounded("num_samples", num_samples, MAX_SAMPLES, "MAX_SAMPLES")
         max_rows = check_count("max_rows", max_rows)
-        resolved = resolve_precision(self.precision if precision is None else precision, self.device,
-                                     self.dtype)
+        dtype, device = self._placement()
+        resolved = resolve_precision(self.precision if precision is None else precision, device, dtype)
         if steps is not None:
             check_bounded("steps", steps, MAX_STEPS, "MAX_STEPS", minimum=0)
         out_dtype = _out_dtype(start)
@@ -250,13 +258,13 @@ class Planner(nn.Module):
             except ValueError as e:
                 raise ValueError(f"{e}; index = query, no sample can be free "
                                  "(check_endpoints=False samples anyway)") from None
-        rows = torch.arange(Q, device=self.device).repeat_interleave(num_samples)   # (Q*K,)
+        rows = torch.arange(Q, device=device).repeat_interleave(num_samples)   # (Q*K,)
         extra = {} if guidance is None else {"guidance": check_guidance(guidance)}
         if temperature != 1.0:           # 1 passes nothing, so objectives without the option still work
             extra["temperature"] = check_temperature(temperature)
 
         def field(*args):                # autocast around the network call only (precision.py)
-            with network_autocast(resolved, self.device):
+            with network_autocast(resolved, device):
                 return self.field(*args)
 
         chunks = []
@@ -266,8 +274,8 @@ class Planner(nn.Module):
                 chunks.append(self.objective.sample(field, gather_scene(sc, r), s[r], g[r], steps=steps,
                                                     generator=generator, space=self.space, **extra))
         x = self.space.projx(torch.cat(chunks).reshape(Q, num_samples, N_WAYPOINTS, -1).to(out_dtype))
-        s_out = _as_tensor(start, out_dtype, self.device)
-        g_out = _as_tensor(goal, out_dtype, self.device)
+        s_out = _as_tensor(start, out_dtype, device)
+        g_out = _as_tensor(goal, out_dtype, device)
         x[:, :, 0], x[:, :, -1] = s_out[:, None], g_out[:, None]
         return x
 

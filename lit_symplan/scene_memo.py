@@ -15,7 +15,9 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import weakref
 
+import numpy as np
 import torch
 
 from .geometry.scene import SCENE_KEYS, Scene
@@ -94,12 +96,25 @@ def _memoizing(module: torch.nn.Module) -> bool:
     return _class_memoizes(type(module))
 
 
+_HOLDERS: "weakref.WeakKeyDictionary[torch.nn.Module, dict]" = weakref.WeakKeyDictionary()
+
+
+def _holders(module: torch.nn.Module) -> dict:
+    """{name: submodule} of the submodules with a memoised method, found once per module (the
+    walk over every submodule cost more than a batch-1 network call's small ops). A submodule
+    swapped in later is not memoised, so it runs as written: slower, never different."""
+    found = _HOLDERS.get(module)
+    if found is None:
+        found = _HOLDERS[module] = {name: m for name, m in module.named_modules() if _memoizing(m)}
+    return found
+
+
 @contextlib.contextmanager
 def memoized_scene_encoding(module: torch.nn.Module):
     """Within the context, the scene-memoized methods of the submodules of ``module`` reuse their
     output for bit-identical inputs; yields {submodule name: {(method, autocast, *options): SceneMemo}}
     (for tests)."""
-    holders = {name: m for name, m in module.named_modules() if _memoizing(m)}
+    holders = _holders(module)
     saved = {name: getattr(m, "_scene_memos", None) for name, m in holders.items()}
     for m in holders.values():
         m._scene_memos = {}
@@ -108,3 +123,30 @@ def memoized_scene_encoding(module: torch.nn.Module):
     finally:
         for name, m in holders.items():
             m._scene_memos = saved[name]
+
+
+class LastScene:
+    """What was last computed from a scene (a planner's validated torch copy, a hybrid's stacked
+    scene), reused while the next call's scene is bit-identical: queries planned one after another
+    in one scene validate and convert it once. Only numpy scenes are kept: their arrays are
+    snapshot (copied), so a scene edited in place after a call is a different scene at the next."""
+
+    def __init__(self):
+        self.snapshot, self.key, self.value, self.hits = None, None, None, 0
+
+    def get(self, scene: Scene, key, compute):
+        """``compute()`` of ``scene``, or its last result for a bit-identical scene and an equal
+        ``key`` (what else the result depends on, e.g. the dtype and device)."""
+        if scene.is_torch:
+            return compute()
+        arrays = [getattr(scene, k) for k in (*SCENE_KEYS, "sphere_count", "box_count")]
+        if self.snapshot is not None and self.key == key and all(
+                (a is None) == (b is None) and (a is None or (np.shape(a) == b.shape and np.asarray(a).dtype
+                                                              == b.dtype and np.array_equal(a, b)))
+                for a, b in zip(arrays, self.snapshot)):
+            self.hits += 1
+            return self.value
+        value = compute()
+        self.snapshot = [None if a is None else np.array(a, copy=True) for a in arrays]
+        self.key, self.value = key, value
+        return value

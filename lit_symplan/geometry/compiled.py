@@ -193,15 +193,38 @@ def paths_min_sdf(paths, spacing, sc, sr, bc, bh, br):
     return out
 
 
+#: below this many paths (or sdf points, for the row kernels) a kernel runs on the calling thread:
+#: waking numba's thread pool costs more than the work, and on a loaded machine a woken worker
+#: that is not scheduled at once stalls the call (a batch-1 query checks one path at a time)
+SERIAL_PATHS = 4
+SERIAL_POINTS = 2048
+
+
 @nb.njit(parallel=True, **_JIT)
-def paths_min_sdf_multi(paths, env, spacing, sc, sr, bc, bh, br, ns, nbx):
-    """paths (B, N, 3) with env (B,) indexing stacked scenes (E, ...) -> (B,) min sdf."""
+def _paths_min_sdf_multi_parallel(paths, env, spacing, sc, sr, bc, bh, br, ns, nbx):
     B = paths.shape[0]
     out = np.empty(B)
     for b in nb.prange(B):
         e = env[b]
         out[b] = _path_min_sdf(paths[b], spacing, sc[e], sr[e], bc[e], bh[e], br[e], ns[e], nbx[e], -np.inf)
     return out
+
+
+@nb.njit(**_JIT)
+def _paths_min_sdf_multi_serial(paths, env, spacing, sc, sr, bc, bh, br, ns, nbx):
+    B = paths.shape[0]
+    out = np.empty(B)
+    for b in range(B):
+        e = env[b]
+        out[b] = _path_min_sdf(paths[b], spacing, sc[e], sr[e], bc[e], bh[e], br[e], ns[e], nbx[e], -np.inf)
+    return out
+
+
+def paths_min_sdf_multi(paths, env, spacing, sc, sr, bc, bh, br, ns, nbx):
+    """paths (B, N, 3) with env (B,) indexing stacked scenes (E, ...) -> (B,) min sdf (the same
+    numbers on the calling thread for a few paths, on numba's threads for more)."""
+    kernel = _paths_min_sdf_multi_serial if paths.shape[0] < SERIAL_PATHS else _paths_min_sdf_multi_parallel
+    return kernel(paths, env, spacing, sc, sr, bc, bh, br, ns, nbx)
 
 
 @nb.njit(**_JIT)
@@ -250,19 +273,40 @@ def clearance_multi(paths, env, scene: Scene, spacing: float = SPACING, rho: flo
     return np.minimum(c, MAX_CLEARANCE)
 
 
-@nb.njit(parallel=True, **_JIT)
-def sdf_grad_rows(P, sc, sr, bc, bh, br, ns, nbx):
-    """P (E, M, 3) with row e in scene e of stacked arrays (E, ...) -> sdf (E, M), grad (E, M, 3).
+@nb.njit(**_JIT)
+def _sdf_grad_row(P, e, sc, sr, bc, bh, br, ns, nbx, d, g):
+    for k in range(P.shape[1]):
+        d[e, k] = sdf_grad_point(P[e, k, 0], P[e, k, 1], P[e, k, 2], sc[e], sr[e], bc[e], bh[e], br[e],
+                                 ns[e], nbx[e], g[e, k])
+        if ns[e] + nbx[e] == 0:
+            g[e, k, 0] = 0.0
 
-    ``sdf_grad_point`` per point: the nearest primitive's closed-form gradient (0 in a row with
-    no obstacle, where the distance is +inf, as torch's ``sdf_and_grad``)."""
+
+@nb.njit(parallel=True, **_JIT)
+def _sdf_grad_rows_parallel(P, sc, sr, bc, bh, br, ns, nbx):
     E, M = P.shape[0], P.shape[1]
     d = np.empty((E, M))
     g = np.empty((E, M, 3))
     for e in nb.prange(E):
-        for k in range(M):
-            d[e, k] = sdf_grad_point(P[e, k, 0], P[e, k, 1], P[e, k, 2], sc[e], sr[e], bc[e], bh[e], br[e],
-                                     ns[e], nbx[e], g[e, k])
-            if ns[e] + nbx[e] == 0:
-                g[e, k, 0] = 0.0
+        _sdf_grad_row(P, e, sc, sr, bc, bh, br, ns, nbx, d, g)
     return d, g
+
+
+@nb.njit(**_JIT)
+def _sdf_grad_rows_serial(P, sc, sr, bc, bh, br, ns, nbx):
+    E, M = P.shape[0], P.shape[1]
+    d = np.empty((E, M))
+    g = np.empty((E, M, 3))
+    for e in range(E):
+        _sdf_grad_row(P, e, sc, sr, bc, bh, br, ns, nbx, d, g)
+    return d, g
+
+
+def sdf_grad_rows(P, sc, sr, bc, bh, br, ns, nbx):
+    """P (E, M, 3) with row e in scene e of stacked arrays (E, ...) -> sdf (E, M), grad (E, M, 3).
+
+    ``sdf_grad_point`` per point: the nearest primitive's closed-form gradient (0 in a row with
+    no obstacle, where the distance is +inf, as torch's ``sdf_and_grad``). A few points (a batch-1
+    query's waypoints) run on the calling thread, more on numba's threads: the same numbers."""
+    small = P.shape[0] * P.shape[1] < SERIAL_POINTS
+    return (_sdf_grad_rows_serial if small else _sdf_grad_rows_parallel)(P, sc, sr, bc, bh, br, ns, nbx)

@@ -26,13 +26,33 @@ def rows(y: torch.Tensor) -> torch.Tensor:
     return y.permute(0, 2, 3, 1).reshape(B, N, C)
 
 
+#: at most this many rows (B * N), ``conv_rows`` runs as one matrix product of the k shifted copies
+#: of the rows (im2col): oneDNN's convolution costs more per call than the work of a batch-1 query
+#: (one 64 x 64 block: 410 against 190 us of CPU on the AMD EPYC, BENCHMARKS.md), and more rows
+#: amortise it (its kernel wins at batch 50)
+IM2COL_ROWS = 1024
+
+
 def conv_rows(conv: nn.Conv1d, h: torch.Tensor) -> torch.Tensor:
     """``conv`` (a same-length dilated Conv1d) on rows h (B, N, C_in) -> (B, C_out, 1, N),
-    channels-last: the Conv1d's own weight as a 1 x k two-dimensional kernel."""
+    channels-last: the Conv1d's own weight as a 1 x k two-dimensional kernel, or for a few rows
+    the same sums as one matrix product (``IM2COL_ROWS``)."""
     if conv.groups != 1 or conv.stride != (1,) or conv.padding_mode != "zeros":
         raise ValueError(f"conv_rows takes a plain stride-1 zero-padded Conv1d, got {conv}")
+    if h.shape[0] * h.shape[1] <= IM2COL_ROWS:
+        return channels_last(im2col_rows(conv, h))
     return F.conv2d(channels_last(h), conv.weight.unsqueeze(2), conv.bias, padding=(0, conv.padding[0]),
                     dilation=(1, conv.dilation[0]))
+
+
+def im2col_rows(conv: nn.Conv1d, h: torch.Tensor) -> torch.Tensor:
+    """``conv`` on rows h (B, N, C_in) -> rows (B, N_out, C_out): the k dilated shifts of the
+    zero-padded rows side by side (B, N_out, k C_in), times the weight laid out to match."""
+    (k,), (d,), (p,) = conv.kernel_size, conv.dilation, conv.padding
+    n_out = h.shape[1] + 2 * p - d * (k - 1)
+    padded = F.pad(h, (0, 0, p, p))
+    shifted = torch.cat([padded[:, j * d:j * d + n_out] for j in range(k)], -1)
+    return F.linear(shifted, conv.weight.permute(0, 2, 1).reshape(conv.out_channels, -1), conv.bias)
 
 
 def group_norm_rows(norm: nn.GroupNorm, h: torch.Tensor) -> torch.Tensor:

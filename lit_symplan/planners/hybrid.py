@@ -39,6 +39,7 @@ roughness are of the space's path coordinates (a pose's reference point, an arm'
 """
 from __future__ import annotations
 
+import inspect
 import time
 
 import numpy as np
@@ -47,6 +48,7 @@ import torch
 from ..constants import N_WAYPOINTS, ROBOT_RADIUS
 from ..geometry.scene import Scene
 from ..geometry.spaces import Euclidean3
+from ..scene_memo import LastScene
 from .base import PlanResult
 from .chomp import CHOMP
 from .common import as_arrays, check_rng, pin_endpoints, straight_line
@@ -109,6 +111,9 @@ class Hybrid:
             from ..objectives.guidance import check_guidance
             check_guidance(guidance)
         self.sampler = sampler
+        # a sampler that checks the endpoints itself (Planner) is told not to: _query does
+        self._ends_checked_twice = "check_endpoints" in inspect.signature(sampler.sample).parameters
+        self._stacked, self._arrays = LastScene(), LastScene()     # a scene's forms, once per scene
         self.space = getattr(sampler, "space", None) or Euclidean3()
         self.points = self.space == Euclidean3()
         if repair is not None and not self.points:
@@ -177,6 +182,8 @@ class Hybrid:
     def _learned(self, scene, start, goal, rng) -> np.ndarray:
         gen = torch.Generator().manual_seed(int(rng.integers(0, 2**63 - 1)))
         kw = self._sampling_options()
+        if self._ends_checked_twice:
+            kw["check_endpoints"] = False        # _query has checked them, densely
         x = self.sampler.sample(scene, start, goal, num_samples=self.samples, steps=self.steps,
                                 generator=gen, **kw)
         x = np.asarray(torch.as_tensor(x).detach().cpu().double().numpy())
@@ -194,8 +201,8 @@ class Hybrid:
 
     def _clearance(self, paths: np.ndarray, scene: Scene) -> np.ndarray:
         """The space's dense check of paths (B, N, D) in one scene -> (B,)."""
-        return self.space.clearance(paths, np.zeros(len(paths), np.int64), Scene.stack([scene.to_numpy()]),
-                                    rho=self.rho)
+        stacked = self._stacked.get(scene, None, lambda: Scene.stack([scene.to_numpy()]))  # once a scene
+        return self.space.clearance(paths, np.zeros(len(paths), np.int64), stacked, rho=self.rho)
 
     def _query(self, scene, start, goal):
         """-> (start, goal) float64 (D,), the scene's arrays for the point-mass stages (else the
@@ -212,7 +219,8 @@ class Hybrid:
             raise ValueError(f"expected a Scene, got {type(scene).__name__}")
         c = self._clearance(np.stack(ends)[:, None], scene)             # one-waypoint paths
         why = "start in collision" if c[0] < 0 else "goal in collision" if c[1] < 0 else ""
-        return ends[0], ends[1], as_arrays(scene) if self.points else scene, why
+        arr = self._arrays.get(scene, None, lambda: as_arrays(scene)) if self.points else scene
+        return ends[0], ends[1], arr, why
 
     def warm_up(self, scene: Scene, start, goal, rng: np.random.Generator) -> None:
         """Run every stage once on this query (sampling, a CHOMP repair from the straight line,

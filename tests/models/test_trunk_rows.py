@@ -28,8 +28,12 @@ def _grads(out, inputs):
     return torch.autograd.grad(out.square().sum(), inputs)
 
 
+@pytest.mark.parametrize("path", ["im2col", "oneDNN"])
 @pytest.mark.parametrize("dilation", [1, 2, 16])
-def test_conv_rows_equals_conv1d_values_and_gradients(dilation):
+def test_conv_rows_equals_conv1d_values_and_gradients(dilation, path, monkeypatch):
+    """Both ways conv_rows runs (im2col for a few rows, oneDNN's kernel for many) are the Conv1d."""
+    import lit_symplan.models.rows as rows_module
+    monkeypatch.setattr(rows_module, "IM2COL_ROWS", 10 ** 6 if path == "im2col" else 0)
     torch.manual_seed(dilation)
     conv = nn.Conv1d(8, 6, 3, dilation=dilation, padding=dilation)
     h = torch.randn(3, 64, 8, requires_grad=True)                 # rows (B, N, C)

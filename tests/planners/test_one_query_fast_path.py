@@ -1,0 +1,99 @@
+"""The batch-1 fast path plans the same paths as the code it replaced.
+
+What changed for one query at a time: a few paths or sdf points are checked on the calling
+thread (``geometry.compiled``'s serial twins of the parallel kernels), the trunk's dilated
+convolutions of a few rows are one matrix product (``models.rows.IM2COL_ROWS``), the hybrid no
+longer has its sampler check the endpoints again (its own dense check has), and ``Planner`` and
+the hybrid convert a scene once while the next query's scene is bit-identical
+(``scene_memo.LastScene``).
+The reference is the previous behaviour, switched back on in the same process."""
+import numpy as np
+import pytest
+import torch
+
+import lit_symplan.models.rows as rows_module
+from lit_symplan.benchmark import heldout_problems, make_scene, make_scenes
+from lit_symplan.geometry import compiled
+from lit_symplan.geometry.compiled import batched_scene_arrays
+from lit_symplan.presets import shipped_checkpoint
+
+
+def _paths(rng, B):
+    return rng.uniform(-0.95, 0.95, size=(B, 64, 3))
+
+
+@pytest.mark.parametrize("B", [1, 2, 3, 5, 9])
+def test_serial_and_parallel_kernels_agree_bit_for_bit(B):
+    rng = np.random.default_rng(B)
+    scenes = make_scenes([250, 251, 252])
+    arrs = batched_scene_arrays(scenes)
+    P = _paths(rng, B)
+    env = rng.integers(0, 3, size=B).astype(np.int64)
+    a = compiled._paths_min_sdf_multi_serial(P, env, 0.01, *arrs)
+    b = compiled._paths_min_sdf_multi_parallel(P, env, 0.01, *arrs)
+    assert np.array_equal(a, b) and np.array_equal(compiled.paths_min_sdf_multi(P, env, 0.01, *arrs), b)
+    rows = np.ascontiguousarray(P[:3, :7])                     # up to 3 rows of 7 points, one scene each
+    sub = tuple(x[:rows.shape[0]] for x in arrs)
+    d1, g1 = compiled._sdf_grad_rows_serial(rows, *sub)
+    d2, g2 = compiled._sdf_grad_rows_parallel(rows, *sub)
+    assert np.array_equal(d1, d2) and np.array_equal(g1, g2)
+    # negative control: the comparison sees a path moved by a millimetre
+    moved = P.copy()
+    moved[0] += 1e-3
+    assert not np.array_equal(compiled._paths_min_sdf_multi_serial(moved, env, 0.01, *arrs), b)
+
+
+class _AsBefore:
+    """The planner as the hybrid called it before: endpoints checked by the sampler too, and the
+    scene validated and converted at every call."""
+
+    def __init__(self, planner):
+        self.planner = planner
+        self.space, self.planning_defaults = planner.space, planner.planning_defaults
+        self.objective = planner.objective
+
+    def sample(self, scene, start, goal, num_samples, steps, generator=None, **kw):
+        from lit_symplan.scene_memo import LastScene
+        self.planner._last_scene = LastScene()
+        return self.planner.sample(scene, start, goal, num_samples=num_samples, steps=steps,
+                                   generator=generator, **kw)
+
+
+@pytest.mark.slow
+def test_the_hybrid_plans_the_same_paths_as_before(monkeypatch):
+    from lit_symplan import Planner
+    from lit_symplan.planners.hybrid import Hybrid
+    planner = Planner.from_checkpoint(shipped_checkpoint("fast_cpu"))
+    fast, before = Hybrid(planner), Hybrid(_AsBefore(planner))
+    assert fast._ends_checked_twice and not before._ends_checked_twice
+    problems = heldout_problems(envs=[250, 251, 252], pairs=4)
+    scenes = {e: make_scene(e) for e in (250, 251, 252)}
+    got = []
+    for q, p in enumerate(problems):
+        got.append(fast.plan(scenes[p.env_index], p.start, p.goal, np.random.default_rng([0, q])))
+    assert planner._last_scene.hits == len(problems) - 3          # one validation per scene
+    monkeypatch.setattr(compiled, "SERIAL_PATHS", 0)               # every check on numba's threads
+    monkeypatch.setattr(compiled, "SERIAL_POINTS", 0)
+    monkeypatch.setattr(rows_module, "IM2COL_ROWS", 0)             # every dilated conv on oneDNN's kernel
+    stages = set()
+    for q, p in enumerate(problems):
+        ref = before.plan(scenes[p.env_index], p.start, p.goal, np.random.default_rng([0, q]))
+        assert got[q].info["stage"] == ref.info["stage"]
+        np.testing.assert_allclose(got[q].path, ref.path, rtol=0, atol=1e-5)
+        stages.add(ref.info["stage"])
+    assert len(stages) >= 2                       # the learned stage and a repair or fallback were seen
+
+
+def test_a_scene_edited_in_place_is_validated_again():
+    from lit_symplan import Planner
+    planner = Planner.from_checkpoint(shipped_checkpoint("fast_cpu"))
+    p = heldout_problems(envs=[250], pairs=1)[0]
+    scene = make_scene(250)
+    kw = dict(num_samples=1, steps=1, check_endpoints=False)
+    a = planner.sample(scene, p.start, p.goal, generator=torch.Generator().manual_seed(0), **kw)
+    b = planner.sample(scene, p.start, p.goal, generator=torch.Generator().manual_seed(0), **kw)
+    assert planner._last_scene.hits == 1 and torch.equal(a, b)
+    scene.sphere_radii[0] = np.nan                # in place: the memo must not hand back the old scene
+    with pytest.raises(ValueError, match="sphere_radii"):
+        planner.sample(scene, p.start, p.goal, generator=torch.Generator().manual_seed(0), **kw)
+    assert planner._last_scene.hits == 1
