@@ -6,6 +6,9 @@ matmul rate.
     OMP_NUM_THREADS=1 python benchmarks/one_query_stages.py --ckpt checkpoints/fast_cpu.ckpt \\
         --envs 250-299 --pairs 2 --repeats 3 [--json out.json]
 
+(the ``lit_symplan`` imported is the installed one, or the checkout first on ``PYTHONPATH``: the
+script times whichever code it finds, so one copy of it times two checkouts).
+
 Each stage is timed exclusively (a stage's time excludes the stages called inside it) by
 wrapping the functions that do it on the planners' own objects, so the planners run their
 normal code. A query's "total" is ``plan``'s own clock (``PlanResult.seconds``'s span); the
@@ -40,13 +43,10 @@ import numpy as np
 import torch
 from torch.utils.flop_counter import FlopCounterMode
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from lit_symplan.benchmark.problems import parse_env_range  # noqa: E402
-from lit_symplan.eval.protocol import device_name, problem_set, warm_up_planner  # noqa: E402
-from lit_symplan.planners.experts import expert_for  # noqa: E402
-from lit_symplan.planners.hybrid import Hybrid  # noqa: E402
+from lit_symplan.benchmark.problems import parse_env_range
+from lit_symplan.eval.protocol import device_name, problem_set, warm_up_planner
+from lit_symplan.planners.experts import expert_for
+from lit_symplan.planners.hybrid import Hybrid
 
 
 class StageClock:
