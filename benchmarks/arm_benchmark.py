@@ -4,7 +4,11 @@
 
 The expert visits the problems pair by pair across the environments (pair 0 of every
 environment, then pair 1, ...), so a run stopped early has measured an even sample; each result
-is appended to DIR/arm_expert.jsonl as it comes. At the end it writes DIR/arm_benchmark.json
+is appended to DIR/arm_expert.jsonl as it comes (with its path), and rerunning the same command
+resumes: the problems already in that file are not planned again (each problem has its own seeded
+rng, so a resumed run ends as an uninterrupted one, the expert's wall-clock safety net aside; the
+file's first line names the problems hash and the budget, and a different one is refused). At the
+end it writes DIR/arm_benchmark.json
 (summary) and DIR/arm_expert_paths.npz (the expert's paths, for ``benchmarks/arm_judge.py``)
 and prints the summary. Progress on stderr.
 """
@@ -44,24 +48,48 @@ def main(argv=None):
     straight = arm.clearance(S[:, None] + tau * (G - S)[:, None], env, stacked) >= 0
     print(f"straight free {straight.mean():.4f} of {len(probs)}", file=sys.stderr, flush=True)
     os.makedirs(a.out, exist_ok=True)
-    log = open(os.path.join(a.out, "arm_expert.jsonl"), "w")
+    head = {"problems_hash": problems_hash(probs), "max_iterations": a.max_iterations, "timeout": a.timeout}
+    done = {}
+    log_path = os.path.join(a.out, "arm_expert.jsonl")
+    if os.path.exists(log_path):
+        with open(log_path) as f:
+            lines = f.read().splitlines()
+        if not lines or json.loads(lines[0]) != head:
+            raise SystemExit(f"error: {log_path} is of another run (its first line is not {head})")
+        for line in lines[1:]:
+            try:
+                r = json.loads(line)
+            except json.JSONDecodeError:          # a line cut by a kill: planned again
+                continue
+            done[(r["env"], r["pair"])] = r
+        print(f"resuming: {len(done)} of {len(probs)} done", file=sys.stderr, flush=True)
+    with open(log_path + ".tmp", "w") as f:      # rewritten whole (drops a cut last line), then appended
+        f.write(json.dumps(head) + "\n")
+        for r in done.values():
+            f.write(json.dumps(r) + "\n")
+    os.replace(log_path + ".tmp", log_path)
+    log = open(log_path, "a")
     expert = expert_for(arm, max_iterations=a.max_iterations, timeout=a.timeout)
     ok, secs, reasons, paths = [], [], [], np.full((len(probs), N_WAYPOINTS, 7), np.nan)
     order = sorted(range(len(probs)), key=lambda i: (probs[i].pair_index, probs[i].env_index))
     for n, i in enumerate(order):
         p = probs[i]
-        rng = np.random.default_rng([p.env_index, p.pair_index])
-        r = expert.plan(scenes[p.env_index], p.start, p.goal, rng)
-        ok.append(bool(r.success))
-        secs.append(r.seconds)
-        if r.path is not None:
-            paths[i] = r.path
-        if not r.success:
-            reasons.append(f"env {p.env_index} pair {p.pair_index}: {r.reason}")
-        log.write(json.dumps({"env": p.env_index, "pair": p.pair_index, "success": ok[-1],
-                              "seconds": round(r.seconds, 3), "reason": r.reason}) + "\n")
-        log.flush()
-        print(f"{n + 1}/{len(probs)} ok={np.mean(ok):.3f} {r.seconds:.1f}s", file=sys.stderr, flush=True)
+        r = done.get((p.env_index, p.pair_index))
+        if r is None:
+            rng = np.random.default_rng([p.env_index, p.pair_index])
+            res = expert.plan(scenes[p.env_index], p.start, p.goal, rng)
+            r = {"env": p.env_index, "pair": p.pair_index, "success": bool(res.success),
+                 "seconds": round(res.seconds, 3), "reason": res.reason,
+                 "path": None if res.path is None else np.asarray(res.path).tolist()}
+            log.write(json.dumps(r) + "\n")
+            log.flush()
+        ok.append(bool(r["success"]))
+        secs.append(r["seconds"])
+        if r["path"] is not None:
+            paths[i] = np.asarray(r["path"])
+        if not r["success"]:
+            reasons.append(f"env {p.env_index} pair {p.pair_index}: {r['reason']}")
+        print(f"{n + 1}/{len(probs)} ok={np.mean(ok):.3f} {r['seconds']:.1f}s", file=sys.stderr, flush=True)
     ok = np.array(ok)[np.argsort(order)]
     secs = np.array(secs)[np.argsort(order)]
     recheck = arm.clearance(np.nan_to_num(paths), env, stacked) >= 0

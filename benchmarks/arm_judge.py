@@ -86,6 +86,32 @@ def configurations(n, arm, probs):
     return out
 
 
+def pair_grid(n6=150, n7=120):
+    """Link 5 against the wrist on a (q6, q7) grid of the limits (the pair's relative pose depends
+    on nothing else): where the judge's meshes touch, where the pair-only spheres do."""
+    from lit_symplan.geometry.panda_spheres import panda_spheres
+    from lit_symplan.geometry.scene import Scene
+    m, S = panda(), panda_spheres()
+    Q = np.zeros((n6, n7, 7))
+    Q[..., 5] = np.linspace(m.lower[5], m.upper[5], n6)[:, None]
+    Q[..., 6] = np.linspace(m.lower[6], m.upper[6], n7)[None]
+    Q[..., 3] = -1.5
+    Q = Q.reshape(-1, 7)
+    T = m.fk(Q)[:, S.frame]
+    c = np.einsum("bsij,sj->bsi", T[..., :3, :3], S.centre) + T[..., :3, 3]
+    pairs = S.self_pairs[S.pair_only[S.self_pairs].any(axis=1)]
+    a, b = pairs[:, 0], pairs[:, 1]
+    ours = (np.linalg.norm(c[:, a] - c[:, b], axis=-1) - S.radius[a] - S.radius[b]).min(axis=1) < 0
+    empty = Scene(np.full((1, 3), 50.0), np.array([0.1]), np.zeros((0, 3)), np.zeros((0, 3)),
+                  np.zeros((0, 3, 3)))
+    with PandaMeshJudge(empty) as J:
+        link5 = J.joints[4]
+        J.self_pairs = [(x, y) for x, y in J.self_pairs if link5 in (x, y) and max(x, y) > J.joints[6] - 1]
+        touch = np.array([J.self_contact(q) < 0 for q in Q])
+    return {"grid": [n6, n7], "judge_pairs": J.self_pairs, "judge_touch": float(touch.mean()),
+            "spheres_touch": float(ours.mean()), "judge_touch_spheres_free": int((touch & ~ours).sum())}
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", required=True)
@@ -103,7 +129,10 @@ def main(argv=None):
         b = np.clip(p.start + rng.normal(scale=0.5, size=7), m.lower, m.upper)
         paths.append(p.start + tau * (b - p.start))
         envs.append(p.env_index)
-    out = {"configurations": configurations(a.configs, arm, probs)} if a.configs else {}
+    out = {"link5_wrist_grid": pair_grid()}
+    print(json.dumps(out), file=sys.stderr, flush=True)
+    if a.configs:
+        out["configurations"] = configurations(a.configs, arm, probs)
     out["random"] = judge(paths, envs, arm)
     if a.expert:
         d = np.load(a.expert)
