@@ -93,8 +93,7 @@ class ArmExpert:
     the ends' own clearance when they are closer); min_step of the continuous edge check;
     shortcut_rounds of OMPL's partial shortcutting (``ompl_rrt.simplify``); attempts: RRT-Connect
     solves from fresh trees before giving up (``common.rrt_waypoints``; 1, the setting of every arm
-    number in RESULTS.md; on two of the held-out problems 200,000 iterations leave unsolved, 4 attempts
-    of 30,000 solved neither: docs/arm.md).
+    number in RESULTS.md; what more iterations and restarts do on the problems it leaves: docs/arm.md).
     """
 
     name = "arm_expert"
