@@ -21,7 +21,6 @@ import argparse
 import sys
 from pathlib import Path
 
-from ..data.shards import atomic_write_text
 from .main import OUTPUT_ROOT
 from .planning_options import (
     DOMAINS,
@@ -183,6 +182,7 @@ def run(args) -> tuple[list[dict], Path]:
             write_run(out / n, d, m, queries=records[n])
         rows = comparison_rows(records)
         table = comparison_markdown(rows)
+        from ..data.shards import atomic_write_text  # torch (via Scene): not at --help
         atomic_write_text(out / "table.md", table + "\n")
         return rows, out
 

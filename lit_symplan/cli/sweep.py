@@ -46,7 +46,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..class_paths import check_yaml_file
-from ..data.shards import atomic_write_json
 
 GRID_KEYS = {"name", "out", "scale", "cells", "seeds", "fit_args", "evaluate", "threads_per_run", "vary",
              "extra_evaluations", "checkpoint", "cell_args"}
@@ -273,6 +272,7 @@ def _execute(run: Run) -> dict:
         if rc != 0:
             return {"cell": run.cell, "seed": run.seed,
                     "status": f"fit failed (rc={rc}, see {run.run_dir / 'fit.log'})"}
+        from ..data.shards import atomic_write_json  # torch (via Scene): not at --help
         atomic_write_json(run.run_dir / "fit.done", {"seconds": time.time() - t0})
     ckpt = find_checkpoint(run.run_dir, run.checkpoint)
     for name, cmd in run.evals.items():
@@ -358,6 +358,7 @@ def _sweep(args, grids, plans, runs, tqdm) -> int:
         summary = summary_path(grid)
         summary.parent.mkdir(parents=True, exist_ok=True)
         mine = [by_dir[r.run_dir] for r in plan if r.run_dir in by_dir]
+        from ..data.shards import atomic_write_json
         atomic_write_json(summary, {"grid": grid, "results": mine}, sort_keys=False, default=str)
         print(f"wrote {summary}; collect with: python -m lit_symplan report {grid['out']}/*/seed*/eval",
               file=sys.stderr)

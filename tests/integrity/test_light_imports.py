@@ -1,7 +1,7 @@
 """Start-up stays light: ``from lit_symplan import Planner`` and ``Planner.from_checkpoint`` import
-no Lightning, ``fit --help`` imports neither Lightning nor torch, and the checkpoint rebuilt
-without the LightningModule is the one ``build_module`` rebuilds (the same weights, settings and
-samples)."""
+no Lightning, ``fit --help`` (and ``sweep --help``) imports neither Lightning nor torch, and the
+checkpoint rebuilt without the LightningModule is the one ``build_module`` rebuilds (the same
+weights, settings and samples)."""
 import json
 import subprocess
 import sys
@@ -45,13 +45,16 @@ out["control"] = loaded({LIGHTNING!r})
     assert "lightning.pytorch.trainer.trainer" in out["control"]
 
 
-@pytest.mark.parametrize("command", ["fit", "validate", "test"])
+@pytest.mark.parametrize("command", ["fit", "validate", "test", "sweep"])
 def test_short_help_imports_neither_lightning_nor_torch(command):
     out = _probe(f"""
 import contextlib, io
 from lit_symplan.cli.main import main
 with contextlib.redirect_stdout(io.StringIO()) as text:
-    out["rc"] = main([{command!r}, "--help"])
+    try:
+        out["rc"] = main([{command!r}, "--help"])
+    except SystemExit as e:                      # argparse's --help
+        out["rc"] = e.code
 out["lines"] = len(text.getvalue().splitlines())
 out["loaded"] = loaded({LIGHTNING + ("torch",)!r})
 """)
