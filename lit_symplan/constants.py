@@ -17,6 +17,7 @@ HELDOUT_PAIRS = 10        # start-goal pairs per held-out environment (500 probl
 MAX_SAMPLES = 10_000      # samples per query (num_samples, --samples, --hybrid-samples)
 MAX_STEPS = 10_000        # integration / denoising steps per sample (--steps, objective steps)
 MAX_EPOCHS = 100_000      # --trainer.max_epochs (the paper's longest run is 300)
+MAX_PAIRS = 10_000        # start-goal pairs per environment (--pairs; the protocol's is 10)
 # clearances are reported up to the workspace's diagonal: a path in a scene without obstacles
 # (sdf = +inf) reads this finite value, which no path among obstacles in the cube can exceed
 MAX_CLEARANCE = (WORKSPACE_HIGH - WORKSPACE_LOW) * 3 ** 0.5

@@ -11,6 +11,7 @@ def fake_run(base, out, cell: str, free: float, *, kind: str = "learned", sample
     """An `evaluate --out` directory for ``cell`` on ``base``'s problems (a run directory written by
     evaluate), with ``free`` percent of its samples free and a consistent provenance (a training
     record with no checkpoint on disk), as a trained cell's evaluation would write it."""
+    import hashlib
     import json
     from pathlib import Path
 
@@ -23,17 +24,17 @@ def fake_run(base, out, cell: str, free: float, *, kind: str = "learned", sample
     cfg = {**base_m["config"], **(config or {})}
     Q = d["free"].shape[0]
     K = samples if kind == "learned" else 1
-    d["samples"] = np.repeat(d["samples"][:, :1], K, 1).astype(np.float32)
     n = int(round(free / 100 * Q * K))
-    clr = np.full(Q * K, -0.01)
-    clr[:n] = 0.01
-    d.update(clearance=clr.reshape(Q, K), solved=np.ones((Q, K), bool), free=clr.reshape(Q, K) >= 0,
+    paths, clr = free_and_colliding_paths(d, n, K)
+    d.update(samples=paths, clearance=clr, free=clr >= 0, solved=np.ones((Q, K), bool),
              seconds=np.full(Q, 0.05), planner_name=cell, kind=kind)
     E = len(d["env_index"])
     problems = problems_kind(cfg)
     st = steps if kind == "learned" else None
     training = None if kind != "learned" else {
-        "ckpt": f"/nonexistent/{cell}-s{seed}.ckpt", "ckpt_sha256": "0" * 64, "cell": cell,
+        "ckpt": f"/nonexistent/{cell}-s{seed}.ckpt",
+        "ckpt_sha256": hashlib.sha256(f"{cell}-{seed}-{train_envs}-{epochs}".encode()).hexdigest(),
+        "cell": cell,
         "train_envs": train_envs, "epochs": epochs, "steps": 100 * epochs, "seed": seed}
     d["provenance"] = {
         "schema": 1, "planner": {"name": cell, "kind": kind, "cell": cell,
@@ -41,6 +42,7 @@ def fake_run(base, out, cell: str, free: float, *, kind: str = "learned", sample
         "training": training,
         "protocol": {"problems": problems, "full": is_full(problems, Q, E, kind, K, st), "queries": Q,
                      "environments": E, "envs": env_span(d["env_index"]), "samples": K, "steps": st,
+                     "pairs": cfg.get("pairs"),
                      "seed": 0, "clutter": cfg.get("clutter")},
         "code": {"version": "test", "commit": None}}
     out = Path(out)
@@ -50,6 +52,84 @@ def fake_run(base, out, cell: str, free: float, *, kind: str = "learned", sample
          "provenance": d["provenance"], **extra, "results_sha256": sha256_file(out / "results.npz")}
     (out / "metrics.json").write_text(json.dumps(m))
     return str(out)
+
+
+def _clearance(d, paths):
+    from lit_symplan.constants import ROBOT_RADIUS, SPACING
+    from lit_symplan.eval.results import results_scene, results_space
+    P = np.asarray(paths, np.float64)
+    Q, K = P.shape[:2]
+    env = np.repeat(np.asarray(d["query_env"]), K)
+    return results_space(d).clearance(P.reshape(Q * K, *P.shape[2:]), env, results_scene(d),
+                                      spacing=SPACING, rho=ROBOT_RADIUS)
+
+
+def _legs(space, points, n):
+    """A path of n waypoints through the given states (each (Q, D)), leg by leg along geodesics."""
+    legs = len(points) - 1
+    sizes = [n // legs + (1 if i < n % legs else 0) for i in range(legs)]
+    out = []
+    for i, (a, b) in enumerate(zip(points[:-1], points[1:])):
+        m = sizes[i] + (1 if i else 0)
+        seg = space.geodesic(torch.as_tensor(a), torch.as_tensor(b), m).numpy()
+        out.append(seg if not i else seg[:, 1:])
+    return np.concatenate(out, 1)
+
+
+def free_and_colliding_paths(d, n: int, K: int):
+    """(Q, K, 64, D) paths between each query's endpoints, the first ``n`` samples (in query order)
+    free under the dense check and the others colliding: a free path goes out of the cube along
+    one of 26 directions, across outside it and back in to the goal (the first direction whose
+    path is free), a colliding one through the centre of an obstacle of its scene."""
+    import itertools
+
+    from lit_symplan.constants import N_WAYPOINTS
+    from lit_symplan.eval.results import results_scene, results_space
+    space, scene = results_space(d), results_scene(d)
+    start, goal = (np.asarray(d[k], np.float64) for k in ("start", "goal"))
+    Q, D = start.shape
+    qe = np.asarray(d["query_env"])
+
+    def at(x, pos):
+        y = x.copy()
+        y[:, :3] = pos
+        return y
+
+    hit = np.stack([scene.sphere_centers[e][0] if scene.sphere_count[e] else scene.box_centers[e][0]
+                    for e in qe])
+    colliding = _legs(space, [start, at(start, hit), goal], N_WAYPOINTS)
+    free = np.full((Q, N_WAYPOINTS, D), np.nan, np.float32)
+    todo = np.arange(Q)
+    dirs = [np.array(v, float) for v in itertools.product((-1, 0, 1), repeat=3) if any(v)]
+    dirs += list(np.random.default_rng(0).normal(size=(200, 3)))
+    for u in [None] + dirs:
+        if not len(todo):
+            break
+        s, g = start[todo], goal[todo]
+        cand = (_legs(space, [s, g], N_WAYPOINTS) if u is None else
+                _legs(space, [s, at(s, s[:, :3] + 4 * u / np.linalg.norm(u)),
+                              at(g, g[:, :3] + 4 * u / np.linalg.norm(u)), g], N_WAYPOINTS))
+        cand = cand.astype(np.float32)                    # as stored: the clearance recheck derives
+        ok = _clearance({**d, "query_env": qe[todo]}, cand[:, None]) >= 0
+        free[todo[ok]] = cand[ok]
+        todo = todo[~ok]
+    colliding = colliding.astype(np.float32)
+    c_clr = _clearance(d, colliding[:, None])
+    assert np.all(c_clr < 0), "fake_run: a path through an obstacle's centre is free"
+    f_clr = np.where(np.isnan(free[:, 0, 0]), np.nan, 0.0)
+    has = ~np.isnan(f_clr)
+    f_clr[has] = _clearance({**d, "query_env": qe[has]}, free[has][:, None])
+    paths = np.repeat(colliding[:, None], K, 1)
+    clr = np.repeat(c_clr[:, None], K, 1)
+    left = n
+    for q in np.flatnonzero(has):
+        if left <= 0:
+            break
+        take = min(K, left)
+        paths[q, :take], clr[q, :take] = free[q].astype(np.float32), f_clr[q]
+        left -= take
+    assert left <= 0, f"fake_run: only {n - left} of the {n} free samples asked for have a free path"
+    return paths, clr
 
 
 def straight_batches(n_batches=2, B=16):

@@ -80,10 +80,13 @@ def _paper_line(a, b, metric: str):
 
 
 def _load(path):
-    """A results file with its provenance verified (refused without one)."""
+    """A results file that passes ``evaluate --recheck``'s checks (``require_consistent``: the
+    benchmark's scenes and queries, a whole query set, every flag and clearance re-derived) with
+    its provenance verified (refused without one). metrics.json is never read."""
     from ..eval.provenance import verify
-    from ..eval.results import load_benchmark_results
+    from ..eval.results import load_benchmark_results, require_consistent
     d = load_benchmark_results(path)
+    require_consistent(d, str(path))
     verify(d, name=str(path))
     return d
 
@@ -99,6 +102,30 @@ def _one_configuration(runs, paths) -> str | None:
     return None
 
 
+def _distinct_seeds(runs, paths) -> str | None:
+    """None if the runs are distinct seeds: trained models from different checkpoints and training
+    seeds, a classical planner's runs with different sampling seeds; else the first repeat."""
+    seen: dict = {}
+    for d, p in zip(runs, paths):
+        prov = d["provenance"]
+        tr = prov.get("training") or {}
+        if tr:
+            keys = [("checkpoint", tr.get("ckpt_sha256")), ("training seed", tr.get("seed"))]
+        else:
+            keys = [("sampling seed", (prov.get("protocol") or {}).get("seed"))]
+        for what, v in keys:
+            if v is None:
+                return f"{p} does not record its {what}, so it cannot count as a seed"
+            if (what, v) in seen:
+                return f"{seen[(what, v)]} and {p} have the same {what} ({v}): one run, not two seeds"
+            seen[(what, v)] = p
+    return None
+
+
+def _seeds_problem(runs, paths) -> str | None:
+    return _one_configuration(runs, paths) or _distinct_seeds(runs, paths)
+
+
 def main(argv=None, command: str = "compare") -> int:
     args = build_parser().parse_args(argv)
     from ..eval.bootstrap import across_seeds, paired_bootstrap, seed_matched
@@ -106,58 +133,62 @@ def main(argv=None, command: str = "compare") -> int:
     if args.boot < 2:
         raise ValueError(f"--boot must be >= 2, got {args.boot}")
     out: dict = {}
+    lines: list[str] = []            # printed once every input and every comparison has passed
     A = [_load(p) for p in args.results]
     if args.vs is None and len(A) < 2:
         raise ValueError("compare needs at least two results files (or --vs with a second group)")
     if args.seeds or (args.vs is None and len(A) > 2 and _one_configuration(A, args.results) is None):
-        problem = _one_configuration(A, args.results)
+        problem = _seeds_problem(A, args.results)
         if problem:
             raise ValueError(f"--seeds: {problem}")
         s = across_seeds([_rate(d, args.metric) for d in A])
-        print(f"{len(A)} seeds of one configuration ({args.metric}): {s['mean']:.2f} +/- {s['se']:.2f} "
+        lines.append(f"{len(A)} seeds of one configuration ({args.metric}): "
+                     f"{s['mean']:.2f} +/- {s['se']:.2f} "
               f"(SE across seeds; values {', '.join(f'{v:.2f}' for v in s['values'])})")
         out["group"] = s
     elif args.vs is None and len(A) > 2:
-        print(f"{len(A)} runs of different configurations ({_one_configuration(A, args.results)}): "
+        lines.append(f"{len(A)} runs of different configurations ({_one_configuration(A, args.results)}): "
               f"the paired bootstrap of every pair")
         out["pairwise"] = []
         for i in range(len(A)):
             for j in range(i + 1, len(A)):
                 r = paired_bootstrap(A[i], A[j], metric=args.metric, n_boot=args.boot, seed=args.seed,
                                      unit=args.unit)
-                print("  " + _fmt_pair(r, args.results[i], args.results[j]))
+                lines.append("  " + _fmt_pair(r, args.results[i], args.results[j]))
                 out["pairwise"].append({"a": args.results[i], "b": args.results[j], **r})
     elif args.vs is None:
         r = paired_bootstrap(A[0], A[1], metric=args.metric, n_boot=args.boot, seed=args.seed,
                              unit=args.unit)
-        print(_fmt_pair(r, args.results[0], args.results[1]))
+        lines.append(_fmt_pair(r, args.results[0], args.results[1]))
         out["paired"] = r
         line = _paper_line(A[0], A[1], args.metric)
         if line:
-            print(line)
+            lines.append(line)
     else:
         B = [_load(p) for p in args.vs]
         for group, paths in ((A, args.results), (B, args.vs)):
-            problem = _one_configuration(group, paths)
+            problem = _seeds_problem(group, paths)
             if problem:
                 raise ValueError(f"--vs groups must each be seeds of one configuration: {problem}")
         ra, rb = [_rate(d, args.metric) for d in A], [_rate(d, args.metric) for d in B]
         ga, gb = across_seeds(ra), across_seeds(rb)
-        print(f"A: {ga['mean']:.2f} +/- {ga['se']:.2f} over {ga['n']} runs;  "
+        lines.append(f"A: {ga['mean']:.2f} +/- {ga['se']:.2f} over {ga['n']} runs;  "
               f"B: {gb['mean']:.2f} +/- {gb['se']:.2f} over {gb['n']} runs ({args.metric}, SE across seeds)")
         out.update(a=ga, b=gb)
         if len(A) == len(B):
             m = seed_matched(ra, rb)
-            print(f"seed-matched A - B: {m['mean']:+.2f} +/- {m['se']:.2f} (SE of per-seed differences)")
+            lines.append(f"seed-matched A - B: {m['mean']:+.2f} +/- {m['se']:.2f} "
+                         f"(SE of per-seed differences)")
             out["seed_matched"] = m
             out["pairs"] = []
             for pa, pb, da, db in zip(args.results, args.vs, A, B):
                 r = paired_bootstrap(da, db, metric=args.metric, n_boot=args.boot, seed=args.seed,
                                      unit=args.unit)
-                print("  " + _fmt_pair(r, pa, pb))
+                lines.append("  " + _fmt_pair(r, pa, pb))
                 out["pairs"].append(r)
         else:
             print("groups differ in size: no seed-matched difference", file=sys.stderr)
+    print("\n".join(lines))
     if args.out:
         from ..data.shards import atomic_write_json
         atomic_write_json(args.out, out)

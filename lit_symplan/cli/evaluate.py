@@ -407,12 +407,9 @@ def main(argv=None, command: str = "evaluate") -> int:
     from .parent_watch import watch_parent
     watch_parent()                               # a sweep's evaluation dies with its sweep
     if check_what(args) == "recheck":
-        from ..eval.results import load_benchmark_results, recheck
-        rep = recheck(load_benchmark_results(args.recheck))
-        print(f"{args.recheck}: {rep['samples']} samples, {rep['free_mismatch']} free flags differ, "
-              f"{rep['solved_mismatch']} unsolved flags the file cannot back, "
-              f"max |clearance error| {rep['max_clearance_error']:.2e} -> "
-              f"{'OK' if rep['ok'] else 'MISMATCH'}")
+        from ..eval.results import load_benchmark_results, recheck, recheck_summary
+        rep = recheck(load_benchmark_results(args.recheck), name=str(args.recheck))
+        print(f"{args.recheck}: {recheck_summary(rep)} -> {'OK' if rep['ok'] else 'MISMATCH'}")
         return 0 if rep["ok"] else 1
     from ..eval.table import floors_table
     metrics = run(args)

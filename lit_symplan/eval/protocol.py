@@ -28,7 +28,7 @@ import torch
 
 from ..benchmark import DEFAULT_SEED, Problem, clutter_counts
 from ..benchmark.streams import heldout_problems_for, scene_for, training_pairs_for
-from ..constants import HELDOUT_ENVS, HELDOUT_PAIRS, MAX_SAMPLES, N_WAYPOINTS
+from ..constants import HELDOUT_ENVS, HELDOUT_PAIRS, MAX_PAIRS, MAX_SAMPLES, N_WAYPOINTS
 from ..geometry.scene import Scene
 from ..geometry.spaces import Euclidean3, StateSpace
 from ..geometry.validate import check_bounded
@@ -49,6 +49,7 @@ def problem_set(envs=HELDOUT_ENVS, pairs: int = HELDOUT_PAIRS, clutter: int | No
     pairs" rung. Those are never the held-out protocol."""
     if pairs < 1:
         raise ValueError(f"pairs must be >= 1, got {pairs}")
+    check_bounded("pairs", pairs, MAX_PAIRS, "MAX_PAIRS")
     kw = {}
     if clutter is not None:
         if clutter < 0:

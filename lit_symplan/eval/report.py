@@ -55,9 +55,10 @@ def paper_floors_table(runs) -> str:
                      "-" if sec is None else f"{sec['mean']:.4f}", str(p["seconds"]), dev])
     rows += floor_rows([next((m for m in runs if m.get("floors")), {})])
     head = ["planner", "free % (ours)", "paper", "best-of-K % (ours)", "clearance (ours)", "paper",
-            "s/query (ours)", "paper", "device"]
+            "s/query (ours, wall, as recorded)", "paper", "device"]
     note = ("Clearance: learned rows over all samples, classical rows over solved ones (Table floors). "
-            "Classical timings are one query on one CPU core; learned rows are all samples of a query.")
+            "Classical timings are one query on one CPU core; learned rows are all samples of a query. "
+            "s/query is the wall time each run recorded: no check can re-derive it from its files.")
     return markdown(head, rows) + "\n\n" + note
 
 

@@ -132,6 +132,7 @@ def validate_results(d, name: str = "results") -> None:
     for k in ("samples", "start", "goal", "clearance", "seconds"):
         if not np.all(np.isfinite(d[k])):
             raise ValueError(f"{name}: {k!r} holds NaN or inf")
+    _check_on_manifold(d, name)
     free = np.asarray(d["free"])
     if free.dtype != bool:
         raise ValueError(f"{name}: 'free' must be bool, got {free.dtype}")
@@ -146,6 +147,24 @@ def validate_results(d, name: str = "results") -> None:
         raise ValueError(f"{name}: sphere_count/box_count exceed the padded sizes S={S}, B={B}")
     if "kind" in files and str(d["kind"]) not in KINDS:
         raise ValueError(f"{name}: 'kind' must be one of {KINDS}, got {str(d['kind'])!r}")
+
+
+MANIFOLD_ATOL = 1e-4     # float32 samples: a unit quaternion stored in single precision is within 1e-6
+
+
+def _check_on_manifold(d, name: str) -> None:
+    """Every stored state lies on its space's manifold (``StateSpace.projx`` leaves it where it is:
+    a pose's quaternion has unit norm); a sample scaled off it is refused, not measured."""
+    import torch
+    space = results_space(d)
+    for k in ("start", "goal", "samples"):
+        x = torch.as_tensor(np.asarray(d[k], np.float64))
+        if not x.numel():
+            continue
+        err = float(torch.max(torch.abs(space.projx(x) - x)))
+        if not err <= MANIFOLD_ATOL:
+            raise ValueError(f"{name}: {k!r} holds states off the {space.name} manifold (up to {err:.3g} "
+                             f"from it, e.g. a quaternion that is not unit norm)")
 
 
 def save_results(path, d: dict) -> Path:
@@ -259,6 +278,57 @@ def _check_queries(d, name: str, stored: Scene) -> None:
                              f"start-goal pairs")
 
 
+ENDPOINT_ATOL = 1e-4     # float32 samples of coordinates within the unit cube
+
+
+def check_query_set(d, name: str = "results") -> None:
+    """The queries are a whole protocol, each once: no (environment, pair) twice; every environment
+    holds pairs 0..P-1 for one P (``evaluate --pairs P`` of each environment, as ``eval.protocol``
+    draws them), the P its provenance states when it has one; and every sample joins its own query's
+    start to its goal (a path copied from another query does not). ValueError naming the first
+    breach (a cherry-picked file: one query copied over the others, or some queries dropped)."""
+    qe, pi = np.asarray(d["query_env"]), np.asarray(d["pair_index"])
+    E = len(np.asarray(d["env_index"]))
+    keys = qe.astype(np.int64) * (int(pi.max(initial=0)) + 1) + pi
+    if len(np.unique(keys)) != len(keys):
+        raise ValueError(f"{name}: a query (environment, pair) is stored more than once")
+    counts = np.bincount(qe, minlength=E)
+    pairs = int(counts.max(initial=0))
+    prov = d.get("provenance") if hasattr(d, "get") else None
+    stated = ((prov or {}).get("protocol") or {}).get("pairs") if isinstance(prov, dict) else None
+    for i, e in enumerate(np.asarray(d["env_index"]).tolist()):
+        got = np.sort(pi[qe == i])
+        if len(got) != pairs or not np.array_equal(got, np.arange(pairs)):
+            raise ValueError(f"{name}: environment {e} holds pairs {_span(got)}, not 0-{pairs - 1} as the "
+                             f"others: the file is not a whole evaluation (queries dropped or copied)")
+    if stated is not None and pairs != int(stated):
+        raise ValueError(f"{name}: {pairs} pairs per environment stored, its provenance states {stated}")
+    _check_endpoints(d, name)
+
+
+def _span(ids) -> str:
+    ids = [int(i) for i in ids]
+    return ",".join(map(str, ids[:6])) + ("..." if len(ids) > 6 else "") if ids else "none"
+
+
+def _check_endpoints(d, name: str) -> None:
+    """Each sample starts at its query's start and ends at its goal (a pose's quaternion up to sign)."""
+    samples = np.asarray(d["samples"], np.float64)
+    if not samples.size:
+        return
+    for k, idx in (("start", 0), ("goal", -1)):
+        want = np.asarray(d[k], np.float64)[:, None]
+        got = samples[:, :, idx]
+        err = np.abs(got - want)
+        if results_space(d).name == "se3":               # q and -q are one rotation
+            err[..., 3:] = np.minimum(err[..., 3:], np.abs(got[..., 3:] + want[..., 3:]))
+        bad = np.argwhere(err.max(-1) > ENDPOINT_ATOL)
+        if len(bad):
+            q, j = (int(v) for v in bad[0])
+            raise ValueError(f"{name}: sample {j} of query {q} does not {k} at its query's {k} "
+                             f"({len(bad)} samples so): its path belongs to another query")
+
+
 def load_benchmark_results(path) -> dict:
     """load_results, then check_benchmark: a file that claims other constants or scenes is refused."""
     d = load_results(path)
@@ -323,9 +393,11 @@ def unsolved_mismatch(d, samples, solved, clearance=None) -> int:
     return int(np.sum(~solved & ~is_line & ~colliding))
 
 
-def recheck(d, tol: float = 1e-6) -> dict:
+def recheck(d, tol: float = 1e-6, name: str = "results") -> dict:
     """Recompute clearance and free with the benchmark's rho and spacing on the scenes rebuilt from
-    env_index (``check_benchmark`` first: a file whose constants or scenes differ is refused).
+    env_index (``check_benchmark`` and ``check_query_set`` first: a file whose constants, scenes or
+    query set differ is refused). The one consistency check of a results file: ``evaluate
+    --recheck``, ``compare`` and ``report`` all run it (``require_consistent``).
 
     Returns {"samples", "free_mismatch", "solved_mismatch", "max_clearance_error", "ok"}; ``ok``
     is True when every stored free flag is reproduced, every unsolved flag is backed by the file
@@ -335,7 +407,8 @@ def recheck(d, tol: float = 1e-6) -> dict:
     Q, K = d["free"].shape
     paths = np.asarray(d["samples"], np.float64).reshape(Q * K, N_WAYPOINTS, space.dim)
     env = np.repeat(np.asarray(d["query_env"]), K)
-    check_benchmark(d)
+    check_benchmark(d, name)
+    check_query_set(d, name)
     clr = space.clearance(paths, env, results_scene(d), spacing=SPACING, rho=ROBOT_RADIUS).reshape(Q, K)
     solved = np.asarray(d.get("solved", np.ones((Q, K), bool)), bool)
     free = solved & (clr >= 0)
@@ -344,3 +417,18 @@ def recheck(d, tol: float = 1e-6) -> dict:
     err = float(np.max(np.abs(clr - d["clearance"]))) if clr.size else 0.0
     return {"samples": int(Q * K), "free_mismatch": mism, "solved_mismatch": bad_solved,
             "max_clearance_error": err, "ok": bool(mism == 0 and bad_solved == 0 and err <= tol)}
+
+
+def require_consistent(d, name: str = "results") -> dict:
+    """``recheck`` of a loaded results mapping; ValueError in one line unless it is ``ok`` (what
+    ``compare`` and ``report`` run on every input, as ``evaluate --recheck`` does)."""
+    rep = recheck(d, name=name)
+    if not rep["ok"]:
+        raise ValueError(f"{name}: fails --recheck ({recheck_summary(rep)}): its flags or clearances are "
+                         f"not what its samples give")
+    return rep
+
+
+def recheck_summary(rep: dict) -> str:
+    return (f"{rep['samples']} samples, {rep['free_mismatch']} free flags differ, {rep['solved_mismatch']} "
+            f"unsolved flags the file cannot back, max |clearance error| {rep['max_clearance_error']:.2e}")

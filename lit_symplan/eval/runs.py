@@ -22,13 +22,14 @@ RECOMPUTED = ("queries", "samples_per_query", "environments", "free", "best_of_k
 
 def load_run(path, check_checkpoint: bool = True) -> dict:
     """A run directory's record for the tables: metrics.json's diagnostics with every number
-    that results.npz holds recomputed from it, and ``provenance`` verified against the file (and
-    its checkpoint when on disk). metrics.json is a cache: a number it states that the results
+    that results.npz holds recomputed from it, the file passing ``evaluate --recheck``'s checks
+    (``results.require_consistent``), and ``provenance`` verified against the file (and its
+    checkpoint when on disk). metrics.json is a cache: a number it states that the results
     do not give, a cell or a configuration its provenance does not say, is refused with a
     one-line ValueError, as is a run without results.npz or without provenance."""
     from .metrics import summarize
     from .provenance import problems_kind, verify
-    from .results import load_benchmark_results
+    from .results import load_benchmark_results, require_consistent
     p = Path(path)
     f = p / "metrics.json" if p.is_dir() else p
     if not f.exists():
@@ -45,6 +46,7 @@ def load_run(path, check_checkpoint: bool = True) -> dict:
                                 f"computed from it, never from metrics.json alone)")
     check_run_results(run_dir, m)
     d = load_benchmark_results(run_dir / "results.npz")
+    require_consistent(d, str(run_dir / "results.npz"))      # what evaluate --recheck checks
     prov = verify(d, name=str(run_dir / "results.npz"), check_checkpoint=check_checkpoint)
     fresh = summarize(d)
     for k in RECOMPUTED:

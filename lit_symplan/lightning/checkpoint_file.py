@@ -18,6 +18,10 @@ def read_checkpoint(path: Union[str, Path], map_location="cpu") -> dict:
     import torch
 
     path = Path(path)
+    if path.is_dir():
+        inside = sorted(path.rglob("*.ckpt"))[:1]
+        hint = f", e.g. {inside[0]}" if inside else ""
+        raise ValueError(f"checkpoint {path} is a directory, not a checkpoint file: name a .ckpt file{hint}")
     if not path.is_file():
         raise FileNotFoundError(f"checkpoint {path} does not exist")
     if not zipfile.is_zipfile(path):
