@@ -47,8 +47,8 @@ def full_protocol(m: dict) -> bool:
 
 
 def floors_rows(metrics_list: list[dict], with_floors: bool = True) -> tuple[list[str], list[list[str]]]:
-    header = ["planner", "free %", "paper", "best-of-K %", "clearance", "paper", "s/query (wall, as recorded)",
-              "paper", "device"]
+    header = ["planner", "free %", "paper", "best-of-K %", "clearance", "paper",
+              "s/query (wall, as recorded)", "paper", "device"]
     rows = []
     for m in metrics_list:
         clutter = (m.get("config") or {}).get("clutter")
