@@ -47,6 +47,25 @@ def presets() -> list[str]:
     return sorted(_PREFIX + p.relative_to(CONFIG_DIR).as_posix() for p in CONFIG_DIR.rglob("*.yaml"))
 
 
+def checkpoint_path(value) -> Path:
+    """A checkpoint a command or ``Planner.from_checkpoint`` is given: the file when it exists,
+    else the shipped checkpoint it names (``best_cpu``, ``best_cpu.ckpt`` or
+    ``checkpoints/best_cpu.ckpt``, as the docs write it), else FileNotFoundError in one line
+    naming the shipped ones. A directory is returned as it is (its reader says it is one)."""
+    p = Path(value)
+    if p.exists():
+        return p
+    name = str(value).replace("\\", "/")
+    for prefix in ("lit_symplan/checkpoints/", "checkpoints/"):
+        name = name[len(prefix):] if name.startswith(prefix) else name
+    stem = name[:-len(".ckpt")] if name.endswith(".ckpt") else name
+    if "/" not in stem and (CHECKPOINT_DIR / f"{stem}.ckpt").is_file():
+        return CHECKPOINT_DIR / f"{stem}.ckpt"
+    known = sorted(c.stem for c in CHECKPOINT_DIR.glob("*.ckpt"))
+    raise FileNotFoundError(f"checkpoint {value} does not exist (neither a file here nor a shipped "
+                            f"checkpoint; shipped: {', '.join(known) or 'none'})")
+
+
 def shipped_checkpoint(name: str = "best_cpu") -> Path:
     """The path of a checkpoint shipped with the package (``checkpoints/<name>.ckpt``)."""
     path = CHECKPOINT_DIR / f"{name}.ckpt"

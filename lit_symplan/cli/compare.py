@@ -22,6 +22,10 @@ import sys
 
 import numpy as np
 
+# Below this many resampled units (environments, or queries with --unit query) a paired bootstrap
+# interval rests on too few units to mean much; compare says so beside it (the protocol has 50).
+FEW_UNITS = 10
+
 
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m lit_symplan compare",
@@ -52,10 +56,12 @@ def _rate(d, metric):
 
 def _fmt_pair(r: dict, a: str, b: str) -> str:
     lo, hi = r["ci95"]
+    few = (f"; only {r['environments']} {'queries' if r.get('unit') == 'query' else 'environments'}, "
+           f"fewer than {FEW_UNITS}: the interval is rough" if r["environments"] < FEW_UNITS else "")
     return (f"{a} - {b} ({r['metric']}): {r['rate_a']:.2f} - {r['rate_b']:.2f} = {r['diff']:+.2f} points, "
             f"95% CI [{lo:+.2f}, {hi:+.2f}], SE {r['se']:.2f} paired vs {r['se_unpaired']:.2f} unpaired "
             f"({r['environments']} {'queries' if r.get('unit') == 'query' else 'environments'}, "
-            f"B={r['n_boot']})")
+            f"B={r['n_boot']}{few})")
 
 
 def _paper_line(a, b, metric: str):

@@ -100,8 +100,8 @@ def build_planners(args) -> tuple[dict, dict, object]:
     _check_names(args, guidance)
     sampler = None
     if args.ckpt:
-        if not Path(args.ckpt).exists():
-            raise FileNotFoundError(f"checkpoint {args.ckpt} does not exist")
+        from ..presets import checkpoint_path
+        args.ckpt = str(checkpoint_path(args.ckpt))       # a shipped checkpoint by name too
         from .. import Planner
 
         sampler = Planner.from_checkpoint(args.ckpt, map_location=args.device, precision=args.precision)

@@ -63,8 +63,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m lit_symplan evaluate",
                                  description="Evaluate a planner on the held-out problems (paper Sec. 4.1).")
     what = ap.add_mutually_exclusive_group()
-    ap.add_argument("--ckpt", help="learned planner checkpoint (Planner.from_checkpoint); with --planner "
-                                   "hybrid, the hybrid's sampler")
+    ap.add_argument("--ckpt", help="learned planner checkpoint (Planner.from_checkpoint), a file or a "
+                                   "shipped one by name (best_cpu); with --planner hybrid, the hybrid's "
+                                   "sampler")
     what.add_argument("--planner", help="classical planner: straight, rrt_connect, chomp, trajopt, expert; "
                                         "or hybrid (needs --ckpt)")
     what.add_argument("--recheck", metavar="RESULTS", help="re-verify free flags of a results.npz and exit")
@@ -180,8 +181,6 @@ def write_run(out: Path, d: dict, metrics: dict, queries: list | None = None) ->
 
 def _load_planner(args):
     """The checkpoint's planner, averaged over --frame-averaging K rolls when asked."""
-    if not Path(args.ckpt).exists():
-        raise FileNotFoundError(f"checkpoint {args.ckpt} does not exist")
     from .. import Planner
     planner = Planner.from_checkpoint(args.ckpt, map_location=args.device, precision=args.precision)
     planner.eval()
@@ -361,6 +360,9 @@ def _run(args, locked: bool) -> dict:
     from ..eval.protocol import check_seen_envs, problem_set
 
     what = check_what(args)
+    if args.ckpt:                         # a shipped checkpoint by name (best_cpu) too; recorded resolved
+        from ..presets import checkpoint_path
+        args.ckpt = str(checkpoint_path(args.ckpt))
     planner = _load_planner(args) if args.ckpt else None
     space = space_from_args(args, planner)
     steps_list = parse_steps(args.steps)

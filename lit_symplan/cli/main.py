@@ -43,6 +43,14 @@ def usage() -> str:
     return "\n".join(lines)
 
 
+class UsageError(ValueError):
+    """A command line argparse refuses, as one line (argparse would print usage, then exit)."""
+
+
+def _one_line_error(parser, message: str):
+    raise UsageError(f"{parser.prog.split()[-1]}: {message} (see {parser.prog} --help)")
+
+
 def main(argv=None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or argv[0] in ("-h", "--help", "help"):
@@ -50,14 +58,19 @@ def main(argv=None) -> int:
         return 0
     name, rest = argv[0], argv[1:]
     if name not in COMMANDS:
-        print(f"error: unknown command {name!r}\n\n{usage()}", file=sys.stderr)
+        print(f"error: unknown command {name!r}; the commands: {', '.join(COMMANDS)} "
+              f"(python -m lit_symplan --help)", file=sys.stderr)
         return 2
-    try:
+    import argparse
+    error, argparse.ArgumentParser.error = argparse.ArgumentParser.error, _one_line_error
+    try:                                                # every command's argparse error: one line
         rc = importlib.import_module(COMMANDS[name][0]).main(rest, command=name)
     except (ValueError, FileNotFoundError, KeyError) as exc:
         msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         print(f"error: {msg}", file=sys.stderr)
         return 2
+    finally:
+        argparse.ArgumentParser.error = error
     return int(rc or 0)
 
 

@@ -17,13 +17,12 @@ def read_checkpoint(path: Union[str, Path], map_location="cpu") -> dict:
     offending global is named), or when it is not a dict with a ``state_dict``."""
     import torch
 
-    path = Path(path)
+    from ..presets import checkpoint_path
+    path = checkpoint_path(path)              # a shipped checkpoint by name (best_cpu) too
     if path.is_dir():
         inside = sorted(path.rglob("*.ckpt"))[:1]
         hint = f", e.g. {inside[0]}" if inside else ""
         raise ValueError(f"checkpoint {path} is a directory, not a checkpoint file: name a .ckpt file{hint}")
-    if not path.is_file():
-        raise FileNotFoundError(f"checkpoint {path} does not exist")
     if not zipfile.is_zipfile(path):
         raise ValueError(f"checkpoint {path} is not a torch checkpoint: torch.save writes a zip "
                          f"archive and this file is not one (truncated, or another kind of file)")

@@ -28,6 +28,21 @@ def test_bad_input_is_one_line_error():
 
 
 def test_evaluate_domain_is_an_option_not_routing(capsys):
-    with pytest.raises(SystemExit) as exit_:                # argparse: a bad choice exits 2
-        main(["evaluate", "--domain", "mars", "--planner", "geodesic"])
-    assert exit_.value.code == 2 and "--domain" in capsys.readouterr().err
+    assert main(["evaluate", "--domain", "mars", "--planner", "geodesic"]) == 2   # argparse: a bad choice
+    assert "--domain" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv", [["show", "--query", "abc"], ["export-ompl", "x"], ["frobnicate"],
+                                  ["compare", "--boot", "x", "a", "b"]])
+def test_argparse_errors_are_one_line(capsys, argv):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and err.startswith("error: "), err
+
+
+def test_a_commands_own_parser_keeps_argparse_behaviour_outside_the_dispatcher():
+    """The one-line error is the dispatcher's; a parser used directly still exits (scripts, tests)."""
+    from lit_symplan.cli.compare import build_parser
+    main(["frobnicate"])
+    with pytest.raises(SystemExit):
+        build_parser().parse_args(["--boot", "x", "a"])

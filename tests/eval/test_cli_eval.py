@@ -155,8 +155,7 @@ def test_evaluate_precision_flag_is_recorded(tiny_ckpt, tmp_path, capsys):
                     "--precision", p]) == 0
         runs[p] = json.loads((out / "metrics.json").read_text())
         assert runs[p]["config"]["precision"] == p
-    with pytest.raises(SystemExit):
-        cli(["evaluate", "--ckpt", str(tiny_ckpt), "--precision", "fp16"])
+    assert cli(["evaluate", "--ckpt", str(tiny_ckpt), "--precision", "fp16"]) == 2
     assert "invalid choice: 'fp16'" in capsys.readouterr().err
 
 
