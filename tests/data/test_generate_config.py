@@ -118,6 +118,7 @@ def test_cli_bad_config_is_one_line_exit_2(tmp_path, capsys):
     assert "not valid YAML" in capsys.readouterr().err
     assert cli(["generate", "--config", str(tmp_path / "none.yaml")]) == 2
     assert cli(["generate", "--verify", str(tmp_path / "none")]) == 2
+    capsys.readouterr()
     assert cli(["generate"]) == 2                           # neither --config nor --verify: one line
     assert len(capsys.readouterr().err.strip().splitlines()) == 1
 
