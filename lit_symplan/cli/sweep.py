@@ -229,20 +229,23 @@ def summary_path(grid: dict) -> Path:
 
 
 def find_checkpoint(run_dir: Path, which: str = "best") -> Path:
-    """The checkpoint a fit left under run_dir: the best-validation one (falling back to
-    last.ckpt), or with which="last" the newest last.ckpt (the final state)."""
+    """The checkpoint a fit left under run_dir: the newest best-validation one (falling back to
+    the final state), or with which="last" the final state: of every end-of-epoch file
+    (last.ckpt, a last-vN.ckpt an older version left) the furthest trained, as ``fit
+    --ckpt_path last`` picks it (``lightning.checkpoint.last_checkpoints``)."""
     if which not in CHECKPOINTS:
         raise ValueError(f"checkpoint must be one of {CHECKPOINTS}, got {which!r}")
     ckpts = sorted(run_dir.rglob("*.ckpt"), key=lambda p: p.stat().st_mtime)
     if not ckpts:
         raise FileNotFoundError(f"no checkpoint under {run_dir}")
-    last = [c for c in ckpts if c.name == "last.ckpt"]
-    if which == "last":
-        if not last:
-            raise FileNotFoundError(f"no last.ckpt under {run_dir}")
-        return last[-1]
-    best = [c for c in ckpts if c.name != "last.ckpt"]
-    return (best or ckpts)[-1]
+    from ..lightning.checkpoint import is_last_name, last_checkpoints
+    best = [c for c in ckpts if not is_last_name(c.name)]
+    if which == "best" and best:
+        return best[-1]
+    try:
+        return last_checkpoints([run_dir])[0]
+    except FileNotFoundError:
+        raise FileNotFoundError(f"no last.ckpt under {run_dir}") from None
 
 
 def execute(run: Run) -> dict:

@@ -163,6 +163,11 @@ class EpochCheckpoint(ModelCheckpoint):
             self._save_last_checkpoint(trainer, self._monitor_candidates(trainer))
 
 
+def is_last_name(name: str) -> bool:
+    """Whether a file name is an end-of-epoch state's (last.ckpt, last-vN.ckpt)."""
+    return bool(_LAST_VERSION.match(name))
+
+
 def training_progress(path) -> tuple:
     """(global_step, epoch) a checkpoint was saved at, read without its tensors' data; a file
     that cannot be read ranks first (``inf``), so whoever resumes it says what is wrong with it."""

@@ -69,3 +69,20 @@ def test_sweep_gives_its_children_its_pid(tmp_path):
           ".write_text('{}')"]
     assert execute(Run("world", 0, run_dir, fit, {"eval": ev}))["status"] == "ok"
     assert (run_dir / "env.txt").read_text() == str(os.getpid())
+
+
+def test_the_sweep_never_takes_an_end_of_epoch_version_for_the_best(tmp_path):
+    """An orphan's last-v1.ckpt beside the run's files is an end-of-epoch state, never "best"; the
+    final state is the furthest trained one, whatever its name (as --ckpt_path last picks it)."""
+    import torch
+
+    from lit_symplan.cli.sweep import find_checkpoint
+    d = tmp_path / "run" / "v" / "checkpoints"
+    d.mkdir(parents=True)
+    for t, (name, step) in enumerate([("best-001-8.ckpt", 8), ("last.ckpt", 8), ("last-v1.ckpt", 12)]):
+        torch.save({"state_dict": {}, "global_step": step, "epoch": step // 4}, d / name)
+        os.utime(d / name, (1000 + t, 1000 + t))
+    assert find_checkpoint(tmp_path / "run").name == "best-001-8.ckpt"
+    assert find_checkpoint(tmp_path / "run", "last").name == "last-v1.ckpt"
+    os.utime(d / "last.ckpt", (5000, 5000))                         # newer on disk, less trained
+    assert find_checkpoint(tmp_path / "run", "last").name == "last-v1.ckpt"
