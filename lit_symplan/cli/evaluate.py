@@ -360,6 +360,9 @@ def _run(args, locked: bool) -> dict:
     from ..eval.protocol import check_seen_envs, problem_set
 
     what = check_what(args)
+    if args.cell is not None and not args.out:      # the default --out is a folder under the root
+        from ..data.paths import plain_name
+        plain_name(args.cell, "--cell (the default --out's folder name)")
     if args.ckpt:                         # a shipped checkpoint by name (best_cpu) too; recorded resolved
         from ..presets import checkpoint_path
         args.ckpt = str(checkpoint_path(args.ckpt))

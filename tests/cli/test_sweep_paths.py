@@ -69,3 +69,12 @@ def test_controls_plain_names_plan_under_out(tmp_path):
     out = tmp_path / "a" / "b" / "out"
     runs = plan_runs(load_grid(str(g)))
     assert len(runs) == 4 and all(out in r.run_dir.parents for r in runs)
+
+
+def test_evaluate_default_out_from_cell_stays_under_the_output_root(tmp_path, monkeypatch, capsys):
+    from lit_symplan.cli.main import main as cli
+    monkeypatch.chdir(tmp_path)
+    assert cli(["evaluate", "--planner", "straight", "--cell", "../../x", "--envs", "250", "--pairs", "1",
+                "--no-progress", "--no-floors"]) == 2
+    assert "must be a plain name" in capsys.readouterr().err
+    assert list(tmp_path.rglob("*")) == []
