@@ -366,7 +366,7 @@ def _resolved(value: str, find_config) -> str:
 def check_fit_argv(argv: list[str]) -> None:
     """Every class a fit command line names, in its ``--config`` files or as a ``--key value``, is
     held to the allow-list (``lit_symplan.class_paths``) before jsonargparse imports anything."""
-    from ..class_paths import check_argument_value, check_yaml_file
+    from ..class_paths import check_argument_value, check_fit_config, check_yaml_file
     i = 0
     while i < len(argv):
         a = argv[i]
@@ -374,10 +374,15 @@ def check_fit_argv(argv: list[str]) -> None:
         if value is None and a.startswith("-") and i + 1 < len(argv) and not argv[i + 1].startswith("-"):
             value, i = argv[i + 1], i + 1
         if key in ("--config", "-c") and value is not None:
-            if value.endswith((".yaml", ".yml")) and Path(value).is_file():
+            if Path(value).is_file():
                 check_yaml_file(value)
-            else:
-                check_argument_value(key, value)
+            else:                                  # an inline config: a whole fit config
+                import yaml
+                try:
+                    inline = yaml.safe_load(value)
+                except yaml.YAMLError:
+                    inline = None
+                check_fit_config(inline, "--config")
         elif key.startswith("--") and value is not None:
             check_argument_value(key, value)
         i += 1

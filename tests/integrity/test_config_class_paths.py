@@ -114,3 +114,12 @@ def test_negative_control_the_nested_walk_sees_lists_and_namespaces():
         check_class_paths({"a": [{"b": {"class_path": "os.system"}}]})
     with pytest.raises(ValueError):
         check_class_paths(Namespace(x=Namespace(class_path="os.system")))
+
+
+def test_an_inline_fit_config_is_a_whole_config():
+    from lit_symplan.cli.train import check_fit_argv
+    check_fit_argv(["--config", "{trainer: {logger: {class_path: lightning.pytorch.loggers.CSVLogger}}}"])
+    with pytest.raises(ValueError, match="os.system.*is not allowed"):
+        check_fit_argv(["--config", "{model: {objective: {class_path: os.system}}}"])
+    with pytest.raises(ValueError, match="subprocess.Popen.*is not allowed"):
+        check_fit_argv(["--trainer.logger", "subprocess.Popen"])
