@@ -42,14 +42,21 @@ def test_compare_paired(two_runs, capsys):
     r = json.loads((two_runs / "c.json").read_text())["paired"]
     free_a = np.load(two_runs / "a" / "results.npz")["free"].mean() * 100
     assert r["diff"] == pytest.approx(free_a)
+    common = ["--envs", "250-253", "--pairs", "3", "--no-progress", "--no-floors"]
+    for name, planner, seed in (("a1", "straight", "1"), ("a2", "straight", "2"), ("b1", "failing", "1")):
+        assert cli(["evaluate", "--planner", planner, "--out", str(two_runs / name), "--seed", seed,
+                    *common]) == 0
+    a1, a2, b1 = (str(two_runs / n) for n in ("a1", "a2", "b1"))
     capsys.readouterr()
-    assert cli(["compare", a, a, a, "--boot", "50"]) == 0                  # one configuration: seeds
+    assert cli(["compare", a, a1, a2, "--boot", "50"]) == 0                # one configuration: seeds
     assert "3 seeds of one configuration" in capsys.readouterr().out
-    assert cli(["compare", a, a, b, "--boot", "50"]) == 0                  # two planners: every pair
+    assert cli(["compare", a, a, a, "--boot", "50"]) == 2                  # one run three times: not seeds
+    assert "same sampling seed" in capsys.readouterr().err
+    assert cli(["compare", a, a1, b, "--boot", "50"]) == 0                 # two planners: every pair
     out = capsys.readouterr().out
     assert "3 runs of different configurations" in out and "SE across seeds" not in out
     assert out.count("95% CI") == 3
-    assert cli(["compare", a, a, "--vs", b, b, "--boot", "50"]) == 0       # seed-matched groups
+    assert cli(["compare", a, a1, "--vs", b, b1, "--boot", "50"]) == 0     # seed-matched groups
     assert "seed-matched" in capsys.readouterr().out
 
 
