@@ -112,8 +112,6 @@ def build_planners(args) -> tuple[dict, dict, object]:
     unknown = [n for n in args.planners if n not in HYBRIDS and n not in known]
     if unknown:
         raise ValueError(f"unknown planner {unknown[0]!r}; choose from {sorted(known) + list(HYBRIDS)}")
-    if guidance is not None and space.name != "r3":
-        raise ValueError(f"--guidance-weight guides a point's waypoints down the sdf, not {space!r}")
     planners, extra = {}, {}
     for n in args.planners:
         if n in HYBRIDS:

@@ -31,10 +31,10 @@ labelled ``config.scenes = "seen"`` and kept out of the held-out tables.
 ``--precision`` is the network's precision while sampling (``lit_symplan.precision``; "auto":
 bf16 where the hardware runs it natively); ``config.precision`` records the one used.
 ``--planner hybrid --ckpt C`` runs ``planners.Hybrid`` around the checkpoint (learned samples,
-CHOMP repair for the point mass, the space's expert as fallback) and also writes
+CHOMP repair in the space's coordinates, the space's expert as fallback) and also writes
 DIR/queries.json (per query: the stage that solved it, seconds, length, clearance, roughness);
 ``--guidance-weight W`` turns on cost guidance for a checkpoint's sampling or the hybrid's first
-stage (cli/planning_options.py; the point mass only).
+stage (cli/planning_options.py; every state space: the hinge at the robot's body points).
 """
 from __future__ import annotations
 
@@ -218,8 +218,6 @@ def _check_args(args, what: str, space, steps_list) -> None:
     if len(steps_list) > 1 and what != "learned":
         raise ValueError(f"--steps {args.steps}: a list of step counts is for a learned planner (--ckpt) "
                          f"alone, not for --planner {args.planner}")
-    if args.guidance_weight is not None and space.name != "r3":
-        raise ValueError(f"--guidance-weight guides a point's waypoints down the sdf, not {space!r}")
     if args.temperature != 1.0:
         from ..objectives.prior import check_temperature
         check_temperature(args.temperature)

@@ -31,7 +31,8 @@ def add_guidance_args(ap: argparse.ArgumentParser) -> None:
         type=float,
         default=None,
         metavar="W",
-        help="add -W s(t) grad C(x) to the velocity at every step, C = collision hinge on the exact SDF",
+        help="add -W s(t) grad C(x) to the velocity at every step, C = collision hinge on the exact SDF "
+             "at the robot's body points (any state space)",
     )
     g.add_argument(
         "--guidance-schedule",
@@ -103,8 +104,9 @@ def add_hybrid_args(ap: argparse.ArgumentParser) -> None:
         type=int,
         default=None,
         metavar="N",
-        help="N CHOMP iterations (planners.hybrid.default_polish; 3-5 reach the expert's clearance) on a "
-             "learned or repaired path, kept when free (default: the checkpoint's hybrid_polish, else 0)",
+        help="N CHOMP iterations in the space's coordinates (planners.hybrid.default_polish for points, "
+             "chomp_space.polish_for else) on a learned or repaired path, kept when free (default: the "
+             "checkpoint's hybrid_polish, else 0)",
     )
     h.add_argument(
         "--hybrid-select",

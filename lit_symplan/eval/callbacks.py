@@ -191,10 +191,13 @@ def _mpl_query(d: dict, q: int):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    from .results import results_space
+    space = results_space(d)
     fig = plt.figure(figsize=(4, 4))
     ax = fig.add_subplot(projection="3d")
     for k in range(min(8, d["samples"].shape[1])):
-        p = d["samples"][q, k]
+        p = space.view_points(d["samples"][q, k])        # the arm's end effector, a pose's position
         ax.plot(p[:, 0], p[:, 1], p[:, 2], color="#2ca02c" if d["free"][q, k] else "#d62728", lw=1)
     ax.set_xlim(-1, 1)
     ax.set_ylim(-1, 1)

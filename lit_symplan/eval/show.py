@@ -4,8 +4,10 @@ Free paths are drawn green, colliding ones red, and on every colliding path the 
 dense resampling (spacing 0.01, the evaluation's own check) comes closer than rho to an obstacle
 are overdrawn thick in orange with a marker at the deepest point, so a collision between two
 free waypoints is visible. Start is a black diamond, goal a black cross. Every state space is
-drawn by its positions (a pose's reference point), and judged by its own dense check
-(``StateSpace.clearance`` per segment: for poses the swept five-sphere body).
+drawn by its view points (``StateSpace.view_points``: the position, a pose's reference point,
+the arm's end effector), with the body's sphere centres at the start and the goal (the pose's
+five, the arm's moving spheres), and judged by its own dense check (``StateSpace.clearance``
+per segment: for poses the swept five-sphere body, for the arm its sphere cover).
 """
 from __future__ import annotations
 
@@ -75,7 +77,7 @@ def scene_figure(scene: Scene, paths=None, start=None, goal=None, title: str = "
         X = X[None] if X.ndim == 2 else X
         for k, x in enumerate(X[:max_paths]):
             seg = segment_clearance(x, s, space=space)
-            p = np.asarray(space.position(x))
+            p = space.view_points(x)
             free = bool(seg.min() >= 0)
             n_free += free
             n_coll += not free
@@ -96,9 +98,15 @@ def scene_figure(scene: Scene, paths=None, start=None, goal=None, title: str = "
                                            hovertext=f"sample {k}: deepest segment {i}"))
     for pt, sym, nm in ((start, "diamond", "start"), (goal, "cross", "goal")):
         if pt is not None:
-            pt = np.asarray(space.position(np.asarray(pt, float)))
-            fig.add_trace(go.Scatter3d(x=[pt[0]], y=[pt[1]], z=[pt[2]], mode="markers", name=nm,
+            x = np.asarray(pt, float)
+            p = space.view_points(x)
+            fig.add_trace(go.Scatter3d(x=[p[0]], y=[p[1]], z=[p[2]], mode="markers", name=nm,
                                        marker=dict(color="black", size=6, symbol=sym)))
+            body = space.body_points(x)
+            if len(body) > 1:                 # a body, not a point: its sphere centres at the end
+                fig.add_trace(go.Scatter3d(x=body[:, 0], y=body[:, 1], z=body[:, 2], mode="markers",
+                                           name=f"{nm} body",
+                                           marker=dict(color="black", size=3, opacity=0.5)))
     if paths is not None:
         title = f"{title}  ({n_free} free / {n_coll} colliding)".strip()
     fig.update_layout(title=title, scene=dict(aspectmode="cube", xaxis=dict(range=[-1, 1]),

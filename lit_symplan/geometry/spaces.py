@@ -125,6 +125,45 @@ class StateSpace:
         the same frame, at which the robot occupying each waypoint reads the scene's sdf."""
         return x_f[..., None, :3]
 
+    # ------------------------------------------------------------------ the body in the world
+    # Where the robot is (float64 numpy, world frame): the points its collision check reads, each
+    # with a sphere radius, and the map back from forces on those points to the space's tangent.
+    # Cost guidance and CHOMP in the space's coordinates are written once on these.
+    def body_points(self, x) -> np.ndarray:
+        """States (..., dim) -> (..., K, 3): the centres of the robot's K collision spheres."""
+        return np.asarray(x, np.float64)[..., None, :3]
+
+    def body_radii(self, rho: float = ROBOT_RADIUS) -> np.ndarray:
+        """(K,): each body point's sphere radius (``rho`` for the spaces whose robot is sized by it)."""
+        return np.full(1, float(rho))
+
+    def pull_back(self, x, G) -> np.ndarray:
+        """Forces G (..., K, 3) on the body points at states x (..., dim) -> (..., tangent_dim):
+        J^T G with J the derivative of ``body_points(expmap(x, u))`` in u at u = 0, so that a cost
+        of the body points has this tangent gradient."""
+        return np.asarray(G, np.float64)[..., 0, :]
+
+    def collision_cost(self, x, arrays, kind: int, param: float, rho: float = ROBOT_RADIUS,
+                       self_eps: float = 0.0):
+        """States x (B, M, dim) against a batched scene (``compiled.batched_scene_arrays``, B rows)
+        -> (cost (B, M), tangent gradient (B, M, tangent_dim)): the point cost ``kind`` of
+        ``geometry.point_costs`` (the guidance hinge at margin ``param``, CHOMP's at eps ``param``)
+        summed over the body points, carried to the tangent by ``pull_back``. ``self_eps`` > 0 adds
+        CHOMP's cost of the robot against itself at that eps, for a robot that can touch itself."""
+        from .point_costs import point_cost_rows
+        x = np.asarray(x, np.float64)
+        cost, G = point_cost_rows(np.ascontiguousarray(self.body_points(x)), self.body_radii(rho), *arrays,
+                                  int(kind), float(param))
+        return cost, self.pull_back(x, G)
+
+    def clamp(self, x) -> np.ndarray:
+        """States (..., dim) moved into the space's bounds, if it has any (the arm's joint limits)."""
+        return np.asarray(x, np.float64)
+
+    def view_points(self, x) -> np.ndarray:
+        """States (..., dim) -> (..., 3): the workspace curve a 3D view draws (the position)."""
+        return np.asarray(self.position(np.asarray(x, np.float64)))
+
     def check(self, name: str, x) -> None:
         """ValueError naming ``name`` unless x (..., dim) are states inside the workspace."""
         check_in_workspace(name, x)
@@ -238,6 +277,24 @@ class SE3Poses(StateSpace):
         M_f = torch.stack([c1, c2, torch.linalg.cross(c1, c2)], -1)           # (B, N, 3, 3) columns
         return sphere_centers(x_f[..., :3], M_f)
 
+    def _rotations(self, x):
+        return quat_to_matrix(torch.as_tensor(np.asarray(x, np.float64)[..., 3:])).numpy()
+
+    def body_points(self, x):
+        """The body's five sphere centres p + R(q) o_j (..., 5, 3)."""
+        x = np.asarray(x, np.float64)
+        return sphere_centers(x[..., :3], self._rotations(x))
+
+    def body_radii(self, rho=ROBOT_RADIUS):
+        return np.full(self.geometry_point_count, float(rho))
+
+    def pull_back(self, x, G):
+        """(v, omega) = (sum_j G_j, sum_j (R o_j) x G_j): exp(x, u) moves c_j by v + omega x R o_j
+        (omega the spatial angular velocity of ``expmap``)."""
+        G = np.asarray(G, np.float64)
+        r = np.einsum("...ij,kj->...ki", self._rotations(x), L_BODY_OFFSETS)
+        return np.concatenate([G.sum(-2), np.cross(r, G).sum(-2)], -1)
+
     def check(self, name, x):
         check_poses(name, x)
         check_in_workspace(name, x[..., :3])
@@ -329,6 +386,41 @@ class ArmJoints(StateSpace):
         from .arm_collision import moving_sphere_centres
         pts = moving_sphere_centres(x_f.detach().cpu().double().numpy())
         return torch.as_tensor(pts, dtype=x_f.dtype, device=x_f.device)
+
+    def body_points(self, x):
+        """The S moving spheres' centres (..., S, 3) (the fixed base's are not checked against the scene)."""
+        from .arm_collision import moving_sphere_centres
+        return moving_sphere_centres(x)
+
+    def body_radii(self, rho=ROBOT_RADIUS):
+        """The moving spheres' own radii (``rho`` is not used)."""
+        from .panda_spheres import panda_spheres
+        s = panda_spheres()
+        return np.ascontiguousarray(s.radius[s.moving], np.float64)
+
+    def pull_back(self, x, G):
+        """sum_s J_s^T G_s, J_s = d c_s / dq from the joints' world axes (``arm_jacobian``)."""
+        from .arm_jacobian import moving_pull_back
+        return moving_pull_back(x, G)
+
+    def collision_cost(self, x, arrays, kind, param, rho=ROBOT_RADIUS, self_eps=0.0):
+        """``StateSpace.collision_cost`` in one compiled pass (one forward kinematics per
+        configuration, ``arm_jacobian.arm_collision_cost``), with the scene check's self pairs
+        at ``self_eps`` > 0; ``rho`` is not used."""
+        from .arm_jacobian import arm_collision_cost
+        return arm_collision_cost(x, arrays, kind, param, self_eps)
+
+    def clamp(self, x):
+        """Clipped to the joint limits."""
+        from .panda import panda
+        m = panda()
+        return np.clip(np.asarray(x, np.float64), m.lower, m.upper)
+
+    def view_points(self, x):
+        """The end effector's path: the grasp target between the fingers, by forward kinematics."""
+        from .panda import panda
+        m = panda()
+        return m.fk(x)[..., m.frame("panda_grasptarget"), :3, 3]
 
     def random_states(self, generator, positions):
         from .panda import panda

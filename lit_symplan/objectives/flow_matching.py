@@ -125,8 +125,9 @@ class FlowMatching:
         """Euler integration on the manifold from the prior: (B, 64, dim) world trajectories,
         endpoints exact. x0 (B, 64, dim), optional: start from this prior sample instead.
         temperature: the prior's stds times this (``check_temperature``; 1 = the trained prior).
-        guidance: optional ``objectives.guidance.CostGuidance`` (the point mass only), whose
-        correction -w(t) grad C(x) is added to the velocity at every step (never the default)."""
+        guidance: optional ``objectives.guidance.CostGuidance`` (``CollisionGuidance`` in every
+        space), whose correction -w(t) grad C(x), a tangent vector of the space, is added to the
+        velocity at every step (never the default)."""
         space = space_of(field, space)
         steps = self.steps if steps is None else check_steps(steps)
         guidance = check_guidance(guidance, space)
@@ -137,8 +138,8 @@ class FlowMatching:
             t = one_time(k * dt, x.shape[0], x)
             v = field(x, t, scene, start, goal)
             if guidance is not None:
-                v = v + guidance.correction(x, k * dt, scene)
+                v = v + guidance.correction(x, k * dt, scene, space)
             x = pin(space.expmap(x, dt * v), start, goal)
         if guidance is not None:
-            x = pin(guidance.finish(x, dt, scene), start, goal)
+            x = pin(guidance.finish(x, dt, scene, space), start, goal)
         return x

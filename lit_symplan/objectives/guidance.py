@@ -40,7 +40,9 @@ import numpy as np
 import torch
 
 from ..constants import ROBOT_RADIUS
+from ..geometry.point_costs import HINGE
 from ..geometry.sdf import sdf
+from ..geometry.spaces import Euclidean3
 
 DEFAULT_MARGIN = 0.04        # the defaults: the best of a small probe on envs 250-259 (RESULTS.md 8.2)
 DEFAULT_SCHEDULE = "constant"
@@ -155,18 +157,33 @@ class CostGuidance:
         out[:, 1:-1] = torch.einsum("ij,bjc->bic", self._sobolev[1], g[:, 1:-1])
         return out
 
-    def correction(self, x: torch.Tensor, t: float, scene) -> torch.Tensor:
-        """The velocity correction -w(t) S grad C(x) (B, N, 3), S the smoothing; zero without any
-        computation at w = 0."""
+    def check_space(self, space) -> None:
+        """ValueError unless this guidance can act in ``space``: a cost of waypoints as points
+        acts on the point mass's R^3 only (``CollisionGuidance`` acts on every space)."""
+        if space is not None and space != Euclidean3():
+            raise ValueError(f"{type(self).__name__}'s cost reads waypoints as points (R^3), not {space!r}: "
+                             f"use CollisionGuidance, which acts through the space's own body points")
+
+    def gradient_in(self, x: torch.Tensor, scene, space=None) -> torch.Tensor:
+        """The cost's gradient in the space's tangent (B, N, tangent_dim), endpoints zero."""
+        self.check_space(space)
+        return self.gradient(x, scene)
+
+    def correction(self, x: torch.Tensor, t: float, scene, space=None) -> torch.Tensor:
+        """The velocity correction -w(t) S grad C(x) (B, N, tangent_dim) in ``space`` (the point
+        mass's when None), S the smoothing; zero without any computation at w = 0."""
         w = self.weight_at(t)
         if w == 0:
-            return torch.zeros_like(x)
-        return -w * self.smooth(self.gradient(x, scene))
+            td = x.shape[-1] if space is None else space.tangent_dim
+            return x.new_zeros(*x.shape[:-1], td)
+        return -w * self.smooth(self.gradient_in(x, scene, space))
 
-    def finish(self, x: torch.Tensor, dt: float, scene) -> torch.Tensor:
-        """``final_steps`` guidance-only steps of length dt at t = 1 (endpoints untouched)."""
+    def finish(self, x: torch.Tensor, dt: float, scene, space=None) -> torch.Tensor:
+        """``final_steps`` guidance-only steps of length dt at t = 1 (endpoints untouched), each
+        along the space's exponential map (x + dt u for the point mass)."""
+        space = Euclidean3() if space is None else space
         for _ in range(self.final_steps):
-            x = x + dt * self.correction(x, 1.0, scene)
+            x = space.expmap(x, dt * self.correction(x, 1.0, scene, space))
         return x
 
 
@@ -174,7 +191,7 @@ class CollisionGuidance(CostGuidance):
     """``CostGuidance`` with the collision hinge on the exact SDF (``collision_hinge``).
 
     compiled (default True): the hinge's gradient in closed form by a numba kernel
-    (``guidance_kernel``), equal to the autograd gradient of ``collision_hinge`` (a test checks
+    (``geometry.point_costs``), equal to the autograd gradient of ``collision_hinge`` (a test checks
     it) and several times cheaper on a CPU; False uses torch autograd (any device)."""
 
     def __init__(self, weight: float, schedule: Union[str, Callable] = DEFAULT_SCHEDULE,
@@ -199,23 +216,53 @@ class CollisionGuidance(CostGuidance):
             raise ValueError(f"scene is batched over {arrs[0].shape[0]} rows, the samples over {rows}")
         return arrs
 
-    def gradient(self, x: torch.Tensor, scene) -> torch.Tensor:
-        if not self.compiled:
-            return super().gradient(x, scene)
-        from .guidance_kernel import hinge_gradient_rows
+    def check_space(self, space) -> None:
+        if not self.compiled and space is not None and space != Euclidean3():
+            raise ValueError(f"CollisionGuidance(compiled=False) differentiates R^3 waypoints by autograd; "
+                             f"{space!r} needs the compiled form (its body points' pull-back)")
+
+    def _states(self, x: torch.Tensor, space) -> np.ndarray:
+        """(B, M, dim) float64: the waypoints, then (with ``midpoints``) the geodesic midpoints."""
         xd = x.detach().to("cpu", torch.float64)
-        pts = torch.cat([xd, 0.5 * (xd[:, 1:] + xd[:, :-1])], dim=1) if self.midpoints else xd
-        gp = hinge_gradient_rows(np.ascontiguousarray(pts.numpy()), *self._scene_arrays(scene, x.shape[0]),
-                                 self.rho + self.margin)
-        n = x.shape[1]
-        g = gp[:, :n].copy()
         if self.midpoints:
-            gm = 0.5 * gp[:, n:]
+            xd = torch.cat([xd, space.interpolate(xd[:, :-1], xd[:, 1:], xd.new_tensor(0.5))], dim=1)
+        return np.ascontiguousarray(xd.numpy())
+
+    def _points(self, states: np.ndarray, scene, space, rows: int):
+        """(cost (B, M), tangent gradient (B, M, tangent_dim)) of the hinge at the states' body points."""
+        return space.collision_cost(states, self._scene_arrays(scene, rows), HINGE, self.margin, rho=self.rho)
+
+    def value(self, x: torch.Tensor, scene, space=None) -> np.ndarray:
+        """C(x) (B,) float64: the hinge summed over the body points of the waypoints (and midpoints)."""
+        space = Euclidean3() if space is None else space
+        return self._points(self._states(x, space), scene, space, x.shape[0])[0].sum(1)
+
+    def gradient_in(self, x: torch.Tensor, scene, space=None) -> torch.Tensor:
+        """grad C in the space's tangent (B, N, tangent_dim), endpoints zero: the hinge's gradient
+        at each body point, carried to the tangent by the space's own map
+        (``StateSpace.collision_cost``); a midpoint's gradient is split equally onto its two
+        waypoints (exact for the linear spaces, R^3 and the joint angles; for poses up to terms
+        that vanish with the segment's turn, as CHOMP splits its midpoint terms)."""
+        self.check_space(space)
+        space = Euclidean3() if space is None else space
+        if not self.compiled:
+            return self.gradient(x, scene)
+        _, gt = self._points(self._states(x, space), scene, space, x.shape[0])
+        n = x.shape[1]
+        g = gt[:, :n].copy()
+        if self.midpoints:
+            gm = 0.5 * gt[:, n:]
             g[:, 1:] += gm
             g[:, :-1] += gm
         g[:, 0] = 0
         g[:, -1] = 0
         return torch.from_numpy(g).to(device=x.device, dtype=x.dtype)
+
+    def gradient(self, x: torch.Tensor, scene) -> torch.Tensor:
+        """The point mass's gradient (B, N, 3) (``gradient_in`` for any space)."""
+        if not self.compiled:
+            return super().gradient(x, scene)
+        return self.gradient_in(x, scene)
 
     def __repr__(self) -> str:
         return super().__repr__()[:-1] + f", margin={self.margin:g})"
@@ -227,13 +274,12 @@ class CollisionGuidance(CostGuidance):
 
 
 def check_guidance(guidance: Optional[CostGuidance], space=None) -> Optional[CostGuidance]:
-    """guidance itself (a CostGuidance or None); ValueError for anything else, or for a state
-    space other than the point mass's R^3 (the costs read waypoints as points)."""
+    """guidance itself (a CostGuidance or None); ValueError for anything else, or for a guidance
+    that cannot act in ``space`` (``CostGuidance.check_space``: a cost of points needs R^3)."""
     if guidance is None:
         return None
     if not isinstance(guidance, CostGuidance):
         raise ValueError(f"guidance must be a CostGuidance (e.g. CollisionGuidance(weight=1.0)) or None, "
                          f"got {type(guidance).__name__}")
-    if space is not None and getattr(space, "dim", 3) != 3:
-        raise ValueError(f"cost guidance acts on point-mass waypoints (R^3), not on {space!r}")
+    guidance.check_space(space)
     return guidance

@@ -31,18 +31,9 @@ import numba as nb
 import numpy as np
 
 from ..geometry.compiled import _path_min_sdf, sdf_grad_point, sdf_point
+from ..geometry.point_costs import chomp_cost as _cost
 
 _JIT = dict(cache=True, fastmath=False)
-
-
-@nb.njit(**_JIT)
-def _cost(d, eps):
-    """c(d) and dc/dd."""
-    if d < 0.0:
-        return -d + 0.5 * eps, -1.0
-    if d < eps:
-        return (d - eps) * (d - eps) / (2.0 * eps), (d - eps) / eps
-    return 0.0, 0.0
 
 
 @nb.njit(**_JIT)

@@ -27,11 +27,11 @@ the time to the solution, all stages included.
 The sampler is anything with ``sample(scene, start, goal, num_samples, steps, generator,
 guidance=...)`` returning (num_samples, 64, D), e.g. ``lit_symplan.Planner``; its ``space``
 (``geometry.spaces``, the point mass when it has none) gives D, the dense check
-(``StateSpace.clearance``) and the fallback (``planners.experts.expert_for(space)``). For poses (the rigid
-body) there is no repair stage: CHOMP optimises a point's waypoints against the sdf and has no
-pose form, so a pose query none of whose samples is free goes straight to the SE(3) expert
-(``RigidExpert``), and ``describe()`` records ``repair_from = 0`` with the reason. Lengths and
-roughness are of the space's path coordinates (a pose's reference point, an arm's joint angles).
+(``StateSpace.clearance``) and the fallback (``planners.experts.expert_for(space)``). Repair and
+polish are CHOMP in the space's own coordinates: the point mass's compiled ``CHOMP``, else
+``SpaceCHOMP`` (``planners.chomp_space``: joint angles for the arm, the tangent (v, omega) for
+poses) with the space's settings (``chomp_for``, ``polish_for``). Lengths and roughness are of
+the space's path coordinates (a pose's reference point, an arm's joint angles).
 
     hybrid = Hybrid.from_checkpoint("checkpoints/best_cpu.ckpt")
     res = hybrid.plan(scene, start, goal, np.random.default_rng(0))
@@ -51,6 +51,7 @@ from ..geometry.spaces import Euclidean3
 from ..scene_memo import LastScene
 from .base import PlanResult
 from .chomp import CHOMP
+from .chomp_space import SpaceCHOMP, chomp_for, polish_for
 from .common import as_arrays, check_rng, pin_endpoints, straight_line
 from .experts import expert_for
 from .quality import path_length, path_roughness
@@ -58,7 +59,6 @@ from .quality import path_length, path_roughness
 STAGES = ("learned", "repair", "fallback")
 DEFAULT_SAMPLES, DEFAULT_STEPS = 20, 8    # a sampler that records neither (the paper's 20 x 8)
 SELECTIONS = ("shortest", "clearance")
-NO_POSE_REPAIR = "CHOMP optimises points only: no repair stage for poses, the expert is the fallback"
 
 
 def default_polish(iters: int = 3) -> CHOMP:
@@ -83,41 +83,41 @@ class Hybrid:
     ``hybrid_temperature``, ``hybrid_polish``), steps else from its objective's ``steps`` (a distilled
     few-step sampler plans with its own), else 20 samples x 8 steps, T 1, no polish; select
     "shortest", repair_from 3,
-    repair = CHOMP() (the planner setting: 300 iterations, stop at the first free iterate; the
-    point mass only), fallback = the space's expert (``Expert()``, ``RigidExpert()``), guidance
+    repair = the space's CHOMP (the point mass's ``CHOMP()``, the planner setting: 300 iterations,
+    stop at the first free iterate; else ``chomp_space.chomp_for(space)``), fallback = the
+    space's expert (``Expert()``, ``RigidExpert()``, ``ArmExpert()``), guidance
     None (``objectives.guidance``; the first stage's sampling uses it when given), precision None
     (the sampler's own), temperature 1 (the prior's std times this in the learned stage; below 1
     more samples are free and fewer are diverse: RESULTS.md section 9.4), polish None (a CHOMP
-    run on the learned and repaired paths, or an iteration count N for ``default_polish(N)``;
-    0 is none; the point mass only)."""
+    run on the learned and repaired paths, or an iteration count N for the space's polish:
+    ``default_polish(N)`` for points, ``chomp_space.polish_for(space, N)`` else; 0 is none)."""
 
     name = "hybrid"
 
     def __init__(self, sampler, samples: int | None = None, steps: int | None = None,
                  select: str = "shortest", repair_from: int = 3, repair: CHOMP | None = None, fallback=None,
                  guidance=None, precision: str | None = None, rho: float = ROBOT_RADIUS,
-                 temperature: float | None = None, polish: CHOMP | int | None = None):
+                 temperature: float | None = None, polish: CHOMP | SpaceCHOMP | int | None = None):
         if not callable(getattr(sampler, "sample", None)):
             raise ValueError(f"sampler must have a sample(scene, start, goal, ...) method, got "
                              f"{type(sampler).__name__}")
         if select not in SELECTIONS:
             raise ValueError(f"select must be one of {SELECTIONS}, got {select!r}")
-        if repair is not None and not isinstance(repair, CHOMP):
-            raise ValueError(f"repair must be a CHOMP or None, got {type(repair).__name__}")
+        if repair is not None and not isinstance(repair, (CHOMP, SpaceCHOMP)):
+            raise ValueError(f"repair must be a CHOMP, a SpaceCHOMP or None, got {type(repair).__name__}")
         if fallback is not None and not callable(getattr(fallback, "plan", None)):
             raise ValueError(f"fallback must have a plan(scene, start, goal, rng) method, got "
                              f"{type(fallback).__name__}")
-        if guidance is not None:
-            from ..objectives.guidance import check_guidance
-            check_guidance(guidance)
         self.sampler = sampler
         # a sampler that checks the endpoints itself (Planner) is told not to: _query does
         self._ends_checked_twice = "check_endpoints" in inspect.signature(sampler.sample).parameters
         self._stacked, self._arrays = LastScene(), LastScene()     # a scene's forms, once per scene
         self.space = getattr(sampler, "space", None) or Euclidean3()
         self.points = self.space == Euclidean3()
-        if repair is not None and not self.points:
-            raise ValueError(f"repair: {NO_POSE_REPAIR} (the sampler plans in {self.space!r})")
+        if guidance is not None:
+            from ..objectives.guidance import check_guidance
+            check_guidance(guidance, self.space)
+        self._check_chomp("repair", repair)
         recorded = getattr(sampler, "planning_defaults", None) or {}
         if samples is None:
             samples = recorded.get("samples") or DEFAULT_SAMPLES
@@ -126,23 +126,35 @@ class Hybrid:
                      or DEFAULT_STEPS)
         self.samples = _count("samples", samples, 1)
         self.steps = _count("steps", steps, 1)
-        self.repair_from = _count("repair_from", repair_from, 0) if self.points else 0
+        self.repair_from = _count("repair_from", repair_from, 0)
         self.select, self.guidance, self.precision, self.rho = select, guidance, precision, float(rho)
         from ..objectives.prior import check_temperature
         self.temperature = check_temperature(recorded.get("temperature", 1.0) if temperature is None
                                              else temperature)
         self.polish = self._polisher(recorded.get("polish") if polish is None else polish)
-        self.repair = (CHOMP(rho=self.rho) if repair is None else repair) if self.points else None
+        if repair is None:
+            repair = CHOMP(rho=self.rho) if self.points else chomp_for(self.space, rho=self.rho)
+        self.repair = repair
         if fallback is None:         # the arm's spheres carry their own radii: no rho for its expert
             fallback = expert_for(self.space, **({"rho": self.rho} if self.space.uses_rho else {}))
         self.fallback = fallback
 
-    def _polisher(self, polish) -> CHOMP | None:
-        if polish is not None and not isinstance(polish, CHOMP):
+    def _check_chomp(self, what: str, chomp) -> None:
+        """ValueError unless ``chomp`` (a repair or polish) optimises paths of the sampler's space."""
+        if chomp is None:
+            return
+        own = chomp.space if isinstance(chomp, SpaceCHOMP) else Euclidean3()
+        if own != self.space:
+            raise ValueError(f"{what}: a CHOMP in {own!r} cannot optimise the sampler's paths in "
+                             f"{self.space!r} (SpaceCHOMP(space) optimises any space's)")
+
+    def _polisher(self, polish) -> CHOMP | SpaceCHOMP | None:
+        if polish is not None and not isinstance(polish, (CHOMP, SpaceCHOMP)):
             n = _count("polish", polish, 0)
-            polish = default_polish(n) if n else None
-        if polish is not None and not self.points:
-            raise ValueError(f"polish: {NO_POSE_REPAIR} (the sampler plans in {self.space!r})")
+            if not n:
+                return None
+            polish = default_polish(n) if self.points else polish_for(self.space, n, rho=self.rho)
+        self._check_chomp("polish", polish)
         return polish
 
     @classmethod
@@ -159,13 +171,11 @@ class Hybrid:
         out = {"samples": self.samples, "steps": self.steps, "temperature": self.temperature,
                "select": self.select,
                "repair_from": self.repair_from,
-               "repair_iters": None if self.repair is None else self.repair.iters,
+               "repair_iters": self.repair.iters,
                "polish_iters": 0 if self.polish is None else self.polish.iters,
                "fallback": getattr(self.fallback, "name", type(self.fallback).__name__),
                "guidance": None if g is None else (g.describe() if hasattr(g, "describe") else repr(g)),
                "state_space": self.space.name}
-        if self.repair is None:
-            out["repair"] = NO_POSE_REPAIR
         return out
 
     # ------------------------------------------------------------------ stages
@@ -229,9 +239,17 @@ class Hybrid:
         if why:
             return
         self._learned(scene, start, goal, rng)
-        if self.repair is not None:
-            self.repair.optimize(straight_line(start, goal, N_WAYPOINTS), arr)
+        self.repair.optimize(self._line(start, goal), arr)
+        if self.polish is not None:
+            self.polish.optimize(self._line(start, goal), arr)
         self.fallback.plan(arr, start, goal, rng)
+
+    def _line(self, start, goal) -> np.ndarray:
+        """The space's geodesic (64, D) from start to goal (the point mass's straight line)."""
+        if self.points:
+            return straight_line(start, goal, N_WAYPOINTS)
+        s, g = (torch.as_tensor(v)[None] for v in (start, goal))
+        return self.space.geodesic(s, g, N_WAYPOINTS)[0].numpy()
 
     def plan(self, scene: Scene, start, goal, rng: np.random.Generator) -> PlanResult:
         """start, goal (D,) -> PlanResult with a (64, D) path and the stage record in ``info``."""

@@ -1,4 +1,6 @@
-"""CHOMP in the Panda's joint space: the sphere-SDF cost's gradient, and a plan it frees."""
+"""CHOMP in the Panda's joint space (``SpaceCHOMP`` on ``ArmJoints``): the sphere-SDF cost's
+gradient (scene and self pairs), the compiled arm cost against the generic body-point path, and
+a plan it frees."""
 import pytest
 
 pytest.importorskip("pytorch_kinematics")
@@ -7,23 +9,21 @@ pytest.importorskip("pybullet_data")
 import numpy as np  # noqa: E402
 
 from lit_symplan.benchmark.streams import heldout_problems_for, scene_for  # noqa: E402
-from lit_symplan.geometry.arm_collision import arm_arrays, arm_clearance  # noqa: E402
-from lit_symplan.geometry.compiled import scene_arrays  # noqa: E402
+from lit_symplan.geometry.arm_collision import arm_clearance  # noqa: E402
+from lit_symplan.geometry.compiled import batched_scene_arrays  # noqa: E402
 from lit_symplan.geometry.panda import panda  # noqa: E402
-from lit_symplan.geometry.spaces import space_named  # noqa: E402
-from lit_symplan.planners.arm_chomp import ArmCHOMP, obstacle_cost_grad  # noqa: E402
+from lit_symplan.geometry.point_costs import CHOMP_COST, HINGE  # noqa: E402
+from lit_symplan.geometry.scene import Scene  # noqa: E402
+from lit_symplan.geometry.spaces import StateSpace, space_named  # noqa: E402
+from lit_symplan.planners.arm_chomp import ArmCHOMP  # noqa: E402
 
 ARM = space_named("panda")
 
 
 def cost(q, scene, eps=0.2):
-    arrs = scene_arrays(scene)
-    full = arm_arrays() + arrs + (arrs[1].shape[0], arrs[3].shape[0])
-    S = len(arm_arrays()[6])
-    g = np.empty(7)
-    c = obstacle_cost_grad(q, eps, *full, np.empty((panda().n_frames, 4, 4)), np.empty((S, 3)),
-                           np.empty((S, 7, 3)), g)
-    return c, g
+    arrays = batched_scene_arrays(Scene.stack([scene]))
+    c, g = ARM.collision_cost(q[None, None], arrays, CHOMP_COST, eps, self_eps=eps)
+    return float(c[0, 0]), g[0, 0]
 
 
 def test_cost_gradient_matches_finite_differences():
@@ -35,6 +35,18 @@ def test_cost_gradient_matches_finite_differences():
         fd = np.array([(cost(q + 1e-6 * e, scene)[0] - cost(q - 1e-6 * e, scene)[0]) / 2e-6
                        for e in np.eye(7)])
         assert c > 0 and np.abs(fd - g).max() < 1e-5 * max(1.0, np.abs(g).max())
+
+
+@pytest.mark.parametrize("kind,param", [(HINGE, 0.1), (CHOMP_COST, 0.15)])
+def test_compiled_arm_cost_equals_the_body_point_path(kind, param):
+    """The fused kernel (one forward kinematics a configuration) against ``StateSpace``'s own
+    composition: body points, the point costs, the Jacobian pull-back."""
+    rng = np.random.default_rng(1)
+    q = rng.uniform(panda().lower, panda().upper, size=(1, 9, 7))
+    arrays = batched_scene_arrays(Scene.stack([scene_for(ARM, 251)]))
+    c, g = ARM.collision_cost(q, arrays, kind, param)
+    c0, g0 = StateSpace.collision_cost(ARM, q, arrays, kind, param)
+    assert c.sum() > 0 and np.allclose(c, c0, atol=1e-12) and np.allclose(g, g0, atol=1e-12)
 
 
 def test_chomp_frees_a_colliding_straight_line():

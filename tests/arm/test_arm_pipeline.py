@@ -189,7 +189,7 @@ def test_evaluate_an_arm_checkpoint_and_the_classical_planners(checkpoints, tmp_
     # the hybrid of an untrained sampler: its samples collide, the joint-space expert solves both
     h = json.loads((tmp_path / "hybrid" / "metrics.json").read_text())
     assert h["free"] == 100.0 and h["stages"]["queries"] == 2
-    assert h["config"]["hybrid"]["fallback"] == "arm_expert" and h["config"]["hybrid"]["repair_from"] == 0
+    assert h["config"]["hybrid"]["fallback"] == "arm_expert" and h["config"]["hybrid"]["repair_from"] == 3
     # negative control: the checkpoint's space is not the one --domain names
     assert cli(["evaluate", "--ckpt", str(checkpoints["world"]), "--domain", "rigid", *EVAL,
                 "--out", str(tmp_path / "x")]) == 2

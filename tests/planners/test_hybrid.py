@@ -215,8 +215,15 @@ def test_polish_bad_input_and_poses():
         with pytest.raises(ValueError, match="polish must be an integer >= 0"):
             Hybrid(s, polish=bad)
     assert Hybrid(s, polish=0).polish is None                  # 0 is none
+    from lit_symplan.planners.chomp_space import SpaceCHOMP
+
     poses = FixedPaths(np.zeros((1, 64, 7)))
     poses.space = SE3Poses()
-    with pytest.raises(ValueError, match="polish: CHOMP optimises points only"):
-        Hybrid(poses, polish=15)
+    h = Hybrid(poses, polish=15)                               # poses: CHOMP on the pose tangent
+    assert isinstance(h.polish, SpaceCHOMP) and h.polish.space == SE3Poses() and h.polish.iters == 15
+    assert isinstance(h.repair, SpaceCHOMP) and h.repair_from == 3 and h.describe()["polish_iters"] == 15
+    with pytest.raises(ValueError, match="polish: a CHOMP in Euclidean3"):
+        Hybrid(poses, polish=CHOMP(iters=5))                   # the point mass's CHOMP on poses: refused
+    with pytest.raises(ValueError, match="repair: a CHOMP in SE3Poses"):
+        Hybrid(straight_through(), repair=SpaceCHOMP(SE3Poses()))
     assert Hybrid(poses, polish=0).polish is None

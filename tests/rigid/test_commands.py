@@ -140,15 +140,15 @@ def test_hybrid_on_poses_solves_every_query_with_the_se3_expert(tiny_rigid_ckpt,
     assert d["samples"].shape == (4, 1, 64, 7) and d["free"].all()
     m = json.loads((out / "metrics.json").read_text())
     h = m["config"]["hybrid"]
-    assert h["repair_from"] == 0 and "no repair stage for poses" in h["repair"]
+    assert h["repair_from"] == 3 and h["repair_iters"] == 300 and "repair" not in h
     assert h["fallback"] == "rigid_expert" and h["state_space"] == "se3" and m["free"] == 100.0
     stages = {q["stage"] for q in json.loads((out / "queries.json").read_text())}
-    assert stages <= {"learned", "fallback"}
+    assert stages <= {"learned", "repair", "fallback"}
 
 
-def test_hybrid_refuses_chomp_repair_on_poses(tiny_rigid_ckpt):
+def test_hybrid_refuses_the_point_chomp_as_a_pose_repair(tiny_rigid_ckpt):
     from lit_symplan.planners import CHOMP, Hybrid
-    with pytest.raises(ValueError, match="CHOMP optimises points only"):
+    with pytest.raises(ValueError, match="a CHOMP in Euclidean3"):
         Hybrid(Planner.from_checkpoint(tiny_rigid_ckpt), repair=CHOMP())
 
 

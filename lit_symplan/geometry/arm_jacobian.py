@@ -1,0 +1,135 @@
+"""Derivatives of the Panda's sphere cover with respect to the joint angles (numba): what carries
+a workspace force on the spheres to joint space, for cost guidance and CHOMP on the arm.
+
+For sphere s on the chain below revolute joint j (world axis w_j through the origin o_j, both
+from the forward kinematics ``panda.fk_frames``), turning q_j moves the centre by
+
+    d c_s / d q_j = w_j x (c_s - o_j),     and 0 for the joints not above s,
+
+so a force G_s (3,) on each sphere pulls back to sum_s J_s^T G_s (7,). The self pairs of the
+scene check (``panda_spheres.self_pairs``) give the same with the pair's distance
+|c_a - c_b| - r_a - r_b in CHOMP's cost (``point_costs.chomp_cost``).
+"""
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from .arm_collision import arm_arrays, sphere_centres
+from .compiled import sdf_grad_point
+from .panda import N_JOINTS
+from .point_costs import chomp_cost, point_cost
+
+_JIT = dict(cache=True, fastmath=False)
+
+
+@nb.njit(**_JIT)
+def sphere_jacobian(q, parent, static, kind, qindex, axis, held, frame, centre, T, W, J):
+    """W (S, 3) <- the sphere centres at q (7,), J (S, 7, 3) <- d c_s / d q_j; T (F, 4, 4) scratch."""
+    sphere_centres(q, parent, static, kind, qindex, axis, held, frame, centre, T, W)
+    for s in range(frame.shape[0]):
+        for j in range(N_JOINTS):
+            J[s, j, 0] = 0.0
+            J[s, j, 1] = 0.0
+            J[s, j, 2] = 0.0
+        f = frame[s]
+        while f >= 0:
+            j = qindex[f]
+            if j >= 0:
+                wx = T[f, 0, 0] * axis[f, 0] + T[f, 0, 1] * axis[f, 1] + T[f, 0, 2] * axis[f, 2]
+                wy = T[f, 1, 0] * axis[f, 0] + T[f, 1, 1] * axis[f, 1] + T[f, 1, 2] * axis[f, 2]
+                wz = T[f, 2, 0] * axis[f, 0] + T[f, 2, 1] * axis[f, 1] + T[f, 2, 2] * axis[f, 2]
+                rx, ry, rz = W[s, 0] - T[f, 0, 3], W[s, 1] - T[f, 1, 3], W[s, 2] - T[f, 2, 3]
+                J[s, j, 0] = wy * rz - wz * ry
+                J[s, j, 1] = wz * rx - wx * rz
+                J[s, j, 2] = wx * ry - wy * rx
+            f = parent[f]
+
+
+@nb.njit(**_JIT)
+def _pull_back(Q, G, keep, parent, static, kind, qindex, axis, held, frame, centre):
+    M = Q.shape[0]
+    out = np.zeros((M, N_JOINTS))
+    T = np.empty((parent.shape[0], 4, 4))
+    W = np.empty((frame.shape[0], 3))
+    J = np.empty((frame.shape[0], N_JOINTS, 3))
+    for m in range(M):
+        sphere_jacobian(Q[m], parent, static, kind, qindex, axis, held, frame, centre, T, W, J)
+        for k in range(keep.shape[0]):
+            s = keep[k]
+            for j in range(N_JOINTS):
+                out[m, j] += J[s, j, 0] * G[m, k, 0] + J[s, j, 1] * G[m, k, 1] + J[s, j, 2] * G[m, k, 2]
+    return out
+
+
+@nb.njit(**_JIT)
+def _self_pairs_at(W, J, eps, pairs, radius, grad):
+    """CHOMP's cost of the self pairs given the centres W and Jacobians J; its gradient added to grad (7,)."""
+    total = 0.0
+    for p in range(pairs.shape[0]):
+        a, b = pairs[p, 0], pairs[p, 1]
+        dx, dy, dz = W[a, 0] - W[b, 0], W[a, 1] - W[b, 1], W[a, 2] - W[b, 2]
+        n = math.sqrt(dx * dx + dy * dy + dz * dz)
+        c, dc = chomp_cost(n - radius[a] - radius[b], eps)
+        total += c
+        if dc != 0.0 and n > 0.0:
+            for j in range(N_JOINTS):
+                grad[j] += dc * (dx * (J[a, j, 0] - J[b, j, 0]) + dy * (J[a, j, 1] - J[b, j, 1])
+                                 + dz * (J[a, j, 2] - J[b, j, 2])) / n
+    return total
+
+
+@nb.njit(**_JIT)
+def collision_cost_rows(Q, kind_cost, param, self_eps, parent, static, kind, qindex, axis, held, frame,
+                        centre, radius, moving, pairs, sc, sr, bc, bh, br, ns, nbx):
+    """Q (B, M, 7), batched scene arrays (rows B) -> cost (B, M), joint gradient (B, M, 7): the
+    point cost ``kind_cost`` (``point_costs``) of every moving sphere against the scene, one
+    forward kinematics per configuration; with self_eps > 0 also CHOMP's self-pair cost at that eps."""
+    B, M = Q.shape[0], Q.shape[1]
+    cost = np.zeros((B, M))
+    grad = np.zeros((B, M, N_JOINTS))
+    T = np.empty((parent.shape[0], 4, 4))
+    W = np.empty((frame.shape[0], 3))
+    J = np.empty((frame.shape[0], N_JOINTS, 3))
+    g = np.empty(3)
+    for b in range(B):
+        for m in range(M):
+            sphere_jacobian(Q[b, m], parent, static, kind, qindex, axis, held, frame, centre, T, W, J)
+            for s in range(frame.shape[0]):
+                if moving[s]:
+                    d = sdf_grad_point(W[s, 0], W[s, 1], W[s, 2], sc[b], sr[b], bc[b], bh[b], br[b], ns[b],
+                                       nbx[b], g)
+                    c, dc = point_cost(d, radius[s], kind_cost, param)
+                    if dc != 0.0:
+                        cost[b, m] += c
+                        for j in range(N_JOINTS):
+                            grad[b, m, j] += dc * (g[0] * J[s, j, 0] + g[1] * J[s, j, 1] + g[2] * J[s, j, 2])
+            if self_eps > 0.0:
+                cost[b, m] += _self_pairs_at(W, J, self_eps, pairs, radius, grad[b, m])
+    return cost, grad
+
+
+def _flat(q) -> np.ndarray:
+    return np.ascontiguousarray(np.asarray(q, np.float64).reshape(-1, N_JOINTS))
+
+
+def moving_pull_back(q, G) -> np.ndarray:
+    """Configurations q (..., 7), forces G (..., S, 3) on the S moving spheres (in the order of
+    ``arm_collision.moving_sphere_centres``) -> (..., 7): sum_s J_s^T G_s."""
+    parent, static, kind, qindex, axis, held, frame, centre, _, moving = arm_arrays()[:10]
+    keep = np.flatnonzero(moving).astype(np.int64)
+    lead = np.shape(q)[:-1]
+    Gf = np.ascontiguousarray(np.asarray(G, np.float64).reshape(-1, len(keep), 3))
+    out = _pull_back(_flat(q), Gf, keep, parent, static, kind, qindex, axis, held, frame, centre)
+    return out.reshape(*lead, N_JOINTS)
+
+
+def arm_collision_cost(q, arrays, kind: int, param: float, self_eps: float = 0.0):
+    """Configurations q (B, M, 7), batched scene arrays of B rows -> (cost (B, M), grad (B, M, 7))
+    of ``collision_cost_rows``."""
+    parent, static, kind_, qindex, axis, held, frame, centre, radius, moving, pairs = arm_arrays()[:11]
+    Q = np.ascontiguousarray(np.asarray(q, np.float64))
+    return collision_cost_rows(Q, int(kind), float(param), float(self_eps), parent, static, kind_, qindex,
+                               axis, held, frame, centre, radius, moving, pairs, *arrays)
