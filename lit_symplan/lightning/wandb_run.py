@@ -157,15 +157,20 @@ RESIDUALS = [(K, action) for action in ("so2", "se3") for K in (9, 32)]   # the 
 def add_dashboard_callbacks(cfg) -> list[str]:
     """With a W&B logger and ``run.dashboard``, append HeldoutFreeRate and a ResidualCallback per
     (K, action) of RESIDUALS every ``run.dashboard_every`` epochs unless the config has them
-    (a ResidualCallback of its own keeps the defaults out). Returns the class paths added."""
+    (a ResidualCallback of its own keeps the defaults out; the arm: HeldoutFreeRate only, the
+    rigid body: neither). Returns the class paths added."""
     from jsonargparse import Namespace
     trainer = _get(cfg, "trainer")
     run = _get(cfg, "run") or {}
     if not is_wandb(_get(trainer, "logger")) or not _get(run, "dashboard", default=True):
         return []
     frame = _get(cfg, "model", "field", "init_args", "frame")
-    if _class_name(_get(frame, "init_args", "space")) == "SE3Poses":
+    space = _class_name(_get(frame, "init_args", "space"))
+    if space == "SE3Poses":
         return []                          # the held-out callbacks measure point-mass problems only
+    # the arm: its held-out free rate and 3D views (the end effector's path); the residual bound is
+    # the point mass's (its flow states step x + v on positions), as in evaluate
+    wanted = (HELDOUT_CALLBACK,) if space == "ArmJoints" else (HELDOUT_CALLBACK, RESIDUAL_CALLBACK)
     every = int(_get(run, "dashboard_every", default=1))
     if every < 1:
         raise ValueError(f"run.dashboard_every must be >= 1 epochs, got {every}")
@@ -178,7 +183,7 @@ def add_dashboard_callbacks(cfg) -> list[str]:
     if HELDOUT_CALLBACK not in present:
         callbacks.append(Namespace(class_path=HELDOUT_CALLBACK, init_args=Namespace(every_n_epochs=every)))
         added.append(HELDOUT_CALLBACK)
-    if RESIDUAL_CALLBACK not in present:
+    if RESIDUAL_CALLBACK in wanted and RESIDUAL_CALLBACK not in present:
         for K, action in RESIDUALS:
             callbacks.append(Namespace(class_path=RESIDUAL_CALLBACK,
                                        init_args=Namespace(every_n_epochs=every, K=K, action=action)))

@@ -16,6 +16,14 @@ for a rigid motion T, the gradient turns with the scene and the guided sampler s
 equivariant whenever the field is (tests/objectives/test_guidance_equivariance.py); a cost
 that reads world coordinates (the negative control there) breaks that.
 
+Every state space (``CollisionGuidance``): the hinge is summed over the robot's body points
+p_k(x) with their sphere radii (``StateSpace.body_points`` / ``body_radii``: the point itself, the
+rigid body's five sphere centres, the arm's 37 moving spheres), and its gradient is taken in the
+space's tangent through the space's own map (``StateSpace.collision_cost``: forward kinematics
+and the sphere Jacobian for the arm, the pose for the rigid body), so the correction is a
+velocity of the space and a step follows ``expmap``. A generic ``CostGuidance`` reads waypoints
+as points and acts on the point mass only.
+
 ``final_steps`` adds that many guidance-only steps at t = 1 after the last Euler step (each
 of length dt, no network evaluation): the last Euler step otherwise leaves the final
 waypoints with no correction at all. ``weight_at`` uses the schedule at t = 1 for them.
