@@ -32,7 +32,7 @@ def test_fit_with_the_default_logger_then_guided_evaluation_the_fast_hybrid_and_
                 "--trainer.enable_progress_bar", "false", "--trainer.default_root_dir", str(root)]) == 0
     ckpt = sorted(root.glob("lit_symplan/*/checkpoints/last.ckpt"))      # where fit writes (docs/arm.md)
     assert len(ckpt) == 1
-    curve = json.loads((root / "heldout_curve.json").read_text())
+    curve = json.loads(sorted(root.rglob("heldout_curve.json"))[0].read_text())     # the run's own directory
     assert curve[0]["epoch"] == 1 and 0 <= curve[0]["free"] <= 100
     views = sorted(root.glob("wandb/offline-run-*/files/media/plotly/heldout/samples_3d_*.plotly.json"))
     assert len(views) == 5                                             # the query and four views
