@@ -8,6 +8,7 @@ pytest.importorskip("pytorch_kinematics")
 pytest.importorskip("pybullet_data")
 pytest.importorskip("wandb")
 
+import base64  # noqa: E402
 import json  # noqa: E402
 
 import numpy as np  # noqa: E402
@@ -19,6 +20,13 @@ from lit_symplan.geometry.spaces import ArmJoints  # noqa: E402
 
 CELLS = "configs/cells/arm"
 EVAL = ["--envs", "250", "--pairs", "2", "--no-progress", "--no-floors"]
+
+
+def coords(v) -> np.ndarray:
+    """A plotly JSON coordinate array: a list, or plotly's base64 typed array."""
+    if isinstance(v, dict):
+        return np.frombuffer(base64.b64decode(v["bdata"]), dtype=v["dtype"])
+    return np.asarray(v, np.float64)
 
 
 @pytest.mark.slow
@@ -38,7 +46,7 @@ def test_fit_with_the_default_logger_then_guided_evaluation_the_fast_hybrid_and_
     assert len(views) == 5                                             # the query and four views
     lines = [t for t in json.loads(views[0].read_text())["data"] if t.get("mode") == "lines"
              and str(t.get("name", "")).startswith("sample")]
-    assert lines and all(len(t["x"]) == 64 for t in lines)              # a path of 64 end-effector points
+    assert lines and all(len(coords(t["x"])) == 64 for t in lines)     # a path of 64 end-effector points
 
     guided = tmp_path / "guided"
     assert cli(["evaluate", "--ckpt", str(ckpt[0]), *EVAL, "--samples", "2", "--steps", "2",
