@@ -145,3 +145,19 @@ def test_negative_control_a_synthetic_circle_is_found(tmp_path, where):
     del_closing = {"pkg/c.py": ""}                   # cut the circle: nothing is found
     _write(tmp_path, del_closing)
     assert circles(import_graph(tmp_path, "pkg", top_level=False)) == []
+
+
+def _upward(graph) -> list[str]:
+    readers = ("lit_symplan.report", "lit_symplan.cli")
+    return sorted(f"{m} -> {t}" for m, ts in graph.items() for t in ts
+                  if t.startswith("lit_symplan.report") and not m.startswith(readers))
+
+
+def test_measuring_never_imports_presenting():
+    """eval/ (and everything below it) measures and writes results files; report/ reads them. No
+    module outside report/ and cli/ imports report/, deferred imports included (negative control:
+    a planted edge is found)."""
+    graph = import_graph(ROOT, top_level=False)
+    assert _upward(graph) == []
+    graph["lit_symplan.eval.metrics"].add("lit_symplan.report.table")
+    assert _upward(graph) == ["lit_symplan.eval.metrics -> lit_symplan.report.table"]

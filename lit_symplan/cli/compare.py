@@ -67,7 +67,7 @@ def _fmt_pair(r: dict, a: str, b: str) -> str:
 def _paper_line(a, b, metric: str):
     """The paper's figure for the same comparison, or None: only where both runs are on the
     held-out protocol, the metric is the free rate and the paper reports both (different) cells."""
-    from ..eval.paper import CLASSICAL, TRAIN_ENVS, paper_difference
+    from ..report.paper import CLASSICAL, TRAIN_ENVS, paper_difference
     point_mass = all(str(np.asarray(d.get("state_space", "r3"))) == "r3" for d in (a, b))
     if metric != "free" or not point_mass or not (a["provenance"]["protocol"]["full"]
                                                   and b["provenance"]["protocol"]["full"]):

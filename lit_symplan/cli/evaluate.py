@@ -414,7 +414,7 @@ def main(argv=None, command: str = "evaluate") -> int:
         rep = recheck(load_benchmark_results(args.recheck), name=str(args.recheck))
         print(f"{args.recheck}: {recheck_summary(rep)} -> {'OK' if rep['ok'] else 'MISMATCH'}")
         return 0 if rep["ok"] else 1
-    from ..eval.table import floors_table
+    from ..report.table import floors_table
     metrics = run(args)
     print(floors_table([metrics]))
     for r in metrics.get("residual", []):

@@ -2,7 +2,7 @@
 
 Writes OMPL's benchmark log for the given `evaluate --out` directories (learned and classical,
 all on the same problems): one experiment, one planner entry per directory, one run per query
-with time, solved, solution length, clearance and smoothness (lit_symplan/eval/ompl_log.py).
+with time, solved, solution length, clearance and smoothness (lit_symplan/report/ompl_log.py).
 ``--db`` also runs OMPL's own reader (ompl.tools.readBenchmarkLog) on it and writes the SQLite
 database Planner Arena opens (the same as `ompl_benchmark_statistics bench.log -d bench.db`).
 """
@@ -12,7 +12,7 @@ import argparse
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from ..eval.ompl_log import DEFAULT_EXPERIMENT, PICKS
+    from ..report.ompl_log import DEFAULT_EXPERIMENT, PICKS
     ap = argparse.ArgumentParser(prog="python -m lit_symplan export-ompl", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("runs", nargs="+", help="result directories written by `evaluate --out`")
@@ -33,7 +33,13 @@ def main(argv=None, command: str = "export-ompl") -> int:
     from pathlib import Path
 
     from ..data.shards import atomic_write_bytes
-    from ..eval.ompl_log import benchmark_log, check_experiment_name, data_date, load_entries, write_database
+    from ..report.ompl_log import (
+        benchmark_log,
+        check_experiment_name,
+        data_date,
+        load_entries,
+        write_database,
+    )
     check_experiment_name(args.experiment)
     if args.time_limit < 0:
         raise ValueError(f"--time-limit must be >= 0 seconds, got {args.time_limit}")

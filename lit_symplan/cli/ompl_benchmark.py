@@ -62,10 +62,10 @@ def main(argv=None, command: str = "ompl-benchmark") -> int:
 
     from ..benchmark.problems import parse_env_range
     from ..data.shards import atomic_write_bytes
-    from ..eval.ompl_log import write_database
     from ..eval.protocol import problem_set
     from ..planner import Planner
     from ..planners.quality import path_length
+    from ..report.ompl_log import write_database
     from .planning_options import hybrid_from_args
 
     if args.runs < 1 or not args.max_time > 0 or not args.max_mem > 0 or args.pairs < 1:

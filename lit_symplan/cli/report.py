@@ -28,8 +28,8 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv=None, command: str = "report") -> int:
     args = build_parser().parse_args(argv)
     from ..data.lock import output_lock
-    from ..eval.report import write_report
     from ..eval.runs import load_run
+    from ..report.report import write_report
     runs = [load_run(p) for p in args.runs]
     with output_lock(args.out, "report --out"):       # one report writes a directory at a time
         path = write_report(runs, args.out)

@@ -1,4 +1,4 @@
-"""The paper's evaluation protocol and what users look at.
+"""The paper's evaluation protocol: measuring (lit_symplan/report/ presents what it writes).
 
     protocol   problem_set, evaluate_sampler (learned / floors), evaluate_classical
     results    results.npz: build_results, save_results, load_results, validate_results, recheck
@@ -7,11 +7,12 @@
     bootstrap  paired_bootstrap over environments, across_seeds, seed_matched
     residual   residual (r, Prop. 4 budget; SO(2) rolls / SE(3)), flow_states, planner_residuals
     scene_code scene_code_std (within-environment spread of the encoder's code)
-    report / plots / table / paper / runs   the markdown report, figures and the paper's numbers
-    best_of_n / compute_matched / curves / curve_plots   exact best-of-N, NFE and seconds per query,
-               the compute-matched curves with shared bootstrap bands and their figures
-    ompl_log   OMPL's benchmark log of results files (``export-ompl``; Planner Arena)
-    show       plotly 3D views;  callbacks  Lightning callbacks (imported on their own: they load lightning)
+    runs       run directories read back for the report (load_run, cell_stat)
+    best_of_n / compute_matched / curves   exact best-of-N, NFE and seconds per query,
+               the compute-matched curves with shared bootstrap bands
+    orderings  the paper's claims as contrasts, judged on paired-bootstrap intervals
+    show       plotly 3D views (stays here: the training callbacks draw them)
+    callbacks  Lightning callbacks (imported on their own: they load lightning)
 """
 from .bootstrap import across_seeds, paired_bootstrap, seed_matched
 from .floors import GeodesicSampler, PriorSampler, compute_floors

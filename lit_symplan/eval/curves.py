@@ -146,33 +146,3 @@ def collect_curves(runs: list[dict], n_boot: int = N_BOOT, seed: int = 0) -> Cur
         out.seconds.append(Curve(label, kind, np.array(secs), np.array(sr), np.array(slo), np.array(shi),
                                  {"steps": steps, "samples": K}))
     return out
-
-
-def curves_table(c: Curves) -> str:
-    """Markdown: each run's best-of-N at a few N, free rate per NFE and the seconds, with bands."""
-    from .table import markdown
-    if not c.best_of_n:
-        return ("No run of the paper's setting (held-out problems, 40 obstacles, 60 training "
-                "environments or untagged) with a results.npz: no compute-matched curves.")
-
-    def cell(y, lo, hi):
-        return f"{y:.1f} [{lo:.1f}, {hi:.1f}]"
-    rows = []
-    for cb, cn, cs in zip(c.best_of_n, c.nfe, c.seconds):
-        K = len(cb.x)
-        ns = [n for n in (1, 5, 10, 20) if n <= K] or [K]
-        bon = ", ".join(f"N={n}: {cell(cb.y[n - 1], cb.lo[n - 1], cb.hi[n - 1])}" for n in ns)
-        if cb.kind == "learned":
-            nfe = ", ".join(f"{int(x)}: {cell(y, lo, hi)}" for x, y, lo, hi in zip(cn.x, cn.y, cn.lo, cn.hi))
-            sec = ", ".join(f"{s:.4f} s: {y:.1f}" for s, y in zip(cs.x, cs.y))
-        else:
-            nfe = "- (no network)"
-            sec = f"{cs.x[0]:.4f} s: {cs.y[0]:.1f}"
-        rows.append([cb.label, cb.kind, bon, nfe, sec])
-    note = (f"Bands: 95% percentile intervals of {c.n_boot} bootstrap resamples of the {c.environments} "
-            "environments, one resample set shared by every point (paired). Best-of-N is exact from the "
-            "K samples; seconds per query of a learned point include the dense check of its K samples.")
-    if c.skipped:
-        note += "\n\nLeft out of the curves: " + "; ".join(f"`{d}` ({why})" for d, why in c.skipped)
-    return markdown(["run", "kind", "success % at N samples", "free % at NFE per sample",
-                     "success % at seconds per query"], rows) + "\n\n" + note

@@ -11,7 +11,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import pytest  # noqa: E402
 
 from lit_symplan.data.shards import atomic_write_bytes, atomic_write_json, atomic_write_text  # noqa: E402
-from lit_symplan.eval import plots  # noqa: E402
+from lit_symplan.report import plots  # noqa: E402
 
 
 def test_a_failed_write_keeps_the_old_file(tmp_path):

@@ -3,9 +3,9 @@
 import pytest
 
 from lit_symplan.cli.main import main as cli
-from lit_symplan.eval.report import render
 from lit_symplan.eval.runs import load_run, on_heldout_problems
-from lit_symplan.eval.table import floors_table
+from lit_symplan.report.report import render
+from lit_symplan.report.table import floors_table
 
 
 def _eval(out, *args):

@@ -15,9 +15,9 @@ from lit_symplan.cli.main import main as cli
 from lit_symplan.eval.compute_matched import compute_matched_metrics
 from lit_symplan.eval.floors import PriorSampler
 from lit_symplan.eval.metrics import summarize
-from lit_symplan.eval.ompl_log import smoothness
 from lit_symplan.eval.protocol import evaluate_sampler, problem_set
 from lit_symplan.eval.results import load_results
+from lit_symplan.report.ompl_log import smoothness
 
 ENVS, PAIRS = "250-252", 4
 

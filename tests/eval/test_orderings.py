@@ -6,9 +6,10 @@ from run_fakes import fake_run
 
 from lit_symplan.cli.main import main as cli
 from lit_symplan.eval.bootstrap import paired_bootstrap
-from lit_symplan.eval.orderings import CLAIMS, contrast_bootstrap, judge, orderings_table, verdict
+from lit_symplan.eval.orderings import CLAIMS, contrast_bootstrap, judge, verdict
 from lit_symplan.eval.results import load_results
 from lit_symplan.eval.runs import load_run
+from lit_symplan.report.orderings_table import orderings_table
 
 
 @pytest.fixture(scope="module")

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from lit_symplan.eval import plots
+from lit_symplan.report import plots
 
 
 def _run(cell, values):

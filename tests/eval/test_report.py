@@ -4,7 +4,7 @@ import pytest
 from run_fakes import fake_run
 
 from lit_symplan.cli.main import main as cli
-from lit_symplan.eval.report import render
+from lit_symplan.report.report import render
 
 
 @pytest.fixture(scope="module")
@@ -140,9 +140,9 @@ def test_a_subset_run_is_left_out_with_its_true_reason(bases, tmp_path, monkeypa
     """A run on 3 environments with a residual and its results.npz: every table and figure says it
     left the run out because its problems are not the paper's, never "no residual" or "no
     results.npz"; a figure with nothing placed says so instead of drawing the paper alone."""
-    from lit_symplan.eval import plots
-    from lit_symplan.eval.report import write_report
     from lit_symplan.eval.runs import load_run
+    from lit_symplan.report import plots
+    from lit_symplan.report.report import write_report
     sub = load_run(fake_run(bases / "subset", tmp_path / "sub", "world", 30.0,
                             residual=[{"action": "so2", "K": 9, "r": 0.5, "budget_share": 1e-2}],
                             history=[{"epoch": 0, "free": 10.0}]))
@@ -191,7 +191,7 @@ def test_an_ordering_of_models_below_the_floor_is_not_a_reproduction(bases, tmp_
 
 
 def test_the_straight_row_shows_the_floor_measured_with_the_runs_and_the_hybrid_is_no_classical():
-    from lit_symplan.eval.table import floors_table
+    from lit_symplan.report.table import floors_table
     floors = {"straight": {"free": 16.2, "best_of_k": 16.2},
               "prior": {"std": 0.1, "free": 1.0, "best_of_k": 2.0, "samples": 20}}
     m = {"cell": "world", "free": 10.0, "best_of_k": 40.0, "queries": 500, "samples_per_query": 20,

@@ -1,5 +1,5 @@
 """The report's two-by-two places the world-frame SO(3) cells beside the paper's rows, only when they ran."""
-from lit_symplan.eval.report import _table_cells, two_by_two_table
+from lit_symplan.report.report import _table_cells, two_by_two_table
 
 ROW = "| world frame + SO(3) backbone (beyond the paper) |"
 

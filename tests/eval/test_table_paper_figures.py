@@ -3,7 +3,7 @@ without provenance: a bare summary of a few queries says nothing that makes it f
 import numpy as np
 
 from lit_symplan.eval.metrics import summarize
-from lit_symplan.eval.table import floors_rows, full_protocol
+from lit_symplan.report.table import floors_rows, full_protocol
 
 
 def _results(Q, K, kind="learned"):

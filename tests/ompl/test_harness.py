@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 from ompl_helpers import BentGeodesics, heldout, spaces
 
-from lit_symplan.eval.ompl_log import write_database
 from lit_symplan.ompl.harness import STAGES, annotate_log, benchmark_problem
 from lit_symplan.planners import Hybrid
+from lit_symplan.report.ompl_log import write_database
 
 
 def rows(db, sql):

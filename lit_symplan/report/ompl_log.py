@@ -38,8 +38,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..eval.results import positions
 from ..planners.quality import path_length
-from .results import positions
 
 PICKS = ("shortest", "clearance")
 RUN_PROPERTIES = (("time", "REAL"), ("sampling time", "REAL"), ("check time", "REAL"),
@@ -141,7 +141,7 @@ def benchmark_log(entries: list[tuple[dict, dict]], experiment: str = DEFAULT_EX
                   hostname: str | None = None) -> str:
     """The log text for [(results mapping, metrics.json record), ...], all on the same problems."""
     from .. import __version__
-    from .bootstrap import same_problems
+    from ..eval.bootstrap import same_problems
     if not entries:
         raise ValueError("export-ompl needs at least one results file")
     experiment = check_experiment_name(experiment)
@@ -200,8 +200,8 @@ def benchmark_log(entries: list[tuple[dict, dict]], experiment: str = DEFAULT_EX
 
 def load_entries(paths) -> list[tuple[dict, dict]]:
     """(results, metrics) of each `evaluate --out` directory, checked as `report` checks them."""
-    from .results import load_results
-    from .runs import load_run
+    from ..eval.results import load_results
+    from ..eval.runs import load_run
     out = []
     for p in paths:
         p = Path(p)

@@ -20,8 +20,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..data.shards import atomic_write_bytes  # noqa: E402
+from ..eval.runs import cell_stat, group  # noqa: E402
 from . import paper  # noqa: E402
-from .runs import cell_stat, group  # noqa: E402
 
 TEASER_CELLS = ("world", "query_conditioned", "reduced")
 MECHANISM_BASE = {"reduced_roll_aug": "reduced", "reduced_fa": "reduced", "reduced_so2": "reduced"}
@@ -96,7 +96,7 @@ def teaser(runs: list[dict]):
 
 
 def scaling(runs: list[dict]):
-    from .runs import train_envs_of
+    from ..eval.runs import train_envs_of
     fig, ax = plt.subplots(figsize=(6.5, 3.8))
     by = group([m for m in runs if train_envs_of(m) is not None])
     colours = _colours(by)

@@ -8,8 +8,8 @@ cell says what it did with every run it was given instead of a blanket "no run".
 """
 from __future__ import annotations
 
+from ..eval.runs import on_heldout_problems, run_cell, train_envs_of
 from . import paper
-from .runs import on_heldout_problems, run_cell, train_envs_of
 
 
 def clutter_of(m: dict):
@@ -41,7 +41,7 @@ def at_paper_envs(m: dict) -> bool:
 
 def what(m: dict) -> str:
     """A run's problems in words: its provenance label, else its environments."""
-    from .provenance import label
+    from ..eval.provenance import label
     if m.get("provenance"):
         return label(m["provenance"])
     return f"envs {(m.get('config') or {}).get('envs', '?')}"

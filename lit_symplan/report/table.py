@@ -7,9 +7,10 @@ mass's straight line or the rigid body's geodesic, and the best untrained prior)
 """
 from __future__ import annotations
 
+from ..eval.curves import Curves
+from ..eval.provenance import HELDOUT_QUERIES as HQ  # 500: the protocol's problems
+from ..eval.runs import on_heldout_problems
 from .paper import FLOORS, PRIOR_BEST_OF_20, REPLICATIONS
-from .provenance import HELDOUT_QUERIES as HQ  # 500: the protocol's problems
-from .runs import on_heldout_problems
 
 
 def _f(x, fmt="{:.2f}") -> str:
@@ -36,7 +37,7 @@ def full_protocol(m: dict) -> bool:
     provenance when there is one; otherwise only what the file shows it to be (500 held-out
     problems at the training density and, for a learned planner, 20 samples x 8 steps), never
     assumed from what it does not say (a bare ``summarize`` of a few queries is not full)."""
-    from .provenance import is_full
+    from ..eval.provenance import is_full
     prov = m.get("provenance")
     if prov:
         return bool(prov["protocol"]["full"])
@@ -59,7 +60,7 @@ def floors_rows(metrics_list: list[dict], with_floors: bool = True) -> tuple[lis
         p = FLOORS.get(paper_key(m), {}) if full and point_mass else {}
         K = m.get("samples_per_query", "")
         if prov:
-            from .provenance import label
+            from ..eval.provenance import label
             where = "" if full else f"; {label(prov)}"
         else:
             where = (("" if clutter is None else f", {clutter} obstacles")
@@ -111,3 +112,32 @@ def floor_rows(metrics_list: list[dict]) -> list[list[str]]:
 
 def floors_table(metrics_list: list[dict], with_floors: bool = True) -> str:
     return markdown(*floors_rows(metrics_list, with_floors))
+
+
+def curves_table(c: Curves) -> str:
+    """Markdown: each run's best-of-N at a few N, free rate per NFE and the seconds, with bands."""
+    if not c.best_of_n:
+        return ("No run of the paper's setting (held-out problems, 40 obstacles, 60 training "
+                "environments or untagged) with a results.npz: no compute-matched curves.")
+
+    def cell(y, lo, hi):
+        return f"{y:.1f} [{lo:.1f}, {hi:.1f}]"
+    rows = []
+    for cb, cn, cs in zip(c.best_of_n, c.nfe, c.seconds):
+        K = len(cb.x)
+        ns = [n for n in (1, 5, 10, 20) if n <= K] or [K]
+        bon = ", ".join(f"N={n}: {cell(cb.y[n - 1], cb.lo[n - 1], cb.hi[n - 1])}" for n in ns)
+        if cb.kind == "learned":
+            nfe = ", ".join(f"{int(x)}: {cell(y, lo, hi)}" for x, y, lo, hi in zip(cn.x, cn.y, cn.lo, cn.hi))
+            sec = ", ".join(f"{s:.4f} s: {y:.1f}" for s, y in zip(cs.x, cs.y))
+        else:
+            nfe = "- (no network)"
+            sec = f"{cs.x[0]:.4f} s: {cs.y[0]:.1f}"
+        rows.append([cb.label, cb.kind, bon, nfe, sec])
+    note = (f"Bands: 95% percentile intervals of {c.n_boot} bootstrap resamples of the {c.environments} "
+            "environments, one resample set shared by every point (paired). Best-of-N is exact from the "
+            "K samples; seconds per query of a learned point include the dense check of its K samples.")
+    if c.skipped:
+        note += "\n\nLeft out of the curves: " + "; ".join(f"`{d}` ({why})" for d, why in c.skipped)
+    return markdown(["run", "kind", "success % at N samples", "free % at NFE per sample",
+                     "success % at seconds per query"], rows) + "\n\n" + note

@@ -12,11 +12,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..eval.runs import cell_stat, group, on_heldout_problems, run_cell, run_epochs, train_envs_of
 from . import paper
 from . import placement as pl
 from .placement import at_paper_envs, clutter_of, on_full_protocol, placement_note, state_space_of
 from .placement import what as _what
-from .runs import cell_stat, group, on_heldout_problems, run_cell, run_epochs, train_envs_of
 from .table import floor_rows, markdown
 
 NOT_RUN = "not run"
@@ -184,7 +184,7 @@ def scaling_table(runs) -> str:
 def residual_table(runs) -> str:
     """r (SO(2) rolls and SE(3), K = 9 and 32), the budget share and the scene-code spread per run;
     runs that would share a row label (seeds of one cell) are told apart by their training seed."""
-    from .orderings import run_seed
+    from ..eval.orderings import run_seed
     rows, kept = [], []
     for m in runs:
         res = {(r["action"], r["K"]): r for r in m.get("residual", [])}
@@ -249,7 +249,7 @@ def split_runs(runs: list[dict]) -> tuple[list[dict], list[dict]]:
 def other_runs_table(runs) -> str:
     """The runs no paper table takes (subsets, seen scenes, other samples or steps), each with
     what it is, so that they are shown without being placed beside the paper's figures."""
-    from .provenance import label
+    from ..eval.provenance import label
     rows = []
     for m in runs:
         prov = m.get("provenance")
@@ -280,7 +280,7 @@ def check_one_configuration_per_cell(runs) -> None:
     configuration: runs of one cell, state space and training-environment count on the full
     protocol must agree in everything but the seeds (epochs included, except for the rigid rows,
     which the replications table splits by epochs), as ``compare --seeds`` requires."""
-    from .provenance import config_key, first_difference
+    from ..eval.provenance import config_key, first_difference
     seen: dict = {}
     for m in runs:
         prov = m.get("provenance")
@@ -302,7 +302,7 @@ def check_one_configuration_per_cell(runs) -> None:
 
 def _table_cells() -> dict:
     """The cells each table or figure draws, for its placement gate."""
-    from .orderings import CLAIMS
+    from ..eval.orderings import CLAIMS
     from .plots import MECHANISM_BASE, TEASER_CELLS
     two = {c for p in (*paper.TWO_BY_TWO.values(), *BEYOND_TWO_BY_TWO.values()) for c in p["cells"]}
     return {"floors": set(paper.FLOOR_ORDER), "two_by_two": two,
@@ -431,8 +431,8 @@ def orderings_section(runs, floor=None) -> str:
     """orderings.orderings_table over the runs placed in it (those with their results file: the
     bootstrap needs the per-environment counts, which metrics.json does not hold); ``floor``: the
     straight line's rate on the same problems, against which a verdict is qualified."""
-    from .orderings import orderings_table
-    from .results import load_results
+    from ..eval.results import load_results
+    from .orderings_table import orderings_table
     if not runs:
         return "No ordering tested: no run was placed (why, below)."
     return orderings_table(runs, lambda m: load_results(Path(m["dir"]) / "results.npz"), floor=floor)
@@ -441,7 +441,7 @@ def orderings_section(runs, floor=None) -> str:
 def compute_matched_section(curves) -> str:
     """The compute-matched table (curves.curves_table) and its three figures."""
     from .curve_plots import FIGURES
-    from .curves import curves_table
+    from .table import curves_table
     figs = "\n\n".join(f"![{name[:-4]}]({name})" for name in FIGURES)
     return "## Compute-matched curves: success against samples, network evaluations and seconds\n\n" + \
         curves_table(curves) + "\n\n" + figs
@@ -453,8 +453,8 @@ def write_report(runs: list[dict], out) -> Path:
     from . import plots
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    from ..eval.curves import collect_curves
     from .curve_plots import FIGURES
-    from .curves import collect_curves
     # the curves compare planners on the same problems, whatever their number (not a paper table)
     curves = collect_curves([m for m in runs if clutter_of(m) is None and on_heldout_problems(m)])
     text = render(runs, curves)
