@@ -123,8 +123,11 @@ def _build_cli_class():
         def _run_subcommand(self, subcommand: str) -> None:
             """A fit holds its run directory's lock (``trainer.default_root_dir`` when given) while
             it trains: one fit per run directory at a time."""
+            from lightning.pytorch.utilities import rank_zero_only
+
             from ..lightning.checkpoint import run_directory_lock
             root = self.config[subcommand].trainer.get("default_root_dir") if subcommand == "fit" else None
+            root = root if rank_zero_only.rank == 0 else None     # DDP: the launching process holds it
             with run_directory_lock(root):
                 super()._run_subcommand(subcommand)
 
