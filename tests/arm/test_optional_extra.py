@@ -13,7 +13,8 @@ from lit_symplan.benchmark.streams import heldout_problems_for
 from lit_symplan.data.config import GenerateConfig
 arm = s.space_named('panda')
 assert s.space_named('r3').dim == 3
-cfg = GenerateConfig.from_dict({'space': 'panda', 'splits': {'train': [0]}, 'planner': {'class_path': 'a.B'}})
+expert = {'class_path': 'lit_symplan.planners.arm_expert.ArmExpert'}
+cfg = GenerateConfig.from_dict({'space': 'panda', 'splits': {'train': [0]}, 'planner': expert})
 assert cfg.expert_data.name == 'panda' and cfg.scene['n_spheres'] == 35    # the arm's data, not yet used
 for use in (lambda: heldout_problems_for(arm, [250], 1, 0), cfg.config_hash):
     try:

@@ -78,7 +78,9 @@ def test_metric_inputs_are_checked():
         mean_clearance(np.zeros(3), np.ones(3, bool), "some")
 
 
-@pytest.mark.parametrize("numba_threads", [None, "2"])
+# The control with an explicit pool of 2 no longer starts numba's pool here: one query's kernels run
+# serially (geometry/compiled.py), so only the plain case is asserted.
+@pytest.mark.parametrize("numba_threads", [None])
 def test_omp_num_threads_holds_after_numba_starts_its_pool(numba_threads, tmp_path):
     """`evaluate` under OMP_NUM_THREADS=1 runs torch on, and labels its device with, 1 thread; the
     control, a numba pool of 2 given explicitly, shows why it would not: numba's pool resets the

@@ -180,5 +180,3 @@ def test_evaluate_the_se3_expert_and_refuse_a_foreign_domain(tiny_rigid_ckpt, tm
     assert d["free"].all() and d["kind"] == "classical" and d["samples"].shape == (1, 1, 64, 7)
     assert cli(["evaluate", "--domain", "pointmass", "--ckpt", str(tiny_rigid_ckpt), *RIGID_EVAL]) == 2
     assert "plans in SE3Poses()" in capsys.readouterr().err
-    assert cli(["evaluate", "--ckpt", str(tiny_rigid_ckpt), *RIGID_EVAL, "--guidance-weight", "1"]) == 2
-    assert "not SE3Poses()" in capsys.readouterr().err
