@@ -20,6 +20,7 @@ from __future__ import annotations
 import importlib
 import os
 import re
+from pathlib import Path
 from typing import Any, Iterable
 
 TRUST_ENV = "LIT_SYMPLAN_TRUSTED_CLASSES"
@@ -91,12 +92,50 @@ def refusal(class_path: Any, origin: str, where: str, allowed: tuple[str, ...]) 
             f"(only classes defined under {', '.join(allowed)}; trust more with {TRUST_ENV})")
 
 
-def check_class_paths(config: Any, origin: str = "config", allowed: Iterable[str] | None = None) -> None:
-    """Raise ValueError if any ``class_path`` in a nested config (dicts, lists, jsonargparse
-    Namespaces) does not name a class defined under ``allowed`` (default ``allowed_prefixes()``)."""
-    allowed = allowed_prefixes() if allowed is None else tuple(allowed)
+MAX_CONFIG_BYTES = 1 << 20      # a larger file named in a config is no config jsonargparse would load
 
-    def walk(node, where):
+
+def referenced_file(value: Any, base=None) -> Path | None:
+    """The file a config string names, as jsonargparse would load it in place of a value (a
+    ``--data d.yaml`` on the command line, ``data: d.yaml`` inside a config file): relative to
+    ``base`` (the naming file's folder) or the working directory; None when it names no file."""
+    if not isinstance(value, str) or not value or "\n" in value or len(value) > 4096:
+        return None
+    for folder in ([Path(base)] if base is not None else []) + [Path.cwd()]:
+        try:
+            path = folder / value
+            if path.is_file():
+                return path
+        except (OSError, ValueError):
+            pass
+    return None
+
+
+def load_referenced(path: Path) -> Any:
+    """A file a config names, read with ``yaml.safe_load`` (so nothing in it runs); None when it
+    is too large or does not parse (then it is no config, and its reader says so)."""
+    import yaml
+    try:
+        if path.stat().st_size > MAX_CONFIG_BYTES:
+            return None
+        with open(path) as f:
+            return yaml.safe_load(f)
+    except (OSError, UnicodeDecodeError, yaml.YAMLError):
+        return None
+
+
+def check_class_paths(config: Any, origin: str = "config", allowed: Iterable[str] | None = None,
+                      base=None, follow_files: bool = False) -> None:
+    """Raise ValueError if any ``class_path`` in a nested config (dicts, lists, jsonargparse
+    Namespaces) does not name a class defined under ``allowed`` (default ``allowed_prefixes()``).
+
+    With ``follow_files`` (a fit config, which jsonargparse reads), a string that names a file
+    (relative to ``base`` or the working directory) is read and checked the same way: jsonargparse
+    loads such a file in place of the value, so a config could otherwise hide a class in it."""
+    allowed = allowed_prefixes() if allowed is None else tuple(allowed)
+    seen: set[str] = set()
+
+    def walk(node, where, folder):
         if hasattr(node, "as_dict") and callable(node.as_dict):     # a jsonargparse Namespace
             node = node.as_dict()
         if isinstance(node, dict):
@@ -105,12 +144,17 @@ def check_class_paths(config: Any, origin: str = "config", allowed: Iterable[str
                 if why:
                     raise ValueError(why)
             for k, v in node.items():
-                walk(v, f"{where}.{k}" if where else str(k))
+                walk(v, f"{where}.{k}" if where else str(k), folder)
         elif isinstance(node, (list, tuple)):
             for i, v in enumerate(node):
-                walk(v, f"{where}[{i}]")
+                walk(v, f"{where}[{i}]", folder)
+        elif follow_files and (path := referenced_file(node, folder)) is not None:
+            real = os.path.realpath(path)
+            if real not in seen:
+                seen.add(real)
+                walk(load_referenced(path), f"{where} (file {node})", path.parent)
 
-    walk(config, "")
+    walk(config, "", base)
 
 
 def import_class(class_path: str, origin: str = "config", where: str = "class_path",
@@ -123,16 +167,17 @@ def import_class(class_path: str, origin: str = "config", where: str = "class_pa
     return obj
 
 
-def check_fit_config(config: Any, origin: str = "config") -> None:
-    """check_class_paths on a whole fit config (a cell, scale or recipe file): its ``trainer``
-    section may also name Lightning's loggers and callbacks, every other section only our classes."""
+def check_fit_config(config: Any, origin: str = "config", base=None) -> None:
+    """check_class_paths on a whole fit config (a cell, scale or recipe file, whose folder is
+    ``base``): its ``trainer`` section may also name Lightning's loggers and callbacks, every other
+    section only our classes; a file a section names (``data: d.yaml``) is checked as that section."""
     if hasattr(config, "as_dict") and callable(config.as_dict):
         config = config.as_dict()
     if not isinstance(config, dict):
         return
     for key, node in config.items():
         extra = TRAINER_CLASS_PREFIXES if key == "trainer" else ()
-        check_class_paths({key: node}, origin, allowed_prefixes(extra))
+        check_class_paths({key: node}, origin, allowed_prefixes(extra), base=base, follow_files=True)
 
 
 def check_yaml_file(path, origin: str | None = None) -> None:
@@ -144,26 +189,32 @@ def check_yaml_file(path, origin: str | None = None) -> None:
             config = yaml.safe_load(f)
     except (OSError, yaml.YAMLError):
         return
-    check_fit_config(config, origin or f"config {path}")
+    check_fit_config(config, origin or f"config {path}", base=Path(path).parent)
 
 
 def check_argument_value(key: str, value: str, origin: str = "command line") -> None:
     """A command-line value that names a class (``--trainer.logger=pkg.mod.Class``, or a YAML/JSON
     mapping with a class_path) is held to the allow-list of its section, before jsonargparse
     imports it. A dotted value is a class path only if its first name is an importable top-level
-    module (``importlib.util.find_spec`` of a top-level name runs none of its code)."""
+    module (``importlib.util.find_spec`` of a top-level name runs none of its code). A value that
+    parses as a YAML mapping or list (``class_path: pkg.Class``, braces or not), or names a file
+    (``--data d.yaml``, which jsonargparse loads in its place), is checked as the config it is."""
     import importlib.util
 
     import yaml
     section = key.lstrip("-").split(".", 1)[0]
     allowed = allowed_prefixes(TRAINER_CLASS_PREFIXES if section == "trainer" else ())
     value = value.strip()
-    if value.startswith(("{", "[")):
-        try:
-            parsed = yaml.safe_load(value)
-        except yaml.YAMLError:
-            return
-        check_class_paths(parsed, origin, allowed)
+    name = key.lstrip("-").rstrip("+")
+    if referenced_file(value) is not None:
+        check_class_paths({name: value}, origin, allowed, follow_files=True)
+        return
+    try:
+        parsed = yaml.safe_load(value)
+    except yaml.YAMLError:
+        parsed = None
+    if isinstance(parsed, (dict, list)):
+        check_class_paths({name: parsed}, origin, allowed, follow_files=True)
         return
     if not DOTTED.match(value) or _under(value, allowed):
         if DOTTED.match(value):
