@@ -359,12 +359,13 @@ def _run(args, locked: bool) -> dict:
 
     what = check_what(args)
     if args.cell is not None and not args.out:      # the default --out is a folder under the root
-        from ..data.paths import plain_name
-        plain_name(args.cell, "--cell (the default --out's folder name)")
+        _default_out(args, "")
     if args.ckpt:                         # a shipped checkpoint by name (best_cpu) too; recorded resolved
         from ..presets import checkpoint_path
         args.ckpt = str(checkpoint_path(args.ckpt))
     planner = _load_planner(args) if args.ckpt else None
+    if not args.out and args.cell is None and what == "learned":
+        _default_out(args, planner.name)            # the checkpoint names the folder: refused early
     space = space_from_args(args, planner)
     steps_list = parse_steps(args.steps)
     steps = main_steps(steps_list)
@@ -375,13 +376,23 @@ def _run(args, locked: bool) -> dict:
     problems, scenes = problem_set(envs, args.pairs, clutter=args.clutter, training=args.training_pairs,
                                    space=space)
     ev = RUNNERS[what](args, planner, space, problems, scenes, steps, steps_list)
-    out = Path(args.out) if args.out else Path(OUTPUT_ROOT) / (args.cell or ev.name)
+    out = Path(args.out) if args.out else _default_out(args, ev.name)
 
     def describe(d, s):
         return _describe(args, ev, d, s, problems, scenes_label, tags)
 
     with contextlib.nullcontext() if locked else _locked_out(out):
         return _write(args, ev, out, describe, planner, space, problems, scenes, steps, steps_list)
+
+
+def _default_out(args, name: str) -> Path:
+    """outputs/<--cell, else the planner's name>: one plain folder name under the root (a
+    checkpoint's recorded name is the file's say, so ``../x`` or ``/abs`` is refused, not followed)."""
+    from ..data.paths import plain_name
+    what = "--cell" if args.cell is not None else "the planner's name (from its checkpoint)"
+    folder = plain_name(args.cell if args.cell is not None else name,
+                        f"{what}, the default --out's folder name (give --out or --cell),")
+    return Path(OUTPUT_ROOT) / folder
 
 
 def _write(args, ev, out, describe, planner, space, problems, scenes, steps, steps_list) -> dict:
