@@ -2,8 +2,9 @@
 
 Runs a grid of cells x seeds: for each run, `fit` (LightningCLI) then `evaluate` on the
 held-out problems, each as its own process, so one failing run never takes the others down.
-A run whose `eval/metrics.json` exists is skipped and a fit stopped part-way goes on from its
-last.ckpt (`fit --ckpt_path last`), so a killed sweep resumes where it stopped.
+A run whose evaluations all have their metrics.json is skipped (and kept in the summary), and a
+fit stopped part-way goes on from its last.ckpt (`fit --ckpt_path last`), so a killed sweep
+resumes where it stopped.
 Each fit is named for W&B as fit names itself, `<cell>-<scale>-s<seed>` and grouped by cell,
 with a varied axis inside the cell (`world-train_envs20-cpu-s0`, group `world-train_envs20`).
 Seeds are the same list for every cell, which is what makes within-seed differences
@@ -294,6 +295,18 @@ def _execute(run: Run) -> dict:
     return {"cell": run.cell, "seed": run.seed, "status": "ok", "seconds": round(time.time() - t0, 1)}
 
 
+def _earlier_results(summary: Path) -> dict:
+    """{(cell, seed): entry} of the finished runs a previous sweep's summary recorded, so a resumed
+    sweep's summary still names every run of its grid (those it skipped as done included)."""
+    import json
+    try:
+        entries = json.loads(summary.read_text()).get("results") or []
+    except (OSError, ValueError, AttributeError):
+        return {}
+    return {(e.get("cell"), e.get("seed")): e for e in entries
+            if isinstance(e, dict) and e.get("status") in ("ok", "done earlier")}
+
+
 def _ray_execute(runs: list[Run], address: str | None) -> list[dict]:
     import ray  # optional extra: lit_symplan[ray]
     ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
@@ -360,7 +373,10 @@ def _sweep(args, grids, plans, runs, tqdm) -> int:
     for grid, plan in zip(grids, plans):
         summary = summary_path(grid)
         summary.parent.mkdir(parents=True, exist_ok=True)
-        mine = [by_dir[r.run_dir] for r in plan if r.run_dir in by_dir]
+        earlier = _earlier_results(summary)
+        mine = [by_dir[r.run_dir] if r.run_dir in by_dir else
+                earlier.get((r.cell, r.seed), {"cell": r.cell, "seed": r.seed, "status": "done earlier"})
+                for r in plan]
         from ..data.shards import atomic_write_json
         atomic_write_json(summary, {"grid": grid, "results": mine}, sort_keys=False, default=str)
         print(f"wrote {summary}; collect with: python -m lit_symplan report {grid['out']}/*/seed*/eval",
