@@ -8,7 +8,8 @@ the holder's process ends in any way (exit, exception, SIGKILL), so a lock can n
 stale by a crash, and the file that remains is harmless (it is reused, never deleted: deleting
 it would let two processes lock two different files of one name). While held, the file names
 the holder (command, pid, host, start time), which the refusal quotes. A second taker gets a
-one-line ``OutputLocked`` (a ValueError) before it writes anything.
+one-line ``OutputLocked`` (a ValueError) before it writes anything; a root that cannot be
+made a directory (a file in its place, no permission) is a one-line ValueError too.
 
 flock is per open file, not per process: a second ``output_lock`` on the same root in the same
 process is refused too, as it should be. On filesystems without flock (some network mounts)
@@ -60,8 +61,14 @@ def output_lock(root, command: str) -> Iterator[Path]:
     Raises OutputLocked naming the holder when the root is locked already.
     """
     root = Path(root)
-    root.mkdir(parents=True, exist_ok=True)
-    fd = os.open(lock_path(root), os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+        fd = os.open(lock_path(root), os.O_RDWR | os.O_CREAT, 0o644)
+    except OSError as exc:            # a file in the way, no permission, a read-only filesystem
+        why = "it is a file, not a directory" if root.exists() and not root.is_dir() else \
+            os.strerror(exc.errno) if exc.errno else str(exc)
+        raise ValueError(f"{command}: cannot write under {root} ({why}); name another output "
+                         f"directory") from None
     try:
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
