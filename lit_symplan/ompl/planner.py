@@ -42,9 +42,7 @@ from ompl import base as ob
 from ompl import geometric as og
 
 from ..geometry.scene import Scene
-from ..planners.common import pin_endpoints
 from ..planners.hybrid import Hybrid
-from ..planners.quality import path_length
 from .params import NO_FALLBACK, LearnedParams
 from .states import check_ompl_space, check_state, reader, writer
 
@@ -196,64 +194,23 @@ class LearnedPlanner(ob.Planner):
         start_state, goal_state, failed = self._ends()
         if failed is not None:
             return failed
-        h, scene = self.hybrid, self.scene
-        x_start = check_state("start", self._read(start_state))
-        x_goal = check_state("goal", self._read(goal_state))
-        start, goal, arr, _ = h._query(scene, x_start, x_goal)       # shapes, the workspace; our arrays
-        path, stage = self._learned_and_repaired(ptc, h, scene, start, goal, arr)
-        if path is None and not ptc():
-            return self._fall_back(ptc, start_state, goal_state, t0)
-        if path is None:
-            return _status(ob.PlannerStatus.TIMEOUT)
-        if h.polish is not None and not ptc():
+        h = self.hybrid
+        # the user's checker has accepted the ends (the planner input states are the valid ones):
+        # our dense check's verdict on them (query.why) is not the judge here
+        query = h.query(self.scene, check_state("start", self._read(start_state)),
+                        check_state("goal", self._read(goal_state)))
+        choice = None
+        if not ptc():
             t = time.perf_counter()
-            polished = pin_endpoints(h.polish.optimize(path, arr).path, start, goal)
-            self.info["polished"] = self._accepts(polished)
-            if self.info["polished"]:
-                path = polished
-            self.info["stage_seconds"]["polish"] = time.perf_counter() - t
-        self._add_solution(path)
-        self.info.update(stage=stage, seconds=time.perf_counter() - t0)
+            choice = h.choose(query, h.learned(query, self.rng), accepts=self._accepts, stop=ptc,
+                              info=self.info, t_learned=t)
+        if choice is None and ptc():
+            return _status(ob.PlannerStatus.TIMEOUT)
+        if choice is None:
+            return self._fall_back(ptc, start_state, goal_state, t0)
+        self._add_solution(choice.path)
+        self.info.update(stage=choice.stage, seconds=time.perf_counter() - t0)
         return _status(ob.PlannerStatus.EXACT_SOLUTION)
-
-    def _learned_and_repaired(self, ptc, h, scene, start, goal, arr):
-        """-> (path (64, dim), stage) of the first candidate the user accepts, or (None, None)."""
-        info, secs = self.info, self.info["stage_seconds"]
-        if ptc():
-            return None, None
-        t = time.perf_counter()
-        paths = h._learned(scene, start, goal, self.rng)
-        clearance = None
-        if h.select == "shortest":
-            order = np.argsort(path_length(h.space.path_coordinates(paths)), kind="stable")
-        else:
-            clearance = h._clearance(paths, scene)
-            order = np.argsort(-clearance, kind="stable")
-        for i in order:
-            if ptc():
-                break
-            info["checked"] += 1
-            if self._accepts(paths[i]):
-                secs["learned"] = time.perf_counter() - t
-                return paths[i], "learned"
-        secs["learned"] = time.perf_counter() - t
-        if h.repair is None or not h.repair_from or ptc():
-            return None, None
-        t = time.perf_counter()
-        clearance = h._clearance(paths, scene) if clearance is None else clearance
-        info["repairs"] = 0
-        for i in np.argsort(-clearance, kind="stable")[:h.repair_from]:
-            if ptc():
-                break
-            info["repairs"] += 1
-            r = h.repair.optimize(paths[i], arr)
-            if r.free:
-                path = pin_endpoints(r.path, start, goal)
-                if self._accepts(path):
-                    secs["repair"] = time.perf_counter() - t
-                    return path, "repair"
-        secs["repair"] = time.perf_counter() - t
-        return None, None
 
     def _fall_back(self, ptc, start_state, goal_state, t0):
         if self.fallback == NO_FALLBACK:

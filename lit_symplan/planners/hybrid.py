@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import inspect
 import time
+from dataclasses import dataclass
 
 import numpy as np
 import torch
@@ -57,6 +58,31 @@ from .experts import expert_for
 from .quality import path_length, path_roughness
 
 STAGES = ("learned", "repair", "fallback")
+
+
+@dataclass(frozen=True)
+class Query:
+    """A checked query: ``start``, ``goal`` (D,) float64 in ``scene``; ``arrays``: what the CHOMP
+    stages and the fallback read (the point mass's ``SceneArrays``, else the scene); ``why``: ''
+    or why our dense check refuses it ("start in collision", "goal in collision")."""
+    scene: Scene
+    start: np.ndarray
+    goal: np.ndarray
+    arrays: object
+    why: str = ""
+
+
+@dataclass(frozen=True)
+class Choice:
+    """What ``Hybrid.choose`` returns: the path (64, D), its stage ("learned" or "repair") and its
+    clearance by our dense check."""
+    path: np.ndarray
+    stage: str
+    clearance: float
+
+
+def _never() -> bool:
+    return False
 DEFAULT_SAMPLES, DEFAULT_STEPS = 20, 8    # a sampler that records neither (the paper's 20 x 8)
 SELECTIONS = ("shortest", "clearance")
 
@@ -109,7 +135,7 @@ class Hybrid:
             raise ValueError(f"fallback must have a plan(scene, start, goal, rng) method, got "
                              f"{type(fallback).__name__}")
         self.sampler = sampler
-        # a sampler that checks the endpoints itself (Planner) is told not to: _query does
+        # a sampler that checks the endpoints itself (Planner) is told not to: query() does
         self._ends_checked_twice = "check_endpoints" in inspect.signature(sampler.sample).parameters
         self._stacked, self._arrays = LastScene(), LastScene()     # a scene's forms, once per scene
         self.space = getattr(sampler, "space", None) or Euclidean3()
@@ -178,7 +204,7 @@ class Hybrid:
                "state_space": self.space.name}
         return out
 
-    # ------------------------------------------------------------------ stages
+    # ------------------------------------------------------------------ stages (the OMPL planner's too)
     def _sampling_options(self) -> dict:
         """The keyword arguments of the learned stage's sampler call beyond the counts (a default
         passes nothing, so a sampler without the option still works)."""
@@ -189,34 +215,9 @@ class Hybrid:
             kw["temperature"] = self.temperature
         return kw
 
-    def _learned(self, scene, start, goal, rng) -> np.ndarray:
-        gen = torch.Generator().manual_seed(int(rng.integers(0, 2**63 - 1)))
-        kw = self._sampling_options()
-        if self._ends_checked_twice:
-            kw["check_endpoints"] = False        # _query has checked them, densely
-        x = self.sampler.sample(scene, start, goal, num_samples=self.samples, steps=self.steps,
-                                generator=gen, **kw)
-        x = np.asarray(torch.as_tensor(x).detach().cpu().double().numpy())
-        want = (self.samples, N_WAYPOINTS, self.space.dim)
-        if x.shape != want:
-            raise ValueError(f"sampler returned shape {x.shape}, expected {want}")
-        x[:, 0], x[:, -1] = start, goal
-        return x
-
-    def _best_free(self, paths: np.ndarray, clearance: np.ndarray) -> int:
-        free = np.flatnonzero(clearance >= 0)
-        if self.select == "shortest":
-            return int(free[np.argmin(path_length(self.space.path_coordinates(paths[free])))])
-        return int(free[np.argmax(clearance[free])])
-
-    def _clearance(self, paths: np.ndarray, scene: Scene) -> np.ndarray:
-        """The space's dense check of paths (B, N, D) in one scene -> (B,)."""
-        stacked = self._stacked.get(scene, None, lambda: Scene.stack([scene.to_numpy()]))  # once a scene
-        return self.space.clearance(paths, np.zeros(len(paths), np.int64), stacked, rho=self.rho)
-
-    def _query(self, scene, start, goal):
-        """-> (start, goal) float64 (D,), the scene's arrays for the point-mass stages (else the
-        scene), and '' or why the query cannot be planned (an endpoint in collision)."""
+    def query(self, scene: Scene, start, goal) -> Query:
+        """Check a query (shapes, the space's own check of each end, the scene) -> ``Query``, whose
+        ``why`` says when our dense check finds an endpoint in collision."""
         D = self.space.dim
         ends = []
         for name, v in (("start", start), ("goal", goal)):
@@ -227,22 +228,129 @@ class Hybrid:
             ends.append(a)
         if not isinstance(scene, Scene):
             raise ValueError(f"expected a Scene, got {type(scene).__name__}")
-        c = self._clearance(np.stack(ends)[:, None], scene)             # one-waypoint paths
+        c = self.check(np.stack(ends)[:, None], scene)             # one-waypoint paths
         why = "start in collision" if c[0] < 0 else "goal in collision" if c[1] < 0 else ""
         arr = self._arrays.get(scene, None, lambda: as_arrays(scene)) if self.points else scene
-        return ends[0], ends[1], arr, why
+        return Query(scene, ends[0], ends[1], arr, why)
+
+    def learned(self, query: Query, rng: np.random.Generator) -> np.ndarray:
+        """The learned candidates: ``samples`` paths (samples, 64, D) float64 from one sampler
+        call, seeded by one draw from ``rng``, the ends pinned to the query's."""
+        gen = torch.Generator().manual_seed(int(rng.integers(0, 2**63 - 1)))
+        kw = self._sampling_options()
+        if self._ends_checked_twice:
+            kw["check_endpoints"] = False        # query() has checked them, densely
+        x = self.sampler.sample(query.scene, query.start, query.goal, num_samples=self.samples,
+                                steps=self.steps, generator=gen, **kw)
+        x = np.asarray(torch.as_tensor(x).detach().cpu().double().numpy())
+        want = (self.samples, N_WAYPOINTS, self.space.dim)
+        if x.shape != want:
+            raise ValueError(f"sampler returned shape {x.shape}, expected {want}")
+        x[:, 0], x[:, -1] = query.start, query.goal
+        return x
+
+    def check(self, paths: np.ndarray, scene: Scene) -> np.ndarray:
+        """The space's dense check of paths (B, N, D) in one scene -> their clearance (B,), >= 0
+        where free."""
+        stacked = self._stacked.get(scene, None, lambda: Scene.stack([scene.to_numpy()]))  # once a scene
+        return self.space.clearance(paths, np.zeros(len(paths), np.int64), stacked, rho=self.rho)
+
+    def preference(self, paths: np.ndarray, clearance: np.ndarray) -> np.ndarray:
+        """The learned candidates' indices, the preferred first: by path length ("shortest") or by
+        clearance, largest first ("clearance"); ties in sample order. The first free one is the
+        shortest (the clearest) free sample."""
+        key = (path_length(self.space.path_coordinates(paths)) if self.select == "shortest" else -clearance)
+        return np.argsort(key, kind="stable")
+
+    def repair_order(self, clearance: np.ndarray) -> np.ndarray:
+        """The ``repair_from`` samples that collide least (largest clearance first), ties in sample order."""
+        return np.argsort(-clearance, kind="stable")[:self.repair_from]
+
+    def repaired(self, query: Query, path: np.ndarray) -> np.ndarray | None:
+        """CHOMP (``repair``) from one path -> the result, ends pinned, when CHOMP calls it free,
+        else None."""
+        r = self.repair.optimize(path, query.arrays)
+        return pin_endpoints(r.path, query.start, query.goal) if r.free else None
+
+    def polished(self, query: Query, path: np.ndarray) -> np.ndarray:
+        """``polish`` run on a path -> the result, ends pinned (not yet judged)."""
+        return pin_endpoints(self.polish.optimize(path, query.arrays).path, query.start, query.goal)
+
+    def fall_back(self, query: Query, rng: np.random.Generator) -> PlanResult:
+        """The fallback planner (the space's expert) on the query."""
+        return self.fallback.plan(query.arrays, query.start, query.goal, rng)
+
+    def choose(self, query: Query, paths: np.ndarray, accepts=None, stop=None, info: dict | None = None,
+               t_learned: float | None = None) -> Choice | None:
+        """The learned, repair and polish stages on the learned candidates ``paths`` (samples, 64, D),
+        judged by ``accepts`` -> the first path accepted, or None (then the caller falls back).
+
+        accepts: path (64, D) -> bool, the judge of every candidate (the learned ones in the order
+        of ``preference``, the repaired ones, the polished one); None: our dense check (clearance
+        >= 0). Whatever the judge, the repairs start from the samples our dense check finds least
+        in collision. stop: () -> bool, asked before each candidate and each stage (an OMPL
+        termination condition); None: never. info: the record to fill (``stage_seconds``,
+        ``learned_free``, ``repairs``, ``polished``; ``checked``, the candidates the judge saw, with
+        a judge); t_learned: when the learned stage began (its sampling), default now."""
+        t = time.perf_counter() if t_learned is None else t_learned
+        info = {} if info is None else info
+        secs = info.setdefault("stage_seconds", {})
+        stop = stop or _never
+
+        def judge(path, clr) -> bool:
+            if accepts is None:
+                return clr >= 0
+            info["checked"] = info.get("checked", 0) + 1
+            return bool(accepts(path))
+
+        def chosen(path, stage, t_stage, clr) -> Choice:
+            secs[stage] = time.perf_counter() - t_stage
+            if self.polish is not None and not stop():
+                t_polish = time.perf_counter()
+                polished = self.polished(query, path)
+                c = float(self.check(polished[None], query.scene)[0])
+                info["polished"] = judge(polished, c)
+                if info["polished"]:
+                    path, clr = polished, c
+                secs["polish"] = time.perf_counter() - t_polish
+            return Choice(path, stage, clr)
+
+        clearance = self.check(paths, query.scene)
+        info["learned_free"] = int((clearance >= 0).sum())
+        for i in self.preference(paths, clearance):
+            if stop():
+                break
+            if judge(paths[i], clearance[i]):
+                return chosen(pin_endpoints(paths[i], query.start, query.goal), "learned", t,
+                              float(clearance[i]))
+        secs["learned"] = time.perf_counter() - t
+        if not self.repair_from or stop():
+            return None
+        t = time.perf_counter()
+        info["repairs"] = 0
+        for i in self.repair_order(clearance):
+            if stop():
+                break
+            info["repairs"] += 1
+            path = self.repaired(query, paths[i])
+            if path is not None:
+                c = float(self.check(path[None], query.scene)[0])
+                if judge(path, c):
+                    return chosen(path, "repair", t, c)
+        secs["repair"] = time.perf_counter() - t
+        return None
 
     def warm_up(self, scene: Scene, start, goal, rng: np.random.Generator) -> None:
         """Run every stage once on this query (sampling, a CHOMP repair from the straight line,
         the fallback), so compilation is never billed to a timed query."""
-        start, goal, arr, why = self._query(scene, start, goal)
-        if why:
+        q = self.query(scene, start, goal)
+        if q.why:
             return
-        self._learned(scene, start, goal, rng)
-        self.repair.optimize(self._line(start, goal), arr)
+        self.learned(q, rng)
+        self.repair.optimize(self._line(q.start, q.goal), q.arrays)
         if self.polish is not None:
-            self.polish.optimize(self._line(start, goal), arr)
-        self.fallback.plan(arr, start, goal, rng)
+            self.polish.optimize(self._line(q.start, q.goal), q.arrays)
+        self.fall_back(q, rng)
 
     def _line(self, start, goal) -> np.ndarray:
         """The space's geodesic (64, D) from start to goal (the point mass's straight line)."""
@@ -254,13 +362,12 @@ class Hybrid:
     def plan(self, scene: Scene, start, goal, rng: np.random.Generator) -> PlanResult:
         """start, goal (D,) -> PlanResult with a (64, D) path and the stage record in ``info``."""
         t0 = time.perf_counter()
-        start, goal, arr, why = self._query(scene, start, goal)
+        q = self.query(scene, start, goal)
         check_rng(rng)
-        if why:
-            return PlanResult(None, False, why, time.perf_counter() - t0, {"stage": "none"})
+        if q.why:
+            return PlanResult(None, False, q.why, time.perf_counter() - t0, {"stage": "none"})
         t = time.perf_counter()
-        paths = self._learned(scene, start, goal, rng)
-        return self._after_sampling(scene, start, goal, arr, paths, rng, t0, t)
+        return self._after_sampling(q, self.learned(q, rng), rng, t0, t)
 
     def plan_batch(self, scenes, starts, goals, rngs) -> list[PlanResult]:
         """Many queries, the learned stage of all of them in one batched network call.
@@ -286,23 +393,23 @@ class Hybrid:
         queries, out = [], [None] * len(scenes)
         for i, (scene, s, g, rng) in enumerate(zip(scenes, starts, goals, rngs)):
             check_rng(rng)
-            s, g, arr, why = self._query(scene, s, g)
-            if why:
-                out[i] = PlanResult(None, False, why, 0.0, {"stage": "none"})
+            q = self.query(scene, s, g)
+            if q.why:
+                out[i] = PlanResult(None, False, q.why, 0.0, {"stage": "none"})
             else:
-                queries.append((i, s, g, arr))
+                queries.append((i, q))
         if not queries:
             return out
         idx = [q[0] for q in queries]
         # one draw from every query's rng, as plan's learned stage takes, so that each rng enters
         # repair and fallback in plan's state; the batched call is seeded by the first draw
         seeds = [int(rngs[i].integers(0, 2**63 - 1)) for i in idx]
-        paths = self._learned_batch([scenes[i] for i in idx], np.stack([q[1] for q in queries]),
-                                    np.stack([q[2] for q in queries]), seeds[0])
+        paths = self._learned_batch([scenes[i] for i in idx], np.stack([q.start for _, q in queries]),
+                                    np.stack([q.goal for _, q in queries]), seeds[0])
         share = (time.perf_counter() - t0) / len(queries)      # validation and the batched call
-        for k, (i, s, g, arr) in enumerate(queries):
+        for k, (i, q) in enumerate(queries):
             t_own = time.perf_counter()
-            res = self._after_sampling(scenes[i], s, g, arr, paths[k], rngs[i], t_own, t_own)
+            res = self._after_sampling(q, paths[k], rngs[i], t_own, t_own)
             res.seconds += share
             res.info["batch"] = len(queries)
             if "learned" in res.info.get("stage_seconds", {}):
@@ -324,54 +431,26 @@ class Hybrid:
         x[:, :, 0], x[:, :, -1] = starts[:, None], goals[:, None]
         return x
 
-    def _after_sampling(self, scene, start, goal, arr, paths, rng, t0, t) -> PlanResult:
-        """The rest of ``plan`` once the learned stage's samples (samples, 64, D) exist: check,
-        select, repair, fall back. t0: when the query started; t: when its learned stage did."""
+    def _after_sampling(self, query: Query, paths, rng, t0, t) -> PlanResult:
+        """The rest of ``plan`` once the learned stage's samples (samples, 64, D) exist: ``choose``
+        judged by our dense check, else the fallback. t0: when the query started; t: when its
+        learned stage did."""
         info = {"stage": "none", "stage_seconds": {}, "learned_free": 0, "repairs": 0}
-
-        def done(path, stage, t_stage, clr=None):
-            """clr: the dense clearance of ``path`` when the stage has it already (pinned ends)."""
-            info["stage_seconds"][stage] = time.perf_counter() - t_stage
-            path = pin_endpoints(path, start, goal)
-            if clr is None:
-                clr = float(self._clearance(path[None], scene)[0])
-            if self.polish is not None and stage != "fallback":      # the expert's path is refined already
-                t_polish = time.perf_counter()
-                polished = pin_endpoints(self.polish.optimize(path, arr).path, start, goal)
-                c = float(self._clearance(polished[None], scene)[0])
-                info["polished"] = c >= 0
-                if c >= 0:
-                    path, clr = polished, c
-                info["stage_seconds"]["polish"] = time.perf_counter() - t_polish
-            pos = self.space.path_coordinates(path)
-            info.update(stage=stage, clearance=clr, length=float(path_length(pos)),
-                        roughness=float(path_roughness(pos)))
-            return PlanResult(path, clr >= 0, "" if clr >= 0 else "returned path collides",
-                              time.perf_counter() - t0, info)
-
-        clearance = self._clearance(paths, scene)
-        info["learned_free"] = int((clearance >= 0).sum())
-        if info["learned_free"]:
-            best = self._best_free(paths, clearance)
-            return done(paths[best], "learned", t, float(clearance[best]))
-        info["stage_seconds"]["learned"] = time.perf_counter() - t
-
+        choice = self.choose(query, paths, info=info, t_learned=t)
+        if choice is not None:
+            return self._result(choice.path, choice.stage, choice.clearance, info, t0)
         t = time.perf_counter()
-        for i in np.argsort(-clearance, kind="stable")[:self.repair_from]:
-            info["repairs"] += 1
-            r = self.repair.optimize(paths[i], arr)
-            if r.free:
-                path = pin_endpoints(r.path, start, goal)
-                c = float(self._clearance(path[None], scene)[0])
-                if c >= 0:
-                    return done(path, "repair", t, c)
-        if self.repair_from:
-            info["stage_seconds"]["repair"] = time.perf_counter() - t
-
-        t = time.perf_counter()
-        res = self.fallback.plan(arr, start, goal, rng)
-        if res.success and res.path is not None:
-            return done(res.path, "fallback", t)
+        res = self.fall_back(query, rng)
         info["stage_seconds"]["fallback"] = time.perf_counter() - t
+        if res.success and res.path is not None:      # the expert's path is refined already: no polish
+            path = pin_endpoints(res.path, query.start, query.goal)
+            return self._result(path, "fallback", float(self.check(path[None], query.scene)[0]), info, t0)
         return PlanResult(res.path, False, f"every stage failed; fallback: {res.reason}",
+                          time.perf_counter() - t0, info)
+
+    def _result(self, path, stage: str, clr: float, info: dict, t0: float) -> PlanResult:
+        pos = self.space.path_coordinates(path)
+        info.update(stage=stage, clearance=clr, length=float(path_length(pos)),
+                    roughness=float(path_roughness(pos)))
+        return PlanResult(path, clr >= 0, "" if clr >= 0 else "returned path collides",
                           time.perf_counter() - t0, info)

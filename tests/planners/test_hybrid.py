@@ -117,12 +117,12 @@ def test_the_temperature_reaches_a_real_planners_prior():
     torch.manual_seed(0)
     planner = Planner.from_config("configs/cells/reduced.yaml", "configs/scale/tiny.yaml")
     scene, p = blocked_problems(1)[0]
-    seed = int(np.random.default_rng(5).integers(0, 2**63 - 1))      # the draw _learned takes
+    seed = int(np.random.default_rng(5).integers(0, 2**63 - 1))      # the draw learned() takes
     want = planner.sample(scene, p.start, p.goal, num_samples=3, steps=2,
                           generator=torch.Generator().manual_seed(seed), temperature=0.5).double().numpy()
-    got = Hybrid(planner, samples=3, steps=2, temperature=0.5)._learned(scene, p.start, p.goal,
-                                                                         np.random.default_rng(5))
-    warm = Hybrid(planner, samples=3, steps=2)._learned(scene, p.start, p.goal, np.random.default_rng(5))
+    cold, warm = (Hybrid(planner, samples=3, steps=2, **kw) for kw in ({"temperature": 0.5}, {}))
+    got = cold.learned(cold.query(scene, p.start, p.goal), np.random.default_rng(5))
+    warm = warm.learned(warm.query(scene, p.start, p.goal), np.random.default_rng(5))
     assert np.allclose(got[:, 1:-1], want[:, 1:-1], atol=1e-6)
     assert not np.allclose(warm[:, 1:-1], want[:, 1:-1], atol=1e-3)
 
