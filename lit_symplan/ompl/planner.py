@@ -5,20 +5,24 @@ SpaceInformation.
     ss.setPlanner(planner); ss.solve(1.0); ss.getSolutionPath()
 
 ``solve(ptc)`` reads the start and the goal through the planner's input states (the valid ones,
-as every OMPL planner does), then runs, checking ``ptc`` before each stage and each candidate:
+as every OMPL planner does), then runs the hybrid's own stages (``Hybrid.choose``, one
+implementation with ``Hybrid.plan``) with the user's SpaceInformation as the judge of every
+candidate, checking ``ptc`` before each stage and each candidate:
 
     1. learned   ``samples`` trajectories of 64 waypoints from the model in one call, tried in the
                  hybrid's order of preference ("shortest": by path length, "clearance": by our dense
                  clearance); the first one the user's SpaceInformation accepts (every waypoint
-                 inside the bounds and valid, every edge passing its motion validator) is returned;
-    2. repair    if none is accepted (point mass only): CHOMP from the ``repair_from`` samples of
-                 largest clearance, as the hybrid repairs; the first result CHOMP calls free and the
-                 user's SpaceInformation accepts;
+                 inside the bounds, the first valid, every edge passing its motion validator at its
+                 own resolution) is returned;
+    2. repair    if none is accepted: the space's CHOMP (the point mass's, or ``SpaceCHOMP`` on
+                 poses and joint angles) from the ``repair_from`` samples of largest clearance, as the
+                 hybrid repairs; the first result CHOMP calls free and the user's SpaceInformation
+                 accepts;
     3. fallback  else the OMPL planner named by ``fallback`` (RRTConnect by default) on the same
                  SpaceInformation with the time that remains in ``ptc``; its path as it returns it.
 
-``polish`` (iterations, point mass only) runs the hybrid's CHOMP polish on a learned or repaired
-path and keeps it when the user's SpaceInformation accepts it. The path is added to the problem
+``polish`` (CHOMP iterations, every space) runs the hybrid's polish on a learned or repaired path
+and keeps it when the user's SpaceInformation accepts it. The path is added to the problem
 definition as an exact solution. With our own checks (``scene_setup``) the user's acceptance is
 the evaluator's dense check edge by edge, so stages 1 and 2 return the hybrid's own paths.
 

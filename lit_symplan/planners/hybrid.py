@@ -36,6 +36,13 @@ the space's path coordinates (a pose's reference point, an arm's joint angles).
     hybrid = Hybrid.from_checkpoint("checkpoints/best_cpu.ckpt")
     res = hybrid.plan(scene, start, goal, np.random.default_rng(0))
     res.info["stage"], res.seconds, res.path
+
+The stages are public, so that another driver (the OMPL planner, ``lit_symplan.ompl``) runs
+this implementation with a judge of its own: ``query`` (a checked ``Query``), ``learned`` (the
+candidates), ``check`` (our dense check), ``preference`` and ``repair_order`` (which candidate
+first), ``repaired``, ``polished``, ``fall_back``; and ``choose(query, paths, accepts, stop)``,
+the learned, repair and polish stages with ``accepts`` judging every candidate (None: our dense
+check, which is ``plan``) and ``stop`` asked between candidates (an OMPL termination condition).
 """
 from __future__ import annotations
 

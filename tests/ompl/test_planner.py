@@ -1,17 +1,15 @@
-"""The learned planner inside OMPL: SimpleSetup.solve on each state space returns the hybrid's
-own path when the validity checker is ours, a stricter user checker is honoured, the
-termination condition stops it between stages, the fallback is the named OMPL planner, and the
-settings are parameters by name."""
+"""The learned planner inside OMPL (its stages in every space: test_stages.py): a stricter user
+checker is honoured, the termination condition stops it between stages, the fallback is the
+named OMPL planner, and the settings are parameters by name."""
 import numpy as np
 import pytest
 from ompl import base as ob
 from ompl import geometric as og
-from ompl_helpers import NEVER, BentGeodesics, heldout, iterations, ompl_problem, spaces
+from ompl_helpers import NEVER, BentGeodesics, heldout, iterations, ompl_problem
 
 from lit_symplan.constants import ROBOT_RADIUS
 from lit_symplan.geometry.spaces import Euclidean3
 from lit_symplan.ompl import LearnedPlanner
-from lit_symplan.ompl.states import reader
 from lit_symplan.planners import Hybrid
 from lit_symplan.planners.common import as_arrays
 
@@ -24,31 +22,6 @@ def solve(space, scene, problem, hybrid, q, **settings):
     ptc, _ = iterations(NEVER)
     status = ss.solve(ptc)
     return ss, planner, status
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("space", spaces())
-def test_through_simple_setup_the_paths_are_the_hybrids(space):
-    """Environment 251's first four held-out problems: some bent geodesics free in every space
-    (the learned stage), none on others (repair, fallback)."""
-    problems, scenes = heldout(space, envs=(251,), pairs=4)
-    hybrid = Hybrid(BentGeodesics(space, 0.5), samples=6, steps=1, repair_from=2 if space.name == "r3" else 0)
-    stages = set()
-    for q, p in enumerate(problems):
-        ss, planner, status = solve(space, scenes[p.env_index], p, hybrid, q)
-        res = hybrid.plan(scenes[p.env_index], p.start, p.goal, np.random.default_rng([0, q]))
-        assert status.asString() == "Exact solution" and ss.haveExactSolutionPath() == res.success
-        stage = planner.info["stage"]
-        assert stage == res.info["stage"]
-        stages.add(stage)
-        path = ss.getSolutionPath()
-        read = reader(space)
-        got = np.array([read(path.getState(i)) for i in range(path.getStateCount())])
-        assert path.check()                                    # the user's SpaceInformation accepts it
-        if stage != "fallback":                                # learned and repaired paths: the hybrid's
-            np.testing.assert_allclose(got, res.path, atol=1e-12 if space.name != "se3" else 1e-7)
-            assert np.array_equal(planner.solution, got)
-    assert "learned" in stages
 
 
 def test_a_stricter_user_checker_is_honoured_and_changes_the_result():

@@ -174,9 +174,9 @@ def user_setup(space, scene, p, margin: float):
     return ss
 
 
-@pytest.mark.parametrize("name,margin", [("r3_bent_polish", 0.04), pytest.param("se3_bent", 0.03,
+@pytest.mark.parametrize("name,margin", [("r3_bent_polish", 0.04), pytest.param("se3_bent", 0.005,
                                                                                   marks=pytest.mark.slow),
-                                         pytest.param("panda_bent", 0.03, marks=_arm_or_skip())])
+                                         pytest.param("panda_bent", 0.0075, marks=_arm_or_skip())])
 def test_the_users_checker_judges_every_candidate_and_changes_the_result(name, margin):
     space, hybrid, problems, scenes = case(name)
     changed = 0
