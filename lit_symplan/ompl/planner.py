@@ -78,6 +78,9 @@ class LearnedPlanner(ob.Planner):
     samples, steps, temperature, polish, select, repair_from, fallback, seed."""
 
     def __init__(self, si, planner, scene, name: str = "lit_symplan", **settings):
+        if not isinstance(si, ob.SpaceInformation):
+            raise ValueError(f"si must be an ompl.base.SpaceInformation (ss.getSpaceInformation()), got "
+                             f"{type(si).__name__}")
         super().__init__(si, name)
         if not isinstance(scene, Scene):
             raise ValueError(f"scene must be a lit_symplan Scene, got {type(scene).__name__}")

@@ -83,8 +83,10 @@ def check_ompl_space(space, ompl_state_space) -> None:
     bad = np.flatnonzero((low < lo - BOUNDS_TOL) | (high > hi + BOUNDS_TOL) | ~(low < high))
     if bad.size:
         i = int(bad[0])
+        empty = "" if low[i] < high[i] else " (empty: were they set?)"
         raise ValueError(f"the checkpoint plans in {space.name} ({want}); the SpaceInformation's bounds "
-                         f"of coordinate {i} are [{low[i]:g}, {high[i]:g}], trained [{lo[i]:g}, {hi[i]:g}]")
+                         f"of coordinate {i} are [{low[i]:g}, {high[i]:g}]{empty}, trained "
+                         f"[{lo[i]:g}, {hi[i]:g}]")
 
 
 def _pose_values(s) -> list:

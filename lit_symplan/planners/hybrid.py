@@ -90,6 +90,19 @@ class Choice:
 
 def _never() -> bool:
     return False
+
+
+def _samples(x, want: tuple) -> np.ndarray:
+    """A sampler's output as float64 numpy of shape ``want`` (..., samples, 64, D); ValueError for
+    another shape or a sample with NaN or inf (the point mass's dense check skips NaN segments,
+    so it would call such a path free)."""
+    x = np.asarray(torch.as_tensor(x).detach().cpu().double().numpy())
+    if x.shape != want:
+        raise ValueError(f"sampler returned shape {x.shape}, expected {want}")
+    bad = ~np.isfinite(x).all(axis=(-2, -1))
+    if bad.any():
+        raise ValueError(f"sampler returned NaN or inf in {int(bad.sum())} of {bad.size} samples")
+    return x
 DEFAULT_SAMPLES, DEFAULT_STEPS = 20, 8    # a sampler that records neither (the paper's 20 x 8)
 SELECTIONS = ("shortest", "clearance")
 
@@ -242,17 +255,15 @@ class Hybrid:
 
     def learned(self, query: Query, rng: np.random.Generator) -> np.ndarray:
         """The learned candidates: ``samples`` paths (samples, 64, D) float64 from one sampler
-        call, seeded by one draw from ``rng``, the ends pinned to the query's."""
+        call, seeded by one draw from ``rng``, the ends pinned to the query's; a sample with NaN
+        or inf is a ValueError."""
         gen = torch.Generator().manual_seed(int(rng.integers(0, 2**63 - 1)))
         kw = self._sampling_options()
         if self._ends_checked_twice:
             kw["check_endpoints"] = False        # query() has checked them, densely
         x = self.sampler.sample(query.scene, query.start, query.goal, num_samples=self.samples,
                                 steps=self.steps, generator=gen, **kw)
-        x = np.asarray(torch.as_tensor(x).detach().cpu().double().numpy())
-        want = (self.samples, N_WAYPOINTS, self.space.dim)
-        if x.shape != want:
-            raise ValueError(f"sampler returned shape {x.shape}, expected {want}")
+        x = _samples(x, (self.samples, N_WAYPOINTS, self.space.dim))
         x[:, 0], x[:, -1] = query.start, query.goal
         return x
 
@@ -431,10 +442,7 @@ class Hybrid:
         stacked = Scene.stack([sc.to_numpy() for sc in scenes])
         x = self.sampler.sample_batch(stacked, starts, goals, num_samples=self.samples, steps=self.steps,
                                       generator=gen, check_endpoints=False, **kw)
-        x = np.asarray(torch.as_tensor(x).detach().cpu().double().numpy())
-        want = (len(starts), self.samples, N_WAYPOINTS, self.space.dim)
-        if x.shape != want:
-            raise ValueError(f"sampler returned shape {x.shape}, expected {want}")
+        x = _samples(x, (len(starts), self.samples, N_WAYPOINTS, self.space.dim))
         x[:, :, 0], x[:, :, -1] = starts[:, None], goals[:, None]
         return x
 

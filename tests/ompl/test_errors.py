@@ -1,5 +1,8 @@
 """Bad input to the learned planner is one clear line: a space, dimension or bounds the model
-was not trained for, a checkpoint of another space, NaN states, a scene that is not one."""
+was not trained for (bounds never set), a checkpoint of another space (a stand-in's and the
+shipped one's), NaN states in every space, a sampler that returns NaN, a scene or a
+SpaceInformation that is not one; a pose whose quaternion is not a rotation is OMPL's own
+"Invalid start"."""
 import numpy as np
 import pytest
 from ompl import base as ob
@@ -78,25 +81,104 @@ def test_tighter_bounds_are_accepted_and_every_state_returned_keeps_them():
     assert np.abs(planner.solution).max() <= 0.96
 
 
-@pytest.mark.parametrize("checker", ["ours", "accepts-everything"])
-def test_a_nan_state_is_one_line(checker, scene):
-    space = Euclidean3()
+def _arm():
+    try:
+        import pytorch_kinematics  # noqa: F401
+        return []
+    except ImportError:
+        return [pytest.mark.skip(reason="needs the arm extra")]
+
+
+def permissive_problem(space, start, goal, checker: str, scene):
+    """A SimpleSetup on our OMPL space with start, goal written raw (a pose as x, y, z, qw, qx, qy,
+    qz, not normalised) and either our checks or a checker that accepts every state."""
     ss = og.SimpleSetup(ompl_space(space))
     if checker == "ours":
         from lit_symplan.ompl import SceneChecker
-        keep = SceneChecker(space, scene)
-        keep.install(ss.getSpaceInformation())
+        ss._keep = SceneChecker(space, scene)
+        ss._keep.install(ss.getSpaceInformation())
     else:
         ss.setStateValidityChecker(lambda s: True)
     si = ss.getSpaceInformation()
     a, b = si.allocState(), si.allocState()
-    for i, (x, y) in enumerate(zip([np.nan, 0.0, 0.0], [0.5, 0.5, 0.5])):
-        a[i], b[i] = x, y
+    for st, x in ((a, start), (b, goal)):
+        if space.name == "se3":
+            st.setX(x[0])
+            st.setY(x[1])
+            st.setZ(x[2])
+            r = st.rotation()
+            r.w, r.x, r.y, r.z = x[3:]
+        else:
+            for i, v in enumerate(x):
+                st[i] = v
     ss.setStartAndGoalStates(a, b)
-    ss.setPlanner(LearnedPlanner(si, Hybrid(BentGeodesics(space), samples=2, steps=1), scene))
+    return ss
+
+
+FREE = {"r3": [0.5, 0.5, 0.5], "se3": [0.5, 0.5, 0.5, 1.0, 0.0, 0.0, 0.0],
+        "panda": [0.0, 0.0, 0.0, -1.5, 0.0, 1.5, 0.7]}
+NAN_CASES = [(Euclidean3(), "start", "ours"), (Euclidean3(), "goal", "accepts-everything"),
+             (Euclidean3(), "start", "accepts-everything"), (SE3Poses(), "start", "accepts-everything"),
+             (SE3Poses(), "goal", "accepts-everything"),
+             pytest.param(ArmJoints(), "goal", "accepts-everything", marks=_arm())]
+
+
+@pytest.mark.parametrize("space,which,checker", NAN_CASES)
+def test_a_nan_state_is_one_line(space, which, checker, scene):
+    bad = list(FREE[space.name])
+    bad[1] = np.nan
+    start, goal = (bad, FREE[space.name]) if which == "start" else (FREE[space.name], bad)
+    ss = permissive_problem(space, start, goal, checker, scene)
+    ss.setPlanner(LearnedPlanner(ss.getSpaceInformation(), Hybrid(BentGeodesics(space), samples=2, steps=1),
+                                 scene))
     with pytest.raises(ValueError) as e:
         ss.solve(iterations(NEVER)[0])
     assert "NaN" in one_line(e)
+    assert checker == "ours" or which in str(e.value)     # our validity checker sees it first: "a state"
+
+
+@pytest.mark.parametrize("quaternion", [[0.0, 0.0, 0.0, 0.0], [2.0, 0.0, 0.0, 0.0]])
+def test_a_pose_whose_quaternion_is_not_a_rotation_is_ompls_invalid_start(quaternion, scene):
+    """OMPL's own bounds check refuses it (SO3StateSpace.satisfiesBounds: a unit norm); nothing is
+    planned, even with a checker that accepts everything."""
+    space = SE3Poses()
+    ss = permissive_problem(space, [0.1, 0.2, 0.3, *quaternion], FREE["se3"], "accepts-everything", scene)
+    sampler = BentGeodesics(space)
+    planner = LearnedPlanner(ss.getSpaceInformation(), Hybrid(sampler, samples=2, steps=1), scene)
+    ss.setPlanner(planner)
+    assert ss.solve(iterations(NEVER)[0]).asString() == "Invalid start"
+    assert sampler.calls == 0 and planner.solution is None
+
+
+class NaNSamples(BentGeodesics):
+    """One sample in every call has NaN waypoints."""
+
+    def sample(self, *a, **kw):
+        x = super().sample(*a, **kw)
+        x[0, 20:22] = float("nan")
+        return x
+
+
+@pytest.mark.parametrize("sampler,solves", [(NaNSamples, False), (BentGeodesics, True)])
+def test_a_sampler_that_returns_nan_is_one_line_not_a_path(sampler, solves, scene):
+    """With a checker that accepts every state and motion, a NaN sample would be accepted (OMPL's
+    bounds check passes NaN); it is refused before any judge sees it, in Hybrid.plan as through
+    OMPL. The control: the same sampler without the NaN solves."""
+    space = Euclidean3()
+    problems, scenes = heldout(space, pairs=1)
+    p = problems[0]
+    hybrid = Hybrid(sampler(space), samples=3, steps=1)
+    ss = permissive_problem(space, p.start, p.goal, "accepts-everything", scene)
+    ss.setPlanner(LearnedPlanner(ss.getSpaceInformation(), hybrid, scenes[p.env_index]))
+    if solves:
+        assert ss.solve(iterations(NEVER)[0]).asString() == "Exact solution"
+        return
+    with pytest.raises(ValueError) as e:
+        ss.solve(iterations(NEVER)[0])
+    assert "NaN or inf in 1 of 3 samples" in one_line(e)
+    with pytest.raises(ValueError) as e:
+        hybrid.plan(scenes[p.env_index], p.start, p.goal, np.random.default_rng(0))
+    assert "NaN or inf in 1 of 3 samples" in one_line(e)
 
 
 def test_a_start_in_collision_is_ompls_status_not_a_path():
@@ -119,7 +201,11 @@ def test_a_start_in_collision_is_ompls_status_not_a_path():
 def test_other_bad_arguments_are_one_line(scene):
     si = ob.SpaceInformation(ompl_space(Euclidean3()))
     h = Hybrid(BentGeodesics(Euclidean3()), samples=2, steps=1)
+    unset = ob.SpaceInformation(ob.RealVectorStateSpace(3))           # bounds never set: [0, 0]
     for args, kwargs, words in [((si, h, "scene"), {}, "scene must be a lit_symplan Scene"),
+                                ((None, h, scene), {}, "si must be an ompl.base.SpaceInformation"),
+                                ((ompl_space(Euclidean3()), h, scene), {}, "got RealVectorStateSpace"),
+                                ((unset, h, scene), {}, "are [0, 0] (empty: were they set?)"),
                                 ((si, object(), scene), {}, "expected a checkpoint path"),
                                 ((si, h, scene), {"sampels": 3}, "unknown settings ['sampels']"),
                                 ((si, h, scene), {"samples": 0}, "samples must be an integer >= 1")]:
@@ -134,3 +220,17 @@ def test_a_missing_checkpoint_is_one_line(scene):
     with pytest.raises((ValueError, FileNotFoundError)) as e:
         LearnedPlanner(ob.SpaceInformation(ompl_space(Euclidean3())), "no/such.ckpt", scene)
     assert "no/such.ckpt" in one_line(e)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("ompl_state_space,words", [(lambda: se3(-1, 1), "SE3StateSpace"),
+                                                    (lambda: box(7, -1, 1), "dimension 7")])
+def test_a_shipped_checkpoint_on_another_space_is_one_line(ompl_state_space, words, scene):
+    """The shipped point-mass checkpoint itself (not a stand-in) on the rigid body's and the arm's
+    spaces; the control: on its own space it is accepted. (slow: loading imports lightning)"""
+    from lit_symplan.presets import shipped_checkpoint
+    ckpt = shipped_checkpoint("fast_cpu")
+    LearnedPlanner(ob.SpaceInformation(ompl_space(Euclidean3())), ckpt, scene)
+    with pytest.raises(ValueError) as e:
+        LearnedPlanner(ob.SpaceInformation(ompl_state_space()), ckpt, scene)
+    assert "the checkpoint plans in r3" in one_line(e) and words in str(e.value)
