@@ -19,11 +19,15 @@ Work done in the planner's solve: ``none`` (return at once: the condition's fixe
 (single-threaded matrix products for about --ms milliseconds, the GIL released inside each),
 ``python`` (a pure-Python loop of about --ms milliseconds, the GIL held), ``evals`` (the condition
 evaluated 1000 times from Python, nothing else: the cost of one evaluation). Prints the CPU, the
-load, and per work and condition the median and mean seconds of one solve and the difference of
-the medians from ``clock``.
+load, and per work and condition the median and mean milliseconds of one solve, the difference
+of the medians from ``clock``, and per solve (medians) the process's voluntary context switches
+(``getrusage(RUSAGE_SELF)``, every thread's, the eval thread's sleeps among them), the main
+thread's involuntary ones (``RUSAGE_THREAD``: how often the planning thread was preempted) and
+its voluntary ones (the planning thread blocked: joining the eval thread at the end of solve).
 """
 import argparse
 import os
+import resource
 import time
 
 import numpy as np
@@ -86,8 +90,11 @@ def toy_setup(work: str, ms: float):
     return ss
 
 
-def solve(ss, condition: str) -> float:
+def solve(ss, condition: str) -> tuple[float, int, int, int]:
+    """-> (seconds, the process's voluntary switches, the main thread's involuntary and voluntary
+    switches)."""
     ss.clear()
+    p0, m0 = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_THREAD)
     t = time.perf_counter()
     if condition == "seconds":
         ss.solve(600.0)
@@ -97,7 +104,9 @@ def solve(ss, condition: str) -> float:
         ss.solve(ob.timedPlannerTerminationCondition(600.0))
     else:
         ss.solve(ob.PlannerTerminationCondition(lambda: False))
-    return time.perf_counter() - t
+    dt = time.perf_counter() - t
+    p1, m1 = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_THREAD)
+    return dt, p1.ru_nvcsw - p0.ru_nvcsw, m1.ru_nivcsw - m0.ru_nivcsw, m1.ru_nvcsw - m0.ru_nvcsw
 
 
 def main() -> None:
@@ -123,12 +132,15 @@ def main() -> None:
         rows.append((work, {c: np.array(v) for c, v in times.items()}))
     print(f"CPU: {device_name('cpu')}; load average {load0:.1f} -> {os.getloadavg()[0]:.1f}; "
           f"{args.rounds} rounds; --ms {args.ms:g}")
-    print(f"{'work':8s} {'condition':9s} {'median ms':>10s} {'mean ms':>9s} {'median - clock':>15s}")
+    print(f"{'work':8s} {'condition':9s} {'median ms':>10s} {'mean ms':>9s} {'median - clock':>15s} "
+          f"{'voluntary':>10s} {'preempted':>10s} {'blocked':>8s}")
     for work, t in rows:
-        ref = np.median(t["clock"])
+        ref = np.median(t["clock"][:, 0])
         for c in CONDITIONS:
-            print(f"{work:8s} {c:9s} {np.median(t[c]) * 1e3:10.3f} {t[c].mean() * 1e3:9.3f} "
-                  f"{(np.median(t[c]) - ref) * 1e3:+14.3f}")
+            x = t[c]
+            print(f"{work:8s} {c:9s} {np.median(x[:, 0]) * 1e3:10.3f} {x[:, 0].mean() * 1e3:9.3f} "
+                  f"{(np.median(x[:, 0]) - ref) * 1e3:+14.3f} {np.median(x[:, 1]):10.0f} "
+                  f"{np.median(x[:, 2]):10.0f} {np.median(x[:, 3]):8.0f}")
 
 
 if __name__ == "__main__":
