@@ -55,6 +55,7 @@ from ..geometry.spaces import Euclidean3, StateSpace
 from ..scene_memo import scene_memoized
 from .embeddings import TimeMLP
 from .film import FiLM, fold_norm_film
+from .fused_tcn import FUSED_ROWS, fused_context, fused_forward, fused_reason
 from .local_geometry import local_geometry_dim, local_geometry_features
 from .obstacle_attention import ObstacleCrossAttention
 from .pointnet import PointNetEncoder, masked_max
@@ -255,6 +256,8 @@ class DilatedTCN(nn.Module):
             for i in range(n_blocks - self.obstacle_attention,
                            n_blocks)}) if self.obstacle_attention else None
         self.compile_mode: str | None = None
+        # at most this many rows (B x 64) run as the fused numba forward (``fused_tcn``; 0: never)
+        self.fused_rows = FUSED_ROWS
 
     def set_compile(self, mode: str | None = "default") -> "DilatedTCN":
         """Run forward through ``torch.compile`` (``mode`` one of ``COMPILE_MODES``; None: eager)."""
@@ -279,6 +282,12 @@ class DilatedTCN(nn.Module):
                 torch.stack([n.weight for n in norms]) if affine else None,
                 torch.stack([n.bias for n in norms]) if affine else None)
 
+    @scene_memoized
+    def fused_context(self, scene_f: Scene, query: torch.Tensor):
+        """``fused_tcn.fused_context``: the fused path's scene arrays and FiLM context, once per
+        sampling call."""
+        return fused_context(self, scene_f, query)
+
     def encode(self, scene_f: Scene, cond: Conditioning) -> torch.Tensor:
         """The pooled obstacle code (B, out_dim) as the trunk sees it."""
         return self.encoder(scene_f, cond.obstacle_query)
@@ -288,7 +297,10 @@ class DilatedTCN(nn.Module):
         return film_input(self, t, cond, self.encode(scene_f, cond) if code is None else code)
 
     def forward(self, x_f: torch.Tensor, t: torch.Tensor, scene_f: Scene, cond: Conditioning) -> torch.Tensor:
-        """x_f (B, N, state_features), t (B,), scene_f batched over B -> v_f (B, N, velocity_dim)."""
+        """x_f (B, N, state_features), t (B,), scene_f batched over B -> v_f (B, N, velocity_dim).
+        A few rows without gradients on the CPU run as the fused kernels (``fused_tcn``)."""
+        if not fused_reason(self, x_f, t, cond):
+            return fused_forward(self, x_f, t, scene_f, cond)
         tokens = mask = None
         if self.attention is not None:                  # one encoder pass for the code and the tokens
             tokens, mask = self.encoder.tokens(scene_f, cond.obstacle_query)

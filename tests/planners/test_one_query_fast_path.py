@@ -2,7 +2,8 @@
 
 What changed for one query at a time: a few paths or sdf points are checked on the calling
 thread (``geometry.compiled``'s serial twins of the parallel kernels), the trunk's dilated
-convolutions of a few rows are one matrix product (``models.rows.IM2COL_ROWS``), the hybrid no
+convolutions of a few rows are one matrix product (``models.rows.IM2COL_ROWS``), a few rows run
+the fused network (``models.fused_tcn``) instead of the torch forward, the hybrid no
 longer has its sampler check the endpoints again (its own dense check has), and ``Planner`` and
 the hybrid convert a scene once while the next query's scene is bit-identical
 (``scene_memo.LastScene``).
@@ -75,6 +76,7 @@ def test_the_hybrid_plans_the_same_paths_as_before(monkeypatch):
     monkeypatch.setattr(compiled, "SERIAL_PATHS", 0)               # every check on numba's threads
     monkeypatch.setattr(compiled, "SERIAL_POINTS", 0)
     monkeypatch.setattr(rows_module, "IM2COL_ROWS", 0)             # every dilated conv on oneDNN's kernel
+    monkeypatch.setattr(planner.field.network, "fused_rows", 0)    # the torch forward, not the fused one
     stages = set()
     for q, p in enumerate(problems):
         ref = before.plan(scenes[p.env_index], p.start, p.goal, np.random.default_rng([0, q]))
