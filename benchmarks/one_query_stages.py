@@ -4,7 +4,7 @@ expert's stages on the same queries, one process, the two planners interleaved q
 matmul rate.
 
     OMP_NUM_THREADS=1 python benchmarks/one_query_stages.py --ckpt checkpoints/fast_cpu.ckpt \\
-        --envs 250-299 --pairs 2 --repeats 3 [--json out.json]
+        --envs 250-299 --pairs 2 --repeats 3 [--torch-network] [--json out.json]
 
 (the ``lit_symplan`` imported is the installed one, or the checkout first on ``PYTHONPATH``: the
 script times whichever code it finds, so one copy of it times two checkouts).
@@ -16,9 +16,11 @@ stages sum to it up to the timers' overhead (a few microseconds a query, in "boo
 
 Hybrid stages: query checks (validation and the endpoints' dense check), sampling set-up (the
 scene's validation and conversion to torch, the sampler's endpoint check, the prior draw, the
-rows' gather, projx), scene encoding (the obstacle encoder), local geometry (sdf and gradient at
-the waypoints), FiLM (the blocks' modulation from t, the query and the code), trunk (the TCN's
-blocks and head), frame (to and from the query frame, the rest of the field), dense check
+rows' gather, projx), scene encoding (the obstacle encoder; on the fused path the whole context
+kernel: the code and FiLM's query-and-scene part), local geometry (sdf and gradient at the
+waypoints), FiLM (the blocks' modulation from t, the query and the code), trunk (the TCN's blocks
+and head), fused network (``models.fused_tcn``'s steps: local geometry, FiLM, blocks and head in
+one kernel, where it applies), frame (to and from the query frame, the rest of the field), dense check
 (``StateSpace.clearance`` of samples and returned paths), repair (CHOMP), polish (CHOMP),
 fallback (the whole expert) and bookkeeping (what is left: numpy/torch conversions, selection,
 path quality, the result record). Expert stages: endpoint check, OMPL set-up, RRT-Connect,
@@ -87,7 +89,8 @@ class StageClock:
 
 
 HYBRID_STAGES = ("query checks", "sampling set-up", "scene encoding", "local geometry", "FiLM", "trunk",
-                 "frame", "dense check", "repair", "polish", "fallback", "bookkeeping")
+                 "fused network", "frame", "dense check", "repair", "polish", "fallback", "bookkeeping")
+NETWORK_STAGES = ("scene encoding", "local geometry", "FiLM", "trunk", "fused network", "frame")
 EXPERT_STAGES = ("endpoint check", "OMPL set-up", "RRT-Connect", "shortcut", "resample", "CHOMP refinement",
                  "bookkeeping")
 
@@ -98,14 +101,17 @@ def instrument_hybrid(h: Hybrid, clock: StageClock) -> None:
     import lit_symplan.models.tcn as tcn
     planner, net = h.sampler, h.sampler.field.network
     clock.patch(h, "plan", "bookkeeping")
-    clock.patch(h, "_query", "query checks")
-    clock.patch(h, "_clearance", "dense check")
+    clock.patch(h, "query", "query checks")
+    clock.patch(h, "check", "dense check")
     clock.patch(planner, "sample", "sampling set-up")
     clock.patch(planner.field, "forward", "frame")
     clock.patch(net.encoder, "forward", "scene encoding")
     for fn, name in (("local_geometry_features", "local geometry"), ("block_modulation", "FiLM"),
-                     ("trunk", "trunk")):
-        setattr(tcn, fn, clock.wrap(getattr(tcn, fn), name))
+                     ("trunk", "trunk"), ("fused_context", "scene encoding"),
+                     ("fused_forward", "fused network")):
+        if not getattr(getattr(tcn, fn), "_timed", False):      # two hybrids share the module's functions
+            setattr(tcn, fn, clock.wrap(getattr(tcn, fn), name))
+            getattr(tcn, fn)._timed = True
     if h.repair is not None:
         clock.patch(h.repair, "optimize", "repair")
     if h.polish is not None:
@@ -125,8 +131,10 @@ def instrument_expert(ex, clock: StageClock) -> None:
 
 
 def network_flops(h: Hybrid, scene, p) -> int:
-    """FLOPs of one field call at batch 1 (1 sample), as torch's counter counts them."""
+    """FLOPs of one field call at batch 1 (1 sample), as torch's counter counts them (on the torch
+    forward: the counter does not see the fused kernels, which compute the same products)."""
     field = h.sampler.field
+    rows, field.network.fused_rows = field.network.fused_rows, 0
     counter = FlopCounterMode(display=False)
     forward = field.forward
 
@@ -140,6 +148,7 @@ def network_flops(h: Hybrid, scene, p) -> int:
                          generator=torch.Generator().manual_seed(0), temperature=h.temperature)
     finally:
         del field.forward
+        field.network.fused_rows = rows
     return int(counter.get_total_flops())
 
 
@@ -177,6 +186,9 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=3, help="passes over the queries (interleaved)")
     ap.add_argument("--matmul-repeats", type=int, default=10, help="1024^2 matmuls for the rate (best of)")
     ap.add_argument("--compile", default=None, help="Planner compile mode for the hybrid's network")
+    ap.add_argument("--torch-network", action="store_true",
+                    help="also time a second hybrid whose network runs the torch forward (fused_rows 0), "
+                         "interleaved with the others")
     ap.add_argument("--json", type=Path, default=None, help="write the rows here too")
     a = ap.parse_args(argv)
     torch.set_num_threads(1)
@@ -190,11 +202,18 @@ def main(argv=None) -> int:
     for pl in (h, ex):
         warm_up_planner(pl, scenes[p0.env_index], p0)
     clock = StageClock()                  # one clock: each plan call's stages are taken after it
-    clocks = {"hybrid": clock, "expert": clock}
-    instrument_hybrid(h, clock)
-    instrument_expert(ex, clock)
     planners = {"hybrid": h, "expert": ex}
     stages = {"hybrid": HYBRID_STAGES, "expert": EXPERT_STAGES}
+    if a.torch_network:
+        ht = Hybrid.from_checkpoint(a.ckpt)
+        ht.sampler.field.network.fused_rows = 0
+        warm_up_planner(ht, scenes[p0.env_index], p0)
+        planners["hybrid, torch network"] = ht
+        stages["hybrid, torch network"] = HYBRID_STAGES
+        instrument_hybrid(ht, clock)
+    clocks = {n: clock for n in planners}
+    instrument_hybrid(h, clock)
+    instrument_expert(ex, clock)
     per_query = {n: [] for n in planners}
     totals = {n: [] for n in planners}
     stage_of = defaultdict(int)
@@ -202,7 +221,9 @@ def main(argv=None) -> int:
     rate = matmul_rate(repeats=a.matmul_repeats)
     for r in range(a.repeats):
         for q, p in enumerate(problems):
-            order = list(planners) if (q + r) % 2 == 0 else list(planners)[::-1]
+            names = list(planners)
+            k = (q + r) % len(names)
+            order = names[k:] + names[:k]                 # each planner first as often as the others
             for n in order:
                 rng = np.random.default_rng([0, q])
                 clocks[n].take()
@@ -234,12 +255,14 @@ def main(argv=None) -> int:
             print(f"| {n} | {r['stage']} | {r['wall_median_ms']:.3f} | {r['wall_mean_ms']:.3f} | "
                   f"{r['cpu_median_ms']:.3f} | {r['cpu_mean_ms']:.3f} | {r['cpu_share']:.0%} | "
                   f"{r['queries_run']} |")
-    net = [r for r in rows["hybrid"] if r["stage"] in ("scene encoding", "local geometry", "FiLM", "trunk",
-                                                        "frame")]
+    net = [r for r in rows["hybrid"] if r["stage"] in NETWORK_STAGES]
     net_cpu = sum(r["cpu_mean_ms"] for r in net)
-    for i, what in enumerate(("wall", "CPU")):
-        print(f"\n{what}: median ratio hybrid / expert {med['hybrid'][i] / med['expert'][i]:.2f}x, "
-              f"mean ratio {mean['hybrid'][i] / mean['expert'][i]:.2f}x")
+    for n in planners:
+        if n == "expert":
+            continue
+        for i, what in enumerate(("wall", "CPU")):
+            print(f"\n{what}: median ratio {n} / expert {med[n][i] / med['expert'][i]:.2f}x, "
+                  f"mean ratio {mean[n][i] / mean['expert'][i]:.2f}x")
     print(f"\nnetwork call (1 sample, 1 step): {flops / 1e6:.2f} MFLOP; fp32 matmul rate {rate / 1e9:.1f} "
           f"GFLOP/s (1024^2, one thread, best of {2 * a.matmul_repeats}) -> {roofline_ms:.3f} ms at that "
           f"rate; the network stages' mean CPU time {net_cpu:.3f} ms = {net_cpu / roofline_ms:.1f}x it")

@@ -36,6 +36,7 @@ from .constants import MAX_SAMPLES, MAX_STEPS, N_WAYPOINTS
 from .geometry.scene import SCENE_KEYS, Scene
 from .geometry.validate import check_bounded, check_count
 from .lightning.checkpoint_file import read_checkpoint
+from .models.registrations import registrations
 from .objectives.guidance import check_guidance
 from .objectives.prior import check_temperature
 from .precision import check_precision, network_autocast, resolve_precision
@@ -162,8 +163,14 @@ class Planner(nn.Module):
         return self._placement()[0]
 
     def _placement(self) -> tuple[torch.dtype, torch.device]:
-        """(dtype, device) of the network's weights, read once (a sampling call asks a dozen times)."""
-        p = next(self.field.parameters(), None)
+        """(dtype, device) of the network's weights (a sampling call asks a dozen times): its first
+        parameter, found again only when a parameter or module was registered anywhere since
+        (``models.registrations``), read at every call (``.to()`` moves it in place)."""
+        first = self.__dict__.get("_first_parameter")
+        if first is None or first[0] != registrations():
+            first = (registrations(), next(self.field.parameters(), None))
+            self.__dict__["_first_parameter"] = first
+        p = first[1]
         return (p.dtype, p.device) if p is not None else (torch.float32, torch.device("cpu"))
 
     def _scene(self, scene: Scene) -> Scene:
@@ -271,7 +278,9 @@ class Planner(nn.Module):
         with memoized_scene_encoding(self.field):     # the obstacle code once per chunk, not per step
             for lo in range(0, rows.numel(), max_rows):
                 r = rows[lo:lo + max_rows]
-                chunks.append(self.objective.sample(field, gather_scene(sc, r), s[r], g[r], steps=steps,
+                # one sample per query in one chunk: the rows are the scenes' own, in order
+                rows_sc = sc if num_samples == 1 and r.numel() == Q else gather_scene(sc, r)
+                chunks.append(self.objective.sample(field, rows_sc, s[r], g[r], steps=steps,
                                                     generator=generator, space=self.space, **extra))
         x = self.space.projx(torch.cat(chunks).reshape(Q, num_samples, N_WAYPOINTS, -1).to(out_dtype))
         s_out = _as_tensor(start, out_dtype, device)

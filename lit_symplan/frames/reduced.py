@@ -34,5 +34,7 @@ class Reduced(Frame):
         return x_f, scene_f, Conditioning(l[:, None])
 
     def vectors_from_frame(self, v_f, start, goal):
-        R, _, _ = self.query_transform(start, goal, validate=False)
+        # the same call as points_to_frame's, so that while sampling the memo hands its R back
+        # (a query_frame a step); outside the memo the query is validated once more
+        R, _, _ = self.query_transform(start, goal)
         return from_frame_vectors(v_f, R)

@@ -35,6 +35,7 @@ import torch
 from ..geometry.compiled import _sdf_grad_row
 from ..geometry.scene import Scene
 from ..geometry.spaces import Euclidean3
+from .registrations import registrations
 
 #: the most rows (samples x waypoints) the fused path takes by default
 FUSED_ROWS = 256
@@ -74,7 +75,7 @@ class FusedWeights:
     """A network's parameters as the kernels read them: float32, matrices transposed to (in, out)."""
 
     def __init__(self, net):
-        self.registrations, self.params = _REGISTRATIONS[0], list(net.parameters())
+        self.registrations, self.params = registrations(), list(net.parameters())
         self.key = weights_key(self.params)
         enc = [m for m in net.encoder.mlp if isinstance(m, torch.nn.Linear)]
         self.enc_w = tuple(_f32(m.weight.t()) for m in enc)
@@ -124,17 +125,6 @@ class FusedWeights:
         return _f32(net.z_act(net.time(t)) @ self.w_time.t())
 
 
-_REGISTRATIONS = [0]     # parameters and submodules registered anywhere since the import
-
-
-def _registered(*_args):
-    _REGISTRATIONS[0] += 1
-
-
-torch.nn.modules.module.register_module_parameter_registration_hook(_registered)
-torch.nn.modules.module.register_module_module_registration_hook(_registered)
-
-
 def weights_key(params) -> tuple:
     """What says the parameters are unchanged: each one's storage and version counter (which every
     in-place write bumps: an optimiser step, ``load_state_dict``; ``.to()`` moves the storage)."""
@@ -144,9 +134,9 @@ def weights_key(params) -> tuple:
 def fused_weights(net) -> FusedWeights:
     """The network's ``FusedWeights``, copied again when a parameter changed since the last copy.
     The network's parameters are listed once while no parameter or submodule has been registered
-    anywhere since (a global count: a module assigned a new parameter is listed again)."""
+    anywhere since (``registrations``: a module assigned a new parameter is listed again)."""
     w = getattr(net, "_fused_weights", None)
-    if w is None or w.registrations != _REGISTRATIONS[0] or w.key != weights_key(w.params):
+    if w is None or w.registrations != registrations() or w.key != weights_key(w.params):
         w = FusedWeights(net)
         object.__setattr__(net, "_fused_weights", w)     # a plain attribute, not a module or state
     return w

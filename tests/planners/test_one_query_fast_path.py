@@ -99,3 +99,21 @@ def test_a_scene_edited_in_place_is_validated_again():
     with pytest.raises(ValueError, match="sphere_radii"):
         planner.sample(scene, p.start, p.goal, generator=torch.Generator().manual_seed(0), **kw)
     assert planner._last_scene.hits == 1
+
+
+def test_the_planners_placement_follows_a_cast_and_a_new_parameter():
+    from lit_symplan import Planner
+    planner = Planner.from_checkpoint(shipped_checkpoint("fast_cpu"))
+    p = heldout_problems(envs=[250], pairs=1)[0]
+    scene = make_scene(250)
+    kw = dict(num_samples=1, steps=1, check_endpoints=False)
+    assert planner.sample(scene, p.start, p.goal, **kw).dtype == torch.float64   # float64 ends: float64 out
+    assert planner.dtype == torch.float32
+    planner.double()                              # in place: the same parameters, another dtype
+    assert planner.dtype == torch.float64
+    planner.sample(scene, p.start, p.goal, **kw)
+    first = next(planner.field.parameters())
+    owner = next(m for m in planner.field.modules() if any(q is first for q in m.parameters(recurse=False)))
+    name = next(n for n, q in owner.named_parameters(recurse=False) if q is first)
+    setattr(owner, name, torch.nn.Parameter(first.detach().float()))           # a new first parameter
+    assert planner.dtype == torch.float32
