@@ -28,6 +28,7 @@ from .ompl_rrt import (
     CheckedSpace,
     _import_ompl,
     check_attempts,
+    check_escalation,
     check_rrt_options,
     check_shortcut_rounds,
 )
@@ -82,6 +83,9 @@ class JointContext(CheckedSpace):
 
 
 ARM_RANGE = 0.7    # rad: on the slowest held-out problems ~15x faster than OMPL's default (2.4 here)
+# The benchmark's escalation after a failed RRT-Connect solve (``benchmarks/arm_benchmark.py``): on the six
+# held-out problems that five RRT-Connect seeds left, BKPIECE1 then BIT* solve two (docs/arm.md).
+ESCALATION = (("BKPIECE1", 10_000, 0.3), ("BITstar", 30_000, None))
 
 
 class ArmExpert:
@@ -92,18 +96,20 @@ class ArmExpert:
     None: OMPL's default, 0.2 x the joint box's diagonal); margin: clearance kept while planning (shrunk to
     the ends' own clearance when they are closer); min_step of the continuous edge check;
     shortcut_rounds of OMPL's partial shortcutting (``ompl_rrt.simplify``); attempts: RRT-Connect
-    solves from fresh trees before giving up (``common.rrt_waypoints``; 1, the setting of every arm
-    number in RESULTS.md; what more iterations and restarts do on the problems it leaves: docs/arm.md).
+    solves from fresh trees before giving up (``common.rrt_waypoints``; 1, the setting of the arm data);
+    escalation: (OMPL planner, max_iterations, range) steps tried once each after the attempts fail
+    (``ompl_rrt.check_escalation``; ``ESCALATION`` is the benchmark's: what it solves, docs/arm.md).
     """
 
     name = "arm_expert"
 
     def __init__(self, max_iterations: int = MAX_ITERATIONS, timeout: float = 60.0,
                  range: float | None = ARM_RANGE, margin: float = PLAN_MARGIN, min_step: float = 1e-3,
-                 shortcut_rounds: int = 1, attempts: int = 1):
+                 shortcut_rounds: int = 1, attempts: int = 1, escalation=()):
         check_rrt_options(max_iterations, timeout, range, margin, min_step)
         self.shortcut_rounds = check_shortcut_rounds(shortcut_rounds)
         self.attempts = check_attempts(attempts)
+        self.escalation = check_escalation(escalation)
         self.max_iterations, self.timeout = int(max_iterations), float(timeout)
         self.range, self.margin, self.min_step = range, margin, min_step
         self._ctx = None

@@ -98,17 +98,26 @@ def rrt_waypoints(ctx, start, goal, rng: np.random.Generator, planner, resample,
     A failed solve is restarted from fresh trees ``planner.attempts - 1`` more times (RRT-Connect's
     time to a solution is heavy-tailed, so restarts solve what one long run does not); each attempt's
     OMPL seed is the next draw from ``rng``, so a query solved at attempt k ends identically whatever
-    the number of attempts allowed. ``info["attempts"]`` says how many were used."""
+    the number of attempts allowed. ``info["attempts"]`` says how many were used.
+
+    A planner with an ``escalation`` (``ompl_rrt.check_escalation``: (OMPL planner, max_iterations,
+    range) steps) then tries each step once, in order, on the same terms (the next rng draw as its
+    seed, the same checks); ``info["planner"]`` names the one that solved. The RRT-Connect attempts
+    come first, so a query they solve ends as it does without the escalation."""
     from .base import PlanResult
     attempts = planner.attempts
-    for attempt in range(1, attempts + 1):
-        X, status = ctx.solve(start, goal, int(rng.integers(1, 2**31 - 1)), planner.max_iterations,
-                              planner.timeout, planner.range, planner.shortcut_rounds)
+    steps = [("RRTConnect", planner.max_iterations, planner.range)] * attempts + list(
+        getattr(planner, "escalation", ()))
+    for attempt, (name, iterations, range_) in enumerate(steps, 1):
+        X, status = ctx.solve(start, goal, int(rng.integers(1, 2**31 - 1)), iterations,
+                              planner.timeout, range_, planner.shortcut_rounds, name)
         if X is not None:
             break
     info["attempts"] = attempt
+    if len(steps) > attempts:
+        info["planner"] = name
     if X is None:
-        tries = f" in {attempts} attempts" if attempts > 1 else ""
+        tries = f" in {len(steps)} attempts" if len(steps) > 1 else ""
         return None, PlanResult(None, False, f"no exact solution ({status}){tries}", time.perf_counter() - t0,
                                 dict(info))
     X = pin_endpoints(X, start, goal)

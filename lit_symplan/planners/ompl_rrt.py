@@ -86,27 +86,42 @@ def check_rrt_options(max_iterations, timeout, range, margin, min_step) -> None:
         raise ValueError(f"need margin >= 0 and min_step > 0, got {margin}, {min_step}")
 
 
-def rrt_connect_problem(si, start, goal, range_: float | None):
-    """An RRT-Connect planner set up on SpaceInformation si for allocated start / goal states ->
-    (ProblemDefinition, planner); ``rrt_connect`` solves it, diagnostics read its planner data."""
+# OMPL planners an expert's escalation may name (``check_escalation``), besides RRT-Connect itself:
+# BKPIECE1 grows its trees from the least explored cells of a projection, which gets out of the narrow
+# free regions where RRT-Connect's tree from one end stays at a few vertices (docs/arm.md); BIT* samples
+# in batches and stops at its first exact solution here.
+PLANNERS = ("RRTConnect", "BKPIECE1", "BITstar")
+_RANGED = ("RRTConnect", "BKPIECE1")      # the planners with a range (BIT* has none)
+
+
+def rrt_connect_problem(si, start, goal, range_: float | None, planner: str = "RRTConnect"):
+    """An OMPL planner (RRT-Connect unless ``planner`` names another of ``PLANNERS``) set up on
+    SpaceInformation si for allocated start / goal states -> (ProblemDefinition, planner);
+    ``rrt_connect`` solves it, diagnostics read its planner data."""
     ob, og, _ = _import_ompl()
+    if planner not in PLANNERS:
+        raise ValueError(f"planner must be one of {PLANNERS}, got {planner!r}")
     pdef = ob.ProblemDefinition(si)
     pdef.setStartAndGoalStates(start, goal)
-    planner = og.RRTConnect(si)
-    if range_ is not None:
+    name, planner = planner, getattr(og, planner)(si)
+    if range_ is not None and name in _RANGED:
         planner.setRange(float(range_))
     planner.setProblemDefinition(pdef)
     planner.setup()
     return pdef, planner
 
 
-def rrt_connect(si, start, goal, range_: float | None, max_iterations: int, timeout: float):
-    """One RRT-Connect solve on SpaceInformation si between allocated states -> (OMPL path or None,
-    status string); shared by the point mass and the rigid body (``ompl_se3``)."""
+def rrt_connect(si, start, goal, range_: float | None, max_iterations: int, timeout: float,
+                planner: str = "RRTConnect"):
+    """One RRT-Connect solve (or ``planner``'s, one of ``PLANNERS``) on SpaceInformation si between
+    allocated states -> (OMPL path or None, status string); shared by the point mass and the rigid
+    body (``ompl_se3``). Every planner stops at its first exact solution or at the budget."""
     ob, _, _ = _import_ompl()
-    pdef, planner = rrt_connect_problem(si, start, goal, range_)
+    pdef, solver = rrt_connect_problem(si, start, goal, range_, planner)
     ptc, state = termination(ob, max_iterations, timeout)
-    status = planner.solve(ptc)
+    if planner != "RRTConnect":               # the asymptotically optimal ones would go on improving
+        ptc = ob.plannerOrTerminationCondition(ptc, ob.exactSolnPlannerTerminationCondition(pdef))
+    status = solver.solve(ptc)
     if not pdef.hasExactSolution():
         return None, solve_status(status, state, timeout)
     return pdef.getSolutionPath(), status.asString()
@@ -143,6 +158,31 @@ def check_attempts(attempts) -> int:
     if isinstance(attempts, bool) or not isinstance(attempts, (int, np.integer)) or attempts < 1:
         raise ValueError(f"attempts must be an integer >= 1, got {attempts!r}")
     return int(attempts)
+
+
+def check_escalation(escalation) -> tuple:
+    """The experts' ``escalation``: a sequence of (planner, max_iterations, range) tried in order, each
+    once, after every RRT-Connect attempt has failed (``common.rrt_waypoints``); planner one of
+    ``PLANNERS``, max_iterations an int >= 1, range > 0 or None (the planner's default). -> a tuple of
+    tuples, with a one-line error naming a bad entry."""
+    if isinstance(escalation, (str, bytes)):
+        raise ValueError(f"escalation must be a sequence of (planner, max_iterations, range), "
+                         f"got {escalation!r}")
+    out = []
+    for e in escalation:
+        try:
+            name, iters, range_ = e
+        except (TypeError, ValueError):
+            raise ValueError(f"an escalation step is (planner, max_iterations, range), got {e!r}") from None
+        if name not in PLANNERS:
+            raise ValueError(f"escalation planner must be one of {PLANNERS}, got {name!r}")
+        if isinstance(iters, bool) or not isinstance(iters, (int, np.integer)) or iters < 1:
+            raise ValueError(f"escalation max_iterations must be an integer >= 1, got {iters!r}")
+        numeric = isinstance(range_, (int, float)) and not isinstance(range_, bool)
+        if range_ is not None and not (numeric and np.isfinite(range_) and range_ > 0):
+            raise ValueError(f"escalation range must be a finite number > 0 or None, got {range_!r}")
+        out.append((str(name), int(iters), None if range_ is None else float(range_)))
+    return tuple(out)
 
 
 def check_shortcut_rounds(rounds) -> int:
@@ -195,15 +235,17 @@ class CheckedSpace:
         self.si = self.space = self._mv = None
 
     def solve(self, start: np.ndarray, goal: np.ndarray, seed: int, max_iterations: int = MAX_ITERATIONS,
-              timeout: float = SAFETY_TIMEOUT, range_: float | None = None, shortcut_rounds: int = 1):
-        """-> (polyline (K, dim) or None, status string). Endpoints as OMPL returns them."""
+              timeout: float = SAFETY_TIMEOUT, range_: float | None = None, shortcut_rounds: int = 1,
+              planner: str = "RRTConnect"):
+        """-> (polyline (K, dim) or None, status string), solved by ``planner`` (one of ``PLANNERS``).
+        Endpoints as OMPL returns them."""
         shortcut_rounds = check_shortcut_rounds(shortcut_rounds)
         _, _, ou = _import_ompl()
         ou.RNG.setSeed(int(seed))
         s, g = self.space.allocState(), self.space.allocState()
         self.write(s, start)
         self.write(g, goal)
-        path, status = rrt_connect(self.si, s, g, range_, max_iterations, timeout)
+        path, status = rrt_connect(self.si, s, g, range_, max_iterations, timeout, planner)
         if path is None:
             return None, status
         if shortcut_rounds:

@@ -67,3 +67,19 @@ def test_restarts_leave_a_problem_solved_at_the_first_attempt_unchanged(problem)
     assert np.array_equal(one.path, four.path)
     with pytest.raises(ValueError, match="attempts must be an integer >= 1"):
         expert_for(ARM, attempts=0)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("planner, range_", [("BKPIECE1", 0.3), ("BITstar", None)])
+def test_the_escalation_planners_plan_free_paths_on_the_experts_checks(planner, range_):
+    p, scene = heldout_problems_for(ARM, [250], 10, 0)[9], scene_for(ARM, 250)   # its straight line collides
+    expert = expert_for(ARM, max_iterations=1, escalation=[(planner, 20_000, range_)])   # RRT-Connect fails
+    r = expert.plan(scene, p.start, p.goal, np.random.default_rng(0))
+    assert r.success, r.reason
+    assert r.info["attempts"] == 2 and r.info["planner"] == planner
+    assert np.array_equal(r.path[0], p.start) and np.array_equal(r.path[-1], p.goal)
+    assert arm_clearance(r.path, scene) >= 0
+    alone = expert_for(ARM, max_iterations=1).plan(scene, p.start, p.goal, np.random.default_rng(0))
+    assert not alone.success                                    # the control: one iteration solves nothing
+    with pytest.raises(ValueError, match="escalation planner must be one of"):
+        expert_for(ARM, escalation=[("PRM", 10, None)])
