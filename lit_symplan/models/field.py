@@ -14,6 +14,7 @@ from torch import nn
 
 from ..frames.base import Frame
 from ..geometry.scene import Scene
+from .fused_tcn import fused_field, fused_field_reason
 
 
 class VelocityField(nn.Module):
@@ -59,6 +60,8 @@ class VelocityField(nn.Module):
                 goal: torch.Tensor) -> torch.Tensor:
         """x_t (B, 64, dim) world, t (B,), scene batched over B, start/goal (B, dim) -> world velocities."""
         self._check(x_t, t, scene, start, goal)
+        if not fused_field_reason(self.frame, self.network, x_t, t):     # frame and network as kernels
+            return fused_field(self.network, x_t, t, scene, start, goal)
         return self.frame.evaluate(self.network, x_t, t, scene, start, goal)
 
     def scene_code(self, scene: Scene, start: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:

@@ -8,14 +8,22 @@ affine folded in, the local geometry's [d, grad d], the input projection, the di
 the head) runs as two serial numba calls: the query-and-scene part (``fused_context``, the code
 and FiLM's context, once per sampling call like the torch path's memo) and the steps' part.
 
+- On the ``Reduced`` frame of the point mass the frame runs as kernels too (``fused_field``,
+  called by ``VelocityField.forward``): R, m, l and the scene in the frame once per sampling call
+  (``fused_frame_context``, the query checked as ``query_frame`` checks it), then one call a step
+  that maps the waypoints in, runs the trunk and turns the velocities back; another frame maps
+  in torch and calls ``fused_forward``.
+- Products of 32 or more inputs are BLAS's sgemm (``np.dot``), about twice the hand loop's rate
+  at these sizes; SiLU is evaluated in float32 (expf).
 - The weights are copied out once per network as float32 arrays (``FusedWeights``) and copied
   again when any parameter has changed since (their version counters and storage are compared at
   every call, which an optimiser step or ``load_state_dict`` bumps).
 - The time embedding's part of FiLM is the torch code's own, once per distinct flow time (a
   sampler's step schedule repeats the same few times), per copy of the weights.
 - Every sum runs in float32 as torch's does, in another order, and each GroupNorm's statistics in
-  float64: the outputs equal the torch forward's to about 1e-6 (tests/models/test_fused_tcn.py
-  holds every shipped checkpoint to 1e-5).
+  float64 (the frame's norms too): the outputs equal the torch forward's to about 1e-6
+  (tests/models/test_fused_tcn.py holds every shipped checkpoint to 1e-5, the field's frame
+  included).
 
 ``fused_reason(net, x_f, t, cond)`` says why the fused path does not apply ('' when it does); then
 ``DilatedTCN.forward`` runs the torch code, the reference: gradients enabled (training), a device
@@ -162,6 +170,50 @@ def fused_context(net, scene_f: Scene, query: torch.Tensor):
     return w, arrs, ctx
 
 
+def fused_field_reason(frame, net, x_t: torch.Tensor, t: torch.Tensor) -> str:
+    """Why ``fused_field`` does not apply to this field call ('' when it does): the frame must be
+    ``Reduced`` on the point mass and the network a ``DilatedTCN`` that ``fused_reason`` takes."""
+    from ..frames.base import Conditioning
+    from ..frames.reduced import Reduced
+    if type(frame) is not Reduced or type(frame.space) is not Euclidean3:
+        return f"frame {type(frame).__name__} on {frame.space!r}, not Reduced on the point mass"
+    if not callable(getattr(net, "fused_frame_context", None)):           # DilatedTCN's
+        return f"network {type(net).__name__} has no fused path"
+    return fused_reason(net, x_t, t, Conditioning(t, None))
+
+
+def fused_frame_context(net, scene: Scene, start: torch.Tensor, goal: torch.Tensor):
+    """(weights, the frame scene's arrays, FiLM's context, R, m) of one sampling call on the
+    ``Reduced`` frame: the query checked as ``query_frame`` checks it, R, m, l and the scene in the
+    frame by the kernels (float32, as the torch frame computes them), then ``fused_context``'s
+    encoder and FiLM on them; ``DilatedTCN.fused_frame_context`` memoises it per call."""
+    from ..geometry.sdf import _stacked
+    from ..geometry.validate import check_query
+    check_query(start, goal)
+    w = fused_weights(net)
+    R, m, l = _query_frame(_f32(start), _f32(goal))
+    sc, sr, bc, bh, br, ns, nbx = _stacked(scene, start)
+    sc_f, bc_f, br_f = _scene_to_frame(_f32(sc), _f32(bc), _f32(br), R, m)
+    f64 = [np.ascontiguousarray(a, dtype=np.float64) for a in (sc_f, _f32(sr), bc_f, _f32(bh), br_f)]
+    arrs = tuple(f64) + tuple(np.ascontiguousarray(a.numpy(), dtype=np.int64) for a in (ns, nbx))
+    q = l[:, None] if w.has_query else np.zeros((l.shape[0], 0), np.float32)
+    ctx = _context(*arrs, q, w.has_query, w.enc_w, w.enc_b, w.query_w, w.query_b, w.film_rest, w.film_bias)
+    return w, arrs, ctx, R, m
+
+
+def fused_field(net, x_t: torch.Tensor, t: torch.Tensor, scene: Scene, start: torch.Tensor,
+                goal: torch.Tensor) -> torch.Tensor:
+    """``VelocityField.forward`` on the ``Reduced`` frame (world x_t (B, N, 3) -> world velocities)
+    by the kernels: the frame's context once per sampling call, then one call a step that maps the
+    waypoints into the frame, runs ``_trunk`` and turns the velocities back by R^T."""
+    w, arrs, ctx, R, m = net.fused_frame_context(scene, start, goal)
+    out = _field(_f32(x_t), R, m, waypoint_tau(x_t.shape[1]), w.time_part(net, t), ctx, *arrs,
+                 net.local_geometry, w.norm_w, w.norm_b, w.groups, w.eps, w.inp_w, w.inp_b, w.conv_w,
+                 w.conv_b, w.dilation, w.kernel, w.out_w, w.out_b, w.head_norm_w, w.head_norm_b,
+                 w.head_groups, w.head_eps, w.head_w, w.head_b)
+    return torch.from_numpy(out)
+
+
 _TAU: dict[int, np.ndarray] = {}
 
 
@@ -184,18 +236,109 @@ def fused_forward(net, x_f: torch.Tensor, t: torch.Tensor, scene_f: Scene, cond)
 
 # ---------------------------------------------------------------------------- kernels
 @nb.njit(**_JIT)
+def _query_frame(s, g):
+    """``geometry.frames.query_frame`` in float32: s, g (B, 3) -> R (B, 3, 3) (rows u, n, u x n),
+    m (B, 3), l (B,)."""
+    B = s.shape[0]
+    R = np.empty((B, 3, 3), np.float32)
+    m = np.empty((B, 3), np.float32)
+    l = np.empty(B, np.float32)
+    half = np.float32(0.5)
+    for b in range(B):
+        d = np.empty(3, np.float32)
+        for j in range(3):
+            m[b, j] = half * (s[b, j] + g[b, j])
+            d[j] = g[b, j] - s[b, j]
+        l[b] = np.float32(math.sqrt(np.float64(d[0]) ** 2 + np.float64(d[1]) ** 2 + np.float64(d[2]) ** 2))
+        u = d / l[b]
+        k = 0                                           # the least-aligned axis, the first on ties
+        for j in (1, 2):
+            if abs(u[j]) < abs(u[k]):
+                k = j
+        e = np.zeros(3, np.float32)
+        e[k] = 1.0
+        n = np.array([u[1] * e[2] - u[2] * e[1], u[2] * e[0] - u[0] * e[2], u[0] * e[1] - u[1] * e[0]])
+        n = n / np.float32(math.sqrt(np.float64(n[0]) ** 2 + np.float64(n[1]) ** 2 + np.float64(n[2]) ** 2))
+        R[b, 0] = u
+        R[b, 1] = n
+        R[b, 2, 0] = u[1] * n[2] - u[2] * n[1]
+        R[b, 2, 1] = u[2] * n[0] - u[0] * n[2]
+        R[b, 2, 2] = u[0] * n[1] - u[1] * n[0]
+    return R, m, l
+
+
+@nb.njit(**_JIT)
+def _scene_to_frame(sc, bc, br, R, m):
+    """``geometry.frames.scene_to_frame`` in float32: centres p -> R (p - m), box rotations R Q."""
+    B = R.shape[0]
+    sc_f, bc_f, br_f = np.empty_like(sc), np.empty_like(bc), np.empty_like(br)
+    for b in range(B):
+        for c, out in ((sc, sc_f), (bc, bc_f)):
+            for i in range(c.shape[1]):
+                for r in range(3):
+                    acc = np.float32(0.0)
+                    for j in range(3):
+                        acc += R[b, r, j] * (c[b, i, j] - m[b, j])
+                    out[b, i, r] = acc
+        for i in range(br.shape[1]):
+            for r in range(3):
+                for q in range(3):
+                    acc = np.float32(0.0)
+                    for j in range(3):
+                        acc += R[b, r, j] * br[b, i, j, q]
+                    br_f[b, i, r, q] = acc
+    return sc_f, bc_f, br_f
+
+
+@nb.njit(**_JIT)
+def _field(x, R, m, tau, time_part, ctx, sc, sr, bc, bh, br, ns, nbx, local_geometry, norm_w, norm_b, groups,
+           eps, inp_w, inp_b, conv_w, conv_b, dilation, kernel, out_w, out_b, head_norm_w, head_norm_b,
+           head_groups, head_eps, head_w, head_b):
+    """World waypoints x (B, N, 3) -> world velocities: R (x - m), ``_trunk``, then R^T v_f."""
+    B, N = x.shape[0], x.shape[1]
+    x_f = np.empty_like(x)
+    for b in range(B):
+        for i in range(N):
+            for r in range(3):
+                acc = np.float32(0.0)
+                for j in range(3):
+                    acc += R[b, r, j] * (x[b, i, j] - m[b, j])
+                x_f[b, i, r] = acc
+    v_f = _trunk(x_f, tau, time_part, ctx, sc, sr, bc, bh, br, ns, nbx, local_geometry, norm_w, norm_b,
+                 groups, eps, inp_w, inp_b, conv_w, conv_b, dilation, kernel, out_w, out_b, head_norm_w,
+                 head_norm_b, head_groups, head_eps, head_w, head_b)
+    v = np.empty_like(v_f)
+    for b in range(B):
+        for i in range(N):
+            for r in range(3):
+                acc = np.float32(0.0)
+                for j in range(3):
+                    acc += R[b, j, r] * v_f[b, i, j]
+                v[b, i, r] = acc
+    return v
+
+
+@nb.njit(**_JIT)
 def _silu(x):
-    """float32 SiLU x sigmoid(x), evaluated in float64 and rounded once."""
-    v = np.float64(x)
-    return np.float32(v / (1.0 + math.exp(-v)))
+    """float32 SiLU x / (1 + exp(-x)) in float32 (expf: about half float64's exp's time, and a
+    trunk evaluates some 25 000 of them), within a few float32 ulps of torch's."""
+    v = np.float32(x)
+    return v / (np.float32(1.0) + math.exp(-v))
 
 
 @nb.njit(**_JIT)
 def _linear(x, wt, b, out):
-    """out (M, O) = x (M, K) @ wt (K, O) + b in float32, four rows at a time (each weight row read
-    once for four outputs rows; the output loop runs in SIMD lanes)."""
+    """out (M, O) = x (M, K) @ wt (K, O) + b in float32: BLAS's sgemm (``np.dot``) from K 32 or
+    below 8 outputs, where it is about twice this loop's rate at these sizes; the loop below that
+    (the input projection's 8 features, the encoder's 18), where sgemm's set-up costs more."""
     M, K = x.shape
     O = wt.shape[1]
+    if K >= 32 or O < 8:
+        np.dot(x, wt, out)
+        for m in range(M):
+            for o in range(O):
+                out[m, o] += b[o]
+        return
     acc = np.empty((4, O), np.float32)
     m = 0
     while m + 4 <= M:

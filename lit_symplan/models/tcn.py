@@ -55,7 +55,7 @@ from ..geometry.spaces import Euclidean3, StateSpace
 from ..scene_memo import scene_memoized
 from .embeddings import TimeMLP
 from .film import FiLM, fold_norm_film
-from .fused_tcn import FUSED_ROWS, fused_context, fused_forward, fused_reason
+from .fused_tcn import FUSED_ROWS, fused_context, fused_forward, fused_frame_context, fused_reason
 from .local_geometry import local_geometry_dim, local_geometry_features
 from .obstacle_attention import ObstacleCrossAttention
 from .pointnet import PointNetEncoder, masked_max
@@ -287,6 +287,12 @@ class DilatedTCN(nn.Module):
         """``fused_tcn.fused_context``: the fused path's scene arrays and FiLM context, once per
         sampling call."""
         return fused_context(self, scene_f, query)
+
+    @scene_memoized
+    def fused_frame_context(self, scene: Scene, start: torch.Tensor, goal: torch.Tensor):
+        """``fused_tcn.fused_frame_context``: the ``Reduced`` frame and the fused path's context from
+        the world scene and the query, once per sampling call."""
+        return fused_frame_context(self, scene, start, goal)
 
     def encode(self, scene_f: Scene, cond: Conditioning) -> torch.Tensor:
         """The pooled obstacle code (B, out_dim) as the trunk sees it."""

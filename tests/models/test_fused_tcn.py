@@ -86,14 +86,17 @@ def test_where_it_does_not_apply_the_forward_is_the_torch_code():
     t = torch.zeros(1)
     cond = frame.to_frame(x, scene, s, g)[2]
     calls = []
-    real = fused_module.fused_forward
-
-    def counted(*a):
-        calls.append(1)
-        return real(*a)
-
+    import lit_symplan.models.field as field_module
     import lit_symplan.models.tcn as tcn
-    tcn.fused_forward = counted
+    real_forward, real_field = fused_module.fused_forward, fused_module.fused_field
+
+    def counted(real):
+        def run(*a):
+            calls.append(1)
+            return real(*a)
+        return run
+
+    tcn.fused_forward, field_module.fused_field = counted(real_forward), counted(real_field)
     try:
         def torch_only():
             net.fused_rows = 0
@@ -105,6 +108,7 @@ def test_where_it_does_not_apply_the_forward_is_the_torch_code():
             planner.field(x, t, scene, s, g)
         assert calls == [1]                                        # control: it runs where it applies
         assert "gradients" in fused_module.fused_reason(net, x, t, cond)
+        assert "gradients" in fused_module.fused_field_reason(frame, net, x, t)
         assert torch.equal(planner.field(x, t, scene, s, g).detach(), torch_only().detach())
         with torch.no_grad():
             net.fused_rows = 63
@@ -122,7 +126,7 @@ def test_where_it_does_not_apply_the_forward_is_the_torch_code():
             assert torch.equal(a, planner.field(xd, t.double(), scd, sd, gd))
         assert calls == [1]
     finally:
-        tcn.fused_forward = real
+        tcn.fused_forward, field_module.fused_field = real_forward, real_field
 
 
 def test_sampling_with_the_fused_path_gives_the_torch_paths():
@@ -136,3 +140,34 @@ def test_sampling_with_the_fused_path_gives_the_torch_paths():
             out.append(planner.sample(scene, p.start, p.goal, num_samples=2, steps=2,
                                       generator=torch.Generator().manual_seed(0), check_endpoints=False))
         torch.testing.assert_close(out[0], out[1], rtol=0, atol=1e-5)
+
+
+@pytest.mark.parametrize("name, frame_path", [("fast_cpu", True), ("world_cpu", False)])
+def test_the_reduced_frame_runs_as_kernels_and_other_frames_run_the_fused_network(name, frame_path):
+    """The Reduced frame's field call is one set of kernels (``fused_field``, the frame included);
+    another frame maps in torch and runs ``fused_forward``; both equal the torch field."""
+    import lit_symplan.models.field as field_module
+    import lit_symplan.models.tcn as tcn
+    planner = Planner.from_checkpoint(shipped_checkpoint(name))
+    x, scene, s, g = _queries(2, 5)
+    t = torch.full((2,), 0.25)
+    calls = []
+    real_forward, real_field = fused_module.fused_forward, fused_module.fused_field
+
+    def counted(real, what):
+        def run(*a):
+            calls.append(what)
+            return real(*a)
+        return run
+
+    tcn.fused_forward = counted(real_forward, "network")
+    field_module.fused_field = counted(real_field, "field")
+    try:
+        got, ref = _both(planner, x, t, scene, s, g)
+    finally:
+        tcn.fused_forward, field_module.fused_field = real_forward, real_field
+    assert calls == (["field"] if frame_path else ["network"])
+    torch.testing.assert_close(got, ref, rtol=0, atol=1e-5)
+    if frame_path:
+        with torch.no_grad(), pytest.raises(ValueError, match="degenerate query"):     # query_frame's error
+            planner.field(x, t, scene, s, s.clone())
