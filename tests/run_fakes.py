@@ -76,11 +76,48 @@ def _legs(space, points, n):
     return np.concatenate(out, 1)
 
 
+_CANDIDATES: dict = {}
+
+
+def _digest(d) -> str:
+    """A key for the problems of a results dict: the bytes of everything the candidate search reads
+    (the queries, their environments, the scenes, the state space)."""
+    import hashlib
+
+    from lit_symplan.geometry.scene import SCENE_KEYS
+    h = hashlib.sha256()
+    for k in ("start", "goal", "query_env", "state_space", "sphere_count", "box_count", *SCENE_KEYS):
+        a = np.asarray(d.get(k, "r3" if k == "state_space" else None))
+        h.update(f"{k}:{a.dtype}:{a.shape}:".encode() + a.tobytes())
+    return h.hexdigest()
+
+
 def free_and_colliding_paths(d, n: int, K: int):
     """(Q, K, 64, D) paths between each query's endpoints, the first ``n`` samples (in query order)
     free under the dense check and the others colliding: a free path goes out of the cube along
     one of 26 directions, across outside it and back in to the goal (the first direction whose
-    path is free), a colliding one through the centre of an obstacle of its scene."""
+    path is free), a colliding one through the centre of an obstacle of its scene. The per-query
+    candidates depend on the problems alone, so they are searched once per base run (memoized)."""
+    key = _digest(d)
+    if key not in _CANDIDATES:
+        _CANDIDATES[key] = _query_candidates(d)
+    colliding, c_clr, free, f_clr, has = _CANDIDATES[key]
+    paths = np.repeat(colliding[:, None], K, 1)
+    clr = np.repeat(c_clr[:, None], K, 1)
+    left = n
+    for q in np.flatnonzero(has):
+        if left <= 0:
+            break
+        take = min(K, left)
+        paths[q, :take], clr[q, :take] = free[q].astype(np.float32), f_clr[q]
+        left -= take
+    assert left <= 0, f"fake_run: only {n - left} of the {n} free samples asked for have a free path"
+    return paths, clr
+
+
+def _query_candidates(d):
+    """Per query: a colliding path and its clearance, the first free detour found (NaN where none)
+    and its clearance, and whether one was found; read-only."""
     import itertools
 
     from lit_symplan.constants import N_WAYPOINTS
@@ -119,17 +156,10 @@ def free_and_colliding_paths(d, n: int, K: int):
     f_clr = np.where(np.isnan(free[:, 0, 0]), np.nan, 0.0)
     has = ~np.isnan(f_clr)
     f_clr[has] = _clearance({**d, "query_env": qe[has]}, free[has][:, None])
-    paths = np.repeat(colliding[:, None], K, 1)
-    clr = np.repeat(c_clr[:, None], K, 1)
-    left = n
-    for q in np.flatnonzero(has):
-        if left <= 0:
-            break
-        take = min(K, left)
-        paths[q, :take], clr[q, :take] = free[q].astype(np.float32), f_clr[q]
-        left -= take
-    assert left <= 0, f"fake_run: only {n - left} of the {n} free samples asked for have a free path"
-    return paths, clr
+    out = (colliding, c_clr, free, f_clr, has)
+    for a in out:
+        a.flags.writeable = False
+    return out
 
 
 def straight_batches(n_batches=2, B=16):

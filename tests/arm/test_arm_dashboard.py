@@ -30,11 +30,10 @@ def coords(v) -> np.ndarray:
 
 
 @pytest.mark.slow
-def test_fit_with_the_default_logger_then_guided_evaluation_the_fast_hybrid_and_show(tmp_path, monkeypatch):
+def test_fit_with_the_default_logger_then_guided_evaluation_the_fast_hybrid_and_show(arm_tiny, tmp_path,
+                                                                                      monkeypatch):
     monkeypatch.setenv("WANDB_MODE", "offline")
-    data, root = tmp_path / "arm_tiny", tmp_path / "runs"
-    assert cli(["generate", "--config", "configs/data/arm_tiny.yaml", "--out", str(data), "--workers", "1",
-                "--no-progress"]) == 0
+    data, root = arm_tiny, tmp_path / "runs"                # the tiny preset, generated (conftest.py)
     assert cli(["fit", "--config", f"{CELLS}/base_yaw.yaml", "--config", f"{CELLS}/scale_tiny.yaml",
                 "--data.root", str(data), "--trainer.max_epochs", "1",
                 "--trainer.enable_progress_bar", "false", "--trainer.default_root_dir", str(root)]) == 0

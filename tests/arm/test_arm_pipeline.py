@@ -8,6 +8,7 @@ pytest.importorskip("pytorch_kinematics")
 pytest.importorskip("pybullet_data")
 
 import json  # noqa: E402
+import shutil  # noqa: E402
 
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
@@ -37,10 +38,11 @@ GENERATOR_VERSION = tabletop.GENERATOR_VERSION
 
 
 @pytest.fixture(scope="module")
-def arm_data(tmp_path_factory):
-    """``generate --config configs/data/arm_tiny.yaml`` (3 envs x 3 pairs x 1 run, one worker)."""
+def arm_data(arm_tiny_shared, tmp_path_factory):
+    """``generate --config configs/data/arm_tiny.yaml`` (3 envs x 3 pairs x 1 run, one worker), generated
+    once a session (conftest.py); this module's copy, which its fits write their caches into."""
     out = tmp_path_factory.mktemp("arm_tiny")
-    assert cli(["generate", "--config", PRESET, "--out", str(out), "--workers", "1", "--no-progress"]) == 0
+    shutil.copytree(arm_tiny_shared, out, dirs_exist_ok=True)
     return out
 
 

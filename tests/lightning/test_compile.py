@@ -85,9 +85,11 @@ def test_compiled_planner_samples_match_eager():
 
 @pytest.mark.slow
 def test_compiled_fit_checkpoint_loads_eager(tiny_shards, make_fit_args, tmp_path):
+    """Batches of tiny_batch's shape and no validation: the fit's training step and the samples
+    below are the graphs the tests above compile (one compilation each, cached), not new ones."""
     from lit_symplan.cli.train import make_cli
     cli = make_cli(make_fit_args(tiny_shards, tmp_path, "reduced", "--trainer.max_epochs", "1",
-                                 "--model.compile", "true"))
+                                 "--data.batch_size", "8", "--data.val_envs", "0", "--model.compile", "true"))
     assert cli.model.hparams.compile is True and cli.model.field.network.compile_mode == "default"
     ckpt = tmp_path / "ckpt" / "last.ckpt"
     sd = torch.load(ckpt, weights_only=True)["state_dict"]
