@@ -5,6 +5,8 @@ matmul rate.
 
     OMP_NUM_THREADS=1 python benchmarks/one_query_stages.py --ckpt checkpoints/fast_cpu.ckpt \\
         --envs 250-299 --pairs 2 --repeats 3 [--torch-network] [--json out.json]
+    OMP_NUM_THREADS=1 python benchmarks/one_query_stages.py --config configs/cells/rigid/reduced_local.yaml \\
+        configs/cells/rigid/scale_cpu.yaml --samples 1 --steps 1 --envs 250-259 --pairs 1   # (or the arm's)
 
 (the ``lit_symplan`` imported is the installed one, or the checkout first on ``PYTHONPATH``: the
 script times whichever code it finds, so one copy of it times two checkouts).
@@ -16,11 +18,13 @@ stages sum to it up to the timers' overhead (a few microseconds a query, in "boo
 
 Hybrid stages: query checks (validation and the endpoints' dense check), sampling set-up (the
 scene's validation and conversion to torch, the sampler's endpoint check, the prior draw, the
-rows' gather, projx), scene encoding (the obstacle encoder; on the fused path the whole context
-kernel: the code and FiLM's query-and-scene part), local geometry (sdf and gradient at the
-waypoints), FiLM (the blocks' modulation from t, the query and the code), trunk (the TCN's blocks
-and head), fused network (``models.fused_tcn``'s steps: local geometry, FiLM, blocks and head in
-one kernel, where it applies), frame (to and from the query frame, the rest of the field), dense check
+rows' gather, projx), scene encoding (the obstacle encoder; on the fused path the whole context:
+the code and FiLM's query-and-scene part, and on the Reduced frame the query frame and the scene
+in it), local geometry (sdf and gradient at the waypoints), FiLM (the blocks' modulation from t,
+the query and the code), trunk (the TCN's blocks and head), fused network (``models.fused_tcn``'s
+steps: local geometry, FiLM, blocks and head in one kernel, on the Reduced frame the waypoints'
+and velocities' frame maps too, where it applies), frame (to and from the query frame, the rest
+of the field), dense check
 (``StateSpace.clearance`` of samples and returned paths), repair (CHOMP), polish (CHOMP),
 fallback (the whole expert) and bookkeeping (what is left: numpy/torch conversions, selection,
 path quality, the result record). Expert stages: endpoint check, OMPL set-up, RRT-Connect,
@@ -93,6 +97,9 @@ HYBRID_STAGES = ("query checks", "sampling set-up", "scene encoding", "local geo
 NETWORK_STAGES = ("scene encoding", "local geometry", "FiLM", "trunk", "fused network", "frame")
 EXPERT_STAGES = ("endpoint check", "OMPL set-up", "RRT-Connect", "shortcut", "resample", "CHOMP refinement",
                  "bookkeeping")
+#: the rigid body's and the arm's experts: OMPL's solve runs RRT-Connect and its shortcut together
+POSE_EXPERT_STAGES = ("endpoint check", "OMPL set-up", "RRT-Connect + shortcut", "resample", "refinement",
+                      "final dense check", "bookkeeping")
 
 
 def instrument_hybrid(h: Hybrid, clock: StageClock) -> None:
@@ -106,12 +113,15 @@ def instrument_hybrid(h: Hybrid, clock: StageClock) -> None:
     clock.patch(planner, "sample", "sampling set-up")
     clock.patch(planner.field, "forward", "frame")
     clock.patch(net.encoder, "forward", "scene encoding")
-    for fn, name in (("local_geometry_features", "local geometry"), ("block_modulation", "FiLM"),
-                     ("trunk", "trunk"), ("fused_context", "scene encoding"),
-                     ("fused_forward", "fused network")):
-        if not getattr(getattr(tcn, fn), "_timed", False):      # two hybrids share the module's functions
-            setattr(tcn, fn, clock.wrap(getattr(tcn, fn), name))
-            getattr(tcn, fn)._timed = True
+    import lit_symplan.models.field as field
+    for mod, fn, name in ((tcn, "local_geometry_features", "local geometry"),
+                          (tcn, "block_modulation", "FiLM"), (tcn, "trunk", "trunk"),
+                          (tcn, "fused_context", "scene encoding"),
+                          (tcn, "fused_frame_context", "scene encoding"),
+                          (tcn, "fused_forward", "fused network"), (field, "fused_field", "fused network")):
+        if not getattr(getattr(mod, fn), "_timed", False):      # two hybrids share the module's functions
+            setattr(mod, fn, clock.wrap(getattr(mod, fn), name))
+            getattr(mod, fn)._timed = True
     if h.repair is not None:
         clock.patch(h.repair, "optimize", "repair")
     if h.polish is not None:
@@ -119,7 +129,25 @@ def instrument_hybrid(h: Hybrid, clock: StageClock) -> None:
     clock.patch(h.fallback, "plan", "fallback", opaque=True)
 
 
-def instrument_expert(ex, clock: StageClock) -> None:
+def instrument_expert(ex, clock: StageClock) -> tuple:
+    """Wrap the expert's stages (the point mass's, the rigid body's or the arm's) -> its stage names."""
+    name = type(ex).__name__
+    if name in ("RigidExpert", "ArmExpert"):
+        from lit_symplan.planners.ompl_rrt import CheckedSpace
+        if name == "RigidExpert":
+            import lit_symplan.planners.rigid_expert as mod
+            names = (("body_clearance", "endpoint check"), ("resample_keep_vertices", "resample"),
+                     ("refine", "refinement"), ("pose_clearance", "final dense check"))
+        else:
+            import lit_symplan.planners.arm_expert as mod
+            names = (("arm_endpoints", "endpoint check"), ("resample_uniform", "resample"),
+                     ("arm_clearance", "final dense check"))
+        clock.patch(ex, "plan", "bookkeeping")
+        clock.patch(ex, "context", "OMPL set-up")
+        for fn, stage in names:              # the module's names: the hybrid's own checks are not these
+            setattr(mod, fn, clock.wrap(getattr(mod, fn), stage))
+        CheckedSpace.solve = clock.wrap(CheckedSpace.solve, "RRT-Connect + shortcut")
+        return POSE_EXPERT_STAGES
     import lit_symplan.planners.expert as mod
     clock.patch(ex, "plan", "bookkeeping")
     for fn, name in (("endpoint_failure", "endpoint check"), ("shortcut", "shortcut"),
@@ -128,6 +156,7 @@ def instrument_expert(ex, clock: StageClock) -> None:
     clock.patch(ex.rrt, "context", "OMPL set-up")
     clock.patch(ex.rrt, "solve_polyline", "RRT-Connect")
     clock.patch(ex.refiner, "refine", "CHOMP refinement")
+    return EXPERT_STAGES
 
 
 def network_flops(h: Hybrid, scene, p) -> int:
@@ -181,6 +210,15 @@ def summarise(per_query: list[dict], stages, totals: np.ndarray) -> list[dict]:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--ckpt", default="checkpoints/fast_cpu.ckpt", help="the hybrid's checkpoint")
+    ap.add_argument("--config", nargs="+", default=None,
+                    help="instead of --ckpt: an untrained hybrid of these model configs "
+                         "(Planner.from_config, e.g. configs/cells/rigid/reduced_local.yaml "
+                         "configs/cells/rigid/scale_cpu.yaml): "
+                         "the stages' costs of that architecture, not its success rates")
+    ap.add_argument("--samples", type=int, default=None, help="the hybrid's samples (default: recorded)")
+    ap.add_argument("--steps", type=int, default=None, help="the hybrid's steps (default: recorded)")
+    ap.add_argument("--polish", type=int, default=None, help="the hybrid's polish iterations (default: "
+                    "recorded)")
     ap.add_argument("--envs", default="250-299", help="held-out environments, e.g. 250-299")
     ap.add_argument("--pairs", type=int, default=2, help="start-goal pairs per environment")
     ap.add_argument("--repeats", type=int, default=3, help="passes over the queries (interleaved)")
@@ -192,9 +230,18 @@ def main(argv=None) -> int:
     ap.add_argument("--json", type=Path, default=None, help="write the rows here too")
     a = ap.parse_args(argv)
     torch.set_num_threads(1)
-    h = Hybrid.from_checkpoint(a.ckpt)
+    kw = {k: v for k, v in (("samples", a.samples), ("steps", a.steps), ("polish", a.polish))
+          if v is not None}
+
+    def hybrid() -> Hybrid:
+        if a.config:
+            from lit_symplan import Planner
+            return Hybrid(Planner.from_config(*a.config), **kw)
+        return Hybrid.from_checkpoint(a.ckpt, **kw)
+
+    h = hybrid()
     ex = expert_for(h.space)
-    problems, scenes = problem_set(envs=parse_env_range(a.envs), pairs=a.pairs)
+    problems, scenes = problem_set(envs=parse_env_range(a.envs), pairs=a.pairs, space=h.space)
     p0 = problems[0]
     flops = network_flops(h, scenes[p0.env_index], p0)          # eager: the counter sees every op
     if a.compile:
@@ -203,9 +250,10 @@ def main(argv=None) -> int:
         warm_up_planner(pl, scenes[p0.env_index], p0)
     clock = StageClock()                  # one clock: each plan call's stages are taken after it
     planners = {"hybrid": h, "expert": ex}
-    stages = {"hybrid": HYBRID_STAGES, "expert": EXPERT_STAGES}
+    stages = {"hybrid": HYBRID_STAGES}
     if a.torch_network:
-        ht = Hybrid.from_checkpoint(a.ckpt)
+        ht = hybrid()
+        ht.sampler.load_state_dict(h.sampler.state_dict())        # the same weights (an untrained one too)
         ht.sampler.field.network.fused_rows = 0
         warm_up_planner(ht, scenes[p0.env_index], p0)
         planners["hybrid, torch network"] = ht
@@ -213,10 +261,10 @@ def main(argv=None) -> int:
         instrument_hybrid(ht, clock)
     clocks = {n: clock for n in planners}
     instrument_hybrid(h, clock)
-    instrument_expert(ex, clock)
+    stages["expert"] = instrument_expert(ex, clock)
     per_query = {n: [] for n in planners}
     totals = {n: [] for n in planners}
-    stage_of = defaultdict(int)
+    stage_of, failed = defaultdict(int), defaultdict(int)
     load0 = os.getloadavg()
     rate = matmul_rate(repeats=a.matmul_repeats)
     for r in range(a.repeats):
@@ -233,8 +281,8 @@ def main(argv=None) -> int:
                 per_query[n].append(clocks[n].take())
                 if n == "hybrid" and r == 0:
                     stage_of[res.info.get("stage", "none")] += 1
-                if not res.success:
-                    raise RuntimeError(f"{n} failed query {q}: {res.reason}")
+                if not res.success:             # kept in the times (the arm's expert fails some)
+                    failed[n] += 1
     rate = max(rate, matmul_rate(repeats=a.matmul_repeats))
     load1 = os.getloadavg()
     totals = {n: np.array(v) for n, v in totals.items()}
@@ -244,9 +292,10 @@ def main(argv=None) -> int:
     roofline_ms = flops / rate * 1e3
     print(f"{device_name('cpu')}; load average {load0[0]:.1f} at the start, {load1[0]:.1f} at the end; "
           f"{len(problems)} queries x {a.repeats} passes, hybrid and expert interleaved; "
-          f"hybrid {a.ckpt} ({h.samples} x {h.steps}, T {h.temperature}, polish "
+          f"hybrid {'untrained ' + ' + '.join(a.config) if a.config else a.ckpt} on {h.space.name} "
+          f"({h.samples} x {h.steps}, T {h.temperature}, polish "
           f"{0 if h.polish is None else h.polish.iters}{', compile ' + a.compile if a.compile else ''}); "
-          f"stages solved (first pass): {dict(stage_of)}\n")
+          f"stages solved (first pass): {dict(stage_of)}; failed queries (every pass): {dict(failed)}\n")
     print("| planner | stage | wall median ms | wall mean ms | CPU median ms | CPU mean ms | share of CPU "
           "| queries |")
     print("|---|---|---|---|---|---|---|---|")
@@ -270,7 +319,7 @@ def main(argv=None) -> int:
         a.json.write_text(json.dumps({"rows": rows, "median_wall_cpu_s": med, "mean_wall_cpu_s": mean,
                                       "flops": flops,
                                       "matmul_rate": rate, "load": [load0[0], load1[0]],
-                                      "stages_solved": dict(stage_of)}, indent=1))
+                                      "stages_solved": dict(stage_of), "failed": dict(failed)}, indent=1))
     return 0
 
 
