@@ -48,7 +48,6 @@ import numpy as np
 import torch
 
 from ..constants import ROBOT_RADIUS
-from ..geometry.point_costs import HINGE
 from ..geometry.sdf import sdf
 from ..geometry.spaces import Euclidean3
 
@@ -238,6 +237,7 @@ class CollisionGuidance(CostGuidance):
 
     def _points(self, states: np.ndarray, scene, space, rows: int):
         """(cost (B, M), tangent gradient (B, M, tangent_dim)) of the hinge at the states' body points."""
+        from ..geometry.point_costs import HINGE  # numba's module: imported at the first guided call
         return space.collision_cost(states, self._scene_arrays(scene, rows), HINGE, self.margin, rho=self.rho)
 
     def value(self, x: torch.Tensor, scene, space=None) -> np.ndarray:

@@ -87,3 +87,22 @@ def test_from_checkpoint_rebuilds_what_build_module_rebuilds(name):
     xs = [p.sample(scene, prob.start, prob.goal, num_samples=2, steps=2,
                    generator=torch.Generator().manual_seed(0)) for p in (new, ref)]
     assert torch.equal(xs[0], xs[1])
+
+
+def test_planner_import_and_from_checkpoint_import_no_numba_until_the_first_sampling_call():
+    """numba (about 0.5 s to import) comes with the first call that runs a kernel, not with the
+    import: the fused network's kernels and guidance's costs are imported where they are used."""
+    out = _probe(f"""
+import numpy as np
+from lit_symplan import Planner
+p = Planner.from_checkpoint({str(CHECKPOINT_DIR / "fast_cpu.ckpt")!r})
+out["before"] = loaded(("numba",))
+from lit_symplan.geometry.scene import Scene
+scene = Scene(np.array([[0.0, 0.5, 0.0]]), np.array([0.1]), np.zeros((0, 3)), np.zeros((0, 3)),
+              np.zeros((0, 3, 3)))
+out["scene"] = loaded(("numba",))
+p.sample(scene, np.array([-0.5, 0.0, 0.0]), np.array([0.5, 0.0, 0.0]), num_samples=1, steps=1)
+out["after"] = loaded(("numba",))                # control: the first sampling call brings it
+""")
+    assert out["before"] == [] and out["scene"] == []
+    assert "numba" in out["after"]
