@@ -36,6 +36,7 @@ from .constants import MAX_SAMPLES, MAX_STEPS, N_WAYPOINTS
 from .geometry.scene import SCENE_KEYS, Scene
 from .geometry.validate import check_bounded, check_count
 from .lightning.checkpoint_file import read_checkpoint
+from .models.fused_tcn import fused_sample, fused_sample_reason
 from .models.registrations import registrations
 from .objectives.guidance import check_guidance
 from .objectives.prior import check_temperature
@@ -280,6 +281,10 @@ class Planner(nn.Module):
                 r = rows[lo:lo + max_rows]
                 # one sample per query in one chunk: the rows are the scenes' own, in order
                 rows_sc = sc if num_samples == 1 and r.numel() == Q else gather_scene(sc, r)
+                if not fused_sample_reason(self, s, r.numel(), extra, resolved):   # all of it as kernels
+                    chunks.append(fused_sample(self, rows_sc, s[r], g[r], steps, generator,
+                                               extra.get("temperature", 1.0)))
+                    continue
                 chunks.append(self.objective.sample(field, rows_sc, s[r], g[r], steps=steps,
                                                     generator=generator, space=self.space, **extra))
         x = self.space.projx(torch.cat(chunks).reshape(Q, num_samples, N_WAYPOINTS, -1).to(out_dtype))

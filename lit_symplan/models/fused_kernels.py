@@ -70,6 +70,46 @@ def _scene_to_frame(sc, bc, br, R, m):
 
 
 @nb.njit(**_JIT)
+def _prior(s, g, noise, basis, std, tau):
+    """``objectives.prior.sample_prior`` on the point mass in float32: the line (1 - tau) s + tau g
+    plus std times the noise (white (B, N, 3), or the bridge basis (N, K) times (B, K, 3)), pinned."""
+    B, N = s.shape[0], tau.shape[0]
+    K = basis.shape[1]
+    x = np.empty((B, N, 3), np.float32)
+    one = np.float32(1.0)
+    for b in range(B):
+        for i in range(N):
+            for d in range(3):
+                line = (one - tau[i]) * s[b, d] + tau[i] * g[b, d]
+                if K:
+                    e = np.float32(0.0)
+                    for k in range(K):
+                        e += basis[i, k] * noise[b, k, d]
+                else:
+                    e = noise[b, i, d]
+                x[b, i, d] = line + std * e
+        for d in range(3):
+            x[b, 0, d] = s[b, d]
+            x[b, N - 1, d] = g[b, d]
+    return x
+
+
+@nb.njit(**_JIT)
+def _euler(x, v, dt, s, g):
+    """One Euler step x + dt v on the point mass in float32, the ends pinned."""
+    B, N = x.shape[0], x.shape[1]
+    out = np.empty_like(x)
+    for b in range(B):
+        for i in range(N):
+            for d in range(3):
+                out[b, i, d] = x[b, i, d] + dt * v[b, i, d]
+        for d in range(3):
+            out[b, 0, d] = s[b, d]
+            out[b, N - 1, d] = g[b, d]
+    return out
+
+
+@nb.njit(**_JIT)
 def _field(x, R, m, tau, time_part, ctx, sc, sr, bc, bh, br, ns, nbx, local_geometry, norm_w, norm_b, groups,
            eps, inp_w, inp_b, conv_w, conv_b, dilation, kernel, out_w, out_b, head_norm_w, head_norm_b,
            head_groups, head_eps, head_w, head_b):

@@ -204,12 +204,63 @@ def fused_field(net, x_t: torch.Tensor, t: torch.Tensor, scene: Scene, start: to
     """``VelocityField.forward`` on the ``Reduced`` frame (world x_t (B, N, 3) -> world velocities)
     by the kernels: the frame's context once per sampling call, then one call a step that maps the
     waypoints into the frame, runs ``_trunk`` and turns the velocities back by R^T."""
-    w, arrs, ctx, R, m = net.fused_frame_context(scene, start, goal)
-    out = _k()._field(_f32(x_t), R, m, waypoint_tau(x_t.shape[1]), w.time_part(net, t), ctx, *arrs,
-                      net.local_geometry, w.norm_w, w.norm_b, w.groups, w.eps, w.inp_w, w.inp_b, w.conv_w,
-                      w.conv_b, w.dilation, w.kernel, w.out_w, w.out_b, w.head_norm_w, w.head_norm_b,
-                      w.head_groups, w.head_eps, w.head_w, w.head_b)
-    return torch.from_numpy(out)
+    return torch.from_numpy(_velocity(net, net.fused_frame_context(scene, start, goal), _f32(x_t), t))
+
+
+def _velocity(net, context, x: np.ndarray, t: torch.Tensor) -> np.ndarray:
+    """One step's world velocities (B, N, 3) of world waypoints x by ``_field``."""
+    w, arrs, ctx, R, m = context
+    return _k()._field(x, R, m, waypoint_tau(x.shape[1]), w.time_part(net, t), ctx, *arrs, net.local_geometry,
+                       w.norm_w, w.norm_b, w.groups, w.eps, w.inp_w, w.inp_b, w.conv_w, w.conv_b, w.dilation,
+                       w.kernel, w.out_w, w.out_b, w.head_norm_w, w.head_norm_b, w.head_groups, w.head_eps,
+                       w.head_w, w.head_b)
+
+
+def fused_sample_reason(planner, start: torch.Tensor, rows: int, extra: dict, resolved: str) -> str:
+    """Why ``fused_sample`` does not run a ``Planner``'s sampling call of ``rows`` rows ('' when it
+    does): the objective must sample by ``FlowMatching.sample`` (Euler steps from the prior;
+    ``Reflow``'s too), without guidance or bf16 autocast, on a field ``fused_field`` takes."""
+    from ..objectives.flow_matching import FlowMatching
+    obj, field = planner.objective, planner.field
+    if not isinstance(obj, FlowMatching) or type(obj).sample is not FlowMatching.sample:
+        return f"objective {type(obj).__name__}, not FlowMatching's Euler sampler"
+    if "guidance" in extra or resolved == "bf16":
+        return "guidance" if "guidance" in extra else "bf16 autocast"
+    frame, net = getattr(field, "frame", None), getattr(field, "network", None)
+    if frame is None or net is None:
+        return f"field {type(field).__name__}, not a VelocityField"
+    x_like = start[:1, None].expand(rows, 64, start.shape[-1])        # the step's shape and dtype
+    return fused_field_reason(frame, net, x_like, start[:1, 0].expand(rows))
+
+
+def fused_sample(planner, scene: Scene, start: torch.Tensor, goal: torch.Tensor, steps: int | None,
+                 generator: torch.Generator | None, temperature: float = 1.0) -> torch.Tensor:
+    """``FlowMatching.sample`` (the prior, then Euler steps of the field, the ends pinned) on the
+    point mass by the kernels: the same noise drawn from ``generator`` in the same order, the prior
+    and each step's update in float32 as the torch code computes them (``_prior``, ``_euler``), the
+    field by ``_field``. start, goal (B, 3) float32 -> (B, 64, 3)."""
+    from ..constants import N_WAYPOINTS
+    from ..objectives.base import one_time
+    from ..objectives.prior import bridge_basis, check_steps, check_temperature
+    obj, net = planner.objective, planner.field.network
+    steps = obj.steps if steps is None else check_steps(steps)
+    std = obj.prior_std * check_temperature(temperature)
+    B, modes = start.shape[0], obj.prior_modes
+    # the draws of objectives.prior.prior_noise, in its order
+    if modes is None:
+        noise = torch.randn((B, N_WAYPOINTS, 3), generator=generator, dtype=start.dtype, device="cpu")
+        basis = np.zeros((0, 0), np.float32)
+    else:
+        noise = torch.randn((B, modes, 3), generator=generator, dtype=start.dtype, device="cpu")
+        basis = _f32(bridge_basis(N_WAYPOINTS, modes, start.dtype))
+    s, g = _f32(start), _f32(goal)
+    x = _k()._prior(s, g, _f32(noise), basis, np.float32(std), waypoint_tau(N_WAYPOINTS))
+    context = net.fused_frame_context(scene, start, goal)
+    dt = 1.0 / steps
+    for k in range(steps):
+        v = _velocity(net, context, x, one_time(k * dt, B, start))
+        x = _k()._euler(x, v, np.float32(dt), s, g)
+    return torch.from_numpy(x)
 
 
 _TAU: dict[int, np.ndarray] = {}

@@ -171,3 +171,40 @@ def test_the_reduced_frame_runs_as_kernels_and_other_frames_run_the_fused_networ
     if frame_path:
         with torch.no_grad(), pytest.raises(ValueError, match="degenerate query"):     # query_frame's error
             planner.field(x, t, scene, s, s.clone())
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_sampling_by_the_fused_sampler_gives_the_torch_samples(name):
+    """``fused_sample`` (the prior, the Euler steps and the field as kernels) on the Reduced
+    checkpoints (white-noise and bridge priors, FlowMatching and Reflow), at several temperatures,
+    step counts and sample counts, equals the torch sampler's samples to 1e-5; on the World frame the
+    torch sampler runs (with the fused network). Counted, so the comparison is of the two paths."""
+    import lit_symplan.planner as planner_module
+    planner = Planner.from_checkpoint(shipped_checkpoint(name))
+    net = planner.field.network
+    reduced = type(planner.field.frame).__name__ == "Reduced"
+    calls = []
+    real = planner_module.fused_sample
+
+    def counted(*a):
+        calls.append(1)
+        return real(*a)
+
+    planner_module.fused_sample = counted
+    try:
+        for (env, pair), (k, steps, temperature) in zip(((250, 0), (251, 1), (252, 0)),
+                                                        ((1, 1, 0.5), (3, 2, 1.0), (2, None, 0.8))):
+            p = heldout_problems(envs=[env], pairs=pair + 1)[pair]
+            scene = make_scene(env)
+            out = []
+            for rows in (fused_module.FUSED_ROWS, 0):
+                net.fused_rows = rows
+                out.append(planner.sample(scene, p.start, p.goal, num_samples=k, steps=steps,
+                                          generator=torch.Generator().manual_seed(env),
+                                          check_endpoints=False, temperature=temperature))
+            net.fused_rows = fused_module.FUSED_ROWS
+            assert (out[0][:, 1:-1] - out[0][:, :1]).abs().max() > 1e-2       # not the ends repeated
+            torch.testing.assert_close(out[0], out[1], rtol=0, atol=1e-5)
+    finally:
+        planner_module.fused_sample = real
+    assert len(calls) == (3 if reduced else 0)
