@@ -96,70 +96,94 @@ def free_and_colliding_paths(d, n: int, K: int):
     """(Q, K, 64, D) paths between each query's endpoints, the first ``n`` samples (in query order)
     free under the dense check and the others colliding: a free path goes out of the cube along
     one of 26 directions, across outside it and back in to the goal (the first direction whose
-    path is free), a colliding one through the centre of an obstacle of its scene. The per-query
-    candidates depend on the problems alone, so they are searched once per base run (memoized)."""
+    path is free), a colliding one through the centre of an obstacle of its scene. A query's
+    candidates depend on its problem alone: they are searched once per base run (memoized), in
+    query order and only as far as the ``n`` free samples need."""
     key = _digest(d)
     if key not in _CANDIDATES:
-        _CANDIDATES[key] = _query_candidates(d)
-    colliding, c_clr, free, f_clr, has = _CANDIDATES[key]
-    paths = np.repeat(colliding[:, None], K, 1)
-    clr = np.repeat(c_clr[:, None], K, 1)
+        _CANDIDATES[key] = _Candidates(d)
+    c = _CANDIDATES[key]
+    c.search_until(-(-n // K))
+    paths = np.repeat(c.colliding[:, None], K, 1)
+    clr = np.repeat(c.c_clr[:, None], K, 1)
     left = n
-    for q in np.flatnonzero(has):
+    for q in np.flatnonzero(c.has[:c.searched]):
         if left <= 0:
             break
         take = min(K, left)
-        paths[q, :take], clr[q, :take] = free[q].astype(np.float32), f_clr[q]
+        paths[q, :take], clr[q, :take] = c.free[q].astype(np.float32), c.f_clr[q]
         left -= take
     assert left <= 0, f"fake_run: only {n - left} of the {n} free samples asked for have a free path"
     return paths, clr
 
 
-def _query_candidates(d):
-    """Per query: a colliding path and its clearance, the first free detour found (NaN where none)
-    and its clearance, and whether one was found; read-only."""
-    import itertools
+class _Candidates:
+    """Per query of a base run: a colliding path and its clearance; the first free detour (NaN
+    where none) and its clearance for the queries ``[:searched]``, searched in query order."""
 
-    from lit_symplan.constants import N_WAYPOINTS
-    from lit_symplan.eval.results import results_scene, results_space
-    space, scene = results_space(d), results_scene(d)
-    start, goal = (np.asarray(d[k], np.float64) for k in ("start", "goal"))
-    Q, D = start.shape
-    qe = np.asarray(d["query_env"])
+    CHUNK = 16
 
-    def at(x, pos):
+    def __init__(self, d):
+        import itertools
+
+        from lit_symplan.eval.results import results_scene, results_space
+        self.d, self.space, scene = d, results_space(d), results_scene(d)
+        self.start, self.goal = (np.asarray(d[k], np.float64) for k in ("start", "goal"))
+        Q, D = self.start.shape
+        self.qe = np.asarray(d["query_env"])
+        hit = np.stack([scene.sphere_centers[e][0] if scene.sphere_count[e] else scene.box_centers[e][0]
+                        for e in self.qe])
+        colliding = self._legs([self.start, self._at(self.start, hit), self.goal]).astype(np.float32)
+        self.colliding, self.c_clr = colliding, _clearance(d, colliding[:, None])
+        assert np.all(self.c_clr < 0), "fake_run: a path through an obstacle's centre is free"
+        self.free = np.full((Q, colliding.shape[1], D), np.nan, np.float32)
+        self.f_clr = np.full(Q, np.nan)
+        self.has = np.zeros(Q, bool)
+        self.searched = 0
+        self.dirs = [np.array(v, float) for v in itertools.product((-1, 0, 1), repeat=3) if any(v)]
+        self.dirs += list(np.random.default_rng(0).normal(size=(200, 3)))
+
+    @staticmethod
+    def _at(x, pos):
         y = x.copy()
         y[:, :3] = pos
         return y
 
-    hit = np.stack([scene.sphere_centers[e][0] if scene.sphere_count[e] else scene.box_centers[e][0]
-                    for e in qe])
-    colliding = _legs(space, [start, at(start, hit), goal], N_WAYPOINTS)
-    free = np.full((Q, N_WAYPOINTS, D), np.nan, np.float32)
-    todo = np.arange(Q)
-    dirs = [np.array(v, float) for v in itertools.product((-1, 0, 1), repeat=3) if any(v)]
-    dirs += list(np.random.default_rng(0).normal(size=(200, 3)))
-    for u in [None] + dirs:
-        if not len(todo):
-            break
-        s, g = start[todo], goal[todo]
-        cand = (_legs(space, [s, g], N_WAYPOINTS) if u is None else
-                _legs(space, [s, at(s, s[:, :3] + 4 * u / np.linalg.norm(u)),
-                              at(g, g[:, :3] + 4 * u / np.linalg.norm(u)), g], N_WAYPOINTS))
-        cand = cand.astype(np.float32)                    # as stored: the clearance recheck derives
-        ok = _clearance({**d, "query_env": qe[todo]}, cand[:, None]) >= 0
-        free[todo[ok]] = cand[ok]
-        todo = todo[~ok]
-    colliding = colliding.astype(np.float32)
-    c_clr = _clearance(d, colliding[:, None])
-    assert np.all(c_clr < 0), "fake_run: a path through an obstacle's centre is free"
-    f_clr = np.where(np.isnan(free[:, 0, 0]), np.nan, 0.0)
-    has = ~np.isnan(f_clr)
-    f_clr[has] = _clearance({**d, "query_env": qe[has]}, free[has][:, None])
-    out = (colliding, c_clr, free, f_clr, has)
-    for a in out:
-        a.flags.writeable = False
-    return out
+    def _legs(self, points):
+        from lit_symplan.constants import N_WAYPOINTS
+        return _legs(self.space, points, N_WAYPOINTS)
+
+    def search_until(self, want: int) -> None:
+        """Search the next queries, a chunk at a time, until ``want`` of the searched have a free
+        path or every query is searched."""
+        Q = len(self.has)
+        while self.searched < Q and self.has[:self.searched].sum() < want:
+            chunk = np.arange(self.searched, min(Q, self.searched + self.CHUNK))
+            self._search(chunk)
+            self.searched = chunk[-1] + 1
+
+    def _search(self, todo):
+        """The first candidate (the straight line, then each direction in turn) free for each query
+        of ``todo``: what a query gets does not depend on the others searched with it."""
+        found = todo[:0]
+        for u in [None] + self.dirs:
+            if not len(todo):
+                break
+            s, g = self.start[todo], self.goal[todo]
+            if u is None:
+                cand = self._legs([s, g])
+            else:
+                far = 4 * u / np.linalg.norm(u)
+                cand = self._legs([s, self._at(s, s[:, :3] + far), self._at(g, g[:, :3] + far), g])
+            cand = cand.astype(np.float32)                # as stored: the clearance recheck derives
+            ok = _clearance({**self.d, "query_env": self.qe[todo]}, cand[:, None]) >= 0
+            self.free[todo[ok]] = cand[ok]
+            found = np.concatenate([found, todo[ok]])
+            todo = todo[~ok]
+        if len(found):
+            found.sort()
+            self.has[found] = True
+            self.f_clr[found] = _clearance({**self.d, "query_env": self.qe[found]}, self.free[found][:, None])
 
 
 def straight_batches(n_batches=2, B=16):

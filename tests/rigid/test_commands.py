@@ -82,7 +82,8 @@ def test_report_puts_rigid_runs_in_the_replications_table(rigid_learned_run, rig
               "prior": {"free": 0.0, "best_of_k": 0.0, "std": 0.2, "samples": 20}}
     world = fake_run(rigid_full_floor, tmp_path / "world", "rigid_world", 3.0, floors=floors)
     reduced = fake_run(rigid_full_floor, tmp_path / "reduced", "rigid_reduced", 6.0)
-    expert_like = fake_run(rigid_full_floor, tmp_path / "expert", "expert", 90.0, kind="classical")
+    # a classical pose run (its rate is not what is checked: a low one keeps fake_run's search short)
+    expert_like = fake_run(rigid_full_floor, tmp_path / "expert", "expert", 9.0, kind="classical")
     assert cli(["report", world, reduced, expert_like, str(rigid_learned_run), "--out",
                 str(tmp_path / "rep")]) == 0
     text = (tmp_path / "rep" / "report.md").read_text()
