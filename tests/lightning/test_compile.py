@@ -14,6 +14,8 @@ from lit_symplan.models.tcn import DilatedTCN, compile_networks
 from lit_symplan.planner import Planner
 
 CONFIGS = Path(__file__).resolve().parents[2] / "configs"
+# one worker runs these in turn: the fit below compiles nothing the tests above have not (cache hits)
+pytestmark = pytest.mark.xdist_group("torch_compile")
 
 
 def tiny_module(**extra) -> PlannerModule:
