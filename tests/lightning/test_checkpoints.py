@@ -36,6 +36,29 @@ def _train_steps(root, version):
     return sum(1 for r in csv.DictReader(open(root / version / "metrics.csv")) if r.get("train/loss_step"))
 
 
+def _fit_process(data_root, root, version, *extra):
+    """A 3-epoch tiny fit (validation worsening after epoch 0) in its own process, one thread."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
+           "PYTHONPATH": os.pathsep.join([str(Path(__file__).parent), os.environ.get("PYTHONPATH", "")])}
+    return subprocess.run([sys.executable, "-m", "lit_symplan",
+                           *_args(data_root, root, version, "--trainer.max_epochs", "3", *WORSE, *extra)],
+                          env=env, capture_output=True, text=True, timeout=600)
+
+
+@pytest.fixture(scope="session")
+def uninterrupted_fit(tiny_shards, built_once):
+    """``_fit_process`` untouched, once a session (read only): the control of the SIGTERM test and
+    the run the SIGKILL test's resumed run must end on bit for bit. -> its root (version "v")."""
+    def build(root):
+        r = _fit_process(tiny_shards, root, "v")
+        assert r.returncode == 0, r.stderr[-2000:]
+    return built_once("uninterrupted_fit", build)
+
+
 @pytest.mark.parametrize("cls,last_step", [(EpochCheckpoint, 12), (pl.callbacks.ModelCheckpoint, 4)])
 def test_last_is_the_final_epoch_when_validation_got_worse(tiny_shards, tmp_path, cls, last_step):
     """ModelCheckpoint (the negative control) leaves last.ckpt at the best epoch, 0."""
@@ -89,30 +112,18 @@ def test_a_second_fit_on_one_checkpoint_directory_is_refused(tiny_shards, tmp_pa
     assert read_holder(ckpts) == {}                                       # and it let go at the end
 
 
-def test_a_fit_stopped_by_sigterm_is_not_reported_finished(tiny_shards, tmp_path):
+def test_a_fit_stopped_by_sigterm_is_not_reported_finished(tiny_shards, uninterrupted_fit, tmp_path):
     """Lightning returns normally after a SIGTERM (a preemption, a `kill`); fit says it stopped
     early and exits 143, so a sweep does not evaluate a half-trained model as finished. Control:
-    the same fit untouched exits 0."""
-    import os
-    import subprocess
-    import sys
-    from pathlib import Path
-    env = {**os.environ, "OMP_NUM_THREADS": "1",
-           "PYTHONPATH": os.pathsep.join([str(Path(__file__).parent), os.environ.get("PYTHONPATH", "")])}
-
-    def fit(root, *extra):
-        return subprocess.run([sys.executable, "-m", "lit_symplan",
-                               *_args(tiny_shards, root, "v", "--trainer.max_epochs", "3", *extra)],
-                              env=env, capture_output=True, text=True, timeout=600)
-
-    stopped = fit(tmp_path / "term", "--trainer.callbacks+=ckpt_helpers.TermAtStep",
-                  "--trainer.callbacks.step=6")
+    the same fit untouched exits 0 (``uninterrupted_fit``, which asserts it)."""
+    stopped = _fit_process(tiny_shards, tmp_path / "term", "v",
+                           "--trainer.callbacks+=ckpt_helpers.TermAtStep", "--trainer.callbacks.step=6")
     assert stopped.returncode == 143, stopped.stderr[-2000:]
     err = [line for line in stopped.stderr.splitlines() if line.startswith("error:")]
     assert len(err) == 1 and "fit stopped by SIGTERM before its max_epochs" in err[0]
     assert "--ckpt_path last" in err[0]
     assert _load(tmp_path / "term" / "v" / "checkpoints" / "last.ckpt")["global_step"] == 4   # epoch 0's end
-    assert fit(tmp_path / "ctl").returncode == 0
+    assert _load(uninterrupted_fit / "v" / "checkpoints" / "last.ckpt")["global_step"] == 12
 
 
 def test_ckpt_path_last_without_a_run_fails_with_one_line(tiny_shards, tmp_path, capsys):
@@ -129,33 +140,19 @@ def test_default_logger_writes_under_default_root_dir(tiny_shards, tmp_path):
     assert cli.trainer.logger.save_dir == str(tmp_path / "r")
 
 
-def test_sigkill_mid_epoch_then_resume_through_last_is_bit_identical(tiny_shards, tmp_path):
+def test_sigkill_mid_epoch_then_resume_through_last_is_bit_identical(tiny_shards, uninterrupted_fit,
+                                                                     tmp_path):
     """Killed at step 10 (mid epoch 2, after epoch 1 whose monitored validation got worse), the run
     resumes from last.ckpt = end of epoch 1 and ends where an uninterrupted run ends, bit for bit.
     Every run is its own process with the same thread settings; the kill is at a step, not a time."""
-    import os
-    import subprocess
-    import sys
-    from pathlib import Path
-    env = {**os.environ, "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
-           "PYTHONPATH": os.pathsep.join([str(Path(__file__).parent), os.environ.get("PYTHONPATH", "")])}
-
-    def fit(root, version, *extra):
-        return subprocess.run([sys.executable, "-m", "lit_symplan",
-                               *_args(tiny_shards, root, version, "--trainer.max_epochs", "3", *WORSE,
-                                      *extra)],
-                              env=env, capture_output=True, text=True, timeout=600)
-
-    r = fit(tmp_path / "straight", "v")
-    assert r.returncode == 0, r.stderr[-2000:]
-    killed = fit(tmp_path / "killed", "v", "--trainer.callbacks+=ckpt_helpers.KillAtStep",
-                 "--trainer.callbacks.step=10")
+    killed = _fit_process(tiny_shards, tmp_path / "killed", "v",
+                          "--trainer.callbacks+=ckpt_helpers.KillAtStep", "--trainer.callbacks.step=10")
     assert killed.returncode == -9, killed.stderr[-2000:]
     last = tmp_path / "killed" / "v" / "checkpoints" / "last.ckpt"
     assert _load(last)["global_step"] == 8 and _load(last)["saved_as"] == "last"
-    r = fit(tmp_path / "killed", "resumed", "--ckpt_path", "last")
+    r = _fit_process(tiny_shards, tmp_path / "killed", "resumed", "--ckpt_path", "last")
     assert r.returncode == 0, r.stderr[-2000:]
-    a, b = _load(tmp_path / "straight" / "v" / "checkpoints" / "last.ckpt"), _load(last)
+    a, b = _load(uninterrupted_fit / "v" / "checkpoints" / "last.ckpt"), _load(last)
     assert a["global_step"] == b["global_step"] == 12
     for key in ("state_dict", "current_model_state"):
         for k, v in a[key].items():
