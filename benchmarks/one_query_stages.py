@@ -23,8 +23,8 @@ the code and FiLM's query-and-scene part, and on the Reduced frame the query fra
 in it), local geometry (sdf and gradient at the waypoints), FiLM (the blocks' modulation from t,
 the query and the code), trunk (the TCN's blocks and head), fused network (``models.fused_tcn``'s
 steps: local geometry, FiLM, blocks and head in one kernel, on the Reduced frame the waypoints'
-and velocities' frame maps too, where it applies), frame (to and from the query frame, the rest
-of the field), dense check
+and velocities' frame maps too, where it applies; ``fused_sample``'s prior and Euler updates stay
+in sampling set-up), frame (to and from the query frame, the rest of the field), dense check
 (``StateSpace.clearance`` of samples and returned paths), repair (CHOMP), polish (CHOMP),
 fallback (the whole expert) and bookkeeping (what is left: numpy/torch conversions, selection,
 path quality, the result record). Expert stages: endpoint check, OMPL set-up, RRT-Connect,
@@ -114,11 +114,13 @@ def instrument_hybrid(h: Hybrid, clock: StageClock) -> None:
     clock.patch(planner.field, "forward", "frame")
     clock.patch(net.encoder, "forward", "scene encoding")
     import lit_symplan.models.field as field
+    import lit_symplan.models.fused_tcn as fused
     for mod, fn, name in ((tcn, "local_geometry_features", "local geometry"),
                           (tcn, "block_modulation", "FiLM"), (tcn, "trunk", "trunk"),
                           (tcn, "fused_context", "scene encoding"),
                           (tcn, "fused_frame_context", "scene encoding"),
-                          (tcn, "fused_forward", "fused network"), (field, "fused_field", "fused network")):
+                          (tcn, "fused_forward", "fused network"), (field, "fused_field", "fused network"),
+                          (fused, "_velocity", "fused network")):
         if not getattr(getattr(mod, fn), "_timed", False):      # two hybrids share the module's functions
             setattr(mod, fn, clock.wrap(getattr(mod, fn), name))
             getattr(mod, fn)._timed = True

@@ -15,6 +15,10 @@ does not import numba).
   (``fused_frame_context``, the query checked as ``query_frame`` checks it), then one call a step
   that maps the waypoints in, runs the trunk and turns the velocities back; another frame maps
   in torch and calls ``fused_forward``.
+- A ``Planner``'s whole sampling call on such a field runs as kernels too (``fused_sample``, called
+  by ``Planner._sample_batch`` for ``FlowMatching``'s Euler sampler, ``Reflow``'s included): the
+  prior's noise drawn from the generator in ``prior_noise``'s order, the prior, each step's update
+  and the pinned ends in float32; guidance, bf16 and other objectives run the objective's code.
 - Products of 32 or more inputs are BLAS's sgemm (``np.dot``), about twice the hand loop's rate
   at these sizes; SiLU is evaluated in float32 (expf).
 - The weights are copied out once per network as float32 arrays (``FusedWeights``) and copied
