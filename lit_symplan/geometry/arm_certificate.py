@@ -51,6 +51,7 @@ from .scene import Scene
 _JIT = dict(cache=True, fastmath=False)
 CERTIFIED, CONNECTED, UNDECIDED = "certified", "connected", "undecided"
 _STATUS = (CERTIFIED, CONNECTED, UNDECIDED)
+ROUNDING = 1e-9     # m: a cell is blocked only below -ROUNDING, spared for the kinematics' rounding
 
 
 @nb.njit(**_JIT)
@@ -114,8 +115,8 @@ def _fill(i0, i1, n, lo, w, max_cells, jf, parent, static, kind, qindex, axis, h
           moving, pairs, reach, sc, sr, bc, bh, br, ns, nbx):
     """The bidirectional best-first fill between the cells i0, i1 (7,) of the grid n (7,) of cells of
     widths w from lo -> (status 0 certified / 1 connected / 2 undecided, cells reached from each end (2,),
-    cells found blocked, the route (R,) of cell keys from i0's to i1's when connected). A side that runs
-    out of cells without meeting the other certifies."""
+    cells found blocked (margin < -ROUNDING), the route (R,) of cell keys from i0's to i1's when
+    connected). A side that runs out of cells without meeting the other certifies."""
     d = n.shape[0]
     stride = np.empty(d, np.int64)
     stride[d - 1] = 1
@@ -173,7 +174,7 @@ def _fill(i0, i1, n, lo, w, max_cells, jf, parent, static, kind, qindex, axis, h
                     q[k] = lo[k] + (idx[k] + 0.5) * w[k]
                 mg = _cell_margin(q, h, jf, parent, static, kind, qindex, axis, held, frame, centre, radius,
                                   moving, pairs, reach, sc, sr, bc, bh, br, ns, nbx, T, W, L)
-                if mg < 0.0:
+                if mg < -ROUNDING:
                     label[nk] = np.int8(3)
                     blocked += 1
                 else:
@@ -218,7 +219,7 @@ def blocked_cells(scene: Scene, centres, half) -> np.ndarray:
     """Cells of centres (M, 7) and half widths half (7,) -> (M,) bool: every configuration of the
     cell collides (the test of the module docstring; False says nothing)."""
     C, h = _cells(centres, half)
-    return _margins(C, h, _joint_frames(), *arm_arrays(), *_scene_tail(scene)) < 0.0
+    return _margins(C, h, _joint_frames(), *arm_arrays(), *_scene_tail(scene)) < -ROUNDING
 
 
 @nb.njit(parallel=True, **_JIT)

@@ -12,6 +12,7 @@ from lit_symplan.benchmark.streams import heldout_problems_for, scene_for  # noq
 from lit_symplan.geometry.arm_certificate import (  # noqa: E402
     CERTIFIED,
     CONNECTED,
+    ROUNDING,
     blocked_cells,
     certify,
     motion_bounds,
@@ -72,7 +73,7 @@ def test_a_cell_of_no_width_is_blocked_exactly_where_its_centre_collides():
     scene, rng = scene_for(ARM, 250), np.random.default_rng(1)
     Q = uniform_in(rng, panda().lower, panda().upper, 400)
     got = blocked_cells(scene, Q, np.zeros(7))
-    assert np.array_equal(got, configuration_clearance(Q, scene) < 0) and 0 < got.sum() < len(Q)
+    assert np.array_equal(got, configuration_clearance(Q, scene) < -ROUNDING) and 0 < got.sum() < len(Q)
 
 
 def test_every_configuration_of_a_blocked_cell_collides():
