@@ -47,18 +47,25 @@ def _query_frame(s, g):
 
 
 @nb.njit(**_JIT)
+def _points_to_frame(p, R, m, out):
+    """Points p (B, n, 3) -> out[b] = R[b] (p[b] - m[b]) in float32 (waypoints and obstacle centres)."""
+    for b in range(p.shape[0]):
+        for i in range(p.shape[1]):
+            for r in range(3):
+                acc = np.float32(0.0)
+                for j in range(3):
+                    acc += R[b, r, j] * (p[b, i, j] - m[b, j])
+                out[b, i, r] = acc
+
+
+@nb.njit(**_JIT)
 def _scene_to_frame(sc, bc, br, R, m):
     """``geometry.frames.scene_to_frame`` in float32: centres p -> R (p - m), box rotations R Q."""
     B = R.shape[0]
     sc_f, bc_f, br_f = np.empty_like(sc), np.empty_like(bc), np.empty_like(br)
+    _points_to_frame(sc, R, m, sc_f)
+    _points_to_frame(bc, R, m, bc_f)
     for b in range(B):
-        for c, out in ((sc, sc_f), (bc, bc_f)):
-            for i in range(c.shape[1]):
-                for r in range(3):
-                    acc = np.float32(0.0)
-                    for j in range(3):
-                        acc += R[b, r, j] * (c[b, i, j] - m[b, j])
-                    out[b, i, r] = acc
         for i in range(br.shape[1]):
             for r in range(3):
                 for q in range(3):
@@ -116,13 +123,7 @@ def _field(x, R, m, tau, time_part, ctx, sc, sr, bc, bh, br, ns, nbx, local_geom
     """World waypoints x (B, N, 3) -> world velocities: R (x - m), ``_trunk``, then R^T v_f."""
     B, N = x.shape[0], x.shape[1]
     x_f = np.empty_like(x)
-    for b in range(B):
-        for i in range(N):
-            for r in range(3):
-                acc = np.float32(0.0)
-                for j in range(3):
-                    acc += R[b, r, j] * (x[b, i, j] - m[b, j])
-                x_f[b, i, r] = acc
+    _points_to_frame(x, R, m, x_f)
     v_f = _trunk(x_f, tau, time_part, ctx, sc, sr, bc, bh, br, ns, nbx, local_geometry, norm_w, norm_b,
                  groups, eps, inp_w, inp_b, conv_w, conv_b, dilation, kernel, out_w, out_b, head_norm_w,
                  head_norm_b, head_groups, head_eps, head_w, head_b)

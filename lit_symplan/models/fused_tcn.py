@@ -118,6 +118,10 @@ class FusedWeights:
         self.head_groups, self.head_eps = norm.num_groups, float(norm.eps)
         self.head_w, self.head_b = _f32(head.weight.squeeze(-1).t()), _f32(head.bias)
         self.time_parts: dict[float, np.ndarray] = {}
+        # the steps' weights in the order ``_trunk`` and ``_field`` take them
+        self.trunk = (self.norm_w, self.norm_b, self.groups, self.eps, self.inp_w, self.inp_b, self.conv_w,
+                      self.conv_b, self.dilation, self.kernel, self.out_w, self.out_b, self.head_norm_w,
+                      self.head_norm_b, self.head_groups, self.head_eps, self.head_w, self.head_b)
 
     def time_part(self, net, t: torch.Tensor) -> np.ndarray:
         """FiLM's time part W_time SiLU(time(t)) (rows, n_blocks * 2C) by the torch code, once per time
@@ -150,13 +154,29 @@ def fused_weights(net) -> FusedWeights:
     return w
 
 
+def _kernel_scene(values, counts) -> tuple:
+    """The five arrays of ``sdf._stacked`` (centres, radii, box centres, half extents, rotations) as
+    float64 and its two counts as int64: what ``_sdf_grad_row`` and ``_context`` read."""
+    f64 = tuple(np.ascontiguousarray(a.detach().numpy() if torch.is_tensor(a) else a, dtype=np.float64)
+                for a in values)
+    return f64 + tuple(np.ascontiguousarray(a.numpy(), dtype=np.int64) for a in counts)
+
+
 def scene_rows(scene_f: Scene) -> tuple:
     """A torch scene batched over B -> the float64 arrays and counts ``_sdf_grad_row`` reads (the
     values of the torch path's ``sdf._stacked``, which the encoder reads in float32 too)."""
     from ..geometry.sdf import _stacked
     arrs = _stacked(scene_f, scene_f.sphere_centers)
-    f64 = tuple(np.ascontiguousarray(a.detach().numpy(), dtype=np.float64) for a in arrs[:5])
-    return f64 + tuple(np.ascontiguousarray(a.numpy(), dtype=np.int64) for a in arrs[5:])
+    return _kernel_scene(arrs[:5], arrs[5:])
+
+
+def _film_context(w: FusedWeights, arrs: tuple, q) -> np.ndarray:
+    """FiLM's query-and-scene part (B, n_blocks * 2C) with its bias, by ``_context``; q the query
+    features (B, query_dim) float32, ignored without a query embedding."""
+    if not w.has_query:
+        q = np.zeros((arrs[1].shape[0], 0), np.float32)
+    return _k()._context(*arrs, q, w.has_query, w.enc_w, w.enc_b, w.query_w, w.query_b, w.film_rest,
+                         w.film_bias)
 
 
 def fused_context(net, scene_f: Scene, query: torch.Tensor):
@@ -165,10 +185,7 @@ def fused_context(net, scene_f: Scene, query: torch.Tensor):
     change inside it: ``scene_memo``)."""
     w = fused_weights(net)
     arrs = scene_rows(scene_f)
-    q = _f32(query) if w.has_query else np.zeros((arrs[1].shape[0], 0), np.float32)
-    ctx = _k()._context(*arrs, q, w.has_query, w.enc_w, w.enc_b, w.query_w, w.query_b, w.film_rest,
-                        w.film_bias)
-    return w, arrs, ctx
+    return w, arrs, _film_context(w, arrs, _f32(query) if w.has_query else None)
 
 
 def fused_field_reason(frame, net, x_t: torch.Tensor, t: torch.Tensor) -> str:
@@ -195,12 +212,8 @@ def fused_frame_context(net, scene: Scene, start: torch.Tensor, goal: torch.Tens
     R, m, l = _k()._query_frame(_f32(start), _f32(goal))
     sc, sr, bc, bh, br, ns, nbx = _stacked(scene, start)
     sc_f, bc_f, br_f = _k()._scene_to_frame(_f32(sc), _f32(bc), _f32(br), R, m)
-    f64 = [np.ascontiguousarray(a, dtype=np.float64) for a in (sc_f, _f32(sr), bc_f, _f32(bh), br_f)]
-    arrs = tuple(f64) + tuple(np.ascontiguousarray(a.numpy(), dtype=np.int64) for a in (ns, nbx))
-    q = l[:, None] if w.has_query else np.zeros((l.shape[0], 0), np.float32)
-    ctx = _k()._context(*arrs, q, w.has_query, w.enc_w, w.enc_b, w.query_w, w.query_b, w.film_rest,
-                        w.film_bias)
-    return w, arrs, ctx, R, m
+    arrs = _kernel_scene((sc_f, _f32(sr), bc_f, _f32(bh), br_f), (ns, nbx))
+    return w, arrs, _film_context(w, arrs, l[:, None]), R, m
 
 
 def fused_field(net, x_t: torch.Tensor, t: torch.Tensor, scene: Scene, start: torch.Tensor,
@@ -215,9 +228,7 @@ def _velocity(net, context, x: np.ndarray, t: torch.Tensor) -> np.ndarray:
     """One step's world velocities (B, N, 3) of world waypoints x by ``_field``."""
     w, arrs, ctx, R, m = context
     return _k()._field(x, R, m, waypoint_tau(x.shape[1]), w.time_part(net, t), ctx, *arrs, net.local_geometry,
-                       w.norm_w, w.norm_b, w.groups, w.eps, w.inp_w, w.inp_b, w.conv_w, w.conv_b, w.dilation,
-                       w.kernel, w.out_w, w.out_b, w.head_norm_w, w.head_norm_b, w.head_groups, w.head_eps,
-                       w.head_w, w.head_b)
+                       *w.trunk)
 
 
 def fused_sample_reason(planner, start: torch.Tensor, rows: int, extra: dict, resolved: str) -> str:
@@ -245,18 +256,14 @@ def fused_sample(planner, scene: Scene, start: torch.Tensor, goal: torch.Tensor,
     field by ``_field``. start, goal (B, 3) float32 -> (B, 64, 3)."""
     from ..constants import N_WAYPOINTS
     from ..objectives.base import one_time
-    from ..objectives.prior import bridge_basis, check_steps, check_temperature
+    from ..objectives.prior import bridge_basis, check_steps, check_temperature, prior_draws
     obj, net = planner.objective, planner.field.network
     steps = obj.steps if steps is None else check_steps(steps)
     std = obj.prior_std * check_temperature(temperature)
     B, modes = start.shape[0], obj.prior_modes
-    # the draws of objectives.prior.prior_noise, in its order
-    if modes is None:
-        noise = torch.randn((B, N_WAYPOINTS, 3), generator=generator, dtype=start.dtype, device="cpu")
-        basis = np.zeros((0, 0), np.float32)
-    else:
-        noise = torch.randn((B, modes, 3), generator=generator, dtype=start.dtype, device="cpu")
-        basis = _f32(bridge_basis(N_WAYPOINTS, modes, start.dtype))
+    noise = prior_draws(B, N_WAYPOINTS, modes, start.dtype, generator)      # prior_noise's draws
+    basis = (np.zeros((0, 0), np.float32) if modes is None else
+             _f32(bridge_basis(N_WAYPOINTS, modes, start.dtype)))
     s, g = _f32(start), _f32(goal)
     x = _k()._prior(s, g, _f32(noise), basis, np.float32(std), waypoint_tau(N_WAYPOINTS))
     context = net.fused_frame_context(scene, start, goal)
@@ -281,9 +288,7 @@ def fused_forward(net, x_f: torch.Tensor, t: torch.Tensor, scene_f: Scene, cond)
     """``DilatedTCN.forward`` (no grad, float32, CPU, at most ``fused_rows`` rows) by the kernels."""
     w, arrs, ctx = net.fused_context(scene_f, cond.query)
     out = _k()._trunk(_f32(x_f), waypoint_tau(x_f.shape[1]), w.time_part(net, t), ctx, *arrs,
-                      net.local_geometry, w.norm_w, w.norm_b, w.groups, w.eps, w.inp_w, w.inp_b, w.conv_w,
-                      w.conv_b, w.dilation, w.kernel, w.out_w, w.out_b, w.head_norm_w, w.head_norm_b,
-                      w.head_groups, w.head_eps, w.head_w, w.head_b)
+                      net.local_geometry, *w.trunk)
     return torch.from_numpy(out)
 
 

@@ -64,11 +64,18 @@ def prior_noise(batch: int, n: int, modes: int | None, dtype=torch.float32, devi
                 generator: torch.Generator | None = None, dims: int = 3) -> torch.Tensor:
     """Unit-scale prior noise (batch, n, dims), zero at both ends: white N(0, I) on the interior
     (modes None, the paper's) or the bridge series of ``modes`` terms (largest marginal std 1)."""
+    z = prior_draws(batch, n, modes, dtype, generator, dims)
     if modes is None:
-        eps = torch.randn((batch, n, dims), generator=generator, dtype=dtype, device="cpu")
-        return (eps * interior_mask(n, dtype, "cpu")).to(device)
-    z = torch.randn((batch, modes, dims), generator=generator, dtype=dtype, device="cpu")
+        return (z * interior_mask(n, dtype, "cpu")).to(device)
     return torch.einsum("nk,bkd->bnd", bridge_basis(n, modes, dtype), z).to(device)
+
+
+def prior_draws(batch: int, n: int, modes: int | None, dtype=torch.float32,
+                generator: torch.Generator | None = None, dims: int = 3) -> torch.Tensor:
+    """The standard normal draws behind ``prior_noise`` (on the CPU, so a seed gives the same noise
+    on every device): (batch, n, dims) white, or (batch, modes, dims) bridge coefficients."""
+    return torch.randn((batch, n if modes is None else modes, dims), generator=generator, dtype=dtype,
+                       device="cpu")
 
 
 def sample_prior(start: torch.Tensor, goal: torch.Tensor, prior_std: float, modes: int | None = None,
