@@ -18,9 +18,9 @@ class Reduced(Frame):
     cond_dim = 1
 
     @scene_memoized
-    def query_transform(self, start, goal, validate: bool = True):
-        """R (B, 3, 3), m (B, 3), l (B,) of the query; once per sampling call (``scene_memo``)."""
-        return query_frame(start, goal, validate=validate)
+    def query_transform(self, start, goal):
+        """R (B, 3, 3), m (B, 3), l (B,) of the query, validated; once per sampling call (``scene_memo``)."""
+        return query_frame(start, goal)
 
     @scene_memoized
     def scene_in_frame(self, scene, R, m):

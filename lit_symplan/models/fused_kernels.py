@@ -8,7 +8,7 @@ import math
 import numba as nb
 import numpy as np
 
-from ..geometry.compiled import _sdf_grad_row
+from ..geometry.compiled import _sdf_grad_rows_serial
 
 # "contract": a product and a sum may fuse into one FMA (as BLAS does); no other reordering
 _JIT = dict(cache=True, fastmath={"contract"}, error_model="numpy")
@@ -95,9 +95,7 @@ def _prior(s, g, noise, basis, std, tau):
                 else:
                     e = noise[b, i, d]
                 x[b, i, d] = line + std * e
-        for d in range(3):
-            x[b, 0, d] = s[b, d]
-            x[b, N - 1, d] = g[b, d]
+    _pin(x, s, g)
     return x
 
 
@@ -110,10 +108,18 @@ def _euler(x, v, dt, s, g):
         for i in range(N):
             for d in range(3):
                 out[b, i, d] = x[b, i, d] + dt * v[b, i, d]
-        for d in range(3):
-            out[b, 0, d] = s[b, d]
-            out[b, N - 1, d] = g[b, d]
+    _pin(out, s, g)
     return out
+
+
+@nb.njit(**_JIT)
+def _pin(x, s, g):
+    """The ends of paths x (B, N, 3) set to start s and goal g (B, 3), in place."""
+    N = x.shape[1]
+    for b in range(x.shape[0]):
+        for d in range(3):
+            x[b, 0, d] = s[b, d]
+            x[b, N - 1, d] = g[b, d]
 
 
 @nb.njit(**_JIT)
@@ -297,10 +303,7 @@ def _trunk(x, tau, time_part, ctx, sc, sr, bc, bh, br, ns, nbx, local_geometry, 
             for i in range(N):
                 for j in range(3):
                     P[b, i, j] = x[b, i, j]
-        d = np.empty((B, N))
-        g = np.empty((B, N, 3))
-        for b in range(B):
-            _sdf_grad_row(P, b, sc, sr, bc, bh, br, ns, nbx, d, g)
+        d, g = _sdf_grad_rows_serial(P, sc, sr, bc, bh, br, ns, nbx)
         for b in range(B):
             for i in range(N):
                 r = b * N + i
