@@ -29,6 +29,11 @@ unsolvable one may need finer cells.
 The fill is bidirectional and best-first: it grows the side with fewer cells (a pocket is used up
 first), each side towards the other end, and stops at the first cell both sides reach.
 
+A pocket may be certified at finer cells in a sub-box around its end: a free path that leaves the
+box crosses one of its faces inside the joint limits, and the fill reaches the cell there. So a side
+that runs out of cells without reaching such a face has its whole component in the box, and the
+certificate holds for the whole joint space; a side that reaches one proves nothing.
+
     certify(scene, start, goal, cells, box=None, max_cells=...) -> Certificate
     blocked_cells(scene, centres, half) -> (M,) bool  (the test alone, for checks)
     motion_bounds(centres, half) -> (M, S)  the L_s of every sphere
@@ -49,8 +54,8 @@ from .panda import N_JOINTS, panda
 from .scene import Scene
 
 _JIT = dict(cache=True, fastmath=False)
-CERTIFIED, CONNECTED, UNDECIDED = "certified", "connected", "undecided"
-_STATUS = (CERTIFIED, CONNECTED, UNDECIDED)
+CERTIFIED, CONNECTED, UNDECIDED, ESCAPED = "certified", "connected", "undecided", "escaped"
+_STATUS = (CERTIFIED, CONNECTED, UNDECIDED, ESCAPED)
 ROUNDING = 1e-9     # m: a cell is blocked only below -ROUNDING, spared for the kinematics' rounding
 
 
@@ -111,12 +116,14 @@ def _margins(C, h, jf, parent, static, kind, qindex, axis, held, frame, centre, 
 
 
 @nb.njit(**_JIT)
-def _fill(i0, i1, n, lo, w, max_cells, jf, parent, static, kind, qindex, axis, held, frame, centre, radius,
-          moving, pairs, reach, sc, sr, bc, bh, br, ns, nbx):
+def _fill(i0, i1, n, lo, w, max_cells, open_lo, open_hi, inside, jf, parent, static, kind, qindex, axis, held,
+          frame, centre, radius, moving, pairs, reach, sc, sr, bc, bh, br, ns, nbx):
     """The bidirectional best-first fill between the cells i0, i1 (7,) of the grid n (7,) of cells of
     widths w from lo -> (status 0 certified / 1 connected / 2 undecided, cells reached from each end (2,),
     cells found blocked (margin < -ROUNDING), the route (R,) of cell keys from i0's to i1's when
-    connected). A side that runs out of cells without meeting the other certifies."""
+    connected; 3 escaped: both sides reached an open face). A side that runs out of cells without meeting
+    the other and without reaching an open face (open_lo / open_hi (7,): the box's lower / upper face
+    of joint j lies inside the joint limits) certifies; inside (2,): whether each end is in the box."""
     d = n.shape[0]
     stride = np.empty(d, np.int64)
     stride[d - 1] = 1
@@ -132,23 +139,34 @@ def _fill(i0, i1, n, lo, w, max_cells, jf, parent, static, kind, qindex, axis, h
     for j in range(d):
         k0 += i0[j] * stride[j]
         k1 += i1[j] * stride[j]
-    count = np.ones(2, np.int64)
+    count = np.zeros(2, np.int64)
     none = np.empty(0, np.int64)
-    if k0 == k1:
-        return 1, count, 0, np.array([k0])
+    if inside[0] and inside[1] and k0 == k1:
+        return 1, count + 1, 0, np.array([k0])
     label = Dict.empty(key_type=types.int64, value_type=types.int8)
     came = Dict.empty(key_type=types.int64, value_type=types.int64)     # the cell each was reached from
-    label[k0] = np.int8(1)
-    label[k1] = np.int8(2)
-    came[k0] = -1
-    came[k1] = -1
     heap0 = [(0.0, k0)]
     heap1 = [(0.0, k1)]
+    escaped = np.zeros(2, np.bool_)
+    for side, k, i in ((0, k0, i0), (1, k1, i1)):
+        if inside[side]:
+            label[k] = np.int8(side + 1)
+            came[k] = -1
+            count[side] = 1
+            escaped[side] = _on_open_face(i, n, open_lo, open_hi)
+        else:                                    # an end outside the box: its side is out already
+            escaped[side] = True
+    if not inside[0]:
+        heap0.pop()
+    if not inside[1]:
+        heap1.pop()
     blocked = 0
     while True:
-        if len(heap0) == 0 or len(heap1) == 0:
+        if (len(heap0) == 0 and not escaped[0]) or (len(heap1) == 0 and not escaped[1]):
             return 0, count, blocked, none
-        side = 0 if count[0] <= count[1] else 1
+        if escaped[0] and escaped[1]:
+            return 3, count, blocked, none
+        side = 1 if escaped[0] else 0 if escaped[1] else (0 if count[0] <= count[1] else 1)
         heap = heap0 if side == 0 else heap1
         tgt = i1 if side == 0 else i0
         _, key = heapq.heappop(heap)
@@ -181,11 +199,21 @@ def _fill(i0, i1, n, lo, w, max_cells, jf, parent, static, kind, qindex, axis, h
                     label[nk] = np.int8(side + 1)
                     came[nk] = key
                     count[side] += 1
+                    if _on_open_face(idx, n, open_lo, open_hi):
+                        escaped[side] = True
                     dist = 0.0
                     for k in range(d):
                         dist += ((idx[k] - tgt[k]) * w[k]) ** 2
                     heapq.heappush(heap, (np.sqrt(dist), nk))
                 idx[j] = v - step
+
+
+@nb.njit(**_JIT)
+def _on_open_face(idx, n, open_lo, open_hi):
+    for j in range(n.shape[0]):
+        if (idx[j] == 0 and open_lo[j]) or (idx[j] == n[j] - 1 and open_hi[j]):
+            return True
+    return False
 
 
 @nb.njit(**_JIT)
@@ -253,8 +281,9 @@ def _cells(centres, half):
 
 @dataclass(frozen=True)
 class Certificate:
-    """What ``certify`` found. status: ``CERTIFIED`` (no free path joins the ends inside the box),
-    ``CONNECTED`` (the fill joined them: nothing is proved), ``UNDECIDED`` (max_cells ran out); cells (7,)
+    """What ``certify`` found. status: ``CERTIFIED`` (no free path joins the ends), ``CONNECTED`` (the
+    fill joined them: nothing is proved), ``UNDECIDED`` (max_cells ran out), ``ESCAPED`` (both sides
+    reached an open face of a sub-box: nothing is proved); cells (7,)
     per joint, lower / upper (7,) the box, width (7,) the cells' widths (the resolution), reached (2,)
     the cells the fill kept from the start's and from the goal's side, blocked the cells it found
     blocked, route (R, 7) the centres of the cells from the start's to the goal's when connected
@@ -274,11 +303,16 @@ class Certificate:
         return self.status == CERTIFIED
 
 
-def certify(scene: Scene, start, goal, cells, box=None, max_cells: int = 20_000_000) -> Certificate:
-    """Whether start and goal (7,) lie in different components of the free joint space inside
-    ``box`` ((lower, upper), each (7,); None: the joint limits; a sub-box proves the ends apart
-    only among paths that stay in it), at ``cells`` (7 ints >= 1: cells per joint) -> Certificate.
-    max_cells bounds the cells the fill may look at (memory: a few tens of bytes each)."""
+def certify(scene: Scene, start, goal, cells, box=None, max_cells: int = 20_000_000,
+            closed: bool = False) -> Certificate:
+    """Whether start and goal (7,) lie in different components of the free joint space, at ``cells``
+    (7 ints >= 1: cells per joint) of ``box`` ((lower, upper), each (7,); None: the joint limits)
+    -> Certificate. In a sub-box, a side whose fill reaches a face of the box inside the joint
+    limits may leave it and proves nothing; a side that runs out of cells first has its whole
+    component inside the box, so its certificate holds in the whole joint space (an end may lie
+    outside the box: its side is out from the start; one end must be inside). closed=True makes
+    the faces walls instead: a certificate only for the paths that stay in the box. max_cells
+    bounds the cells the fill may look at (memory: about 200 bytes each)."""
     from .arm_collision import configuration_clearance
     m = panda()
     lo, hi = (m.lower, m.upper) if box is None else box
@@ -301,17 +335,21 @@ def certify(scene: Scene, start, goal, cells, box=None, max_cells: int = 20_000_
         q = m.check(name, q)
         if q.shape != (N_JOINTS,):
             raise ValueError(f"{name} must be one configuration ({N_JOINTS},), got {q.shape}")
-        if np.any(q < lo) or np.any(q > hi):
-            raise ValueError(f"{name} lies outside the box")
         if configuration_clearance(q, scene) < 0:
             raise ValueError(f"{name} in collision: nothing to certify")
         ends.append(q)
+    inside = np.array([bool(np.all(q >= lo) and np.all(q <= hi)) for q in ends])
+    if not inside.any():
+        raise ValueError("start and goal both lie outside the box")
     w = (hi - lo) / n
     idx = [np.clip(np.floor((q - lo) / w).astype(np.int64), 0, n - 1) for q in ends]
-    if blocked_cells(scene, np.stack([lo + (i + 0.5) * w for i in idx]), w / 2).any():    # pragma: no cover
+    centres = np.stack([lo + (i + 0.5) * w for i in idx])
+    if blocked_cells(scene, centres, w / 2)[inside].any():                    # pragma: no cover
         raise RuntimeError("a free end's cell was found blocked: the bound is unsound")
-    status, reached, blocked, keys = _fill(idx[0], idx[1], n, lo, w, int(max_cells), _joint_frames(),
-                                           *arm_arrays(), *_scene_tail(scene))
+    open_lo = np.zeros(N_JOINTS, np.bool_) if closed else lo > m.lower + 1e-12
+    open_hi = np.zeros(N_JOINTS, np.bool_) if closed else hi < m.upper - 1e-12
+    status, reached, blocked, keys = _fill(idx[0], idx[1], n, lo, w, int(max_cells), open_lo, open_hi, inside,
+                                           _joint_frames(), *arm_arrays(), *_scene_tail(scene))
     idx = np.stack(np.unravel_index(keys, tuple(n)), -1).reshape(-1, N_JOINTS)
     return Certificate(_STATUS[status], tuple(int(v) for v in n), lo, hi, w, tuple(int(v) for v in reached),
                        int(blocked), lo + (idx + 0.5) * w)

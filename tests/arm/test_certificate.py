@@ -12,6 +12,7 @@ from lit_symplan.benchmark.streams import heldout_problems_for, scene_for  # noq
 from lit_symplan.geometry.arm_certificate import (  # noqa: E402
     CERTIFIED,
     CONNECTED,
+    ESCAPED,
     ROUNDING,
     blocked_cells,
     certify,
@@ -97,18 +98,25 @@ def test_a_plate_across_the_only_way_is_certified_and_nothing_without_it():
     across[:, 0] = rng.uniform(-0.02, 0.02, 2000)
     assert np.all(configuration_clearance(across, wall) < 0)
     for cells in ((160, 1, 1, 1, 1, 1, 1), (160, 2, 2, 1, 2, 1, 2)):
-        c = certify(wall, start, goal, cells, box=(lo, hi))
+        c = certify(wall, start, goal, cells, box=(lo, hi), closed=True)       # paths held in the box
         assert c.status == CERTIFIED and c.certified and c.route.shape == (0, 7)
         assert c.blocked > 0 and sum(c.reached) + c.blocked <= int(np.prod(cells))
     # negative controls: the plate moved away, or a box in which the arm passes it: connected
-    far = certify(plate(x=5.0), start, goal, (160, 1, 1, 1, 1, 1, 1), box=(lo, hi))
+    far = certify(plate(x=5.0), start, goal, (160, 1, 1, 1, 1, 1, 1), box=(lo, hi), closed=True)
     assert far.status == CONNECTED and not far.certified
     r = far.route
     half = far.width / 2 + 1e-12
     assert np.all(np.abs(r[0] - start) <= half) and np.all(np.abs(r[-1] - goal) <= half)
     assert np.allclose(np.abs(np.diff(r, axis=0) / far.width).sum(1), 1.0)    # face neighbours, one step each
     # coarse cells over-approximate the free space: the plate itself is not found (never a false proof)
-    assert certify(wall, start, goal, (2, 1, 1, 1, 1, 1, 1), box=(lo, hi)).status == CONNECTED
+    assert certify(wall, start, goal, (2, 1, 1, 1, 1, 1, 1), box=(lo, hi), closed=True).status == CONNECTED
+    # the box's faces open (the default): the arm may go round the plate through the other joints, so
+    # the fill, reaching those faces at once, proves nothing, nor from one end alone in a smaller box
+    assert certify(wall, start, goal, (160, 1, 1, 1, 1, 1, 1), box=(lo, hi)).status == ESCAPED
+    lo2 = lo.copy()
+    lo2[0] = -0.7
+    one = certify(wall, start, goal, (80, 1, 1, 1, 1, 1, 1), box=(lo2, [-0.4, *hi[1:]]))
+    assert one.status == ESCAPED and one.reached[1] == 0
 
 
 def test_a_problem_the_expert_solves_is_never_certified():
