@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 import torch
 
+import lit_symplan.planner as planner_module
 from lit_symplan import Planner
 from lit_symplan import precision as prec
 from lit_symplan.benchmark import make_scene
@@ -71,20 +72,31 @@ def test_bf16_autocasts_the_network_only(planner, monkeypatch):
         return orig(self, network, x_t, t, scene, start, goal)
 
     monkeypatch.setattr(frames_base.Frame, "evaluate", spy)
-    x32, xbf = draw(planner, scene, precision="32"), draw(planner, scene, precision="bf16")
-    assert seen == [(False, torch.float32)] * 3 + [(True, torch.float32)] * 3   # waypoints stay float32
+    fused, real_fused = [], planner_module.fused_sample
+
+    def counted(*a, **k):
+        fused.append(1)
+        return real_fused(*a, **k)
+
+    monkeypatch.setattr(planner_module, "fused_sample", counted)
+    x32 = draw(planner, scene, precision="32")
+    assert fused and seen == []              # fp32: the whole sampling call as kernels (models.fused_tcn)
+    fused.clear()
+    xbf = draw(planner, scene, precision="bf16")
+    assert not fused and seen == [(True, torch.float32)] * 3   # bf16: torch under autocast, waypoints float32
     assert xbf.dtype == x32.dtype == torch.float32
     assert torch.equal(xbf[:, 0], x32[:, 0]) and torch.equal(xbf[:, -1], x32[:, -1])   # pins exact
     assert not torch.equal(xbf, x32)                            # bf16 really ran ...
     assert (xbf - x32).abs().max() < 0.05                        # ... and only rounds the network
-    # "32" is the plain fp32 pipeline, bit for bit
+    # "32" is the plain fp32 pipeline: the kernels' samples equal the torch objective's to 1e-5
     gen = torch.Generator().manual_seed(1)
     sc = scene.to_torch(torch.float32).repeat(4)
     s = torch.as_tensor(START, dtype=torch.float32).expand(4, 3)
     g = torch.as_tensor(GOAL, dtype=torch.float32).expand(4, 3)
     ref = planner.objective.sample(planner.field, sc, s, g, steps=3, generator=gen)
     ref[:, 0], ref[:, -1] = s, g
-    assert torch.equal(x32, ref)
+    torch.testing.assert_close(x32, ref, atol=1e-5, rtol=0)
+    assert torch.equal(x32[:, 0], ref[:, 0]) and torch.equal(x32[:, -1], ref[:, -1])
 
 
 def test_a_float64_planner_is_never_autocast(planner):
