@@ -54,6 +54,8 @@ def test_callbacks_in_fit(tmp_path, logger_kind):
     assert [c["epoch"] for c in load_curve(ckpt)] == [1, 2]          # what `evaluate --ckpt` copies
     assert load_epochs_to_level(ckpt)["reached"] == {"0": 1}
     if logger_kind == "wandb":                               # offline run with the 3D plot and chart
+        import wandb
+        wandb.finish()                 # wandb's service process writes the media files: wait for it
         media = list(Path(tmp_path).rglob("*.plotly.json"))
         assert media, "no plotly media in the offline W&B run"
 

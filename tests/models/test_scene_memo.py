@@ -127,7 +127,7 @@ def test_the_frame_and_film_context_are_computed_once_per_call():
               sc, s, g)
     off = (False, None)
     frame, net, enc = memos["frame"], memos["network"], memos["network.encoder"]
-    for memo in (frame[("query_transform", off)], frame[("scene_in_frame", off)],
-                 net[("film_context", off)], enc[("forward", off)]):
+    for memo in (frame[("scene_in_frame", off)], net[("film_context", off)], enc[("forward", off)]):
         assert (memo.misses, memo.hits) == (1, steps - 1)
-    assert (frame[("query_transform", off, ("validate", False))].hits == steps - 1)   # from_frame's R
+    qt = frame[("query_transform", off)]           # read by to_frame and by from_frame's R each step
+    assert (qt.misses, qt.hits) == (1, 2 * steps - 1) and len(frame) == 2
