@@ -425,7 +425,18 @@ def main(argv: list[str], command: str = "fit") -> int:
         return int(exc.code or 0) if isinstance(exc.code, int) else 0
     if command == "fit":
         report_checkpoints(cli)
+    finish_wandb_runs(cli)
     return 0
+
+
+def finish_wandb_runs(cli) -> None:
+    """End the W&B run this command's loggers started: W&B keeps one run a process, and a
+    ``WandbLogger`` made while one is open logs into it, so a second fit in the same process (a
+    notebook, a script calling ``main`` twice) would write into the first fit's run."""
+    from lightning.pytorch.loggers import WandbLogger
+    for logger in getattr(getattr(cli, "trainer", None), "loggers", None) or []:
+        if isinstance(logger, WandbLogger) and getattr(logger, "_experiment", None) is not None:
+            logger.experiment.finish()
 
 
 def report_checkpoints(cli) -> None:

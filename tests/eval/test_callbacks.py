@@ -22,6 +22,9 @@ from lit_symplan.eval.callbacks import (
 @pytest.mark.parametrize("logger_kind", ["csv", "tensorboard", "wandb"])
 def test_callbacks_in_fit(tmp_path, logger_kind):
     torch.manual_seed(0)
+    if logger_kind == "wandb":         # a run another test left open in this process would be joined
+        import wandb
+        wandb.finish()
     loggers = {"csv": lambda: CSVLogger(tmp_path), "tensorboard": lambda: TensorBoardLogger(tmp_path),
                "wandb": lambda: WandbLogger(save_dir=str(tmp_path), offline=True, project="test")}
     held = HeldoutFreeRate(every_n_epochs=1, envs="250-251", pairs=2, samples=2, steps=2)
@@ -54,7 +57,6 @@ def test_callbacks_in_fit(tmp_path, logger_kind):
     assert [c["epoch"] for c in load_curve(ckpt)] == [1, 2]          # what `evaluate --ckpt` copies
     assert load_epochs_to_level(ckpt)["reached"] == {"0": 1}
     if logger_kind == "wandb":                               # offline run with the 3D plot and chart
-        import wandb
         wandb.finish()                 # wandb's service process writes the media files: wait for it
         media = list(Path(tmp_path).rglob("*.plotly.json"))
         assert media, "no plotly media in the offline W&B run"
