@@ -18,7 +18,7 @@ import time
 
 import numpy as np
 
-from lit_symplan.benchmark.streams import heldout_problems_for, scene_for
+from lit_symplan.benchmark.streams import heldout_problem_named
 from lit_symplan.geometry.arm_certificate import certify, motion_bounds
 from lit_symplan.geometry.arm_collision import configuration_clearance
 from lit_symplan.geometry.panda import panda
@@ -43,13 +43,9 @@ def main(argv=None):
     arm = space_named("panda")
     for spec in a.problems:
         try:
-            env, pair = (int(v) for v in spec.split("/"))
-        except ValueError:
-            raise SystemExit(f"error: problem {spec!r} is not env/pair such as 281/1") from None
-        probs = [p for p in heldout_problems_for(arm, [env], pair + 1, 0) if p.pair_index == pair]
-        if not probs:
-            raise SystemExit(f"error: no held-out problem {spec}")
-        p, scene = probs[0], scene_for(arm, env)
+            p, scene = heldout_problem_named(arm, spec)
+        except ValueError as e:
+            raise SystemExit(f"error: {e}") from None
         for eps in a.eps:
             t0 = time.perf_counter()
             c = certify(scene, p.start, p.goal, cells_for(eps), max_cells=a.max_cells)

@@ -13,7 +13,7 @@ import argparse
 
 import numpy as np
 
-from lit_symplan.benchmark.streams import heldout_problems_for, scene_for
+from lit_symplan.benchmark.streams import heldout_problem_named
 from lit_symplan.geometry.spaces import space_named
 from lit_symplan.planners.arm_expert import ARM_RANGE, ArmExpert
 from lit_symplan.planners.common import PLAN_MARGIN
@@ -55,15 +55,10 @@ def main(argv=None):
     arm = space_named("panda")
     for spec in a.problems:
         try:
-            env, pair = (int(v) for v in spec.split("/"))
-        except ValueError:
-            raise SystemExit(f"error: problem {spec!r} is not env/pair such as 297/4") from None
-        probs = [p for p in heldout_problems_for(arm, [env], pair + 1, 0) if p.pair_index == pair]
-        if not probs:
-            raise SystemExit(f"error: no held-out problem {spec}")
-        p = probs[0]
-        r = tree_sizes(ArmExpert().context(scene_for(arm, env), PLAN_MARGIN), p.start, p.goal, a.iterations,
-                       a.seed)
+            p, scene = heldout_problem_named(arm, spec)
+        except ValueError as e:
+            raise SystemExit(f"error: {e}") from None
+        r = tree_sizes(ArmExpert().context(scene, PLAN_MARGIN), p.start, p.goal, a.iterations, a.seed)
         for tag, name in ((1, "start"), (2, "goal")):
             t = r["trees"][tag]
             print(f"{spec} {r['status']}: {name} tree {t['vertices']} vertices, max distance from its end "

@@ -87,6 +87,20 @@ def heldout_problems_for(space, envs, pairs: int, seed: int = DEFAULT_SEED, **sc
     return problems_of(space).pairs.heldout_problems(envs, pairs, seed, **scene_kw)
 
 
+def heldout_problem_named(space, spec: str, seed: int = DEFAULT_SEED):
+    """The held-out problem that ``spec`` names as "env/pair" (e.g. "281/1") -> (Problem, its scene);
+    a ValueError of one line for a spec that is not env/pair or names no held-out problem."""
+    try:
+        env, pair = (int(v) for v in str(spec).split("/"))
+    except ValueError:
+        raise ValueError(f"problem {spec!r} is not env/pair such as 281/1") from None
+    probs = [] if pair < 0 else [p for p in heldout_problems_for(space, [env], pair + 1, seed)
+                                 if p.pair_index == pair]
+    if not probs:
+        raise ValueError(f"no held-out problem {spec}")
+    return probs[0], scene_for(space, env, seed=seed)
+
+
 def training_pairs_for(space, env_index: int, pairs: int, seed: int = DEFAULT_SEED, scene=None, **scene_kw):
     """One environment's first ``pairs`` training pairs -> (start (P, dim), goal (P, dim))."""
     return problems_of(space).pairs.training_pairs(env_index, pairs, seed, scene, **scene_kw)

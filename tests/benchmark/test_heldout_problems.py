@@ -139,3 +139,20 @@ def test_parse_env_range():
     for bad in ("299-250", "a-b", "", "-3", "1-2-3"):
         with pytest.raises(ValueError, match="bad environment range"):
             parse_env_range(bad)
+
+
+def test_a_problem_named_env_pair_is_that_held_out_problem_and_a_bad_name_is_one_line():
+    from lit_symplan.benchmark.streams import heldout_problem_named, heldout_problems_for, scene_for
+    from lit_symplan.geometry.spaces import space_named
+    r3 = space_named("r3")
+    p, scene = heldout_problem_named(r3, "251/1")
+    want = heldout_problems_for(r3, [251], 2)[1]
+    assert (p.env_index, p.pair_index) == (251, 1) and np.array_equal(p.start, want.start)
+    ref = scene_for(r3, 251)
+    assert np.array_equal(p.goal, want.goal)
+    assert all(np.array_equal(np.asarray(getattr(scene, k)), np.asarray(getattr(ref, k)))
+               for k in ("sphere_centers", "sphere_radii", "box_centers", "box_rotations"))
+    for bad, message in (("251", "not env/pair"), ("a/1", "not env/pair"), ("251/1/2", "not env/pair"),
+                         ("251/-1", "no held-out problem")):
+        with pytest.raises(ValueError, match=message):
+            heldout_problem_named(r3, bad)
