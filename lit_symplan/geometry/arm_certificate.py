@@ -48,8 +48,8 @@ import numpy as np
 from numba import types
 from numba.typed import Dict
 
-from .arm_collision import arm_arrays, sphere_centres
-from .compiled import scene_arrays, sdf_point
+from .arm_collision import arm_arrays, centres_clearance, sphere_centres
+from .compiled import scene_arrays
 from .panda import N_JOINTS, panda
 from .scene import Scene
 
@@ -86,19 +86,7 @@ def _cell_margin(c, h, jf, parent, static, kind, qindex, axis, held, frame, cent
     negative exactly when the cell is blocked (module docstring). L (S,) is scratch."""
     sphere_centres(c, parent, static, kind, qindex, axis, held, frame, centre, T, W)
     _motion_bounds(h, jf, axis, frame, reach, T, W, L)
-    best = np.inf
-    for s in range(frame.shape[0]):
-        if moving[s]:
-            d = sdf_point(W[s, 0], W[s, 1], W[s, 2], sc, sr, bc, bh, br, ns, nbx) - radius[s] + L[s]
-            if d < best:
-                best = d
-    for p in range(pairs.shape[0]):
-        a, b = pairs[p, 0], pairs[p, 1]
-        dx, dy, dz = W[a, 0] - W[b, 0], W[a, 1] - W[b, 1], W[a, 2] - W[b, 2]
-        d = np.sqrt(dx * dx + dy * dy + dz * dz) - radius[a] - radius[b] + L[a] + L[b]
-        if d < best:
-            best = d
-    return best
+    return centres_clearance(W, radius, moving, pairs, sc, sr, bc, bh, br, ns, nbx, L)
 
 
 @nb.njit(parallel=True, **_JIT)

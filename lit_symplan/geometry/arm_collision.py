@@ -87,23 +87,35 @@ def moving_sphere_centres(q) -> np.ndarray:
 
 
 @nb.njit(**_JIT)
-def config_clearance(q, parent, static, kind, qindex, axis, held, frame, centre, radius, moving, pairs,
-                     reach, sc, sr, bc, bh, br, ns, nbx, T, W):
-    """clearance(q) of the module docstring for one configuration q (7,)."""
-    sphere_centres(q, parent, static, kind, qindex, axis, held, frame, centre, T, W)
+def centres_clearance(W, radius, moving, pairs, sc, sr, bc, bh, br, ns, nbx, slack):
+    """The smallest of sdf(c_s) - r_s over the moving spheres and |c_a - c_b| - r_a - r_b over the
+    self pairs, at sphere centres W (S, 3); each sphere's ``slack`` (S,) added to its terms, or none
+    (None: numba compiles that case without the additions)."""
     best = np.inf
-    for s in range(frame.shape[0]):
+    for s in range(W.shape[0]):
         if moving[s]:
             d = sdf_point(W[s, 0], W[s, 1], W[s, 2], sc, sr, bc, bh, br, ns, nbx) - radius[s]
+            if slack is not None:
+                d += slack[s]
             if d < best:
                 best = d
     for p in range(pairs.shape[0]):
         a, b = pairs[p, 0], pairs[p, 1]
         dx, dy, dz = W[a, 0] - W[b, 0], W[a, 1] - W[b, 1], W[a, 2] - W[b, 2]
         d = math.sqrt(dx * dx + dy * dy + dz * dz) - radius[a] - radius[b]
+        if slack is not None:
+            d += slack[a] + slack[b]
         if d < best:
             best = d
     return best
+
+
+@nb.njit(**_JIT)
+def config_clearance(q, parent, static, kind, qindex, axis, held, frame, centre, radius, moving, pairs,
+                     reach, sc, sr, bc, bh, br, ns, nbx, T, W):
+    """clearance(q) of the module docstring for one configuration q (7,)."""
+    sphere_centres(q, parent, static, kind, qindex, axis, held, frame, centre, T, W)
+    return centres_clearance(W, radius, moving, pairs, sc, sr, bc, bh, br, ns, nbx, None)
 
 
 @nb.njit(**_JIT)
