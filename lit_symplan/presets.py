@@ -80,9 +80,11 @@ CHECKPOINT_INDEX = CHECKPOINT_DIR / "index.yaml"    # each shipped checkpoint's 
 
 def checkpoint_index() -> dict:
     """The shipped checkpoints' index (``checkpoints/index.yaml``): ``{"floor": {...}, "checkpoints":
-    {name: {role, cell, what, free, best_of_20, source, learns}}}``, ``learns`` derived here: free
-    above the floor's. ValueError when the index and the ``.ckpt`` files disagree (a checkpoint
-    without a level, a level without its file, a planner below the floor)."""
+    {name: {role, cell, what, free, best_of_20, source, protocol, learns}}, "protocols": {...}}``,
+    ``learns`` derived here: free above the floor of the entry's protocol (the top-level ``floor``,
+    the point mass's, unless the entry names one of ``protocols``, e.g. the arm's). ValueError when
+    the index and the ``.ckpt`` files disagree (a checkpoint without a level, a level without its
+    file, a planner below its floor, an unknown protocol)."""
     import yaml
     index = yaml.safe_load(CHECKPOINT_INDEX.read_text())
     shipped = {p.stem for p in CHECKPOINT_DIR.glob("*.ckpt")}
@@ -90,8 +92,15 @@ def checkpoint_index() -> dict:
     if shipped != listed:
         raise ValueError(f"{CHECKPOINT_INDEX}: lists {sorted(listed - shipped)} without a .ckpt and misses "
                          f"{sorted(shipped - listed)}")
-    floor = float(index["floor"]["free"])
+    index.setdefault("protocols", {})
+    floors = {"pointmass": float(index["floor"]["free"]),
+              **{k: float(v["floor"]["free"]) for k, v in index["protocols"].items()}}
     for name, entry in index["checkpoints"].items():
+        entry.setdefault("protocol", "pointmass")
+        if entry["protocol"] not in floors:
+            raise ValueError(f"{CHECKPOINT_INDEX}: {name} names protocol {entry['protocol']!r}, not one of "
+                             f"{sorted(floors)}")
+        floor = floors[entry["protocol"]]
         entry["learns"] = float(entry["free"]) > floor
         if entry["role"] == "planner" and not entry["learns"]:
             raise ValueError(f"{CHECKPOINT_INDEX}: {name} is a planner below the floor "

@@ -20,7 +20,7 @@ def test_every_shipped_checkpoint_has_a_level_and_the_records_are_below_the_floo
     index = checkpoint_index()
     assert set(index["checkpoints"]) == {p.stem for p in CHECKPOINT_DIR.glob("*.ckpt")}
     below = {n for n, e in index["checkpoints"].items() if not e["learns"]}
-    assert below == {"reduced_cpu", "world_cpu", "world_recipe_cpu"}
+    assert below == {"reduced_cpu", "world_cpu", "world_recipe_cpu", "arm_base_yaw_local_cpu"}
     assert {"best_cpu", "reduced_recipe_cpu"} <= {n for n, e in index["checkpoints"].items()
                                                   if e["role"] == "planner" and e["learns"]}
 
@@ -43,11 +43,35 @@ def test_an_index_out_of_step_with_the_files_is_refused(tmp_path, monkeypatch):
         checkpoint_index()
 
 
+def test_an_entry_is_judged_against_its_own_protocols_floor(tmp_path, monkeypatch):
+    """The arm's entry is measured on the arm's problems: its floor (15.40) is the arm's, not the
+    point mass's (16.20); a free rate between the two is above one and below the other."""
+    shutil.copy(CHECKPOINT_DIR / "index.yaml", tmp_path / "index.yaml")
+    for name in checkpoint_index()["checkpoints"]:
+        (tmp_path / f"{name}.ckpt").write_bytes(b"")
+    monkeypatch.setattr(presets, "CHECKPOINT_DIR", tmp_path)
+    monkeypatch.setattr(presets, "CHECKPOINT_INDEX", tmp_path / "index.yaml")
+    doc = yaml.safe_load((tmp_path / "index.yaml").read_text())
+    assert doc["checkpoints"]["arm_base_yaw_local_cpu"]["protocol"] == "arm"
+    assert doc["protocols"]["arm"]["floor"]["free"] < 16.0 < doc["floor"]["free"]
+    doc["checkpoints"]["arm_base_yaw_local_cpu"]["free"] = 16.0
+    (tmp_path / "index.yaml").write_text(yaml.safe_dump(doc))
+    assert checkpoint_index()["checkpoints"]["arm_base_yaw_local_cpu"]["learns"]
+    del doc["checkpoints"]["arm_base_yaw_local_cpu"]["protocol"]     # the control: the point mass's floor
+    (tmp_path / "index.yaml").write_text(yaml.safe_dump(doc))
+    assert not checkpoint_index()["checkpoints"]["arm_base_yaw_local_cpu"]["learns"]
+    doc["checkpoints"]["arm_base_yaw_local_cpu"]["protocol"] = "arms"
+    (tmp_path / "index.yaml").write_text(yaml.safe_dump(doc))
+    with pytest.raises(ValueError, match="names protocol 'arms', not one of \\['arm', 'pointmass'\\]"):
+        checkpoint_index()
+
+
 def test_the_command_lists_them_and_docs_checkpoints_is_its_table(capsys):
     assert dispatch(["checkpoints"]) == 0
     out = capsys.readouterr().out
     assert out.strip() == table(checkpoint_index())
     assert "| `reduced_cpu` | record |" in out and "**below**" in out and "16.20" in out
+    assert "**below** (arm's)" in out and "15.40" in out                 # the arm's row, its own floor
     assert out.strip() in (ROOT / "docs" / "checkpoints.md").read_text()
     assert dispatch(["checkpoints", "--learns"]) == 0
     assert "reduced_cpu" not in capsys.readouterr().out.replace("reduced_recipe_cpu", "")

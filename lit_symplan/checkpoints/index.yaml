@@ -4,9 +4,14 @@
 #
 # protocol: the point mass's 500 held-out problems (environments 250-499 x 2 pairs, 40 obstacles),
 #           20 samples per query at temperature 1, the checkpoint's own step count; AMD EPYC CPU, fp32.
+#           An entry with `protocol: NAME` is measured on protocols.NAME instead, against its floor.
 # role:     planner (use it), baseline (the world frame beside its reduced pair), record (kept to
 #           reproduce old rows; below the floor). Above / below the floor is derived from `free`.
 floor: {planner: straight line, free: 16.20, source: "RESULTS.md section 1"}
+protocols:
+  arm:
+    what: "the Franka arm's 500 held-out problems (environments 250-299 x 10 pairs), 20 samples at temperature 1, 8 steps, unguided; AMD EPYC CPU, fp32"
+    floor: {planner: straight joint-space interpolation, free: 15.40, source: "RESULTS.md section 13"}
 checkpoints:
   best_cpu:
     cell: reduced_local
@@ -50,3 +55,11 @@ checkpoints:
     free: 9.07
     best_of_20: 43.40
     source: RESULTS.md section 3, docs/experiments/white_prior_cpu_repro.md
+  arm_base_yaw_local_cpu:
+    protocol: arm
+    cell: arm_base_yaw_local
+    role: record
+    what: "the Franka arm in joint space (base yaw frame + local geometry, 26 scenes, epoch 19 of 60), below its floor unguided; with guidance w 1: 42.49 free, 79.40 best-of-20"
+    free: 7.42
+    best_of_20: 32.00
+    source: RESULTS.md section 13, "The learned arm on the new problem set"
