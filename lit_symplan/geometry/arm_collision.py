@@ -16,7 +16,13 @@ chain between them, read from the URDF), so
 
 Segment i is split into n_i = max(1, ceil(D_i / spacing)) equal steps of t: no sphere centre
 (hence no point of its surface) moves more than ``spacing`` between samples, the same
-guarantee as the point mass's 0.01 polyline check. ``segment_free`` is the continuous
+guarantee as the point mass's 0.01 polyline check. The minimum over those sub-steps is found
+without measuring every term at every sub-step (``pruned_clearance``): a term (a sphere against an
+obstacle, a self pair) measured at value d stays at least d minus the moves of its spheres since,
+bounded per sub-step by reach[s] |b - a| / n_i, so it is measured again only once that bound falls
+below the running minimum; on the arm's guided samples that leaves ~15 sphere-obstacle and ~19
+self-pair terms of 1,554 and 547 per sub-step, and forward kinematics the rest of the cost. The
+value is the full minimum (tested against measuring every term). ``segment_free`` is the continuous
 version for the planner (conservative advancement sphere by sphere: sdf is 1-Lipschitz, so
 sphere s cannot touch an obstacle before its clearance / v_s has passed, v_s = sum_j
 reach[s, j] |b_j - a_j|, and a self pair not before its distance / (v_a + v_b)).
@@ -34,7 +40,7 @@ import numba as nb
 import numpy as np
 
 from ..constants import SPACING
-from .compiled import batched_scene_arrays, sdf_point
+from .compiled import batched_scene_arrays, box_distance, sdf_point, sphere_distance
 from .panda import N_JOINTS, fk_frames, panda
 from .panda_spheres import panda_spheres
 from .scene import Scene
@@ -49,6 +55,24 @@ def arm_arrays() -> tuple:
     s = panda_spheres()
     return panda().kernel_args + (s.frame, s.centre, s.radius, s.moving.astype(np.bool_),
                                   np.ascontiguousarray(s.self_pairs), np.ascontiguousarray(s.reach))
+
+
+@functools.cache
+def arm_groups() -> tuple:
+    """(group (S,), gframe (G,), gcentre (G, 3), gradius (G,)): the cover's spheres in groups of one
+    frame and one ``moving`` flag (rigid sets), each with a local centre (the mean of its spheres'
+    centres) and a radius containing its spheres (max |c_s - centre| + r_s), so a group's sphere s
+    is at sdf(c_s) - r_s >= sdf(centre) - radius (sdf is 1-Lipschitz): what the cost kernels
+    (``arm_jacobian``) cull obstacles with."""
+    s = panda_spheres()
+    keys = sorted(set(zip(s.frame.tolist(), s.moving.tolist())))
+    index = {k: g for g, k in enumerate(keys)}
+    group = np.array([index[k] for k in zip(s.frame.tolist(), s.moving.tolist())], np.int64)
+    gframe = np.array([k[0] for k in keys], np.int64)
+    gcentre = np.stack([s.centre[group == g].mean(axis=0) for g in range(len(keys))])
+    gradius = np.array([(np.linalg.norm(s.centre[group == g] - gcentre[g], axis=1)
+                         + s.radius[group == g]).max() for g in range(len(keys))])
+    return group, gframe, np.ascontiguousarray(gcentre), gradius
 
 
 @nb.njit(**_JIT)
@@ -132,25 +156,106 @@ def segment_speed(a, b, reach):
 
 
 @nb.njit(**_JIT)
+def obstacle_distance(x, y, z, sc, sr, bc, bh, br, ns, o):
+    """The exact distance of the point to obstacle o of a scene (o < ns: sphere o, else box o - ns)."""
+    if o < ns:
+        return sphere_distance(x, y, z, sc, sr, o)
+    return box_distance(x, y, z, bc, bh, br, o - ns)
+
+
+
+@nb.njit(**_JIT)
+def group_centres(T, gframe, gcentre, C):
+    """C (G, 3) <- the world centres of the sphere groups (``arm_groups``) from the frames T."""
+    for g in range(gframe.shape[0]):
+        f = gframe[g]
+        for i in range(3):
+            C[g, i] = (T[f, i, 0] * gcentre[g, 0] + T[f, i, 1] * gcentre[g, 1] + T[f, i, 2] * gcentre[g, 2]
+                       + T[f, i, 3])
+
+#: a bound must clear the running minimum by this much before its term is skipped: far above the
+#: bounds' rounding (sums of ~1e3 moves of ~1e-2 m), so a skipped term is above it in floating point too
+_SKIP_SLACK = 1e-9
+
+
+@nb.njit(**_JIT)
+def pruned_clearance(q, best, moved, base, low, pbase, parent, static, kind, qindex, axis, held, frame,
+                     centre, radius, moving, pairs, sc, sr, bc, bh, br, ns, nbx, T, W):
+    """min(best, clearance(q)) measuring only the terms that can be below ``best``.
+
+    moved (S,): the most each sphere centre can have moved since the path began (the sum of the
+    sub-steps' motion bounds, module docstring). Each term keeps the value it had when last
+    measured plus the ``moved`` of its spheres then: base (S, O) for sphere s and obstacle o, pbase
+    (P,) for the self pairs; the term now is at least base - moved (pairs: minus both spheres'),
+    since sdf is 1-Lipschitz and a pair's distance shrinks at most by both moves. low (S,) is
+    min_o base[s, o] (sphere s is skipped whole while low[s] - moved[s] clears ``best``). A term
+    is measured again only when its bound falls below ``best``, so every term left out is above
+    the running minimum: the result is the full check's minimum."""
+    fk = False
+    n_obs = ns + nbx
+    for s in range(frame.shape[0]):
+        if moving[s] and low[s] - moved[s] - _SKIP_SLACK < best:
+            lo = np.inf
+            for o in range(n_obs):
+                if base[s, o] - moved[s] - _SKIP_SLACK < best:
+                    if not fk:
+                        sphere_centres(q, parent, static, kind, qindex, axis, held, frame, centre, T, W)
+                        fk = True
+                    d = obstacle_distance(W[s, 0], W[s, 1], W[s, 2], sc, sr, bc, bh, br, ns, o) - radius[s]
+                    base[s, o] = d + moved[s]
+                    if d < best:
+                        best = d
+                lo = min(lo, base[s, o])
+            low[s] = lo
+    for p in range(pairs.shape[0]):
+        a, b = pairs[p, 0], pairs[p, 1]
+        if pbase[p] - moved[a] - moved[b] - _SKIP_SLACK < best:
+            if not fk:
+                sphere_centres(q, parent, static, kind, qindex, axis, held, frame, centre, T, W)
+                fk = True
+            dx, dy, dz = W[a, 0] - W[b, 0], W[a, 1] - W[b, 1], W[a, 2] - W[b, 2]
+            d = math.sqrt(dx * dx + dy * dy + dz * dz) - radius[a] - radius[b]
+            pbase[p] = d + moved[a] + moved[b]
+            if d < best:
+                best = d
+    return best
+
+
+@nb.njit(**_JIT)
 def path_clearance(path, spacing, parent, static, kind, qindex, axis, held, frame, centre, radius, moving,
                    pairs, reach, sc, sr, bc, bh, br, ns, nbx, stop_below):
-    """Min clearance over the densified joint path (N, 7); stops early below stop_below."""
+    """Min clearance over the densified joint path (N, 7) (the module docstring's sub-steps, each
+    configuration by ``pruned_clearance``: the same minimum as measuring every term at every
+    sub-step); stops early below stop_below (then the value is only an upper bound of the minimum)."""
+    S = frame.shape[0]
     T = np.empty((parent.shape[0], 4, 4))
-    W = np.empty((frame.shape[0], 3))
+    W = np.empty((S, 3))
+    base = np.full((S, max(ns + nbx, 1)), -np.inf)        # -inf: not measured yet
+    low = np.full(S, -np.inf)
+    pbase = np.full(pairs.shape[0], -np.inf)
+    moved = np.zeros(S)
+    v = np.empty(S)
     q = np.empty(path.shape[1])
-    best = config_clearance(path[0], parent, static, kind, qindex, axis, held, frame, centre, radius, moving,
-                            pairs, reach, sc, sr, bc, bh, br, ns, nbx, T, W)
+    best = pruned_clearance(path[0], np.inf, moved, base, low, pbase, parent, static, kind, qindex, axis,
+                            held, frame, centre, radius, moving, pairs, sc, sr, bc, bh, br, ns, nbx, T, W)
     for i in range(path.shape[0] - 1):
         a, b = path[i], path[i + 1]
-        n = max(1, int(math.ceil(segment_speed(a, b, reach) / spacing)))
+        D = 0.0
+        for s in range(S):                    # segment_speed's sums, kept per sphere: the same n
+            v[s] = 0.0
+            for j in range(reach.shape[1]):
+                v[s] += reach[s, j] * abs(b[j] - a[j])
+            D = max(D, v[s])
+        n = max(1, int(math.ceil(D / spacing)))
         for k in range(1, n + 1):
             t = k / n
             for j in range(q.shape[0]):
                 q[j] = a[j] + t * (b[j] - a[j])
-            d = config_clearance(q, parent, static, kind, qindex, axis, held, frame, centre, radius, moving,
-                                 pairs, reach, sc, sr, bc, bh, br, ns, nbx, T, W)
-            if d < best:
-                best = d
+            for s in range(S):
+                moved[s] += v[s] / n
+            best = pruned_clearance(q, best, moved, base, low, pbase, parent, static, kind, qindex, axis,
+                                    held, frame, centre, radius, moving, pairs, sc, sr, bc, bh, br, ns, nbx,
+                                    T, W)
         if best < stop_below:
             return best
     return best

@@ -17,8 +17,8 @@ import math
 import numba as nb
 import numpy as np
 
-from .arm_collision import arm_arrays, sphere_centres
-from .compiled import sdf_grad_point
+from .arm_collision import arm_arrays, arm_groups, group_centres, sphere_centres
+from .compiled import box_distance, box_gradient, sphere_distance, sphere_gradient
 from .panda import N_JOINTS
 from .point_costs import chomp_cost, point_cost
 
@@ -26,26 +26,32 @@ _JIT = dict(cache=True, fastmath=False)
 
 
 @nb.njit(**_JIT)
+def sphere_jacobian_row(s, parent, qindex, axis, frame, T, W, J):
+    """J[s] (7, 3) <- d c_s / d q_j for sphere s, from the frames T and its centre W[s]."""
+    for j in range(N_JOINTS):
+        J[s, j, 0] = 0.0
+        J[s, j, 1] = 0.0
+        J[s, j, 2] = 0.0
+    f = frame[s]
+    while f >= 0:
+        j = qindex[f]
+        if j >= 0:
+            wx = T[f, 0, 0] * axis[f, 0] + T[f, 0, 1] * axis[f, 1] + T[f, 0, 2] * axis[f, 2]
+            wy = T[f, 1, 0] * axis[f, 0] + T[f, 1, 1] * axis[f, 1] + T[f, 1, 2] * axis[f, 2]
+            wz = T[f, 2, 0] * axis[f, 0] + T[f, 2, 1] * axis[f, 1] + T[f, 2, 2] * axis[f, 2]
+            rx, ry, rz = W[s, 0] - T[f, 0, 3], W[s, 1] - T[f, 1, 3], W[s, 2] - T[f, 2, 3]
+            J[s, j, 0] = wy * rz - wz * ry
+            J[s, j, 1] = wz * rx - wx * rz
+            J[s, j, 2] = wx * ry - wy * rx
+        f = parent[f]
+
+
+@nb.njit(**_JIT)
 def sphere_jacobian(q, parent, static, kind, qindex, axis, held, frame, centre, T, W, J):
     """W (S, 3) <- the sphere centres at q (7,), J (S, 7, 3) <- d c_s / d q_j; T (F, 4, 4) scratch."""
     sphere_centres(q, parent, static, kind, qindex, axis, held, frame, centre, T, W)
     for s in range(frame.shape[0]):
-        for j in range(N_JOINTS):
-            J[s, j, 0] = 0.0
-            J[s, j, 1] = 0.0
-            J[s, j, 2] = 0.0
-        f = frame[s]
-        while f >= 0:
-            j = qindex[f]
-            if j >= 0:
-                wx = T[f, 0, 0] * axis[f, 0] + T[f, 0, 1] * axis[f, 1] + T[f, 0, 2] * axis[f, 2]
-                wy = T[f, 1, 0] * axis[f, 0] + T[f, 1, 1] * axis[f, 1] + T[f, 1, 2] * axis[f, 2]
-                wz = T[f, 2, 0] * axis[f, 0] + T[f, 2, 1] * axis[f, 1] + T[f, 2, 2] * axis[f, 2]
-                rx, ry, rz = W[s, 0] - T[f, 0, 3], W[s, 1] - T[f, 1, 3], W[s, 2] - T[f, 2, 3]
-                J[s, j, 0] = wy * rz - wz * ry
-                J[s, j, 1] = wz * rx - wx * rz
-                J[s, j, 2] = wx * ry - wy * rx
-            f = parent[f]
+        sphere_jacobian_row(s, parent, qindex, axis, frame, T, W, J)
 
 
 @nb.njit(**_JIT)
@@ -64,6 +70,109 @@ def _pull_back(Q, G, keep, parent, static, kind, qindex, axis, held, frame, cent
     return out
 
 
+#: a culling bound must clear its threshold by this much (far above the bounds' rounding)
+_CULL_SLACK = 1e-9
+
+
+@nb.njit(**_JIT)
+def _jacobian_of(s, done, parent, qindex, axis, frame, T, W, J):
+    """J[s] on first use at this configuration (done (S,) marks the rows computed)."""
+    if not done[s]:
+        sphere_jacobian_row(s, parent, qindex, axis, frame, T, W, J)
+        done[s] = True
+
+
+@nb.njit(**_JIT)
+def collision_cost_rows(Q, kind_cost, param, self_eps, parent, static, kind, qindex, axis, held, frame,
+                        centre, radius, moving, pairs, group, gframe, gcentre, gradius, sc, sr, bc, bh, br,
+                        ns, nbx):
+    """Q (B, M, 7), batched scene arrays (rows B) -> cost (B, M), joint gradient (B, M, 7): the
+    point cost ``kind_cost`` (``point_costs``) of every moving sphere against the scene, one
+    forward kinematics per configuration; with self_eps > 0 also CHOMP's self-pair cost at that eps.
+
+    Both point costs are zero at a clearance of ``param`` or more, so an obstacle is measured
+    against a group's spheres (``arm_collision.arm_groups``) only when its distance to the group's
+    centre, less the group's radius, is below ``param``: a skipped obstacle is beyond the threshold
+    for every sphere of the group (sdf is 1-Lipschitz), so it is never a sphere's nearest where
+    the cost is not zero, and cost and gradient are those of measuring every obstacle (summed in
+    the same order: bit-equal). Without self pairs a sphere's Jacobian is computed only when its
+    cost is not zero (the guidance hinge: most spheres are clear); with them every row is (most
+    of CHOMP's pairs are within its eps)."""
+    B, M = Q.shape[0], Q.shape[1]
+    S, G = frame.shape[0], gframe.shape[0]
+    cost = np.zeros((B, M))
+    grad = np.zeros((B, M, N_JOINTS))
+    T = np.empty((parent.shape[0], 4, 4))
+    W = np.empty((S, 3))
+    C = np.empty((G, 3))
+    J = np.empty((S, N_JOINTS, 3))
+    done = np.zeros(S, np.bool_)
+    alive = np.zeros((G, sc.shape[1] + bc.shape[1]), np.bool_)
+    g = np.empty(3)
+    gm = np.zeros(G, np.bool_)                  # the groups of moving spheres (the scene's terms)
+    for s in range(S):
+        gm[group[s]] = gm[group[s]] or moving[s]
+    for b in range(B):
+        # the row's views once: a view made per call costs more than a distance
+        scb, srb, bcb, bhb, brb, nsb, nbb = sc[b], sr[b], bc[b], bh[b], br[b], ns[b], nbx[b]
+        for m in range(M):
+            sphere_centres(Q[b, m], parent, static, kind, qindex, axis, held, frame, centre, T, W)
+            group_centres(T, gframe, gcentre, C)
+            done[:] = False
+            if self_eps > 0.0:             # the self pairs (CHOMP): most are within eps, every row is used
+                for s in range(S):
+                    sphere_jacobian_row(s, parent, qindex, axis, frame, T, W, J)
+                done[:] = True
+            for k in range(G):
+                if gm[k]:
+                    x, y, z, cut = C[k, 0], C[k, 1], C[k, 2], gradius[k] + param + _CULL_SLACK
+                    for i in range(nsb):
+                        alive[k, i] = sphere_distance(x, y, z, scb, srb, i) < cut
+                    for i in range(nbb):
+                        alive[k, nsb + i] = box_distance(x, y, z, bcb, bhb, brb, i) < cut
+            for s in range(S):
+                if moving[s]:
+                    d = _sdf_grad_alive(W[s, 0], W[s, 1], W[s, 2], scb, srb, bcb, bhb, brb, nsb, nbb, alive,
+                                        group[s], g)
+                    c, dc = point_cost(d, radius[s], kind_cost, param)
+                    if dc != 0.0:
+                        cost[b, m] += c
+                        _jacobian_of(s, done, parent, qindex, axis, frame, T, W, J)
+                        for j in range(N_JOINTS):
+                            grad[b, m, j] += dc * (g[0] * J[s, j, 0] + g[1] * J[s, j, 1] + g[2] * J[s, j, 2])
+            if self_eps > 0.0:
+                cost[b, m] += _self_pairs_at(W, J, self_eps, pairs, radius, grad[b, m])
+    return cost, grad
+
+
+@nb.njit(**_JIT)
+def _sdf_grad_alive(x, y, z, sc, sr, bc, bh, br, ns, nbx, alive, k, out):
+    """``compiled.sdf_grad_point`` over the obstacles alive[k] marks (the same order, the first
+    minimiser on ties): the scene's sdf and gradient wherever the minimiser is alive; inf when
+    none is."""
+    best = np.inf
+    arg = -1
+    for i in range(ns):
+        if alive[k, i]:
+            d = sphere_distance(x, y, z, sc, sr, i)
+            if d < best:
+                best, arg = d, i
+    for i in range(nbx):
+        if alive[k, ns + i]:
+            d = box_distance(x, y, z, bc, bh, br, i)
+            if d < best:
+                best, arg = d, ns + i
+    if arg < 0:
+        out[0] = 1.0
+        out[1] = 0.0
+        out[2] = 0.0
+    elif arg < ns:
+        sphere_gradient(x, y, z, sc, arg, out)
+    else:
+        box_gradient(x, y, z, bc, bh, br, arg - ns, out)
+    return best
+
+
 @nb.njit(**_JIT)
 def _self_pairs_at(W, J, eps, pairs, radius, grad):
     """CHOMP's cost of the self pairs given the centres W and Jacobians J; its gradient added to grad (7,)."""
@@ -79,36 +188,6 @@ def _self_pairs_at(W, J, eps, pairs, radius, grad):
                 grad[j] += dc * (dx * (J[a, j, 0] - J[b, j, 0]) + dy * (J[a, j, 1] - J[b, j, 1])
                                  + dz * (J[a, j, 2] - J[b, j, 2])) / n
     return total
-
-
-@nb.njit(**_JIT)
-def collision_cost_rows(Q, kind_cost, param, self_eps, parent, static, kind, qindex, axis, held, frame,
-                        centre, radius, moving, pairs, sc, sr, bc, bh, br, ns, nbx):
-    """Q (B, M, 7), batched scene arrays (rows B) -> cost (B, M), joint gradient (B, M, 7): the
-    point cost ``kind_cost`` (``point_costs``) of every moving sphere against the scene, one
-    forward kinematics per configuration; with self_eps > 0 also CHOMP's self-pair cost at that eps."""
-    B, M = Q.shape[0], Q.shape[1]
-    cost = np.zeros((B, M))
-    grad = np.zeros((B, M, N_JOINTS))
-    T = np.empty((parent.shape[0], 4, 4))
-    W = np.empty((frame.shape[0], 3))
-    J = np.empty((frame.shape[0], N_JOINTS, 3))
-    g = np.empty(3)
-    for b in range(B):
-        for m in range(M):
-            sphere_jacobian(Q[b, m], parent, static, kind, qindex, axis, held, frame, centre, T, W, J)
-            for s in range(frame.shape[0]):
-                if moving[s]:
-                    d = sdf_grad_point(W[s, 0], W[s, 1], W[s, 2], sc[b], sr[b], bc[b], bh[b], br[b], ns[b],
-                                       nbx[b], g)
-                    c, dc = point_cost(d, radius[s], kind_cost, param)
-                    if dc != 0.0:
-                        cost[b, m] += c
-                        for j in range(N_JOINTS):
-                            grad[b, m, j] += dc * (g[0] * J[s, j, 0] + g[1] * J[s, j, 1] + g[2] * J[s, j, 2])
-            if self_eps > 0.0:
-                cost[b, m] += _self_pairs_at(W, J, self_eps, pairs, radius, grad[b, m])
-    return cost, grad
 
 
 def _flat(q) -> np.ndarray:
@@ -132,4 +211,4 @@ def arm_collision_cost(q, arrays, kind: int, param: float, self_eps: float = 0.0
     parent, static, kind_, qindex, axis, held, frame, centre, radius, moving, pairs = arm_arrays()[:11]
     Q = np.ascontiguousarray(np.asarray(q, np.float64))
     return collision_cost_rows(Q, int(kind), float(param), float(self_eps), parent, static, kind_, qindex,
-                               axis, held, frame, centre, radius, moving, pairs, *arrays)
+                               axis, held, frame, centre, radius, moving, pairs, *arm_groups(), *arrays)

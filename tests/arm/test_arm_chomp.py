@@ -60,3 +60,18 @@ def test_chomp_frees_a_colliding_straight_line():
     ARM.check("path", r.path)
     with pytest.raises(ValueError, match="eta"):
         ArmCHOMP(eta=0)
+
+
+
+@pytest.mark.parametrize("kind,param", [(HINGE, 0.04), (CHOMP_COST, 0.15)])
+def test_the_culled_cost_kernel_is_every_terms_sum(kind, param):
+    """The cost kernel measures an obstacle against a sphere group only when the group's centre
+    bound is within the threshold: on configurations near and far from the clutter of four scenes
+    (a row each) it is the generic composition's cost and gradient."""
+    rng = np.random.default_rng(2)
+    q = rng.uniform(panda().lower, panda().upper, size=(4, 40, 7))
+    arrays = batched_scene_arrays(Scene.stack([scene_for(ARM, e) for e in (250, 251, 252, 253)]))
+    c, g = ARM.collision_cost(q, arrays, kind, param)
+    c0, g0 = StateSpace.collision_cost(ARM, q, arrays, kind, param)
+    assert (c > 0).any() and ((c == 0).any() or kind == CHOMP_COST)     # both sides of the hinge
+    assert np.allclose(c, c0, atol=1e-12) and np.allclose(g, g0, atol=1e-12)

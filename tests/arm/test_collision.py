@@ -210,3 +210,48 @@ def test_a_path_outside_the_joint_limits_is_not_free():
     assert arm_clearance(q, empty_scene()) >= 0
     q[1, 0] = m.upper[0] + 0.2
     assert np.isclose(arm_clearance(q, empty_scene()), -0.2)
+
+
+def every_substep_clearance(path, scene, spacing=0.01):
+    """The dense check by its definition (module docstring of ``arm_collision``): every sub-step
+    configuration of every segment measured whole by ``configuration_clearance``, the minimum."""
+    reach = panda_spheres().reach
+    qs = [path[:1]]
+    for a, b in zip(path[:-1], path[1:]):
+        n = max(1, int(np.ceil((reach @ np.abs(b - a)).max() / spacing)))
+        qs.append(a + (np.arange(1, n + 1) / n)[:, None] * (b - a))
+    return float(configuration_clearance(np.concatenate(qs), scene).min())
+
+
+def test_the_pruned_dense_check_is_the_minimum_over_every_substep():
+    # pruned_clearance skips the terms its bounds keep above the running minimum: the value must be
+    # the full minimum, on free paths, colliding ones, and ones that collide only between waypoints
+    m = panda()
+    rng = np.random.default_rng(5)
+    between = 0
+    for e in range(250, 254):
+        scene = make_tabletop_scene(e)
+        q = rng.uniform(m.lower, m.upper, size=(400, 7))
+        free = q[configuration_clearance(q, scene) >= 0]
+        paths = [free[i:i + 2] for i in range(0, 16, 2)]                  # free ends, any segment
+        paths += [q[i:i + 2 + i % 3] for i in range(0, 12, 3)]             # colliding waypoints too
+        for path in paths:
+            ours = float(arm_clearance(path, scene))
+            assert abs(ours - every_substep_clearance(path, scene)) < 1e-12
+            between += bool(ours < 0 and configuration_clearance(path, scene).min() >= 0)
+    assert between >= 3                              # some collide only between waypoints
+
+
+def test_the_stopping_dense_check_keeps_the_sign():
+    # the OMPL checkers stop at the first segment below 0: the sign is the full check's
+    from lit_symplan.geometry.arm_collision import path_clearance
+    m = panda()
+    rng = np.random.default_rng(6)
+    scene = make_tabletop_scene(252)
+    arrs = scene_arrays(scene)
+    tail = arrs + (arrs[1].shape[0], arrs[3].shape[0])
+    for _ in range(20):
+        a = rng.uniform(m.lower, m.upper)
+        path = np.clip(a + np.cumsum(rng.normal(scale=0.2, size=(6, 7)), axis=0), m.lower, m.upper)
+        stopped = path_clearance(path, 0.01, *arm_arrays(), *tail, 0.0)
+        assert (stopped < 0) == (every_substep_clearance(path, scene) < 0)
