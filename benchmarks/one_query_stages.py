@@ -16,16 +16,17 @@ wrapping the functions that do it on the planners' own objects, so the planners 
 normal code. A query's "total" is ``plan``'s own clock (``PlanResult.seconds``'s span); the
 stages sum to it up to the timers' overhead (a few microseconds a query, in "bookkeeping").
 
-Hybrid stages: query checks (validation and the endpoints' dense check), sampling set-up (the
-scene's validation and conversion to torch, the sampler's endpoint check, the prior draw, the
-rows' gather, projx), scene encoding (the obstacle encoder; on the fused path the whole context:
+Hybrid stages: query checks (validation and the scene's forms; the endpoints' dense check is
+billed to "dense check"), sampling set-up (``Planner.sample``'s own code: the scene's validation
+and conversion, the query's checks, the prior draw; on the one-query route the prior and Euler
+kernels too), scene encoding (the obstacle encoder; on the fused path the whole context:
 the code and FiLM's query-and-scene part, and on the Reduced frame the query frame and the scene
 in it), local geometry (sdf and gradient at the waypoints), FiLM (the blocks' modulation from t,
 the query and the code), trunk (the TCN's blocks and head), fused network (``models.fused_tcn``'s
 steps: local geometry, FiLM, blocks and head in one kernel, on the Reduced frame the waypoints'
 and velocities' frame maps too, where it applies; ``fused_sample``'s prior and Euler updates stay
 in sampling set-up), frame (to and from the query frame, the rest of the field), dense check
-(``StateSpace.clearance`` of samples and returned paths), repair (CHOMP), polish (CHOMP),
+(``hybrid.SceneForms.clearance`` of the ends, the samples and returned paths), repair (CHOMP), polish (CHOMP),
 fallback (the whole expert) and bookkeeping (what is left: numpy/torch conversions, selection,
 path quality, the result record). Expert stages: endpoint check, OMPL set-up, RRT-Connect,
 shortcut, resample, CHOMP refinement (with its own dense checks), bookkeeping (the final dense check
@@ -109,18 +110,21 @@ def instrument_hybrid(h: Hybrid, clock: StageClock) -> None:
     planner, net = h.sampler, h.sampler.field.network
     clock.patch(h, "plan", "bookkeeping")
     clock.patch(h, "query", "query checks")
-    clock.patch(h, "check", "dense check")
     clock.patch(planner, "sample", "sampling set-up")
     clock.patch(planner.field, "forward", "frame")
     clock.patch(net.encoder, "forward", "scene encoding")
     import lit_symplan.models.field as field
     import lit_symplan.models.fused_tcn as fused
+    import lit_symplan.planner as planner_module
+    import lit_symplan.planners.hybrid as hybrid_module
     for mod, fn, name in ((tcn, "local_geometry_features", "local geometry"),
                           (tcn, "block_modulation", "FiLM"), (tcn, "trunk", "trunk"),
                           (tcn, "fused_context", "scene encoding"),
-                          (tcn, "fused_frame_context", "scene encoding"),
+                          (fused, "frame_context", "scene encoding"),          # the one-query route's
+                          (planner_module, "frame_context", "scene encoding"),
                           (tcn, "fused_forward", "fused network"), (field, "fused_field", "fused network"),
-                          (fused, "_velocity", "fused network")):
+                          (fused, "_field_at", "fused network"),
+                          (hybrid_module.SceneForms, "clearance", "dense check")):
         if not getattr(getattr(mod, fn), "_timed", False):      # two hybrids share the module's functions
             setattr(mod, fn, clock.wrap(getattr(mod, fn), name))
             getattr(mod, fn)._timed = True

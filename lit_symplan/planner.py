@@ -25,6 +25,7 @@ size compiles (seconds to tens of seconds), later calls are faster (BENCHMARKS.m
 """
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Optional, Union
 
@@ -32,11 +33,19 @@ import numpy as np
 import torch
 from torch import nn
 
-from .constants import MAX_SAMPLES, MAX_STEPS, N_WAYPOINTS
+from .constants import FRAME_MIN_LENGTH, MAX_SAMPLES, MAX_STEPS, N_WAYPOINTS, WORKSPACE_HIGH, WORKSPACE_LOW
 from .geometry.scene import SCENE_KEYS, Scene
-from .geometry.validate import check_bounded, check_count
+from .geometry.validate import WORKSPACE_TOL, check_bounded, check_count
 from .lightning.checkpoint_file import read_checkpoint
-from .models.fused_tcn import fused_sample, fused_sample_reason
+from .models.fused_tcn import (
+    frame_context,
+    fused_sample,
+    fused_sample_reason,
+    fused_weights,
+    sample_arrays,
+    sample_reason,
+    scene_rows32,
+)
 from .models.registrations import registrations
 from .objectives.guidance import check_guidance
 from .objectives.prior import check_temperature
@@ -64,6 +73,28 @@ def gather_scene(scene: Scene, index: torch.Tensor) -> Scene:
     return Scene(**kw)
 
 
+_LO, _HI = WORKSPACE_LOW - WORKSPACE_TOL, WORKSPACE_HIGH + WORKSPACE_TOL     # check_in_workspace's
+
+
+class _SceneForms:
+    """A validated scene as ``Planner`` reads it: ``torch`` (the planner's dtype and device),
+    ``batched`` (a batch of one), and the fused kernels' scene rows, made at their first use."""
+
+    def __init__(self, torch_scene: Scene):
+        self.torch = torch_scene
+        self.batched = Scene(**{k: getattr(torch_scene, k)[None] for k in SCENE_KEYS})  # no padding
+        self._rows: dict[int, tuple] = {}
+
+    def rows(self, k: int) -> tuple:
+        """``fused_tcn.scene_rows32`` of the scene repeated k times (one row per sample)."""
+        if k not in self._rows:
+            if len(self._rows) > 8:
+                self._rows.clear()
+            one = scene_rows32(self.batched, self.torch.sphere_centers)
+            self._rows[k] = tuple(np.ascontiguousarray(np.repeat(a, k, 0)) for a in one)
+        return self._rows[k]
+
+
 class Planner(nn.Module):
     """A ``VelocityField`` and an objective, in eval mode, with world-frame I/O.
 
@@ -74,6 +105,10 @@ class Planner(nn.Module):
     the checkpoint's ``hybrid_samples`` / ``hybrid_steps`` / ``hybrid_temperature`` / ``hybrid_polish``
     as "samples", "steps", "temperature", "polish"; empty for a checkpoint that records none).
     """
+
+    #: ``sample`` of one query takes its numpy route (``_sample_one``) where that applies; False:
+    #: always the general route, the reference (the same numbers)
+    one_query_route = True
 
     def __init__(self, field: nn.Module, objective, name: str = "planner", precision: str = "auto",
                  compile=None, planning_defaults: dict | None = None):
@@ -177,11 +212,14 @@ class Planner(nn.Module):
     def _scene(self, scene: Scene) -> Scene:
         """The scene validated and on the planner's dtype and device (the last numpy scene's
         result again when this one is bit-identical: ``scene_memo.LastScene``)."""
+        return self._scene_forms(scene).torch
+
+    def _scene_forms(self, scene: Scene) -> "_SceneForms":
         if not isinstance(scene, Scene):
             raise ValueError(f"scene must be a lit_symplan Scene, got {type(scene).__name__}")
         dtype, device = self._placement()
-        return self._last_scene.get(scene, (dtype, str(device)),
-                                    lambda: scene.validate().to_torch(dtype=dtype, device=device))
+        return self._last_scene.get(scene, (dtype, str(device)), lambda: _SceneForms(
+            scene.validate().to_torch(dtype=dtype, device=device)))
 
     def _query(self, start, goal, batched: bool):
         dtype, device = self._placement()
@@ -219,13 +257,63 @@ class Planner(nn.Module):
         """
         if scene.is_batched:
             raise ValueError("sample takes one unbatched scene; use sample_batch for many queries")
-        sc = self._scene(scene)
-        batched = Scene(**{k: getattr(sc, k)[None] for k in SCENE_KEYS})      # a batch of one, no padding
+        if self.one_query_route:
+            x = self._sample_one(scene, start, goal, num_samples, steps, generator, check_endpoints,
+                                 precision, guidance, temperature)
+            if x is not None:
+                return x
+        batched = self._scene_forms(scene).batched
         one = [np.asarray(p)[None] if not isinstance(p, torch.Tensor) else p[None] for p in (start, goal)]
         out = self._sample_batch(batched, *one, num_samples=num_samples, steps=steps, generator=generator,
                                  check_endpoints=check_endpoints, precision=precision, guidance=guidance,
                                  temperature=temperature)
         return out[0]
+
+    def _sample_one(self, scene: Scene, start, goal, num_samples, steps, generator, check_endpoints: bool,
+                    precision, guidance, temperature) -> torch.Tensor | None:
+        """``sample`` of one query (numpy start and goal, a numpy scene) by the fused kernels
+        (``fused_tcn.frame_context``, ``sample_arrays``) with numpy glue: the scene's kernel rows
+        once per scene, the query checked and converted once. The same numbers as the general
+        route (``_sample_batch``). None where the route does not apply, and for any input that the
+        general route might refuse (it then runs and raises what it raises): the filter below is
+        at least as strict as ``_query``'s and ``query_frame``'s checks."""
+        if guidance is not None or scene.is_torch or isinstance(start, torch.Tensor) \
+                or isinstance(goal, torch.Tensor) or type(num_samples) is not int \
+                or not 1 <= num_samples <= MAX_SAMPLES \
+                or not (steps is None or (type(steps) is int and 1 <= steps <= MAX_STEPS)):
+            return None
+        dtype, device = self._placement()
+        resolved = resolve_precision(self.precision if precision is None else precision, device, dtype)
+        if sample_reason(self, num_samples, dtype, device, False, resolved):
+            return None
+        start, goal = np.asarray(start), np.asarray(goal)
+        if start.shape != (self.space.dim,) or goal.shape != start.shape or start.dtype.kind not in "fiu" \
+                or goal.dtype.kind not in "fiu":
+            return None
+        ends = start.tolist() + goal.tolist()
+        if not all(_LO <= v <= _HI for v in ends):                   # the workspace; NaN fails too
+            return None
+        # check_query's |g - s| is of the float32 ends: a margin of 1e-6 covers their rounding
+        if math.dist(ends[:3], ends[3:]) < FRAME_MIN_LENGTH + 1e-6:
+            return None
+        forms = self._scene_forms(scene)
+        s = np.array([ends[:3]] * num_samples, np.float32)           # one row per sample, float32 as _query's
+        g = np.array([ends[3:]] * num_samples, np.float32)
+        if check_endpoints:
+            self._check_ends_free(forms.batched, torch.from_numpy(s[:1]), torch.from_numpy(g[:1]))
+        context = frame_context(fused_weights(self.field.network), forms.rows(num_samples), s, g)
+        x = sample_arrays(self, context, s, g, steps, generator, temperature)
+        x = x.astype(np.float64 if start.dtype == np.float64 else np.float32)      # as _out_dtype
+        x[:, 0], x[:, -1] = start, goal
+        return self.space.projx(torch.from_numpy(x))
+
+    def _check_ends_free(self, sc: Scene, s: torch.Tensor, g: torch.Tensor) -> None:
+        """The geometry layer's check of starts and goals (Q, dim) in a scene batched over Q."""
+        try:
+            self.space.check_endpoints_free(sc, s, g)
+        except ValueError as e:
+            raise ValueError(f"{e}; index = query, no sample can be free "
+                             "(check_endpoints=False samples anyway)") from None
 
     @torch.no_grad()
     def sample_batch(self, scenes: Scene, start, goal, num_samples: int = 20, steps: Optional[int] = 8,
@@ -261,11 +349,7 @@ class Planner(nn.Module):
         if sc.batch_shape != (Q,):
             raise ValueError(f"scenes are batched over {sc.batch_shape}, but there are {Q} queries")
         if check_endpoints:              # the geometry layer's check; a batched scene pairs with (Q, dim)
-            try:
-                self.space.check_endpoints_free(sc, s, g)
-            except ValueError as e:
-                raise ValueError(f"{e}; index = query, no sample can be free "
-                                 "(check_endpoints=False samples anyway)") from None
+            self._check_ends_free(sc, s, g)
         rows = torch.arange(Q, device=device).repeat_interleave(num_samples)   # (Q*K,)
         extra = {} if guidance is None else {"guidance": check_guidance(guidance)}
         if temperature != 1.0:           # 1 passes nothing, so objectives without the option still work

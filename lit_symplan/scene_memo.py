@@ -125,11 +125,21 @@ def memoized_scene_encoding(module: torch.nn.Module):
             m._scene_memos = saved[name]
 
 
+def _fingerprint(a):
+    """What ``LastScene`` compares of one field: None, or its shape, dtype and bytes (a copy: an
+    array edited in place afterwards no longer matches; a -0.0 for a 0.0 is a miss, never a hit)."""
+    if a is None:
+        return None
+    a = np.asarray(a)
+    return a.shape, a.dtype.str, a.tobytes()
+
+
 class LastScene:
     """What was last computed from a scene (a planner's validated torch copy, a hybrid's stacked
     scene), reused while the next call's scene is bit-identical: queries planned one after another
     in one scene validate and convert it once. Only numpy scenes are kept: their arrays are
-    snapshot (copied), so a scene edited in place after a call is a different scene at the next."""
+    snapshot (their bytes copied), so a scene edited in place after a call is a different scene at
+    the next."""
 
     def __init__(self):
         self.snapshot, self.key, self.value, self.hits = None, None, None, 0
@@ -139,14 +149,10 @@ class LastScene:
         ``key`` (what else the result depends on, e.g. the dtype and device)."""
         if scene.is_torch:
             return compute()
-        arrays = [getattr(scene, k) for k in (*SCENE_KEYS, "sphere_count", "box_count")]
-        if self.snapshot is not None and self.key == key and all(
-                (a is None) == (b is None) and (a is None or (np.shape(a) == b.shape and np.asarray(a).dtype
-                                                              == b.dtype and np.array_equal(a, b)))
-                for a, b in zip(arrays, self.snapshot)):
+        prints = [_fingerprint(getattr(scene, k)) for k in (*SCENE_KEYS, "sphere_count", "box_count")]
+        if self.snapshot is not None and self.key == key and prints == self.snapshot:
             self.hits += 1
             return self.value
         value = compute()
-        self.snapshot = [None if a is None else np.array(a, copy=True) for a in arrays]
-        self.key, self.value = key, value
+        self.snapshot, self.key, self.value = prints, key, value
         return value

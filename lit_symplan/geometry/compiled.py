@@ -267,8 +267,13 @@ def min_sdf_along_paths(paths, scene: Scene, spacing: float = SPACING):
 def clearance_multi(paths, env, scene: Scene, spacing: float = SPACING, rho: float = ROBOT_RADIUS):
     """paths (B, N, 3), env (B,) into a batched scene -> clearance (B,) = min sdf - rho, at most
     ``MAX_CLEARANCE`` (a scene without obstacles has sdf +inf; results files hold finite numbers)."""
+    return clearance_rows(paths, env, batched_scene_arrays(scene), spacing, rho)
+
+
+def clearance_rows(paths, env, arrs: tuple, spacing: float = SPACING, rho: float = ROBOT_RADIUS):
+    """``clearance_multi`` with the batched scene's ``batched_scene_arrays`` given (a caller that
+    checks many paths in one scene makes them once)."""
     P = np.ascontiguousarray(paths, dtype=np.float64)
-    arrs = batched_scene_arrays(scene)
     c = paths_min_sdf_multi(P, np.ascontiguousarray(env, dtype=np.int64), float(spacing), *arrs) - rho
     return np.minimum(c, MAX_CLEARANCE)
 

@@ -257,6 +257,22 @@ def _context(sc, sr, bc, bh, br, ns, nbx, q, has_query, enc_w, enc_b, query_w, q
 
 
 @nb.njit(**_JIT)
+def _frame_context(s, g, sc, sr, bc, bh, br, ns, nbx, has_query, enc_w, enc_b, query_w, query_b, film_rest,
+                   film_bias):
+    """One sampling call's context on the ``Reduced`` frame: R, m, l of the queries s, g (B, 3),
+    the scene rows (float32, ``sdf._stacked``'s layout) in their frames as the float64 arrays the
+    sdf reads, and ``_context`` on them with the query feature l."""
+    R, m, l = _query_frame(s, g)
+    sc_f, bc_f, br_f = _scene_to_frame(sc, bc, br, R, m)
+    q = l.reshape(-1, 1) if has_query else np.zeros((s.shape[0], 0), np.float32)
+    arrs = (sc_f.astype(np.float64), sr.astype(np.float64), bc_f.astype(np.float64), bh.astype(np.float64),
+            br_f.astype(np.float64))
+    ctx = _context(arrs[0], arrs[1], arrs[2], arrs[3], arrs[4], ns, nbx, q, has_query, enc_w, enc_b, query_w,
+                   query_b, film_rest, film_bias)
+    return R, m, arrs, ctx
+
+
+@nb.njit(**_JIT)
 def _group_norm(h, lo, hi, groups, eps, scale, shift, act, out):
     """Rows h[lo:hi] (one sample's waypoints) normalised per channel group (biased variance in
     float64), times scale plus shift per channel (float32, as ``addcmul``), SiLU'd when act."""

@@ -19,6 +19,10 @@ does not import numba).
   by ``Planner._sample_batch`` for ``FlowMatching``'s Euler sampler, ``Reflow``'s included): the
   prior's noise drawn from the generator in ``prior_noise``'s order, the prior, each step's update
   and the pinned ends in float32; guidance, bf16 and other objectives run the objective's code.
+- ``Planner.sample`` of one query with numpy start, goal and scene runs these kernels with numpy
+  glue only (``Planner._sample_one``: ``frame_context``'s one kernel call for the query frame, the
+  scene in it, the encoder and FiLM's context, then ``sample_arrays``'s steps), the scene's rows
+  made once per scene: the same numbers as ``fused_sample``.
 - Products of 32 or more inputs are BLAS's sgemm (``np.dot``), about twice the hand loop's rate
   at these sizes; SiLU is evaluated in float32 (expf).
 - The weights are copied out once per network as float32 arrays (``FusedWeights``) and copied
@@ -40,6 +44,8 @@ torch's kernels win (BENCHMARKS.md), so the default stops at 256 (4 samples of o
 """
 from __future__ import annotations
 
+import operator
+
 import numpy as np
 import torch
 
@@ -53,25 +59,33 @@ FUSED_ROWS = 256
 
 def fused_reason(net, x_f: torch.Tensor, t: torch.Tensor, cond) -> str:
     """Why ``fused_forward`` does not apply to this call ('' when it does)."""
+    if x_f.dim() != 3:
+        return f"{x_f.dim()}-D waypoints"
+    return _reason(net, x_f.shape[0] * x_f.shape[1], x_f.dtype, t.dtype, x_f.device, cond.obstacle_query)
+
+
+def _reason(net, rows: int, dtype: torch.dtype, t_dtype: torch.dtype, device: torch.device,
+            obstacle_query=None) -> str:
+    """``fused_reason`` of a call of ``rows`` rows (B x 64) of this dtype on this device."""
     from .pointnet import PointNetEncoder
     if not net.fused_rows:
         return "off (fused_rows 0)"
     if torch.is_grad_enabled():
         return "gradients enabled"
-    if x_f.device.type != "cpu" or x_f.dtype != torch.float32 or t.dtype != torch.float32:
-        return f"inputs {x_f.dtype} on {x_f.device.type}, not float32 on the CPU"
+    if device.type != "cpu" or dtype != torch.float32 or t_dtype != torch.float32:
+        return f"inputs {dtype} on {device.type}, not float32 on the CPU"
     if torch.is_autocast_enabled("cpu"):
         return "autocast"
     if net.compile_mode is not None:
         return f"torch.compile mode {net.compile_mode!r}"
     if net.attention is not None or net.line_offset:
         return "an attention or line-offset probe"
-    if type(net.encoder) is not PointNetEncoder or net.encoder.query_dim or cond.obstacle_query is not None:
+    if type(net.encoder) is not PointNetEncoder or net.encoder.query_dim or obstacle_query is not None:
         return "not a plain PointNetEncoder"
     if type(net.space) is not Euclidean3 or net.state_features != 3 or net.velocity_dim != 3:
         return f"state space {net.space!r}, not the point mass"
-    if x_f.dim() != 3 or x_f.shape[0] * x_f.shape[1] > net.fused_rows:
-        return f"{x_f.shape[0] * x_f.shape[1] if x_f.dim() == 3 else '?'} rows > fused_rows {net.fused_rows}"
+    if rows > net.fused_rows:
+        return f"{rows} rows > fused_rows {net.fused_rows}"
     return ""
 
 
@@ -127,20 +141,28 @@ class FusedWeights:
         """FiLM's time part W_time SiLU(time(t)) (rows, n_blocks * 2C) by the torch code, once per time
         value when every row shares one; (1, .) then."""
         if t.dim() == 1 and t.shape[0] >= 1 and (t.stride(0) == 0 or bool((t == t[0]).all())):
-            key = float(t[0])
-            out = self.time_parts.get(key)
-            if out is None:
-                if len(self.time_parts) > 64:        # a schedule repeats a few; anything else is bounded
-                    self.time_parts.clear()
-                out = self.time_parts[key] = _f32(net.z_act(net.time(t[:1])) @ self.w_time.t())
-            return out
+            return self.shared_time_part(net, float(t[0]))
         return _f32(net.z_act(net.time(t)) @ self.w_time.t())
+
+    def shared_time_part(self, net, value: float) -> np.ndarray:
+        """``time_part`` (1, n_blocks * 2C) of one float32 flow time shared by every row."""
+        out = self.time_parts.get(value)
+        if out is None:
+            if len(self.time_parts) > 64:        # a schedule repeats a few; anything else is bounded
+                self.time_parts.clear()
+            t = torch.full((1,), value, dtype=torch.float32)
+            out = self.time_parts[value] = _f32(net.z_act(net.time(t)) @ self.w_time.t())
+        return out
+
+
+_VERSION, _DATA_PTR = operator.attrgetter("_version"), torch.Tensor.data_ptr
 
 
 def weights_key(params) -> tuple:
     """What says the parameters are unchanged: each one's storage and version counter (which every
-    in-place write bumps: an optimiser step, ``load_state_dict``; ``.to()`` moves the storage)."""
-    return tuple((p.data_ptr(), p._version) for p in params)
+    in-place write bumps: an optimiser step, ``load_state_dict``; ``.to()`` moves the storage).
+    (``map`` over C getters: it is read at every sampling call.)"""
+    return tuple(map(_DATA_PTR, params)), tuple(map(_VERSION, params))
 
 
 def fused_weights(net) -> FusedWeights:
@@ -191,29 +213,45 @@ def fused_context(net, scene_f: Scene, query: torch.Tensor):
 def fused_field_reason(frame, net, x_t: torch.Tensor, t: torch.Tensor) -> str:
     """Why ``fused_field`` does not apply to this field call ('' when it does): the frame must be
     ``Reduced`` on the point mass and the network a ``DilatedTCN`` that ``fused_reason`` takes."""
-    from ..frames.base import Conditioning
+    if x_t.dim() != 3:
+        return f"{x_t.dim()}-D waypoints"
+    return _field_reason(frame, net, x_t.shape[0] * x_t.shape[1], x_t.dtype, t.dtype, x_t.device)
+
+
+def _field_reason(frame, net, rows: int, dtype, t_dtype, device) -> str:
     from ..frames.reduced import Reduced
     if type(frame) is not Reduced or type(frame.space) is not Euclidean3:
         return f"frame {type(frame).__name__} on {frame.space!r}, not Reduced on the point mass"
     if not callable(getattr(net, "fused_frame_context", None)):           # DilatedTCN's
         return f"network {type(net).__name__} has no fused path"
-    return fused_reason(net, x_t, t, Conditioning(t, None))
+    return _reason(net, rows, dtype, t_dtype, device)
 
 
 def fused_frame_context(net, scene: Scene, start: torch.Tensor, goal: torch.Tensor):
     """(weights, the frame scene's arrays, FiLM's context, R, m) of one sampling call on the
-    ``Reduced`` frame: the query checked as ``query_frame`` checks it, R, m, l and the scene in the
-    frame by the kernels (float32, as the torch frame computes them), then ``fused_context``'s
-    encoder and FiLM on them; ``DilatedTCN.fused_frame_context`` memoises it per call."""
-    from ..geometry.sdf import _stacked
+    ``Reduced`` frame: the query checked as ``query_frame`` checks it, then ``frame_context``;
+    ``DilatedTCN.fused_frame_context`` memoises it per call."""
     from ..geometry.validate import check_query
     check_query(start, goal)
-    w = fused_weights(net)
-    R, m, l = _k()._query_frame(_f32(start), _f32(goal))
-    sc, sr, bc, bh, br, ns, nbx = _stacked(scene, start)
-    sc_f, bc_f, br_f = _k()._scene_to_frame(_f32(sc), _f32(bc), _f32(br), R, m)
-    arrs = _kernel_scene((sc_f, _f32(sr), bc_f, _f32(bh), br_f), (ns, nbx))
-    return w, arrs, _film_context(w, arrs, l[:, None]), R, m
+    return frame_context(fused_weights(net), scene_rows32(scene, start), _f32(start), _f32(goal))
+
+
+def scene_rows32(scene: Scene, like: torch.Tensor) -> tuple:
+    """A scene batched over B -> ``sdf._stacked``'s arrays as float32 numpy and its counts as int64:
+    the scene rows ``frame_context`` takes."""
+    from ..geometry.sdf import _stacked
+    sc, sr, bc, bh, br, ns, nbx = _stacked(scene, like)
+    return tuple(_f32(a) for a in (sc, sr, bc, bh, br)) + tuple(
+        np.ascontiguousarray(a.numpy(), dtype=np.int64) for a in (ns, nbx))
+
+
+def frame_context(w: FusedWeights, rows: tuple, s: np.ndarray, g: np.ndarray) -> tuple:
+    """``fused_frame_context`` of checked queries s, g (B, 3) float32 in scene rows (the float32
+    arrays and int64 counts of ``sdf._stacked``): R, m, l, the scene in each query's frame and the
+    encoder and FiLM on it, in one kernel call (float32, as the torch frame computes them)."""
+    R, m, arrs, ctx = _k()._frame_context(s, g, *rows, w.has_query, w.enc_w, w.enc_b, w.query_w, w.query_b,
+                                          w.film_rest, w.film_bias)
+    return w, arrs + rows[5:], ctx, R, m
 
 
 def fused_field(net, x_t: torch.Tensor, t: torch.Tensor, scene: Scene, start: torch.Tensor,
@@ -226,26 +264,34 @@ def fused_field(net, x_t: torch.Tensor, t: torch.Tensor, scene: Scene, start: to
 
 def _velocity(net, context, x: np.ndarray, t: torch.Tensor) -> np.ndarray:
     """One step's world velocities (B, N, 3) of world waypoints x by ``_field``."""
+    return _field_at(net, context, x, context[0].time_part(net, t))
+
+
+def _field_at(net, context, x: np.ndarray, time_part: np.ndarray) -> np.ndarray:
     w, arrs, ctx, R, m = context
-    return _k()._field(x, R, m, waypoint_tau(x.shape[1]), w.time_part(net, t), ctx, *arrs, net.local_geometry,
-                       *w.trunk)
+    return _k()._field(x, R, m, waypoint_tau(x.shape[1]), time_part, ctx, *arrs, net.local_geometry, *w.trunk)
 
 
 def fused_sample_reason(planner, start: torch.Tensor, rows: int, extra: dict, resolved: str) -> str:
     """Why ``fused_sample`` does not run a ``Planner``'s sampling call of ``rows`` rows ('' when it
     does): the objective must sample by ``FlowMatching.sample`` (Euler steps from the prior;
     ``Reflow``'s too), without guidance or bf16 autocast, on a field ``fused_field`` takes."""
+    return sample_reason(planner, rows, start.dtype, start.device, "guidance" in extra, resolved)
+
+
+def sample_reason(planner, rows: int, dtype: torch.dtype, device: torch.device, guided: bool,
+                  resolved: str) -> str:
+    """``fused_sample_reason`` of queries of this dtype on this device."""
     from ..objectives.flow_matching import FlowMatching
     obj, field = planner.objective, planner.field
     if not isinstance(obj, FlowMatching) or type(obj).sample is not FlowMatching.sample:
         return f"objective {type(obj).__name__}, not FlowMatching's Euler sampler"
-    if "guidance" in extra or resolved == "bf16":
-        return "guidance" if "guidance" in extra else "bf16 autocast"
+    if guided or resolved == "bf16":
+        return "guidance" if guided else "bf16 autocast"
     frame, net = getattr(field, "frame", None), getattr(field, "network", None)
     if frame is None or net is None:
         return f"field {type(field).__name__}, not a VelocityField"
-    x_like = start[:1, None].expand(rows, 64, start.shape[-1])        # the step's shape and dtype
-    return fused_field_reason(frame, net, x_like, start[:1, 0].expand(rows))
+    return _field_reason(frame, net, rows * 64, dtype, dtype, device)
 
 
 def fused_sample(planner, scene: Scene, start: torch.Tensor, goal: torch.Tensor, steps: int | None,
@@ -254,24 +300,43 @@ def fused_sample(planner, scene: Scene, start: torch.Tensor, goal: torch.Tensor,
     point mass by the kernels: the same noise drawn from ``generator`` in the same order, the prior
     and each step's update in float32 as the torch code computes them (``_prior``, ``_euler``), the
     field by ``_field``. start, goal (B, 3) float32 -> (B, 64, 3)."""
+    context = planner.field.network.fused_frame_context(scene, start, goal)
+    return torch.from_numpy(sample_arrays(planner, context, _f32(start), _f32(goal), steps, generator,
+                                          temperature))
+
+
+def sample_arrays(planner, context: tuple, s: np.ndarray, g: np.ndarray, steps: int | None,
+                  generator: torch.Generator | None, temperature: float = 1.0) -> np.ndarray:
+    """``fused_sample``'s steps on numpy: s, g (B, 3) float32 and their ``frame_context`` (B rows)
+    -> samples (B, 64, 3) float32."""
     from ..constants import N_WAYPOINTS
-    from ..objectives.base import one_time
-    from ..objectives.prior import bridge_basis, check_steps, check_temperature, prior_draws
+    from ..objectives.prior import check_steps, check_temperature, prior_draws
     obj, net = planner.objective, planner.field.network
     steps = obj.steps if steps is None else check_steps(steps)
     std = obj.prior_std * check_temperature(temperature)
-    B, modes = start.shape[0], obj.prior_modes
-    noise = prior_draws(B, N_WAYPOINTS, modes, start.dtype, generator)      # prior_noise's draws
-    basis = (np.zeros((0, 0), np.float32) if modes is None else
-             _f32(bridge_basis(N_WAYPOINTS, modes, start.dtype)))
-    s, g = _f32(start), _f32(goal)
-    x = _k()._prior(s, g, _f32(noise), basis, np.float32(std), waypoint_tau(N_WAYPOINTS))
-    context = net.fused_frame_context(scene, start, goal)
+    B, modes = s.shape[0], obj.prior_modes
+    noise = prior_draws(B, N_WAYPOINTS, modes, torch.float32, generator).numpy()    # prior_noise's draws
+    tau = waypoint_tau(N_WAYPOINTS)
+    x = _k()._prior(s, g, noise, _basis32(N_WAYPOINTS, modes), np.float32(std), tau)
     dt = 1.0 / steps
+    w = context[0]
     for k in range(steps):
-        v = _velocity(net, context, x, one_time(k * dt, B, start))
+        # the flow time one_time(k dt) gives every row: the float32 value of k dt
+        v = _field_at(net, context, x, w.shared_time_part(net, float(np.float32(k * dt))))
         x = _k()._euler(x, v, np.float32(dt), s, g)
-    return torch.from_numpy(x)
+    return x
+
+
+_BASIS: dict[tuple, np.ndarray] = {}
+
+
+def _basis32(n: int, modes: int | None) -> np.ndarray:
+    """``prior.bridge_basis(n, modes)`` in float32 ((0, 0) for white noise), once per (n, modes)."""
+    if (n, modes) not in _BASIS:
+        from ..objectives.prior import bridge_basis
+        _BASIS[n, modes] = (np.zeros((0, 0), np.float32) if modes is None else
+                            _f32(bridge_basis(n, modes, torch.float32)))
+    return _BASIS[n, modes]
 
 
 _TAU: dict[int, np.ndarray] = {}

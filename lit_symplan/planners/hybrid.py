@@ -54,6 +54,7 @@ import numpy as np
 import torch
 
 from ..constants import N_WAYPOINTS, ROBOT_RADIUS
+from ..geometry.compiled import batched_scene_arrays, clearance_rows
 from ..geometry.scene import Scene
 from ..geometry.spaces import Euclidean3
 from ..scene_memo import LastScene
@@ -67,16 +68,37 @@ from .quality import path_length, path_roughness
 STAGES = ("learned", "repair", "fallback")
 
 
+class SceneForms:
+    """A scene as the hybrid's stages read it, made once per scene: ``stacked`` (a batch of one,
+    for the space's dense check), ``arrays`` (what CHOMP and the fallback read: the point mass's
+    ``SceneArrays``, else the scene) and, for the point mass, ``rows`` (``batched_scene_arrays`` of
+    the stacked scene, which its dense check reads)."""
+
+    def __init__(self, scene: Scene, points: bool):
+        self.stacked = Scene.stack([scene.to_numpy()])
+        self.arrays = as_arrays(scene) if points else scene
+        self.rows = batched_scene_arrays(self.stacked) if points else None
+
+    def clearance(self, space, paths: np.ndarray, rho: float) -> np.ndarray:
+        """The space's dense check of paths (B, N, D) in this scene -> (B,)."""
+        env = np.zeros(len(paths), np.int64)
+        if self.rows is not None:                   # Euclidean3.clearance, its arrays made once
+            return clearance_rows(paths, env, self.rows, rho=rho)
+        return space.clearance(paths, env, self.stacked, rho=rho)
+
+
 @dataclass(frozen=True)
 class Query:
     """A checked query: ``start``, ``goal`` (D,) float64 in ``scene``; ``arrays``: what the CHOMP
     stages and the fallback read (the point mass's ``SceneArrays``, else the scene); ``why``: ''
-    or why our dense check refuses it ("start in collision", "goal in collision")."""
+    or why our dense check refuses it ("start in collision", "goal in collision"); ``forms``: the
+    scene's ``SceneForms`` (None: looked up again)."""
     scene: Scene
     start: np.ndarray
     goal: np.ndarray
     arrays: object
     why: str = ""
+    forms: SceneForms | None = None
 
 
 @dataclass(frozen=True)
@@ -157,7 +179,7 @@ class Hybrid:
         self.sampler = sampler
         # a sampler that checks the endpoints itself (Planner) is told not to: query() does
         self._ends_checked_twice = "check_endpoints" in inspect.signature(sampler.sample).parameters
-        self._stacked, self._arrays = LastScene(), LastScene()     # a scene's forms, once per scene
+        self._forms = LastScene()                  # a scene's SceneForms, once per scene
         self.space = getattr(sampler, "space", None) or Euclidean3()
         self.points = self.space == Euclidean3()
         if guidance is not None:
@@ -246,12 +268,15 @@ class Hybrid:
                 raise ValueError(f"{name} must have shape ({D},), got {a.shape}")
             self.space.check(name, a)
             ends.append(a)
+        forms = self._scene_forms(scene)
+        c = forms.clearance(self.space, np.stack(ends)[:, None], self.rho)       # one-waypoint paths
+        why = "start in collision" if c[0] < 0 else "goal in collision" if c[1] < 0 else ""
+        return Query(scene, ends[0], ends[1], forms.arrays, why, forms)
+
+    def _scene_forms(self, scene: Scene) -> SceneForms:
         if not isinstance(scene, Scene):
             raise ValueError(f"expected a Scene, got {type(scene).__name__}")
-        c = self.check(np.stack(ends)[:, None], scene)             # one-waypoint paths
-        why = "start in collision" if c[0] < 0 else "goal in collision" if c[1] < 0 else ""
-        arr = self._arrays.get(scene, None, lambda: as_arrays(scene)) if self.points else scene
-        return Query(scene, ends[0], ends[1], arr, why)
+        return self._forms.get(scene, None, lambda: SceneForms(scene, self.points))
 
     def learned(self, query: Query, rng: np.random.Generator) -> np.ndarray:
         """The learned candidates: ``samples`` paths (samples, 64, D) float64 from one sampler
@@ -270,13 +295,19 @@ class Hybrid:
     def check(self, paths: np.ndarray, scene: Scene) -> np.ndarray:
         """The space's dense check of paths (B, N, D) in one scene -> their clearance (B,), >= 0
         where free."""
-        stacked = self._stacked.get(scene, None, lambda: Scene.stack([scene.to_numpy()]))  # once a scene
-        return self.space.clearance(paths, np.zeros(len(paths), np.int64), stacked, rho=self.rho)
+        return self._scene_forms(scene).clearance(self.space, paths, self.rho)
+
+    def _check(self, paths: np.ndarray, query: Query) -> np.ndarray:
+        """``check`` in the query's scene (its forms made already)."""
+        forms = query.forms if query.forms is not None else self._scene_forms(query.scene)
+        return forms.clearance(self.space, paths, self.rho)
 
     def preference(self, paths: np.ndarray, clearance: np.ndarray) -> np.ndarray:
         """The learned candidates' indices, the preferred first: by path length ("shortest") or by
         clearance, largest first ("clearance"); ties in sample order. The first free one is the
         shortest (the clearest) free sample."""
+        if len(paths) == 1:
+            return np.zeros(1, np.int64)
         key = (path_length(self.space.path_coordinates(paths)) if self.select == "shortest" else -clearance)
         return np.argsort(key, kind="stable")
 
@@ -326,14 +357,14 @@ class Hybrid:
             if self.polish is not None and not stop():
                 t_polish = time.perf_counter()
                 polished = self.polished(query, path)
-                c = float(self.check(polished[None], query.scene)[0])
+                c = float(self._check(polished[None], query)[0])
                 info["polished"] = judge(polished, c)
                 if info["polished"]:
                     path, clr = polished, c
                 secs["polish"] = time.perf_counter() - t_polish
             return Choice(path, stage, clr)
 
-        clearance = self.check(paths, query.scene)
+        clearance = self._check(paths, query)
         info["learned_free"] = int((clearance >= 0).sum())
         for i in self.preference(paths, clearance):
             if stop():
@@ -352,7 +383,7 @@ class Hybrid:
             info["repairs"] += 1
             path = self.repaired(query, paths[i])
             if path is not None:
-                c = float(self.check(path[None], query.scene)[0])
+                c = float(self._check(path[None], query)[0])
                 if judge(path, c):
                     return chosen(path, "repair", t, c)
         secs["repair"] = time.perf_counter() - t
@@ -459,7 +490,7 @@ class Hybrid:
         info["stage_seconds"]["fallback"] = time.perf_counter() - t
         if res.success and res.path is not None:      # the expert's path is refined already: no polish
             path = pin_endpoints(res.path, query.start, query.goal)
-            return self._result(path, "fallback", float(self.check(path[None], query.scene)[0]), info, t0)
+            return self._result(path, "fallback", float(self._check(path[None], query)[0]), info, t0)
         return PlanResult(res.path, False, f"every stage failed; fallback: {res.reason}",
                           time.perf_counter() - t0, info)
 

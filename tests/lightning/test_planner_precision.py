@@ -72,13 +72,17 @@ def test_bf16_autocasts_the_network_only(planner, monkeypatch):
         return orig(self, network, x_t, t, scene, start, goal)
 
     monkeypatch.setattr(frames_base.Frame, "evaluate", spy)
-    fused, real_fused = [], planner_module.fused_sample
+    fused = []
 
-    def counted(*a, **k):
-        fused.append(1)
-        return real_fused(*a, **k)
+    def counted(real):
+        def run(*a, **k):
+            fused.append(1)
+            return real(*a, **k)
+        return run
 
-    monkeypatch.setattr(planner_module, "fused_sample", counted)
+    # the fused sampler, by the general route or the one-query route
+    monkeypatch.setattr(planner_module, "fused_sample", counted(planner_module.fused_sample))
+    monkeypatch.setattr(planner_module, "sample_arrays", counted(planner_module.sample_arrays))
     x32 = draw(planner, scene, precision="32")
     assert fused and seen == []              # fp32: the whole sampling call as kernels (models.fused_tcn)
     fused.clear()

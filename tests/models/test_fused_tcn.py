@@ -177,34 +177,41 @@ def test_the_reduced_frame_runs_as_kernels_and_other_frames_run_the_fused_networ
 def test_sampling_by_the_fused_sampler_gives_the_torch_samples(name):
     """``fused_sample`` (the prior, the Euler steps and the field as kernels) on the Reduced
     checkpoints (white-noise and bridge priors, FlowMatching and Reflow), at several temperatures,
-    step counts and sample counts, equals the torch sampler's samples to 1e-5; on the World frame the
-    torch sampler runs (with the fused network). Counted, so the comparison is of the two paths."""
+    step counts and sample counts, equals the torch sampler's samples to 1e-5, and the one-query
+    route (``Planner._sample_one``: the same kernels with numpy glue) equals ``fused_sample`` bit for
+    bit; on the World frame the torch sampler runs (with the fused network). Each route is counted,
+    so the comparisons are of the routes named."""
     import lit_symplan.planner as planner_module
     planner = Planner.from_checkpoint(shipped_checkpoint(name))
     net = planner.field.network
     reduced = type(planner.field.frame).__name__ == "Reduced"
-    calls = []
-    real = planner_module.fused_sample
+    calls = {"one query": 0, "fused": 0}
+    real_one, real_fused = planner_module.sample_arrays, planner_module.fused_sample
 
-    def counted(*a):
-        calls.append(1)
-        return real(*a)
+    def counted(real, what):
+        def run(*a):
+            calls[what] += 1
+            return real(*a)
+        return run
 
-    planner_module.fused_sample = counted
+    planner_module.sample_arrays = counted(real_one, "one query")
+    planner_module.fused_sample = counted(real_fused, "fused")
     try:
         for (env, pair), (k, steps, temperature) in zip(((250, 0), (251, 1), (252, 0)),
                                                         ((1, 1, 0.5), (3, 2, 1.0), (2, None, 0.8))):
             p = heldout_problems(envs=[env], pairs=pair + 1)[pair]
             scene = make_scene(env)
             out = []
-            for rows in (fused_module.FUSED_ROWS, 0):
-                net.fused_rows = rows
+            for rows, one in ((fused_module.FUSED_ROWS, True), (fused_module.FUSED_ROWS, False), (0, True)):
+                net.fused_rows, planner.one_query_route = rows, one
                 out.append(planner.sample(scene, p.start, p.goal, num_samples=k, steps=steps,
                                           generator=torch.Generator().manual_seed(env),
                                           check_endpoints=False, temperature=temperature))
-            net.fused_rows = fused_module.FUSED_ROWS
+            net.fused_rows, planner.one_query_route = fused_module.FUSED_ROWS, True
             assert (out[0][:, 1:-1] - out[0][:, :1]).abs().max() > 1e-2       # not the ends repeated
-            torch.testing.assert_close(out[0], out[1], rtol=0, atol=1e-5)
+            assert out[0].dtype == out[1].dtype == out[2].dtype == torch.float64
+            assert torch.equal(out[0], out[1])
+            torch.testing.assert_close(out[0], out[2], rtol=0, atol=1e-5)
     finally:
-        planner_module.fused_sample = real
-    assert len(calls) == (3 if reduced else 0)
+        planner_module.sample_arrays, planner_module.fused_sample = real_one, real_fused
+    assert calls == ({"one query": 3, "fused": 3} if reduced else {"one query": 0, "fused": 0})

@@ -4,9 +4,10 @@ What changed for one query at a time: a few paths or sdf points are checked on t
 thread (``geometry.compiled``'s serial twins of the parallel kernels), the trunk's dilated
 convolutions of a few rows are one matrix product (``models.rows.IM2COL_ROWS``), a few rows run
 the fused network (``models.fused_tcn``) instead of the torch forward, the hybrid no
-longer has its sampler check the endpoints again (its own dense check has), and ``Planner`` and
+longer has its sampler check the endpoints again (its own dense check has), ``Planner`` and
 the hybrid convert a scene once while the next query's scene is bit-identical
-(``scene_memo.LastScene``).
+(``scene_memo.LastScene``; the hybrid's ``SceneForms`` once a query), and ``Planner.sample`` of one
+query runs the fused kernels with numpy glue (``Planner._sample_one``).
 The reference is the previous behaviour, switched back on in the same process."""
 import numpy as np
 import pytest
@@ -62,6 +63,7 @@ class _AsBefore:
 
 @pytest.mark.slow
 def test_the_hybrid_plans_the_same_paths_as_before(monkeypatch):
+    import lit_symplan.planner as planner_module
     from lit_symplan import Planner
     from lit_symplan.planners.hybrid import Hybrid
     planner = Planner.from_checkpoint(shipped_checkpoint("fast_cpu"))
@@ -69,10 +71,15 @@ def test_the_hybrid_plans_the_same_paths_as_before(monkeypatch):
     assert fast._ends_checked_twice and not before._ends_checked_twice
     problems = heldout_problems(envs=[250, 251, 252], pairs=4)
     scenes = {e: make_scene(e) for e in (250, 251, 252)}
+    routes = []
+    real = planner_module.sample_arrays
+    monkeypatch.setattr(planner_module, "sample_arrays", lambda *a: routes.append(1) or real(*a))
     got = []
     for q, p in enumerate(problems):
         got.append(fast.plan(scenes[p.env_index], p.start, p.goal, np.random.default_rng([0, q])))
     assert planner._last_scene.hits == len(problems) - 3          # one validation per scene
+    assert fast._forms.hits == len(problems) - 3                  # one look-up a query, one build a scene
+    assert len(routes) == len(problems)                           # every query by the one-query route
     monkeypatch.setattr(compiled, "SERIAL_PATHS", 0)               # every check on numba's threads
     monkeypatch.setattr(compiled, "SERIAL_POINTS", 0)
     monkeypatch.setattr(rows_module, "IM2COL_ROWS", 0)             # every dilated conv on oneDNN's kernel
@@ -117,3 +124,49 @@ def test_the_planners_placement_follows_a_cast_and_a_new_parameter():
     name = next(n for n, q in owner.named_parameters(recurse=False) if q is first)
     setattr(owner, name, torch.nn.Parameter(first.detach().float()))           # a new first parameter
     assert planner.dtype == torch.float32
+
+
+def test_the_one_query_route_refuses_what_the_general_route_refuses():
+    """``Planner._sample_one`` hands every input it does not take to the general route, which
+    raises its own error: the same error whichever route is switched on; the valid query is taken
+    (counted) and its samples equal the general route's bit for bit, check_endpoints included."""
+    import lit_symplan.planner as planner_module
+    from lit_symplan import Planner
+    planner = Planner.from_checkpoint(shipped_checkpoint("fast_cpu"))
+    p = heldout_problems(envs=[250], pairs=1)[0]
+    scene = make_scene(250)
+    free_far = np.array([0.9, 0.9, 0.9])
+    blocked = scene.sphere_centers[0]                               # inside an obstacle
+    cases = [(p.start, p.goal, True), (p.start, p.goal, False), (p.start.astype(np.float32), p.goal, False),
+             (np.array([1.2, 0.0, 0.0]), p.goal, False),                # outside the workspace
+             (np.array([np.nan, 0.0, 0.0]), p.goal, False), (p.start, p.start, False),   # NaN, degenerate
+             (p.start[:2], p.goal, False), (blocked, free_far, True),
+             (p.start, np.array([1e39, 0, 0]), False)]
+    taken = []
+    real = planner_module.sample_arrays
+
+    def counted(*a):
+        taken.append(1)
+        return real(*a)
+
+    planner_module.sample_arrays = counted
+    try:
+        for start, goal, ends in cases:
+            out = []
+            for route in (True, False):
+                planner.one_query_route = route
+                try:
+                    gen = torch.Generator().manual_seed(3)
+                    out.append(planner.sample(scene, start, goal, num_samples=2, steps=1,
+                                              check_endpoints=ends, generator=gen))
+                except ValueError as e:
+                    out.append(str(e))
+            planner.one_query_route = True
+            assert type(out[0]) is type(out[1])
+            if isinstance(out[0], str):
+                assert out[0] == out[1]
+            else:
+                assert out[0].dtype == out[1].dtype and torch.equal(out[0], out[1])
+    finally:
+        planner_module.sample_arrays = real
+    assert len(taken) == 3                                        # the three valid queries
