@@ -8,7 +8,10 @@ fallback, so that it solves every query and the question becomes how fast and ho
                  least (highest dense clearance, i.e. the shallowest penetration), one after the
                  other, and return the first that passes the dense check;
     3. fallback  else the expert pipeline (``Expert``: RRT-Connect + shortcut + resample + CHOMP
-                 refinement), reused as it is.
+                 refinement), reused as it is, on a copy of the query's rng taken before the
+                 learned stage's draw: it runs exactly the plan the expert alone makes with that
+                 rng, so the hybrid solves every query the expert solves (up to the expert's
+                 wall-clock safety net).
 
 ``polish`` (a CHOMP, or N for ``default_polish(N)``; off by default): the path a learned or a
 repair stage returns is run through it, as the expert's own paths are through its refiner, and
@@ -46,6 +49,7 @@ check, which is ``plan``) and ``stop`` asked between candidates (an OMPL termina
 """
 from __future__ import annotations
 
+import copy
 import inspect
 import time
 from dataclasses import dataclass
@@ -416,7 +420,8 @@ class Hybrid:
         if q.why:
             return PlanResult(None, False, q.why, time.perf_counter() - t0, {"stage": "none"})
         t = time.perf_counter()
-        return self._after_sampling(q, self.learned(q, rng), rng, t0, t)
+        fallback_rng = copy.deepcopy(rng)       # the expert's rng, as if it planned alone
+        return self._after_sampling(q, self.learned(q, rng), fallback_rng, t0, t)
 
     def plan_batch(self, scenes, starts, goals, rngs) -> list[PlanResult]:
         """Many queries, the learned stage of all of them in one batched network call.
@@ -428,8 +433,8 @@ class Hybrid:
         share of the batched call (the call's time over the queries in it) plus its own stages;
         ``info["batch"]`` is the number of queries sampled together. Each query's rng gives one
         draw, as in ``plan``, and the batched call's noise is seeded by the first query's, so a
-        learned path depends on the batch it was planned in, while repair and fallback see each
-        rng as ``plan`` leaves it; ``plan`` (one query at a time) is unchanged. A sampler without
+        learned path depends on the batch it was planned in, while the fallback sees each rng as
+        in ``plan`` (copied before that draw); ``plan`` (one query at a time) is unchanged. A sampler without
         ``sample_batch`` plans the queries one by one.
         """
         starts, goals = np.asarray(starts, np.float64), np.asarray(goals, np.float64)
@@ -450,15 +455,16 @@ class Hybrid:
         if not queries:
             return out
         idx = [q[0] for q in queries]
-        # one draw from every query's rng, as plan's learned stage takes, so that each rng enters
-        # repair and fallback in plan's state; the batched call is seeded by the first draw
+        # one draw from every query's rng, as plan's learned stage takes, the fallback's copies taken
+        # before it (as plan takes them); the batched call is seeded by the first draw
+        fallback_rngs = {i: copy.deepcopy(rngs[i]) for i in idx}
         seeds = [int(rngs[i].integers(0, 2**63 - 1)) for i in idx]
         paths = self._learned_batch([scenes[i] for i in idx], np.stack([q.start for _, q in queries]),
                                     np.stack([q.goal for _, q in queries]), seeds[0])
         share = (time.perf_counter() - t0) / len(queries)      # validation and the batched call
         for k, (i, q) in enumerate(queries):
             t_own = time.perf_counter()
-            res = self._after_sampling(q, paths[k], rngs[i], t_own, t_own)
+            res = self._after_sampling(q, paths[k], fallback_rngs[i], t_own, t_own)
             res.seconds += share
             res.info["batch"] = len(queries)
             if "learned" in res.info.get("stage_seconds", {}):

@@ -227,3 +227,22 @@ def test_polish_bad_input_and_poses():
     with pytest.raises(ValueError, match="repair: a CHOMP in SE3Poses"):
         Hybrid(straight_through(), repair=SpaceCHOMP(SE3Poses()))
     assert Hybrid(poses, polish=0).polish is None
+
+
+def test_the_fallback_plans_with_the_rng_the_expert_alone_would_get():
+    """The learned stage draws its seed from the query's rng; the fallback gets a copy taken before
+    that draw, so it returns exactly the expert's path on that rng (one rng-dependent expert)."""
+    from lit_symplan.planners import Expert
+    from lit_symplan.planners.experts import expert_for
+    scene = wall_and_sphere()
+    paths = {}
+    for seed in (3, 4):
+        h = Hybrid(straight_through(), samples=3, repair_from=0)
+        res = h.plan(scene, START, GOAL, np.random.default_rng(seed))
+        alone = expert_for(h.space).plan(scene, START, GOAL, np.random.default_rng(seed))
+        assert isinstance(h.fallback, Expert) and res.info["stage"] == "fallback" and alone.success
+        assert np.array_equal(res.path, alone.path)
+        batched = h.plan_batch([scene], START[None], GOAL[None], [np.random.default_rng(seed)])[0]
+        assert np.array_equal(batched.path, alone.path)
+        paths[seed] = res.path
+    assert not np.array_equal(paths[3], paths[4])          # the expert's path does depend on the rng
