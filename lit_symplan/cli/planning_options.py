@@ -121,6 +121,14 @@ def add_hybrid_args(ap: argparse.ArgumentParser) -> None:
         metavar="K",
         help="CHOMP warm starts from the K least-colliding samples when none is free (default 3)",
     )
+    h.add_argument(
+        "--hybrid-repair-stall",
+        type=int,
+        default=None,
+        metavar="N",
+        help="the point mass's repair gives up once its deepest penetration has not risen in N "
+             "iterations (default: planners.hybrid.REPAIR_STALL, 75; 0: never)",
+    )
 
 
 def hybrid_from_args(sampler, args, guidance, steps: int | None = None):
@@ -136,6 +144,7 @@ def hybrid_from_args(sampler, args, guidance, steps: int | None = None):
         guidance=guidance,
         temperature=args.hybrid_temperature,
         polish=args.hybrid_polish,
+        repair_stall=getattr(args, "hybrid_repair_stall", None),
     )
 
 

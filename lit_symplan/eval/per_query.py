@@ -36,7 +36,7 @@ def records(d, infos=None) -> list[dict]:
              "roughness": float(smooth[q])}
         if infos is not None:
             info = infos[q]
-            for k in ("stage", "stage_seconds", "learned_free", "repairs", "polished"):
+            for k in ("stage", "stage_seconds", "learned_free", "repairs", "stalled", "polished"):
                 if k in info:
                     r[k] = info[k]
             if info.get("reason"):

@@ -120,7 +120,7 @@ class LearnedPlanner(ob.Planner):
             b.sampler, samples=v["samples"], steps=v["steps"], select=v["select"],
             repair_from=v["repair_from"],
             repair=b.repair, fallback=b.fallback, guidance=b.guidance, precision=b.precision, rho=b.rho,
-            temperature=v["temperature"], polish=v["polish"])
+            temperature=v["temperature"], polish=v["polish"], repair_stall=b.repair_stall)
         if "seed" not in getattr(self, "_seeded", {}) or self._seeded["seed"] != v["seed"]:
             self.rng = np.random.default_rng(v["seed"])
             self._seeded = {"seed": v["seed"]}

@@ -59,7 +59,10 @@ class CHOMP:
     smoothness residual removed per step), eps 0.08 (obstacle cost reaches zero at clearance eps),
     max_step 0.02 (largest waypoint move per step), check_every 5 (dense-check period),
     stop_when_free True with min_iters 0 (the planner stops at the first free iterate),
-    cull_every 5 (exact obstacle culling period; 0 disables it).
+    cull_every 5 (exact obstacle culling period; 0 disables it), stall_iters 0 and stall_tol 5e-4
+    (give up early, at a check, once the deepest penetration of the waypoints and midpoints has
+    risen by at most stall_tol over the last stall_iters iterations while still negative; 0: never,
+    every run as before: ``chomp_kernel``).
     """
 
     name = "chomp"
@@ -67,10 +70,13 @@ class CHOMP:
     def __init__(self, iters: int = 300, eta: float = 5.0, lam: float = 0.05, eps: float = 0.08,
                  max_step: float = 0.02, check_every: int = 5, stop_when_free: bool = True,
                  min_iters: int = 0, rho: float = ROBOT_RADIUS, spacing: float = SPACING,
-                 cull_every: int = 5):
+                 cull_every: int = 5, stall_iters: int = 0, stall_tol: float = 5e-4):
         check_chomp_options({"iters": iters, "check_every": check_every, "min_iters": min_iters,
-                             "cull_every": cull_every}, 0, eta=eta, eps=eps, max_step=max_step,
-                            spacing=spacing, lam=lam)
+                             "cull_every": cull_every, "stall_iters": stall_iters}, 0, eta=eta, eps=eps,
+                            max_step=max_step, spacing=spacing, lam=lam)
+        if not stall_tol >= 0:
+            raise ValueError(f"stall_tol must be >= 0, got {stall_tol}")
+        self.stall_iters, self.stall_tol = int(stall_iters), float(stall_tol)
         self.iters, self.eta, self.lam, self.eps = int(iters), float(eta), float(lam), float(eps)
         self.max_step, self.check_every = float(max_step), int(check_every)
         self.stop_when_free, self.min_iters = bool(stop_when_free), int(min_iters)
@@ -81,16 +87,20 @@ class CHOMP:
         P = np.ascontiguousarray(path, dtype=np.float64)
         return float(chomp_objective_kernel(P, self.lam, self.eps, self.rho, *as_arrays(scene).full))
 
-    def optimize(self, path, scene, track: bool = False) -> CHOMPResult:
-        """Run CHOMP from ``path`` (N, 3), endpoints fixed."""
+    def optimize(self, path, scene, track: bool = False, stall_iters: int | None = None,
+                 stall_tol: float | None = None) -> CHOMPResult:
+        """Run CHOMP from ``path`` (N, 3), endpoints fixed; ``stall_iters``, ``stall_tol``: this
+        run's (default the CHOMP's own)."""
         P = np.ascontiguousarray(path, dtype=np.float64)
         if P.ndim != 2 or P.shape[1] != 3 or P.shape[0] < 3:
             raise ValueError(f"path must have shape (N>=3, 3), got {P.shape}")
         arr = as_arrays(scene)
+        stall = self.stall_iters if stall_iters is None else int(stall_iters)
+        tol = self.stall_tol if stall_tol is None else float(stall_tol)
         X, Xfree, found, done, obj = chomp_kernel(
             P, smoothness_metric_inverse(P.shape[0] - 2), self.iters, self.eta, self.lam, self.eps,
             self.rho, self.max_step, self.check_every, self.stop_when_free, self.min_iters,
-            self.spacing, bool(track), self.cull_every, *arr.full)
+            self.spacing, bool(track), self.cull_every, stall, tol, *arr.full)
         out = Xfree if found else X
         out[0], out[-1] = P[0], P[-1]
         return CHOMPResult(out, bool(found), int(done), obj)

@@ -89,12 +89,18 @@ def _cull(X, R, sc, sr, bc, bh, br, ns, nbx):
 
 @nb.njit(**_JIT)
 def chomp_kernel(X0, Ainv, iters, eta, lam, eps, rho, max_step, check_every, stop_when_free,
-                 min_iters, spacing, track, cull_every, sc, sr, bc, bh, br, ns, nbx):
+                 min_iters, spacing, track, cull_every, stall_iters, stall_tol, sc, sr, bc, bh, br, ns, nbx):
     """Run CHOMP from X0 (N, 3), endpoints fixed.
 
     Returns (X_last, X_free, found_free, iters_done, objective (iters_done + 1,)) where X_free is
     the latest checked iterate passing the dense check (clearance >= 0 at ``spacing``); the
     objective is recorded every iteration when ``track`` (else only first and last, NaN between).
+
+    stall_iters > 0 gives up early: at a check iteration it >= stall_iters with no free iterate
+    found, if the deepest penetration over the waypoints and midpoints (their least sdf - rho, as
+    the gradient sees it) is still negative at its best so far and that best has risen by at most
+    ``stall_tol`` over the last ``stall_iters`` iterations, the run stops (X_last is iterate it).
+    0: never (every iterate as before).
     """
     N = X0.shape[0]
     n = N - 2
@@ -106,6 +112,7 @@ def chomp_kernel(X0, Ainv, iters, eta, lam, eps, rho, max_step, check_every, sto
     D = np.zeros((n, 3))
     g = np.empty(3)
     obj = np.empty(iters + 1)
+    best = np.empty(iters + 1)          # the best (least deep) penetration up to each iteration
     obj[0] = chomp_objective_kernel(X, lam, eps, rho, sc, sr, bc, bh, br, ns, nbx)
     done = 0
     for it in range(iters + 1):
@@ -122,6 +129,7 @@ def chomp_kernel(X0, Ainv, iters, eta, lam, eps, rho, max_step, check_every, sto
                                                       sc, sr, bc, bh, br, ns, nbx)
         elif cull_every <= 0 and it == 0:
             csc, csr, cbc, cbh, cbr, cns, cnb = sc, sr, bc, bh, br, ns, nbx
+        deepest = np.inf
         # ---- functional gradient of the obstacle term at the interior waypoints
         for i in range(1, N - 1):
             vx = 0.5 * (X[i + 1, 0] - X[i - 1, 0]) / dt
@@ -136,6 +144,7 @@ def chomp_kernel(X0, Ainv, iters, eta, lam, eps, rho, max_step, check_every, sto
             G[i - 1, 1] = lam * (2 * X[i, 1] - X[i - 1, 1] - X[i + 1, 1]) / dt
             G[i - 1, 2] = lam * (2 * X[i, 2] - X[i - 1, 2] - X[i + 1, 2]) / dt
             d = sdf_grad_point(X[i, 0], X[i, 1], X[i, 2], csc, csr, cbc, cbh, cbr, cns, cnb, g) - rho
+            deepest = min(deepest, d)
             c, dc = _cost(d, eps)
             if dc == 0.0 or sp == 0.0:
                 continue
@@ -156,6 +165,7 @@ def chomp_kernel(X0, Ainv, iters, eta, lam, eps, rho, max_step, check_every, sto
                 continue
             d = sdf_grad_point(X[i, 0] + 0.5 * ex, X[i, 1] + 0.5 * ey, X[i, 2] + 0.5 * ez,
                                csc, csr, cbc, cbh, cbr, cns, cnb, g) - rho
+            deepest = min(deepest, d)
             c, dc = _cost(d, eps)
             if dc == 0.0:
                 continue
@@ -171,6 +181,10 @@ def chomp_kernel(X0, Ainv, iters, eta, lam, eps, rho, max_step, check_every, sto
                 G[i, 0] += w * (gx - pg * hx)
                 G[i, 1] += w * (gy - pg * hy)
                 G[i, 2] += w * (gz - pg * hz)
+        best[it] = deepest if it == 0 else max(best[it - 1], deepest)
+        if stall_iters > 0 and not found and it >= stall_iters and check_every > 0 and it % check_every == 0 \
+                and best[it] < 0.0 and best[it] - best[it - stall_iters] <= stall_tol:
+            break                        # no progress out of the obstacles: give up at iterate it
         # ---- covariant step D = (dt / eta) A^{-1} G, limited to max_step per waypoint
         big = 0.0
         for r in range(n):

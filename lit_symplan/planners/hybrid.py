@@ -23,7 +23,8 @@ Every classical stage stops on iteration counts (CHOMP's ``iters``, RRT-Connect'
 ``max_iterations``), never on the clock, so the path is a function of (scene, query, rng state)
 on an idle or a loaded machine; wall time is only recorded. ``PlanResult.info`` holds per query:
 ``stage`` (which stage solved it, or "none"), ``stage_seconds`` (each stage run), ``learned_free``
-(free samples out of ``samples``), ``repairs`` (CHOMP runs), and the returned path's
+(free samples out of ``samples``), ``repairs`` (CHOMP runs), ``stalled`` (repairs given up early,
+``repair_stall``), and the returned path's
 ``length``, ``clearance`` and ``roughness`` (``planners.quality``); ``PlanResult.seconds`` is
 the time to the solution, all stages included.
 
@@ -131,6 +132,12 @@ def _samples(x, want: tuple) -> np.ndarray:
     return x
 DEFAULT_SAMPLES, DEFAULT_STEPS = 20, 8    # a sampler that records neither (the paper's 20 x 8)
 SELECTIONS = ("shortest", "clearance")
+#: the point mass's repair gives up after this many iterations without its deepest penetration rising
+#: by more than REPAIR_STALL_TOL (``CHOMP(stall_iters=...)``). On envs 200-249 (outside the protocol's)
+#: it gave up 31 of 37 failing repairs (at 210 iterations, median, not 300) and 1 of 293 repairs that
+#: would have succeeded (after 250 iterations at one depth); the bolder 60 / 1e-3, best there, gave
+#: up 2 of 248 held-out repairs (BENCHMARKS.md "One query at a time")
+REPAIR_STALL, REPAIR_STALL_TOL = 75, 1e-4
 
 
 def default_polish(iters: int = 3) -> CHOMP:
@@ -156,7 +163,12 @@ class Hybrid:
     few-step sampler plans with its own), else 20 samples x 8 steps, T 1, no polish; select
     "shortest", repair_from 3,
     repair = the space's CHOMP (the point mass's ``CHOMP()``, the planner setting: 300 iterations,
-    stop at the first free iterate; else ``chomp_space.chomp_for(space)``), fallback = the
+    stop at the first free iterate; else ``chomp_space.chomp_for(space)``), repair_stall None (the
+    point mass's CHOMP repair gives up once its deepest penetration has risen by at most
+    ``REPAIR_STALL_TOL`` = 1e-4 over ``REPAIR_STALL`` = 75 iterations: a repair that stalls there rarely
+    succeeds later, and a failing one would run all 300 iterations before the fallback; N: over N
+    iterations, 0: never, the run as the repair CHOMP is set; another space's repair has no such
+    stop, only 0 or None), fallback = the
     space's expert (``Expert()``, ``RigidExpert()``, ``ArmExpert()``), guidance
     None (``objectives.guidance``; the first stage's sampling uses it when given), precision None
     (the sampler's own), temperature 1 (the prior's std times this in the learned stage; below 1
@@ -169,7 +181,8 @@ class Hybrid:
     def __init__(self, sampler, samples: int | None = None, steps: int | None = None,
                  select: str = "shortest", repair_from: int = 3, repair: CHOMP | None = None, fallback=None,
                  guidance=None, precision: str | None = None, rho: float = ROBOT_RADIUS,
-                 temperature: float | None = None, polish: CHOMP | SpaceCHOMP | int | None = None):
+                 temperature: float | None = None, polish: CHOMP | SpaceCHOMP | int | None = None,
+                 repair_stall: int | None = None):
         if not callable(getattr(sampler, "sample", None)):
             raise ValueError(f"sampler must have a sample(scene, start, goal, ...) method, got "
                              f"{type(sampler).__name__}")
@@ -207,6 +220,12 @@ class Hybrid:
         if repair is None:
             repair = CHOMP(rho=self.rho) if self.points else chomp_for(self.space, rho=self.rho)
         self.repair = repair
+        points_chomp = isinstance(repair, CHOMP)
+        self.repair_stall = (REPAIR_STALL if points_chomp else 0) if repair_stall is None else \
+            _count("repair_stall", repair_stall, 0)
+        if self.repair_stall and not points_chomp:
+            raise ValueError(f"repair_stall {self.repair_stall}: only the point mass's CHOMP repair stops "
+                             f"early, not a {type(repair).__name__} (0 or None)")
         if fallback is None:         # the arm's spheres carry their own radii: no rho for its expert
             fallback = expert_for(self.space, **({"rho": self.rho} if self.space.uses_rho else {}))
         self.fallback = fallback
@@ -244,6 +263,7 @@ class Hybrid:
                "select": self.select,
                "repair_from": self.repair_from,
                "repair_iters": self.repair.iters,
+               "repair_stall": self.repair_stall,
                "polish_iters": 0 if self.polish is None else self.polish.iters,
                "fallback": getattr(self.fallback, "name", type(self.fallback).__name__),
                "guidance": None if g is None else (g.describe() if hasattr(g, "describe") else repr(g)),
@@ -319,10 +339,16 @@ class Hybrid:
         """The ``repair_from`` samples that collide least (largest clearance first), ties in sample order."""
         return np.argsort(-clearance, kind="stable")[:self.repair_from]
 
-    def repaired(self, query: Query, path: np.ndarray) -> np.ndarray | None:
-        """CHOMP (``repair``) from one path -> the result, ends pinned, when CHOMP calls it free,
-        else None."""
-        r = self.repair.optimize(path, query.arrays)
+    def repaired(self, query: Query, path: np.ndarray, info: dict | None = None) -> np.ndarray | None:
+        """CHOMP (``repair``, given up early by ``repair_stall``) from one path -> the result, ends
+        pinned, when CHOMP calls it free, else None; ``info["stalled"]`` counts the repairs given up."""
+        if self.repair_stall:
+            r = self.repair.optimize(path, query.arrays, stall_iters=self.repair_stall,
+                                     stall_tol=REPAIR_STALL_TOL)
+        else:
+            r = self.repair.optimize(path, query.arrays)
+        if self.repair_stall and not r.free and r.iters < self.repair.iters and info is not None:
+            info["stalled"] = info.get("stalled", 0) + 1
         return pin_endpoints(r.path, query.start, query.goal) if r.free else None
 
     def polished(self, query: Query, path: np.ndarray) -> np.ndarray:
@@ -343,8 +369,8 @@ class Hybrid:
         >= 0). Whatever the judge, the repairs start from the samples our dense check finds least
         in collision. stop: () -> bool, asked before each candidate and each stage (an OMPL
         termination condition); None: never. info: the record to fill (``stage_seconds``,
-        ``learned_free``, ``repairs``, ``polished``; ``checked``, the candidates the judge saw, with
-        a judge); t_learned: when the learned stage began (its sampling), default now."""
+        ``learned_free``, ``repairs``, ``stalled``, ``polished``; ``checked``, the candidates the judge
+        saw, with a judge); t_learned: when the learned stage began (its sampling), default now."""
         t = time.perf_counter() if t_learned is None else t_learned
         info = {} if info is None else info
         secs = info.setdefault("stage_seconds", {})
@@ -380,12 +406,12 @@ class Hybrid:
         if not self.repair_from or stop():
             return None
         t = time.perf_counter()
-        info["repairs"] = 0
+        info["repairs"], info["stalled"] = 0, 0
         for i in self.repair_order(clearance):
             if stop():
                 break
             info["repairs"] += 1
-            path = self.repaired(query, paths[i])
+            path = self.repaired(query, paths[i], info)
             if path is not None:
                 c = float(self._check(path[None], query)[0])
                 if judge(path, c):
