@@ -43,17 +43,26 @@ class SpaceCHOMP:
     setting, ``planners.arm_chomp``): iters 300, eta 0.1, lam 0.05, eps 0.15, max_step 0.1
     (tangent norm per waypoint and step), check_every 5 (0: never check inside, the caller
     does), stop_when_free True (else run every iteration and return the last iterate, or the
-    latest free one checked), midpoints False, rho (the body's radius where the space uses it)."""
+    latest free one checked), midpoints False, rho (the body's radius where the space uses it),
+    patience 0 (off; N: stop a run that is still colliding once N checks in a row have not
+    raised the best clearance seen by ``min_gain``, 1e-3: a repair that has stalled in
+    collision; counted in checks, never on the clock, so the result does not depend on the load)."""
 
     name = "chomp"
 
     def __init__(self, space: StateSpace, iters: int = 300, eta: float = 0.1, lam: float = 0.05,
                  eps: float = 0.15, max_step: float = 0.1, check_every: int = 5, stop_when_free: bool = True,
-                 midpoints: bool = False, rho: float = ROBOT_RADIUS, spacing: float = SPACING):
+                 midpoints: bool = False, rho: float = ROBOT_RADIUS, spacing: float = SPACING,
+                 patience: int = 0, min_gain: float = 1e-3):
         if not isinstance(space, StateSpace):
             raise ValueError(f"space must be a StateSpace, got {type(space).__name__}")
-        check_chomp_options({"iters": iters, "check_every": check_every}, 0, eta=eta, eps=eps,
-                            max_step=max_step, spacing=spacing, lam=lam)
+        check_chomp_options({"iters": iters, "check_every": check_every, "patience": patience}, 0, eta=eta,
+                            eps=eps, max_step=max_step, spacing=spacing, lam=lam)
+        if patience and not check_every:
+            raise ValueError("patience counts the dense checks: it needs check_every > 0")
+        if not min_gain >= 0:
+            raise ValueError(f"min_gain must be >= 0, got {min_gain}")
+        self.patience, self.min_gain = int(patience), float(min_gain)
         self.space = space
         self.iters, self.eta, self.lam, self.eps = int(iters), float(eta), float(lam), float(eps)
         self.max_step, self.check_every, self.spacing = float(max_step), int(check_every), float(spacing)
@@ -119,14 +128,23 @@ class SpaceCHOMP:
         scene = scene.to_numpy()
         arrays = batched_scene_arrays(Scene.stack([scene]))
         free_path, it = None, 0
-        if self.check_every and self.clearance(X, scene) >= 0:
-            free_path = X.copy()
+        best, stalled = -np.inf, 0               # the best clearance checked; checks since it rose
+        if self.check_every:
+            best = self.clearance(X, scene)
+            if best >= 0:
+                free_path = X.copy()
         while it < self.iters and not (self.stop_when_free and free_path is not None):
             X = self.step(X, arrays)
             it += 1
             if self.check_every and (it % self.check_every == 0 or it == self.iters):
-                if self.clearance(X, scene) >= 0:
+                c = self.clearance(X, scene)
+                if c >= 0:
                     free_path = X.copy()
+                elif self.patience and free_path is None:
+                    stalled = 0 if c > best + self.min_gain else stalled + 1
+                    best = max(best, c)
+                    if stalled >= self.patience:
+                        break
         out = free_path if free_path is not None else X
         return CHOMPResult(out, free_path is not None, it, np.full(it + 1, np.nan))
 
@@ -157,16 +175,20 @@ class SpaceCHOMP:
 
 
 # Each space's settings for the hybrid. The arm's repair is its CHOMP planner's setting (chosen on
-# envs 250-252, planners.arm_chomp); its polish and every pose setting are untuned first choices
-# (the point mass's CHOMP values where the units agree: metres).
-REPAIR = {"panda": dict(eta=0.1, lam=0.05, eps=0.15, max_step=0.1),
+# envs 250-252, planners.arm_chomp) with patience 10: from the guided samples of envs 20-29 (the
+# trained arm model, 8 x 8, w 1), 1 of 75 repairs freed its path (at iteration 5) and the other 74 ran
+# all 300 iterations still colliding, their clearance flat after ~50; patience 10 stops those at 58
+# iterations on average and keeps the success. Its polish and every pose setting are untuned first
+# choices (the point mass's CHOMP values where the units agree: metres).
+REPAIR = {"panda": dict(eta=0.1, lam=0.05, eps=0.15, max_step=0.1, patience=10),
           "se3": dict(eta=5.0, lam=0.05, eps=0.08, max_step=0.02, midpoints=True)}
 POLISH = {"panda": dict(eta=0.1, lam=0.2, eps=0.2, max_step=0.05),
           "se3": dict(eta=5.0, lam=0.2, eps=0.15, max_step=0.01, midpoints=True)}
 
 
 def chomp_for(space: StateSpace, rho: float = ROBOT_RADIUS, **overrides) -> SpaceCHOMP:
-    """The space's repair CHOMP (300 iterations, stop at the first free iterate)."""
+    """The space's repair CHOMP (300 iterations, stop at the first free iterate; the arm's also
+    once stalled in collision, ``REPAIR``)."""
     return SpaceCHOMP(space, rho=rho, **{**REPAIR.get(space.name, {}), **overrides})
 
 

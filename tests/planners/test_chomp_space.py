@@ -70,3 +70,24 @@ def test_the_hybrid_repairs_and_polishes_arm_paths_in_joint_space():
     nofix = Hybrid(Straight(), samples=2, steps=1, repair_from=0).plan(scene, p.start, p.goal,
                                                                         np.random.default_rng(0))
     assert nofix.info["stage"] == "fallback"
+
+
+def test_patience_stops_a_stalled_run_and_only_that():
+    """A run that no longer raises its clearance stops after ``patience`` checks, counted in
+    checks; a run that frees its path, or patience 0, is what it was."""
+    sp = SE3Poses()
+    s = np.array([-0.6, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
+    g = np.array([0.6, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
+    line = sp.geodesic(torch.as_tensor(s)[None], torch.as_tensor(g)[None], 64)[0].numpy()
+    stuck = dict(eta=1e9, iters=60, check_every=5)          # steps too small to move the path
+    stalled = SpaceCHOMP(sp, patience=3, **stuck).optimize(line, one_sphere())
+    assert not stalled.free and stalled.iters == 15          # 3 checks after the first
+    assert SpaceCHOMP(sp, **stuck).optimize(line, one_sphere()).iters == 60
+    freed = chomp_for(sp, patience=3).optimize(line, one_sphere())
+    plain = chomp_for(sp).optimize(line, one_sphere())
+    assert freed.free and freed.iters == plain.iters and np.array_equal(freed.path, plain.path)
+    with pytest.raises(ValueError, match="patience counts the dense checks"):
+        SpaceCHOMP(sp, patience=2, check_every=0)
+    with pytest.raises(ValueError, match="min_gain must be >= 0"):
+        SpaceCHOMP(sp, patience=2, min_gain=-1.0)
+    assert chomp_for(space_named("panda")).patience == 10
