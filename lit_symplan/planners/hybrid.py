@@ -50,7 +50,6 @@ check, which is ``plan``) and ``stop`` asked between candidates (an OMPL termina
 """
 from __future__ import annotations
 
-import copy
 import inspect
 import time
 from dataclasses import dataclass
@@ -117,6 +116,21 @@ class Choice:
 
 def _never() -> bool:
     return False
+
+
+class _RngBefore:
+    """A query's rng as it was before the learned stage's draw, for the fallback: its bit
+    generator's state, rebuilt into a Generator only when the query falls back (a deep copy at
+    every query cost about 100 us, more than most of a batch-1 query's glue). The same draws as
+    ``copy.deepcopy(rng)`` (the whole state is the bit generator's ``state``)."""
+
+    def __init__(self, rng: np.random.Generator):
+        self.kind, self.state = type(rng.bit_generator), rng.bit_generator.state
+
+    def generator(self) -> np.random.Generator:
+        bits = self.kind(0)
+        bits.state = self.state
+        return np.random.Generator(bits)
 
 
 def _samples(x, want: tuple) -> np.ndarray:
@@ -446,7 +460,7 @@ class Hybrid:
         if q.why:
             return PlanResult(None, False, q.why, time.perf_counter() - t0, {"stage": "none"})
         t = time.perf_counter()
-        fallback_rng = copy.deepcopy(rng)       # the expert's rng, as if it planned alone
+        fallback_rng = _RngBefore(rng)         # the expert's rng, as if it planned alone
         return self._after_sampling(q, self.learned(q, rng), fallback_rng, t0, t)
 
     def plan_batch(self, scenes, starts, goals, rngs) -> list[PlanResult]:
@@ -483,7 +497,7 @@ class Hybrid:
         idx = [q[0] for q in queries]
         # one draw from every query's rng, as plan's learned stage takes, the fallback's copies taken
         # before it (as plan takes them); the batched call is seeded by the first draw
-        fallback_rngs = {i: copy.deepcopy(rngs[i]) for i in idx}
+        fallback_rngs = {i: _RngBefore(rngs[i]) for i in idx}
         seeds = [int(rngs[i].integers(0, 2**63 - 1)) for i in idx]
         paths = self._learned_batch([scenes[i] for i in idx], np.stack([q.start for _, q in queries]),
                                     np.stack([q.goal for _, q in queries]), seeds[0])
@@ -509,16 +523,16 @@ class Hybrid:
         x[:, :, 0], x[:, :, -1] = starts[:, None], goals[:, None]
         return x
 
-    def _after_sampling(self, query: Query, paths, rng, t0, t) -> PlanResult:
+    def _after_sampling(self, query: Query, paths, rng: "_RngBefore", t0, t) -> PlanResult:
         """The rest of ``plan`` once the learned stage's samples (samples, 64, D) exist: ``choose``
-        judged by our dense check, else the fallback. t0: when the query started; t: when its
-        learned stage did."""
+        judged by our dense check, else the fallback on ``rng``'s Generator. t0: when the query
+        started; t: when its learned stage did."""
         info = {"stage": "none", "stage_seconds": {}, "learned_free": 0, "repairs": 0}
         choice = self.choose(query, paths, info=info, t_learned=t)
         if choice is not None:
             return self._result(choice.path, choice.stage, choice.clearance, info, t0)
         t = time.perf_counter()
-        res = self.fall_back(query, rng)
+        res = self.fall_back(query, rng.generator())
         info["stage_seconds"]["fallback"] = time.perf_counter() - t
         if res.success and res.path is not None:      # the expert's path is refined already: no polish
             path = pin_endpoints(res.path, query.start, query.goal)

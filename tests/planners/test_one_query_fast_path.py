@@ -170,3 +170,23 @@ def test_the_one_query_route_refuses_what_the_general_route_refuses():
     finally:
         planner_module.sample_arrays = real
     assert len(taken) == 3                                        # the three valid queries
+
+
+@pytest.mark.parametrize("bits", [np.random.PCG64, np.random.PCG64DXSM, np.random.MT19937, np.random.Philox,
+                                  np.random.SFC64])
+def test_the_fallbacks_rng_snapshot_draws_what_a_deep_copy_draws(bits):
+    """The hybrid keeps the query's rng for its fallback as a state snapshot (``_RngBefore``),
+    rebuilt only when it falls back: the same draws as ``copy.deepcopy`` of the rng taken at the
+    same point, independent of the original afterwards."""
+    import copy
+
+    from lit_symplan.planners.hybrid import _RngBefore
+    rng = np.random.Generator(bits(7))
+    rng.normal(size=3)
+    rng.integers(0, 5, size=3)                   # a PCG64's buffered 32-bit half is state too
+    snap, ref = _RngBefore(rng), copy.deepcopy(rng)
+    rng.integers(0, 2**63 - 1)                   # the learned stage's draw, after the snapshot
+    got = snap.generator()
+    assert np.array_equal(got.integers(0, 2**31, 20), ref.integers(0, 2**31, 20))
+    assert np.array_equal(got.random(5), ref.random(5))
+    assert not np.array_equal(snap.generator().random(5), rng.random(5))      # not the original's stream
