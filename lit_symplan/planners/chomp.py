@@ -62,7 +62,9 @@ class CHOMP:
     cull_every 5 (exact obstacle culling period; 0 disables it), stall_iters 0 and stall_tol 5e-4
     (give up early, at a check, once the deepest penetration of the waypoints and midpoints has
     risen by at most stall_tol over the last stall_iters iterations while still negative; 0: never,
-    every run as before: ``chomp_kernel``).
+    every run as before: ``chomp_kernel``), objective_ends True (the result's objective at the first
+    and last iterate; False: NaN there too unless tracked, two evaluations saved for a caller that
+    reads none, the iterates the same).
     """
 
     name = "chomp"
@@ -70,13 +72,15 @@ class CHOMP:
     def __init__(self, iters: int = 300, eta: float = 5.0, lam: float = 0.05, eps: float = 0.08,
                  max_step: float = 0.02, check_every: int = 5, stop_when_free: bool = True,
                  min_iters: int = 0, rho: float = ROBOT_RADIUS, spacing: float = SPACING,
-                 cull_every: int = 5, stall_iters: int = 0, stall_tol: float = 5e-4):
+                 cull_every: int = 5, stall_iters: int = 0, stall_tol: float = 5e-4,
+                 objective_ends: bool = True):
         check_chomp_options({"iters": iters, "check_every": check_every, "min_iters": min_iters,
                              "cull_every": cull_every, "stall_iters": stall_iters}, 0, eta=eta, eps=eps,
                             max_step=max_step, spacing=spacing, lam=lam)
         if not stall_tol >= 0:
             raise ValueError(f"stall_tol must be >= 0, got {stall_tol}")
         self.stall_iters, self.stall_tol = int(stall_iters), float(stall_tol)
+        self.objective_ends = bool(objective_ends)
         self.iters, self.eta, self.lam, self.eps = int(iters), float(eta), float(lam), float(eps)
         self.max_step, self.check_every = float(max_step), int(check_every)
         self.stop_when_free, self.min_iters = bool(stop_when_free), int(min_iters)
@@ -100,7 +104,7 @@ class CHOMP:
         X, Xfree, found, done, obj = chomp_kernel(
             P, smoothness_metric_inverse(P.shape[0] - 2), self.iters, self.eta, self.lam, self.eps,
             self.rho, self.max_step, self.check_every, self.stop_when_free, self.min_iters,
-            self.spacing, bool(track), self.cull_every, stall, tol, *arr.full)
+            self.spacing, 2 if track else int(self.objective_ends), self.cull_every, stall, tol, *arr.full)
         out = Xfree if found else X
         out[0], out[-1] = P[0], P[-1]
         return CHOMPResult(out, bool(found), int(done), obj)

@@ -89,12 +89,13 @@ def _cull(X, R, sc, sr, bc, bh, br, ns, nbx):
 
 @nb.njit(**_JIT)
 def chomp_kernel(X0, Ainv, iters, eta, lam, eps, rho, max_step, check_every, stop_when_free,
-                 min_iters, spacing, track, cull_every, stall_iters, stall_tol, sc, sr, bc, bh, br, ns, nbx):
+                 min_iters, spacing, record, cull_every, stall_iters, stall_tol, sc, sr, bc, bh, br, ns, nbx):
     """Run CHOMP from X0 (N, 3), endpoints fixed.
 
     Returns (X_last, X_free, found_free, iters_done, objective (iters_done + 1,)) where X_free is
     the latest checked iterate passing the dense check (clearance >= 0 at ``spacing``); the
-    objective is recorded every iteration when ``track`` (else only first and last, NaN between).
+    objective is recorded at every iteration when ``record`` is 2, at the first and last when 1,
+    never when 0 (NaN where not recorded: a caller that reads no objective saves two evaluations).
 
     stall_iters > 0 gives up early: at a check iteration it >= stall_iters with no free iterate
     found, if the deepest penetration over the waypoints and midpoints (their least sdf - rho, as
@@ -113,7 +114,7 @@ def chomp_kernel(X0, Ainv, iters, eta, lam, eps, rho, max_step, check_every, sto
     g = np.empty(3)
     obj = np.empty(iters + 1)
     best = np.empty(iters + 1)          # the best (least deep) penetration up to each iteration
-    obj[0] = chomp_objective_kernel(X, lam, eps, rho, sc, sr, bc, bh, br, ns, nbx)
+    obj[0] = chomp_objective_kernel(X, lam, eps, rho, sc, sr, bc, bh, br, ns, nbx) if record else np.nan
     done = 0
     for it in range(iters + 1):
         if check_every > 0 and (it % check_every == 0 or it == iters):
@@ -206,6 +207,7 @@ def chomp_kernel(X0, Ainv, iters, eta, lam, eps, rho, max_step, check_every, sto
                 v = X[r + 1, k] - scale * D[r, k]
                 X[r + 1, k] = min(1.0, max(-1.0, v))
         done = it + 1
-        obj[done] = chomp_objective_kernel(X, lam, eps, rho, sc, sr, bc, bh, br, ns, nbx) if track else np.nan
-    obj[done] = chomp_objective_kernel(X, lam, eps, rho, sc, sr, bc, bh, br, ns, nbx)
+        obj[done] = (chomp_objective_kernel(X, lam, eps, rho, sc, sr, bc, bh, br, ns, nbx) if record == 2
+                     else np.nan)
+    obj[done] = chomp_objective_kernel(X, lam, eps, rho, sc, sr, bc, bh, br, ns, nbx) if record else np.nan
     return X, Xfree, found, done, obj[:done + 1].copy()

@@ -161,7 +161,8 @@ def default_polish(iters: int = 3) -> CHOMP:
     (the hybrid checks the result once). The margin was chosen on envs 200-249, outside the
     protocol's (``benchmarks/hybrid_settings.py polish``); the shipped fast hybrid's 5 iterations by
     its ``timed`` rule."""
-    return CHOMP(iters=iters, eta=5.0, lam=0.2, eps=0.15, max_step=0.01, check_every=0, stop_when_free=False)
+    return CHOMP(iters=iters, eta=5.0, lam=0.2, eps=0.15, max_step=0.01, check_every=0, stop_when_free=False,
+                 objective_ends=False)
 
 
 def _count(name: str, v, minimum: int) -> int:
@@ -232,7 +233,8 @@ class Hybrid:
                                              else temperature)
         self.polish = self._polisher(recorded.get("polish") if polish is None else polish)
         if repair is None:
-            repair = CHOMP(rho=self.rho) if self.points else chomp_for(self.space, rho=self.rho)
+            repair = (CHOMP(rho=self.rho, objective_ends=False) if self.points else   # no objective read
+                      chomp_for(self.space, rho=self.rho))
         self.repair = repair
         points_chomp = isinstance(repair, CHOMP)
         self.repair_stall = (REPAIR_STALL if points_chomp else 0) if repair_stall is None else \

@@ -190,3 +190,27 @@ def test_the_fallbacks_rng_snapshot_draws_what_a_deep_copy_draws(bits):
     assert np.array_equal(got.integers(0, 2**31, 20), ref.integers(0, 2**31, 20))
     assert np.array_equal(got.random(5), ref.random(5))
     assert not np.array_equal(snap.generator().random(5), rng.random(5))      # not the original's stream
+
+
+def test_the_hybrids_chomps_skip_the_objective_and_run_the_same_iterates():
+    """The hybrid reads no CHOMP objective, so its repair and polish evaluate none
+    (``objective_ends=False``): the same iterates, free flag and count as with the objective's two
+    evaluations, NaN where they were."""
+    import copy
+
+    from lit_symplan import Planner
+    from lit_symplan.planners import CHOMP, Hybrid
+    h = Hybrid(Planner.from_checkpoint(shipped_checkpoint("fast_cpu")))
+    assert h.repair.objective_ends is False and h.polish.objective_ends is False
+    p = heldout_problems(envs=[252], pairs=5)[4]                  # a sample that collides
+    q = h.query(make_scene(252), p.start, p.goal)
+    x = h.learned(q, np.random.default_rng([0, 24]))[0]
+    polish_with = copy.copy(h.polish)
+    polish_with.objective_ends = True
+    for on, off in ((CHOMP(), CHOMP(objective_ends=False)), (polish_with, h.polish)):
+        a, b = on.optimize(x, q.arrays), off.optimize(x, q.arrays)
+        np.testing.assert_array_equal(a.path, b.path)
+        assert (a.free, a.iters) == (b.free, b.iters)
+        assert np.isfinite(a.objective[[0, -1]]).all() and np.isnan(b.objective).all()
+    tracked = CHOMP(objective_ends=False).optimize(x, q.arrays, track=True)    # tracking still records
+    assert np.isfinite(tracked.objective).all()
