@@ -2,7 +2,8 @@
 ``compare-planners`` (the options and their checks live here, the commands only call them).
 
     --guidance-weight W [--guidance-schedule constant|linear|quadratic|decreasing]
-        [--guidance-margin M] [--guidance-final-steps F] [--guidance-smoothing S]   (objectives/guidance.py)
+        [--guidance-margin M] [--guidance-final-steps F] [--guidance-smoothing S] [--guidance-clip R]
+        (objectives/guidance.py)
     --hybrid-samples N --hybrid-temperature T --hybrid-polish N --hybrid-select shortest|clearance
         --hybrid-repair K
         (planners/hybrid.py)
@@ -62,6 +63,14 @@ def add_guidance_args(ap: argparse.ArgumentParser) -> None:
         help="use the smoothed gradient (I + S A)^{-1} grad C, A the waypoints' second difference "
         f"(default {DEFAULT_SMOOTHING:g}; 0: the raw gradient)",
     )
+    g.add_argument(
+        "--guidance-clip",
+        type=float,
+        default=None,
+        metavar="R",
+        help="trust region: cap the correction's norm at each waypoint at R, so a step of dt moves a "
+        "waypoint by at most dt R (default: off)",
+    )
 
 
 def guidance_from_args(args):
@@ -76,6 +85,7 @@ def guidance_from_args(args):
         margin=args.guidance_margin,
         final_steps=args.guidance_final_steps,
         smoothing=args.guidance_smoothing,
+        clip=args.guidance_clip,
     )
 
 

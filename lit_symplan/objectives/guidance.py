@@ -35,6 +35,16 @@ on each side, so the path bends as a whole instead of kinking, while a gradient 
 already smooth passes nearly unchanged. The operator acts on the waypoint index and not on the
 coordinates, so it commutes with every rigid motion and the guided sampler stays equivariant.
 
+``clip`` R > 0 (off by default) is a trust region on each waypoint: the correction's tangent norm
+at a waypoint is capped at R, |c_n| <= R (its direction kept), so one step of length dt moves
+a waypoint by at most dt R through the guidance. The arm's correction is the sum of the sphere
+Jacobian's pulls of up to 37 spheres, so its joint-space size grows with how many spheres are
+inside the margin and with their lever arms; unbounded, a larger weight overshoots (RESULTS.md
+13, "Guidance for the arm, one knob at a time"). The cap acts after the smoothing and on the
+final steps too. The norm is the tangent's Euclidean one: for the point mass it commutes with
+rotations, and for the arm with turns about the base axis (they shift q1 only), so the guided
+sampler stays equivariant.
+
     g = CollisionGuidance(weight=1.0)            # constant schedule, margin 0.04, 16 final steps,
                                                  # smoothing 16 (smoothing=0: the raw gradient)
     x = planner.sample(scene, s, g_, num_samples=20, steps=8, guidance=g)
@@ -89,10 +99,13 @@ class CostGuidance:
     schedule: a name in ``SCHEDULES`` or a callable t -> factor >= 0 (checked on a grid of t).
     final_steps: guidance-only steps after the last Euler step (module docstring).
     smoothing: s >= 0 of the Sobolev gradient (I + s A)^{-1} g (module docstring); 0 = raw gradient.
+    clip: None (off) or R > 0, the cap on the correction's tangent norm at each waypoint (module
+    docstring).
     """
 
     def __init__(self, cost: Callable, weight: float, schedule: Union[str, Callable] = "constant",
-                 final_steps: int = 0, name: str = "cost", smoothing: float = 0.0):
+                 final_steps: int = 0, name: str = "cost", smoothing: float = 0.0,
+                 clip: Optional[float] = None):
         if not callable(cost):
             raise ValueError(f"cost must be callable (x, scene) -> (B,), got {type(cost).__name__}")
         self.cost = cost
@@ -101,6 +114,10 @@ class CostGuidance:
             raise ValueError(f"final_steps must be an integer >= 0, got {final_steps!r}")
         self.final_steps = int(final_steps)
         self.smoothing = _check_nonnegative("guidance smoothing", smoothing)
+        if clip is not None and (isinstance(clip, bool) or not isinstance(clip, (int, float))
+                                 or not math.isfinite(clip) or clip <= 0):
+            raise ValueError(f"guidance clip must be None (off) or a finite number > 0, got {clip!r}")
+        self.clip = None if clip is None else float(clip)
         self._sobolev = None                     # ((n, dtype, device), (I + s A)^{-1}), built on first use
         self.schedule_name, self.schedule = self._schedule(schedule)
         self.name = str(name)
@@ -124,13 +141,14 @@ class CostGuidance:
     def __repr__(self) -> str:
         extra = f", final_steps={self.final_steps}" if self.final_steps else ""
         extra += f", smoothing={self.smoothing:g}" if self.smoothing else ""
+        extra += f", clip={self.clip:g}" if self.clip is not None else ""
         return (f"{type(self).__name__}({self.name}, weight={self.weight:g}, "
                 f"schedule={self.schedule_name!r}{extra})")
 
     def describe(self) -> dict:
         """Plain-data settings (metrics.json's config.guidance)."""
         return {"cost": self.name, "weight": self.weight, "schedule": self.schedule_name,
-                "final_steps": self.final_steps, "smoothing": self.smoothing}
+                "final_steps": self.final_steps, "smoothing": self.smoothing, "clip": self.clip}
 
     def weight_at(self, t: float) -> float:
         return self.weight * float(self.schedule(float(t)))
@@ -164,6 +182,13 @@ class CostGuidance:
         out[:, 1:-1] = torch.einsum("ij,bjc->bic", self._sobolev[1], g[:, 1:-1])
         return out
 
+    def bound(self, c: torch.Tensor) -> torch.Tensor:
+        """c (B, N, tangent_dim) with each waypoint's norm capped at ``clip`` (c itself when off)."""
+        if self.clip is None:
+            return c
+        n = c.norm(dim=-1, keepdim=True)
+        return c * (self.clip / n.clamp_min(torch.finfo(c.dtype).tiny)).clamp(max=1.0)
+
     def check_space(self, space) -> None:
         """ValueError unless this guidance can act in ``space``: a cost of waypoints as points
         acts on the point mass's R^3 only (``CollisionGuidance`` acts on every space)."""
@@ -178,12 +203,13 @@ class CostGuidance:
 
     def correction(self, x: torch.Tensor, t: float, scene, space=None) -> torch.Tensor:
         """The velocity correction -w(t) S grad C(x) (B, N, tangent_dim) in ``space`` (the point
-        mass's when None), S the smoothing; zero without any computation at w = 0."""
+        mass's when None), S the smoothing, each waypoint's norm capped at ``clip`` when set; zero
+        without any computation at w = 0."""
         w = self.weight_at(t)
         if w == 0:
             td = x.shape[-1] if space is None else space.tangent_dim
             return x.new_zeros(*x.shape[:-1], td)
-        return -w * self.smooth(self.gradient_in(x, scene, space))
+        return self.bound(-w * self.smooth(self.gradient_in(x, scene, space)))
 
     def finish(self, x: torch.Tensor, dt: float, scene, space=None) -> torch.Tensor:
         """``final_steps`` guidance-only steps of length dt at t = 1 (endpoints untouched), each
@@ -204,12 +230,13 @@ class CollisionGuidance(CostGuidance):
     def __init__(self, weight: float, schedule: Union[str, Callable] = DEFAULT_SCHEDULE,
                  margin: float = DEFAULT_MARGIN, rho: float = ROBOT_RADIUS, midpoints: bool = True,
                  final_steps: int = DEFAULT_FINAL_STEPS, compiled: bool = True,
-                 smoothing: float = DEFAULT_SMOOTHING):
+                 smoothing: float = DEFAULT_SMOOTHING, clip: Optional[float] = None):
         self.margin = _check_nonnegative("guidance margin", margin)
         self.rho = _check_nonnegative("rho", rho)
         self.midpoints, self.compiled = bool(midpoints), bool(compiled)
         self._arrays = None                      # (scene, its numba arrays): one conversion per sampling call
-        super().__init__(self._hinge, weight, schedule, final_steps, name="collision", smoothing=smoothing)
+        super().__init__(self._hinge, weight, schedule, final_steps, name="collision", smoothing=smoothing,
+                         clip=clip)
 
     def _hinge(self, x, scene):
         return collision_hinge(x, scene, self.rho, self.margin, self.midpoints)

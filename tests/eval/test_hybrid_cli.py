@@ -88,6 +88,7 @@ def test_evaluate_with_guidance_is_recorded_and_named(tiny_ckpt, tmp_path):
         "midpoints": True,
         "compiled": True,
         "smoothing": 16.0,
+        "clip": None,
     }
     assert m["planner_name"].endswith("+guided")
 

@@ -32,8 +32,10 @@ GUIDANCES = {
     "sdf": (CollisionGuidance(weight=0.5, margin=0.5, final_steps=2), True),      # margin 0.5: always active
     "sdf-autograd": (CollisionGuidance(weight=0.5, margin=0.5, final_steps=2, compiled=False), True),
     "sdf-raw-gradient": (CollisionGuidance(weight=0.5, margin=0.5, final_steps=2, smoothing=0.0), True),
+    "sdf-clipped": (CollisionGuidance(weight=0.5, margin=0.5, final_steps=2, clip=0.05), True),
     "height": (CostGuidance(hinge_plus_height, weight=0.5, final_steps=2), False),
     "height-smoothed": (CostGuidance(hinge_plus_height, weight=0.5, final_steps=2, smoothing=4.0), False),
+    "height-clipped": (CostGuidance(hinge_plus_height, weight=0.5, final_steps=2, clip=0.05), False),
 }
 
 

@@ -92,7 +92,9 @@ class WorldPull(CollisionGuidance):
 @pytest.mark.parametrize("guidance,equivariant", [
     (CollisionGuidance(weight=0.5, margin=0.3, final_steps=2), True),
     (CollisionGuidance(weight=0.5, margin=0.3, final_steps=2, smoothing=0.0), True),
-    (WorldPull(weight=0.5, margin=0.3, final_steps=2), False)], ids=["smoothed", "raw", "world-pull"])
+    (CollisionGuidance(weight=0.5, margin=0.3, final_steps=2, clip=0.05), True),
+    (WorldPull(weight=0.5, margin=0.3, final_steps=2), False)],
+    ids=["smoothed", "raw", "clipped", "world-pull"])
 @pytest.mark.parametrize("alpha", [0.4, -0.9])
 def test_guided_arm_sampler_is_equivariant_under_base_turns(guidance, equivariant, alpha):
     pytest.importorskip("pytorch_kinematics")
@@ -112,3 +114,41 @@ def test_guided_arm_sampler_is_equivariant_under_base_turns(guidance, equivarian
     assert float((x - unguided).abs().max()) > 1e-2                       # the guidance did act
     err = float((x_T - turned(alpha, x, scene, s, g)[0]).abs().max())
     assert (err < 1e-9) if equivariant else (err > 1e-3), err
+
+
+def test_clip_caps_each_waypoints_step_in_joint_space():
+    """clip R: the arm's correction (the pulls of many spheres at a wide margin) has its norm capped
+    at R at every waypoint, direction kept, and waypoints already under R are left bit for bit; a
+    zero field's guided sample then moves no waypoint by more than R over the unit of flow time
+    (steps x dt R). Negative control: unclipped, the same correction and the same sampler exceed R."""
+    pytest.importorskip("pytorch_kinematics")
+    space, R = space_named("panda"), 0.4
+    x = path(space, np.random.default_rng(1), n=12)
+    scene = scene_of(space)
+    raw = CollisionGuidance(weight=0.2, margin=0.3).correction(x, 0.0, scene, space)
+    cut = CollisionGuidance(weight=0.2, margin=0.3, clip=R).correction(x, 0.0, scene, space)
+    n_raw, n_cut = raw.norm(dim=-1), cut.norm(dim=-1)
+    assert float(n_raw.max()) > 1.2 * R and bool((n_raw[:, 1:-1] < R).any())    # both cases occur
+    assert float(n_cut.max()) <= R * (1 + 1e-12)
+    over = n_raw > R
+    torch.testing.assert_close(n_cut[over], torch.full_like(n_cut[over], R), rtol=1e-12, atol=0)
+    cos = (raw * cut).sum(-1)[over] / (n_raw[over] * n_cut[over])
+    torch.testing.assert_close(cos, torch.ones_like(cos), rtol=1e-12, atol=1e-12)
+    assert torch.equal(cut[~over], raw[~over])
+
+    def zero(x, t, *args):
+        return torch.zeros_like(x)
+
+    fm = FlowMatching(steps=4)
+    moved = {}
+    for clip in (None, R):
+        g = CollisionGuidance(weight=0.2, margin=0.3, final_steps=0, clip=clip)
+        y = fm.sample(zero, scene, x[:, 0], x[:, -1], x0=x, guidance=g, space=space)
+        moved[clip] = float((y - x).norm(dim=-1).max())
+    assert moved[R] <= R * (1 + 1e-9) < moved[None], moved
+
+
+@pytest.mark.parametrize("clip", [0, -1.0, float("nan"), float("inf"), True, "1"])
+def test_a_bad_clip_is_a_one_line_error(clip):
+    with pytest.raises(ValueError, match="guidance clip must be None \\(off\\) or a finite number > 0"):
+        CollisionGuidance(weight=1.0, clip=clip)
