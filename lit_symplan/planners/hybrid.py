@@ -148,9 +148,9 @@ DEFAULT_SAMPLES, DEFAULT_STEPS = 20, 8    # a sampler that records neither (the 
 SELECTIONS = ("shortest", "clearance")
 #: the point mass's repair gives up after this many iterations without its deepest penetration rising
 #: by more than REPAIR_STALL_TOL (``CHOMP(stall_iters=...)``). On envs 200-249 (outside the protocol's)
-#: it gave up 31 of 37 failing repairs (at 210 iterations, median, not 300) and 1 of 293 repairs that
-#: would have succeeded (after 250 iterations at one depth); the bolder 60 / 1e-3, best there, gave
-#: up 2 of 248 held-out repairs (BENCHMARKS.md "One query at a time")
+#: it stopped 31 of 37 failing repairs (at 145 of their 300 iterations, median) and 1 of 293 repairs
+#: that would have succeeded (one stuck at one depth for 250 iterations); the bolder 60 / 1e-3, best
+#: there, turned 2 of 248 held-out repairs into fallbacks (BENCHMARKS.md "One query at a time")
 REPAIR_STALL, REPAIR_STALL_TOL = 75, 1e-4
 
 
