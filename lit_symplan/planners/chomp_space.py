@@ -174,13 +174,15 @@ class SpaceCHOMP:
                           time.perf_counter() - t0, {"iters": r.iters, "clearance": clr})
 
 
-# Each space's settings for the hybrid. The arm's repair is its CHOMP planner's setting (chosen on
-# envs 250-252, planners.arm_chomp) with patience 10: from the guided samples of envs 20-29 (the
-# trained arm model, 8 x 8, w 1), 1 of 75 repairs freed its path (at iteration 5) and the other 74 ran
-# all 300 iterations still colliding, their clearance flat after ~50; patience 10 stops those at 58
-# iterations on average and keeps the success. Its polish and every pose setting are untuned first
-# choices (the point mass's CHOMP values where the units agree: metres).
-REPAIR = {"panda": dict(eta=0.1, lam=0.05, eps=0.15, max_step=0.1, patience=10),
+# Each space's settings for the hybrid. The arm's repair: its CHOMP planner's setting (chosen on envs
+# 250-252, planners.arm_chomp) with patience 10 and max_step 0.02, both chosen on the trained arm
+# model's guided samples (8 x 8, w 1) of the seen envs 20-29. Patience: 1 of 75 repairs freed its path
+# (at iteration 5), the other 74 ran all 300 iterations still colliding, their clearance flat after
+# ~50; patience 10 stops those at 58 iterations on average and keeps the success (20 freed no more).
+# max_step: of the 31 queries with no free sample, 0.1 rad (the planner's, which starts from a straight
+# line) frees 3, 0.05 3, 0.02 7, 0.01 7 (eps 0.05, eta 1, lam 0 freed 3-6). Its polish and every pose
+# setting are untuned first choices (the point mass's CHOMP values where the units agree: metres).
+REPAIR = {"panda": dict(eta=0.1, lam=0.05, eps=0.15, max_step=0.02, patience=10),
           "se3": dict(eta=5.0, lam=0.05, eps=0.08, max_step=0.02, midpoints=True)}
 POLISH = {"panda": dict(eta=0.1, lam=0.2, eps=0.2, max_step=0.05),
           "se3": dict(eta=5.0, lam=0.2, eps=0.15, max_step=0.01, midpoints=True)}
