@@ -23,8 +23,8 @@ Every classical stage stops on iteration counts (CHOMP's ``iters``, RRT-Connect'
 ``max_iterations``), never on the clock, so the path is a function of (scene, query, rng state)
 on an idle or a loaded machine; wall time is only recorded. ``PlanResult.info`` holds per query:
 ``stage`` (which stage solved it, or "none"), ``stage_seconds`` (each stage run), ``learned_free``
-(free samples out of ``samples``), ``repairs`` (CHOMP runs), ``stalled`` (repairs given up early,
-``repair_stall``), and the returned path's
+(free samples out of ``samples``), ``repairs`` (CHOMP runs), ``stalled`` (repairs given up early:
+the point mass's ``repair_stall``, a space CHOMP's ``patience``), and the returned path's
 ``length``, ``clearance`` and ``roughness`` (``planners.quality``); ``PlanResult.seconds`` is
 the time to the solution, all stages included.
 
@@ -356,14 +356,15 @@ class Hybrid:
         return np.argsort(-clearance, kind="stable")[:self.repair_from]
 
     def repaired(self, query: Query, path: np.ndarray, info: dict | None = None) -> np.ndarray | None:
-        """CHOMP (``repair``, given up early by ``repair_stall``) from one path -> the result, ends
-        pinned, when CHOMP calls it free, else None; ``info["stalled"]`` counts the repairs given up."""
+        """CHOMP (``repair``, given up early by ``repair_stall``, or by a space CHOMP's ``patience``) from
+        one path -> the result, ends pinned, when CHOMP calls it free, else None; ``info["stalled"]``
+        counts the repairs given up (a run that ended before its iterations, not free)."""
         if self.repair_stall:
             r = self.repair.optimize(path, query.arrays, stall_iters=self.repair_stall,
                                      stall_tol=REPAIR_STALL_TOL)
         else:
             r = self.repair.optimize(path, query.arrays)
-        if self.repair_stall and not r.free and r.iters < self.repair.iters and info is not None:
+        if not r.free and r.iters < self.repair.iters and info is not None:
             info["stalled"] = info.get("stalled", 0) + 1
         return pin_endpoints(r.path, query.start, query.goal) if r.free else None
 

@@ -91,3 +91,23 @@ def test_patience_stops_a_stalled_run_and_only_that():
     with pytest.raises(ValueError, match="min_gain must be >= 0"):
         SpaceCHOMP(sp, patience=2, min_gain=-1.0)
     assert chomp_for(space_named("panda")).patience == 10
+
+
+def test_the_hybrid_counts_a_space_repair_given_up_by_its_patience():
+    """``info["stalled"]`` counts a space CHOMP's early stop as it counts the point mass's
+    ``repair_stall``; without patience the same stuck repair runs its iterations and is not counted."""
+    pytest.importorskip("pytorch_kinematics")
+    pytest.importorskip("pybullet_data")
+    from lit_symplan.benchmark.streams import heldout_problems_for, scene_for
+    arm = space_named("panda")
+    p = heldout_problems_for(arm, [251], 1, 0)[0]               # straight interpolation collides here
+    scene = scene_for(arm, 251)
+    stuck = dict(eta=1e9, iters=60, check_every=5)              # steps too small to move the path
+    counts = []
+    for patience in (3, 0):
+        repair = SpaceCHOMP(arm, patience=patience, **stuck)
+        h = Hybrid(Straight(), samples=1, steps=1, repair_from=1, repair=repair)
+        res = h.plan(scene, p.start, p.goal, np.random.default_rng(0))
+        assert res.info["repairs"] == 1 and res.info["stage"] in ("fallback", "none")
+        counts.append(res.info["stalled"])
+    assert counts == [1, 0]
