@@ -93,6 +93,15 @@ def test_patience_stops_a_stalled_run_and_only_that():
     assert chomp_for(space_named("panda")).patience == 10
 
 
+class NoFallback:
+    """A fallback that gives up at once (the test is about the repair before it)."""
+    name = "none"
+
+    def plan(self, scene, start, goal, rng):
+        from lit_symplan.planners.base import PlanResult
+        return PlanResult(None, False, "no fallback in this test", 0.0)
+
+
 def test_the_hybrid_counts_a_space_repair_given_up_by_its_patience():
     """``info["stalled"]`` counts a space CHOMP's early stop as it counts the point mass's
     ``repair_stall``; without patience the same stuck repair runs its iterations and is not counted."""
@@ -106,8 +115,8 @@ def test_the_hybrid_counts_a_space_repair_given_up_by_its_patience():
     counts = []
     for patience in (3, 0):
         repair = SpaceCHOMP(arm, patience=patience, **stuck)
-        h = Hybrid(Straight(), samples=1, steps=1, repair_from=1, repair=repair)
+        h = Hybrid(Straight(), samples=1, steps=1, repair_from=1, repair=repair, fallback=NoFallback())
         res = h.plan(scene, p.start, p.goal, np.random.default_rng(0))
-        assert res.info["repairs"] == 1 and res.info["stage"] in ("fallback", "none")
+        assert res.info["repairs"] == 1 and res.info["stage"] == "none" and not res.success
         counts.append(res.info["stalled"])
     assert counts == [1, 0]
