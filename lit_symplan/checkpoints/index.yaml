@@ -12,6 +12,9 @@ protocols:
   arm:
     what: "the Franka arm's 500 held-out problems (environments 250-299 x 10 pairs), 20 samples at temperature 1, 8 steps, unguided; AMD EPYC CPU, fp32"
     floor: {planner: straight joint-space interpolation, free: 15.40, source: "RESULTS.md section 13"}
+  rigid:
+    what: "the rigid L body's 500 held-out problems in SE(3) (environments 250-299 x 10 pairs), 20 samples at temperature 1, 8 steps, unguided; AMD EPYC CPU, fp32"
+    floor: {planner: geodesic interpolation, free: 5.00, source: "RESULTS.md section 5"}
 checkpoints:
   best_cpu:
     cell: reduced_local
@@ -63,3 +66,11 @@ checkpoints:
     free: 7.42
     best_of_20: 32.00
     source: RESULTS.md section 13, "The learned arm on the new problem set"
+  rigid_reduced_local_cpu:
+    protocol: rigid
+    cell: rigid_reduced_local
+    role: planner
+    what: "the rigid L body in SE(3) (reduced frame + local geometry, rot_weight 0.1, 60 scenes, epoch 31 of 40, seed 0); with guidance w 1: 72.65 free, 99.60 best-of-20"
+    free: 11.98
+    best_of_20: 47.00
+    source: RESULTS.md section 13, "The rigid body with guidance"
