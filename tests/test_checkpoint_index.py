@@ -62,7 +62,8 @@ def test_an_entry_is_judged_against_its_own_protocols_floor(tmp_path, monkeypatc
     assert not checkpoint_index()["checkpoints"]["arm_base_yaw_local_cpu"]["learns"]
     doc["checkpoints"]["arm_base_yaw_local_cpu"]["protocol"] = "arms"
     (tmp_path / "index.yaml").write_text(yaml.safe_dump(doc))
-    with pytest.raises(ValueError, match="names protocol 'arms', not one of \\['arm', 'pointmass', 'rigid'\\]"):
+    with pytest.raises(ValueError,
+                       match="names protocol 'arms', not one of \\['arm', 'pointmass', 'rigid'\\]"):
         checkpoint_index()
 
 

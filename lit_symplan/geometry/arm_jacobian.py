@@ -18,7 +18,7 @@ import numba as nb
 import numpy as np
 
 from .arm_collision import arm_arrays, arm_groups, group_centres, sphere_centres
-from .compiled import box_distance, box_gradient, sphere_distance, sphere_gradient
+from .compiled import box_distance, nearest_gradient, nearest_obstacle, sphere_distance
 from .panda import N_JOINTS
 from .point_costs import chomp_cost, point_cost
 
@@ -150,26 +150,8 @@ def _sdf_grad_alive(x, y, z, sc, sr, bc, bh, br, ns, nbx, alive, k, out):
     """``compiled.sdf_grad_point`` over the obstacles alive[k] marks (the same order, the first
     minimiser on ties): the scene's sdf and gradient wherever the minimiser is alive; inf when
     none is."""
-    best = np.inf
-    arg = -1
-    for i in range(ns):
-        if alive[k, i]:
-            d = sphere_distance(x, y, z, sc, sr, i)
-            if d < best:
-                best, arg = d, i
-    for i in range(nbx):
-        if alive[k, ns + i]:
-            d = box_distance(x, y, z, bc, bh, br, i)
-            if d < best:
-                best, arg = d, ns + i
-    if arg < 0:
-        out[0] = 1.0
-        out[1] = 0.0
-        out[2] = 0.0
-    elif arg < ns:
-        sphere_gradient(x, y, z, sc, arg, out)
-    else:
-        box_gradient(x, y, z, bc, bh, br, arg - ns, out)
+    best, arg = nearest_obstacle(x, y, z, sc, sr, bc, bh, br, ns, nbx, alive[k])
+    nearest_gradient(arg, x, y, z, sc, bc, bh, br, ns, out)
     return best
 
 

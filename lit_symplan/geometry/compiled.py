@@ -118,16 +118,35 @@ def sdf_grad_point(x, y, z, sc, sr, bc, bh, br, ns, nbx, out):
     """Writes the closed-form gradient of the nearest primitive into out (3,); returns sdf.
 
     Distances first, then one gradient for the minimiser (the first one on ties)."""
+    best, arg = nearest_obstacle(x, y, z, sc, sr, bc, bh, br, ns, nbx, None)
+    nearest_gradient(arg, x, y, z, sc, bc, bh, br, ns, out)
+    return best
+
+
+@nb.njit(**_JIT)
+def nearest_obstacle(x, y, z, sc, sr, bc, bh, br, ns, nbx, alive):
+    """-> (sdf, index of its minimiser: spheres first, then boxes; -1 when none) at (x, y, z), the
+    first minimiser on ties, over the obstacles ``alive`` (ns + nbx,) marks, or all of them (None:
+    numba compiles that case without the test)."""
     best = np.inf
     arg = -1
     for i in range(ns):
-        d = sphere_distance(x, y, z, sc, sr, i)
-        if d < best:
-            best, arg = d, i
+        if alive is None or alive[i]:
+            d = sphere_distance(x, y, z, sc, sr, i)
+            if d < best:
+                best, arg = d, i
     for i in range(nbx):
-        d = box_distance(x, y, z, bc, bh, br, i)
-        if d < best:
-            best, arg = d, ns + i
+        if alive is None or alive[ns + i]:
+            d = box_distance(x, y, z, bc, bh, br, i)
+            if d < best:
+                best, arg = d, ns + i
+    return best, arg
+
+
+@nb.njit(**_JIT)
+def nearest_gradient(arg, x, y, z, sc, bc, bh, br, ns, out):
+    """Writes the gradient of obstacle ``arg`` (spheres first, then boxes; -1: none, the unit x axis)
+    at (x, y, z) into out (3,): the minimiser's gradient of the scene's sdf."""
     if arg < 0:
         out[0] = 1.0
         out[1] = 0.0
@@ -136,7 +155,6 @@ def sdf_grad_point(x, y, z, sc, sr, bc, bh, br, ns, nbx, out):
         sphere_gradient(x, y, z, sc, arg, out)
     else:
         box_gradient(x, y, z, bc, bh, br, arg - ns, out)
-    return best
 
 
 @nb.njit(parallel=True, **_JIT)
