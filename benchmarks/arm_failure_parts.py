@@ -37,6 +37,10 @@ def parts(path: str) -> dict:
     m = panda()
     over = np.maximum(np.maximum(m.lower - P, P - m.upper), 0.0).max(axis=(1, 2))
     bad = ~np.asarray(d["free"]).reshape(-1)
+    derived = (full >= 0) & (over == 0)          # the check re-derived, not the file's word for it
+    if np.any(derived == bad):
+        raise ValueError(f"{path}: {int(np.sum(derived == bad))} samples' free flags differ from the dense "
+                         f"check re-derived here (a stale or edited file)")
     hits = scene_only[bad & (scene_only < 0)]
     return {"file": path, "free": 100 * float(np.mean(~bad)), "not_free": int(bad.sum()),
             "limits_anywhere": float(np.mean(over[bad] > 0)), "max_excursion": float(over.max()),
