@@ -32,7 +32,8 @@ def parts(path: str) -> dict:
     arrs = batched_scene_arrays(results_scene(d))
     robot = list(arm_arrays())
     full = paths_clearance(P, env, float(SPACING), *robot, *arrs)
-    robot[10] = np.zeros((0, 2), robot[10].dtype)                  # no self pairs: the scene alone
+    robot[10] = np.zeros((0, 2), robot[10].dtype)                  # no self pairs and no wrist
+    robot[11] = np.zeros((0, 0))                                    # term: the scene alone
     scene_only = paths_clearance(P, env, float(SPACING), *robot, *arrs)
     m = panda()
     over = np.maximum(np.maximum(m.lower - P, P - m.upper), 0.0).max(axis=(1, 2))

@@ -12,7 +12,9 @@ for the judge (the target is none), and the conservative rate (the judge finds f
 we call colliding). Configurations: ``--configs`` uniform in the joint limits, once with no clutter
 (self-contact only: ``PandaMeshJudge.self_contact``) and once in the held-out scenes (the judge's
 full verdict), and the 1,000 ends of the held-out problems: how many we call free that the judge
-calls in contact (the target is none), and how many of the judge's free ones we reject.
+calls in contact (the target is none), and how many of the judge's free ones we reject (with no
+clutter: by the link 5 / wrist table, by the sphere pairs, or both). First, link 5 against the
+wrist alone at 20,000 random configurations: the judge against the table's bound.
 Progress on stderr.
 """
 import argparse
@@ -50,18 +52,21 @@ def judge(paths, envs, arm):
 def configurations(n, arm, probs):
     """Random configurations (no clutter; held-out scenes) and the problems' ends against the judge."""
     from lit_symplan.geometry.arm_collision import configuration_clearance
-    from lit_symplan.geometry.scene import Scene
     m = panda()
     q = np.random.default_rng(8).uniform(m.lower, m.upper, size=(n, 7))
-    empty = Scene(np.full((1, 3), 50.0), np.array([0.1]), np.zeros((0, 3)), np.zeros((0, 3)),
-                  np.zeros((0, 3, 3)))
+    empty = _empty()
     ours = configuration_clearance(q, empty) >= 0
     with PandaMeshJudge(empty) as J:
         depth = np.array([J.self_contact(x) for x in q])
     free = depth >= 0
+    wrist, spheres = wrist_terms(q)
+    rejected, w, sp = ~ours & free, wrist < 0, spheres < 0
     out = {"no_clutter": {"configs": n, "we_call_free": int(ours.sum()), "judge_free": int(free.sum()),
                           "we_free_judge_contact": int((ours & ~free).sum()),
-                          "judge_free_we_reject": float((~ours & free).sum() / max(1, free.sum()))}}
+                          "judge_free_we_reject": float(rejected.sum() / max(1, free.sum())),
+                          "rejected_by_wrist_table_only": int(np.sum(rejected & w & ~sp)),
+                          "rejected_by_sphere_pairs_only": int(np.sum(rejected & ~w & sp)),
+                          "rejected_by_both": int(np.sum(rejected & w & sp))}}
     envs = 250 + np.arange(n) % 50
     ours, theirs = np.zeros(n, bool), np.zeros(n, bool)
     for e in range(250, 300):
@@ -86,30 +91,44 @@ def configurations(n, arm, probs):
     return out
 
 
-def pair_grid(n6=150, n7=120):
-    """Link 5 against the wrist on a (q6, q7) grid of the limits (the pair's relative pose depends
-    on nothing else): where the judge's meshes touch, where the pair-only spheres do."""
-    from lit_symplan.geometry.panda_spheres import panda_spheres
+def wrist_terms(q):
+    """Configurations (n, 7) -> (the wrist table's term (n,), the sphere pairs' least clearance (n,))
+    with no clutter: the two parts of our self-check."""
+    from lit_symplan.geometry.arm_collision import arm_arrays, paths_clearance
+    from lit_symplan.geometry.compiled import batched_scene_arrays
+    from lit_symplan.geometry.wrist_table import wrist_table, wrist_term
+    W = wrist_table()
+    robot = list(arm_arrays())
+    robot[11] = np.zeros((0, 0))                                  # the sphere pairs alone
+    P = np.ascontiguousarray(q[:, None], np.float64)
+    spheres = paths_clearance(P, np.zeros(len(q), np.int64), 0.01, *robot, *batched_scene_arrays(_empty()))
+    return np.array([wrist_term(x, W.table, W.params) for x in q]), spheres
+
+
+def _empty():
     from lit_symplan.geometry.scene import Scene
-    m, S = panda(), panda_spheres()
-    Q = np.zeros((n6, n7, 7))
-    Q[..., 5] = np.linspace(m.lower[5], m.upper[5], n6)[:, None]
-    Q[..., 6] = np.linspace(m.lower[6], m.upper[6], n7)[None]
-    Q[..., 3] = -1.5
-    Q = Q.reshape(-1, 7)
-    T = m.fk(Q)[:, S.frame]
-    c = np.einsum("bsij,sj->bsi", T[..., :3, :3], S.centre) + T[..., :3, 3]
-    pairs = S.self_pairs[S.pair_only[S.self_pairs].any(axis=1)]
-    a, b = pairs[:, 0], pairs[:, 1]
-    ours = (np.linalg.norm(c[:, a] - c[:, b], axis=-1) - S.radius[a] - S.radius[b]).min(axis=1) < 0
-    empty = Scene(np.full((1, 3), 50.0), np.array([0.1]), np.zeros((0, 3)), np.zeros((0, 3)),
-                  np.zeros((0, 3, 3)))
-    with PandaMeshJudge(empty) as J:
-        link5 = J.joints[4]
-        J.self_pairs = [(x, y) for x, y in J.self_pairs if link5 in (x, y) and max(x, y) > J.joints[6] - 1]
-        touch = np.array([J.self_contact(q) < 0 for q in Q])
-    return {"grid": [n6, n7], "judge_pairs": J.self_pairs, "judge_touch": float(touch.mean()),
-            "spheres_touch": float(ours.mean()), "judge_touch_spheres_free": int((touch & ~ours).sum())}
+    return Scene(np.full((1, 3), 50.0), np.array([0.1]), np.zeros((0, 3)), np.zeros((0, 3)),
+                 np.zeros((0, 3, 3)))
+
+
+def pair_samples(n=20000):
+    """Link 5 against the wrist at n random configurations (q6, q7 off the table's grid): the
+    judge's distance over its pairs of the two (``wrist_table.judge_pairs``) against the table's
+    lower bound: where each calls contact, and the bound above the judge (the target is never)."""
+    from lit_symplan.geometry.wrist_table import judge_distance, judge_pairs, wrist_table, wrist_term
+    m, W = panda(), wrist_table()
+    q = np.random.default_rng(9).uniform(m.lower, m.upper, size=(n, 7))
+    bound = np.array([wrist_term(x, W.table, W.params) for x in q])
+    with PandaMeshJudge(_empty()) as J:
+        pairs = judge_pairs(J)
+        d = np.array([judge_distance(J, pairs, x) for x in q])
+        names = [(J.link_name[a], J.link_name[b]) for a, b in pairs]
+    return {"samples": n, "judge_pairs": names, "judge_touch": float(np.mean(d < 0)),
+            "table_touch": float(np.mean(bound < 0)),
+            "judge_touch_table_free": int(np.sum((d < 0) & (bound >= 0))),
+            "judge_free_table_rejects": float(np.sum((d >= 0) & (bound < 0)) / max(1, np.sum(d >= 0))),
+            "bound_minus_judge_max": float(np.max(bound - d)),
+            "judge_minus_bound_mean": float(np.mean(d - bound))}
 
 
 def main(argv=None):
@@ -129,7 +148,7 @@ def main(argv=None):
         b = np.clip(p.start + rng.normal(scale=0.5, size=7), m.lower, m.upper)
         paths.append(p.start + tau * (b - p.start))
         envs.append(p.env_index)
-    out = {"link5_wrist_grid": pair_grid()}
+    out = {"link5_wrist": pair_samples()}
     print(json.dumps(out), file=sys.stderr, flush=True)
     if a.configs:
         out["configurations"] = configurations(a.configs, arm, probs)

@@ -255,10 +255,12 @@ class ArmData(ExpertData):
 def _arm_fingerprint() -> dict:
     """What of the arm's code the data depends on: the URDF (kinematics and joint limits), the
     fitted sphere cover (centres, radii, frames, checked self pairs, rounded to 1e-9 m, hashed),
-    the held finger opening, the scenes' generator and the pairs' separation."""
+    the link 5 / wrist table (the file's sha256), the held finger opening, the scenes' generator
+    and the pairs' separation."""
     from ..benchmark.arm_problems import MIN_JOINT_SEPARATION
     from ..geometry.panda import FINGER_OPENING, panda, urdf_path
     from ..geometry.panda_spheres import panda_spheres
+    from ..geometry.wrist_table import wrist_table
     from .shards import sha256_file
     m, s = panda(), panda_spheres()
     cover = {"frame": s.frame.tolist(), "centre": s.centre.round(9).tolist(),
@@ -266,6 +268,7 @@ def _arm_fingerprint() -> dict:
              "self_pairs": np.asarray(s.self_pairs).tolist()}
     digest = hashlib.sha256(json.dumps(cover, sort_keys=True).encode()).hexdigest()[:16]
     return {"urdf_sha256": sha256_file(urdf_path())[:16], "sphere_cover": digest, "spheres": int(s.n),
+            "wrist_table": wrist_table().sha256[:16],
             "joint_lower": m.lower.round(12).tolist(), "joint_upper": m.upper.round(12).tolist(),
             "finger_opening": FINGER_OPENING, "scenes": tabletop.GENERATOR_VERSION,
             "min_joint_separation": MIN_JOINT_SEPARATION}

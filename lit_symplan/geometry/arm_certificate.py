@@ -10,12 +10,18 @@ sphere can move within the cell:
 
     L_s = sum_j h_j min(reach[s, j], d_sj(c) + sum_{k > j} reach[s, k] h_k),
 
+or the wrist term (link 5 against the wrist, ``wrist_table``) is below zero by more than its
+Lipschitz bound on the cell,
+
+    wrist(c6, c7) + rho6 h6 + rho7 h7 < 0,
+
 with d_sj(c) the distance of centre s from joint j's axis at c. Along the straight joint-space
 segment from c to any q of the cell, centre s moves at speed <= sum_j |q_j - c_j| times its
 distance from axis j, which only the joints after j change (joint j itself turns about that
 axis, the joints before it move both rigidly), by at most sum_{k > j} reach[s, k] h_k, and never
 beyond reach[s, j] (``PandaSpheres.reach``). So |c_s(q) - c_s(c)| <= L_s; sdf is 1-Lipschitz, and
-every configuration of a blocked cell collides. Cells are closed; a free path passes only through
+the wrist term changes by at most rho6 |q6 - c6| + rho7 |q7 - c7|: every configuration of a blocked
+cell collides. Cells are closed; a free path passes only through
 cells that are not blocked, and where it crosses from one to another it is at a free point; the
 cells containing that point (none blocked) form a block of face neighbours. So a flood fill over
 face neighbours that are not blocked, from one end's cell, reaches the other end's cell whenever
@@ -52,6 +58,7 @@ from .arm_collision import arm_arrays, centres_clearance, sphere_centres
 from .compiled import scene_arrays
 from .panda import N_JOINTS, panda
 from .scene import Scene
+from .wrist_table import wrist_term
 
 _JIT = dict(cache=True, fastmath=False)
 CERTIFIED, CONNECTED, UNDECIDED, ESCAPED = "certified", "connected", "undecided", "escaped"
@@ -81,17 +88,19 @@ def _motion_bounds(h, jf, axis, frame, reach, T, W, L):
 
 @nb.njit(**_JIT)
 def _cell_margin(c, h, jf, parent, static, kind, qindex, axis, held, frame, centre, radius, moving, pairs,
-                 reach, sc, sr, bc, bh, br, ns, nbx, T, W, L):
-    """The smallest of sdf - r_s + L_s and |c_a - c_b| - r_a - r_b + L_a + L_b at the cell (c, h):
-    negative exactly when the cell is blocked (module docstring). L (S,) is scratch."""
+                 wtab, wpar, reach, sc, sr, bc, bh, br, ns, nbx, T, W, L):
+    """The smallest of sdf - r_s + L_s, |c_a - c_b| - r_a - r_b + L_a + L_b and the wrist term plus
+    rho6 h6 + rho7 h7 at the cell (c, h): negative exactly when the cell is blocked (module
+    docstring). L (S,) is scratch."""
     sphere_centres(c, parent, static, kind, qindex, axis, held, frame, centre, T, W)
     _motion_bounds(h, jf, axis, frame, reach, T, W, L)
-    return centres_clearance(W, radius, moving, pairs, sc, sr, bc, bh, br, ns, nbx, L)
+    return min(centres_clearance(W, radius, moving, pairs, sc, sr, bc, bh, br, ns, nbx, L),
+               wrist_term(c, wtab, wpar) + wpar[4] * h[5] + wpar[5] * h[6])
 
 
 @nb.njit(parallel=True, **_JIT)
-def _margins(C, h, jf, parent, static, kind, qindex, axis, held, frame, centre, radius, moving, pairs, reach,
-             sc, sr, bc, bh, br, ns, nbx):
+def _margins(C, h, jf, parent, static, kind, qindex, axis, held, frame, centre, radius, moving, pairs, wtab,
+             wpar, reach, sc, sr, bc, bh, br, ns, nbx):
     """Cell centres C (M, 7), half widths h (7,) -> (M,) ``_cell_margin``."""
     out = np.empty(C.shape[0])
     for m in nb.prange(C.shape[0]):
@@ -99,13 +108,13 @@ def _margins(C, h, jf, parent, static, kind, qindex, axis, held, frame, centre, 
         W = np.empty((frame.shape[0], 3))
         L = np.empty(frame.shape[0])
         out[m] = _cell_margin(C[m], h, jf, parent, static, kind, qindex, axis, held, frame, centre, radius,
-                              moving, pairs, reach, sc, sr, bc, bh, br, ns, nbx, T, W, L)
+                              moving, pairs, wtab, wpar, reach, sc, sr, bc, bh, br, ns, nbx, T, W, L)
     return out
 
 
 @nb.njit(**_JIT)
 def _fill(i0, i1, n, lo, w, max_cells, open_lo, open_hi, inside, jf, parent, static, kind, qindex, axis, held,
-          frame, centre, radius, moving, pairs, reach, sc, sr, bc, bh, br, ns, nbx):
+          frame, centre, radius, moving, pairs, wtab, wpar, reach, sc, sr, bc, bh, br, ns, nbx):
     """The bidirectional best-first fill between the cells i0, i1 (7,) of the grid n (7,) of cells of
     widths w from lo -> (status 0 certified / 1 connected / 2 undecided, cells reached from each end (2,),
     cells found blocked (margin < -ROUNDING), the route (R,) of cell keys from i0's to i1's when
@@ -179,7 +188,7 @@ def _fill(i0, i1, n, lo, w, max_cells, open_lo, open_hi, inside, jf, parent, sta
                 for k in range(d):
                     q[k] = lo[k] + (idx[k] + 0.5) * w[k]
                 mg = _cell_margin(q, h, jf, parent, static, kind, qindex, axis, held, frame, centre, radius,
-                                  moving, pairs, reach, sc, sr, bc, bh, br, ns, nbx, T, W, L)
+                                  moving, pairs, wtab, wpar, reach, sc, sr, bc, bh, br, ns, nbx, T, W, L)
                 if mg < -ROUNDING:
                     label[nk] = np.int8(3)
                     blocked += 1
@@ -254,7 +263,7 @@ def motion_bounds(centres, half) -> np.ndarray:
     cover (``panda_spheres`` order) can be from where it is at the cell's centre, anywhere in the cell."""
     C, h = _cells(centres, half)
     a = arm_arrays()
-    return _all_motion_bounds(C, h, _joint_frames(), *a[:8], a[11])
+    return _all_motion_bounds(C, h, _joint_frames(), *a[:8], a[-1])
 
 
 def _cells(centres, half):

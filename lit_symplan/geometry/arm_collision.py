@@ -3,9 +3,12 @@
 Clearance of one configuration q (7,): forward kinematics (``panda.fk_frames``) places the
 cover's sphere centres c_s(q) (``panda_spheres``), and
 
-    clearance(q) = min( min_{s moving} sdf(c_s(q)) - r_s ,  min_{(a,b) self pairs} |c_a - c_b| - r_a - r_b )
+    clearance(q) = min( min_{s moving} sdf(c_s(q)) - r_s ,  min_{(a,b) self pairs} |c_a - c_b| - r_a - r_b ,
+                        wrist(q6, q7) )
 
-with ``sdf_point`` the project's exact sphere/box SDF. Negative is exactly "collides".
+with ``sdf_point`` the project's exact sphere/box SDF and ``wrist`` the lower bound on the mesh
+judge's distance of link 5 and the wrist from its (q6, q7) table (``wrist_table.wrist_term``; that
+pair of bodies has no sphere pairs). Negative is exactly "collides".
 
 The dense check of a path bounds how far any sphere moves between two checked samples. Along
 a joint-space segment q(t) = a + t (b - a), joint j turns by |b_j - a_j| t, and centre s is at
@@ -19,13 +22,16 @@ Segment i is split into n_i = max(1, ceil(D_i / spacing)) equal steps of t: no s
 guarantee as the point mass's 0.01 polyline check. The minimum over those sub-steps is found
 without measuring every term at every sub-step (``pruned_clearance``): a term (a sphere against an
 obstacle, a self pair) measured at value d stays at least d minus the moves of its spheres since,
-bounded per sub-step by reach[s] |b - a| / n_i, so it is measured again only once that bound falls
-below the running minimum; on the arm's guided samples that leaves ~15 sphere-obstacle and ~19
-self-pair terms of 1,554 and 547 per sub-step, and forward kinematics the rest of the cost. The
+bounded per sub-step by reach[s] |b - a| / n_i (the wrist term: by its Lipschitz bound rho6 |b6 - a6|
+/ n_i + rho7 |b7 - a7| / n_i), so it is measured again only once that bound falls below the running
+minimum; on the arm's guided samples that left ~15 sphere-obstacle and ~19 self-pair terms of
+1,554 and 547 per sub-step (547 before the wrist table took the pair-only spheres' place; 459
+now), and forward kinematics the rest of the cost. The
 value is the full minimum (tested against measuring every term). ``segment_free`` is the continuous
 version for the planner (conservative advancement sphere by sphere: sdf is 1-Lipschitz, so
 sphere s cannot touch an obstacle before its clearance / v_s has passed, v_s = sum_j
-reach[s, j] |b_j - a_j|, and a self pair not before its distance / (v_a + v_b)).
+reach[s, j] |b_j - a_j|, a self pair not before its distance / (v_a + v_b), the wrist term not
+before its value / (rho6 |b6 - a6| + rho7 |b7 - a7|)).
 
 A path that leaves the joint limits at a waypoint has negative clearance too (at most minus its
 largest violation, in radians); the limits are a box, so segments between waypoints inside it
@@ -44,17 +50,20 @@ from .compiled import batched_scene_arrays, box_distance, sdf_point, sphere_dist
 from .panda import N_JOINTS, fk_frames, panda
 from .panda_spheres import panda_spheres
 from .scene import Scene
+from .wrist_table import wrist_speed, wrist_table, wrist_term
 
 _JIT = dict(cache=True, fastmath=False)
 
 
 @functools.cache
 def arm_arrays() -> tuple:
-    """(parent, static, kind, qindex, axis, held, frame, centre, radius, moving, pairs, reach):
-    the robot's argument tail of the kernels below."""
-    s = panda_spheres()
+    """(parent, static, kind, qindex, axis, held, frame, centre, radius, moving, pairs, wtab, wpar, reach):
+    the robot's argument tail of the kernels below (wtab, wpar: the wrist table and its parameters,
+    ``wrist_table.wrist_term``; an empty wtab (0, 0) leaves that term out)."""
+    s, w = panda_spheres(), wrist_table()
     return panda().kernel_args + (s.frame, s.centre, s.radius, s.moving.astype(np.bool_),
-                                  np.ascontiguousarray(s.self_pairs), np.ascontiguousarray(s.reach))
+                                  np.ascontiguousarray(s.self_pairs), w.table, w.params,
+                                  np.ascontiguousarray(s.reach))
 
 
 @functools.cache
@@ -136,10 +145,11 @@ def centres_clearance(W, radius, moving, pairs, sc, sr, bc, bh, br, ns, nbx, sla
 
 @nb.njit(**_JIT)
 def config_clearance(q, parent, static, kind, qindex, axis, held, frame, centre, radius, moving, pairs,
-                     reach, sc, sr, bc, bh, br, ns, nbx, T, W):
+                     wtab, wpar, reach, sc, sr, bc, bh, br, ns, nbx, T, W):
     """clearance(q) of the module docstring for one configuration q (7,)."""
     sphere_centres(q, parent, static, kind, qindex, axis, held, frame, centre, T, W)
-    return centres_clearance(W, radius, moving, pairs, sc, sr, bc, bh, br, ns, nbx, None)
+    return min(centres_clearance(W, radius, moving, pairs, sc, sr, bc, bh, br, ns, nbx, None),
+               wrist_term(q, wtab, wpar))
 
 
 @nb.njit(**_JIT)
@@ -179,14 +189,15 @@ _SKIP_SLACK = 1e-9
 
 
 @nb.njit(**_JIT)
-def pruned_clearance(q, best, moved, base, low, pbase, parent, static, kind, qindex, axis, held, frame,
-                     centre, radius, moving, pairs, sc, sr, bc, bh, br, ns, nbx, T, W):
+def pruned_clearance(q, best, moved, base, low, pbase, wst, parent, static, kind, qindex, axis, held, frame,
+                     centre, radius, moving, pairs, wtab, wpar, sc, sr, bc, bh, br, ns, nbx, T, W):
     """min(best, clearance(q)) measuring only the terms that can be below ``best``.
 
     moved (S,): the most each sphere centre can have moved since the path began (the sum of the
     sub-steps' motion bounds, module docstring). Each term keeps the value it had when last
     measured plus the ``moved`` of its spheres then: base (S, O) for sphere s and obstacle o, pbase
-    (P,) for the self pairs; the term now is at least base - moved (pairs: minus both spheres'),
+    (P,) for the self pairs, wst (2,) for the wrist term (its base, and its own ``moved``: the sum
+    of its Lipschitz bounds); the term now is at least base - moved (pairs: minus both spheres'),
     since sdf is 1-Lipschitz and a pair's distance shrinks at most by both moves. low (S,) is
     min_o base[s, o] (sphere s is skipped whole while low[s] - moved[s] clears ``best``). A term
     is measured again only when its bound falls below ``best``, so every term left out is above
@@ -218,12 +229,17 @@ def pruned_clearance(q, best, moved, base, low, pbase, parent, static, kind, qin
             pbase[p] = d + moved[a] + moved[b]
             if d < best:
                 best = d
+    if wst[0] - wst[1] - _SKIP_SLACK < best:
+        d = wrist_term(q, wtab, wpar)
+        wst[0] = d + wst[1]
+        if d < best:
+            best = d
     return best
 
 
 @nb.njit(**_JIT)
 def path_clearance(path, spacing, parent, static, kind, qindex, axis, held, frame, centre, radius, moving,
-                   pairs, reach, sc, sr, bc, bh, br, ns, nbx, stop_below):
+                   pairs, wtab, wpar, reach, sc, sr, bc, bh, br, ns, nbx, stop_below):
     """Min clearance over the densified joint path (N, 7) (the module docstring's sub-steps, each
     configuration by ``pruned_clearance``: the same minimum as measuring every term at every
     sub-step); stops early below stop_below (then the value is only an upper bound of the minimum)."""
@@ -234,10 +250,12 @@ def path_clearance(path, spacing, parent, static, kind, qindex, axis, held, fram
     low = np.full(S, -np.inf)
     pbase = np.full(pairs.shape[0], -np.inf)
     moved = np.zeros(S)
+    wst = np.array([-np.inf, 0.0])                        # the wrist term's base and moved
     v = np.empty(S)
     q = np.empty(path.shape[1])
-    best = pruned_clearance(path[0], np.inf, moved, base, low, pbase, parent, static, kind, qindex, axis,
-                            held, frame, centre, radius, moving, pairs, sc, sr, bc, bh, br, ns, nbx, T, W)
+    best = pruned_clearance(path[0], np.inf, moved, base, low, pbase, wst, parent, static, kind, qindex, axis,
+                            held, frame, centre, radius, moving, pairs, wtab, wpar, sc, sr, bc, bh, br, ns,
+                            nbx, T, W)
     for i in range(path.shape[0] - 1):
         a, b = path[i], path[i + 1]
         D = 0.0
@@ -247,15 +265,17 @@ def path_clearance(path, spacing, parent, static, kind, qindex, axis, held, fram
                 v[s] += reach[s, j] * abs(b[j] - a[j])
             D = max(D, v[s])
         n = max(1, int(math.ceil(D / spacing)))
+        vw = wrist_speed(a, b, wpar)
         for k in range(1, n + 1):
             t = k / n
             for j in range(q.shape[0]):
                 q[j] = a[j] + t * (b[j] - a[j])
             for s in range(S):
                 moved[s] += v[s] / n
-            best = pruned_clearance(q, best, moved, base, low, pbase, parent, static, kind, qindex, axis,
-                                    held, frame, centre, radius, moving, pairs, sc, sr, bc, bh, br, ns, nbx,
-                                    T, W)
+            wst[1] += vw / n
+            best = pruned_clearance(q, best, moved, base, low, pbase, wst, parent, static, kind, qindex, axis,
+                                    held, frame, centre, radius, moving, pairs, wtab, wpar, sc, sr, bc, bh,
+                                    br, ns, nbx, T, W)
         if best < stop_below:
             return best
     return best
@@ -263,22 +283,23 @@ def path_clearance(path, spacing, parent, static, kind, qindex, axis, held, fram
 
 @nb.njit(parallel=True, **_JIT)
 def paths_clearance(paths, env, spacing, parent, static, kind, qindex, axis, held, frame, centre, radius,
-                    moving, pairs, reach, sc, sr, bc, bh, br, ns, nbx):
+                    moving, pairs, wtab, wpar, reach, sc, sr, bc, bh, br, ns, nbx):
     """Paths (B, N, 7) (N = 1: single configurations), path b in stacked scene env[b] -> (B,)."""
     out = np.empty(paths.shape[0])
     for b in nb.prange(paths.shape[0]):
         e = env[b]
         out[b] = path_clearance(paths[b], spacing, parent, static, kind, qindex, axis, held, frame, centre,
-                                radius, moving, pairs, reach, sc[e], sr[e], bc[e], bh[e], br[e], ns[e],
-                                nbx[e], -np.inf)
+                                radius, moving, pairs, wtab, wpar, reach, sc[e], sr[e], bc[e], bh[e], br[e],
+                                ns[e], nbx[e], -np.inf)
     return out
 
 
 @nb.njit(**_JIT)
-def _advance(q, v, margin, parent, static, kind, qindex, axis, held, frame, centre, radius, moving, pairs,
-             sc, sr, bc, bh, br, ns, nbx, T, W):
-    """-> (clearance(q) - margin, dt): no sphere can lose its margin within dt, sphere s moving
-    at most v[s] per unit t (sdf is 1-Lipschitz; a pair's distance shrinks at most v_a + v_b)."""
+def _advance(q, v, vw, margin, parent, static, kind, qindex, axis, held, frame, centre, radius, moving, pairs,
+             wtab, wpar, sc, sr, bc, bh, br, ns, nbx, T, W):
+    """-> (clearance(q) - margin, dt): no term can lose its margin within dt, sphere s moving
+    at most v[s] per unit t (sdf is 1-Lipschitz; a pair's distance shrinks at most v_a + v_b), the
+    wrist term falling at most vw per unit t."""
     sphere_centres(q, parent, static, kind, qindex, axis, held, frame, centre, T, W)
     best, dt = np.inf, np.inf
     for s in range(frame.shape[0]):
@@ -294,18 +315,22 @@ def _advance(q, v, margin, parent, static, kind, qindex, axis, held, frame, cent
         best = min(best, d)
         if v[a] + v[b] > 0.0:
             dt = min(dt, d / (v[a] + v[b]))
+    d = wrist_term(q, wtab, wpar) - margin
+    best = min(best, d)
+    if vw > 0.0:
+        dt = min(dt, d / vw)
     return best, dt
 
 
 @nb.njit(**_JIT)
 def segment_free(a, b, margin, min_step, parent, static, kind, qindex, axis, held, frame, centre, radius,
-                 moving, pairs, reach, sc, sr, bc, bh, br, ns, nbx):
+                 moving, pairs, wtab, wpar, reach, sc, sr, bc, bh, br, ns, nbx):
     """Continuous check that clearance(a + t (b - a)) >= margin for all t in [0, 1].
 
     Conservative advancement sphere by sphere: centre s moves at most v_s = sum_j reach[s, j]
     |b_j - a_j| per unit t, so from t nothing touches before t + min_s (its clearance / v_s)
-    (pairs: / (v_a + v_b)); steps below min_step / D (D = max_s v_s) are taken as min_step / D,
-    the check's resolution near contact."""
+    (pairs: / (v_a + v_b); the wrist term: / its Lipschitz speed vw); steps below min_step / D (D =
+    max(max_s v_s, vw)) are taken as min_step / D, the check's resolution near contact."""
     T = np.empty((parent.shape[0], 4, 4))
     W = np.empty((frame.shape[0], 3))
     q = np.empty(a.shape[0])
@@ -313,13 +338,14 @@ def segment_free(a, b, margin, min_step, parent, static, kind, qindex, axis, hel
     for s in range(frame.shape[0]):
         for j in range(reach.shape[1]):
             v[s] += reach[s, j] * abs(b[j] - a[j])
-    D = v.max()
+    vw = wrist_speed(a, b, wpar) if wtab.shape[0] > 0 else 0.0
+    D = max(v.max(), vw)
     t = 0.0
     while True:
         for j in range(q.shape[0]):
             q[j] = a[j] + t * (b[j] - a[j])
-        c, dt = _advance(q, v, margin, parent, static, kind, qindex, axis, held, frame, centre, radius,
-                         moving, pairs, sc, sr, bc, bh, br, ns, nbx, T, W)
+        c, dt = _advance(q, v, vw, margin, parent, static, kind, qindex, axis, held, frame, centre, radius,
+                         moving, pairs, wtab, wpar, sc, sr, bc, bh, br, ns, nbx, T, W)
         if c < 0.0:
             return False
         if t >= 1.0 or D <= 0.0:

@@ -8,7 +8,9 @@ from the forward kinematics ``panda.fk_frames``), turning q_j moves the centre b
 
 so a force G_s (3,) on each sphere pulls back to sum_s J_s^T G_s (7,). The self pairs of the
 scene check (``panda_spheres.self_pairs``) give the same with the pair's distance
-|c_a - c_b| - r_a - r_b in CHOMP's cost (``point_costs.chomp_cost``).
+|c_a - c_b| - r_a - r_b in CHOMP's cost (``point_costs.chomp_cost``), and link 5 against the wrist
+its tabled distance (``wrist_table.interpolate``: bilinear in (q6, q7), so its gradient is the
+table's slopes, on q6 and q7 alone).
 """
 from __future__ import annotations
 
@@ -21,6 +23,7 @@ from .arm_collision import arm_arrays, arm_groups, group_centres, sphere_centres
 from .compiled import box_distance, nearest_gradient, nearest_obstacle, sphere_distance
 from .panda import N_JOINTS
 from .point_costs import chomp_cost, point_cost
+from .wrist_table import interpolate
 
 _JIT = dict(cache=True, fastmath=False)
 
@@ -84,11 +87,12 @@ def _jacobian_of(s, done, parent, qindex, axis, frame, T, W, J):
 
 @nb.njit(**_JIT)
 def collision_cost_rows(Q, kind_cost, param, self_eps, parent, static, kind, qindex, axis, held, frame,
-                        centre, radius, moving, pairs, group, gframe, gcentre, gradius, sc, sr, bc, bh, br,
-                        ns, nbx):
+                        centre, radius, moving, pairs, wtab, wpar, group, gframe, gcentre, gradius, sc, sr,
+                        bc, bh, br, ns, nbx):
     """Q (B, M, 7), batched scene arrays (rows B) -> cost (B, M), joint gradient (B, M, 7): the
     point cost ``kind_cost`` (``point_costs``) of every moving sphere against the scene, one
-    forward kinematics per configuration; with self_eps > 0 also CHOMP's self-pair cost at that eps.
+    forward kinematics per configuration; with self_eps > 0 also CHOMP's self-contact cost at that
+    eps (the sphere pairs and the wrist term, ``_self_terms_at``).
 
     Both point costs are zero at a clearance of ``param`` or more, so an obstacle is measured
     against a group's spheres (``arm_collision.arm_groups``) only when its distance to the group's
@@ -141,7 +145,7 @@ def collision_cost_rows(Q, kind_cost, param, self_eps, parent, static, kind, qin
                         for j in range(N_JOINTS):
                             grad[b, m, j] += dc * (g[0] * J[s, j, 0] + g[1] * J[s, j, 1] + g[2] * J[s, j, 2])
             if self_eps > 0.0:
-                cost[b, m] += _self_pairs_at(W, J, self_eps, pairs, radius, grad[b, m])
+                cost[b, m] += _self_terms_at(Q[b, m], W, J, self_eps, pairs, radius, wtab, wpar, grad[b, m])
     return cost, grad
 
 
@@ -156,9 +160,16 @@ def _sdf_grad_alive(x, y, z, sc, sr, bc, bh, br, ns, nbx, alive, k, out):
 
 
 @nb.njit(**_JIT)
-def _self_pairs_at(W, J, eps, pairs, radius, grad):
-    """CHOMP's cost of the self pairs given the centres W and Jacobians J; its gradient added to grad (7,)."""
+def _self_terms_at(q, W, J, eps, pairs, radius, wtab, wpar, grad):
+    """CHOMP's cost of the self pairs given the centres W and Jacobians J, and of the wrist term's
+    interpolated distance at q (7,) (none for an empty wtab); its gradient added to grad (7,)."""
     total = 0.0
+    if wtab.shape[0] > 0:
+        d, d6, d7 = interpolate(q[5], q[6], wtab, wpar)
+        c, dc = chomp_cost(d, eps)
+        total += c
+        grad[5] += dc * d6
+        grad[6] += dc * d7
     for p in range(pairs.shape[0]):
         a, b = pairs[p, 0], pairs[p, 1]
         dx, dy, dz = W[a, 0] - W[b, 0], W[a, 1] - W[b, 1], W[a, 2] - W[b, 2]
@@ -190,7 +201,6 @@ def moving_pull_back(q, G) -> np.ndarray:
 def arm_collision_cost(q, arrays, kind: int, param: float, self_eps: float = 0.0):
     """Configurations q (B, M, 7), batched scene arrays of B rows -> (cost (B, M), grad (B, M, 7))
     of ``collision_cost_rows``."""
-    parent, static, kind_, qindex, axis, held, frame, centre, radius, moving, pairs = arm_arrays()[:11]
+    robot = arm_arrays()[:13]            # all but reach: the kinematics, the cover, the wrist table
     Q = np.ascontiguousarray(np.asarray(q, np.float64))
-    return collision_cost_rows(Q, int(kind), float(param), float(self_eps), parent, static, kind_, qindex,
-                               axis, held, frame, centre, radius, moving, pairs, *arm_groups(), *arrays)
+    return collision_cost_rows(Q, int(kind), float(param), float(self_eps), *robot, *arm_groups(), *arrays)

@@ -63,6 +63,8 @@ class PandaMeshJudge:
         links = {f: names.get(n, -1) for f, n in enumerate(m.frame_names)            # frame -> link (-1 base)
                  if (n in names or m.parent[f] < 0)
                  and p.getCollisionShapeData(self.robot, names.get(n, -1), physicsClientId=self.cid)}
+        self.link_body = {links[f]: int(body[f]) for f in links}        # pybullet link -> rigid body 0..7
+        self.link_name = {links[f]: m.frame_names[f] for f in links}
         self.self_pairs = [(links[a], links[b]) for a in links for b in links
                            if a < b and body[a] != body[b]
                            and parent.get(links[b]) != links[a] and parent.get(links[a]) != links[b]]

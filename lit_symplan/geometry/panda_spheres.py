@@ -21,20 +21,13 @@ only use of its spheres) is exactly invariant, as the base-yaw frame needs.
 
 Bodies for self-collision: a frame belongs to the rigid body of the last arm joint above it (0:
 the fixed base, 1..7: the links moved by joint 1..7; the hand and the held fingers join body 7);
-sphere pairs of bodies two or more apart are checked. Link 5 and the wrist (body 7: link 7, the
-hand, the fingers) need more: their hulls nest around joint 6 (18 mm apart at most
-configurations), so the two covers overlap at every configuration. For that pair
-(``SUBCOVER_PAIRS``) link 5 gets a second, pair-only cover fitted to ``wrist_reach_points``: the
-samples of its hull that some wrist configuration brings within ``tau`` of a wrist hull, on a
-grid of (q6, q7) (the pair's relative pose depends on nothing else), tau half the largest move
-of a wrist hull point between grid neighbours; so every point of link 5's hull that the wrist
-can touch is among them. They are covered as above (k-means, cell radii, grown by the shortfall
-on a denser sample), and the pair checks those spheres against the wrist's: a contact of the
-two hulls has a point inside both covers. The pair-only spheres are checked against nothing
-else (link 5's full cover meets the scene and the other bodies).
+sphere pairs of bodies two or more apart are checked, except link 5 against the wrist (body 7:
+link 7, the hand, the fingers; ``wrist_table.BODIES``): their hulls nest around joint 6 (18 mm
+apart at most configurations), so any two covers of them overlap everywhere. That pair is checked
+instead by the mesh judge's own distance, tabulated over (q6, q7) (``geometry/wrist_table.py``).
 
     panda_spheres()  -> PandaSpheres: frame (S,), local centres (S, 3), radius (S,), body (S,),
-                        moving (S,) bool, pair_only (S,) bool, self_pairs (P, 2), reach (S, 7)
+                        moving (S,) bool, self_pairs (P, 2), reach (S, 7)
 """
 from __future__ import annotations
 
@@ -44,17 +37,15 @@ import io
 import os
 from dataclasses import dataclass
 
-import numba as nb
 import numpy as np
 
 from .panda import N_JOINTS, panda, urdf_path
+from .wrist_table import BODIES
 
 SPHERES_PER_LINK = {"panda_link0": 3, "panda_link1": 4, "panda_link2": 4, "panda_link3": 4,
                     "panda_link4": 4, "panda_link5": 6, "panda_link6": 4, "panda_link7": 3,
                     "panda_hand": 4, "panda_leftfinger": 2, "panda_rightfinger": 2}
 SLACK = 5e-4          # m added to every radius beyond the measured shortfall
-SUBCOVER_PAIRS = {(5, 7): ("panda_link5", 8)}   # body pair -> (link given a pair-only cover, spheres)
-_REACH_STEP = (0.04, 0.1)      # rad: the (q6, q7) grid on which the wrist's reach is found
 _SAMPLES = 3000
 _SEED = 1234
 
@@ -80,26 +71,37 @@ def _rpy_matrix(rpy) -> np.ndarray:
                      [-sp, cp * sr, cp * cr]])
 
 
-def link_collision_points() -> dict:
-    """{link name: (V, 3) collision-mesh vertices in the link frame} for every link with one."""
+def _collisions() -> list:
+    """[(link name, mesh file, scale (3,) or 1, origin (rpy, xyz) or None)] for every collision
+    element of the URDF (read through pytorch_kinematics' parser)."""
     from pytorch_kinematics.urdf_parser_py.urdf import URDF
     path = urdf_path()
     with open(path, "rb") as f:
         with contextlib.redirect_stderr(io.StringIO()):     # skipped tags (material, contact)
             robot = URDF.from_xml_string(f.read())
     root = os.path.dirname(path)
+    return [(link.name, os.path.join(root, c.geometry.filename.replace("package://", "")),
+             np.asarray(c.geometry.scale if c.geometry.scale else 1.0),
+             None if c.origin is None else (c.origin.rpy, c.origin.xyz))
+            for link in robot.links for c in link.collisions]
+
+
+def link_collision_files() -> dict:
+    """{link name: [its collision mesh files]} for every link with one."""
     out = {}
-    for link in robot.links:
-        pts = []
-        for c in link.collisions:
-            g = c.geometry
-            fn = g.filename.replace("package://", "")
-            V = read_obj_vertices(os.path.join(root, fn)) * np.asarray(g.scale if g.scale else 1.0)
-            if c.origin is not None:
-                V = V @ _rpy_matrix(c.origin.rpy).T + np.asarray(c.origin.xyz)
-            pts.append(V)
-        if pts:
-            out[link.name] = np.concatenate(pts)
+    for name, fn, _, _ in _collisions():
+        out.setdefault(name, []).append(fn)
+    return out
+
+
+def link_collision_points() -> dict:
+    """{link name: (V, 3) collision-mesh vertices in the link frame} for every link with one."""
+    out = {}
+    for name, fn, scale, origin in _collisions():
+        V = read_obj_vertices(fn) * scale
+        if origin is not None:
+            V = V @ _rpy_matrix(origin[0]).T + np.asarray(origin[1])
+        out[name] = np.concatenate([out[name], V]) if name in out else V
     return out
 
 
@@ -175,108 +177,12 @@ def fit_axial_spheres(V: np.ndarray, k: int, seed: int = _SEED):
     return C, _covering_radii(P, C, _hull_samples(V, 4 * _SAMPLES, np.random.default_rng(seed + 1)))
 
 
-@nb.njit(cache=True)
-def _reached(P, planes, T, tau, out):
-    """out[i] |= point P[i] (link frame) satisfies n . x + d <= tau for every face of some hull h
-    (planes (H, F, 4), padded with 0 x - 1) at some configuration c, x = T[c, h] applied to P[i]."""
-    for i in range(P.shape[0]):
-        for c in range(T.shape[0]):
-            if out[i]:
-                break
-            for h in range(T.shape[1]):
-                M = T[c, h]
-                x = M[0, 0] * P[i, 0] + M[0, 1] * P[i, 1] + M[0, 2] * P[i, 2] + M[0, 3]
-                y = M[1, 0] * P[i, 0] + M[1, 1] * P[i, 1] + M[1, 2] * P[i, 2] + M[1, 3]
-                z = M[2, 0] * P[i, 0] + M[2, 1] * P[i, 1] + M[2, 2] * P[i, 2] + M[2, 3]
-                inside = True
-                for f in range(planes.shape[1]):
-                    pl = planes[h, f]
-                    if pl[0] * x + pl[1] * y + pl[2] * z + pl[3] > tau:
-                        inside = False
-                        break
-                if inside:
-                    out[i] = True
-                    break
-
-
-def _axis_distance(T: np.ndarray, f: int, X: np.ndarray) -> np.ndarray:
-    """Distances (C, N) of world points X (C, N, 3) from frame f's joint axis; T (C, F, 4, 4) the frames."""
-    o = T[:, f, :3, 3][:, None]
-    a = np.einsum("cij,j->ci", T[:, f, :3, :3], panda().axis[f])[:, None]
-    d = X - o
-    return np.linalg.norm(d - np.sum(d * a, -1, keepdims=True) * a, axis=-1)
-
-
-def wrist_reach_points(link: str, near_body: int, point_sets: list, pts: dict) -> tuple:
-    """Of each array of ``point_sets`` ((N, 3) in ``link``'s frame, inside its hull), the points
-    that a hull of body ``near_body`` comes within tau of at some configuration -> ([(M, 3)], tau).
-
-    Only the joints between the two bodies move one relative to the other; they run over a grid
-    of their limits with steps ``_REACH_STEP``, so every configuration is within half a step of a
-    grid point in each of them, and a hull point moves at most its distance from that joint's axis
-    times the half step (rho_j: the largest over the grid, plus what the other joints' half steps
-    can add to it); tau = sum_j rho_j step_j / 2. A point is taken when it lies within tau of
-    every face plane of the hull (a superset of the points within tau of the hull)."""
-    from scipy.spatial import ConvexHull
-    m, bodies = panda(), frame_bodies()
-    f0 = m.frame(link)
-    b0 = int(bodies[f0])
-    joints = list(range(b0, near_body))                 # q indices of the joints between (bodies b0+1..)
-    if len(joints) != len(_REACH_STEP):
-        raise ValueError(f"{link} and body {near_body} are {len(joints)} joints apart, "
-                         f"the grid has steps for {len(_REACH_STEP)}")
-    names = [n for n in pts if bodies[m.frame(n)] == near_body]
-    grids = [np.linspace(m.lower[j], m.upper[j], int(np.ceil((m.upper[j] - m.lower[j]) / st)) + 1)
-             for j, st in zip(joints, _REACH_STEP)]
-    steps = [g[1] - g[0] for g in grids]
-    Q = np.zeros((int(np.prod([len(g) for g in grids])), N_JOINTS))
-    Q[:, joints] = np.stack(np.meshgrid(*grids, indexing="ij"), -1).reshape(-1, len(joints))
-    T = m.fk(Q)
-    hulls = [ConvexHull(pts[n]) for n in names]
-    V = [pts[n][h.vertices] for n, h in zip(names, hulls)]
-    X = np.concatenate([v @ np.swapaxes(T[:, m.frame(n), :3, :3], 1, 2) + T[:, m.frame(n), None, :3, 3]
-                        for n, v in zip(names, V)], axis=1)                  # (C, V, 3) world
-    jf = [int(np.flatnonzero(m.qindex == j)[0]) for j in joints]
-    rho = np.array([_axis_distance(T, f, X).max() for f in jf])
-    move = rho * np.array(steps) / 2                     # a half step of one joint, at the grid's rho
-    rho = rho + (move.sum() - move)                      # what the other joints' half steps can add
-    tau = float(np.sum(rho * np.array(steps) / 2))
-    F = max(len(h.equations) for h in hulls)
-    planes = np.zeros((len(hulls), F, 4))
-    planes[:, :, 3] = -1.0
-    for i, h in enumerate(hulls):
-        planes[i, :len(h.equations)] = h.equations
-    Tl = np.stack([np.linalg.inv(T[:, m.frame(n)]) @ T[:, f0] for n in names], 1)   # link -> hull frames
-    Tl = np.ascontiguousarray(Tl)
-    out = []
-    for points in point_sets:
-        mask = np.zeros(len(points), np.bool_)
-        _reached(np.ascontiguousarray(points, np.float64), planes, Tl, tau, mask)
-        out.append(points[mask])
-    return out, tau
-
-
-def fit_subcover(link: str, near_body: int, k: int, pts: dict, seed: int = _SEED):
-    """k spheres covering the part of ``link``'s hull that body ``near_body`` can reach -> (k, 3), (k,)."""
-    V = pts[link]
-    (P, check), _ = wrist_reach_points(link, near_body, [
-        _hull_samples(V, _SAMPLES, np.random.default_rng(seed)),
-        _hull_samples(V, 2 * _SAMPLES, np.random.default_rng(seed + 1))], pts)
-    if len(P) < k:
-        raise ValueError(f"body {near_body} reaches {len(P)} sample points of {link}, "
-                         f"too few for {k} spheres")
-    C = _kmeans(P, k)
-    return C, _covering_radii(P, C, check)
-
-
 @dataclass(frozen=True)
 class PandaSpheres:
     """The cover. S spheres: frame (S,) chain frame index, centre (S, 3) in that frame, radius (S,),
     body (S,) rigid body 0..7, moving (S,) False for the fixed base (never checked against the
-    scene: its contacts are the scene's, not a motion's) and for the pair-only spheres,
-    pair_only (S,) True for a sub-cover checked against one body only (``SUBCOVER_PAIRS``; after
-    the cover proper, which is the first ``(~pair_only).sum()`` spheres), self_pairs (P, 2) sphere
-    indices checked for self-collision, reach (S, 7): reach[s, j] bounds the distance from joint j's
+    scene: its contacts are the scene's, not a motion's), self_pairs (P, 2) sphere indices checked
+    for self-collision, reach (S, 7): reach[s, j] bounds the distance from joint j's
     axis to centre s over all configurations (0 where joint j does not move s), so centre s
     moves at most sum_j reach[s, j] |dq_j| along a joint-space segment dq."""
 
@@ -285,7 +191,6 @@ class PandaSpheres:
     radius: np.ndarray
     body: np.ndarray
     moving: np.ndarray
-    pair_only: np.ndarray
     self_pairs: np.ndarray
     reach: np.ndarray
     link_names: tuple
@@ -337,24 +242,15 @@ def panda_spheres() -> PandaSpheres:
         frame += [f] * k
         centre.append(C)
         radius.append(r)
-    n_cover = len(frame)
-    for (_, near), (link, k) in SUBCOVER_PAIRS.items():
-        C, r = fit_subcover(link, near, k, pts)
-        frame += [m.frame(link)] * k
-        centre.append(C)
-        radius.append(r)
     frame = np.array(frame, np.int64)
     centre, radius = np.concatenate(centre), np.concatenate(radius)
     body = bodies[frame]
-    pair_only = np.arange(len(frame)) >= n_cover
-    sub = {tuple(sorted(p)) for p in SUBCOVER_PAIRS}
+    tabled = tuple(sorted(BODIES))
 
     def checked(a, b):
         pair = tuple(sorted((int(body[a]), int(body[b]))))
-        if pair in sub:      # exactly one of the two is the sub-cover, the other the near body's cover
-            return bool(pair_only[a]) != bool(pair_only[b])
-        return abs(pair[0] - pair[1]) >= 2 and not (pair_only[a] or pair_only[b])
+        return pair[1] - pair[0] >= 2 and pair != tabled
     pairs = [(a, b) for a in range(len(frame)) for b in range(a + 1, len(frame)) if checked(a, b)]
     reach = np.stack([_reach(int(f), c) for f, c in zip(frame, centre)])
-    return PandaSpheres(frame, np.ascontiguousarray(centre), radius, body, (body > 0) & ~pair_only, pair_only,
+    return PandaSpheres(frame, np.ascontiguousarray(centre), radius, body, body > 0,
                         np.array(pairs, np.int64).reshape(-1, 2), reach, tuple(SPHERES_PER_LINK))

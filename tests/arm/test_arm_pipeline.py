@@ -24,8 +24,10 @@ from lit_symplan.data.expert_runs import filter_runs  # noqa: E402
 from lit_symplan.data.shards import load_shard, save_shard, shard_scene  # noqa: E402
 from lit_symplan.data.verify import verify_dataset  # noqa: E402
 from lit_symplan.geometry.panda import panda  # noqa: E402
+from lit_symplan.geometry.panda_spheres import SPHERES_PER_LINK  # noqa: E402
 from lit_symplan.geometry.scene import SCENE_KEYS  # noqa: E402
 from lit_symplan.geometry.spaces import ArmJoints  # noqa: E402
+from lit_symplan.geometry.wrist_table import wrist_table  # noqa: E402
 from lit_symplan.planners.base import PlanResult  # noqa: E402
 
 PRESET = "configs/data/arm_tiny.yaml"
@@ -154,10 +156,13 @@ def test_the_config_takes_the_tabletop_layout_and_refuses_one_it_cannot_build():
 def test_the_arm_code_enters_the_config_hash(monkeypatch):
     cfg = load_config(PRESET)
     fp = ARM.fingerprint()["panda"]
-    assert fp["spheres"] == 48 and len(fp["sphere_cover"]) == 16 and fp["scenes"] == GENERATOR_VERSION
+    assert fp["spheres"] == sum(SPHERES_PER_LINK.values()) and len(fp["sphere_cover"]) == 16
+    assert fp["scenes"] == GENERATOR_VERSION and fp["wrist_table"] == wrist_table().sha256[:16]
     h = cfg.config_hash()
-    monkeypatch.setattr(expert_data_module, "_arm_fingerprint", lambda: {**fp, "sphere_cover": "0" * 16})
-    assert cfg.config_hash() != h and isinstance(expert_data("panda"), ArmData)
+    for key in ("sphere_cover", "wrist_table"):
+        monkeypatch.setattr(expert_data_module, "_arm_fingerprint", lambda key=key: {**fp, key: "0" * 16})
+        assert cfg.config_hash() != h
+    assert isinstance(expert_data("panda"), ArmData)
 
 
 @pytest.mark.parametrize("cell,frame", [("world", "JointWorld"), ("base_yaw", "BaseYaw"),

@@ -142,3 +142,27 @@ def test_bad_input_is_one_line(kw, match):
     args = {**dict(scene=plate(), start=np.r_[-0.6, Q0[1:]], goal=np.r_[0.6, Q0[1:]], cells=(8,) * 7), **kw}
     with pytest.raises(ValueError, match=match):
         certify(**args)
+
+
+def test_a_cell_the_wrist_term_blocks_has_no_free_configuration():
+    # no clutter, cells across the wrist's fold onto link 5: a blocked cell has no free configuration
+    # (its corners included), some are blocked by the wrist term alone; negative control: the term
+    # at the centre alone, without its Lipschitz allowance rho6 h6 + rho7 h7, blocks cells that hold
+    # free configurations
+    from lit_symplan.geometry.wrist_table import wrist_table, wrist_term
+    W, m, rng = wrist_table(), panda(), np.random.default_rng(4)
+    empty = Scene(np.full((1, 3), 50.0), np.array([0.1]), np.zeros((0, 3)), np.zeros((0, 3)),
+                  np.zeros((0, 3, 3)))
+    half = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.03, 0.03])
+    C = uniform_in(rng, m.lower + half, m.upper - half, 600)
+    C[:, 5] = rng.uniform(0.0, 1.0, len(C))
+    blocked = blocked_cells(empty, C, half)
+    corners = C[:, None] + half * np.array([[0, 0, 0, 0, 0, a, b] for a in (-1, 1) for b in (-1, 1)])
+    Q = np.concatenate([corners, C[:, None] + (2 * rng.random((len(C), 40, 7)) - 1) * half], axis=1)
+    clr = configuration_clearance(Q.reshape(-1, 7), empty).reshape(len(C), -1)
+    assert blocked.sum() > 50 and np.all(clr[blocked] < 0)
+    wrist = np.array([wrist_term(c, W.table, W.params) for c in C])
+    spheres_clear = configuration_clearance(C, empty) == wrist             # the wrist term is the minimum
+    assert np.sum(blocked & spheres_clear) > 20
+    naive = wrist < -ROUNDING
+    assert np.sum(naive & ~blocked & (clr >= 0).any(axis=1)) > 5

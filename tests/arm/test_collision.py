@@ -17,15 +17,14 @@ from lit_symplan.geometry.compiled import scene_arrays  # noqa: E402
 from lit_symplan.geometry.mesh_judge import PandaMeshJudge  # noqa: E402
 from lit_symplan.geometry.panda import panda  # noqa: E402
 from lit_symplan.geometry.panda_spheres import (  # noqa: E402
-    SUBCOVER_PAIRS,
     _hull_samples,
     fit_spheres,
     link_collision_points,
     panda_spheres,
     shortfall,
-    wrist_reach_points,
 )
 from lit_symplan.geometry.scene import Scene  # noqa: E402
+from lit_symplan.geometry.wrist_table import BODIES, wrist_table, wrist_term  # noqa: E402
 
 
 def empty_scene():
@@ -48,19 +47,9 @@ def test_spheres_cover_a_fresh_dense_sample_of_every_hull():
     S = panda_spheres()
     for name, V in link_collision_points().items():
         f = panda().frame(name)
-        keep = (S.frame == f) & ~S.pair_only
+        keep = S.frame == f
         P = _hull_samples(V, 12000, np.random.default_rng(99))
         assert shortfall(P, S.centre[keep], S.radius[keep]) <= 0, name
-
-
-def test_the_pair_subcover_covers_what_the_wrist_can_reach():
-    S, pts = panda_spheres(), link_collision_points()
-    for (_, near), (link, _k) in SUBCOVER_PAIRS.items():
-        keep = S.pair_only & (S.frame == panda().frame(link))
-        fresh = _hull_samples(pts[link], 6000, np.random.default_rng(98))
-        (P,), tau = wrist_reach_points(link, near, [fresh], pts)
-        assert 0 < tau < 0.015 and len(P) > 100
-        assert shortfall(P, S.centre[keep], S.radius[keep]) <= 0
 
 
 def self_clearance(q, pairs):
@@ -72,29 +61,35 @@ def self_clearance(q, pairs):
     return (np.linalg.norm(c[:, a] - c[:, b], axis=-1) - S.radius[a] - S.radius[b]).min(axis=1)
 
 
-def test_self_clearance_is_the_distance_less_both_radii():
+def wrist_clearance(q):
+    W = wrist_table()
+    return np.array([wrist_term(x, W.table, W.params) for x in q])
+
+
+def test_self_clearance_is_the_sphere_pairs_and_the_wrist_table():
     S, m = panda_spheres(), panda()
     q = np.random.default_rng(5).uniform(m.lower, m.upper, size=(300, 7))
     ours = configuration_clearance(q, empty_scene())       # the scene's one sphere is 50 m away
-    assert np.allclose(ours, self_clearance(q, S.self_pairs), atol=1e-12)
+    spheres, wrist = self_clearance(q, S.self_pairs), wrist_clearance(q)
+    assert np.allclose(ours, np.minimum(spheres, wrist), atol=1e-12)
     assert (ours < 0).any() and (ours >= 0).any()
+    assert (wrist < spheres).any() and (spheres < wrist).any()      # each term is the minimum somewhere
 
 
-def test_the_subcover_pairs_link5_with_the_wrist_only():
+def test_sphere_pairs_are_the_bodies_two_apart_but_link5_and_the_wrist():
     S = panda_spheres()
-    a, b = S.self_pairs[:, 0], S.self_pairs[:, 1]
-    sub = S.pair_only[a] | S.pair_only[b]
-    assert sub.any() and not (S.pair_only[a] & S.pair_only[b]).any()
-    other = np.where(S.pair_only[a], b, a)[sub]
-    assert set(S.body[other]) == {7}
-    assert not S.moving[S.pair_only].any() and S.moving.sum() == 37
+    a, b = np.triu_indices(S.n, 1)
+    pair = np.sort(np.stack([S.body[a], S.body[b]], 1), axis=1)
+    want = (pair[:, 1] - pair[:, 0] >= 2) & ~np.all(pair == sorted(BODIES), axis=1)
+    assert {tuple(p) for p in S.self_pairs.tolist()} == {(int(x), int(y)) for x, y in zip(a[want], b[want])}
+    assert S.moving.sum() == S.n - np.sum(S.body == 0)
 
 
 @pytest.mark.slow
 def test_no_configuration_we_call_free_self_collides_for_the_mesh_judge():
-    # 2,000 random configurations, no clutter: every one the cover calls free has no mesh contact
+    # 2,000 random configurations, no clutter: every one the check calls free has no mesh contact
     # between any two links (URDF parent/child and one-body pairs aside). Negative control: the
-    # same check without the link 5 / wrist pair calls some mesh contacts free.
+    # same check without the link 5 / wrist table calls some mesh contacts free.
     S, m = panda_spheres(), panda()
     q = np.random.default_rng(6).uniform(m.lower, m.upper, size=(2000, 7))
     ours = configuration_clearance(q, empty_scene()) >= 0
@@ -102,8 +97,7 @@ def test_no_configuration_we_call_free_self_collides_for_the_mesh_judge():
         depth = np.array([J.self_contact(x) for x in q])
     assert ours.sum() > 800 and (depth < 0).sum() > 100
     assert not np.any(ours & (depth < 0))
-    sub = S.pair_only[S.self_pairs].any(axis=1)
-    without = self_clearance(q, S.self_pairs[~sub]) >= 0
+    without = self_clearance(q, S.self_pairs) >= 0
     assert np.sum(without & (depth < 0)) > 20
 
 
@@ -255,3 +249,37 @@ def test_the_stopping_dense_check_keeps_the_sign():
         path = np.clip(a + np.cumsum(rng.normal(scale=0.2, size=(6, 7)), axis=0), m.lower, m.upper)
         stopped = path_clearance(path, 0.01, *arm_arrays(), *tail, 0.0)
         assert (stopped < 0) == (every_substep_clearance(path, scene) < 0)
+
+
+def wrist_paths(rng, n):
+    """Short joint paths near link 5 / wrist contact (q6, q7 swept across the fold, the rest still)."""
+    m = panda()
+    out = []
+    for _ in range(n):
+        a = rng.uniform(m.lower, m.upper)
+        a[5], a[6] = rng.uniform(0.5, 1.2), rng.uniform(m.lower[6], m.upper[6])
+        b = a.copy()
+        b[5] = max(a[5] - rng.uniform(0.1, 0.8), m.lower[5])
+        b[6] = np.clip(a[6] + rng.normal(scale=0.5), m.lower[6], m.upper[6])
+        out.append(np.stack([a, b]))
+    return out
+
+
+def test_the_dense_checks_follow_the_wrist_term():
+    # paths that fold the wrist onto link 5: the pruned dense check is the minimum over every sub-step
+    # (the wrist term pruned by its Lipschitz bound), and a segment the continuous check calls free
+    # is free at a dense sampling; the wrist term is the minimum on many, some collide, some are free
+    rng = np.random.default_rng(7)
+    arrs = scene_arrays(empty_scene())
+    full = arm_arrays() + arrs + (arrs[1].shape[0], arrs[3].shape[0])
+    hits, n_free, wrist_min = 0, 0, 0
+    for path in wrist_paths(rng, 40):
+        ours = float(arm_clearance(path, empty_scene()))
+        assert abs(ours - every_substep_clearance(path, empty_scene())) < 1e-12
+        ends = configuration_clearance(path, empty_scene())
+        hits += bool(ours < 0)
+        wrist_min += bool(wrist_clearance(path).min() == ends.min())
+        if segment_free(path[0], path[1], 0.0, 1e-4, *full):
+            n_free += 1
+            assert arm_clearance(path, empty_scene(), spacing=0.002) >= 0
+    assert hits >= 5 and n_free >= 5 and wrist_min >= 10

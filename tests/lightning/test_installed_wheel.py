@@ -36,6 +36,7 @@ def installed(tmp_path_factory):
         names = z.namelist()
         assert "lit_symplan/configs/base.yaml" in names and "lit_symplan/checkpoints/best_cpu.ckpt" in names
         assert "lit_symplan/checkpoints/index.yaml" in names            # `checkpoints` lists their levels
+        assert "lit_symplan/geometry/wrist_table.npz" in names          # the arm's link 5 / wrist table
         z.extractall(site)
     empty = tmp / "empty"
     empty.mkdir()
