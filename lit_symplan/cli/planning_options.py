@@ -3,6 +3,7 @@
 
     --guidance-weight W [--guidance-schedule constant|linear|quadratic|decreasing]
         [--guidance-margin M] [--guidance-final-steps F] [--guidance-smoothing S] [--guidance-clip R]
+        [--guidance-limits L [--guidance-limits-margin M]] [--guidance-self-contact]
         (objectives/guidance.py)
     --hybrid-samples N --hybrid-temperature T --hybrid-polish N --hybrid-select shortest|clearance
         --hybrid-repair K
@@ -18,6 +19,7 @@ import argparse
 def add_guidance_args(ap: argparse.ArgumentParser) -> None:
     from ..objectives.guidance import (
         DEFAULT_FINAL_STEPS,
+        DEFAULT_LIMITS_MARGIN,
         DEFAULT_MARGIN,
         DEFAULT_SCHEDULE,
         DEFAULT_SMOOTHING,
@@ -71,6 +73,27 @@ def add_guidance_args(ap: argparse.ArgumentParser) -> None:
         help="trust region: cap the correction's norm at each waypoint at R, so a step of dt moves a "
         "waypoint by at most dt R (default: off)",
     )
+    g.add_argument(
+        "--guidance-limits",
+        type=float,
+        default=0.0,
+        metavar="L",
+        help="add L x the hinge on leaving the joint limits (radians, at the waypoints) to the cost; "
+        "the arm only (default 0: off)",
+    )
+    g.add_argument(
+        "--guidance-limits-margin",
+        type=float,
+        default=DEFAULT_LIMITS_MARGIN,
+        metavar="M",
+        help=f"the limits hinge starts M radians inside each limit (default {DEFAULT_LIMITS_MARGIN:g})",
+    )
+    g.add_argument(
+        "--guidance-self-contact",
+        action="store_true",
+        help="add the robot's self pairs (CHOMP's cost at eps = the margin) to the cost; the arm only "
+        "(default: off)",
+    )
 
 
 def guidance_from_args(args):
@@ -86,6 +109,9 @@ def guidance_from_args(args):
         final_steps=args.guidance_final_steps,
         smoothing=args.guidance_smoothing,
         clip=args.guidance_clip,
+        limits=args.guidance_limits,
+        limits_margin=args.guidance_limits_margin,
+        self_contact=args.guidance_self_contact,
     )
 
 

@@ -160,6 +160,32 @@ class StateSpace:
         """States (..., dim) moved into the space's bounds, if it has any (the arm's joint limits)."""
         return np.asarray(x, np.float64)
 
+    #: whether the robot can collide with itself (``collision_cost``'s ``self_eps`` has an effect)
+    touches_itself: bool = False
+
+    def bounds(self):
+        """(lower, upper) (dim,) float64: the box the states must stay in (the dense check fails a
+        path that leaves it), or None for a space without one."""
+        return None
+
+    def limits_cost(self, x, margin: float):
+        """States x (..., dim) -> (cost (...), tangent gradient (..., tangent_dim)) of the hinge on
+        leaving the box of ``bounds`` by less than ``margin`` to spare,
+
+            C(x) = sum_j max(0, lower_j + margin - x_j) + max(0, x_j - upper_j + margin),
+
+        zero inside the box shrunk by ``margin``, gradient -1 / +1 on each coordinate past it (0 at
+        the kink). Written for a space whose states are their coordinates (exp(x, u) = x + u, the
+        joint angles); ValueError for a space without bounds."""
+        b = self.bounds()
+        if b is None:
+            raise ValueError(f"{self!r} has no bounds for a limits cost")
+        assert self.dim == self.tangent_dim, "the limits hinge is written for exp(x, u) = x + u"
+        x = np.asarray(x, np.float64)
+        below = np.maximum(b[0] + margin - x, 0.0)
+        above = np.maximum(x - b[1] + margin, 0.0)
+        return (below + above).sum(-1), (above > 0).astype(np.float64) - (below > 0)
+
     def view_points(self, x) -> np.ndarray:
         """States (..., dim) -> (..., 3): the workspace curve a 3D view draws (the position)."""
         return np.asarray(self.position(np.asarray(x, np.float64)))
@@ -412,9 +438,16 @@ class ArmJoints(StateSpace):
 
     def clamp(self, x):
         """Clipped to the joint limits."""
+        return np.clip(np.asarray(x, np.float64), *self.bounds())
+
+    touches_itself = True      # the self pairs of the scene check (``arm_collision``)
+
+    def bounds(self):
+        """The URDF's joint limits (radians), in world joint angles: a frame's shifted q1 is not a
+        configuration (``frames.base_yaw``), so limits are read on world states only."""
         from .panda import panda
         m = panda()
-        return np.clip(np.asarray(x, np.float64), m.lower, m.upper)
+        return m.lower, m.upper
 
     def view_points(self, x):
         """The end effector's path: the grasp target between the fingers, by forward kinematics."""

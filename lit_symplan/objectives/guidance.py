@@ -45,6 +45,19 @@ final steps too. The norm is the tangent's Euclidean one: for the point mass it 
 rotations, and for the arm with turns about the base axis (they shift q1 only), so the guided
 sampler stays equivariant.
 
+``limits`` L > 0 and ``self_contact`` (both off by default) put the arm's two other ways of failing
+the dense check into the cost (RESULTS.md 13, "Guidance for the arm: joint limits and self-contact"):
+
+    C(x) = hinge(x) + [self] sum_pairs c_eps(|c_a - c_b| - r_a - r_b) + L sum_n sum_j limit_j(x_n),
+
+the self pairs those of the scene check with CHOMP's cost c_eps at eps = ``margin``
+(``StateSpace.collision_cost``'s ``self_eps``; slope -1 at contact, as the hinge's), and limit_j
+the hinge on the joint box shrunk by ``limits_margin`` radians (``StateSpace.limits_cost``) at the
+waypoints only (the box is convex and the check interpolates joint-linearly, so midpoints of
+waypoints inside it are inside it). The limits are the world's: the guidance acts on world states,
+and a frame's shifted q1 (``frames.base_yaw``) is never compared with them. They break the
+base-turn equivariance exactly where the turn is partial (q1 near its limits), and nowhere else.
+
     g = CollisionGuidance(weight=1.0)            # constant schedule, margin 0.04, 16 final steps,
                                                  # smoothing 16 (smoothing=0: the raw gradient)
     x = planner.sample(scene, s, g_, num_samples=20, steps=8, guidance=g)
@@ -65,6 +78,9 @@ DEFAULT_MARGIN = 0.04        # the defaults: the best of a small probe on envs 2
 DEFAULT_SCHEDULE = "constant"
 DEFAULT_FINAL_STEPS = 16
 DEFAULT_SMOOTHING = 16.0     # picked on validation envs 240-249 (0, 4, 16, 64 x weights 0.5, 1, 2)
+# radians: the band inside the joint box where the limits hinge starts; a final guidance step
+# moves a joint by ~dt x 0.15 = 0.02 rad at w 1 (RESULTS.md 13), so 0.05 holds more than two
+DEFAULT_LIMITS_MARGIN = 0.05
 
 # w(t) = weight * shape(t), t in [0, 1] (0 at the prior, 1 at the data)
 SCHEDULES: dict[str, Callable[[float], float]] = {
@@ -225,13 +241,22 @@ class CollisionGuidance(CostGuidance):
 
     compiled (default True): the hinge's gradient in closed form by a numba kernel
     (``geometry.point_costs``), equal to the autograd gradient of ``collision_hinge`` (a test checks
-    it) and several times cheaper on a CPU; False uses torch autograd (any device)."""
+    it) and several times cheaper on a CPU; False uses torch autograd (any device).
+    limits: L >= 0, the weight of the joint-limit hinge (0: off); limits_margin its band (radians).
+    self_contact: add the robot's self pairs at eps = margin (module docstring). Both need a space
+    that has them (the arm)."""
 
     def __init__(self, weight: float, schedule: Union[str, Callable] = DEFAULT_SCHEDULE,
                  margin: float = DEFAULT_MARGIN, rho: float = ROBOT_RADIUS, midpoints: bool = True,
                  final_steps: int = DEFAULT_FINAL_STEPS, compiled: bool = True,
-                 smoothing: float = DEFAULT_SMOOTHING, clip: Optional[float] = None):
+                 smoothing: float = DEFAULT_SMOOTHING, clip: Optional[float] = None, limits: float = 0.0,
+                 limits_margin: float = DEFAULT_LIMITS_MARGIN, self_contact: bool = False):
         self.margin = _check_nonnegative("guidance margin", margin)
+        self.limits = _check_nonnegative("guidance limits weight", limits)
+        self.limits_margin = _check_nonnegative("guidance limits margin", limits_margin)
+        if not isinstance(self_contact, bool):
+            raise ValueError(f"guidance self_contact must be True or False, got {self_contact!r}")
+        self.self_contact = self_contact
         self.rho = _check_nonnegative("rho", rho)
         self.midpoints, self.compiled = bool(midpoints), bool(compiled)
         self._arrays = None                      # (scene, its numba arrays): one conversion per sampling call
@@ -254,6 +279,12 @@ class CollisionGuidance(CostGuidance):
         if not self.compiled and space is not None and space != Euclidean3():
             raise ValueError(f"CollisionGuidance(compiled=False) differentiates R^3 waypoints by autograd; "
                              f"{space!r} needs the compiled form (its body points' pull-back)")
+        space = Euclidean3() if space is None else space
+        if self.limits and space.bounds() is None:
+            raise ValueError(f"guidance limits need a space with joint limits (the arm), not {space!r}")
+        if self.self_contact and not space.touches_itself:
+            raise ValueError(f"guidance self-contact needs a robot that can touch itself (the arm), "
+                             f"not {space!r}")
 
     def _states(self, x: torch.Tensor, space) -> np.ndarray:
         """(B, M, dim) float64: the waypoints, then (with ``midpoints``) the geodesic midpoints."""
@@ -265,12 +296,22 @@ class CollisionGuidance(CostGuidance):
     def _points(self, states: np.ndarray, scene, space, rows: int):
         """(cost (B, M), tangent gradient (B, M, tangent_dim)) of the hinge at the states' body points."""
         from ..geometry.point_costs import HINGE  # numba's module: imported at the first guided call
-        return space.collision_cost(states, self._scene_arrays(scene, rows), HINGE, self.margin, rho=self.rho)
+        return space.collision_cost(states, self._scene_arrays(scene, rows), HINGE, self.margin, rho=self.rho,
+                                    self_eps=self.margin if self.self_contact else 0.0)
+
+    def _limits(self, states: np.ndarray, n: int, space):
+        """(cost (B,), gradient (B, n, tangent_dim)) of L x the limits hinge at the n waypoints."""
+        c, g = space.limits_cost(states[:, :n], self.limits_margin)
+        return self.limits * c.sum(1), self.limits * g
 
     def value(self, x: torch.Tensor, scene, space=None) -> np.ndarray:
-        """C(x) (B,) float64: the hinge summed over the body points of the waypoints (and midpoints)."""
+        """C(x) (B,) float64: the hinge summed over the body points of the waypoints (and midpoints),
+        with the self pairs and the limits when they are on."""
+        self.check_space(space)
         space = Euclidean3() if space is None else space
-        return self._points(self._states(x, space), scene, space, x.shape[0])[0].sum(1)
+        states = self._states(x, space)
+        c = self._points(states, scene, space, x.shape[0])[0].sum(1)
+        return c + self._limits(states, x.shape[1], space)[0] if self.limits else c
 
     def gradient_in(self, x: torch.Tensor, scene, space=None) -> torch.Tensor:
         """grad C in the space's tangent (B, N, tangent_dim), endpoints zero: the hinge's gradient
@@ -282,13 +323,16 @@ class CollisionGuidance(CostGuidance):
         space = Euclidean3() if space is None else space
         if not self.compiled:
             return self.gradient(x, scene)
-        _, gt = self._points(self._states(x, space), scene, space, x.shape[0])
+        states = self._states(x, space)
+        _, gt = self._points(states, scene, space, x.shape[0])
         n = x.shape[1]
         g = gt[:, :n].copy()
         if self.midpoints:
             gm = 0.5 * gt[:, n:]
             g[:, 1:] += gm
             g[:, :-1] += gm
+        if self.limits:
+            g += self._limits(states, n, space)[1]
         g[:, 0] = 0
         g[:, -1] = 0
         return torch.from_numpy(g).to(device=x.device, dtype=x.dtype)
@@ -300,12 +344,15 @@ class CollisionGuidance(CostGuidance):
         return self.gradient_in(x, scene)
 
     def __repr__(self) -> str:
-        return super().__repr__()[:-1] + f", margin={self.margin:g})"
+        extra = f", limits={self.limits:g}, limits_margin={self.limits_margin:g}" if self.limits else ""
+        extra += ", self_contact=True" if self.self_contact else ""
+        return super().__repr__()[:-1] + f", margin={self.margin:g}{extra})"
 
     def describe(self) -> dict:
         """Plain-data settings (metrics.json's config.guidance)."""
         return {**super().describe(), "cost": "collision_hinge", "margin": self.margin,
-                "midpoints": self.midpoints, "compiled": self.compiled}
+                "midpoints": self.midpoints, "compiled": self.compiled, "limits": self.limits,
+                "limits_margin": self.limits_margin, "self_contact": self.self_contact}
 
 
 def check_guidance(guidance: Optional[CostGuidance], space=None) -> Optional[CostGuidance]:

@@ -89,6 +89,9 @@ def test_evaluate_with_guidance_is_recorded_and_named(tiny_ckpt, tmp_path):
         "compiled": True,
         "smoothing": 16.0,
         "clip": None,
+        "limits": 0.0,
+        "limits_margin": 0.05,
+        "self_contact": False,
     }
     assert m["planner_name"].endswith("+guided")
 
