@@ -351,7 +351,7 @@ class Planner(nn.Module):
         if check_endpoints:              # the geometry layer's check; a batched scene pairs with (Q, dim)
             self._check_ends_free(sc, s, g)
         rows = torch.arange(Q, device=device).repeat_interleave(num_samples)   # (Q*K,)
-        extra = {} if guidance is None else {"guidance": check_guidance(guidance)}
+        extra = {} if guidance is None else {"guidance": check_guidance(guidance, self.space)}
         if temperature != 1.0:           # 1 passes nothing, so objectives without the option still work
             extra["temperature"] = check_temperature(temperature)
 

@@ -168,3 +168,18 @@ def test_guided_sampler_stays_equivariant_with_q1_off_its_limits(terms, alpha):
         assert float(y[..., 0].min()) > lo[0] + 0.35 and float(y[..., 0].max()) < hi[0] - 0.35
     err = float((x_T - turned(alpha, x, scene, s, g)[0]).abs().max())
     assert err < 1e-9, err
+
+
+def test_evaluate_takes_the_flags_on_the_shipped_arm_checkpoint_and_records_them(tmp_path):
+    """End to end (the planner checks the guidance against its own space, not R^3)."""
+    import json
+
+    from lit_symplan.cli.main import main as cli
+    pytest.importorskip("pybullet_data")
+    out = tmp_path / "guided"
+    assert cli(["evaluate", "--ckpt", "arm_base_yaw_local_cpu", "--envs", "250", "--pairs", "1",
+                "--samples", "2", "--steps", "2", "--no-floors", "--no-residual", "--no-progress",
+                "--guidance-weight", "1", "--guidance-final-steps", "2", "--guidance-limits", "1",
+                "--guidance-self-contact", "--out", str(out)]) == 0
+    g = json.loads((out / "metrics.json").read_text())["config"]["guidance"]
+    assert (g["limits"], g["limits_margin"], g["self_contact"]) == (1.0, 0.05, True)
