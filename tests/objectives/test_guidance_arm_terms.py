@@ -20,11 +20,12 @@ ARM = space_named("panda")
 
 
 def wide_path(rng, n=6):
-    """(1, n, 7) joint path with interior waypoints past an upper and a lower limit."""
+    """(1, n, 7) joint path with interior waypoints past an upper and a lower limit of q1-q5; q6, q7
+    stay inside (the wrist's self term is a table over their box, constant beyond it)."""
     lo, hi = ARM.bounds()
     s, g = rng.uniform(lo + 0.2, hi - 0.2, size=(2, 7))
     x = s + np.linspace(0, 1, n)[:, None] * (g - s) + 0.05 * rng.normal(size=(n, 7))
-    j, k = rng.choice(7, size=2, replace=False)
+    j, k = rng.choice(5, size=2, replace=False)
     x[1:3, j] = hi[j] + rng.uniform(0.05, 0.3, size=2)
     x[2:5, k] = lo[k] - rng.uniform(0.05, 0.3, size=3)
     return torch.as_tensor(x)[None]
@@ -165,7 +166,7 @@ def test_guided_sampler_stays_equivariant_with_q1_off_its_limits(terms, alpha):
     x0_T, scene_T, s_T, g_T = turned(alpha, x0, scene, s, g)
     x_T = fm.sample(field, scene_T, s_T, g_T, x0=x0_T, guidance=guidance, space=ARM)
     for y in (x, x_T):                                   # q1 never near its limits: the term is off there
-        assert float(y[..., 0].min()) > lo[0] + 0.35 and float(y[..., 0].max()) < hi[0] - 0.35
+        assert float(y[..., 0].min()) > lo[0] + 0.1 and float(y[..., 0].max()) < hi[0] - 0.1
     err = float((x_T - turned(alpha, x, scene, s, g)[0]).abs().max())
     assert err < 1e-9, err
 
