@@ -1,5 +1,6 @@
 """CHOMP in the Panda's joint space (``SpaceCHOMP`` on ``ArmJoints``): the sphere-SDF cost's
-gradient (scene and self pairs), the compiled arm cost against the generic body-point path, and
+gradient (scene and self pairs), the compiled arm cost against the generic body-point path, the
+self-contact term against a slow reference (the sphere pairs and the link 5 / wrist table), and
 a plan it frees."""
 import pytest
 
@@ -75,3 +76,26 @@ def test_the_culled_cost_kernel_is_every_terms_sum(kind, param):
     c0, g0 = StateSpace.collision_cost(ARM, q, arrays, kind, param)
     assert (c > 0).any() and ((c == 0).any() or kind == CHOMP_COST)     # both sides of the hinge
     assert np.allclose(c, c0, atol=1e-12) and np.allclose(g, g0, atol=1e-12)
+
+
+def test_the_self_contact_cost_is_the_sphere_pairs_and_the_wrist_table():
+    # CHOMP's self term against a slow reference: chomp_cost of every sphere pair's distance (numpy,
+    # from PandaModel.fk) plus chomp_cost of the table's interpolated link 5 / wrist distance
+    from lit_symplan.geometry.panda_spheres import panda_spheres
+    from lit_symplan.geometry.point_costs import chomp_cost
+    from lit_symplan.geometry.wrist_table import interpolate, wrist_table
+    S, W, m, eps = panda_spheres(), wrist_table(), panda(), 0.05
+    q = np.random.default_rng(3).uniform(m.lower, m.upper, size=(1, 20, 7))
+    q[0, :10, 5] = np.linspace(0.0, 0.8, 10)                        # near the wrist's fold too
+    arrays = batched_scene_arrays(Scene.stack([scene_for(ARM, 250)]))
+    c1, g1 = ARM.collision_cost(q, arrays, CHOMP_COST, eps, self_eps=eps)
+    c0, g0 = ARM.collision_cost(q, arrays, CHOMP_COST, eps)
+    T = m.fk(q[0])[:, S.frame]
+    x = np.einsum("bsij,sj->bsi", T[..., :3, :3], S.centre) + T[..., :3, 3]
+    a, b = S.self_pairs[:, 0], S.self_pairs[:, 1]
+    d = np.linalg.norm(x[:, a] - x[:, b], axis=-1) - S.radius[a] - S.radius[b]
+    wrist = np.array([interpolate(v[5], v[6], W.table, W.params) for v in q[0]])
+    ref = np.array([sum(chomp_cost(v, eps)[0] for v in row) for row in d])
+    ref += np.array([chomp_cost(v, eps)[0] for v in wrist[:, 0]])
+    assert np.allclose(c1[0] - c0[0], ref, atol=1e-9)
+    assert np.sum([chomp_cost(v, eps)[0] > 0 for v in wrist[:, 0]]) >= 5    # the table's term is active
