@@ -43,7 +43,7 @@ def test_spheres_cover_every_collision_mesh_vertex():
 
 def test_spheres_cover_a_fresh_dense_sample_of_every_hull():
     # the cell radii cover the fit's own samples only; the growth by the shortfall measured on a
-    # second sample is what covers the rest of the hull (1.5-1.9 mm on links 1-5; fresh seed here)
+    # second sample is what covers the rest of the hull (0.6-1.1 mm with SLACK; fresh seed here)
     S = panda_spheres()
     for name, V in link_collision_points().items():
         f = panda().frame(name)

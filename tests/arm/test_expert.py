@@ -72,7 +72,7 @@ def test_restarts_leave_a_problem_solved_at_the_first_attempt_unchanged(problem)
 @pytest.mark.slow
 @pytest.mark.parametrize("planner, range_", [("BKPIECE1", 0.3), ("BITstar", None)])
 def test_the_escalation_planners_plan_free_paths_on_the_experts_checks(planner, range_):
-    p, scene = heldout_problems_for(ARM, [250], 10, 0)[9], scene_for(ARM, 250)   # its straight line collides
+    p, scene = heldout_problems_for(ARM, [250], 10, 0)[0], scene_for(ARM, 250)   # its straight line collides
     expert = expert_for(ARM, max_iterations=1, escalation=[(planner, 20_000, range_)])   # RRT-Connect fails
     r = expert.plan(scene, p.start, p.goal, np.random.default_rng(0))
     assert r.success, r.reason

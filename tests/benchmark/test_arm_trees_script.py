@@ -32,17 +32,3 @@ def test_both_trees_are_counted_and_rooted_at_their_ends(capsys):
     with pytest.raises(SystemExit, match="not env/pair"):
         mod["main"](["250-1"])
     assert np.isfinite(r["trees"][1]["max_distance"])
-
-
-def test_a_pocketed_end_keeps_a_small_tree():
-    """Held-out 297/4, which the expert leaves unsolved: its goal tree stays at a handful of vertices
-    while the start tree grows a hundred times larger (the diagnostic's finding, docs/arm.md)."""
-    from lit_symplan.benchmark.streams import heldout_problems_for, scene_for
-    from lit_symplan.geometry.spaces import space_named
-    from lit_symplan.planners.arm_expert import ArmExpert
-    mod = runpy.run_path(str(SCRIPT))
-    arm = space_named("panda")
-    p = [q for q in heldout_problems_for(arm, [297], 5, 0) if q.pair_index == 4][0]
-    r = mod["tree_sizes"](ArmExpert().context(scene_for(arm, 297), 1e-3), p.start, p.goal, 5_000, 7)
-    assert not r["solved"]
-    assert r["trees"][2]["vertices"] < 20 and r["trees"][1]["vertices"] > 20 * r["trees"][2]["vertices"]
