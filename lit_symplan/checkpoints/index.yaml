@@ -62,10 +62,10 @@ checkpoints:
     protocol: arm
     cell: arm_base_yaw_local
     role: record
-    what: "the Franka arm in joint space (base yaw frame + local geometry, 26 scenes, epoch 19 of 60), below its floor unguided; with guidance w 1: 42.49 free, 79.40 best-of-20"
-    free: 7.42
-    best_of_20: 32.00
-    source: RESULTS.md section 13, "The learned arm on the new problem set"
+    what: "the Franka arm in joint space (base yaw frame + local geometry, 26 scenes, epoch 21 of 30, the regenerated problem set), below its floor unguided; with guidance, RESULTS.md section 13"
+    free: 8.88
+    best_of_20: 31.60
+    source: RESULTS.md section 13, "The arm on the regenerated problem set"
   rigid_reduced_local_cpu:
     protocol: rigid
     cell: rigid_reduced_local
