@@ -153,19 +153,6 @@ def config_clearance(q, parent, static, kind, qindex, axis, held, frame, centre,
 
 
 @nb.njit(**_JIT)
-def segment_speed(a, b, reach):
-    """D = max_s sum_j reach[s, j] |b_j - a_j|: the fastest a sphere centre moves per unit t."""
-    D = 0.0
-    for s in range(reach.shape[0]):
-        v = 0.0
-        for j in range(reach.shape[1]):
-            v += reach[s, j] * abs(b[j] - a[j])
-        if v > D:
-            D = v
-    return D
-
-
-@nb.njit(**_JIT)
 def obstacle_distance(x, y, z, sc, sr, bc, bh, br, ns, o):
     """The exact distance of the point to obstacle o of a scene (o < ns: sphere o, else box o - ns)."""
     if o < ns:

@@ -21,9 +21,8 @@ import math
 import numpy as np
 
 from ..constants import SPACING
-from .arm_collision import arm_arrays, segment_speed
 from .panda import FINGER_OPENING, N_JOINTS, panda, urdf_path
-from .panda_spheres import frame_bodies
+from .panda_spheres import frame_bodies, panda_spheres, segment_speed
 from .scene import Scene
 
 
@@ -122,7 +121,7 @@ class PandaMeshJudge:
         """Whether any sample of the joint path (N, 7) collides, the path split as in
         ``arm_collision`` at ``spacing / refine``."""
         P = np.asarray(path, np.float64)
-        reach = arm_arrays()[-1]
+        reach = np.ascontiguousarray(panda_spheres().reach)
         if self.collides(P[0]):
             return True
         for a, b in zip(P[:-1], P[1:]):

@@ -30,7 +30,7 @@ only use of its spheres) is exactly invariant, as the base-yaw frame needs.
 Bodies for self-collision: a frame belongs to the rigid body of the last arm joint above it (0:
 the fixed base, 1..7: the links moved by joint 1..7; the hand and the held fingers join body 7);
 sphere pairs of bodies two or more apart are checked, except link 5 against the wrist (body 7:
-link 7, the hand, the fingers; ``wrist_table.BODIES``): their hulls nest around joint 6 (18 mm
+link 7, the hand, the fingers; ``TABLED_BODIES``): their hulls nest around joint 6 (18 mm
 apart at most configurations), so any two covers of them overlap everywhere. That pair is checked
 instead by the mesh judge's own distance, tabulated over (q6, q7) (``geometry/wrist_table.py``).
 
@@ -45,15 +45,16 @@ import io
 import os
 from dataclasses import dataclass
 
+import numba as nb
 import numpy as np
 
 from .panda import N_JOINTS, panda, urdf_path
-from .wrist_table import BODIES
 
 SPHERES_PER_LINK = {"panda_link0": 3, "panda_link1": 4, "panda_link2": 4, "panda_link3": 4,
                     "panda_link4": 4, "panda_link5": 6, "panda_link6": 4, "panda_link7": 3,
                     "panda_hand": 4, "panda_leftfinger": 2, "panda_rightfinger": 2}
 SLACK = 5e-4          # m added to every radius beyond the measured shortfall
+TABLED_BODIES = (5, 7)  # link 5's body and the wrist's: checked by geometry/wrist_table.py, not by spheres
 _SAMPLES = 3000
 _REFINE_ITERS = 100
 _REFINE_LR = 3e-3   # m: Adam's first step on the centres
@@ -309,6 +310,19 @@ def _reach(frame: int, centre: np.ndarray) -> np.ndarray:
     return out
 
 
+
+@nb.njit(cache=True, fastmath=False)
+def segment_speed(a, b, reach):
+    """D = max_s sum_j reach[s, j] |b_j - a_j|: the fastest a sphere centre moves per unit t."""
+    D = 0.0
+    for s in range(reach.shape[0]):
+        v = 0.0
+        for j in range(reach.shape[1]):
+            v += reach[s, j] * abs(b[j] - a[j])
+        if v > D:
+            D = v
+    return D
+
 @functools.cache
 def panda_spheres() -> PandaSpheres:
     """The fitted cover of the Panda (deterministic; cached per process)."""
@@ -328,7 +342,7 @@ def panda_spheres() -> PandaSpheres:
     frame = np.array(frame, np.int64)
     centre, radius = np.concatenate(centre), np.concatenate(radius)
     body = bodies[frame]
-    tabled = tuple(sorted(BODIES))
+    tabled = tuple(sorted(TABLED_BODIES))
 
     def checked(a, b):
         pair = tuple(sorted((int(body[a]), int(body[b]))))

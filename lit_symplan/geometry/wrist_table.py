@@ -51,9 +51,10 @@ import numba as nb
 import numpy as np
 
 from .panda import FINGER_OPENING, panda, urdf_path
+from .panda_spheres import TABLED_BODIES as BODIES  # link 5's body and the wrist's: the pair the table checks
+from .panda_spheres import frame_bodies, link_collision_files, link_collision_points
 
 TABLE_FILE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "wrist_table.npz")
-BODIES = (5, 7)         # link 5's body and the wrist's: the pair the table checks (not the spheres)
 JOINTS = (5, 6)         # q indices of joints 6 and 7
 STEP = 0.01             # rad: the grid's largest step (a cell's worst loss (rho6 + rho7) STEP / 2 ~ 2 mm)
 REACH = 0.5             # m: getClosestPoints' threshold, above every distance of the pair (0.16 m at most)
@@ -130,7 +131,6 @@ class WristTable:
 
 def robot_digest() -> dict:
     """sha256 of the URDF and of the collision meshes of link 5 and the wrist, and the finger opening."""
-    from .panda_spheres import link_collision_files
     files = link_collision_files()
     names = [n for n in files if _body_of(n) in BODIES]
     h = hashlib.sha256()
@@ -144,7 +144,6 @@ def robot_digest() -> dict:
 
 
 def _body_of(name: str) -> int:
-    from .panda_spheres import frame_bodies
     return int(frame_bodies()[panda().frame(name)])
 
 
@@ -234,7 +233,6 @@ def wrist_rho(step7: float) -> tuple:
     joint 7's axis, each plus RHO_PAD. Vertices suffice: the distance from an axis is convex."""
     from scipy.spatial import ConvexHull
 
-    from .panda_spheres import link_collision_points
     m = panda()
     pts = link_collision_points()
     names = [n for n in pts if _body_of(n) == BODIES[1]]
