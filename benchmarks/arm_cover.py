@@ -40,13 +40,15 @@ import lit_symplan.geometry.arm_collision as arm_collision
 import lit_symplan.geometry.arm_jacobian as arm_jacobian
 import lit_symplan.geometry.panda_spheres as ps
 from lit_symplan.benchmark.streams import heldout_problems_for, scene_for
-from lit_symplan.constants import N_WAYPOINTS
 from lit_symplan.geometry.compiled import batched_scene_arrays, scene_arrays, sdf_points
 from lit_symplan.geometry.mesh_judge import PandaMeshJudge
 from lit_symplan.geometry.panda import panda
 from lit_symplan.geometry.point_costs import HINGE
 from lit_symplan.geometry.scene import Scene
 from lit_symplan.geometry.spaces import space_named
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from arm_judge import perturbation_paths  # noqa: E402  (the judge's straight perturbation paths)
 
 _ARRAYS, _GROUPS = arm_collision.arm_arrays, arm_collision.arm_groups     # the package's cached builders
 _CAP = 0.1          # m: mesh distances beyond this are not needed (a gap is below it)
@@ -195,14 +197,8 @@ def main(argv=None):
         print(json.dumps(rows[-1]), file=sys.stderr, flush=True)
 
     probs = heldout_problems_for(arm, range(250, 300), 10, 0)
-    rng = np.random.default_rng(7)
-    tau = np.linspace(0, 1, N_WAYPOINTS)[:, None]
-    paths, penv = [], []
-    for i in range(a.paths):
-        p = probs[i % len(probs)]
-        b = np.clip(p.start + rng.normal(scale=0.5, size=7), m.lower, m.upper)
-        paths.append(p.start + tau * (b - p.start))
-        penv.append(p.env_index - 250)
+    paths, penv = perturbation_paths(probs, a.paths)        # arm_judge's paths, the same seed
+    penv = [e - 250 for e in penv]
     paths, penv = np.stack(paths), np.array(penv)
     scenes = Scene.stack([scene_for(arm, e) for e in range(250, 300)])
     rows_arrays = tuple(x[penv] for x in batched_scene_arrays(scenes))   # one scene row a path

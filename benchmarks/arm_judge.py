@@ -49,6 +49,21 @@ def judge(paths, envs, arm):
             "conservative_rate": float((~ours & theirs).sum() / max(1, (~ours).sum()))}
 
 
+def perturbation_paths(probs, n, seed=7):
+    """n straight joint-space paths (64 waypoints), each from a held-out start (the problems in turn)
+    to a random perturbation of it (normal, 0.5 rad per joint, clipped to the limits) -> (paths, envs)."""
+    m = panda()
+    rng = np.random.default_rng(seed)
+    tau = np.linspace(0, 1, N_WAYPOINTS)[:, None]
+    paths, envs = [], []
+    for i in range(n):
+        p = probs[i % len(probs)]
+        b = np.clip(p.start + rng.normal(scale=0.5, size=7), m.lower, m.upper)
+        paths.append(p.start + tau * (b - p.start))
+        envs.append(p.env_index)
+    return paths, envs
+
+
 def configurations(n, arm, probs):
     """Random configurations (no clutter; held-out scenes) and the problems' ends against the judge."""
     from lit_symplan.geometry.arm_collision import configuration_clearance
@@ -138,16 +153,9 @@ def main(argv=None):
     ap.add_argument("--expert", default=None)
     ap.add_argument("--configs", type=int, default=0, help="random configurations (and the problems' ends)")
     a = ap.parse_args(argv)
-    arm, m = space_named("panda"), panda()
+    arm = space_named("panda")
     probs = heldout_problems_for(arm, range(250, 300), 10, 0)
-    rng = np.random.default_rng(7)
-    tau = np.linspace(0, 1, N_WAYPOINTS)[:, None]
-    paths, envs = [], []
-    for i in range(a.random):
-        p = probs[i % len(probs)]
-        b = np.clip(p.start + rng.normal(scale=0.5, size=7), m.lower, m.upper)
-        paths.append(p.start + tau * (b - p.start))
-        envs.append(p.env_index)
+    paths, envs = perturbation_paths(probs, a.random)
     out = {"link5_wrist": pair_samples()}
     print(json.dumps(out), file=sys.stderr, flush=True)
     if a.configs:
