@@ -180,7 +180,8 @@ class StateSpace:
         b = self.bounds()
         if b is None:
             raise ValueError(f"{self!r} has no bounds for a limits cost")
-        assert self.dim == self.tangent_dim, "the limits hinge is written for exp(x, u) = x + u"
+        if self.dim != self.tangent_dim:
+            raise NotImplementedError(f"{self!r}: the limits hinge is written for exp(x, u) = x + u")
         x = np.asarray(x, np.float64)
         below = np.maximum(b[0] + margin - x, 0.0)
         above = np.maximum(x - b[1] + margin, 0.0)

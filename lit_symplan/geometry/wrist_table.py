@@ -107,12 +107,13 @@ def interpolate(q6, q7, tab, par):
     lo6, lo7, h6, h7 = par[0], par[1], par[2], par[3]
     i = _cell(q6, lo6, h6, tab.shape[0])
     k = _cell(q7, lo7, h7, tab.shape[1])
-    u = min(max((q6 - lo6) / h6 - i, 0.0), 1.0)
-    w = min(max((q7 - lo7) / h7 - k, 0.0), 1.0)
+    u0, w0 = (q6 - lo6) / h6 - i, (q7 - lo7) / h7 - k
+    u, w = min(max(u0, 0.0), 1.0), min(max(w0, 0.0), 1.0)
     a, b, c, d = tab[i, k], tab[i, k + 1], tab[i + 1, k], tab[i + 1, k + 1]
     v = (1 - u) * ((1 - w) * a + w * b) + u * ((1 - w) * c + w * d)
-    d6 = ((1 - w) * (c - a) + w * (d - b)) / h6
-    d7 = ((1 - u) * (b - a) + u * (d - c)) / h7
+    # beyond the table (outside the joint limits) the value is held constant, so is its slope zero
+    d6 = ((1 - w) * (c - a) + w * (d - b)) / h6 if u0 == u else 0.0
+    d7 = ((1 - u) * (b - a) + u * (d - c)) / h7 if w0 == w else 0.0
     return v - par[6], d6, d7
 
 

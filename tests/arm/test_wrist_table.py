@@ -197,3 +197,17 @@ def test_the_table_is_lipschitz_on_its_grid_so_the_bound_is_everywhere():
     assert np.abs(np.diff(F, axis=0)).max() <= a + 1e-15 and np.abs(np.diff(F, axis=1)).max() <= b + 1e-15
     assert np.allclose(lipschitz_floor(F, a, b), F, rtol=0, atol=1e-15)
     assert np.array_equal(lipschitz_floor(t, a, b), t)              # the shipped table is its own floor
+
+
+def test_the_interpolation_slope_is_zero_where_the_value_is_held_beyond_the_table():
+    """Outside the joint limits the value is the edge's, constant, so its slope must be 0 (finite
+    differences agree); inside, the slope is the finite difference (the control that the check can fail)."""
+    w, m = wrist_table(), panda()
+    q7 = 0.5 * (m.lower[6] + m.upper[6]) + 0.003
+    for q6, zero in ((m.upper[5] + 0.2, True), (m.lower[5] - 0.2, True), (1.0 + 0.0031, False)):
+        _, d6, _ = interpolate(q6, q7, w.table, w.params)
+        up = interpolate(q6 + 1e-6, q7, w.table, w.params)
+        down = interpolate(q6 - 1e-6, q7, w.table, w.params)
+        fd = (up[0] - down[0]) / 2e-6
+        assert abs(d6 - fd) < 1e-6
+        assert (d6 == 0.0) == zero
