@@ -7,10 +7,11 @@ import torch
 
 def fake_run(base, out, cell: str, free: float, *, kind: str = "learned", samples: int = 20, steps: int = 8,
              train_envs: int | None = 60, epochs: int = 20, seed: int = 0, config: dict | None = None,
-             **extra) -> str:
+             data_root: str | None = None, **extra) -> str:
     """An `evaluate --out` directory for ``cell`` on ``base``'s problems (a run directory written by
     evaluate), with ``free`` percent of its samples free and a consistent provenance (a training
-    record with no checkpoint on disk), as a trained cell's evaluation would write it."""
+    record with no checkpoint on disk, trained on ``data_root`` when given), as a trained cell's
+    evaluation would write it."""
     import hashlib
     import json
     from pathlib import Path
@@ -33,9 +34,11 @@ def fake_run(base, out, cell: str, free: float, *, kind: str = "learned", sample
     st = steps if kind == "learned" else None
     training = None if kind != "learned" else {
         "ckpt": f"/nonexistent/{cell}-s{seed}.ckpt",
-        "ckpt_sha256": hashlib.sha256(f"{cell}-{seed}-{train_envs}-{epochs}".encode()).hexdigest(),
+        "ckpt_sha256": hashlib.sha256(f"{cell}-{seed}-{train_envs}-{epochs}{data_root or ''}".encode())
+        .hexdigest(),
         "cell": cell,
-        "train_envs": train_envs, "epochs": epochs, "steps": 100 * epochs, "seed": seed}
+        "train_envs": train_envs, "epochs": epochs, "steps": 100 * epochs, "seed": seed,
+        "data_root": data_root}
     d["provenance"] = {
         "schema": 1, "planner": {"name": cell, "kind": kind, "cell": cell,
                                  "state_space": str(np.asarray(d.get("state_space", "r3")))},

@@ -1,7 +1,8 @@
 """`python -m lit_symplan report <result dirs...> [--out DIR]`: tables in the paper's layout + figures.
 
 Writes DIR/report.md (DIR: --out, default outputs/report; Table floors, two-by-two, replications,
-other cells; ours beside the paper's, "not run" where no run was given) and DIR/fig1_teaser.png,
+other cells, the paper's orderings and the questions beyond it with paired-bootstrap intervals;
+ours beside the paper's, "not run" where no run was given; docs/report.md) and DIR/fig1_teaser.png,
 fig2a_scaling.png, fig2b_epochs.png, and the compute-matched figures fig3a_success_vs_samples.png,
 fig3b_free_vs_nfe.png, fig3c_success_vs_seconds.png (eval/curves.py). Each result dir is an
 `evaluate --out` directory; its cell is metrics.json's "cell" (set with `evaluate --cell`), and

@@ -13,11 +13,13 @@ Rules, on each seed's 95% interval [lo, hi]:
     positive     holds if lo > 0           contradicted if hi < 0
     negative     holds if hi < 0           contradicted if lo > 0
     not_above    holds if lo <= 0          contradicted if lo > 0      (A does not beat B)
+    not_below    holds if hi >= 0          contradicted if hi < 0      (A does not fall short of B)
     small(x)     holds if -x <= lo, hi <= x   contradicted if hi < -x or lo > x
     at_most(x)   holds if hi <= x          contradicted if lo > x
 
 The verdict is "yes" when the rule holds on every seed, "no" when it is contradicted on every
-seed, else "undecided" (the intervals straddle the rule's edge, or the seeds disagree).
+seed, else "undecided" (the intervals straddle the rule's edge, or the seeds disagree). A contrast
+measured without a rule (``none``) has its intervals and no verdict.
 """
 from __future__ import annotations
 
@@ -35,7 +37,7 @@ class Claim:
     plus: tuple[str, ...]     # cells whose rates are added
     minus: tuple[str, ...]    # cells whose rates are subtracted
     paper: str                # the paper's figure for the contrast
-    rule: str                 # positive | negative | not_above | small | at_most
+    rule: str                 # positive | negative | not_above | not_below | small | at_most | none
     bound: float = 0.0        # x of small(x) / at_most(x)
 
     @property
@@ -79,11 +81,16 @@ def judge(rule: str, lo: float, hi: float, bound: float = 0.0) -> str:
         return "holds" if hi < 0 else "contradicted" if lo > 0 else "undecided"
     if rule == "not_above":
         return "holds" if lo <= 0 else "contradicted"
+    if rule == "not_below":
+        return "holds" if hi >= 0 else "contradicted"
     if rule == "small":
         return "holds" if -x <= lo and hi <= x else "contradicted" if hi < -x or lo > x else "undecided"
     if rule == "at_most":
         return "holds" if hi <= x else "contradicted" if lo > x else "undecided"
-    raise ValueError(f"unknown rule {rule!r} (positive, negative, not_above, small, at_most)")
+    if rule == "none":
+        return "unjudged"
+    raise ValueError(f"unknown rule {rule!r} (positive, negative, not_above, not_below, small, at_most, "
+                     f"none)")
 
 
 def verdict(judgements: list[str]) -> str:
@@ -117,23 +124,32 @@ def run_seed(m: dict):
     return tr.get("seed")
 
 
-def evaluate_claim(claim: Claim, by_cell: dict, load, n_boot: int = N_BOOT) -> dict | None:
+def evaluate_claim(claim: Claim, by_cell: dict, load, n_boot: int = N_BOOT,
+                   reuse_single: bool = False) -> dict | None:
     """One claim over the runs ``by_cell`` (cell -> list of run dicts); ``load(run)`` gives its
-    results mapping. None when a cell of the claim has no run, or no seed is common to its cells."""
+    results mapping. None when a cell of the claim has no run, or no seed is common to its cells.
+    ``reuse_single``: a trained cell with one run pairs with every seed of the others (a new model's
+    seeds against one baseline), named in that seed's ``reused`` ({cell: the run's own seed})."""
     cells = claim.plus + claim.minus
     if any(not by_cell.get(c) for c in cells):
         return None
     seeded = [c for c in cells if run_seed(by_cell[c][0]) is not None]
-    seeds = (sorted(set.intersection(*[{run_seed(m) for m in by_cell[c]} for c in seeded])) if seeded
-             else [None])
+    single = {c for c in seeded if reuse_single and len(by_cell[c]) == 1}
+    own = [{run_seed(m) for m in by_cell[c]} for c in seeded if c not in single]
+    # one run in every cell: one pairing, under the seed of the first (the plus side's model)
+    seeds = (sorted(set.intersection(*own)) if own else
+             [run_seed(by_cell[next(c for c in cells if c in single)][0])] if single else [None])
     if not seeds:
         return None
     per_seed = []
     for s in seeds:
-        pick = {c: next(m for m in by_cell[c] if c not in seeded or run_seed(m) == s) for c in cells}
+        pick = {c: next(m for m in by_cell[c] if c not in seeded or c in single or run_seed(m) == s)
+                for c in cells}
         r = contrast_bootstrap([load(pick[c]) for c in claim.plus], [load(pick[c]) for c in claim.minus],
                                n_boot=n_boot)
         r["seed"] = s
+        r["runs"] = {c: pick[c].get("dir") for c in cells}
+        r["reused"] = {c: run_seed(pick[c]) for c in sorted(single) if run_seed(pick[c]) != s}
         r["judgement"] = judge(claim.rule, *r["ci95"], claim.bound)
         per_seed.append(r)
     return {"claim": claim, "per_seed": per_seed, "across": across_seeds([r["diff"] for r in per_seed]),

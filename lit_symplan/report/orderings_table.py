@@ -29,6 +29,20 @@ def qualified(verdict_: str, low: dict, cells: tuple, floor: float | None) -> st
     return f"{verdict_}, with {which} below the floor (straight line {floor:.2f})"
 
 
+def seed_columns(t: dict) -> tuple[str, str]:
+    """("seed 0: +1.00 [+0.50, +1.50]; seed 1: ...", "**+1.00 +/- 0.10** (n=2)") of an
+    ``evaluate_claim`` result; a seed paired with a baseline of another seed names it."""
+    def one(r):
+        ci = f"{r['diff']:+.2f} [{r['ci95'][0]:+.2f}, {r['ci95'][1]:+.2f}]"
+        if r["seed"] is None:
+            return ci
+        other = ", ".join(f"{c} seed {s}" for c, s in (r.get("reused") or {}).items())
+        return f"seed {r['seed']}" + (f" (against {other})" if other else "") + f": {ci}"
+    a = t["across"]
+    mean = f"**{a['mean']:+.2f} +/- {a['se']:.2f}** (n={a['n']})" if a["n"] > 1 else f"**{a['mean']:+.2f}**"
+    return "; ".join(one(r) for r in t["per_seed"]), mean
+
+
 def orderings_table(runs: list[dict], load, n_boot: int = N_BOOT, floor: float | None = None) -> str:
     """Every claim of CLAIMS as a markdown row: ours per seed with its interval, seed-matched mean
     +/- SE, the paper's figure and the verdict ("not run" where a cell has no run), qualified where
@@ -42,12 +56,7 @@ def orderings_table(runs: list[dict], load, n_boot: int = N_BOOT, floor: float |
         if t is None:
             rows.append([c.text, f"`{c.contrast}`", "not run", "", c.paper, ""])
             continue
-        seeds = "; ".join(f"seed {r['seed']}: {r['diff']:+.2f} [{r['ci95'][0]:+.2f}, {r['ci95'][1]:+.2f}]"
-                          if r["seed"] is not None else f"{r['diff']:+.2f} [{r['ci95'][0]:+.2f}, "
-                          f"{r['ci95'][1]:+.2f}]" for r in t["per_seed"])
-        a = t["across"]
-        mean = (f"**{a['mean']:+.2f} +/- {a['se']:.2f}** (n={a['n']})" if a["n"] > 1
-                else f"**{a['mean']:+.2f}**")
+        seeds, mean = seed_columns(t)
         v = qualified(t["verdict"], below_floor(c, by_cell, floor), c.plus + c.minus, floor)
         rows.append([c.text, f"`{c.contrast}`", seeds, mean, c.paper, v])
     rule = ("Each seed: the paired bootstrap over environments (95% interval); the verdict is 'yes' when "

@@ -8,7 +8,7 @@ cell says what it did with every run it was given instead of a blanket "no run".
 """
 from __future__ import annotations
 
-from ..eval.runs import on_heldout_problems, run_cell, train_envs_of
+from ..eval.runs import DATA_VARIANTS, data_variant_of, on_heldout_problems, run_cell, train_envs_of
 from . import paper
 
 
@@ -67,12 +67,24 @@ def paper_envs(m):
                                           f"at the paper's {paper.TRAIN_ENVS})")
 
 
+def ordinary_data(m):
+    v = data_variant_of(m)
+    return None if v is None else (f"trained on the {v} data, {DATA_VARIANTS[v]} (the section beyond "
+                                   f"the paper only)")
+
+
 def clutter_only(m):
     return None if clutter_of(m) is not None else "not a clutter run (evaluate --clutter N)"
 
 
 def with_train_envs(m):
     return None if train_envs_of(m) is not None else "no training-environment count"
+
+
+def with_results_file(m):
+    from pathlib import Path
+    ok = m.get("dir") and (Path(m["dir"]) / "results.npz").is_file()
+    return None if ok else "no results.npz beside its metrics.json (the bootstrap needs it)"
 
 
 def cells(names, what_: str = "it"):
@@ -89,8 +101,8 @@ def carries(key: str, words: str):
     return gate
 
 
-MAIN = (full_protocol, no_clutter, point_mass, paper_envs)   # the paper's main setting
-HELDOUT = (full_protocol, no_clutter, point_mass)             # every full-protocol point-mass run
+MAIN = (full_protocol, no_clutter, point_mass, ordinary_data, paper_envs)   # the paper's main setting
+HELDOUT = (full_protocol, no_clutter, point_mass, ordinary_data)   # every full-protocol point-mass run
 
 
 def reason(m: dict, gates) -> str | None:

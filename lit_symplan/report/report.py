@@ -5,6 +5,9 @@ Tables: floors (Table floors, plus the floors measured on the same problems), tw
 translation, the mechanisms against their own baseline); ``write_report`` adds the
 compute-matched curves (curves.py: success against samples, network evaluations and seconds,
 learned beside classical, each with its paired-bootstrap band) as a table and three figures.
+The paper's orderings and the questions beyond it (beyond.py) are contrasts with paired-bootstrap
+intervals over environments; runs trained on a data variant (``runs.DATA_VARIANTS``) answer their
+own question only.
 Our cells are mean +/- SE across the runs given for that cell (``runs.cell_stat``); a cell with
 no run reads "not run".
 """
@@ -12,9 +15,18 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..eval.runs import cell_stat, group, on_heldout_problems, run_cell, run_epochs, train_envs_of
+from ..eval.runs import (
+    cell_stat,
+    data_variant_of,
+    group,
+    on_heldout_problems,
+    run_cell,
+    run_epochs,
+    train_envs_of,
+)
 from . import paper
 from . import placement as pl
+from .beyond import GATES, beyond_section
 from .placement import at_paper_envs, clutter_of, on_full_protocol, placement_note, state_space_of
 from .placement import what as _what
 from .table import floor_rows, markdown
@@ -240,9 +252,11 @@ def split_runs(runs: list[dict]) -> tuple[list[dict], list[dict]]:
     """(main, held-out): the point-mass runs of the paper's main setting (its full protocol: the
     500 held-out problems at 40 obstacles, 20 x 8 for a learned planner; models trained on 60
     environments), and every full-protocol point-mass run (for the scaling grid and the other
-    environment counts). Runs in another state space go to the replications table only."""
+    environment counts), of models trained on the ordinary data (a ``DATA_VARIANTS`` run answers
+    its question beyond the paper only). Runs in another state space go to the replications table
+    only."""
     heldout = [m for m in runs if clutter_of(m) is None and on_full_protocol(m)
-               and state_space_of(m) == "r3"]
+               and state_space_of(m) == "r3" and data_variant_of(m) is None]
     return [m for m in heldout if at_paper_envs(m)], heldout
 
 
@@ -279,7 +293,8 @@ def check_one_configuration_per_cell(runs) -> None:
     """ValueError unless the runs a table averages as seeds of one cell are seeds of one training
     configuration: runs of one cell, state space and training-environment count on the full
     protocol must agree in everything but the seeds (epochs included, except for the rigid rows,
-    which the replications table splits by epochs), as ``compare --seeds`` requires."""
+    which the replications table splits by epochs), as ``compare --seeds`` requires. Runs trained
+    on a data variant (``runs.DATA_VARIANTS``) are a cell of their own."""
     from ..eval.provenance import config_key, first_difference
     seen: dict = {}
     for m in runs:
@@ -289,7 +304,7 @@ def check_one_configuration_per_cell(runs) -> None:
         key = config_key(prov).get("training") or {}
         if state_space_of(m) != "r3":
             key = {k: v for k, v in key.items() if k not in ("epochs", "steps")}
-        group = (run_cell(m), state_space_of(m), train_envs_of(m))
+        group = (run_cell(m), state_space_of(m), train_envs_of(m), data_variant_of(m))
         if group in seen:
             diff = first_difference(seen[group][0], key)
             if diff:
@@ -319,11 +334,6 @@ def _replication_envs(m):
     return pl.paper_envs(m) if state_space_of(m) == "r3" else None
 
 
-def _with_results_file(m):
-    ok = m.get("dir") and (Path(m["dir"]) / "results.npz").is_file()
-    return None if ok else "no results.npz beside its metrics.json (the bootstrap needs it)"
-
-
 def _with_residual(m):
     return None if m.get("residual") or "scene_code_std" in m else (
         "no residual in its metrics.json (evaluated with --no-residual, or not a learned point-mass planner)")
@@ -335,12 +345,15 @@ def gates() -> dict:
     return {
         "floors": (*pl.MAIN, pl.cells(c["floors"], "Table floors")),
         "two_by_two": (*pl.MAIN, pl.cells(c["two_by_two"], "the two-by-two")),
-        "replications": (pl.full_protocol, pl.no_clutter, pl.cells(c["replications"], "the replications"),
+        "replications": (pl.full_protocol, pl.no_clutter, pl.ordinary_data,
+                         pl.cells(c["replications"], "the replications"),
                          _replication_envs),
         "other": (*pl.MAIN, pl.cells(c["other"], "this table")),
-        "orderings": (*pl.MAIN, pl.cells(c["orderings"], "any ordering"), _with_results_file),
+        "orderings": (*pl.MAIN, pl.cells(c["orderings"], "any ordering"), pl.with_results_file),
         "scaling": (*pl.HELDOUT, pl.with_train_envs, pl.cells(c["world_reduced"], "this table")),
-        "clutter": (pl.point_mass, pl.clutter_only, pl.cells(c["world_reduced"], "this table")),
+        "clutter": (pl.point_mass, pl.clutter_only, pl.ordinary_data,
+                    pl.cells(c["world_reduced"], "this table")),
+        "beyond": GATES,
         "residual": (*pl.HELDOUT, _with_residual),
         "epochs_to_level": (*pl.MAIN, pl.carries("epochs_to_level", "epochs-to-level record")),
         "other_problems": (lambda m: None if not on_full_protocol(m) and clutter_of(m) is None else
@@ -396,6 +409,7 @@ def render(runs: list[dict], curves=None) -> str:
         clutter = f", clutter {clutter_of(m)}" if clutter_of(m) is not None else ""
         envs = "" if at_paper_envs(m) else f", trained on {train_envs_of(m)} environments"
         space = "" if state_space_of(m) == "r3" else f", state space {state_space_of(m)}"
+        space += "" if data_variant_of(m) is None else f", **trained on the {data_variant_of(m)} data**"
         return (f"- `{m.get('dir', '?')}`: cell `{m.get('cell', '?')}`{space}{envs}, {m.get('queries', '?')} "
                 f"queries x {m.get('samples_per_query', '?')} samples{clutter}{other}, "
                 f"device {m.get('device', '?')}")
@@ -418,13 +432,28 @@ def render(runs: list[dict], curves=None) -> str:
         orderings_section(pl.placed(all_runs, g["orderings"]), straight_floor(runs)), note("orderings"),
         "## Scaling: training environments (Fig. 2a)", scaling_table(heldout), note("scaling"),
         "## Clutter sweep: freshly generated layouts",
-        clutter_table([m for m in all_runs if state_space_of(m) == "r3"]), note("clutter"),
+        clutter_table([m for m in all_runs if state_space_of(m) == "r3" and data_variant_of(m) is None]),
+        note("clutter"),
         "## Non-equivariance residual and the symmetrisation budget", residual_table(heldout),
         note("residual"),
         "## Epochs to level", epochs_to_level_table(runs), note("epochs_to_level"),
+        "## Beyond the paper: the experiment it would run next (paired bootstrap over environments)",
+        beyond_section(all_runs, _results_loader(), straight_floor(runs)), note("beyond"),
         "## Runs on other problems (in no paper table)", other_runs_table(all_runs),
         "## Figures", figures,
     ] + ([] if curves is None else [compute_matched_section(curves)])) + "\n"
+
+
+def _results_loader():
+    """run -> its results mapping, each file read once per report."""
+    from ..eval.results import load_results
+    cache: dict = {}
+
+    def load(m):
+        if m["dir"] not in cache:
+            cache[m["dir"]] = load_results(Path(m["dir"]) / "results.npz")
+        return cache[m["dir"]]
+    return load
 
 
 def orderings_section(runs, floor=None) -> str:

@@ -1,0 +1,56 @@
+"""The experiment the paper names as its next one, as questions (RESULTS.md section 12): each a few
+contrasts between cells, every one an ``orderings.Claim`` measured the way the orderings are (per
+seed, the paired bootstrap over environments, judged by a rule that can fail), on the runs of one
+training data: the ordinary expert data, or a variant of it (``runs.DATA_VARIANTS``) whose runs
+carry the ordinary cells' names.
+
+The paper's column holds its figure where it reports both cells (Table two-by-two, the mechanism
+gains of Fig. 1); the world-frame SO(3) cells and the few-directions data are beyond it ("-").
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .orderings import Claim
+
+
+@dataclass(frozen=True)
+class Question:
+    text: str                       # the question, short (the paper's sentence)
+    claims: tuple[Claim, ...]       # its contrasts, each a row
+    data: str | None = None         # the runs' training data: a runs.DATA_VARIANTS key, None = ordinary
+    per_train_envs: bool = False    # one row per training-environment count given, else the paper's 60
+
+    @property
+    def cells(self) -> set[str]:
+        return {c for cl in self.claims for c in cl.plus + cl.minus}
+
+
+QUESTIONS = (
+    Question("Does the SO(3) backbone in the world frame recover what the reduction gives?", (
+        Claim("the backbone's gain in the world frame", ("world_equivariant",), ("world",), "-", "positive"),
+        Claim("the reduction's gain, beside it", ("reduced",), ("world",), "+36.5", "positive"),
+        Claim("the backbone against the reduction (the difference of the two)", ("world_equivariant",),
+              ("reduced",), "-", "not_below"))),
+    Question("Does equivariance add on top of the reduction?", (
+        Claim("the SO(2) backbone on the reduction", ("reduced_so2",), ("reduced",), "+0.15 (converged)",
+              "positive"),
+        Claim("the world-frame SO(3) model against the reduction + SO(2)", ("world_equivariant",),
+              ("reduced_so2",), "-", "none"))),
+    Question("Does either survive local geometry?", (
+        Claim("the SO(3) backbone, with local geometry", ("world_equivariant_local",), ("world_local",), "-",
+              "positive"),
+        Claim("the SO(2) backbone, with local geometry", ("reduced_so2_local",), ("reduced_local",), "+2.76",
+              "positive"),
+        Claim("the frame, with local geometry", ("reduced_local",), ("world_local",), "+24.8", "positive"))),
+    Question("With few directions per environment, does the sixth degree of freedom (the roll) need "
+             "treatment?", (
+                 Claim("roll augmentation, few-directions data", ("reduced_roll_aug",), ("reduced",),
+                       "+0.8 (every direction)", "positive"),
+                 Claim("the SO(2) backbone, few-directions data", ("reduced_so2",), ("reduced",),
+                       "+0.15 (every direction)", "positive")),
+             data="cpu_one_direction"),
+    Question("Where does the frame's value beside local geometry stop falling?", (
+        Claim("the frame, with local geometry", ("reduced_local",), ("world_local",), "+24.8 (60 envs)",
+              "positive"),), per_train_envs=True),
+)

@@ -1,0 +1,126 @@
+"""The report's section beyond the paper: the experiment it would run next (``eval.questions``).
+
+Each question's contrasts are measured as the orderings are (``orderings.evaluate_claim``: per seed,
+the paired bootstrap over environments), on the full-protocol point-mass runs of its training data
+(few-directions runs answer only their own question, and the ordinary ones never take them) at the
+paper's 60 environments, or at every training-environment count given (one row per count). A
+trained cell with one run is paired with every seed of the others, and the row names it. A
+contrast whose cells did not all run reads "not run", naming the missing cells.
+"""
+from __future__ import annotations
+
+from ..eval.bootstrap import N_BOOT
+from ..eval.orderings import evaluate_claim, run_seed
+from ..eval.questions import QUESTIONS
+from ..eval.runs import DATA_VARIANTS, data_variant_of, group, run_cell, train_envs_of
+from . import placement as pl
+from .orderings_table import below_floor, qualified, seed_columns
+from .table import markdown
+
+RULE_WORDS = {"positive": "> 0", "negative": "< 0", "not_above": "not above 0", "not_below": "not below 0",
+              "small": "within +/-{b:g}", "at_most": "at most {b:g}"}
+
+
+def _in_a_question(m):
+    """None when some question takes the run (its cell, its training data, its environment count)."""
+    v = data_variant_of(m)
+    mine = [q for q in QUESTIONS if q.data == v]
+    if not mine:
+        return f"trained on the {v} data, which no question asks about"
+    if not any(run_cell(m) in q.cells for q in mine):
+        return f"cell {run_cell(m)} is in no question" + ("" if v is None else f" on the {v} data")
+    if pl.at_paper_envs(m) or any(q.per_train_envs and run_cell(m) in q.cells and train_envs_of(m) is not None
+                                  for q in mine):
+        return None
+    return f"trained on {train_envs_of(m)} environments (only the last question takes other counts)"
+
+
+GATES = (pl.full_protocol, pl.no_clutter, pl.point_mass, pl.with_results_file, _in_a_question)
+
+
+def question_runs(runs, q, n=None) -> list[dict]:
+    """The placed runs question ``q`` measures: of its training data, at ``n`` training
+    environments (per-count questions) or at the paper's 60."""
+    at = (lambda m: train_envs_of(m) is not None and int(train_envs_of(m)) == n) if n is not None \
+        else pl.at_paper_envs
+    return [m for m in pl.placed(runs, GATES) if data_variant_of(m) == q.data and at(m)]
+
+
+def _runs_used(t, by_dir) -> str:
+    seeds: dict = {}
+    for r in t["per_seed"]:
+        for c, d in r["runs"].items():
+            seeds.setdefault(c, set()).add(run_seed(by_dir[d]))
+    return "; ".join(c if s == {None} else f"{c} seed{'s' if len(s) > 1 else ''} "
+                     f"{', '.join(map(str, sorted(s)))}" for c, s in seeds.items())
+
+
+def _verdict(t, claim, by_cell, floor) -> str:
+    if claim.rule == "none":
+        return "- (no rule: the interval only)"
+    words = RULE_WORDS[claim.rule].format(b=claim.bound)
+    low = below_floor(claim, by_cell, floor)
+    return qualified(f"{t['verdict']} ({words})", low, claim.plus + claim.minus, floor)
+
+
+def question_rows(runs, load, floor=None, n_boot: int = N_BOOT) -> list[list[str]]:
+    """A row per contrast of every question (per training-environment count where it asks)."""
+    rows = []
+    for i, q in enumerate(QUESTIONS, 1):
+        data = "" if q.data is None else f" ({q.data} data)"
+        if q.per_train_envs:
+            counts = sorted({int(train_envs_of(m)) for m in pl.placed(runs, GATES) if run_cell(m) in q.cells
+                             and data_variant_of(m) == q.data and train_envs_of(m) is not None})
+            groups = [(f"{n} training envs", question_runs(runs, q, n)) for n in counts] or \
+                [("per training-environment count", [])]
+        else:
+            groups = [("", question_runs(runs, q))]
+        first = True
+        for where, mine in groups:
+            by_cell = group(mine)
+            by_dir = {m.get("dir"): m for m in mine}
+            for c in q.claims:
+                head = f"{i}. {q.text}{data}" if first else ""
+                first = False
+                contrast = ", ".join([f"`{c.contrast}`"] + [w for w in (where, data.strip(" ()")) if w])
+                t = evaluate_claim(c, by_cell, load, n_boot, reuse_single=True)
+                if t is None:
+                    missing = [x for x in dict.fromkeys(c.plus + c.minus) if not by_cell.get(x)]
+                    why = f"not run ({', '.join(missing)})" if missing else "not run (no seed pairs)"
+                    rows.append([head, contrast, why, "", c.paper, "", ""])
+                    continue
+                seeds, mean = seed_columns(t)
+                rows.append([head, contrast, seeds, mean, c.paper, _runs_used(t, by_dir),
+                             _verdict(t, c, by_cell, floor)])
+    return rows
+
+
+def convergence_row(runs) -> list[str]:
+    """Epochs to each held-out level (the ``EpochsToLevel`` callback's record in metrics.json: the
+    callback's small probe, not the protocol; no interval) of the first three questions' cells."""
+    cells = set().union(*(q.cells for q in QUESTIONS if q.data is None and not q.per_train_envs))
+    mine = [m for m in question_runs(runs, QUESTIONS[0]) if run_cell(m) in cells and m.get("epochs_to_level")]
+    parts = []
+    for c, ms in group(mine).items():
+        for m in ms:
+            e = m["epochs_to_level"]
+            seed = "" if run_seed(m) is None else f" seed {run_seed(m)}"
+            parts.append(f"{c}{seed}: " + ", ".join(f"{k}% at {e[k]}" for k in sorted(e, key=float)))
+    ours = ("; ".join(parts) + " (a level not listed was not reached)" if parts else
+            "not run (no run of these cells carries epochs_to_level)")
+    return ["Do they converge at different speeds?", "epochs to each held-out level (the training probe)",
+            ours, "", "SO(2): 2-3x sooner", ", ".join(sorted({run_cell(m) for m in mine})) or "",
+            "- (a probe of 20 problems: no interval)"]
+
+
+def beyond_section(runs, load, floor=None, n_boot: int = N_BOOT) -> str:
+    """The questions as a markdown table, the convergence row, and what the rows mean."""
+    rows = question_rows(runs, load, floor, n_boot) + [convergence_row(runs)]
+    variants = "; ".join(f"`{k}`: {v}" for k, v in DATA_VARIANTS.items())
+    return markdown(["question", "contrast", "ours, per seed [95% CI]", "across seeds", "paper", "runs used",
+                     "verdict (rule on each seed's interval)"], rows) + (
+        "\n\nEach seed: the paired bootstrap over environments (B = 10,000), as in the orderings; a cell "
+        "with one run is paired with every seed of the others ('against ... seed N'). Runs trained on a data "
+        f"variant ({variants}; by the checkpoint's data root) answer only the question asked of that data, "
+        "and are in no other table. Verdict: 'yes' when the rule holds on every seed's interval, 'no' when "
+        "every seed contradicts it, else 'undecided'.")

@@ -1,0 +1,155 @@
+"""The report's section beyond the paper: every question placed with its intervals when its cells ran,
+"not run" (naming the missing cells) when not; few-directions runs answer their own question and no
+other table (control: without the data key they would be averaged into the ordinary cell); every
+row's interval is ``contrast_bootstrap`` on the same results."""
+import pytest
+from run_fakes import fake_run
+
+from lit_symplan.cli.main import main as cli
+from lit_symplan.eval import runs as runs_mod
+from lit_symplan.eval.orderings import contrast_bootstrap, evaluate_claim, judge
+from lit_symplan.eval.questions import QUESTIONS
+from lit_symplan.eval.results import load_results
+from lit_symplan.eval.runs import DATA_VARIANTS, load_run
+from lit_symplan.report.beyond import beyond_section
+from lit_symplan.report.report import render
+
+FEW = "data/cpu_one_direction"
+N_BOOT = 300
+
+
+@pytest.fixture(scope="module")
+def straight(tmp_path_factory):
+    root = tmp_path_factory.mktemp("beyond")
+    assert cli(["evaluate", "--planner", "straight", "--out", str(root / "straight"), "--no-progress",
+                "--no-floors"]) == 0
+    return root / "straight"
+
+
+@pytest.fixture(scope="module")
+def make(straight, tmp_path_factory):
+    root = tmp_path_factory.mktemp("runs")
+    made: dict = {}
+
+    def run(cell, free, seed=0, train_envs=60, data_root=None, **kw):
+        key = (cell, free, seed, train_envs, data_root, repr(sorted(kw.items())))
+        if key not in made:
+            name = f"{cell}_{free}_{seed}_{train_envs}_{'few' if data_root else 'all'}_{len(made)}"
+            made[key] = load_run(fake_run(straight, root / name, cell, free, seed=seed, train_envs=train_envs,
+                                          data_root=data_root, **kw))
+        return made[key]
+    return run
+
+
+def load(m):
+    return load_results(f"{m['dir']}/results.npz")
+
+
+def rows(md: str) -> list[str]:
+    return [line for line in md.splitlines() if line.startswith("| ")]
+
+
+def beyond(md: str) -> str:
+    return md.split("## Beyond the paper")[1].split("\n## ")[0]
+
+
+def row(md: str, contrast: str, where: str = "") -> str:
+    want = f"`{contrast}`" + (f", {where}" if where else "") + " |"
+    hits = [r for r in rows(md) if want in r]
+    assert len(hits) == 1, (contrast, where, hits)
+    return hits[0]
+
+
+def test_every_question_reads_not_run_without_its_cells():
+    md = beyond_section([], load)
+    for q in QUESTIONS:
+        assert f". {q.text}" in md
+        for c in q.claims:
+            where = ("cpu_one_direction data" if q.data else
+                     "per training-environment count" if q.per_train_envs else "")
+            assert "| not run (" in row(md, c.contrast, where)
+    assert "not run (no run of these cells carries epochs_to_level)" in md
+
+
+def test_each_question_is_placed_when_its_cells_ran(make):
+    ordinary = [make("world", 10.0), make("reduced", 25.0), make("world_equivariant", 31.0),
+                make("world_equivariant", 33.0, seed=1, epochs_to_level={"10": 1, "30": 4}),
+                make("reduced_so2", 27.0), make("world_local", 40.0), make("reduced_local", 52.0),
+                make("world_equivariant_local", 46.0), make("reduced_so2_local", 53.0),
+                make("world_local", 30.0, train_envs=20), make("reduced_local", 36.0, train_envs=20)]
+    few = [make("reduced", 20.0, data_root=FEW), make("reduced_roll_aug", 24.0, data_root=FEW),
+           make("reduced_so2", 23.0, data_root=FEW)]
+    md = beyond_section(ordinary + few, load, n_boot=N_BOOT)
+    weq = row(md, "world_equivariant - world")
+    assert "seed 0: +21.00 [" in weq and "seed 1 (against world seed 0): +23.00 [" in weq
+    assert "**+22.00 +/- 1.00** (n=2)" in weq and "world_equivariant seeds 0, 1; world seed 0" in weq
+    assert "seed 0: +15.00 [" in row(md, "reduced - world")
+    assert "seed 1 (against reduced seed 0): +8.00 [" in row(md, "world_equivariant - reduced")
+    assert "seed 0: +2.00 [" in row(md, "reduced_so2 - reduced")
+    assert row(md, "world_equivariant - reduced_so2").endswith("| - (no rule: the interval only) |")
+    assert "seed 0: +6.00 [" in row(md, "world_equivariant_local - world_local")
+    assert "seed 0: +1.00 [" in row(md, "reduced_so2_local - reduced_local")
+    assert "seed 0: +12.00 [" in row(md, "reduced_local - world_local")
+    # question 4 on the few-directions runs only: 24 - 20 and 23 - 20, never the ordinary reduced 25
+    assert "seed 0: +4.00 [" in row(md, "reduced_roll_aug - reduced", "cpu_one_direction data")
+    assert "seed 0: +3.00 [" in row(md, "reduced_so2 - reduced", "cpu_one_direction data")
+    # question 5: one row per training-environment count given
+    assert "seed 0: +6.00 [" in row(md, "reduced_local - world_local", "20 training envs")
+    assert "seed 0: +12.00 [" in row(md, "reduced_local - world_local", "60 training envs")
+    assert "world_equivariant seed 1: 10% at 1, 30% at 4" in md
+
+
+def test_the_rows_interval_is_contrast_bootstrap_on_the_same_results(make):
+    from lit_symplan.eval.bootstrap import N_BOOT as B
+    a, b = make("world_equivariant", 33.0, seed=1), make("world", 10.0)
+    md = beyond_section([a, b], load)                           # the report's own B (10,000)
+    r = contrast_bootstrap([load(a)], [load(b)], n_boot=B)
+    lo, hi = r["ci95"]
+    assert f"seed 1 (against world seed 0): {r['diff']:+.2f} [{lo:+.2f}, {hi:+.2f}]" in \
+        row(md, "world_equivariant - world")
+    assert judge("positive", lo, hi) == "holds" and "| yes (> 0) |" in row(md, "world_equivariant - world")
+
+
+def test_few_directions_runs_are_a_cell_of_their_own(make, monkeypatch):
+    """An ordinary and a few-directions reduced model, seed 0 both: the ordinary tables take the
+    first alone and name why the second is left out. Control: without the data key the two are
+    one cell's 'seeds', averaged into the paper's two-by-two."""
+    runs = [make("world", 10.0), make("reduced", 25.0), make("reduced", 20.0, data_root=FEW),
+            make("reduced_roll_aug", 24.0, data_root=FEW)]
+    md = render(runs)
+    two = md.split("## Table two-by-two")[1].split("\n## ")[0]
+    assert "| (s,g) reduction | 25.00 | 51.10 |" in two
+    assert "trained on the cpu_one_direction data" in two
+    assert "**trained on the cpu_one_direction data**" in md                # the list of runs says so
+    assert "seed 0: +4.00 [" in row(beyond(md), "reduced_roll_aug - reduced", "cpu_one_direction data")
+    monkeypatch.setattr(runs_mod, "DATA_VARIANTS", {})
+    mixed = render(runs).split("## Table two-by-two")[1].split("\n## ")[0]
+    assert "| (s,g) reduction | 22.50 ± 2.50 (n=2) | 51.10 |" in mixed
+
+
+def test_the_data_key_separates_what_would_otherwise_be_two_configurations(make, monkeypatch):
+    """Few-directions and ordinary runs of one cell that differ in a training field are not refused
+    as two configurations of one cell (they are two cells); without the key they are."""
+    runs = [make("reduced", 25.0), make("reduced", 20.0, data_root=FEW, epochs=8)]
+    render(runs)
+    monkeypatch.setattr(runs_mod, "DATA_VARIANTS", {})
+    with pytest.raises(ValueError, match="cell 'reduced' has runs of two configurations"):
+        render(runs)
+
+
+def test_a_one_run_baseline_pairs_with_every_seed_only_when_asked(make):
+    claim = QUESTIONS[0].claims[0]
+    weq = [make("world_equivariant", 31.0), make("world_equivariant", 33.0, seed=1)]
+    by_cell = {"world_equivariant": weq, "world": [make("world", 10.0)]}
+    seed_matched = evaluate_claim(claim, by_cell, load, n_boot=N_BOOT)
+    assert [r["seed"] for r in seed_matched["per_seed"]] == [0]                # the orderings' rule
+    reused = evaluate_claim(claim, by_cell, load, n_boot=N_BOOT, reuse_single=True)
+    assert [(r["seed"], r["reused"]) for r in reused["per_seed"]] == [(0, {}), (1, {"world": 0})]
+
+
+def test_the_questions_name_known_data_and_rules():
+    assert {q.data for q in QUESTIONS} - {None} <= set(DATA_VARIANTS)
+    for q in QUESTIONS:
+        for c in q.claims:
+            judge(c.rule, -1.0, 1.0, c.bound)                  # a rule judge knows (ValueError if not)
+    assert judge("not_below", -2.0, 0.5) == "holds" and judge("not_below", -2.0, -0.1) == "contradicted"
