@@ -46,6 +46,17 @@ def question_runs(runs, q, n=None) -> list[dict]:
     return [m for m in pl.placed(runs, GATES) if data_variant_of(m) == q.data and at(m)]
 
 
+def _steps(q, mine) -> str:
+    """', 7,496 steps' (the optimiser steps of the question's runs at one count, from the
+    checkpoints), or each cell's where they differ: a count's contrast is read at matched steps."""
+    by = {c: sorted({(m.get("provenance") or {}).get("training", {}).get("steps") for m in ms} - {None})
+          for c, ms in group(mine).items() if c in q.cells}
+    every = {s for v in by.values() for s in v}
+    if len(every) == 1:
+        return f", {every.pop():,} steps"
+    return "".join(f", {c} {'/'.join(f'{s:,}' for s in v)} steps" for c, v in by.items() if v)
+
+
 def _runs_used(t, by_dir) -> str:
     seeds: dict = {}
     for r in t["per_seed"]:
@@ -71,8 +82,8 @@ def question_rows(runs, load, floor=None, n_boot: int = N_BOOT) -> list[list[str
         if q.per_train_envs:
             counts = sorted({int(train_envs_of(m)) for m in pl.placed(runs, GATES) if run_cell(m) in q.cells
                              and data_variant_of(m) == q.data and train_envs_of(m) is not None})
-            groups = [(f"{n} training envs", question_runs(runs, q, n)) for n in counts] or \
-                [("per training-environment count", [])]
+            groups = [(f"{n} training envs" + _steps(q, question_runs(runs, q, n)), question_runs(runs, q, n))
+                      for n in counts] or [("per training-environment count", [])]
         else:
             groups = [("", question_runs(runs, q))]
         first = True
@@ -108,8 +119,9 @@ def convergence_row(runs) -> list[str]:
             parts.append(f"{c}{seed}: " + ", ".join(f"{k}% at {e[k]}" for k in sorted(e, key=float)))
     ours = ("; ".join(parts) + " (a level not listed was not reached)" if parts else
             "not run (no run of these cells carries epochs_to_level)")
-    return ["Do they converge at different speeds?", "epochs to each held-out level (the training probe)",
-            ours, "", "SO(2): 2-3x sooner", ", ".join(sorted({run_cell(m) for m in mine})) or "",
+    return ["Do they converge at different speeds?",
+            "epochs to each held-out level (the training probe; its curves: Fig. 2b)", ours, "",
+            "SO(2): 2-3x sooner", ", ".join(sorted({run_cell(m) for m in mine})),
             "- (a probe of 20 problems: no interval)"]
 
 

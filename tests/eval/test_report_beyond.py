@@ -94,8 +94,8 @@ def test_each_question_is_placed_when_its_cells_ran(make):
     assert "seed 0: +4.00 [" in row(md, "reduced_roll_aug - reduced", "cpu_one_direction data")
     assert "seed 0: +3.00 [" in row(md, "reduced_so2 - reduced", "cpu_one_direction data")
     # question 5: one row per training-environment count given
-    assert "seed 0: +6.00 [" in row(md, "reduced_local - world_local", "20 training envs")
-    assert "seed 0: +12.00 [" in row(md, "reduced_local - world_local", "60 training envs")
+    assert "seed 0: +6.00 [" in row(md, "reduced_local - world_local", "20 training envs, 2,000 steps")
+    assert "seed 0: +12.00 [" in row(md, "reduced_local - world_local", "60 training envs, 2,000 steps")
     assert "world_equivariant seed 1: 10% at 1, 30% at 4" in md
 
 
@@ -153,3 +153,10 @@ def test_the_questions_name_known_data_and_rules():
         for c in q.claims:
             judge(c.rule, -1.0, 1.0, c.bound)                  # a rule judge knows (ValueError if not)
     assert judge("not_below", -2.0, 0.5) == "holds" and judge("not_below", -2.0, -0.1) == "contradicted"
+
+
+def test_a_count_whose_runs_differ_in_steps_says_each_cells_steps(make):
+    md = beyond_section([make("world_local", 30.0, train_envs=20, epochs=8),
+                         make("reduced_local", 36.0, train_envs=20)], load, n_boot=N_BOOT)
+    assert "seed 0: +6.00 [" in row(md, "reduced_local - world_local",
+                                    "20 training envs, world_local 800 steps, reduced_local 2,000 steps")
