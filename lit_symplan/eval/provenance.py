@@ -236,8 +236,26 @@ def verify(d, name: str = "results", check_checkpoint: bool = True) -> dict:
     return p
 
 
+#: training data that is not the ordinary expert data, by the name of the dataset directory its
+#: preset writes (configs/data/<name>.yaml's ``out``) -> what it is, in words. A model trained on
+#: one is a configuration of its own, never a seed of its cell's ordinary runs.
+DATA_VARIANTS = {"cpu_one_direction": "few directions per environment (configs/data/cpu_one_direction.yaml, "
+                                      "directions: 1)"}
+
+
+def data_variant(p: dict) -> str | None:
+    """The training data's variant (a ``DATA_VARIANTS`` key), None for the ordinary data or a planner
+    without training. From the checkpoint's data root (``training.data_root``, the one record of
+    its data every checkpoint carries: the manifest's sha256 is missing from older ones and differs
+    between two generations of the same config), which is otherwise a seed field."""
+    root = (p.get("training") or {}).get("data_root")
+    name = Path(str(root)).name if root else None
+    return name if name in DATA_VARIANTS else None
+
+
 def config_key(p: dict) -> dict:
-    """The provenance without the fields that may differ between seeds of one configuration."""
+    """The provenance without the fields that may differ between seeds of one configuration, with
+    the training data's variant (``training.data``: ``data_variant``, "ordinary" for the rest)."""
     import copy
     q = copy.deepcopy(p)
     for path in SEED_FIELDS:
@@ -246,6 +264,8 @@ def config_key(p: dict) -> dict:
             q.pop(node, None)
         elif isinstance(q.get(node), dict):
             q[node].pop(rest[0], None)
+    if isinstance(q.get("training"), dict):
+        q["training"]["data"] = data_variant(p) or "ordinary"
     return q
 
 

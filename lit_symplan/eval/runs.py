@@ -131,21 +131,11 @@ def train_envs_of(m: dict):
     return (m.get("tags") or {}).get("train_envs")
 
 
-#: training data that is not the ordinary expert data, by the name of the dataset directory its
-#: preset writes (configs/data/<name>.yaml's ``out``) -> what it is, in words. A run trained on one
-#: is a variant of its cell, never a seed of it: the report places it apart (``data_variant_of``).
-DATA_VARIANTS = {"cpu_one_direction": "few directions per environment (configs/data/cpu_one_direction.yaml, "
-                                      "directions: 1)"}
-
-
 def data_variant_of(m: dict) -> str | None:
-    """The training data's variant (a ``DATA_VARIANTS`` key), None for the ordinary data or a planner
-    without training. From the checkpoint's data root (provenance ``training.data_root``, the one
-    record of its data every checkpoint carries: the manifest's sha256 is missing from older ones
-    and differs between two generations of the same config)."""
-    root = ((m.get("provenance") or {}).get("training") or {}).get("data_root")
-    name = Path(str(root)).name if root else None
-    return name if name in DATA_VARIANTS else None
+    """The training data's variant of a run (``provenance.data_variant``: a ``provenance.DATA_VARIANTS`` key),
+    None for the ordinary data or a planner without training: the report places such runs apart."""
+    from .provenance import data_variant
+    return data_variant(m.get("provenance") or {})
 
 
 def group(runs: list[dict], key=run_cell) -> dict:

@@ -11,8 +11,9 @@ from __future__ import annotations
 
 from ..eval.bootstrap import N_BOOT
 from ..eval.orderings import evaluate_claim, run_seed
+from ..eval.provenance import DATA_VARIANTS
 from ..eval.questions import QUESTIONS
-from ..eval.runs import DATA_VARIANTS, data_variant_of, group, run_cell, train_envs_of
+from ..eval.runs import data_variant_of, group, run_cell, train_envs_of
 from . import placement as pl
 from .orderings_table import below_floor, qualified, seed_columns
 from .table import markdown

@@ -8,7 +8,8 @@ cell says what it did with every run it was given instead of a blanket "no run".
 """
 from __future__ import annotations
 
-from ..eval.runs import DATA_VARIANTS, data_variant_of, on_heldout_problems, run_cell, train_envs_of
+from ..eval.provenance import DATA_VARIANTS
+from ..eval.runs import data_variant_of, on_heldout_problems, run_cell, train_envs_of
 from . import paper
 
 

@@ -6,7 +6,7 @@ translation, the mechanisms against their own baseline); ``write_report`` adds t
 compute-matched curves (curves.py: success against samples, network evaluations and seconds,
 learned beside classical, each with its paired-bootstrap band) as a table and three figures.
 The paper's orderings and the questions beyond it (beyond.py) are contrasts with paired-bootstrap
-intervals over environments; runs trained on a data variant (``runs.DATA_VARIANTS``) answer their
+intervals over environments; runs trained on a data variant (``provenance.DATA_VARIANTS``) answer their
 own question only.
 Our cells are mean +/- SE across the runs given for that cell (``runs.cell_stat``); a cell with
 no run reads "not run".
@@ -294,7 +294,7 @@ def check_one_configuration_per_cell(runs) -> None:
     configuration: runs of one cell, state space and training-environment count on the full
     protocol must agree in everything but the seeds (epochs included, except for the rigid rows,
     which the replications table splits by epochs), as ``compare --seeds`` requires. Runs trained
-    on a data variant (``runs.DATA_VARIANTS``) are a cell of their own."""
+    on a data variant (``provenance.DATA_VARIANTS``) are a cell of their own."""
     from ..eval.provenance import config_key, first_difference
     seen: dict = {}
     for m in runs:

@@ -6,11 +6,12 @@ import pytest
 from run_fakes import fake_run
 
 from lit_symplan.cli.main import main as cli
-from lit_symplan.eval import runs as runs_mod
+from lit_symplan.eval import provenance
 from lit_symplan.eval.orderings import contrast_bootstrap, evaluate_claim, judge
+from lit_symplan.eval.provenance import DATA_VARIANTS
 from lit_symplan.eval.questions import QUESTIONS
 from lit_symplan.eval.results import load_results
-from lit_symplan.eval.runs import DATA_VARIANTS, load_run
+from lit_symplan.eval.runs import load_run
 from lit_symplan.report.beyond import beyond_section
 from lit_symplan.report.report import render
 
@@ -122,7 +123,7 @@ def test_few_directions_runs_are_a_cell_of_their_own(make, monkeypatch):
     assert "trained on the cpu_one_direction data" in two
     assert "**trained on the cpu_one_direction data**" in md                # the list of runs says so
     assert "seed 0: +4.00 [" in row(beyond(md), "reduced_roll_aug - reduced", "cpu_one_direction data")
-    monkeypatch.setattr(runs_mod, "DATA_VARIANTS", {})
+    monkeypatch.setattr(provenance, "DATA_VARIANTS", {})
     mixed = render(runs).split("## Table two-by-two")[1].split("\n## ")[0]
     assert "| (s,g) reduction | 22.50 ± 2.50 (n=2) | 51.10 |" in mixed
 
@@ -132,7 +133,7 @@ def test_the_data_key_separates_what_would_otherwise_be_two_configurations(make,
     as two configurations of one cell (they are two cells); without the key they are."""
     runs = [make("reduced", 25.0), make("reduced", 20.0, data_root=FEW, epochs=8)]
     render(runs)
-    monkeypatch.setattr(runs_mod, "DATA_VARIANTS", {})
+    monkeypatch.setattr(provenance, "DATA_VARIANTS", {})
     with pytest.raises(ValueError, match="cell 'reduced' has runs of two configurations"):
         render(runs)
 
@@ -160,3 +161,14 @@ def test_a_count_whose_runs_differ_in_steps_says_each_cells_steps(make):
                          make("reduced_local", 36.0, train_envs=20)], load, n_boot=N_BOOT)
     assert "seed 0: +6.00 [" in row(md, "reduced_local - world_local",
                                     "20 training envs, world_local 800 steps, reduced_local 2,000 steps")
+
+
+def test_compare_refuses_ordinary_and_few_directions_runs_as_seeds(make, capsys):
+    """The data variant is part of a run's configuration for compare too (provenance.config_key);
+    control: two ordinary seeds are seeds."""
+    a, b = make("reduced", 25.0), make("reduced", 27.0, seed=1)
+    few = make("reduced", 20.0, seed=1, data_root=FEW)
+    assert cli(["compare", a["dir"], b["dir"], "--seeds", "--boot", "200"]) == 0
+    capsys.readouterr()
+    assert cli(["compare", a["dir"], few["dir"], "--seeds", "--boot", "200"]) == 2
+    assert "training.data ('ordinary' vs 'cpu_one_direction')" in capsys.readouterr().err
