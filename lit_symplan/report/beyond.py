@@ -50,7 +50,7 @@ def question_runs(runs, q, n=None) -> list[dict]:
 def _steps(q, mine) -> str:
     """', 7,496 steps' (the optimiser steps of the question's runs at one count, from the
     checkpoints), or each cell's where they differ: a count's contrast is read at matched steps."""
-    by = {c: sorted({(m.get("provenance") or {}).get("training", {}).get("steps") for m in ms} - {None})
+    by = {c: sorted({((m.get("provenance") or {}).get("training") or {}).get("steps") for m in ms} - {None})
           for c, ms in group(mine).items() if c in q.cells}
     every = {s for v in by.values() for s in v}
     if len(every) == 1:
@@ -58,13 +58,24 @@ def _steps(q, mine) -> str:
     return "".join(f", {c} {'/'.join(f'{s:,}' for s in v)} steps" for c, v in by.items() if v)
 
 
-def _runs_used(t, by_dir) -> str:
+def _runs_used(t, by_cell) -> str:
+    """'world_equivariant seeds 0, 1; world seed 0', saying where a cell was given two runs of one
+    seed (the pairing takes the first given, never both)."""
+    by_dir = {m.get("dir"): m for ms in by_cell.values() for m in ms}
     seeds: dict = {}
     for r in t["per_seed"]:
         for c, d in r["runs"].items():
             seeds.setdefault(c, set()).add(run_seed(by_dir[d]))
-    return "; ".join(c if s == {None} else f"{c} seed{'s' if len(s) > 1 else ''} "
-                     f"{', '.join(map(str, sorted(s)))}" for c, s in seeds.items())
+    out = []
+    for c, s in seeds.items():
+        given = [run_seed(m) for m in by_cell[c]]
+        twice = sorted({x for x in given if x is not None and given.count(x) > 1})
+        used = c if s == {None} else f"{c} seed{'s' if len(s) > 1 else ''} {', '.join(map(str, sorted(s)))}"
+        if twice:
+            used += (f" ({len(given)} runs given, seed {', '.join(map(str, twice))} more than once: "
+                     "the first given is used)")
+        out.append(used)
+    return "; ".join(out)
 
 
 def _verdict(t, claim, by_cell, floor) -> str:
@@ -90,7 +101,6 @@ def question_rows(runs, load, floor=None, n_boot: int = N_BOOT) -> list[list[str
         first = True
         for where, mine in groups:
             by_cell = group(mine)
-            by_dir = {m.get("dir"): m for m in mine}
             for c in q.claims:
                 head = f"{i}. {q.text}{data}" if first else ""
                 first = False
@@ -102,7 +112,7 @@ def question_rows(runs, load, floor=None, n_boot: int = N_BOOT) -> list[list[str
                     rows.append([head, contrast, why, "", c.paper, "", ""])
                     continue
                 seeds, mean = seed_columns(t)
-                rows.append([head, contrast, seeds, mean, c.paper, _runs_used(t, by_dir),
+                rows.append([head, contrast, seeds, mean, c.paper, _runs_used(t, by_cell),
                              _verdict(t, c, by_cell, floor)])
     return rows
 
@@ -123,7 +133,7 @@ def convergence_row(runs) -> list[str]:
     return ["Do they converge at different speeds?",
             "epochs to each held-out level (the training probe; its curves: Fig. 2b)", ours, "",
             "SO(2): 2-3x sooner", ", ".join(sorted({run_cell(m) for m in mine})),
-            "- (a probe of 20 problems: no interval)"]
+            "- (the training probe, 20 problems by default: no interval)"]
 
 
 def beyond_section(runs, load, floor=None, n_boot: int = N_BOOT) -> str:
@@ -132,8 +142,8 @@ def beyond_section(runs, load, floor=None, n_boot: int = N_BOOT) -> str:
     variants = "; ".join(f"`{k}`: {v}" for k, v in DATA_VARIANTS.items())
     return markdown(["question", "contrast", "ours, per seed [95% CI]", "across seeds", "paper", "runs used",
                      "verdict (rule on each seed's interval)"], rows) + (
-        "\n\nEach seed: the paired bootstrap over environments (B = 10,000), as in the orderings; a cell "
-        "with one run is paired with every seed of the others ('against ... seed N'). Runs trained on a data "
-        f"variant ({variants}; by the checkpoint's data root) answer only the question asked of that data, "
-        "and are in no other table. Verdict: 'yes' when the rule holds on every seed's interval, 'no' when "
-        "every seed contradicts it, else 'undecided'.")
+        f"\n\nEach seed: the paired bootstrap over environments (B = {n_boot:,}), as in the orderings; "
+        "a cell with one run is paired with every seed of the others ('against ... seed N'). Runs trained "
+        f"on a data variant ({variants}; by the checkpoint's data root) answer only the question asked of "
+        "that data, and are in no other table. Verdict: 'yes' when the rule holds on every seed's "
+        "interval, 'no' when every seed contradicts it, else 'undecided'.")

@@ -172,3 +172,15 @@ def test_compare_refuses_ordinary_and_few_directions_runs_as_seeds(make, capsys)
     capsys.readouterr()
     assert cli(["compare", a["dir"], few["dir"], "--seeds", "--boot", "200"]) == 2
     assert "training.data ('ordinary' vs 'cpu_one_direction')" in capsys.readouterr().err
+
+
+def test_a_seed_given_twice_says_which_run_is_used(make):
+    """The shipped seed-0 baseline beside a retrained seed 0 of the same cell: the row pairs the
+    first given and says so (control: one run of the seed says nothing)."""
+    weq, w = make("world_equivariant", 31.0), make("world", 10.0)
+    md = beyond_section([weq, w], load, n_boot=N_BOOT)
+    assert "world seed 0 |" in row(md, "world_equivariant - world") and "more than once" not in md
+    md = beyond_section([weq, w, make("world", 12.0)], load, n_boot=N_BOOT)
+    r = row(md, "world_equivariant - world")
+    assert "seed 0: +21.00 [" in r
+    assert "world seed 0 (2 runs given, seed 0 more than once: the first given is used)" in r
