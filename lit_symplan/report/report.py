@@ -460,11 +460,10 @@ def orderings_section(runs, floor=None) -> str:
     """orderings.orderings_table over the runs placed in it (those with their results file: the
     bootstrap needs the per-environment counts, which metrics.json does not hold); ``floor``: the
     straight line's rate on the same problems, against which a verdict is qualified."""
-    from ..eval.results import load_results
     from .orderings_table import orderings_table
     if not runs:
         return "No ordering tested: no run was placed (why, below)."
-    return orderings_table(runs, lambda m: load_results(Path(m["dir"]) / "results.npz"), floor=floor)
+    return orderings_table(runs, _results_loader(), floor=floor)
 
 
 def compute_matched_section(curves) -> str:
