@@ -7,11 +7,11 @@ import torch
 
 def fake_run(base, out, cell: str, free: float, *, kind: str = "learned", samples: int = 20, steps: int = 8,
              train_envs: int | None = 60, epochs: int = 20, seed: int = 0, config: dict | None = None,
-             data_root: str | None = None, **extra) -> str:
+             data_root: str | None = None, training: dict | None = None, **extra) -> str:
     """An `evaluate --out` directory for ``cell`` on ``base``'s problems (a run directory written by
     evaluate), with ``free`` percent of its samples free and a consistent provenance (a training
-    record with no checkpoint on disk, trained on ``data_root`` when given), as a trained cell's
-    evaluation would write it."""
+    record with no checkpoint on disk, trained on ``data_root`` when given, with the fields of
+    ``training`` added), as a trained cell's evaluation would write it."""
     import hashlib
     import json
     from pathlib import Path
@@ -38,7 +38,7 @@ def fake_run(base, out, cell: str, free: float, *, kind: str = "learned", sample
         .hexdigest(),
         "cell": cell,
         "train_envs": train_envs, "epochs": epochs, "steps": 100 * epochs, "seed": seed,
-        "data_root": data_root}
+        "data_root": data_root, **(training or {})}
     d["provenance"] = {
         "schema": 1, "planner": {"name": cell, "kind": kind, "cell": cell,
                                  "state_space": str(np.asarray(d.get("state_space", "r3")))},

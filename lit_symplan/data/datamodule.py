@@ -472,13 +472,20 @@ class ExpertDataModule(pl.LightningDataModule):
 
     def state_dict(self) -> dict:
         """What a resumed run must match, and what ``evaluate`` records of the data a model saw:
-        the number of training paths and the sha256 of the manifest that vouches for them."""
-        from .manifest import sha256_file
+        the number of training paths, the sha256 of the manifest that vouches for them and, read
+        from that manifest, the data config's ``directions`` (None: every direction) and
+        ``config_hash`` (neither key without a manifest: what the data are is then unknown)."""
         man = self.root / "manifest.json"
         train = getattr(self, "train_set", None)
-        return {"train_env_ids": list(self.train_env_ids), "val_env_ids": list(self.val_env_ids),
-                "seed": self.seed, "train_paths": None if train is None else int(len(train)),
-                "manifest_sha256": sha256_file(man) if man.is_file() else None}
+        state = {"train_env_ids": list(self.train_env_ids), "val_env_ids": list(self.val_env_ids),
+                 "seed": self.seed, "train_paths": None if train is None else int(len(train)),
+                 "manifest_sha256": sha256_file(man) if man.is_file() else None}
+        recorded = read_manifest(self.root)
+        if recorded is not None:
+            # a manifest written before `directions` existed lacks the key: its data had every direction
+            state |= {"directions": (recorded.get("config") or {}).get("directions"),
+                      "config_hash": recorded["config_hash"]}
+        return state
 
     def load_state_dict(self, state: dict) -> None:
         # A resumed run must train on the same environments; anything else is a different run.

@@ -7,7 +7,11 @@
     training    None for a classical planner or a floor; for a checkpoint (read from it, never
                 from the command line): {ckpt, ckpt_sha256, frame, mechanism, objective,
                 prior_modes, network, parameters, train_envs, train_env_ids, val_envs,
-                train_paths, data_root, data_manifest_sha256, epochs, steps, seed, recipe}
+                train_paths, data_root, data_manifest_sha256, data_directions, data_config_hash,
+                epochs, steps, seed, recipe}; data_directions (the data config's ``directions``,
+                None = every direction) and data_config_hash come from the data's manifest and
+                are absent for a checkpoint written before they were recorded (or trained on a
+                directory without a manifest)
     protocol    {problems: heldout | seen | training_pairs | clutter, full, queries,
                  environments, envs, pairs, clutter, samples, steps, seed, temperature,
                  precision, guidance, frame_averaging}
@@ -99,6 +103,9 @@ def checkpoint_training(path) -> dict:
         "train_paths": state.get("train_paths"),
         "data_root": dm.get("root"),
         "data_manifest_sha256": state.get("manifest_sha256"),
+        # only where the checkpoint recorded them: an absent key is "not recorded", None is "every direction"
+        **({"data_directions": state["directions"], "data_config_hash": state.get("config_hash")}
+           if "directions" in state else {}),
         "epochs": int(ck["epoch"]) + 1 if "epoch" in ck else None,
         "steps": int(ck["global_step"]) if "global_step" in ck else None,
         "seed": state.get("seed", dm.get("seed")),
@@ -236,21 +243,36 @@ def verify(d, name: str = "results", check_checkpoint: bool = True) -> dict:
     return p
 
 
-#: training data that is not the ordinary expert data, by the name of the dataset directory its
-#: preset writes (configs/data/<name>.yaml's ``out``) -> what it is, in words. A model trained on
-#: one is a configuration of its own, never a seed of its cell's ordinary runs.
-DATA_VARIANTS = {"cpu_one_direction": "few directions per environment (configs/data/cpu_one_direction.yaml, "
-                                      "directions: 1)"}
+#: checkpoints written before the data's ``directions`` was recorded: their data root's directory
+#: name -> the ``directions`` the preset that writes it generates (configs/data/<name>.yaml's ``out``).
+LEGACY_DATA_DIRS = {"cpu_one_direction": 1}
+
+
+def data_directions(p: dict) -> int | None:
+    """The ``directions`` of a run's training data (None: every direction, or no training): the
+    checkpoint's record (``training.data_directions``, from the data's manifest) where it has one;
+    else, for a checkpoint older than that record, the legacy rule by its data root's directory name
+    (``LEGACY_DATA_DIRS``), which misses such data generated into another directory."""
+    tr = p.get("training") or {}
+    if "data_directions" in tr:
+        return tr["data_directions"]
+    root = tr.get("data_root")
+    return LEGACY_DATA_DIRS.get(Path(str(root)).name) if root else None
 
 
 def data_variant(p: dict) -> str | None:
-    """The training data's variant (a ``DATA_VARIANTS`` key), None for the ordinary data or a planner
-    without training. From the checkpoint's data root (``training.data_root``, the one record of
-    its data every checkpoint carries: the manifest's sha256 is missing from older ones and differs
-    between two generations of the same config), which is otherwise a seed field."""
-    root = (p.get("training") or {}).get("data_root")
-    name = Path(str(root)).name if root else None
-    return name if name in DATA_VARIANTS else None
+    """The training data's variant, 'directions=K' for data whose start-goal pairs lie along K axes per
+    environment; None for the ordinary data or a planner without training. A model trained on a
+    variant is a configuration of its own, never a seed of its cell's ordinary runs."""
+    k = data_directions(p)
+    return None if k is None else f"directions={k}"
+
+
+def variant_words(v: str) -> str:
+    """'directions=1' -> what the variant is, in words."""
+    k = int(v.removeprefix("directions="))
+    return (f"{'one start-goal direction' if k == 1 else f'{k} start-goal directions'} per environment "
+            f"(the data config's `directions: {k}`, e.g. configs/data/cpu_one_direction.yaml)")
 
 
 def config_key(p: dict) -> dict:

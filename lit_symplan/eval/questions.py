@@ -1,7 +1,7 @@
 """The experiment the paper names as its next one, as questions (RESULTS.md section 12): each a few
 contrasts between cells, every one an ``orderings.Claim`` measured the way the orderings are (per
 seed, the paired bootstrap over environments, judged by a rule that can fail), on the runs of one
-training data: the ordinary expert data, or a variant of it (``provenance.DATA_VARIANTS``) whose runs
+training data: the ordinary expert data, or a variant of it (``provenance.data_variant``) whose runs
 carry the ordinary cells' names.
 
 The paper's column holds its figure where it reports both cells (Table two-by-two, the mechanism
@@ -18,7 +18,7 @@ from .orderings import Claim
 class Question:
     text: str                       # the question, short (the paper's sentence)
     claims: tuple[Claim, ...]       # its contrasts, each a row
-    data: str | None = None         # the runs' training data: a provenance.DATA_VARIANTS key, None = ordinary
+    data: str | None = None         # the runs' training data: provenance.data_variant's name, None = ordinary
     per_train_envs: bool = False    # one row per training-environment count given, else the paper's 60
 
     @property
@@ -49,7 +49,7 @@ QUESTIONS = (
                        "+0.8 (every direction)", "positive"),
                  Claim("the SO(2) backbone, few-directions data", ("reduced_so2",), ("reduced",),
                        "+0.15 (every direction)", "positive")),
-             data="cpu_one_direction"),
+             data="directions=1"),
     Question("Where does the frame's value beside local geometry stop falling?", (
         Claim("the frame, with local geometry", ("reduced_local",), ("world_local",), "+24.8 (60 envs)",
               "positive"),), per_train_envs=True),

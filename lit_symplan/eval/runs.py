@@ -132,7 +132,7 @@ def train_envs_of(m: dict):
 
 
 def data_variant_of(m: dict) -> str | None:
-    """The training data's variant of a run (``provenance.data_variant``: a ``provenance.DATA_VARIANTS`` key),
+    """The training data's variant of a run (``provenance.data_variant``: 'directions=1', ...),
     None for the ordinary data or a planner without training: the report places such runs apart."""
     from .provenance import data_variant
     return data_variant(m.get("provenance") or {})

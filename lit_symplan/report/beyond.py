@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from ..eval.bootstrap import N_BOOT
 from ..eval.orderings import evaluate_claim, run_seed
-from ..eval.provenance import DATA_VARIANTS
+from ..eval.provenance import LEGACY_DATA_DIRS, variant_words
 from ..eval.questions import QUESTIONS
 from ..eval.runs import data_variant_of, group, run_cell, train_envs_of
 from . import placement as pl
@@ -59,23 +59,16 @@ def _steps(q, mine) -> str:
 
 
 def _runs_used(t, by_cell) -> str:
-    """'world_equivariant seeds 0, 1; world seed 0', saying where a cell was given two runs of one
-    seed (the pairing takes the first given, never both)."""
+    """'world_equivariant seeds 0, 1; world seed 0' (a cell given one seed twice never gets here:
+    ``report.check_one_configuration_per_cell`` refuses it)."""
     by_dir = {m.get("dir"): m for ms in by_cell.values() for m in ms}
     seeds: dict = {}
     for r in t["per_seed"]:
         for c, d in r["runs"].items():
             seeds.setdefault(c, set()).add(run_seed(by_dir[d]))
-    out = []
-    for c, s in seeds.items():
-        given = [run_seed(m) for m in by_cell[c]]
-        twice = sorted({x for x in given if x is not None and given.count(x) > 1})
-        used = c if s == {None} else f"{c} seed{'s' if len(s) > 1 else ''} {', '.join(map(str, sorted(s)))}"
-        if twice:
-            used += (f" ({len(given)} runs given, seed {', '.join(map(str, twice))} more than once: "
-                     "the first given is used)")
-        out.append(used)
-    return "; ".join(out)
+    return "; ".join(c if s == {None} else
+                     f"{c} seed{'s' if len(s) > 1 else ''} {', '.join(map(str, sorted(s)))}"
+                     for c, s in seeds.items())
 
 
 def _verdict(t, claim, by_cell, floor) -> str:
@@ -139,11 +132,15 @@ def convergence_row(runs) -> list[str]:
 def beyond_section(runs, load, floor=None, n_boot: int = N_BOOT) -> str:
     """The questions as a markdown table, the convergence row, and what the rows mean."""
     rows = question_rows(runs, load, floor, n_boot) + [convergence_row(runs)]
-    variants = "; ".join(f"`{k}`: {v}" for k, v in DATA_VARIANTS.items())
+    asked = dict.fromkeys(q.data for q in QUESTIONS if q.data is not None)
+    variants = "; ".join(f"`{v}`: {variant_words(v)}" for v in asked)
+    legacy = ", ".join(f"`{d}` = `directions={k}`" for d, k in LEGACY_DATA_DIRS.items())
     return markdown(["question", "contrast", "ours, per seed [95% CI]", "across seeds", "paper", "runs used",
                      "verdict (rule on each seed's interval)"], rows) + (
         f"\n\nEach seed: the paired bootstrap over environments (B = {n_boot:,}), as in the orderings; "
         "a cell with one run is paired with every seed of the others ('against ... seed N'). Runs trained "
-        f"on a data variant ({variants}; by the checkpoint's data root) answer only the question asked of "
-        "that data, and are in no other table. Verdict: 'yes' when the rule holds on every seed's "
-        "interval, 'no' when every seed contradicts it, else 'undecided'.")
+        f"on a data variant ({variants}; the data config's `directions`, which the checkpoint records "
+        f"from the data's manifest, or for a checkpoint older than that record the name of its data "
+        f"directory: {legacy}) answer only the question asked of that data, and are in no other table. "
+        "Verdict: 'yes' when the rule holds on every seed's interval, 'no' when every seed contradicts it, "
+        "else 'undecided'.")

@@ -8,7 +8,7 @@ cell says what it did with every run it was given instead of a blanket "no run".
 """
 from __future__ import annotations
 
-from ..eval.provenance import DATA_VARIANTS
+from ..eval.provenance import variant_words
 from ..eval.runs import data_variant_of, on_heldout_problems, run_cell, train_envs_of
 from . import paper
 
@@ -70,7 +70,7 @@ def paper_envs(m):
 
 def ordinary_data(m):
     v = data_variant_of(m)
-    return None if v is None else (f"trained on the {v} data, {DATA_VARIANTS[v]} (the section beyond "
+    return None if v is None else (f"trained on the {v} data, {variant_words(v)} (the section beyond "
                                    f"the paper only)")
 
 

@@ -6,7 +6,7 @@ translation, the mechanisms against their own baseline); ``write_report`` adds t
 compute-matched curves (curves.py: success against samples, network evaluations and seconds,
 learned beside classical, each with its paired-bootstrap band) as a table and three figures.
 The paper's orderings and the questions beyond it (beyond.py) are contrasts with paired-bootstrap
-intervals over environments; runs trained on a data variant (``provenance.DATA_VARIANTS``) answer their
+intervals over environments; runs trained on a data variant (``provenance.data_variant``) answer their
 own question only.
 Our cells are mean +/- SE across the runs given for that cell (``runs.cell_stat``); a cell with
 no run reads "not run".
@@ -252,7 +252,7 @@ def split_runs(runs: list[dict]) -> tuple[list[dict], list[dict]]:
     """(main, held-out): the point-mass runs of the paper's main setting (its full protocol: the
     500 held-out problems at 40 obstacles, 20 x 8 for a learned planner; models trained on 60
     environments), and every full-protocol point-mass run (for the scaling grid and the other
-    environment counts), of models trained on the ordinary data (a ``DATA_VARIANTS`` run answers
+    environment counts), of models trained on the ordinary data (a data variant's run answers
     its question beyond the paper only). Runs in another state space go to the replications table
     only."""
     heldout = [m for m in runs if clutter_of(m) is None and on_full_protocol(m)
@@ -294,9 +294,13 @@ def check_one_configuration_per_cell(runs) -> None:
     configuration: runs of one cell, state space and training-environment count on the full
     protocol must agree in everything but the seeds (epochs included, except for the rigid rows,
     which the replications table splits by epochs), as ``compare --seeds`` requires. Runs trained
-    on a data variant (``provenance.DATA_VARIANTS``) are a cell of their own."""
+    on a data variant (``provenance.data_variant``) are a cell of their own. Nor may a cell hold two
+    runs of one training seed (at one epoch count): a shipped checkpoint's evaluation beside a
+    retrain of its seed is one seed twice, which the tables would average as two."""
+    from ..eval.orderings import run_seed
     from ..eval.provenance import config_key, first_difference
     seen: dict = {}
+    seeds: dict = {}
     for m in runs:
         prov = m.get("provenance")
         if not prov or not prov.get("training") or not on_full_protocol(m):
@@ -313,6 +317,13 @@ def check_one_configuration_per_cell(runs) -> None:
                                  f"give them different --cell names or report them apart")
         else:
             seen[group] = (key, m.get("dir", "?"))
+        if run_seed(m) is not None:
+            one = (*group, run_seed(m), prov["training"].get("epochs"))
+            if one in seeds:
+                raise ValueError(f"report: cell {group[0]!r} is given two runs of training seed "
+                                 f"{run_seed(m)} ({seeds[one]} and {m.get('dir', '?')}): one seed, not two; "
+                                 f"give one of them, or the other a different --cell name")
+            seeds[one] = m.get("dir", "?")
 
 
 def _table_cells() -> dict:

@@ -8,14 +8,15 @@ from run_fakes import fake_run
 from lit_symplan.cli.main import main as cli
 from lit_symplan.eval import provenance
 from lit_symplan.eval.orderings import contrast_bootstrap, evaluate_claim, judge
-from lit_symplan.eval.provenance import DATA_VARIANTS
+from lit_symplan.eval.provenance import data_variant, variant_words
 from lit_symplan.eval.questions import QUESTIONS
 from lit_symplan.eval.results import load_results
 from lit_symplan.eval.runs import load_run
 from lit_symplan.report.beyond import beyond_section
 from lit_symplan.report.report import render
 
-FEW = "data/cpu_one_direction"
+FEW = "data/cpu_one_direction"            # a checkpoint older than the data record: the legacy rule
+RECORDED_FEW = {"data_directions": 1, "data_config_hash": "c0ffee"}      # what a checkpoint now records
 N_BOOT = 300
 
 
@@ -66,7 +67,7 @@ def test_every_question_reads_not_run_without_its_cells():
     for q in QUESTIONS:
         assert f". {q.text}" in md
         for c in q.claims:
-            where = ("cpu_one_direction data" if q.data else
+            where = ("directions=1 data" if q.data else
                      "per training-environment count" if q.per_train_envs else "")
             assert "| not run (" in row(md, c.contrast, where)
     assert "not run (no run of these cells carries epochs_to_level)" in md
@@ -92,8 +93,8 @@ def test_each_question_is_placed_when_its_cells_ran(make):
     assert "seed 0: +1.00 [" in row(md, "reduced_so2_local - reduced_local")
     assert "seed 0: +12.00 [" in row(md, "reduced_local - world_local")
     # question 4 on the few-directions runs only: 24 - 20 and 23 - 20, never the ordinary reduced 25
-    assert "seed 0: +4.00 [" in row(md, "reduced_roll_aug - reduced", "cpu_one_direction data")
-    assert "seed 0: +3.00 [" in row(md, "reduced_so2 - reduced", "cpu_one_direction data")
+    assert "seed 0: +4.00 [" in row(md, "reduced_roll_aug - reduced", "directions=1 data")
+    assert "seed 0: +3.00 [" in row(md, "reduced_so2 - reduced", "directions=1 data")
     # question 5: one row per training-environment count given
     assert "seed 0: +6.00 [" in row(md, "reduced_local - world_local", "20 training envs, 2,000 steps")
     assert "seed 0: +12.00 [" in row(md, "reduced_local - world_local", "60 training envs, 2,000 steps")
@@ -114,18 +115,41 @@ def test_the_rows_interval_is_contrast_bootstrap_on_the_same_results(make):
 def test_few_directions_runs_are_a_cell_of_their_own(make, monkeypatch):
     """An ordinary and a few-directions reduced model, seed 0 both: the ordinary tables take the
     first alone and name why the second is left out. Control: without the data key the two are
-    one cell's 'seeds', averaged into the paper's two-by-two."""
+    one cell's seed 0 twice, refused."""
     runs = [make("world", 10.0), make("reduced", 25.0), make("reduced", 20.0, data_root=FEW),
             make("reduced_roll_aug", 24.0, data_root=FEW)]
     md = render(runs)
     two = md.split("## Table two-by-two")[1].split("\n## ")[0]
     assert "| (s,g) reduction | 25.00 | 51.10 |" in two
-    assert "trained on the cpu_one_direction data" in two
-    assert "**trained on the cpu_one_direction data**" in md                # the list of runs says so
-    assert "seed 0: +4.00 [" in row(beyond(md), "reduced_roll_aug - reduced", "cpu_one_direction data")
-    monkeypatch.setattr(provenance, "DATA_VARIANTS", {})
-    mixed = render(runs).split("## Table two-by-two")[1].split("\n## ")[0]
-    assert "| (s,g) reduction | 22.50 ± 2.50 (n=2) | 51.10 |" in mixed
+    assert "trained on the directions=1 data" in two
+    assert "**trained on the directions=1 data**" in md                # the list of runs says so
+    assert "seed 0: +4.00 [" in row(beyond(md), "reduced_roll_aug - reduced", "directions=1 data")
+    monkeypatch.setattr(provenance, "LEGACY_DATA_DIRS", {})
+    with pytest.raises(ValueError, match="cell 'reduced' is given two runs of training seed 0"):
+        render(runs)
+
+
+def two_by_two(md: str) -> str:
+    return md.split("## Table two-by-two")[1].split("\n## ")[0]
+
+
+def test_the_checkpoints_data_record_decides_not_the_directory(make):
+    """A few-directions run whose data lie in a directory of any name is told apart by its checkpoint's
+    record (control: the same run without the record, as an older checkpoint is, counts as an
+    ordinary seed, averaged into the two-by-two); an ordinary record in a directory with the legacy
+    name is ordinary."""
+    world, reduced = make("world", 10.0), make("reduced", 25.0)
+    few = [make("reduced", 20.0, data_root="data/mine", training=RECORDED_FEW),
+           make("reduced_roll_aug", 24.0, data_root="data/mine", training=RECORDED_FEW)]
+    md = render([world, reduced, *few])
+    assert "| (s,g) reduction | 25.00 | 51.10 |" in two_by_two(md)
+    assert "seed 0: +4.00 [" in row(beyond(md), "reduced_roll_aug - reduced", "directions=1 data")
+    stripped = make("reduced", 20.0, seed=1, data_root="data/mine")
+    mixed = "| (s,g) reduction | 22.50 ± 2.50 (n=2) | 51.10 |"
+    assert mixed in two_by_two(render([world, reduced, stripped]))
+    named = make("reduced", 20.0, seed=1, data_root=FEW,
+                 training={"data_directions": None, "data_config_hash": "beef"})
+    assert mixed in two_by_two(render([world, reduced, named]))
 
 
 def test_the_data_key_separates_what_would_otherwise_be_two_configurations(make, monkeypatch):
@@ -133,7 +157,7 @@ def test_the_data_key_separates_what_would_otherwise_be_two_configurations(make,
     as two configurations of one cell (they are two cells); without the key they are."""
     runs = [make("reduced", 25.0), make("reduced", 20.0, data_root=FEW, epochs=8)]
     render(runs)
-    monkeypatch.setattr(provenance, "DATA_VARIANTS", {})
+    monkeypatch.setattr(provenance, "LEGACY_DATA_DIRS", {})
     with pytest.raises(ValueError, match="cell 'reduced' has runs of two configurations"):
         render(runs)
 
@@ -149,7 +173,10 @@ def test_a_one_run_baseline_pairs_with_every_seed_only_when_asked(make):
 
 
 def test_the_questions_name_known_data_and_rules():
-    assert {q.data for q in QUESTIONS} - {None} <= set(DATA_VARIANTS)
+    for q in QUESTIONS:
+        if q.data is not None:                  # a name data_variant gives, with words for it
+            assert q.data == data_variant({"training": {"data_directions": int(q.data.split("=")[1])}})
+            assert variant_words(q.data)
     for q in QUESTIONS:
         for c in q.claims:
             judge(c.rule, -1.0, 1.0, c.bound)                  # a rule judge knows (ValueError if not)
@@ -171,16 +198,17 @@ def test_compare_refuses_ordinary_and_few_directions_runs_as_seeds(make, capsys)
     assert cli(["compare", a["dir"], b["dir"], "--seeds", "--boot", "200"]) == 0
     capsys.readouterr()
     assert cli(["compare", a["dir"], few["dir"], "--seeds", "--boot", "200"]) == 2
-    assert "training.data ('ordinary' vs 'cpu_one_direction')" in capsys.readouterr().err
+    assert "training.data ('ordinary' vs 'directions=1')" in capsys.readouterr().err
 
 
-def test_a_seed_given_twice_says_which_run_is_used(make):
-    """The shipped seed-0 baseline beside a retrained seed 0 of the same cell: the row pairs the
-    first given and says so (control: one run of the seed says nothing)."""
-    weq, w = make("world_equivariant", 31.0), make("world", 10.0)
-    md = beyond_section([weq, w], load, n_boot=N_BOOT)
-    assert "world seed 0 |" in row(md, "world_equivariant - world") and "more than once" not in md
-    md = beyond_section([weq, w, make("world", 12.0)], load, n_boot=N_BOOT)
-    r = row(md, "world_equivariant - world")
-    assert "seed 0: +21.00 [" in r
-    assert "world seed 0 (2 runs given, seed 0 more than once: the first given is used)" in r
+def test_a_seed_given_twice_is_refused_naming_both_runs(make):
+    """The shipped seed-0 baseline beside a retrained seed 0 of the same cell is one seed twice: the
+    report refuses it in one line naming both directories, never averages the two (control: seeds 0
+    and 1 of the cell are two seeds; a few-directions seed 0 beside the ordinary one is another cell)."""
+    weq, w, w1 = make("world_equivariant", 31.0), make("world", 10.0), make("world", 12.0, seed=1)
+    assert "| world frame | 11.00 ± 1.00 (n=2) |" in two_by_two(render([weq, w, w1]))
+    render([w, make("world", 12.0, data_root=FEW)])
+    again = make("world", 12.0)
+    with pytest.raises(ValueError, match="two runs of training seed 0") as e:
+        render([weq, w, again])
+    assert str(e.value).count("\n") == 0 and w["dir"] in str(e.value) and again["dir"] in str(e.value)
