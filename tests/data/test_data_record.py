@@ -9,6 +9,7 @@ rule, the name of its data directory, which here says nothing.
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
 from gen_helpers import toy_config
@@ -20,6 +21,7 @@ from lit_symplan.eval.provenance import checkpoint_training, data_variant, varia
 from lit_symplan.eval.runs import data_variant_of, load_run
 
 RECORD = ("data_directions", "data_config_hash")
+CONFIGS = Path(__file__).resolve().parents[2] / "configs"
 
 
 @pytest.fixture(scope="module")
@@ -28,7 +30,8 @@ def few_ckpt(tmp_path_factory):
     root = tmp_path_factory.mktemp("record")
     cfg = toy_config(directions=1)
     generate(cfg, out=root / "mine", progress=False)
-    assert cli(["fit", "--config", "configs/cells/reduced.yaml", "--config", "configs/scale/tiny.yaml",
+    assert cli(["fit", "--config", str(CONFIGS / "cells" / "reduced.yaml"), "--config",
+                str(CONFIGS / "scale" / "tiny.yaml"),
                 "--data.root", str(root / "mine"), "--trainer.max_epochs", "1",
                 "--trainer.default_root_dir", str(root / "fit"), "--checkpoint.dirpath", str(root / "ckpt"),
                 "--trainer.enable_progress_bar", "false", "--trainer.enable_model_summary", "false",
