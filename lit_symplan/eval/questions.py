@@ -5,7 +5,8 @@ training data: the ordinary expert data, or a variant of it (``provenance.data_v
 carry the ordinary cells' names.
 
 The paper's column holds its figure where it reports both cells (Table two-by-two, the mechanism
-gains of Fig. 1); the world-frame SO(3) cells and the few-directions data are beyond it ("-").
+gains of Fig. 1, and per training-environment count the local-geometry gap of its scaling control);
+the world-frame SO(3) cells and the few-directions data are beyond it ("-").
 """
 from __future__ import annotations
 
@@ -51,6 +52,8 @@ QUESTIONS = (
                        "+0.15 (every direction)", "positive")),
              data="directions=1"),
     Question("Where does the frame's value beside local geometry stop falling?", (
-        Claim("the frame, with local geometry", ("reduced_local",), ("world_local",), "+24.8 (60 envs)",
-              "positive"),), per_train_envs=True),
+        # the report prints the paper's figure per count (report.paper.LOCAL_GAP_BY_ENVS)
+        Claim("the frame, with local geometry", ("reduced_local",), ("world_local",), "per count",
+              "positive"),),
+             per_train_envs=True),
 )

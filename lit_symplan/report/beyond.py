@@ -14,6 +14,7 @@ from ..eval.orderings import evaluate_claim, run_seed
 from ..eval.provenance import LEGACY_DATA_DIRS, variant_words
 from ..eval.questions import QUESTIONS
 from ..eval.runs import data_variant_of, group, run_cell, train_envs_of
+from . import paper
 from . import placement as pl
 from .orderings_table import below_floor, qualified, seed_columns
 from .table import markdown
@@ -54,8 +55,25 @@ def _steps(q, mine) -> str:
           for c, ms in group(mine).items() if c in q.cells}
     every = {s for v in by.values() for s in v}
     if len(every) == 1:
-        return f", {every.pop():,} steps"
+        return f", {every.pop():,} optimiser steps"
     return "".join(f", {c} {'/'.join(f'{s:,}' for s in v)} steps" for c, v in by.items() if v)
+
+
+def _paper_at(claim, n) -> str:
+    """The paper's figure for a per-count contrast at our count ``n`` (its own count, or the one
+    ``paper.PAPER_ENVS_BESIDE`` puts it beside), all the paper's counts where ``n`` is None, else
+    the claim's own. The paper's budget is matched epochs; ours, the contrast's steps."""
+    by = paper.LOCAL_GAP_BY_ENVS.get(claim.contrast)
+    if not by:
+        return claim.paper
+    budget = f"{paper.LOCAL_GAP_SEEDS} seeds, matched {paper.LOCAL_GAP_EPOCHS} epochs"
+    if n is None:
+        return ", ".join(f"{d:+.2f} ± {e:.2f} at {k}" for k, (d, e) in by.items()) + f" ({budget} each)"
+    k = n if n in by else paper.PAPER_ENVS_BESIDE.get(n)
+    if k not in by:
+        return f"- (the paper gives {', '.join(map(str, by))} environments)"
+    d, e = by[k]
+    return f"{d:+.2f} ± {e:.2f} ({budget}" + (")" if k == n else f"; the paper's {k} environments)")
 
 
 def _runs_used(t, by_cell) -> str:
@@ -87,25 +105,26 @@ def question_rows(runs, load, floor=None, n_boot: int = N_BOOT) -> list[list[str
         if q.per_train_envs:
             counts = sorted({int(train_envs_of(m)) for m in pl.placed(runs, GATES) if run_cell(m) in q.cells
                              and data_variant_of(m) == q.data and train_envs_of(m) is not None})
-            groups = [(f"{n} training envs" + _steps(q, question_runs(runs, q, n)), question_runs(runs, q, n))
-                      for n in counts] or [("per training-environment count", [])]
+            groups = [(f"{n} training envs" + _steps(q, question_runs(runs, q, n)), question_runs(runs, q, n),
+                       n) for n in counts] or [("per training-environment count", [], None)]
         else:
-            groups = [("", question_runs(runs, q))]
+            groups = [("", question_runs(runs, q), None)]
         first = True
-        for where, mine in groups:
+        for where, mine, n in groups:
             by_cell = group(mine)
             for c in q.claims:
                 head = f"{i}. {q.text}{data}" if first else ""
                 first = False
                 contrast = ", ".join([f"`{c.contrast}`"] + [w for w in (where, data.strip(" ()")) if w])
+                figure = _paper_at(c, n) if q.per_train_envs else c.paper
                 t = evaluate_claim(c, by_cell, load, n_boot, reuse_single=True)
                 if t is None:
                     missing = [x for x in dict.fromkeys(c.plus + c.minus) if not by_cell.get(x)]
                     why = f"not run ({', '.join(missing)})" if missing else "not run (no seed pairs)"
-                    rows.append([head, contrast, why, "", c.paper, "", ""])
+                    rows.append([head, contrast, why, "", figure, "", ""])
                     continue
                 seeds, mean = seed_columns(t)
-                rows.append([head, contrast, seeds, mean, c.paper, _runs_used(t, by_cell),
+                rows.append([head, contrast, seeds, mean, figure, _runs_used(t, by_cell),
                              _verdict(t, c, by_cell, floor)])
     return rows
 

@@ -59,6 +59,15 @@ TEASER = {"world": 14.60, "query_conditioned": 15.59, "reduced": 51.10}
 MECHANISMS = {"reduced_roll_aug": 0.8, "reduced_fa": 0.68, "reduced_so2": 0.15}
 WORLD_SE3_AUG_MAX_GAIN = 2.1
 
+# Sec. "Control: local geometry, and how it scales": the frame's value beside local geometry,
+# reduced_local - world_local differenced within seed at a matched 80-epoch budget, two seeds at each
+# scale: contrast -> {training envs: (points, +/- as printed)}.
+LOCAL_GAP_BY_ENVS = {"reduced_local - world_local": {60: (22.37, 0.46), 250: (17.24, 0.17)}}
+LOCAL_GAP_SEEDS, LOCAL_GAP_EPOCHS = 2, 80
+# The paper's 250 is every environment below the held-out ones; ours stops at 240, since envs
+# 240-249 validate (and 250-299 are held out): our count -> the paper's count it stands beside.
+PAPER_ENVS_BESIDE = {240: 250}
+
 # Clutter sweep (Sec. 5.3): obstacles -> reduced - world gap, points (16 is not given).
 CLUTTER_GAP = {8: 29.4, 24: 41.2}
 

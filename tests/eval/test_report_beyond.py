@@ -96,8 +96,9 @@ def test_each_question_is_placed_when_its_cells_ran(make):
     assert "seed 0: +4.00 [" in row(md, "reduced_roll_aug - reduced", "directions=1 data")
     assert "seed 0: +3.00 [" in row(md, "reduced_so2 - reduced", "directions=1 data")
     # question 5: one row per training-environment count given
-    assert "seed 0: +6.00 [" in row(md, "reduced_local - world_local", "20 training envs, 2,000 steps")
-    assert "seed 0: +12.00 [" in row(md, "reduced_local - world_local", "60 training envs, 2,000 steps")
+    for n, gap in ((20, "+6.00"), (60, "+12.00")):
+        where = f"{n} training envs, 2,000 optimiser steps"
+        assert f"seed 0: {gap} [" in row(md, "reduced_local - world_local", where)
     assert "world_equivariant seed 1: 10% at 1, 30% at 4" in md
 
 
@@ -181,6 +182,23 @@ def test_the_questions_name_known_data_and_rules():
         for c in q.claims:
             judge(c.rule, -1.0, 1.0, c.bound)                  # a rule judge knows (ValueError if not)
     assert judge("not_below", -2.0, 0.5) == "holds" and judge("not_below", -2.0, -0.1) == "contradicted"
+
+
+def test_question_5_prints_the_papers_gap_beside_our_count(make):
+    """The paper's within-seed gap at a matched 80 epochs, at its 60 and 250 environments; our 240 (the
+    most this layout allows) stands beside its 250, and a count it lacks reads '-'."""
+    q5 = [make("world_local", 40.0), make("reduced_local", 52.0), make("world_local", 30.0, train_envs=20),
+          make("reduced_local", 36.0, train_envs=20), make("world_local", 45.0, train_envs=240),
+          make("reduced_local", 55.0, train_envs=240)]
+    md = beyond_section(q5, load, n_boot=N_BOOT)
+    at = {n: row(md, "reduced_local - world_local", f"{n} training envs, 2,000 optimiser steps")
+          for n in (20, 60, 240)}
+    assert "| +22.37 ± 0.46 (2 seeds, matched 80 epochs) |" in at[60]
+    assert "| +17.24 ± 0.17 (2 seeds, matched 80 epochs; the paper's 250 environments) |" in at[240]
+    assert "| - (the paper gives 60, 250 environments) |" in at[20] and "seed 0: +6.00 [" in at[20]
+    assert "| +24.8 |" in row(md, "reduced_local - world_local")               # question 3: the two-by-two's
+    empty = row(beyond_section([], load), "reduced_local - world_local", "per training-environment count")
+    assert "| +22.37 ± 0.46 at 60, +17.24 ± 0.17 at 250 (2 seeds, matched 80 epochs each) |" in empty
 
 
 def test_a_count_whose_runs_differ_in_steps_says_each_cells_steps(make):
