@@ -1,14 +1,15 @@
-# The three cells of the frame x architecture grid without local geometry that
-# configs/grids/equivariant_cpu.yaml does not train (world, reduced, reduced + SO(2) backbone),
-# with recipe_cpu's arguments exactly (configs/grids/recipe_cpu.yaml: same data, recipe, 8 epochs,
-# compile), so that every contrast of the grid has both seeds' evaluation files on the same
-# problems for the paired bootstrap. reduced_so2 first: it is the cell question 2 needs.
+# The reduced frame + SO(2) backbone cell of the frame x architecture grid (question 2: does
+# equivariance add on top of the reduction?), which configs/grids/equivariant_cpu.yaml does not
+# train, with recipe_cpu's arguments exactly (configs/grids/recipe_cpu.yaml: same data, recipe,
+# 8 epochs), both seeds, so that its contrasts have evaluation files on the same problems for the
+# paired bootstrap. world and reduced: seed 0 is the shipped pair (checkpoints/*_recipe_cpu.ckpt),
+# seed 1 is configs/grids/equivariant_base_seed1_cpu.yaml.
 #   python -m lit_symplan generate --config configs/data/cpu.yaml --workers 2
 #   python -m lit_symplan sweep --grid configs/grids/equivariant_base_cpu.yaml --parallel 2   # resumable
 name: equivariant_base_cpu
 out: runs/equivariant_base_cpu
 scale: configs/scale/cpu.yaml
-cells: [reduced_so2, world, reduced]
+cells: [reduced_so2]
 seeds: [0, 1]
 threads_per_run: 1
 checkpoint: last

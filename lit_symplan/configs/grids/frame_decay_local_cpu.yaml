@@ -1,6 +1,7 @@
 # Where the frame's value beside local geometry stops falling (the paper: +22.4 points at 60
 # environments, +17.2 at 250, "we have not found where that decay stops"): reduced_local against
-# world_local at 20 / 125 / 240 training environments on a MATCHED number of optimiser steps,
+# world_local at 20 and 125 training environments (240: frame_decay_local240_cpu.yaml, seed 0)
+# on a MATCHED number of optimiser steps,
 # the 7,496 of the 60-environment runs (8 epochs of 60 envs at batch 128), so the number of
 # environments is the only thing that varies (fewer environments = more epochs of them). The
 # 60-environment point is configs/grids/equivariant_cpu.yaml's world_local / reduced_local (the
@@ -27,5 +28,5 @@ fit_args:
   - --trainer.logger=lightning.pytorch.loggers.CSVLogger
   - --trainer.logger.save_dir={run_dir}
 vary:
-  train_envs: {arg: --data.train_envs, values: [20, 125, 240]}
+  train_envs: {arg: --data.train_envs, values: [20, 125]}
 evaluate: {envs: "250-299", pairs: 10, samples: 20, steps: 8}
