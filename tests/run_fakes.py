@@ -7,11 +7,13 @@ import torch
 
 def fake_run(base, out, cell: str, free: float, *, kind: str = "learned", samples: int = 20, steps: int = 8,
              train_envs: int | None = 60, epochs: int = 20, seed: int = 0, config: dict | None = None,
-             data_root: str | None = None, training: dict | None = None, **extra) -> str:
+             data_root: str | None = None, training: dict | None = None, protocol: dict | None = None,
+             **extra) -> str:
     """An `evaluate --out` directory for ``cell`` on ``base``'s problems (a run directory written by
     evaluate), with ``free`` percent of its samples free and a consistent provenance (a training
     record with no checkpoint on disk, trained on ``data_root`` when given, with the fields of
-    ``training`` added), as a trained cell's evaluation would write it."""
+    ``training`` added, and of ``protocol`` to its protocol), as a trained cell's evaluation would
+    write it."""
     import hashlib
     import json
     from pathlib import Path
@@ -46,7 +48,7 @@ def fake_run(base, out, cell: str, free: float, *, kind: str = "learned", sample
         "protocol": {"problems": problems, "full": is_full(problems, Q, E, kind, K, st), "queries": Q,
                      "environments": E, "envs": env_span(d["env_index"]), "samples": K, "steps": st,
                      "pairs": cfg.get("pairs"),
-                     "seed": 0, "clutter": cfg.get("clutter")},
+                     "seed": 0, "clutter": cfg.get("clutter"), **(protocol or {})},
         "code": {"version": "test", "commit": None}}
     out = Path(out)
     out.mkdir(parents=True)

@@ -295,8 +295,12 @@ def check_one_configuration_per_cell(runs) -> None:
     protocol must agree in everything but the seeds (epochs included, except for the rigid rows,
     which the replications table splits by epochs), as ``compare --seeds`` requires. Runs trained
     on a data variant (``provenance.data_variant``) are a cell of their own. Nor may a cell hold two
-    runs of one training seed (at one epoch count): a shipped checkpoint's evaluation beside a
-    retrain of its seed is one seed twice, which the tables would average as two."""
+    runs of one training seed (at one epoch count) evaluated alike (planner and protocol but for
+    the sampling seed): a shipped checkpoint's evaluation beside a retrain of its seed is one seed
+    twice, which the tables would average as two. One checkpoint evaluated with and without
+    guidance, say, is two evaluations, as before."""
+    import json
+
     from ..eval.orderings import run_seed
     from ..eval.provenance import config_key, first_difference
     seen: dict = {}
@@ -318,7 +322,9 @@ def check_one_configuration_per_cell(runs) -> None:
         else:
             seen[group] = (key, m.get("dir", "?"))
         if run_seed(m) is not None:
-            one = (*group, run_seed(m), prov["training"].get("epochs"))
+            alike = json.dumps({k: v for k, v in config_key(prov).items() if k != "training"}, sort_keys=True,
+                               default=str)
+            one = (*group, run_seed(m), prov["training"].get("epochs"), alike)
             if one in seeds:
                 raise ValueError(f"report: cell {group[0]!r} is given two runs of training seed "
                                  f"{run_seed(m)} ({seeds[one]} and {m.get('dir', '?')}): one seed, not two; "

@@ -222,10 +222,12 @@ def test_compare_refuses_ordinary_and_few_directions_runs_as_seeds(make, capsys)
 def test_a_seed_given_twice_is_refused_naming_both_runs(make):
     """The shipped seed-0 baseline beside a retrained seed 0 of the same cell is one seed twice: the
     report refuses it in one line naming both directories, never averages the two (control: seeds 0
-    and 1 of the cell are two seeds; a few-directions seed 0 beside the ordinary one is another cell)."""
+    and 1 of the cell are two seeds; a few-directions seed 0 beside the ordinary one is another cell;
+    one checkpoint evaluated with and without guidance is two evaluations)."""
     weq, w, w1 = make("world_equivariant", 31.0), make("world", 10.0), make("world", 12.0, seed=1)
     assert "| world frame | 11.00 ± 1.00 (n=2) |" in two_by_two(render([weq, w, w1]))
     render([w, make("world", 12.0, data_root=FEW)])
+    render([w, make("world", 12.0, protocol={"guidance": {"weight": 1.0}})])
     again = make("world", 12.0)
     with pytest.raises(ValueError, match="two runs of training seed 0") as e:
         render([weq, w, again])
