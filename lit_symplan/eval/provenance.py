@@ -38,9 +38,11 @@ from ..constants import HELDOUT_ENVS, HELDOUT_PAIRS
 SCHEMA = 1
 PAPER_SAMPLES, PAPER_STEPS = 20, 8
 HELDOUT_QUERIES = len(HELDOUT_ENVS) * HELDOUT_PAIRS
-# what may differ between seeds of one configuration (dotted paths into the provenance)
+# what may differ between seeds of one configuration (dotted paths into the provenance); the data
+# config hash covers the splits too, so data/cpu and data/cpu_scaling240 give one 60-environment model
+# the same paths under two hashes: the data's variant (config_key's training.data) is what counts
 SEED_FIELDS = ("training.seed", "training.ckpt", "training.ckpt_sha256", "training.data_root",
-               "training.data_manifest_sha256", "protocol.seed", "code")
+               "training.data_manifest_sha256", "training.data_config_hash", "protocol.seed", "code")
 
 
 def _class_name(spec) -> str | None:
