@@ -273,8 +273,8 @@ def data_variant(p: dict) -> str | None:
 def variant_words(v: str) -> str:
     """'directions=1' -> what the variant is, in words."""
     k = int(v.removeprefix("directions="))
-    return (f"{'one start-goal direction' if k == 1 else f'{k} start-goal directions'} per environment "
-            f"(the data config's `directions: {k}`, e.g. configs/data/cpu_one_direction.yaml)")
+    return (f"{'one start-goal direction' if k == 1 else f'{k} start-goal directions'} per environment, "
+            f"`directions: {k}` in the data config")
 
 
 def config_key(p: dict) -> dict:

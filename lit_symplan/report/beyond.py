@@ -153,13 +153,13 @@ def beyond_section(runs, load, floor=None, n_boot: int = N_BOOT) -> str:
     rows = question_rows(runs, load, floor, n_boot) + [convergence_row(runs)]
     asked = dict.fromkeys(q.data for q in QUESTIONS if q.data is not None)
     variants = "; ".join(f"`{v}`: {variant_words(v)}" for v in asked)
-    legacy = ", ".join(f"`{d}` = `directions={k}`" for d, k in LEGACY_DATA_DIRS.items())
+    legacy = ", ".join(f"`{d}` for `directions={k}`" for d, k in LEGACY_DATA_DIRS.items())
     return markdown(["question", "contrast", "ours, per seed [95% CI]", "across seeds", "paper", "runs used",
                      "verdict (rule on each seed's interval)"], rows) + (
         f"\n\nEach seed: the paired bootstrap over environments (B = {n_boot:,}), as in the orderings; "
         "a cell with one run is paired with every seed of the others ('against ... seed N'). Runs trained "
-        f"on a data variant ({variants}; the data config's `directions`, which the checkpoint records "
-        f"from the data's manifest, or for a checkpoint older than that record the name of its data "
-        f"directory: {legacy}) answer only the question asked of that data, and are in no other table. "
+        f"on a data variant ({variants}, which the checkpoint records from the data's manifest; a "
+        f"checkpoint older than that record is known by its data directory's name, {legacy}) answer only "
+        "the question asked of that data, and are in no other table. "
         "Verdict: 'yes' when the rule holds on every seed's interval, 'no' when every seed contradicts it, "
         "else 'undecided'.")
