@@ -2,7 +2,7 @@
 # `python -m lit_symplan checkpoints` and docs/checkpoints.md. One place for these numbers:
 # the docs name a checkpoint and point here rather than repeat its level.
 #
-# protocol: the point mass's 500 held-out problems (environments 250-499 x 2 pairs, 40 obstacles),
+# protocol: the point mass's 500 held-out problems (environments 250-299 x 10 pairs, 40 obstacles),
 #           20 samples per query at temperature 1, the checkpoint's own step count; AMD EPYC CPU, fp32.
 #           An entry with `protocol: NAME` is measured on protocols.NAME instead, against its floor.
 # role:     planner (use it), baseline (the world frame beside its reduced pair), record (kept to
@@ -35,15 +35,29 @@ checkpoints:
     role: planner
     what: the recipe's reduced frame, global geometry only (8 epochs, 60 environments, seed 0)
     free: 25.57
-    best_of_20: 88.60
+    best_of_20: 58.20
     source: RESULTS.md section 2.1, docs/experiments/headline_pair.md
   world_recipe_cpu:
     cell: world
     role: baseline
     what: the recipe's world frame, the baseline of reduced_recipe_cpu (the paper's world model is below the floor too)
     free: 11.12
-    best_of_20: 47.00
+    best_of_20: 40.00
     source: RESULTS.md section 2.1, docs/experiments/headline_pair.md
+  world_equivariant_local_cpu:
+    cell: world_equivariant_local
+    role: planner
+    what: "the world frame with the SO(3)-equivariant backbone + local geometry (8 epochs, 60 environments, seed 0): the best model of the frame x architecture grid, exactly equivariant"
+    free: 54.04
+    best_of_20: 92.40
+    source: RESULTS.md section 12.2
+  world_equivariant_cpu:
+    cell: world_equivariant
+    role: planner
+    what: "the world frame with the SO(3)-equivariant backbone, global geometry only (8 epochs, 60 environments, seed 0): above the reduced frame at the same budget"
+    free: 32.54
+    best_of_20: 66.20
+    source: RESULTS.md section 12.2
   reduced_cpu:
     cell: reduced
     role: record
