@@ -7,12 +7,25 @@ carry the ordinary cells' names.
 The paper's column holds its figure where it reports both cells (Table two-by-two, the mechanism
 gains of Fig. 1, and per training-environment count the local-geometry gap of its scaling control);
 the world-frame SO(3) cells and the few-directions data are beyond it ("-").
+
+A question on a data variant may also name a cell of the ordinary data, as ``cell + ORDINARY``: its
+difference-in-differences then asks whether a treatment is worth more on the variant than on the
+ordinary data, the same 500 held-out problems paired by environment.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 from .orderings import Claim
+
+ORDINARY = "@ordinary"    # suffix: this cell trained on the ordinary data, inside a data-variant question
+
+
+def data_of(name: str, question_data: str | None) -> tuple[str, str | None]:
+    """(cell, training data) a question's cell name stands for."""
+    if name.endswith(ORDINARY):
+        return name[: -len(ORDINARY)], None
+    return name, question_data
 
 
 @dataclass(frozen=True)
@@ -24,7 +37,12 @@ class Question:
 
     @property
     def cells(self) -> set[str]:
+        """The cell names of its contrasts, as written (``cell + ORDINARY`` included)."""
         return {c for cl in self.claims for c in cl.plus + cl.minus}
+
+    def asks(self) -> set[tuple[str, str | None]]:
+        """The (cell, training data) pairs its contrasts take runs of."""
+        return {data_of(c, self.data) for c in self.cells}
 
 
 QUESTIONS = (
@@ -49,7 +67,15 @@ QUESTIONS = (
                  Claim("roll augmentation, few-directions data", ("reduced_roll_aug",), ("reduced",),
                        "+0.8 (every direction)", "positive"),
                  Claim("the SO(2) backbone, few-directions data", ("reduced_so2",), ("reduced",),
-                       "+0.15 (every direction)", "positive")),
+                       "+0.15 (every direction)", "positive"),
+                 Claim("roll augmentation is worth more with few directions than with every direction",
+                       ("reduced_roll_aug", "reduced" + ORDINARY), ("reduced", "reduced_roll_aug" + ORDINARY),
+                       "-", "positive"),
+                 Claim("the SO(2) backbone is worth more with few directions than with every direction",
+                       ("reduced_so2", "reduced" + ORDINARY), ("reduced", "reduced_so2" + ORDINARY),
+                       "-", "positive"),
+                 Claim("what one direction per environment costs the plain frame", ("reduced",),
+                       ("reduced" + ORDINARY,), "-", "none")),
              data="directions=1"),
     Question("Where does the frame's value beside local geometry stop falling?", (
         # the report prints the paper's figure per count (report.paper.LOCAL_GAP_BY_ENVS)

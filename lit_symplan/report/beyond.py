@@ -5,14 +5,15 @@ the paired bootstrap over environments), on the full-protocol point-mass runs of
 (few-directions runs answer only their own question, and the ordinary ones never take them) at the
 paper's 60 environments, or at every training-environment count given (one row per count). A
 trained cell with one run is paired with every seed of the others, and the row names it. A
-contrast whose cells did not all run reads "not run", naming the missing cells.
+contrast whose cells did not all run reads "not run", naming the missing cells. A data-variant
+question's ``cell@ordinary`` takes that cell's ordinary-data runs at the paper's 60 environments.
 """
 from __future__ import annotations
 
 from ..eval.bootstrap import N_BOOT
 from ..eval.orderings import evaluate_claim, run_seed
 from ..eval.provenance import LEGACY_DATA_DIRS, variant_words
-from ..eval.questions import QUESTIONS
+from ..eval.questions import ORDINARY, QUESTIONS
 from ..eval.runs import data_variant_of, group, run_cell, train_envs_of
 from . import paper
 from . import placement as pl
@@ -25,14 +26,13 @@ RULE_WORDS = {"positive": "> 0", "negative": "< 0", "not_above": "not above 0", 
 
 def _in_a_question(m):
     """None when some question takes the run (its cell, its training data, its environment count)."""
-    v = data_variant_of(m)
-    mine = [q for q in QUESTIONS if q.data == v]
-    if not mine:
+    v, cell = data_variant_of(m), run_cell(m)
+    if not any(v == d for q in QUESTIONS for _, d in q.asks()):
         return f"trained on the {v} data, which no question asks about"
-    if not any(run_cell(m) in q.cells for q in mine):
-        return f"cell {run_cell(m)} is in no question" + ("" if v is None else f" on the {v} data")
-    if pl.at_paper_envs(m) or any(q.per_train_envs and run_cell(m) in q.cells and train_envs_of(m) is not None
-                                  for q in mine):
+    mine = [q for q in QUESTIONS if (cell, v) in q.asks()]
+    if not mine:
+        return f"cell {cell} is in no question" + ("" if v is None else f" on the {v} data")
+    if pl.at_paper_envs(m) or any(q.per_train_envs and train_envs_of(m) is not None for q in mine):
         return None
     return f"trained on {train_envs_of(m)} environments (only the last question takes other counts)"
 
@@ -40,12 +40,28 @@ def _in_a_question(m):
 GATES = (pl.full_protocol, pl.no_clutter, pl.point_mass, pl.with_results_file, _in_a_question)
 
 
-def question_runs(runs, q, n=None) -> list[dict]:
-    """The placed runs question ``q`` measures: of its training data, at ``n`` training
-    environments (per-count questions) or at the paper's 60."""
+def runs_of(runs, data, n=None) -> list[dict]:
+    """The placed runs of training data ``data`` (None: the ordinary data) at ``n`` training
+    environments, or at the paper's 60."""
     at = (lambda m: train_envs_of(m) is not None and int(train_envs_of(m)) == n) if n is not None \
         else pl.at_paper_envs
-    return [m for m in pl.placed(runs, GATES) if data_variant_of(m) == q.data and at(m)]
+    return [m for m in pl.placed(runs, GATES) if data_variant_of(m) == data and at(m)]
+
+
+def question_runs(runs, q, n=None) -> list[dict]:
+    """The placed runs question ``q`` measures on its own training data (see ``runs_of``)."""
+    return runs_of(runs, q.data, n)
+
+
+def _by_cell(runs, q, mine) -> dict:
+    """cell -> runs for question ``q``'s contrasts: its own data's runs ``mine``, and for each
+    ``cell@ordinary`` it names, that cell's ordinary-data runs at the paper's 60 environments."""
+    by_cell = group(mine)
+    wanted = {c for c in q.cells if c.endswith(ORDINARY)}
+    if wanted:
+        ordinary = group(runs_of(runs, None))
+        by_cell.update({c + ORDINARY: ms for c, ms in ordinary.items() if c + ORDINARY in wanted})
+    return by_cell
 
 
 def _steps(q, mine) -> str:
@@ -111,7 +127,7 @@ def question_rows(runs, load, floor=None, n_boot: int = N_BOOT) -> list[list[str
             groups = [("", question_runs(runs, q), None)]
         first = True
         for where, mine, n in groups:
-            by_cell = group(mine)
+            by_cell = _by_cell(runs, q, mine)
             for c in q.claims:
                 head = f"{i}. {q.text}{data}" if first else ""
                 first = False
@@ -133,7 +149,7 @@ def convergence_row(runs) -> list[str]:
     """Epochs to each held-out level (the ``EpochsToLevel`` callback's record in metrics.json: the
     callback's small probe, not the protocol; no interval) of the first three questions' cells."""
     cells = set().union(*(q.cells for q in QUESTIONS if q.data is None and not q.per_train_envs))
-    mine = [m for m in question_runs(runs, QUESTIONS[0]) if run_cell(m) in cells and m.get("epochs_to_level")]
+    mine = [m for m in runs_of(runs, None) if run_cell(m) in cells and m.get("epochs_to_level")]
     parts = []
     for c, ms in group(mine).items():
         for m in ms:
@@ -160,6 +176,8 @@ def beyond_section(runs, load, floor=None, n_boot: int = N_BOOT) -> str:
         "a cell with one run is paired with every seed of the others ('against ... seed N'). Runs trained "
         f"on a data variant ({variants}, which the checkpoint records from the data's manifest; a "
         f"checkpoint older than that record is known by its data directory's name, {legacy}) answer only "
-        "the question asked of that data, and are in no other table. "
+        "the question asked of that data, and are in no other table; there a cell written "
+        f"`cell{ORDINARY}` is that cell trained on the ordinary data, and a contrast of four cells is the "
+        "difference-in-differences on the same problems (is the treatment worth more on the variant?). "
         "Verdict: 'yes' when the rule holds on every seed's interval, 'no' when every seed contradicts it, "
         "else 'undecided'.")

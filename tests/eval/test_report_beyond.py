@@ -18,6 +18,7 @@ from lit_symplan.report.report import render
 FEW = "data/cpu_one_direction"            # a checkpoint older than the data record: the legacy rule
 RECORDED_FEW = {"data_directions": 1, "data_config_hash": "c0ffee"}      # what a checkpoint now records
 N_BOOT = 300
+ROLL_DD = "(reduced_roll_aug - reduced) - (reduced_roll_aug@ordinary - reduced@ordinary)"
 
 
 @pytest.fixture(scope="module")
@@ -95,6 +96,11 @@ def test_each_question_is_placed_when_its_cells_ran(make):
     # question 4 on the few-directions runs only: 24 - 20 and 23 - 20, never the ordinary reduced 25
     assert "seed 0: +4.00 [" in row(md, "reduced_roll_aug - reduced", "directions=1 data")
     assert "seed 0: +3.00 [" in row(md, "reduced_so2 - reduced", "directions=1 data")
+    # ... against the ordinary data: (23 - 20) - (27 - 25), and 20 - 25; no ordinary roll-augmented run
+    dd = "(reduced_so2 - reduced) - (reduced_so2@ordinary - reduced@ordinary)"
+    assert "seed 0: +1.00 [" in row(md, dd, "directions=1 data")
+    assert "seed 0: -5.00 [" in row(md, "reduced - reduced@ordinary", "directions=1 data")
+    assert "| not run (reduced_roll_aug@ordinary) |" in row(md, ROLL_DD, "directions=1 data")
     # question 5: one row per training-environment count given
     for n, gap in ((20, "+6.00"), (60, "+12.00")):
         where = f"{n} training envs, 2,000 optimiser steps"
@@ -128,6 +134,37 @@ def test_few_directions_runs_are_a_cell_of_their_own(make, monkeypatch):
     monkeypatch.setattr(provenance, "LEGACY_DATA_DIRS", {})
     with pytest.raises(ValueError, match="cell 'reduced' is given two runs of training seed 0"):
         render(runs)
+
+
+def test_the_difference_in_differences_pairs_both_data_on_the_same_problems(make):
+    """Question 4's four-cell rows: the few-directions runs' contrast minus the ordinary runs' one, its
+    interval ``contrast_bootstrap`` over the four results, seeds matched; an ordinary run of a cell no
+    other question asks (reduced_roll_aug) is placed for it. Controls: the ordinary side is never
+    filled from the few-directions runs, nor from ordinary runs at another environment count."""
+    from lit_symplan.eval.bootstrap import N_BOOT as B
+    few = {c: [make(c, f + s, seed=s, data_root=FEW) for s in (0, 1)]
+           for c, f in (("reduced", 20.0), ("reduced_roll_aug", 26.0))}
+    ordinary = {c: [make(c, f + s, seed=s) for s in (0, 1)]
+                for c, f in (("reduced", 25.0), ("reduced_roll_aug", 24.0))}
+    runs = [m for ms in (*few.values(), *ordinary.values()) for m in ms]
+    md = beyond_section(runs, load)
+    dd = row(md, ROLL_DD, "directions=1 data")
+    for s in (0, 1):
+        r = contrast_bootstrap([load(few["reduced_roll_aug"][s]), load(ordinary["reduced"][s])],
+                               [load(few["reduced"][s]), load(ordinary["reduced_roll_aug"][s])], n_boot=B)
+        assert abs(r["diff"] - 7.0) < 1e-9                       # (26 - 20) - (24 - 25)
+        lo, hi = r["ci95"]
+        assert f"seed {s}: +7.00 [{lo:+.2f}, {hi:+.2f}]" in dd
+    assert "reduced_roll_aug@ordinary seeds 0, 1" in dd and dd.endswith("| yes (> 0) |")
+    placed = beyond(render(runs)).split("*Placed: ")[1].split("Left out")[0]
+    assert all(m["dir"] in placed for m in runs)
+    # controls: few-directions runs alone leave the ordinary side empty; 20-environment ones too
+    only_few = [m for ms in few.values() for m in ms]
+    assert "| not run (reduced@ordinary, reduced_roll_aug@ordinary) |" in row(
+        beyond_section(only_few, load, n_boot=N_BOOT), ROLL_DD, "directions=1 data")
+    at20 = only_few + [make("reduced", 25.0, train_envs=20), make("reduced_roll_aug", 24.0, train_envs=20)]
+    assert "| not run (reduced@ordinary, reduced_roll_aug@ordinary) |" in row(
+        beyond_section(at20, load, n_boot=N_BOOT), ROLL_DD, "directions=1 data")
 
 
 def two_by_two(md: str) -> str:
